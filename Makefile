@@ -1,0 +1,197 @@
+# aerohook — one Makefile for the three builds of the shared C core (Python
+# extension via cffi, host firmware/SITL, Cortex-M7 target) and every test.
+#
+#   make sim          set up and fly the main job (see README)
+#   make test         set up and run every test: pytest, C unit tests on the host,
+#                     SITL build, Cortex-M7 cross build and the C tests under qemu
+#   make target       cross-compile shared_c + firmware (minus the Teensy HAL)
+#   make target-test  C unit tests on the Cortex-M7 under qemu (mps2-an500)
+#   make bench        benchmarks (print figures, never gate)
+
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := help
+
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+BUILD := build
+JOBS ?= 2
+
+# ---------------------------------------------------------------- sources
+SHARED_SRC := $(sort $(wildcard shared_c/src/*.c))
+SHARED_HDR := $(sort $(wildcard shared_c/include/aerohook/*.h))
+CTEST_SRC := $(sort $(wildcard shared_c/tests/test_*.c))
+CTEST_SUITES := $(patsubst shared_c/tests/test_%.c,%,$(CTEST_SRC))
+CBENCH_SRC := $(sort $(wildcard shared_c/bench/bench_*.c))
+CBENCH_SUITES := $(patsubst shared_c/bench/bench_%.c,%,$(CBENCH_SRC))
+# firmware/src is portable C++ (built for host and target) except hal/teensy/
+FW_SRC := $(sort $(shell find firmware/src -name '*.cpp' -not -path 'firmware/src/hal/teensy/*'))
+SITL_SRC := $(sort $(wildcard firmware/sitl/*.cpp))
+PARAMS_TOML := host/aerohook/data/params.toml
+GEN := $(BUILD)/gen
+GEN_PARAMS := $(GEN)/vehicle_default.c
+MAVLINK := $(BUILD)/mavlink
+MAVLINK_STAMP := $(MAVLINK)/.stamp
+VECTORS_STAMP := $(BUILD)/vectors/.stamp
+MPS2 := firmware/target/mps2_an500
+
+# ---------------------------------------------------------------- flags
+WARN := -Wall -Wextra -Werror
+CSTD := -std=c99 -pedantic
+CXXSTD := -std=c++17 -fno-exceptions -fno-rtti
+INC := -Ishared_c/include -Ifirmware/src -I$(MAVLINK)/c
+HOST_CC ?= gcc
+HOST_CXX ?= g++
+HOST_OPT := -O2 -g
+ARM := arm-none-eabi-
+# Teensy 4.0: i.MX RT1062, Cortex-M7 with the double-precision FPv5-D16
+ARM_CPU := -mcpu=cortex-m7 -mthumb -mfloat-abi=hard -mfpu=fpv5-d16
+ARM_OPT := -Os -ffunction-sections -fdata-sections
+QEMU := qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none \
+        -semihosting-config enable=on,target=native -icount shift=0
+
+.PHONY: help setup ext mavlink gen sitl target target-test host-test pytest test sim bench clean
+
+help:
+	@sed -n '2,12p' Makefile | sed 's/^# \{0,1\}//'
+
+# ---------------------------------------------------------------- python
+$(VENV)/.stamp: pyproject.toml setup.py
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e ".[test]"
+	@touch $@
+
+setup: $(VENV)/.stamp ext
+
+# rebuild aerohook._core in place when shared_c changes (the editable install
+# points at host/aerohook, so this is all a C change needs)
+ext: $(VENV)/.stamp host/aerohook/.core_stamp
+host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/_build_core.py
+	$(PY) setup.py -q build_ext --inplace >/dev/null
+	@touch $@
+
+# ---------------------------------------------------------------- generated
+$(MAVLINK_STAMP): firmware/mavlink/aerohook.xml tools/gen_mavlink.py | $(VENV)/.stamp
+	rm -rf $(MAVLINK)
+	$(PY) tools/gen_mavlink.py $(MAVLINK) >/dev/null
+	@touch $@
+mavlink: $(MAVLINK_STAMP)
+
+$(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py
+	$(PYTHON) tools/gen_params_c.py $< $@
+gen: $(GEN_PARAMS) $(MAVLINK_STAMP)
+
+$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) | $(VENV)/.stamp
+	$(PY) tests/vectors/write_c_headers.py $(BUILD)/vectors
+	@touch $@
+
+$(BUILD)/ctest/ah_test_suites.h: $(CTEST_SRC)
+	@mkdir -p $(@D)
+	@echo '#define AH_TEST_SUITES $(foreach s,$(CTEST_SUITES),AH_SUITE($(s)))' > $@
+$(BUILD)/cbench/ah_test_suites.h: $(CBENCH_SRC)
+	@mkdir -p $(@D)
+	@echo '#define AH_TEST_SUITES $(foreach s,$(CBENCH_SUITES),AH_SUITE($(s)))' > $@
+
+# ---------------------------------------------------------------- host C tests
+HOST_CTEST := $(BUILD)/host/ah_ctest
+$(HOST_CTEST): $(SHARED_SRC) $(SHARED_HDR) $(CTEST_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c \
+               shared_c/tests/ah_test.h $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) -fsanitize=address,undefined -fno-sanitize-recover=all \
+	  -Ishared_c/include -Ishared_c/tests -I$(BUILD)/ctest -I$(BUILD)/vectors \
+	  $(SHARED_SRC) $(CTEST_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c -lm -o $@
+
+host-test: $(HOST_CTEST)
+	$(HOST_CTEST)
+
+# ---------------------------------------------------------------- SITL (host firmware)
+SITL_BIN := $(BUILD)/sitl/aerohook_sitl
+SITL_OBJ := $(patsubst %.c,$(BUILD)/sitl/obj/%.o,$(SHARED_SRC) $(GEN_PARAMS)) \
+            $(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC) $(SITL_SRC))
+$(BUILD)/sitl/obj/%.o: %.c $(SHARED_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
+$(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
+$(SITL_BIN): $(SITL_OBJ)
+	$(HOST_CXX) $^ -lm -o $@
+sitl: $(SITL_BIN)
+	@echo "built $(SITL_BIN)"
+
+# ---------------------------------------------------------------- Cortex-M7 target
+TGT := $(BUILD)/target
+TGT_SHARED_OBJ := $(patsubst shared_c/src/%.c,$(TGT)/shared_c/%.o,$(SHARED_SRC))
+TGT_FW_OBJ := $(patsubst %.cpp,$(TGT)/%.o,$(FW_SRC)) $(TGT)/gen/vehicle_default.o
+$(TGT)/shared_c/%.o: shared_c/src/%.c $(SHARED_HDR)
+	@mkdir -p $(@D)
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -c $< -o $@
+$(TGT)/gen/vehicle_default.o: $(GEN_PARAMS)
+	@mkdir -p $(@D)
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -c $< -o $@
+$(TGT)/%.o: %.cpp $(SHARED_HDR) | gen
+	@mkdir -p $(@D)
+	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -c $< -o $@
+$(TGT)/libah_shared.a: $(TGT_SHARED_OBJ)
+	rm -f $@ && $(ARM)ar rcs $@ $^
+$(TGT)/libah_firmware.a: $(TGT_FW_OBJ)
+	rm -f $@ && $(ARM)ar rcs $@ $^
+
+# shared_c must stay allocation- and stdio-free on the target
+FORBIDDEN := malloc|calloc|realloc|free|printf|fprintf|sprintf|snprintf|puts|putchar|_sbrk|_Znwj|_Znaj|_ZdlPv
+target: $(TGT)/libah_shared.a $(TGT)/libah_firmware.a
+	@bad=$$($(ARM)nm -u $(TGT)/libah_shared.a | grep -Ew '$(FORBIDDEN)' || true); \
+	  if [ -n "$$bad" ]; then echo "shared_c references forbidden symbols:"; echo "$$bad"; exit 1; fi
+	@bad=$$($(ARM)nm -u $(TGT)/libah_firmware.a | grep -Ew '$(FORBIDDEN)|__cxa_allocate_exception|_ZTI' || true); \
+	  if [ -n "$$bad" ]; then echo "firmware references heap/exception/RTTI symbols:"; echo "$$bad"; exit 1; fi
+	@echo "Cortex-M7 objects (text/data/bss per archive; -Os, fpv5-d16 hard float):"
+	@$(ARM)size -t $(TGT)/libah_shared.a | tail -n 1 | awk '{printf "  shared_c  text %7d  data %5d  bss %6d\n", $$1, $$2, $$3}'
+	@$(ARM)size -t $(TGT)/libah_firmware.a | tail -n 1 | awk '{printf "  firmware  text %7d  data %5d  bss %6d\n", $$1, $$2, $$3}'
+
+# C unit tests (and benchmarks) linked for qemu's mps2-an500 with newlib semihosting
+TGT_LDFLAGS := $(ARM_CPU) --specs=rdimon.specs -nostartfiles -T $(MPS2)/mps2_an500.ld -Wl,--gc-sections -lm
+$(TGT)/ah_ctest.elf: $(SHARED_SRC) $(CTEST_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c \
+                     $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP) target
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) -O2 -ffunction-sections -fdata-sections \
+	  -Ishared_c/include -Ishared_c/tests -I$(BUILD)/ctest -I$(BUILD)/vectors \
+	  $(SHARED_SRC) $(CTEST_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
+target-test: $(TGT)/ah_ctest.elf
+	@$(ARM)size $< | tail -n 1 | awk '{printf "target test image: text %d data %d bss %d\n", $$1, $$2, $$3}'
+	timeout 600 $(QEMU) -kernel $<
+
+$(TGT)/ah_cbench.elf: $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c \
+                      $(BUILD)/cbench/ah_test_suites.h target
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -I$(BUILD)/cbench \
+	  $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
+$(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c \
+                         $(BUILD)/cbench/ah_test_suites.h
+	@mkdir -p $(@D)
+	$(HOST_CC) $(CSTD) $(WARN) -O2 -Ishared_c/include -Ishared_c/tests -I$(BUILD)/cbench \
+	  $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c -lm -o $@
+
+# ---------------------------------------------------------------- top-level jobs
+pytest: setup
+	$(PY) -m pytest -q
+
+test: setup
+	$(MAKE) --no-print-directory pytest
+	$(MAKE) --no-print-directory host-test
+	$(MAKE) --no-print-directory sitl
+	$(MAKE) --no-print-directory target
+	$(MAKE) --no-print-directory target-test
+	@echo "make test: all stages passed"
+
+sim: setup sitl
+	$(VENV)/bin/aerohook sim --duration 10 --out out/sim --no-gui
+
+bench: setup $(BUILD)/host/ah_cbench $(TGT)/ah_cbench.elf
+	@echo "== shared_c on the host (ns per call, median) =="
+	$(BUILD)/host/ah_cbench
+	@echo "== shared_c on the Cortex-M7 under qemu (instructions per call) =="
+	timeout 600 $(QEMU) -kernel $(TGT)/ah_cbench.elf
+	$(PY) -m aerohook.bench
+
+clean:
+	rm -rf $(BUILD) host/aerohook/_core*.so host/aerohook/.core_stamp

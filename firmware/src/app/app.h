@@ -1,0 +1,18 @@
+// app.h — the firmware's top level: set-up once, then one call per main-loop pass.
+#pragma once
+
+#include <cstdint>
+
+namespace ah::app {
+
+struct Status {
+    uint32_t loops;      // main-loop passes so far
+    double q[4];         // attitude propagated from the rate input [w, x, y, z]
+};
+
+void setup();
+// One pass of the 1 kHz loop: omega_B is the body rate [rad/s], dt the period [s].
+void step(const double omega_B[3], double dt);
+const Status &status();
+
+}  // namespace ah::app

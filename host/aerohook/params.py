@@ -1,0 +1,168 @@
+"""Vehicle parameters from the single default parameter file (SPEC sections 4 and 6).
+
+``default()`` reads ``aerohook/data/params.toml``; ``Params.to_dict()`` gives the
+plain nested dict of SPEC section 6 (plus extra keys); ``Params.to_c()`` fills the
+C core's ``ah_vehicle_t`` so every C model sees exactly the same numbers.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = ["Params", "default", "load", "DEFAULT_FILE"]
+
+DEFAULT_FILE = "params.toml"
+
+
+class Params:
+    """The vehicle's physical parameters; a thin, validated wrapper over a nested dict."""
+
+    def __init__(self, data: dict[str, Any]):
+        self._d = copy.deepcopy(data)
+        self._validate()
+
+    # ---- construction -------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Params":
+        with open(path, "rb") as fh:
+            return cls(_normalize(tomllib.load(fh)))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Params":
+        """Inverse of ``to_dict`` (any extra keys are kept)."""
+        return cls(d)
+
+    # ---- views --------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict in SI (lists, floats): SPEC section 6 keys plus extras."""
+        return copy.deepcopy(self._d)
+
+    def __getitem__(self, key: str) -> Any:
+        return self._d[key]
+
+    @property
+    def total_mass(self) -> float:
+        return float(sum(b["mass"] for b in self._d["bodies"]))
+
+    def hover_throttle(self) -> float:
+        """Throttle [%] at which four rotors carry the total weight (eq 3.24)."""
+        r = self._d["rotors"]
+        w = math.sqrt(self.total_mass * self._d["gravity"] / (4.0 * r["k_t"]))
+        return w / r["k_r"]
+
+    def to_c(self):
+        """A freshly allocated ``ah_vehicle_t *`` (cffi) holding these parameters."""
+        from ._ffi import check, ffi, lib
+
+        d = self._d
+        p = ffi.new("ah_vehicle_t *")
+        p.gravity = d["gravity"]
+        for i, b in enumerate(d["bodies"]):
+            p.bodies[i].mass = b["mass"]
+            for j in range(3):
+                p.bodies[i].com[j] = b["com"][j]
+            for j, v in enumerate(np.asarray(b["inertia"], dtype=float).ravel()):
+                p.bodies[i].inertia[j] = v
+        for i, row in enumerate(d["dh"]):
+            p.dh[i].alpha, p.dh[i].a, p.dh[i].d = row["alpha"], row["a"], row["d"]
+            p.dh[i].theta_offset = row["theta_offset"]
+        j = d["joints"]
+        for i in range(2):
+            p.joint_min[i], p.joint_max[i] = j["min"][i], j["max"][i]
+        r = d["rotors"]
+        for i, v in enumerate(np.asarray(r["positions"], dtype=float).ravel()):
+            p.rotor_pos[i] = v
+        for i in range(4):
+            p.rotor_spin[i] = r["spin"][i]
+        p.k_r, p.k_t, p.k_tau = r["k_r"], r["k_t"], r["k_tau"]
+        p.rotor_lag, p.battery_nominal = r["lag"], r["battery_nominal"]
+        p.esc_pulse_min_us, p.esc_pulse_max_us = r["esc_pulse_min_us"], r["esc_pulse_max_us"]
+        for i in range(3):
+            p.drag_linear[i] = d["drag"]["linear"][i]
+        s = d["servo"]
+        p.servo_km, p.servo_iota = s["k_m"], s["iota"]
+        p.joint_viscous, p.joint_coulomb = s["viscous"], s["coulomb"]
+        p.encoder_counts = s["encoder_counts"]
+        c = d["camera"]
+        for i, v in enumerate(np.asarray(c["K"], dtype=float).ravel()):
+            p.camera_K[i] = v
+        for i in range(3):
+            p.camera_pos_B[i] = c["position_B"][i]
+        for i in range(4):
+            p.camera_q_BC[i] = c["q_BC"][i]
+        m = d["imu"]
+        p.gyro_noise_density, p.accel_noise_density = m["gyro_noise_density"], m["accel_noise_density"]
+        p.gyro_bias_walk, p.accel_bias_walk = m["gyro_bias_walk"], m["accel_bias_walk"]
+        check(lib.ah_vehicle_check(p), "ah_vehicle_check")
+        return p
+
+    # ---- checks -------------------------------------------------------------------
+    def _validate(self) -> None:
+        d = self._d
+        for key in ("gravity", "bodies", "dh", "rotors", "joints", "drag", "servo", "camera", "imu"):
+            if key not in d:
+                raise ValueError(f"parameter set lacks '{key}'")
+        names = [b["name"] for b in d["bodies"]]
+        if names != ["base", "link1", "link2"]:
+            raise ValueError(f"bodies must be base, link1, link2 in that order, got {names}")
+        for b in d["bodies"]:
+            inertia = np.asarray(b["inertia"], dtype=float)
+            if not b["mass"] > 0:
+                raise ValueError(f"body {b['name']}: mass must be > 0, got {b['mass']}")
+            if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T):
+                raise ValueError(f"body {b['name']}: inertia must be a symmetric 3x3 matrix")
+            if np.any(np.linalg.eigvalsh(inertia) <= 0):
+                raise ValueError(f"body {b['name']}: inertia must be positive definite")
+        if len(d["dh"]) != 3:
+            raise ValueError("dh must hold three rows (joint 1, joint 2, hook)")
+        r = d["rotors"]
+        if np.asarray(r["positions"]).shape != (4, 3) or len(r["spin"]) != 4:
+            raise ValueError("rotors.positions must be 4x3 and rotors.spin 4 long")
+        for k in ("k_r", "k_t", "k_tau"):
+            if not r[k] > 0:
+                raise ValueError(f"rotors.{k} must be > 0, got {r[k]}")
+
+
+def _normalize(raw: dict[str, Any]) -> dict[str, Any]:
+    """TOML layout -> the dict layout of SPEC section 6."""
+    arm = raw["arm"]
+    d: dict[str, Any] = {
+        "schema": raw.get("schema", 1),
+        "gravity": float(raw["gravity"]),
+        "bodies": [
+            {"name": b["name"], "mass": float(b["mass"]), "com": [float(v) for v in b["com"]],
+             "inertia": [[float(v) for v in row] for row in b["inertia"]]}
+            for b in raw["bodies"]
+        ],
+        "dh": [{k: float(row[k]) for k in ("alpha", "a", "d", "theta_offset")} for row in arm["dh"]],
+        "arm": {"l0": float(arm["l0"]), "l1": float(arm["l1"]), "l2": float(arm["l2"])},
+        "joints": {"min": [float(v) for v in arm["joint_min"]], "max": [float(v) for v in arm["joint_max"]]},
+        "rotors": {k: (copy.deepcopy(v) if isinstance(v, list) else v) for k, v in raw["rotors"].items()},
+    }
+    d["rotors"]["spin"] = [int(s) for s in d["rotors"]["spin"]]
+    for key in ("drag", "servo", "camera", "imu"):
+        d[key] = copy.deepcopy(raw[key])
+    return d
+
+
+def load(path: str | Path) -> Params:
+    """Parameters from a TOML file in the layout of the default file."""
+    return Params.from_toml(path)
+
+
+def default() -> Params:
+    """The default vehicle parameters (SPEC section 4)."""
+    ref = resources.files("aerohook").joinpath("data", DEFAULT_FILE)
+    with resources.as_file(ref) as path:
+        return Params.from_toml(path)
