@@ -51,7 +51,7 @@ ARM_OPT := -Os -ffunction-sections -fdata-sections
 QEMU := qemu-system-arm -M mps2-an500 -nographic -monitor none -serial none \
         -semihosting-config enable=on,target=native -icount shift=0
 
-.PHONY: help setup ext mavlink gen sitl target target-test host-test pytest test sim bench clean
+.PHONY: help setup ext mavlink gen fwlib sitl target target-test host-test pytest test sim bench clean
 
 help:
 	@sed -n '2,12p' Makefile | sed 's/^# \{0,1\}//'
@@ -113,13 +113,31 @@ SITL_OBJ := $(patsubst %.c,$(BUILD)/sitl/obj/%.o,$(SHARED_SRC) $(GEN_PARAMS)) \
 $(BUILD)/sitl/obj/%.o: %.c $(SHARED_HDR) | gen
 	@mkdir -p $(@D)
 	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
-$(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) | gen
+$(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) $(shell find firmware/src firmware/sitl -name '*.h' 2>/dev/null) | gen
 	@mkdir -p $(@D)
 	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
 $(SITL_BIN): $(SITL_OBJ)
 	$(HOST_CXX) $^ -lm -o $@
 sitl: $(SITL_BIN)
 	@echo "built $(SITL_BIN)"
+
+# ---------------------------------------------------------------- firmware as a host library
+# firmware/src (minus the Teensy HAL) + firmware/hostlib (extern "C" surface and the
+# sim HAL) + shared_c as one shared object that pytest loads through cffi (ABI mode).
+HOSTLIB_SRC := $(sort $(wildcard firmware/hostlib/*.cpp))
+FWLIB := $(BUILD)/host/libah_fw.so
+FWLIB_OBJ := $(patsubst %.c,$(BUILD)/fwlib/obj/%.o,$(SHARED_SRC) $(GEN_PARAMS)) \
+             $(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC) $(HOSTLIB_SRC))
+$(BUILD)/fwlib/obj/%.o: %.c $(SHARED_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
+$(BUILD)/fwlib/obj/%.o: %.cpp $(SHARED_HDR) $(shell find firmware/src firmware/hostlib -name '*.h' 2>/dev/null) | gen
+	@mkdir -p $(@D)
+	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
+$(FWLIB): $(FWLIB_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CXX) -shared $^ -lm -o $@
+fwlib: $(FWLIB)
 
 # ---------------------------------------------------------------- Cortex-M7 target
 TGT := $(BUILD)/target
@@ -131,7 +149,7 @@ $(TGT)/shared_c/%.o: shared_c/src/%.c $(SHARED_HDR)
 $(TGT)/gen/vehicle_default.o: $(GEN_PARAMS)
 	@mkdir -p $(@D)
 	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -c $< -o $@
-$(TGT)/%.o: %.cpp $(SHARED_HDR) | gen
+$(TGT)/%.o: %.cpp $(SHARED_HDR) $(shell find firmware/src -name '*.h' 2>/dev/null) | gen
 	@mkdir -p $(@D)
 	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -c $< -o $@
 $(TGT)/libah_shared.a: $(TGT_SHARED_OBJ)

@@ -1,0 +1,34 @@
+"""Shared pytest fixtures.
+
+``make_target(name)`` builds a Makefile target once per session (the firmware host
+library, the SITL binary, ...) so that a bare `pytest` works as well as `make test`.
+"""
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_built: dict[str, Path] = {}
+
+
+def build(target: str) -> None:
+    """Run `make -s TARGET` in the repository root (once per session)."""
+    if target in _built:
+        return
+    proc = subprocess.run(["make", "-s", "--no-print-directory", target], cwd=ROOT, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"make {target} failed:\n{proc.stdout}\n{proc.stderr}")
+    _built[target] = ROOT
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def make_target():
+    return build
