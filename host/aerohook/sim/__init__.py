@@ -1,0 +1,1 @@
+"""Simulation: the plant, register-level device simulators and SITL/HIL bridges."""
