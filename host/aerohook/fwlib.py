@@ -1,0 +1,40 @@
+"""Load the firmware's host build (build/host/libah_fw.so, `make fwlib`) through cffi.
+
+The firmware's drivers, protocol code and the sim HAL are C++; `firmware/hostlib/`
+gives them an extern "C" surface. Each Python module that drives a part of it
+declares the C functions it uses with ``load(cdef)`` and gets its own cffi library
+object over the same shared object (ABI mode: no compiler needed at import).
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import cffi
+
+__all__ = ["library_path", "load"]
+
+_ENV = "AEROHOOK_FWLIB"
+
+
+def library_path() -> Path:
+    """Where the firmware host library is: $AEROHOOK_FWLIB, else build/host/ of the checkout."""
+    env = os.environ.get(_ENV)
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for root in [Path.cwd(), *here.parents]:
+        cand = root / "build" / "host" / "libah_fw.so"
+        if cand.is_file():
+            return cand
+    raise FileNotFoundError(
+        "the firmware host library build/host/libah_fw.so was not found: run `make fwlib` in the aerohook "
+        f"checkout (or set {_ENV} to its path)")
+
+
+def load(cdef: str, path: str | Path | None = None) -> tuple[cffi.FFI, object]:
+    """(ffi, lib) for the given declarations over the firmware host library."""
+    ffi = cffi.FFI()
+    ffi.cdef(cdef)
+    lib = ffi.dlopen(str(path or library_path()))
+    return ffi, lib
