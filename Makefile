@@ -23,8 +23,8 @@ SHARED_SRC := $(sort $(wildcard shared_c/src/*.c))
 SHARED_HDR := $(sort $(wildcard shared_c/include/aerohook/*.h))
 CTEST_SRC := $(sort $(wildcard shared_c/tests/test_*.c))
 CTEST_SUITES := $(patsubst shared_c/tests/test_%.c,%,$(CTEST_SRC))
-CBENCH_SRC := $(sort $(wildcard shared_c/bench/bench_*.c))
-CBENCH_SUITES := $(patsubst shared_c/bench/bench_%.c,%,$(CBENCH_SRC))
+CBENCH_SRC := $(sort $(wildcard shared_c/bench/bench_*.c)) shared_c/bench/ah_bench.c
+CBENCH_SUITES := $(patsubst shared_c/bench/bench_%.c,%,$(sort $(wildcard shared_c/bench/bench_*.c)))
 # firmware/src is portable C++ (built for host and target) except hal/teensy/
 FW_SRC := $(sort $(shell find firmware/src -name '*.cpp' -not -path 'firmware/src/hal/teensy/*'))
 SITL_SRC := $(sort $(wildcard firmware/sitl/*.cpp))
@@ -181,12 +181,12 @@ target-test: $(TGT)/ah_ctest.elf
 
 $(TGT)/ah_cbench.elf: $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c \
                       $(BUILD)/cbench/ah_test_suites.h target
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -I$(BUILD)/cbench \
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -Ishared_c/bench -I$(BUILD)/cbench \
 	  $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
 $(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c \
                          $(BUILD)/cbench/ah_test_suites.h
 	@mkdir -p $(@D)
-	$(HOST_CC) $(CSTD) $(WARN) -O2 -Ishared_c/include -Ishared_c/tests -I$(BUILD)/cbench \
+	$(HOST_CC) $(CSTD) $(WARN) -O2 -Ishared_c/include -Ishared_c/tests -Ishared_c/bench -I$(BUILD)/cbench \
 	  $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c -lm -o $@
 
 # ---------------------------------------------------------------- top-level jobs

@@ -10,7 +10,7 @@ static void calibrate(void)
 {
     /* 2 instructions per iteration (subs + bne), 200000 iterations */
     unsigned long long t0, t1;
-    register unsigned n __asm__("r0") = 200000u;
+    unsigned n = 200000u;
     t0 = ah_target_ticks();
     __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
     t1 = ah_target_ticks();
