@@ -7,8 +7,8 @@ try:
     from ._core import ffi, lib  # type: ignore[import-not-found]
 except ImportError as exc:  # pragma: no cover - only when the package was not built
     raise ImportError(
-        "aerohook._core (the compiled shared_c core) is missing: install the package with "
-        "`pip install .` (or `make setup`), which builds it through cffi"
+        f"aerohook._core (the compiled shared_c core) cannot be loaded ({exc}): install the package with "
+        "`pip install .` (or `make setup` / `make ext` in a checkout), which builds it through cffi"
     ) from exc
 
 __all__ = ["ffi", "lib", "f64", "dptr", "check"]
