@@ -31,9 +31,9 @@ int ah_ctrl_default_gains(const ah_vehicle_t *p, ah_ctrl_gains_t *g)
         g->rate_d[i] = 0.0;
         g->rate_i_limit[i] = (i < 2) ? 20.0 : 5.0;
         g->rate_max[i] = (i < 2) ? 6.0 : 3.0;
-        g->pos_p[i] = (i < 2) ? 1.6 : 2.0;
-        g->vel_p[i] = (i < 2) ? 3.2 : 5.0;
-        g->vel_i[i] = (i < 2) ? 1.0 : 2.0;
+        g->pos_p[i] = (i < 2) ? 1.3 : 2.0;
+        g->vel_p[i] = (i < 2) ? 3.6 : 5.0;
+        g->vel_i[i] = (i < 2) ? 0.5 : 2.0;
         g->vel_i_limit[i] = (i < 2) ? 2.0 : 3.0;
     }
     g->vel_max_xy = 2.0;
