@@ -1,0 +1,45 @@
+"""``aerohook scenario NAME [--plot PNG] [--csv FILE]``: the thesis's chapter-6 dynamics experiments."""
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from ..scenarios import SCENARIOS
+
+    p = sub.add_parser("scenario", help="run a thesis dynamics scenario (6.1-6.4) on the simulated plant",
+                       description="\n".join(f"{k}: {v.title}" for k, v in SCENARIOS.items()),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("name", choices=list(SCENARIOS), help="scenario number")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's own)")
+    p.add_argument("--dt", type=float, default=1e-3, help="integrator step [s] (default 0.001)")
+    p.add_argument("--integrator", choices=["rk4", "semi_implicit"], default="rk4")
+    p.add_argument("--rigid", action="store_true",
+                   help="rigid-body model only, as the thesis simulated it (no rotor lag, drag, joint friction or "
+                        "limits); 6.2 then spins joint 1 up without bound")
+    p.add_argument("--plot", metavar="PNG", help="write a plot of states and derivatives")
+    p.add_argument("--csv", metavar="FILE", help="write the logged time histories")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import scenarios
+    from ..plant import PlantConfig
+
+    if args.dt is not None and not args.dt > 0:
+        raise SystemExit("--dt must be > 0")
+    if args.duration is not None and not args.duration > 0:
+        raise SystemExit("--duration must be > 0")
+    log_every = max(1, int(round(0.005 / args.dt)))
+    res = scenarios.run(args.name, duration=args.duration, dt=args.dt, log_every=log_every,
+                        config=(PlantConfig.rigid if args.rigid else PlantConfig)(integrator=args.integrator))
+    if args.plot or args.csv:
+        from ..scenario_plot import plot, write_csv
+
+        if args.csv:
+            write_csv(res, args.csv)
+        if args.plot:
+            plot(res, args.plot)
+    print(json.dumps({"scenario": res.name, "title": res.title, "outcome": res.outcome}, indent=2))
+    return 0
