@@ -1,0 +1,113 @@
+/* bench_lagrange.c — cost of the thesis's Euler-Lagrange model (ah_lagrange): one
+ * constrained forward dynamics call (M and its exact derivatives in dual numbers,
+ * the Christoffel C, g, a 9x9 Cholesky and the projection of eqs 3.76-3.79), the
+ * inverse dynamics, M alone and M with dM, next to Featherstone's ABA on the same
+ * state for the ratio. (The thesis's symbolic M and C took 24,000 and 249,000
+ * operations.) The vehicle holds SPEC section 4's default masses and geometry; the
+ * cost does not depend on the values. */
+#include "ah_bench.h"
+
+#include "aerohook/ah_dynamics.h"
+#include "aerohook/ah_lagrange.h"
+
+#define REPS 7
+#define CALLS 200
+
+static void default_vehicle(ah_vehicle_t *p)
+{
+    static const double mass[3] = {1.442, 0.119, 0.021};
+    static const double com[9] = {0, 0, 0, 0, 0, 0.015, 0, 0.12, 0};
+    static const double inertia[9] = {0.0162, 0.0171, 0.0330, 4.0e-5, 3.5e-5, 2.5e-5, 7.2e-5, 1.0e-6, 7.2e-5};
+    static const double dh[12] = {0, 0, -0.105, 0, -1.5707963267948966, 0, 0, 0, 1.5707963267948966, 0, -0.2, 0};
+    int b, i;
+    p->gravity = 9.80665;
+    for (b = 0; b < 3; ++b) {
+        p->bodies[b].mass = mass[b];
+        for (i = 0; i < 3; ++i) p->bodies[b].com[i] = com[3 * b + i];
+        for (i = 0; i < 9; ++i) p->bodies[b].inertia[i] = (i % 4 == 0) ? inertia[3 * b + i / 4] : 0.0;
+        p->dh[b].alpha = dh[4 * b];
+        p->dh[b].a = dh[4 * b + 1];
+        p->dh[b].d = dh[4 * b + 2];
+        p->dh[b].theta_offset = dh[4 * b + 3];
+    }
+}
+
+void ah_suite_lagrange(void)
+{
+    static ah_vehicle_t p; /* static: the struct is large for a Cortex-M stack */
+    static double M[81], dM[729];
+    ah_dyn_model_t m;
+    double t[REPS], fd_cost, aba_cost;
+    /* q = [0.9, 0.1, -0.3, 0.2] normalized; q_dot = 1/2 q (x) [0, omega] */
+    double xi[9] = {0.1, -0.2, 1.5, 0.9, 0.1, -0.3, 0.2, 0.7, -1.1};
+    double nu[8] = {0.5, -0.3, 0.2, 1.0, -2.0, 0.5, 3.0, -4.0}, u[8] = {0.1, -0.2, 15.0, 0.01, -0.02, 0.005, 0.05, -0.03};
+    double xd[9], xdd[9], ub[8], nd[8], n2 = 0.0;
+    volatile double sink = 0.0;
+    int r, k, i;
+
+    default_vehicle(&p);
+    for (i = 3; i < 7; ++i) n2 += xi[i] * xi[i];
+    for (i = 3; i < 7; ++i) xi[i] /= sqrt(n2);
+    (void)ah_xi_dot_from_nu(xi, nu, xd);
+
+    for (r = 0; r < REPS; ++r) {
+        unsigned long long t0 = ah_test_counter();
+        for (k = 0; k < CALLS; ++k) {
+            u[6] = 0.05 + 1e-9 * (double)k; /* defeat hoisting */
+            if (ah_lagrange_fd(&p, 1.0, xi, xd, u, xdd) != AH_OK) sink += 1.0;
+            sink += xdd[8];
+        }
+        t[r] = (double)(ah_test_counter() - t0) / CALLS;
+    }
+    fd_cost = ah_bench_median(t, REPS);
+    ah_bench_report("ah_lagrange_fd", fd_cost, REPS, CALLS);
+
+    for (r = 0; r < REPS; ++r) {
+        unsigned long long t0 = ah_test_counter();
+        for (k = 0; k < CALLS; ++k) {
+            xdd[6] = 1e-9 * (double)k;
+            if (ah_lagrange_id(&p, 1.0, xi, xd, xdd, ub) != AH_OK) sink += 1.0;
+            sink += ub[7];
+        }
+        t[r] = (double)(ah_test_counter() - t0) / CALLS;
+    }
+    ah_bench_report("ah_lagrange_id", ah_bench_median(t, REPS), REPS, CALLS);
+
+    for (r = 0; r < REPS; ++r) {
+        unsigned long long t0 = ah_test_counter();
+        for (k = 0; k < CALLS; ++k) {
+            xi[8] = -1.1 + 1e-9 * (double)k;
+            if (ah_lagrange_mass_deriv(&p, 1.0, xi, M, dM) != AH_OK) sink += 1.0;
+            sink += dM[728];
+        }
+        t[r] = (double)(ah_test_counter() - t0) / CALLS;
+    }
+    ah_bench_report("ah_lagrange_mass_deriv (M,dM)", ah_bench_median(t, REPS), REPS, CALLS);
+
+    for (r = 0; r < REPS; ++r) {
+        unsigned long long t0 = ah_test_counter();
+        for (k = 0; k < CALLS; ++k) {
+            xi[8] = -1.1 + 1e-9 * (double)k;
+            if (ah_lagrange_mass(&p, 1.0, xi, M) != AH_OK) sink += 1.0;
+            sink += M[80];
+        }
+        t[r] = (double)(ah_test_counter() - t0) / CALLS;
+    }
+    ah_bench_report("ah_lagrange_mass", ah_bench_median(t, REPS), REPS, CALLS);
+
+    /* the recursive ABA on the same state, for the ratio the issue asks about */
+    if (ah_dyn_model_from_vehicle(&p, &m) != AH_OK) sink += 1.0;
+    for (r = 0; r < REPS; ++r) {
+        unsigned long long t0 = ah_test_counter();
+        for (k = 0; k < CALLS; ++k) {
+            u[6] = 0.05 + 1e-9 * (double)k;
+            if (ah_aba_md(&m, xi, nu, u, nd) != AH_OK) sink += 1.0;
+            sink += nd[7];
+        }
+        t[r] = (double)(ah_test_counter() - t0) / CALLS;
+    }
+    aba_cost = ah_bench_median(t, REPS);
+    ah_bench_report("ah_aba_md (same state)", aba_cost, REPS, CALLS);
+    printf("bench ah_lagrange_fd / ah_aba_md            %12.2f x\n", fd_cost / aba_cost);
+    (void)sink;
+}
