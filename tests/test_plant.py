@@ -213,3 +213,17 @@ def test_reference_momentum_matches_pinocchio_centroidal_momentum():
         p, l = momentum(d, xi, nu)
         assert np.allclose(p, hg.linear, atol=1e-12)
         assert np.allclose(l, hg.angular + np.cross(c, hg.linear), atol=1e-12)
+
+
+def test_functional_step_matches_the_plant_object():
+    from aerohook import dynamics
+    from aerohook.plant import Plant
+
+    prm = params.default()
+    plant = Plant(prm)
+    xi0, nu0, w0 = plant.xi, plant.nu, plant.rotor_w
+    plant.step([55.0, 55.0, 55.0, 55.0], (0.01, -0.02), dt=1e-3, n=20)
+    xi, nu, w = dynamics.step(prm, xi0, nu0, w0, [55.0] * 4, (0.01, -0.02), dt=1e-3, n=20)
+    np.testing.assert_array_equal(xi, plant.xi)
+    np.testing.assert_array_equal(nu, plant.nu)
+    np.testing.assert_array_equal(w, plant.rotor_w)

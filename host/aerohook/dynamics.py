@@ -23,7 +23,7 @@ import numpy as np
 from ._ffi import check, ffi, lib
 from .params import Params
 
-__all__ = ["aba", "lagrange", "rnea", "mass_matrix", "kinematics", "xi_dot_from_nu", "nu_dot_from_xi_ddot",
+__all__ = ["aba", "lagrange", "rnea", "mass_matrix", "kinematics", "step", "xi_dot_from_nu", "nu_dot_from_xi_ddot",
            "model_of"]
 
 _MODELS: "weakref.WeakKeyDictionary[Params, tuple[Any, Any]]" = weakref.WeakKeyDictionary()
@@ -143,3 +143,16 @@ def nu_dot_from_xi_ddot(xi, xi_dot, xi_ddot) -> np.ndarray:
     check(lib.ah_nu_dot_from_xi_ddot(_p(_vec(xi, 9, "xi")), _p(_vec(xi_dot, 9, "xi_dot")),
                                      _p(_vec(xi_ddot, 9, "xi_ddot")), _p(out)), "nu_dot_from_xi_ddot")
     return out
+
+
+def step(params: Params | dict, xi, nu, rotor_w, throttle, joint_cmd=(0.0, 0.0), dt: float = 1e-3, n: int = 1,
+         config=None, **inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One or ``n`` plant steps from a given state (functional form of ``aerohook.plant.Plant``):
+    returns the new (xi, nu, rotor_w). ``config`` is a ``plant.PlantConfig``; ``inputs``
+    are the optional ``battery_v``, ``f_ext_W``, ``tau_ext_W`` of ``Plant.step``."""
+    from .plant import Plant  # the plant wraps these dynamics; imported late to keep this module light
+
+    prm = params if isinstance(params, Params) else Params.from_dict(params)
+    plant = Plant(prm, config, xi=xi, nu=nu, rotor_w=rotor_w)
+    plant.step(throttle, joint_cmd, dt=dt, n=n, **inputs)
+    return plant.xi, plant.nu, plant.rotor_w

@@ -86,7 +86,7 @@ class Plant:
         self._s = ffi.new("ah_plant_state_t *")
         self._in = ffi.new("ah_plant_input_t *")
         lib.ah_plant_state_init(self._s, [0.0, 0.0, 0.0], [0.0, 0.0], 0.0)
-        xi0 = np.array(self._s.xi) if xi is None else xi
+        xi0 = np.frombuffer(ffi.buffer(self._s.xi), dtype=np.float64).copy() if xi is None else xi
         nu0 = np.zeros(8) if nu is None else nu
         w0 = np.zeros(4) if rotor_w is None else rotor_w
         self.set_state(xi0, nu0, w0, 0.0)
