@@ -65,13 +65,16 @@ void ah_ctrl_attitude_error(const double q[4], const double q_des[4], double err
     ah_quat_to_rotvec(qe, err_B);
 }
 
-int ah_ctrl_attitude(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const double q[4], const double q_des[4],
-                     const double omega_B[3], const double *omega_ff, double dt, int saturated, double tau_B[3])
+int ah_ctrl_rate_accel(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const double q[4], const double q_des[4],
+                       const double omega_B[3], const double *omega_ff, double dt, int saturated,
+                       double alpha[3])
 {
-    double err[3], rate_sp[3], alpha[3], jw[3], gyro[3], ja[3];
+    double err[3], rate_sp[3];
     int i;
-    if (!g || !s || !q || !q_des || !omega_B || !tau_B || !(dt > 0.0)) return AH_ERR_ARG;
-    if (!ah_all_finite(q, 4) || !ah_all_finite(q_des, 4) || !ah_all_finite(omega_B, 3)) return AH_ERR_NONFINITE;
+    if (!g || !s || !q || !q_des || !omega_B || !alpha || !(dt > 0.0)) return AH_ERR_ARG;
+    if (!ah_all_finite(q, 4) || !ah_all_finite(q_des, 4) || !ah_all_finite(omega_B, 3) ||
+        (omega_ff && !ah_all_finite(omega_ff, 3)))
+        return AH_ERR_NONFINITE;
     ah_ctrl_attitude_error(q, q_des, err);
     for (i = 0; i < 3; ++i) {
         double e;
@@ -84,6 +87,17 @@ int ah_ctrl_attitude(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const double 
         s->omega_prev[i] = omega_B[i];
     }
     s->have_prev = 1;
+    return AH_OK;
+}
+
+int ah_ctrl_attitude(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const double q[4], const double q_des[4],
+                     const double omega_B[3], const double *omega_ff, double dt, int saturated, double tau_B[3])
+{
+    double alpha[3], jw[3], gyro[3], ja[3];
+    int st;
+    if (!tau_B) return AH_ERR_ARG;
+    st = ah_ctrl_rate_accel(g, s, q, q_des, omega_B, omega_ff, dt, saturated, alpha);
+    if (st != AH_OK) return st;
     /* tau = J alpha + omega x J omega (Euler's equations) */
     ah_m3_mulv(g->inertia, alpha, ja);
     ah_m3_mulv(g->inertia, omega_B, jw);
@@ -96,11 +110,19 @@ int ah_ctrl_position(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const ah_ctrl
                      const double p_W[3], const double v_W[3], const double q[4], double dt, int saturated,
                      double *thrust, double q_des[4])
 {
+    return ah_ctrl_position_ex(g, s, sp, p_W, v_W, q, dt, saturated, NULL, thrust, q_des, NULL);
+}
+
+int ah_ctrl_position_ex(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const ah_ctrl_pos_setpoint_t *sp,
+                        const double p_W[3], const double v_W[3], const double q[4], double dt, int saturated,
+                        const double *f_extra_W, double *thrust, double q_des[4], double *acc_W)
+{
     double v_sp[3], acc[3], f[3], zb[3], xc[3], yb[3], xb[3], r[9], zb_now[3], h, fz, hmax, n;
     int i;
     if (!g || !s || !sp || !p_W || !v_W || !q || !thrust || !q_des || !(dt > 0.0)) return AH_ERR_ARG;
     if (!ah_all_finite(p_W, 3) || !ah_all_finite(v_W, 3) || !ah_all_finite(q, 4) || !ah_all_finite(sp->p, 3) ||
-        !ah_all_finite(sp->v, 3) || !ah_all_finite(sp->a, 3) || !isfinite(sp->yaw))
+        !ah_all_finite(sp->v, 3) || !ah_all_finite(sp->a, 3) || !isfinite(sp->yaw) ||
+        (f_extra_W && !ah_all_finite(f_extra_W, 3)))
         return AH_ERR_NONFINITE;
     for (i = 0; i < 3; ++i) v_sp[i] = g->pos_p[i] * (sp->p[i] - p_W[i]) + sp->v[i];
     h = sqrt(v_sp[0] * v_sp[0] + v_sp[1] * v_sp[1]);
@@ -115,7 +137,7 @@ int ah_ctrl_position(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const ah_ctrl
     h = sqrt(acc[0] * acc[0] + acc[1] * acc[1]);
     if (h > g->acc_max_xy) { acc[0] *= g->acc_max_xy / h; acc[1] *= g->acc_max_xy / h; }
     /* force the rotors must produce: m (a - g_W), g_W = [0, 0, -g] */
-    for (i = 0; i < 3; ++i) f[i] = g->mass * acc[i];
+    for (i = 0; i < 3; ++i) f[i] = g->mass * acc[i] + (f_extra_W ? f_extra_W[i] : 0.0);
     f[2] += g->mass * g->gravity;
     fz = f[2] < 0.1 * g->mass * g->gravity ? 0.1 * g->mass * g->gravity : f[2];
     f[2] = fz;
@@ -138,5 +160,9 @@ int ah_ctrl_position(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const ah_ctrl
         ah_quat_rotate(q, ez, zb_now);
     }
     *thrust = clampd(ah_v3_dot(f, zb_now), g->thrust_min, g->thrust_max);
+    if (acc_W) {
+        for (i = 0; i < 3; ++i) acc_W[i] = (f[i] - (f_extra_W ? f_extra_W[i] : 0.0)) / g->mass;
+        acc_W[2] -= g->gravity;
+    }
     return AH_OK;
 }

@@ -63,6 +63,23 @@ int ah_ctrl_position(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const ah_ctrl
 int ah_ctrl_attitude(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const double q[4], const double q_des[4],
                      const double omega_B[3], const double *omega_ff, double dt, int saturated, double tau_B[3]);
 
+/* ah_ctrl_position with two additions for the manipulator-aware controller
+ * (ah_uam_ctrl.h): f_extra_W (may be NULL) is a world force [N] the rotors must
+ * produce on top of mass (a - g_W), e.g. the arm's share from the inverse dynamics;
+ * it enters before the tilt limit so q_des points the thrust where the whole
+ * vehicle needs it. acc_W (may be NULL) returns the base acceleration the clamped
+ * command asks for: (f - f_extra_W) / mass + g_W. */
+int ah_ctrl_position_ex(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const ah_ctrl_pos_setpoint_t *sp,
+                        const double p_W[3], const double v_W[3], const double q[4], double dt, int saturated,
+                        const double *f_extra_W, double *thrust, double q_des[4], double *acc_W);
+
+/* The attitude + rate loop up to the desired body angular acceleration alpha_B
+ * [rad/s^2] (ah_ctrl_attitude is J alpha_B + omega x J omega of it); the
+ * manipulator-aware controller turns alpha_B into torque with the inverse dynamics. */
+int ah_ctrl_rate_accel(const ah_ctrl_gains_t *g, ah_ctrl_state_t *s, const double q[4], const double q_des[4],
+                       const double omega_B[3], const double *omega_ff, double dt, int saturated,
+                       double alpha_B[3]);
+
 /* Attitude error rotation vector of q_des relative to q, in {B}, shortest way. */
 void ah_ctrl_attitude_error(const double q[4], const double q_des[4], double err_B[3]);
 
