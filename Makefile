@@ -21,6 +21,8 @@ JOBS ?= 2
 # ---------------------------------------------------------------- sources
 SHARED_SRC := $(sort $(wildcard shared_c/src/*.c))
 SHARED_HDR := $(sort $(wildcard shared_c/include/aerohook/*.h))
+# internal headers next to the sources (ah_spatial.h, ...) are dependencies as well
+SHARED_HDR += $(sort $(wildcard shared_c/src/*.h))
 CTEST_SRC := $(sort $(wildcard shared_c/tests/test_*.c))
 CTEST_SUITES := $(patsubst shared_c/tests/test_%.c,%,$(CTEST_SRC))
 CBENCH_SRC := $(sort $(wildcard shared_c/bench/bench_*.c)) shared_c/bench/ah_bench.c
@@ -83,7 +85,7 @@ $(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py
 	$(PYTHON) tools/gen_params_c.py $< $@
 gen: $(GEN_PARAMS) $(MAVLINK_STAMP)
 
-$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) | $(VENV)/.stamp
+$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/est_reference.py) | $(VENV)/.stamp
 	$(PY) tests/vectors/write_c_headers.py $(BUILD)/vectors
 	@touch $@
 
@@ -136,7 +138,7 @@ $(BUILD)/fwlib/obj/%.o: %.cpp $(SHARED_HDR) $(shell find firmware/src firmware/h
 	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
 $(FWLIB): $(FWLIB_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CXX) -shared $^ -lm -o $@
+	$(HOST_CXX) -shared $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: loaders never see half a file
 fwlib: $(FWLIB)
 
 # ---------------------------------------------------------------- Cortex-M7 target
@@ -213,3 +215,101 @@ bench: setup $(BUILD)/host/ah_cbench $(TGT)/ah_cbench.elf
 
 clean:
 	rm -rf $(BUILD) host/aerohook/_core*.so host/aerohook/.core_stamp
+
+# ---------------------------------------------------------------- MAVLink parameters, fuzzing (issue 6)
+# The firmware's tunable-parameter table is generated from the [[tunable]] section of
+# params.toml; every firmware build (gen, sitl, fwlib, target) compiles it in.
+GEN_PARAM_TABLE := $(GEN)/param_table.c
+GEN_PARAM_IDS := $(GEN)/param_ids.h
+INC += -I$(GEN)
+$(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) &: $(PARAMS_TOML) tools/gen_param_table.py
+	$(PYTHON) tools/gen_param_table.py $< $(GEN)
+gen: $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS)
+$(SITL_BIN): $(BUILD)/sitl/obj/$(GEN)/param_table.o
+$(FWLIB): $(BUILD)/fwlib/obj/$(GEN)/param_table.o
+$(TGT)/libah_firmware.a: $(TGT)/gen/param_table.o
+$(TGT)/gen/param_table.o: $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS)
+	@mkdir -p $(@D)
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -c $< -o $@
+# objects that include the generated indices rebuild when the table changes
+MAV_FW_SRC := $(sort $(wildcard firmware/src/mavlink/*.cpp firmware/src/comm/*.cpp))
+$(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(MAV_FW_SRC) $(SITL_SRC)) \
+$(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(MAV_FW_SRC) $(HOSTLIB_SRC)) \
+$(patsubst %.cpp,$(TGT)/%.o,$(MAV_FW_SRC)): $(GEN_PARAM_IDS)
+
+# MAVLink receive-path fuzzer (ASan/UBSan): the firmware's MAVLink layer fed random
+# bytes, truncated and bit-flipped frames (tests/test_mavlink_fuzz.py runs it).
+FUZZ_MAV := $(BUILD)/fuzz/fuzz_mavlink_rx
+# only the shared_c modules the MAVLink layer calls (frame changes)
+FUZZ_SHARED := $(filter %/ah_rotation.c %/ah_math.c,$(SHARED_SRC))
+$(FUZZ_MAV): firmware/fuzz/fuzz_mavlink_rx.cpp $(MAV_FW_SRC) $(FUZZ_SHARED) $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) \
+             $(shell find firmware/src/mavlink firmware/src/comm -name '*.h' 2>/dev/null) | gen
+	@mkdir -p $(@D)
+	for f in $(FUZZ_SHARED) $(GEN_PARAM_TABLE); do \
+	  $(HOST_CC) $(CSTD) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all $(INC) \
+	    -c $$f -o $(@D)/$$(basename $$f .c).o; done
+	$(HOST_CXX) $(CXXSTD) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all $(INC) \
+	  firmware/fuzz/fuzz_mavlink_rx.cpp $(MAV_FW_SRC) \
+	  $(patsubst %.c,$(@D)/%.o,$(notdir $(FUZZ_SHARED) $(GEN_PARAM_TABLE))) -lm -o $@
+fuzz-mavlink: $(FUZZ_MAV)
+.PHONY: fuzz-mavlink
+
+# CPU cost of the MAVLink layer on the Cortex-M7 under qemu (prints instruction
+# counts, never gates; firmware/bench/mavlink_bench.cpp).
+MAV_BENCH := $(TGT)/mavlink_bench.elf
+$(MAV_BENCH): firmware/bench/mavlink_bench.cpp $(MAV_FW_SRC) $(FUZZ_SHARED) $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) \
+              $(MPS2)/startup.c $(MPS2)/counter.c $(shell find firmware/src/mavlink firmware/src/comm -name '*.h') | gen
+	@mkdir -p $(@D)/mavbench
+	for f in $(FUZZ_SHARED) $(GEN_PARAM_TABLE) $(MPS2)/startup.c $(MPS2)/counter.c; do \
+	  $(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -Ishared_c/tests -c $$f -o $(@D)/mavbench/$$(basename $$f .c).o; done
+	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) firmware/bench/mavlink_bench.cpp $(MAV_FW_SRC) \
+	  $(patsubst %.c,$(@D)/mavbench/%.o,$(notdir $(FUZZ_SHARED) $(GEN_PARAM_TABLE) $(MPS2)/startup.c $(MPS2)/counter.c)) \
+	  $(TGT_LDFLAGS) -o $@
+mavlink-bench: $(MAV_BENCH)
+	timeout 120 $(QEMU) -kernel $<
+.PHONY: mavlink-bench
+
+# ---------------------------------------------------------------- Dynamixel status-parser fuzzer (issue 5)
+# The Protocol 2.0 status parser fed 1,000,000 random, bit-flipped and valid bytes
+# under ASan/UBSan (firmware/fuzz/dxl_status_fuzz.cpp; tests/test_dynamixel_fuzz.py runs it).
+FUZZ_DXL := $(BUILD)/fuzz/dxl_status_fuzz
+FUZZ_DXL_SRC := firmware/fuzz/dxl_status_fuzz.cpp firmware/src/dynamixel/dxl_protocol.cpp
+$(FUZZ_DXL): $(FUZZ_DXL_SRC) firmware/src/dynamixel/dxl_protocol.h
+	@mkdir -p $(@D)
+	$(HOST_CXX) $(CXXSTD) $(WARN) -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all \
+	  -Ishared_c/include -Ifirmware/src $(FUZZ_DXL_SRC) -o $@
+dxl-fuzz: $(FUZZ_DXL)
+.PHONY: dxl-fuzz
+
+# ---------------------------------------------------------------- sensor read cycle under qemu (issue 5, sensors)
+# The real drivers + SensorHub against an in-memory fake I2C bus on the Cortex-M7
+# (mps2-an500, -icount shift=0): prints instructions per driver read, per full
+# sensor read cycle and per hub pass. Bus time is not part of the count.
+SENSOR_CYCLE_SRC := $(sort $(wildcard firmware/src/drivers/*.cpp)) firmware/src/sensors/sensor_hub.cpp \
+                    firmware/src/hal/i2c.cpp firmware/target/sensor_cycle/sensor_cycle_main.cpp
+SENSOR_CYCLE := $(TGT)/sensor_cycle.elf
+$(SENSOR_CYCLE): $(SENSOR_CYCLE_SRC) $(MPS2)/startup.c $(MPS2)/counter.c \
+                 $(shell find firmware/src/drivers firmware/src/sensors firmware/src/hal -name '*.h')
+	@mkdir -p $(TGT)/sensor_cycle
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/startup.c -o $(TGT)/sensor_cycle/startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/counter.c -o $(TGT)/sensor_cycle/counter.o
+	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ifirmware/src $(SENSOR_CYCLE_SRC) \
+	  $(TGT)/sensor_cycle/startup.o $(TGT)/sensor_cycle/counter.o $(TGT_LDFLAGS) -o $@
+sensor-cycle: $(SENSOR_CYCLE)
+	@$(ARM)size $< | tail -n 1 | awk '{printf "sensor_cycle image: text %d data %d bss %d\n", $$1, $$2, $$3}'
+	timeout 120 $(QEMU) -kernel $<
+.PHONY: sensor-cycle
+
+# CPU cost of one 200 Hz Dynamixel cycle on the Cortex-M7 under qemu (prints figures,
+# never gates; firmware/bench/dxl_cycle_bench.cpp).
+DXL_BENCH := $(TGT)/dxl_cycle_bench.elf
+DXL_BENCH_SRC := firmware/bench/dxl_cycle_bench.cpp $(wildcard firmware/src/dynamixel/*.cpp)
+$(DXL_BENCH): $(DXL_BENCH_SRC) $(wildcard firmware/src/dynamixel/*.h) $(MPS2)/startup.c $(MPS2)/counter.c
+	@mkdir -p $(@D)
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -c $(MPS2)/startup.c -o $(@D)/dxl_bench_startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -c $(MPS2)/counter.c -o $(@D)/dxl_bench_counter.o
+	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ifirmware/src $(DXL_BENCH_SRC) \
+	  $(@D)/dxl_bench_startup.o $(@D)/dxl_bench_counter.o $(TGT_LDFLAGS) -o $@
+dxl-bench: $(DXL_BENCH)
+	timeout 120 $(QEMU) -kernel $<
+.PHONY: dxl-bench

@@ -17,3 +17,7 @@ subprocess.check_call([py, os.path.join(root, "tools", "gen_mavlink.py"), os.pat
 subprocess.check_call([py, os.path.join(root, "tools", "gen_params_c.py"),
                        os.path.join(root, "host", "aerohook", "data", "params.toml"),
                        os.path.join(root, "build", "gen", "vehicle_default.c")])
+# the MAVLink parameter table (firmware/src/mavlink/param_table.h) from the same file
+subprocess.check_call([py, os.path.join(root, "tools", "gen_param_table.py"),
+                       os.path.join(root, "host", "aerohook", "data", "params.toml"),
+                       os.path.join(root, "build", "gen")])

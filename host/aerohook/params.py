@@ -153,6 +153,13 @@ def _normalize(raw: dict[str, Any]) -> dict[str, Any]:
     d["rotors"]["spin"] = [int(s) for s in d["rotors"]["spin"]]
     for key in ("drag", "servo", "camera", "imu"):
         d[key] = copy.deepcopy(raw[key])
+    # simulated world (sim/world.py): optional, the vehicle does not need them
+    for key in ("landing_gear", "pallet"):
+        if key in raw:
+            d[key] = copy.deepcopy(raw[key])
+    # firmware tunables (MAVLink parameter protocol, tools/gen_param_table.py)
+    if "tunable" in raw:
+        d["tunable"] = copy.deepcopy(raw["tunable"])
     return d
 
 

@@ -40,7 +40,8 @@ def run(args: argparse.Namespace) -> int:
     sitl = find_sitl()
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    proc = subprocess.run([str(sitl), repr(args.duration)], capture_output=True, text=True)
+    # headless and flat out; no telemetry port (the full plant-in-the-loop run is issue 7)
+    proc = subprocess.run([str(sitl), "--duration", repr(args.duration), "--speed", "0"], capture_output=True, text=True)
     wall = time.perf_counter() - t0
     print(proc.stdout, end="")
     summary = {"duration_s": args.duration, "wall_s": wall, "realtime_factor": args.duration / wall if wall else None,

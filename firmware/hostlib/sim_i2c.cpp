@@ -1,0 +1,137 @@
+// sim_i2c.cpp — the host I2C HAL: transfers go to a device-simulator callback
+// (Python, through cffi) and cost sim time like the real bus: 9 clocks per byte
+// plus START/STOP at the configured clock; a fault costs the full timeout.
+#include <cstring>
+
+#include "hal/hal.h"
+#include "hal/i2c.h"
+#include "sim_hal.h"
+
+namespace ah::sim {
+namespace {
+
+constexpr uint32_t kRecoverClocks = 10;  // 9 clocks + STOP
+
+class SimI2cBus final : public hal::I2cBus {
+public:
+    uint8_t port = 0;
+    uint32_t clock_hz = 400000;
+    int faults[128] = {};
+    int port_fault = fault_none;
+    I2cStats stats = {};
+
+    hal::I2cStatus transfer(uint8_t addr7, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx,
+                            uint32_t timeout_us) override
+    {
+        if (addr7 > 0x7F || ntx > kMaxTransfer || nrx > kMaxTransfer || (ntx && !tx) || (nrx && !rx))
+            return hal::I2cStatus::bad_arg;
+        if (nrx) std::memset(rx, 0xFF, nrx);  // an undriven bus reads high
+        ++stats.transfers;
+        if (port_fault == fault_stuck_sda || port_fault == fault_stuck_sda_hard) {
+            // the master waits for the bus to become idle until its timeout
+            spend(timeout_us);
+            return fail(hal::I2cStatus::bus_stuck);
+        }
+        const int f = faults[addr7];
+        if (f == fault_timeout) {
+            spend(timeout_us);
+            return fail(hal::I2cStatus::timeout);
+        }
+        // START + address byte, then data bytes; a read adds a repeated START + address
+        uint32_t bits = 1 + 9 + 9u * ntx + 1;
+        if (nrx) bits += (ntx ? 1 + 9 : 0) + 9u * nrx;
+        if (f == fault_vanish) {
+            spend(bits_us(1 + 9 + 1));
+            return fail(hal::I2cStatus::nak);
+        }
+        if (f == fault_nak) {
+            spend(bits_us(1 + 9 + 9 + 1));
+            return fail(hal::I2cStatus::nak);
+        }
+        int r = cb_nak_addr;
+        if (g_cb) r = g_cb(port, addr7, hal::micros(), tx, ntx, rx, nrx);
+        if (r == cb_nak_addr) {
+            spend(bits_us(1 + 9 + 1));
+            if (nrx) std::memset(rx, 0xFF, nrx);
+            return fail(hal::I2cStatus::nak);
+        }
+        if (r != cb_ok) {
+            spend(bits_us(bits));
+            if (nrx) std::memset(rx, 0xFF, nrx);
+            return fail(hal::I2cStatus::nak);
+        }
+        const uint32_t us = bits_us(bits);
+        if (us > timeout_us) {  // the transfer itself is longer than allowed
+            spend(timeout_us);
+            return fail(hal::I2cStatus::timeout);
+        }
+        spend(us);
+        return hal::I2cStatus::ok;
+    }
+
+    hal::I2cStatus recover() override
+    {
+        ++stats.recoveries;
+        spend(bits_us(kRecoverClocks));
+        if (port_fault == fault_stuck_sda) port_fault = fault_none;  // the slave finished its byte
+        return port_fault == fault_stuck_sda_hard ? hal::I2cStatus::bus_stuck : hal::I2cStatus::ok;
+    }
+
+    void set_clock(uint32_t hz) override { clock_hz = hz ? hz : 100000; }
+
+    static I2cCallback g_cb;
+
+private:
+    uint32_t bits_us(uint32_t bits) const { return static_cast<uint32_t>((bits * 1000000ull + clock_hz - 1) / clock_hz); }
+    void spend(uint32_t us)
+    {
+        stats.busy_us += us;
+        advance_us(us);
+    }
+    hal::I2cStatus fail(hal::I2cStatus s)
+    {
+        ++stats.failures;
+        return s;
+    }
+};
+
+I2cCallback SimI2cBus::g_cb = nullptr;
+
+SimI2cBus g_buses[hal::kI2cPortCount];
+
+SimI2cBus &bus(uint8_t port) { return g_buses[port < hal::kI2cPortCount ? port : 0]; }
+
+}  // namespace
+
+void set_i2c_callback(I2cCallback cb) { SimI2cBus::g_cb = cb; }
+
+void set_i2c_fault(uint8_t port, uint8_t addr, int fault)
+{
+    SimI2cBus &b = bus(port);
+    if (fault == fault_stuck_sda || fault == fault_stuck_sda_hard) {
+        b.port_fault = fault;
+        return;
+    }
+    if (fault == fault_none) b.port_fault = fault_none;
+    b.faults[addr & 0x7F] = fault;
+}
+
+void clear_i2c_faults()
+{
+    for (auto &b : g_buses) {
+        b.port_fault = fault_none;
+        for (int &f : b.faults) f = fault_none;
+    }
+}
+
+I2cStats i2c_stats(uint8_t port) { return bus(port).stats; }
+
+}  // namespace ah::sim
+
+namespace ah::hal {
+I2cBus &i2c_bus(I2cPort port)
+{
+    for (uint8_t i = 0; i < kI2cPortCount; ++i) sim::g_buses[i].port = i;
+    return sim::bus(static_cast<uint8_t>(port));
+}
+}  // namespace ah::hal

@@ -1,0 +1,40 @@
+// qmc5883l.h — QST QMC5883L, the magnetometer some GY-87 clones carry instead of the
+// HMC5883L (HARDWARE.md §3.3). Output: field [T] in the chip frame.
+#pragma once
+
+#include "drivers/sensor_base.h"
+
+namespace ah::drivers {
+
+class Qmc5883l : public SensorBase {
+public:
+    static constexpr uint8_t kAddr = 0x0D;
+    static constexpr uint8_t kChipId = 0xFF;
+
+    struct Config {
+        uint8_t range_gauss = 2;  // 2 (12000 LSB/G) or 8 (3000 LSB/G)
+        uint8_t odr_code = 3;     // CTRL1 ODR: 0 10 Hz, 1 50, 2 100, 3 200 Hz
+        uint8_t osr_code = 0;     // CTRL1 OSR: 0 512 ... 3 64
+        SensorTiming timing{1000, 30000, 20000};
+    };
+
+    bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
+    // probe + configure at once (start-up); a lost device is re-configured by update(),
+    // one step (<= 3 register transfers) per call
+    bool begin();
+    bool probe();      // chip ID 0x0D = 0xFF
+    bool configure();  // ID check, then soft reset, SET/RESET period, continuous mode
+    bool update();     // status (DRDY), then X Y Z little-endian when ready
+    void reset();
+
+    const MagSample &sample() const { return sample_; }
+    double lsb_tesla() const { return lsb_; }
+
+private:
+    bool finish() { return true; }
+    uint8_t ctrl1_ = 0;
+    double lsb_ = 0;
+    MagSample sample_{};
+};
+
+}  // namespace ah::drivers

@@ -1,0 +1,135 @@
+// sensor_base.h — what every I2C sensor driver shares: the bus/address pair,
+// bounded register access, health bookkeeping and the lost-device retry.
+//
+// Health policy (same for every driver): a driver is healthy while it is online
+// (probed and configured), its last kFailLimit transfers did not all fail and it
+// produced a new sample within stale_us. When it turns unhealthy it goes offline
+// and re-probes/re-configures every retry_us, so a device that comes back is
+// picked up again. Each update() makes at most a few transfers and stops at the
+// first failure, so one call never waits longer than one transfer timeout (plus a
+// bus recovery after bus_stuck).
+#pragma once
+
+#include <cstdint>
+
+#include "hal/i2c.h"
+
+namespace ah::drivers {
+
+struct SensorHealth {
+    uint32_t transfers;             // transfers attempted
+    uint32_t errors;                // transfers that failed
+    uint32_t consecutive_failures;  // failed transfers since the last good one
+    uint32_t last_good_us;          // time of the last successful transfer
+    uint32_t last_sample_us;        // time of the last new sample
+    uint32_t recoveries;            // bus recoveries issued after bus_stuck
+    uint32_t reinits;               // probe + configure attempts after the first
+    uint8_t last_status;            // hal::I2cStatus of the last failure
+    bool online;                    // probed and configured
+    bool healthy;
+};
+
+// IMU output: specific force in the chip frame [m/s^2] (reads +9.81 on the up
+// axis at rest), angular rate [rad/s], die temperature [degC].
+struct ImuSample {
+    double accel[3];
+    double gyro[3];
+    double temp_c;
+    uint32_t t_us;
+    bool saturated;  // some axis at the end of its range
+};
+
+// Magnetometer output: magnetic flux density in the chip frame [T].
+struct MagSample {
+    double field[3];
+    double temp_c;  // degC (LIS3MDL; NaN-free 0 when the chip has no sensor)
+    uint32_t t_us;
+    bool saturated;
+};
+
+// Barometer output: static pressure [Pa] and temperature [degC].
+struct BaroSample {
+    double pressure_pa;
+    double temp_c;
+    uint32_t t_us;
+};
+
+struct SensorTiming {
+    uint32_t timeout_us = 1000;  // per transfer
+    uint32_t stale_us = 5000;    // no new sample for this long -> unhealthy
+    uint32_t retry_us = 20000;   // re-probe period while offline
+};
+
+// One step of a driver's probe + configure sequence; each costs at most three
+// register transfers, so a lost device can be re-configured one step per update().
+struct ConfigStep {
+    enum Op : uint8_t {
+        write,          // reg <- value
+        write_verify,   // reg <- value, read back, compare
+        expect,         // read reg: value or arg (an ID register)
+        expect_masked,  // read reg: (v & arg) == value
+        poll,           // like expect_masked, retried up to kPollTries reads (self-clearing bits)
+        set_bits,       // read reg, write it back | value, read back, compare
+        read_block,     // read arg bytes from reg into the driver's block buffer
+    };
+    Op op;
+    uint8_t reg;
+    uint8_t value;
+    uint8_t arg;
+};
+
+class SensorBase {
+public:
+    const SensorHealth &health() const { return health_; }
+    bool healthy() const { return health_.healthy; }
+    bool online() const { return health_.online; }
+    uint8_t address() const { return addr_; }
+
+    static constexpr uint32_t kFailLimit = 3;
+    static constexpr uint8_t kMaxSteps = 12;
+    static constexpr uint8_t kBlockMax = 24;
+    static constexpr uint8_t kPollTries = 8;
+
+protected:
+    enum class StepResult : uint8_t { more, done, failed };
+    // false when the sequence does not fit (a programming error in the driver)
+    bool set_steps(const ConfigStep *steps, uint8_t n);
+    StepResult step();
+    bool run_all_steps();  // the whole sequence at once (start-up)
+    // In update() while offline: when the retry period is due start a new attempt,
+    // then run one step per call. True when the sequence has just completed (the
+    // caller finishes and calls begin_result()); failures go back to offline.
+    bool offline_step(uint32_t now);
+    void attach_bus(hal::I2cBus &bus, uint8_t addr, const SensorTiming &timing);
+    hal::I2cStatus read(uint8_t reg, uint8_t *buf, uint16_t n);
+    hal::I2cStatus write(uint8_t reg, uint8_t value);
+    // write, then read back and compare (configuration registers)
+    bool write_verify(uint8_t reg, uint8_t value);
+    // offline and the retry period has elapsed (or never tried)
+    bool retry_due(uint32_t now);
+    // bookkeeping around one probe + configure attempt; returns ok
+    void begin_attempt();
+    bool begin_result(bool ok, uint32_t now);
+    void set_online(uint32_t now);
+    void set_offline(uint32_t now);
+    void sample_taken(uint32_t now) { health_.last_sample_us = now; }
+    // recompute health_.healthy; take the driver offline when it failed
+    void evaluate(uint32_t now);
+
+    hal::I2cBus *bus_ = nullptr;
+    uint8_t addr_ = 0;
+    SensorTiming timing_{};
+    SensorHealth health_{};
+    uint32_t retry_at_us_ = 0;
+    bool tried_ = false;
+    ConfigStep steps_[kMaxSteps] = {};
+    uint8_t nsteps_ = 0, cursor_ = 0, tries_ = 0;
+    bool configuring_ = false;
+    uint8_t block_[kBlockMax] = {};
+};
+
+// little/big-endian 16-bit two's complement
+inline int16_t le16(const uint8_t *p) { return static_cast<int16_t>(static_cast<uint16_t>(p[0] | (p[1] << 8))); }
+inline int16_t be16(const uint8_t *p) { return static_cast<int16_t>(static_cast<uint16_t>((p[0] << 8) | p[1])); }
+
+}  // namespace ah::drivers

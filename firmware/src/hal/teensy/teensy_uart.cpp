@@ -1,0 +1,110 @@
+// teensy_uart.cpp — hal::Uart over Teensyduino's HardwareSerial (Teensy 4 only).
+//
+// RS485 direction: HardwareSerial::transmitterEnable(pin) raises the pin when a byte
+// is queued and drops it from the LPUART "transmission complete" interrupt, so the
+// SP3485's DE + /RE release the bus right after the last stop bit (HARDWARE.md 5.7).
+// tx_complete() reads the same TC flag plus the software buffer level, because
+// HardwareSerial keeps its own "transmitting" flag private.
+#include <Arduino.h>
+
+#include "hal/lpuart_baud.h"
+#include "hal/teensy/teensy_uart.h"
+
+namespace ah::hal {
+namespace {
+
+constexpr size_t kExtraBuffer = 256;
+// LPUART STAT register (offset 0x14) and its Transmission Complete flag (bit 22),
+// i.MX RT1060 reference manual; addresses from Teensyduino's imxrt.h.
+constexpr uint32_t kStatOffset = 0x14;
+constexpr uint32_t kStatTc = 1u << 22;
+inline volatile uint32_t *stat_reg(uint32_t base) { return reinterpret_cast<volatile uint32_t *>(base + kStatOffset); }
+
+class TeensyUart final : public Uart {
+public:
+    TeensyUart(HardwareSerial &serial, volatile uint32_t *stat) : serial_(serial), stat_(stat) {}
+
+    bool begin(const UartConfig &cfg) override
+    {
+        if (!lpuart_baud_ok(cfg.baud)) return false;
+        if (!buffers_added_) {
+            serial_.addMemoryForWrite(tx_extra_, sizeof tx_extra_);
+            serial_.addMemoryForRead(rx_extra_, sizeof rx_extra_);
+            buffers_added_ = true;
+        }
+        serial_.begin(cfg.baud, SERIAL_8N1);
+        if (cfg.rs485_de_pin >= 0) serial_.transmitterEnable(static_cast<uint8_t>(cfg.rs485_de_pin));
+        baud_ = cfg.baud;
+        empty_space_ = serial_.availableForWrite();  // the level that means "buffer empty"
+        return true;
+    }
+    uint32_t baud() const override { return baud_; }
+
+    size_t write(const uint8_t *data, size_t n) override
+    {
+        const int space = serial_.availableForWrite();
+        if (space <= 0) return 0;
+        if (n > static_cast<size_t>(space)) n = static_cast<size_t>(space);
+        return serial_.write(data, n);  // fits, so HardwareSerial does not block
+    }
+    size_t write_space() const override
+    {
+        const int space = serial_.availableForWrite();
+        return space > 0 ? static_cast<size_t>(space) : 0u;
+    }
+    bool tx_complete() const override
+    {
+        return serial_.availableForWrite() >= empty_space_ && (*stat_ & kStatTc) != 0;
+    }
+    size_t read(uint8_t *out, size_t n) override
+    {
+        size_t k = 0;
+        while (k < n && serial_.available() > 0) out[k++] = static_cast<uint8_t>(serial_.read());
+        return k;
+    }
+    size_t available() const override
+    {
+        const int a = serial_.available();
+        return a > 0 ? static_cast<size_t>(a) : 0u;
+    }
+    void discard_input() override
+    {
+        while (serial_.available() > 0) (void)serial_.read();
+    }
+
+private:
+    HardwareSerial &serial_;
+    volatile uint32_t *stat_;
+    uint32_t baud_ = 0;
+    int empty_space_ = 0;
+    bool buffers_added_ = false;
+    uint8_t tx_extra_[kExtraBuffer];
+    uint8_t rx_extra_[kExtraBuffer];
+};
+
+// Serial<n> -> LPUART (HARDWARE.md section 9 table).
+TeensyUart g_uart1(Serial1, stat_reg(IMXRT_LPUART6_ADDRESS));
+TeensyUart g_uart2(Serial2, stat_reg(IMXRT_LPUART4_ADDRESS));
+TeensyUart g_uart3(Serial3, stat_reg(IMXRT_LPUART2_ADDRESS));
+TeensyUart g_uart4(Serial4, stat_reg(IMXRT_LPUART3_ADDRESS));
+TeensyUart g_uart5(Serial5, stat_reg(IMXRT_LPUART8_ADDRESS));
+TeensyUart g_uart6(Serial6, stat_reg(IMXRT_LPUART1_ADDRESS));
+TeensyUart g_uart7(Serial7, stat_reg(IMXRT_LPUART7_ADDRESS));
+
+}  // namespace
+
+Uart *teensy_uart(uint8_t serial_number)
+{
+    switch (serial_number) {
+    case 1: return &g_uart1;
+    case 2: return &g_uart2;
+    case 3: return &g_uart3;
+    case 4: return &g_uart4;
+    case 5: return &g_uart5;
+    case 6: return &g_uart6;
+    case 7: return &g_uart7;
+    default: return nullptr;
+    }
+}
+
+}  // namespace ah::hal

@@ -1,0 +1,193 @@
+// node.h — the vehicle's MAVLink 2 endpoint: one per firmware, up to kMaxLinks
+// byte-stream links (APC220 radio, USB serial, Raspberry Pi UART). Per link: frame
+// parsing (generated library), signing policy, a telemetry scheduler with a byte
+// budget, and queued replies. Shared: parameters, arm state / mode, failsafes.
+//
+// The caller owns the clock: update(now_us, inputs) once per main-loop pass (in HIL
+// lockstep now_us is the simulator's time_usec, see outputs().hil). Nothing here
+// allocates; every buffer is a member.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "comm/byte_link.h"
+#include "comm/tx_budget.h"
+#include "mavlink/failsafe.h"
+#include "mavlink/mav.h"
+#include "mavlink/params.h"
+#include "mavlink/storage.h"
+#include "mavlink/vehicle_io.h"
+
+namespace ah::mav {
+
+enum class LinkKind : uint8_t { Radio, Usb, Companion };
+
+// Telemetry streams in priority order (index 0 = most important).
+enum Stream : uint8_t {
+    kHeartbeat,
+    kSysStatus,
+    kAttitude,
+    kLocalPosition,
+    kEstimatorHealth,
+    kJointState,
+    kServoOutput,
+    kScaledPressure,
+    kHighresImu,
+    kStreamCount
+};
+
+struct LinkCounters {
+    uint32_t tx_bytes = 0;
+    uint32_t tx_frames = 0;
+    uint32_t tx_overflows = 0;      // frames refused by the link (a scheduler bug if ever > 0)
+    uint32_t tx_deferred = 0;       // stream frames postponed for lack of budget
+    uint32_t text_dropped = 0;      // STATUSTEXT lost because the queue was full
+    uint32_t rx_frames = 0;
+    uint32_t rx_bad_crc = 0;
+    uint32_t rx_bad_signature = 0;  // unsigned / wrong key / replayed, when signing is enforced
+    uint32_t rx_refused = 0;        // good frames refused by policy (key set over the radio, ...)
+    uint32_t hb_max_gap_us = 0;     // longest gap between two HEARTBEATs sent on this link
+};
+
+// Bytes sent per message id, for the link-budget report.
+struct MsgTally {
+    uint32_t msgid = 0;
+    uint32_t frames = 0;
+    uint32_t bytes = 0;
+};
+
+struct NodeConfig {
+    double joint_min[2] = {-3.14159, -2.0944};  // rad; the lead fills these from ah_vehicle_t
+    double joint_max[2] = {3.14159, 2.0944};
+    uint32_t radio_fifo_bytes = 0;              // informational (link_stats)
+};
+
+class Node {
+public:
+    static constexpr int kMaxLinks = 3;
+    static constexpr int kMaxTally = 24;
+
+    // storage may be null (defaults, nothing persisted). Returns how the parameters loaded.
+    ParamLoadResult init(Storage *storage, const NodeConfig &cfg, uint32_t now_us);
+    // Add a link; chan must be unique and < MAVLINK_COMM_NUM_BUFFERS. Returns its index or -1.
+    int add_link(comm::ByteLink *io, LinkKind kind, uint8_t chan, uint32_t now_us);
+
+    void update(uint32_t now_us, const VehicleInputs &in);
+
+    // Called with every frame the receive path accepts (tests and the fuzzer check
+    // each one independently); nullptr to stop.
+    using RxObserver = void (*)(void *ctx, int link, const mavlink_message_t &msg);
+    void set_rx_observer(RxObserver fn, void *ctx)
+    {
+        rx_observer_ = fn;
+        rx_observer_ctx_ = ctx;
+    }
+
+    // HIL: the actuator outputs for the HIL_SENSOR frame with this time_usec, on every
+    // USB link (lockstep: one reply per sensor frame), controls in -1..1.
+    void send_hil_actuator_controls(uint64_t time_usec, const float controls[16]);
+    // Queue a STATUSTEXT (MAV_SEVERITY) on every link.
+    void statustext(uint8_t severity, const char *text);
+
+    const CommandOutputs &outputs() const { return out_; }
+    CommandOutputs &outputs_mut() { return out_; }  // the consumer clears the *fresh flags
+    const Params &params() const { return params_; }
+    const LinkCounters &counters(int link) const { return links_[link].c; }
+    const MsgTally *tally(int link, int *n) const
+    {
+        *n = links_[link].tally_n;
+        return links_[link].tally;
+    }
+    int link_count() const { return n_links_; }
+    uint8_t failsafe_active() const { return fs_.active; }
+    bool signing_enforced(int link) const { return links_[link].signing_on; }
+    uint32_t budget_bytes_per_s(int link) const { return links_[link].budget.bytes_per_s(); }
+    uint8_t sysid() const { return sysid_; }
+
+private:
+    struct Ack {
+        uint16_t command;
+        uint8_t result;
+        uint8_t target_system, target_component;
+    };
+    struct Text {
+        uint8_t severity;
+        char text[51];
+    };
+    struct Link {
+        comm::ByteLink *io = nullptr;
+        LinkKind kind = LinkKind::Usb;
+        uint8_t chan = 0;
+        comm::TxBudget budget;
+        uint32_t period_us[kStreamCount] = {};   // 0 = off
+        uint32_t next_due_us[kStreamCount] = {};
+        bool deferred[kStreamCount] = {};
+        bool oneshot[kStreamCount] = {};         // REQUEST_MESSAGE for a stream
+        Ack acks[4] = {};
+        uint8_t ack_n = 0;
+        Text texts[6] = {};
+        uint8_t text_head = 0, text_n = 0;
+        uint64_t param_pending = 0;              // bit i: send PARAM_VALUE i
+        int param_list_next = -1;                // -1: no list transfer running
+        bool link_stats_pending = false;
+        bool hb_sent = false;
+        uint32_t hb_last_us = 0;
+        // receive resynchronisation: the bytes of the frame being parsed, re-scanned
+        // from the byte after its start when its CRC fails (the generated parser alone
+        // would lose good frames a false start byte swallowed)
+        uint8_t window[MAVLINK_MAX_PACKET_LEN] = {};
+        uint16_t window_n = 0;
+        uint8_t rescan[MAVLINK_MAX_PACKET_LEN] = {};
+        uint16_t rescan_head = 0, rescan_n = 0;  // pending bytes: rescan[head, n)
+        mavlink_signing_t signing = {};
+        bool signing_on = false;
+        LinkCounters c;
+        MsgTally tally[kMaxTally] = {};
+        int tally_n = 0;
+    };
+
+    void configure_rates(Link &l);
+    void configure_signing(Link &l);
+    void poll_rx(Link &l, uint32_t now_us);
+    void rx_byte(Link &l, uint8_t b, uint32_t now_us);
+    void requeue_window(Link &l);
+    void handle(Link &l, const mavlink_message_t &msg, uint32_t now_us);
+    void handle_command(Link &l, const mavlink_message_t &msg, uint32_t now_us);
+    void handle_param_set(Link &l, const mavlink_message_t &msg);
+    void handle_hil_sensor(Link &l, const mavlink_message_t &msg);
+    uint8_t try_arm(char *why, size_t why_n);
+    void run_failsafe(uint32_t now_us);
+    void set_armed(bool armed, const char *why);
+    void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);
+    void queue_text(Link &l, uint8_t severity, const char *text);
+    void service_tx(Link &l, uint32_t now_us);
+    bool fits(Link &l, uint32_t msgid, bool reserve_heartbeat) const;
+    bool emit(Link &l, mavlink_message_t &msg);
+    bool pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_us);
+    void tally(Link &l, uint32_t msgid, uint32_t bytes);
+    bool target_is_us(uint8_t target_system) const { return target_system == 0 || target_system == sysid_; }
+
+    Params params_;
+    Storage *storage_ = nullptr;
+    NodeConfig cfg_;
+    Link links_[kMaxLinks];
+    int n_links_ = 0;
+    mavlink_signing_streams_t streams_ = {};  // shared by all links (MAVLink signing spec)
+    CommandOutputs out_;
+    const VehicleInputs *in_ = nullptr;       // valid during update()
+    FailsafeState fs_;
+    bool fs_land_latched_ = false;
+    uint32_t land_ground_since_us_ = 0;
+    bool gcs_seen_ = false;
+    uint32_t gcs_last_us_ = 0;
+    uint32_t now_us_ = 0;
+    uint32_t boot_us_ = 0;
+    uint32_t ts_saved_us_ = 0;
+    uint8_t sysid_ = 1;
+    uint8_t compid_ = 1;  // MAV_COMP_ID_AUTOPILOT1
+    RxObserver rx_observer_ = nullptr;
+    void *rx_observer_ctx_ = nullptr;
+};
+
+}  // namespace ah::mav

@@ -1,0 +1,119 @@
+// vehicle_io.h — what the MAVLink layer reads from the rest of the firmware and what
+// it hands back, as plain structs. The lead's main loop fills VehicleInputs from the
+// drivers, the estimator and the ESC/servo modules; the MAVLink layer never calls
+// them. Frames: ENU world, FLU body, quaternions [w, x, y, z] body -> world (SPEC);
+// conversion to MAVLink's NED/FRD happens at the message boundary only.
+#pragma once
+
+#include <cstdint>
+
+namespace ah::mav {
+
+// MAV_SYS_STATUS_SENSOR bit masks (common.xml) for SYS_STATUS; filled by the drivers.
+struct SensorHealth {
+    uint32_t present = 0;
+    uint32_t enabled = 0;
+    uint32_t healthy = 0;
+};
+
+struct EstimatorStatus {
+    uint64_t time_us = 0;
+    bool converged = false;       // covariances below the arming thresholds
+    bool diverged = false;        // the estimator's own divergence verdict
+    bool camera_fused = false;
+    double q[4] = {1, 0, 0, 0};   // attitude, body FLU -> world ENU
+    double omega[3] = {0, 0, 0};  // body rates FLU [rad/s]
+    double pos[3] = {0, 0, 0};    // ENU [m]
+    double vel[3] = {0, 0, 0};    // ENU [m/s]
+    double pos_std[3] = {0, 0, 0};
+    double att_std[3] = {0, 0, 0};
+    double innovation_ratio = 0;  // largest test ratio of the latest updates
+};
+
+struct Battery {
+    bool valid = false;
+    float voltage_v = 0;
+    float current_a = -1;         // < 0: not measured
+    int8_t remaining_pct = -1;    // -1: unknown
+};
+
+struct ImuSample {
+    uint64_t time_us = 0;
+    double accel[3] = {0, 0, 0};  // specific force, FLU [m/s^2]
+    double gyro[3] = {0, 0, 0};   // FLU [rad/s]
+    double mag[3] = {0, 0, 0};    // FLU [gauss]
+    double temperature_c = 0;
+};
+
+struct BaroSample {
+    double pressure_hpa = 0;
+    double temperature_c = 0;
+};
+
+struct JointState {
+    double position[2] = {0, 0};  // DH joint angles [rad]
+    double velocity[2] = {0, 0};  // [rad/s]
+    double effort[2] = {0, 0};    // [N m]
+    uint8_t torque_enabled = 0;   // bit i: servo i
+    uint8_t health = 0;           // bit i: servo i answers without hardware error
+};
+
+struct VehicleInputs {
+    SensorHealth sensors;
+    EstimatorStatus estimator;
+    Battery battery;
+    ImuSample imu;
+    BaroSample baro;
+    JointState joints;
+    uint16_t esc_pulse_us[4] = {0, 0, 0, 0};  // as sent to the ESCs
+    double throttle_pct = 0;      // pilot / collective throttle input (pre-arm check)
+    bool airborne = false;        // from the land detector
+    uint16_t cpu_load_permille = 0;
+};
+
+// Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
+struct CameraPose {
+    bool fresh = false;           // set on arrival; the consumer clears it
+    uint64_t time_us = 0;         // sender's timestamp [us]
+    double pos[3] = {0, 0, 0};    // ENU [m]
+    double q[4] = {1, 0, 0, 0};   // body FLU -> world ENU
+    double pos_var[3] = {-1, -1, -1};  // ENU variances [m^2], < 0: not given
+    uint8_t reset_counter = 0;
+};
+
+struct PositionSetpoint {
+    bool valid = false;
+    uint32_t time_us = 0;         // local arrival time
+    uint16_t type_mask = 0;       // POSITION_TARGET_TYPEMASK as received
+    double pos[3] = {0, 0, 0};    // ENU [m]
+    double vel[3] = {0, 0, 0};    // ENU [m/s]
+    double yaw = 0;               // ENU yaw (from x_E towards y_E) [rad]
+};
+
+// HIL input (PX4 HIL_SENSOR + AH_HIL_JOINT_SENSOR), converted to FLU.
+struct HilInput {
+    bool fresh = false;           // a HIL_SENSOR arrived; the consumer clears it
+    bool joints_fresh = false;
+    uint64_t time_us = 0;         // simulator clock: the firmware's time in lockstep
+    uint32_t fields_updated = 0;
+    ImuSample imu;
+    BaroSample baro;
+    double joint_pos[2] = {0, 0};
+    double joint_vel[2] = {0, 0};
+    double joint_effort[2] = {0, 0};
+};
+
+// What the MAVLink layer decided, for the rest of the firmware to act on.
+struct CommandOutputs {
+    bool armed = false;
+    uint8_t mode = 0;             // AH_MODE (failsafe modes override the pilot's choice)
+    uint8_t pilot_mode = 0;       // mode last set by the ground station
+    double joint_target[2] = {0, 0};
+    double joint_speed = 0;       // rad/s, 0 = servo default
+    PositionSetpoint setpoint;
+    CameraPose camera;
+    HilInput hil;
+    bool reboot_requested = false;
+};
+
+}  // namespace ah::mav

@@ -1,0 +1,60 @@
+"""``aerohook gcs``: live terminal dashboard of the vehicle, logging to a .tlog.
+
+Examples:
+  aerohook gcs --port /dev/ttyUSB0 --baud 9600      (the APC220 radio)
+  aerohook gcs udpin:0.0.0.0:14550                   (SITL)
+It reconnects on its own when the radio drops out; the gap stays visible in the log.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("gcs", help="live telemetry dashboard (and .tlog logging) over radio, USB or UDP",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("url", nargs="?", help="pymavlink URL (udpin:..., tcp:..., a serial device); or use --port")
+    p.add_argument("--port", help="serial port of the radio or USB link, e.g. /dev/ttyUSB0")
+    p.add_argument("--baud", type=int, default=9600, help="serial baud rate (APC220 default 9600)")
+    p.add_argument("--log", type=Path, default=None, help="the .tlog to write (default out/gcs-<time>.tlog)")
+    p.add_argument("--no-log", action="store_true", help="do not write a .tlog")
+    p.add_argument("--duration", type=float, default=0.0, help="stop after S seconds (0: until Ctrl-C)")
+    p.add_argument("--refresh", type=float, default=4.0, help="dashboard refreshes per second")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..gcs.dashboard import render
+    from ..gcs.session import GcsSession
+
+    url = args.url or args.port
+    if not url:
+        raise SystemExit("aerohook gcs: give a link, e.g. `aerohook gcs --port /dev/ttyUSB0 --baud 9600` "
+                         "or `aerohook gcs udpin:0.0.0.0:14550`")
+    log = None if args.no_log else (args.log or Path("out") / f"gcs-{datetime.now():%Y%m%d-%H%M%S}.tlog")
+    session = GcsSession(url, baud=args.baud, log_path=log)
+    tty = sys.stdout.isatty()
+    stop_at = time.monotonic() + args.duration if args.duration > 0 else None
+    next_draw = 0.0
+    try:
+        while stop_at is None or time.monotonic() < stop_at:
+            session.poll(timeout=0.05)
+            now = time.monotonic()
+            if now >= next_draw:
+                text = render(session.telemetry, now, title=f"aerohook gcs {url}")
+                if session.last_error and not session.telemetry.connected(now):
+                    text += f"\n! {session.last_error}"
+                if log is not None:
+                    text += f"\nlogging to {log} ({session.log.records if session.log else 0} messages)"
+                sys.stdout.write(("\x1b[H\x1b[2J" if tty else "\n") + text + "\n")
+                sys.stdout.flush()
+                next_draw = now + 1.0 / max(args.refresh, 0.1)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        session.close()
+    return 0

@@ -1,0 +1,43 @@
+"""ENU/FLU <-> NED/FRD at the MAVLink boundary (SPEC section 3).
+
+Inside aerohook everything is ENU (world) and FLU (body). MAVLink's NED/FRD
+messages are converted here and nowhere else on the host side:
+x_ned = y_enu, y_ned = x_enu, z_ned = -z_enu; FRD = FLU with y and z negated.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import rotation
+
+__all__ = ["ned_to_enu", "enu_to_ned", "quat_ned_frd_to_enu_flu", "quat_enu_flu_to_ned_frd", "euler_zyx"]
+
+# both maps are their own inverse
+_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
+_B = np.diag([1.0, -1.0, -1.0])                                        # FRD <-> FLU
+
+
+def ned_to_enu(v) -> np.ndarray:
+    """World vector(s) (..., 3) from NED to ENU."""
+    return np.asarray(v, dtype=float) @ _W.T
+
+
+enu_to_ned = ned_to_enu
+
+
+def quat_ned_frd_to_enu_flu(q) -> np.ndarray:
+    """Attitude quaternion [w, x, y, z] mapping FRD->NED into the one mapping FLU->ENU."""
+    r = rotation.to_matrix(np.asarray(q, dtype=float))
+    return rotation.from_matrix(_W @ r @ _B)
+
+
+quat_enu_flu_to_ned_frd = quat_ned_frd_to_enu_flu
+
+
+def euler_zyx(q) -> np.ndarray:
+    """(roll, pitch, yaw) [rad] of body->world quaternions (..., 4), for display only."""
+    r = rotation.to_matrix(np.asarray(q, dtype=float))
+    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
+    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    return np.stack([roll, pitch, yaw], axis=-1)

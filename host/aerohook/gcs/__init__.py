@@ -1,0 +1,1 @@
+"""Ground station: telemetry state, the terminal dashboard, and link handling."""

@@ -1,0 +1,85 @@
+"""Telemetry logs in the .tlog format that QGroundControl and MAVProxy write.
+
+A .tlog is a plain sequence of records: an 8-byte big-endian timestamp (microseconds
+since the Unix epoch) followed by one raw MAVLink packet. pymavlink reads it back
+(``mavutil.mavlink_connection("x.tlog")``, ``mavlogdump.py``). The writer flushes
+every record to the operating system at once, so a killed process loses nothing
+that it had received, and asks the disk to sync at most once a second, so a power
+cut loses at most the last second.
+"""
+from __future__ import annotations
+
+import os
+import struct
+import time
+from pathlib import Path
+from typing import Any, Iterator
+
+__all__ = ["TlogWriter", "read_messages", "count_messages"]
+
+_STAMP = struct.Struct(">Q")
+
+
+class TlogWriter:
+    """Append-only .tlog writer; use as a context manager."""
+
+    def __init__(self, path: str | Path, sync_interval_s: float = 1.0):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        # unbuffered: each write() is one system call, nothing waits in a user buffer
+        self._fh = open(self.path, "ab", buffering=0)
+        self._sync_interval = sync_interval_s
+        self._last_sync = time.monotonic()
+        self.records = 0
+        self.bytes = 0
+
+    def write(self, packet: bytes, t_us: int | None = None) -> None:
+        """One raw MAVLink packet (e.g. ``msg.get_msgbuf()``) with its receive time."""
+        if not packet:
+            return
+        stamp = int(time.time() * 1e6) if t_us is None else int(t_us)
+        self._fh.write(_STAMP.pack(stamp) + bytes(packet))
+        self.records += 1
+        self.bytes += 8 + len(packet)
+        now = time.monotonic()
+        if now - self._last_sync >= self._sync_interval:
+            os.fsync(self._fh.fileno())
+            self._last_sync = now
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            os.fsync(self._fh.fileno())
+            self._fh.close()
+
+    def __enter__(self) -> "TlogWriter":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def read_messages(path: str | Path, types: list[str] | None = None) -> Iterator[Any]:
+    """Every decodable message of a tlog (pymavlink, project dialect), in order.
+
+    Each message carries ``_timestamp`` (seconds, from the record header)."""
+    from .mavlink_dialect import connect
+
+    conn = connect(str(path), robust_parsing=True)
+    try:
+        while True:
+            msg = conn.recv_match(type=types, blocking=False)
+            if msg is None:
+                break
+            if msg.get_type() == "BAD_DATA":
+                continue
+            yield msg
+    finally:
+        conn.close()
+
+
+def count_messages(path: str | Path) -> dict[str, int]:
+    """Messages per type in a tlog."""
+    counts: dict[str, int] = {}
+    for m in read_messages(path):
+        counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
+    return counts
