@@ -3,6 +3,7 @@
 #include "aerohook/ah_plant.h"
 
 #include "aerohook/ah_actuators.h"
+#include "aerohook/ah_kinematics.h"
 #include "aerohook/ah_math.h"
 #include "aerohook/ah_rotation.h"
 
@@ -22,6 +23,7 @@ void ah_plant_config_default(ah_plant_config_t *cfg)
     cfg->friction_v_eps = 1.0;
     cfg->limit_stiffness = 20.0;
     cfg->limit_damping = 0.02;
+    cfg->hook_force = 0;
 }
 
 void ah_plant_state_init(ah_plant_state_t *s, const double r_W[3], const double theta[2], double w0)
@@ -45,12 +47,34 @@ static int check_input(const ah_plant_config_t *cfg, const ah_plant_input_t *in)
         return AH_ERR_NONFINITE;
     for (i = 0; i < AH_NUM_ROTORS; ++i)
         if (in->throttle[i] < 0.0 || in->throttle[i] > (double)AH_THROTTLE_MAX) return AH_ERR_RANGE;
+    if (cfg->hook_force && !ah_all_finite(in->f_hook_W, 3)) return AH_ERR_NONFINITE;
     if (cfg->battery_scaling && !(in->battery_v > 0.0)) return AH_ERR_RANGE;
     if (cfg->integrator != AH_PLANT_RK4 && cfg->integrator != AH_PLANT_SEMI_IMPLICIT) return AH_ERR_ARG;
     if (cfg->joint_input != AH_JOINT_TORQUE && cfg->joint_input != AH_JOINT_CURRENT) return AH_ERR_ARG;
     if (!isfinite(cfg->friction_v_eps) || !isfinite(cfg->limit_stiffness) || !isfinite(cfg->limit_damping))
         return AH_ERR_NONFINITE;
     if (cfg->limit_stiffness < 0.0 || cfg->limit_damping < 0.0) return AH_ERR_RANGE;
+    return AH_OK;
+}
+
+/* Generalized force of a world-frame force f at the hook point: Q = J^T f over the
+ * translational rows of the hook Jacobian (the power f . v_hook = Q . nu). Q's first
+ * block is conjugate to v_W, i.e. a world force; u_B wants it in {B}. */
+static int add_hook_force(const ah_vehicle_t *p, const double xi[AH_NQ], const double q[4],
+                          const double f_W[3], double u_B[AH_NV])
+{
+    double J[48], Q[AH_NV], fb[3];
+    int i, r, st;
+    if (f_W[0] == 0.0 && f_W[1] == 0.0 && f_W[2] == 0.0) return AH_OK;
+    st = ah_hook_jacobian_nu(p, xi, J);
+    if (st != AH_OK) return st;
+    for (i = 0; i < AH_NV; ++i) {
+        Q[i] = 0.0;
+        for (r = 0; r < 3; ++r) Q[i] += J[r * AH_NV + i] * f_W[r];
+    }
+    ah_quat_rotate_inv(q, Q, fb);
+    for (i = 0; i < 3; ++i) u_B[i] += fb[i];
+    for (i = 3; i < AH_NV; ++i) u_B[i] += Q[i];
     return AH_OK;
 }
 
@@ -89,6 +113,10 @@ static int rhs(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_co
         ev->u_B[j] += f[j];
         ev->u_B[3 + j] += t[j];
     }
+    if (cfg->hook_force) {
+        st = add_hook_force(p, xi, q, in->f_hook_W, ev->u_B);
+        if (st != AH_OK) return st;
+    }
     for (j = 0; j < AH_NUM_JOINTS; ++j) {
         double th = xi[7 + j], thd = nu[6 + j];
         ev->tau_motor[j] = (cfg->joint_input == AH_JOINT_CURRENT)
@@ -98,7 +126,7 @@ static int rhs(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_co
         ev->tau_limit[j] = cfg->joint_limits
                                ? ah_joint_limit_torque(p, j, th, thd, cfg->limit_stiffness, cfg->limit_damping)
                                : 0.0;
-        ev->u_B[6 + j] = ev->tau_motor[j] + ev->tau_friction[j] + ev->tau_limit[j];
+        ev->u_B[6 + j] += ev->tau_motor[j] + ev->tau_friction[j] + ev->tau_limit[j];
     }
     return ah_aba_md(m, xi, nu, ev->u_B, ev->nu_dot);
 }

@@ -22,7 +22,9 @@
  *  rotors (eqs 3.23-3.30 with the lag of eq 7.2), linear drag (eq 7.1), joint
  *  torque from current (eqs 3.39/4.4/4.5) or a direct torque, joint friction, joint
  *  limits, and an optional external world-frame force and torque on the base
- *  (wind, contact, payload) rotated into {B}. */
+ *  (wind, contact, payload) rotated into {B}; with config.hook_force also a
+ *  world-frame force at the hook point (Q = J_hook^T f, J_hook the translational
+ *  rows of ah_hook_jacobian_nu; its v_W block is rotated into {B} like f_ext_W). */
 #ifndef AH_PLANT_H
 #define AH_PLANT_H
 
@@ -55,6 +57,8 @@ typedef struct {
     double friction_v_eps; /* tanh smoothing speed of the Coulomb term [rad/s] */
     double limit_stiffness;/* [N m/rad] */
     double limit_damping;  /* [N m s/rad] */
+    int hook_force;        /* 1: apply ah_plant_input_t.f_hook_W at the hook point (0 by default:
+                              callers that predate the field never read it) */
 } ah_plant_config_t;
 
 typedef struct {
@@ -70,6 +74,9 @@ typedef struct {
     double battery_v;               /* [V]; read only with battery_scaling */
     double f_ext_W[3];              /* external force on the base CoM, {W} [N] */
     double tau_ext_W[3];            /* external torque on the base, {W} [N m] */
+    double f_hook_W[3];             /* external force at the hook point, {W} [N] (ground, payload);
+                                       read only with config.hook_force, mapped into u_B by the
+                                       transpose of the hook Jacobian (virtual work) */
 } ah_plant_input_t;
 
 /* Everything the right-hand side computed at one state (for logs and plots). */

@@ -1,0 +1,584 @@
+/* ah_world.c — ground contact, payload pallet and wind around the plant, with an
+ * RK4 step that evaluates the contact forces at every stage; see ah_world.h. */
+#include "aerohook/ah_world.h"
+
+#include "aerohook/ah_actuators.h"
+#include "aerohook/ah_kinematics.h"
+#include "aerohook/ah_math.h"
+#include "aerohook/ah_rotation.h"
+
+#include <math.h>
+
+#define AH_WORLD_PI 3.14159265358979323846
+/* the world's RK4 state: the plant's, then the pendulum pallet's bottom position and velocity */
+#define WORLD_NX (AH_PLANT_NX + 6)
+
+/* Everything the contact / wind forces need from one state, and the forces. */
+typedef struct {
+    double foot_W[AH_WORLD_NFEET * 3], foot_v_W[AH_WORLD_NFEET * 3];
+    double hook_W[3], hook_v_W[3];
+    double foot_f_W[AH_WORLD_NFEET * 3], foot_fn[AH_WORLD_NFEET];
+    double hook_f_W[3], hook_fn;
+    double pallet_p_W[3], pallet_v_W[3], pallet_f_W[3], pallet_fn;
+    double rope_f_W[3]; /* rope on the pallet (pendulum) */
+    int rope_taut;
+    double wind_f_W[3];
+} world_forces_t;
+
+static int finite3(const double v[3]) { return ah_all_finite(v, 3); }
+
+int ah_world_params_check(const ah_world_params_t *wp)
+{
+    int st, i;
+    if (!wp) return AH_ERR_ARG;
+    if (!isfinite(wp->ground_z) || !ah_all_finite(wp->feet_B, AH_WORLD_NFEET * 3)) return AH_ERR_NONFINITE;
+    st = ah_contact_params_check(&wp->gear);
+    if (st != AH_OK) return st;
+    st = ah_contact_params_check(&wp->hook);
+    if (st != AH_OK) return st;
+    if (!finite3(wp->wind_mean_W) || !finite3(wp->gust_amp_W) || !isfinite(wp->gust_start) ||
+        !isfinite(wp->gust_duration) || !finite3(wp->turb_sigma) || !finite3(wp->turb_length) ||
+        !isfinite(wp->turb_airspeed_min))
+        return AH_ERR_NONFINITE;
+    for (i = 0; i < 3; ++i)
+        if (wp->turb_sigma[i] < 0.0 || !(wp->turb_length[i] > 0.0)) return AH_ERR_RANGE;
+    if (!(wp->turb_airspeed_min > 0.0)) return AH_ERR_RANGE;
+    if (wp->pallet_enabled) {
+        st = ah_contact_params_check(&wp->pallet_ground);
+        if (st != AH_OK) return st;
+        if (!isfinite(wp->pallet_mass) || !finite3(wp->pallet_size) || !isfinite(wp->loop_width) ||
+            !isfinite(wp->loop_height) || !isfinite(wp->loop_depth) || !isfinite(wp->catch_speed))
+            return AH_ERR_NONFINITE;
+        if (!(wp->pallet_mass > 0.0) || !(wp->pallet_size[0] > 0.0) || !(wp->pallet_size[1] > 0.0) ||
+            !(wp->pallet_size[2] > 0.0) || !(wp->loop_width > 0.0) || !(wp->loop_height > 0.0) ||
+            !(wp->loop_depth > 0.0) || wp->catch_speed < 0.0)
+            return AH_ERR_RANGE;
+        if (wp->pallet_pendulum) {
+            if (!isfinite(wp->rope_stiffness) || !isfinite(wp->rope_damping)) return AH_ERR_NONFINITE;
+            if (!(wp->rope_stiffness > 0.0) || wp->rope_damping < 0.0) return AH_ERR_RANGE;
+        }
+    }
+    return AH_OK;
+}
+
+/* link 2 carrying a point mass at the hook: mass, first moment and the inertia
+ * about the {L2} origin grow by m, m h and m (|h|^2 I - h h^T) (parallel axes). */
+static void load_model(ah_dyn_model_t *m, double mass)
+{
+    const double *h = m->hook_p;
+    double hh = ah_v3_dot(h, h);
+    int r, c;
+    m->mass[2] += mass;
+    for (r = 0; r < 3; ++r) m->mcom[6 + r] += mass * h[r];
+    for (r = 0; r < 3; ++r)
+        for (c = 0; c < 3; ++c) m->inertia_o[18 + 3 * r + c] += mass * ((r == c ? hh : 0.0) - h[r] * h[c]);
+}
+
+int ah_world_init(ah_world_t *w, const ah_vehicle_t *p, const ah_plant_config_t *cfg,
+                  const ah_world_params_t *wp, uint64_t seed)
+{
+    static const double zero3[3] = {0.0, 0.0, 0.0};
+    static const double zero2[2] = {0.0, 0.0};
+    int st, i;
+    if (!w || !p || !cfg || !wp) return AH_ERR_ARG;
+    st = ah_vehicle_check(p);
+    if (st != AH_OK) return st;
+    st = ah_world_params_check(wp);
+    if (st != AH_OK) return st;
+    w->vehicle = *p;
+    w->wp = *wp;
+    w->plant_cfg = *cfg;
+    w->plant_cfg.hook_force = 1;
+    st = ah_dyn_model_from_vehicle(&w->vehicle, &w->model_free);
+    if (st != AH_OK) return st;
+    w->model_loaded = w->model_free;
+    if (wp->pallet_enabled && !wp->pallet_pendulum) load_model(&w->model_loaded, wp->pallet_mass);
+    ah_plant_state_init(&w->plant, zero3, zero2, 0.0);
+    for (i = 0; i < AH_WORLD_NFEET; ++i) ah_contact_state_init(&w->feet[i]);
+    ah_contact_state_init(&w->hook);
+    for (i = 0; i < 3; ++i) w->turb_W[i] = 0.0;
+    ah_rng_seed(&w->rng, seed);
+    w->last_event = AH_PALLET_NONE;
+    w->n_catches = w->n_releases = 0;
+    return ah_world_set_pallet(w, zero3, 0.0);
+}
+
+int ah_world_set_state(ah_world_t *w, const ah_plant_state_t *s)
+{
+    int i;
+    double q[4];
+    if (!w || !s) return AH_ERR_ARG;
+    if (!ah_all_finite(s->xi, AH_NQ) || !ah_all_finite(s->nu, AH_NV) ||
+        !ah_all_finite(s->rotor_w, AH_NUM_ROTORS) || !isfinite(s->t))
+        return AH_ERR_NONFINITE;
+    for (i = 0; i < 4; ++i) q[i] = s->xi[3 + i];
+    if (ah_quat_normalize(q) != AH_OK) return AH_ERR_SINGULAR;
+    w->plant = *s;
+    for (i = 0; i < 4; ++i) w->plant.xi[3 + i] = q[i];
+    for (i = 0; i < AH_WORLD_NFEET; ++i) ah_contact_state_init(&w->feet[i]);
+    ah_contact_state_init(&w->hook);
+    w->pallet.hook_prev_valid = 0;
+    return AH_OK;
+}
+
+int ah_world_set_pallet(ah_world_t *w, const double pos_W[3], double yaw)
+{
+    int i;
+    if (!w || !pos_W) return AH_ERR_ARG;
+    if (!finite3(pos_W) || !isfinite(yaw)) return AH_ERR_NONFINITE;
+    w->pallet.carried = 0;
+    for (i = 0; i < 3; ++i) {
+        w->pallet.pos_W[i] = pos_W[i];
+        w->pallet.vel_W[i] = 0.0;
+        w->pallet.offset_W[i] = 0.0;
+    }
+    w->pallet.pos_W[2] = w->wp.ground_z;
+    w->pallet.yaw = yaw;
+    w->pallet.hook_prev_z_P = 0.0;
+    w->pallet.hook_prev_valid = 0;
+    w->pallet.rope_length = 0.0;
+    ah_contact_state_init(&w->pallet.ground);
+    return AH_OK;
+}
+
+/* Wind velocity at time t (mean + gust + the turbulence held over the step). */
+static void wind_at(const ah_world_t *w, double t, double out[3])
+{
+    const ah_world_params_t *wp = &w->wp;
+    double g = 0.0;
+    int i;
+    if (wp->gust_duration > 0.0 && t >= wp->gust_start && t <= wp->gust_start + wp->gust_duration)
+        g = 0.5 * (1.0 - cos(2.0 * AH_WORLD_PI * (t - wp->gust_start) / wp->gust_duration));
+    for (i = 0; i < 3; ++i) out[i] = wp->wind_mean_W[i] + g * wp->gust_amp_W[i] + w->turb_W[i];
+}
+
+static int pendulum_carried(const ah_world_t *w)
+{
+    return w->wp.pallet_enabled && w->wp.pallet_pendulum && w->pallet.carried;
+}
+
+/* Tension-only rope from the hook to the pallet's CoM: the force on the pallet. */
+static void rope_force(const ah_world_t *w, world_forces_t *f)
+{
+    double d[3], dv[3], dist, rate, t;
+    int j;
+    f->rope_taut = 0;
+    for (j = 0; j < 3; ++j) f->rope_f_W[j] = 0.0;
+    for (j = 0; j < 3; ++j) {
+        d[j] = f->hook_W[j] - f->pallet_p_W[j];
+        dv[j] = f->hook_v_W[j] - f->pallet_v_W[j];
+    }
+    d[2] -= 0.5 * w->wp.pallet_size[2]; /* to the CoM, half the height above the bottom */
+    dist = ah_v3_norm(d);
+    if (!(dist > w->pallet.rope_length)) return;
+    f->rope_taut = 1; /* stretched, even while its damper momentarily cancels the pull */
+    rate = ah_v3_dot(dv, d) / dist;
+    t = w->wp.rope_stiffness * (dist - w->pallet.rope_length) + w->wp.rope_damping * rate;
+    if (!(t > 0.0)) return; /* a rope does not push */
+    for (j = 0; j < 3; ++j) f->rope_f_W[j] = t * d[j] / dist;
+}
+
+/* Positions, velocities and forces of every contact point at (xi, nu); pal is the
+ * pendulum pallet's [bottom position, velocity] (read only when it hangs on the rope). */
+static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double nu[AH_NV],
+                       const double pal[6], const double wind_W[3], world_forces_t *f)
+{
+    ah_kin_t k;
+    double q[4], R[9], rel[3], wxr[3], tmp[3];
+    const double *om = nu + 3;
+    int i, j, st;
+    st = ah_kinematics(&w->vehicle, xi, &k);
+    if (st != AH_OK) return st;
+    for (i = 0; i < 4; ++i) q[i] = xi[3 + i];
+    st = ah_quat_normalize(q);
+    if (st != AH_OK) return st;
+    ah_quat_to_mat(q, R);
+    for (i = 0; i < AH_WORLD_NFEET; ++i) {
+        const double *fb = w->wp.feet_B + 3 * i;
+        ah_m3_mulv(R, fb, rel);
+        ah_v3_cross(om, fb, wxr);
+        ah_m3_mulv(R, wxr, tmp);
+        for (j = 0; j < 3; ++j) {
+            f->foot_W[3 * i + j] = xi[j] + rel[j];
+            f->foot_v_W[3 * i + j] = nu[j] + tmp[j];
+        }
+        f->foot_fn[i] = ah_contact_force(&w->wp.gear, &w->feet[i], w->wp.ground_z, f->foot_W + 3 * i,
+                                         f->foot_v_W + 3 * i, f->foot_f_W + 3 * i);
+    }
+    /* hook velocity: v_W + R (omega x r_hook + J_hook theta_dot) */
+    ah_v3_cross(om, k.hook_L0, wxr);
+    for (j = 0; j < 3; ++j) wxr[j] += k.Jt_hook_L0[2 * j] * nu[6] + k.Jt_hook_L0[2 * j + 1] * nu[7];
+    ah_m3_mulv(R, wxr, tmp);
+    for (j = 0; j < 3; ++j) {
+        f->hook_W[j] = k.hook_W[j];
+        f->hook_v_W[j] = nu[j] + tmp[j];
+    }
+    f->hook_fn = ah_contact_force(&w->wp.hook, &w->hook, w->wp.ground_z, f->hook_W, f->hook_v_W, f->hook_f_W);
+    f->pallet_fn = 0.0;
+    f->rope_taut = 0;
+    for (j = 0; j < 3; ++j) {
+        f->pallet_f_W[j] = 0.0;
+        f->rope_f_W[j] = 0.0;
+        if (pendulum_carried(w)) {
+            f->pallet_p_W[j] = pal[j];
+            f->pallet_v_W[j] = pal[3 + j];
+        } else if (w->pallet.carried) {
+            f->pallet_p_W[j] = f->hook_W[j] + w->pallet.offset_W[j];
+            f->pallet_v_W[j] = f->hook_v_W[j];
+        } else {
+            f->pallet_p_W[j] = w->pallet.pos_W[j];
+            f->pallet_v_W[j] = 0.0;
+        }
+    }
+    if (w->wp.pallet_enabled && w->pallet.carried)
+        f->pallet_fn = ah_contact_force(&w->wp.pallet_ground, &w->pallet.ground, w->wp.ground_z, f->pallet_p_W,
+                                        f->pallet_v_W, f->pallet_f_W);
+    if (pendulum_carried(w)) rope_force(w, f);
+    for (j = 0; j < 3; ++j)
+        f->wind_f_W[j] = w->plant_cfg.drag ? w->vehicle.drag_linear[j] * wind_W[j] : 0.0; /* eq 7.1, relative air */
+    return AH_OK;
+}
+
+/* The plant input with the world's forces added to the caller's. */
+static void world_input(const ah_world_t *w, const ah_plant_input_t *in, const double xi[AH_NQ],
+                        const world_forces_t *f, ah_plant_input_t *out)
+{
+    int pend = pendulum_carried(w);
+    double arm[3], t[3];
+    int i, j;
+    *out = *in;
+    for (i = 0; i < AH_WORLD_NFEET; ++i) {
+        for (j = 0; j < 3; ++j) arm[j] = f->foot_W[3 * i + j] - xi[j];
+        ah_v3_cross(arm, f->foot_f_W + 3 * i, t);
+        for (j = 0; j < 3; ++j) {
+            out->f_ext_W[j] += f->foot_f_W[3 * i + j];
+            out->tau_ext_W[j] += t[j];
+        }
+    }
+    for (j = 0; j < 3; ++j) {
+        out->f_ext_W[j] += f->wind_f_W[j];
+        /* rigid: the ground pushes the pallet, i.e. the hook; pendulum: the rope pulls the hook */
+        out->f_hook_W[j] += f->hook_f_W[j] + (pend ? -f->rope_f_W[j] : f->pallet_f_W[j]);
+    }
+}
+
+static const ah_dyn_model_t *active_model(const ah_world_t *w)
+{
+    return (w->wp.pallet_enabled && w->pallet.carried && !w->wp.pallet_pendulum) ? &w->model_loaded
+                                                                                 : &w->model_free;
+}
+
+/* x = [xi, nu, rotor_w, pallet p, pallet v] -> x_dot, with every force evaluated at x */
+static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const double wind_W[3],
+                 const double x[WORLD_NX], double xd[WORLD_NX])
+{
+    world_forces_t f;
+    ah_plant_input_t pin;
+    ah_plant_state_t s;
+    ah_plant_eval_t ev;
+    double w4[4];
+    int j, st;
+    for (j = 0; j < AH_NQ; ++j) s.xi[j] = x[j];
+    for (j = 0; j < AH_NV; ++j) s.nu[j] = x[AH_NQ + j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j) s.rotor_w[j] = x[AH_NQ + AH_NV + j];
+    s.t = 0.0;
+    st = eval_forces(w, s.xi, s.nu, x + AH_PLANT_NX, wind_W, &f);
+    if (st != AH_OK) return st;
+    world_input(w, in, s.xi, &f, &pin);
+    st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &s, &ev);
+    if (st != AH_OK) return st;
+    for (j = 0; j < 3; ++j) xd[j] = x[AH_NQ + j];
+    w4[0] = 0.0;
+    for (j = 0; j < 3; ++j) w4[1 + j] = x[AH_NQ + 3 + j];
+    ah_quat_mul(x + 3, w4, xd + 3); /* eq 3.15 */
+    for (j = 0; j < 4; ++j) xd[3 + j] *= 0.5;
+    xd[7] = x[AH_NQ + 6];
+    xd[8] = x[AH_NQ + 7];
+    for (j = 0; j < AH_NV; ++j) xd[AH_NQ + j] = ev.nu_dot[j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j)
+        xd[AH_NQ + AH_NV + j] = (w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0) ? ev.rotor_w_dot[j] : 0.0;
+    for (j = 0; j < 3; ++j) {
+        double *pd = xd + AH_PLANT_NX;
+        if (pendulum_carried(w)) {
+            pd[j] = x[AH_PLANT_NX + 3 + j];
+            pd[3 + j] = (f.rope_f_W[j] + f.pallet_f_W[j]) / w->wp.pallet_mass;
+        } else {
+            pd[j] = pd[3 + j] = 0.0;
+        }
+    }
+    xd[AH_PLANT_NX + 5] -= pendulum_carried(w) ? w->vehicle.gravity : 0.0;
+    return AH_OK;
+}
+
+static int check_step_input(const ah_world_t *w, const ah_plant_input_t *in, double dt)
+{
+    int i;
+    if (!w || !in) return AH_ERR_ARG;
+    if (!isfinite(dt)) return AH_ERR_NONFINITE;
+    if (!(dt > 0.0)) return AH_ERR_RANGE;
+    if (!ah_all_finite(in->throttle, AH_NUM_ROTORS) || !ah_all_finite(in->joint_cmd, AH_NUM_JOINTS) ||
+        !finite3(in->f_ext_W) || !finite3(in->tau_ext_W) || !finite3(in->f_hook_W) || !isfinite(in->battery_v))
+        return AH_ERR_NONFINITE;
+    for (i = 0; i < AH_NUM_ROTORS; ++i)
+        if (in->throttle[i] < 0.0 || in->throttle[i] > (double)AH_THROTTLE_MAX) return AH_ERR_RANGE;
+    return AH_OK;
+}
+
+/* Capture volume test in the pallet frame (see ah_world.h). */
+static int in_loop(const ah_world_t *w, const double hook_W[3])
+{
+    const ah_world_params_t *wp = &w->wp;
+    double d[3], c = cos(w->pallet.yaw), s = sin(w->pallet.yaw), xp, yp, zp;
+    int j;
+    for (j = 0; j < 3; ++j) d[j] = hook_W[j] - w->pallet.pos_W[j];
+    xp = c * d[0] + s * d[1];
+    yp = -s * d[0] + c * d[1];
+    zp = d[2];
+    return fabs(xp) < 0.5 * wp->loop_width && fabs(yp) < 0.5 * wp->loop_depth && zp > wp->pallet_size[2] &&
+           zp < wp->pallet_size[2] + wp->loop_height;
+}
+
+/* [bottom position, velocity] of the pallet as stored in the world */
+static void pallet_vector(const ah_world_t *w, double pal[6])
+{
+    int j;
+    for (j = 0; j < 3; ++j) {
+        pal[j] = w->pallet.pos_W[j];
+        pal[3 + j] = w->pallet.vel_W[j];
+    }
+}
+
+/* Discrete updates after the continuous step: anchors, pallet events, turbulence. */
+static int post_step(ah_world_t *w, double dt)
+{
+    world_forces_t f;
+    double wind[3], pal[6];
+    int i, j, st;
+    wind_at(w, w->plant.t, wind);
+    pallet_vector(w, pal);
+    st = eval_forces(w, w->plant.xi, w->plant.nu, pal, wind, &f);
+    if (st != AH_OK) return st;
+    for (i = 0; i < AH_WORLD_NFEET; ++i)
+        ah_contact_update(&w->wp.gear, &w->feet[i], w->wp.ground_z, f.foot_W + 3 * i, f.foot_v_W + 3 * i);
+    ah_contact_update(&w->wp.hook, &w->hook, w->wp.ground_z, f.hook_W, f.hook_v_W);
+    w->last_event = AH_PALLET_NONE;
+    if (w->wp.pallet_enabled) {
+        ah_pallet_state_t *pl = &w->pallet;
+        if (pl->carried) {
+            int placed;
+            ah_contact_update(&w->wp.pallet_ground, &pl->ground, w->wp.ground_z, f.pallet_p_W, f.pallet_v_W);
+            for (j = 0; j < 3; ++j) {
+                pl->pos_W[j] = f.pallet_p_W[j];
+                pl->vel_W[j] = f.pallet_v_W[j];
+            }
+            /* rigid: the ground carries the whole weight, the loop is slack, the pallet is
+             * placed; pendulum: rope slack, pallet on the ground and the hook out of the loop */
+            placed = w->wp.pallet_pendulum ? (!f.rope_taut && f.pallet_fn > 0.0 && !in_loop(w, f.hook_W))
+                                           : (f.pallet_fn >= w->wp.pallet_mass * w->vehicle.gravity);
+            if (placed) {
+                pl->carried = 0;
+                pl->pos_W[2] = w->wp.ground_z;
+                for (j = 0; j < 3; ++j) pl->vel_W[j] = 0.0;
+                ah_contact_state_init(&pl->ground);
+                w->last_event = AH_PALLET_RELEASED;
+                w->n_releases++;
+            }
+        } else if (f.hook_v_W[2] > w->wp.catch_speed && pl->hook_prev_valid &&
+                   pl->hook_prev_z_P > w->wp.pallet_size[2] && in_loop(w, f.hook_W)) {
+            double d[3];
+            pl->carried = 1;
+            for (j = 0; j < 3; ++j) {
+                pl->offset_W[j] = pl->pos_W[j] - f.hook_W[j];
+                pl->vel_W[j] = w->wp.pallet_pendulum ? 0.0 : f.hook_v_W[j];
+                d[j] = f.hook_W[j] - pl->pos_W[j];
+            }
+            /* the loop's bar on the hook hangs the CoM size_z/2 + loop_height below it */
+            d[2] -= 0.5 * w->wp.pallet_size[2];
+            pl->rope_length = 0.5 * w->wp.pallet_size[2] + w->wp.loop_height;
+            if (ah_v3_norm(d) > pl->rope_length) pl->rope_length = ah_v3_norm(d);
+            ah_contact_state_init(&pl->ground);
+            /* it was resting: keep it anchored where it stood while it still touches */
+            pl->ground.anchor_W[0] = pl->pos_W[0];
+            pl->ground.anchor_W[1] = pl->pos_W[1];
+            pl->ground.anchor_W[2] = w->wp.ground_z;
+            pl->ground.active = 1;
+            w->last_event = AH_PALLET_CAUGHT;
+            w->n_catches++;
+        }
+        pl->hook_prev_z_P = f.hook_W[2] - pl->pos_W[2];
+        pl->hook_prev_valid = 1;
+    }
+    {
+        double v = ah_v3_norm(w->wp.wind_mean_W);
+        if (v < w->wp.turb_airspeed_min) v = w->wp.turb_airspeed_min;
+        for (j = 0; j < 3; ++j) {
+            if (w->wp.turb_sigma[j] > 0.0) {
+                double a = exp(-v * dt / w->wp.turb_length[j]);
+                w->turb_W[j] = a * w->turb_W[j] + w->wp.turb_sigma[j] * sqrt(1.0 - a * a) * ah_rng_normal(&w->rng);
+            } else {
+                w->turb_W[j] = 0.0;
+            }
+        }
+    }
+    return AH_OK;
+}
+
+int ah_world_truth(const ah_world_t *w, const ah_plant_input_t *in, ah_world_truth_t *tr)
+{
+    world_forces_t f;
+    ah_plant_input_t pin;
+    ah_plant_eval_t ev;
+    double wind[3], a[3], q[4], pal[6];
+    int i, j, st;
+    if (!w || !in || !tr) return AH_ERR_ARG;
+    st = check_step_input(w, in, 1.0);
+    if (st != AH_OK) return st;
+    wind_at(w, w->plant.t, wind);
+    pallet_vector(w, pal);
+    st = eval_forces(w, w->plant.xi, w->plant.nu, pal, wind, &f);
+    if (st != AH_OK) return st;
+    world_input(w, in, w->plant.xi, &f, &pin);
+    st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &w->plant, &ev);
+    if (st != AH_OK) return st;
+    tr->t = w->plant.t;
+    for (j = 0; j < AH_NQ; ++j) tr->xi[j] = w->plant.xi[j];
+    for (j = 0; j < AH_NV; ++j) {
+        tr->nu[j] = w->plant.nu[j];
+        tr->nu_dot[j] = ev.nu_dot[j];
+    }
+    for (j = 0; j < AH_NUM_ROTORS; ++j) tr->rotor_w[j] = w->plant.rotor_w[j];
+    for (j = 0; j < 4; ++j) q[j] = w->plant.xi[3 + j];
+    a[0] = ev.nu_dot[0];
+    a[1] = ev.nu_dot[1];
+    a[2] = ev.nu_dot[2] + w->vehicle.gravity; /* a_W - g_W, g_W = [0, 0, -g] */
+    ah_quat_rotate_inv(q, a, tr->specific_force_B);
+    for (j = 0; j < 3; ++j) {
+        tr->omega_B[j] = w->plant.nu[3 + j];
+        tr->hook_W[j] = f.hook_W[j];
+        tr->hook_vel_W[j] = f.hook_v_W[j];
+        tr->hook_force_W[j] = f.hook_f_W[j];
+        tr->pallet_force_W[j] = f.pallet_f_W[j];
+        tr->wind_force_W[j] = f.wind_f_W[j];
+        tr->pallet_pos_W[j] = w->pallet.carried ? f.pallet_p_W[j] : w->pallet.pos_W[j];
+        tr->pallet_vel_W[j] = f.pallet_v_W[j];
+        tr->wind_W[j] = wind[j];
+        tr->rope_force_W[j] = f.rope_f_W[j];
+    }
+    tr->rope_taut = f.rope_taut;
+    for (i = 0; i < AH_WORLD_NFEET * 3; ++i) tr->foot_force_W[i] = f.foot_f_W[i];
+    for (i = 0; i < AH_WORLD_NFEET; ++i) tr->foot_contact[i] = f.foot_fn[i] > 0.0;
+    tr->hook_contact = f.hook_fn > 0.0;
+    tr->pallet_carried = w->wp.pallet_enabled && w->pallet.carried;
+    tr->pallet_event = AH_PALLET_NONE;
+    tr->pallet_yaw = w->pallet.yaw;
+    return AH_OK;
+}
+
+/* The parts of ah_world_t a step changes (restored when a step fails late). */
+typedef struct {
+    ah_plant_state_t plant;
+    ah_contact_state_t feet[AH_WORLD_NFEET];
+    ah_contact_state_t hook;
+    ah_pallet_state_t pallet;
+    double turb_W[3];
+    ah_rng_t rng;
+    int last_event;
+    long n_catches, n_releases;
+} world_mutable_t;
+
+static void save_mutable(const ah_world_t *w, world_mutable_t *m)
+{
+    int i;
+    m->plant = w->plant;
+    for (i = 0; i < AH_WORLD_NFEET; ++i) m->feet[i] = w->feet[i];
+    m->hook = w->hook;
+    m->pallet = w->pallet;
+    for (i = 0; i < 3; ++i) m->turb_W[i] = w->turb_W[i];
+    m->rng = w->rng;
+    m->last_event = w->last_event;
+    m->n_catches = w->n_catches;
+    m->n_releases = w->n_releases;
+}
+
+static void restore_mutable(ah_world_t *w, const world_mutable_t *m)
+{
+    int i;
+    w->plant = m->plant;
+    for (i = 0; i < AH_WORLD_NFEET; ++i) w->feet[i] = m->feet[i];
+    w->hook = m->hook;
+    w->pallet = m->pallet;
+    for (i = 0; i < 3; ++i) w->turb_W[i] = m->turb_W[i];
+    w->rng = m->rng;
+    w->last_event = m->last_event;
+    w->n_catches = m->n_catches;
+    w->n_releases = m->n_releases;
+}
+
+int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world_truth_t *truth)
+{
+    double x0[WORLD_NX], x1[WORLD_NX], xs[WORLD_NX];
+    double k1[WORLD_NX], k2[WORLD_NX], k3[WORLD_NX], k4[WORLD_NX];
+    double wind[3];
+    world_mutable_t backup;
+    int j, st;
+    st = check_step_input(w, in, dt);
+    if (st != AH_OK) return st;
+    for (j = 0; j < AH_NQ; ++j) x0[j] = w->plant.xi[j];
+    for (j = 0; j < AH_NV; ++j) x0[AH_NQ + j] = w->plant.nu[j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = w->plant.rotor_w[j];
+    if (!(w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0)) {
+        /* instantaneous rotors (as ah_plant_step): the speeds are the command */
+        double wc[AH_NUM_ROTORS];
+        st = ah_rotor_speed_cmd(&w->vehicle, in->throttle, w->plant_cfg.battery_scaling ? in->battery_v : 0.0, wc);
+        if (st != AH_OK) return st;
+        for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = wc[j];
+    }
+    pallet_vector(w, x0 + AH_PLANT_NX);
+    wind_at(w, w->plant.t, wind); /* zero-order hold over the step, like the inputs */
+    st = deriv(w, in, wind, x0, k1);
+    if (st != AH_OK) return st;
+    for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k1[j];
+    st = deriv(w, in, wind, xs, k2);
+    if (st != AH_OK) return st;
+    for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k2[j];
+    st = deriv(w, in, wind, xs, k3);
+    if (st != AH_OK) return st;
+    for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + dt * k3[j];
+    st = deriv(w, in, wind, xs, k4);
+    if (st != AH_OK) return st;
+    for (j = 0; j < WORLD_NX; ++j) x1[j] = x0[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    st = ah_quat_normalize(x1 + 3);
+    if (st != AH_OK) return st;
+    if (!ah_all_finite(x1, WORLD_NX)) return AH_ERR_NONFINITE;
+    save_mutable(w, &backup);
+    for (j = 0; j < AH_NQ; ++j) w->plant.xi[j] = x1[j];
+    for (j = 0; j < AH_NV; ++j) w->plant.nu[j] = x1[AH_NQ + j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j) w->plant.rotor_w[j] = x1[AH_NQ + AH_NV + j];
+    if (pendulum_carried(w))
+        for (j = 0; j < 3; ++j) {
+            w->pallet.pos_W[j] = x1[AH_PLANT_NX + j];
+            w->pallet.vel_W[j] = x1[AH_PLANT_NX + 3 + j];
+        }
+    w->plant.t += dt;
+    st = post_step(w, dt);
+    if (st == AH_OK && truth) {
+        st = ah_world_truth(w, in, truth);
+        if (st == AH_OK) truth->pallet_event = w->last_event;
+    }
+    if (st != AH_OK) restore_mutable(w, &backup);
+    return st;
+}
+
+int ah_world_run(ah_world_t *w, const ah_plant_input_t *in, double dt, long n, ah_world_truth_t *truth)
+{
+    long k;
+    int last = AH_PALLET_NONE;
+    if (n < 0) return AH_ERR_RANGE;
+    for (k = 0; k < n; ++k) {
+        int st = ah_world_step(w, in, dt, (k == n - 1) ? truth : NULL);
+        if (st != AH_OK) return st;
+        if (w->last_event != AH_PALLET_NONE) last = w->last_event;
+    }
+    if (truth && n > 0) truth->pallet_event = last;
+    return AH_OK;
+}
