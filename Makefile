@@ -24,6 +24,8 @@ SHARED_HDR := $(sort $(wildcard shared_c/include/aerohook/*.h))
 # internal headers next to the sources (ah_spatial.h, ...) are dependencies as well
 SHARED_HDR += $(sort $(wildcard shared_c/src/*.h))
 CTEST_SRC := $(sort $(wildcard shared_c/tests/test_*.c))
+# the runner and the helpers every C test and benchmark links (SPEC vehicle, ...)
+CTEST_MAIN := shared_c/tests/ah_test_main.c shared_c/tests/ah_test_vehicle.c
 CTEST_SUITES := $(patsubst shared_c/tests/test_%.c,%,$(CTEST_SRC))
 CBENCH_SRC := $(sort $(wildcard shared_c/bench/bench_*.c)) shared_c/bench/ah_bench.c
 CBENCH_SUITES := $(patsubst shared_c/bench/bench_%.c,%,$(sort $(wildcard shared_c/bench/bench_*.c)))
@@ -98,12 +100,12 @@ $(BUILD)/cbench/ah_test_suites.h: $(CBENCH_SRC)
 
 # ---------------------------------------------------------------- host C tests
 HOST_CTEST := $(BUILD)/host/ah_ctest
-$(HOST_CTEST): $(SHARED_SRC) $(SHARED_HDR) $(CTEST_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c \
+$(HOST_CTEST): $(SHARED_SRC) $(SHARED_HDR) $(CTEST_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c \
                shared_c/tests/ah_test.h $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) -fsanitize=address,undefined -fno-sanitize-recover=all \
 	  -Ishared_c/include -Ishared_c/tests -I$(BUILD)/ctest -I$(BUILD)/vectors \
-	  $(SHARED_SRC) $(CTEST_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c -lm -o $@
+	  $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c -lm -o $@
 
 host-test: $(HOST_CTEST)
 	$(HOST_CTEST)
@@ -172,24 +174,24 @@ target: $(TGT)/libah_shared.a $(TGT)/libah_firmware.a
 
 # C unit tests (and benchmarks) linked for qemu's mps2-an500 with newlib semihosting
 TGT_LDFLAGS := $(ARM_CPU) --specs=rdimon.specs -nostartfiles -T $(MPS2)/mps2_an500.ld -Wl,--gc-sections -lm
-$(TGT)/ah_ctest.elf: $(SHARED_SRC) $(CTEST_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c \
+$(TGT)/ah_ctest.elf: $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c \
                      $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP) target
 	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) -O2 -ffunction-sections -fdata-sections \
 	  -Ishared_c/include -Ishared_c/tests -I$(BUILD)/ctest -I$(BUILD)/vectors \
-	  $(SHARED_SRC) $(CTEST_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
+	  $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
 target-test: $(TGT)/ah_ctest.elf
 	@$(ARM)size $< | tail -n 1 | awk '{printf "target test image: text %d data %d bss %d\n", $$1, $$2, $$3}'
 	timeout 600 $(QEMU) -kernel $<
 
-$(TGT)/ah_cbench.elf: $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c \
+$(TGT)/ah_cbench.elf: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c \
                       $(BUILD)/cbench/ah_test_suites.h target
 	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -Ishared_c/bench -I$(BUILD)/cbench \
-	  $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
-$(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c \
+	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
+$(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c \
                          $(BUILD)/cbench/ah_test_suites.h
 	@mkdir -p $(@D)
 	$(HOST_CC) $(CSTD) $(WARN) -O2 -Ishared_c/include -Ishared_c/tests -Ishared_c/bench -I$(BUILD)/cbench \
-	  $(SHARED_SRC) $(CBENCH_SRC) shared_c/tests/ah_test_main.c shared_c/tests/ah_test_host.c -lm -o $@
+	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c -lm -o $@
 
 # ---------------------------------------------------------------- top-level jobs
 pytest: setup
@@ -313,3 +315,8 @@ $(DXL_BENCH): $(DXL_BENCH_SRC) $(wildcard firmware/src/dynamixel/*.h) $(MPS2)/st
 dxl-bench: $(DXL_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: dxl-bench
+
+# ---------------------------------------------------------------- lockstep SITL of the flight application (issue 7)
+# `aerohook sim` flies firmware/src/app through build/host/libah_fw.so (firmware/hostlib/
+# app_api.cpp + host/aerohook/sim/sitl.py); the standalone SITL binary is still built.
+sim: fwlib

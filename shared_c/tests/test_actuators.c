@@ -2,37 +2,10 @@
  * moment sums written out term by term, throttle round trips, the exponential
  * lag, the eq 4.5 deadband, friction and limit signs, and the failure paths. */
 #include "ah_test.h"
+#include "ah_test_vehicle.h"
 
 #include "aerohook/ah_actuators.h"
 #include "aerohook/ah_rotation.h"
-
-/* A vehicle with only the fields the actuator models read; the values are the
- * SPEC section 4 defaults written out independently of params.toml. */
-static void vehicle(ah_vehicle_t *p)
-{
-    static const double pos[12] = {0.155, -0.157, 0.035, -0.163, 0.161, 0.035,
-                                   0.155, 0.161, 0.035, -0.163, -0.157, 0.035};
-    static const double spin[4] = {1.0, 1.0, -1.0, -1.0};
-    int i;
-    for (i = 0; i < 12; ++i) p->rotor_pos[i] = pos[i];
-    for (i = 0; i < 4; ++i) p->rotor_spin[i] = spin[i];
-    p->k_r = 11.783;
-    p->k_t = 1.0738e-5;
-    p->k_tau = 1.579e-7;
-    p->rotor_lag = 0.03;
-    p->battery_nominal = 16.0;
-    p->drag_linear[0] = 0.10;
-    p->drag_linear[1] = 0.10;
-    p->drag_linear[2] = 0.15;
-    p->servo_km = 1.402;
-    p->servo_iota = -0.05;
-    p->joint_viscous = 0.01;
-    p->joint_coulomb = 0.02;
-    p->joint_min[0] = -3.0;
-    p->joint_max[0] = 3.0;
-    p->joint_min[1] = -2.0;
-    p->joint_max[1] = 2.0;
-}
 
 static void test_wrench(const ah_vehicle_t *p)
 {
@@ -132,7 +105,12 @@ static void test_drag(const ah_vehicle_t *p)
 void ah_suite_actuators(void)
 {
     ah_vehicle_t p;
-    vehicle(&p);
+    ah_test_spec_vehicle(&p);
+    /* round joint limits so the stop checks below read plainly */
+    p.joint_min[0] = -3.0;
+    p.joint_max[0] = 3.0;
+    p.joint_min[1] = -2.0;
+    p.joint_max[1] = 2.0;
     test_wrench(&p);
     test_throttle(&p);
     test_lag(&p);
