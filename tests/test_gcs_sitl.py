@@ -68,6 +68,20 @@ def test_arm_and_disarm_are_acknowledged(sitl):
     assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
 
 
+def test_mode_and_joint_target_commands(sitl):
+    _, link = sitl
+    out = cli("cmd", "mode", "hold", "--link", link)
+    assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
+    out = cli("cmd", "joints", "30", "-45", "--link", link)
+    assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
+    out = cli("cmd", "joints", "0", "170", "--link", link)         # joint 2 is limited to +-120 deg
+    assert out.returncode == 1 and "ACCEPTED" not in out.stdout
+    out = cli("cmd", "mode", "sideways", "--link", link)
+    assert out.returncode != 0 and "unknown mode" in out.stderr
+    out = cli("cmd", "goto", "1", "2", "--link", link)
+    assert out.returncode != 0 and "x y z" in out.stderr
+
+
 def test_no_vehicle_gives_a_clear_error():
     out = cli("param", "list", "--link", f"udpout:127.0.0.1:{free_port()}", "--timeout", "1")
     assert out.returncode == 2 and "no HEARTBEAT" in out.stderr

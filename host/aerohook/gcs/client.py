@@ -157,3 +157,42 @@ class VehicleClient:
 
     def arm(self, arm: bool = True, force: bool = False) -> int:
         return self.command(self.d.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if arm else 0.0, 21196.0 if force else 0.0)
+
+
+def _mode_number(d, mode: str | int) -> int:
+    """AH_MODE by name (manual, hold, land, offboard) or number."""
+    if isinstance(mode, int) or str(mode).isdigit():
+        return int(mode)
+    name = f"AH_MODE_{str(mode).upper()}"
+    if not hasattr(d, name):
+        raise ValueError(f"unknown mode {mode!r}: use manual, hold, land or offboard")
+    return int(getattr(d, name))
+
+
+def set_mode(client: VehicleClient, mode: str | int) -> int:
+    """MAV_CMD_DO_SET_MODE with the aerohook custom mode; returns the MAV_RESULT."""
+    d = client.d
+    return client.command(d.MAV_CMD_DO_SET_MODE, float(d.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
+                          float(_mode_number(d, mode)))
+
+
+def set_joint_targets(client: VehicleClient, theta1: float, theta2: float) -> int:
+    """The dialect's joint-target command (angles in rad); refused outside the joint limits."""
+    return client.command(client.d.MAV_CMD_AH_SET_JOINT_TARGET, float(theta1), float(theta2))
+
+
+def send_position_setpoint(client: VehicleClient, p_enu, yaw_enu: float = 0.0) -> None:
+    """SET_POSITION_TARGET_LOCAL_NED for a position + yaw given in ENU (converted here)."""
+    import numpy as np
+
+    from .. import frames
+
+    d = client.d
+    p_ned = frames.enu_to_ned(np.asarray(p_enu, dtype=float))
+    yaw_ned = float(np.pi / 2 - yaw_enu)        # heading from north, clockwise
+    ignore = (d.POSITION_TARGET_TYPEMASK_VX_IGNORE | d.POSITION_TARGET_TYPEMASK_VY_IGNORE
+              | d.POSITION_TARGET_TYPEMASK_VZ_IGNORE | d.POSITION_TARGET_TYPEMASK_AX_IGNORE
+              | d.POSITION_TARGET_TYPEMASK_AY_IGNORE | d.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+              | d.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+    client.conn.mav.set_position_target_local_ned_send(0, client.ts, client.tc, d.MAV_FRAME_LOCAL_NED, ignore,
+                                                       *p_ned, 0, 0, 0, 0, 0, 0, yaw_ned, 0)
