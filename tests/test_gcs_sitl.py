@@ -90,7 +90,9 @@ def test_no_vehicle_gives_a_clear_error():
 def test_dashboard_renders_and_survives_a_3_s_outage(sitl, tmp_path):
     proc, link = sitl
     log = tmp_path / "gcs.tlog"
-    gcs = subprocess.Popen([AEROHOOK, "gcs", link, "--duration", "14", "--log", str(log), "--refresh", "2"],
+    png = tmp_path / "live.png"
+    gcs = subprocess.Popen([AEROHOOK, "gcs", link, "--duration", "14", "--log", str(log), "--refresh", "2",
+                            "--plot-png", str(png)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(5.0)
     proc.send_signal(signal.SIGSTOP)     # the radio goes silent
@@ -99,8 +101,16 @@ def test_dashboard_renders_and_survives_a_3_s_outage(sitl, tmp_path):
     out, err = gcs.communicate(timeout=60)
     assert gcs.returncode == 0, err
     assert "CONNECTED" in out and "attitude  roll/pitch/yaw" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     stamps = [m._timestamp for m in read_messages(log, types=["HEARTBEAT"]) if m.get_srcSystem() == 1]
     gaps = [b - a for a, b in zip(stamps, stamps[1:])]
     assert max(gaps) >= 2.9, "the outage must show as a gap in the log"
     after = [t for t in stamps if t > stamps[gaps.index(max(gaps))] + 0.5]
     assert len(after) >= 3, "telemetry must resume after the outage"
+
+
+def test_plot_window_without_display_says_so(monkeypatch):
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    out = subprocess.run([AEROHOOK, "gcs", "udpin:127.0.0.1:0", "--plot", "--duration", "1", "--no-log"],
+                         capture_output=True, text=True, env=env, timeout=60)
+    assert out.returncode != 0 and "needs a display" in out.stderr

@@ -24,6 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-log", action="store_true", help="do not write a .tlog")
     p.add_argument("--duration", type=float, default=0.0, help="stop after S seconds (0: until Ctrl-C)")
     p.add_argument("--refresh", type=float, default=4.0, help="dashboard refreshes per second")
+    p.add_argument("--plot", action="store_true", help="open a live plot window (needs a display)")
+    p.add_argument("--plot-png", type=Path, default=None, help="keep a live plot PNG up to date (headless)")
     p.set_defaults(func=run)
 
 
@@ -36,6 +38,14 @@ def run(args: argparse.Namespace) -> int:
         raise SystemExit("aerohook gcs: give a link, e.g. `aerohook gcs --port /dev/ttyUSB0 --baud 9600` "
                          "or `aerohook gcs udpin:0.0.0.0:14550`")
     log = None if args.no_log else (args.log or Path("out") / f"gcs-{datetime.now():%Y%m%d-%H%M%S}.tlog")
+    plot = None
+    if args.plot or args.plot_png:
+        from ..gcs.liveplot import LivePlot
+
+        try:
+            plot = LivePlot(window=args.plot, png=args.plot_png)
+        except RuntimeError as exc:
+            raise SystemExit(f"aerohook gcs: {exc}") from None
     session = GcsSession(url, baud=args.baud, log_path=log)
     tty = sys.stdout.isatty()
     stop_at = time.monotonic() + args.duration if args.duration > 0 else None
@@ -52,9 +62,14 @@ def run(args: argparse.Namespace) -> int:
                     text += f"\nlogging to {log} ({session.log.records if session.log else 0} messages)"
                 sys.stdout.write(("\x1b[H\x1b[2J" if tty else "\n") + text + "\n")
                 sys.stdout.flush()
+                if plot is not None:
+                    plot.sample(session.telemetry, now)
+                    plot.draw()
                 next_draw = now + 1.0 / max(args.refresh, 0.1)
     except KeyboardInterrupt:
         pass
     finally:
         session.close()
+        if plot is not None:
+            plot.close()
     return 0
