@@ -320,3 +320,17 @@ dxl-bench: $(DXL_BENCH)
 # `aerohook sim` flies firmware/src/app through build/host/libah_fw.so (firmware/hostlib/
 # app_api.cpp + host/aerohook/sim/sitl.py); the standalone SITL binary is still built.
 sim: fwlib
+# CPU cost of the flight application's passes on the Cortex-M7 under qemu (prints
+# figures, never gates; firmware/target/app_cycle/app_cycle_main.cpp).
+APP_CYCLE := $(TGT)/app_cycle.elf
+$(APP_CYCLE): firmware/target/app_cycle/app_cycle_main.cpp $(MPS2)/startup.c $(MPS2)/counter.c target
+	@mkdir -p $(TGT)/app_cycle
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/startup.c -o $(TGT)/app_cycle/startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/counter.c -o $(TGT)/app_cycle/counter.o
+	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) firmware/target/app_cycle/app_cycle_main.cpp \
+	  $(TGT)/app_cycle/startup.o $(TGT)/app_cycle/counter.o $(TGT)/libah_firmware.a $(TGT)/libah_shared.a \
+	  $(TGT_LDFLAGS) -o $@
+app-cycle: $(APP_CYCLE)
+	@$(ARM)size $< | tail -n 1 | awk '{printf "app_cycle image: text %d data %d bss %d\n", $$1, $$2, $$3}'
+	timeout 300 $(QEMU) -kernel $<
+.PHONY: app-cycle

@@ -10,7 +10,8 @@ import numpy as np
 
 from . import rotation
 
-__all__ = ["ned_to_enu", "enu_to_ned", "quat_ned_frd_to_enu_flu", "quat_enu_flu_to_ned_frd", "euler_zyx"]
+__all__ = ["ned_to_enu", "enu_to_ned", "flu_to_frd", "frd_to_flu", "quat_ned_frd_to_enu_flu",
+           "quat_enu_flu_to_ned_frd", "euler_zyx"]
 
 # both maps are their own inverse
 _W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
@@ -23,6 +24,14 @@ def ned_to_enu(v) -> np.ndarray:
 
 
 enu_to_ned = ned_to_enu
+
+
+def flu_to_frd(v) -> np.ndarray:
+    """Body vector(s) (..., 3) from FLU to FRD (HIL_SENSOR, HIGHRES_IMU)."""
+    return np.asarray(v, dtype=float) @ _B.T
+
+
+frd_to_flu = flu_to_frd
 
 
 def quat_ned_frd_to_enu_flu(q) -> np.ndarray:

@@ -1,6 +1,6 @@
-// app.cpp — firmware top level. For now it owns the vehicle parameters and the
-// attitude integration from gyro rates (shared_c's ah_quat_propagate, eq 3.16);
-// drivers, estimator, control and telemetry plug in here as they land.
+// app.cpp — the SITL binary's self-check: the vehicle parameters and the attitude
+// integration from gyro rates (shared_c's ah_quat_propagate, eq 3.16). The flight
+// application is app/flight_app.cpp.
 #include "app/app.h"
 
 #include "aerohook/ah_rotation.h"

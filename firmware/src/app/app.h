@@ -1,4 +1,7 @@
-// app.h — the firmware's top level: set-up once, then one call per main-loop pass.
+// app.h — the attitude-integration self-check the standalone SITL binary
+// (firmware/sitl/sitl_main.cpp) runs: set-up once, then one call per loop pass.
+// The flight application itself (drivers, estimator, control, actuators, MAVLink
+// in one scheduler) is app/flight_app.h.
 #pragma once
 
 #include <cstdint>

@@ -1,51 +1,103 @@
-"""``aerohook sim``: fly the firmware's host build (SITL).
+"""``aerohook sim``: fly the flight application with the firmware in the loop.
 
-At this stage the SITL binary integrates the attitude from a constant body rate
-with shared_c and checks it against the closed form; the lockstep plant, tlog and
-summary of the full SITL (issue 7) replace this as they land.
+The firmware (firmware/src/app, built into build/host/libah_fw.so by `make fwlib`)
+runs in lockstep with the simulated world in this process (aerohook.sim.sitl): its
+drivers read register-level chip simulators, its Dynamixel master talks to simulated
+XH430s, its PWM pulses drive simulated ESCs. The default flight (aerohook.sim.
+sitl_flight) takes off from the ground, hovers at 1 m and moves the arm.
+
+Writes DIR/summary.json (errors, realtime factor, failover / rejection counts) and
+DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link).
+``--gcs udpout:HOST:PORT`` forwards that link to a ground station over UDP (and
+what the ground station sends back into the firmware); ``--realtime`` paces the
+simulation to the wall clock.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
-import time
+import socket
 from pathlib import Path
 
+from ..sim.sitl import LINK_USB, Sitl, SitlConfig
+from ..sim.sitl_flight import FlightPlan, fly
+from ..tlog import TlogWriter
 
-def find_sitl() -> Path:
-    env = os.environ.get("AEROHOOK_SITL")
-    candidates = [Path(env)] if env else []
-    here = Path(__file__).resolve()
-    candidates += [p / "build" / "sitl" / "aerohook_sitl" for p in [Path.cwd(), *here.parents]]
-    for c in candidates:
-        if c.is_file() and os.access(c, os.X_OK):
-            return c
-    raise FileNotFoundError("the SITL firmware build was not found: run `make sitl` in the aerohook checkout "
-                            "(or point AEROHOOK_SITL at the binary)")
+
+def _udp_target(spec: str) -> tuple[str, int]:
+    kind, _, rest = spec.partition(":")
+    host, _, port = rest.rpartition(":")
+    if kind != "udpout" or not host or not port.isdigit():
+        raise SystemExit(f"aerohook sim: --gcs expects udpout:HOST:PORT, got {spec!r}")
+    return host, int(port)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("sim", help="fly the firmware in simulation (SITL)")
+    p = sub.add_parser("sim", help="fly the firmware in simulation (lockstep SITL)")
     p.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
-    p.add_argument("--out", type=Path, default=Path("out/sim"), help="output folder (summary.json)")
-    p.add_argument("--no-gui", action="store_true", help="no plot window")
+    p.add_argument("--out", type=Path, default=Path("out/sim"), help="output folder (summary.json, flight.tlog)")
+    p.add_argument("--no-gui", action="store_true", help="no plot window (there is none yet; accepted for scripts)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random source (default 0)")
+    p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    p.add_argument("--gcs", metavar="udpout:HOST:PORT", help="forward the firmware's USB MAVLink link over UDP")
+    p.add_argument("--hover", action="store_true", help="start in hover at 1 m instead of on the ground")
+    p.add_argument("--true-state", action="store_true",
+                   help="control from the true state instead of the firmware's estimator")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
-    sitl = find_sitl()
     args.out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    # headless and flat out; no telemetry port (the full plant-in-the-loop run is issue 7)
-    proc = subprocess.run([str(sitl), "--duration", repr(args.duration), "--speed", "0"], capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    print(proc.stdout, end="")
-    summary = {"duration_s": args.duration, "wall_s": wall, "realtime_factor": args.duration / wall if wall else None,
-               "firmware_exit_code": proc.returncode, "firmware_output": proc.stdout.strip().splitlines()}
+    tlog_path = args.out / "flight.tlog"
+    tlog_path.unlink(missing_ok=True)  # TlogWriter appends
+    gcs = _udp_target(args.gcs) if args.gcs else None
+    sock = None
+    if gcs:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.setblocking(False)
+
+    with TlogWriter(tlog_path) as tlog:
+        sitl: Sitl
+
+        def on_tx(link: int, data: bytes, t_us: int) -> None:
+            if link != LINK_USB:
+                return
+            for m in sitl.gcs_rx.parse_buffer(data) or []:
+                tlog.write(m.get_msgbuf(), t_us)
+            if sock is not None:
+                for k in range(0, len(data), 1024):
+                    sock.sendto(data[k:k + 1024], gcs)
+
+        def from_gcs(s: Sitl) -> None:
+            if sock is None:
+                return
+            try:
+                while True:
+                    data = sock.recv(4096)
+                    s.lib.ah_app_link_feed(LINK_USB, data, len(data))
+            except (BlockingIOError, InterruptedError):
+                pass
+
+        cfg = SitlConfig(seed=args.seed, start_on_ground=not args.hover,
+                         state_source="truth" if args.true_state else "estimator")
+        sitl = Sitl(cfg, on_tx=on_tx)
+        if not sitl.setup_ok:
+            raise SystemExit("aerohook sim: the flight application refused its configuration")
+        summary = fly(sitl, args.duration, FlightPlan(), progress=not args.no_progress, realtime=args.realtime,
+                      each_step=from_gcs if sock is not None else None)
+        summary["tlog_records"] = tlog.records
+    if sock is not None:
+        sock.close()
+    summary["tlog"] = str(tlog_path)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(f"aerohook sim: {args.duration:g} s simulated in {wall:.3f} s wall; summary in {args.out / 'summary.json'}")
-    return proc.returncode
+    fmt = lambda v, unit, scale=1.0: "n/a" if v is None else f"{v * scale:.3g} {unit}"
+    print(f"aerohook sim: {args.duration:g} s simulated in {summary['wall_s']:.2f} s wall "
+          f"({summary['realtime_factor']:.2f}x realtime), state from the {cfg.state_source}")
+    print(f"  hover position error rms {fmt(summary['position_rms_m'], 'mm', 1e3)}, "
+          f"max {fmt(summary['position_max_m'], 'mm', 1e3)}; attitude rms {fmt(summary['attitude_rms_deg'], 'deg')}; "
+          f"failovers {summary['sensor_failovers']}, estimator rejections {summary['estimator_rejections']}")
+    print(f"  {summary['tlog_records']} telemetry frames in {tlog_path}; summary in {args.out / 'summary.json'}")
+    return 0

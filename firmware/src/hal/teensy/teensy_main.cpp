@@ -1,29 +1,71 @@
 // teensy_main.cpp — Arduino entry points and the Teensy HAL (Teensyduino only).
 // Built by PlatformIO's [env:teensy40]; excluded from `make target` and SITL.
+//
+// Port plan (provisional until the wiring is frozen in HARDWARE.md): Serial1 RS485
+// to the XH430 chain (SP3485 DE/RE on pin 2, 4 Mbps), Serial2 APC220 radio, Serial3
+// Raspberry Pi (camera poses), Wire for every sensor, FlexPWM2 for the ESCs.
 #include <Arduino.h>
 
-#include "app/app.h"
+#include <new>
+
+#include "app/flight_app.h"
+#include "comm/uart_link.h"
 #include "hal/hal.h"
+#include "hal/i2c.h"
+#include "hal/teensy/teensy_eeprom.h"
+#include "hal/teensy/teensy_pwm.h"
+#include "hal/teensy/teensy_uart.h"
+#include "hal/watchdog.h"
 
 namespace ah::hal {
 uint32_t micros() { return ::micros(); }
 void debug_write(const char *text) { Serial.print(text); }
 }  // namespace ah::hal
 
-static uint32_t g_last_us;
+namespace {
+constexpr uint8_t kDxlSerial = 1, kRadioSerial = 2, kPiSerial = 3;
+constexpr int16_t kDxlDePin = 2;
+constexpr uint32_t kRadioBaud = 57600, kPiBaud = 921600;
+
+ah::hal::teensy::EepromStorage g_storage;
+// constructed in setup() once the UARTs exist (static storage: no heap)
+alignas(ah::app::FlightApp) unsigned char g_app_mem[sizeof(ah::app::FlightApp)];
+alignas(ah::comm::UartLink) unsigned char g_radio_mem[sizeof(ah::comm::UartLink)];
+alignas(ah::comm::UartLink) unsigned char g_pi_mem[sizeof(ah::comm::UartLink)];
+ah::app::FlightApp *g_app = nullptr;
+}  // namespace
 
 void setup()
 {
     Serial.begin(115200);
-    ah::app::setup();
-    g_last_us = ::micros();
+    ah::hal::Uart *dxl = ah::hal::teensy_uart(kDxlSerial);
+    ah::hal::Uart *radio = ah::hal::teensy_uart(kRadioSerial);
+    ah::hal::Uart *pi = ah::hal::teensy_uart(kPiSerial);
+    ah::hal::UartConfig rc;
+    rc.baud = kRadioBaud;
+    radio->begin(rc);
+    ah::hal::UartConfig pc;
+    pc.baud = kPiBaud;
+    pi->begin(pc);
+
+    ah::app::AppIo io;
+    io.lsm_bus = io.gy87_bus = io.lis_bus = io.bmp388_bus = &ah::hal::i2c_bus(ah::hal::I2cPort::wire);
+    io.links[0] = new (g_radio_mem) ah::comm::UartLink(*radio);
+    io.link_kinds[0] = ah::mav::LinkKind::Radio;
+    io.links[1] = new (g_pi_mem) ah::comm::UartLink(*pi);
+    io.link_kinds[1] = ah::mav::LinkKind::Companion;
+    io.n_links = 2;
+    io.storage = &g_storage;
+    io.reset_cause = ah::hal::watchdog_caused_reset() ? ah::esc::ResetCause::Watchdog : ah::esc::ResetCause::PowerOn;
+    ah::app::AppConfig cfg;
+    cfg.dxl_de_pin = kDxlDePin;
+    g_app = new (g_app_mem) ah::app::FlightApp(*dxl, ah::hal::teensy_pwm());
+    g_app->setup(io, cfg, ::micros());
+    ah::hal::watchdog_start(100);
 }
 
 void loop()
 {
-    const uint32_t now = ::micros();
-    if (now - g_last_us < 1000u) return;  // 1 kHz
-    g_last_us += 1000u;
-    const double omega[3] = {0.0, 0.0, 0.0};
-    ah::app::step(omega, 1e-3);
+    g_app->run();  // returns at once when no task is due
+    ah::hal::watchdog_kick();
 }

@@ -1,0 +1,265 @@
+// app_api.cpp — extern "C" lockstep surface of the whole flight application
+// (firmware/src/app/flight_app.*) for Python (host/aerohook/sim/sitl.py).
+//
+// The application runs on the sim HAL: the I2C ports reach the device simulators
+// through the callback of sensors_api (ah_sim_i2c_set_callback), the XH430 chain
+// talks through a SimUart whose wire Python moves to the servo simulators, the ESC
+// outputs land in a SimPwm, and two in-memory MAVLink links stand for the USB
+// serial (link 0: telemetry at full rate, GCS) and the Raspberry Pi UART (link 1:
+// camera poses). ah_app_advance(us) moves the sim clock and runs the scheduler
+// every time a task falls due. Host-only: one static instance.
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <new>
+
+#include "app/flight_app.h"
+#include "hal/hal.h"
+#include "hal/i2c.h"
+#include "sim_hal.h"
+#include "sim_pwm.h"
+#include "sim_uart.h"
+
+using namespace ah;
+
+namespace {
+
+// A byte-stream link as two queues (the node's side and Python's side).
+struct MemLink final : comm::ByteLink {
+    static constexpr size_t kRx = 1 << 15, kTx = 1 << 17;
+    uint8_t rx[kRx];
+    size_t rx_len = 0, rx_pos = 0;
+    uint8_t tx[kTx];
+    size_t tx_len = 0;
+    uint32_t tx_dropped = 0;
+
+    size_t read(uint8_t *buf, size_t n) override
+    {
+        const size_t k = (rx_len - rx_pos) < n ? (rx_len - rx_pos) : n;
+        std::memcpy(buf, rx + rx_pos, k);
+        rx_pos += k;
+        if (rx_pos == rx_len) rx_pos = rx_len = 0;
+        return k;
+    }
+    size_t write(const uint8_t *buf, size_t n) override
+    {
+        if (n > tx_space()) return 0;
+        std::memcpy(tx + tx_len, buf, n);
+        tx_len += n;
+        return n;
+    }
+    size_t tx_space() const override { return kTx - tx_len; }
+    size_t feed(const uint8_t *d, size_t n)
+    {
+        if (rx_pos > 0) {  // compact before appending
+            std::memmove(rx, rx + rx_pos, rx_len - rx_pos);
+            rx_len -= rx_pos;
+            rx_pos = 0;
+        }
+        const size_t k = n < kRx - rx_len ? n : kRx - rx_len;
+        std::memcpy(rx + rx_len, d, k);
+        rx_len += k;
+        return k;
+    }
+    size_t take(uint8_t *out, size_t cap)
+    {
+        const size_t k = tx_len < cap ? tx_len : cap;
+        std::memcpy(out, tx, k);
+        std::memmove(tx, tx + k, tx_len - k);
+        tx_len -= k;
+        return k;
+    }
+};
+
+constexpr int kLinks = 2;
+
+struct Sim {
+    hostlib::SimUart dxl_uart;
+    hostlib::SimPwm pwm;
+    MemLink links[kLinks];
+    app::FlightApp app{dxl_uart, pwm};
+};
+
+alignas(Sim) unsigned char g_mem[sizeof(Sim)];
+Sim *g_sim = nullptr;
+
+bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0; }
+
+}  // namespace
+
+extern "C" {
+
+typedef struct {
+    double xi[9], nu[8], pos_std[3], att_std[3];
+    double throttle_ctrl[4];   // controller output [%]
+    float throttle_cmd[4];     // sent to the ESC module [%] (0 when disarmed)
+    float pulse_us[4];         // ESC module pulse
+    double joint_torque_cmd[2];
+    double joint_pos[2], joint_vel[2];  // from the XH430 chain (encoders)
+    double q_des[4];
+    double joint_ref[2];       // the arm trajectory's reference angle [rad]
+    int32_t armed, converged, airborne, mode, failsafe, esc_forced_min, chain_phase, imu_source, mag_source,
+        baro_source;
+    uint32_t est_faults;
+    uint32_t passes, imu_samples, predicts, predict_rejected, control_steps, control_errors, mag_updates,
+        baro_updates, camera_updates, encoder_updates, est_gated, est_invalid, late_passes;
+    uint32_t imu_failovers, mag_failovers, baro_failovers, dxl_cycles, dxl_timeouts;
+    uint32_t est_accepted[5], est_rejected[5];
+    uint32_t now_us;
+} ah_app_diag_t;
+
+// (Re)creates the application at sim time now_us. reset_cause: 0 power-on, 1 watchdog.
+// Returns 1 when every module accepted its configuration.
+int ah_app_create(uint32_t now_us, int reset_cause)
+{
+    if (g_sim != nullptr) g_sim->~Sim();
+    g_sim = new (g_mem) Sim();
+    sim::set_time_us(now_us);
+    g_sim->dxl_uart.advance(now_us);
+    app::AppIo io;
+    io.lsm_bus = &hal::i2c_bus(hal::I2cPort::wire);
+    io.gy87_bus = &hal::i2c_bus(hal::I2cPort::wire);
+    io.lis_bus = &hal::i2c_bus(hal::I2cPort::wire);
+    io.bmp388_bus = &hal::i2c_bus(hal::I2cPort::wire);
+    io.links[0] = &g_sim->links[0];
+    io.link_kinds[0] = mav::LinkKind::Usb;
+    io.links[1] = &g_sim->links[1];
+    io.link_kinds[1] = mav::LinkKind::Companion;
+    io.n_links = kLinks;
+    io.reset_cause = reset_cause == 1 ? esc::ResetCause::Watchdog : esc::ResetCause::PowerOn;
+    app::AppConfig cfg;
+    return g_sim->app.setup(io, cfg, now_us) ? 1 : 0;
+}
+
+// Moves the sim clock us forward, running the scheduler whenever a task is due
+// (bus transfers inside a pass take sim time too). Returns the passes run.
+uint32_t ah_app_advance(uint32_t us)
+{
+    if (g_sim == nullptr) {
+        sim::advance_us(us);
+        return 0;
+    }
+    Sim &s = *g_sim;
+    const uint32_t end = hal::micros() + us;
+    const uint32_t passes0 = s.app.counters().passes;
+    for (;;) {
+        s.dxl_uart.advance(hal::micros());
+        s.app.run();
+        const uint32_t now = hal::micros();
+        s.dxl_uart.advance(now);
+        if (due(now, end)) break;
+        const uint32_t next = s.app.next_due_us();
+        if (due(now, next)) continue;  // the pass overran into the next one
+        sim::set_time_us(static_cast<int32_t>(next - end) < 0 ? next : end);
+        if (static_cast<int32_t>(next - end) >= 0) {
+            s.dxl_uart.advance(end);
+            break;
+        }
+    }
+    return s.app.counters().passes - passes0;
+}
+
+// 1 when taken, 0 when refused (non-finite) or no application exists
+int ah_app_set_setpoint(const double p[3], double yaw)
+{
+    return g_sim && g_sim->app.set_setpoint(p, yaw, hal::micros()) ? 1 : 0;
+}
+int ah_app_set_joint_target(const double th[2])
+{
+    return g_sim && g_sim->app.set_joint_target(th, hal::micros()) ? 1 : 0;
+}
+void ah_app_set_battery(double volts)
+{
+    if (g_sim) g_sim->app.set_battery(volts);
+}
+// 0: the on-board estimator, 1: the external state of ah_app_set_external_state
+void ah_app_set_state_source(int src)
+{
+    if (g_sim) g_sim->app.set_state_source(src == 1 ? app::StateSource::External : app::StateSource::Estimator);
+}
+void ah_app_set_external_state(const double xi[9], const double nu[8])
+{
+    if (g_sim) g_sim->app.set_external_state(xi, nu);
+}
+
+void ah_app_diag(ah_app_diag_t *o)
+{
+    std::memset(o, 0, sizeof *o);
+    o->now_us = hal::micros();
+    if (!g_sim) return;
+    const app::FlightApp &a = g_sim->app;
+    const app::AppDiag &d = a.diag();
+    const app::AppCounters &c = a.counters();
+    std::memcpy(o->xi, d.xi, sizeof o->xi);
+    std::memcpy(o->nu, d.nu, sizeof o->nu);
+    std::memcpy(o->pos_std, d.pos_std, sizeof o->pos_std);
+    std::memcpy(o->att_std, d.att_std, sizeof o->att_std);
+    std::memcpy(o->throttle_ctrl, d.ctrl.throttle, sizeof o->throttle_ctrl);
+    std::memcpy(o->throttle_cmd, d.throttle_cmd, sizeof o->throttle_cmd);
+    std::memcpy(o->pulse_us, d.pulse_us, sizeof o->pulse_us);
+    std::memcpy(o->joint_torque_cmd, d.joint_torque_cmd, sizeof o->joint_torque_cmd);
+    std::memcpy(o->q_des, d.ctrl.q_des, sizeof o->q_des);
+    std::memcpy(o->joint_ref, d.ctrl.joint_ref, sizeof o->joint_ref);
+    for (uint8_t j = 0; j < 2; ++j) {
+        o->joint_pos[j] = a.chain().joint(j).position_rad;
+        o->joint_vel[j] = a.chain().joint(j).velocity_rad_s;
+    }
+    o->armed = d.armed;
+    o->converged = d.converged;
+    o->airborne = d.airborne;
+    o->mode = d.mode;
+    o->failsafe = d.failsafe;
+    o->esc_forced_min = d.esc_forced_min;
+    o->chain_phase = d.chain_phase;
+    const sensors::HubOutput &h = a.hub().output();
+    o->imu_source = static_cast<int32_t>(h.imu_sel.active);
+    o->mag_source = static_cast<int32_t>(h.mag_sel.active);
+    o->baro_source = static_cast<int32_t>(h.baro_sel.active);
+    o->imu_failovers = h.imu_sel.failovers;
+    o->mag_failovers = h.mag_sel.failovers;
+    o->baro_failovers = h.baro_sel.failovers;
+    o->est_faults = d.est_faults;
+    o->passes = c.passes;
+    o->imu_samples = c.imu_samples;
+    o->predicts = c.predicts;
+    o->predict_rejected = c.predict_rejected;
+    o->control_steps = c.control_steps;
+    o->control_errors = c.control_errors;
+    o->mag_updates = c.mag_updates;
+    o->baro_updates = c.baro_updates;
+    o->camera_updates = c.camera_updates;
+    o->encoder_updates = c.encoder_updates;
+    o->est_gated = c.est_gated;
+    o->est_invalid = c.est_invalid;
+    o->late_passes = c.late_passes;
+    o->dxl_cycles = a.chain().cycles();
+    o->dxl_timeouts = a.chain().bus().stats().timeouts;
+    for (int s = 0; s < 5; ++s) {
+        o->est_accepted[s] = a.estimator().stats[s].accepted;
+        o->est_rejected[s] = a.estimator().stats[s].gated + a.estimator().stats[s].invalid;
+    }
+}
+
+// MAVLink links: 0 = USB (GCS, telemetry), 1 = companion (camera).
+size_t ah_app_link_feed(int link, const uint8_t *data, size_t n)
+{
+    return (g_sim && link >= 0 && link < kLinks) ? g_sim->links[link].feed(data, n) : 0;
+}
+size_t ah_app_link_take_tx(int link, uint8_t *out, size_t cap)
+{
+    return (g_sim && link >= 0 && link < kLinks) ? g_sim->links[link].take(out, cap) : 0;
+}
+
+// The XH430 chain's RS485 wire.
+size_t ah_app_dxl_take_wire(uint8_t *out, size_t cap) { return g_sim ? g_sim->dxl_uart.take_wire(out, cap) : 0; }
+size_t ah_app_dxl_push_rx(const uint8_t *data, size_t n, uint32_t start_us)
+{
+    return g_sim ? g_sim->dxl_uart.push_rx(data, n, start_us) : 0;
+}
+uint32_t ah_app_dxl_baud(void) { return g_sim ? g_sim->dxl_uart.baud() : 0; }
+
+// What the ESC pins carry: quantised high time [us] and frame rate [Hz].
+float ah_app_pwm_pulse_us(int ch) { return g_sim ? g_sim->pwm.pulse_us(static_cast<uint8_t>(ch)) : 0.0f; }
+float ah_app_pwm_frequency_hz(int ch) { return g_sim ? g_sim->pwm.frequency_hz(static_cast<uint8_t>(ch)) : 0.0f; }
+
+}  // extern "C"

@@ -1,0 +1,393 @@
+// flight_app.cpp — the scheduler and the glue between sensors, estimator,
+// controller, actuators and the MAVLink node (see flight_app.h for the task list).
+#include "app/flight_app.h"
+
+#include <cmath>
+
+#include "app/vehicle_default.h"
+#include "hal/hal.h"
+
+namespace ah::app {
+namespace {
+
+bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0; }
+
+// Barometric altitude of the ICAO standard atmosphere (troposphere); the estimator
+// only uses differences (its datum is set from the first samples).
+double pressure_altitude(double p_pa, double p0_pa) { return 44330.0 * (1.0 - std::pow(p_pa / p0_pa, 0.190295)); }
+
+constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
+                                 MAV_SYS_STATUS_SENSOR_3D_MAG | MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE |
+                                 MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+
+}  // namespace
+
+bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
+{
+    cfg_ = cfg;
+    cnt_ = AppCounters{};
+    diag_ = AppDiag{};
+    bool ok = true;
+    ah_vehicle_default(&vehicle_);
+    ok &= ah_vehicle_check(&vehicle_) == AH_OK;
+
+    sensors::HubConfig hc = cfg.hub;
+    hc.lsm_bus = io.lsm_bus;
+    hc.gy87_bus = io.gy87_bus;
+    hc.lis_bus = io.lis_bus;
+    hc.bmp388_bus = io.bmp388_bus;
+    ok &= hub_.setup(hc);
+
+    ah_est_default_params(&vehicle_, &est_p_);
+    const double q0[4] = {1.0, 0.0, 0.0, 0.0};  // level; the magnetometer settles the heading
+    ok &= ah_est_init(&est_, &est_p_, q0, nullptr, nullptr) == AH_OK;
+    have_predict_ = false;
+
+    ok &= ah_uam_init(&ctrl_, &vehicle_) == AH_OK;
+    ah_uam_reset(&ctrl_s_);
+    sp_ = ah_uam_setpoint_t{};
+    sp_host_seen_ = false;
+    node_sp_used_us_ = 0;
+    have_control_ = false;
+    land_active_ = false;
+    was_armed_ = false;
+
+    hal::UartConfig uc;
+    uc.baud = cfg.dxl_baud;
+    uc.rs485_de_pin = cfg.dxl_de_pin;
+    ok &= dxl_uart_.begin(uc);
+    dxl::ChainConfig chc = cfg.chain;
+    dxl::apply_vehicle(chc, vehicle_);
+    ok &= chain_.begin(chc, now_us);
+    last_dxl_cycle_ = 0;
+
+    esc::EscConfig ec = cfg.esc;
+    esc::apply_vehicle(ec, vehicle_);
+    ok &= esc_.begin(ec, io.reset_cause, now_us);
+
+    mav::NodeConfig nc;
+    for (int j = 0; j < 2; ++j) {
+        nc.joint_min[j] = vehicle_.joint_min[j];
+        nc.joint_max[j] = vehicle_.joint_max[j];
+    }
+    node_.init(io.storage, nc, now_us);
+    for (int k = 0; k < io.n_links && k < mav::Node::kMaxLinks; ++k) {
+        if (io.links[k] != nullptr) ok &= node_.add_link(io.links[k], io.link_kinds[k], static_cast<uint8_t>(k), now_us) >= 0;
+    }
+    vin_ = mav::VehicleInputs{};
+    for (int j = 0; j < 2; ++j) node_joint_seen_[j] = node_.outputs().joint_target[j];
+
+    // the set-up's bus traffic took time: the schedule starts after it
+    next_imu_us_ = next_control_us_ = next_mag_us_ = next_baro_us_ = hal::micros();
+    last_mag_t_ = last_baro_t_ = 0;
+    setup_ok_ = ok;
+    hal::debug_write(ok ? "aerohook: flight application ready\n" : "aerohook: flight application set-up FAILED\n");
+    return ok;
+}
+
+bool FlightApp::set_setpoint(const double p_W[3], double yaw, uint32_t now_us)
+{
+    if (!(std::isfinite(p_W[0]) && std::isfinite(p_W[1]) && std::isfinite(p_W[2]) && std::isfinite(yaw))) return false;
+    for (int i = 0; i < 3; ++i) {
+        sp_.p[i] = p_W[i];
+        sp_.v[i] = sp_.a[i] = 0.0;
+    }
+    sp_.yaw = yaw;
+    sp_host_us_ = now_us;
+    sp_host_seen_ = true;
+    return true;
+}
+
+bool FlightApp::set_joint_target(const double theta[AH_NUM_JOINTS], uint32_t now_us)
+{
+    (void)now_us;
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) {
+        if (!std::isfinite(theta[j])) return false;
+    }
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) sp_.joint_target[j] = theta[j];  // clamped by the controller
+    return true;
+}
+
+void FlightApp::set_external_state(const double xi[AH_NQ], const double nu[AH_NV])
+{
+    for (int i = 0; i < AH_NQ; ++i) ext_xi_[i] = xi[i];
+    for (int i = 0; i < AH_NV; ++i) ext_nu_[i] = nu[i];
+}
+
+void FlightApp::count(int rc)
+{
+    if (rc == AH_EST_GATED) ++cnt_.est_gated;
+    else if (rc < 0) ++cnt_.est_invalid;
+}
+
+void FlightApp::run()
+{
+    const uint32_t start = hal::micros();
+    if (!due(start, next_imu_us_)) return;
+    if (start - next_imu_us_ >= cfg_.rates.imu_us) {
+        ++cnt_.late_passes;
+        next_imu_us_ = start;  // resynchronise instead of running a burst of passes
+    }
+    next_imu_us_ += cfg_.rates.imu_us;
+    ++cnt_.passes;
+
+    imu_task(start);
+    aiding_task(hal::micros());
+    dxl_task(hal::micros());
+    if (due(start, next_control_us_)) {
+        next_control_us_ += cfg_.rates.control_us;
+        if (!due(next_control_us_, start)) next_control_us_ = start + cfg_.rates.control_us;
+        control_task(hal::micros());
+    }
+    esc_.update(hal::micros());
+    mavlink_task(hal::micros());
+}
+
+void FlightApp::imu_task(uint32_t now_us)
+{
+    (void)now_us;
+    hub_.update();
+    const sensors::HubOutput &o = hub_.output();
+    if (!o.imu_fresh) return;
+    ++cnt_.imu_samples;
+    double dt = cfg_.rates.imu_us * 1e-6;
+    if (have_predict_) {
+        const double gap = static_cast<uint32_t>(o.imu.t_us - last_predict_us_) * 1e-6;
+        // after an outage one nominal step, not one huge one (the estimator caps dt anyway)
+        if (gap > 0.0 && gap <= est_p_.dt_max) dt = gap;
+    }
+    const int rc = ah_est_predict(&est_, &est_p_, o.imu.gyro, o.imu.accel, dt);
+    if (rc == AH_OK) {
+        ++cnt_.predicts;
+        last_predict_us_ = o.imu.t_us;
+        have_predict_ = true;
+    } else {
+        ++cnt_.predict_rejected;
+    }
+}
+
+void FlightApp::aiding_task(uint32_t now_us)
+{
+    const sensors::HubOutput &o = hub_.output();
+    if (due(now_us, next_mag_us_) && o.mag_sel.active != sensors::Source::none && o.mag.t_us != last_mag_t_) {
+        next_mag_us_ = now_us + cfg_.rates.mag_us;
+        last_mag_t_ = o.mag.t_us;
+        const int rc = ah_est_update_mag(&est_, &est_p_, o.mag.field);
+        if (rc == AH_OK) ++cnt_.mag_updates;
+        count(rc);
+    }
+    if (due(now_us, next_baro_us_) && o.baro_sel.active != sensors::Source::none && o.baro.t_us != last_baro_t_ &&
+        o.baro.pressure_pa > 0.0) {
+        next_baro_us_ = now_us + cfg_.rates.baro_us;
+        last_baro_t_ = o.baro.t_us;
+        const int rc = ah_est_update_baro(&est_, &est_p_, pressure_altitude(o.baro.pressure_pa, cfg_.sea_level_pa));
+        if (rc == AH_OK) ++cnt_.baro_updates;
+        count(rc);
+    }
+}
+
+void FlightApp::dxl_task(uint32_t now_us)
+{
+    chain_.step(now_us);
+    if (chain_.phase() != dxl::ChainPhase::Running || chain_.cycles() == last_dxl_cycle_) return;
+    last_dxl_cycle_ = chain_.cycles();
+    const dxl::JointState &a = chain_.joint(0), &b = chain_.joint(1);
+    if (!(a.healthy && b.healthy)) return;
+    const double th[2] = {a.position_rad, b.position_rad};
+    const double thd[2] = {a.velocity_rad_s, b.velocity_rad_s};
+    const int rc = ah_est_update_encoders(&est_, &est_p_, th, thd);
+    if (rc == AH_OK) ++cnt_.encoder_updates;
+    count(rc);
+}
+
+void FlightApp::current_state(double xi[AH_NQ], double nu[AH_NV]) const
+{
+    if (source_ == StateSource::External) {
+        for (int i = 0; i < AH_NQ; ++i) xi[i] = ext_xi_[i];
+        for (int i = 0; i < AH_NV; ++i) nu[i] = ext_nu_[i];
+        return;
+    }
+    for (int i = 0; i < 3; ++i) {
+        xi[i] = est_.x[AH_EST_POS + i];
+        nu[i] = est_.x[AH_EST_VEL + i];
+        nu[3 + i] = est_.omega_hat[i];
+    }
+    for (int i = 0; i < 4; ++i) xi[3 + i] = est_.q[i];
+    for (int j = 0; j < 2; ++j) {
+        xi[7 + j] = est_.x[AH_EST_TH + j];
+        nu[6 + j] = est_.x[AH_EST_THD + j];
+    }
+}
+
+void FlightApp::control_task(uint32_t now_us)
+{
+    double xi[AH_NQ], nu[AH_NV];
+    current_state(xi, nu);
+    const mav::CommandOutputs &cmd = node_.outputs();
+    const bool armed = cmd.armed && esc_.armed();
+
+    // a position target from the ground station newer than the host's setpoint wins
+    const mav::PositionSetpoint &ns = cmd.setpoint;
+    if (ns.valid && ns.time_us != node_sp_used_us_ &&
+        (!sp_host_seen_ || static_cast<int32_t>(ns.time_us - sp_host_us_) > 0)) {
+        node_sp_used_us_ = ns.time_us;
+        for (int i = 0; i < 3; ++i) {
+            sp_.p[i] = ns.pos[i];
+            sp_.v[i] = sp_.a[i] = 0.0;
+        }
+        sp_.yaw = ns.yaw;
+    }
+    if (armed && !was_armed_) {
+        arm_z_ = xi[2];
+        if (!sp_host_seen_ && !ns.valid) {  // nothing commanded: hold where we are
+            for (int i = 0; i < 3; ++i) sp_.p[i] = xi[i];
+        }
+    }
+    was_armed_ = armed;
+
+    // LAND (failsafe or pilot): descend from wherever the vehicle is
+    if (armed && cmd.mode == AH_MODE_LAND) {
+        if (!land_active_) {
+            for (int i = 0; i < 3; ++i) sp_.p[i] = xi[i];
+            land_active_ = true;
+        }
+        sp_.p[2] -= cfg_.land_speed * cfg_.rates.control_us * 1e-6;
+        sp_.v[0] = sp_.v[1] = 0.0;
+        sp_.v[2] = -cfg_.land_speed;
+    } else if (land_active_) {
+        land_active_ = false;
+        sp_.v[2] = 0.0;
+    }
+
+    float u[esc::kNumMotors] = {0.0f, 0.0f, 0.0f, 0.0f};
+    double tau[AH_NUM_JOINTS] = {0.0, 0.0};
+    if (armed) {
+        double dt = cfg_.rates.control_us * 1e-6;
+        if (have_control_) {
+            const double gap = static_cast<uint32_t>(now_us - last_control_us_) * 1e-6;
+            if (gap > 0.0 && gap < 0.05) dt = gap;
+        }
+        ah_uam_output_t out;
+        const int rc = ah_uam_step(&ctrl_, &ctrl_s_, &sp_, xi, nu, dt, battery_v_, &out);
+        if (rc == AH_OK) {
+            ++cnt_.control_steps;
+            diag_.ctrl = out;
+            have_control_ = true;
+            last_control_us_ = now_us;
+        } else {
+            ++cnt_.control_errors;  // keep the last good output; the ESC timeout guards a stuck loop
+        }
+        for (int k = 0; k < esc::kNumMotors; ++k) u[k] = static_cast<float>(diag_.ctrl.throttle[k]);
+        for (int j = 0; j < AH_NUM_JOINTS; ++j) tau[j] = diag_.ctrl.joint_torque[j];
+    } else {
+        ah_uam_reset(&ctrl_s_);  // no integrator winds up on the ground
+        have_control_ = false;
+    }
+    esc_.set_throttle(u, now_us);
+    for (uint8_t j = 0; j < AH_NUM_JOINTS; ++j) chain_.set_torque(j, tau[j], now_us);
+
+    for (int i = 0; i < AH_NQ; ++i) diag_.xi[i] = xi[i];
+    for (int i = 0; i < AH_NV; ++i) diag_.nu[i] = nu[i];
+    for (int k = 0; k < esc::kNumMotors; ++k) diag_.throttle_cmd[k] = u[k];
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) diag_.joint_torque_cmd[j] = tau[j];
+    diag_.airborne = armed && xi[2] - arm_z_ > cfg_.airborne_height;
+}
+
+void FlightApp::mavlink_task(uint32_t now_us)
+{
+    const sensors::HubOutput &o = hub_.output();
+    mav::VehicleInputs &in = vin_;
+    in.sensors.present = in.sensors.enabled = kSensorBits;
+    uint32_t healthy = 0;
+    if (o.imu_sel.active != sensors::Source::none)
+        healthy |= MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL;
+    if (o.mag_sel.active != sensors::Source::none) healthy |= MAV_SYS_STATUS_SENSOR_3D_MAG;
+    if (o.baro_sel.active != sensors::Source::none) healthy |= MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
+    if (esc_.forced_min() != esc::ForcedMin::NotConfigured) healthy |= MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+    in.sensors.healthy = healthy;
+
+    for (int i = 0; i < 3; ++i) {
+        diag_.pos_std[i] = std::sqrt(est_.P[(AH_EST_POS + i) * AH_EST_N + AH_EST_POS + i]);
+        diag_.att_std[i] = std::sqrt(est_.P[(AH_EST_ATT + i) * AH_EST_N + AH_EST_ATT + i]);
+    }
+    bool conv = cnt_.predicts > 200;
+    bool finite = true;
+    for (int i = 0; i < 3; ++i) {
+        conv = conv && diag_.pos_std[i] < cfg_.converged_pos_std && diag_.att_std[i] < cfg_.converged_att_std;
+        finite = finite && std::isfinite(est_.x[AH_EST_POS + i]) && std::isfinite(diag_.pos_std[i]);
+    }
+    diag_.converged = conv && finite;
+    mav::EstimatorStatus &es = in.estimator;
+    es.time_us = now_us;
+    es.converged = diag_.converged;
+    es.diverged = !finite;
+    es.camera_fused = !(est_.faults & AH_EST_FAULT_CAM_TIMEOUT) && cnt_.camera_updates > 0;
+    double xi[AH_NQ], nu[AH_NV];
+    current_state(xi, nu);
+    for (int i = 0; i < 4; ++i) es.q[i] = xi[3 + i];
+    for (int i = 0; i < 3; ++i) {
+        es.pos[i] = xi[i];
+        es.vel[i] = nu[i];
+        es.omega[i] = nu[3 + i];
+        es.pos_std[i] = diag_.pos_std[i];
+        es.att_std[i] = diag_.att_std[i];
+    }
+    // PX4-style test ratio of the latest camera frame: NIS over its gate (> 1 fails)
+    es.innovation_ratio = (est_p_.gating && est_p_.gate_camera > 0.0)
+                              ? est_.stats[AH_EST_CAMERA].last_nis / est_p_.gate_camera
+                              : 0.0;
+
+    in.battery.valid = battery_v_ > 0.0;
+    in.battery.voltage_v = static_cast<float>(battery_v_);
+    in.imu.time_us = o.imu.t_us;
+    for (int i = 0; i < 3; ++i) {
+        in.imu.accel[i] = o.imu.accel[i];
+        in.imu.gyro[i] = o.imu.gyro[i];
+        in.imu.mag[i] = o.mag.field[i] * 1e4;  // T -> gauss
+    }
+    in.imu.temperature_c = o.imu.temp_c;
+    in.baro.pressure_hpa = o.baro.pressure_pa * 0.01;
+    in.baro.temperature_c = o.baro.temp_c;
+    in.joints.torque_enabled = 0;
+    in.joints.health = 0;
+    for (uint8_t j = 0; j < 2; ++j) {
+        const dxl::JointState &js = chain_.joint(j);
+        in.joints.position[j] = js.position_rad;
+        in.joints.velocity[j] = js.velocity_rad_s;
+        in.joints.effort[j] = js.torque_nm;
+        if (chain_.phase() == dxl::ChainPhase::Running) in.joints.torque_enabled |= static_cast<uint8_t>(1u << j);
+        if (js.healthy && js.hardware_error == 0) in.joints.health |= static_cast<uint8_t>(1u << j);
+    }
+    for (uint8_t k = 0; k < esc::kNumMotors; ++k) {
+        in.esc_pulse_us[k] = static_cast<uint16_t>(std::lround(esc_.pulse_us(k)));
+        diag_.pulse_us[k] = esc_.pulse_us(k);
+    }
+    in.throttle_pct = 0.0;  // no pilot stick: the mission commands positions
+    in.airborne = diag_.airborne;
+
+    node_.update(now_us, in);
+
+    mav::CommandOutputs &cmd = node_.outputs_mut();
+    if (cmd.armed != esc_.armed()) esc_.arm(cmd.armed, now_us);
+    if (cmd.camera.fresh) {
+        cmd.camera.fresh = false;
+        // age from the sender's timestamp when it is on our clock (SITL; TIMESYNC on the Pi)
+        const double age = static_cast<int32_t>(now_us - static_cast<uint32_t>(cmd.camera.time_us)) * 1e-6;
+        const int rc = ah_est_update_body_pose(&est_, &est_p_, cmd.camera.pos, cmd.camera.q,
+                                               age >= 0.0 && age <= est_p_.cam_max_age ? age : 0.0);
+        if (rc == AH_OK) ++cnt_.camera_updates;
+        count(rc);
+    }
+    if (cmd.joint_target[0] != node_joint_seen_[0] || cmd.joint_target[1] != node_joint_seen_[1]) {
+        // a new joint target from the ground station
+        for (int j = 0; j < 2; ++j) sp_.joint_target[j] = node_joint_seen_[j] = cmd.joint_target[j];
+    }
+    diag_.armed = esc_.armed();
+    diag_.mode = cmd.mode;
+    diag_.failsafe = node_.failsafe_active();
+    diag_.esc_forced_min = static_cast<uint8_t>(esc_.forced_min());
+    diag_.chain_phase = static_cast<uint8_t>(chain_.phase());
+    diag_.est_faults = est_.faults;
+}
+
+}  // namespace ah::app

@@ -1,0 +1,190 @@
+// flight_app.h — the flight application: every firmware module wired into one
+// deterministic scheduler with injected time (hal::micros()).
+//
+// Tasks and their periods (AppRates):
+//   1 kHz   sensor hub (active IMU every pass; standby IMU, magnetometers and
+//           barometers round-robin) -> estimator predict (ah_est_predict)
+//   100 Hz  magnetometer heading update (when the hub has a fresh sample)
+//   50 Hz   barometer altitude update (idem)
+//   500 Hz  UAM controller (ah_uam_step) -> ESC throttles + joint torques
+//   200 Hz  XH430 chain (sync-write goal current, sync-read present state; the chain
+//           keeps its own period, the app polls it every pass) -> encoder update
+//   every pass: camera pose from VISION_POSITION_ESTIMATE (when one arrived),
+//           MAVLink node (telemetry, commands, failsafes), ESC output update.
+// Arming is the MAVLink node's decision (pre-arm checks included); the ESC module
+// holds the motors at the minimum pulse whenever it is not armed.
+//
+// Everything is a member (no heap); the HAL objects are injected (AppIo) so the
+// same code runs on the Teensy and in the lockstep host simulation.
+#pragma once
+
+#include <cstdint>
+
+#include "aerohook/ah_est.h"
+#include "aerohook/ah_uam_ctrl.h"
+#include "comm/byte_link.h"
+#include "dynamixel/xh430_chain.h"
+#include "esc/esc_output.h"
+#include "hal/i2c.h"
+#include "hal/pwm.h"
+#include "hal/uart.h"
+#include "mavlink/node.h"
+#include "sensors/sensor_hub.h"
+
+namespace ah::app {
+
+struct AppRates {
+    uint32_t imu_us = 1000;
+    uint32_t control_us = 2000;
+    uint32_t mag_us = 10000;
+    uint32_t baro_us = 20000;
+};
+
+// The hardware the application runs on (owned by the caller, alive for the run).
+struct AppIo {
+    hal::I2cBus *lsm_bus = nullptr;
+    hal::I2cBus *gy87_bus = nullptr;
+    hal::I2cBus *lis_bus = nullptr;
+    hal::I2cBus *bmp388_bus = nullptr;
+    comm::ByteLink *links[mav::Node::kMaxLinks] = {};
+    mav::LinkKind link_kinds[mav::Node::kMaxLinks] = {};
+    int n_links = 0;
+    mav::Storage *storage = nullptr;  // parameters; may be null
+    esc::ResetCause reset_cause = esc::ResetCause::PowerOn;
+};
+
+struct AppConfig {
+    AppRates rates;
+    sensors::HubConfig hub;      // buses are taken from AppIo
+    dxl::ChainConfig chain;
+    esc::EscConfig esc;
+    uint32_t dxl_baud = 4000000;
+    int16_t dxl_de_pin = -1;
+    double sea_level_pa = 101325.0;  // barometric altitude datum (the estimator re-references it)
+    // estimator "converged" (pre-arm) thresholds: 1-sigma position [m] / attitude [rad]
+    double converged_pos_std = 0.05;
+    double converged_att_std = 0.05;
+    double land_speed = 0.3;         // LAND mode descent rate [m/s]
+    double airborne_height = 0.15;   // above the height at arming [m]
+};
+
+// Where the state the controller uses comes from.
+enum class StateSource : uint8_t { Estimator = 0, External = 1 };
+
+struct AppCounters {
+    uint32_t passes = 0;         // scheduler passes
+    uint32_t imu_samples = 0;    // fresh IMU samples
+    uint32_t predicts = 0;       // accepted estimator predicts
+    uint32_t predict_rejected = 0;
+    uint32_t control_steps = 0;
+    uint32_t control_errors = 0;
+    uint32_t mag_updates = 0;
+    uint32_t baro_updates = 0;
+    uint32_t camera_updates = 0;
+    uint32_t encoder_updates = 0;
+    uint32_t est_gated = 0;      // measurements the estimator's gates rejected
+    uint32_t est_invalid = 0;    // measurements the estimator refused as bad input
+    uint32_t late_passes = 0;    // a pass started more than one IMU period late
+};
+
+struct AppDiag {
+    double xi[AH_NQ] = {};         // state the controller used [p_W, q, theta]
+    double nu[AH_NV] = {};         // [v_W, omega_B, theta_dot]
+    double pos_std[3] = {};
+    double att_std[3] = {};
+    ah_uam_output_t ctrl = {};
+    float throttle_cmd[esc::kNumMotors] = {};  // [%] sent to the ESC module
+    float pulse_us[esc::kNumMotors] = {};
+    double joint_torque_cmd[AH_NUM_JOINTS] = {};
+    bool armed = false;
+    bool converged = false;
+    bool airborne = false;
+    uint8_t mode = 0;
+    uint8_t failsafe = 0;
+    uint8_t esc_forced_min = 0;
+    uint8_t chain_phase = 0;
+    uint32_t est_faults = 0;
+};
+
+class FlightApp {
+public:
+    // False when a module refuses its configuration (it is still safe to run: the
+    // ESC outputs stay at the minimum pulse).
+    bool setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us);
+    // Runs every task due at hal::micros() (call at least once per IMU period; a
+    // call with nothing due returns at once).
+    void run();
+    // When the next task falls due (a scheduler may sleep until then).
+    uint32_t next_due_us() const { return next_imu_us_; }
+
+    // Position / yaw setpoint (ENU) and joint targets from the host side (an
+    // on-board mission); a SET_POSITION_TARGET_LOCAL_NED that arrives later wins.
+    // Non-finite values are refused (false) and change nothing.
+    bool set_setpoint(const double p_W[3], double yaw, uint32_t now_us);
+    bool set_joint_target(const double theta[AH_NUM_JOINTS], uint32_t now_us);
+    // Battery voltage [V] (the ADC input; <= 0: not measured).
+    void set_battery(double volts) { battery_v_ = volts; }
+    // External state (HIL / motion capture) instead of the on-board estimator.
+    void set_state_source(StateSource s) { source_ = s; }
+    void set_external_state(const double xi[AH_NQ], const double nu[AH_NV]);
+
+    const AppCounters &counters() const { return cnt_; }
+    const AppDiag &diag() const { return diag_; }
+    const sensors::SensorHub &hub() const { return hub_; }
+    const ah_est_t &estimator() const { return est_; }
+    const dxl::Xh430Chain &chain() const { return chain_; }
+    const esc::EscOutputs &esc() const { return esc_; }
+    const mav::Node &node() const { return node_; }
+    bool setup_ok() const { return setup_ok_; }
+
+    // The RS485 port of the XH430 chain and the ESC timer outlive the application.
+    FlightApp(hal::Uart &dxl_uart, hal::Pwm &esc_pwm) : dxl_uart_(dxl_uart), chain_(dxl_uart), esc_(esc_pwm) {}
+
+private:
+    void imu_task(uint32_t now_us);
+    void aiding_task(uint32_t now_us);
+    void control_task(uint32_t now_us);
+    void dxl_task(uint32_t now_us);
+    void mavlink_task(uint32_t now_us);
+    void current_state(double xi[AH_NQ], double nu[AH_NV]) const;
+    void count(int rc);
+
+    AppConfig cfg_{};
+    ah_vehicle_t vehicle_{};
+    sensors::SensorHub hub_;
+    ah_est_params_t est_p_{};
+    ah_est_t est_{};
+    ah_uam_ctrl_t ctrl_{};
+    ah_uam_state_t ctrl_s_{};
+    ah_uam_setpoint_t sp_{};
+    hal::Uart &dxl_uart_;
+    dxl::Xh430Chain chain_;
+    esc::EscOutputs esc_;
+    mav::Node node_;
+    mav::VehicleInputs vin_{};
+
+    StateSource source_ = StateSource::Estimator;
+    double ext_xi_[AH_NQ] = {0, 0, 0, 1, 0, 0, 0, 0, 0};
+    double ext_nu_[AH_NV] = {};
+    double battery_v_ = 0.0;
+    uint32_t sp_host_us_ = 0;       // arrival of the last host setpoint
+    bool sp_host_seen_ = false;
+    uint32_t node_sp_used_us_ = 0;  // arrival time of the node setpoint in use
+    bool land_active_ = false;
+    double arm_z_ = 0.0;
+    bool was_armed_ = false;
+
+    uint32_t next_imu_us_ = 0, next_control_us_ = 0, next_mag_us_ = 0, next_baro_us_ = 0;
+    uint32_t last_predict_us_ = 0;
+    uint32_t last_mag_t_ = 0, last_baro_t_ = 0;  // sample stamps already used
+    double node_joint_seen_[2] = {};
+    bool have_predict_ = false;
+    uint32_t last_control_us_ = 0;
+    bool have_control_ = false;
+    uint32_t last_dxl_cycle_ = 0;
+    AppCounters cnt_{};
+    AppDiag diag_{};
+    bool setup_ok_ = false;
+};
+
+}  // namespace ah::app

@@ -1,0 +1,356 @@
+"""Lockstep software-in-the-loop: the whole flight application (firmware/src/app,
+built into build/host/libah_fw.so by `make fwlib`) flying the simulated world, in
+one process.
+
+Each 1 ms step:
+
+1. physical truth of the world (``aerohook.sim.world.World``: plant + ground +
+   pallet + wind) -> the register-level chip simulators of ``aerohook.sim.devices``
+   (specific force and body rate -> LSM6DSOX and MPU6050, field -> LIS3MDL and the
+   GY-87 HMC5883L, pressure -> BMP388 and BMP180, joint state -> two XH430s);
+2. the firmware runs one scheduler pass (``ah_app_advance``): its real drivers read
+   those chips over the sim I2C HAL, the estimator, the UAM controller, the XH430
+   chain over a simulated RS485 UART, the ESC outputs on a simulated PWM timer and
+   the MAVLink node;
+3. the PWM pulses go through ESC input simulators (arming sequence, pulse decoding)
+   to throttles, the servos' goal current to joint currents, and the world steps.
+
+The camera (Raspberry Pi) is simulated as VISION_POSITION_ESTIMATE frames on the
+companion link, the ground station as HEARTBEATs and commands on the USB link
+(pymavlink, project dialect). Everything random comes from one seeded generator, so
+a run is deterministic for a seed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .. import fwlib, mavlink_dialect
+from ..plant import PlantConfig
+from .devices.bmp180 import Bmp180
+from .devices.bmp388 import Bmp388
+from .devices.esc import EscSim
+from .devices.hmc5883l import Hmc5883l
+from .devices.i2c_bus import I2cBus
+from .devices.lis3mdl import Lis3mdl
+from .devices.lsm6dsox import Lsm6dsox
+from .devices.mpu6050 import Mpu6050
+from .devices.xh430 import XH430, Rs485Bus
+from .world import Truth, Wind, World
+
+__all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
+
+# keep in step with firmware/hostlib/app_api.cpp (and sensors_api.h for ah_sim_*)
+CDEF = """
+typedef int (*ah_sim_i2c_cb)(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx,
+                             uint8_t *rx, uint16_t nrx);
+uint32_t ah_sim_time_us(void);
+void ah_sim_set_time_us(uint32_t t);
+void ah_sim_i2c_set_callback(ah_sim_i2c_cb cb);
+void ah_sim_i2c_set_fault(uint8_t port, uint8_t addr, int fault);
+void ah_sim_i2c_clear_faults(void);
+void ah_sim_i2c_set_clock(uint8_t port, uint32_t hz);
+typedef struct {
+    double xi[9], nu[8], pos_std[3], att_std[3];
+    double throttle_ctrl[4];
+    float throttle_cmd[4];
+    float pulse_us[4];
+    double joint_torque_cmd[2];
+    double joint_pos[2], joint_vel[2];
+    double q_des[4];
+    double joint_ref[2];
+    int32_t armed, converged, airborne, mode, failsafe, esc_forced_min, chain_phase, imu_source, mag_source,
+        baro_source;
+    uint32_t est_faults;
+    uint32_t passes, imu_samples, predicts, predict_rejected, control_steps, control_errors, mag_updates,
+        baro_updates, camera_updates, encoder_updates, est_gated, est_invalid, late_passes;
+    uint32_t imu_failovers, mag_failovers, baro_failovers, dxl_cycles, dxl_timeouts;
+    uint32_t est_accepted[5], est_rejected[5];
+    uint32_t now_us;
+} ah_app_diag_t;
+int ah_app_create(uint32_t now_us, int reset_cause);
+uint32_t ah_app_advance(uint32_t us);
+int ah_app_set_setpoint(const double p[3], double yaw);
+int ah_app_set_joint_target(const double th[2]);
+void ah_app_set_battery(double volts);
+void ah_app_set_state_source(int src);
+void ah_app_set_external_state(const double xi[9], const double nu[8]);
+void ah_app_diag(ah_app_diag_t *o);
+size_t ah_app_link_feed(int link, const uint8_t *data, size_t n);
+size_t ah_app_link_take_tx(int link, uint8_t *out, size_t cap);
+size_t ah_app_dxl_take_wire(uint8_t *out, size_t cap);
+size_t ah_app_dxl_push_rx(const uint8_t *data, size_t n, uint32_t start_us);
+uint32_t ah_app_dxl_baud(void);
+float ah_app_pwm_pulse_us(int ch);
+float ah_app_pwm_frequency_hz(int ch);
+"""
+
+LINK_USB, LINK_COMPANION = 0, 1
+G0 = 9.80665
+P0_PA = 101325.0
+# Earth field in {W} ENU [T]: the estimator's reference direction (ah_est_default_params), 0.47 gauss
+MAG_W = np.array([0.0, 0.2e-4, -0.43e-4])
+# ENU <-> NED (world) and FLU <-> FRD (body) axis swaps, MAVLink's frames at the boundary
+_T_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+_T_B = np.diag([1.0, -1.0, -1.0])
+ADDR = {"lsm": 0x6A, "mpu": 0x68, "lis": 0x1C, "bmp388": 0x76, "bmp180": 0x77, "hmc": 0x1E}
+
+
+@dataclass
+class SitlConfig:
+    seed: int = 0
+    dt_us: int = 1000
+    battery_v: float = 16.0          # the pack voltage the ADC would read (params: battery_nominal)
+    start_on_ground: bool = True     # else: start in hover at hover_z
+    hover_z: float = 1.0
+    camera_hz: float = 30.0
+    camera_pos_sigma: float = 0.003  # [m]
+    camera_att_sigma: float = 0.002  # [rad]
+    gyro_sigma: float = 0.002        # per sample [rad/s]
+    accel_sigma: float = 0.03        # per sample [m/s^2]
+    gcs_heartbeat_hz: float = 1.0
+    wind: Wind = field(default_factory=Wind)
+    state_source: str = "estimator"  # or "truth" (external state = world truth)
+    i2c_hz: int = 1_000_000          # Fast-mode Plus on Wire (HARDWARE.md)
+
+
+def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ENU position and FLU->ENU quaternion [w,x,y,z] -> NED position, (roll, pitch, yaw) FRD->NED."""
+    R = Rotation.from_quat([q_WB[1], q_WB[2], q_WB[3], q_WB[0]]).as_matrix()
+    R_ned = _T_W @ R @ _T_B
+    yaw, pitch, roll = Rotation.from_matrix(R_ned).as_euler("ZYX")
+    return _T_W @ p_W, np.array([roll, pitch, yaw])
+
+
+class Sitl:
+    """One firmware instance (the library holds a single application) in lockstep with a World."""
+
+    def __init__(self, config: SitlConfig | None = None, path: str | Path | None = None,
+                 on_tx: Callable[[int, bytes, int], None] | None = None) -> None:
+        self.cfg = c = config or SitlConfig()
+        self.ffi, self.lib = fwlib.load(CDEF, path)
+        self.rng = np.random.default_rng(c.seed)
+        self.on_tx = on_tx  # (link, bytes, t_us) for everything the firmware transmits
+        # ---- world
+        self.world = World(config=PlantConfig(joint_input="current"), wind=c.wind, seed=c.seed)
+        if c.start_on_ground:
+            self.world.place_on_ground()
+        else:
+            self.world.set_state([0.0, 0.0, c.hover_z, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        self.throttle = np.zeros(4)
+        self.joint_current = np.zeros(2)
+        self.truth: Truth = self.world.truth()
+        # ---- chips (HARDWARE.md address plan, all on Wire)
+        self.bus = I2cBus()
+        self.lsm = self.bus.attach(Lsm6dsox(ADDR["lsm"]))
+        self.mpu = self.bus.attach(Mpu6050(ADDR["mpu"]))
+        self.lis = self.bus.attach(Lis3mdl(ADDR["lis"]))
+        self.bmp388 = self.bus.attach(Bmp388(ADDR["bmp388"]))
+        self.bmp180 = self.bus.attach(Bmp180(ADDR["bmp180"]))
+        mpu = self.mpu
+        self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
+        self.servos = Rs485Bus([XH430(1), XH430(2)])
+        self.escs = [EscSim() for _ in range(4)]
+        self._pending: BaseException | None = None
+        self._cb = self.ffi.callback("ah_sim_i2c_cb", self._on_i2c, onerror=self._on_error)
+        self.lib.ah_sim_i2c_set_callback(self._cb)
+        self.lib.ah_sim_i2c_clear_faults()
+        for port in range(3):
+            self.lib.ah_sim_i2c_set_clock(port, c.i2c_hz)
+        # ---- MAVLink peers
+        self.mavmod = mavlink_dialect.load()
+        self.gcs = self.mavmod.MAVLink(None, srcSystem=255, srcComponent=190)
+        self.pi = self.mavmod.MAVLink(None, srcSystem=1, srcComponent=197)  # MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY
+        self.gcs_rx = self.mavmod.MAVLink(None)
+        self.gcs_rx.robust_parsing = True
+        self.received: list = []          # messages the firmware sent on the USB link (parsed)
+        self.keep_messages = False
+        self._tx = self.ffi.new("uint8_t[]", 1 << 17)
+        self._diag = self.ffi.new("ah_app_diag_t *")
+        # ---- firmware
+        self.t_us = 0
+        self.lib.ah_sim_set_time_us(0)
+        self.setup_ok = bool(self.lib.ah_app_create(0, 0))
+        self.raise_pending()
+        self.lib.ah_app_set_battery(c.battery_v)
+        if c.state_source == "truth":
+            self.lib.ah_app_set_state_source(1)
+        elif c.state_source != "estimator":
+            raise ValueError(f"state_source must be 'estimator' or 'truth', got {c.state_source!r}")
+        self._next_cam_us = 0
+        self._next_hb_us = 0
+        self._steps = 0
+
+    # ---- sim I2C callback
+    def _on_i2c(self, port, addr, now_us, tx, ntx, rx, nrx) -> int:
+        if port != 0:
+            return 1
+        data = self.bus.transfer(addr, bytes(self.ffi.buffer(tx, ntx)) if ntx else b"", nrx, now_us)
+        if data is None:
+            return 1
+        if nrx:
+            self.ffi.memmove(rx, data, nrx)
+        return 0
+
+    def _on_error(self, exc_type, exc, tb) -> int:
+        if self._pending is None:
+            self._pending = exc
+        return 1
+
+    def raise_pending(self) -> None:
+        if self._pending is not None:
+            exc, self._pending = self._pending, None
+            raise exc
+
+    # ---- host-side commands
+    def set_setpoint(self, p_W, yaw: float = 0.0) -> None:
+        p = np.asarray(p_W, dtype=np.float64)
+        if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(yaw):
+            raise ValueError("setpoint must be 3 finite numbers and a finite yaw")
+        self.lib.ah_app_set_setpoint(p.tolist(), float(yaw))
+
+    def set_joint_target(self, theta) -> None:
+        th = np.asarray(theta, dtype=np.float64)
+        if th.shape != (2,) or not np.all(np.isfinite(th)):
+            raise ValueError("joint target must be 2 finite numbers")
+        self.lib.ah_app_set_joint_target(th.tolist())
+
+    def inject_i2c_fault(self, chip: str, fault: int) -> None:
+        """A sim-HAL fault (aerohook.fw_sensors.Fault) on one chip of Wire."""
+        self.lib.ah_sim_i2c_set_fault(0, ADDR[chip], int(fault))
+
+    def clear_i2c_faults(self) -> None:
+        self.lib.ah_sim_i2c_clear_faults()
+
+    def send(self, link: int, msg) -> None:
+        """A MAVLink message (pymavlink object packed by its sender) into a firmware link."""
+        buf = bytes(msg)
+        if self.lib.ah_app_link_feed(link, buf, len(buf)) != len(buf):
+            raise RuntimeError("firmware link receive buffer full")
+
+    def arm(self, arm: bool = True) -> None:
+        m = self.gcs.command_long_encode(1, 1, 400, 0, 1.0 if arm else 0.0, 0, 0, 0, 0, 0, 0)  # COMPONENT_ARM_DISARM
+        self.send(LINK_USB, m.pack(self.gcs))
+
+    # ---- one lockstep step
+    def _set_chips(self, tr: Truth) -> None:
+        c = self.cfg
+        f = tr.specific_force_B + self.rng.normal(0.0, c.accel_sigma, 3)
+        w = tr.omega_B + self.rng.normal(0.0, c.gyro_sigma, 3)
+        self.lsm.set_truth(specific_force=f, rate=w)
+        self.mpu.set_truth(specific_force=f, rate=w)
+        if self._steps % 5 == 0:  # the chips' own output rates are <= 200 Hz for field and pressure
+            R = Rotation.from_quat([tr.xi[4], tr.xi[5], tr.xi[6], tr.xi[3]]).as_matrix()
+            m_B = R.T @ MAG_W
+            self.lis.set_truth(field=m_B)
+            self.hmc.set_truth(field=m_B)
+            h = tr.xi[2]
+            p = P0_PA * (1.0 - 2.25577e-5 * h) ** 5.25588
+            self.bmp388.set_truth(pressure_pa=p, temp_c=25.0)
+            self.bmp180.set_truth(pressure_pa=p, temp_c=25.0)
+
+    def _camera(self, tr: Truth) -> None:
+        c = self.cfg
+        if c.camera_hz <= 0 or self.t_us < self._next_cam_us:
+            return
+        self._next_cam_us += int(round(1e6 / c.camera_hz))
+        p = tr.xi[0:3] + self.rng.normal(0.0, c.camera_pos_sigma, 3)
+        dq = Rotation.from_rotvec(self.rng.normal(0.0, c.camera_att_sigma, 3))
+        q = (Rotation.from_quat([tr.xi[4], tr.xi[5], tr.xi[6], tr.xi[3]]) * dq).as_quat()
+        p_ned, rpy = _enu_to_ned_pose(p, np.array([q[3], q[0], q[1], q[2]]))
+        cov = [float("nan")] + [0.0] * 20
+        m = self.pi.vision_position_estimate_encode(self.t_us, *p_ned.tolist(), *rpy.tolist(), cov, 0)
+        self.send(LINK_COMPANION, m.pack(self.pi))
+
+    def _gcs(self) -> None:
+        if self.cfg.gcs_heartbeat_hz <= 0 or self.t_us < self._next_hb_us:
+            return
+        self._next_hb_us += int(round(1e6 / self.cfg.gcs_heartbeat_hz))
+        m = self.gcs.heartbeat_encode(6, 8, 0, 0, 0)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID
+        self.send(LINK_USB, m.pack(self.gcs))
+
+    def _exchange_dxl(self) -> None:
+        n = self.lib.ah_app_dxl_take_wire(self._tx, 1 << 17)
+        if not n:
+            return
+        sent = bytes(self.ffi.buffer(self._tx, n))
+        tr = self.truth
+        for s, k in zip(self.servos.servos, range(2)):
+            s.set_joint(float(tr.xi[7 + k]), float(tr.nu[6 + k]), time_s=self.t_us * 1e-6)
+        baud = self.lib.ah_app_dxl_baud()
+        now = self.lib.ah_sim_time_us()
+        for start, data in self.servos.transmit(sent, 1e7 / baud):
+            self.lib.ah_app_dxl_push_rx(data, len(data), (now + int(start)) & 0xFFFFFFFF)
+
+    def _drain_links(self) -> None:
+        for link in (LINK_USB, LINK_COMPANION):
+            n = self.lib.ah_app_link_take_tx(link, self._tx, 1 << 17)
+            if not n:
+                continue
+            data = bytes(self.ffi.buffer(self._tx, n))
+            if self.on_tx is not None:
+                self.on_tx(link, data, self.t_us)
+            if link == LINK_USB and self.keep_messages:
+                self.received.extend(self.gcs_rx.parse_buffer(data) or [])
+
+    def step(self) -> Truth:
+        """One lockstep period: chips <- truth, firmware pass, actuators -> world."""
+        c = self.cfg
+        tr = self.truth
+        self._set_chips(tr)
+        self._camera(tr)
+        self._gcs()
+        if c.state_source == "truth":
+            self.lib.ah_app_set_external_state(tr.xi.tolist(), tr.nu.tolist())
+        t0 = self.lib.ah_sim_time_us()
+        # the pass runs at the start of the period; the servos answer what it sent
+        # while the rest of the period elapses
+        self.lib.ah_app_advance(min(100, c.dt_us))
+        self.raise_pending()
+        self._exchange_dxl()
+        spent = (self.lib.ah_sim_time_us() - t0) & 0xFFFFFFFF
+        if spent < c.dt_us:
+            self.lib.ah_app_advance(c.dt_us - spent)
+            self.raise_pending()
+        self._drain_links()
+        # actuators: PWM pins -> ESC input decoders; servo goal current -> joint current
+        t_s = self.t_us * 1e-6
+        for k, esc in enumerate(self.escs):
+            esc.pulse(float(self.lib.ah_app_pwm_pulse_us(k)), t_s)
+            self.throttle[k] = esc.throttle()
+        for k, s in enumerate(self.servos.servos):
+            self.joint_current[k] = s.current_command()
+        self.truth = self.world.step(c.dt_us * 1e-6, self.throttle, self.joint_current, battery_v=c.battery_v)
+        self.t_us += c.dt_us
+        self._steps += 1
+        return self.truth
+
+    def run_for(self, seconds: float, each: Callable[["Sitl"], None] | None = None) -> None:
+        for _ in range(int(round(seconds * 1e6 / self.cfg.dt_us))):
+            if each is not None:
+                each(self)
+            self.step()
+
+    def diag(self) -> dict:
+        d = self._diag
+        self.lib.ah_app_diag(d)
+        arr = lambda a, n: np.array([a[i] for i in range(n)], dtype=np.float64)
+        out = {name: arr(getattr(d, name), n) for name, n in
+               (("xi", 9), ("nu", 8), ("pos_std", 3), ("att_std", 3), ("throttle_ctrl", 4), ("throttle_cmd", 4),
+                ("pulse_us", 4), ("joint_torque_cmd", 2), ("joint_pos", 2), ("joint_vel", 2), ("q_des", 4), ("joint_ref", 2))}
+        for name in ("armed", "converged", "airborne"):
+            out[name] = bool(getattr(d, name))
+        for name in ("mode", "failsafe", "esc_forced_min", "chain_phase", "imu_source", "mag_source", "baro_source",
+                     "est_faults", "passes", "imu_samples", "predicts", "predict_rejected", "control_steps",
+                     "control_errors", "mag_updates", "baro_updates", "camera_updates", "encoder_updates",
+                     "est_gated", "est_invalid", "late_passes", "imu_failovers", "mag_failovers", "baro_failovers",
+                     "dxl_cycles", "dxl_timeouts", "now_us"):
+            out[name] = int(getattr(d, name))
+        out["est_accepted"] = [int(d.est_accepted[i]) for i in range(5)]
+        out["est_rejected"] = [int(d.est_rejected[i]) for i in range(5)]
+        return out

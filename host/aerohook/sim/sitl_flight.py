@@ -1,0 +1,150 @@
+"""The default SITL flight and its figures: take off from the ground, hover at 1 m,
+a short arm motion, hover again, with the firmware in the loop (``Sitl``).
+
+Timeline (seconds of simulated time; a shorter run stops wherever it is):
+
+- 0 .. ``arm_at``: on the ground, disarmed: the estimator converges on the camera,
+  the ESCs see the minimum pulse (their arming sequence);
+- ``arm_at``: COMPONENT_ARM_DISARM over the USB link (the firmware's pre-arm checks);
+- then a climb at ``climb_speed`` to ``hover_z``; hover;
+- ``arm_move_at`` .. + ``arm_move_s``: joint targets ``arm_pose``, then back to 0.
+
+Errors are measured against the setpoint in the hover phases (from ``settle_s`` after
+the climb ends), attitude against the firmware's own attitude setpoint.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .sitl import Sitl
+
+__all__ = ["FlightPlan", "fly"]
+
+
+@dataclass
+class FlightPlan:
+    arm_at: float = 1.0
+    hover_z: float = 1.0
+    climb_speed: float = 0.5
+    settle_s: float = 1.5
+    arm_move_at: float = 5.5
+    arm_move_s: float = 2.0
+    arm_pose: tuple[float, float] = (0.6, 0.5)
+    faults: list[tuple[float, str, int]] = field(default_factory=list)  # (t, chip, aerohook.fw_sensors.Fault)
+
+
+def _angle(qa: np.ndarray, qb: np.ndarray) -> float:
+    """Rotation angle between two unit quaternions [w, x, y, z] [rad]."""
+    d = abs(float(np.dot(qa / np.linalg.norm(qa), qb / np.linalg.norm(qb))))
+    return 2.0 * math.acos(min(1.0, d))
+
+
+def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: bool = False,
+        realtime: bool = False, each_step: Callable[[Sitl], None] | None = None) -> dict:
+    """Fly the plan for ``duration`` simulated seconds; returns the summary figures."""
+    plan = plan or FlightPlan()
+    n = int(round(duration * 1e6 / sitl.cfg.dt_us))
+    dt = sitl.cfg.dt_us * 1e-6
+    z0 = float(sitl.truth.xi[2])
+    x0, y0 = float(sitl.truth.xi[0]), float(sitl.truth.xi[1])
+    climb_s = max(0.0, plan.hover_z - z0) / plan.climb_speed
+    hover_from = plan.arm_at + climb_s + plan.settle_s
+    faults = sorted(plan.faults)
+    pos_err, att_err, est_pos_err, est_att_err, joint_err = [], [], [], [], []
+    max_tilt = 0.0
+    armed_at = None
+    sitl.set_setpoint([x0, y0, z0])
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n, unit="ms", desc="sitl", mininterval=0.5, leave=False)
+    wall0 = time.perf_counter()
+    for k in range(n):
+        t = k * dt
+        while faults and faults[0][0] <= t:
+            _, chip, fault = faults.pop(0)
+            sitl.inject_i2c_fault(chip, fault)
+        if abs(t - plan.arm_at) < 0.5 * dt:
+            sitl.arm(True)
+        if t >= plan.arm_at:
+            z_sp = min(plan.hover_z, z0 + plan.climb_speed * (t - plan.arm_at))
+            sitl.set_setpoint([x0, y0, z_sp])
+        moving = plan.arm_move_at <= t < plan.arm_move_at + plan.arm_move_s
+        target = np.array(plan.arm_pose if moving else (0.0, 0.0))
+        sitl.set_joint_target(target)
+        if each_step is not None:
+            each_step(sitl)
+        tr = sitl.step()
+        if realtime:
+            lag = (k + 1) * dt - (time.perf_counter() - wall0)
+            if lag > 0:
+                time.sleep(lag)
+        if bar is not None and k % 100 == 99:
+            bar.update(100)
+        if k % 10 != 9:
+            continue  # figures at 100 Hz
+        d = sitl.diag()
+        if d["armed"] and armed_at is None:
+            armed_at = (k + 1) * dt
+        R = Rotation.from_quat([tr.xi[4], tr.xi[5], tr.xi[6], tr.xi[3]]).as_matrix()
+        max_tilt = max(max_tilt, math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2])))))
+        if (k + 1) * dt >= hover_from and d["armed"]:
+            pos_err.append(tr.xi[0:3] - np.array([x0, y0, plan.hover_z]))
+            att_err.append(_angle(tr.xi[3:7], d["q_des"]))
+            joint_err.append(tr.xi[7:9] - d["joint_ref"])  # tracking of the firmware's arm trajectory
+        est_pos_err.append(d["xi"][0:3] - tr.xi[0:3])
+        est_att_err.append(_angle(d["xi"][3:7], tr.xi[3:7]))
+    if bar is not None:
+        bar.close()
+    wall = time.perf_counter() - wall0
+    d = sitl.diag()
+
+    def rms(a) -> float | None:
+        return float(np.sqrt(np.mean(np.square(a)))) if len(a) else None
+
+    def peak(a) -> float | None:
+        return float(np.max(np.abs(a))) if len(a) else None
+
+    pe = np.array(pos_err).reshape(-1, 3)
+    pe_norm = np.linalg.norm(pe, axis=1) if len(pe) else np.array([])
+    ep = np.array(est_pos_err).reshape(-1, 3)
+    return {
+        "duration_s": duration,
+        "wall_s": wall,
+        "realtime_factor": duration / wall if wall > 0 else None,
+        "seed": sitl.cfg.seed,
+        "state_source": sitl.cfg.state_source,
+        "armed_at_s": armed_at,
+        "hover_from_s": hover_from,
+        "hover_samples": int(len(pe)),
+        "position_rms_m": rms(pe_norm),
+        "position_max_m": peak(pe_norm),
+        "position_rms_xyz_m": [rms(pe[:, i]) for i in range(3)] if len(pe) else None,
+        "attitude_rms_deg": None if not att_err else math.degrees(rms(att_err)),
+        "attitude_max_deg": None if not att_err else math.degrees(peak(att_err)),
+        "max_tilt_deg": max_tilt,
+        "joint_tracking_rms_rad": [rms(np.array(joint_err)[:, i]) for i in range(2)] if joint_err else None,
+        "estimator_position_rms_m": rms(np.linalg.norm(ep, axis=1)) if len(ep) else None,
+        "estimator_attitude_rms_deg": None if not est_att_err else math.degrees(rms(est_att_err)),
+        "final_position_m": sitl.truth.xi[0:3].tolist(),
+        "final_joints_rad": sitl.truth.xi[7:9].tolist(),
+        "armed": d["armed"],
+        "mode": d["mode"],
+        "failsafe": d["failsafe"],
+        "sensor_failovers": {"imu": d["imu_failovers"], "mag": d["mag_failovers"], "baro": d["baro_failovers"]},
+        "active_sources": {"imu": d["imu_source"], "mag": d["mag_source"], "baro": d["baro_source"]},
+        "estimator_rejections": d["est_gated"] + d["est_invalid"],
+        "estimator_gated": d["est_gated"],
+        "estimator_invalid": d["est_invalid"],
+        "estimator_faults": d["est_faults"],
+        "counters": {name: d[name] for name in ("passes", "imu_samples", "predicts", "predict_rejected",
+                                                "control_steps", "control_errors", "mag_updates", "baro_updates",
+                                                "camera_updates", "encoder_updates", "late_passes", "dxl_cycles",
+                                                "dxl_timeouts")},
+    }
