@@ -23,12 +23,12 @@ SHARED_SRC := $(sort $(wildcard shared_c/src/*.c))
 SHARED_HDR := $(sort $(wildcard shared_c/include/aerohook/*.h))
 # internal headers next to the sources (ah_spatial.h, ...) are dependencies as well
 SHARED_HDR += $(sort $(wildcard shared_c/src/*.h))
-CTEST_SRC := $(sort $(wildcard shared_c/tests/test_*.c))
+CTEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 # the runner and the helpers every C test and benchmark links (SPEC vehicle, ...)
-CTEST_MAIN := shared_c/tests/ah_test_main.c shared_c/tests/ah_test_vehicle.c
-CTEST_SUITES := $(patsubst shared_c/tests/test_%.c,%,$(CTEST_SRC))
-CBENCH_SRC := $(sort $(wildcard shared_c/bench/bench_*.c)) shared_c/bench/ah_bench.c
-CBENCH_SUITES := $(patsubst shared_c/bench/bench_%.c,%,$(sort $(wildcard shared_c/bench/bench_*.c)))
+CTEST_MAIN := tests/c/ah_test_main.c tests/c/ah_test_vehicle.c
+CTEST_SUITES := $(patsubst tests/c/test_%.c,%,$(CTEST_SRC))
+CBENCH_SRC := $(sort $(wildcard tests/c/bench/bench_*.c)) tests/c/bench/ah_bench.c
+CBENCH_SUITES := $(patsubst tests/c/bench/bench_%.c,%,$(sort $(wildcard tests/c/bench/bench_*.c)))
 # firmware/src is portable C++ (built for host and target) except hal/teensy/
 FW_SRC := $(sort $(shell find firmware/src -name '*.cpp' -not -path 'firmware/src/hal/teensy/*'))
 SITL_SRC := $(sort $(wildcard firmware/sitl/*.cpp))
@@ -100,12 +100,12 @@ $(BUILD)/cbench/ah_test_suites.h: $(CBENCH_SRC)
 
 # ---------------------------------------------------------------- host C tests
 HOST_CTEST := $(BUILD)/host/ah_ctest
-$(HOST_CTEST): $(SHARED_SRC) $(SHARED_HDR) $(CTEST_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c \
-               shared_c/tests/ah_test.h $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP)
+$(HOST_CTEST): $(SHARED_SRC) $(SHARED_HDR) $(CTEST_SRC) $(CTEST_MAIN) tests/c/ah_test_host.c \
+               tests/c/ah_test.h $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) -fsanitize=address,undefined -fno-sanitize-recover=all \
-	  -Ishared_c/include -Ishared_c/tests -I$(BUILD)/ctest -I$(BUILD)/vectors \
-	  $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c -lm -o $@
+	  -Ishared_c/include -Itests/c -I$(BUILD)/ctest -I$(BUILD)/vectors \
+	  $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) tests/c/ah_test_host.c -lm -o $@
 
 host-test: $(HOST_CTEST)
 	$(HOST_CTEST)
@@ -177,7 +177,7 @@ TGT_LDFLAGS := $(ARM_CPU) --specs=rdimon.specs -nostartfiles -T $(MPS2)/mps2_an5
 $(TGT)/ah_ctest.elf: $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c \
                      $(BUILD)/ctest/ah_test_suites.h $(VECTORS_STAMP) target
 	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) -O2 -ffunction-sections -fdata-sections \
-	  -Ishared_c/include -Ishared_c/tests -I$(BUILD)/ctest -I$(BUILD)/vectors \
+	  -Ishared_c/include -Itests/c -I$(BUILD)/ctest -I$(BUILD)/vectors \
 	  $(SHARED_SRC) $(CTEST_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
 target-test: $(TGT)/ah_ctest.elf
 	@$(ARM)size $< | tail -n 1 | awk '{printf "target test image: text %d data %d bss %d\n", $$1, $$2, $$3}'
@@ -185,13 +185,13 @@ target-test: $(TGT)/ah_ctest.elf
 
 $(TGT)/ah_cbench.elf: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c \
                       $(BUILD)/cbench/ah_test_suites.h target
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -Ishared_c/bench -I$(BUILD)/cbench \
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Itests/c -Itests/c/bench -I$(BUILD)/cbench \
 	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) $(MPS2)/startup.c $(MPS2)/counter.c $(TGT_LDFLAGS) -o $@
-$(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c \
+$(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) tests/c/ah_test_host.c \
                          $(BUILD)/cbench/ah_test_suites.h
 	@mkdir -p $(@D)
-	$(HOST_CC) $(CSTD) $(WARN) -O2 -Ishared_c/include -Ishared_c/tests -Ishared_c/bench -I$(BUILD)/cbench \
-	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) shared_c/tests/ah_test_host.c -lm -o $@
+	$(HOST_CC) $(CSTD) $(WARN) -O2 -Ishared_c/include -Itests/c -Itests/c/bench -I$(BUILD)/cbench \
+	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) tests/c/ah_test_host.c -lm -o $@
 
 # ---------------------------------------------------------------- top-level jobs
 pytest: setup
@@ -263,7 +263,7 @@ $(MAV_BENCH): firmware/bench/mavlink_bench.cpp $(MAV_FW_SRC) $(FUZZ_SHARED) $(GE
               $(MPS2)/startup.c $(MPS2)/counter.c $(shell find firmware/src/mavlink firmware/src/comm -name '*.h') | gen
 	@mkdir -p $(@D)/mavbench
 	for f in $(FUZZ_SHARED) $(GEN_PARAM_TABLE) $(MPS2)/startup.c $(MPS2)/counter.c; do \
-	  $(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -Ishared_c/tests -c $$f -o $(@D)/mavbench/$$(basename $$f .c).o; done
+	  $(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) -Itests/c -c $$f -o $(@D)/mavbench/$$(basename $$f .c).o; done
 	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) firmware/bench/mavlink_bench.cpp $(MAV_FW_SRC) \
 	  $(patsubst %.c,$(@D)/mavbench/%.o,$(notdir $(FUZZ_SHARED) $(GEN_PARAM_TABLE) $(MPS2)/startup.c $(MPS2)/counter.c)) \
 	  $(TGT_LDFLAGS) -o $@
@@ -293,8 +293,8 @@ SENSOR_CYCLE := $(TGT)/sensor_cycle.elf
 $(SENSOR_CYCLE): $(SENSOR_CYCLE_SRC) $(MPS2)/startup.c $(MPS2)/counter.c \
                  $(shell find firmware/src/drivers firmware/src/sensors firmware/src/hal -name '*.h')
 	@mkdir -p $(TGT)/sensor_cycle
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/startup.c -o $(TGT)/sensor_cycle/startup.o
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/counter.c -o $(TGT)/sensor_cycle/counter.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/startup.c -o $(TGT)/sensor_cycle/startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/counter.c -o $(TGT)/sensor_cycle/counter.o
 	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ifirmware/src $(SENSOR_CYCLE_SRC) \
 	  $(TGT)/sensor_cycle/startup.o $(TGT)/sensor_cycle/counter.o $(TGT_LDFLAGS) -o $@
 sensor-cycle: $(SENSOR_CYCLE)
@@ -308,8 +308,8 @@ DXL_BENCH := $(TGT)/dxl_cycle_bench.elf
 DXL_BENCH_SRC := firmware/bench/dxl_cycle_bench.cpp $(wildcard firmware/src/dynamixel/*.cpp)
 $(DXL_BENCH): $(DXL_BENCH_SRC) $(wildcard firmware/src/dynamixel/*.h) $(MPS2)/startup.c $(MPS2)/counter.c
 	@mkdir -p $(@D)
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -c $(MPS2)/startup.c -o $(@D)/dxl_bench_startup.o
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ishared_c/tests -c $(MPS2)/counter.c -o $(@D)/dxl_bench_counter.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Itests/c -c $(MPS2)/startup.c -o $(@D)/dxl_bench_startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Itests/c -c $(MPS2)/counter.c -o $(@D)/dxl_bench_counter.o
 	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/include -Ifirmware/src $(DXL_BENCH_SRC) \
 	  $(@D)/dxl_bench_startup.o $(@D)/dxl_bench_counter.o $(TGT_LDFLAGS) -o $@
 dxl-bench: $(DXL_BENCH)
@@ -325,8 +325,8 @@ sim: fwlib
 APP_CYCLE := $(TGT)/app_cycle.elf
 $(APP_CYCLE): firmware/target/app_cycle/app_cycle_main.cpp $(MPS2)/startup.c $(MPS2)/counter.c target
 	@mkdir -p $(TGT)/app_cycle
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/startup.c -o $(TGT)/app_cycle/startup.o
-	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ishared_c/tests -c $(MPS2)/counter.c -o $(TGT)/app_cycle/counter.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/startup.c -o $(TGT)/app_cycle/startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/counter.c -o $(TGT)/app_cycle/counter.o
 	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) $(INC) firmware/target/app_cycle/app_cycle_main.cpp \
 	  $(TGT)/app_cycle/startup.o $(TGT)/app_cycle/counter.o $(TGT)/libah_firmware.a $(TGT)/libah_shared.a \
 	  $(TGT_LDFLAGS) -o $@
