@@ -121,7 +121,7 @@ $(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) $(shell find firmware/src firmware/si
 	@mkdir -p $(@D)
 	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
 $(SITL_BIN): $(SITL_OBJ)
-	$(HOST_CXX) $^ -lm -o $@
+	$(HOST_CXX) $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: a running test never execs half a file
 sitl: $(SITL_BIN)
 	@echo "built $(SITL_BIN)"
 

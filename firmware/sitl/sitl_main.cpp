@@ -20,6 +20,9 @@
 //   --tlog FILE   the telemetry port's transmitted frames as a tlog (8-byte big-endian
 //                 time in us + frame), stamped with the simulated time they left the wire
 //   --stats FILE  counters as JSON at exit (bytes per message, utilisation, overflows)
+//   --serial DEV  a serial device as a USB link (the HIL bridge's real serial path):
+//                 a tty / pty path, or fd:N for an inherited pty master (serial_link.h);
+//                 --serial-baud B sets a real UART's rate (default 921600)
 // HIL: with HIL_ENABLE = 1 (set over a USB link) the first HIL_SENSOR switches to
 // lockstep: the simulator's time_usec is the clock, one HIL_ACTUATOR_CONTROLS per frame.
 // Until the plant-in-the-loop SITL lands, the vehicle inputs are those of a healthy
@@ -36,6 +39,7 @@
 #include "file_storage.h"
 #include "hal/hal.h"
 #include "mavlink/node.h"
+#include "serial_link.h"
 #include "udp_link.h"
 
 namespace ah::hal {
@@ -64,6 +68,8 @@ struct Options {
     const char *params = nullptr;
     const char *tlog = nullptr;
     const char *stats = nullptr;
+    const char *serial = nullptr;
+    long serial_baud = 921600;
 };
 
 [[noreturn]] void usage(const char *why)
@@ -114,6 +120,10 @@ Options parse(int argc, char **argv)
             o.tlog = val();
         } else if (std::strcmp(a, "--stats") == 0) {
             o.stats = val();
+        } else if (std::strcmp(a, "--serial") == 0) {
+            o.serial = val();
+        } else if (std::strcmp(a, "--serial-baud") == 0) {
+            o.serial_baud = static_cast<long>(number(val(), "--serial-baud needs a number"));
         } else if (a[0] != '-' && o.duration < 0) {
             o.duration = number(a, "seconds must be a number");
             o.speed = 0;  // the original `aerohook_sitl SECONDS`: headless, flat out
@@ -147,7 +157,7 @@ void write_stats(const char *path, const ah::mav::Node &node, const ah::sitl::Ud
     if (f == nullptr) return;
     std::fprintf(f, "{\"sim_s\": %.6f, \"armed\": %s, \"mode\": %u, \"failsafe\": %u, \"links\": [", sim_s,
                  node.outputs().armed ? "true" : "false", node.outputs().mode, node.failsafe_active());
-    for (int k = 0; k < node.link_count(); ++k) {
+    for (int k = 0; k < node.link_count() && links[k] != nullptr; ++k) {  // UDP links (serial last, not listed)
         const auto &c = node.counters(k);
         const double cap = bauds[k] > 0 ? bauds[k] / 10.0 * sim_s : 0;
         std::fprintf(f,
@@ -183,10 +193,11 @@ int main(int argc, char **argv)
 
     static ah::sitl::FileStorage storage(opt.params);
     static ah::sitl::UdpLink tel, usb;
+    static ah::sitl::SerialLink serial;
     static ah::mav::Node node;
-    const ah::sitl::UdpLink *stat_links[2] = {};
-    long stat_baud[2] = {0, 0};
-    const char *stat_kind[2] = {};
+    const ah::sitl::UdpLink *stat_links[3] = {};
+    long stat_baud[3] = {0, 0, 0};
+    const char *stat_kind[3] = {};
     std::FILE *tlog = nullptr;
     if (opt.port) {
         if (!tel.open(static_cast<uint16_t>(opt.port), static_cast<uint32_t>(opt.radio ? opt.baud : 0),
@@ -211,6 +222,10 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "aerohook_sitl: cannot bind UDP port %d\n", opt.usb_port);
         return 2;
     }
+    if (opt.serial && !serial.open(opt.serial, static_cast<uint32_t>(opt.serial_baud))) {
+        std::fprintf(stderr, "aerohook_sitl: cannot open serial device %s\n", opt.serial);
+        return 2;
+    }
 
     auto boot = [&]() {
         ah::mav::NodeConfig cfg;
@@ -228,6 +243,7 @@ int main(int argc, char **argv)
             stat_links[n] = &usb;
             stat_kind[n++] = "usb";
         }
+        if (opt.serial) node.add_link(&serial, ah::mav::LinkKind::Usb, 2, ah::hal::micros());
         node.statustext(MAV_SEVERITY_INFO, r == ah::mav::ParamLoadResult::Loaded ? "aerohook SITL: parameters loaded"
                                                                                   : "aerohook SITL: parameter defaults");
     };
@@ -271,6 +287,7 @@ int main(int argc, char **argv)
                 node.update(ah::hal::micros(), in);
                 if (opt.port) tel.drain(ah::hal::micros());
                 if (opt.usb_port) usb.drain(ah::hal::micros());
+                if (opt.serial) serial.drain();
                 const timespec nap{0, 200000};
                 nanosleep(&nap, nullptr);
             }
@@ -322,6 +339,7 @@ int main(int argc, char **argv)
         }
         if (opt.port) tel.drain(now);
         if (opt.usb_port) usb.drain(now);
+        if (opt.serial) serial.drain();
         if (node.outputs().reboot_requested) boot();  // the ACK went out in this update
         if (opt.speed > 0 && !lockstep) sleep_until(wall0, sim_total_us * 1e-6 / opt.speed);
     }
