@@ -334,3 +334,18 @@ app-cycle: $(APP_CYCLE)
 	@$(ARM)size $< | tail -n 1 | awk '{printf "app_cycle image: text %d data %d bss %d\n", $$1, $$2, $$3}'
 	timeout 300 $(QEMU) -kernel $<
 .PHONY: app-cycle
+
+# ---------------------------------------------------------------- pick-and-place mission (issue 8 item 4)
+# CPU cost of one Mission::step on the Cortex-M7 under qemu over a scripted mission
+# (prints figures, never gates; firmware/bench/mission_bench.cpp).
+MISSION_BENCH := $(TGT)/mission_bench.elf
+MISSION_BENCH_SRC := firmware/bench/mission_bench.cpp firmware/src/mission/mission.cpp
+$(MISSION_BENCH): $(MISSION_BENCH_SRC) firmware/src/mission/mission.h $(MPS2)/startup.c $(MPS2)/counter.c
+	@mkdir -p $(TGT)/mission_bench
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/startup.c -o $(TGT)/mission_bench/startup.o
+	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/counter.c -o $(TGT)/mission_bench/counter.o
+	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ifirmware/src $(MISSION_BENCH_SRC) \
+	  $(TGT)/mission_bench/startup.o $(TGT)/mission_bench/counter.o $(TGT_LDFLAGS) -o $@
+mission-bench: $(MISSION_BENCH)
+	timeout 120 $(QEMU) -kernel $<
+.PHONY: mission-bench

@@ -1,0 +1,152 @@
+// mission.h — the pick-and-place mission as a pure state machine (PX4 navigator
+// style): commands + estimated state + time in, setpoints out; no clock, no I/O,
+// no heap. One Mission object per vehicle, stepped at the control rate.
+//
+// Phases (happy path):
+//   Idle -> Takeoff (vertical to cruise_alt, arm hanging) -> FlyToPallet (level at
+//   cruise_alt to above the hook point, arm stowed) -> Descend (until the hanging
+//   hook would sit in the loop's opening) -> LowerHook (joint 2 swings the hook
+//   down across the loop plane, through the opening) -> Lift (climb: the hook meets
+//   the loop's bar; the load appears) -> Carry (level at carry_alt to above the
+//   place point) -> Place (descend until the pallet rests: the load disappears)
+//   -> Release (joint 2 swings the hook back out across the loop plane) -> Return
+//   (climb, fly home, hang the arm) -> Land (descend until ground contact) -> Done.
+// The vehicle heads pallet_yaw + pi/2 throughout: joint 2 (about y_B, +theta_2
+// moves the hook to -x_B, SPEC section 3) then swings the hook perpendicular to
+// the loop's plane (y_P = 0), which is how a hook enters and leaves a loop.
+//
+// Aborts (command, estimator fault or invalid estimate, link lost longer than
+// link_timeout, a phase timeout, the pallet not caught): AbortHold (keep the last
+// setpoint for hold_s) -> AbortLand (descend at land_speed where it is) -> Done.
+// A carried pallet is never let go in the air: the hook stays in the loop (joint
+// targets frozen, never stowed while loaded), so an abort while carrying sets the
+// pallet down on the ground under the vehicle on the way to landing.
+//
+// Load: a hook-loaded flag from a sensor if the caller has one (load_flag 0/1),
+// else inferred from the thrust: supported mass m = T_z / (g + a_z), low-passed;
+// "loaded" when m exceeds the baseline measured with the hook empty (LowerHook) by
+// load_fraction * pallet_mass. Relative, so unknown vehicle-mass errors cancel.
+#pragma once
+
+#include <cstdint>
+
+namespace ah::mission {
+
+enum class Phase : uint8_t {
+    Idle, Takeoff, FlyToPallet, Descend, LowerHook, Lift, Carry, Place, Release, Return, Land, Done,
+    AbortHold, AbortLand,
+};
+
+enum class Abort : uint8_t { None, Command, EstimatorFault, LinkLoss, Timeout, NotCaught, NotPlaced };
+
+// What the operator uploads. Positions in {W} (ENU) [m]; pallet/place: bottom centre.
+struct Description {
+    double pallet[3] = {1.0, 0.0, 0.0};
+    double pallet_yaw = 0.0;          // [rad], the loop spans x_P
+    double place[3] = {0.0, 1.0, 0.0};
+    double cruise_alt = 1.0;          // base CoM height for transits, empty [m]
+    double carry_alt = 1.0;           // base CoM height while carrying [m]
+    double speed_xy = 0.5;            // [m/s]
+    double speed_z = 0.3;             // climb / descent [m/s]
+    double speed_hook = 0.2;          // descent onto the loop, lift, set-down [m/s]
+    double hook_drop = 0.305;         // hook below the base CoM with the arm hanging (l0 + l1 + l2) [m]
+    double hook_in_loop = 0.12;       // hook height above the pallet bottom inside the loop [m]
+    double pallet_mass = 0.15;        // [kg]
+    double stow_angle = 1.0;          // joint 2 while empty in transit [rad] (hook towards -x_B)
+    double joint_rate = 0.5;          // joint target slew [rad/s]
+};
+
+struct Config {
+    double tol_pos = 0.10, tol_vel = 0.15;        // transit arrival [m], [m/s]
+    double fine_pos = 0.012, fine_vel = 0.03;     // hover before lowering / setting down
+    double fine_dwell = 1.0;                      // time inside the fine tolerance [s]
+    double carry_dwell = 2.0;                     // settle the swinging pallet above the place point [s]
+    double hook_dwell = 1.0;                      // arm settled after a swing [s]
+    double joint_tol = 0.05;                      // [rad]
+    double timeout_margin = 15.0;                 // phase timeout = leg time + margin [s]
+    double catch_wait = 2.0;                      // at carry_alt without a load -> NotCaught [s]
+    double hold_s = 3.0;                          // AbortHold duration [s]
+    double land_speed = 0.3;                      // [m/s]
+    double link_timeout = 2.0;                    // link lost longer than this -> abort [s]
+    double load_tau = 0.3;                        // low-pass of the supported mass [s]
+    double load_fraction = 0.5;                   // of pallet_mass
+    double landed_vz = 0.05, landed_time = 0.5;   // ground contact [m/s], [s]
+    double gravity = 9.80665;
+};
+
+struct Input {
+    uint64_t now_us = 0;
+    double pos[3] = {0, 0, 0};       // estimated base CoM {W}
+    double vel[3] = {0, 0, 0};
+    double joints[2] = {0, 0};       // [rad]
+    bool est_ok = true;              // estimator healthy
+    bool link_ok = true;             // operator link alive (failsafe module's view)
+    double thrust_z = 0.0;           // vertical component of the collective thrust [N]
+    double accel_z = 0.0;            // estimated vertical acceleration [m/s^2] (0: unknown)
+    int load_flag = -1;              // hook-loaded sensor: -1 none, 0 empty, 1 loaded
+};
+
+struct Output {
+    double pos[3] = {0, 0, 0};       // position setpoint {W}
+    double vel[3] = {0, 0, 0};       // velocity feed-forward
+    double yaw = 0.0;
+    double joints[2] = {0, 0};       // joint targets [rad]
+    Phase phase = Phase::Idle;
+    Abort abort = Abort::None;
+    bool armed = false;              // rotors commanded (false: motors off)
+    bool loaded = false;             // the hook carries the pallet (sensed or inferred)
+    bool success = false;            // the last mission ended in Done without an abort
+    double load_mass = 0.0;          // supported mass over the empty-hook baseline [kg]
+};
+
+enum class StartResult : uint8_t { Ok, Busy, BadDescription, NotReady };
+
+class Mission {
+public:
+    explicit Mission(const Config &cfg = Config()) : cfg_(cfg) {}
+    // Only from Idle or Done (on the ground). The current estimate is home.
+    StartResult start(const Description &d, const Input &in);
+    void abort_command();
+    const Output &step(const Input &in);
+    const Output &output() const { return out_; }
+    Phase phase() const { return out_.phase; }
+    static bool valid(const Description &d);
+
+private:
+    struct Leg {
+        double goal[3];
+        double speed;
+    };
+    void enter(Phase p, const Input &in);
+    void set_leg(const double goal[3], double speed);
+    bool move_setpoint(double dt);   // true once the setpoint is at the goal
+    bool slew_joints(double dt);     // true once the joint targets are at their goals
+    bool near(const Input &in, const double goal[3], double tol_p, double tol_v) const;
+    bool dwell(bool cond, double dt, double need);
+    void begin_abort(Abort why, const Input &in);
+    void update_load(const Input &in, double dt);
+    double elapsed(const Input &in) const;
+
+    Config cfg_;
+    Description d_{};
+    Output out_{};
+    Leg leg_{};
+    double home_[3] = {0, 0, 0};
+    double ground_z_ = 0.0;
+    double joint_goal_[2] = {0, 0};
+    double timeout_ = 0.0;
+    double dwell_t_ = 0.0;
+    double link_lost_t_ = 0.0;
+    double landed_t_ = 0.0;
+    double m_filt_ = 0.0, m_base_ = 0.0;
+    bool m_valid_ = false;
+    int sub_ = 0;                    // step within a phase
+    bool abort_req_ = false;
+    uint64_t phase_t0_us_ = 0, last_us_ = 0;
+    bool have_last_ = false;
+};
+
+const char *phase_name(Phase p);
+const char *abort_name(Abort a);
+
+}  // namespace ah::mission
