@@ -44,10 +44,51 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--true-state", action="store_true",
                    help="control from the true state instead of the firmware's estimator")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--scenario", default="default",
+                   choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place"],
+                   help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
+                        "and the firmware's mission (host library) in closed loop with the world and write their "
+                        "figures (issue 8's acceptance numbers) to DIR/summary.json")
+    p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
     p.set_defaults(func=run)
 
 
+def run_scenario(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..sim.scenarios_flight import SCENARIOS
+
+    fn = SCENARIOS[args.scenario]
+    kwargs = {"seed": args.seed}
+    if args.scenario == "pick_and_place":
+        if args.runs < 1:
+            raise SystemExit("aerohook sim: --runs must be >= 1")
+        kwargs["runs"] = args.runs
+    result = fn(**kwargs)
+
+    def plain(v):
+        if isinstance(v, dict):
+            return {str(k): plain(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if isinstance(v, np.ndarray):
+            return v.tolist()
+        if isinstance(v, np.generic):
+            return v.item()
+        return v
+
+    summary = {"scenario": args.scenario, "seed": args.seed, **plain(result)}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    print(f"aerohook sim --scenario {args.scenario}: " + ", ".join(f"{k} {v:.4g}" for k, v in scalars.items()))
+    print(f"  summary in {args.out / 'summary.json'}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.scenario != "default":
+        return run_scenario(args)
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     args.out.mkdir(parents=True, exist_ok=True)
