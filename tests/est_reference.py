@@ -94,7 +94,7 @@ class Config:
     accel_nd: float = 6.865e-4
     gyro_bw: float = 1.0e-5
     accel_bw: float = 1.0e-4
-    joint_rate_walk: float = 0.5
+    joint_rate_walk: float = 20.0
     cam_pos_B: np.ndarray = field(default_factory=lambda: np.array([0.05, 0.0, -0.04]))
     cam_q_BC: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0, 0.0]))
     cam_pos_sigma: float = 0.01

@@ -26,7 +26,9 @@ void ah_est_default_params(const ah_vehicle_t *v, ah_est_params_t *p)
     p->accel_noise_density = v->accel_noise_density;
     p->gyro_bias_walk = v->gyro_bias_walk;
     p->accel_bias_walk = v->accel_bias_walk;
-    p->joint_rate_walk = 0.5; /* covers the arm's joint accelerations (~1 rad/s^2) */
+    p->joint_rate_walk = 20.0; /* servo stops and limit contacts reach ~10 rad/s^2 for ~0.1 s; the encoders
+                                  measure theta and theta_dot at 200 Hz, so a loose model costs little (0.5
+                                  lost the joints for good when a servo stopped: every encoder frame gated) */
     p->stuck_accel_walk = 2.0;
     p->stuck_samples = 20; /* LSM6DSOX noise is ~30 LSB rms: 20 identical 3-axis samples never happen */
     for (i = 0; i < 3; ++i) p->camera_pos_B[i] = v->camera_pos_B[i];

@@ -87,7 +87,7 @@ def run_scenario(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.scenario != "default":
+    if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")

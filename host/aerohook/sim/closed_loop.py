@@ -90,11 +90,8 @@ class ClosedLoop:
                            pallet_yaw=pallet_yaw)
         self.ctl = UamController(self.ctrl_params, base_ff=base_ff)
         self.estimator = None
-        # ah_est's default joint_rate_walk (0.5 rad/s^2/sqrt(Hz)) cannot follow a servo
-        # stopping at the end of its trajectory: the encoder innovation is gated and
-        # the joint estimate never recovers (seen in the mission's stow swing); the
-        # servo's accelerations (a few rad/s^2 in steps) need a larger walk
-        self.est_config = {"joint_rate_walk": 20.0, **(est_config or {})}
+        # overrides of ah_est's defaults (ah_est.c), e.g. {"gating": False}
+        self.est_config = dict(est_config or {})
         if estimator:
             self._init_estimator(seed, sensor_models or {})
         w = self.world
