@@ -41,6 +41,59 @@
         <param index="6">Empty</param>
         <param index="7">Empty</param>
       </entry>
+      <entry value="42101" name="MAV_CMD_AH_MISSION_START" hasLocation="false" isDestination="false">
+        <description>Start the uploaded pick-and-place mission (AH_PICK_PLACE_MISSION) from the ground. Refused (DENIED) when disarmed, without a valid mission or while one runs; TEMPORARILY_REJECTED while the estimator has not converged. Phase changes are reported as STATUSTEXT "Mission: PHASE".</description>
+        <param index="1">Empty</param>
+        <param index="2">Empty</param>
+        <param index="3">Empty</param>
+        <param index="4">Empty</param>
+        <param index="5">Empty</param>
+        <param index="6">Empty</param>
+        <param index="7">Empty</param>
+      </entry>
+      <entry value="42102" name="MAV_CMD_AH_MISSION_ABORT" hasLocation="false" isDestination="false">
+        <description>Abort the running pick-and-place mission: hold, then descend where the vehicle is (a carried pallet is set down under it, never dropped) and land. DENIED when no mission runs.</description>
+        <param index="1">Empty</param>
+        <param index="2">Empty</param>
+        <param index="3">Empty</param>
+        <param index="4">Empty</param>
+        <param index="5">Empty</param>
+        <param index="6">Empty</param>
+        <param index="7">Empty</param>
+      </entry>
+    </enum>
+    <enum name="AH_MISSION_PHASE">
+      <description>Pick-and-place mission phase (firmware/src/mission/mission.h), in STATUSTEXT "Mission: NAME" on every change.</description>
+      <entry value="0" name="AH_MISSION_PHASE_IDLE"><description>No mission has run.</description></entry>
+      <entry value="1" name="AH_MISSION_PHASE_TAKEOFF"><description>Vertical climb to cruise_alt.</description></entry>
+      <entry value="2" name="AH_MISSION_PHASE_FLY_TO_PALLET"><description>Level transit to above the pallet.</description></entry>
+      <entry value="3" name="AH_MISSION_PHASE_DESCEND"><description>Descent until the hanging hook sits in the loop's opening.</description></entry>
+      <entry value="4" name="AH_MISSION_PHASE_LOWER_HOOK"><description>Joint 2 swings the hook through the loop.</description></entry>
+      <entry value="5" name="AH_MISSION_PHASE_LIFT"><description>Climb with the pallet.</description></entry>
+      <entry value="6" name="AH_MISSION_PHASE_CARRY"><description>Transit to above the place point.</description></entry>
+      <entry value="7" name="AH_MISSION_PHASE_PLACE"><description>Descent until the pallet rests.</description></entry>
+      <entry value="8" name="AH_MISSION_PHASE_RELEASE"><description>Joint 2 swings the hook out of the loop.</description></entry>
+      <entry value="9" name="AH_MISSION_PHASE_RETURN"><description>Climb and fly home.</description></entry>
+      <entry value="10" name="AH_MISSION_PHASE_LAND"><description>Landing at home.</description></entry>
+      <entry value="11" name="AH_MISSION_PHASE_DONE"><description>Mission over (motors disarmed).</description></entry>
+      <entry value="12" name="AH_MISSION_PHASE_ABORT_HOLD"><description>Aborted: holding.</description></entry>
+      <entry value="13" name="AH_MISSION_PHASE_ABORT_LAND"><description>Aborted: descending where it is.</description></entry>
+    </enum>
+    <enum name="AH_MISSION_ABORT">
+      <description>Why the pick-and-place mission aborted (AH_MISSION_STATUS.abort_cause, STATUSTEXT "Mission abort: NAME").</description>
+      <entry value="0" name="AH_MISSION_ABORT_NONE"><description>Not aborted.</description></entry>
+      <entry value="1" name="AH_MISSION_ABORT_COMMAND"><description>MAV_CMD_AH_MISSION_ABORT, a LAND mode or a disarm.</description></entry>
+      <entry value="2" name="AH_MISSION_ABORT_ESTIMATOR_FAULT"><description>Estimate invalid, too uncertain or the estimator failsafe.</description></entry>
+      <entry value="3" name="AH_MISSION_ABORT_LINK_LOSS"><description>Ground station lost (GCS failsafe) longer than the mission's link timeout.</description></entry>
+      <entry value="4" name="AH_MISSION_ABORT_TIMEOUT"><description>A phase took longer than its leg time plus margin.</description></entry>
+      <entry value="5" name="AH_MISSION_ABORT_NOT_CAUGHT"><description>No load on the hook after the lift.</description></entry>
+      <entry value="6" name="AH_MISSION_ABORT_NOT_PLACED"><description>The load did not come off the hook during the set-down.</description></entry>
+    </enum>
+    <enum name="AH_MISSION_FLAGS" bitmask="true">
+      <description>AH_MISSION_STATUS.flags.</description>
+      <entry value="1" name="AH_MISSION_LOADED"><description>A valid mission description is stored.</description></entry>
+      <entry value="2" name="AH_MISSION_CARRYING"><description>The hook carries the pallet (sensed or inferred from the thrust).</description></entry>
+      <entry value="4" name="AH_MISSION_SUCCESS"><description>The last mission ended in DONE without an abort.</description></entry>
     </enum>
   </enums>
   <messages>
@@ -88,6 +141,26 @@
       <field type="uint16_t" name="budget_bytes_per_s" units="bytes/s">Transmit byte budget of the link (0 = unlimited).</field>
       <field type="uint8_t" name="link">Link index (0 radio, 1 USB, 2 companion).</field>
       <field type="uint8_t" name="signing">1 if signing is enforced on this link.</field>
+    </message>
+    <message id="42005" name="AH_PICK_PLACE_MISSION">
+      <description>Upload the pick-and-place mission (started by MAV_CMD_AH_MISSION_START). Positions in the vehicle's local world frame as ENU (x east, y north, z up; NOT the NED of LOCAL_POSITION_NED), bottom centres of the pallet and of its destination. The firmware answers STATUSTEXT "Mission accepted" or "Mission refused: ...".</description>
+      <field type="uint8_t" name="target_system">System ID.</field>
+      <field type="uint8_t" name="target_component">Component ID.</field>
+      <field type="float[3]" name="pallet" units="m">Pallet bottom centre, ENU.</field>
+      <field type="float" name="pallet_yaw" units="rad">Pallet heading (its loop spans x_P), ENU yaw from x_E towards y_E.</field>
+      <field type="float[3]" name="place" units="m">Where the pallet is to be set down (bottom centre), ENU.</field>
+      <field type="float" name="cruise_alt" units="m">Base height for empty transits (ENU z).</field>
+      <field type="float" name="carry_alt" units="m">Base height while carrying (ENU z).</field>
+      <field type="float" name="pallet_mass" units="kg">Pallet mass for the load detection, 0 = firmware default.</field>
+      <field type="float" name="speed_xy" units="m/s">Horizontal transit speed, 0 = firmware default.</field>
+    </message>
+    <message id="42006" name="AH_MISSION_STATUS">
+      <description>Pick-and-place mission state: sent on every phase change, at 1 Hz while a mission runs and on MAV_CMD_REQUEST_MESSAGE.</description>
+      <field type="uint64_t" name="time_usec" units="us">Timestamp (time since boot).</field>
+      <field type="float" name="load_mass" units="kg">Supported mass above the empty-hook baseline (0 outside lift..return).</field>
+      <field type="uint8_t" name="phase" enum="AH_MISSION_PHASE">Current phase.</field>
+      <field type="uint8_t" name="abort_cause" enum="AH_MISSION_ABORT">Why the current / last mission aborted.</field>
+      <field type="uint8_t" name="flags" enum="AH_MISSION_FLAGS" display="bitmask">Mission flags.</field>
     </message>
   </messages>
 </mavlink>

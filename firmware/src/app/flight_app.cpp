@@ -4,8 +4,10 @@
 
 #include <cmath>
 
+#include "aerohook/ah_kinematics.h"
 #include "app/vehicle_default.h"
 #include "hal/hal.h"
+#include "mavlink/text.h"
 
 namespace ah::app {
 namespace {
@@ -15,6 +17,16 @@ bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0
 // Barometric altitude of the ICAO standard atmosphere (troposphere); the estimator
 // only uses differences (its datum is set from the first samples).
 double pressure_altitude(double p_pa, double p0_pa) { return 44330.0 * (1.0 - std::pow(p_pa / p0_pa, 0.190295)); }
+
+// Hook below the base CoM with the arm hanging (theta = 0): where the mission puts the
+// base over the loop. Falls back to the mission's default when the model refuses.
+double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
+{
+    const double xi[AH_NQ] = {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    ah_kin_t k;
+    if (ah_kinematics(&v, xi, &k) != AH_OK || !(k.hook_W[2] < 0.0)) return fallback;
+    return -k.hook_W[2];
+}
 
 constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
                                  MAV_SYS_STATUS_SENSOR_3D_MAG | MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE |
@@ -51,6 +63,12 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     have_control_ = false;
     land_active_ = false;
     was_armed_ = false;
+    mission_ = mission::Mission(cfg.mission);
+    mission_desc_ = mission::Description{};
+    mission_desc_.hook_drop = hanging_hook_drop(vehicle_, mission_desc_.hook_drop);
+    mission_loaded_ = false;
+    mission_seen_ = mission::Phase::Idle;
+    mission_clock_init_ = false;
 
     hal::UartConfig uc;
     uc.baud = cfg.dxl_baud;
@@ -245,8 +263,11 @@ void FlightApp::control_task(uint32_t now_us)
     }
     was_armed_ = armed;
 
+    // an active mission owns the setpoint (its aborts land it: a failsafe LAND aborts it)
+    const bool mission_flying = mission_step(xi, nu, armed, now_us);
+
     // LAND (failsafe or pilot): descend from wherever the vehicle is
-    if (armed && cmd.mode == AH_MODE_LAND) {
+    if (armed && cmd.mode == AH_MODE_LAND && !mission_flying) {
         if (!land_active_) {
             for (int i = 0; i < 3; ++i) sp_.p[i] = xi[i];
             land_active_ = true;
@@ -365,7 +386,11 @@ void FlightApp::mavlink_task(uint32_t now_us)
     in.throttle_pct = 0.0;  // no pilot stick: the mission commands positions
     in.airborne = diag_.airborne;
 
+    in.mission_loaded = mission_loaded_;
+    in.mission_active = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
+
     node_.update(now_us, in);
+    mission_commands(now_us);
 
     mav::CommandOutputs &cmd = node_.outputs_mut();
     if (cmd.armed != esc_.armed()) esc_.arm(cmd.armed, now_us);
@@ -388,6 +413,176 @@ void FlightApp::mavlink_task(uint32_t now_us)
     diag_.esc_forced_min = static_cast<uint8_t>(esc_.forced_min());
     diag_.chain_phase = static_cast<uint8_t>(chain_.phase());
     diag_.est_faults = est_.faults;
+    diag_.mission_phase = static_cast<uint8_t>(mission_.phase());
+    diag_.mission_abort = static_cast<uint8_t>(mission_.output().abort);
+    diag_.mission_loaded = mission_loaded_;
+    diag_.mission_success = mission_.output().success;
+}
+
+// ------------------------------------------------------------------ mission
+void FlightApp::mission_input(const double xi[AH_NQ], const double nu[AH_NV], uint32_t now_us, mission::Input &in)
+{
+    if (!mission_clock_init_) {
+        mission_clock_us_ = 1;
+        mission_clock_init_ = true;
+    } else {
+        mission_clock_us_ += static_cast<uint32_t>(now_us - mission_last_us_);
+    }
+    mission_last_us_ = now_us;
+    in.now_us = mission_clock_us_;
+    bool finite = true;
+    for (int i = 0; i < 3; ++i) {
+        in.pos[i] = xi[i];
+        in.vel[i] = nu[i];
+        finite = finite && std::isfinite(xi[i]) && std::isfinite(nu[i]);
+    }
+    in.joints[0] = xi[7];
+    in.joints[1] = xi[8];
+    const uint8_t fs = node_.failsafe_active();
+    bool est_ok = finite;
+    if (source_ == StateSource::Estimator) {
+        // once aborting (latched in the mission) only the landing detection reads the
+        // estimate, and it needs the height alone: judge the vertical channel only then
+        const mission::Phase ph = mission_.phase();
+        const int n = ph == mission::Phase::AbortHold || ph == mission::Phase::AbortLand ? 1 : 3;
+        for (int i = 3 - n; i < 3; ++i) {
+            const double sd = std::sqrt(est_.P[(AH_EST_POS + i) * AH_EST_N + AH_EST_POS + i]);
+            est_ok = est_ok && sd < cfg_.mission_fault_pos_std;  // NaN fails too
+        }
+        est_ok = est_ok && !(fs & mav::kFsEstimator);
+    }
+    in.est_ok = est_ok;
+    in.link_ok = !(fs & (mav::kFsGcsHold | mav::kFsGcsLand));
+    // supported mass = T_z / (g + a_z): the collective thrust's vertical share of the
+    // last control step (no acceleration estimate: a_z = 0, the mission low-passes)
+    const double qx = xi[4], qy = xi[5];
+    in.thrust_z = have_control_ ? diag_.ctrl.wrench[0] * (1.0 - 2.0 * (qx * qx + qy * qy)) : NAN;
+    in.accel_z = 0.0;
+    in.load_flag = -1;
+}
+
+// The node has decoded / ACKed them; the mission rules decide the rest.
+void FlightApp::mission_commands(uint32_t now_us)
+{
+    mav::CommandOutputs &cmd = node_.outputs_mut();
+    if (cmd.mission.fresh) {
+        cmd.mission.fresh = false;
+        const mav::MissionUpload &u = cmd.mission;
+        mission::Description d = mission_desc_;
+        for (int k = 0; k < 3; ++k) {
+            d.pallet[k] = u.pallet[k];
+            d.place[k] = u.place[k];
+        }
+        d.pallet_yaw = u.pallet_yaw;
+        d.cruise_alt = u.cruise_alt;
+        d.carry_alt = u.carry_alt;
+        const mission::Description defaults{};
+        // exactly 0 asks for the default; anything else (negative, NaN) goes to the checks
+        d.pallet_mass = u.pallet_mass == 0.0 ? defaults.pallet_mass : u.pallet_mass;
+        d.speed_xy = u.speed_xy == 0.0 ? defaults.speed_xy : u.speed_xy;
+        const bool running = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
+        if (running) {
+            node_.statustext(MAV_SEVERITY_WARNING, "Mission refused: one is running");
+        } else if (!mission::Mission::valid(d)) {
+            // the previous description is dropped too: a start must never fly an older
+            // mission than the one the operator last sent
+            mission_loaded_ = false;
+            node_.statustext(MAV_SEVERITY_WARNING, "Mission refused: invalid description");
+            report_mission(now_us);
+        } else {
+            mission_desc_ = d;
+            mission_loaded_ = true;
+            node_.statustext(MAV_SEVERITY_INFO, "Mission accepted");
+            report_mission(now_us);
+        }
+    }
+    if (cmd.mission_cmd == mav::MissionCommand::None) return;
+    const mav::MissionCommand c = cmd.mission_cmd;
+    cmd.mission_cmd = mav::MissionCommand::None;
+    if (c == mav::MissionCommand::Abort) {
+        mission_.abort_command();
+        return;
+    }
+    double xi[AH_NQ], nu[AH_NV];
+    current_state(xi, nu);
+    mission::Input in;
+    mission_input(xi, nu, now_us, in);
+    const mission::StartResult r = mission_.start(mission_desc_, in);
+    if (r != mission::StartResult::Ok) {
+        node_.statustext(MAV_SEVERITY_WARNING, r == mission::StartResult::Busy ? "Mission start failed: busy"
+                                               : r == mission::StartResult::BadDescription
+                                                   ? "Mission start failed: description"
+                                                   : "Mission start failed: estimate or link");
+    }
+}
+
+void FlightApp::report_mission(uint32_t now_us)
+{
+    const mission::Output &o = mission_.output();
+    mav::MissionStatus s;
+    s.phase = static_cast<uint8_t>(o.phase);
+    s.abort_cause = static_cast<uint8_t>(o.abort);
+    s.flags = static_cast<uint8_t>((mission_loaded_ ? 1u : 0u) | (o.loaded ? 2u : 0u) | (o.success ? 4u : 0u));
+    s.load_mass = static_cast<float>(o.load_mass);
+    node_.report_mission(s);
+    mission_report_us_ = now_us;
+}
+
+// One mission step at the control rate; true while the mission owns the setpoint.
+bool FlightApp::mission_step(const double xi[AH_NQ], const double nu[AH_NV], bool armed, uint32_t now_us)
+{
+    const mission::Phase before = mission_.phase();
+    const bool active = before != mission::Phase::Idle && before != mission::Phase::Done;
+    if (active && (!armed || node_.outputs().mode == AH_MODE_LAND)) mission_.abort_command();
+    mission::Input in;
+    mission_input(xi, nu, now_us, in);
+    const mission::Output &o = mission_.step(in);
+    if (o.phase != mission_seen_) {
+        if (o.phase == mission::Phase::AbortHold) {
+            mav::TextBuf t;
+            t.add("Mission abort: ").add(mission::abort_name(o.abort));
+            node_.statustext(MAV_SEVERITY_WARNING, t.c_str());
+        }
+        mav::TextBuf t;
+        t.add("Mission: ").add(mission::phase_name(o.phase));
+        node_.statustext(o.phase == mission::Phase::AbortHold ? MAV_SEVERITY_WARNING : MAV_SEVERITY_INFO, t.c_str());
+        if (o.phase == mission::Phase::Done) {
+            node_.statustext(o.success ? MAV_SEVERITY_INFO : MAV_SEVERITY_WARNING,
+                             o.success ? "Mission result: success" : "Mission result: failed");
+        }
+        mission_seen_ = o.phase;
+        report_mission(now_us);
+    } else if (active && now_us - mission_report_us_ >= 1000000u) {
+        report_mission(now_us);  // 1 Hz while flying: a ground station that joins late sees it too
+    }
+    if (o.phase == mission::Phase::Idle || o.phase == mission::Phase::Done) {
+        if (active) {
+            // landed: motors off, and nothing left that would lift it again
+            for (int i = 0; i < 3; ++i) {
+                sp_.p[i] = xi[i];
+                sp_.v[i] = sp_.a[i] = 0.0;
+            }
+            node_.disarm("mission landed");
+        }
+        return false;
+    }
+    for (int i = 0; i < 3; ++i) {
+        sp_.p[i] = o.pos[i];
+        sp_.v[i] = o.vel[i];
+        sp_.a[i] = 0.0;
+    }
+    if (o.abort == mission::Abort::EstimatorFault || !in.est_ok) {
+        // the horizontal position estimate is drifting: chasing it would tilt the
+        // vehicle; damp only the (once-integrated, slower-drifting) horizontal velocity
+        // and let the mission's descent run on the barometer-aided height
+        for (int i = 0; i < 2; ++i) {
+            sp_.p[i] = xi[i];
+            sp_.v[i] = 0.0;
+        }
+    }
+    sp_.yaw = o.yaw;
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) sp_.joint_target[j] = o.joints[j];
+    return true;
 }
 
 }  // namespace ah::app

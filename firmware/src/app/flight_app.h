@@ -29,6 +29,7 @@
 #include "hal/pwm.h"
 #include "hal/uart.h"
 #include "mavlink/node.h"
+#include "mission/mission.h"
 #include "sensors/sensor_hub.h"
 
 namespace ah::app {
@@ -66,6 +67,9 @@ struct AppConfig {
     double converged_att_std = 0.05;
     double land_speed = 0.3;         // LAND mode descent rate [m/s]
     double airborne_height = 0.15;   // above the height at arming [m]
+    mission::Config mission;         // pick-and-place rules (timeouts, tolerances, aborts)
+    // the mission counts the estimate as faulty above this 1-sigma position [m]
+    double mission_fault_pos_std = 0.1;
 };
 
 // Where the state the controller uses comes from.
@@ -104,6 +108,10 @@ struct AppDiag {
     uint8_t esc_forced_min = 0;
     uint8_t chain_phase = 0;
     uint32_t est_faults = 0;
+    uint8_t mission_phase = 0;     // mission::Phase
+    uint8_t mission_abort = 0;     // mission::Abort
+    bool mission_loaded = false;   // a valid mission description is stored
+    bool mission_success = false;  // the last mission ended in Done without an abort
 };
 
 class FlightApp {
@@ -135,6 +143,7 @@ public:
     const dxl::Xh430Chain &chain() const { return chain_; }
     const esc::EscOutputs &esc() const { return esc_; }
     const mav::Node &node() const { return node_; }
+    const mission::Mission &mission() const { return mission_; }
     bool setup_ok() const { return setup_ok_; }
 
     // The RS485 port of the XH430 chain and the ESC timer outlive the application.
@@ -147,6 +156,11 @@ private:
     void dxl_task(uint32_t now_us);
     void mavlink_task(uint32_t now_us);
     void current_state(double xi[AH_NQ], double nu[AH_NV]) const;
+    // pick-and-place (mission/): description + commands from the node, one step per control pass
+    void mission_input(const double xi[AH_NQ], const double nu[AH_NV], uint32_t now_us, mission::Input &in);
+    void mission_commands(uint32_t now_us);
+    bool mission_step(const double xi[AH_NQ], const double nu[AH_NV], bool armed, uint32_t now_us);
+    void report_mission(uint32_t now_us);   // AH_MISSION_STATUS through the node
     void count(int rc);
 
     AppConfig cfg_{};
@@ -182,6 +196,14 @@ private:
     uint32_t last_control_us_ = 0;
     bool have_control_ = false;
     uint32_t last_dxl_cycle_ = 0;
+    mission::Mission mission_;
+    mission::Description mission_desc_{};
+    bool mission_loaded_ = false;
+    mission::Phase mission_seen_ = mission::Phase::Idle;
+    uint64_t mission_clock_us_ = 0;   // 64-bit mission time (micros() wraps after 71 min)
+    uint32_t mission_last_us_ = 0;
+    bool mission_clock_init_ = false;
+    uint32_t mission_report_us_ = 0;  // last AH_MISSION_STATUS
     AppCounters cnt_{};
     AppDiag diag_{};
     bool setup_ok_ = false;

@@ -47,6 +47,7 @@ bool needs_signature(uint32_t msgid)
     case MAVLINK_MSG_ID_VISION_POSITION_ESTIMATE:
     case MAVLINK_MSG_ID_SETUP_SIGNING:
     case MAVLINK_MSG_ID_AH_JOINT_TARGET:
+    case MAVLINK_MSG_ID_AH_PICK_PLACE_MISSION:
     case MAVLINK_MSG_ID_HIL_SENSOR:
     case MAVLINK_MSG_ID_AH_HIL_JOINT_SENSOR:
         return true;
@@ -385,6 +386,25 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         for (int k = 0; k < 2; ++k) out_.joint_target[k] = t.position[k];
         break;
     }
+    case MAVLINK_MSG_ID_AH_PICK_PLACE_MISSION: {
+        // stored as received; the application validates it (mission rules) and answers
+        mavlink_ah_pick_place_mission_t m;
+        mavlink_msg_ah_pick_place_mission_decode(&msg, &m);
+        if (!target_is_us(m.target_system)) break;
+        MissionUpload u;
+        for (int k = 0; k < 3; ++k) {
+            u.pallet[k] = m.pallet[k];
+            u.place[k] = m.place[k];
+        }
+        u.pallet_yaw = m.pallet_yaw;
+        u.cruise_alt = m.cruise_alt;
+        u.carry_alt = m.carry_alt;
+        u.pallet_mass = m.pallet_mass;
+        u.speed_xy = m.speed_xy;
+        u.fresh = true;
+        out_.mission = u;
+        break;
+    }
     case MAVLINK_MSG_ID_HIL_SENSOR:
         handle_hil_sensor(l, msg);
         break;
@@ -499,6 +519,14 @@ uint8_t Node::try_arm(char *why, size_t why_n)
     return MAV_RESULT_DENIED;
 }
 
+void Node::disarm(const char *why) { set_armed(false, why); }
+
+void Node::report_mission(const MissionStatus &s)
+{
+    mission_status_ = s;
+    for (int k = 0; k < n_links_; ++k) links_[k].mission_pending = true;
+}
+
 void Node::set_armed(bool armed, const char *why)
 {
     if (out_.armed == armed) return;
@@ -577,6 +605,38 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         }
         break;
     }
+    case MAV_CMD_AH_MISSION_START: {
+        if (!out_.armed) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: disarmed");
+        } else if (!in_->estimator.converged || in_->estimator.diverged) {
+            result = MAV_RESULT_TEMPORARILY_REJECTED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: estimator");
+        } else if (in_->mission_active) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: running");
+        } else if (!in_->mission_loaded) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: no mission");
+        } else if (fs_.active != 0) {
+            result = MAV_RESULT_TEMPORARILY_REJECTED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: failsafe");
+        } else {
+            result = MAV_RESULT_ACCEPTED;
+            out_.mission_cmd = MissionCommand::Start;
+        }
+        break;
+    }
+    case MAV_CMD_AH_MISSION_ABORT: {
+        if (in_->mission_active) {
+            result = MAV_RESULT_ACCEPTED;
+            out_.mission_cmd = MissionCommand::Abort;
+        } else {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Mission abort refused: none running");
+        }
+        break;
+    }
     case MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: {
         if (std::lround(c.param1) != 1) {
             result = MAV_RESULT_UNSUPPORTED;  // only "reboot autopilot"
@@ -599,6 +659,9 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         if (c.command == MAV_CMD_REQUEST_MESSAGE) {
             if (id == MAVLINK_MSG_ID_AH_LINK_STATS) {
                 l.link_stats_pending = true;
+                result = MAV_RESULT_ACCEPTED;
+            } else if (id == MAVLINK_MSG_ID_AH_MISSION_STATUS) {
+                l.mission_pending = true;
                 result = MAV_RESULT_ACCEPTED;
             } else if (s >= 0) {
                 l.oneshot[s] = true;
@@ -925,6 +988,13 @@ void Node::service_tx(Link &l, uint32_t now_us)
                                             static_cast<uint16_t>(l.budget.bytes_per_s()),
                                             static_cast<uint8_t>(&l - links_), l.signing_on ? 1 : 0);
         if (emit(l, msg)) l.link_stats_pending = false;
+    }
+    // 5b. mission status on change / request (the application paces it)
+    if (l.mission_pending && fits(l, MAVLINK_MSG_ID_AH_MISSION_STATUS, limited)) {
+        const MissionStatus &m = mission_status_;
+        mavlink_msg_ah_mission_status_pack_chan(sysid_, compid_, l.chan, &msg, now_us - boot_us_, m.load_mass, m.phase,
+                                                m.abort_cause, m.flags);
+        if (emit(l, msg)) l.mission_pending = false;
     }
     // 6. telemetry streams in priority order; the first one that does not fit stops
     //    the rest, so a short budget always goes to the more important streams

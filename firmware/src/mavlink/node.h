@@ -87,6 +87,11 @@ public:
     // HIL: the actuator outputs for the HIL_SENSOR frame with this time_usec, on every
     // USB link (lockstep: one reply per sensor frame), controls in -1..1.
     void send_hil_actuator_controls(uint64_t time_usec, const float controls[16]);
+    // Disarm on the application's decision (a mission that has landed), with a reason.
+    void disarm(const char *why);
+    // Queue an AH_MISSION_STATUS with this content on every link (also what
+    // MAV_CMD_REQUEST_MESSAGE for it sends later).
+    void report_mission(const MissionStatus &s);
     // Queue a STATUSTEXT (MAV_SEVERITY) on every link.
     void statustext(uint8_t severity, const char *text);
 
@@ -131,6 +136,7 @@ private:
         uint64_t param_pending = 0;              // bit i: send PARAM_VALUE i
         int param_list_next = -1;                // -1: no list transfer running
         bool link_stats_pending = false;
+        bool mission_pending = false;            // AH_MISSION_STATUS queued
         bool hb_sent = false;
         uint32_t hb_last_us = 0;
         // receive resynchronisation: the bytes of the frame being parsed, re-scanned
@@ -175,6 +181,7 @@ private:
     int n_links_ = 0;
     mavlink_signing_streams_t streams_ = {};  // shared by all links (MAVLink signing spec)
     CommandOutputs out_;
+    MissionStatus mission_status_;            // last reported by the application
     const VehicleInputs *in_ = nullptr;       // valid during update()
     FailsafeState fs_;
     bool fs_land_latched_ = false;

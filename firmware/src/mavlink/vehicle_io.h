@@ -69,6 +69,8 @@ struct VehicleInputs {
     double throttle_pct = 0;      // pilot / collective throttle input (pre-arm check)
     bool airborne = false;        // from the land detector
     uint16_t cpu_load_permille = 0;
+    bool mission_loaded = false;  // a valid AH_PICK_PLACE_MISSION is stored (start can work)
+    bool mission_active = false;  // a mission is flying (not idle / done)
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -103,6 +105,26 @@ struct HilInput {
     double joint_effort[2] = {0, 0};
 };
 
+// AH_PICK_PLACE_MISSION as received (ENU); zeros in the optional fields = defaults.
+struct MissionUpload {
+    bool fresh = false;           // set on arrival; the consumer clears it
+    double pallet[3] = {0, 0, 0};
+    double pallet_yaw = 0;
+    double place[3] = {0, 0, 0};
+    double cruise_alt = 0, carry_alt = 0;
+    double pallet_mass = 0, speed_xy = 0;
+};
+
+enum class MissionCommand : uint8_t { None, Start, Abort };
+
+// What AH_MISSION_STATUS reports (values of AH_MISSION_PHASE / AH_MISSION_ABORT / AH_MISSION_FLAGS).
+struct MissionStatus {
+    uint8_t phase = 0;
+    uint8_t abort_cause = 0;
+    uint8_t flags = 0;
+    float load_mass = 0;
+};
+
 // What the MAVLink layer decided, for the rest of the firmware to act on.
 struct CommandOutputs {
     bool armed = false;
@@ -114,6 +136,8 @@ struct CommandOutputs {
     CameraPose camera;
     HilInput hil;
     bool reboot_requested = false;
+    MissionUpload mission;
+    MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
 };
 
 }  // namespace ah::mav
