@@ -1,18 +1,37 @@
-"""``aerohook bench dynamics``: median ns per call of the dynamics (C loops and Python wrappers)."""
+"""``aerohook bench dynamics``: median ns per call of the dynamics (C loops and Python wrappers).
+``aerohook bench sitl``: simulated seconds per wall second of the lockstep SITL at 1 kHz
+(median of --runs flights of --duration s) and the per-step cost breakdown."""
 from __future__ import annotations
 
 import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="benchmarks: `aerohook bench dynamics` (ABA, RNEA, Euler-Lagrange, plant step)")
-    p.add_argument("what", choices=["dynamics"], help="which benchmark")
+    p = sub.add_parser("bench", help="benchmarks: `aerohook bench dynamics` (ABA, RNEA, Euler-Lagrange, plant step), "
+                                     "`aerohook bench sitl` (lockstep SITL speed and per-step breakdown)")
+    p.add_argument("what", choices=["dynamics", "sitl"], help="which benchmark")
     p.add_argument("--reps", type=int, default=15, help="batches; the median is reported")
     p.add_argument("--calls", type=int, default=2000, help="calls per batch (C loops; Python uses a quarter)")
+    p.add_argument("--duration", type=float, default=10.0, help="sitl: simulated seconds per run")
+    p.add_argument("--runs", type=int, default=3, help="sitl: clean runs; the median is reported")
+    p.add_argument("--seed", type=int, default=0, help="sitl: seed of the runs")
+    p.add_argument("--no-breakdown", action="store_true", help="sitl: skip the instrumented breakdown run")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.what == "sitl":
+        return _sitl(args)
     from .. import bench
 
     return bench.main(["--reps", str(args.reps), "--calls", str(args.calls)])
+
+
+def _sitl(args: argparse.Namespace) -> int:
+    if not args.duration > 0 or args.runs < 1:
+        raise SystemExit("aerohook bench sitl: --duration must be > 0 and --runs >= 1")
+    from ..sim import sitl_bench
+
+    r = sitl_bench.run(args.duration, args.runs, args.seed, breakdown=not args.no_breakdown)
+    print(sitl_bench.format_result(r))
+    return 0

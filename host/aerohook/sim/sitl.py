@@ -36,7 +36,7 @@ from .devices.bmp180 import Bmp180
 from .devices.bmp388 import Bmp388
 from .devices.esc import EscSim
 from .devices.hmc5883l import Hmc5883l
-from .devices.i2c_bus import I2cBus
+from .devices.i2c_bus import I2cBus, finite_vector
 from .devices.lis3mdl import Lis3mdl
 from .devices.lsm6dsox import Lsm6dsox
 from .devices.mpu6050 import Mpu6050
@@ -98,6 +98,21 @@ MAG_W = np.array([0.0, 0.2e-4, -0.43e-4])
 # ENU <-> NED (world) and FLU <-> FRD (body) axis swaps, MAVLink's frames at the boundary
 _T_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 _T_B = np.diag([1.0, -1.0, -1.0])
+_MAG_W = tuple(MAG_W.tolist())
+
+
+def _world_to_body(q: list[float], v_W: tuple[float, float, float]) -> tuple[float, float, float]:
+    """R(q)^T v_W for a quaternion [w, x, y, z] (normalised here, as scipy's from_quat does), in plain floats."""
+    w, x, y, z = q
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    a, b, c = v_W
+    return r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c, r02 * a + r12 * b + r22 * c
+
+
 ADDR = {"lsm": 0x6A, "mpu": 0x68, "lis": 0x1C, "bmp388": 0x76, "bmp180": 0x77, "hmc": 0x1E}
 
 
@@ -127,6 +142,41 @@ def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.
     return _T_W @ p_W, np.array([roll, pitch, yaw])
 
 
+_CAMERA_COV = [float("nan")] + [0.0] * 20  # "covariance unknown" (MAVLink: NaN in the first element)
+
+
+def _quat_mul(a, b) -> tuple[float, float, float, float]:
+    """Hamilton product a b of quaternions [w, x, y, z]."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+def _rotvec_to_quat(v) -> tuple[float, float, float, float]:
+    """Unit quaternion [w, x, y, z] of the rotation vector v [rad] (series near zero, as scipy)."""
+    x, y, z = v
+    th = math.sqrt(x * x + y * y + z * z)
+    k = 0.5 - th * th / 48.0 + th ** 4 / 3840.0 if th <= 1e-3 else math.sin(0.5 * th) / th
+    return math.cos(0.5 * th), k * x, k * y, k * z
+
+
+def _camera_pose_ned(p_W, q_WB) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """_enu_to_ned_pose in plain floats: ENU position and FLU->ENU quaternion [w,x,y,z] ->
+    NED position, (roll, pitch, yaw) of FRD->NED (R_ned = T_W R T_B, ZYX Euler angles)."""
+    w, x, y, z = q_WB
+    n2 = w * w + x * x + y * y + z * z
+    r00 = 1.0 - 2.0 * (y * y + z * z) / n2
+    r10 = 2.0 * (x * y + z * w) / n2
+    r20, r21 = 2.0 * (x * z - y * w) / n2, 2.0 * (y * z + x * w) / n2
+    r22 = 1.0 - 2.0 * (x * x + y * y) / n2
+    # R_ned: rows (R[1], R[0], -R[2]) times columns (1, -1, -1)
+    yaw = math.atan2(r00, r10)
+    pitch = math.asin(max(-1.0, min(1.0, r20)))
+    roll = math.atan2(r21, r22)
+    return (p_W[1], p_W[0], -p_W[2]), (roll, pitch, yaw)
+
+
 class Sitl:
     """One firmware instance (the library holds a single application) in lockstep with a World."""
 
@@ -134,7 +184,13 @@ class Sitl:
                  on_tx: Callable[[int, bytes, int], None] | None = None) -> None:
         self.cfg = c = config or SitlConfig()
         self.ffi, self.lib = fwlib.load(CDEF, path)
+        for name in ("camera_pos_sigma", "camera_att_sigma", "gyro_sigma", "accel_sigma"):
+            v = getattr(c, name)
+            if not (math.isfinite(v) and v >= 0.0):  # numpy's normal() refused these before the noise was buffered
+                raise ValueError(f"SitlConfig.{name} must be finite and >= 0, got {v!r}")
         self.rng = np.random.default_rng(c.seed)
+        self._z: list[float] = []  # buffered standard normals of self.rng (see _gauss3)
+        self._zi = 0
         self.on_tx = on_tx  # (link, bytes, t_us) for everything the firmware transmits
         # ---- world
         self.world = World(config=PlantConfig(joint_input="current"), wind=c.wind, seed=c.seed)
@@ -186,6 +242,18 @@ class Sitl:
         self._next_hb_us = 0
         self._steps = 0
 
+    # ---- the seeded noise: standard normals drawn from self.rng in blocks, consumed in
+    # the order the samples are taken (the same stream as drawing them one call at a time)
+    _NOISE_BLOCK = 4096
+
+    def _gauss3(self, sigma: float) -> tuple[float, float, float]:
+        z, i = self._z, self._zi
+        if i + 3 > len(z):
+            z = self._z = z[i:] + self.rng.standard_normal(self._NOISE_BLOCK).tolist()
+            i = 0
+        self._zi = i + 3
+        return sigma * z[i], sigma * z[i + 1], sigma * z[i + 2]
+
     # ---- sim I2C callback
     def _on_i2c(self, port, addr, now_us, tx, ntx, rx, nrx) -> int:
         if port != 0:
@@ -209,16 +277,25 @@ class Sitl:
 
     # ---- host-side commands
     def set_setpoint(self, p_W, yaw: float = 0.0) -> None:
-        p = np.asarray(p_W, dtype=np.float64)
-        if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(yaw):
+        try:
+            p = finite_vector(p_W, "setpoint")
+        except ValueError:
+            raise ValueError("setpoint must be 3 finite numbers and a finite yaw") from None
+        if not math.isfinite(yaw):
             raise ValueError("setpoint must be 3 finite numbers and a finite yaw")
-        self.lib.ah_app_set_setpoint(p.tolist(), float(yaw))
+        self.lib.ah_app_set_setpoint(p, float(yaw))
 
     def set_joint_target(self, theta) -> None:
-        th = np.asarray(theta, dtype=np.float64)
-        if th.shape != (2,) or not np.all(np.isfinite(th)):
+        if isinstance(theta, np.ndarray) and theta.shape != (2,):
             raise ValueError("joint target must be 2 finite numbers")
-        self.lib.ah_app_set_joint_target(th.tolist())
+        try:
+            a, b = theta
+            th = (float(a), float(b))
+        except (TypeError, ValueError):
+            raise ValueError("joint target must be 2 finite numbers") from None
+        if not (math.isfinite(th[0]) and math.isfinite(th[1])):
+            raise ValueError("joint target must be 2 finite numbers")
+        self.lib.ah_app_set_joint_target(th)
 
     def inject_i2c_fault(self, chip: str, fault: int) -> None:
         """A sim-HAL fault (aerohook.fw_sensors.Fault) on one chip of Wire."""
@@ -240,13 +317,15 @@ class Sitl:
     # ---- one lockstep step
     def _set_chips(self, tr: Truth) -> None:
         c = self.cfg
-        f = tr.specific_force_B + self.rng.normal(0.0, c.accel_sigma, 3)
-        w = tr.omega_B + self.rng.normal(0.0, c.gyro_sigma, 3)
+        sf, om = tr.specific_force_B.tolist(), tr.omega_B.tolist()
+        nx, ny, nz = self._gauss3(c.accel_sigma)
+        f = (sf[0] + nx, sf[1] + ny, sf[2] + nz)
+        nx, ny, nz = self._gauss3(c.gyro_sigma)
+        w = (om[0] + nx, om[1] + ny, om[2] + nz)
         self.lsm.set_truth(specific_force=f, rate=w)
         self.mpu.set_truth(specific_force=f, rate=w)
         if self._steps % 5 == 0:  # the chips' own output rates are <= 200 Hz for field and pressure
-            R = Rotation.from_quat([tr.xi[4], tr.xi[5], tr.xi[6], tr.xi[3]]).as_matrix()
-            m_B = R.T @ MAG_W
+            m_B = _world_to_body(tr.xi[3:7].tolist(), _MAG_W)
             self.lis.set_truth(field=m_B)
             self.hmc.set_truth(field=m_B)
             h = tr.xi[2]
@@ -259,12 +338,13 @@ class Sitl:
         if c.camera_hz <= 0 or self.t_us < self._next_cam_us:
             return
         self._next_cam_us += int(round(1e6 / c.camera_hz))
-        p = tr.xi[0:3] + self.rng.normal(0.0, c.camera_pos_sigma, 3)
-        dq = Rotation.from_rotvec(self.rng.normal(0.0, c.camera_att_sigma, 3))
-        q = (Rotation.from_quat([tr.xi[4], tr.xi[5], tr.xi[6], tr.xi[3]]) * dq).as_quat()
-        p_ned, rpy = _enu_to_ned_pose(p, np.array([q[3], q[0], q[1], q[2]]))
-        cov = [float("nan")] + [0.0] * 20
-        m = self.pi.vision_position_estimate_encode(self.t_us, *p_ned.tolist(), *rpy.tolist(), cov, 0)
+        xi = tr.xi.tolist()
+        nx, ny, nz = self._gauss3(c.camera_pos_sigma)
+        p = (xi[0] + nx, xi[1] + ny, xi[2] + nz)
+        # the measured attitude: the truth composed with a small rotation (body side)
+        q = _quat_mul(xi[3:7], _rotvec_to_quat(self._gauss3(c.camera_att_sigma)))
+        p_ned, rpy = _camera_pose_ned(p, q)
+        m = self.pi.vision_position_estimate_encode(self.t_us, *p_ned, *rpy, _CAMERA_COV, 0)
         self.send(LINK_COMPANION, m.pack(self.pi))
 
     def _gcs(self) -> None:
@@ -320,12 +400,15 @@ class Sitl:
         self._drain_links()
         # actuators: PWM pins -> ESC input decoders; servo goal current -> joint current
         t_s = self.t_us * 1e-6
+        pulse_us = self.lib.ah_app_pwm_pulse_us
+        throttle = self.throttle
         for k, esc in enumerate(self.escs):
-            esc.pulse(float(self.lib.ah_app_pwm_pulse_us(k)), t_s)
-            self.throttle[k] = esc.throttle()
+            esc.pulse(float(pulse_us(k)), t_s)
+            throttle[k] = esc.throttle()
+        current = self.joint_current
         for k, s in enumerate(self.servos.servos):
-            self.joint_current[k] = s.current_command()
-        self.truth = self.world.step(c.dt_us * 1e-6, self.throttle, self.joint_current, battery_v=c.battery_v)
+            current[k] = s.current_command()
+        self.truth = self.world.step(c.dt_us * 1e-6, throttle, current, battery_v=c.battery_v)
         self.t_us += c.dt_us
         self._steps += 1
         return self.truth
@@ -336,10 +419,20 @@ class Sitl:
                 each(self)
             self.step()
 
+    def diag_brief(self) -> dict:
+        """armed, xi, q_des and joint_ref of ``diag()`` (float64 arrays), at a fraction of its cost:
+        what a flight's figures read at 100 Hz."""
+        d = self._diag
+        self.lib.ah_app_diag(d)
+        unpack = self.ffi.unpack
+        return {"armed": bool(d.armed), "xi": np.array(unpack(d.xi, 9)), "q_des": np.array(unpack(d.q_des, 4)),
+                "joint_ref": np.array(unpack(d.joint_ref, 2))}
+
     def diag(self) -> dict:
         d = self._diag
         self.lib.ah_app_diag(d)
-        arr = lambda a, n: np.array([a[i] for i in range(n)], dtype=np.float64)
+        unpack = self.ffi.unpack
+        arr = lambda a, n: np.array(unpack(a, n), dtype=np.float64)
         out = {name: arr(getattr(d, name), n) for name, n in
                (("xi", 9), ("nu", 8), ("pos_std", 3), ("att_std", 3), ("throttle_ctrl", 4), ("throttle_cmd", 4),
                 ("pulse_us", 4), ("joint_torque_cmd", 2), ("joint_pos", 2), ("joint_vel", 2), ("q_des", 4), ("joint_ref", 2))}

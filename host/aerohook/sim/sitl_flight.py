@@ -20,8 +20,6 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 from .sitl import Sitl
 
 __all__ = ["FlightPlan", "fly"]
@@ -39,10 +37,21 @@ class FlightPlan:
     faults: list[tuple[float, str, int]] = field(default_factory=list)  # (t, chip, aerohook.fw_sensors.Fault)
 
 
-def _angle(qa: np.ndarray, qb: np.ndarray) -> float:
-    """Rotation angle between two unit quaternions [w, x, y, z] [rad]."""
-    d = abs(float(np.dot(qa / np.linalg.norm(qa), qb / np.linalg.norm(qb))))
+def _angle(qa, qb) -> float:
+    """Rotation angle between two quaternions [w, x, y, z] (normalised here) [rad]."""
+    aw, ax, ay, az = (float(v) for v in qa)
+    bw, bx, by, bz = (float(v) for v in qb)
+    na = math.sqrt(aw * aw + ax * ax + ay * ay + az * az)
+    nb = math.sqrt(bw * bw + bx * bx + by * by + bz * bz)
+    d = abs(aw * bw + ax * bx + ay * by + az * bz) / (na * nb)
     return 2.0 * math.acos(min(1.0, d))
+
+
+def _tilt_deg(q) -> float:
+    """Angle between the body z axis and the world's up [deg] (R[2, 2] of the normalised quaternion)."""
+    w, x, y, z = (float(v) for v in q)
+    r22 = (w * w - x * x - y * y + z * z) / (w * w + x * x + y * y + z * z)
+    return math.degrees(math.acos(max(-1.0, min(1.0, r22))))
 
 
 def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: bool = False,
@@ -76,8 +85,7 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
             z_sp = min(plan.hover_z, z0 + plan.climb_speed * (t - plan.arm_at))
             sitl.set_setpoint([x0, y0, z_sp])
         moving = plan.arm_move_at <= t < plan.arm_move_at + plan.arm_move_s
-        target = np.array(plan.arm_pose if moving else (0.0, 0.0))
-        sitl.set_joint_target(target)
+        sitl.set_joint_target(plan.arm_pose if moving else (0.0, 0.0))
         if each_step is not None:
             each_step(sitl)
         tr = sitl.step()
@@ -89,11 +97,10 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
             bar.update(100)
         if k % 10 != 9:
             continue  # figures at 100 Hz
-        d = sitl.diag()
+        d = sitl.diag_brief()
         if d["armed"] and armed_at is None:
             armed_at = (k + 1) * dt
-        R = Rotation.from_quat([tr.xi[4], tr.xi[5], tr.xi[6], tr.xi[3]]).as_matrix()
-        max_tilt = max(max_tilt, math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2])))))
+        max_tilt = max(max_tilt, _tilt_deg(tr.xi[3:7]))
         if (k + 1) * dt >= hover_from and d["armed"]:
             pos_err.append(tr.xi[0:3] - np.array([x0, y0, plan.hover_z]))
             att_err.append(_angle(tr.xi[3:7], d["q_des"]))

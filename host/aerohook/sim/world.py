@@ -23,6 +23,7 @@ Model choices (details in shared_c/include/aerohook/ah_world.h):
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass
 from typing import Any
 
@@ -76,6 +77,21 @@ class Truth:
     rope_force_W: np.ndarray       # pendulum attachment: the rope's pull on the pallet
     rope_taut: bool
 
+    def __getattr__(self, name: str) -> Any:
+        # A truth made by World.step holds one copy of the C struct (``_raw``) and makes each
+        # array field, a view into it, on first use: a lockstep step reads only a few of them.
+        raw = self.__dict__.get("_raw")
+        where = _TRUTH_SLICES.get(name) if raw is not None else None
+        if where is None:
+            if name == "foot_contact" and raw is not None:
+                v = self.__dict__["foot_contact"] = np.array(_I4.unpack_from(raw.base, _FOOT_OFF), dtype=bool)
+                return v
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        i0, n, shape = where
+        v = raw[i0:i0 + n] if shape is None else raw[i0:i0 + n].reshape(shape)
+        self.__dict__[name] = v
+        return v
+
     @property
     def position(self) -> np.ndarray:
         return self.xi[0:3].copy()
@@ -114,13 +130,32 @@ _TRUTH_LAYOUT = tuple((name, shape, ffi.offsetof("ah_world_truth_t", name) // 8,
                       for name, shape in _TRUTH_ARRAYS)
 
 
+_TRUTH_NDOUBLE = ffi.sizeof("ah_world_truth_t") // 8
+# the int fields, read from the same copy of the struct as the arrays (one C->Python crossing per truth)
+_FOOT_OFF = ffi.offsetof("ah_world_truth_t", "foot_contact")
+_INT_FIELDS = ("hook_contact", "pallet_carried", "pallet_event", "rope_taut")
+_INT_OFFS = tuple(ffi.offsetof("ah_world_truth_t", n) for n in _INT_FIELDS)
+_T_OFF, _YAW_OFF = ffi.offsetof("ah_world_truth_t", "t"), ffi.offsetof("ah_world_truth_t", "pallet_yaw")
+_I4 = struct.Struct("=4i")
+_I1 = struct.Struct("=i")
+_D1 = struct.Struct("=d")
+
+
+_TRUTH_SLICES = {name: (i0, n, None if len(shape) == 1 else shape) for name, shape, i0, n in _TRUTH_LAYOUT}
+
+
 def _truth(tr: Any) -> Truth:
-    raw = np.frombuffer(ffi.buffer(tr), dtype=np.float64, count=ffi.sizeof("ah_world_truth_t") // 8).copy()
-    arrays = {name: raw[i0:i0 + n].reshape(shape) for name, shape, i0, n in _TRUTH_LAYOUT}
-    return Truth(t=float(tr.t), pallet_yaw=float(tr.pallet_yaw),
-                 foot_contact=np.array([bool(tr.foot_contact[i]) for i in range(4)]),
-                 hook_contact=bool(tr.hook_contact), pallet_carried=bool(tr.pallet_carried),
-                 pallet_event=_EVENTS[tr.pallet_event], rope_taut=bool(tr.rope_taut), **arrays)
+    buf = bytearray(ffi.buffer(tr))  # one copy; the arrays are (writable) views of it, made on first use
+    raw = np.frombuffer(buf, dtype=np.float64, count=_TRUTH_NDOUBLE)
+    truth = Truth.__new__(Truth)
+    d = truth.__dict__
+    d["_raw"] = raw
+    d["t"] = _D1.unpack_from(buf, _T_OFF)[0]
+    d["pallet_yaw"] = _D1.unpack_from(buf, _YAW_OFF)[0]
+    hook, carried, event, taut = [_I1.unpack_from(buf, o)[0] for o in _INT_OFFS]
+    d["hook_contact"], d["pallet_carried"], d["rope_taut"] = bool(hook), bool(carried), bool(taut)
+    d["pallet_event"] = _EVENTS[event]
+    return truth
 
 
 def _contact(src: dict[str, Any], prefix: str = "") -> dict[str, float]:
@@ -178,6 +213,37 @@ def world_params(params: "_params.Params", wind: Wind, pallet: bool = True, grou
     return wp
 
 
+_ZERO3 = (0.0, 0.0, 0.0)
+_THROTTLE_MAX = lib.AH_THROTTLE_MAX
+
+
+def _numbers(x: Any, n: int, name: str) -> list[float] | tuple[float, ...]:
+    """x as n finite floats (a flat sequence or 1-D array), or a ValueError naming the input."""
+    if x is _ZERO3:
+        return x
+    if isinstance(x, np.ndarray):
+        if x.ndim != 1:
+            raise ValueError(f"{name} must hold {n} numbers, got shape {x.shape}")
+        x = x.tolist()
+    try:
+        a = [float(v) for v in x]
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must hold {n} numbers: {exc}") from exc
+    if len(a) != n:
+        raise ValueError(f"{name} must hold {n} numbers, got shape {np.shape(x)}")
+    for v in a:
+        if not math.isfinite(v):
+            raise ValueError(f"{name} contains NaN or Inf")
+    return a
+
+
+# the input struct as packed doubles (layout asserted at import: a reordering in ah_plant.h fails loudly)
+_INPUT = struct.Struct("=16d")
+if not (ffi.sizeof("ah_plant_input_t") == _INPUT.size and ffi.offsetof("ah_plant_input_t", "battery_v") == 48
+        and ffi.offsetof("ah_plant_input_t", "f_ext_W") == 56 and ffi.offsetof("ah_plant_input_t", "f_hook_W") == 104):
+    raise ImportError("ah_plant_input_t no longer has the layout world.py packs (see ah_plant.h)")
+
+
 class World:
     """Plant + ground + pallet + wind; deterministic for a given seed.
 
@@ -200,6 +266,7 @@ class World:
         self._w = ffi.new("ah_world_t *")
         check(lib.ah_world_init(self._w, self._p, self.config.to_c(), self._wp, self.seed), "ah_world_init")
         self._in = ffi.new("ah_plant_input_t *")
+        self._in_buf = ffi.buffer(self._in)
         self._tr = ffi.new("ah_world_truth_t *")
         # by default the pallet waits 1 m ahead of the origin, clear of a vehicle standing there
         self.set_pallet(pallet_pos, pallet_yaw)
@@ -292,34 +359,23 @@ class World:
 
     # ---- stepping --------------------------------------------------------------------
     def _set_input(self, throttle, joint_cmd, battery_v, f_ext_W, tau_ext_W) -> None:
-        parts = []
-        for x, n, name in ((throttle, 4, "throttle"), (joint_cmd, 2, "joint_cmd"), (f_ext_W, 3, "f_ext_W"),
-                           (tau_ext_W, 3, "tau_ext_W")):
-            try:
-                a = [float(v) for v in np.ravel(x)]
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"{name} must hold {n} numbers: {exc}") from exc
-            if len(a) != n or np.ndim(x) != 1:
-                raise ValueError(f"{name} must hold {n} numbers, got shape {np.shape(x)}")
-            if not all(math.isfinite(v) for v in a):
-                raise ValueError(f"{name} contains NaN or Inf")
-            parts.append(a)
-        u, jc, fe, te = parts
-        if any(v < 0.0 or v > lib.AH_THROTTLE_MAX for v in u):
-            raise ValueError(f"throttle must lie in [0, {lib.AH_THROTTLE_MAX}] %, got {u}")
+        u = _numbers(throttle, 4, "throttle")
+        jc = _numbers(joint_cmd, 2, "joint_cmd")
+        fe = _numbers(f_ext_W, 3, "f_ext_W")
+        te = _numbers(tau_ext_W, 3, "tau_ext_W")
+        tmax = _THROTTLE_MAX
+        for v in u:
+            if v < 0.0 or v > tmax:
+                raise ValueError(f"throttle must lie in [0, {tmax}] %, got {u}")
         if not math.isfinite(battery_v) or (self.config.battery_scaling and not battery_v > 0):
             raise ValueError(f"battery_v must be finite (and > 0 with battery scaling), got {battery_v}")
-        self._in.throttle = u
-        self._in.joint_cmd = jc
-        self._in.f_ext_W = fe
-        self._in.tau_ext_W = te
-        self._in.f_hook_W = [0.0, 0.0, 0.0]
-        self._in.battery_v = float(battery_v)
+        # ah_plant_input_t is 16 doubles in a row: throttle, joint_cmd, battery_v, f_ext_W, tau_ext_W, f_hook_W
+        _INPUT.pack_into(self._in_buf, 0, *u, *jc, float(battery_v), *fe, *te, 0.0, 0.0, 0.0)
 
     def step(self, dt: float, throttle, joint_cmd=(0.0, 0.0), n: int = 1, battery_v: float = 0.0,
-             f_ext_W=(0.0, 0.0, 0.0), tau_ext_W=(0.0, 0.0, 0.0)) -> Truth:
+             f_ext_W=_ZERO3, tau_ext_W=_ZERO3) -> Truth:
         """Advance n steps of dt [s] with the inputs held; the truth after the last one."""
-        if not (isinstance(dt, (int, float, np.floating)) and np.isfinite(dt) and dt > 0):
+        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive finite number, got {dt!r}")
         if int(n) < 1:
             raise ValueError(f"n must be >= 1, got {n}")

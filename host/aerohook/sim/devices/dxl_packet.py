@@ -13,13 +13,27 @@ BROADCAST_ID = 0xFE
 STATUS = 0x55
 
 
-def crc16(data: bytes, crc: int = 0) -> int:
-    """CRC-16/UMTS: polynomial 0x8005, init 0, MSB first, no reflection, no final XOR."""
-    for byte in data:
-        crc ^= byte << 8
+def _crc_table() -> tuple[int, ...]:
+    table = []
+    for byte in range(256):
+        crc = byte << 8
         for _ in range(8):
             crc = ((crc << 1) ^ 0x8005) if crc & 0x8000 else (crc << 1)
             crc &= 0xFFFF
+        table.append(crc)
+    return tuple(table)
+
+
+#: CRC-16/UMTS of each byte value from a zero register (the bitwise definition, run once)
+CRC_TABLE = _crc_table()
+
+
+def crc16(data: bytes, crc: int = 0) -> int:
+    """CRC-16/UMTS: polynomial 0x8005, init 0, MSB first, no reflection, no final XOR
+    (table-driven: one lookup per byte)."""
+    table = CRC_TABLE
+    for byte in data:
+        crc = ((crc << 8) & 0xFF00) ^ table[(crc >> 8) ^ byte]
     return crc
 
 
@@ -29,6 +43,8 @@ def stuff(body: bytes, before: bytes = b"\x00\x00") -> bytes:
     ``before`` are the two unstuffed bytes preceding body (the length field): the
     pattern test looks at the original byte sequence, as ROBOTIS's addStuffing does.
     """
+    if 0xFD not in body:  # nothing to stuff (the common case): FF FF FD needs an FD
+        return bytes(body)
     out = bytearray()
     seq = bytearray(before)
     for b in body:
@@ -41,6 +57,8 @@ def stuff(body: bytes, before: bytes = b"\x00\x00") -> bytes:
 
 def unstuff(body: bytes) -> bytes:
     """Removes the 0xFD inserted after FF FF FD."""
+    if b"\xff\xff\xfd" not in body:  # nothing was stuffed (the common case)
+        return bytes(body)
     out = bytearray()
     i = 0
     while i < len(body):
@@ -84,6 +102,13 @@ class FrameParser:
     def __init__(self, max_length: int = 1024) -> None:
         self._buf = bytearray()
         self._max = max_length
+
+    def same_state(self, other: "FrameParser") -> bool:
+        """True when this parser would frame any input exactly as ``other`` does."""
+        return self._max == other._max and self._buf == other._buf
+
+    def copy_state(self, other: "FrameParser") -> None:
+        self._buf[:] = other._buf
 
     def feed(self, data: bytes) -> list[Frame]:
         self._buf += data

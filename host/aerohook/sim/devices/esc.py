@@ -45,14 +45,15 @@ class EscSim:
 
     def pulse(self, width_us: float, t_s: float) -> None:
         """One frame of the input signal: high time [us] seen at time t_s [s]."""
-        lo, hi = (a / self._scale() for a in self.accept_us)
-        if not (math.isfinite(width_us) and lo <= width_us <= hi):
+        scale = _ONESHOT_DIVIDER if self.oneshot125 else 1.0
+        lo, hi = self.accept_us
+        if not (math.isfinite(width_us) and lo / scale <= width_us <= hi / scale):
             self.rejected += 1
             self.check_signal(t_s)
             return
-        w = width_us * self._scale()
+        w = width_us * scale
         u = (w - self.pulse_min_us) / (self.pulse_max_us - self.pulse_min_us) * 100.0
-        u = min(100.0, max(0.0, u))
+        u = 100.0 if u > 100.0 else 0.0 if u < 0.0 else u
         self._last_valid = t_s
         if not self.armed:
             if u < self.arm_below_pct:

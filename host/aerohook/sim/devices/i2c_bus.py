@@ -9,32 +9,51 @@ reading (clearing data-ready flags) apply after the transfer.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["I2cBus", "RegisterDevice", "quantize", "finite_vector", "finite_scalar"]
+__all__ = ["I2cBus", "RegisterDevice", "quantize", "quantize3", "finite_vector", "finite_scalar"]
 
 
 def quantize(value: float, lsb: float, lo: int = -32768, hi: int = 32767) -> int:
     """Round a physical value to the nearest code of step ``lsb`` and saturate to [lo, hi]."""
-    if not np.isfinite(value):
+    if not math.isfinite(value):
         raise ValueError(f"non-finite sensor truth {value!r}")
-    return int(min(max(round(value / lsb), lo), hi))
+    q = round(value / lsb)
+    return lo if q < lo else hi if q > hi else q
 
 
-def finite_vector(value, name: str) -> np.ndarray:
-    """A finite 3-vector as float64, or a ValueError naming the bad truth."""
-    v = np.asarray(value, dtype=np.float64)
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
+def quantize3(v, lsb: float) -> tuple[int, int, int]:
+    """``quantize`` of the three components of v (16-bit signed codes), in one call."""
+    x, y, z = v[0] / lsb, v[1] / lsb, v[2] / lsb
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise ValueError(f"non-finite sensor truth {tuple(v)!r}")
+    x, y, z = round(x), round(y), round(z)
+    return (-32768 if x < -32768 else 32767 if x > 32767 else x, -32768 if y < -32768 else 32767 if y > 32767 else y,
+            -32768 if z < -32768 else 32767 if z > 32767 else z)
+
+
+def finite_vector(value, name: str) -> tuple[float, float, float]:
+    """A finite 3-vector as a tuple of floats (cheap to index in the latches), or a
+    ValueError naming the bad truth."""
+    if isinstance(value, np.ndarray) and value.shape != (3,):
+        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+    try:
+        x, y, z = value
+        v = (float(x), float(y), float(z))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}") from None
+    if not (math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])):
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
     return v
 
 
 def finite_scalar(value, name: str) -> float:
     v = float(value)
-    if not np.isfinite(v):
+    if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return v
 
@@ -85,15 +104,34 @@ class RegisterDevice:
                 self.write_log.append((now_us, self.ptr, b))
                 self.write_register(self.ptr, b)
                 self.ptr = self.next_pointer(self.ptr)
-        out = bytearray()
-        touched: list[int] = []
-        for _ in range(nrx):
-            out.append(self.read_register(self.ptr) & 0xFF)
-            touched.append(self.ptr)
-            self.ptr = self.next_pointer(self.ptr)
-        if touched:
-            self.after_read(touched)
-        return bytes(out)
+        if not nrx:
+            return b""
+        out, touched, self.ptr = self.read_block(self.ptr, nrx)
+        self.after_read(touched)
+        return out
+
+    def read_block(self, ptr: int, n: int) -> tuple[bytes, Sequence[int], int]:
+        """(bytes read, registers touched, pointer after) for a read of n bytes from ptr.
+
+        Byte by byte through ``read_register`` / ``next_pointer``; a chip that reads
+        its plain register file with a linearly advancing pointer may take the slice
+        (``_linear_read``), which gives the same bytes without the per-byte calls.
+        """
+        if self._linear_read() and ptr + n <= 256:
+            return bytes(self.regs[ptr:ptr + n]), range(ptr, ptr + n), (ptr + n) & 0xFF
+        out = bytearray(n)
+        touched = [0] * n
+        read, advance = self.read_register, self.next_pointer
+        for i in range(n):
+            out[i] = read(ptr) & 0xFF
+            touched[i] = ptr
+            ptr = advance(ptr)
+        return bytes(out), touched, ptr
+
+    def _linear_read(self) -> bool:
+        """True when reads see ``regs`` unchanged and the pointer advances by one (mod 256)."""
+        cls = type(self)
+        return cls.read_register is RegisterDevice.read_register and cls.next_pointer is RegisterDevice.next_pointer
 
 
 class I2cBus:

@@ -4,11 +4,12 @@ little-endian outputs (temperature, gyro, accel)."""
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
 from ._odr import OdrClock
-from .i2c_bus import RegisterDevice, finite_scalar, finite_vector, quantize
+from .i2c_bus import RegisterDevice, finite_scalar, finite_vector, quantize, quantize3
 
 G0 = 9.80665
 WHO_AM_I, CTRL1_XL, CTRL2_G, CTRL3_C, CTRL9_XL, STATUS_REG, OUT_TEMP_L = 0x0F, 0x10, 0x11, 0x12, 0x18, 0x1E, 0x20
@@ -16,6 +17,8 @@ ODR_HZ = {1: 12.5, 2: 26.0, 3: 52.0, 4: 104.0, 5: 208.0, 6: 416.0, 7: 833.0, 8: 
 ACCEL_MG = {0: 0.061, 2: 0.122, 3: 0.244, 1: 0.488}         # FS_XL code -> mg/LSB
 GYRO_MDPS = {0: 8.75, 1: 4.375, 2: 17.5, 4: 35.0, 6: 70.0}   # bits 3:1 -> mdps/LSB
 RESET_US = 50
+_OUT3, _OUT1 = struct.Struct("<3h"), struct.Struct("<h")  # little-endian 16-bit output registers
+_XL_REGS, _G_REGS, _TEMP_REGS = frozenset(range(0x28, 0x2E)), frozenset(range(0x22, 0x28)), frozenset({0x20, 0x21})
 
 
 class Lsm6dsox(RegisterDevice):
@@ -72,18 +75,18 @@ class Lsm6dsox(RegisterDevice):
             self._latch(0x02)
 
     def _latch(self, flag: int) -> None:
-        def put(reg: int, v: int) -> None:
-            self.regs[reg] = v & 0xFF
-            self.regs[reg + 1] = (v >> 8) & 0xFF
+        regs = self.regs
         if flag == 0x01:
-            for i in range(3):
-                put(0x28 + 2 * i, quantize(self.specific_force[i], self.accel_lsb))
-            put(OUT_TEMP_L, quantize(self.temp_c - 25.0, 1 / 256))
-            self.regs[STATUS_REG] |= 0x05
+            lsb = self.accel_lsb
+            f = self.specific_force
+            _OUT3.pack_into(regs, 0x28, *quantize3(f, lsb))
+            _OUT1.pack_into(regs, OUT_TEMP_L, quantize(self.temp_c - 25.0, 1 / 256))
+            regs[STATUS_REG] |= 0x05
         else:
-            for i in range(3):
-                put(0x22 + 2 * i, quantize(self.rate[i], self.gyro_lsb))
-            self.regs[STATUS_REG] |= 0x02
+            lsb = self.gyro_lsb
+            w = self.rate
+            _OUT3.pack_into(regs, 0x22, *quantize3(w, lsb))
+            regs[STATUS_REG] |= 0x02
 
     def read_register(self, reg: int) -> int:
         if reg == CTRL3_C and self._reset_until >= 0:
@@ -96,14 +99,18 @@ class Lsm6dsox(RegisterDevice):
             return
         super().write_register(reg, value)
 
+    def _linear_read(self) -> bool:
+        # IF_INC set and no software reset pending (which shows in CTRL3_C while it runs)
+        return bool(self.regs[CTRL3_C] & 0x04) and self._reset_until < 0
+
     def next_pointer(self, reg: int) -> int:
         return (reg + 1) & 0xFF if self.regs[CTRL3_C] & 0x04 else reg
 
     def after_read(self, regs: list[int]) -> None:
         touched = set(regs)
-        if touched & set(range(0x28, 0x2E)):
+        if not touched.isdisjoint(_XL_REGS):
             self.regs[STATUS_REG] &= ~0x01 & 0xFF
-        if touched & set(range(0x22, 0x28)):
+        if not touched.isdisjoint(_G_REGS):
             self.regs[STATUS_REG] &= ~0x02 & 0xFF
-        if touched & {0x20, 0x21}:
+        if not touched.isdisjoint(_TEMP_REGS):
             self.regs[STATUS_REG] &= ~0x04 & 0xFF

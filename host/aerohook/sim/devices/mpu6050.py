@@ -6,17 +6,19 @@ USER_CTRL.I2C_MST_EN)."""
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
 from ._odr import OdrClock
-from .i2c_bus import RegisterDevice, finite_scalar, finite_vector, quantize
+from .i2c_bus import RegisterDevice, finite_scalar, finite_vector, quantize, quantize3
 
 G0 = 9.80665
 SMPLRT_DIV, CONFIG, GYRO_CONFIG, ACCEL_CONFIG = 0x19, 0x1A, 0x1B, 0x1C
 INT_PIN_CFG, INT_ENABLE, INT_STATUS, ACCEL_XOUT_H, TEMP_OUT_H, GYRO_XOUT_H = 0x37, 0x38, 0x3A, 0x3B, 0x41, 0x43
 USER_CTRL, PWR_MGMT_1, WHO_AM_I = 0x6A, 0x6B, 0x75
 GYRO_LSB_PER_DPS = (131.0, 65.5, 32.8, 16.4)
+_OUT7 = struct.Struct(">7h")
 
 
 class Mpu6050(RegisterDevice):
@@ -66,13 +68,11 @@ class Mpu6050(RegisterDevice):
     def tick(self, now_us: int) -> None:
         if not self._clock.due(now_us, self.sample_rate_hz):
             return
-        def put(reg: int, v: int) -> None:
-            self.regs[reg] = (v >> 8) & 0xFF
-            self.regs[reg + 1] = v & 0xFF
-        for i in range(3):
-            put(ACCEL_XOUT_H + 2 * i, quantize(self.specific_force[i], self.accel_lsb))
-            put(GYRO_XOUT_H + 2 * i, quantize(self.rate[i], self.gyro_lsb))
-        put(TEMP_OUT_H, quantize(self.temp_c - 36.53, 1 / 340))
+        a, g = self.accel_lsb, self.gyro_lsb
+        f, w = self.specific_force, self.rate
+        # ACCEL_XOUT_H .. GYRO_ZOUT_L: ax ay az temp gx gy gz, big-endian 16-bit
+        _OUT7.pack_into(self.regs, ACCEL_XOUT_H, *quantize3(f, a), quantize(self.temp_c - 36.53, 1 / 340),
+                        *quantize3(w, g))
         if self.regs[INT_ENABLE] & 0x01:
             self.regs[INT_STATUS] |= 0x01
 

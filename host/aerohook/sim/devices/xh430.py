@@ -19,6 +19,7 @@ order the servos would send them, each with its start delay.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 
 from .dxl_packet import BROADCAST_ID, Frame, FrameParser, status_packet
@@ -113,6 +114,16 @@ def _items() -> list[Item]:
 
 
 ITEMS = {it.name: it for it in _items()}
+# little-endian packers by item, for the hot paths (present values every cycle, goal current every step)
+_CODEC = {it.name: (struct.Struct("<" + {1: "b", 2: "h", 4: "i"}[it.size] if it.signed
+                                  else "<" + {1: "B", 2: "H", 4: "I"}[it.size]), it.addr) for it in ITEMS.values()}
+_CUR_LIMIT, _GOAL_CUR = _CODEC["current_limit"], _CODEC["goal_current"]
+# adjacent items written together by set_joint (addresses asserted against the table below)
+_PRESENT, _SUPPLY, _TICK = struct.Struct("<hii"), struct.Struct("<HB"), struct.Struct("<H")
+if not (ITEMS["present_current"].addr == 126 and ITEMS["present_velocity"].addr == 128
+        and ITEMS["present_position"].addr == 132 and ITEMS["present_input_voltage"].addr == 144
+        and ITEMS["present_temperature"].addr == 146 and ITEMS["realtime_tick"].addr == 120):
+    raise ImportError("XH430 control table layout changed: update set_joint's packers")
 _BY_ADDR = {it.addr: it for it in ITEMS.values()}
 _OWNER: dict[int, Item] = {}
 for _it in ITEMS.values():
@@ -163,11 +174,15 @@ class XH430:
         self._put(ITEMS["baud_rate"], baud)
 
     def _put(self, it: Item, value: int) -> None:
-        self.table[it.addr: it.addr + it.size] = int(value).to_bytes(it.size, "little", signed=it.signed)
+        codec, addr = _CODEC[it.name]
+        try:
+            codec.pack_into(self.table, addr, int(value))
+        except struct.error as exc:
+            raise OverflowError(f"{it.name}: {value} does not fit in {it.size} bytes") from exc
 
     def get(self, name: str) -> int:
-        it = ITEMS[name]
-        return int.from_bytes(self.table[it.addr: it.addr + it.size], "little", signed=it.signed)
+        codec, addr = _CODEC[name]
+        return codec.unpack_from(self.table, addr)[0]
 
     @property
     def id(self) -> int:
@@ -186,6 +201,17 @@ class XH430:
         """Joint truth [rad, rad/s] -> Present Position / Velocity / Current / Voltage / Temperature."""
         if not (math.isfinite(theta) and math.isfinite(theta_dot)):
             raise ValueError("joint state must be finite")
+        vel = round(theta_dot / RAD_S_PER_UNIT)
+        try:  # the common case in three packs: current+velocity+position, voltage+temperature, tick
+            t = self.table
+            _PRESENT.pack_into(t, 126, self._drive_units(), max(-2**31, min(2**31 - 1, vel)),
+                               self.zero_counts + round(theta / RAD_PER_COUNT))
+            _SUPPLY.pack_into(t, 144, max(0, round(self.voltage * 10.0)), max(0, min(255, round(self.temperature))))
+            if time_s is not None:
+                _TICK.pack_into(t, 120, int(time_s * 1000.0) % 32768)
+            return
+        except struct.error:
+            pass  # out of range somewhere: the item by item path says which
         self._put(ITEMS["present_position"], self.zero_counts + round(theta / RAD_PER_COUNT))
         vel = round(theta_dot / RAD_S_PER_UNIT)
         self._put(ITEMS["present_velocity"], max(-2**31, min(2**31 - 1, vel)))
@@ -197,10 +223,12 @@ class XH430:
 
     def _drive_units(self) -> int:
         """Current the current loop produces, in Goal Current units (0 with torque off)."""
-        if not self.torque_enabled or self.get("operating_mode") != 0 or self.table[70]:
+        t = self.table
+        if t[64] != 1 or t[11] != 0 or t[70]:  # torque off, not current control, or a hardware error
             return 0
-        lim = self.get("current_limit")
-        return max(-lim, min(lim, self.get("goal_current")))
+        lim = _CUR_LIMIT[0].unpack_from(t, _CUR_LIMIT[1])[0]
+        goal = _GOAL_CUR[0].unpack_from(t, _GOAL_CUR[1])[0]
+        return -lim if goal < -lim else lim if goal > lim else goal
 
     def current_command(self) -> float:
         """Armature current [A] the servo drives into the motor."""
@@ -398,8 +426,20 @@ class Rs485Bus:
         each servo waits for the previous reply to end, then its return delay.
         """
         replies = []
-        for s in self.servos:
-            replies.extend(s.receive(data))
+        first = self.servos[0]._parser if self.servos else None
+        if first is not None and all(s._parser.same_state(first) for s in self.servos[1:]):
+            # every servo sees the same bytes from the same parser state: frame them once
+            frames = first.feed(data)
+            for s in self.servos[1:]:
+                s._parser.copy_state(first)
+            for s in self.servos:
+                for f in frames:
+                    r = s._handle(f)
+                    if r is not None:
+                        replies.append(r)
+        else:
+            for s in self.servos:
+                replies.extend(s.receive(data))
         replies.sort(key=lambda r: r.order)
         out, t = [], 0.0
         for r in replies:
