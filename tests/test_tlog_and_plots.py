@@ -158,3 +158,32 @@ def test_kill_9_of_the_logger_loses_at_most_one_second(tmp_path):
     assert sent_before_kill[-1] - logged[-1] <= 100
     # and nothing in between went missing (UDP on loopback does not drop at 100 Hz)
     assert len(logged) >= logged[-1] - logged[0] + 1 - 2
+
+
+def test_frame_splitter_cuts_what_pymavlink_packs_at_any_chunking():
+    from aerohook.tlog import FrameSplitter
+
+    d, m = mav()
+    signed = d.MAVLink(None, srcSystem=1, srcComponent=1)
+    signed.signing.secret_key = bytes(range(32))
+    signed.signing.sign_outgoing = True
+    frames_ = []
+    rng = np.random.default_rng(7)
+    for k in range(300):
+        msg = [d.MAVLink_heartbeat_message(2, 0, 0, k, 3, 3),
+               d.MAVLink_statustext_message(6, b"x" * int(rng.integers(1, 50))),
+               d.MAVLink_ah_joint_state_message(k, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], 3, 3)][k % 3]
+        sender = signed if k % 7 == 0 else m
+        frames_.append(bytes(msg.pack(sender)))
+        sender.seq = (sender.seq + 1) % 256
+    stream = b"\x00\x11garbage" + b"".join(frames_)
+    sp = FrameSplitter()
+    got, pos = [], 0
+    while pos < len(stream):
+        step = int(rng.integers(1, 40))
+        got += sp.feed(stream[pos:pos + step])
+        pos += step
+    assert got == frames_ and sp.skipped == len(b"\x00\x11garbage")
+    # each piece is a frame pymavlink accepts (CRC; signed ones carry their 13 signature bytes)
+    rx = d.MAVLink(None)
+    assert all(rx.decode(bytearray(f)) is not None for f in got)

@@ -83,3 +83,42 @@ def count_messages(path: str | Path) -> dict[str, int]:
     for m in read_messages(path):
         counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
     return counts
+
+
+class FrameSplitter:
+    """Cuts a byte stream from a trusted MAVLink sender (our own firmware) into whole
+    frames by their length fields, without decoding them: what a tlog needs, at a
+    fraction of a full parse. Bytes before a start marker are skipped; a partial
+    frame waits for the next ``feed``."""
+
+    _V2, _V1 = 0xFD, 0xFE
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+        self.skipped = 0
+
+    def feed(self, data: bytes) -> list[bytes]:
+        buf = self._buf
+        buf += data
+        out: list[bytes] = []
+        i, n = 0, len(buf)
+        while i < n:
+            b = buf[i]
+            if b == self._V2:
+                if n - i < 3:
+                    break
+                size = 12 + buf[i + 1] + (13 if buf[i + 2] & 0x01 else 0)  # header 10 + crc 2 (+ signature)
+            elif b == self._V1:
+                if n - i < 2:
+                    break
+                size = 8 + buf[i + 1]
+            else:
+                i += 1
+                self.skipped += 1
+                continue
+            if n - i < size:
+                break
+            out.append(bytes(buf[i:i + size]))
+            i += size
+        del buf[:i]
+        return out

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..sim.sitl import LINK_USB, Sitl, SitlConfig
 from ..sim.sitl_flight import FlightPlan, fly
-from ..tlog import TlogWriter
+from ..tlog import FrameSplitter, TlogWriter
 
 
 def _udp_target(spec: str) -> tuple[str, int]:
@@ -102,12 +102,13 @@ def run(args: argparse.Namespace) -> int:
 
     with TlogWriter(tlog_path) as tlog:
         sitl: Sitl
+        frames = FrameSplitter()  # cut, not decoded: the log is read back by pymavlink anyway
 
         def on_tx(link: int, data: bytes, t_us: int) -> None:
             if link != LINK_USB:
                 return
-            for m in sitl.gcs_rx.parse_buffer(data) or []:
-                tlog.write(m.get_msgbuf(), t_us)
+            for frame in frames.feed(data):
+                tlog.write(frame, t_us)
             if sock is not None:
                 for k in range(0, len(data), 1024):
                     sock.sendto(data[k:k + 1024], gcs)
