@@ -182,6 +182,15 @@ void ah_app_set_external_state(const double xi[9], const double nu[8])
     if (g_sim) g_sim->app.set_external_state(xi, nu);
 }
 
+// The controller's feed-forward bits (AH_UAM_FF_BASE | AH_UAM_FF_JOINT); returns the
+// bits now in force, -1 when no application exists.
+int ah_app_set_feedforward(int ff_bits)
+{
+    if (!g_sim) return -1;
+    g_sim->app.set_feedforward(ff_bits);
+    return g_sim->app.feedforward();
+}
+
 void ah_app_diag(ah_app_diag_t *o)
 {
     std::memset(o, 0, sizeof *o);

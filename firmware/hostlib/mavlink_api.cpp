@@ -125,6 +125,7 @@ void ah_mavtest_set_inputs(void *p, const ah_mavtest_inputs_t *s)
         in.imu.mag[k] = s->mag[k];
     }
     in.estimator.innovation_ratio = s->innovation_ratio;
+    in.estimator.sustained_ratio = s->innovation_ratio;  // the harness has no frame history: one value for both
     in.battery.valid = s->batt_valid != 0;
     in.battery.voltage_v = static_cast<float>(s->batt_v);
     in.battery.current_a = static_cast<float>(s->batt_a);

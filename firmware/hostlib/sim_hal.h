@@ -19,6 +19,14 @@ using I2cCallback = int (*)(uint8_t port, uint8_t addr, uint32_t now_us, const u
                             uint8_t *rx, uint16_t nrx);
 void set_i2c_callback(I2cCallback cb);
 
+// C++ models of the IMUs and magnetometers (sim_fast_chips.cpp) answer Wire before the
+// callback: the result of a transfer they own (cb_ok / cb_nak_data), or fast_not_mine.
+// set_i2c_callback() turns them off (ah_fast_chips_enable() turns them on).
+enum : int { fast_not_mine = -1 };
+int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
+                       uint16_t nrx);
+void fast_chips_off();
+
 // Faults injected between the master and the simulators.
 enum I2cFault : int {
     fault_none = 0,

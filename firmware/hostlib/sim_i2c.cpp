@@ -48,8 +48,8 @@ public:
             spend(bits_us(1 + 9 + 9 + 1));
             return fail(hal::I2cStatus::nak);
         }
-        int r = cb_nak_addr;
-        if (g_cb) r = g_cb(port, addr7, hal::micros(), tx, ntx, rx, nrx);
+        int r = fast_chip_transfer(port, addr7, hal::micros(), tx, ntx, rx, nrx);
+        if (r == fast_not_mine) r = g_cb ? g_cb(port, addr7, hal::micros(), tx, ntx, rx, nrx) : int(cb_nak_addr);
         if (r == cb_nak_addr) {
             spend(bits_us(1 + 9 + 1));
             if (nrx) std::memset(rx, 0xFF, nrx);
@@ -103,7 +103,11 @@ SimI2cBus &bus(uint8_t port) { return g_buses[port < hal::kI2cPortCount ? port :
 
 }  // namespace
 
-void set_i2c_callback(I2cCallback cb) { SimI2cBus::g_cb = cb; }
+void set_i2c_callback(I2cCallback cb)
+{
+    SimI2cBus::g_cb = cb;
+    fast_chips_off();  // a new set of simulators owns every address
+}
 
 void set_i2c_fault(uint8_t port, uint8_t addr, int fault)
 {

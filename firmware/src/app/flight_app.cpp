@@ -357,6 +357,19 @@ void FlightApp::mavlink_task(uint32_t now_us)
     es.innovation_ratio = (est_p_.gating && est_p_.gate_camera > 0.0)
                               ? est_.stats[AH_EST_CAMERA].last_nis / est_p_.gate_camera
                               : 0.0;
+    {
+        // a new camera frame (accepted or gated) shifts its ratio into the window
+        const ah_est_sensor_stats_t &cs = est_.stats[AH_EST_CAMERA];
+        const uint32_t frames = cs.accepted + cs.gated;
+        if (frames != cam_frames_seen_) {
+            cam_frames_seen_ = frames;
+            for (int k = kRatioFrames - 1; k > 0; --k) cam_ratio_[k] = cam_ratio_[k - 1];
+            cam_ratio_[0] = es.innovation_ratio;
+        }
+        double lo = cam_ratio_[0];
+        for (int k = 1; k < kRatioFrames; ++k) lo = cam_ratio_[k] < lo ? cam_ratio_[k] : lo;
+        es.sustained_ratio = frames >= static_cast<uint32_t>(kRatioFrames) ? lo : 0.0;
+    }
 
     in.battery.valid = battery_v_ > 0.0;
     in.battery.voltage_v = static_cast<float>(battery_v_);

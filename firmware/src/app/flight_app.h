@@ -135,6 +135,10 @@ public:
     // External state (HIL / motion capture) instead of the on-board estimator.
     void set_state_source(StateSource s) { source_ = s; }
     void set_external_state(const double xi[AH_NQ], const double nu[AH_NV]);
+    // The UAM controller's inverse-dynamics feed-forwards (AH_UAM_FF_* bits; all on
+    // after setup): lets a test fly with the base feed-forward off.
+    void set_feedforward(int ff_bits) { ctrl_.ff = ff_bits & (AH_UAM_FF_BASE | AH_UAM_FF_JOINT); }
+    int feedforward() const { return ctrl_.ff; }
 
     const AppCounters &counters() const { return cnt_; }
     const AppDiag &diag() const { return diag_; }
@@ -205,6 +209,10 @@ private:
     bool mission_clock_init_ = false;
     uint32_t mission_report_us_ = 0;  // last AH_MISSION_STATUS
     AppCounters cnt_{};
+    // test ratios of the last kRatioFrames camera frames (sustained-divergence check)
+    static constexpr int kRatioFrames = 8;  // 8 flips in a row at 10 % each: 1e-8
+    double cam_ratio_[kRatioFrames] = {};
+    uint32_t cam_frames_seen_ = 0;
     AppDiag diag_{};
     bool setup_ok_ = false;
 };

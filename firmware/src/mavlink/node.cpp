@@ -710,7 +710,7 @@ void Node::run_failsafe(uint32_t now_us)
     fi.batt_valid = in.battery.valid;
     fi.batt_v = in.battery.voltage_v;
     fi.est_diverged = in.estimator.diverged;
-    fi.est_innovation_ratio = in.estimator.innovation_ratio;
+    fi.est_innovation_ratio = in.estimator.sustained_ratio;
     const FailsafeResult r = failsafe_update(fs_, cfg, fi);
 
     static const char *const kRaised[4] = {"Failsafe: GCS lost, HOLD", "Failsafe: GCS lost, LAND",

@@ -28,6 +28,10 @@ struct EstimatorStatus {
     double pos_std[3] = {0, 0, 0};
     double att_std[3] = {0, 0, 0};
     double innovation_ratio = 0;  // largest test ratio of the latest updates
+    // what the divergence failsafe reads: the SMALLEST test ratio of the last 8
+    // camera frames. One outlier (a flipped marker) is the gate's business and must
+    // not land the vehicle; a diverged filter fails every frame.
+    double sustained_ratio = 0;
 };
 
 struct Battery {

@@ -50,13 +50,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "and the firmware's mission (host library) in closed loop with the world and write their "
                         "figures (issue 8's acceptance numbers) to DIR/summary.json")
     p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
+    p.add_argument("--sitl", action="store_true",
+                   help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
+                        "the default flight always is")
     p.set_defaults(func=run)
 
 
 def run_scenario(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..sim.scenarios_flight import SCENARIOS
+    if getattr(args, "sitl", False):
+        from ..sim.sitl_scenarios import SCENARIOS
+    else:
+        from ..sim.scenarios_flight import SCENARIOS
 
     fn = SCENARIOS[args.scenario]
     kwargs = {"seed": args.seed}
@@ -77,7 +83,8 @@ def run_scenario(args: argparse.Namespace) -> int:
             return v.item()
         return v
 
-    summary = {"scenario": args.scenario, "seed": args.seed, **plain(result)}
+    summary = {"scenario": args.scenario, "seed": args.seed, "sitl": bool(getattr(args, "sitl", False)),
+               **plain(result)}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}

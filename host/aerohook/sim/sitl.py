@@ -30,7 +30,9 @@ from typing import Callable
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .. import _ffi as _core
 from .. import fwlib, mavlink_dialect
+from .. import params as _params
 from ..plant import PlantConfig
 from .devices.bmp180 import Bmp180
 from .devices.bmp388 import Bmp388
@@ -41,6 +43,8 @@ from .devices.lis3mdl import Lis3mdl
 from .devices.lsm6dsox import Lsm6dsox
 from .devices.mpu6050 import Mpu6050
 from .devices.xh430 import XH430, Rs485Bus
+from .devices.fast_chips import FastImuChips
+from .devices.fast_esc import FastEscs
 from .world import Truth, Wind, World
 
 __all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
@@ -88,6 +92,7 @@ size_t ah_app_dxl_push_rx(const uint8_t *data, size_t n, uint32_t start_us);
 uint32_t ah_app_dxl_baud(void);
 float ah_app_pwm_pulse_us(int ch);
 float ah_app_pwm_frequency_hz(int ch);
+int ah_app_set_feedforward(int ff_bits);
 """
 
 LINK_USB, LINK_COMPANION = 0, 1
@@ -132,6 +137,18 @@ class SitlConfig:
     wind: Wind = field(default_factory=Wind)
     state_source: str = "estimator"  # or "truth" (external state = world truth)
     i2c_hz: int = 1_000_000          # Fast-mode Plus on Wire (HARDWARE.md)
+    # LSM6DSOX, MPU6050, LIS3MDL and HMC5883L as C++ models on the sim bus (devices/fast_chips.py, proven
+    # byte for byte against the Python simulators by tests/test_sitl_fast_chips.py); False: the Python ones
+    fast_chips: bool = True
+    # the four ESC input decoders in one C++ call per step (devices/fast_esc.py); False: devices/esc.py
+    fast_esc: bool = True
+    # the World's plant (None: params.toml's); the firmware keeps its compiled-in nominal vehicle
+    plant_params: _params.Params | None = None
+    # camera faults of the marker camera model (ah_sens_camera): frames lost / the marker's z axis flipped
+    camera_p_drop: float = 0.0
+    camera_p_flip: float = 0.0
+    # the firmware controller's feed-forward bits (AH_UAM_FF_BASE 1 | AH_UAM_FF_JOINT 2); None: as set up (both)
+    feedforward: int | None = None
 
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -193,7 +210,8 @@ class Sitl:
         self._zi = 0
         self.on_tx = on_tx  # (link, bytes, t_us) for everything the firmware transmits
         # ---- world
-        self.world = World(config=PlantConfig(joint_input="current"), wind=c.wind, seed=c.seed)
+        self.world = World(params=c.plant_params, config=PlantConfig(joint_input="current"), wind=c.wind,
+                           seed=c.seed)
         if c.start_on_ground:
             self.world.place_on_ground()
         else:
@@ -203,18 +221,31 @@ class Sitl:
         self.truth: Truth = self.world.truth()
         # ---- chips (HARDWARE.md address plan, all on Wire)
         self.bus = I2cBus()
-        self.lsm = self.bus.attach(Lsm6dsox(ADDR["lsm"]))
-        self.mpu = self.bus.attach(Mpu6050(ADDR["mpu"]))
-        self.lis = self.bus.attach(Lis3mdl(ADDR["lis"]))
+        self.fast = FastImuChips(path) if c.fast_chips else None
+        if self.fast is None:
+            self.lsm = self.bus.attach(Lsm6dsox(ADDR["lsm"]))
+            self.mpu = self.bus.attach(Mpu6050(ADDR["mpu"]))
+        else:  # views of the C++ chips (regs, ptr, bypass) in their place
+            self.lsm, self.mpu = self.fast.lsm, self.fast.mpu
+        self.lis = self.bus.attach(Lis3mdl(ADDR["lis"])) if self.fast is None else self.fast.lis
         self.bmp388 = self.bus.attach(Bmp388(ADDR["bmp388"]))
         self.bmp180 = self.bus.attach(Bmp180(ADDR["bmp180"]))
         mpu = self.mpu
-        self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
+        if self.fast is None:
+            self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
+        else:  # the C++ HMC5883L is gated by the C++ MPU6050's bypass itself
+            self.hmc = self.fast.hmc
         self.servos = Rs485Bus([XH430(1), XH430(2)])
         self.escs = [EscSim() for _ in range(4)]
+        self._fast_esc = FastEscs(self.escs, path) if c.fast_esc else None
+        if self._fast_esc is not None:  # views of the C++ decoders (armed, rejected, throttle()) in their place
+            self.escs = self._fast_esc.escs
         self._pending: BaseException | None = None
         self._cb = self.ffi.callback("ah_sim_i2c_cb", self._on_i2c, onerror=self._on_error)
         self.lib.ah_sim_i2c_set_callback(self._cb)
+        if self.fast is not None:  # after the callback (which hands every address back to Python)
+            self.fast.enable(ADDR["lsm"], ADDR["mpu"])
+            self.fast.enable_mags(ADDR["lis"], ADDR["hmc"])
         self.lib.ah_sim_i2c_clear_faults()
         for port in range(3):
             self.lib.ah_sim_i2c_set_clock(port, c.i2c_hz)
@@ -238,6 +269,12 @@ class Sitl:
             self.lib.ah_app_set_state_source(1)
         elif c.state_source != "estimator":
             raise ValueError(f"state_source must be 'estimator' or 'truth', got {c.state_source!r}")
+        if c.feedforward is not None:
+            if not isinstance(c.feedforward, int) or not 0 <= c.feedforward <= 3:
+                raise ValueError(f"SitlConfig.feedforward must be None or bits in 0..3, got {c.feedforward!r}")
+            self.lib.ah_app_set_feedforward(c.feedforward)
+        self._cam = self._camera_fault_model(c)
+        self.camera_frames = {"sent": 0, "dropped": 0, "flipped": 0}
         self._next_cam_us = 0
         self._next_hb_us = 0
         self._steps = 0
@@ -322,12 +359,20 @@ class Sitl:
         f = (sf[0] + nx, sf[1] + ny, sf[2] + nz)
         nx, ny, nz = self._gauss3(c.gyro_sigma)
         w = (om[0] + nx, om[1] + ny, om[2] + nz)
-        self.lsm.set_truth(specific_force=f, rate=w)
-        self.mpu.set_truth(specific_force=f, rate=w)
+        if self.fast is not None:  # one C call for both chips
+            if self.fast.set_truth_raw(*f, *w):
+                raise ValueError(f"specific_force and rate must be finite, got {f!r}, {w!r}")
+        else:
+            self.lsm.set_truth(specific_force=f, rate=w)
+            self.mpu.set_truth(specific_force=f, rate=w)
         if self._steps % 5 == 0:  # the chips' own output rates are <= 200 Hz for field and pressure
             m_B = _world_to_body(tr.xi[3:7].tolist(), _MAG_W)
-            self.lis.set_truth(field=m_B)
-            self.hmc.set_truth(field=m_B)
+            if self.fast is not None:
+                if self.fast.set_field_raw(*m_B):
+                    raise ValueError(f"field must be finite, got {m_B!r}")
+            else:
+                self.lis.set_truth(field=m_B)
+                self.hmc.set_truth(field=m_B)
             h = tr.xi[2]
             p = P0_PA * (1.0 - 2.25577e-5 * h) ** 5.25588
             self.bmp388.set_truth(pressure_pa=p, temp_c=25.0)
@@ -339,13 +384,59 @@ class Sitl:
             return
         self._next_cam_us += int(round(1e6 / c.camera_hz))
         xi = tr.xi.tolist()
-        nx, ny, nz = self._gauss3(c.camera_pos_sigma)
-        p = (xi[0] + nx, xi[1] + ny, xi[2] + nz)
-        # the measured attitude: the truth composed with a small rotation (body side)
-        q = _quat_mul(xi[3:7], _rotvec_to_quat(self._gauss3(c.camera_att_sigma)))
+        if self._cam is not None:  # faults on: the frame goes through the camera model
+            pose = self._camera_through_model(xi)
+            if pose is None:
+                return
+            p, q = pose
+        else:
+            nx, ny, nz = self._gauss3(c.camera_pos_sigma)
+            p = (xi[0] + nx, xi[1] + ny, xi[2] + nz)
+            # the measured attitude: the truth composed with a small rotation (body side)
+            q = _quat_mul(xi[3:7], _rotvec_to_quat(self._gauss3(c.camera_att_sigma)))
+        self.camera_frames["sent"] += 1
         p_ned, rpy = _camera_pose_ned(p, q)
         m = self.pi.vision_position_estimate_encode(self.t_us, *p_ned, *rpy, _CAMERA_COV, 0)
         self.send(LINK_COMPANION, m.pack(self.pi))
+
+    @staticmethod
+    def _camera_fault_model(c: SitlConfig):
+        """The shared_c marker camera model (ah_sens_camera) when a camera fault is on, else None
+        (the fault-free frames keep the noise stream of before). The Pi knows the nominal extrinsics."""
+        for name in ("camera_p_drop", "camera_p_flip"):
+            v = getattr(c, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= 1.0):
+                raise ValueError(f"SitlConfig.{name} must be a probability in [0, 1], got {v!r}")
+        if c.camera_p_drop == 0.0 and c.camera_p_flip == 0.0:
+            return None
+        ffi, lib = _core.ffi, _core.lib
+        m = ffi.new("ah_cam_model_t *")
+        vehicle = _params.default().to_c()
+        lib.ah_sens_default_cam(vehicle, m)  # marker at the origin of {W}, level
+        m.pos_sigma, m.att_sigma = c.camera_pos_sigma, c.camera_att_sigma
+        m.p_drop, m.p_flip = float(c.camera_p_drop), float(c.camera_p_flip)
+        rng = ffi.new("ah_rng_t *")
+        lib.ah_rng_seed(rng, (int(c.seed) ^ 0xCA3E7A) & 0xFFFFFFFFFFFFFFFF)  # its own stream, seeded by the run
+        bufs = [ffi.new("double[3]"), ffi.new("double[4]"), ffi.new("double[3]"), ffi.new("double[4]")]
+        return m, rng, bufs, tuple(m.camera_pos_B), tuple(m.camera_q_BC)
+
+    def _camera_through_model(self, xi: list[float]):
+        """The body pose the Pi computes from one camera frame (None: frame lost): the model's
+        camera pose {C} in {W}, taken back through the extrinsics (q_WB = q_WC q_BC^-1, p = p_WC - R_WB r_C)."""
+        m, rng, (p_W, q_WB, p_WC, q_WC), r_C, q_BC = self._cam
+        for i in range(3):
+            p_W[i] = xi[i]
+        for i in range(4):
+            q_WB[i] = xi[3 + i]
+        res = _core.lib.ah_sens_camera(m, rng, p_W, q_WB, p_WC, q_WC)
+        if res == _core.lib.AH_CAM_DROPPED:
+            self.camera_frames["dropped"] += 1
+            return None
+        if res == _core.lib.AH_CAM_FLIPPED:
+            self.camera_frames["flipped"] += 1
+        q = _quat_mul(tuple(q_WC), (q_BC[0], -q_BC[1], -q_BC[2], -q_BC[3]))
+        lever = _world_to_body((q[0], -q[1], -q[2], -q[3]), r_C)  # R(q) r_C
+        return (p_WC[0] - lever[0], p_WC[1] - lever[1], p_WC[2] - lever[2]), q
 
     def _gcs(self) -> None:
         if self.cfg.gcs_heartbeat_hz <= 0 or self.t_us < self._next_hb_us:
@@ -402,9 +493,12 @@ class Sitl:
         t_s = self.t_us * 1e-6
         pulse_us = self.lib.ah_app_pwm_pulse_us
         throttle = self.throttle
-        for k, esc in enumerate(self.escs):
-            esc.pulse(float(pulse_us(k)), t_s)
-            throttle[k] = esc.throttle()
+        if self._fast_esc is not None:
+            throttle[:] = self._fast_esc.step(t_s)
+        else:
+            for k, esc in enumerate(self.escs):
+                esc.pulse(float(pulse_us(k)), t_s)
+                throttle[k] = esc.throttle()
         current = self.joint_current
         for k, s in enumerate(self.servos.servos):
             current[k] = s.current_command()

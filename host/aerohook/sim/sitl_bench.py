@@ -72,8 +72,11 @@ def _instrumented(duration: float, seed: int) -> tuple[int, dict[str, float]]:
     sitl._set_chips = t["chips"].wrap(sitl._set_chips)  # type: ignore[method-assign]
     sitl.servos.transmit = t["xh430"].wrap(sitl.servos.transmit)  # type: ignore[method-assign]
     sitl.world.step = t["world"].wrap(sitl.world.step)  # type: ignore[method-assign]
-    for esc in sitl.escs:
-        esc.pulse = t["esc"].wrap(esc.pulse)  # type: ignore[method-assign]
+    if sitl._fast_esc is not None:  # the C++ decoders: one call per step
+        sitl._fast_esc.step = t["esc"].wrap(sitl._fast_esc.step)  # type: ignore[method-assign]
+    else:
+        for esc in sitl.escs:
+            esc.pulse = t["esc"].wrap(esc.pulse)  # type: ignore[method-assign]
     for name in ("_camera", "_gcs", "_drain_links"):
         setattr(sitl, name, t["links"].wrap(getattr(sitl, name)))
     wall0 = time.perf_counter()
@@ -87,7 +90,8 @@ def _instrumented(duration: float, seed: int) -> tuple[int, dict[str, float]]:
         "firmware pass (C, with the I2C callback crossings)": us["advance"] - us["i2c"],
         "device simulators": devices,
         "  chips <- truth (noise, set_truth)": us["chips"],
-        "  I2C register files (bus transfers)": us["i2c"],
+        # with SitlConfig.fast_chips only the barometers answer here; the IMUs and magnetometers (C++) in the pass
+        "  I2C register files (Python bus transfers)": us["i2c"],
         "  XH430 chain (Protocol 2.0)": us["xh430"],
         "  ESC pulse decoders": us["esc"],
         "MAVLink links (camera, GCS, drain)": us["links"],

@@ -1,0 +1,587 @@
+// sim_fast_chips.cpp — C++ register models of the two IMUs the firmware reads on every
+// pass (LSM6DSOX, MPU6050), answering the sim I2C bus directly so that the lockstep SITL
+// pays no Python callback per transfer (issue 7 benchmark). They are fast paths of the
+// Python simulators host/aerohook/sim/devices/{lsm6dsox,mpu6050,i2c_bus,_odr}.py, which
+// stay THE reference: every rule below is that code's rule, evaluated in the same
+// floating-point order, and tests/test_sitl_fast_chips.py compares every byte read back.
+// Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "sim_hal.h"
+
+namespace ah::sim {
+namespace {
+
+constexpr double kG0 = 9.80665;
+constexpr double kPi = 3.141592653589793;  // math.pi
+
+// _odr.OdrClock: a sample is due every 1/odr s; missed periods are dropped
+struct OdrClock {
+    bool started = false;  // Python: next_us is not None
+    double next_us = 0.0;
+    bool due(uint32_t now_us, double odr_hz)
+    {
+        if (odr_hz <= 0.0) {
+            started = false;
+            return false;
+        }
+        const double period = 1e6 / odr_hz;
+        const double now = static_cast<double>(now_us);
+        if (!started) {
+            started = true;
+            next_us = now + period;
+            return false;
+        }
+        if (now < next_us) return false;
+        next_us += period * (std::floor((now - next_us) / period) + 1.0);
+        return true;
+    }
+};
+
+// i2c_bus.quantize: round half to even (Python round, nearbyint in the default mode)
+// and saturate. The reference refuses a non-finite quotient, which finite truth only
+// gives beyond 1e300; here such a value saturates.
+int16_t quantize(double value, double lsb)
+{
+    const double q = std::nearbyint(value / lsb);
+    if (std::isnan(q)) return 0;
+    return q < -32768.0 ? int16_t(-32768) : q > 32767.0 ? int16_t(32767) : static_cast<int16_t>(q);
+}
+
+void put_le(uint8_t *p, int16_t v)
+{
+    const uint16_t u = static_cast<uint16_t>(v);
+    p[0] = static_cast<uint8_t>(u & 0xFF);
+    p[1] = static_cast<uint8_t>(u >> 8);
+}
+
+void put_be(uint8_t *p, int16_t v)
+{
+    const uint16_t u = static_cast<uint16_t>(v);
+    p[0] = static_cast<uint8_t>(u >> 8);
+    p[1] = static_cast<uint8_t>(u & 0xFF);
+}
+
+struct Truth {
+    double f[3] = {0.0, 0.0, kG0};  // specific force [m/s^2], chip frame
+    double w[3] = {0.0, 0.0, 0.0};  // rate [rad/s]
+    double temp_c = 25.0;
+};
+
+// ------------------------------------------------------------------ LSM6DSOX
+class Lsm6dsox {
+public:
+    static constexpr uint8_t WHO_AM_I = 0x0F, CTRL1_XL = 0x10, CTRL2_G = 0x11, CTRL3_C = 0x12, CTRL9_XL = 0x18,
+                             STATUS_REG = 0x1E, OUT_TEMP_L = 0x20;
+    static constexpr int64_t kResetUs = 50;
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+    Truth truth;
+
+    void power_on()
+    {
+        std::memset(regs, 0, sizeof regs);
+        regs[WHO_AM_I] = 0x6C;
+        regs[CTRL3_C] = 0x04;  // IF_INC
+        regs[CTRL9_XL] = 0xE0;
+        xl_clock = OdrClock();
+        g_clock = OdrClock();
+    }
+    void reset()
+    {
+        truth = Truth();
+        ptr = 0;
+        reset_until = -1;
+        power_on();
+    }
+
+    // false where the reference raises (a gyro full-scale code it has no scale for)
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        now = now_us;
+        if (!tick(now_us)) return false;
+        if (ntx) {
+            ptr = tx[0];
+            for (uint16_t i = 1; i < ntx; ++i) {
+                write_register(ptr, tx[i]);
+                ptr = next_pointer(ptr);
+            }
+        }
+        if (!nrx) return true;
+        bool xl = false, g = false, t = false;
+        for (uint16_t i = 0; i < nrx; ++i) {
+            uint8_t v = regs[ptr];
+            if (ptr == CTRL3_C && reset_until >= 0) v |= 0x01;  // SW_RESET shows while it runs
+            rx[i] = v;
+            xl |= ptr >= 0x28 && ptr < 0x2E;
+            g |= ptr >= 0x22 && ptr < 0x28;
+            t |= ptr == 0x20 || ptr == 0x21;
+            ptr = next_pointer(ptr);
+        }
+        if (xl) regs[STATUS_REG] &= 0xFE;
+        if (g) regs[STATUS_REG] &= 0xFD;
+        if (t) regs[STATUS_REG] &= 0xFB;
+        return true;
+    }
+
+private:
+    OdrClock xl_clock, g_clock;
+    int64_t reset_until = -1;
+    uint32_t now = 0;
+
+    static double odr_hz(uint8_t code)
+    {
+        static constexpr double kOdr[16] = {0.0,   12.5,   26.0,   52.0,   104.0, 208.0, 416.0, 833.0,
+                                            1666.0, 3333.0, 6666.0, 0.0,    0.0,   0.0,   0.0,   0.0};
+        return kOdr[code & 15];
+    }
+    static bool read_only(uint8_t reg) { return reg == WHO_AM_I || reg == STATUS_REG || (reg >= 0x20 && reg < 0x2E); }
+    uint8_t next_pointer(uint8_t reg) const { return regs[CTRL3_C] & 0x04 ? static_cast<uint8_t>(reg + 1) : reg; }
+    void write_register(uint8_t reg, uint8_t value)
+    {
+        if (reg == CTRL3_C && (value & 0x01)) {
+            reset_until = static_cast<int64_t>(now) + kResetUs;
+            return;
+        }
+        if (!read_only(reg)) regs[reg] = value;
+    }
+    bool tick(uint32_t now_us)
+    {
+        if (reset_until >= 0 && reset_until <= static_cast<int64_t>(now_us)) {
+            reset_until = -1;
+            power_on();
+        }
+        const double odr_xl = odr_hz(regs[CTRL1_XL] >> 4), odr_g = odr_hz(regs[CTRL2_G] >> 4);
+        if (odr_xl == odr_g) {  // one internal clock: both outputs update together
+            if (xl_clock.due(now_us, odr_xl)) {
+                latch_xl();
+                return latch_g();
+            }
+            return true;
+        }
+        if (xl_clock.due(now_us, odr_xl)) latch_xl();
+        if (g_clock.due(now_us, odr_g)) return latch_g();
+        return true;
+    }
+    void latch_xl()
+    {
+        static constexpr double kMg[4] = {0.061, 0.488, 0.122, 0.244};  // FS_XL code -> mg/LSB
+        const double lsb = kMg[(regs[CTRL1_XL] >> 2) & 3] * 1e-3 * kG0;
+        for (int k = 0; k < 3; ++k) put_le(&regs[0x28 + 2 * k], quantize(truth.f[k], lsb));
+        put_le(&regs[OUT_TEMP_L], quantize(truth.temp_c - 25.0, 1.0 / 256));
+        regs[STATUS_REG] |= 0x05;
+    }
+    bool latch_g()
+    {
+        // bits 3:1 -> mdps/LSB; codes 3, 5, 7 have no entry in the reference (it raises)
+        static constexpr double kMdps[8] = {8.75, 4.375, 17.5, -1.0, 35.0, -1.0, 70.0, -1.0};
+        const double mdps = kMdps[(regs[CTRL2_G] >> 1) & 7];
+        if (mdps < 0.0) return false;
+        const double lsb = mdps * 1e-3 * kPi / 180.0;
+        for (int k = 0; k < 3; ++k) put_le(&regs[0x22 + 2 * k], quantize(truth.w[k], lsb));
+        regs[STATUS_REG] |= 0x02;
+        return true;
+    }
+};
+
+// ------------------------------------------------------------------ MPU6050
+class Mpu6050 {
+public:
+    static constexpr uint8_t SMPLRT_DIV = 0x19, CONFIG = 0x1A, GYRO_CONFIG = 0x1B, ACCEL_CONFIG = 0x1C,
+                             INT_PIN_CFG = 0x37, INT_ENABLE = 0x38, INT_STATUS = 0x3A, ACCEL_XOUT_H = 0x3B,
+                             USER_CTRL = 0x6A, PWR_MGMT_1 = 0x6B, WHO_AM_I = 0x75;
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+    Truth truth;
+
+    void power_on()  // the sample clock runs on (as in the reference)
+    {
+        std::memset(regs, 0, sizeof regs);
+        regs[WHO_AM_I] = 0x68;
+        regs[PWR_MGMT_1] = 0x40;  // SLEEP after power-up
+    }
+    void reset()
+    {
+        truth = Truth();
+        ptr = 0;
+        clock = OdrClock();
+        power_on();
+    }
+    bool bypass() const { return (regs[INT_PIN_CFG] & 0x02) && !(regs[USER_CTRL] & 0x20); }
+
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        tick(now_us);
+        if (ntx) {
+            ptr = tx[0];
+            for (uint16_t i = 1; i < ntx; ++i) {
+                write_register(ptr, tx[i]);
+                ptr = static_cast<uint8_t>(ptr + 1);
+            }
+        }
+        if (!nrx) return true;
+        bool status = false;
+        for (uint16_t i = 0; i < nrx; ++i) {
+            rx[i] = regs[ptr];
+            status |= ptr == INT_STATUS;
+            ptr = static_cast<uint8_t>(ptr + 1);
+        }
+        if (status) regs[INT_STATUS] = 0;  // DATA_RDY clears when INT_STATUS is read
+        return true;
+    }
+
+private:
+    OdrClock clock;
+
+    static bool read_only(uint8_t reg) { return reg == WHO_AM_I || reg == INT_STATUS || (reg >= 0x3B && reg < 0x49); }
+    void write_register(uint8_t reg, uint8_t value)
+    {
+        if (reg == PWR_MGMT_1 && (value & 0x80)) {  // DEVICE_RESET
+            power_on();
+            return;
+        }
+        if (!read_only(reg)) regs[reg] = value;
+    }
+    double sample_rate_hz() const
+    {
+        if (regs[PWR_MGMT_1] & 0x40) return 0.0;
+        const uint8_t dlpf = regs[CONFIG] & 7;
+        const double gyro_rate = (dlpf == 0 || dlpf == 7) ? 8000.0 : 1000.0;
+        return gyro_rate / (1 + regs[SMPLRT_DIV]);
+    }
+    void tick(uint32_t now_us)
+    {
+        if (!clock.due(now_us, sample_rate_hz())) return;
+        static constexpr double kLsbPerDps[4] = {131.0, 65.5, 32.8, 16.4};
+        const double a = kG0 / (16384 >> ((regs[ACCEL_CONFIG] >> 3) & 3));
+        const double g = kPi / 180.0 / kLsbPerDps[(regs[GYRO_CONFIG] >> 3) & 3];
+        // ACCEL_XOUT_H .. GYRO_ZOUT_L: ax ay az temp gx gy gz, big-endian 16-bit
+        for (int k = 0; k < 3; ++k) put_be(&regs[ACCEL_XOUT_H + 2 * k], quantize(truth.f[k], a));
+        put_be(&regs[0x41], quantize(truth.temp_c - 36.53, 1.0 / 340));
+        for (int k = 0; k < 3; ++k) put_be(&regs[0x43 + 2 * k], quantize(truth.w[k], g));
+        if (regs[INT_ENABLE] & 0x01) regs[INT_STATUS] |= 0x01;
+    }
+};
+
+// ------------------------------------------------------------------ LIS3MDL (lis3mdl.py)
+class Lis3mdl {
+public:
+    static constexpr uint8_t WHO_AM_I = 0x0F, CTRL_REG1 = 0x20, CTRL_REG2 = 0x21, CTRL_REG3 = 0x22,
+                             STATUS_REG = 0x27, OUT_X_L = 0x28, TEMP_OUT_L = 0x2E;
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+    double field[3] = {2e-5, 0.0, -4e-5};  // [T], chip frame
+    double temp_c = 25.0;
+
+    void power_on()  // the sample clock and the increment flag run on (as in the reference)
+    {
+        std::memset(regs, 0, sizeof regs);
+        regs[WHO_AM_I] = 0x3D;
+        regs[CTRL_REG1] = 0x10;
+        regs[CTRL_REG3] = 0x03;  // power-down
+    }
+    void reset()
+    {
+        field[0] = 2e-5, field[1] = 0.0, field[2] = -4e-5;
+        temp_c = 25.0;
+        ptr = 0;
+        inc = false;
+        clock = OdrClock();
+        power_on();
+    }
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        tick(now_us);
+        if (ntx) {
+            inc = (tx[0] & 0x80) != 0;  // auto-increment only with sub-address bit 7
+            ptr = tx[0] & 0x7F;
+            for (uint16_t i = 1; i < ntx; ++i) {
+                write_register(ptr, tx[i]);
+                ptr = next_pointer(ptr);
+            }
+        }
+        if (!nrx) return true;
+        bool out = false;
+        for (uint16_t i = 0; i < nrx; ++i) {
+            rx[i] = regs[ptr];
+            out |= ptr >= OUT_X_L && ptr < OUT_X_L + 6;
+            ptr = next_pointer(ptr);
+        }
+        if (out) regs[STATUS_REG] = 0;
+        return true;
+    }
+
+private:
+    OdrClock clock;
+    bool inc = false;
+
+    uint8_t next_pointer(uint8_t reg) const { return inc ? static_cast<uint8_t>((reg + 1) & 0x7F) : reg; }
+    static bool read_only(uint8_t reg) { return reg == WHO_AM_I || reg == STATUS_REG || (reg >= 0x28 && reg < 0x30); }
+    void write_register(uint8_t reg, uint8_t value)
+    {
+        if (reg == CTRL_REG2 && (value & 0x04)) {  // SOFT_RST: registers to defaults, bit self-clears
+            power_on();
+            return;
+        }
+        if (!read_only(reg)) regs[reg] = value;
+    }
+    double odr_hz() const
+    {
+        static constexpr double kDo[8] = {0.625, 1.25, 2.5, 5.0, 10.0, 20.0, 40.0, 80.0};
+        static constexpr double kFast[4] = {1000.0, 560.0, 300.0, 155.0};
+        if ((regs[CTRL_REG3] & 0x03) != 0) return 0.0;  // single or power-down
+        const uint8_t r1 = regs[CTRL_REG1];
+        return (r1 & 0x02) ? kFast[(r1 >> 5) & 3] : kDo[(r1 >> 2) & 7];
+    }
+    void tick(uint32_t now_us)
+    {
+        if (!clock.due(now_us, odr_hz())) return;
+        static constexpr double kLsbPerGauss[4] = {6842.0, 3421.0, 2281.0, 1711.0};
+        const double lsb = 1e-4 / kLsbPerGauss[(regs[CTRL_REG2] >> 5) & 3];
+        for (int i = 0; i < 3; ++i) put_le(&regs[OUT_X_L + 2 * i], quantize(field[i], lsb));
+        if (regs[CTRL_REG1] & 0x80) put_le(&regs[TEMP_OUT_L], quantize(temp_c - 25.0, 1.0 / 8));
+        const uint8_t st = regs[STATUS_REG];
+        regs[STATUS_REG] = static_cast<uint8_t>(st | 0x0F | ((st & 0x08) ? 0xF0 : 0x00));
+    }
+};
+
+// ------------------------------------------------------------------ HMC5883L (hmc5883l.py)
+class Hmc5883l {
+public:
+    static constexpr uint8_t CONFIG_A = 0x00, CONFIG_B = 0x01, MODE = 0x02, DATA = 0x03, STATUS = 0x09;
+    static constexpr int64_t kSingleUs = 6000;
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+    double field[3] = {2e-5, 0.0, -4e-5};
+
+    void reset()
+    {
+        std::memset(regs, 0, sizeof regs);
+        regs[CONFIG_A] = 0x10, regs[CONFIG_B] = 0x20, regs[MODE] = 0x01;
+        regs[0x0A] = 'H', regs[0x0B] = '4', regs[0x0C] = '3';
+        field[0] = 2e-5, field[1] = 0.0, field[2] = -4e-5;
+        ptr = 0;
+        clock = OdrClock();
+        single_at = -1;
+    }
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        now = now_us;
+        tick(now_us);
+        if (ntx) {
+            ptr = tx[0];
+            for (uint16_t i = 1; i < ntx; ++i) {
+                write_register(ptr, tx[i]);
+                ptr = next_pointer(ptr);
+            }
+        }
+        if (!nrx) return true;
+        bool data = false;
+        for (uint16_t i = 0; i < nrx; ++i) {
+            rx[i] = regs[ptr];
+            data |= ptr >= 0x03 && ptr < 0x09;
+            ptr = next_pointer(ptr);
+        }
+        if (data) regs[STATUS] &= 0xFE;
+        return true;
+    }
+
+private:
+    OdrClock clock;
+    int64_t single_at = -1;  // Python: None
+    uint32_t now = 0;
+
+    static uint8_t next_pointer(uint8_t reg)
+    {
+        if (reg == 0x08) return 0x03;
+        return reg >= 0x0C ? uint8_t(0x00) : static_cast<uint8_t>(reg + 1);
+    }
+    void write_register(uint8_t reg, uint8_t value)
+    {
+        if (!(reg >= 0x03 && reg < 0x0D)) regs[reg] = value;
+        if (reg == MODE && (value & 3) == 1) single_at = static_cast<int64_t>(now) + kSingleUs;
+    }
+    void measure()
+    {
+        static constexpr double kLsbPerGauss[8] = {1370.0, 1090.0, 820.0, 660.0, 440.0, 390.0, 330.0, 230.0};
+        const double lsb = 1e-4 / kLsbPerGauss[regs[CONFIG_B] >> 5];
+        static constexpr int kOrder[3] = {0, 2, 1};  // register order X, Z, Y
+        for (int k = 0; k < 3; ++k) {
+            const double v = std::nearbyint(field[kOrder[k]] / lsb);
+            const int16_t code = (v >= -2048.0 && v <= 2047.0) ? static_cast<int16_t>(v) : int16_t(-4096);  // overflow
+            put_be(&regs[DATA + 2 * k], code);
+        }
+        regs[STATUS] |= 0x01;
+    }
+    void tick(uint32_t now_us)
+    {
+        static constexpr double kDo[8] = {0.75, 1.5, 3.0, 7.5, 15.0, 30.0, 75.0, 0.0};
+        if ((regs[MODE] & 3) == 0) {
+            if (clock.due(now_us, kDo[(regs[CONFIG_A] >> 2) & 7])) measure();
+        } else {
+            clock.started = false;
+        }
+        if (single_at >= 0 && static_cast<int64_t>(now_us) >= single_at) {
+            single_at = -1;
+            measure();
+            regs[MODE] = static_cast<uint8_t>((regs[MODE] & 0xFC) | 0x02);  // back to idle
+        }
+    }
+};
+
+Lsm6dsox g_lsm;
+Mpu6050 g_mpu;
+Lis3mdl g_lis;
+Hmc5883l g_hmc;
+uint8_t g_lis_addr = 0xFF, g_hmc_addr = 0xFF;
+// 7-bit addresses the fast chips answer on Wire (port 0); 0xFF = off (the callback answers)
+uint8_t g_lsm_addr = 0xFF, g_mpu_addr = 0xFF;
+uint32_t g_refusals = 0;
+
+bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+
+}  // namespace
+
+int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
+                       uint16_t nrx)
+{
+    if (port != 0 || addr > 0x7F) return fast_not_mine;
+    bool ok;
+    if (addr == g_lsm_addr)
+        ok = g_lsm.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == g_mpu_addr)
+        ok = g_mpu.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == g_lis_addr)
+        ok = g_lis.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == g_hmc_addr) {
+        // the GY-87 magnetometer is on the host bus only through the MPU6050's bypass
+        if (g_mpu_addr == 0xFF || !g_mpu.bypass()) return cb_nak_addr;
+        ok = g_hmc.transfer(now_us, tx, ntx, rx, nrx);
+    } else
+        return fast_not_mine;
+    if (ok) return cb_ok;
+    ++g_refusals;
+    return cb_nak_data;
+}
+
+void fast_chips_off() { g_lsm_addr = g_mpu_addr = g_lis_addr = g_hmc_addr = 0xFF; }
+
+}  // namespace ah::sim
+
+using namespace ah::sim;
+
+extern "C" {
+
+// Put both chips at power-on with default truth and let them answer on Wire at these
+// addresses (0xFF: that chip stays with the callback). Setting the I2C callback turns
+// them off again, so a driver test that brings its own simulators never meets them.
+void ah_fast_chips_enable(uint8_t lsm_addr, uint8_t mpu_addr)
+{
+    g_lsm.reset();
+    g_mpu.reset();
+    g_refusals = 0;
+    g_lsm_addr = lsm_addr <= 0x7F ? lsm_addr : 0xFF;
+    g_mpu_addr = mpu_addr <= 0x7F && mpu_addr != g_lsm_addr ? mpu_addr : 0xFF;
+    g_lis_addr = g_hmc_addr = 0xFF;  // the magnetometers: ah_fast_mags_enable
+}
+
+void ah_fast_chips_disable(void) { fast_chips_off(); }
+
+// One call per step: the same specific force [m/s^2] and rate [rad/s] (chip frame)
+// into both chips. -1 and nothing changed when a value is not finite.
+int ah_fast_imu_set_truth(double fx, double fy, double fz, double wx, double wy, double wz)
+{
+    const double f[3] = {fx, fy, fz}, w[3] = {wx, wy, wz};
+    if (!finite3(f) || !finite3(w)) return -1;
+    std::memcpy(g_lsm.truth.f, f, sizeof f);
+    std::memcpy(g_lsm.truth.w, w, sizeof w);
+    std::memcpy(g_mpu.truth.f, f, sizeof f);
+    std::memcpy(g_mpu.truth.w, w, sizeof w);
+    return 0;
+}
+
+// which: 0 = LSM6DSOX, 1 = MPU6050. Truth of one chip (temperature included); -1 when
+// not finite or which is unknown.
+int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], double temp_c)
+{
+    if (!f || !w || !finite3(f) || !finite3(w) || !std::isfinite(temp_c)) return -1;
+    Truth *t = which == 0 ? &g_lsm.truth : which == 1 ? &g_mpu.truth : nullptr;
+    if (!t) return -1;
+    std::memcpy(t->f, f, sizeof t->f);
+    std::memcpy(t->w, w, sizeof t->w);
+    t->temp_c = temp_c;
+    return 0;
+}
+
+// One transfer straight to a chip (what the bus does), for tests: 0 ok, 2 when the
+// reference would have raised (the transfer stops there), -1 bad arguments.
+int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+{
+    if ((ntx && !tx) || (nrx && !rx) || (which != 0 && which != 1)) return -1;
+    const bool ok = which == 0 ? g_lsm.transfer(now_us, tx, ntx, rx, nrx) : g_mpu.transfer(now_us, tx, ntx, rx, nrx);
+    return ok ? 0 : 2;
+}
+
+// The register file and pointer of one chip (0 LSM6DSOX, 1 MPU6050, 2 LIS3MDL, 3 HMC5883L;
+// 256 bytes into out); -1 when which is unknown.
+int ah_fast_chip_regs(int which, uint8_t *out)
+{
+    if (!out || which < 0 || which > 3) return -1;
+    const uint8_t *regs[4] = {g_lsm.regs, g_mpu.regs, g_lis.regs, g_hmc.regs};
+    const uint8_t ptrs[4] = {g_lsm.ptr, g_mpu.ptr, g_lis.ptr, g_hmc.ptr};
+    std::memcpy(out, regs[which], 256);
+    return ptrs[which];
+}
+
+// The magnetometers: LIS3MDL and the GY-87's HMC5883L (behind the MPU6050's bypass, so
+// only with the fast MPU6050 on) at power-on, answering Wire at these addresses (0xFF: off).
+// Call after ah_fast_chips_enable (which turns them off).
+void ah_fast_mags_enable(uint8_t lis_addr, uint8_t hmc_addr)
+{
+    g_lis.reset();
+    g_hmc.reset();
+    const auto taken = [](uint8_t a) { return a > 0x7F || a == g_lsm_addr || a == g_mpu_addr; };
+    g_lis_addr = taken(lis_addr) ? 0xFF : lis_addr;
+    g_hmc_addr = taken(hmc_addr) || hmc_addr == g_lis_addr ? 0xFF : hmc_addr;
+}
+
+// One call every field update: the same field [T] (chip frame) into both magnetometers;
+// -1 and nothing changed when not finite.
+int ah_fast_mags_set_field(double x, double y, double z)
+{
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return -1;
+    g_lis.field[0] = g_hmc.field[0] = x;
+    g_lis.field[1] = g_hmc.field[1] = y;
+    g_lis.field[2] = g_hmc.field[2] = z;
+    return 0;
+}
+
+// For tests: the truth of one magnetometer (2 LIS3MDL with temperature, 3 HMC5883L) and one
+// transfer straight to it (0 ok, -1 bad arguments).
+int ah_fast_mag_set_truth(int which, double x, double y, double z, double temp_c)
+{
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !std::isfinite(temp_c)) return -1;
+    double *f = which == 2 ? g_lis.field : which == 3 ? g_hmc.field : nullptr;
+    if (!f) return -1;
+    f[0] = x, f[1] = y, f[2] = z;
+    if (which == 2) g_lis.temp_c = temp_c;
+    return 0;
+}
+int ah_fast_mag_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+{
+    if ((ntx && !tx) || (nrx && !rx) || (which != 2 && which != 3)) return -1;
+    if (which == 2) g_lis.transfer(now_us, tx, ntx, rx, nrx);
+    else g_hmc.transfer(now_us, tx, ntx, rx, nrx);
+    return 0;
+}
+
+// MPU6050 INT_PIN_CFG.I2C_BYPASS_EN and not USER_CTRL.I2C_MST_EN: the GY-87 magnetometer
+// is on the host bus (the Python bus gates the HMC5883L with this).
+int ah_fast_mpu_bypass(void) { return g_mpu.bypass() ? 1 : 0; }
+
+// Transfers the fast chips refused where the reference raises (see latch_g).
+uint32_t ah_fast_chips_refusals(void) { return g_refusals; }
+
+}  // extern "C"

@@ -1,0 +1,68 @@
+"""The C++ fast path of the ESC input simulator (firmware/hostlib/sim_fast_esc.cpp): the
+four ESCs decode the firmware's PWM pins in one call per lockstep step. ``esc.EscSim``
+remains the reference (tests/test_sitl_fast_chips.py compares every decision)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ... import fwlib
+from .esc import EscSim
+
+__all__ = ["CDEF", "FastEscs", "FastEscView"]
+
+CDEF = """
+int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int oneshot125, double arm_time_s,
+                       double arm_below_pct, double signal_timeout_s, double accept_lo_us, double accept_hi_us);
+int ah_fast_esc_pulse(int ch, double width_us, double t_s);
+void ah_fast_esc_step(double t_s, double *throttle_out);
+double ah_fast_esc_throttle(int ch);
+int ah_fast_esc_armed(int ch);
+int64_t ah_fast_esc_rejected(int ch);
+"""
+
+
+class FastEscView:
+    """One C++ ESC seen like an EscSim: pulse, check-free throttle(), armed, rejected."""
+
+    def __init__(self, lib, ch: int) -> None:
+        self._lib, self.ch = lib, ch
+
+    def pulse(self, width_us: float, t_s: float) -> None:
+        self._lib.ah_fast_esc_pulse(self.ch, float(width_us), float(t_s))
+
+    def throttle(self) -> float:
+        return float(self._lib.ah_fast_esc_throttle(self.ch))
+
+    @property
+    def armed(self) -> bool:
+        return bool(self._lib.ah_fast_esc_armed(self.ch))
+
+    @property
+    def rejected(self) -> int:
+        return int(self._lib.ah_fast_esc_rejected(self.ch))
+
+
+class FastEscs:
+    """The four C++ ESC decoders, configured like the given EscSims (default: EscSim())."""
+
+    def __init__(self, configs: list[EscSim] | None = None, path: str | Path | None = None) -> None:
+        self.ffi, self.lib = fwlib.load(CDEF, path)
+        configs = configs or [EscSim() for _ in range(4)]
+        if len(configs) != 4:
+            raise ValueError("four ESC configurations expected")
+        for ch, e in enumerate(configs):
+            lo, hi = e.accept_us
+            args = (e.pulse_min_us, e.pulse_max_us, e.arm_time_s, e.arm_below_pct, e.signal_timeout_s, lo, hi)
+            if not all(math.isfinite(float(v)) for v in args) or self.lib.ah_fast_esc_config(
+                    ch, float(e.pulse_min_us), float(e.pulse_max_us), int(bool(e.oneshot125)), float(e.arm_time_s),
+                    float(e.arm_below_pct), float(e.signal_timeout_s), float(lo), float(hi)) != 0:
+                raise ValueError(f"ESC {ch}: configuration the decoder refuses: {e!r}")
+        self.escs = [FastEscView(self.lib, ch) for ch in range(4)]
+        self._out = self.ffi.new("double[4]")
+        self._step = self.lib.ah_fast_esc_step
+
+    def step(self, t_s: float) -> list[float]:
+        """Each ESC decodes the pulse on its PWM pin at t_s; the four throttles [%]."""
+        self._step(t_s, self._out)
+        return self.ffi.unpack(self._out, 4)
