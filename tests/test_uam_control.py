@@ -153,8 +153,9 @@ def test_feed_forward_still_helps_with_a_wrong_model():
 
 
 def test_feed_forward_is_the_inverse_dynamics_at_the_commanded_accelerations():
-    """u_ff = RNEA(xi, nu, nu_dot_cmd), checked against Pinocchio at moving states;
-    the collective thrust request is its z force and the torque request its torque."""
+    """The feed-forward is the inverse dynamics, checked against Pinocchio at moving
+    states: joint torques at the commanded accelerations, the base wrench with the
+    joints' measured acceleration; thrust request = its z force, torque = its torque."""
     rng = np.random.default_rng(8)
     model, data = pin_model.build(D)
     for _ in range(20):
@@ -165,10 +166,24 @@ def test_feed_forward_is_the_inverse_dynamics_at_the_commanded_accelerations():
         nu = rng.normal(scale=0.5, size=8)
         ctl = UamController(P)
         cmd = ctl.step(xi, nu, DT_CTRL, position=rng.normal(size=3), yaw=0.3, joint_targets=(0.5, -0.4))
+        # joints: the commanded accelerations; base: the joints as they really move (a
+        # fresh controller has seen no rate change yet, so their acceleration is 0)
         want = pin_model.rnea(model, data, xi, nu, cmd.nu_dot_cmd)
-        assert np.allclose(cmd.u_ff, want, rtol=1e-9, atol=1e-9)
-        thrust = np.clip(want[2], ctl.config.base.thrust_min, ctl.config.base.thrust_max)
-        assert np.allclose(cmd.wrench, [thrust, *want[3:6]], atol=1e-9)
+        base_acc = np.array(cmd.nu_dot_cmd, dtype=float)
+        base_acc[6:] = 0.0
+        want_base = pin_model.rnea(model, data, xi, nu, base_acc)
+        assert np.allclose(cmd.u_ff[:6], want_base[:6], rtol=1e-9, atol=1e-9)
+        assert np.allclose(cmd.u_ff[6:], want[6:], rtol=1e-9, atol=1e-9)
+        thrust = np.clip(want_base[2], ctl.config.base.thrust_min, ctl.config.base.thrust_max)
+        assert np.allclose(cmd.wrench, [thrust, *want_base[3:6]], atol=1e-9)
+        # a second period with the joints accelerating: the base feed-forward follows the
+        # filtered difference of the measured joint rates (time constant 20 ms)
+        nu2 = nu.copy()
+        nu2[6:] += np.array([0.02, -0.01])
+        cmd2 = ctl.step(xi, nu2, DT_CTRL, position=rng.normal(size=3), yaw=0.3, joint_targets=(0.5, -0.4))
+        acc = np.array(cmd2.nu_dot_cmd, dtype=float)
+        acc[6:] = DT_CTRL / (0.020 + DT_CTRL) * (nu2[6:] - nu[6:]) / DT_CTRL
+        assert np.allclose(cmd2.u_ff[:6], pin_model.rnea(model, data, xi, nu2, acc)[:6], rtol=1e-9, atol=1e-9)
 
 
 def test_feed_forward_at_rest_is_the_weight_and_the_arm_moment():

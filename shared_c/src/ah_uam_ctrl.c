@@ -30,6 +30,9 @@ void ah_uam_reset(ah_uam_state_t *s)
     s->alloc_flags = 0;
     s->arm_flags = 0;
     s->thrust_limited = 0;
+    s->theta_dot_prev[0] = s->theta_dot_prev[1] = 0.0;
+    s->theta_ddot_est[0] = s->theta_ddot_est[1] = 0.0;
+    s->have_theta_dot = 0;
 }
 
 int ah_uam_step(const ah_uam_ctrl_t *c, ah_uam_state_t *s, const ah_uam_setpoint_t *sp, const double xi[AH_NQ],
@@ -82,12 +85,33 @@ int ah_uam_step(const ah_uam_ctrl_t *c, ah_uam_state_t *s, const ah_uam_setpoint
         thrust_unclamped = c->base.mass * f_B[2];
     }
 
-    /* 4. inverse dynamics with the desired accelerations */
+    /* the joints' actual acceleration: a first-order filtered difference of the
+     * measured rates (AH_UAM_JOINT_ACC_TAU_MS) */
+    for (i = 0; i < AH_NUM_JOINTS; ++i) {
+        if (ns.have_theta_dot) {
+            double raw = (nu[6 + i] - ns.theta_dot_prev[i]) / dt;
+            ns.theta_ddot_est[i] += dt / (AH_UAM_JOINT_ACC_TAU_MS * 1e-3 + dt) * (raw - ns.theta_ddot_est[i]);
+        }
+        ns.theta_dot_prev[i] = nu[6 + i];
+    }
+    ns.have_theta_dot = 1;
+
+    /* 4. inverse dynamics with the desired accelerations: the joint torques for the
+     * commanded joint accelerations, the base wrench for the commanded base
+     * accelerations with the joints moving as they really do */
     if (ff_base || ff_joint) {
         st = ah_rnea_md(&c->model, xi, nu, o.nu_dot_cmd, u);
         if (st != AH_OK) return st;
     } else {
         for (i = 0; i < AH_NV; ++i) u[i] = 0.0;
+    }
+    if (ff_base) {
+        double nd[AH_NV], ub[AH_NV];
+        for (i = 0; i < AH_NV; ++i) nd[i] = o.nu_dot_cmd[i];
+        for (i = 0; i < AH_NUM_JOINTS; ++i) nd[6 + i] = ns.theta_ddot_est[i];
+        st = ah_rnea_md(&c->model, xi, nu, nd, ub);
+        if (st != AH_OK) return st;
+        for (i = 0; i < 6; ++i) u[i] = ub[i];
     }
     if (ff_base) {
         /* the force the rotors must make, in {W}, minus the rigid part m (a - g_W):

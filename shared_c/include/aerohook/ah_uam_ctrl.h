@@ -41,6 +41,9 @@ extern "C" {
 
 /* Configuration: the vehicle, its precomputed models and all gains. Built once
  * by ah_uam_init; fields may be tuned afterwards (not the models). */
+/* time constant of the joint-acceleration estimate used by the base feed-forward [ms] */
+#define AH_UAM_JOINT_ACC_TAU_MS 20
+
 typedef struct {
     ah_vehicle_t vehicle;
     ah_dyn_model_t model;
@@ -57,6 +60,12 @@ typedef struct {
     int alloc_flags;          /* last AH_ALLOC_* flags (anti-windup) */
     int arm_flags;            /* last AH_ARM_* flags */
     int thrust_limited;       /* last collective thrust hit thrust_min / thrust_max */
+    /* the joints' ACTUAL acceleration (filtered difference of the measured rates): the
+     * base feed-forward needs the reaction of what the servos do, which lags what the
+     * arm loop commands */
+    double theta_dot_prev[AH_NUM_JOINTS];
+    double theta_ddot_est[AH_NUM_JOINTS];
+    int have_theta_dot;
 } ah_uam_state_t;
 
 typedef struct {
