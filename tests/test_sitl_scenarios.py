@@ -109,8 +109,9 @@ def test_arm_sweep_keeps_the_base_within_5cm_with_feedforward():
         lo2, hi2 = r[f"joint2_range_deg_{key}"]
         assert lo1 < -85.0 and hi1 > 85.0 and lo2 < -55.0 and hi2 > 55.0, r  # the sweep really happened
     assert r["base_err_max_ff_m"] < 0.05, r
-    # the switch reached the controller: the two flights differ
-    assert abs(r["base_err_max_ff_m"] - r["base_err_max_no_ff_m"]) > 1e-3, r
+    # the switch reached the controller and the feed-forward helps (measured 4.7 vs 6.9 mm:
+    # the estimator's own noise floor of ~3.5 mm RMS keeps the ratio below the 2x)
+    assert r["base_err_max_no_ff_m"] > 1.2 * r["base_err_max_ff_m"], r
 
 
 def test_pick_and_place_monte_carlo_on_a_perturbed_plant():
