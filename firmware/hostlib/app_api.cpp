@@ -16,6 +16,7 @@
 #include "app/flight_app.h"
 #include "hal/hal.h"
 #include "hal/i2c.h"
+#include "app_api.h"
 #include "sim_hal.h"
 #include "sim_pwm.h"
 #include "sim_uart.h"
@@ -89,24 +90,6 @@ bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0
 
 extern "C" {
 
-typedef struct {
-    double xi[9], nu[8], pos_std[3], att_std[3];
-    double throttle_ctrl[4];   // controller output [%]
-    float throttle_cmd[4];     // sent to the ESC module [%] (0 when disarmed)
-    float pulse_us[4];         // ESC module pulse
-    double joint_torque_cmd[2];
-    double joint_pos[2], joint_vel[2];  // from the XH430 chain (encoders)
-    double q_des[4];
-    double joint_ref[2];       // the arm trajectory's reference angle [rad]
-    int32_t armed, converged, airborne, mode, failsafe, esc_forced_min, chain_phase, imu_source, mag_source,
-        baro_source;
-    uint32_t est_faults;
-    uint32_t passes, imu_samples, predicts, predict_rejected, control_steps, control_errors, mag_updates,
-        baro_updates, camera_updates, encoder_updates, est_gated, est_invalid, late_passes;
-    uint32_t imu_failovers, mag_failovers, baro_failovers, dxl_cycles, dxl_timeouts;
-    uint32_t est_accepted[5], est_rejected[5];
-    uint32_t now_us;
-} ah_app_diag_t;
 
 // (Re)creates the application at sim time now_us. reset_cause: 0 power-on, 1 watchdog.
 // Returns 1 when every module accepted its configuration.

@@ -1,6 +1,6 @@
 /* sensors_api.h — extern "C" surface of the sensor drivers, the sensor hub and the
- * sim I2C HAL in the firmware host library (libah_fw.so). host/aerohook/fw_sensors.py
- * declares the same items to cffi (keep the two in step). */
+ * sim I2C HAL in the firmware host library (libah_fw.so). Python reads
+ * this header itself (aerohook.fwlib.header_cdef): keep it plain C. */
 #pragma once
 
 #include <stdint.h>

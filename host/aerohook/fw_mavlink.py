@@ -23,18 +23,7 @@ _lib_cache: tuple | None = None
 
 
 def _cdef() -> str:
-    here = Path(__file__).resolve()
-    for root in here.parents:
-        hdr = root / _HEADER
-        if hdr.is_file():
-            text = hdr.read_text()
-            break
-    else:
-        raise FileNotFoundError(f"{_HEADER} not found (run from the aerohook checkout)")
-    text = re.sub(r"^\s*#.*$", "", text, flags=re.M)          # preprocessor lines
-    text = re.sub(r'extern "C" \{|^\}$', "", text, flags=re.M)
-    text = re.sub(r"//[^\n]*", "", text)
-    return text
+    return fwlib.header_cdef(Path(_HEADER).name)
 
 
 def _lib():

@@ -8,11 +8,12 @@ object over the same shared object (ABI mode: no compiler needed at import).
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import cffi
 
-__all__ = ["library_path", "load"]
+__all__ = ["library_path", "load", "header_cdef"]
 
 _ENV = "AEROHOOK_FWLIB"
 
@@ -38,3 +39,25 @@ def load(cdef: str, path: str | Path | None = None) -> tuple[cffi.FFI, object]:
     ffi.cdef(cdef)
     lib = ffi.dlopen(str(path or library_path()))
     return ffi, lib
+
+
+_HOSTLIB = Path("firmware") / "hostlib"
+
+
+def header_cdef(name: str) -> str:
+    """The cffi declarations of a firmware/hostlib header (``sensors_api.h``, ...).
+
+    The headers are plain C inside ``extern "C"``: preprocessor lines, the C++ guard
+    and ``//`` comments are dropped, so Python never keeps a second copy of the C
+    surface that could drift from what the library was compiled with."""
+    here = Path(__file__).resolve()
+    for root in [Path.cwd(), *here.parents]:
+        hdr = root / _HOSTLIB / name
+        if hdr.is_file():
+            text = hdr.read_text()
+            break
+    else:
+        raise FileNotFoundError(f"{_HOSTLIB / name} not found: run from the aerohook checkout")
+    text = re.sub(r"^\s*#.*$", "", text, flags=re.M)          # preprocessor lines
+    text = re.sub(r'^\s*extern "C" \{\s*$|^\}\s*$', "", text, flags=re.M)
+    return re.sub(r"//[^\n]*", "", text)

@@ -28,10 +28,9 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .. import _ffi as _core
-from .. import fwlib, mavlink_dialect
+from .. import frames, fwlib, mavlink_dialect
 from .. import params as _params
 from ..plant import PlantConfig
 from .devices.bmp180 import Bmp180
@@ -49,60 +48,14 @@ from .world import Truth, Wind, World
 
 __all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
 
-# keep in step with firmware/hostlib/app_api.cpp (and sensors_api.h for ah_sim_*)
-CDEF = """
-typedef int (*ah_sim_i2c_cb)(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx,
-                             uint8_t *rx, uint16_t nrx);
-uint32_t ah_sim_time_us(void);
-void ah_sim_set_time_us(uint32_t t);
-void ah_sim_i2c_set_callback(ah_sim_i2c_cb cb);
-void ah_sim_i2c_set_fault(uint8_t port, uint8_t addr, int fault);
-void ah_sim_i2c_clear_faults(void);
-void ah_sim_i2c_set_clock(uint8_t port, uint32_t hz);
-typedef struct {
-    double xi[9], nu[8], pos_std[3], att_std[3];
-    double throttle_ctrl[4];
-    float throttle_cmd[4];
-    float pulse_us[4];
-    double joint_torque_cmd[2];
-    double joint_pos[2], joint_vel[2];
-    double q_des[4];
-    double joint_ref[2];
-    int32_t armed, converged, airborne, mode, failsafe, esc_forced_min, chain_phase, imu_source, mag_source,
-        baro_source;
-    uint32_t est_faults;
-    uint32_t passes, imu_samples, predicts, predict_rejected, control_steps, control_errors, mag_updates,
-        baro_updates, camera_updates, encoder_updates, est_gated, est_invalid, late_passes;
-    uint32_t imu_failovers, mag_failovers, baro_failovers, dxl_cycles, dxl_timeouts;
-    uint32_t est_accepted[5], est_rejected[5];
-    uint32_t now_us;
-} ah_app_diag_t;
-int ah_app_create(uint32_t now_us, int reset_cause);
-uint32_t ah_app_advance(uint32_t us);
-int ah_app_set_setpoint(const double p[3], double yaw);
-int ah_app_set_joint_target(const double th[2]);
-void ah_app_set_battery(double volts);
-void ah_app_set_state_source(int src);
-void ah_app_set_external_state(const double xi[9], const double nu[8]);
-void ah_app_diag(ah_app_diag_t *o);
-size_t ah_app_link_feed(int link, const uint8_t *data, size_t n);
-size_t ah_app_link_take_tx(int link, uint8_t *out, size_t cap);
-size_t ah_app_dxl_take_wire(uint8_t *out, size_t cap);
-size_t ah_app_dxl_push_rx(const uint8_t *data, size_t n, uint32_t start_us);
-uint32_t ah_app_dxl_baud(void);
-float ah_app_pwm_pulse_us(int ch);
-float ah_app_pwm_frequency_hz(int ch);
-int ah_app_set_feedforward(int ff_bits);
-"""
+# the C surfaces, read from the headers the library is compiled with
+CDEF = fwlib.header_cdef("sensors_api.h") + fwlib.header_cdef("app_api.h")
 
 LINK_USB, LINK_COMPANION = 0, 1
 G0 = 9.80665
 P0_PA = 101325.0
 # Earth field in {W} ENU [T]: the estimator's reference direction (ah_est_default_params), 0.47 gauss
 MAG_W = np.array([0.0, 0.2e-4, -0.43e-4])
-# ENU <-> NED (world) and FLU <-> FRD (body) axis swaps, MAVLink's frames at the boundary
-_T_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-_T_B = np.diag([1.0, -1.0, -1.0])
 _MAG_W = tuple(MAG_W.tolist())
 
 
@@ -153,10 +106,7 @@ class SitlConfig:
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """ENU position and FLU->ENU quaternion [w,x,y,z] -> NED position, (roll, pitch, yaw) FRD->NED."""
-    R = Rotation.from_quat([q_WB[1], q_WB[2], q_WB[3], q_WB[0]]).as_matrix()
-    R_ned = _T_W @ R @ _T_B
-    yaw, pitch, roll = Rotation.from_matrix(R_ned).as_euler("ZYX")
-    return _T_W @ p_W, np.array([roll, pitch, yaw])
+    return frames.enu_to_ned(p_W), frames.euler_zyx(frames.quat_enu_flu_to_ned_frd(q_WB))
 
 
 _CAMERA_COV = [float("nan")] + [0.0] * 20  # "covariance unknown" (MAVLink: NaN in the first element)

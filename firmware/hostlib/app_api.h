@@ -1,0 +1,51 @@
+/* app_api.h — extern "C" lockstep surface of the whole flight application in the
+ * firmware host library (app_api.cpp). aerohook.sim.sitl reads this header itself
+ * (aerohook.fwlib.header_cdef): keep it plain C. */
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    double xi[9], nu[8], pos_std[3], att_std[3];
+    double throttle_ctrl[4];   // controller output [%]
+    float throttle_cmd[4];     // sent to the ESC module [%] (0 when disarmed)
+    float pulse_us[4];         // ESC module pulse
+    double joint_torque_cmd[2];
+    double joint_pos[2], joint_vel[2];  // from the XH430 chain (encoders)
+    double q_des[4];
+    double joint_ref[2];       // the arm trajectory's reference angle [rad]
+    int32_t armed, converged, airborne, mode, failsafe, esc_forced_min, chain_phase, imu_source, mag_source,
+        baro_source;
+    uint32_t est_faults;
+    uint32_t passes, imu_samples, predicts, predict_rejected, control_steps, control_errors, mag_updates,
+        baro_updates, camera_updates, encoder_updates, est_gated, est_invalid, late_passes;
+    uint32_t imu_failovers, mag_failovers, baro_failovers, dxl_cycles, dxl_timeouts;
+    uint32_t est_accepted[5], est_rejected[5];
+    uint32_t now_us;
+} ah_app_diag_t;
+
+int ah_app_create(uint32_t now_us, int reset_cause);
+uint32_t ah_app_advance(uint32_t us);
+int ah_app_set_setpoint(const double p[3], double yaw);
+int ah_app_set_joint_target(const double th[2]);
+void ah_app_set_battery(double volts);
+void ah_app_set_state_source(int src);
+void ah_app_set_external_state(const double xi[9], const double nu[8]);
+void ah_app_diag(ah_app_diag_t *o);
+size_t ah_app_link_feed(int link, const uint8_t *data, size_t n);
+size_t ah_app_link_take_tx(int link, uint8_t *out, size_t cap);
+size_t ah_app_dxl_take_wire(uint8_t *out, size_t cap);
+size_t ah_app_dxl_push_rx(const uint8_t *data, size_t n, uint32_t start_us);
+uint32_t ah_app_dxl_baud(void);
+float ah_app_pwm_pulse_us(int ch);
+float ah_app_pwm_frequency_hz(int ch);
+int ah_app_set_feedforward(int ff_bits);
+
+#ifdef __cplusplus
+}
+#endif
