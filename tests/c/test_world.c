@@ -10,43 +10,12 @@
 
 #include <string.h>
 
-static void contact_params(ah_contact_params_t *c, double k, double d, double mu, double kt, double dt_)
-{
-    c->stiffness = k;
-    c->damping = d;
-    c->mu = mu;
-    c->tangent_stiffness = kt;
-    c->tangent_damping = dt_;
-}
-
-static void world_params(ah_world_params_t *wp)
-{
-    static const double feet[12] = {0.12, -0.12, -0.33, -0.12, 0.12, -0.33, 0.12, 0.12, -0.33, -0.12, -0.12, -0.33};
-    int i;
-    memset(wp, 0, sizeof(*wp));
-    for (i = 0; i < 12; ++i) wp->feet_B[i] = feet[i];
-    contact_params(&wp->gear, 5000.0, 80.0, 0.6, 2000.0, 40.0);
-    contact_params(&wp->hook, 1000.0, 2.0, 0.4, 300.0, 1.0);
-    contact_params(&wp->pallet_ground, 2000.0, 10.0, 0.5, 500.0, 5.0);
-    wp->pallet_enabled = 1;
-    wp->pallet_mass = 0.15;
-    wp->pallet_size[0] = 0.2;
-    wp->pallet_size[1] = 0.15;
-    wp->pallet_size[2] = 0.08;
-    wp->loop_width = 0.12;
-    wp->loop_height = 0.08;
-    wp->loop_depth = 0.04;
-    wp->catch_speed = 0.02;
-    for (i = 0; i < 3; ++i) wp->turb_length[i] = 5.0;
-    wp->turb_airspeed_min = 1.0;
-}
-
 static void test_contact_law(void)
 {
     ah_contact_params_t c;
     ah_contact_state_t s;
     double p[3] = {0.0, 0.0, -0.002}, v[3] = {0.0, 0.0, 0.0}, f[3];
-    contact_params(&c, 5000.0, 80.0, 0.5, 2000.0, 40.0);
+    ah_test_contact(&c, 5000.0, 80.0, 0.5, 2000.0, 40.0);
     AH_CHECK(ah_contact_params_check(&c) == AH_OK);
     ah_contact_state_init(&s);
     AH_CHECK_NEAR(ah_contact_force(&c, &s, 0.0, p, v, f), 10.0, 1e-12); /* k d */
@@ -105,7 +74,7 @@ void ah_suite_world(void)
     test_contact_law();
 
     ah_test_spec_vehicle(&p);
-    world_params(&wp);
+    ah_test_world_params(&wp);
     ah_plant_config_default(&cfg);
     memset(&in, 0, sizeof(in));
     AH_CHECK(ah_world_init(&w, &p, &cfg, &wp, 1u) == AH_OK);

@@ -12,37 +12,6 @@
 #define REPS 7
 #define STEPS 200
 
-static void contact_params(ah_contact_params_t *c, double k, double d, double mu, double kt, double dt_)
-{
-    c->stiffness = k;
-    c->damping = d;
-    c->mu = mu;
-    c->tangent_stiffness = kt;
-    c->tangent_damping = dt_;
-}
-
-static void world_params(ah_world_params_t *wp)
-{
-    static const double feet[12] = {0.12, -0.12, -0.33, -0.12, 0.12, -0.33, 0.12, 0.12, -0.33, -0.12, -0.12, -0.33};
-    int i;
-    memset(wp, 0, sizeof(*wp));
-    for (i = 0; i < 12; ++i) wp->feet_B[i] = feet[i];
-    contact_params(&wp->gear, 5000.0, 80.0, 0.6, 2000.0, 40.0);
-    contact_params(&wp->hook, 1000.0, 2.0, 0.4, 300.0, 1.0);
-    contact_params(&wp->pallet_ground, 2000.0, 10.0, 0.5, 500.0, 5.0);
-    wp->pallet_enabled = 1;
-    wp->pallet_mass = 0.15;
-    wp->pallet_size[0] = 0.2;
-    wp->pallet_size[1] = 0.15;
-    wp->pallet_size[2] = 0.08;
-    wp->loop_width = 0.12;
-    wp->loop_height = 0.08;
-    wp->loop_depth = 0.04;
-    wp->catch_speed = 0.02;
-    for (i = 0; i < 3; ++i) wp->turb_length[i] = 5.0;
-    wp->turb_airspeed_min = 1.0;
-}
-
 static double time_world(ah_world_t *w, const ah_plant_state_t *s0, const ah_plant_input_t *in,
                          volatile double *sink)
 {
@@ -73,7 +42,7 @@ void ah_suite_world(void)
     volatile double sink = 0.0;
     int i;
     ah_test_spec_vehicle(&p);
-    world_params(&wp);
+    ah_test_world_params(&wp);
     ah_plant_config_default(&cfg);
     memset(&in, 0, sizeof(in));
     if (ah_world_init(&w, &p, &cfg, &wp, 1u) != AH_OK) sink += 1.0;
