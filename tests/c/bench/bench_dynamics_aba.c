@@ -4,31 +4,13 @@
  * Python wrapper use). The vehicle holds SPEC section 4's default masses and
  * geometry; the cost does not depend on the values. */
 #include "ah_bench.h"
+#include "ah_test_vehicle.h"
 
 #include "aerohook/ah_dynamics.h"
 #include "aerohook/ah_kinematics.h"
 
 #define REPS 7
 #define CALLS 1000
-
-static void default_vehicle(ah_vehicle_t *p)
-{
-    static const double mass[3] = {1.442, 0.119, 0.021};
-    static const double com[9] = {0, 0, 0, 0, 0, 0.015, 0, 0.12, 0};
-    static const double inertia[9] = {0.0162, 0.0171, 0.0330, 4.0e-5, 3.5e-5, 2.5e-5, 7.2e-5, 1.0e-6, 7.2e-5};
-    static const double dh[12] = {0, 0, -0.105, 0, -1.5707963267948966, 0, 0, 0, 1.5707963267948966, 0, -0.2, 0};
-    int b, i;
-    p->gravity = 9.80665;
-    for (b = 0; b < 3; ++b) {
-        p->bodies[b].mass = mass[b];
-        for (i = 0; i < 3; ++i) p->bodies[b].com[i] = com[3 * b + i];
-        for (i = 0; i < 9; ++i) p->bodies[b].inertia[i] = (i % 4 == 0) ? inertia[3 * b + i / 4] : 0.0;
-        p->dh[b].alpha = dh[4 * b];
-        p->dh[b].a = dh[4 * b + 1];
-        p->dh[b].d = dh[4 * b + 2];
-        p->dh[b].theta_offset = dh[4 * b + 3];
-    }
-}
 
 void ah_suite_dynamics_aba(void)
 {
@@ -41,7 +23,7 @@ void ah_suite_dynamics_aba(void)
     volatile double sink = 0.0;
     int r, k, st = 0;
 
-    default_vehicle(&p);
+    ah_test_spec_vehicle(&p);
     st |= ah_dyn_model_from_vehicle(&p, &m);
 
 #define AH_BENCH_LOOP(label, call, out0)                                      \

@@ -6,31 +6,13 @@
  * operations.) The vehicle holds SPEC section 4's default masses and geometry; the
  * cost does not depend on the values. */
 #include "ah_bench.h"
+#include "ah_test_vehicle.h"
 
 #include "aerohook/ah_dynamics.h"
 #include "aerohook/ah_lagrange.h"
 
 #define REPS 7
 #define CALLS 200
-
-static void default_vehicle(ah_vehicle_t *p)
-{
-    static const double mass[3] = {1.442, 0.119, 0.021};
-    static const double com[9] = {0, 0, 0, 0, 0, 0.015, 0, 0.12, 0};
-    static const double inertia[9] = {0.0162, 0.0171, 0.0330, 4.0e-5, 3.5e-5, 2.5e-5, 7.2e-5, 1.0e-6, 7.2e-5};
-    static const double dh[12] = {0, 0, -0.105, 0, -1.5707963267948966, 0, 0, 0, 1.5707963267948966, 0, -0.2, 0};
-    int b, i;
-    p->gravity = 9.80665;
-    for (b = 0; b < 3; ++b) {
-        p->bodies[b].mass = mass[b];
-        for (i = 0; i < 3; ++i) p->bodies[b].com[i] = com[3 * b + i];
-        for (i = 0; i < 9; ++i) p->bodies[b].inertia[i] = (i % 4 == 0) ? inertia[3 * b + i / 4] : 0.0;
-        p->dh[b].alpha = dh[4 * b];
-        p->dh[b].a = dh[4 * b + 1];
-        p->dh[b].d = dh[4 * b + 2];
-        p->dh[b].theta_offset = dh[4 * b + 3];
-    }
-}
 
 void ah_suite_lagrange(void)
 {
@@ -45,7 +27,7 @@ void ah_suite_lagrange(void)
     volatile double sink = 0.0;
     int r, k, i;
 
-    default_vehicle(&p);
+    ah_test_spec_vehicle(&p);
     for (i = 3; i < 7; ++i) n2 += xi[i] * xi[i];
     for (i = 3; i < 7; ++i) xi[i] /= sqrt(n2);
     (void)ah_xi_dot_from_nu(xi, nu, xd);
