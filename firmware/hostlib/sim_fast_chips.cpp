@@ -460,13 +460,17 @@ int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
         if (g_mpu_addr == 0xFF || !g_mpu.bypass()) return cb_nak_addr;
         ok = g_hmc.transfer(now_us, tx, ntx, rx, nrx);
     } else
-        return fast_not_mine;
+        return fast_baro_transfer(port, addr, now_us, tx, ntx, rx, nrx);  // sim_fast_baro.cpp, or not mine
     if (ok) return cb_ok;
     ++g_refusals;
     return cb_nak_data;
 }
 
-void fast_chips_off() { g_lsm_addr = g_mpu_addr = g_lis_addr = g_hmc_addr = 0xFF; }
+void fast_chips_off()
+{
+    g_lsm_addr = g_mpu_addr = g_lis_addr = g_hmc_addr = 0xFF;
+    fast_baros_off();
+}
 
 }  // namespace ah::sim
 

@@ -26,6 +26,11 @@ enum : int { fast_not_mine = -1 };
 int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
                        uint16_t nrx);
 void fast_chips_off();
+// The barometers (sim_fast_baro.cpp), asked by fast_chip_transfer for the addresses the
+// IMUs and magnetometers do not own; fast_chips_off() turns them off too.
+int fast_baro_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
+                       uint16_t nrx);
+void fast_baros_off();
 
 // Faults injected between the master and the simulators.
 enum I2cFault : int {

@@ -23,6 +23,7 @@ a run is deterministic for a seed.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -43,6 +44,7 @@ from .devices.lsm6dsox import Lsm6dsox
 from .devices.mpu6050 import Mpu6050
 from .devices.xh430 import XH430, Rs485Bus
 from .devices.fast_chips import FastImuChips
+from .devices.fast_baro import FastBaros
 from .devices.fast_esc import FastEscs
 from .world import Truth, Wind, World
 
@@ -71,6 +73,16 @@ def _world_to_body(q: list[float], v_W: tuple[float, float, float]) -> tuple[flo
     return r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c, r02 * a + r12 * b + r22 * c
 
 
+_TUNABLES: dict[str, dict] = {}
+
+
+def _tunables() -> dict[str, dict]:
+    """params.toml's [[tunable]] entries by name (read once)."""
+    if not _TUNABLES:
+        _TUNABLES.update({t["name"]: t for t in _params.default()["tunable"]})
+    return _TUNABLES
+
+
 ADDR = {"lsm": 0x6A, "mpu": 0x68, "lis": 0x1C, "bmp388": 0x76, "bmp180": 0x77, "hmc": 0x1E}
 
 
@@ -95,6 +107,9 @@ class SitlConfig:
     fast_chips: bool = True
     # the four ESC input decoders in one C++ call per step (devices/fast_esc.py); False: devices/esc.py
     fast_esc: bool = True
+    # BMP388 and BMP180 as C++ models on the sim bus (devices/fast_baro.py, proven byte for byte
+    # by tests/test_sitl_fast_baro.py); False: the Python ones
+    fast_baro: bool = True
     # the World's plant (None: params.toml's); the firmware keeps its compiled-in nominal vehicle
     plant_params: _params.Params | None = None
     # camera faults of the marker camera model (ah_sens_camera): frames lost / the marker's z axis flipped
@@ -102,6 +117,9 @@ class SitlConfig:
     camera_p_flip: float = 0.0
     # the firmware controller's feed-forward bits (AH_UAM_FF_BASE 1 | AH_UAM_FF_JOINT 2); None: as set up (both)
     feedforward: int | None = None
+    # firmware parameters (params.toml [[tunable]] names) set over MAVLink PARAM_SET before the
+    # first step, as a ground station would (each accepted value is checked in its PARAM_VALUE echo)
+    params: dict[str, float] = field(default_factory=dict)
 
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -178,8 +196,12 @@ class Sitl:
         else:  # views of the C++ chips (regs, ptr, bypass) in their place
             self.lsm, self.mpu = self.fast.lsm, self.fast.mpu
         self.lis = self.bus.attach(Lis3mdl(ADDR["lis"])) if self.fast is None else self.fast.lis
-        self.bmp388 = self.bus.attach(Bmp388(ADDR["bmp388"]))
-        self.bmp180 = self.bus.attach(Bmp180(ADDR["bmp180"]))
+        self._fast_baro = FastBaros(path) if c.fast_baro else None
+        if self._fast_baro is None:
+            self.bmp388 = self.bus.attach(Bmp388(ADDR["bmp388"]))
+            self.bmp180 = self.bus.attach(Bmp180(ADDR["bmp180"]))
+        else:  # views of the C++ chips in their place
+            self.bmp388, self.bmp180 = self._fast_baro.bmp388, self._fast_baro.bmp180
         mpu = self.mpu
         if self.fast is None:
             self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
@@ -196,6 +218,8 @@ class Sitl:
         if self.fast is not None:  # after the callback (which hands every address back to Python)
             self.fast.enable(ADDR["lsm"], ADDR["mpu"])
             self.fast.enable_mags(ADDR["lis"], ADDR["hmc"])
+        if self._fast_baro is not None:
+            self._fast_baro.enable(ADDR["bmp388"], ADDR["bmp180"])
         self.lib.ah_sim_i2c_clear_faults()
         for port in range(3):
             self.lib.ah_sim_i2c_set_clock(port, c.i2c_hz)
@@ -228,6 +252,8 @@ class Sitl:
         self._next_cam_us = 0
         self._next_hb_us = 0
         self._steps = 0
+        for name, value in c.params.items():
+            self.set_param(name, value)
 
     # ---- the seeded noise: standard normals drawn from self.rng in blocks, consumed in
     # the order the samples are taken (the same stream as drawing them one call at a time)
@@ -284,6 +310,44 @@ class Sitl:
             raise ValueError("joint target must be 2 finite numbers")
         self.lib.ah_app_set_joint_target(th)
 
+    def set_param(self, name: str, value: float, timeout_ms: int = 50) -> float:
+        """PARAM_SET from the ground station, the lockstep running until its PARAM_VALUE
+        echo (at most ``timeout_ms`` of simulated time); the value the
+        firmware now holds. ValueError for an unknown name or a refused value (the firmware
+        echoes the unchanged value and says why in a STATUSTEXT)."""
+        tun = _tunables()
+        if name not in tun:
+            raise ValueError(f"unknown parameter {name!r} (params.toml [[tunable]])")
+        kind = tun[name]["type"]
+        d = self.mavmod
+        ptype = {"real32": d.MAV_PARAM_TYPE_REAL32, "int32": d.MAV_PARAM_TYPE_INT32,
+                 "uint8": d.MAV_PARAM_TYPE_UINT8}[kind]
+        if not math.isfinite(float(value)):
+            raise ValueError(f"{name}: value must be finite")
+        if kind == "real32":
+            wire = float(value)
+        else:  # MAVLink's byte-wise integer encoding in the float field
+            wire = struct.unpack("<f", struct.pack("<i" if kind == "int32" else "<B3x", int(value)))[0]
+        m = self.gcs.param_set_encode(1, 1, name.encode(), wire, ptype)
+        self.send(LINK_USB, m.pack(self.gcs))
+        keep, self.keep_messages = self.keep_messages, True
+        start = len(self.received)
+        try:
+            for _ in range(int(round(timeout_ms * 1000 / self.cfg.dt_us))):
+                self.step()  # the world goes on with whatever the firmware commands
+                for msg in self.received[start:]:
+                    if msg.get_type() == "PARAM_VALUE" and msg.param_id.rstrip("\x00") == name:
+                        got = float(msg.param_value) if kind == "real32" else struct.unpack(
+                            "<i" if kind == "int32" else "<B3x", struct.pack("<f", msg.param_value))[0]
+                        if abs(float(got) - float(value)) > 1e-6 * max(1.0, abs(float(value))):
+                            raise ValueError(f"{name} = {value!r} refused by the firmware (holds {got!r})")
+                        return float(got)
+        finally:
+            self.keep_messages = keep
+            if not keep:
+                del self.received[start:]
+        raise RuntimeError(f"no PARAM_VALUE echo for {name} within {timeout_ms} ms")
+
     def inject_i2c_fault(self, chip: str, fault: int) -> None:
         """A sim-HAL fault (aerohook.fw_sensors.Fault) on one chip of Wire."""
         self.lib.ah_sim_i2c_set_fault(0, ADDR[chip], int(fault))
@@ -325,8 +389,12 @@ class Sitl:
                 self.hmc.set_truth(field=m_B)
             h = tr.xi[2]
             p = P0_PA * (1.0 - 2.25577e-5 * h) ** 5.25588
-            self.bmp388.set_truth(pressure_pa=p, temp_c=25.0)
-            self.bmp180.set_truth(pressure_pa=p, temp_c=25.0)
+            if self._fast_baro is not None:  # one C call for both
+                if self._fast_baro.set_truth_raw(p, 25.0):
+                    raise ValueError(f"pressure must be finite, got {p!r}")
+            else:
+                self.bmp388.set_truth(pressure_pa=p, temp_c=25.0)
+                self.bmp180.set_truth(pressure_pa=p, temp_c=25.0)
 
     def _camera(self, tr: Truth) -> None:
         c = self.cfg

@@ -1,0 +1,643 @@
+// sim_fast_baro.cpp — C++ register models of the two barometers (BMP388, BMP180) answering
+// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer
+// (issue 7 benchmark). Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
+// which stay THE reference: every rule below is that code's rule, evaluated in the same
+// floating-point order with the same libm, so the bytes are identical; where the reference
+// raises (ZeroDivisionError, OverflowError, round(nan)) the chip refuses the transfer at the
+// same point, leaving the same partial state. tests/test_sitl_fast_baro.py compares every
+// byte. Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
+// The host build has no FMA (-O2, x86-64 baseline), so a * b + c rounds twice, as in Python.
+#include "sim_fast_baro.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <initializer_list>
+
+#include "sim_hal.h"
+
+namespace ah::sim {
+namespace {
+
+// ------------------------------------------------------------------ Python float semantics
+// float ** float as CPython's float_pow computes it: its special cases, then libm pow on the
+// magnitude, and OverflowError (false here) for an infinite result of finite operands or
+// an ERANGE underflow that did not reach zero. The exponent goes through a volatile so the
+// compiler cannot fold pow(x, 2.0) into x * x (which can differ in the last bit).
+bool py_pow(double x, double y, double &out)
+{
+    if (y == 0.0) {
+        out = 1.0;
+        return true;
+    }
+    if (std::isnan(x) || std::isinf(x)) {  // (only integer exponents 2, 3 are used here)
+        const bool odd = std::fmod(y, 2.0) != 0.0;
+        out = std::isnan(x) ? x : odd ? x : std::fabs(x);
+        return true;
+    }
+    if (x == 0.0) {
+        out = std::fmod(y, 2.0) != 0.0 ? x : 0.0;
+        return true;
+    }
+    bool negate = false;
+    if (x < 0.0) {
+        x = -x;
+        negate = std::fmod(y, 2.0) != 0.0;
+    }
+    if (x == 1.0) {
+        out = negate ? -1.0 : 1.0;
+        return true;
+    }
+    volatile double e = y;
+    errno = 0;
+    double r = std::pow(x, e);
+    int err = errno;
+    if (err == 0 && std::isinf(r)) err = ERANGE;
+    else if (err == ERANGE && r == 0.0) err = 0;
+    if (negate) r = -r;
+    out = r;
+    return err == 0;
+}
+
+// round(x) of a float: half to even (nearbyint in the default mode); ValueError /
+// OverflowError for nan / inf
+bool py_round(double x, double &out)
+{
+    if (!std::isfinite(x)) return false;
+    out = std::nearbyint(x);
+    return true;
+}
+
+constexpr double kTwo42 = 4398046511104.0;  // 2^42: |u| below it has an exact cube in __int128
+// the largest double whose integer cube Python still converts to a (finite) float; the
+// integers next to it behave alike (checked with exact integers when this was derived)
+constexpr double kCubeMax = 0x1.428a2f98d728ap+341;
+
+// bmp388._clip24 of an integer-valued double
+int32_t clip24(double v) { return v < 0.0 ? 0 : v > 16777215.0 ? 0xFFFFFF : static_cast<int32_t>(v); }
+
+// ------------------------------------------------------------------ BMP388 (bmp388.py)
+constexpr uint8_t kBmp388Nvm[21] = {0x23, 0x6B, 0x58, 0x49, 0xF6, 0x5C, 0xFF, 0xCE, 0xF4, 0x23, 0x00,
+                                    0xEA, 0x63, 0x6E, 0x79, 0xF3, 0xF6, 0xAA, 0x43, 0x12, 0xC4};  // TEST_VECTOR_NVM
+
+// Bmp388Calib: the float coefficients of Bosch's compensation and its inversion
+struct Bmp388Calib {
+    double t1, t2, t3, p1, p2, p3, p4, p5, p6, p7, p8, p9, p10, p11;
+
+    static Bmp388Calib from_nvm(const uint8_t *n)
+    {
+        const auto u16 = [n](int i) { return static_cast<int>(n[i] | n[i + 1] << 8); };
+        const auto s16 = [u16](int i) { return u16(i) & 0x8000 ? u16(i) - 65536 : u16(i); };
+        const auto s8 = [n](int i) { return n[i] & 0x80 ? n[i] - 256 : static_cast<int>(n[i]); };
+        const double two8 = 256.0, two20 = std::ldexp(1.0, 20), two29 = std::ldexp(1.0, 29);
+        Bmp388Calib c{};
+        c.t1 = u16(0) * two8;
+        c.t2 = u16(2) / std::ldexp(1.0, 30);
+        c.t3 = s8(4) / std::ldexp(1.0, 48);
+        c.p1 = (s16(5) - (1 << 14)) / two20;
+        c.p2 = (s16(7) - (1 << 14)) / two29;
+        c.p3 = s8(9) / std::ldexp(1.0, 32);
+        c.p4 = s8(10) / std::ldexp(1.0, 37);
+        c.p5 = u16(11) * 8.0;
+        c.p6 = u16(13) / 64.0;
+        c.p7 = s8(15) / 256.0;
+        c.p8 = s8(16) / std::ldexp(1.0, 15);
+        c.p9 = s16(17) / std::ldexp(1.0, 48);
+        c.p10 = s8(19) / std::ldexp(1.0, 48);
+        c.p11 = s8(20) / std::ldexp(1.0, 65);
+        return c;
+    }
+
+    double temperature(double ut) const
+    {
+        const double pd1 = ut - t1;
+        return pd1 * t2 + pd1 * pd1 * t3;
+    }
+
+    // pressure(up, t) for a float up (the Newton iterate): up**2, up**3 are float pows
+    bool pressure(double up, double t, double &out) const
+    {
+        double tt, ttt, uu, uuu;
+        if (!py_pow(t, 2.0, tt) || !py_pow(t, 3.0, ttt)) return false;
+        const double out1 = p5 + p6 * t + p7 * tt + p8 * ttt;
+        const double out2 = up * (p1 + p2 * t + p3 * tt + p4 * ttt);
+        if (!py_pow(up, 2.0, uu) || !py_pow(up, 3.0, uuu)) return false;
+        const double out3 = uu * (p9 + p10 * t) + uuu * p11;
+        out = out1 + out2 + out3;
+        return true;
+    }
+
+    // pressure(u, t) for an integer u (a candidate code): u**2, u**3 are exact integers,
+    // converted to float (correctly rounded) where they meet a float. Beyond 2^42 only
+    // whether that conversion overflows matters (every candidate there saturates alike).
+    bool pressure_int(double u, double t, double &out) const
+    {
+        double tt, ttt;
+        if (!py_pow(t, 2.0, tt) || !py_pow(t, 3.0, ttt)) return false;
+        const double out1 = p5 + p6 * t + p7 * tt + p8 * ttt;
+        const double out2 = u * (p1 + p2 * t + p3 * tt + p4 * ttt);
+        double uu, uuu;
+        if (std::fabs(u) < kTwo42) {
+            const __int128 i = static_cast<int64_t>(u);
+            uu = static_cast<double>(i * i);
+            uuu = static_cast<double>(i * i * i);
+        } else {
+            if (std::fabs(u) > kCubeMax) return false;  // OverflowError: int too large to convert to float
+            uu = u * u;
+            uuu = uu * u;
+        }
+        out = out1 + out2 + (uu * (p9 + p10 * t) + uuu * p11);
+        return true;
+    }
+
+    bool raw_temperature(double t_c, int32_t &out) const
+    {
+        if (t2 == 0.0) return false;
+        double pd1 = t_c / t2;
+        for (int k = 0; k < 20; ++k) {  // Newton on pd1 t2 + pd1^2 t3 = t
+            const double f = pd1 * t2 + pd1 * pd1 * t3 - t_c;
+            const double den = t2 + 2.0 * pd1 * t3;
+            if (den == 0.0) return false;  // ZeroDivisionError
+            pd1 -= f / den;
+        }
+        double base;
+        if (!py_round(t1 + pd1, base)) return false;
+        // min((base - 1, base, base + 1), key=...): the first of equal keys wins
+        double best = base - 1.0, best_key = std::fabs(temperature(best) - t_c);
+        for (double u : {base, base + 1.0}) {
+            const double key = std::fabs(temperature(u) - t_c);
+            if (key < best_key) best = u, best_key = key;
+        }
+        out = clip24(best);
+        return true;
+    }
+
+    bool raw_pressure(double p_pa, double t_c, int32_t &out) const
+    {
+        double up = 8e6;
+        for (int k = 0; k < 50; ++k) {
+            const double h = 1.0;
+            double hi, lo, mid;
+            if (!pressure(up + h, t_c, hi) || !pressure(up - h, t_c, lo)) return false;
+            const double d = (hi - lo) / (2.0 * h);
+            if (!pressure(up, t_c, mid)) return false;
+            if (d == 0.0) return false;  // ZeroDivisionError
+            const double step = (mid - p_pa) / d;
+            up -= step;
+            if (std::fabs(step) < 1e-6) break;
+        }
+        double base;
+        if (!py_round(up, base)) return false;
+        double best = base - 1.0, best_key;
+        if (!pressure_int(best, t_c, best_key)) return false;
+        best_key = std::fabs(best_key - p_pa);
+        for (double u : {base, base + 1.0}) {
+            double key;
+            if (!pressure_int(u, t_c, key)) return false;
+            key = std::fabs(key - p_pa);
+            if (key < best_key) best = u, best_key = key;
+        }
+        out = clip24(best);
+        return true;
+    }
+};
+
+class Bmp388 {
+public:
+    static constexpr uint8_t CHIP_ID = 0x00, ERR_REG = 0x02, STATUS = 0x03, DATA_0 = 0x04, PWR_CTRL = 0x1B,
+                             OSR = 0x1C, ODR = 0x1D, NVM = 0x31, CMD = 0x7E;
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+    double pressure_pa = 101325.0, temp_c = 20.0;
+
+    void reset()  // Bmp388.__init__
+    {
+        calib = Bmp388Calib::from_nvm(kBmp388Nvm);
+        pressure_pa = 101325.0;
+        temp_c = 20.0;
+        ptr = 0;
+        now = 0;
+        power_on();
+    }
+
+    // false where the reference raises (the transfer stops there, as the exception would)
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        now = now_us;
+        if (!tick(now)) return false;
+        if (ntx) {
+            ptr = tx[0];
+            for (uint16_t i = 1; i < ntx; ++i) {
+                write_register(ptr, tx[i]);
+                ptr = static_cast<uint8_t>(ptr + 1);
+            }
+        }
+        if (!nrx) return true;
+        bool err = false, press = false, temp = false;
+        for (uint16_t i = 0; i < nrx; ++i) {
+            rx[i] = regs[ptr];
+            err |= ptr == ERR_REG;
+            press |= ptr >= 0x04 && ptr <= 0x06;
+            temp |= ptr >= 0x07 && ptr <= 0x09;
+            ptr = static_cast<uint8_t>(ptr + 1);
+        }
+        if (err) regs[ERR_REG] = 0;  // clear on read
+        if (press) regs[STATUS] &= 0xDF;
+        if (temp) regs[STATUS] &= 0xBF;
+        return true;
+    }
+
+private:
+    Bmp388Calib calib{};
+    int64_t now = 0;
+    int64_t done_at = -1;      // Python: None (every real value is >= 234)
+    int64_t next_normal = -1;  // Python: None (every real value is >= 5000)
+
+    void power_on()
+    {
+        std::memset(regs, 0, sizeof regs);
+        regs[CHIP_ID] = 0x50;
+        regs[STATUS] = 0x10;  // CMD_RDY
+        regs[OSR] = 0x02;
+        std::memcpy(&regs[NVM], kBmp388Nvm, sizeof kBmp388Nvm);
+        done_at = next_normal = -1;
+    }
+    static bool read_only(uint8_t reg)
+    {
+        return reg == CHIP_ID || reg == ERR_REG || reg == STATUS || (reg >= 0x04 && reg < 0x0A) ||
+               (reg >= NVM && reg < NVM + 21);
+    }
+    int64_t normal_period_us() const { return int64_t(5000) << (regs[ODR] & 0x1F); }
+    int64_t measurement_us() const
+    {
+        const uint8_t osr = regs[OSR], pwr = regs[PWR_CTRL];
+        int64_t t = 234;
+        if (pwr & 0x01) t += 392 + (int64_t(1) << (osr & 7)) * 2000;
+        if (pwr & 0x02) t += 313 + (int64_t(1) << ((osr >> 3) & 7)) * 2000;
+        return t;
+    }
+    bool raw_codes(int32_t &up, int32_t &ut) const
+    {
+        if (!calib.raw_temperature(temp_c, ut)) return false;
+        const double t_lin = calib.temperature(static_cast<double>(ut));
+        return calib.raw_pressure(pressure_pa, t_lin, up);
+    }
+    bool latch()
+    {
+        int32_t up, ut;
+        if (!raw_codes(up, ut)) return false;
+        const uint8_t pwr = regs[PWR_CTRL];
+        if (pwr & 0x01) {
+            regs[0x04] = static_cast<uint8_t>(up & 0xFF);
+            regs[0x05] = static_cast<uint8_t>((up >> 8) & 0xFF);
+            regs[0x06] = static_cast<uint8_t>((up >> 16) & 0xFF);
+            regs[STATUS] |= 0x20;
+        }
+        if (pwr & 0x02) {
+            regs[0x07] = static_cast<uint8_t>(ut & 0xFF);
+            regs[0x08] = static_cast<uint8_t>((ut >> 8) & 0xFF);
+            regs[0x09] = static_cast<uint8_t>((ut >> 16) & 0xFF);
+            regs[STATUS] |= 0x40;
+        }
+        return true;
+    }
+    bool tick(int64_t now_us)
+    {
+        if (done_at >= 0 && now_us >= done_at) {
+            done_at = -1;
+            if (!latch()) return false;
+            regs[PWR_CTRL] &= 0x0F;  // forced -> sleep
+        }
+        if (((regs[PWR_CTRL] >> 4) & 3) == 3) {
+            const int64_t period = normal_period_us();
+            if (next_normal < 0) {
+                next_normal = now_us + period;
+            } else if (now_us >= next_normal) {
+                if (!latch()) return false;
+                next_normal += period * ((now_us - next_normal) / period + 1);
+            }
+        } else {
+            next_normal = -1;
+        }
+        return true;
+    }
+    void write_register(uint8_t reg, uint8_t value)
+    {
+        if (reg == CMD) {
+            if (value == 0xB6)
+                power_on();
+            else if (value != 0xB0)
+                regs[ERR_REG] |= 0x02;  // CMD_ERR
+            return;
+        }
+        if (!read_only(reg)) regs[reg] = value;
+        if (reg == PWR_CTRL) {
+            const int mode = (value >> 4) & 3;
+            if ((mode == 1 || mode == 2) && (value & 0x03)) {
+                done_at = now + measurement_us();
+            } else if (mode == 3 && measurement_us() > normal_period_us()) {
+                regs[ERR_REG] |= 0x04;  // CONF_ERR
+                regs[PWR_CTRL] &= 0x0F;
+            }
+        }
+    }
+};
+
+// ------------------------------------------------------------------ BMP180 (bmp180.py)
+// Bmp180Calib: the datasheet's integer compensation (Python integers: >> floors, _cdiv
+// truncates, & works on two's complement) and its inversion by bisection. int64 holds
+// every intermediate for 16-bit coefficients and codes.
+struct Bmp180Calib {
+    int64_t ac1 = 408, ac2 = -72, ac3 = -14383, ac4 = 32741, ac5 = 32757, ac6 = 23153, b1 = 6190, b2 = 4,
+            mb = -32768, mc = -8711, md = 2868;  // Bmp180Calib.datasheet()
+
+    void eeprom(uint8_t *out) const
+    {
+        const int64_t v[11] = {ac1, ac2, ac3, ac4, ac5, ac6, b1, b2, mb, mc, md};
+        for (int i = 0; i < 11; ++i) {
+            out[2 * i] = static_cast<uint8_t>((v[i] >> 8) & 0xFF);
+            out[2 * i + 1] = static_cast<uint8_t>(v[i] & 0xFF);
+        }
+    }
+    int64_t b5(int64_t ut) const
+    {
+        const int64_t x1 = ((ut - ac6) * ac5) >> 15;
+        const int64_t d = x1 + md;
+        const int64_t x2 = d ? (mc * 2048) / d : 0;  // C division, as _cdiv
+        return x1 + x2;
+    }
+    int64_t ut_min() const
+    {
+        int64_t lo = 0, hi = 0xFFFF;
+        while (lo < hi) {
+            const int64_t mid = (lo + hi) / 2;
+            if ((((mid - ac6) * ac5) >> 15) + md > 0) hi = mid;
+            else lo = mid + 1;
+        }
+        return lo;
+    }
+    int64_t b3(int64_t ut, int oss) const
+    {
+        const int64_t b6 = b5(ut) - 4000;
+        const int64_t x3 = ((b2 * ((b6 * b6) >> 12)) >> 11) + ((ac2 * b6) >> 11);
+        return ((ac1 * 4 + x3) * (int64_t(1) << oss) + 2) / 4;
+    }
+    int64_t temperature_01c(int64_t ut) const { return (b5(ut) + 8) >> 4; }
+    // false where the reference divides by B4 = 0 (ZeroDivisionError)
+    bool pressure_pa(int64_t ut, int64_t up, int oss, int64_t &out) const
+    {
+        const int64_t b6 = b5(ut) - 4000;
+        int64_t x1 = (b2 * ((b6 * b6) >> 12)) >> 11;
+        int64_t x2 = (ac2 * b6) >> 11;
+        int64_t x3 = x1 + x2;
+        const int64_t b3v = ((ac1 * 4 + x3) * (int64_t(1) << oss) + 2) / 4;
+        x1 = (ac3 * b6) >> 13;
+        x2 = (b1 * ((b6 * b6) >> 12)) >> 16;
+        x3 = (x1 + x2 + 2) >> 2;
+        const int64_t b4 = ((ac4 * ((x3 + 32768) & 0xFFFFFFFF)) & 0xFFFFFFFF) >> 15;
+        const int64_t b7 = (((up - b3v) & 0xFFFFFFFF) * (50000 >> oss)) & 0xFFFFFFFF;
+        if (b4 == 0) return false;
+        const int64_t q = b7 < 0x80000000LL ? (b7 * 2) / b4 : (b7 / b4) * 2;
+        const int64_t p = static_cast<int32_t>(static_cast<uint32_t>(q & 0xFFFFFFFF));  // _i32
+        x1 = (p >> 8) * (p >> 8);
+        x1 = (x1 * 3038) >> 16;
+        x2 = (-7357 * p) >> 16;
+        out = p + ((x1 + x2 + 3791) >> 4);
+        return true;
+    }
+    int64_t raw_temperature(double t_c) const
+    {
+        const double target = t_c * 10.0;
+        const int64_t umin = ut_min();
+        int64_t lo = umin, hi = 0xFFFF;  // temperature rises with UT
+        while (lo < hi) {
+            const int64_t mid = (lo + hi) / 2;
+            if (static_cast<double>(temperature_01c(mid)) < target) lo = mid + 1;
+            else hi = mid;
+        }
+        const int64_t first = lo - 1 > umin ? lo - 1 : umin;
+        const double k0 = std::fabs(static_cast<double>(temperature_01c(first)) - target);
+        const double k1 = std::fabs(static_cast<double>(temperature_01c(lo)) - target);
+        return k1 < k0 ? lo : first;
+    }
+    bool raw_pressure(double p_pa, int64_t ut, int oss, int64_t &out) const
+    {
+        const int64_t b3v = b3(ut, oss);
+        int64_t lo = b3v > 0 ? b3v : 0, hi = (int64_t(1) << (16 + oss)) - 1;  // pressure rises with UP above B3
+        int64_t p;
+        while (lo < hi) {
+            const int64_t mid = (lo + hi) / 2;
+            if (!pressure_pa(ut, mid, oss, p)) return false;
+            if (static_cast<double>(p) < p_pa) lo = mid + 1;
+            else hi = mid;
+        }
+        const int64_t first = lo - 1 > 0 ? lo - 1 : 0;
+        if (!pressure_pa(ut, first, oss, p)) return false;
+        const double k0 = std::fabs(static_cast<double>(p) - p_pa);
+        if (!pressure_pa(ut, lo, oss, p)) return false;
+        const double k1 = std::fabs(static_cast<double>(p) - p_pa);
+        out = k1 < k0 ? lo : first;
+        return true;
+    }
+};
+
+class Bmp180 {
+public:
+    static constexpr uint8_t CALIB = 0xAA, CHIP_ID = 0xD0, VERSION = 0xD1, SOFT_RESET = 0xE0, CTRL_MEAS = 0xF4,
+                             OUT_MSB = 0xF6;
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+    double pressure_pa = 101325.0, temp_c = 20.0;
+
+    void reset()  // Bmp180.__init__
+    {
+        calib = Bmp180Calib();
+        pressure_pa = 101325.0;
+        temp_c = 20.0;
+        ptr = 0;
+        now = 0;
+        power_on();
+    }
+
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        now = now_us;
+        if (!tick(now)) return false;
+        if (ntx) {
+            ptr = tx[0];
+            for (uint16_t i = 1; i < ntx; ++i) {
+                write_register(ptr, tx[i]);
+                ptr = static_cast<uint8_t>(ptr + 1);
+            }
+        }
+        for (uint16_t i = 0; i < nrx; ++i) {  // no side effects of reading
+            rx[i] = regs[ptr];
+            ptr = static_cast<uint8_t>(ptr + 1);
+        }
+        return true;
+    }
+
+private:
+    Bmp180Calib calib;
+    int64_t now = 0;
+    bool converting = false;  // Python: _conv is not None
+    bool conv_temp = false;
+    int conv_oss = 0;
+    int64_t conv_done_at = 0;
+
+    static int64_t conversion_us(bool temp, int oss)
+    {
+        static constexpr int64_t kOss[4] = {4500, 7500, 13500, 25500};
+        return temp ? 4500 : kOss[oss & 3];
+    }
+    void power_on()
+    {
+        std::memset(regs, 0, sizeof regs);
+        calib.eeprom(&regs[CALIB]);
+        regs[CHIP_ID] = 0x55;
+        regs[VERSION] = 0x02;
+        converting = false;
+    }
+    static bool read_only(uint8_t reg)
+    {
+        return (reg >= CALIB && reg < CALIB + 22) || reg == CHIP_ID || reg == VERSION ||
+               (reg >= OUT_MSB && reg <= OUT_MSB + 2);
+    }
+    bool tick(int64_t now_us)
+    {
+        if (!converting || now_us < conv_done_at) return true;
+        converting = false;
+        regs[CTRL_MEAS] &= 0xDF;  // SCO back to 0
+        const int64_t ut = calib.raw_temperature(temp_c);
+        if (conv_temp) {
+            regs[OUT_MSB] = static_cast<uint8_t>(ut >> 8);
+            regs[OUT_MSB + 1] = static_cast<uint8_t>(ut & 0xFF);
+            return true;
+        }
+        int64_t up;
+        if (!calib.raw_pressure(pressure_pa, ut, conv_oss, up)) return false;
+        const int64_t v = up << (8 - conv_oss);
+        regs[OUT_MSB] = static_cast<uint8_t>((v >> 16) & 0xFF);
+        regs[OUT_MSB + 1] = static_cast<uint8_t>((v >> 8) & 0xFF);
+        regs[OUT_MSB + 2] = static_cast<uint8_t>(v & 0xFF);
+        return true;
+    }
+    void write_register(uint8_t reg, uint8_t value)
+    {
+        if (reg == SOFT_RESET) {
+            if (value == 0xB6) power_on();
+            return;
+        }
+        if (reg == CTRL_MEAS) {
+            if (value == 0x2E) {
+                converting = true, conv_temp = true, conv_oss = 0;
+                conv_done_at = now + conversion_us(true, 0);
+            } else if ((value & 0x3F) == 0x34) {
+                converting = true, conv_temp = false, conv_oss = value >> 6;
+                conv_done_at = now + conversion_us(false, conv_oss);
+            }
+            regs[CTRL_MEAS] = converting ? static_cast<uint8_t>(value | 0x20) : value;
+            return;
+        }
+        if (!read_only(reg)) regs[reg] = value;
+    }
+};
+
+Bmp388 g_bmp388;
+Bmp180 g_bmp180;
+// 7-bit addresses the chips answer on Wire (port 0); 0xFF = off (the callback answers)
+uint8_t g_bmp388_addr = 0xFF, g_bmp180_addr = 0xFF;
+uint32_t g_baro_refusals = 0;
+
+bool baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+{
+    return which == AH_FAST_BMP388 ? g_bmp388.transfer(now_us, tx, ntx, rx, nrx)
+                                   : g_bmp180.transfer(now_us, tx, ntx, rx, nrx);
+}
+
+}  // namespace
+
+int fast_baro_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
+                       uint16_t nrx)
+{
+    if (port != 0 || addr > 0x7F) return fast_not_mine;
+    int which;
+    if (addr == g_bmp388_addr)
+        which = AH_FAST_BMP388;
+    else if (addr == g_bmp180_addr)
+        which = AH_FAST_BMP180;
+    else
+        return fast_not_mine;
+    if (baro_transfer(which, now_us, tx, ntx, rx, nrx)) return cb_ok;
+    ++g_baro_refusals;
+    return cb_nak_data;
+}
+
+void fast_baros_off() { g_bmp388_addr = g_bmp180_addr = 0xFF; }
+
+}  // namespace ah::sim
+
+using namespace ah::sim;
+
+extern "C" {
+
+void ah_fast_baros_enable(uint8_t bmp388_addr, uint8_t bmp180_addr)
+{
+    g_bmp388.reset();
+    g_bmp180.reset();
+    g_baro_refusals = 0;
+    g_bmp388_addr = bmp388_addr <= 0x7F ? bmp388_addr : 0xFF;
+    g_bmp180_addr = bmp180_addr <= 0x7F && bmp180_addr != g_bmp388_addr ? bmp180_addr : 0xFF;
+}
+
+void ah_fast_baros_disable(void) { fast_baros_off(); }
+
+int ah_fast_baros_set_truth(double pressure_pa, double temp_c)
+{
+    if (!std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
+    g_bmp388.pressure_pa = g_bmp180.pressure_pa = pressure_pa;
+    g_bmp388.temp_c = g_bmp180.temp_c = temp_c;
+    return 0;
+}
+
+int ah_fast_baro_set_truth(int which, double pressure_pa, double temp_c)
+{
+    if (!std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
+    if (which == AH_FAST_BMP388) {
+        g_bmp388.pressure_pa = pressure_pa;
+        g_bmp388.temp_c = temp_c;
+    } else if (which == AH_FAST_BMP180) {
+        g_bmp180.pressure_pa = pressure_pa;
+        g_bmp180.temp_c = temp_c;
+    } else {
+        return -1;
+    }
+    return 0;
+}
+
+int ah_fast_baro_truth(int which, double *out)
+{
+    if (!out || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
+    out[0] = which == AH_FAST_BMP388 ? g_bmp388.pressure_pa : g_bmp180.pressure_pa;
+    out[1] = which == AH_FAST_BMP388 ? g_bmp388.temp_c : g_bmp180.temp_c;
+    return 0;
+}
+
+int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+{
+    if ((ntx && !tx) || (nrx && !rx) || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
+    return baro_transfer(which, now_us, tx, ntx, rx, nrx) ? 0 : 2;
+}
+
+int ah_fast_baro_regs(int which, uint8_t *out)
+{
+    if (!out || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
+    const bool b388 = which == AH_FAST_BMP388;
+    std::memcpy(out, b388 ? g_bmp388.regs : g_bmp180.regs, 256);
+    return b388 ? g_bmp388.ptr : g_bmp180.ptr;
+}
+
+uint32_t ah_fast_baros_refusals(void) { return g_baro_refusals; }
+
+}  // extern "C"
