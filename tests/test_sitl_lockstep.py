@@ -145,3 +145,27 @@ def test_bad_setpoints_are_refused_and_change_nothing():
     assert d["armed"] and d["control_steps"] > 400
     assert d["control_errors"] == 0 and np.all(np.isfinite(d["throttle_ctrl"]))
     assert sitl.truth.xi[2] > 0.5  # climbing towards the 1 m setpoint, not the NaN ones
+
+
+def test_parameters_are_set_over_mavlink_and_refusals_are_reported():
+    """SitlConfig.params goes through the firmware's PARAM_SET handling (its range checks
+    from params.toml), as a ground station's would; a refused or unknown one is an error."""
+    tun = {t["name"]: t for t in ah_params.default()["tunable"]}
+    hb = tun["TEL_HB_HZ"]
+    sitl = Sitl(SitlConfig(seed=2, params={"TEL_HB_HZ": 0.5 * (hb["min"] + hb["max"])}))
+    sitl.keep_messages = True
+    got = sitl.set_param("TEL_HB_HZ", hb["max"])
+    assert got == pytest.approx(hb["max"])
+    with pytest.raises(ValueError, match="refused"):
+        sitl.set_param("TEL_HB_HZ", hb["max"] * 5.0)  # out of the declared range: echo keeps the old value
+    texts = [m.text for m in sitl.received if m.get_type() == "STATUSTEXT"]
+    assert any("TEL_HB_HZ" in t for t in texts), texts
+    with pytest.raises(ValueError, match="unknown"):
+        sitl.set_param("NO_SUCH_PARAM", 1.0)
+    with pytest.raises(ValueError, match="finite"):
+        sitl.set_param("TEL_HB_HZ", float("nan"))
+    # the heartbeat rate really changed: count HEARTBEATs over 4 s of flight time
+    start = len(sitl.received)
+    sitl.run_for(4.0)
+    n = sum(1 for m in sitl.received[start:] if m.get_type() == "HEARTBEAT")
+    assert abs(n - 4.0 * hb["max"]) <= 1, n
