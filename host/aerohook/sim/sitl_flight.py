@@ -69,6 +69,7 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
     max_tilt = 0.0
     armed_at = None
     sitl.set_setpoint([x0, y0, z0])
+    last_z_sp, last_moving = z0, None
     bar = None
     if progress:
         from tqdm import tqdm
@@ -81,11 +82,16 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
             sitl.inject_i2c_fault(chip, fault)
         if abs(t - plan.arm_at) < 0.5 * dt:
             sitl.arm(True)
+        # the firmware holds what it was given: only changes are sent (as a ground station would)
         if t >= plan.arm_at:
             z_sp = min(plan.hover_z, z0 + plan.climb_speed * (t - plan.arm_at))
-            sitl.set_setpoint([x0, y0, z_sp])
+            if z_sp != last_z_sp:
+                sitl.set_setpoint([x0, y0, z_sp])
+                last_z_sp = z_sp
         moving = plan.arm_move_at <= t < plan.arm_move_at + plan.arm_move_s
-        sitl.set_joint_target(plan.arm_pose if moving else (0.0, 0.0))
+        if moving != last_moving:
+            sitl.set_joint_target(plan.arm_pose if moving else (0.0, 0.0))
+            last_moving = moving
         if each_step is not None:
             each_step(sitl)
         tr = sitl.step()
