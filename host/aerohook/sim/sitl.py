@@ -46,6 +46,7 @@ from .devices.xh430 import XH430, Rs485Bus
 from .devices.fast_chips import FastImuChips
 from .devices.fast_baro import FastBaros
 from .devices.fast_esc import FastEscs
+from .devices.fast_xh430 import FastServos
 from .world import Truth, Wind, World
 
 __all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
@@ -110,6 +111,9 @@ class SitlConfig:
     # BMP388 and BMP180 as C++ models on the sim bus (devices/fast_baro.py, proven byte for byte
     # by tests/test_sitl_fast_baro.py); False: the Python ones
     fast_baro: bool = True
+    # the two XH430s and Sitl._exchange_dxl as one C++ call per step (devices/fast_xh430.py, proven
+    # byte for byte by tests/test_sitl_fast_xh430.py); False: devices/xh430.py on an Rs485Bus
+    fast_servos: bool = True
     # the World's plant (None: params.toml's); the firmware keeps its compiled-in nominal vehicle
     plant_params: _params.Params | None = None
     # camera faults of the marker camera model (ah_sens_camera): frames lost / the marker's z axis flipped
@@ -207,7 +211,13 @@ class Sitl:
             self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
         else:  # the C++ HMC5883L is gated by the C++ MPU6050's bypass itself
             self.hmc = self.fast.hmc
-        self.servos = Rs485Bus([XH430(1), XH430(2)])
+        if c.fast_servos:  # .servos: views of the C++ servos (table, get, current_command, ...)
+            self.servos = FastServos((1, 2), path=path)
+            self._exchange_raw = self.servos.exchange_raw
+            self._servo_current = self.servos.lib.ah_fast_dxl_current
+        else:
+            self.servos = Rs485Bus([XH430(1), XH430(2)])
+            self._exchange_raw = None
         self.escs = [EscSim() for _ in range(4)]
         self._fast_esc = FastEscs(self.escs, path) if c.fast_esc else None
         if self._fast_esc is not None:  # views of the C++ decoders (armed, rejected, throttle()) in their place
@@ -464,6 +474,11 @@ class Sitl:
         self.send(LINK_USB, m.pack(self.gcs))
 
     def _exchange_dxl(self) -> None:
+        if self._exchange_raw is not None:  # all of the below in C++
+            xi, nu = self.truth.xi, self.truth.nu
+            if self._exchange_raw(xi[7], xi[8], nu[6], nu[7], self.t_us * 1e-6) < 0:
+                self.servos.exchange((xi[7], xi[8]), (nu[6], nu[7]), self.t_us * 1e-6)  # raises, saying why
+            return
         n = self.lib.ah_app_dxl_take_wire(self._tx, 1 << 17)
         if not n:
             return
@@ -518,8 +533,12 @@ class Sitl:
                 esc.pulse(float(pulse_us(k)), t_s)
                 throttle[k] = esc.throttle()
         current = self.joint_current
-        for k, s in enumerate(self.servos.servos):
-            current[k] = s.current_command()
+        if self._exchange_raw is not None:
+            cur = self._servo_current
+            current[0], current[1] = cur(0), cur(1)
+        else:
+            for k, s in enumerate(self.servos.servos):
+                current[k] = s.current_command()
         self.truth = self.world.step(c.dt_us * 1e-6, throttle, current, battery_v=c.battery_v)
         self.t_us += c.dt_us
         self._steps += 1

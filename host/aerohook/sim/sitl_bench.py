@@ -70,7 +70,10 @@ def _instrumented(duration: float, seed: int) -> tuple[int, dict[str, float]]:
     sitl.lib = _TimedLib(sitl.lib, t["advance"])
     sitl.bus.transfer = t["i2c"].wrap(sitl.bus.transfer)  # type: ignore[method-assign]
     sitl._set_chips = t["chips"].wrap(sitl._set_chips)  # type: ignore[method-assign]
-    sitl.servos.transmit = t["xh430"].wrap(sitl.servos.transmit)  # type: ignore[method-assign]
+    if sitl._exchange_raw is not None:  # the C++ chain: one call per step does all of the exchange
+        sitl._exchange_raw = t["xh430"].wrap(sitl._exchange_raw)
+    else:
+        sitl.servos.transmit = t["xh430"].wrap(sitl.servos.transmit)  # type: ignore[method-assign]
     sitl.world.step = t["world"].wrap(sitl.world.step)  # type: ignore[method-assign]
     if sitl._fast_esc is not None:  # the C++ decoders: one call per step
         sitl._fast_esc.step = t["esc"].wrap(sitl._fast_esc.step)  # type: ignore[method-assign]
@@ -90,7 +93,7 @@ def _instrumented(duration: float, seed: int) -> tuple[int, dict[str, float]]:
         "firmware pass (C, with the I2C callback crossings)": us["advance"] - us["i2c"],
         "device simulators": devices,
         "  chips <- truth (noise, set_truth)": us["chips"],
-        # with SitlConfig.fast_chips only the barometers answer here; the IMUs and magnetometers (C++) in the pass
+        # with the fast chips and barometers (C++) nothing answers here: their time is in the pass
         "  I2C register files (Python bus transfers)": us["i2c"],
         "  XH430 chain (Protocol 2.0)": us["xh430"],
         "  ESC pulse decoders": us["esc"],
