@@ -3,6 +3,8 @@
 // transaction layer and the XH430 chain, each on a SimUart the caller drives with
 // simulated time. Contexts live in memory the caller provides (size from *_size()),
 // so this file holds no state of its own.
+#include "dynamixel_api.h"
+
 #include <cstddef>
 #include <new>
 

@@ -1,5 +1,7 @@
 // esc_api.cpp — extern "C" surface of the ESC outputs for Python
 // (host/aerohook/fw_esc.py) on a SimPwm; the context lives in caller memory.
+#include "esc_api.h"
+
 #include <cstddef>
 #include <new>
 

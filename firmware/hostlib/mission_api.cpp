@@ -1,8 +1,10 @@
 // mission_api.cpp — extern "C" surface of the pick-and-place mission
 // (firmware/src/mission/) for Python (host/aerohook/fw_mission.py). Plain C mirrors
-// of the C++ structs (layouts pinned by static_asserts and field copies, so the
-// C++ side may grow without silently breaking cffi); the Mission lives in caller
-// memory.
+// of the C++ structs (declared in mission_api.h; layouts pinned by static_asserts and
+// field copies, so the C++ side may grow without silently breaking cffi); the Mission
+// lives in caller memory.
+#include "mission_api.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <new>
@@ -10,37 +12,6 @@
 #include "mission/mission.h"
 
 using namespace ah::mission;
-
-extern "C" {
-
-typedef struct {
-    double pallet[3];
-    double pallet_yaw;
-    double place[3];
-    double cruise_alt, carry_alt, speed_xy, speed_z, speed_hook, hook_drop, hook_in_loop, pallet_mass,
-        stow_angle, joint_rate;
-} ahmis_description_t;
-
-typedef struct {
-    double tol_pos, tol_vel, fine_pos, fine_vel, fine_dwell, carry_dwell, hook_dwell, joint_tol, timeout_margin,
-        catch_wait, hold_s, land_speed, link_timeout, load_tau, load_fraction, landed_vz, landed_time, gravity;
-} ahmis_config_t;
-
-typedef struct {
-    uint64_t now_us;
-    double pos[3], vel[3], joints[2];
-    int est_ok, link_ok;
-    double thrust_z, accel_z;
-    int load_flag;
-} ahmis_input_t;
-
-typedef struct {
-    double pos[3], vel[3], yaw, joints[2];
-    int phase, abort_cause, armed, loaded, success;
-    double load_mass;
-} ahmis_output_t;
-
-}  // extern "C"
 
 namespace {
 

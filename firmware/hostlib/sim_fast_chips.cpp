@@ -5,6 +5,8 @@
 // stay THE reference: every rule below is that code's rule, evaluated in the same
 // floating-point order, and tests/test_sitl_fast_chips.py compares every byte read back.
 // Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
+#include "sim_fast_chips.h"
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>

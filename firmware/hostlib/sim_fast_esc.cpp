@@ -3,10 +3,12 @@
 // one call per lockstep step, instead of eight Python calls. The same rules evaluated in
 // the same floating-point order; tests/test_sitl_fast_chips.py compares every decision.
 // Host-only (firmware/hostlib): one process-wide set of four decoders, no heap.
+#include "sim_fast_esc.h"
+
 #include <cmath>
 #include <cstdint>
 
-extern "C" float ah_app_pwm_pulse_us(int ch);  // app_api.cpp: the quantised high time on an ESC pin
+#include "app_api.h"  // ah_app_pwm_pulse_us: the quantised high time on an ESC pin
 
 namespace {
 

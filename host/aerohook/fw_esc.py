@@ -8,24 +8,8 @@ import numpy as np
 
 from . import fwlib
 
-_CDEF = """
-size_t ahesc_size(void);
-void ahesc_vehicle_pulse_range(float out[2]);
-int ahesc_init(void *mem, int protocol, const uint8_t pins[4], float pulse_min_us, float pulse_max_us,
-               uint32_t command_timeout_us, int reset_cause, uint32_t now);
-int ahesc_arm(void *mem, int armed, uint32_t now);
-void ahesc_clear_reset_lockout(void *mem);
-void ahesc_set_throttle(void *mem, const float u[4], uint32_t now);
-void ahesc_update(void *mem, uint32_t now);
-float ahesc_pin_pulse_us(const void *mem, uint8_t k);
-float ahesc_pin_frequency_hz(const void *mem, uint8_t k);
-int ahesc_pin(const void *mem, uint8_t k);
-uint32_t ahesc_pin_duty(const void *mem, uint8_t k);
-float ahesc_commanded_pulse_us(const void *mem, uint8_t k);
-int ahesc_forced_min(const void *mem);
-int ahesc_armed(const void *mem);
-uint32_t ahesc_rejected(const void *mem);
-"""
+# the C surface, read from the header the library is compiled with
+_CDEF = fwlib.header_cdef("esc_api.h")
 
 _lib_cache: tuple | None = None
 FORCED = ("none", "disarmed", "watchdog_reset", "command_timeout", "not_configured")

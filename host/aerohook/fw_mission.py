@@ -11,42 +11,8 @@ import numpy as np
 
 from . import fwlib
 
-_CDEF = """
-typedef struct {
-    double pallet[3];
-    double pallet_yaw;
-    double place[3];
-    double cruise_alt, carry_alt, speed_xy, speed_z, speed_hook, hook_drop, hook_in_loop, pallet_mass,
-        stow_angle, joint_rate;
-} ahmis_description_t;
-typedef struct {
-    double tol_pos, tol_vel, fine_pos, fine_vel, fine_dwell, carry_dwell, hook_dwell, joint_tol, timeout_margin,
-        catch_wait, hold_s, land_speed, link_timeout, load_tau, load_fraction, landed_vz, landed_time, gravity;
-} ahmis_config_t;
-typedef struct {
-    uint64_t now_us;
-    double pos[3], vel[3], joints[2];
-    int est_ok, link_ok;
-    double thrust_z, accel_z;
-    int load_flag;
-} ahmis_input_t;
-typedef struct {
-    double pos[3], vel[3], yaw, joints[2];
-    int phase, abort_cause, armed, loaded, success;
-    double load_mass;
-} ahmis_output_t;
-size_t ahmis_size(void);
-void ahmis_default_description(ahmis_description_t *out);
-void ahmis_default_config(ahmis_config_t *out);
-void ahmis_init(void *mem, const ahmis_config_t *cfg);
-int ahmis_valid(const ahmis_description_t *d);
-int ahmis_start(void *mem, const ahmis_description_t *d, const ahmis_input_t *in);
-void ahmis_abort(void *mem);
-void ahmis_step(void *mem, const ahmis_input_t *in, ahmis_output_t *out);
-void ahmis_output(const void *mem, ahmis_output_t *out);
-const char *ahmis_phase_name(int p);
-const char *ahmis_abort_name(int a);
-"""
+# the C surface, read from the header the library is compiled with
+_CDEF = fwlib.header_cdef("mission_api.h")
 
 __all__ = ["Mission", "MissionOutput", "PHASES", "ABORTS", "default_description", "default_config"]
 

@@ -16,20 +16,8 @@ from .i2c_bus import finite_vector
 
 __all__ = ["CDEF", "FastImuChips", "FastChipView", "FastMagView", "LSM", "MPU", "LIS", "HMC"]
 
-CDEF = """
-void ah_fast_chips_enable(uint8_t lsm_addr, uint8_t mpu_addr);
-void ah_fast_chips_disable(void);
-int ah_fast_imu_set_truth(double fx, double fy, double fz, double wx, double wy, double wz);
-int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], double temp_c);
-int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx);
-int ah_fast_chip_regs(int which, uint8_t *out);
-int ah_fast_mpu_bypass(void);
-uint32_t ah_fast_chips_refusals(void);
-void ah_fast_mags_enable(uint8_t lis_addr, uint8_t hmc_addr);
-int ah_fast_mags_set_field(double x, double y, double z);
-int ah_fast_mag_set_truth(int which, double x, double y, double z, double temp_c);
-int ah_fast_mag_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx);
-"""
+# the C surface, read from the header the library is compiled with
+CDEF = fwlib.header_cdef("sim_fast_chips.h")
 
 LSM, MPU, LIS, HMC = 0, 1, 2, 3
 _NO_ADDR = 0xFF

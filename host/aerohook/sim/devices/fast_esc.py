@@ -11,15 +11,8 @@ from .esc import EscSim
 
 __all__ = ["CDEF", "FastEscs", "FastEscView"]
 
-CDEF = """
-int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int oneshot125, double arm_time_s,
-                       double arm_below_pct, double signal_timeout_s, double accept_lo_us, double accept_hi_us);
-int ah_fast_esc_pulse(int ch, double width_us, double t_s);
-void ah_fast_esc_step(double t_s, double *throttle_out);
-double ah_fast_esc_throttle(int ch);
-int ah_fast_esc_armed(int ch);
-int64_t ah_fast_esc_rejected(int ch);
-"""
+# the C surface, read from the header the library is compiled with
+CDEF = fwlib.header_cdef("sim_fast_esc.h")
 
 
 class FastEscView:
