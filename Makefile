@@ -349,3 +349,11 @@ $(MISSION_BENCH): $(MISSION_BENCH_SRC) firmware/src/mission/mission.h $(MPS2)/st
 mission-bench: $(MISSION_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: mission-bench
+
+# ---------------------------------------------------------------- flight parameters (issue 8 "gains as parameters")
+# Every firmware object can see mav::Node (its Params array is AH_PARAM_COUNT long) or
+# the AH_PARAM_* indices (the flight application reads the gains through them): all of
+# them rebuild when the parameter table changes, not only the MAVLink layer's.
+$(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC)) \
+$(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC)) \
+$(patsubst %.cpp,$(TGT)/%.o,$(FW_SRC)): $(GEN_PARAM_IDS)

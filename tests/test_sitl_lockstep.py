@@ -169,3 +169,41 @@ def test_parameters_are_set_over_mavlink_and_refusals_are_reported():
     sitl.run_for(4.0)
     n = sum(1 for m in sitl.received[start:] if m.get_type() == "HEARTBEAT")
     assert abs(n - 4.0 * hb["max"]) <= 1, n
+
+
+def test_after_a_watchdog_reset_only_a_force_arm_spins_the_motors():
+    """esc_output.h: after a watchdog reset the ESCs stay at minimum (a reset in flight must not
+    spin the rotors up again by itself); a plain arm is denied and says why, the MAVLink force
+    flag (param2 = 21196) clears the lockout and arms."""
+    sitl = Sitl(SitlConfig(seed=3, reset_cause="watchdog"))
+    sitl.keep_messages = True
+    sitl.run_for(1.0)  # estimator converged: the other pre-arm checks pass
+    assert sitl.diag()["esc_forced_min"] == 2  # ForcedMin::WatchdogReset
+
+    def acks_and_texts(start):
+        msgs = sitl.received[start:]
+        return ([m.result for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == 400],
+                [m.text for m in msgs if m.get_type() == "STATUSTEXT"])
+
+    start = len(sitl.received)
+    sitl.arm(True)
+    sitl.run_for(0.3)
+    acks, texts = acks_and_texts(start)
+    d = sitl.diag()
+    assert acks == [2] and not d["armed"], (acks, texts)  # MAV_RESULT_DENIED
+    assert any("watchdog" in t for t in texts), texts
+    assert all(p == 1000.0 for p in d["pulse_us"])
+
+    start = len(sitl.received)
+    sitl.arm(True, force=True)
+    sitl.run_for(0.3)
+    acks, texts = acks_and_texts(start)
+    d = sitl.diag()
+    assert acks == [0] and d["armed"], (acks, texts)  # MAV_RESULT_ACCEPTED
+    assert any("lockout" in t and "cleared" in t for t in texts), texts
+    assert d["esc_forced_min"] == 0  # ForcedMin::None: the controller drives the ESCs
+
+
+def test_unknown_reset_cause_is_refused():
+    with pytest.raises(ValueError, match="reset_cause"):
+        Sitl(SitlConfig(reset_cause="brownout"))

@@ -102,16 +102,27 @@ def test_one_metre_step_settles_in_3s_with_under_10_percent_overshoot():
 
 
 def test_arm_sweep_keeps_the_base_within_5cm_with_feedforward():
-    r = S.arm_sweep(14.0, seed=0)
+    r = S.arm_sweep(14.0, seed=0)  # motion-capture pose source; the marker camera's figures beside it
+    assert r["pose_source"] == "mocap"
     for key in ("ff", "no_ff"):
         assert r[f"armed_throughout_{key}"]
         lo1, hi1 = r[f"joint1_range_deg_{key}"]
         lo2, hi2 = r[f"joint2_range_deg_{key}"]
         assert lo1 < -85.0 and hi1 > 85.0 and lo2 < -55.0 and hi2 > 55.0, r  # the sweep really happened
-    assert r["base_err_max_ff_m"] < 0.05, r
-    # the switch reached the controller and the feed-forward helps (measured 4.7 vs 6.9 mm:
-    # the estimator's own noise floor of ~3.5 mm RMS keeps the ratio below the 2x)
-    assert r["base_err_max_no_ff_m"] > 1.2 * r["base_err_max_ff_m"], r
+        # the joints follow the firmware's 1 rad/s trajectory: no catching up at twice the speed
+        # (the goal currents carry the controller's friction compensation), overshoot < 3 deg
+        assert max(r[f"joint_rate_max_{key}"]) < 1.3, r
+        assert hi1 < 93.0 and lo1 > -93.0 and hi2 < 63.0 and lo2 > -63.0, r
+    assert r["base_err_max_ff_m"] < 0.05 and r["base_err_max_ff_camera_m"] < 0.05, r
+    # the figure: at least 2x worse without the base feed-forward
+    assert r["ratio_no_ff_over_ff"] >= 2.0, r
+    # and why it needs a pose source better than the estimator's own hover error: with the
+    # arm held still both flights sit at the same floor, the sweep adds little to it with
+    # the feed-forward and several times it without
+    assert r["base_err_max_ff_m"] < 1.5 * r["base_err_max_still_ff_m"], r
+    assert r["base_err_max_no_ff_m"] > 2.0 * r["base_err_max_still_no_ff_m"], r
+    # on the 30 Hz marker camera the feed-forward still helps
+    assert r["base_err_max_no_ff_camera_m"] > 1.2 * r["base_err_max_ff_camera_m"], r
 
 
 def test_pick_and_place_monte_carlo_on_a_perturbed_plant():

@@ -165,13 +165,47 @@ void ah_app_set_external_state(const double xi[9], const double nu[8])
     if (g_sim) g_sim->app.set_external_state(xi, nu);
 }
 
-// The controller's feed-forward bits (AH_UAM_FF_BASE | AH_UAM_FF_JOINT); returns the
-// bits now in force, -1 when no application exists.
+// The controller's feed-forward bits (AH_UAM_FF_BASE | AH_UAM_FF_JOINT), through the
+// UAM_FF parameter (FlightApp::set_feedforward); returns the bits now in force, -1
+// when no application exists.
 int ah_app_set_feedforward(int ff_bits)
 {
     if (!g_sim) return -1;
     g_sim->app.set_feedforward(ff_bits);
     return g_sim->app.feedforward();
+}
+
+int ah_app_flight_config(ah_app_flight_config_t *o)
+{
+    std::memset(o, 0, sizeof *o);
+    if (!g_sim) return 0;
+    const ah_uam_ctrl_t &c = g_sim->app.controller();
+    const ah_ctrl_gains_t &g = c.base;
+    std::memcpy(o->att_p, g.att_p, sizeof o->att_p);
+    std::memcpy(o->rate_p, g.rate_p, sizeof o->rate_p);
+    std::memcpy(o->rate_i, g.rate_i, sizeof o->rate_i);
+    std::memcpy(o->rate_d, g.rate_d, sizeof o->rate_d);
+    std::memcpy(o->rate_max, g.rate_max, sizeof o->rate_max);
+    std::memcpy(o->pos_p, g.pos_p, sizeof o->pos_p);
+    std::memcpy(o->vel_p, g.vel_p, sizeof o->vel_p);
+    std::memcpy(o->vel_i, g.vel_i, sizeof o->vel_i);
+    o->vel_max_xy = g.vel_max_xy;
+    o->vel_max_z = g.vel_max_z;
+    o->acc_max_xy = g.acc_max_xy;
+    o->tilt_max = g.tilt_max;
+    o->thrust_max = g.thrust_max;
+    std::memcpy(o->jnt_kp, c.arm.kp, sizeof o->jnt_kp);
+    std::memcpy(o->jnt_kd, c.arm.kd, sizeof o->jnt_kd);
+    std::memcpy(o->jnt_ki, c.arm.ki, sizeof o->jnt_ki);
+    std::memcpy(o->jnt_vel_max, c.arm.vel_max, sizeof o->jnt_vel_max);
+    std::memcpy(o->jnt_acc_max, c.arm.acc_max, sizeof o->jnt_acc_max);
+    o->u_min = c.alloc.u_min;
+    o->u_max = c.alloc.u_max;
+    o->cam_pos_sigma = g_sim->app.estimator_params().cam_pos_sigma;
+    o->cam_att_sigma = g_sim->app.estimator_params().cam_att_sigma;
+    o->land_speed = g_sim->app.land_speed();
+    o->ff = c.ff;
+    return 1;
 }
 
 void ah_app_diag(ah_app_diag_t *o)

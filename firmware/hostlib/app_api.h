@@ -46,6 +46,21 @@ float ah_app_pwm_pulse_us(int ch);
 float ah_app_pwm_frequency_hz(int ch);
 int ah_app_set_feedforward(int ff_bits);
 
+/* The flight configuration the parameters produced (FlightApp::apply_params): the
+ * tuned fields of the controller, allocation, estimator and LAND mode, SI units. */
+typedef struct {
+    double att_p[3], rate_p[3], rate_i[3], rate_d[3], rate_max[3], pos_p[3], vel_p[3], vel_i[3];
+    double vel_max_xy, vel_max_z, acc_max_xy, tilt_max, thrust_max;  /* tilt [rad], thrust [N] */
+    double jnt_kp[2], jnt_kd[2], jnt_ki[2], jnt_vel_max[2], jnt_acc_max[2];
+    double u_min, u_max;        /* allocation throttle range [%] */
+    double cam_pos_sigma;       /* estimator camera position noise [m] */
+    double cam_att_sigma;       /* estimator camera attitude noise [rad] */
+    double land_speed;          /* [m/s] */
+    int32_t ff;                 /* AH_UAM_FF_* bits */
+} ah_app_flight_config_t;
+/* 0 when no application exists (o zeroed) */
+int ah_app_flight_config(ah_app_flight_config_t *o);
+
 #ifdef __cplusplus
 }
 #endif

@@ -28,6 +28,13 @@ double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
     return -k.hook_W[2];
 }
 
+// A float32 parameter as the double the C code uses: a parameter that holds the float
+// rounding of the compiled-in default gives exactly that default (the default set-up
+// flies bit for bit as the C structs would), any other value is taken as sent.
+double param_value(float p, double def) { return static_cast<float>(def) == p ? def : static_cast<double>(p); }
+
+constexpr double kPi = 3.14159265358979323846;
+
 constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
                                  MAV_SYS_STATUS_SENSOR_3D_MAG | MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE |
                                  MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
@@ -94,6 +101,8 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     }
     vin_ = mav::VehicleInputs{};
     for (int j = 0; j < 2; ++j) node_joint_seen_[j] = node_.outputs().joint_target[j];
+    land_speed_ = cfg.land_speed;
+    apply_params();  // what the node loaded from storage (or the defaults)
 
     // the set-up's bus traffic took time: the schedule starts after it
     next_imu_us_ = next_control_us_ = next_mag_us_ = next_baro_us_ = hal::micros();
@@ -130,6 +139,73 @@ void FlightApp::set_external_state(const double xi[AH_NQ], const double nu[AH_NV
 {
     for (int i = 0; i < AH_NQ; ++i) ext_xi_[i] = xi[i];
     for (int i = 0; i < AH_NV; ++i) ext_nu_[i] = nu[i];
+}
+
+void FlightApp::set_feedforward(int ff_bits)
+{
+    // through the parameter: a ground station reading UAM_FF sees what flies
+    (void)node_.set_param_int(AH_PARAM_UAM_FF, ff_bits & (AH_UAM_FF_BASE | AH_UAM_FF_JOINT));
+    apply_params();
+}
+
+// The tunables map one to one onto the C structs (params.toml names the field of each).
+// Fields without a parameter (mass, inertia, limits, integrator clamps) keep what
+// ah_uam_init / ah_est_default_params set up.
+void FlightApp::apply_params()
+{
+    params_seen_ = node_.params_generation();
+    ah_ctrl_gains_t gd;
+    ah_arm_gains_t ad;
+    ah_est_params_t ed;
+    // the compiled-in defaults the parameter defaults were written from
+    if (ah_ctrl_default_gains(&vehicle_, &gd) != AH_OK || ah_arm_default_gains(&vehicle_, &ad) != AH_OK) return;
+    ah_est_default_params(&vehicle_, &ed);
+    const mav::Params &pr = node_.params();
+
+    ah_ctrl_gains_t &g = ctrl_.base;
+    for (int i = 0; i < 3; ++i) {
+        const bool rp = i < 2;  // roll and pitch share one parameter, yaw has its own
+        g.att_p[i] = param_value(pr.f(rp ? AH_PARAM_ATT_P_RP : AH_PARAM_ATT_P_Y), gd.att_p[i]);
+        g.rate_p[i] = param_value(pr.f(rp ? AH_PARAM_RATE_P_RP : AH_PARAM_RATE_P_Y), gd.rate_p[i]);
+        g.rate_i[i] = param_value(pr.f(rp ? AH_PARAM_RATE_I_RP : AH_PARAM_RATE_I_Y), gd.rate_i[i]);
+        g.rate_d[i] = param_value(pr.f(rp ? AH_PARAM_RATE_D_RP : AH_PARAM_RATE_D_Y), gd.rate_d[i]);
+        g.rate_max[i] = param_value(pr.f(rp ? AH_PARAM_RATE_MAX_RP : AH_PARAM_RATE_MAX_Y), gd.rate_max[i]);
+        g.pos_p[i] = param_value(pr.f(rp ? AH_PARAM_POS_P_XY : AH_PARAM_POS_P_Z), gd.pos_p[i]);
+        g.vel_p[i] = param_value(pr.f(rp ? AH_PARAM_VEL_P_XY : AH_PARAM_VEL_P_Z), gd.vel_p[i]);
+        g.vel_i[i] = param_value(pr.f(rp ? AH_PARAM_VEL_I_XY : AH_PARAM_VEL_I_Z), gd.vel_i[i]);
+    }
+    g.vel_max_xy = param_value(pr.f(AH_PARAM_VEL_MAX_XY), gd.vel_max_xy);
+    g.vel_max_z = param_value(pr.f(AH_PARAM_VEL_MAX_Z), gd.vel_max_z);
+    g.acc_max_xy = param_value(pr.f(AH_PARAM_ACC_MAX_XY), gd.acc_max_xy);
+    {
+        const float tilt_deg = pr.f(AH_PARAM_TILT_MAX);  // degrees for the operator, radians inside
+        g.tilt_max = static_cast<float>(gd.tilt_max * (180.0 / kPi)) == tilt_deg ? gd.tilt_max
+                                                                                 : tilt_deg * (kPi / 180.0);
+    }
+
+    ah_arm_gains_t &a = ctrl_.arm;
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) {
+        a.kp[j] = param_value(pr.f(AH_PARAM_JNT_KP), ad.kp[j]);
+        a.kd[j] = param_value(pr.f(AH_PARAM_JNT_KD), ad.kd[j]);
+        a.ki[j] = param_value(pr.f(AH_PARAM_JNT_KI), ad.ki[j]);
+        a.vel_max[j] = param_value(pr.f(AH_PARAM_JNT_VEL_MAX), ad.vel_max[j]);
+        a.acc_max[j] = param_value(pr.f(AH_PARAM_JNT_ACC_MAX), ad.acc_max[j]);
+    }
+    ctrl_.ff = pr.i(AH_PARAM_UAM_FF) & (AH_UAM_FF_BASE | AH_UAM_FF_JOINT);
+
+    // armed throttle range: the allocation keeps every rotor inside it, and the
+    // position loop's collective ceiling follows the upper end (thrust ~ u^2, eq 3.24)
+    // so its anti-windup sees the limit the rotors really have
+    const double u_min = pr.f(AH_PARAM_ESC_THR_MIN), u_max = pr.f(AH_PARAM_ESC_THR_MAX);
+    if (u_min >= 0.0 && u_min < u_max && u_max <= 100.0) {  // the table's ranges make it so
+        ctrl_.alloc.u_min = u_min;
+        ctrl_.alloc.u_max = u_max;
+        g.thrust_max = gd.thrust_max * (u_max / 100.0) * (u_max / 100.0);
+    }
+
+    est_p_.cam_pos_sigma = param_value(pr.f(AH_PARAM_EST_CAM_STD), ed.cam_pos_sigma);
+    est_p_.cam_att_sigma = param_value(pr.f(AH_PARAM_EST_CAM_ATT_STD), ed.cam_att_sigma);
+    land_speed_ = param_value(pr.f(AH_PARAM_LAND_SPEED), cfg_.land_speed);
 }
 
 void FlightApp::count(int rc)
@@ -272,9 +348,9 @@ void FlightApp::control_task(uint32_t now_us)
             for (int i = 0; i < 3; ++i) sp_.p[i] = xi[i];
             land_active_ = true;
         }
-        sp_.p[2] -= cfg_.land_speed * cfg_.rates.control_us * 1e-6;
+        sp_.p[2] -= land_speed_ * cfg_.rates.control_us * 1e-6;
         sp_.v[0] = sp_.v[1] = 0.0;
-        sp_.v[2] = -cfg_.land_speed;
+        sp_.v[2] = -land_speed_;
     } else if (land_active_) {
         land_active_ = false;
         sp_.v[2] = 0.0;
@@ -282,6 +358,7 @@ void FlightApp::control_task(uint32_t now_us)
 
     float u[esc::kNumMotors] = {0.0f, 0.0f, 0.0f, 0.0f};
     double tau[AH_NUM_JOINTS] = {0.0, 0.0};
+    double amps[AH_NUM_JOINTS] = {0.0, 0.0};
     if (armed) {
         double dt = cfg_.rates.control_us * 1e-6;
         if (have_control_) {
@@ -299,13 +376,19 @@ void FlightApp::control_task(uint32_t now_us)
             ++cnt_.control_errors;  // keep the last good output; the ESC timeout guards a stuck loop
         }
         for (int k = 0; k < esc::kNumMotors; ++k) u[k] = static_cast<float>(diag_.ctrl.throttle[k]);
-        for (int j = 0; j < AH_NUM_JOINTS; ++j) tau[j] = diag_.ctrl.joint_torque[j];
+        for (int j = 0; j < AH_NUM_JOINTS; ++j) {
+            tau[j] = diag_.ctrl.joint_torque[j];
+            amps[j] = diag_.ctrl.joint_current[j];
+        }
     } else {
         ah_uam_reset(&ctrl_s_);  // no integrator winds up on the ground
         have_control_ = false;
     }
     esc_.set_throttle(u, now_us);
-    for (uint8_t j = 0; j < AH_NUM_JOINTS; ++j) chain_.set_torque(j, tau[j], now_us);
+    // the controller's currents: eq 4.5 inverted with friction compensated and the
+    // current clamp applied (ah_arm_current); the torque alone would lose the friction
+    // compensation and the joints would crawl behind their reference
+    for (uint8_t j = 0; j < AH_NUM_JOINTS; ++j) chain_.set_current(j, amps[j], now_us);
 
     for (int i = 0; i < AH_NQ; ++i) diag_.xi[i] = xi[i];
     for (int i = 0; i < AH_NV; ++i) diag_.nu[i] = nu[i];
@@ -402,10 +485,16 @@ void FlightApp::mavlink_task(uint32_t now_us)
     in.mission_loaded = mission_loaded_;
     in.mission_active = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
 
+    in.esc_reset_lockout = esc_.reset_lockout();
     node_.update(now_us, in);
+    if (node_.params_generation() != params_seen_) apply_params();  // a PARAM_SET was accepted
     mission_commands(now_us);
 
     mav::CommandOutputs &cmd = node_.outputs_mut();
+    if (cmd.clear_esc_reset_lockout) {  // a force-arm after a watchdog reset (Node::try_arm)
+        cmd.clear_esc_reset_lockout = false;
+        esc_.clear_reset_lockout();
+    }
     if (cmd.armed != esc_.armed()) esc_.arm(cmd.armed, now_us);
     if (cmd.camera.fresh) {
         cmd.camera.fresh = false;

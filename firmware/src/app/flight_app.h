@@ -13,6 +13,10 @@
 //           MAVLink node (telemetry, commands, failsafes), ESC output update.
 // Arming is the MAVLink node's decision (pre-arm checks included); the ESC module
 // holds the motors at the minimum pulse whenever it is not armed.
+// The flight tunables of params.toml (controller gains, UAM_FF, EST_CAM_*,
+// LAND_SPEED, ESC_THR_MIN / MAX) are the node's parameters: apply_params() copies
+// them into the controller, estimator and allocation at the end of setup (values
+// loaded from storage) and whenever the node accepted a new value (PARAM_SET).
 //
 // Everything is a member (no heap); the HAL objects are injected (AppIo) so the
 // same code runs on the Teensy and in the lockstep host simulation.
@@ -65,7 +69,9 @@ struct AppConfig {
     // estimator "converged" (pre-arm) thresholds: 1-sigma position [m] / attitude [rad]
     double converged_pos_std = 0.05;
     double converged_att_std = 0.05;
-    double land_speed = 0.3;         // LAND mode descent rate [m/s]
+    // compiled-in LAND descent rate [m/s]; the LAND_SPEED parameter (same default)
+    // replaces it at set-up and on every change
+    double land_speed = 0.3;
     double airborne_height = 0.15;   // above the height at arming [m]
     mission::Config mission;         // pick-and-place rules (timeouts, tolerances, aborts)
     // the mission counts the estimate as faulty above this 1-sigma position [m]
@@ -135,10 +141,15 @@ public:
     // External state (HIL / motion capture) instead of the on-board estimator.
     void set_state_source(StateSource s) { source_ = s; }
     void set_external_state(const double xi[AH_NQ], const double nu[AH_NV]);
-    // The UAM controller's inverse-dynamics feed-forwards (AH_UAM_FF_* bits; all on
-    // after setup): lets a test fly with the base feed-forward off.
-    void set_feedforward(int ff_bits) { ctrl_.ff = ff_bits & (AH_UAM_FF_BASE | AH_UAM_FF_JOINT); }
+    // The UAM controller's inverse-dynamics feed-forwards (AH_UAM_FF_* bits; UAM_FF,
+    // all on by default): lets a test fly with the base feed-forward off. Sets the
+    // UAM_FF parameter (unknown bits dropped), so the two never disagree.
+    void set_feedforward(int ff_bits);
     int feedforward() const { return ctrl_.ff; }
+    // The controller configuration the parameters produced (gains, ff, allocation range).
+    const ah_uam_ctrl_t &controller() const { return ctrl_; }
+    const ah_est_params_t &estimator_params() const { return est_p_; }
+    double land_speed() const { return land_speed_; }
 
     const AppCounters &counters() const { return cnt_; }
     const AppDiag &diag() const { return diag_; }
@@ -166,6 +177,8 @@ private:
     bool mission_step(const double xi[AH_NQ], const double nu[AH_NV], bool armed, uint32_t now_us);
     void report_mission(uint32_t now_us);   // AH_MISSION_STATUS through the node
     void count(int rc);
+    // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
+    void apply_params();
 
     AppConfig cfg_{};
     ah_vehicle_t vehicle_{};
@@ -189,6 +202,8 @@ private:
     bool sp_host_seen_ = false;
     uint32_t node_sp_used_us_ = 0;  // arrival time of the node setpoint in use
     bool land_active_ = false;
+    double land_speed_ = 0.3;       // LAND descent rate in force [m/s] (LAND_SPEED)
+    uint32_t params_seen_ = 0;      // node parameter generation last applied
     double arm_z_ = 0.0;
     bool was_armed_ = false;
 

@@ -48,6 +48,16 @@ void Xh430Chain::set_torque(uint8_t index, double torque_nm, uint32_t now_us)
 {
     if (index >= cfg_.n_servos) return;
     torque_cmd_[index] = std::isfinite(torque_nm) ? torque_nm : 0.0;  // NaN commands nothing
+    cmd_is_current_[index] = false;
+    cmd_stamp_us_[index] = now_us;
+    cmd_seen_[index] = true;
+}
+
+void Xh430Chain::set_current(uint8_t index, double current_a, uint32_t now_us)
+{
+    if (index >= cfg_.n_servos) return;
+    torque_cmd_[index] = std::isfinite(current_a) ? current_a : 0.0;  // NaN commands nothing
+    cmd_is_current_[index] = true;
     cmd_stamp_us_[index] = now_us;
     cmd_seen_[index] = true;
 }
@@ -107,9 +117,9 @@ void Xh430Chain::start_cycle(uint32_t now_us)
     uint8_t data[kMaxServos * 2];
     for (uint8_t k = 0; k < cfg_.n_servos; ++k) {
         const bool fresh = cmd_seen_[k] && static_cast<uint32_t>(now_us - cmd_stamp_us_[k]) <= cfg_.command_timeout_us;
-        const double tau = fresh ? torque_cmd_[k] : 0.0;
-        goal_raw_[k] = xh430::goal_current_raw(xh430::current_for_torque(tau, cfg_.k_m, cfg_.iota),
-                                               cfg_.current_limit_raw);
+        const double cmd = fresh ? torque_cmd_[k] : 0.0;
+        const double amps = cmd_is_current_[k] ? cmd : xh430::current_for_torque(cmd, cfg_.k_m, cfg_.iota);
+        goal_raw_[k] = xh430::goal_current_raw(amps, cfg_.current_limit_raw);
         const uint16_t u = static_cast<uint16_t>(goal_raw_[k]);
         data[2 * k] = static_cast<uint8_t>(u & 0xFF);
         data[2 * k + 1] = static_cast<uint8_t>(u >> 8);

@@ -58,6 +58,9 @@ public:
     // Starts (or restarts) the set-up sequence.
     bool begin(const ChainConfig &cfg, uint32_t now_us);
     void set_torque(uint8_t index, double torque_nm, uint32_t now_us);
+    // The goal current itself [A] (a controller that already inverted the servo model,
+    // eq 4.5, and compensated friction: ah_arm_current); clamped to the current limit.
+    void set_current(uint8_t index, double current_a, uint32_t now_us);
     void step(uint32_t now_us);
 
     ChainPhase phase() const { return phase_; }
@@ -83,6 +86,7 @@ private:
     uint32_t next_cycle_us_ = 0;
     uint32_t retry_at_us_ = 0;
     double torque_cmd_[kMaxServos] = {};
+    bool cmd_is_current_[kMaxServos] = {};  // torque_cmd_ holds a current [A] (set_current)
     uint32_t cmd_stamp_us_[kMaxServos] = {};
     bool cmd_seen_[kMaxServos] = {};
     int16_t goal_raw_[kMaxServos] = {};

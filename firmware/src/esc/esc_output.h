@@ -47,6 +47,7 @@ public:
     // Arming is refused (returns false) while the watchdog lockout holds.
     bool arm(bool armed, uint32_t now_us);
     void clear_reset_lockout() { lockout_ = false; }
+    bool reset_lockout() const { return lockout_; }
     // Throttle per motor [%]; clamped to [0, 100], NaN -> 0.
     void set_throttle(const float u_percent[kNumMotors], uint32_t now_us);
     void update(uint32_t now_us);

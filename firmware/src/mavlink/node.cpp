@@ -104,6 +104,7 @@ ParamLoadResult Node::init(Storage *storage, const NodeConfig &cfg, uint32_t now
     storage_ = storage;
     cfg_ = cfg;
     const ParamLoadResult r = params_.load(storage);
+    ++params_gen_;  // loaded or defaults: either way new values for the consumers
     sysid_ = static_cast<uint8_t>(params_.i(AH_PARAM_SYSID_THISMAV));
     n_links_ = 0;
     std::memset(&streams_, 0, sizeof streams_);
@@ -478,6 +479,30 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
         queue_text(l, MAV_SEVERITY_WARNING, t.c_str());
         return;
     }
+    param_changed(idx);
+}
+
+ParamSetResult Node::set_param(int index, float wire, uint8_t wire_type)
+{
+    const ParamSetResult r = params_.set_from_wire(index, wire, wire_type, false);
+    if (r == ParamSetResult::Ok) param_changed(index);
+    return r;
+}
+
+ParamSetResult Node::set_param_int(int index, int32_t value)
+{
+    if (index < 0 || index >= Params::count()) return ParamSetResult::UnknownName;
+    if (Params::def(index).type == MAV_PARAM_TYPE_REAL32) return ParamSetResult::WrongType;
+    // byte-wise in the float's 4 bytes (HARDWARE.md 8.2), as a ground station sends it
+    const uint32_t u = static_cast<uint32_t>(value);
+    float wire;
+    std::memcpy(&wire, &u, sizeof wire);
+    return set_param(index, wire, Params::def(index).type);
+}
+
+void Node::param_changed(int idx)
+{
+    ++params_gen_;
     (void)params_.save(storage_);
     if (idx == AH_PARAM_SIGN_RADIO) {
         for (int k = 0; k < n_links_; ++k) configure_signing(links_[k]);
@@ -490,7 +515,7 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
     }
 }
 
-uint8_t Node::try_arm(char *why, size_t why_n)
+uint8_t Node::try_arm(char *why, size_t why_n, bool force)
 {
     const VehicleInputs &in = *in_;
     const char *reason = nullptr;
@@ -509,6 +534,10 @@ uint8_t Node::try_arm(char *why, size_t why_n)
         reason = "battery low";
     } else if (fs_.active != 0) {
         reason = "failsafe active";
+    } else if (in.esc_reset_lockout && !force) {
+        // a reset in flight must not spin the rotors up by itself (an arm command
+        // retried from before it); the force flag says a person means it
+        reason = "watchdog reset (force-arm)";
     }
     if (reason == nullptr) return MAV_RESULT_ACCEPTED;
     TextBuf t;
@@ -551,7 +580,13 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     case MAV_CMD_COMPONENT_ARM_DISARM: {
         if (c.param1 == 1.0f) {
             char why[51] = {};
-            result = out_.armed ? static_cast<uint8_t>(MAV_RESULT_ACCEPTED) : try_arm(why, sizeof why);
+            // force does not skip the other pre-arm checks: it only clears the ESC reset lockout
+            const bool force = std::lround(c.param2) == kForceMagic;
+            result = out_.armed ? static_cast<uint8_t>(MAV_RESULT_ACCEPTED) : try_arm(why, sizeof why, force);
+            if (result == MAV_RESULT_ACCEPTED && !out_.armed && in_->esc_reset_lockout) {
+                out_.clear_esc_reset_lockout = true;
+                queue_text(l, MAV_SEVERITY_NOTICE, "ESC lockout after watchdog reset cleared");
+            }
             if (result == MAV_RESULT_ACCEPTED) {
                 set_armed(true, nullptr);
             } else {

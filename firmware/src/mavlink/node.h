@@ -98,6 +98,16 @@ public:
     const CommandOutputs &outputs() const { return out_; }
     CommandOutputs &outputs_mut() { return out_; }  // the consumer clears the *fresh flags
     const Params &params() const { return params_; }
+    // Changes whenever parameter values may have changed (init's load, an accepted
+    // PARAM_SET, set_param): a consumer copies the values when it differs from the
+    // one it saw last (cheap to poll every pass).
+    uint32_t params_generation() const { return params_gen_; }
+    // A set on the vehicle's own behalf (not from a link): the same checks as a
+    // PARAM_SET over USB (type, finiteness, range), stored, and announced with
+    // PARAM_VALUE on every link. wire is the PARAM_VALUE encoding (integers
+    // byte-wise); set_param_int packs an integer for an integer parameter.
+    ParamSetResult set_param(int index, float wire, uint8_t wire_type);
+    ParamSetResult set_param_int(int index, int32_t value);
     const LinkCounters &counters(int link) const { return links_[link].c; }
     const MsgTally *tally(int link, int *n) const
     {
@@ -161,8 +171,9 @@ private:
     void handle(Link &l, const mavlink_message_t &msg, uint32_t now_us);
     void handle_command(Link &l, const mavlink_message_t &msg, uint32_t now_us);
     void handle_param_set(Link &l, const mavlink_message_t &msg);
+    void param_changed(int idx);  // save, reconfigure what depends on it, announce
     void handle_hil_sensor(Link &l, const mavlink_message_t &msg);
-    uint8_t try_arm(char *why, size_t why_n);
+    uint8_t try_arm(char *why, size_t why_n, bool force);
     void run_failsafe(uint32_t now_us);
     void set_armed(bool armed, const char *why);
     void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);
@@ -175,6 +186,7 @@ private:
     bool target_is_us(uint8_t target_system) const { return target_system == 0 || target_system == sysid_; }
 
     Params params_;
+    uint32_t params_gen_ = 0;
     Storage *storage_ = nullptr;
     NodeConfig cfg_;
     Link links_[kMaxLinks];

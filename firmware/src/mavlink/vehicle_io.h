@@ -75,6 +75,9 @@ struct VehicleInputs {
     uint16_t cpu_load_permille = 0;
     bool mission_loaded = false;  // a valid AH_PICK_PLACE_MISSION is stored (start can work)
     bool mission_active = false;  // a mission is flying (not idle / done)
+    // the ESCs are locked at minimum after a watchdog reset (esc_output.h): arming needs
+    // the MAVLink "force" (param2 = 21196), which clears the lockout
+    bool esc_reset_lockout = false;
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -140,6 +143,7 @@ struct CommandOutputs {
     CameraPose camera;
     HilInput hil;
     bool reboot_requested = false;
+    bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
     MissionUpload mission;
     MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
 };

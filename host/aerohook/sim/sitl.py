@@ -124,6 +124,9 @@ class SitlConfig:
     # firmware parameters (params.toml [[tunable]] names) set over MAVLink PARAM_SET before the
     # first step, as a ground station would (each accepted value is checked in its PARAM_VALUE echo)
     params: dict[str, float] = field(default_factory=dict)
+    # how the firmware came up: "power_on", or "watchdog" (the ESC outputs stay locked at
+    # minimum until a force-arm, esc_output.h)
+    reset_cause: str = "power_on"
 
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -246,7 +249,10 @@ class Sitl:
         # ---- firmware
         self.t_us = 0
         self.lib.ah_sim_set_time_us(0)
-        self.setup_ok = bool(self.lib.ah_app_create(0, 0))
+        causes = {"power_on": 0, "watchdog": 1}
+        if c.reset_cause not in causes:
+            raise ValueError(f"reset_cause must be one of {sorted(causes)}, got {c.reset_cause!r}")
+        self.setup_ok = bool(self.lib.ah_app_create(0, causes[c.reset_cause]))
         self.raise_pending()
         self.lib.ah_app_set_battery(c.battery_v)
         if c.state_source == "truth":
@@ -371,8 +377,10 @@ class Sitl:
         if self.lib.ah_app_link_feed(link, buf, len(buf)) != len(buf):
             raise RuntimeError("firmware link receive buffer full")
 
-    def arm(self, arm: bool = True) -> None:
-        m = self.gcs.command_long_encode(1, 1, 400, 0, 1.0 if arm else 0.0, 0, 0, 0, 0, 0, 0)  # COMPONENT_ARM_DISARM
+    def arm(self, arm: bool = True, force: bool = False) -> None:
+        """MAV_CMD_COMPONENT_ARM_DISARM from the ground station; ``force`` sends param2 = 21196."""
+        m = self.gcs.command_long_encode(1, 1, 400, 0, 1.0 if arm else 0.0, 21196.0 if force else 0.0,
+                                         0, 0, 0, 0, 0)  # COMPONENT_ARM_DISARM
         self.send(LINK_USB, m.pack(self.gcs))
 
     # ---- one lockstep step

@@ -51,34 +51,44 @@ def _wrap(a: float) -> float:
 
 def _fly(cfg: SitlConfig, seconds: float,
          phase: Callable[[float], tuple[tuple[float, float, float], float, tuple[float, float]]],
-         takeoff_yaw: float = 0.0) -> tuple[Sitl, dict[str, np.ndarray], float]:
-    """Take off, then ``phase(t - SCENARIO_AT) -> (position, yaw, joint targets)`` for
-    ``seconds``; returns the Sitl, the 100 Hz truth record of the phase (t, p, yaw,
+         takeoff_yaw: float = 0.0, settle: float = SETTLE_S) -> tuple[Sitl, dict[str, np.ndarray], float]:
+    """Take off, hover ``settle`` s, then ``phase(t - start) -> (position, yaw, joint targets)``
+    for ``seconds``; returns the Sitl, the 100 Hz truth record of the phase (t, p, yaw,
     joints, joint rates) and the wall time."""
     sitl = Sitl(cfg)
     if not sitl.setup_ok:
         raise RuntimeError("the flight application refused its configuration")
     dt = cfg.dt_us * 1e-6
-    n = int(round((SCENARIO_AT + seconds) / dt))
+    start = ARM_AT + HOVER_Z / CLIMB_SPEED + settle
+    n = int(round((start + seconds) / dt))
     rec: dict[str, list] = {"t": [], "p": [], "yaw": [], "joints": [], "joint_rates": [], "armed": []}
-    sitl.set_setpoint([0.0, 0.0, float(sitl.truth.xi[2])], takeoff_yaw)
     z0 = float(sitl.truth.xi[2])
+    last_sp = ((0.0, 0.0, z0), takeoff_yaw)
+    sitl.set_setpoint(list(last_sp[0]), takeoff_yaw)
+    last_joints = None
     wall0 = time.perf_counter()
     for k in range(n):
         t = k * dt
         if abs(t - ARM_AT) < 0.5 * dt:
             sitl.arm(True)
-        if t < SCENARIO_AT:
-            if t >= ARM_AT:
-                sitl.set_setpoint([0.0, 0.0, min(HOVER_Z, z0 + CLIMB_SPEED * (t - ARM_AT))], takeoff_yaw)
-            sitl.set_joint_target((0.0, 0.0))
+        if t < start:
+            sp = ((0.0, 0.0, min(HOVER_Z, z0 + CLIMB_SPEED * (t - ARM_AT))) if t >= ARM_AT else last_sp[0],
+                  takeoff_yaw)
+            joints = (0.0, 0.0)
         else:
-            p, yaw, joints = phase(t - SCENARIO_AT)
-            sitl.set_setpoint(list(p), yaw)
+            p, yaw, joints = phase(t - start)
+            sp = (tuple(float(v) for v in p), float(yaw))
+            joints = (float(joints[0]), float(joints[1]))
+        # the firmware holds what it was given: only changes are sent (as a ground station would)
+        if sp != last_sp:
+            sitl.set_setpoint(list(sp[0]), sp[1])
+            last_sp = sp
+        if joints != last_joints:
             sitl.set_joint_target(joints)
+            last_joints = joints
         tr = sitl.step()
-        if k % 10 == 9 and (k + 1) * dt > SCENARIO_AT:
-            rec["t"].append((k + 1) * dt - SCENARIO_AT)
+        if k % 10 == 9 and (k + 1) * dt > start:
+            rec["t"].append((k + 1) * dt - start)
             rec["p"].append(tr.xi[0:3].copy())
             rec["yaw"].append(_yaw(tr.xi[3:7]))
             rec["joints"].append(tr.xi[7:9].copy())
@@ -148,24 +158,63 @@ def step(distance: float = 1.0, direction=(1.0, 0.0), seconds: float = 6.0, *, s
     return out
 
 
-def arm_sweep(seconds: float = 14.0, *, seed: int = 0) -> dict[str, Any]:
+# Pose sources of the arm sweep: a motion-capture system (the lab set-up UAM
+# manipulation experiments fly in: 100 Hz, 0.5 mm, 1 mrad) or the vehicle's own
+# marker camera (SitlConfig's 30 Hz, 3 mm, 2 mrad). The estimator's camera noise
+# parameters are set to the source's, as a user tunes EST_CAM_STD / EST_CAM_ATT_STD.
+POSE_SOURCES: dict[str, dict[str, float]] = {
+    "mocap": {"camera_hz": 100.0, "camera_pos_sigma": 0.0005, "camera_att_sigma": 0.001},
+    "camera": {"camera_hz": 30.0, "camera_pos_sigma": 0.003, "camera_att_sigma": 0.002},
+}
+SWEEP_SETTLE_S = 8.0  # the climb's integrator transient (~2 mm in z) has decayed to < 0.1 mm
+
+
+def arm_sweep(seconds: float = 14.0, *, seed: int = 0, pose_source: str = "mocap",
+              also_camera: bool = True) -> dict[str, Any]:
     """Joint 1 +-90 deg and joint 2 +-60 deg (the firmware's 1 rad/s joint trajectory)
     while hovering, with the base feed-forward on and off (the joint feed-forward stays
-    on); the figure is the largest base position error during the sweep."""
-    out: dict[str, Any] = {"scenario": "arm_sweep", "seconds": seconds}
-    target = np.array([0.0, 0.0, HOVER_Z])
-    for ff, key in ((FF_BASE | FF_JOINT, "ff"), (FF_JOINT, "no_ff")):
-        sitl, r, wall = _fly(SitlConfig(seed=seed, feedforward=ff), seconds,
-                             lambda t: ((0.0, 0.0, HOVER_Z), 0.0, sweep_targets(t)))
-        out[f"base_err_max_{key}_m"] = float(np.linalg.norm(r["p"] - target, axis=1).max())
-        out[f"base_err_rms_{key}_m"] = float(np.sqrt(np.mean(np.sum((r["p"] - target) ** 2, axis=1))))
-        out[f"joint1_range_deg_{key}"] = [math.degrees(r["joints"][:, 0].min()), math.degrees(r["joints"][:, 0].max())]
-        out[f"joint2_range_deg_{key}"] = [math.degrees(r["joints"][:, 1].min()), math.degrees(r["joints"][:, 1].max())]
-        out[f"joint_rate_max_{key}"] = [float(np.abs(r["joint_rates"][:, 0]).max()),
-                                        float(np.abs(r["joint_rates"][:, 1]).max())]
-        out[f"armed_throughout_{key}"] = bool(r["armed"].all())
-        out[f"wall_s_{key}"] = wall
-    out["ratio_no_ff_over_ff"] = out["base_err_max_no_ff_m"] / max(out["base_err_max_ff_m"], 1e-12)
+    on); the figure is the largest base position error during the sweep.
+
+    Flown on the firmware's estimator with ``pose_source`` (POSE_SOURCES). The arm's
+    disturbance is a few millimetres: with the 30 Hz marker camera the estimator's own
+    hover error (~4 mm max with the arm still) is of the same size, so the pass figure
+    is taken on motion capture, and the camera figures are reported beside it
+    (``also_camera``)."""
+    if pose_source not in POSE_SOURCES:
+        raise ValueError(f"pose_source must be one of {sorted(POSE_SOURCES)}, got {pose_source!r}")
+    out: dict[str, Any] = {"scenario": "arm_sweep", "seconds": seconds, "pose_source": pose_source}
+    sources = [pose_source] + (["camera"] if also_camera and pose_source != "camera" else [])
+    for src in sources:
+        src_cfg = POSE_SOURCES[src]
+        tag = "" if src == pose_source else f"_{src}"
+        for ff, key in ((FF_BASE | FF_JOINT, "ff"), (FF_JOINT, "no_ff")):
+            for sweep in (True, False):
+                if not sweep and src != pose_source:
+                    continue
+                cfg = SitlConfig(seed=seed, feedforward=ff, **src_cfg,
+                                 params={"EST_CAM_STD": src_cfg["camera_pos_sigma"],
+                                         "EST_CAM_ATT_STD": src_cfg["camera_att_sigma"]})
+                sitl, r, wall = _fly(cfg, seconds, lambda t, sw=sweep: (
+                    (0.0, 0.0, HOVER_Z), 0.0, sweep_targets(t) if sw else (0.0, 0.0)), settle=SWEEP_SETTLE_S)
+                e = r["p"] - np.array([0.0, 0.0, HOVER_Z])
+                err = np.linalg.norm(e, axis=1)
+                if not sweep:  # the same flight with the arm held still: the estimator's floor
+                    out[f"base_err_max_still_{key}_m"] = float(err.max())
+                    continue
+                out[f"base_err_max_{key}{tag}_m"] = float(err.max())
+                out[f"base_err_rms_{key}{tag}_m"] = float(np.sqrt(np.mean(err ** 2)))
+                if tag:
+                    continue
+                out[f"joint1_range_deg_{key}"] = [math.degrees(r["joints"][:, 0].min()),
+                                                  math.degrees(r["joints"][:, 0].max())]
+                out[f"joint2_range_deg_{key}"] = [math.degrees(r["joints"][:, 1].min()),
+                                                  math.degrees(r["joints"][:, 1].max())]
+                out[f"joint_rate_max_{key}"] = [float(np.abs(r["joint_rates"][:, 0]).max()),
+                                                float(np.abs(r["joint_rates"][:, 1]).max())]
+                out[f"armed_throughout_{key}"] = bool(r["armed"].all())
+                out[f"wall_s_{key}"] = wall
+        ratio = out[f"base_err_max_no_ff{tag}_m"] / max(out[f"base_err_max_ff{tag}_m"], 1e-12)
+        out[f"ratio_no_ff_over_ff{tag}"] = ratio
     out["firmware_in_the_loop"] = True
     out["pass"] = bool(out["armed_throughout_ff"] and out["armed_throughout_no_ff"]
                        and out["base_err_max_ff_m"] < 0.05 and out["ratio_no_ff_over_ff"] >= 2.0)

@@ -6,10 +6,11 @@
  * s_i x [0, 0, f_i] = [y_i f_i, -x_i f_i, 0] and yaw torque -d_i (k_tau/k_t) f_i
  * (SPEC rotor convention), so [T, tau] = A f with a 4x4 A built from ah_vehicle_t.
  *
- * Saturation (every f_i in [0, f_max]) is resolved in priority order: roll and
- * pitch torques are kept, then collective thrust (shifted only as far as roll and
- * pitch need), then yaw (scaled down first). Only when roll/pitch alone cannot fit
- * are they scaled, keeping their direction. */
+ * Saturation (every f_i in [f(u_min), f(u_max)], the thrusts of the armed throttle
+ * range at the battery-scaled k_r; [0, f_max] by default) is resolved in priority
+ * order: roll and pitch torques are kept, then collective thrust (shifted only as
+ * far as roll and pitch need), then yaw (scaled down first). Only when roll/pitch
+ * alone cannot fit are they scaled, keeping their direction. */
 #ifndef AH_ALLOC_H
 #define AH_ALLOC_H
 
@@ -30,6 +31,9 @@ typedef struct {
     double a_inv[16];  /* f = A^-1 [T, tx, ty, tz] */
     double f_max;      /* thrust of one rotor at 100 % throttle and nominal voltage [N] */
     double k_t, k_r, battery_nominal;
+    /* armed throttle range [%] (parameters ESC_THR_MIN / ESC_THR_MAX): ah_alloc_init
+     * sets 0 and 100; ah_alloc_solve needs 0 <= u_min < u_max <= 100 */
+    double u_min, u_max;
 } ah_alloc_t;
 
 typedef struct {
@@ -43,9 +47,11 @@ typedef struct {
  * geometry cannot produce independent thrust, roll, pitch and yaw. */
 int ah_alloc_init(ah_alloc_t *al, const ah_vehicle_t *p);
 /* wrench = [T, tx, ty, tz]; battery_v <= 0 disables the voltage compensation
- * (k_r is taken at its identified nominal voltage, eq 3.24). */
+ * (k_r is taken at its identified nominal voltage, eq 3.24). Every throttle lands in
+ * [u_min, u_max]; AH_ERR_RANGE (out untouched) when that range is not as above. */
 int ah_alloc_solve(const ah_alloc_t *al, const double wrench[4], double battery_v, ah_alloc_result_t *out);
-/* Throttle [%] that gives thrust f [N] (clamped to 0..100). */
+/* Throttle [%] that gives thrust f [N], clamped to [u_min, u_max] (to 0..100 when
+ * that range is invalid); f <= 0 or NaN gives the lower end. */
 double ah_alloc_throttle(const ah_alloc_t *al, double f, double battery_v);
 
 #ifdef __cplusplus
