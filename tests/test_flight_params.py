@@ -143,6 +143,7 @@ def test_firmware_flies_exactly_the_c_defaults_with_the_default_parameters():
     assert fc["ff"] == d["UAM_FF"] and fc["u_min"] == d["ESC_THR_MIN"] and fc["u_max"] == d["ESC_THR_MAX"]
     assert fc["cam_pos_sigma"] == d["EST_CAM_STD"] and fc["cam_att_sigma"] == d["EST_CAM_ATT_STD"]
     assert f32(fc["land_speed"]) == f32(TUNABLES["LAND_SPEED"]["default"])
+    assert fc["mission_land_speed"] == fc["land_speed"]
 
 
 def test_every_parameter_lands_in_its_own_field():
@@ -174,7 +175,7 @@ def test_every_parameter_lands_in_its_own_field():
     # the collective ceiling follows the throttle ceiling: thrust ~ u^2 (eq 3.24)
     assert fc["thrust_max"] == pytest.approx(before["thrust_max"] * (want["ESC_THR_MAX"] / 100.0) ** 2, rel=1e-12)
     assert fc["cam_pos_sigma"] == want["EST_CAM_STD"] and fc["cam_att_sigma"] == want["EST_CAM_ATT_STD"]
-    assert fc["land_speed"] == want["LAND_SPEED"]
+    assert fc["land_speed"] == want["LAND_SPEED"] and fc["mission_land_speed"] == want["LAND_SPEED"]
     assert fc["ff"] == 1
     # each accepted set was answered with its new value
     got = {m.param_id: m.param_value for m in s.received if m.get_type() == "PARAM_VALUE"}

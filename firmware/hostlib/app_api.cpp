@@ -204,6 +204,7 @@ int ah_app_flight_config(ah_app_flight_config_t *o)
     o->cam_pos_sigma = g_sim->app.estimator_params().cam_pos_sigma;
     o->cam_att_sigma = g_sim->app.estimator_params().cam_att_sigma;
     o->land_speed = g_sim->app.land_speed();
+    o->mission_land_speed = g_sim->app.mission().land_speed();
     o->ff = c.ff;
     return 1;
 }

@@ -56,6 +56,7 @@ typedef struct {
     double cam_pos_sigma;       /* estimator camera position noise [m] */
     double cam_att_sigma;       /* estimator camera attitude noise [rad] */
     double land_speed;          /* [m/s] */
+    double mission_land_speed;  /* the mission's Land / AbortLand descent [m/s] (LAND_SPEED too) */
     int32_t ff;                 /* AH_UAM_FF_* bits */
 } ah_app_flight_config_t;
 /* 0 when no application exists (o zeroed) */

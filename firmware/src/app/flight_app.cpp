@@ -206,6 +206,7 @@ void FlightApp::apply_params()
     est_p_.cam_pos_sigma = param_value(pr.f(AH_PARAM_EST_CAM_STD), ed.cam_pos_sigma);
     est_p_.cam_att_sigma = param_value(pr.f(AH_PARAM_EST_CAM_ATT_STD), ed.cam_att_sigma);
     land_speed_ = param_value(pr.f(AH_PARAM_LAND_SPEED), cfg_.land_speed);
+    mission_.set_land_speed(land_speed_);  // the mission's landings descend like LAND mode
 }
 
 void FlightApp::count(int rc)

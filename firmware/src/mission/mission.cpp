@@ -145,7 +145,7 @@ void Mission::enter(Phase p, const Input &in)
     case Phase::Land:
     case Phase::AbortLand:
         g[2] = ground_z_ - kLandBelow;
-        set_leg(g, p == Phase::Land ? cfg_.land_speed : cfg_.land_speed);
+        set_leg(g, cfg_.land_speed);
         break;
     case Phase::AbortHold:
         // freeze the arm where it is: a hook in the loop stays in the loop

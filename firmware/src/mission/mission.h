@@ -111,6 +111,13 @@ public:
     const Output &output() const { return out_; }
     Phase phase() const { return out_.phase; }
     static bool valid(const Description &d);
+    // The descent rate of Land / AbortLand legs entered from now on (the LAND_SPEED
+    // parameter, shared with LAND mode); non-positive or non-finite values are ignored.
+    void set_land_speed(double v)
+    {
+        if (v > 0.0 && v < 1e3) cfg_.land_speed = v;
+    }
+    double land_speed() const { return cfg_.land_speed; }
 
 private:
     struct Leg {
