@@ -17,6 +17,7 @@ from aerohook.fw_sensors import FwSensors, Kind
 from aerohook.sim.devices.bmp180 import Bmp180
 from aerohook.sim.devices.bmp388 import Bmp388
 from aerohook.sim.devices.fast_baro import BMP180, BMP388, FastBaros
+from fast_chip_compare import bus_stats_since, driver_on, recorded_driver, replay, same_transfer
 
 # what the reference raises for truth its compensation cannot invert
 _REF_ERRORS = (ZeroDivisionError, OverflowError, ValueError)
@@ -36,46 +37,14 @@ def _view(baros: FastBaros, which: int):
     return baros.bmp388 if which == BMP388 else baros.bmp180
 
 
-def _assert_same_state(ref, fast, what: str) -> None:
-    regs, ptr = fast.regs, fast.ptr
-    if bytes(ref.regs) != regs:
-        diff = [(hex(i), ref.regs[i], regs[i]) for i in range(256) if ref.regs[i] != regs[i]]
-        raise AssertionError(f"{what}: register files differ (reg, python, c++): {diff[:8]}")
-    assert ref.ptr == ptr, what
-
-
 def _same_transfer(ref, fast, tx: bytes, nrx: int, now_us: int, what: str) -> bytes | None:
     """One transfer on both; the reference raising must be the C++ chip refusing (None)."""
-    try:
-        want = ref.transfer(tx, nrx, now_us)
-    except _REF_ERRORS:
-        with pytest.raises(RuntimeError):
-            fast.transfer(tx, nrx, now_us)
-        _assert_same_state(ref, fast, what)
-        return None
-    got = fast.transfer(tx, nrx, now_us)
-    assert got == want, f"{what}: read {got.hex()} != reference {want.hex()}"
-    _assert_same_state(ref, fast, what)
-    return got
+    return same_transfer(ref, fast, tx, nrx, now_us, what, _REF_ERRORS, None)
 
 
 # ------------------------------------------------------------ the drivers' traffic
-class _Recorder:
-    """Wraps a reference chip's transfer and set_truth: keeps the events in order."""
-
-    def __init__(self, chip, events: list) -> None:
-        self.chip, self.events = chip, events
-        self._transfer, self._set_truth = chip.transfer, chip.set_truth
-        chip.transfer, chip.set_truth = self.transfer, self.set_truth
-
-    def transfer(self, tx: bytes, nrx: int, now_us: int) -> bytes:
-        out = self._transfer(tx, nrx, now_us)
-        self.events.append(("x", bytes(tx), nrx, now_us, out))
-        return out
-
-    def set_truth(self, pressure_pa: float, temp_c: float) -> None:
-        self._set_truth(pressure_pa=pressure_pa, temp_c=temp_c)
-        self.events.append(("t", pressure_pa, temp_c))
+def _truth_of(chip) -> tuple[float, float]:
+    return chip.pressure_pa, chip.temp_c
 
 
 _DRIVER_CONFIGS = {
@@ -97,12 +66,7 @@ def test_driver_transactions_replayed_on_the_cpp_chip_read_the_same_bytes(baros,
     which, addr, configs = _DRIVER_CONFIGS[kind]
     rng = np.random.default_rng(kind)
     for cfg_i, cfg in enumerate(configs):
-        fw = FwSensors()  # its callback turns the fast chips off: the Python chip answers
-        ref = fw.buses[0].attach(_reference(which))
-        events: list = []
-        _Recorder(ref, events)
-        drv = fw.driver(kind, 0, addr, **cfg)
-        assert drv.probe() and drv.begin()
+        fw, ref, drv, events = recorded_driver(_reference(which), kind, addr, cfg, _truth_of)
         fresh = 0
         for k in range(80):
             ref.set_truth(*_truth(rng, k))
@@ -110,16 +74,7 @@ def test_driver_transactions_replayed_on_the_cpp_chip_read_the_same_bytes(baros,
             fresh += drv.update()
         assert fresh > 5 and sum(e[0] == "x" for e in events) > 80  # conversions started, polled, read
         baros.enable(0x76, 0x77)
-        fast = _view(baros, which)
-        _assert_same_state(_reference(which), fast, "power-on")
-        for i, e in enumerate(events):
-            if e[0] == "t":
-                fast.set_truth(pressure_pa=e[1], temp_c=e[2])
-                continue
-            _, tx, nrx, now_us, want = e
-            got = fast.transfer(tx, nrx, now_us)
-            assert got == want, f"config {cfg_i}, event {i}: tx {tx.hex()} read {got.hex()} != {want.hex()}"
-        _assert_same_state(ref, fast, f"config {cfg_i} end")
+        replay(_reference(which), ref, _view(baros, which), events, f"config {cfg_i}")
 
 
 @pytest.mark.parametrize("kind", [Kind.BMP388, Kind.BMP180])
@@ -127,14 +82,8 @@ def test_the_driver_reads_the_same_pressure_from_the_cpp_chip(baros, kind):
     which, addr, configs = _DRIVER_CONFIGS[kind]
     out = {}
     for fast_on in (False, True):
-        fw = FwSensors()
-        ref = fw.buses[0].attach(_reference(which))
-        if fast_on:
-            baros.enable(0x76, 0x77)  # answers before the callback: the Python chip is never asked
-            ref.transfer = None
-        stats0 = fw.bus_stats(0)
-        drv = fw.driver(kind, 0, addr, **configs[-1])
-        assert drv.probe() and drv.begin()
+        fw, ref, drv, stats0 = driver_on(_reference(which), kind, addr, configs[-1],
+                                         (lambda: baros.enable(0x76, 0x77)) if fast_on else None)
         rng = np.random.default_rng(7)
         samples = []
         for k in range(150):
@@ -144,7 +93,7 @@ def test_the_driver_reads_the_same_pressure_from_the_cpp_chip(baros, kind):
             if drv.update():
                 s = drv.sample()
                 samples.append((s["pressure_pa"], s["temp_c"], s["t_us"]))
-        out[fast_on] = samples, {k: v - stats0[k] for k, v in fw.bus_stats(0).items()}
+        out[fast_on] = samples, bus_stats_since(fw, stats0)
     assert out[True] == out[False]
     # (the reference is right, too: the in-range samples sit near plausible air pressures)
     assert len(out[True][0]) > 20 and any(30000.0 < s[0] < 110000.0 for s in out[True][0])

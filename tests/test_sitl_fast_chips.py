@@ -20,6 +20,7 @@ from aerohook.sim.devices.hmc5883l import Hmc5883l
 from aerohook.sim.devices.lis3mdl import Lis3mdl
 from aerohook.sim.devices.lsm6dsox import Lsm6dsox
 from aerohook.sim.devices.mpu6050 import Mpu6050
+from fast_chip_compare import bus_stats_since, driver_on, recorded_driver, replay, same_transfer
 
 G0 = 9.80665
 DPS = math.pi / 180
@@ -43,51 +44,18 @@ def _enable_all(chips: FastImuChips) -> None:
     chips.enable_mags(0x1C, 0x1E)
 
 
-def _assert_same_state(ref, fast, what: str) -> None:
-    regs, ptr = fast.regs, fast.ptr
-    if bytes(ref.regs) != regs:
-        diff = [(hex(i), ref.regs[i], regs[i]) for i in range(256) if ref.regs[i] != regs[i]]
-        raise AssertionError(f"{what}: register files differ (reg, python, c++): {diff[:8]}")
-    assert ref.ptr == ptr, what
-
-
 def _same_transfer(ref, fast, tx: bytes, nrx: int, now_us: int, what: str) -> bytes:
-    """One transfer on both; the reference raising must be the fast chip refusing."""
-    try:
-        want = ref.transfer(tx, nrx, now_us)
-    except KeyError:  # a gyro full-scale code the reference has no scale for
-        with pytest.raises(RuntimeError):
-            fast.transfer(tx, nrx, now_us)
-        _assert_same_state(ref, fast, what)
-        return b""
-    got = fast.transfer(tx, nrx, now_us)
-    assert got == want, f"{what}: read {got.hex()} != reference {want.hex()}"
-    _assert_same_state(ref, fast, what)
-    return got
+    """One transfer on both; the reference raising (KeyError: a gyro full-scale code it has
+    no scale for) must be the fast chip refusing (b"")."""
+    return same_transfer(ref, fast, tx, nrx, now_us, what, (KeyError,), b"")
 
 
 # ------------------------------------------------------------ the drivers' traffic
-class _Recorder:
-    """Wraps a reference chip's transfer: keeps (kind, ...) events in order."""
-
-    def __init__(self, chip, events: list) -> None:
-        self.chip, self.events, self._transfer = chip, events, chip.transfer
-        chip.transfer = self.transfer
-        self._set_truth = chip.set_truth
-        chip.set_truth = self.set_truth
-
-    def transfer(self, tx: bytes, nrx: int, now_us: int) -> bytes:
-        out = self._transfer(tx, nrx, now_us)
-        self.events.append(("x", bytes(tx), nrx, now_us, out))
-        return out
-
-    def set_truth(self, *args, **kw) -> None:
-        self._set_truth(*args, **kw)
-        c = self.chip
-        if hasattr(c, "rate"):
-            self.events.append(("t", c.specific_force, c.rate, c.temp_c))
-        else:
-            self.events.append(("t", c.field, getattr(c, "temp_c", 25.0)))
+def _truth_of(c) -> tuple:
+    """What a reference chip holds as truth, in the order the C++ chip's set_truth takes it."""
+    if hasattr(c, "rate"):
+        return c.specific_force, c.rate, c.temp_c
+    return c.field, getattr(c, "temp_c", 25.0)
 
 
 _DRIVER_CONFIGS = {
@@ -105,12 +73,7 @@ def test_driver_transactions_replayed_on_the_cpp_chip_read_the_same_bytes(chips,
     which, addr = (LSM, 0x6A) if kind == Kind.LSM6DSOX else (MPU, 0x68)
     rng = np.random.default_rng(kind)
     for cfg_i, cfg in enumerate(_DRIVER_CONFIGS[kind]):
-        fw = FwSensors()  # its callback turns the fast chips off: the Python chip answers
-        ref = fw.buses[0].attach(_reference(which))
-        events: list = []
-        _Recorder(ref, events)
-        drv = fw.driver(kind, 0, addr, **cfg)
-        assert drv.probe() and drv.begin()
+        fw, ref, drv, events = recorded_driver(_reference(which), kind, addr, cfg, _truth_of)
         g, dps = cfg["accel_range_g"], cfg["gyro_range_dps"]
         for k in range(120):
             # in range, then now and then beyond full scale (saturation) and near code boundaries
@@ -123,16 +86,7 @@ def test_driver_transactions_replayed_on_the_cpp_chip_read_the_same_bytes(chips,
         assert sum(e[0] == "x" for e in events) > 120  # probe, begin, one burst per update
         # the same truth and transactions into the C++ chip, from power-on
         chips.enable(0x6A, 0x68)
-        fast = _view(chips, which)
-        _assert_same_state(_reference(which), fast, "power-on")
-        for i, e in enumerate(events):
-            if e[0] == "t":
-                fast.set_truth(e[1], e[2], e[3])
-                continue
-            _, tx, nrx, now_us, want = e
-            got = fast.transfer(tx, nrx, now_us)
-            assert got == want, f"config {cfg_i}, event {i}: tx {tx.hex()} read {got.hex()} != {want.hex()}"
-        _assert_same_state(ref, fast, f"config {cfg_i} end")
+        replay(_reference(which), ref, _view(chips, which), events, f"config {cfg_i}")
 
 
 @pytest.mark.parametrize("kind", [Kind.LSM6DSOX, Kind.MPU6050])
@@ -140,14 +94,8 @@ def test_the_driver_reads_the_same_samples_from_the_cpp_chip(chips, kind):
     which, addr = (LSM, 0x6A) if kind == Kind.LSM6DSOX else (MPU, 0x68)
     samples = {}
     for fast_on in (False, True):
-        fw = FwSensors()
-        ref = fw.buses[0].attach(_reference(which))
-        if fast_on:
-            chips.enable(0x6A, 0x68)  # answers before the callback: the Python chip is never asked
-            ref.transfer = None
-        stats0 = fw.bus_stats(0)  # (the library's counters run on across FwSensors instances)
-        drv = fw.driver(kind, 0, addr)
-        assert drv.probe() and drv.begin()
+        fw, ref, drv, stats0 = driver_on(_reference(which), kind, addr, {},
+                                         (lambda: chips.enable(0x6A, 0x68)) if fast_on else None)
         rng = np.random.default_rng(3)
         out = []
         for _ in range(200):
@@ -157,7 +105,7 @@ def test_the_driver_reads_the_same_samples_from_the_cpp_chip(chips, kind):
             drv.update()
             s = drv.sample()
             out.append((s["accel"].tolist(), s["gyro"].tolist(), s["temp_c"], s["t_us"], s["saturated"]))
-        samples[fast_on] = (out, {k: v - stats0[k] for k, v in fw.bus_stats(0).items()})
+        samples[fast_on] = (out, bus_stats_since(fw, stats0))
     assert samples[True] == samples[False]
     assert any(s[4] for s in samples[True][0]) and not all(s[4] for s in samples[True][0])
 
@@ -345,12 +293,8 @@ def test_magnetometer_driver_transactions_replayed_on_the_cpp_chip(chips, kind):
     which, addr, configs = _MAG_DRIVERS[kind]
     rng = np.random.default_rng(kind)
     for cfg_i, cfg in enumerate(configs):
-        fw = FwSensors()
-        ref = fw.buses[0].attach(_reference(which))  # (no MPU6050 gate here: the HMC5883L straight on the bus)
-        events: list = []
-        _Recorder(ref, events)
-        drv = fw.driver(kind, 0, addr, **cfg)
-        assert drv.probe() and drv.begin()
+        # (no MPU6050 gate here: the HMC5883L straight on the bus)
+        fw, ref, drv, events = recorded_driver(_reference(which), kind, addr, cfg, _truth_of)
         for k in range(120):
             b = rng.uniform(-1.0, 1.0, 3) * (1e-3 if k % 8 == 7 else 6e-5)  # now and then past full scale
             if which == LIS:
@@ -361,16 +305,7 @@ def test_magnetometer_driver_transactions_replayed_on_the_cpp_chip(chips, kind):
             drv.update()
         assert sum(e[0] == "x" for e in events) > 120
         _enable_all(chips)
-        fast = _view(chips, which)
-        _assert_same_state(_reference(which), fast, "power-on")
-        for i, e in enumerate(events):
-            if e[0] == "t":
-                fast.set_truth(e[1], e[2])
-                continue
-            _, tx, nrx, now_us, want = e
-            got = fast.transfer(tx, nrx, now_us)
-            assert got == want, f"config {cfg_i}, event {i}: tx {tx.hex()} read {got.hex()} != {want.hex()}"
-        _assert_same_state(ref, fast, f"config {cfg_i} end")
+        replay(_reference(which), ref, _view(chips, which), events, f"config {cfg_i}")
 
 
 _MAG_REGS = {LIS: [0x0F, 0x20, 0x21, 0x22, 0x23, 0x24, 0x27, 0x28, 0x2E, 0xA0, 0xA7, 0xA8, 0xAE, 0x7F, 0xFF],

@@ -15,10 +15,14 @@
 #include <cstring>
 #include <initializer_list>
 
+#include "sim_fast_common.h"
 #include "sim_hal.h"
 
 namespace ah::sim {
 namespace {
+
+using fast::kOff;
+using fast::RegisterDevice;
 
 // ------------------------------------------------------------------ Python float semantics
 // float ** float as CPython's float_pow computes it: its special cases, then libm pow on the
@@ -203,54 +207,45 @@ struct Bmp388Calib {
     }
 };
 
-class Bmp388 {
+// the truth both barometers take, at the Python simulators' defaults
+struct BaroTruth {
+    double pressure_pa = 101325.0, temp_c = 20.0;
+};
+
+class Bmp388 : public RegisterDevice<Bmp388> {
+    friend class RegisterDevice<Bmp388>;
+
 public:
     static constexpr uint8_t CHIP_ID = 0x00, ERR_REG = 0x02, STATUS = 0x03, DATA_0 = 0x04, PWR_CTRL = 0x1B,
                              OSR = 0x1C, ODR = 0x1D, NVM = 0x31, CMD = 0x7E;
-    uint8_t regs[256] = {};
-    uint8_t ptr = 0;
-    double pressure_pa = 101325.0, temp_c = 20.0;
+    BaroTruth truth;
 
     void reset()  // Bmp388.__init__
     {
         calib = Bmp388Calib::from_nvm(kBmp388Nvm);
-        pressure_pa = 101325.0;
-        temp_c = 20.0;
-        ptr = 0;
-        now = 0;
+        truth = BaroTruth();
+        restart();
         power_on();
     }
 
-    // false where the reference raises (the transfer stops there, as the exception would)
-    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+private:
+    // the reads of a transfer, with their side effects (RegisterDevice.read_block, after_read)
+    void read_block(uint8_t *rx, uint16_t nrx)
     {
-        now = now_us;
-        if (!tick(now)) return false;
-        if (ntx) {
-            ptr = tx[0];
-            for (uint16_t i = 1; i < ntx; ++i) {
-                write_register(ptr, tx[i]);
-                ptr = static_cast<uint8_t>(ptr + 1);
-            }
-        }
-        if (!nrx) return true;
         bool err = false, press = false, temp = false;
         for (uint16_t i = 0; i < nrx; ++i) {
             rx[i] = regs[ptr];
             err |= ptr == ERR_REG;
             press |= ptr >= 0x04 && ptr <= 0x06;
             temp |= ptr >= 0x07 && ptr <= 0x09;
-            ptr = static_cast<uint8_t>(ptr + 1);
+            ptr = next_pointer(ptr);
         }
         if (err) regs[ERR_REG] = 0;  // clear on read
         if (press) regs[STATUS] &= 0xDF;
         if (temp) regs[STATUS] &= 0xBF;
-        return true;
     }
 
-private:
     Bmp388Calib calib{};
-    int64_t now = 0;
     int64_t done_at = -1;      // Python: None (every real value is >= 234)
     int64_t next_normal = -1;  // Python: None (every real value is >= 5000)
 
@@ -279,9 +274,9 @@ private:
     }
     bool raw_codes(int32_t &up, int32_t &ut) const
     {
-        if (!calib.raw_temperature(temp_c, ut)) return false;
+        if (!calib.raw_temperature(truth.temp_c, ut)) return false;
         const double t_lin = calib.temperature(static_cast<double>(ut));
-        return calib.raw_pressure(pressure_pa, t_lin, up);
+        return calib.raw_pressure(truth.pressure_pa, t_lin, up);
     }
     bool latch()
     {
@@ -442,45 +437,32 @@ struct Bmp180Calib {
     }
 };
 
-class Bmp180 {
+class Bmp180 : public RegisterDevice<Bmp180> {
+    friend class RegisterDevice<Bmp180>;
+
 public:
     static constexpr uint8_t CALIB = 0xAA, CHIP_ID = 0xD0, VERSION = 0xD1, SOFT_RESET = 0xE0, CTRL_MEAS = 0xF4,
                              OUT_MSB = 0xF6;
-    uint8_t regs[256] = {};
-    uint8_t ptr = 0;
-    double pressure_pa = 101325.0, temp_c = 20.0;
+    BaroTruth truth;
 
     void reset()  // Bmp180.__init__
     {
         calib = Bmp180Calib();
-        pressure_pa = 101325.0;
-        temp_c = 20.0;
-        ptr = 0;
-        now = 0;
+        truth = BaroTruth();
+        restart();
         power_on();
     }
 
-    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+private:
+    void read_block(uint8_t *rx, uint16_t nrx)
     {
-        now = now_us;
-        if (!tick(now)) return false;
-        if (ntx) {
-            ptr = tx[0];
-            for (uint16_t i = 1; i < ntx; ++i) {
-                write_register(ptr, tx[i]);
-                ptr = static_cast<uint8_t>(ptr + 1);
-            }
-        }
         for (uint16_t i = 0; i < nrx; ++i) {  // no side effects of reading
             rx[i] = regs[ptr];
-            ptr = static_cast<uint8_t>(ptr + 1);
+            ptr = next_pointer(ptr);
         }
-        return true;
     }
 
-private:
     Bmp180Calib calib;
-    int64_t now = 0;
     bool converting = false;  // Python: _conv is not None
     bool conv_temp = false;
     int conv_oss = 0;
@@ -509,14 +491,14 @@ private:
         if (!converting || now_us < conv_done_at) return true;
         converting = false;
         regs[CTRL_MEAS] &= 0xDF;  // SCO back to 0
-        const int64_t ut = calib.raw_temperature(temp_c);
+        const int64_t ut = calib.raw_temperature(truth.temp_c);
         if (conv_temp) {
             regs[OUT_MSB] = static_cast<uint8_t>(ut >> 8);
             regs[OUT_MSB + 1] = static_cast<uint8_t>(ut & 0xFF);
             return true;
         }
         int64_t up;
-        if (!calib.raw_pressure(pressure_pa, ut, conv_oss, up)) return false;
+        if (!calib.raw_pressure(truth.pressure_pa, ut, conv_oss, up)) return false;
         const int64_t v = up << (8 - conv_oss);
         regs[OUT_MSB] = static_cast<uint8_t>((v >> 16) & 0xFF);
         regs[OUT_MSB + 1] = static_cast<uint8_t>((v >> 8) & 0xFF);
@@ -546,9 +528,14 @@ private:
 
 Bmp388 g_bmp388;
 Bmp180 g_bmp180;
-// 7-bit addresses the chips answer on Wire (port 0); 0xFF = off (the callback answers)
-uint8_t g_bmp388_addr = 0xFF, g_bmp180_addr = 0xFF;
+// 7-bit addresses the chips answer on Wire (port 0); kOff = off (the callback answers)
+uint8_t g_bmp388_addr = kOff, g_bmp180_addr = kOff;
 uint32_t g_baro_refusals = 0;
+
+BaroTruth *baro_truth(int which)
+{
+    return which == AH_FAST_BMP388 ? &g_bmp388.truth : which == AH_FAST_BMP180 ? &g_bmp180.truth : nullptr;
+}
 
 bool baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
@@ -561,7 +548,7 @@ bool baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, 
 int fast_baro_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
                        uint16_t nrx)
 {
-    if (port != 0 || addr > 0x7F) return fast_not_mine;
+    if (!fast::on_wire(port, addr)) return fast_not_mine;
     int which;
     if (addr == g_bmp388_addr)
         which = AH_FAST_BMP388;
@@ -569,12 +556,10 @@ int fast_baro_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
         which = AH_FAST_BMP180;
     else
         return fast_not_mine;
-    if (baro_transfer(which, now_us, tx, ntx, rx, nrx)) return cb_ok;
-    ++g_baro_refusals;
-    return cb_nak_data;
+    return fast::bus_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx), g_baro_refusals);
 }
 
-void fast_baros_off() { g_bmp388_addr = g_bmp180_addr = 0xFF; }
+void fast_baros_off() { g_bmp388_addr = g_bmp180_addr = kOff; }
 
 }  // namespace ah::sim
 
@@ -587,8 +572,7 @@ void ah_fast_baros_enable(uint8_t bmp388_addr, uint8_t bmp180_addr)
     g_bmp388.reset();
     g_bmp180.reset();
     g_baro_refusals = 0;
-    g_bmp388_addr = bmp388_addr <= 0x7F ? bmp388_addr : 0xFF;
-    g_bmp180_addr = bmp180_addr <= 0x7F && bmp180_addr != g_bmp388_addr ? bmp180_addr : 0xFF;
+    fast::place_pair(bmp388_addr, bmp180_addr, g_bmp388_addr, g_bmp180_addr);
 }
 
 void ah_fast_baros_disable(void) { fast_baros_off(); }
@@ -596,46 +580,39 @@ void ah_fast_baros_disable(void) { fast_baros_off(); }
 int ah_fast_baros_set_truth(double pressure_pa, double temp_c)
 {
     if (!std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
-    g_bmp388.pressure_pa = g_bmp180.pressure_pa = pressure_pa;
-    g_bmp388.temp_c = g_bmp180.temp_c = temp_c;
+    g_bmp388.truth = g_bmp180.truth = BaroTruth{pressure_pa, temp_c};
     return 0;
 }
 
 int ah_fast_baro_set_truth(int which, double pressure_pa, double temp_c)
 {
-    if (!std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
-    if (which == AH_FAST_BMP388) {
-        g_bmp388.pressure_pa = pressure_pa;
-        g_bmp388.temp_c = temp_c;
-    } else if (which == AH_FAST_BMP180) {
-        g_bmp180.pressure_pa = pressure_pa;
-        g_bmp180.temp_c = temp_c;
-    } else {
-        return -1;
-    }
+    BaroTruth *t = baro_truth(which);
+    if (!t || !std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
+    *t = BaroTruth{pressure_pa, temp_c};
     return 0;
 }
 
 int ah_fast_baro_truth(int which, double *out)
 {
-    if (!out || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
-    out[0] = which == AH_FAST_BMP388 ? g_bmp388.pressure_pa : g_bmp180.pressure_pa;
-    out[1] = which == AH_FAST_BMP388 ? g_bmp388.temp_c : g_bmp180.temp_c;
+    const BaroTruth *t = baro_truth(which);
+    if (!out || !t) return -1;
+    out[0] = t->pressure_pa;
+    out[1] = t->temp_c;
     return 0;
 }
 
 int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
-    if ((ntx && !tx) || (nrx && !rx) || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
-    return baro_transfer(which, now_us, tx, ntx, rx, nrx) ? 0 : 2;
+    if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
+    return fast::direct_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx));
 }
 
 int ah_fast_baro_regs(int which, uint8_t *out)
 {
-    if (!out || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
-    const bool b388 = which == AH_FAST_BMP388;
-    std::memcpy(out, b388 ? g_bmp388.regs : g_bmp180.regs, 256);
-    return b388 ? g_bmp388.ptr : g_bmp180.ptr;
+    if (!out) return -1;
+    if (which == AH_FAST_BMP388) return fast::copy_regs(g_bmp388, out);
+    if (which == AH_FAST_BMP180) return fast::copy_regs(g_bmp180, out);
+    return -1;
 }
 
 uint32_t ah_fast_baros_refusals(void) { return g_baro_refusals; }

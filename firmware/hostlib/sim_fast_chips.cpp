@@ -11,10 +11,14 @@
 #include <cstdint>
 #include <cstring>
 
+#include "sim_fast_common.h"
 #include "sim_hal.h"
 
 namespace ah::sim {
 namespace {
+
+using fast::kOff;
+using fast::RegisterDevice;
 
 constexpr double kG0 = 9.80665;
 constexpr double kPi = 3.141592653589793;  // math.pi
@@ -73,13 +77,13 @@ struct Truth {
 };
 
 // ------------------------------------------------------------------ LSM6DSOX
-class Lsm6dsox {
+class Lsm6dsox : public RegisterDevice<Lsm6dsox> {
+    friend class RegisterDevice<Lsm6dsox>;
+
 public:
     static constexpr uint8_t WHO_AM_I = 0x0F, CTRL1_XL = 0x10, CTRL2_G = 0x11, CTRL3_C = 0x12, CTRL9_XL = 0x18,
                              STATUS_REG = 0x1E, OUT_TEMP_L = 0x20;
     static constexpr int64_t kResetUs = 50;
-    uint8_t regs[256] = {};
-    uint8_t ptr = 0;
     Truth truth;
 
     void power_on()
@@ -94,24 +98,15 @@ public:
     void reset()
     {
         truth = Truth();
-        ptr = 0;
+        restart();
         reset_until = -1;
         power_on();
     }
 
-    // false where the reference raises (a gyro full-scale code it has no scale for)
-    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+private:
+    // the reads of a transfer, with their side effects (RegisterDevice.read_block, after_read)
+    void read_block(uint8_t *rx, uint16_t nrx)
     {
-        now = now_us;
-        if (!tick(now_us)) return false;
-        if (ntx) {
-            ptr = tx[0];
-            for (uint16_t i = 1; i < ntx; ++i) {
-                write_register(ptr, tx[i]);
-                ptr = next_pointer(ptr);
-            }
-        }
-        if (!nrx) return true;
         bool xl = false, g = false, t = false;
         for (uint16_t i = 0; i < nrx; ++i) {
             uint8_t v = regs[ptr];
@@ -125,13 +120,10 @@ public:
         if (xl) regs[STATUS_REG] &= 0xFE;
         if (g) regs[STATUS_REG] &= 0xFD;
         if (t) regs[STATUS_REG] &= 0xFB;
-        return true;
     }
 
-private:
     OdrClock xl_clock, g_clock;
     int64_t reset_until = -1;
-    uint32_t now = 0;
 
     static double odr_hz(uint8_t code)
     {
@@ -189,13 +181,13 @@ private:
 };
 
 // ------------------------------------------------------------------ MPU6050
-class Mpu6050 {
+class Mpu6050 : public RegisterDevice<Mpu6050> {
+    friend class RegisterDevice<Mpu6050>;
+
 public:
     static constexpr uint8_t SMPLRT_DIV = 0x19, CONFIG = 0x1A, GYRO_CONFIG = 0x1B, ACCEL_CONFIG = 0x1C,
                              INT_PIN_CFG = 0x37, INT_ENABLE = 0x38, INT_STATUS = 0x3A, ACCEL_XOUT_H = 0x3B,
                              USER_CTRL = 0x6A, PWR_MGMT_1 = 0x6B, WHO_AM_I = 0x75;
-    uint8_t regs[256] = {};
-    uint8_t ptr = 0;
     Truth truth;
 
     void power_on()  // the sample clock runs on (as in the reference)
@@ -207,34 +199,24 @@ public:
     void reset()
     {
         truth = Truth();
-        ptr = 0;
+        restart();
         clock = OdrClock();
         power_on();
     }
     bool bypass() const { return (regs[INT_PIN_CFG] & 0x02) && !(regs[USER_CTRL] & 0x20); }
 
-    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+private:
+    void read_block(uint8_t *rx, uint16_t nrx)
     {
-        tick(now_us);
-        if (ntx) {
-            ptr = tx[0];
-            for (uint16_t i = 1; i < ntx; ++i) {
-                write_register(ptr, tx[i]);
-                ptr = static_cast<uint8_t>(ptr + 1);
-            }
-        }
-        if (!nrx) return true;
         bool status = false;
         for (uint16_t i = 0; i < nrx; ++i) {
             rx[i] = regs[ptr];
             status |= ptr == INT_STATUS;
-            ptr = static_cast<uint8_t>(ptr + 1);
+            ptr = next_pointer(ptr);
         }
         if (status) regs[INT_STATUS] = 0;  // DATA_RDY clears when INT_STATUS is read
-        return true;
     }
 
-private:
     OdrClock clock;
 
     static bool read_only(uint8_t reg) { return reg == WHO_AM_I || reg == INT_STATUS || (reg >= 0x3B && reg < 0x49); }
@@ -253,9 +235,9 @@ private:
         const double gyro_rate = (dlpf == 0 || dlpf == 7) ? 8000.0 : 1000.0;
         return gyro_rate / (1 + regs[SMPLRT_DIV]);
     }
-    void tick(uint32_t now_us)
+    bool tick(uint32_t now_us)  // (true: nothing here refuses)
     {
-        if (!clock.due(now_us, sample_rate_hz())) return;
+        if (!clock.due(now_us, sample_rate_hz())) return true;
         static constexpr double kLsbPerDps[4] = {131.0, 65.5, 32.8, 16.4};
         const double a = kG0 / (16384 >> ((regs[ACCEL_CONFIG] >> 3) & 3));
         const double g = kPi / 180.0 / kLsbPerDps[(regs[GYRO_CONFIG] >> 3) & 3];
@@ -264,16 +246,17 @@ private:
         put_be(&regs[0x41], quantize(truth.temp_c - 36.53, 1.0 / 340));
         for (int k = 0; k < 3; ++k) put_be(&regs[0x43 + 2 * k], quantize(truth.w[k], g));
         if (regs[INT_ENABLE] & 0x01) regs[INT_STATUS] |= 0x01;
+        return true;
     }
 };
 
 // ------------------------------------------------------------------ LIS3MDL (lis3mdl.py)
-class Lis3mdl {
+class Lis3mdl : public RegisterDevice<Lis3mdl> {
+    friend class RegisterDevice<Lis3mdl>;
+
 public:
     static constexpr uint8_t WHO_AM_I = 0x0F, CTRL_REG1 = 0x20, CTRL_REG2 = 0x21, CTRL_REG3 = 0x22,
                              STATUS_REG = 0x27, OUT_X_L = 0x28, TEMP_OUT_L = 0x2E;
-    uint8_t regs[256] = {};
-    uint8_t ptr = 0;
     double field[3] = {2e-5, 0.0, -4e-5};  // [T], chip frame
     double temp_c = 25.0;
 
@@ -288,23 +271,14 @@ public:
     {
         field[0] = 2e-5, field[1] = 0.0, field[2] = -4e-5;
         temp_c = 25.0;
-        ptr = 0;
+        restart();
         inc = false;
         clock = OdrClock();
         power_on();
     }
-    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+private:
+    void read_block(uint8_t *rx, uint16_t nrx)
     {
-        tick(now_us);
-        if (ntx) {
-            inc = (tx[0] & 0x80) != 0;  // auto-increment only with sub-address bit 7
-            ptr = tx[0] & 0x7F;
-            for (uint16_t i = 1; i < ntx; ++i) {
-                write_register(ptr, tx[i]);
-                ptr = next_pointer(ptr);
-            }
-        }
-        if (!nrx) return true;
         bool out = false;
         for (uint16_t i = 0; i < nrx; ++i) {
             rx[i] = regs[ptr];
@@ -312,13 +286,16 @@ public:
             ptr = next_pointer(ptr);
         }
         if (out) regs[STATUS_REG] = 0;
-        return true;
     }
 
-private:
     OdrClock clock;
     bool inc = false;
 
+    void set_pointer(uint8_t sub_address)
+    {
+        inc = (sub_address & 0x80) != 0;  // auto-increment only with sub-address bit 7
+        ptr = sub_address & 0x7F;
+    }
     uint8_t next_pointer(uint8_t reg) const { return inc ? static_cast<uint8_t>((reg + 1) & 0x7F) : reg; }
     static bool read_only(uint8_t reg) { return reg == WHO_AM_I || reg == STATUS_REG || (reg >= 0x28 && reg < 0x30); }
     void write_register(uint8_t reg, uint8_t value)
@@ -337,25 +314,26 @@ private:
         const uint8_t r1 = regs[CTRL_REG1];
         return (r1 & 0x02) ? kFast[(r1 >> 5) & 3] : kDo[(r1 >> 2) & 7];
     }
-    void tick(uint32_t now_us)
+    bool tick(uint32_t now_us)  // (true: nothing here refuses)
     {
-        if (!clock.due(now_us, odr_hz())) return;
+        if (!clock.due(now_us, odr_hz())) return true;
         static constexpr double kLsbPerGauss[4] = {6842.0, 3421.0, 2281.0, 1711.0};
         const double lsb = 1e-4 / kLsbPerGauss[(regs[CTRL_REG2] >> 5) & 3];
         for (int i = 0; i < 3; ++i) put_le(&regs[OUT_X_L + 2 * i], quantize(field[i], lsb));
         if (regs[CTRL_REG1] & 0x80) put_le(&regs[TEMP_OUT_L], quantize(temp_c - 25.0, 1.0 / 8));
         const uint8_t st = regs[STATUS_REG];
         regs[STATUS_REG] = static_cast<uint8_t>(st | 0x0F | ((st & 0x08) ? 0xF0 : 0x00));
+        return true;
     }
 };
 
 // ------------------------------------------------------------------ HMC5883L (hmc5883l.py)
-class Hmc5883l {
+class Hmc5883l : public RegisterDevice<Hmc5883l> {
+    friend class RegisterDevice<Hmc5883l>;
+
 public:
     static constexpr uint8_t CONFIG_A = 0x00, CONFIG_B = 0x01, MODE = 0x02, DATA = 0x03, STATUS = 0x09;
     static constexpr int64_t kSingleUs = 6000;
-    uint8_t regs[256] = {};
-    uint8_t ptr = 0;
     double field[3] = {2e-5, 0.0, -4e-5};
 
     void reset()
@@ -364,22 +342,13 @@ public:
         regs[CONFIG_A] = 0x10, regs[CONFIG_B] = 0x20, regs[MODE] = 0x01;
         regs[0x0A] = 'H', regs[0x0B] = '4', regs[0x0C] = '3';
         field[0] = 2e-5, field[1] = 0.0, field[2] = -4e-5;
-        ptr = 0;
+        restart();
         clock = OdrClock();
         single_at = -1;
     }
-    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+private:
+    void read_block(uint8_t *rx, uint16_t nrx)
     {
-        now = now_us;
-        tick(now_us);
-        if (ntx) {
-            ptr = tx[0];
-            for (uint16_t i = 1; i < ntx; ++i) {
-                write_register(ptr, tx[i]);
-                ptr = next_pointer(ptr);
-            }
-        }
-        if (!nrx) return true;
         bool data = false;
         for (uint16_t i = 0; i < nrx; ++i) {
             rx[i] = regs[ptr];
@@ -387,13 +356,10 @@ public:
             ptr = next_pointer(ptr);
         }
         if (data) regs[STATUS] &= 0xFE;
-        return true;
     }
 
-private:
     OdrClock clock;
     int64_t single_at = -1;  // Python: None
-    uint32_t now = 0;
 
     static uint8_t next_pointer(uint8_t reg)
     {
@@ -417,7 +383,7 @@ private:
         }
         regs[STATUS] |= 0x01;
     }
-    void tick(uint32_t now_us)
+    bool tick(uint32_t now_us)  // (true: nothing here refuses)
     {
         static constexpr double kDo[8] = {0.75, 1.5, 3.0, 7.5, 15.0, 30.0, 75.0, 0.0};
         if ((regs[MODE] & 3) == 0) {
@@ -430,6 +396,7 @@ private:
             measure();
             regs[MODE] = static_cast<uint8_t>((regs[MODE] & 0xFC) | 0x02);  // back to idle
         }
+        return true;
     }
 };
 
@@ -437,9 +404,9 @@ Lsm6dsox g_lsm;
 Mpu6050 g_mpu;
 Lis3mdl g_lis;
 Hmc5883l g_hmc;
-uint8_t g_lis_addr = 0xFF, g_hmc_addr = 0xFF;
-// 7-bit addresses the fast chips answer on Wire (port 0); 0xFF = off (the callback answers)
-uint8_t g_lsm_addr = 0xFF, g_mpu_addr = 0xFF;
+uint8_t g_lis_addr = kOff, g_hmc_addr = kOff;
+// 7-bit addresses the fast chips answer on Wire (port 0); kOff = off (the callback answers)
+uint8_t g_lsm_addr = kOff, g_mpu_addr = kOff;
 uint32_t g_refusals = 0;
 
 bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
@@ -449,7 +416,7 @@ bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[
 int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
                        uint16_t nrx)
 {
-    if (port != 0 || addr > 0x7F) return fast_not_mine;
+    if (!fast::on_wire(port, addr)) return fast_not_mine;
     bool ok;
     if (addr == g_lsm_addr)
         ok = g_lsm.transfer(now_us, tx, ntx, rx, nrx);
@@ -459,18 +426,16 @@ int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
         ok = g_lis.transfer(now_us, tx, ntx, rx, nrx);
     else if (addr == g_hmc_addr) {
         // the GY-87 magnetometer is on the host bus only through the MPU6050's bypass
-        if (g_mpu_addr == 0xFF || !g_mpu.bypass()) return cb_nak_addr;
+        if (g_mpu_addr == kOff || !g_mpu.bypass()) return cb_nak_addr;
         ok = g_hmc.transfer(now_us, tx, ntx, rx, nrx);
     } else
         return fast_baro_transfer(port, addr, now_us, tx, ntx, rx, nrx);  // sim_fast_baro.cpp, or not mine
-    if (ok) return cb_ok;
-    ++g_refusals;
-    return cb_nak_data;
+    return fast::bus_answer(ok, g_refusals);
 }
 
 void fast_chips_off()
 {
-    g_lsm_addr = g_mpu_addr = g_lis_addr = g_hmc_addr = 0xFF;
+    g_lsm_addr = g_mpu_addr = g_lis_addr = g_hmc_addr = kOff;
     fast_baros_off();
 }
 
@@ -488,9 +453,8 @@ void ah_fast_chips_enable(uint8_t lsm_addr, uint8_t mpu_addr)
     g_lsm.reset();
     g_mpu.reset();
     g_refusals = 0;
-    g_lsm_addr = lsm_addr <= 0x7F ? lsm_addr : 0xFF;
-    g_mpu_addr = mpu_addr <= 0x7F && mpu_addr != g_lsm_addr ? mpu_addr : 0xFF;
-    g_lis_addr = g_hmc_addr = 0xFF;  // the magnetometers: ah_fast_mags_enable
+    fast::place_pair(lsm_addr, mpu_addr, g_lsm_addr, g_mpu_addr);
+    g_lis_addr = g_hmc_addr = kOff;  // the magnetometers: ah_fast_mags_enable
 }
 
 void ah_fast_chips_disable(void) { fast_chips_off(); }
@@ -525,20 +489,23 @@ int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], doub
 // reference would have raised (the transfer stops there), -1 bad arguments.
 int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
-    if ((ntx && !tx) || (nrx && !rx) || (which != 0 && which != 1)) return -1;
+    if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != 0 && which != 1)) return -1;
     const bool ok = which == 0 ? g_lsm.transfer(now_us, tx, ntx, rx, nrx) : g_mpu.transfer(now_us, tx, ntx, rx, nrx);
-    return ok ? 0 : 2;
+    return fast::direct_answer(ok);
 }
 
 // The register file and pointer of one chip (0 LSM6DSOX, 1 MPU6050, 2 LIS3MDL, 3 HMC5883L;
 // 256 bytes into out); -1 when which is unknown.
 int ah_fast_chip_regs(int which, uint8_t *out)
 {
-    if (!out || which < 0 || which > 3) return -1;
-    const uint8_t *regs[4] = {g_lsm.regs, g_mpu.regs, g_lis.regs, g_hmc.regs};
-    const uint8_t ptrs[4] = {g_lsm.ptr, g_mpu.ptr, g_lis.ptr, g_hmc.ptr};
-    std::memcpy(out, regs[which], 256);
-    return ptrs[which];
+    if (!out) return -1;
+    switch (which) {
+    case 0: return fast::copy_regs(g_lsm, out);
+    case 1: return fast::copy_regs(g_mpu, out);
+    case 2: return fast::copy_regs(g_lis, out);
+    case 3: return fast::copy_regs(g_hmc, out);
+    default: return -1;
+    }
 }
 
 // The magnetometers: LIS3MDL and the GY-87's HMC5883L (behind the MPU6050's bypass, so
@@ -548,9 +515,7 @@ void ah_fast_mags_enable(uint8_t lis_addr, uint8_t hmc_addr)
 {
     g_lis.reset();
     g_hmc.reset();
-    const auto taken = [](uint8_t a) { return a > 0x7F || a == g_lsm_addr || a == g_mpu_addr; };
-    g_lis_addr = taken(lis_addr) ? 0xFF : lis_addr;
-    g_hmc_addr = taken(hmc_addr) || hmc_addr == g_lis_addr ? 0xFF : hmc_addr;
+    fast::place_pair(lis_addr, hmc_addr, g_lis_addr, g_hmc_addr, g_lsm_addr, g_mpu_addr);
 }
 
 // One call every field update: the same field [T] (chip frame) into both magnetometers;
@@ -577,7 +542,7 @@ int ah_fast_mag_set_truth(int which, double x, double y, double z, double temp_c
 }
 int ah_fast_mag_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
-    if ((ntx && !tx) || (nrx && !rx) || (which != 2 && which != 3)) return -1;
+    if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != 2 && which != 3)) return -1;
     if (which == 2) g_lis.transfer(now_us, tx, ntx, rx, nrx);
     else g_hmc.transfer(now_us, tx, ntx, rx, nrx);
     return 0;

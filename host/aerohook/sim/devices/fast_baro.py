@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ... import fwlib
+from .fast_view import FastChipSet, FastRegisterView, bus_addresses
 from .i2c_bus import finite_scalar
 
 __all__ = ["CDEF", "FastBaros", "FastBaroView", "BMP388", "BMP180"]
@@ -18,23 +19,15 @@ __all__ = ["CDEF", "FastBaros", "FastBaroView", "BMP388", "BMP180"]
 CDEF = fwlib.header_cdef("sim_fast_baro.h")
 
 BMP388, BMP180 = 0, 1  # AH_FAST_BMP388, AH_FAST_BMP180
-_NO_ADDR = 0xFF
 
 
-class FastBaroView:
+class FastBaroView(FastRegisterView):
     """One C++ barometer seen like its Python simulator: ``regs``, ``ptr``, ``pressure_pa``,
-    ``temp_c``, ``set_truth(pressure_pa=, temp_c=)``, ``transfer``."""
+    ``temp_c``, ``set_truth(pressure_pa=, temp_c=)``, ``transfer`` (RuntimeError where the
+    reference raises: truth the compensation cannot invert, a division by zero, an overflow)."""
 
-    def __init__(self, owner: "FastBaros", which: int, address: int) -> None:
-        self._o, self.which, self.address = owner, which, address
-
-    @property
-    def regs(self) -> bytes:
-        return self._o.regs(self.which)[0]
-
-    @property
-    def ptr(self) -> int:
-        return self._o.regs(self.which)[1]
+    C_TRANSFER = "ah_fast_baro_transfer"
+    REFUSED_BECAUSE = "truth it cannot turn into ADC codes"
 
     def _truth(self) -> tuple[float, float]:
         o = self._o
@@ -60,26 +53,14 @@ class FastBaroView:
         if self._o.lib.ah_fast_baro_set_truth(self.which, p, t) != 0:
             raise ValueError("barometer truth must be finite")
 
-    def transfer(self, tx: bytes, nrx: int, now_us: int) -> bytes:
-        """The reference's RegisterDevice.transfer; RuntimeError where the reference raises
-        (truth the compensation cannot invert: a division by zero, an overflow)."""
-        o = self._o
-        tx = bytes(tx)
-        if not (0 <= nrx <= 0xFFFF and len(tx) <= 0xFFFF and 0 <= now_us <= 0xFFFFFFFF):
-            raise ValueError("transfer: ntx, nrx must fit 16 bits and now_us 32 bits")
-        rx = o.ffi.new("uint8_t[]", max(nrx, 1))
-        r = o.lib.ah_fast_baro_transfer(self.which, now_us, tx, len(tx), rx, nrx)
-        if r != 0:
-            raise RuntimeError(f"fast barometer refused the transfer ({r}): truth it cannot turn into ADC codes")
-        return bytes(o.ffi.buffer(rx, nrx))
 
-
-class FastBaros:
+class FastBaros(FastChipSet):
     """Both C++ barometers; ``enable`` puts them at power-on and on the firmware's Wire bus."""
 
+    C_REGS, C_REFUSALS, WHAT = "ah_fast_baro_regs", "ah_fast_baros_refusals", "fast barometer"
+
     def __init__(self, path: str | Path | None = None) -> None:
-        self.ffi, self.lib = fwlib.load(CDEF, path)
-        self._regs = self.ffi.new("uint8_t[256]")
+        super().__init__(CDEF, path)
         self._truth = self.ffi.new("double[2]")
         self.bmp388 = FastBaroView(self, BMP388, 0x76)
         self.bmp180 = FastBaroView(self, BMP180, 0x77)
@@ -91,15 +72,9 @@ class FastBaros:
         """Power-on both chips (the references' default truth); answer Wire (port 0) at these
         addresses (None: that chip stays off the bus). The IMU and magnetometer fast chips are
         asked first; the firmware library's ah_sim_i2c_set_callback turns these off again."""
-        for a in (addr388, addr180):
-            if a is not None and not 0 <= a <= 0x7F:
-                raise ValueError(f"7-bit I2C address expected, got {a:#x}")
-        if addr388 is not None and addr388 == addr180:
-            raise ValueError("the two chips need different addresses")
-        self.lib.ah_fast_baros_enable(_NO_ADDR if addr388 is None else addr388,
-                                      _NO_ADDR if addr180 is None else addr180)
-        self.bmp388.address = addr388 if addr388 is not None else -1
-        self.bmp180.address = addr180 if addr180 is not None else -1
+        self.lib.ah_fast_baros_enable(*bus_addresses(addr388, addr180))
+        self.bmp388.placed(addr388)
+        self.bmp180.placed(addr180)
 
     def disable(self) -> None:
         self.lib.ah_fast_baros_disable()
@@ -108,13 +83,3 @@ class FastBaros:
         """The same pressure [Pa] and temperature [degC] into both chips, one C call."""
         if self.set_truth_raw(finite_scalar(pressure_pa, "pressure_pa"), finite_scalar(temp_c, "temp_c")) != 0:
             raise ValueError("barometer truth must be finite")
-
-    def regs(self, which: int) -> tuple[bytes, int]:
-        ptr = self.lib.ah_fast_baro_regs(which, self._regs)
-        if ptr < 0:
-            raise ValueError(f"no fast barometer {which!r}")
-        return bytes(self.ffi.buffer(self._regs, 256)), ptr
-
-    def refusals(self) -> int:
-        """Bus transfers refused where the reference raises."""
-        return int(self.lib.ah_fast_baros_refusals())

@@ -1,0 +1,105 @@
+// sim_fast_common.h — what the C++ register-chip fast paths (sim_fast_chips.cpp,
+// sim_fast_baro.cpp) share: the register-file device of the Python simulators
+// (host/aerohook/sim/devices/i2c_bus.py, RegisterDevice) and the glue between the chips,
+// the sim I2C bus and their extern "C" surfaces. Host-only (firmware/hostlib), C++, not
+// part of any C surface: Python never reads this header. No heap, no state of its own.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+#include "sim_hal.h"
+
+namespace ah::sim::fast {
+
+constexpr uint8_t kOff = 0xFF;  // a chip's bus address when it is off the bus (the callback answers)
+
+// i2c_bus.RegisterDevice: a 256-byte register file, a register pointer and the transfer.
+// Chip (CRTP, a friend) brings tick, write_register and read_block, and may hide
+// set_pointer / next_pointer (the defaults are the reference's: the pointer is the
+// sub-address, advancing by one mod 256).
+template <class Chip>
+class RegisterDevice {
+public:
+    uint8_t regs[256] = {};
+    uint8_t ptr = 0;
+
+    // RegisterDevice.transfer: Chip::tick brings the chip to now_us (false where the
+    // reference raises: the transfer stops there, as the exception would), tx[0] sets the
+    // pointer and the other bytes are written from there on, then Chip::read_block reads
+    // nrx bytes from the pointer on, with the side effects of reading.
+    bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
+    {
+        Chip &chip = static_cast<Chip &>(*this);
+        now = now_us;
+        if (!chip.tick(now_us)) return false;
+        write_from(tx, ntx);
+        if (nrx) chip.read_block(rx, nrx);
+        return true;
+    }
+
+protected:
+    int64_t now = 0;  // RegisterDevice.now_us: the time of the transfer under way [us]
+
+    // what RegisterDevice.__init__ sets (the register file is the chip's power_on)
+    void restart()
+    {
+        ptr = 0;
+        now = 0;
+    }
+
+    void set_pointer(uint8_t sub_address) { ptr = sub_address; }
+    static uint8_t next_pointer(uint8_t reg) { return static_cast<uint8_t>(reg + 1); }
+
+    void write_from(const uint8_t *tx, uint16_t ntx)
+    {
+        if (!ntx) return;
+        Chip &chip = static_cast<Chip &>(*this);
+        chip.set_pointer(tx[0]);
+        for (uint16_t i = 1; i < ntx; ++i) {
+            chip.write_register(ptr, tx[i]);
+            ptr = chip.next_pointer(ptr);
+        }
+    }
+};
+
+// Where a pair of chips answers on Wire, the second after the first: a wanted address
+// above 0x7F, one already taken by other chips on the bus (taken1, taken2) or, for the
+// second, the first's own leaves that chip off (kOff).
+inline void place_pair(uint8_t want1, uint8_t want2, uint8_t &addr1, uint8_t &addr2, uint8_t taken1 = kOff,
+                       uint8_t taken2 = kOff)
+{
+    const auto available = [taken1, taken2](uint8_t a) { return a <= 0x7F && a != taken1 && a != taken2; };
+    addr1 = available(want1) ? want1 : kOff;
+    addr2 = available(want2) && want2 != addr1 ? want2 : kOff;
+}
+
+// The bus transfers the fast chips may own: the firmware's Wire (port 0), 7-bit addresses.
+inline bool on_wire(uint8_t port, uint8_t addr) { return port == 0 && addr <= 0x7F; }
+
+// The bus's answer to a chip's transfer: where the chip refused (the reference raises) it
+// NAKs the data, and the refusal is counted.
+inline int bus_answer(bool ok, uint32_t &refusals)
+{
+    if (ok) return cb_ok;
+    ++refusals;
+    return cb_nak_data;
+}
+
+// The extern "C" test calls (one transfer straight to a chip): the buffers are there for
+// the bytes asked, and the result is 0, or 2 where the reference raises.
+inline bool buffers_ok(const uint8_t *tx, uint16_t ntx, const uint8_t *rx, uint16_t nrx)
+{
+    return (!ntx || tx) && (!nrx || rx);
+}
+inline int direct_answer(bool ok) { return ok ? 0 : 2; }
+
+// The register file (256 bytes into out) of a chip; its register pointer.
+template <class Chip>
+int copy_regs(const Chip &chip, uint8_t *out)
+{
+    std::memcpy(out, chip.regs, sizeof chip.regs);
+    return chip.ptr;
+}
+
+}  // namespace ah::sim::fast
