@@ -41,8 +41,8 @@ class Vehicle:
         and set down once the base is within 3 cm of the place height."""
         if phase == "lift" and v.pos[2] > PICK_Z + 0.05:
             return DESC["pallet_mass"]
-        if v.load and phase == "place" and v.pos[2] < PLACE_Z + 0.03:
-            return 0.0
+        if v.load and phase in ("place", "abort_land") and v.pos[2] < PLACE_Z + 0.03:
+            return 0.0  # on the ground (pick and place grounds are both at z = 0)
         return v.load
 
     def step(self, m: Mission, **kw) -> "fw_mission.MissionOutput":
@@ -193,8 +193,14 @@ def test_bad_config_is_refused():
 
 # ---- aborts ---------------------------------------------------------------------------------
 
-def abort_then_land(m: Mission, v: Vehicle, cause: str, **kw) -> list:
-    cfg = default_config()
+def abort_then_land(m: Mission, v: Vehicle, cause: str, pallet_xy=None, hook_in_loop: bool = False, **kw) -> list:
+    """Flies an abort to the end and checks it: the hold, then AbortLand never over the
+    pallet (at ``pallet_xy``): with the hook possibly in the loop the pallet is set down
+    (the setpoint reaches the set-down height) and joint 2 swings the hook out before any
+    horizontal move; within clear_radius of the pallet the vehicle climbs clear_climb above
+    the set-down height, moves level to clear_radius from it and only then descends;
+    farther away it descends straight down."""
+    cfg, d = default_config(), {**default_description(), **DESC}
     log = fly(m, v, 100.0, until=lambda o: o.phase == "done", **kw)
     seq = phases(log)
     assert seq[:3] == ["abort_hold", "abort_land", "done"] or seq[:2] == ["abort_hold", "abort_land"], seq
@@ -203,7 +209,28 @@ def abort_then_land(m: Mission, v: Vehicle, cause: str, **kw) -> list:
     assert len(hold) * DT == pytest.approx(cfg["hold_s"], abs=2 * DT)
     assert all(np.allclose(r[1].position, hold[0][1].position) and np.allclose(r[1].velocity, 0) for r in hold)
     land = [r for r in log if r[1].phase == "abort_land"]
-    assert np.allclose([r[1].position[:2] for r in land], hold[0][1].position[:2])   # straight down
+    start = hold[0][1].position
+    xy = np.array([r[1].position[:2] for r in land])
+    # "under": carried, it is set down under the vehicle, where the hold stopped it
+    pallet = np.asarray(start[:2] if isinstance(pallet_xy, str) and pallet_xy == "under"
+                        else pallet_xy if pallet_xy is not None else d["pallet"][:2], dtype=float)
+    z_set = d["pallet"][2] + d["hook_in_loop"] + d["hook_drop"]
+    near = np.hypot(*(start[:2] - pallet)) < cfg["clear_radius"]
+    if not (near or hook_in_loop) or cause == "estimator_fault":
+        assert np.allclose(xy, start[:2])   # straight down
+    else:
+        moved = [i for i in range(len(land)) if not np.allclose(xy[i], start[:2])]
+        if near:
+            assert moved, "sidestep expected"
+            # level at the climb height while moving, and landed clear of the pallet
+            assert all(land[i][1].position[2] >= z_set + cfg["clear_climb"] - 1e-9
+                       for i in moved if not np.allclose(xy[i], xy[-1]))
+            assert np.hypot(*(xy[-1] - pallet)) == pytest.approx(cfg["clear_radius"], abs=1e-6)
+        first_move = moved[0] if moved else len(land)
+        if hook_in_loop:
+            before = land[:first_move]
+            assert any(abs(r[1].position[2] - z_set) < 1e-9 for r in before)     # set down
+            assert np.isclose(before[-1][1].joints[1], d["stow_angle"])         # hook out first
     end = log[-1][1]
     assert end.phase == "done" and not end.success and end.abort == cause and not end.armed
     return log
@@ -216,8 +243,12 @@ def test_abort_command_in_every_flying_phase(phase):
     m = started(v)
     fly(m, v, 200.0, until=lambda o: o.phase == phase)
     assert m.phase == phase
+    # where the pallet is: at the pick point, under the hook while carried, at the place point
+    pallet = {"carry": "under", "place": DESC["place"][:2], "release": DESC["place"][:2],
+              "return": DESC["place"][:2], "land": DESC["place"][:2]}.get(phase, DESC["pallet"][:2])
     m.abort()
-    abort_then_land(m, v, "command")
+    abort_then_land(m, v, "command", pallet_xy=pallet,
+                    hook_in_loop=phase in ("lower_hook", "lift", "carry", "place", "release"))
 
 
 def test_estimator_fault_and_invalid_estimates_abort():
@@ -237,17 +268,22 @@ def test_estimator_fault_and_invalid_estimates_abort():
 
 
 def test_a_carried_pallet_is_not_let_go_on_abort():
-    """Abort while carrying: the joint targets freeze (the hook stays in the loop) and
-    the vehicle descends where it is, the pallet still loaded."""
+    """Abort while carrying: the joint targets freeze (the hook stays in the loop) while
+    the pallet is on the hook; the vehicle sets it down where it is, unhooks, and lands
+    beside it."""
     v = Vehicle()
     m = started(v)
     fly(m, v, 200.0, until=lambda o: o.phase == "carry")
     fly(m, v, 0.5)
     joints = m.output().joints
     m.abort()
-    log = abort_then_land(m, v, "command")
-    assert all(np.allclose(r[1].joints, joints) for r in log)
+    log = abort_then_land(m, v, "command", pallet_xy="under", hook_in_loop=True)
+    loaded = [r for r in log if r[1].loaded]
+    assert loaded and all(np.allclose(r[1].joints, joints) for r in loaded)
     assert all(r[1].loaded for r in log if r[1].phase == "abort_hold")
+    # the load went away on the ground (the set-down height), not in the air
+    i = next(k for k, r in enumerate(log) if r[1].phase == "abort_land" and not r[1].loaded)
+    assert log[i][2][2] < PLACE_Z + 0.03
 
 
 def test_link_loss_shorter_than_the_timeout_is_tolerated_longer_aborts():

@@ -132,7 +132,7 @@ def test_bad_mission_refused_and_start_denied_without_one():
     assert any(s == "Mission refused: invalid description" for _, s in r["texts"]), r["texts"]
 
 
-def test_abort_mid_carry_sets_the_pallet_down_under_the_vehicle_and_lands():
+def test_abort_mid_carry_sets_the_pallet_down_under_the_vehicle_and_lands_beside_it():
     r, _ = _fly(MissionPlan(abort_in="carry", abort_after_s=2.0, max_seconds=60.0))
     assert r["pallet_carried_at_abort"]
     assert [res for _, c, res in r["acks"] if c == MAV_CMD_AH_MISSION_ABORT] == [MAV.MAV_RESULT_ACCEPTED]
@@ -144,9 +144,12 @@ def test_abort_mid_carry_sets_the_pallet_down_under_the_vehicle_and_lands():
     pal, at = np.array(r["pallet_final_m"]), np.array(r["vehicle_at_abort_m"])
     assert abs(pal[2]) < 1e-3
     assert np.hypot(*(pal[:2] - at[:2])) < 0.15
-    # landed there (not flown home), motors off, no crash
-    assert abs(r["vehicle_final_m"][2] - r["vehicle_start_m"][2]) < 0.02
-    assert np.hypot(*(np.array(r["vehicle_final_m"][:2]) - at[:2])) < 0.15
+    # landed beside it (not on it, not flown home): on the ground, clear of the pallet's
+    # footprint (feet 0.12 m out, pallet half-diagonal 0.125 m), motors off, no crash
+    fin = np.array(r["vehicle_final_m"])
+    assert abs(fin[2] - r["vehicle_start_m"][2]) < 0.02
+    assert 0.12 + 0.125 < np.hypot(*(fin[:2] - pal[:2])) < 0.6
+    assert r["pallet_strikes"] == 0 and not r["landed_on_pallet"]
     assert not r["armed_at_end"]
     assert not r["crashed"]
 

@@ -15,7 +15,7 @@ using namespace ah::mission;
 
 namespace {
 
-static_assert(sizeof(ahmis_config_t) == sizeof(double) * 18, "ahmis_config_t mirrors Config");
+static_assert(sizeof(ahmis_config_t) == sizeof(double) * 20, "ahmis_config_t mirrors Config");
 static_assert(sizeof(ahmis_description_t) == sizeof(double) * 17, "ahmis_description_t mirrors Description");
 
 Mission *ctx(void *p) { return static_cast<Mission *>(p); }
@@ -45,7 +45,7 @@ Description to_cpp(const ahmis_description_t &c)
 #define AHMIS_CONFIG_FIELDS(X)                                                                                    \
     X(tol_pos) X(tol_vel) X(fine_pos) X(fine_vel) X(fine_dwell) X(carry_dwell) X(hook_dwell) X(joint_tol)         \
     X(timeout_margin) X(catch_wait) X(hold_s) X(land_speed) X(link_timeout) X(load_tau) X(load_fraction)          \
-    X(landed_vz) X(landed_time) X(gravity)
+    X(landed_vz) X(landed_time) X(gravity) X(clear_radius) X(clear_climb)
 
 Input to_cpp(const ahmis_input_t &c)
 {

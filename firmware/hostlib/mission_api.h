@@ -23,7 +23,8 @@ typedef struct {
 
 typedef struct {
     double tol_pos, tol_vel, fine_pos, fine_vel, fine_dwell, carry_dwell, hook_dwell, joint_tol, timeout_margin,
-        catch_wait, hold_s, land_speed, link_timeout, load_tau, load_fraction, landed_vz, landed_time, gravity;
+        catch_wait, hold_s, land_speed, link_timeout, load_tau, load_fraction, landed_vz, landed_time, gravity,
+        clear_radius, clear_climb;
 } ahmis_config_t;
 
 typedef struct {

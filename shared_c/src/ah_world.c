@@ -22,6 +22,9 @@ typedef struct {
     double pallet_p_W[3], pallet_v_W[3], pallet_f_W[3], pallet_fn;
     double rope_f_W[3]; /* rope on the pallet (pendulum) */
     int rope_taut;
+    /* the resting pallet's body on the feet and the hook (zero while carried) */
+    double foot_box_f_W[AH_WORLD_NFEET * 3], foot_box_fn[AH_WORLD_NFEET];
+    double hook_box_f_W[3], hook_box_fn;
     double wind_f_W[3];
 } world_forces_t;
 
@@ -45,6 +48,8 @@ int ah_world_params_check(const ah_world_params_t *wp)
     if (!(wp->turb_airspeed_min > 0.0)) return AH_ERR_RANGE;
     if (wp->pallet_enabled) {
         st = ah_contact_params_check(&wp->pallet_ground);
+        if (st != AH_OK) return st;
+        st = ah_contact_params_check(&wp->pallet_body);
         if (st != AH_OK) return st;
         if (!isfinite(wp->pallet_mass) || !finite3(wp->pallet_size) || !isfinite(wp->loop_width) ||
             !isfinite(wp->loop_height) || !isfinite(wp->loop_depth) || !isfinite(wp->catch_speed))
@@ -117,8 +122,23 @@ int ah_world_set_state(ah_world_t *w, const ah_plant_state_t *s)
     for (i = 0; i < 4; ++i) w->plant.xi[3 + i] = q[i];
     for (i = 0; i < AH_WORLD_NFEET; ++i) ah_contact_state_init(&w->feet[i]);
     ah_contact_state_init(&w->hook);
+    for (i = 0; i < AH_WORLD_NFEET; ++i) ah_contact_box_state_init(&w->pallet_feet[i]);
+    ah_contact_box_state_init(&w->pallet_hook);
     w->pallet.hook_prev_valid = 0;
     return AH_OK;
+}
+
+/* The resting pallet's cuboid where it now stands, no point touching it yet. */
+static void rest_pallet_box(ah_world_t *w)
+{
+    int i;
+    if (!w->wp.pallet_enabled ||
+        ah_contact_box_set(&w->pallet_box, w->pallet.pos_W, w->pallet.yaw, w->wp.pallet_size) != AH_OK) {
+        static const ah_contact_box_t none = {{0.0, 0.0, 0.0}, 1.0, 0.0, {0.0, 0.0, 0.0}}; /* touches nothing */
+        w->pallet_box = none;
+    }
+    for (i = 0; i < AH_WORLD_NFEET; ++i) ah_contact_box_state_init(&w->pallet_feet[i]);
+    ah_contact_box_state_init(&w->pallet_hook);
 }
 
 int ah_world_set_pallet(ah_world_t *w, const double pos_W[3], double yaw)
@@ -138,6 +158,7 @@ int ah_world_set_pallet(ah_world_t *w, const double pos_W[3], double yaw)
     w->pallet.hook_prev_valid = 0;
     w->pallet.rope_length = 0.0;
     ah_contact_state_init(&w->pallet.ground);
+    rest_pallet_box(w);
     return AH_OK;
 }
 
@@ -150,6 +171,12 @@ static void wind_at(const ah_world_t *w, double t, double out[3])
     if (wp->gust_duration > 0.0 && t >= wp->gust_start && t <= wp->gust_start + wp->gust_duration)
         g = 0.5 * (1.0 - cos(2.0 * AH_WORLD_PI * (t - wp->gust_start) / wp->gust_duration));
     for (i = 0; i < 3; ++i) out[i] = wp->wind_mean_W[i] + g * wp->gust_amp_W[i] + w->turb_W[i];
+}
+
+/* the pallet rests on the ground: its body is an obstacle */
+static int pallet_resting(const ah_world_t *w)
+{
+    return w->wp.pallet_enabled && !w->pallet.carried;
 }
 
 static int pendulum_carried(const ah_world_t *w)
@@ -204,6 +231,11 @@ static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double
         }
         f->foot_fn[i] = ah_contact_force(&w->wp.gear, &w->feet[i], w->wp.ground_z, f->foot_W + 3 * i,
                                          f->foot_v_W + 3 * i, f->foot_f_W + 3 * i);
+        f->foot_box_fn[i] = 0.0;
+        for (j = 0; j < 3; ++j) f->foot_box_f_W[3 * i + j] = 0.0;
+        if (pallet_resting(w))
+            f->foot_box_fn[i] = ah_contact_box_force(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box,
+                                                     f->foot_W + 3 * i, f->foot_v_W + 3 * i, f->foot_box_f_W + 3 * i);
     }
     /* hook velocity: v_W + R (omega x r_hook + J_hook theta_dot) */
     ah_v3_cross(om, k.hook_L0, wxr);
@@ -214,6 +246,11 @@ static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double
         f->hook_v_W[j] = nu[j] + tmp[j];
     }
     f->hook_fn = ah_contact_force(&w->wp.hook, &w->hook, w->wp.ground_z, f->hook_W, f->hook_v_W, f->hook_f_W);
+    f->hook_box_fn = 0.0;
+    for (j = 0; j < 3; ++j) f->hook_box_f_W[j] = 0.0;
+    if (pallet_resting(w))
+        f->hook_box_fn = ah_contact_box_force(&w->wp.hook, &w->pallet_hook, &w->pallet_box, f->hook_W, f->hook_v_W,
+                                              f->hook_box_f_W);
     f->pallet_fn = 0.0;
     f->rope_taut = 0;
     for (j = 0; j < 3; ++j) {
@@ -248,17 +285,21 @@ static void world_input(const ah_world_t *w, const ah_plant_input_t *in, const d
     int i, j;
     *out = *in;
     for (i = 0; i < AH_WORLD_NFEET; ++i) {
-        for (j = 0; j < 3; ++j) arm[j] = f->foot_W[3 * i + j] - xi[j];
-        ah_v3_cross(arm, f->foot_f_W + 3 * i, t);
+        double ff[3]; /* ground + resting pallet's body on the foot */
         for (j = 0; j < 3; ++j) {
-            out->f_ext_W[j] += f->foot_f_W[3 * i + j];
+            arm[j] = f->foot_W[3 * i + j] - xi[j];
+            ff[j] = f->foot_f_W[3 * i + j] + f->foot_box_f_W[3 * i + j];
+        }
+        ah_v3_cross(arm, ff, t);
+        for (j = 0; j < 3; ++j) {
+            out->f_ext_W[j] += ff[j];
             out->tau_ext_W[j] += t[j];
         }
     }
     for (j = 0; j < 3; ++j) {
         out->f_ext_W[j] += f->wind_f_W[j];
         /* rigid: the ground pushes the pallet, i.e. the hook; pendulum: the rope pulls the hook */
-        out->f_hook_W[j] += f->hook_f_W[j] + (pend ? -f->rope_f_W[j] : f->pallet_f_W[j]);
+        out->f_hook_W[j] += f->hook_f_W[j] + f->hook_box_f_W[j] + (pend ? -f->rope_f_W[j] : f->pallet_f_W[j]);
     }
 }
 
@@ -361,6 +402,12 @@ static int post_step(ah_world_t *w, double dt)
     for (i = 0; i < AH_WORLD_NFEET; ++i)
         ah_contact_update(&w->wp.gear, &w->feet[i], w->wp.ground_z, f.foot_W + 3 * i, f.foot_v_W + 3 * i);
     ah_contact_update(&w->wp.hook, &w->hook, w->wp.ground_z, f.hook_W, f.hook_v_W);
+    if (pallet_resting(w)) {
+        for (i = 0; i < AH_WORLD_NFEET; ++i)
+            ah_contact_box_update(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box, f.foot_W + 3 * i,
+                                  f.foot_v_W + 3 * i);
+        ah_contact_box_update(&w->wp.hook, &w->pallet_hook, &w->pallet_box, f.hook_W, f.hook_v_W);
+    }
     w->last_event = AH_PALLET_NONE;
     if (w->wp.pallet_enabled) {
         ah_pallet_state_t *pl = &w->pallet;
@@ -380,6 +427,7 @@ static int post_step(ah_world_t *w, double dt)
                 pl->pos_W[2] = w->wp.ground_z;
                 for (j = 0; j < 3; ++j) pl->vel_W[j] = 0.0;
                 ah_contact_state_init(&pl->ground);
+                rest_pallet_box(w); /* an obstacle again, where it was set down */
                 w->last_event = AH_PALLET_RELEASED;
                 w->n_releases++;
             }
@@ -402,6 +450,8 @@ static int post_step(ah_world_t *w, double dt)
             pl->ground.anchor_W[1] = pl->pos_W[1];
             pl->ground.anchor_W[2] = w->wp.ground_z;
             pl->ground.active = 1;
+            for (i = 0; i < AH_WORLD_NFEET; ++i) ah_contact_box_state_init(&w->pallet_feet[i]);
+            ah_contact_box_state_init(&w->pallet_hook); /* carried: no obstacle */
             w->last_event = AH_PALLET_CAUGHT;
             w->n_catches++;
         }
@@ -468,6 +518,12 @@ int ah_world_truth(const ah_world_t *w, const ah_plant_input_t *in, ah_world_tru
     for (i = 0; i < AH_WORLD_NFEET * 3; ++i) tr->foot_force_W[i] = f.foot_f_W[i];
     for (i = 0; i < AH_WORLD_NFEET; ++i) tr->foot_contact[i] = f.foot_fn[i] > 0.0;
     tr->hook_contact = f.hook_fn > 0.0;
+    tr->pallet_contact = f.hook_box_fn > 0.0 ? AH_WORLD_PALLET_CONTACT_HOOK : 0;
+    for (j = 0; j < 3; ++j) tr->pallet_body_force_W[j] = f.hook_box_f_W[j];
+    for (i = 0; i < AH_WORLD_NFEET; ++i) {
+        if (f.foot_box_fn[i] > 0.0) tr->pallet_contact |= 1 << i;
+        for (j = 0; j < 3; ++j) tr->pallet_body_force_W[j] += f.foot_box_f_W[3 * i + j];
+    }
     tr->pallet_carried = w->wp.pallet_enabled && w->pallet.carried;
     tr->pallet_event = AH_PALLET_NONE;
     tr->pallet_yaw = w->pallet.yaw;
@@ -484,6 +540,9 @@ typedef struct {
     ah_rng_t rng;
     int last_event;
     long n_catches, n_releases;
+    ah_contact_box_t pallet_box;
+    ah_contact_box_state_t pallet_feet[AH_WORLD_NFEET];
+    ah_contact_box_state_t pallet_hook;
 } world_mutable_t;
 
 static void save_mutable(const ah_world_t *w, world_mutable_t *m)
@@ -498,6 +557,9 @@ static void save_mutable(const ah_world_t *w, world_mutable_t *m)
     m->last_event = w->last_event;
     m->n_catches = w->n_catches;
     m->n_releases = w->n_releases;
+    m->pallet_box = w->pallet_box;
+    for (i = 0; i < AH_WORLD_NFEET; ++i) m->pallet_feet[i] = w->pallet_feet[i];
+    m->pallet_hook = w->pallet_hook;
 }
 
 static void restore_mutable(ah_world_t *w, const world_mutable_t *m)
@@ -512,6 +574,9 @@ static void restore_mutable(ah_world_t *w, const world_mutable_t *m)
     w->last_event = m->last_event;
     w->n_catches = m->n_catches;
     w->n_releases = m->n_releases;
+    w->pallet_box = m->pallet_box;
+    for (i = 0; i < AH_WORLD_NFEET; ++i) w->pallet_feet[i] = m->pallet_feet[i];
+    w->pallet_hook = m->pallet_hook;
 }
 
 int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world_truth_t *truth)

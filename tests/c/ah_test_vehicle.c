@@ -76,6 +76,7 @@ void ah_test_world_params(ah_world_params_t *wp)
     ah_test_contact(&wp->gear, 5000.0, 80.0, 0.6, 2000.0, 40.0);
     ah_test_contact(&wp->hook, 1000.0, 2.0, 0.4, 300.0, 1.0);
     ah_test_contact(&wp->pallet_ground, 2000.0, 10.0, 0.5, 500.0, 5.0);
+    ah_test_contact(&wp->pallet_body, 5000.0, 80.0, 0.5, 2000.0, 40.0);
     wp->pallet_enabled = 1;
     wp->pallet_mass = 0.15;
     wp->pallet_size[0] = 0.2;

@@ -61,6 +61,9 @@ StartResult Mission::start(const Description &d, const Input &in)
         out_.vel[j] = 0.0;
     }
     ground_z_ = in.pos[2];
+    pallet_xy_[0] = d.pallet[0];
+    pallet_xy_[1] = d.pallet[1];
+    abort_from_ = Phase::Idle;
     out_.yaw = wrap(d.pallet_yaw + 0.5 * kPi);
     out_.joints[0] = in.joints[0];
     out_.joints[1] = in.joints[1];
@@ -143,9 +146,11 @@ void Mission::enter(Phase p, const Input &in)
         set_leg(g, d_.speed_z);
         break;
     case Phase::Land:
-    case Phase::AbortLand:
         g[2] = ground_z_ - kLandBelow;
         set_leg(g, cfg_.land_speed);
+        break;
+    case Phase::AbortLand:
+        abort_step(kSetDown, in);
         break;
     case Phase::AbortHold:
         // freeze the arm where it is: a hook in the loop stays in the loop
@@ -214,9 +219,56 @@ bool Mission::dwell(bool cond, double dt, double need)
 
 void Mission::begin_abort(Abort why, const Input &in)
 {
+    abort_from_ = out_.phase;
     out_.abort = why;
     for (double &v : out_.vel) v = 0.0;
     enter(Phase::AbortHold, in);
+}
+
+void Mission::abort_step(int from, const Input &in)
+{
+    const bool trusted = out_.abort != Abort::EstimatorFault && estimate_ok(in);
+    const bool hook_in_loop = out_.loaded || (abort_from_ >= Phase::LowerHook && abort_from_ <= Phase::Release);
+    const double z_set = d_.pallet[2] + d_.hook_in_loop + d_.hook_drop;  // the pallet's ground, flat
+    const double dx = out_.pos[0] - pallet_xy_[0], dy = out_.pos[1] - pallet_xy_[1];
+    const bool over_pallet = std::sqrt(dx * dx + dy * dy) < cfg_.clear_radius;
+    double g[3] = {out_.pos[0], out_.pos[1], out_.pos[2]};
+    int s = trusted ? from : kDescend;
+    if (s == kSetDown && !hook_in_loop) s = kUnhook;
+    if (s == kUnhook && !hook_in_loop) s = kClimb;
+    if (s == kClimb && !over_pallet) s = kDescend;
+    sub_ = s;
+    phase_t0_us_ = in.now_us;
+    dwell_t_ = 0.0;
+    landed_t_ = 0.0;
+    switch (s) {
+    case kSetDown:
+        g[2] = z_set;
+        set_leg(g, d_.speed_hook);
+        break;
+    case kUnhook:
+        joint_goal_[0] = 0.0;
+        joint_goal_[1] = d_.stow_angle;
+        set_leg(g, 1.0);
+        timeout_ = std::fabs(d_.stow_angle) / d_.joint_rate + cfg_.timeout_margin;
+        break;
+    case kClimb:
+        if (g[2] < z_set + cfg_.clear_climb) g[2] = z_set + cfg_.clear_climb;
+        set_leg(g, d_.speed_z);
+        break;
+    case kSidestep: {
+        // to clear_radius from the pallet on the -x_B side (the vehicle heads out_.yaw)
+        const double ux = -std::cos(out_.yaw), uy = -std::sin(out_.yaw);
+        g[0] = pallet_xy_[0] + cfg_.clear_radius * ux;
+        g[1] = pallet_xy_[1] + cfg_.clear_radius * uy;
+        set_leg(g, d_.speed_hook);
+        break;
+    }
+    default:
+        g[2] = ground_z_ - kLandBelow;
+        set_leg(g, cfg_.land_speed);
+        break;
+    }
 }
 
 void Mission::update_load(const Input &in, double dt)
@@ -262,6 +314,10 @@ const Output &Mission::step(const Input &in)
         return out_;
     }
     update_load(in, dt);
+    if (out_.loaded && est) {  // it hangs under the hook
+        pallet_xy_[0] = in.pos[0];
+        pallet_xy_[1] = in.pos[1];
+    }
 
     if (p != Phase::AbortHold && p != Phase::AbortLand) {
         link_lost_t_ = in.link_ok ? 0.0 : link_lost_t_ + dt;
@@ -311,7 +367,11 @@ const Output &Mission::step(const Input &in)
         if (dwell(arrived, dt, cfg_.carry_dwell)) enter(Phase::Place, in);
         break;
     case Phase::Place:
-        if (dwell(fine && !out_.loaded, dt, cfg_.fine_dwell)) enter(Phase::Release, in);
+        if (dwell(fine && !out_.loaded, dt, cfg_.fine_dwell)) {
+            pallet_xy_[0] = d_.place[0];  // set down where it was to go
+            pallet_xy_[1] = d_.place[1];
+            enter(Phase::Release, in);
+        }
         break;
     case Phase::Release:
         if (dwell(joints_settled, dt, cfg_.hook_dwell)) enter(Phase::Return, in);
@@ -332,8 +392,23 @@ const Output &Mission::step(const Input &in)
             enter(Phase::Land, in);
         }
         break;
-    case Phase::Land:
-    case Phase::AbortLand: {
+    case Phase::AbortLand:
+        if (sub_ != kDescend) {
+            const bool late = elapsed(in) > timeout_;   // a step that cannot finish gives way
+            if (!est)
+                abort_step(kDescend, in);
+            else if (sub_ == kSetDown && (dwell(fine && !out_.loaded, dt, cfg_.fine_dwell) || late))
+                abort_step(kUnhook, in);
+            else if (sub_ == kUnhook && (dwell(joints_settled, dt, cfg_.hook_dwell) || late))
+                abort_step(kClimb, in);
+            else if (sub_ == kClimb && (arrived || late))
+                abort_step(kSidestep, in);
+            else if (sub_ == kSidestep && (arrived || late))
+                abort_step(kDescend, in);
+            break;
+        }
+        [[fallthrough]];
+    case Phase::Land: {
         bool landed = false;
         if (est) {
             const bool still = std::fabs(in.vel[2]) < cfg_.landed_vz;

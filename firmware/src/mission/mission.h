@@ -17,10 +17,20 @@
 //
 // Aborts (command, estimator fault or invalid estimate, link lost longer than
 // link_timeout, a phase timeout, the pallet not caught): AbortHold (keep the last
-// setpoint for hold_s) -> AbortLand (descend at land_speed where it is) -> Done.
-// A carried pallet is never let go in the air: the hook stays in the loop (joint
-// targets frozen, never stowed while loaded), so an abort while carrying sets the
-// pallet down on the ground under the vehicle on the way to landing.
+// setpoint for hold_s) -> AbortLand -> Done. A carried pallet is never let go in the
+// air: the hook stays in the loop (joint targets frozen, never stowed while loaded).
+// AbortLand never lands on the pallet (the landing gear would stand on it and tip):
+//   SetDown  (hook possibly in the loop: from LowerHook to Release, or loaded) descend
+//            to the height that puts the hook in the loop with the pallet on the
+//            ground, until the load is gone;
+//   Unhook   (same cases) joint 2 swings the hook out (as Release);
+//   Climb, Sidestep (the vehicle within clear_radius of where the pallet is) up by
+//            clear_climb, then level to clear_radius from the pallet on the hook's
+//            side (-x_B: the stowed hook moves away from the loop, never across it);
+//   Descend  at land_speed until ground contact.
+// Each step that runs past its leg time + timeout_margin gives way to the next. After
+// an estimator fault (or if the estimate fails during those steps) it descends where
+// it is: no manoeuvre on an estimate it does not trust.
 //
 // Load: a hook-loaded flag from a sensor if the caller has one (load_flag 0/1),
 // else inferred from the thrust: supported mass m = T_z / (g + a_z), low-passed;
@@ -72,6 +82,11 @@ struct Config {
     double load_fraction = 0.5;                   // of pallet_mass
     double landed_vz = 0.05, landed_time = 0.5;   // ground contact [m/s], [s]
     double gravity = 9.80665;
+    // abort landing beside the pallet: the landing gear's half-span (0.12 m) + the
+    // pallet's half-diagonal (0.125 m) + margin; and the climb that lifts the feet and
+    // the stowed hook over the pallet and its loop before the sidestep
+    double clear_radius = 0.35;                   // [m], horizontal, vehicle CoM to pallet centre
+    double clear_climb = 0.20;                    // [m] above the set-down height
 };
 
 struct Input {
@@ -131,6 +146,9 @@ private:
     bool near(const Input &in, const double goal[3], double tol_p, double tol_v) const;
     bool dwell(bool cond, double dt, double need);
     void begin_abort(Abort why, const Input &in);
+    // AbortLand: the first of its steps (from `from` on) that applies, with its leg
+    enum AbortStep : int { kSetDown = 0, kUnhook = 1, kClimb = 2, kSidestep = 3, kDescend = 4 };
+    void abort_step(int from, const Input &in);
     void update_load(const Input &in, double dt);
     double elapsed(const Input &in) const;
 
@@ -148,6 +166,8 @@ private:
     double m_filt_ = 0.0, m_base_ = 0.0;
     bool m_valid_ = false;
     int sub_ = 0;                    // step within a phase
+    Phase abort_from_ = Phase::Idle; // the phase an abort interrupted
+    double pallet_xy_[2] = {0, 0};   // where the pallet is believed to be (start, under the hook, placed)
     bool abort_req_ = false;
     uint64_t phase_t0_us_ = 0, last_us_ = 0;
     bool have_last_ = false;

@@ -29,6 +29,7 @@ from .world import Wind, World
 __all__ = ["perturbed_params", "ClosedLoop", "Run", "MissionRun", "run_mission", "DT_CTRL", "DT_WORLD"]
 
 DT_CTRL, DT_WORLD = 0.002, 0.001
+_HOOK_BIT = lib.AH_WORLD_PALLET_CONTACT_HOOK
 _N_WORLD = int(round(DT_CTRL / DT_WORLD))
 
 
@@ -71,6 +72,10 @@ class Run:
     max_touch_speed: float         # largest base speed while a foot touched the ground [m/s]
     error: str = ""                # a C step that failed (NaN, range) ends the run
     extra: dict[str, Any] = field(default_factory=dict)
+    # touches begun on the resting pallet's body (an obstacle, ah_world.h), sampled at the control rate
+    pallet_strikes: int = 0        # by a foot: a crash-level failure
+    pallet_hook_touches: int = 0   # by the hook: recorded, no crash
+    landed_on_pallet: bool = False  # a foot on the pallet's body at the end
 
 
 class ClosedLoop:
@@ -205,6 +210,7 @@ class ClosedLoop:
         # true state, none (0: unknown, the mission's low-pass copes) with the estimator
         accel_z = (lambda tr: tr.nu_dot[2]) if self.estimator is None else (lambda tr: 0.0)
         max_tilt, max_touch = 0.0, 0.0
+        strikes, hook_touches, pallet_was = 0, 0, 0
         armed, phase = True, -1
         sp_vel = (0.0, 0.0, 0.0)
         zero4 = [0.0, 0.0, 0.0, 0.0]
@@ -253,6 +259,11 @@ class ClosedLoop:
             if tr.foot_contact[0] or tr.foot_contact[1] or tr.foot_contact[2] or tr.foot_contact[3]:
                 v = math.sqrt(plant.nu[0] ** 2 + plant.nu[1] ** 2 + plant.nu[2] ** 2)
                 max_touch = max(max_touch, v)
+            pc = tr.pallet_contact
+            if pc != pallet_was:   # rising edges: feet bits 0-3, hook bit 4
+                strikes += bool(pc & 15 and not pallet_was & 15)
+                hook_touches += bool(pc & _HOOK_BIT and not pallet_was & _HOOK_BIT)
+                pallet_was = pc
             if k % log_every == 0:
                 self._record(rec, k_rec, phase, xi_c)
                 k_rec += 1
@@ -267,7 +278,8 @@ class ClosedLoop:
         if max_tilt == 0.0:
             max_tilt = float(np.max(np.arccos(np.clip(1 - 2 * (out["xi"][:, 4] ** 2 + out["xi"][:, 5] ** 2), -1, 1)),
                                     initial=0.0))
-        return Run(max_tilt=max_tilt, max_touch_speed=max_touch, error=err, **out)
+        return Run(max_tilt=max_tilt, max_touch_speed=max_touch, error=err, pallet_strikes=strikes,
+                   pallet_hook_touches=hook_touches, landed_on_pallet=bool(pallet_was & 15), **out)
 
     def _record(self, rec: dict[str, np.ndarray], i: int, phase: int, xi_c) -> None:
         p, pl, sp = self._w.plant, self._w.pallet, self._sp
@@ -299,6 +311,8 @@ class MissionRun:
     duration: float               # simulated [s]
     run: Run
     factors: dict[str, Any] = field(default_factory=dict)
+    pallet_strikes: int = 0       # feet touching the resting pallet's body (counted as a crash)
+    pallet_hook_touches: int = 0  # the hook touching it (no crash)
 
 
 def hook_drop(params: "_params.Params") -> float:
@@ -356,12 +370,15 @@ def run_mission(seed: int = 0, *, perturb: float = 0.10, pallet_offset: float = 
     pal = np.array(list(w._w.pallet.pos_W))
     placed = (not w.pallet_carried) and w.n_releases > 0 and abs(pal[2] - w.ground_z) < 1e-6
     err_xy = float(np.hypot(pal[0] - place[0], pal[1] - place[1]))
-    crashed = bool(run.error) or run.max_tilt > math.radians(45.0) or run.max_touch_speed > 1.0
+    crashed = (bool(run.error) or run.max_tilt > math.radians(45.0) or run.max_touch_speed > 1.0
+               or run.pallet_strikes > 0)   # a foot on the resting pallet's body
     out = mis.output()
     finished = out.phase == "done" and out.success if full else out.phase in ("return", "land", "done")
     cause = ""
     if crashed:
         cause = (f"crash: {run.error}" if run.error else
+                 "crash: landed on the pallet" if run.landed_on_pallet else
+                 f"crash: a foot struck the pallet ({run.pallet_strikes}x)" if run.pallet_strikes else
                  f"crash: tilt {math.degrees(run.max_tilt):.0f} deg, touchdown {run.max_touch_speed:.2f} m/s")
     elif not caught:
         cause = f"pallet not caught (mission {out.phase}, abort {out.abort})"
@@ -375,4 +392,5 @@ def run_mission(seed: int = 0, *, perturb: float = 0.10, pallet_offset: float = 
         cause = f"mission ended in {out.phase} (abort {out.abort})"
     return MissionRun(success=not cause, cause=cause, caught=caught, carried=carried, placed=placed,
                       place_error=err_xy, crashed=crashed, final_phase=out.phase, abort=out.abort,
-                      duration=float(run.t[-1]) if run.t.size else 0.0, run=run, factors=factors)
+                      duration=float(run.t[-1]) if run.t.size else 0.0, run=run, factors=factors,
+                      pallet_strikes=run.pallet_strikes, pallet_hook_touches=run.pallet_hook_touches)

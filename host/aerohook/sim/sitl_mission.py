@@ -11,7 +11,10 @@ commanded only over the firmware's USB MAVLink link as a ground station would:
 then the run goes on until the firmware reports the mission done (or ``max_seconds``).
 The phase timeline is what the firmware sent (STATUSTEXT "Mission: PHASE", decoded by
 pymavlink with the project dialect); caught / carried / placed / crashed come from the
-World's truth, not from the firmware.
+World's truth, not from the firmware. A foot touching the resting pallet's body (it is
+an obstacle, ah_world.h) is a crash-level failure ("pallet_strikes": touches begun,
+"landed_on_pallet": a foot still on it at the end); the hook touching the body is
+counted ("pallet_hook_touches") but is no crash.
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .sitl import LINK_USB, Sitl, SitlConfig
+from .world import PALLET_CONTACT_HOOK
 
 __all__ = ["MissionPlan", "GroundStation", "fly_mission", "run", "monte_carlo", "MAV_CMD_AH_MISSION_START",
            "MAV_CMD_AH_MISSION_ABORT", "PHASE_PREFIX"]
@@ -124,6 +128,7 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
     vehicle_start = sitl.truth.xi[0:3].copy()
     events = sorted([(plan.upload_at, "upload"), (plan.arm_at, "arm"), (plan.start_at, "start")])
     max_tilt, max_touch, carried_z = 0.0, 0.0, -math.inf
+    pallet_strikes, hook_touches, pallet_was = 0, 0, 0   # touches of the resting pallet's body (rising edges)
     abort_sent_at = None
     vehicle_at_abort = None
     pallet_carried_at_abort = False
@@ -153,6 +158,11 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
         if on_step is not None:
             on_step(t, sitl, gs)
         tr = sitl.step()
+        pc = tr.pallet_contact  # every step: a strike may last only a few ms
+        if pc != pallet_was:
+            pallet_strikes += bool(pc & 15 and not pallet_was & 15)
+            hook_touches += bool(pc & PALLET_CONTACT_HOOK and not pallet_was & PALLET_CONTACT_HOOK)
+            pallet_was = pc
         if k % 10 == 9:  # figures at 100 Hz
             max_tilt = max(max_tilt, _tilt(tr.xi[3:7]))
             if np.any(tr.foot_contact) or tr.hook_contact:
@@ -172,7 +182,7 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
     on_ground = (not tr.pallet_carried) and abs(pal[2] - w.ground_z) < 1e-3
     placed = on_ground and w.n_releases > 0
     err_xy = float(np.hypot(pal[0] - plan.place[0], pal[1] - plan.place[1]))
-    crashed = max_tilt > math.radians(45.0) or max_touch > 1.0
+    crashed = max_tilt > math.radians(45.0) or max_touch > 1.0 or pallet_strikes > 0
     texts = [s for _, s in gs.texts]
     success_reported = "Mission result: success" in texts
     return {
@@ -187,6 +197,9 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
         "place_error_m": err_xy,
         "placed_within_tol": bool(placed and err_xy <= plan.place_tol),
         "crashed": bool(crashed),
+        "pallet_strikes": pallet_strikes,
+        "pallet_hook_touches": hook_touches,
+        "landed_on_pallet": bool(tr.pallet_contact & 15),
         "max_tilt_deg": math.degrees(max_tilt),
         "max_touchdown_speed_m_s": max_touch,
         "pallet_final_m": pal.tolist(),
@@ -236,6 +249,8 @@ def monte_carlo(runs: int = 20, seed: int = 0, pallet_offset: float = 0.20,
     ok = [r for r in results if r["success"]]
     errs = [r["place_error_m"] for r in results if r["placed"]]
     return {"runs": runs, "successes": len(ok), "crashes": sum(r["crashed"] for r in results),
+            "pallet_strikes": sum(r["pallet_strikes"] for r in results),
+            "pallet_hook_touches": sum(r["pallet_hook_touches"] for r in results),
             "place_error_max_m": max(errs) if errs else float("nan"),
             "place_error_mean_m": float(np.mean(errs)) if errs else float("nan"),
             "mission_s_mean": float(np.mean([r["duration_s"] for r in results])),

@@ -243,7 +243,15 @@ def mission_cause(r: dict[str, Any]) -> str:
     last = r["phases"][-1][1] if r["phases"] else "idle"
     aborts = [s for _, s in r["texts"] if s.startswith("Mission abort")]
     if r["crashed"]:
-        return f"crashed (tilt {r['max_tilt_deg']:.0f} deg, touchdown {r['max_touchdown_speed_m_s']:.2f} m/s)"
+        strikes = r.get("pallet_strikes", 0)
+        if strikes:  # a foot on the resting pallet's body (ah_world.h: it is an obstacle)
+            what = "landed on the pallet" if r.get("landed_on_pallet") else f"a foot struck the pallet ({strikes}x)"
+            return (f"crashed: {what} (tilt {r['max_tilt_deg']:.0f} deg, "
+                    f"touchdown {r['max_touchdown_speed_m_s']:.2f} m/s)")
+        hook = r.get("pallet_hook_touches", 0)
+        on_pallet = f"; the hook touched the pallet {hook}x" if hook else ""
+        return (f"crashed (tilt {r['max_tilt_deg']:.0f} deg, touchdown {r['max_touchdown_speed_m_s']:.2f} m/s"
+                f"{on_pallet})")
     if aborts:
         return f"{aborts[0]} (last phase {last})"
     if not r["caught"]:

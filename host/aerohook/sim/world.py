@@ -10,6 +10,9 @@ params.toml; wind is a property of the scenario (``Wind``).
 Model choices (details in shared_c/include/aerohook/ah_world.h):
 
 * feet and hook: spring-damper normal force, anchored stick-slip Coulomb friction;
+* the resting pallet is an obstacle: its cuboid pushes the feet (``[pallet] body_*``)
+  and the hook (its own ``hook_*`` law) out through the face of least penetration
+  (the top for anything from above) with the same law; the pallet stays put;
 * carried pallet, ``[pallet] attachment``: ``"pendulum"`` (default) its own point
   mass hanging from the hook on a tension-only rope, so it swings (thesis 2.2);
   or ``"rigid"``: a point mass at the hook (link 2's mass, first moment and
@@ -33,7 +36,9 @@ from .. import params as _params
 from .._ffi import check, f64, ffi, lib
 from ..plant import PlantConfig
 
-__all__ = ["Wind", "Truth", "World"]
+__all__ = ["Wind", "Truth", "World", "PALLET_CONTACT_HOOK"]
+
+PALLET_CONTACT_HOOK = lib.AH_WORLD_PALLET_CONTACT_HOOK  # Truth.pallet_contact bit of the hook
 
 
 @dataclass
@@ -76,6 +81,18 @@ class Truth:
     wind_W: np.ndarray
     rope_force_W: np.ndarray       # pendulum attachment: the rope's pull on the pallet
     rope_taut: bool
+    pallet_contact: int            # resting pallet's body touched: bit i foot i, bit 4 (PALLET_CONTACT_HOOK) the hook
+    pallet_body_force_W: np.ndarray  # sum of the resting pallet's body forces on the vehicle (feet + hook)
+
+    @property
+    def pallet_foot_contact(self) -> np.ndarray:
+        """4 bools: foot i touches the resting pallet's body."""
+        return np.array([bool(self.pallet_contact >> i & 1) for i in range(4)])
+
+    @property
+    def pallet_hook_contact(self) -> bool:
+        """The hook touches the resting pallet's body (not its loop)."""
+        return bool(self.pallet_contact & PALLET_CONTACT_HOOK)
 
     def __getattr__(self, name: str) -> Any:
         # A truth made by World.step holds one copy of the C struct (``_raw``) and makes each
@@ -125,7 +142,8 @@ def _arr(cdata, n: int) -> np.ndarray:
 _TRUTH_ARRAYS = (("xi", (9,)), ("nu", (8,)), ("rotor_w", (4,)), ("nu_dot", (8,)), ("specific_force_B", (3,)),
                  ("omega_B", (3,)), ("hook_W", (3,)), ("hook_vel_W", (3,)), ("foot_force_W", (4, 3)),
                  ("hook_force_W", (3,)), ("pallet_force_W", (3,)), ("wind_force_W", (3,)),
-                 ("pallet_pos_W", (3,)), ("pallet_vel_W", (3,)), ("wind_W", (3,)), ("rope_force_W", (3,)))
+                 ("pallet_pos_W", (3,)), ("pallet_vel_W", (3,)), ("wind_W", (3,)), ("rope_force_W", (3,)),
+                 ("pallet_body_force_W", (3,)))
 _TRUTH_LAYOUT = tuple((name, shape, ffi.offsetof("ah_world_truth_t", name) // 8, int(np.prod(shape)))
                       for name, shape in _TRUTH_ARRAYS)
 
@@ -133,7 +151,7 @@ _TRUTH_LAYOUT = tuple((name, shape, ffi.offsetof("ah_world_truth_t", name) // 8,
 _TRUTH_NDOUBLE = ffi.sizeof("ah_world_truth_t") // 8
 # the int fields, read from the same copy of the struct as the arrays (one C->Python crossing per truth)
 _FOOT_OFF = ffi.offsetof("ah_world_truth_t", "foot_contact")
-_INT_FIELDS = ("hook_contact", "pallet_carried", "pallet_event", "rope_taut")
+_INT_FIELDS = ("hook_contact", "pallet_carried", "pallet_event", "rope_taut", "pallet_contact")
 _INT_OFFS = tuple(ffi.offsetof("ah_world_truth_t", n) for n in _INT_FIELDS)
 _T_OFF, _YAW_OFF = ffi.offsetof("ah_world_truth_t", "t"), ffi.offsetof("ah_world_truth_t", "pallet_yaw")
 _I4 = struct.Struct("=4i")
@@ -152,8 +170,9 @@ def _truth(tr: Any) -> Truth:
     d["_raw"] = raw
     d["t"] = _D1.unpack_from(buf, _T_OFF)[0]
     d["pallet_yaw"] = _D1.unpack_from(buf, _YAW_OFF)[0]
-    hook, carried, event, taut = [_I1.unpack_from(buf, o)[0] for o in _INT_OFFS]
+    hook, carried, event, taut, pallet_contact = [_I1.unpack_from(buf, o)[0] for o in _INT_OFFS]
     d["hook_contact"], d["pallet_carried"], d["rope_taut"] = bool(hook), bool(carried), bool(taut)
+    d["pallet_contact"] = int(pallet_contact)
     d["pallet_event"] = _EVENTS[event]
     return truth
 
@@ -194,6 +213,8 @@ def world_params(params: "_params.Params", wind: Wind, pallet: bool = True, grou
             setattr(wp, k, float(pl[k]))
         for k, v in _contact(pl).items():
             setattr(wp.pallet_ground, k, v)
+        for k, v in _contact(pl, "body_").items():
+            setattr(wp.pallet_body, k, v)
         mode = pallet_attachment or pl.get("attachment", "rigid")
         if mode not in ("rigid", "pendulum"):
             raise ValueError(f"pallet attachment must be 'rigid' or 'pendulum', got {mode!r}")
@@ -345,7 +366,7 @@ class World:
         return int(self._w.n_releases)
 
     def contact_energy(self) -> float:
-        """Elastic energy in the feet and hook contact springs at the current state [J]."""
+        """Elastic energy in the feet and hook contact springs (ground and resting pallet) [J]."""
         tr = self.truth()
         R = _quat_to_mat(tr.xi[3:7])
         e = 0.0
@@ -355,6 +376,14 @@ class World:
                                        self.ground_z, list(p))
         e += lib.ah_contact_energy(ffi.addressof(self._w[0], "wp", "hook"), ffi.addressof(self._w[0], "hook"),
                                    self.ground_z, list(tr.hook_W))
+        if self._w.wp.pallet_enabled and not self._w.pallet.carried:
+            box = ffi.addressof(self._w[0], "pallet_box")
+            for i, fb in enumerate(self.feet_B):
+                foot = tr.xi[0:3] + R @ fb
+                e += lib.ah_contact_box_energy(ffi.addressof(self._w[0], "wp", "pallet_body"),
+                                               ffi.addressof(self._w[0], "pallet_feet", i), box, list(foot))
+            e += lib.ah_contact_box_energy(ffi.addressof(self._w[0], "wp", "hook"),
+                                           ffi.addressof(self._w[0], "pallet_hook"), box, list(tr.hook_W))
         return float(e)
 
     # ---- stepping --------------------------------------------------------------------

@@ -40,8 +40,19 @@
  *    on the hook through f_hook_W; the pallet's own ground contact holds it until the
  *    rope tightens. Release: the rope slack, the pallet on the ground and the hook
  *    out of the loop's capture volume (around the pallet's current position).
- * Either way the resting pallet is not an obstacle (no collisions with the vehicle)
- * and it does not tilt.
+ * Either way the pallet does not tilt.
+ * Resting pallet as an obstacle: while not carried its cuboid (size, bottom centre
+ * pos_W, yaw) pushes the 4 feet and the hook point out of its body (ah_contact_box.h:
+ * the face of least penetration at first touch, the top for anything coming from
+ * above, with the ground's spring-damper and anchored stick-slip friction on that
+ * face), evaluated at every RK4 stage like the ground. Feet use pallet_body; the hook
+ * uses its own law (hook: the light link 2, ~9 g at the hook, bounds the stiffness
+ * and damping that stay stable at 1 kHz). The equal and opposite force on the pallet
+ * is not applied: it rests on the ground and is heavy compared to a touch, so it
+ * stays put (no sliding or tipping under a foot). The loop's capture volume lies
+ * above the top face, so a hook inside it never touches the body and catches as
+ * before; a hook entering the body from the side or the top is pushed out. The
+ * carried pallet is no obstacle (it hangs from the hook).
  *
  * Wind w_W(t) = mean + 1-cosine gust + turbulence. Gust: amp/2 (1 - cos(2 pi (t -
  * t0)/T)) for t0 <= t <= t0 + T. Turbulence: per axis the exact discretization of
@@ -53,6 +64,7 @@
 
 #include "aerohook/ah_common.h"
 #include "aerohook/ah_contact.h"
+#include "aerohook/ah_contact_box.h"
 #include "aerohook/ah_dynamics.h"
 #include "aerohook/ah_params.h"
 #include "aerohook/ah_plant.h"
@@ -68,6 +80,9 @@ extern "C" {
 #define AH_PALLET_CAUGHT 1
 #define AH_PALLET_RELEASED 2
 
+/* ah_world_truth_t.pallet_contact: bit i (1 << i) = foot i, this bit = the hook on the resting pallet's body */
+#define AH_WORLD_PALLET_CONTACT_HOOK 16
+
 typedef struct {
     double ground_z;                       /* ground plane height in {W} [m] */
     double feet_B[AH_WORLD_NFEET * 3];     /* landing-gear contact points in {B} [m], row i */
@@ -81,6 +96,7 @@ typedef struct {
     double loop_depth;                     /* capture thickness across the loop plane [m] */
     double catch_speed;                    /* min upward hook speed for a catch [m/s] */
     ah_contact_params_t pallet_ground;     /* carried pallet's bottom on the ground */
+    ah_contact_params_t pallet_body;       /* feet on the resting pallet's body (the hook uses hook) */
     int pallet_pendulum;                   /* 1: hangs on a tension-only rope and swings; 0: rigid at the hook */
     double rope_stiffness;                 /* pendulum: rope spring [N/m] */
     double rope_damping;                   /* pendulum: rope damper [N s/m] */
@@ -119,6 +135,9 @@ typedef struct {
     ah_rng_t rng;
     int last_event;              /* AH_PALLET_* of the last step */
     long n_catches, n_releases;  /* pallet events since init */
+    ah_contact_box_t pallet_box; /* the resting pallet's cuboid (re-set whenever it is put down) */
+    ah_contact_box_state_t pallet_feet[AH_WORLD_NFEET]; /* feet on the resting pallet's body */
+    ah_contact_box_state_t pallet_hook;                 /* hook on the resting pallet's body */
 } ah_world_t;
 
 /* The physical truth after a step (what sensor simulators and logs read). */
@@ -146,6 +165,8 @@ typedef struct {
     double wind_W[3];
     double rope_force_W[3];                /* pendulum: rope on the pallet (the hook feels minus this) */
     int rope_taut;                         /* pendulum: the rope is stretched beyond its length */
+    int pallet_contact;                    /* resting pallet's body touched: bit i foot i, AH_WORLD_PALLET_CONTACT_HOOK */
+    double pallet_body_force_W[3];         /* sum of the resting pallet's body forces on the vehicle (feet + hook) */
 } ah_world_truth_t;
 
 /* AH_OK or AH_ERR_NONFINITE / AH_ERR_RANGE for a bad world description. */
@@ -153,7 +174,8 @@ int ah_world_params_check(const ah_world_params_t *wp);
 
 /* Validate, build both vehicle models, seed the RNG; the vehicle starts at rest at
  * the origin (identity attitude, joints 0, rotors stopped) and the pallet at the
- * origin, resting. On failure w is left unusable and the status returned. */
+ * origin, resting (an obstacle: move it with ah_world_set_pallet before standing the
+ * vehicle there). On failure w is left unusable and the status returned. */
 int ah_world_init(ah_world_t *w, const ah_vehicle_t *p, const ah_plant_config_t *cfg,
                   const ah_world_params_t *wp, uint64_t seed);
 
