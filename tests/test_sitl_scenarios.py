@@ -127,7 +127,7 @@ def test_arm_sweep_keeps_the_base_within_5cm_with_feedforward():
 
 def test_pick_and_place_monte_carlo_on_a_perturbed_plant():
     r = S.pick_and_place(MC_RUNS, seed=0)
-    assert r["crashes"] == 0, r["failures"]
+    assert r["crashes"] == 0 and r["pallet_strikes"] == 0, r["failures"]
     assert r["successes"] >= math.ceil(0.95 * MC_RUNS), r["failures"]
     assert all(f["cause"] for f in r["failures"])
     # the plant really was perturbed, within +-10 %

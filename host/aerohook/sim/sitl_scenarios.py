@@ -298,6 +298,8 @@ def pick_and_place(runs: int = 100, *, seed: int = 0, perturb: float = 0.10, pal
     crashes = sum(r["crashed"] for r in results)
     return {"scenario": "pick_and_place", "firmware_in_the_loop": True, "runs": runs, "successes": len(ok),
             "success_rate": len(ok) / runs, "crashes": crashes,
+            "pallet_strikes": sum(r["pallet_strikes"] for r in results),          # feet on the pallet's body
+            "pallet_hook_touches": sum(r["pallet_hook_touches"] for r in results),
             "place_error_max_m": float(errs.max()) if errs.size else float("nan"),
             "place_error_mean_m": float(errs.mean()) if errs.size else float("nan"),
             "mission_s_mean": float(np.mean([r["duration_s"] for r in results])),
