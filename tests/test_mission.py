@@ -229,7 +229,8 @@ def abort_then_land(m: Mission, v: Vehicle, cause: str, pallet_xy=None, hook_in_
         first_move = moved[0] if moved else len(land)
         if hook_in_loop:
             before = land[:first_move]
-            assert any(abs(r[1].position[2] - z_set) < 1e-9 for r in before)     # set down
+            if hold[0][1].loaded:
+                assert any(abs(r[1].position[2] - z_set) < 1e-9 for r in before)   # set down
             assert np.isclose(before[-1][1].joints[1], d["stow_angle"])         # hook out first
     end = log[-1][1]
     assert end.phase == "done" and not end.success and end.abort == cause and not end.armed
@@ -249,6 +250,23 @@ def test_abort_command_in_every_flying_phase(phase):
     m.abort()
     abort_then_land(m, v, "command", pallet_xy=pallet,
                     hook_in_loop=phase in ("lower_hook", "lift", "carry", "place", "release"))
+
+
+def test_not_caught_abort_leaves_the_hook_alone_and_lands_beside_the_pallet():
+    """The hook missed (not caught at the carry altitude): no set-down, no swing that
+    could hook the loop on the way out; level away from the pallet, then down."""
+    cfg = default_config()
+    v = Vehicle(hook=lambda v, ph: 0.0)
+    m = started(v)
+    log = fly(m, v, 200.0, until=lambda o: o.phase == "abort_hold")
+    assert log[-1][1].abort == "not_caught"
+    log = abort_then_land(m, v, "not_caught")
+    land = [r for r in log if r[1].phase == "abort_land"]
+    assert all(np.allclose(r[1].joints, 0.0) for r in land)
+    end_xy = land[-1][1].position[:2]
+    level = [r for r in land if not np.allclose(r[1].position[:2], end_xy)]   # until the sidestep ends
+    assert level and all(r[1].position[2] >= DESC["carry_alt"] - 1e-9 for r in level)
+    assert np.hypot(*(land[-1][1].position[:2] - np.array(DESC["pallet"][:2]))) >= cfg["clear_radius"] - 1e-6
 
 
 def test_estimator_fault_and_invalid_estimates_abort():

@@ -94,8 +94,9 @@ def test_summary_counts_what_the_runs_say():
 @pytest.mark.parametrize("fault", ["link", "estimator"])
 def test_fault_while_carrying_holds_then_lands_without_dropping_the_pallet(fault):
     """The link (or the estimator's health flag) goes 1 s into the carry: the mission
-    holds, then descends where it is; the pallet stays on the hook until it rests on
-    the ground, nothing crashes, the vehicle lands near where the fault struck."""
+    holds, then sets the pallet down where it is; the pallet stays on the hook until it
+    rests on the ground, nothing crashes; the vehicle lands beside it (link: unhooked and
+    moved clear_radius away) or, not trusting its estimate, where it is (estimator)."""
     seen: dict[str, float] = {}
 
     def events(t, mis):
@@ -119,4 +120,11 @@ def test_fault_while_carrying_holds_then_lands_without_dropping_the_pallet(fault
     # set down, not dropped: the pallet's descent is the vehicle's landing speed
     dz = np.diff(r.pallet_pos[after, 2]) / np.diff(r.t[after])
     assert dz.min() > -1.0
-    assert np.linalg.norm(r.xi[-1, :2] - r.xi[i_abort, :2]) < 0.2 and r.xi[-1, 2] < 0.4
+    moved = np.linalg.norm(r.xi[-1, :2] - r.xi[i_abort, :2])
+    if fault == "link":
+        pal = r.pallet_pos[-1, :2]
+        assert np.linalg.norm(pal - r.xi[i_abort, :2]) < 0.2        # set down where the fault struck
+        assert 0.12 + 0.125 < np.linalg.norm(r.xi[-1, :2] - pal) < 0.6 and moved < 0.6   # landed beside it
+    else:
+        assert moved < 0.2
+    assert r.xi[-1, 2] < 0.4

@@ -220,6 +220,11 @@ bool Mission::dwell(bool cond, double dt, double need)
 void Mission::begin_abort(Abort why, const Input &in)
 {
     abort_from_ = out_.phase;
+    // the hook may be in the loop: loaded, lowered into it, rising in it before the catch
+    // (still low), or setting it down; swinging it out elsewhere could hook the loop
+    const double z_set = d_.pallet[2] + d_.hook_in_loop + d_.hook_drop;
+    abort_hook_in_loop_ = out_.loaded || abort_from_ == Phase::LowerHook || abort_from_ == Phase::Place ||
+                          abort_from_ == Phase::Release || (abort_from_ == Phase::Lift && out_.pos[2] < z_set + 0.05);
     out_.abort = why;
     for (double &v : out_.vel) v = 0.0;
     enter(Phase::AbortHold, in);
@@ -228,13 +233,13 @@ void Mission::begin_abort(Abort why, const Input &in)
 void Mission::abort_step(int from, const Input &in)
 {
     const bool trusted = out_.abort != Abort::EstimatorFault && estimate_ok(in);
-    const bool hook_in_loop = out_.loaded || (abort_from_ >= Phase::LowerHook && abort_from_ <= Phase::Release);
     const double z_set = d_.pallet[2] + d_.hook_in_loop + d_.hook_drop;  // the pallet's ground, flat
+    const bool hook_in_loop = abort_hook_in_loop_;
     const double dx = out_.pos[0] - pallet_xy_[0], dy = out_.pos[1] - pallet_xy_[1];
     const bool over_pallet = std::sqrt(dx * dx + dy * dy) < cfg_.clear_radius;
     double g[3] = {out_.pos[0], out_.pos[1], out_.pos[2]};
     int s = trusted ? from : kDescend;
-    if (s == kSetDown && !hook_in_loop) s = kUnhook;
+    if (s == kSetDown && !out_.loaded) s = kUnhook;  // only a load needs setting down
     if (s == kUnhook && !hook_in_loop) s = kClimb;
     if (s == kClimb && !over_pallet) s = kDescend;
     sub_ = s;

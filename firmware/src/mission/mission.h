@@ -20,10 +20,10 @@
 // setpoint for hold_s) -> AbortLand -> Done. A carried pallet is never let go in the
 // air: the hook stays in the loop (joint targets frozen, never stowed while loaded).
 // AbortLand never lands on the pallet (the landing gear would stand on it and tip):
-//   SetDown  (hook possibly in the loop: from LowerHook to Release, or loaded) descend
-//            to the height that puts the hook in the loop with the pallet on the
-//            ground, until the load is gone;
-//   Unhook   (same cases) joint 2 swings the hook out (as Release);
+//   SetDown  (loaded) descend to the height that puts the hook in the loop with the
+//            pallet on the ground, until the load is gone;
+//   Unhook   (the hook possibly in the loop: loaded, or aborted in LowerHook, Place,
+//            Release, or low in Lift) joint 2 swings the hook out (as Release);
 //   Climb, Sidestep (the vehicle within clear_radius of where the pallet is) up by
 //            clear_climb, then level to clear_radius from the pallet on the hook's
 //            side (-x_B: the stowed hook moves away from the loop, never across it);
@@ -167,6 +167,7 @@ private:
     bool m_valid_ = false;
     int sub_ = 0;                    // step within a phase
     Phase abort_from_ = Phase::Idle; // the phase an abort interrupted
+    bool abort_hook_in_loop_ = false; // ... with the hook possibly in the loop (decided then)
     double pallet_xy_[2] = {0, 0};   // where the pallet is believed to be (start, under the hook, placed)
     bool abort_req_ = false;
     uint64_t phase_t0_us_ = 0, last_us_ = 0;
