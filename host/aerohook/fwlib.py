@@ -1,9 +1,11 @@
 """Load the firmware's host build (build/host/libah_fw.so, `make fwlib`) through cffi.
 
 The firmware's drivers, protocol code and the sim HAL are C++; `firmware/hostlib/`
-gives them an extern "C" surface. Each Python module that drives a part of it
-declares the C functions it uses with ``load(cdef)`` and gets its own cffi library
-object over the same shared object (ABI mode: no compiler needed at import).
+gives them an extern "C" surface, one header per part (sensors_api.h, app_api.h, ...)
+that its .cpp includes. Each Python module that drives a part reads that header with
+``header_cdef(name)`` (never a hand-kept copy) and gets its own cffi library object
+over the same shared object with ``load(cdef)`` (ABI mode: no compiler needed at
+import; tests/test_fwlib_headers.py checks headers and exports agree).
 """
 from __future__ import annotations
 
