@@ -207,3 +207,48 @@ def test_after_a_watchdog_reset_only_a_force_arm_spins_the_motors():
 def test_unknown_reset_cause_is_refused():
     with pytest.raises(ValueError, match="reset_cause"):
         Sitl(SitlConfig(reset_cause="brownout"))
+
+
+def test_parameters_persist_across_a_reboot_and_a_new_sitl_starts_from_the_defaults():
+    """PARAM_SET is saved to the firmware's storage (the Teensy's EEPROM); the reboot
+    command (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, disarmed) is ACKed, the firmware comes up
+    again and reads the saved value back, and applies it to the flight (ah_app_flight_config)."""
+    tun = {t["name"]: t for t in ah_params.default()["tunable"]}
+    default = tun["POS_P_XY"]["default"]
+    new = round(0.5 * (default + tun["POS_P_XY"]["min"]), 3) or 0.5 * default
+    sitl = Sitl(SitlConfig(seed=6))
+    sitl.keep_messages = True
+    sitl.run_for(0.5)
+    assert sitl.set_param("POS_P_XY", new) == pytest.approx(new, rel=1e-6)
+    start = len(sitl.received)
+    sitl.reboot()
+    sitl.run_for(0.5)
+    acks = [m.result for m in sitl.received[start:] if m.get_type() == "COMMAND_ACK" and m.command == 246]
+    assert acks == [0] and sitl.reboots() == 1  # MAV_RESULT_ACCEPTED, then one reboot
+    cfg = sitl.ffi.new("ah_app_flight_config_t *")
+    assert sitl.lib.ah_app_flight_config(cfg) == 1
+    assert cfg.pos_p[0] == pytest.approx(new, rel=1e-6) and cfg.pos_p[1] == pytest.approx(new, rel=1e-6)
+    # and it flies after the reboot: takes off on its own estimator
+    s = fly(sitl, 4.0, FlightPlan(**NO_ARM_MOTION))
+    assert s["armed_at_s"] is not None and abs(sitl.truth.xi[2] - 1.0) < 0.1
+    # a new Sitl is a new vehicle: defaults again, unless it keeps the storage
+    def pos_p(s: Sitl) -> float:
+        c = s.ffi.new("ah_app_flight_config_t *")
+        assert s.lib.ah_app_flight_config(c) == 1
+        return c.pos_p[0]
+
+    sitl.set_param("POS_P_XY", new)  # saved again (the flight above changed nothing)
+    assert pos_p(Sitl(SitlConfig(seed=6, keep_params=True))) == pytest.approx(new, rel=1e-6)  # the same "EEPROM"
+    assert pos_p(Sitl(SitlConfig(seed=6))) == pytest.approx(default, rel=1e-6)  # blank storage: defaults
+
+
+def test_reboot_is_refused_while_armed():
+    sitl = Sitl(SitlConfig(seed=7))
+    sitl.keep_messages = True
+    fly(sitl, 3.0, FlightPlan(**NO_ARM_MOTION))
+    assert sitl.diag()["armed"]
+    start = len(sitl.received)
+    sitl.reboot()
+    sitl.run_for(0.3)
+    acks = [m.result for m in sitl.received[start:] if m.get_type() == "COMMAND_ACK" and m.command == 246]
+    assert acks and acks[0] != 0 and sitl.reboots() == 0 and sitl.diag()["armed"]

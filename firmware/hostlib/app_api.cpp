@@ -74,6 +74,31 @@ struct MemLink final : comm::ByteLink {
 
 constexpr int kLinks = 2;
 
+// The parameter image's non-volatile bytes (the Teensy's EEPROM): outlives the
+// application, so a reboot (ah_app_create again) finds what was saved.
+struct MemStorage final : mav::Storage {
+    uint8_t bytes[2048] = {};
+    size_t size() const override { return sizeof bytes; }
+    bool read(size_t o, uint8_t *b, size_t n) override
+    {
+        if (o > sizeof bytes || n > sizeof bytes - o) return false;
+        std::memcpy(b, bytes + o, n);
+        return true;
+    }
+    bool write(size_t o, const uint8_t *b, size_t n) override
+    {
+        if (o > sizeof bytes || n > sizeof bytes - o) return false;
+        std::memcpy(bytes + o, b, n);
+        return true;
+    }
+};
+MemStorage g_storage;
+uint32_t g_reboots = 0;
+// what the host feeds in as "hardware" survives a reboot too: the pack voltage the ADC
+// reads, and which state the controller flies on (SITL's truth option)
+double g_battery_v = 0.0;
+int g_state_source = 0;
+
 struct Sim {
     hostlib::SimUart dxl_uart;
     hostlib::SimPwm pwm;
@@ -91,10 +116,15 @@ bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0
 extern "C" {
 
 
-// (Re)creates the application at sim time now_us. reset_cause: 0 power-on, 1 watchdog.
+// (Re)creates the application at sim time now_us. reset_cause: 0 power-on, 1 watchdog,
+// 2 software (a reboot). The parameter storage is kept (ah_app_storage_clear blanks it).
 // Returns 1 when every module accepted its configuration.
 int ah_app_create(uint32_t now_us, int reset_cause)
 {
+    if (reset_cause != 2) {  // a new vehicle, not a reboot of this one
+        g_battery_v = 0.0;
+        g_state_source = 0;
+    }
     if (g_sim != nullptr) g_sim->~Sim();
     g_sim = new (g_mem) Sim();
     sim::set_time_us(now_us);
@@ -109,7 +139,9 @@ int ah_app_create(uint32_t now_us, int reset_cause)
     io.links[1] = &g_sim->links[1];
     io.link_kinds[1] = mav::LinkKind::Companion;
     io.n_links = kLinks;
-    io.reset_cause = reset_cause == 1 ? esc::ResetCause::Watchdog : esc::ResetCause::PowerOn;
+    io.reset_cause = reset_cause == 1 ? esc::ResetCause::Watchdog : reset_cause == 2 ? esc::ResetCause::Software
+                                                                                     : esc::ResetCause::PowerOn;
+    io.storage = &g_storage;
     app::AppConfig cfg;
     return g_sim->app.setup(io, cfg, now_us) ? 1 : 0;
 }
@@ -121,6 +153,17 @@ uint32_t ah_app_advance(uint32_t us)
     if (g_sim == nullptr) {
         sim::advance_us(us);
         return 0;
+    }
+    if (g_sim->app.reboot_requested()) {
+        // reboot once the caller has taken every byte sent (the COMMAND_ACK among them)
+        bool drained = true;
+        for (const MemLink &l : g_sim->links) drained = drained && l.tx_len == 0;
+        if (drained) {
+            ++g_reboots;
+            ah_app_create(hal::micros(), 2);
+            ah_app_set_battery(g_battery_v);
+            ah_app_set_state_source(g_state_source);
+        }
     }
     Sim &s = *g_sim;
     const uint32_t end = hal::micros() + us;
@@ -142,6 +185,13 @@ uint32_t ah_app_advance(uint32_t us)
     return s.app.counters().passes - passes0;
 }
 
+uint32_t ah_app_reboots(void) { return g_reboots; }
+void ah_app_storage_clear(void)
+{
+    g_storage = MemStorage{};
+    g_reboots = 0;
+}
+
 // 1 when taken, 0 when refused (non-finite) or no application exists
 int ah_app_set_setpoint(const double p[3], double yaw)
 {
@@ -153,11 +203,13 @@ int ah_app_set_joint_target(const double th[2])
 }
 void ah_app_set_battery(double volts)
 {
+    g_battery_v = volts;
     if (g_sim) g_sim->app.set_battery(volts);
 }
 // 0: the on-board estimator, 1: the external state of ah_app_set_external_state
 void ah_app_set_state_source(int src)
 {
+    g_state_source = src;
     if (g_sim) g_sim->app.set_state_source(src == 1 ? app::StateSource::External : app::StateSource::Estimator);
 }
 void ah_app_set_external_state(const double xi[9], const double nu[8])

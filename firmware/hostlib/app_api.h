@@ -30,7 +30,15 @@ typedef struct {
 } ah_app_diag_t;
 
 int ah_app_create(uint32_t now_us, int reset_cause);
+/* Runs the scheduler for us of sim time. After an accepted reboot command, once the
+ * caller has taken every byte the links sent (the ACK), it rebuilds the application
+ * first, as a software reset over the same parameter storage. */
 uint32_t ah_app_advance(uint32_t us);
+/* Reboots done by ah_app_advance since the storage was last cleared. */
+uint32_t ah_app_reboots(void);
+/* The parameter storage (the Teensy's EEPROM; it outlives the application) back to
+ * blank: the next ah_app_create starts from the defaults. */
+void ah_app_storage_clear(void);
 int ah_app_set_setpoint(const double p[3], double yaw);
 int ah_app_set_joint_target(const double th[2]);
 void ah_app_set_battery(double volts);

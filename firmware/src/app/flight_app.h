@@ -159,6 +159,10 @@ public:
     const esc::EscOutputs &esc() const { return esc_; }
     const mav::Node &node() const { return node_; }
     const mission::Mission &mission() const { return mission_; }
+    // MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN was accepted (disarmed) and its ACK handed to the
+    // link: the caller resets the MCU once the ACK has left (Teensy main), or builds the
+    // application again over the same storage (host library). Parameters persist.
+    bool reboot_requested() const { return node_.outputs().reboot_requested; }
     bool setup_ok() const { return setup_ok_; }
 
     // The RS485 port of the XH430 chain and the ESC timer outlive the application.

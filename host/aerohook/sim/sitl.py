@@ -127,6 +127,9 @@ class SitlConfig:
     # how the firmware came up: "power_on", or "watchdog" (the ESC outputs stay locked at
     # minimum until a force-arm, esc_output.h)
     reset_cause: str = "power_on"
+    # the firmware's parameter storage (its EEPROM) outlives reboots of one Sitl; a new Sitl
+    # starts from the defaults unless keep_params (then it finds what the last one saved)
+    keep_params: bool = False
 
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -249,6 +252,8 @@ class Sitl:
         # ---- firmware
         self.t_us = 0
         self.lib.ah_sim_set_time_us(0)
+        if not c.keep_params:
+            self.lib.ah_app_storage_clear()
         causes = {"power_on": 0, "watchdog": 1}
         if c.reset_cause not in causes:
             raise ValueError(f"reset_cause must be one of {sorted(causes)}, got {c.reset_cause!r}")
@@ -363,6 +368,16 @@ class Sitl:
             if not keep:
                 del self.received[start:]
         raise RuntimeError(f"no PARAM_VALUE echo for {name} within {timeout_ms} ms")
+
+    def reboot(self) -> None:
+        """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN (param1 = 1) from the ground station: the firmware
+        ACKs it (disarmed only) and comes up again at the next step, parameters kept."""
+        m = self.gcs.command_long_encode(1, 1, 246, 0, 1.0, 0, 0, 0, 0, 0, 0)
+        self.send(LINK_USB, m.pack(self.gcs))
+
+    def reboots(self) -> int:
+        """Firmware reboots since this Sitl started (ah_app_reboots)."""
+        return int(self.lib.ah_app_reboots())
 
     def inject_i2c_fault(self, chip: str, fault: int) -> None:
         """A sim-HAL fault (aerohook.fw_sensors.Fault) on one chip of Wire."""

@@ -68,4 +68,16 @@ void loop()
 {
     g_app->run();  // returns at once when no task is due
     ah::hal::watchdog_kick();
+    // a reboot command (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, disarmed only): give the
+    // COMMAND_ACK 100 ms to leave the radio (~20 bytes at 57600 baud), then a system
+    // reset through the Cortex-M7 AIRCR (SYSRESETREQ); the parameters are in EEPROM
+    static uint32_t reboot_at_ms = 0;
+    if (g_app->reboot_requested()) {
+        if (reboot_at_ms == 0) {
+            reboot_at_ms = ::millis() + 100;
+        } else if (static_cast<int32_t>(::millis() - reboot_at_ms) >= 0) {
+            Serial.flush();
+            SCB_AIRCR = 0x05FA0004;
+        }
+    }
 }
