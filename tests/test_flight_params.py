@@ -410,3 +410,34 @@ def test_default_range_allocation_is_unchanged():
     assert core.ah_alloc_solve(al, [0.0, 0.0, 0.0, 0.0], 0.0, out) == 0
     assert list(out.f) == [0.0] * 4 and list(out.u) == [0.0] * 4
     assert core.ah_alloc_throttle(al, 1e9, 0.0) == 100.0
+
+
+@pytest.mark.parametrize("speed", [None, 0.5])
+def test_land_touches_down_at_the_land_speed_stays_down_and_disarms_on_the_ground(speed):
+    """LAND from 2 m: the descent ramps up (no overshoot of LAND_SPEED beyond 10 %), the
+    feet touch at LAND_SPEED, the rotors go to idle once it is still on the ground (no
+    integrator wind-up lifting it off again), and the disarm comes after touchdown —
+    never in the air (an unsigned-time wrap once disarmed it 15 cm up)."""
+    want = TUNABLES["LAND_SPEED"]["default"] if speed is None else speed
+    log = []
+
+    def each(s):
+        if s._steps % 10 == 0:
+            d = s.diag_brief()
+            log.append((s.t_us * 1e-6, float(s.truth.xi[2]), float(s.truth.nu[2]), d["armed"],
+                        bool(s.truth.foot_contact.any()), float(s.diag()["throttle_cmd"].max())))
+
+    s, start, t, xi = fly({} if speed is None else {"LAND_SPEED": speed}, seconds=9.0, hover_z=2.0, climb=0.8,
+                          settle=1.0, land=True, each=each)
+    rows = [r for r in log if r[0] > start]
+    i_touch = next(i for i, r in enumerate(rows) if r[4])
+    air, ground = rows[:i_touch], rows[i_touch:]
+    assert all(r[3] for r in air)                                   # armed all the way down
+    assert -min(r[2] for r in air) < 1.1 * want                      # descent rate overshoot < 10 %
+    assert -air[-1][2] == pytest.approx(want, rel=0.1)               # touchdown at LAND_SPEED
+    rest = ground[-1][1]
+    assert max(r[1] for r in ground) < rest + 0.005                  # stays down
+    t_dis = next(r[0] for r in ground if not r[3]) - ground[0][0]
+    assert 1.0 < t_dis < 3.0, t_dis                                  # the node's 2 s on the ground (from 15 cm up)
+    idle = [r[5] for r in ground if 0.5 < r[0] - ground[0][0] and r[3]]
+    assert idle and max(idle) == 0.0                                 # rotors at idle (ESC_THR_MIN = 0)

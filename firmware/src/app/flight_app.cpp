@@ -348,19 +348,40 @@ void FlightApp::control_task(uint32_t now_us)
         if (!land_active_) {
             for (int i = 0; i < 3; ++i) sp_.p[i] = xi[i];
             land_active_ = true;
+            land_v_ = 0.0;
+            land_still_s_ = 0.0;
+            land_idle_ = false;
         }
-        sp_.p[2] -= land_speed_ * cfg_.rates.control_us * 1e-6;
+        // touchdown: near the arming height and still for kLandIdleS -> rotors to idle
+        // and the integrators cleared (they wind up against the ground: the allocation
+        // then raised the collective to make their torques and lifted the vehicle off)
+        const bool still = !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
+        land_still_s_ = still ? land_still_s_ + cfg_.rates.control_us * 1e-6 : 0.0;
+        if (land_still_s_ >= kLandIdleS) land_idle_ = true;
+        // the descent rate ramps up at kLandAccel (position, velocity and acceleration
+        // setpoints consistent): a step to -land_speed overshot it by 25 % in the first second
+        const double dt = cfg_.rates.control_us * 1e-6;
+        const double v_prev = land_v_;
+        land_v_ = land_v_ + kLandAccel * dt < land_speed_ ? land_v_ + kLandAccel * dt : land_speed_;
+        sp_.p[2] -= 0.5 * (v_prev + land_v_) * dt;
         sp_.v[0] = sp_.v[1] = 0.0;
-        sp_.v[2] = -land_speed_;
+        sp_.v[2] = -land_v_;
+        sp_.a[0] = sp_.a[1] = 0.0;
+        sp_.a[2] = -(land_v_ - v_prev) / dt;
     } else if (land_active_) {
         land_active_ = false;
-        sp_.v[2] = 0.0;
+        land_idle_ = false;
+        sp_.v[2] = sp_.a[2] = 0.0;
     }
 
     float u[esc::kNumMotors] = {0.0f, 0.0f, 0.0f, 0.0f};
     double tau[AH_NUM_JOINTS] = {0.0, 0.0};
     double amps[AH_NUM_JOINTS] = {0.0, 0.0};
-    if (armed) {
+    if (armed && land_idle_) {  // on the ground in LAND: idle until the node disarms
+        for (float &v : u) v = static_cast<float>(ctrl_.alloc.u_min);
+        ah_uam_reset(&ctrl_s_);
+        have_control_ = false;
+    } else if (armed) {
         double dt = cfg_.rates.control_us * 1e-6;
         if (have_control_) {
             const double gap = static_cast<uint32_t>(now_us - last_control_us_) * 1e-6;

@@ -206,6 +206,12 @@ private:
     bool sp_host_seen_ = false;
     uint32_t node_sp_used_us_ = 0;  // arrival time of the node setpoint in use
     bool land_active_ = false;
+    double land_v_ = 0.0;           // LAND's descent rate now, ramping up to land_speed_ [m/s]
+    double land_still_s_ = 0.0;     // LAND: time near the arming height and still [s]
+    bool land_idle_ = false;        // LAND touched down: rotors idle, controller reset
+    static constexpr double kLandStillVz = 0.1;  // [m/s]
+    static constexpr double kLandIdleS = 0.3;    // [s]
+    static constexpr double kLandAccel = 0.5;  // [m/s^2]
     double land_speed_ = 0.3;       // LAND descent rate in force [m/s] (LAND_SPEED)
     uint32_t params_seen_ = 0;      // node parameter generation last applied
     double arm_z_ = 0.0;

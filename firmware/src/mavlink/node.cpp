@@ -773,10 +773,15 @@ void Node::run_failsafe(uint32_t now_us)
     }
     // landing finished: on the ground in LAND for a while -> disarm
     if (out_.armed && out_.mode == kModeLand && !in.airborne) {
-        if (land_ground_since_us_ == 0) land_ground_since_us_ = now_us | 1u;
+        // (a separate flag, not "since == 0": the old "now | 1" stamp was 1 us in the future
+        // on even times and the unsigned difference wrapped: LAND disarmed at once, in the air)
+        if (!land_on_ground_) {
+            land_on_ground_ = true;
+            land_ground_since_us_ = now_us;
+        }
         if (now_us - land_ground_since_us_ >= kLandDisarmDelayUs) set_armed(false, "landed");
     } else {
-        land_ground_since_us_ = 0;
+        land_on_ground_ = false;
     }
 }
 

@@ -198,6 +198,7 @@ private:
     FailsafeState fs_;
     bool fs_land_latched_ = false;
     uint32_t land_ground_since_us_ = 0;
+    bool land_on_ground_ = false;
     bool gcs_seen_ = false;
     uint32_t gcs_last_us_ = 0;
     uint32_t now_us_ = 0;
