@@ -18,6 +18,7 @@
 #include "hal/i2c.h"
 #include "app_api.h"
 #include "sim_hal.h"
+#include "sim_mem_io.h"
 #include "sim_pwm.h"
 #include "sim_uart.h"
 
@@ -25,73 +26,14 @@ using namespace ah;
 
 namespace {
 
-// A byte-stream link as two queues (the node's side and Python's side).
-struct MemLink final : comm::ByteLink {
-    static constexpr size_t kRx = 1 << 15, kTx = 1 << 17;
-    uint8_t rx[kRx];
-    size_t rx_len = 0, rx_pos = 0;
-    uint8_t tx[kTx];
-    size_t tx_len = 0;
-    uint32_t tx_dropped = 0;
-
-    size_t read(uint8_t *buf, size_t n) override
-    {
-        const size_t k = (rx_len - rx_pos) < n ? (rx_len - rx_pos) : n;
-        std::memcpy(buf, rx + rx_pos, k);
-        rx_pos += k;
-        if (rx_pos == rx_len) rx_pos = rx_len = 0;
-        return k;
-    }
-    size_t write(const uint8_t *buf, size_t n) override
-    {
-        if (n > tx_space()) return 0;
-        std::memcpy(tx + tx_len, buf, n);
-        tx_len += n;
-        return n;
-    }
-    size_t tx_space() const override { return kTx - tx_len; }
-    size_t feed(const uint8_t *d, size_t n)
-    {
-        if (rx_pos > 0) {  // compact before appending
-            std::memmove(rx, rx + rx_pos, rx_len - rx_pos);
-            rx_len -= rx_pos;
-            rx_pos = 0;
-        }
-        const size_t k = n < kRx - rx_len ? n : kRx - rx_len;
-        std::memcpy(rx + rx_len, d, k);
-        rx_len += k;
-        return k;
-    }
-    size_t take(uint8_t *out, size_t cap)
-    {
-        const size_t k = tx_len < cap ? tx_len : cap;
-        std::memcpy(out, tx, k);
-        std::memmove(tx, tx + k, tx_len - k);
-        tx_len -= k;
-        return k;
-    }
-};
+// a link's UART as two queues (sim_mem_io.h)
+using MemLink = hostlib::MemLink<1 << 15, 1 << 17>;
 
 constexpr int kLinks = 2;
 
 // The parameter image's non-volatile bytes (the Teensy's EEPROM): outlives the
 // application, so a reboot (ah_app_create again) finds what was saved.
-struct MemStorage final : mav::Storage {
-    uint8_t bytes[2048] = {};
-    size_t size() const override { return sizeof bytes; }
-    bool read(size_t o, uint8_t *b, size_t n) override
-    {
-        if (o > sizeof bytes || n > sizeof bytes - o) return false;
-        std::memcpy(b, bytes + o, n);
-        return true;
-    }
-    bool write(size_t o, const uint8_t *b, size_t n) override
-    {
-        if (o > sizeof bytes || n > sizeof bytes - o) return false;
-        std::memcpy(bytes + o, b, n);
-        return true;
-    }
-};
+using MemStorage = hostlib::MemStorage<2048>;
 MemStorage g_storage;
 uint32_t g_reboots = 0;
 // what the host feeds in as "hardware" survives a reboot too: the pack voltage the ADC

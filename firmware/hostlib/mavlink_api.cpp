@@ -8,57 +8,14 @@
 
 #include "mavlink/failsafe.h"
 #include "mavlink/node.h"
+#include "sim_mem_io.h"
 
 using namespace ah;
 
 namespace {
 
-struct MemLink final : comm::ByteLink {
-    static constexpr size_t kRx = 1 << 16, kTx = 1 << 17;
-    uint8_t rx[kRx];
-    size_t rx_len = 0, rx_pos = 0;
-    uint8_t tx[kTx];
-    size_t tx_len = 0;
-    size_t limit = 0;  // 0 = unlimited (up to the buffer)
-
-    size_t read(uint8_t *buf, size_t n) override
-    {
-        const size_t k = (rx_len - rx_pos) < n ? (rx_len - rx_pos) : n;
-        std::memcpy(buf, rx + rx_pos, k);
-        rx_pos += k;
-        if (rx_pos == rx_len) rx_pos = rx_len = 0;
-        return k;
-    }
-    size_t write(const uint8_t *buf, size_t n) override
-    {
-        if (n > tx_space()) return 0;
-        std::memcpy(tx + tx_len, buf, n);
-        tx_len += n;
-        return n;
-    }
-    size_t tx_space() const override
-    {
-        const size_t cap = limit ? limit : kTx;
-        return tx_len < cap ? cap - tx_len : 0;
-    }
-};
-
-struct MemStorage final : mav::Storage {
-    uint8_t bytes[1080] = {};
-    size_t size() const override { return sizeof bytes; }
-    bool read(size_t o, uint8_t *b, size_t n) override
-    {
-        if (o + n > sizeof bytes) return false;
-        std::memcpy(b, bytes + o, n);
-        return true;
-    }
-    bool write(size_t o, const uint8_t *b, size_t n) override
-    {
-        if (o + n > sizeof bytes) return false;
-        std::memcpy(bytes + o, b, n);
-        return true;
-    }
-};
+using MemLink = hostlib::MemLink<1 << 16, 1 << 17>;  // sim_mem_io.h
+using MemStorage = hostlib::MemStorage<1080>;
 
 struct Ctx {
     MemStorage storage;
@@ -148,9 +105,8 @@ int ah_mavtest_feed(void *p, int link, const uint8_t *bytes, size_t n)
     Ctx *c = ctx(p);
     if (link < 0 || link >= c->n_links) return -1;
     MemLink &l = c->links[link];
-    if (l.rx_len + n > MemLink::kRx) return -1;
-    std::memcpy(l.rx + l.rx_len, bytes, n);
-    l.rx_len += n;
+    if (n > l.rx_free()) return -1;  // all or nothing
+    l.feed(bytes, n);
     return 0;
 }
 
@@ -160,12 +116,7 @@ size_t ah_mavtest_take_tx(void *p, int link, uint8_t *out, size_t cap)
 {
     Ctx *c = ctx(p);
     if (link < 0 || link >= c->n_links) return 0;
-    MemLink &l = c->links[link];
-    const size_t n = l.tx_len < cap ? l.tx_len : cap;
-    std::memcpy(out, l.tx, n);
-    std::memmove(l.tx, l.tx + n, l.tx_len - n);
-    l.tx_len -= n;
-    return n;
+    return c->links[link].take(out, cap);
 }
 
 void ah_mavtest_outputs(const void *p, ah_mavtest_outputs_t *o)
