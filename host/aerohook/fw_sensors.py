@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import fwlib
-from .sim.devices.i2c_bus import I2cBus
+from .sim.devices.i2c_bus import HalCallback, I2cBus
 
 __all__ = ["FwSensors", "Driver", "Fault", "Kind", "I2cStatus", "CDEF"]
 
@@ -80,35 +80,12 @@ class FwSensors:
     def __init__(self, path: str | Path | None = None, ports: int = 3) -> None:
         self.ffi, self.lib = fwlib.load(CDEF, path)
         self.buses = [I2cBus() for _ in range(ports)]
-        self._pending: BaseException | None = None
-        self._cb = self.ffi.callback("ah_sim_i2c_cb", self._on_transfer, onerror=self._on_error)
-        self.lib.ah_sim_i2c_set_callback(self._cb)
+        self._hal = HalCallback(self.ffi, self.lib, self.buses)
+        self.raise_pending = self._hal.raise_pending  # re-raise what a simulator raised in the callback
         self.lib.ah_sim_i2c_clear_faults()
         self.lib.ah_sim_set_time_us(0)
         for p in range(ports):
             self.lib.ah_sim_i2c_set_clock(p, 400_000)
-
-    # ---- the callback from the sim I2C HAL
-    def _on_transfer(self, port, addr, now_us, tx, ntx, rx, nrx) -> int:
-        if port >= len(self.buses):
-            return 1
-        data = self.buses[port].transfer(addr, bytes(self.ffi.buffer(tx, ntx)) if ntx else b"", nrx, now_us)
-        if data is None:
-            return 1  # address not acknowledged
-        if nrx:
-            self.ffi.memmove(rx, data, nrx)
-        return 0
-
-    def _on_error(self, exc_type, exc, tb) -> int:
-        if self._pending is None:
-            self._pending = exc
-        return 1
-
-    def raise_pending(self) -> None:
-        """Re-raise an exception a device simulator raised inside the callback."""
-        if self._pending is not None:
-            exc, self._pending = self._pending, None
-            raise exc
 
     # ---- clock, faults, raw bus access
     @property

@@ -8,14 +8,14 @@ import struct
 import time
 from typing import Any
 
-__all__ = ["VehicleClient", "LinkTimeout"]
+__all__ = ["VehicleClient", "LinkTimeout", "encode_param", "decode_param"]
 
 
 class LinkTimeout(RuntimeError):
     """The vehicle did not answer in time."""
 
 
-def _decode_param(msg: Any, d: Any) -> float | int:
+def decode_param(msg: Any, d: Any) -> float | int:
     """PARAM_VALUE value: integers are packed byte-wise into the float (MAVLink param encoding)."""
     t = msg.param_type
     if t in (d.MAV_PARAM_TYPE_REAL32, d.MAV_PARAM_TYPE_REAL64):
@@ -26,7 +26,7 @@ def _decode_param(msg: Any, d: Any) -> float | int:
     return struct.unpack(fmt, raw)[0] if fmt else float(msg.param_value)
 
 
-def _encode_param(value: float | int, t: int, d: Any) -> float:
+def encode_param(value: float | int, t: int, d: Any) -> float:
     if t in (d.MAV_PARAM_TYPE_REAL32, d.MAV_PARAM_TYPE_REAL64):
         return float(value)
     fmt = {d.MAV_PARAM_TYPE_UINT8: "<B3x", d.MAV_PARAM_TYPE_INT8: "<b3x", d.MAV_PARAM_TYPE_UINT16: "<H2x",
@@ -66,7 +66,7 @@ class VehicleClient:
 
     def _store(self, msg: Any) -> None:
         name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode(errors="replace")
-        self.params[name.rstrip("\x00")] = (_decode_param(msg, self.d), int(msg.param_type))
+        self.params[name.rstrip("\x00")] = (decode_param(msg, self.d), int(msg.param_type))
 
     def wait_heartbeat(self) -> Any:
         end = time.monotonic() + self.timeout_s
@@ -131,7 +131,7 @@ class VehicleClient:
         if not math.isfinite(float(value)):
             raise ValueError(f"{name}: value must be finite")
         for _ in range(3):
-            self.conn.mav.param_set_send(self.ts, self.tc, name.encode(), _encode_param(value, t, self.d), t)
+            self.conn.mav.param_set_send(self.ts, self.tc, name.encode(), encode_param(value, t, self.d), t)
             end = time.monotonic() + 1.5
             while time.monotonic() < end:
                 m = self._recv(["PARAM_VALUE"], end)

@@ -23,7 +23,6 @@ a run is deterministic for a seed.
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -33,12 +32,13 @@ import numpy as np
 from .. import _ffi as _core
 from .. import frames, fwlib, mavlink_dialect
 from .. import params as _params
+from ..gcs.client import decode_param, encode_param
 from ..plant import PlantConfig
 from .devices.bmp180 import Bmp180
 from .devices.bmp388 import Bmp388
 from .devices.esc import EscSim
 from .devices.hmc5883l import Hmc5883l
-from .devices.i2c_bus import I2cBus, finite_vector
+from .devices.i2c_bus import HalCallback, I2cBus, finite_vector
 from .devices.lis3mdl import Lis3mdl
 from .devices.lsm6dsox import Lsm6dsox
 from .devices.mpu6050 import Mpu6050
@@ -228,9 +228,8 @@ class Sitl:
         self._fast_esc = FastEscs(self.escs, path) if c.fast_esc else None
         if self._fast_esc is not None:  # views of the C++ decoders (armed, rejected, throttle()) in their place
             self.escs = self._fast_esc.escs
-        self._pending: BaseException | None = None
-        self._cb = self.ffi.callback("ah_sim_i2c_cb", self._on_i2c, onerror=self._on_error)
-        self.lib.ah_sim_i2c_set_callback(self._cb)
+        self._hal = HalCallback(self.ffi, self.lib, [self.bus])  # Wire (port 0) only
+        self.raise_pending = self._hal.raise_pending
         if self.fast is not None:  # after the callback (which hands every address back to Python)
             self.fast.enable(ADDR["lsm"], ADDR["mpu"])
             self.fast.enable_mags(ADDR["lis"], ADDR["hmc"])
@@ -288,27 +287,6 @@ class Sitl:
         self._zi = i + 3
         return sigma * z[i], sigma * z[i + 1], sigma * z[i + 2]
 
-    # ---- sim I2C callback
-    def _on_i2c(self, port, addr, now_us, tx, ntx, rx, nrx) -> int:
-        if port != 0:
-            return 1
-        data = self.bus.transfer(addr, bytes(self.ffi.buffer(tx, ntx)) if ntx else b"", nrx, now_us)
-        if data is None:
-            return 1
-        if nrx:
-            self.ffi.memmove(rx, data, nrx)
-        return 0
-
-    def _on_error(self, exc_type, exc, tb) -> int:
-        if self._pending is None:
-            self._pending = exc
-        return 1
-
-    def raise_pending(self) -> None:
-        if self._pending is not None:
-            exc, self._pending = self._pending, None
-            raise exc
-
     # ---- host-side commands
     def set_setpoint(self, p_W, yaw: float = 0.0) -> None:
         try:
@@ -345,10 +323,7 @@ class Sitl:
                  "uint8": d.MAV_PARAM_TYPE_UINT8}[kind]
         if not math.isfinite(float(value)):
             raise ValueError(f"{name}: value must be finite")
-        if kind == "real32":
-            wire = float(value)
-        else:  # MAVLink's byte-wise integer encoding in the float field
-            wire = struct.unpack("<f", struct.pack("<i" if kind == "int32" else "<B3x", int(value)))[0]
+        wire = encode_param(value if kind == "real32" else int(value), ptype, d)  # integers byte-wise
         m = self.gcs.param_set_encode(1, 1, name.encode(), wire, ptype)
         self.send(LINK_USB, m.pack(self.gcs))
         keep, self.keep_messages = self.keep_messages, True
@@ -358,8 +333,7 @@ class Sitl:
                 self.step()  # the world goes on with whatever the firmware commands
                 for msg in self.received[start:]:
                     if msg.get_type() == "PARAM_VALUE" and msg.param_id.rstrip("\x00") == name:
-                        got = float(msg.param_value) if kind == "real32" else struct.unpack(
-                            "<i" if kind == "int32" else "<B3x", struct.pack("<f", msg.param_value))[0]
+                        got = decode_param(msg, d)
                         if abs(float(got) - float(value)) > 1e-6 * max(1.0, abs(float(value))):
                             raise ValueError(f"{name} = {value!r} refused by the firmware (holds {got!r})")
                         return float(got)

@@ -15,7 +15,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["I2cBus", "RegisterDevice", "quantize", "quantize3", "finite_vector", "finite_scalar"]
+__all__ = ["I2cBus", "HalCallback", "RegisterDevice", "quantize", "quantize3", "finite_vector", "finite_scalar"]
 
 
 def quantize(value: float, lsb: float, lo: int = -32768, hi: int = 32767) -> int:
@@ -163,3 +163,38 @@ class I2cBus:
         if gate is not None and not gate():
             return None
         return device.transfer(bytes(tx), nrx, now_us)
+
+
+class HalCallback:
+    """The firmware host library's sim I2C HAL calling back into Python buses (one per
+    port, ``ah_sim_i2c_set_callback``): a transfer goes to ``buses[port]`` (looked up
+    per call, so a wrapped ``transfer`` is seen); an exception a simulator raises cannot
+    cross the C frames, so the transfer fails (NAK) and ``raise_pending`` re-raises it
+    once the C call has returned."""
+
+    def __init__(self, ffi, lib, buses: Sequence["I2cBus"]) -> None:
+        self.ffi, self.buses = ffi, list(buses)
+        self.pending: BaseException | None = None
+        self._cb = ffi.callback("ah_sim_i2c_cb", self._on_transfer, onerror=self._on_error)
+        lib.ah_sim_i2c_set_callback(self._cb)  # also hands every address back from the C++ fast chips
+
+    def _on_transfer(self, port, addr, now_us, tx, ntx, rx, nrx) -> int:
+        if port >= len(self.buses):
+            return 1
+        data = self.buses[port].transfer(addr, bytes(self.ffi.buffer(tx, ntx)) if ntx else b"", nrx, now_us)
+        if data is None:
+            return 1  # address not acknowledged
+        if nrx:
+            self.ffi.memmove(rx, data, nrx)
+        return 0
+
+    def _on_error(self, exc_type, exc, tb) -> int:
+        if self.pending is None:
+            self.pending = exc
+        return 1
+
+    def raise_pending(self) -> None:
+        """Re-raise the first exception a device simulator raised inside the callback."""
+        if self.pending is not None:
+            exc, self.pending = self.pending, None
+            raise exc
