@@ -1,0 +1,186 @@
+"""Marker detection and pose (thesis ch. 5.1) made trustworthy.
+
+Detection: OpenCV's ``cv::aruco::ArucoDetector`` with sub-pixel corner refinement
+(``CORNER_REFINE_SUBPIX``: ``cornerSubPix`` on each corner). Pose: ``cv::solvePnPGeneric``
+with ``SOLVEPNP_IPPE_SQUARE`` (Collins & Bartoli, "Infinitesimal Plane-based Pose
+Estimation", IJCV 2014), which returns BOTH poses of a square: a planar target seen from
+far away or nearly frontally has two poses that reproject almost alike, mirror images
+about the line of sight; picking the first blindly is how the thesis's marker z axis
+flipped (ch. 6.5). Here:
+
+- both solutions are kept; when the worse reprojects within ``ambiguity_ratio`` x the
+  better + ``ambiguity_margin_px`` the marker is *ambiguous* and the alternative is reported;
+- with a prior attitude of the marker in the camera (the vehicle's attitude from telemetry,
+  or the last unambiguous frame) the solution that agrees with it is chosen, and the
+  marker is unambiguous only when the prior separates the two clearly;
+- a marker whose best solution reprojects worse than ``max_reproj_px`` (motion blur, a
+  partly hidden or bent marker: the four corners are not a square's image) is rejected.
+
+Corners and object points follow OpenCV's marker convention (top-left, top-right,
+bottom-right, bottom-left at (-s/2, s/2), (s/2, s/2), (s/2, -s/2), (-s/2, -s/2)).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from . import dictionaries
+from .camera_model import CameraModel
+
+
+@dataclass
+class Solution:
+    rvec: np.ndarray
+    tvec: np.ndarray
+    reproj_px: float  # RMS distance of the four corners [px]
+
+    def as_json(self) -> dict:
+        return {"rvec": [float(v) for v in self.rvec], "tvec": [float(v) for v in self.tvec],
+                "reproj_px": float(self.reproj_px)}
+
+
+@dataclass
+class Marker:
+    id: int
+    size: float
+    corners: np.ndarray          # 4 x 2 [px]
+    best: Solution               # the chosen pose (rvec, tvec: marker in the camera frame)
+    alt: Solution | None         # the other IPPE solution
+    ambiguous: bool
+    by_prior: bool = False       # the prior attitude made the choice
+
+    def as_json(self) -> dict:
+        d = {"id": int(self.id), **self.best.as_json(), "ambiguous": bool(self.ambiguous)}
+        d["alt"] = self.alt.as_json() if self.alt is not None else None
+        return d
+
+
+@dataclass
+class Detection:
+    markers: list[Marker] = field(default_factory=list)
+    rejected: list[tuple[int, float]] = field(default_factory=list)   # (id, best reprojection error)
+    raw_ids: list[int] = field(default_factory=list)
+
+
+def square_points(size: float) -> np.ndarray:
+    """Object points of a marker of side ``size`` in its own frame (the order IPPE_SQUARE requires)."""
+    h = size / 2.0
+    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]], np.float64)
+
+
+def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle of R_a^T R_b [rad]."""
+    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
+    return math.acos(max(-1.0, min(1.0, c)))
+
+
+def detector_parameters(refine: bool = True):
+    p = cv2.aruco.DetectorParameters()
+    if refine:
+        p.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        p.cornerRefinementWinSize = 4
+        p.cornerRefinementMaxIterations = 50
+        p.cornerRefinementMinAccuracy = 0.01
+    return p
+
+
+class MarkerDetector:
+    """ArucoDetector + IPPE pose for one camera at one frame size."""
+
+    def __init__(self, camera: CameraModel, dictionary: str = dictionaries.DEFAULT_DICT, marker_size: float = 0.10,
+                 sizes: dict[int, float] | None = None, max_reproj_px: float = 1.5,
+                 ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5, prior_tol_deg: float = 15.0,
+                 refine: bool = True) -> None:
+        if not (marker_size > 0 and math.isfinite(marker_size)):
+            raise dictionaries.VisionError(f"marker size must be > 0 m, got {marker_size!r}")
+        self.camera = camera
+        self.dict_name = dictionary
+        self.dictionary = dictionaries.get(dictionary)
+        self.detector = cv2.aruco.ArucoDetector(self.dictionary, detector_parameters(refine))
+        self.marker_size = float(marker_size)
+        self.sizes = dict(sizes or {})
+        self.max_reproj_px = max_reproj_px
+        self.ambiguity_ratio = ambiguity_ratio
+        self.ambiguity_margin_px = ambiguity_margin_px
+        self.prior_tol = math.radians(prior_tol_deg)
+        self._K, self._d = camera.k_array(), camera.dist_array()
+
+    def set_camera(self, camera: CameraModel) -> None:
+        self.camera = camera
+        self._K, self._d = camera.k_array(), camera.dist_array()
+
+    def detect_raw(self, gray: np.ndarray):
+        """(corners, ids) of ``ArucoDetector.detectMarkers`` (what the benchmark compares against)."""
+        corners, ids, _ = self.detector.detectMarkers(gray)
+        return corners, ids
+
+    def _reproj(self, obj: np.ndarray, img: np.ndarray, rvec, tvec) -> float:
+        uv, _ = cv2.projectPoints(obj, rvec, tvec, self._K, self._d)
+        return float(np.sqrt(np.mean(np.sum((uv.reshape(-1, 2) - img) ** 2, axis=1))))
+
+    def solve(self, marker_id: int, corners: np.ndarray, prior_R: np.ndarray | None = None) -> tuple[Marker, bool]:
+        """The pose of one detected marker and whether it passes the reprojection check."""
+        size = self.sizes.get(int(marker_id), self.marker_size)
+        obj = square_points(size)
+        img = np.asarray(corners, np.float64).reshape(4, 2)
+        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, img, self._K, self._d, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        sols = [Solution(np.asarray(r, float).ravel(), np.asarray(t, float).ravel(),
+                         self._reproj(obj, img, r, t)) for r, t in zip(rvecs[:n], tvecs[:n])]
+        sols = [s for s in sols if s.tvec[2] > 0]  # in front of the camera
+        sols.sort(key=lambda s: s.reproj_px)
+        if not sols:
+            dummy = Solution(np.zeros(3), np.zeros(3), float("inf"))
+            return Marker(int(marker_id), size, img, dummy, None, True), False
+        best, alt = sols[0], (sols[1] if len(sols) > 1 else None)
+        ambiguous = alt is not None and \
+            alt.reproj_px <= self.ambiguity_ratio * best.reproj_px + self.ambiguity_margin_px
+        by_prior = False
+        if prior_R is not None and alt is not None:
+            a_best = rotation_angle(prior_R, cv2.Rodrigues(best.rvec)[0])
+            a_alt = rotation_angle(prior_R, cv2.Rodrigues(alt.rvec)[0])
+            if ambiguous:
+                near, far = (best, alt) if a_best <= a_alt else (alt, best)
+                a_near, a_far = min(a_best, a_alt), max(a_best, a_alt)
+                # the prior decides only when it is close to one and clearly away from the other
+                if a_near < self.prior_tol and a_far > a_near + self.prior_tol:
+                    best, alt, ambiguous, by_prior = near, far, False, True
+            elif a_best > 3 * self.prior_tol and a_alt < self.prior_tol:
+                ambiguous = True  # the image and the prior disagree: trust neither
+        ok = best.reproj_px <= self.max_reproj_px
+        return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
+
+    def process(self, gray: np.ndarray, priors: dict[int, np.ndarray] | None = None,
+                corners_ids=None) -> Detection:
+        """Every marker of one frame; ``priors`` the expected R (marker -> camera) by id."""
+        if gray.ndim == 3:
+            gray = cv2.cvtColor(gray, cv2.COLOR_BGR2GRAY)
+        corners, ids = corners_ids if corners_ids is not None else self.detect_raw(gray)
+        out = Detection()
+        if ids is None:
+            return out
+        for c, i in zip(corners, np.asarray(ids).ravel()):
+            out.raw_ids.append(int(i))
+            m, ok = self.solve(int(i), c, (priors or {}).get(int(i)))
+            if ok:
+                out.markers.append(m)
+            else:
+                out.rejected.append((int(i), m.best.reproj_px))
+        return out
+
+
+def draw(image: np.ndarray, det: Detection, camera: CameraModel) -> np.ndarray:
+    """A BGR copy of ``image`` with the markers' outlines and axes (x red, y green, z blue;
+    ambiguous markers with their alternative's axes thinner)."""
+    out = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image.copy()
+    K, d = camera.k_array(), camera.dist_array()
+    if det.markers:
+        cv2.aruco.drawDetectedMarkers(out, [m.corners.reshape(1, 4, 2).astype(np.float32) for m in det.markers],
+                                      np.array([[m.id] for m in det.markers], np.int32))
+    for m in det.markers:
+        cv2.drawFrameAxes(out, K, d, m.best.rvec, m.best.tvec, m.size * 0.75, 3)
+        if m.ambiguous and m.alt is not None:
+            cv2.drawFrameAxes(out, K, d, m.alt.rvec, m.alt.tvec, m.size * 0.5, 1)
+    return out
