@@ -93,6 +93,7 @@ class MarkerDetector:
     def __init__(self, camera: CameraModel, dictionary: str = dictionaries.DEFAULT_DICT, marker_size: float = 0.10,
                  sizes: dict[int, float] | None = None, max_reproj_px: float = 1.5,
                  ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5, prior_tol_deg: float = 15.0,
+                 harmless_deg: float = 4.0,
                  refine: bool = True) -> None:
         if not (marker_size > 0 and math.isfinite(marker_size)):
             raise dictionaries.VisionError(f"marker size must be > 0 m, got {marker_size!r}")
@@ -106,6 +107,7 @@ class MarkerDetector:
         self.ambiguity_ratio = ambiguity_ratio
         self.ambiguity_margin_px = ambiguity_margin_px
         self.prior_tol = math.radians(prior_tol_deg)
+        self.harmless = math.radians(harmless_deg)
         self._K, self._d = camera.k_array(), camera.dist_array()
 
     def set_camera(self, camera: CameraModel) -> None:
@@ -146,6 +148,11 @@ class MarkerDetector:
                 a_near, a_far = min(a_best, a_alt), max(a_best, a_alt)
                 # the prior decides only when it is close to one and clearly away from the other
                 if a_near < self.prior_tol and a_far > a_near + self.prior_tol:
+                    best, alt, ambiguous, by_prior = near, far, False, True
+                # nearly frontal: the two poses are a few degrees apart and both near the prior,
+                # so either is harmless; the nearer one is taken
+                elif a_far < self.prior_tol and rotation_angle(cv2.Rodrigues(near.rvec)[0],
+                                                                cv2.Rodrigues(far.rvec)[0]) < self.harmless:
                     best, alt, ambiguous, by_prior = near, far, False, True
             elif a_best > 3 * self.prior_tol and a_alt < self.prior_tol:
                 ambiguous = True  # the image and the prior disagree: trust neither

@@ -1,0 +1,191 @@
+"""From detected markers to the vehicle: body pose in {W} and the pallet's pose.
+
+Every marker of one rigid set (the ground markers in {W}, or the pallet's markers in the
+pallet frame) in view is used at once: all their corners go into one PnP problem,
+started from each marker's two IPPE solutions and from SQPnP (Terzakis & Lourakis, ECCV
+2020), each refined by Levenberg-Marquardt (``solvePnPRefineLM``); the lowest reprojection
+error wins. Markers spread over the ground are not ambiguous together even when each is
+alone; a single ambiguous marker gives no pose.
+
+Chain (X_A = R_AB X_B + t_AB): T_CW from PnP, T_WC = T_CW^-1, T_WB = T_WC T_CB with the
+camera->body extrinsic T_BC of the vehicle parameters ([camera] position_B, q_BC).
+
+Covariance: first-order, sigma^2 (J^T J)^-1 with J the reprojection Jacobian of the six
+pose parameters (``projectPoints``) and sigma the residual's standard deviation (floored),
+so it grows with range and with the residuals; propagated to the MAVLink pose (NED
+position, roll pitch yaw of FRD) by a numerical Jacobian.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from .camera_model import CameraModel
+from .detect import Marker, rotation_angle
+from .marker_map import MapMarker, MarkerMap, corners_in_parent, transform
+
+SIGMA_FLOOR_PX = 0.3  # corner noise never assumed below this (sub-pixel refinement's real accuracy)
+
+
+@dataclass
+class Extrinsic:
+    R_BC: np.ndarray   # camera -> body rotation
+    p_B: np.ndarray    # camera centre in {B} [m]
+
+    @classmethod
+    def from_params(cls, params=None) -> "Extrinsic":
+        from .. import params as _params
+
+        c = (params or _params.default()).to_dict()["camera"]
+        m = MapMarker(0, 1.0, tuple(c["position_B"]), tuple(c["q_BC"]))
+        R, p = transform(m)
+        return cls(R, p)
+
+
+@dataclass
+class RigidPose:
+    """Pose of a rigid marker set's frame F in the camera (X_C = R X_F + t)."""
+
+    rvec: np.ndarray
+    tvec: np.ndarray
+    reproj_px: float
+    ids: list[int]
+    ambiguous: bool
+    cov6: np.ndarray = field(default_factory=lambda: np.full((6, 6), np.nan))  # of (rvec, tvec)
+
+
+@dataclass
+class BodyPose:
+    p_W: np.ndarray           # body origin in {W} (ENU) [m]
+    R_WB: np.ndarray          # body -> world
+    cov_ned: np.ndarray       # 6x6 of (x, y, z NED, roll, pitch, yaw FRD->NED)
+    reproj_px: float
+    ids: list[int]
+
+
+def _reproj(obj, img, rvec, tvec, K, d) -> float:
+    uv, _ = cv2.projectPoints(obj, rvec, tvec, K, d)
+    return float(np.sqrt(np.mean(np.sum((uv.reshape(-1, 2) - img) ** 2, axis=1))))
+
+
+def _to_frame(sol_rvec, sol_tvec, mm: MapMarker) -> tuple[np.ndarray, np.ndarray]:
+    """T_CF = T_CM T_FM^-1 for one marker's solution."""
+    R_CM, _ = cv2.Rodrigues(np.asarray(sol_rvec, float))
+    R_FM, t_FM = transform(mm)
+    R = R_CM @ R_FM.T
+    t = np.asarray(sol_tvec, float) - R @ t_FM
+    return cv2.Rodrigues(R)[0].ravel(), t
+
+
+def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: CameraModel,
+                ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5) -> RigidPose | None:
+    """One pose for every marker of ``markers`` that ``mapped`` places in a common frame."""
+    use = [m for m in markers if m.id in mapped]
+    if not use:
+        return None
+    K, d = cam.k_array(), cam.dist_array()
+    obj = np.concatenate([corners_in_parent(mapped[m.id]) for m in use])
+    img = np.concatenate([m.corners for m in use]).astype(np.float64)
+    ids = [m.id for m in use]
+    if len(use) == 1:
+        m = use[0]
+        rv, tv = _to_frame(m.best.rvec, m.best.tvec, mapped[m.id])
+        pose = RigidPose(rv, tv, m.best.reproj_px, ids, m.ambiguous)
+    else:
+        starts = []
+        for m in use:
+            for s in (m.best, m.alt):
+                if s is not None:
+                    starts.append(_to_frame(s.rvec, s.tvec, mapped[m.id]))
+        ok, rv, tv = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_SQPNP)
+        if ok:
+            starts.append((rv.ravel(), tv.ravel()))
+        cands = []
+        for rv, tv in starts:
+            rv, tv = rv.reshape(3, 1).copy(), tv.reshape(3, 1).copy()
+            rv, tv = cv2.solvePnPRefineLM(obj, img, K, d, rv, tv)
+            if (cv2.Rodrigues(rv)[0] @ obj.T + tv)[2].min() <= 0:
+                continue  # behind the camera
+            cands.append((_reproj(obj, img, rv, tv, K, d), rv.ravel(), tv.ravel()))
+        if not cands:
+            return None
+        cands.sort(key=lambda c: c[0])
+        e0, rv, tv = cands[0]
+        R0 = cv2.Rodrigues(rv)[0]
+        # another local minimum (a different attitude) that reprojects nearly as well: ambiguous
+        amb = any(rotation_angle(R0, cv2.Rodrigues(c[1])[0]) > math.radians(5.0)
+                  and c[0] <= ambiguity_ratio * e0 + ambiguity_margin_px for c in cands[1:])
+        pose = RigidPose(rv, tv, e0, ids, amb)
+    pose.cov6 = _pose_covariance(obj, img, pose.rvec, pose.tvec, K, d)
+    return pose
+
+
+def _pose_covariance(obj, img, rvec, tvec, K, d) -> np.ndarray:
+    uv, J = cv2.projectPoints(obj, rvec, tvec, K, d)
+    r = (uv.reshape(-1, 2) - img).ravel()
+    J6 = J[:, :6]
+    dof = max(r.size - 6, 2)
+    sigma = max(math.sqrt(float(r @ r) / dof), SIGMA_FLOOR_PX)
+    try:
+        return sigma * sigma * np.linalg.inv(J6.T @ J6)
+    except np.linalg.LinAlgError:
+        return np.full((6, 6), np.inf)
+
+
+def _body_from_cw(x6: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
+    R_CW = cv2.Rodrigues(x6[:3])[0]
+    R_WC = R_CW.T
+    p_WC = -R_WC @ x6[3:]
+    R_WB = R_WC @ ext.R_BC.T
+    return p_WC - R_WB @ ext.p_B, R_WB
+
+
+def _mavlink_pose(x6: np.ndarray, ext: Extrinsic) -> np.ndarray:
+    """(x, y, z) NED and (roll, pitch, yaw) of FRD in NED for the body pose of T_CW = x6."""
+    p, R = _body_from_cw(x6, ext)
+    W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    B = np.diag([1.0, -1.0, -1.0])
+    Rn = W @ R @ B
+    roll = math.atan2(Rn[2, 1], Rn[2, 2])
+    pitch = -math.asin(max(-1.0, min(1.0, Rn[2, 0])))
+    yaw = math.atan2(Rn[1, 0], Rn[0, 0])
+    return np.r_[W @ p, roll, pitch, yaw]
+
+
+def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:
+    x6 = np.r_[ground.rvec, ground.tvec]
+    p, R = _body_from_cw(x6, ext)
+    f0 = _mavlink_pose(x6, ext)
+    J = np.zeros((6, 6))
+    for k in range(6):
+        h = 1e-6
+        e = np.zeros(6)
+        e[k] = h
+        df = _mavlink_pose(x6 + e, ext) - _mavlink_pose(x6 - e, ext)
+        df[3:] = (df[3:] + np.pi) % (2 * np.pi) - np.pi
+        J[:, k] = df / (2 * h)
+    cov = J @ ground.cov6 @ J.T
+    _ = f0
+    return BodyPose(p, R, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
+
+
+def ground_priors(mmap: MarkerMap, R_WB: np.ndarray, ext: Extrinsic) -> dict[int, np.ndarray]:
+    """Expected R (marker -> camera) of every ground marker for a vehicle attitude R_WB."""
+    R_CW = (R_WB @ ext.R_BC).T
+    return {m.id: R_CW @ transform(m)[0] for m in mmap.ground()}
+
+
+def pallet_in_world(pallet: RigidPose, body: BodyPose, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
+    """(p_WP, R_WP) of the pallet frame: T_WP = T_WB T_BC T_CP."""
+    R_CP = cv2.Rodrigues(pallet.rvec)[0]
+    R_WC = body.R_WB @ ext.R_BC
+    p_WC = body.p_W + body.R_WB @ ext.p_B
+    return p_WC + R_WC @ pallet.tvec, R_WC @ R_CP
+
+
+def cov_upper21(cov: np.ndarray) -> list[float]:
+    """MAVLink's covariance field: the upper-right triangle of the 6x6, row-major (21 floats)."""
+    return [float(cov[i, j]) for i in range(6) for j in range(i, 6)]
