@@ -447,7 +447,9 @@ void FlightApp::mavlink_task(uint32_t now_us)
     es.time_us = now_us;
     es.converged = diag_.converged;
     es.diverged = !finite;
-    es.camera_fused = !(est_.faults & AH_EST_FAULT_CAM_TIMEOUT) && cnt_.camera_updates > 0;
+    // AH_EST_CAMERA_FUSED: a camera pose was fused within the last second (the estimator's
+    // CAM_TIMEOUT fault bit latches, so a camera that starts late would never be reported)
+    es.camera_fused = cnt_.camera_updates > 0 && est_.time - est_.camera_time <= 1.0;
     double xi[AH_NQ], nu[AH_NV];
     current_state(xi, nu);
     for (int i = 0; i < 4; ++i) es.q[i] = xi[3 + i];

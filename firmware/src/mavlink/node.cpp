@@ -284,6 +284,17 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         }
         break;
     }
+    case MAVLINK_MSG_ID_TIMESYNC: {
+        // MAVLink time synchronisation: a request (tc1 = 0) is answered with this clock in tc1 and
+        // its ts1 echoed; the companion stamps VISION_POSITION_ESTIMATE on our clock with it
+        mavlink_timesync_t t;
+        mavlink_msg_timesync_decode(&msg, &t);
+        if (t.tc1 == 0) {
+            l.timesync_ts1 = t.ts1;
+            l.timesync_pending = true;
+        }
+        break;
+    }
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST: {
         mavlink_param_request_list_t r;
         mavlink_msg_param_request_list_decode(&msg, &r);
@@ -991,6 +1002,12 @@ void Node::service_tx(Link &l, uint32_t now_us)
         --l.ack_n;
     }
     if (l.ack_n > 0) return;
+    // 2b. TIMESYNC reply: tc1 is the clock camera stamps are aged against (hal micros, in ns)
+    if (l.timesync_pending && fits(l, MAVLINK_MSG_ID_TIMESYNC, limited)) {
+        mavlink_msg_timesync_pack_chan(sysid_, compid_, l.chan, &msg, static_cast<int64_t>(now_us) * 1000,
+                                       l.timesync_ts1);
+        if (emit(l, msg)) l.timesync_pending = false;
+    }
     // 3. STATUSTEXT events
     const int cap = static_cast<int>(sizeof l.texts / sizeof l.texts[0]);
     while (l.text_n > 0 && fits(l, MAVLINK_MSG_ID_STATUSTEXT, limited)) {

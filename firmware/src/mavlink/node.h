@@ -147,6 +147,8 @@ private:
         int param_list_next = -1;                // -1: no list transfer running
         bool link_stats_pending = false;
         bool mission_pending = false;            // AH_MISSION_STATUS queued
+        bool timesync_pending = false;           // TIMESYNC reply queued (answers ts1 below)
+        int64_t timesync_ts1 = 0;
         bool hb_sent = false;
         uint32_t hb_last_us = 0;
         // receive resynchronisation: the bytes of the frame being parsed, re-scanned
