@@ -1,6 +1,8 @@
 """``aerohook bench dynamics``: median ns per call of the dynamics (C loops and Python wrappers).
 ``aerohook bench sitl``: simulated seconds per wall second of the lockstep SITL at 1 kHz
-(median of --runs flights of --duration s) and the per-step cost breakdown."""
+(median of --runs flights of --duration s) and the per-step cost breakdown.
+``aerohook bench vision``: marker detection fps at 2328x1748 and 1164x874, raw ArucoDetector vs. the
+whole vision pipeline vs. region-of-interest tracking (aerohook.vision.bench)."""
 from __future__ import annotations
 
 import argparse
@@ -8,20 +10,25 @@ import argparse
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks: `aerohook bench dynamics` (ABA, RNEA, Euler-Lagrange, plant step), "
-                                     "`aerohook bench sitl` (lockstep SITL speed and per-step breakdown)")
-    p.add_argument("what", choices=["dynamics", "sitl"], help="which benchmark")
+                                     "`aerohook bench sitl` (lockstep SITL speed and per-step breakdown), "
+                                     "`aerohook bench vision` (marker detection fps, pipeline overhead, tracking)")
+    p.add_argument("what", choices=["dynamics", "sitl", "vision"], help="which benchmark")
     p.add_argument("--reps", type=int, default=15, help="batches; the median is reported")
     p.add_argument("--calls", type=int, default=2000, help="calls per batch (C loops; Python uses a quarter)")
     p.add_argument("--duration", type=float, default=10.0, help="sitl: simulated seconds per run")
     p.add_argument("--runs", type=int, default=3, help="sitl: clean runs; the median is reported")
     p.add_argument("--seed", type=int, default=0, help="sitl: seed of the runs")
     p.add_argument("--no-breakdown", action="store_true", help="sitl: skip the instrumented breakdown run")
+    p.add_argument("--frames", type=int, default=40, help="vision: rendered frames per resolution")
+    p.add_argument("--json", action="store_true", help="vision: print the figures as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     if args.what == "sitl":
         return _sitl(args)
+    if args.what == "vision":
+        return _vision(args)
     from .. import bench
 
     return bench.main(["--reps", str(args.reps), "--calls", str(args.calls)])
@@ -34,4 +41,17 @@ def _sitl(args: argparse.Namespace) -> int:
 
     r = sitl_bench.run(args.duration, args.runs, args.seed, breakdown=not args.no_breakdown)
     print(sitl_bench.format_result(r))
+    return 0
+
+
+def _vision(args: argparse.Namespace) -> int:
+    if args.frames < 2 or args.reps < 1:
+        raise SystemExit("aerohook bench vision: --frames must be >= 2 and --reps >= 1")
+    import json
+
+    from ..vision import bench
+
+    reps = 5 if args.reps == 15 else args.reps  # the shared default is dynamics' 15 batches; 5 passes here
+    rows = bench.run(n_frames=args.frames, reps=reps, progress=not args.json)
+    print(json.dumps(rows, indent=2) if args.json else bench.format_result(rows))
     return 0

@@ -128,9 +128,10 @@ class MarkerDetector:
         size = self.sizes.get(int(marker_id), self.marker_size)
         obj = square_points(size)
         img = np.asarray(corners, np.float64).reshape(4, 2)
-        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, img, self._K, self._d, flags=cv2.SOLVEPNP_IPPE_SQUARE)
-        sols = [Solution(np.asarray(r, float).ravel(), np.asarray(t, float).ravel(),
-                         self._reproj(obj, img, r, t)) for r, t in zip(rvecs[:n], tvecs[:n])]
+        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(obj, img, self._K, self._d, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        # OpenCV's reprojectionError is the RMS over the 2N coordinates; x sqrt(2) = RMS corner distance
+        sols = [Solution(np.asarray(r, float).ravel(), np.asarray(t, float).ravel(), float(e) * math.sqrt(2.0))
+                for r, t, e in zip(rvecs[:n], tvecs[:n], np.asarray(errs).ravel()[:n])]
         sols = [s for s in sols if s.tvec[2] > 0]  # in front of the camera
         sols.sort(key=lambda s: s.reproj_px)
         if not sols:

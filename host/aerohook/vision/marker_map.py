@@ -131,9 +131,16 @@ def transform(m: MapMarker):
     return R, np.array(m.position, float)
 
 
-def corners_in_parent(m: MapMarker):
-    """The marker's four corners (OpenCV order) in its parent frame, 4 x 3."""
-    from .detect import square_points
+_CORNERS: dict = {}
 
-    R, t = transform(m)
-    return square_points(m.size) @ R.T + t
+
+def corners_in_parent(m: MapMarker):
+    """The marker's four corners (OpenCV order) in its parent frame, 4 x 3 (cached: called per frame)."""
+    key = (m.id, m.size, m.position, m.q)
+    c = _CORNERS.get(key)
+    if c is None:
+        from .detect import square_points
+
+        R, t = transform(m)
+        c = _CORNERS[key] = square_points(m.size) @ R.T + t
+    return c

@@ -53,7 +53,8 @@ class PipelineCounters:
 class Pipeline:
     def __init__(self, camera: camera_model.CameraModel, mmap: MarkerMap, ext: vehicle_pose.Extrinsic,
                  max_reproj_px: float = 1.5, jump_m: float = 0.15, jump_deg: float = 15.0, relock_frames: int = 3,
-                 max_speed: float = 2.0, max_rate: float = 3.0, use_priors: bool = True) -> None:
+                 max_speed: float = 2.0, max_rate: float = 3.0, use_priors: bool = True,
+                 track: bool = False) -> None:
         self.cam = camera
         self.map = mmap
         self.ext = ext
@@ -68,6 +69,11 @@ class Pipeline:
         self._pending: list[tuple[float, np.ndarray, np.ndarray]] = []     # poses held back by the gate
         self._ground = {m.id: m for m in mmap.ground()}
         self._pallet = {m.id: m for m in mmap.pallet()}
+        self.tracker = None
+        if track:  # search around the predicted markers only (tracking.py)
+            from .tracking import RoiTracker
+
+            self.tracker = RoiTracker(self.det.detector)
 
     def _frame_camera(self, gray: np.ndarray) -> None:
         h, w = gray.shape[:2]
@@ -105,7 +111,8 @@ class Pipeline:
             R_WB_prior = self._last[2]  # the previous frame's attitude
         priors = vehicle_pose.ground_priors(self.map, R_WB_prior, self.ext) \
             if (self.use_priors and R_WB_prior is not None) else None
-        det = self.det.process(gray, priors=priors)
+        raw = self.tracker.detect(gray) if self.tracker is not None else None
+        det = self.det.process(gray, priors=priors, corners_ids=raw)
         res = FrameResult(n_markers=len(det.markers), rejected=len(det.rejected))
         self.c.markers_rejected += len(det.rejected)
         self.c.resolved_by_prior += sum(m.by_prior for m in det.markers)
@@ -140,8 +147,7 @@ class Pipeline:
 
 def mavlink_fields(body: vehicle_pose.BodyPose) -> tuple[list[float], list[float], list[float]]:
     """(x, y, z) NED, (roll, pitch, yaw) and the 21-float covariance of VISION_POSITION_ESTIMATE."""
-    W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-    B = np.diag([1.0, -1.0, -1.0])
+    W, B = vehicle_pose._W, vehicle_pose._B
     Rn = W @ body.R_WB @ B
     rpy = [math.atan2(Rn[2, 1], Rn[2, 2]), -math.asin(max(-1.0, min(1.0, Rn[2, 0]))), math.atan2(Rn[1, 0], Rn[0, 0])]
     return (W @ body.p_W).tolist(), rpy, vehicle_pose.cov_upper21(body.cov_ned)
@@ -151,8 +157,7 @@ def pallet_fields(p_WP: np.ndarray, R_WP: np.ndarray) -> tuple[list[float], list
     """LANDING_TARGET position (NED) and quaternion [w, x, y, z] of the pallet frame (FRD-like) in NED."""
     from .. import rotation
 
-    W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-    B = np.diag([1.0, -1.0, -1.0])
+    W, B = vehicle_pose._W, vehicle_pose._B
     q = rotation.from_matrix(W @ R_WP @ B)
     return (W @ p_WP).tolist(), [float(v) for v in np.asarray(q).ravel()]
 

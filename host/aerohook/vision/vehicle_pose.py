@@ -27,6 +27,7 @@ from .camera_model import CameraModel
 from .detect import Marker, rotation_angle
 from .marker_map import MapMarker, MarkerMap, corners_in_parent, transform
 
+_LM = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 10, 1e-9)
 SIGMA_FLOOR_PX = 0.3  # corner noise never assumed below this (sub-pixel refinement's real accuracy)
 
 
@@ -95,18 +96,19 @@ def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: Camera
         rv, tv = _to_frame(m.best.rvec, m.best.tvec, mapped[m.id])
         pose = RigidPose(rv, tv, m.best.reproj_px, ids, m.ambiguous)
     else:
+        # starts: SQPnP's global solution; when even the most reliable marker is ambiguous, both of
+        # its IPPE poses too (the flipped one is the other local minimum worth checking)
+        key = min(use, key=lambda m: (m.ambiguous, m.best.reproj_px))
         starts = []
-        for m in use:
-            for s in (m.best, m.alt):
-                if s is not None:
-                    starts.append(_to_frame(s.rvec, s.tvec, mapped[m.id]))
         ok, rv, tv = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_SQPNP)
         if ok:
             starts.append((rv.ravel(), tv.ravel()))
+        if key.ambiguous or not ok:
+            starts += [_to_frame(s.rvec, s.tvec, mapped[key.id]) for s in (key.best, key.alt) if s is not None]
         cands = []
         for rv, tv in starts:
             rv, tv = rv.reshape(3, 1).copy(), tv.reshape(3, 1).copy()
-            rv, tv = cv2.solvePnPRefineLM(obj, img, K, d, rv, tv)
+            rv, tv = cv2.solvePnPRefineLM(obj, img, K, d, rv, tv, _LM)
             if (cv2.Rodrigues(rv)[0] @ obj.T + tv)[2].min() <= 0:
                 continue  # behind the camera
             cands.append((_reproj(obj, img, rv, tv, K, d), rv.ravel(), tv.ravel()))
@@ -135,6 +137,10 @@ def _pose_covariance(obj, img, rvec, tvec, K, d) -> np.ndarray:
         return np.full((6, 6), np.inf)
 
 
+_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # ENU <-> NED
+_B = np.diag([1.0, -1.0, -1.0])                                        # FLU <-> FRD
+
+
 def _body_from_cw(x6: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
     R_CW = cv2.Rodrigues(x6[:3])[0]
     R_WC = R_CW.T
@@ -146,29 +152,28 @@ def _body_from_cw(x6: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarra
 def _mavlink_pose(x6: np.ndarray, ext: Extrinsic) -> np.ndarray:
     """(x, y, z) NED and (roll, pitch, yaw) of FRD in NED for the body pose of T_CW = x6."""
     p, R = _body_from_cw(x6, ext)
-    W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-    B = np.diag([1.0, -1.0, -1.0])
-    Rn = W @ R @ B
-    roll = math.atan2(Rn[2, 1], Rn[2, 2])
-    pitch = -math.asin(max(-1.0, min(1.0, Rn[2, 0])))
-    yaw = math.atan2(Rn[1, 0], Rn[0, 0])
-    return np.r_[W @ p, roll, pitch, yaw]
+    Rn = _W @ R @ _B
+    out = np.empty(6)
+    out[:3] = _W @ p
+    out[3] = math.atan2(Rn[2, 1], Rn[2, 2])
+    out[4] = -math.asin(max(-1.0, min(1.0, Rn[2, 0])))
+    out[5] = math.atan2(Rn[1, 0], Rn[0, 0])
+    return out
 
 
 def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:
-    x6 = np.r_[ground.rvec, ground.tvec]
+    x6 = np.concatenate([ground.rvec, ground.tvec])
     p, R = _body_from_cw(x6, ext)
     f0 = _mavlink_pose(x6, ext)
-    J = np.zeros((6, 6))
-    for k in range(6):
-        h = 1e-6
-        e = np.zeros(6)
-        e[k] = h
-        df = _mavlink_pose(x6 + e, ext) - _mavlink_pose(x6 - e, ext)
+    J = np.empty((6, 6))
+    h = 1e-7
+    for k in range(6):  # forward differences: the pose is smooth, h far below its noise
+        x = x6.copy()
+        x[k] += h
+        df = _mavlink_pose(x, ext) - f0
         df[3:] = (df[3:] + np.pi) % (2 * np.pi) - np.pi
-        J[:, k] = df / (2 * h)
+        J[:, k] = df / h
     cov = J @ ground.cov6 @ J.T
-    _ = f0
     return BodyPose(p, R, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
 
 
