@@ -8,6 +8,9 @@ sitl_flight) takes off from the ground, hovers at 1 m and moves the arm.
 
 Writes DIR/summary.json (errors, realtime factor, failover / rejection counts) and
 DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link).
+``--camera [camera.yaml]`` puts the camera in the loop (aerohook.vision.sim_scenario): the
+marker map rendered from the simulated pose, through the vision pipeline, into the companion
+link; ``--scenario camera_flips`` is the thesis's ch. 6.5 experiment with it.
 ``--gcs udpout:HOST:PORT`` forwards that link to a ground station over UDP (and
 what the ground station sends back into the firmware); ``--realtime`` paces the
 simulation to the wall clock.
@@ -17,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import socket
+import sys
 from pathlib import Path
 
 from ..sim.sitl import LINK_USB, Sitl, SitlConfig
@@ -45,11 +49,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="control from the true state instead of the firmware's estimator")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--scenario", default="default",
-                   choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place"],
+                   choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place", "camera_flips"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
                         "and the firmware's mission (host library) in closed loop with the world and write their "
-                        "figures (issue 8's acceptance numbers) to DIR/summary.json")
+                        "figures to DIR/summary.json; camera_flips: the thesis's ch. 6.5 experiment with the "
+                        "camera in the loop, single-solution pose vs. the vision pipeline")
     p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
+    p.add_argument("--camera", nargs="?", const="thesis", metavar="camera.yaml",
+                   help="camera in the loop: render the marker map from the simulated pose (K and distortion of "
+                        "camera.yaml, default the thesis camera at 1164x874), run the vision pipeline on it and feed "
+                        "the firmware's companion link (aerohook.vision.sim_scenario)")
+    p.add_argument("--map", type=Path, help="--camera: marker map (TOML); default a field of ground markers")
+    p.add_argument("--camera-mode", choices=["pipeline", "single"], default="pipeline",
+                   help="--camera: our pipeline, or the thesis's single-solution pose")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
                         "the default flight always is")
@@ -93,7 +105,46 @@ def run_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_camera(args: argparse.Namespace) -> int:
+    """The flight with the camera in the loop, or the camera_flips comparison."""
+    from ..vision import camera_model, marker_map, sim_scenario
+    from ..vision.dictionaries import VisionError
+
+    if not args.duration > 0:
+        raise SystemExit("aerohook sim: --duration must be > 0 seconds")
+    try:
+        cam = None if args.camera in (None, "thesis") else camera_model.load(args.camera)
+        if cam is not None and (cam.width, cam.height) != (1164, 874):
+            cam = camera_model.for_frame(cam, 1164, 874)  # the detection stream
+        mmap = marker_map.load(args.map) if args.map else None
+    except VisionError as e:
+        print(f"aerohook sim: {e}", file=sys.stderr)
+        return 2
+    if args.scenario == "camera_flips":
+        result = sim_scenario.camera_flips(seed=args.seed, duration=args.duration, progress=not args.no_progress)
+        summary = {"scenario": "camera_flips", **result}
+        lines = [f"  {m}: {r['poses_sent']} poses sent, {r['flipped_sent']} flipped, camera updates accepted "
+                 f"{r['camera_accepted']} / rejected {r['camera_rejected']}, estimator attitude error rms "
+                 f"{r['est_att_err_rms_deg']:.2f} deg max {r['est_att_err_max_deg']:.2f} deg, crashed {r['crashed']}"
+                 for m, r in result.items()]
+    else:
+        r = sim_scenario.fly(args.camera_mode, args.seed, args.duration, mmap=mmap, cam=cam, plan="field",
+                             progress=not args.no_progress)
+        summary = {"scenario": "camera", **r}
+        lines = [f"  {r['frames']} frames, {r['poses_sent']} poses sent, camera updates accepted "
+                 f"{r['camera_accepted']} / rejected {r['camera_rejected']}, estimator position error max "
+                 f"{r['est_pos_err_max_m'] * 1e3:.0f} mm, attitude max {r['est_att_err_max_deg']:.2f} deg"]
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"aerohook sim --camera ({summary['scenario']}):")
+    print("\n".join(lines))
+    print(f"  summary in {args.out / 'summary.json'}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "camera", None) is not None or getattr(args, "scenario", "default") == "camera_flips":
+        return run_camera(args)
     if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
     if not args.duration > 0:

@@ -123,8 +123,11 @@ class MarkerDetector:
         uv, _ = cv2.projectPoints(obj, rvec, tvec, self._K, self._d)
         return float(np.sqrt(np.mean(np.sum((uv.reshape(-1, 2) - img) ** 2, axis=1))))
 
-    def solve(self, marker_id: int, corners: np.ndarray, prior_R: np.ndarray | None = None) -> tuple[Marker, bool]:
-        """The pose of one detected marker and whether it passes the reprojection check."""
+    def solve(self, marker_id: int, corners: np.ndarray, prior_R: np.ndarray | None = None,
+              prior_tol: float | None = None) -> tuple[Marker, bool]:
+        """The pose of one detected marker and whether it passes the reprojection check; ``prior_tol``
+        [rad] how far the prior may be off (default: the detector's)."""
+        tol = self.prior_tol if prior_tol is None else prior_tol
         size = self.sizes.get(int(marker_id), self.marker_size)
         obj = square_points(size)
         img = np.asarray(corners, np.float64).reshape(4, 2)
@@ -148,20 +151,20 @@ class MarkerDetector:
                 near, far = (best, alt) if a_best <= a_alt else (alt, best)
                 a_near, a_far = min(a_best, a_alt), max(a_best, a_alt)
                 # the prior decides only when it is close to one and clearly away from the other
-                if a_near < self.prior_tol and a_far > a_near + self.prior_tol:
+                if a_near < tol and a_far > a_near + tol:
                     best, alt, ambiguous, by_prior = near, far, False, True
                 # nearly frontal: the two poses are a few degrees apart and both near the prior,
                 # so either is harmless; the nearer one is taken
-                elif a_far < self.prior_tol and rotation_angle(cv2.Rodrigues(near.rvec)[0],
+                elif a_far < tol and rotation_angle(cv2.Rodrigues(near.rvec)[0],
                                                                 cv2.Rodrigues(far.rvec)[0]) < self.harmless:
                     best, alt, ambiguous, by_prior = near, far, False, True
-            elif a_best > 3 * self.prior_tol and a_alt < self.prior_tol:
+            elif a_best > 3 * tol and a_alt < tol:
                 ambiguous = True  # the image and the prior disagree: trust neither
         ok = best.reproj_px <= self.max_reproj_px
         return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
 
     def process(self, gray: np.ndarray, priors: dict[int, np.ndarray] | None = None,
-                corners_ids=None) -> Detection:
+                corners_ids=None, prior_tol: float | None = None) -> Detection:
         """Every marker of one frame; ``priors`` the expected R (marker -> camera) by id."""
         if gray.ndim == 3:
             gray = cv2.cvtColor(gray, cv2.COLOR_BGR2GRAY)
@@ -171,7 +174,7 @@ class MarkerDetector:
             return out
         for c, i in zip(corners, np.asarray(ids).ravel()):
             out.raw_ids.append(int(i))
-            m, ok = self.solve(int(i), c, (priors or {}).get(int(i)))
+            m, ok = self.solve(int(i), c, (priors or {}).get(int(i)), prior_tol)
             if ok:
                 out.markers.append(m)
             else:

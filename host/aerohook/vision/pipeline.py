@@ -24,13 +24,13 @@ class FrameResult:
     body: vehicle_pose.BodyPose | None = None
     pallet: tuple[np.ndarray, np.ndarray] | None = None     # (p_WP, R_WP)
     pallet_ids: list[int] = field(default_factory=list)
-    status: str = "no_marker"   # sent | no_marker | ambiguous | reprojection | jump
+    status: str = "no_marker"   # sent | no_marker | ambiguous | reprojection | jump | prior
     n_markers: int = 0
     rejected: int = 0
 
 
 _COUNTER = {"sent": "poses_sent", "jump": "jump_rejected", "no_marker": "no_marker", "ambiguous": "ambiguous",
-            "reprojection": "reprojection"}
+            "reprojection": "reprojection", "prior": "prior_disagrees"}
 
 
 @dataclass
@@ -41,6 +41,7 @@ class PipelineCounters:
     ambiguous: int = 0
     reprojection: int = 0
     jump_rejected: int = 0
+    prior_disagrees: int = 0
     resets: int = 0
     pallet_seen: int = 0
     markers_rejected: int = 0
@@ -103,16 +104,22 @@ class Pipeline:
             return True
         return False
 
-    def process(self, gray: np.ndarray, t: float, R_WB_prior: np.ndarray | None = None) -> FrameResult:
-        """One frame exposed at ``t`` [s]; ``R_WB_prior`` the vehicle's attitude then (telemetry) if known."""
+    def process(self, gray: np.ndarray, t: float, R_WB_prior: np.ndarray | None = None,
+                prior_sigma: float | None = None) -> FrameResult:
+        """One frame exposed at ``t`` [s]; ``R_WB_prior`` the vehicle's attitude then (telemetry) if known,
+        ``prior_sigma`` [rad] its standard deviation if known (the estimator's): the tighter, the more
+        single-marker ambiguities it resolves and the smaller the disagreement it tolerates."""
         self.c.frames += 1
         self._frame_camera(gray)
+        told = R_WB_prior is not None
         if R_WB_prior is None and self._last is not None and t - self._last[0] < 0.5:
             R_WB_prior = self._last[2]  # the previous frame's attitude
+        tol = None if prior_sigma is None else min(max(4.0 * prior_sigma + math.radians(1.0), math.radians(2.0)),
+                                                   self.det.prior_tol)
         priors = vehicle_pose.ground_priors(self.map, R_WB_prior, self.ext) \
             if (self.use_priors and R_WB_prior is not None) else None
         raw = self.tracker.detect(gray) if self.tracker is not None else None
-        det = self.det.process(gray, priors=priors, corners_ids=raw)
+        det = self.det.process(gray, priors=priors, corners_ids=raw, prior_tol=tol)
         res = FrameResult(n_markers=len(det.markers), rejected=len(det.rejected))
         self.c.markers_rejected += len(det.rejected)
         self.c.resolved_by_prior += sum(m.by_prior for m in det.markers)
@@ -125,7 +132,10 @@ class Pipeline:
             res.status = "reprojection"
         else:
             body = vehicle_pose.body_pose(ground, self.ext)
-            if self._gate(t, body):
+            gate = 2.0 * (self.det.prior_tol if tol is None else tol) + math.radians(2.0)
+            if told and self.use_priors and rotation_angle(body.R_WB, R_WB_prior) > gate:
+                res.status = "prior"  # the image says another attitude than the vehicle knows it has
+            elif self._gate(t, body):
                 res.body, res.status = body, "sent"
                 self._last = (t, body.p_W, body.R_WB)
             else:

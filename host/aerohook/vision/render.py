@@ -72,13 +72,12 @@ def _outline(plane: Plane, cam: CameraModel, pad: int) -> tuple[int, int, int, i
     return int(x0), int(y0), int(x1), int(y1)
 
 
-def _draw_plane(img: np.ndarray, plane: Plane, cam: CameraModel, ss: int) -> None:
-    box = _outline(plane, cam, pad=3)
-    if box is None:
-        return
-    x0, y0, x1, y1 = box
+_RAYS: dict = {}
+
+
+def _undistort_grid(cam: CameraModel, ss: int, x0: int, y0: int, x1: int, y1: int):
+    """Normalised undistorted coordinates (x, y) of the sub-pixel sample centres of a pixel box."""
     w, h = x1 - x0, y1 - y0
-    # sub-pixel sample centres of the pixels in the box
     off = (np.arange(ss) + 0.5) / ss - 0.5
     us = (x0 + np.repeat(np.arange(w), ss) + np.tile(off, w)).astype(np.float64)
     vs = (y0 + np.repeat(np.arange(h), ss) + np.tile(off, h)).astype(np.float64)
@@ -86,14 +85,40 @@ def _draw_plane(img: np.ndarray, plane: Plane, cam: CameraModel, ss: int) -> Non
     pix = np.stack([U.ravel(), V.ravel()], 1).reshape(-1, 1, 2)
     # the inverse of the distortion model (iterative, converged well below a thousandth of a pixel)
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10)
-    xn = cv2.undistortPoints(pix, cam.k_array(), cam.dist_array(), None, None, None, crit).reshape(-1, 2)
+    xn = cv2.undistortPoints(pix, cam.k_array(), cam.dist_array(), None, None, None, crit).reshape(V.shape + (2,))
+    return xn[..., 0].astype(np.float32), xn[..., 1].astype(np.float32)
+
+
+def _rays(cam: CameraModel, ss: int, x0: int, y0: int, x1: int, y1: int):
+    """_undistort_grid of the box, from a whole-frame cache when the frame is small enough (the
+    simulation renders thousands of frames with one camera)."""
+    if cam.width * cam.height * ss * ss > 4_200_000:
+        return _undistort_grid(cam, ss, x0, y0, x1, y1)
+    key = (tuple(map(tuple, cam.K)), tuple(cam.dist), cam.width, cam.height, ss)
+    grid = _RAYS.get(key)
+    if grid is None:
+        if len(_RAYS) > 4:
+            _RAYS.clear()
+        grid = _RAYS[key] = _undistort_grid(cam, ss, 0, 0, cam.width, cam.height)
+    return grid[0][y0 * ss:y1 * ss, x0 * ss:x1 * ss], grid[1][y0 * ss:y1 * ss, x0 * ss:x1 * ss]
+
+
+def _draw_plane(img: np.ndarray, plane: Plane, cam: CameraModel, ss: int) -> None:
+    box = _outline(plane, cam, pad=3)
+    if box is None:
+        return
+    x0, y0, x1, y1 = box
+    w, h = x1 - x0, y1 - y0
+    xn, yn = _rays(cam, ss, x0, y0, x1, y1)
     R, _ = cv2.Rodrigues(plane.rvec)
     H = np.column_stack([R[:, 0], R[:, 1], plane.tvec])  # plane (X, Y, 1) -> normalised image point
-    P = np.linalg.solve(H, np.column_stack([xn, np.ones(len(xn))]).T)
-    X, Y = P[0] / P[2], P[1] / P[2]
+    Hi = np.linalg.inv(H)
+    den = Hi[2, 0] * xn + Hi[2, 1] * yn + Hi[2, 2]
+    X = (Hi[0, 0] * xn + Hi[0, 1] * yn + Hi[0, 2]) / den
+    Y = (Hi[1, 0] * xn + Hi[1, 1] * yn + Hi[1, 2]) / den
     th, tw = plane.texture.shape[:2]
-    mx = ((X / plane.width + 0.5) * tw - 0.5).reshape(V.shape).astype(np.float32)
-    my = ((0.5 - Y / plane.height) * th - 0.5).reshape(V.shape).astype(np.float32)
+    mx = ((X / plane.width + 0.5) * tw - 0.5).astype(np.float32)
+    my = ((0.5 - Y / plane.height) * th - 0.5).astype(np.float32)
     tex = plane.texture.astype(np.float32)
     # prefilter the texture when it is much finer than the samples (no aliasing of the cells)
     scale = min(tw / max(w * ss, 1), th / max(h * ss, 1))
@@ -122,7 +147,7 @@ def render(cam: CameraModel, planes: list[Plane], background: float = 110.0, ss:
         _draw_plane(img, scaled, cam, ss)
     if noise_sigma > 0:
         rng = rng or np.random.default_rng(0)
-        img = img + rng.normal(0.0, noise_sigma, img.shape).astype(np.float32)
+        img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(noise_sigma)
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 
@@ -131,12 +156,12 @@ def render_blurred(cam: CameraModel, planes_at: list[list[Plane]], **kw) -> np.n
     planes per instant), then the noise once."""
     noise = kw.pop("noise_sigma", 0.0)
     rng = kw.pop("rng", None)
-    acc = np.zeros((cam.height, cam.width), np.float64)
+    acc = np.zeros((cam.height, cam.width), np.float32)
     for planes in planes_at:
         acc += render(cam, planes, **kw)
-    img = acc / max(len(planes_at), 1)
+    img = acc / np.float32(max(len(planes_at), 1))
     if noise > 0:
-        img = img + (rng or np.random.default_rng(0)).normal(0.0, noise, img.shape)
+        img += (rng or np.random.default_rng(0)).standard_normal(img.shape, dtype=np.float32) * np.float32(noise)
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 

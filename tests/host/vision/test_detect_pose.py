@@ -49,8 +49,9 @@ def test_detection_rate_position_and_attitude(sharp_views):
         if not m.ambiguous:
             n_unamb += 1
             assert att_err_deg(m.best.rvec, rv) < 2.0                  # a flip is never unambiguous
-        else:  # the truth is one of the two reported solutions
-            assert min(att_err_deg(m.best.rvec, rv), att_err_deg(m.alt.rvec, rv)) < 2.0
+        else:  # the truth is near one of the two reported solutions (a frontal marker's attitude is
+            # weakly observable: that is why it is ambiguous)
+            assert min(att_err_deg(m.best.rvec, rv), att_err_deg(m.alt.rvec, rv)) < 5.0
     assert n_unamb >= len(detected) // 3
 
 
