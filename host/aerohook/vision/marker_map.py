@@ -123,11 +123,9 @@ def transform(m: MapMarker):
     """(R, t) of the marker frame -> its parent frame ({W}, or the pallet's) as numpy arrays."""
     import numpy as np
 
-    w, x, y, z = m.q
-    # R(q) = (w^2 - |v|^2) I + 2 w [v]x + 2 v v^T (the project's quaternion convention, eq 3.11)
-    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    from .. import rotation
+
+    R = rotation.to_matrix(np.array(m.q, float))  # the project's R(q) (eq 3.12, sign corrected)
     return R, np.array(m.position, float)
 
 

@@ -157,26 +157,22 @@ class Pipeline:
 
 def mavlink_fields(body: vehicle_pose.BodyPose) -> tuple[list[float], list[float], list[float]]:
     """(x, y, z) NED, (roll, pitch, yaw) and the 21-float covariance of VISION_POSITION_ESTIMATE."""
-    W, B = vehicle_pose._W, vehicle_pose._B
-    Rn = W @ body.R_WB @ B
-    rpy = [math.atan2(Rn[2, 1], Rn[2, 2]), -math.asin(max(-1.0, min(1.0, Rn[2, 0]))), math.atan2(Rn[1, 0], Rn[0, 0])]
-    return (W @ body.p_W).tolist(), rpy, vehicle_pose.cov_upper21(body.cov_ned)
+    f = vehicle_pose.ned_pose(body.p_W, body.R_WB)
+    return f[:3].tolist(), f[3:].tolist(), vehicle_pose.cov_upper21(body.cov_ned)
 
 
 def pallet_fields(p_WP: np.ndarray, R_WP: np.ndarray) -> tuple[list[float], list[float]]:
     """LANDING_TARGET position (NED) and quaternion [w, x, y, z] of the pallet frame (FRD-like) in NED."""
     from .. import rotation
 
-    W, B = vehicle_pose._W, vehicle_pose._B
-    q = rotation.from_matrix(W @ R_WP @ B)
-    return (W @ p_WP).tolist(), [float(v) for v in np.asarray(q).ravel()]
+    from .. import frames
+
+    q = frames.quat_enu_flu_to_ned_frd(rotation.from_matrix(R_WP))
+    return frames.enu_to_ned(p_WP).tolist(), [float(v) for v in np.asarray(q).ravel()]
 
 
 def rotation_from_quat(q) -> np.ndarray:
-    w, x, y, z = (float(v) for v in q)
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    """R(q) of a quaternion [w, x, y, z] (normalised first: telemetry is float32)."""
+    from .. import rotation
 
+    return rotation.to_matrix(rotation.normalize(np.asarray(q, float)))

@@ -118,7 +118,7 @@ class VideoSource(Source):
             if ok and img is not None:
                 failures = 0
                 t = self.cap.get(cv2.CAP_PROP_POS_MSEC) * 1e-3 if not live else time.monotonic()
-                yield Frame(k, t, img, time.monotonic())
+                yield Frame(k, t, img, time.monotonic())  # a file's frames keep their index across skipped ones
                 k += 1
                 continue
             if not live:
@@ -127,6 +127,7 @@ class VideoSource(Source):
                 if n and pos < n - 1 and failures < 50:
                     self.corrupt += 1
                     failures += 1
+                    k += 1
                     self.cap.set(cv2.CAP_PROP_POS_FRAMES, pos + 1)
                     continue
                 return

@@ -149,16 +149,21 @@ def _body_from_cw(x6: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarra
     return p_WC - R_WB @ ext.p_B, R_WB
 
 
-def _mavlink_pose(x6: np.ndarray, ext: Extrinsic) -> np.ndarray:
-    """(x, y, z) NED and (roll, pitch, yaw) of FRD in NED for the body pose of T_CW = x6."""
-    p, R = _body_from_cw(x6, ext)
-    Rn = _W @ R @ _B
+def ned_pose(p_W: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
+    """MAVLink's pose of a body pose in ENU / FLU: (x, y, z) NED and the ZYX angles (roll, pitch,
+    yaw) of FRD in NED (converted here, at the boundary)."""
+    Rn = _W @ R_WB @ _B
     out = np.empty(6)
-    out[:3] = _W @ p
+    out[:3] = _W @ p_W
     out[3] = math.atan2(Rn[2, 1], Rn[2, 2])
     out[4] = -math.asin(max(-1.0, min(1.0, Rn[2, 0])))
     out[5] = math.atan2(Rn[1, 0], Rn[0, 0])
     return out
+
+
+def _mavlink_pose(x6: np.ndarray, ext: Extrinsic) -> np.ndarray:
+    """ned_pose of the body pose of T_CW = x6."""
+    return ned_pose(*_body_from_cw(x6, ext))
 
 
 def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:

@@ -88,3 +88,24 @@ def test_help_does_not_import_opencv():
             "'x', '--camera', 'c', '--out', 'o']); print('cv2' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "False"
+
+
+def test_video_with_a_corrupt_frame(tmp_path):
+    """A video frame that does not decode is skipped and counted; the others keep their index."""
+    from aerohook.vision import sources
+
+    path = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (320, 240), False)
+    for k in range(10):
+        w.write(np.full((240, 320), 20 * k, np.uint8))
+    w.release()
+    b = bytearray(path.read_bytes())
+    soi = [i for i in range(len(b) - 1) if b[i] == 0xFF and b[i + 1] == 0xD8]
+    assert len(soi) == 10
+    b[soi[4]:soi[4] + 200] = bytes(200)   # frame 4's JPEG data destroyed
+    path.write_bytes(bytes(b))
+    src = sources.open_source(str(path))
+    frames = list(src)
+    names = [f.name for f in frames]
+    assert [int(f.image.mean() // 20 + 0.5) if f.image.ndim == 2 else round(f.image.mean() / 20) for f in frames] == names
+    assert src.corrupt == 1 and names == [0, 1, 2, 3, 5, 6, 7, 8, 9]

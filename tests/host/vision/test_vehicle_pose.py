@@ -125,3 +125,14 @@ def test_mavlink_fields_frames(setup):
     p, rpy, cov = pipeline.mavlink_fields(body)
     assert np.allclose(p, [3.0, 2.0, -1.0]) and np.allclose(rpy, [0.0, 0.0, 0.0], atol=1e-12)
     assert len(cov) == 21 and cov[0] == 1.0 and cov[6] == 1.0 and cov[1] == 0.0
+
+
+def test_landing_target_fields():
+    """The pallet at (0.3, -0.3, 0) ENU turned 0.4 rad about z: NED (-0.3, 0.3, 0), heading
+    pi/2 - 0.4 from north (clockwise) in NED."""
+    p, q = pipeline.pallet_fields(np.array([0.3, -0.3, 0.0]), rot_z(0.4))
+    assert np.allclose(p, [-0.3, 0.3, 0.0])
+    w, x, y, z = q
+    assert abs(w * w + x * x + y * y + z * z - 1) < 1e-12
+    assert math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) == pytest.approx(math.pi / 2 - 0.4)
+    assert abs(2 * (w * y - z * x)) < 1e-12  # level: no pitch
