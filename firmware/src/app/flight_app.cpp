@@ -633,13 +633,40 @@ void FlightApp::mission_commands(uint32_t now_us)
     current_state(xi, nu);
     mission::Input in;
     mission_input(xi, nu, now_us, in);
-    const mission::StartResult r = mission_.start(mission_desc_, in);
+    const mission::Description d = seen_or_planned_pallet(cmd.seen_pallet, now_us);
+    const mission::StartResult r = mission_.start(d, in);
     if (r != mission::StartResult::Ok) {
         node_.statustext(MAV_SEVERITY_WARNING, r == mission::StartResult::Busy ? "Mission start failed: busy"
                                                : r == mission::StartResult::BadDescription
                                                    ? "Mission start failed: description"
                                                    : "Mission start failed: estimate or link");
     }
+}
+
+// The pallet the mission flies to: the camera's (LANDING_TARGET within the last second, within
+// kSeenPalletMaxOffset of the plan: a marker that far off is another object) or the plan's;
+// a STATUSTEXT says which.
+mission::Description FlightApp::seen_or_planned_pallet(const mav::SeenPallet &sp, uint32_t now_us)
+{
+    constexpr double kSeenPalletMaxOffset = 1.0;  // [m]
+    constexpr double kPi = 3.14159265358979323846;
+    mission::Description d = mission_desc_;
+    const double dx = sp.pos[0] - d.pallet[0], dy = sp.pos[1] - d.pallet[1];
+    if (!sp.valid || now_us - sp.time_us > 1000000u || dx * dx + dy * dy > kSeenPalletMaxOffset * kSeenPalletMaxOffset) {
+        node_.statustext(MAV_SEVERITY_INFO, "Mission pallet: plan");
+        return d;
+    }
+    d.pallet[0] = sp.pos[0];
+    d.pallet[1] = sp.pos[1];
+    // the loop spans x_P: a pallet turned by pi is the same pallet, keep the heading near the plan's
+    double dyaw = std::remainder(sp.yaw - d.pallet_yaw, 2.0 * kPi);
+    if (dyaw > kPi / 2) dyaw -= kPi;
+    if (dyaw < -kPi / 2) dyaw += kPi;
+    d.pallet_yaw += dyaw;
+    mav::TextBuf t;
+    t.add("Mission pallet: camera, moved ").add_num(std::sqrt(dx * dx + dy * dy) * 100.0, 0).add(" cm");
+    node_.statustext(MAV_SEVERITY_INFO, t.c_str());
+    return d;
 }
 
 void FlightApp::report_mission(uint32_t now_us)

@@ -180,6 +180,7 @@ private:
     void mission_commands(uint32_t now_us);
     bool mission_step(const double xi[AH_NQ], const double nu[AH_NV], bool armed, uint32_t now_us);
     void report_mission(uint32_t now_us);   // AH_MISSION_STATUS through the node
+    mission::Description seen_or_planned_pallet(const mav::SeenPallet &sp, uint32_t now_us);
     void count(int rc);
     // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
     void apply_params();

@@ -367,6 +367,30 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         out_.camera = c;
         break;
     }
+    case MAVLINK_MSG_ID_LANDING_TARGET: {
+        // the pallet from the companion's markers; only a position in the local frame is used
+        mavlink_landing_target_t t;
+        mavlink_msg_landing_target_decode(&msg, &t);
+        if (!t.position_valid || t.frame != MAV_FRAME_LOCAL_NED) break;
+        const float p[3] = {t.x, t.y, t.z};
+        bool finite = true;
+        for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(p[k]);
+        for (int k = 0; k < 4; ++k) finite = finite && std::isfinite(t.q[k]);
+        const double qn = static_cast<double>(t.q[0]) * t.q[0] + static_cast<double>(t.q[1]) * t.q[1] +
+                          static_cast<double>(t.q[2]) * t.q[2] + static_cast<double>(t.q[3]) * t.q[3];
+        if (!finite || !(qn > 0.5 && qn < 1.5)) {
+            ++l.c.rx_refused;
+            break;
+        }
+        SeenPallet &sp = out_.seen_pallet;
+        ned_to_enu(p, sp.pos);
+        // heading of the pallet's x axis in NED from its quaternion (ZYX yaw), then ENU
+        const double w = t.q[0], x = t.q[1], y = t.q[2], z = t.q[3];
+        sp.yaw = yaw_ned_to_enu(std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)));
+        sp.time_us = now_us;
+        sp.valid = true;
+        break;
+    }
     case MAVLINK_MSG_ID_SETUP_SIGNING: {
         mavlink_setup_signing_t s;
         mavlink_msg_setup_signing_decode(&msg, &s);

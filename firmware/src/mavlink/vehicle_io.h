@@ -90,6 +90,14 @@ struct CameraPose {
     uint8_t reset_counter = 0;
 };
 
+// The pallet the companion's camera sees (LANDING_TARGET, MAV_FRAME_LOCAL_NED), in ENU.
+struct SeenPallet {
+    bool valid = false;
+    uint32_t time_us = 0;         // local arrival time
+    double pos[3] = {0, 0, 0};    // pallet frame origin, ENU [m]
+    double yaw = 0;               // ENU heading of the pallet's x axis [rad]
+};
+
 struct PositionSetpoint {
     bool valid = false;
     uint32_t time_us = 0;         // local arrival time
@@ -141,6 +149,7 @@ struct CommandOutputs {
     double joint_speed = 0;       // rad/s, 0 = servo default
     PositionSetpoint setpoint;
     CameraPose camera;
+    SeenPallet seen_pallet;
     HilInput hil;
     bool reboot_requested = false;
     bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
