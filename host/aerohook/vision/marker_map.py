@@ -119,14 +119,22 @@ def load(path: str | Path) -> MarkerMap:
     return parse(raw, str(path))
 
 
+_TRANSFORMS: dict = {}
+
+
 def transform(m: MapMarker):
-    """(R, t) of the marker frame -> its parent frame ({W}, or the pallet's) as numpy arrays."""
-    import numpy as np
+    """(R, t) of the marker frame -> its parent frame ({W}, or the pallet's) as numpy arrays
+    (cached: every frame asks; the arrays are shared, do not modify them)."""
+    key = (m.position, m.q)
+    rt = _TRANSFORMS.get(key)
+    if rt is None:
+        import numpy as np
 
-    from .. import rotation
+        from .. import rotation
 
-    R = rotation.to_matrix(np.array(m.q, float))  # the project's R(q) (eq 3.12, sign corrected)
-    return R, np.array(m.position, float)
+        R = rotation.to_matrix(np.array(m.q, float))  # the project's R(q) (eq 3.12, sign corrected)
+        rt = _TRANSFORMS[key] = (R, np.array(m.position, float))
+    return rt
 
 
 _CORNERS: dict = {}

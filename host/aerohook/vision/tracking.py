@@ -3,7 +3,8 @@
 The ArUco detector's cost is mostly the adaptive thresholding and contour search over the
 whole frame; a marker tracked from the previous frames is looked for in a window around its
 predicted corners (constant image velocity of each corner, window = the marker's outline
-grown by ``margin`` x its size plus the predicted motion). Overlapping windows are searched each (a union of two
+grown by ``margin`` x its size plus the predicted motion), with the detector's perimeter
+limits and a single adaptive-threshold window set from the predicted marker size. Overlapping windows are searched each (a union of two
 neighbours is mostly empty floor); a marker found twice is kept once.
 A full-frame search runs when nothing is tracked, when a tracked marker was lost, and every
 ``full_every`` frames (markers entering the view).
@@ -24,8 +25,15 @@ class RoiTracker:
         self._since_full = 0
         self.full_searches = 0
         self.roi_searches = 0
+        import cv2
 
-    def _windows(self, shape) -> list[tuple[int, int, int, int]]:
+        # a second detector with the same dictionary and parameters for the windows
+        self._params = detector.getDetectorParameters()
+        self._roi_det = cv2.aruco.ArucoDetector(detector.getDictionary(), self._params)
+        self._bits = detector.getDictionary().markerSize
+
+    def _windows(self, shape) -> list[tuple[tuple[int, int, int, int], float]]:
+        """(window x0, y0, x1, y1; predicted perimeter [px]) of every tracked marker."""
         h, w = shape[:2]
         boxes = []
         for mid, c in self._prev.items():
@@ -37,8 +45,10 @@ class RoiTracker:
             x1, y1 = pred.max(0) + grow
             cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
             hx, hy = max((x1 - x0) / 2, self.min_window / 2), max((y1 - y0) / 2, self.min_window / 2)
-            boxes.append([int(max(cx - hx, 0)), int(max(cy - hy, 0)), int(min(cx + hx, w)), int(min(cy + hy, h))])
-        return [tuple(b) for b in boxes if b[2] - b[0] > 8 and b[3] - b[1] > 8]
+            box = (int(max(cx - hx, 0)), int(max(cy - hy, 0)), int(min(cx + hx, w)), int(min(cy + hy, h)))
+            perim = float(np.sum(np.linalg.norm(pred - np.roll(pred, 1, axis=0), axis=1)))
+            boxes.append((box, perim))
+        return [(b, p) for b, p in boxes if b[2] - b[0] > 8 and b[3] - b[1] > 8]
 
     @staticmethod
     def _inside(c: np.ndarray, w: int, h: int, border: float = 4.0) -> bool:
@@ -58,9 +68,20 @@ class RoiTracker:
             corners, ids = self._full(gray)
         else:
             corners, ids = [], []
-            for x0, y0, x1, y1 in self._windows(gray.shape):
+            for (x0, y0, x1, y1), perim in self._windows(gray.shape):
                 self.roi_searches += 1
-                c, i, _ = self.det.detectMarkers(np.ascontiguousarray(gray[y0:y1, x0:x1]))
+                # the detector's perimeter limits are relative to the image: in a window they must be
+                # set from the predicted marker, else every speck of noise is a candidate
+                side = max(x1 - x0, y1 - y0)
+                self._params.minMarkerPerimeterRate = 0.5 * perim / side
+                self._params.maxMarkerPerimeterRate = 2.0 * perim / side
+                # one adaptive-threshold window of about a cell instead of the full search's range of
+                # sizes (3 thresholded images): the marker's scale is known here
+                cell = perim / 4.0 / (self._bits + 2)
+                win = int(min(max(cell, 3.0), 23.0)) | 1
+                self._params.adaptiveThreshWinSizeMin = self._params.adaptiveThreshWinSizeMax = win
+                self._roi_det.setDetectorParameters(self._params)
+                c, i, _ = self._roi_det.detectMarkers(np.ascontiguousarray(gray[y0:y1, x0:x1]))
                 if i is None:
                     continue
                 for cc, ii in zip(c, i.ravel()):

@@ -1,11 +1,12 @@
 """From detected markers to the vehicle: body pose in {W} and the pallet's pose.
 
 Every marker of one rigid set (the ground markers in {W}, or the pallet's markers in the
-pallet frame) in view is used at once: all their corners go into one PnP problem,
-started from each marker's two IPPE solutions and from SQPnP (Terzakis & Lourakis, ECCV
-2020), each refined by Levenberg-Marquardt (``solvePnPRefineLM``); the lowest reprojection
-error wins. Markers spread over the ground are not ambiguous together even when each is
-alone; a single ambiguous marker gives no pose.
+pallet frame) in view is used at once: all their corners go into one PnP problem, refined
+by Levenberg-Marquardt (``solvePnPRefineLM``) from the most reliable marker's pose, or, when
+every marker is ambiguous, from both IPPE solutions of the best one and from SQPnP (Terzakis &
+Lourakis, ECCV 2020); the lowest reprojection error wins, and another minimum with another
+attitude that reprojects nearly as well makes the set ambiguous. Markers spread over the ground
+are not ambiguous together even when each is alone; a single ambiguous marker gives no pose.
 
 Chain (X_A = R_AB X_B + t_AB): T_CW from PnP, T_WC = T_CW^-1, T_WB = T_WC T_CB with the
 camera->body extrinsic T_BC of the vehicle parameters ([camera] position_B, q_BC).
@@ -96,15 +97,16 @@ def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: Camera
         rv, tv = _to_frame(m.best.rvec, m.best.tvec, mapped[m.id])
         pose = RigidPose(rv, tv, m.best.reproj_px, ids, m.ambiguous)
     else:
-        # starts: SQPnP's global solution; when even the most reliable marker is ambiguous, both of
-        # its IPPE poses too (the flipped one is the other local minimum worth checking)
+        # starts: the most reliable marker's pose; when even it is ambiguous, both of its IPPE poses
+        # (the flipped one is the other local minimum worth checking) and SQPnP's global solution
         key = min(use, key=lambda m: (m.ambiguous, m.best.reproj_px))
-        starts = []
-        ok, rv, tv = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_SQPNP)
-        if ok:
-            starts.append((rv.ravel(), tv.ravel()))
-        if key.ambiguous or not ok:
-            starts += [_to_frame(s.rvec, s.tvec, mapped[key.id]) for s in (key.best, key.alt) if s is not None]
+        if not key.ambiguous:  # a trusted marker's pose is a start as good as any (and cheaper)
+            starts = [_to_frame(key.best.rvec, key.best.tvec, mapped[key.id])]
+        else:
+            starts = [_to_frame(s.rvec, s.tvec, mapped[key.id]) for s in (key.best, key.alt) if s is not None]
+            ok, rv, tv = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_SQPNP)
+            if ok:
+                starts.append((rv.ravel(), tv.ravel()))
         cands = []
         for rv, tv in starts:
             rv, tv = rv.reshape(3, 1).copy(), tv.reshape(3, 1).copy()

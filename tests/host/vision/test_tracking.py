@@ -19,7 +19,7 @@ def test_tracking_finds_the_same_markers():
     tr = tracked.tracker
     assert tr.full_searches <= 2 and tr.roi_searches >= 4 * (len(frames) - 2)
     windows = tr._windows(frames[-1][1].shape)
-    area = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in windows)
+    area = sum((x1 - x0) * (y1 - y0) for (x0, y0, x1, y1), _ in windows)
     assert area < 0.5 * cam.width * cam.height
 
 
