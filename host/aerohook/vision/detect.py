@@ -1,7 +1,8 @@
 """Marker detection and pose (thesis ch. 5.1) made trustworthy.
 
 Detection: OpenCV's ``cv::aruco::ArucoDetector`` with sub-pixel corner refinement
-(``CORNER_REFINE_SUBPIX``: ``cornerSubPix`` on each corner). Pose: ``cv::solvePnPGeneric``
+(``CORNER_REFINE_SUBPIX``: ``cornerSubPix`` on each corner), then the corners re-made from
+the four outer edges (``edge_refine``: cornerSubPix pulls an L corner inwards). Pose: ``cv::solvePnPGeneric``
 with ``SOLVEPNP_IPPE_SQUARE`` (Collins & Bartoli, "Infinitesimal Plane-based Pose
 Estimation", IJCV 2014), which returns BOTH poses of a square: a planar target seen from
 far away or nearly frontally has two poses that reproject almost alike, mirror images
@@ -27,7 +28,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from . import dictionaries
+from . import dictionaries, edge_refine
 from .camera_model import CameraModel
 
 
@@ -94,7 +95,7 @@ class MarkerDetector:
                  sizes: dict[int, float] | None = None, max_reproj_px: float = 1.5,
                  ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5, prior_tol_deg: float = 15.0,
                  harmless_deg: float = 4.0,
-                 refine: bool = True) -> None:
+                 refine: bool = True, edge_refine: bool = True) -> None:
         if not (marker_size > 0 and math.isfinite(marker_size)):
             raise dictionaries.VisionError(f"marker size must be > 0 m, got {marker_size!r}")
         self.camera = camera
@@ -109,6 +110,8 @@ class MarkerDetector:
         self.prior_tol = math.radians(prior_tol_deg)
         self.harmless = math.radians(harmless_deg)
         self._K, self._d = camera.k_array(), camera.dist_array()
+        self.edge_refine = edge_refine and refine
+        self._bits = self.dictionary.markerSize
 
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
@@ -174,6 +177,8 @@ class MarkerDetector:
             return out
         for c, i in zip(corners, np.asarray(ids).ravel()):
             out.raw_ids.append(int(i))
+            if self.edge_refine:  # cornerSubPix's inward pull on L corners removed (edge_refine.py)
+                c = edge_refine.refine(gray, c, self._K, self._d, self._bits)
             m, ok = self.solve(int(i), c, (priors or {}).get(int(i)), prior_tol)
             if ok:
                 out.markers.append(m)

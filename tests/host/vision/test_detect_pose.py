@@ -151,3 +151,22 @@ def test_camera_yaml_roundtrip_and_errors(tmp_path):
 def test_unknown_dictionary():
     with pytest.raises(camera_model.VisionError, match="unknown ArUco dictionary"):
         detect.MarkerDetector(CAM, "DICT_9X9_7", 0.1)
+
+
+def test_detection_stream_has_no_range_bias():
+    """At the 1164x874 detection stream the edge-fitted corners keep the range unbiased
+    (cornerSubPix alone pulls L corners inwards: the marker looks smaller, ~0.5 % too far)."""
+    cam = CAM.scaled(1164, 874)
+    rng = np.random.default_rng(5)
+    on, off = detect.MarkerDetector(cam, "DICT_4X4_50", 0.10), \
+        detect.MarkerDetector(cam, "DICT_4X4_50", 0.10, edge_refine=False)
+    e_on, e_off = [], []
+    for _ in range(20):
+        rv, tv = random_view(rng, r_range=(0.5, 2.5), tilt_deg=(10.0, 50.0))
+        img = marker_frame(cam, rv, tv, rng=rng)
+        for det, errs in ((on, e_on), (off, e_off)):
+            (m,) = det.process(img).markers
+            errs.append((np.linalg.norm(m.best.tvec) - np.linalg.norm(tv)) / np.linalg.norm(tv))
+    e_on, e_off = np.array(e_on), np.array(e_off)
+    assert np.max(np.abs(e_on)) < 0.01 and abs(e_on.mean()) < 0.002
+    assert e_off.mean() > 0.002 and abs(e_on.mean()) < 0.5 * e_off.mean()

@@ -97,8 +97,9 @@ def test_covariance_grows_with_range(setup):
     scene = Scene(mmap)
     sds = []
     for h in (0.6, 1.2):
-        img = scene.view(cam, (0.0, 0.0, h), rot_z(0.2), ext, noise_sigma=2.0, rng=np.random.default_rng(2))
-        res = pipeline.Pipeline(cam, mmap, ext).process(img, 0.0, R_WB_prior=rot_z(0.2) @ rot_x(0.03))
+        # seen 22 deg off its normal: one marker, unambiguous at both ranges
+        img = scene.view(cam, (0.4 * h, 0.0, h), rot_z(0.2), ext, noise_sigma=2.0, rng=np.random.default_rng(2))
+        res = pipeline.Pipeline(cam, mmap, ext).process(img, 0.0)
         sds.append(np.sqrt(res.body.cov_ned[2, 2]))
     assert sds[1] > 2.5 * sds[0]  # depth error ~ range^2 / marker size
 
