@@ -3,8 +3,9 @@ the 1164x874 detection stream, on the same rendered flight (a vehicle drifting a
 1 m above a field of markers, 30 frames per second):
 
 - raw:      ``ArucoDetector.detectMarkers`` alone (same detector parameters as ours);
-- pipeline: our whole per-frame work (detection, both IPPE poses, the fused body pose,
-            covariance, jump gate) -> overhead = pipeline / raw time - 1 (goal <= 10 %);
+- pipeline: our whole per-frame work (detection, edge-fitted corners, both IPPE poses, the
+            fused body pose, covariance, jump gate) -> overhead = pipeline / raw time - 1
+            (goal <= 10 %), and the same without the edge-fitted corners (their share);
 - tracking: the pipeline searching only around the predicted markers (goal >= 3x the
             full-frame rate at the same detection rate).
 
@@ -54,6 +55,8 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
     for w, h in sizes:
         cam, mmap, ext, frames = _flight_frames(w, h, n_frames)
         pipe = Pipeline(cam, mmap, ext)
+        plain = Pipeline(cam, mmap, ext)
+        plain.det.edge_refine = False  # the same without the edge-fitted corners: their share of the cost
         raw_det = pipe.det.detector
 
         def raw(t, img):
@@ -63,7 +66,10 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
         def full(t, img, p=pipe):
             return p.process(img, t).n_markers
 
-        times = {"raw": [], "pipeline": [], "tracking": []}
+        def no_edges(t, img, p=plain):
+            return p.process(img, t).n_markers
+
+        times = {"raw": [], "pipeline": [], "tracking": [], "no_edges": []}
         found = {}
         for r in range(reps):
             # the three interleaved frame by frame: a busy machine disturbs them alike
@@ -72,10 +78,10 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
             def tracked(t, img, p=tp):
                 return p.process(img, t).n_markers
 
-            acc = {"raw": 0.0, "pipeline": 0.0, "tracking": 0.0}
-            nf = {"raw": 0, "pipeline": 0, "tracking": 0}
+            acc = {"raw": 0.0, "pipeline": 0.0, "tracking": 0.0, "no_edges": 0.0}
+            nf = {"raw": 0, "pipeline": 0, "tracking": 0, "no_edges": 0}
             for t, img in frames:
-                for name, fn in (("raw", raw), ("pipeline", full), ("tracking", tracked)):
+                for name, fn in (("raw", raw), ("pipeline", full), ("tracking", tracked), ("no_edges", no_edges)):
                     t0 = time.perf_counter()
                     nf[name] += fn(t, img)
                     acc[name] += time.perf_counter() - t0
@@ -88,6 +94,7 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
         out.append({"size": f"{w}x{h}", "frames": n_frames, "reps": reps,
                     "fps_raw": 1 / med["raw"], "fps_pipeline": 1 / med["pipeline"], "fps_tracking": 1 / med["tracking"],
                     "overhead": med["pipeline"] / med["raw"] - 1.0, "tracking_speedup": med["pipeline"] / med["tracking"],
+                    "overhead_without_edge_refine": med["no_edges"] / med["raw"] - 1.0,
                     "markers_raw": found["raw"], "markers_pipeline": found["pipeline"],
                     "markers_tracking": found["tracking"],
                     "pi4_fps_pipeline": 1 / med["pipeline"] / PI4_SLOWDOWN,
@@ -101,6 +108,7 @@ def format_result(rows: list[dict]) -> str:
         lines.append(f"  {r['size']}: raw detectMarkers {r['fps_raw']:.1f} fps, pipeline {r['fps_pipeline']:.1f} fps "
                      f"(overhead {100 * r['overhead']:+.1f} %, goal <= 10 %), tracking {r['fps_tracking']:.1f} fps "
                      f"({r['tracking_speedup']:.2f}x the full frame, goal >= 3x)")
+        lines.append(f"    overhead without the edge-fitted corners {100 * r['overhead_without_edge_refine']:+.1f} %")
         lines.append(f"    markers found: raw {r['markers_raw']}, pipeline {r['markers_pipeline']} (after the "
                      f"reprojection check), tracking {r['markers_tracking']}; Pi 4 estimate (/{PI4_SLOWDOWN:g}): "
                      f"pipeline {r['pi4_fps_pipeline']:.1f} fps, tracking {r['pi4_fps_tracking']:.1f} fps")

@@ -175,10 +175,10 @@ class MarkerDetector:
         out = Detection()
         if ids is None:
             return out
+        if self.edge_refine:  # cornerSubPix's inward pull on L corners removed (edge_refine.py)
+            corners = edge_refine.refine_all(gray, corners, self._K, self._d, self._bits)
         for c, i in zip(corners, np.asarray(ids).ravel()):
             out.raw_ids.append(int(i))
-            if self.edge_refine:  # cornerSubPix's inward pull on L corners removed (edge_refine.py)
-                c = edge_refine.refine(gray, c, self._K, self._d, self._bits)
             m, ok = self.solve(int(i), c, (priors or {}).get(int(i)), prior_tol)
             if ok:
                 out.markers.append(m)
