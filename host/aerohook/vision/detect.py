@@ -122,10 +122,6 @@ class MarkerDetector:
         corners, ids, _ = self.detector.detectMarkers(gray)
         return corners, ids
 
-    def _reproj(self, obj: np.ndarray, img: np.ndarray, rvec, tvec) -> float:
-        uv, _ = cv2.projectPoints(obj, rvec, tvec, self._K, self._d)
-        return float(np.sqrt(np.mean(np.sum((uv.reshape(-1, 2) - img) ** 2, axis=1))))
-
     def solve(self, marker_id: int, corners: np.ndarray, prior_R: np.ndarray | None = None,
               prior_tol: float | None = None) -> tuple[Marker, bool]:
         """The pose of one detected marker and whether it passes the reprojection check; ``prior_tol``

@@ -74,9 +74,3 @@ def refine_all(gray: np.ndarray, corners: list, K: np.ndarray, dist: np.ndarray,
     # a fit that moves a corner by more than 2 px is not trusted
     good &= np.max(np.linalg.norm(uv - c, axis=2), axis=1) <= 2.0
     return [uv[k] if good[k] else c[k] for k in range(M)]
-
-
-def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarray, bits: int,
-           n: int = 12) -> np.ndarray:
-    """Refined 4 x 2 corners of one marker (``refine_all`` of one)."""
-    return refine_all(gray, [corners], K, dist, bits, n)[0]

@@ -25,6 +25,7 @@ from . import camera_model, vehicle_pose
 from .marker_map import MarkerMap
 from .pipeline import Pipeline, mavlink_fields, rotation_from_quat
 from .scene import Scene
+from .sources import Frame, open_source
 
 
 def _rotvec_matrix(v) -> np.ndarray:
@@ -53,6 +54,7 @@ class SimCamera:
         self.rng = np.random.default_rng(seed)
         self.scene = Scene(mmap)
         self.pipe = Pipeline(cam, mmap, ext)
+        self.source = open_source("sim")
         self.stats = CameraStats()
         self._next_us = 0
         self._outbox: list[tuple[int, bytes]] = []   # (deliver at, packed VISION_POSITION_ESTIMATE)
@@ -105,6 +107,13 @@ class SimCamera:
         xi, nu = tr.xi.tolist(), tr.nu.tolist()
         img = self.scene.view_blurred(self.cam, self._exposure_poses(xi, nu), self.ext, noise_sigma=self.noise,
                                       rng=self.rng, ss=1)
+        # through the ``sim`` frame source, as a camera's frames would come
+        self.source.push(Frame(self.stats.frames, now * 1e-6, img, now * 1e-6))
+        for frame in self.source:
+            self._process(sitl, frame, xi)
+
+    def _process(self, sitl, frame: Frame, xi) -> None:
+        now, img = int(round(frame.t * 1e6)), frame.image
         self.stats.frames += 1
         if self.mode == "single":
             body = self._single(img)
