@@ -357,3 +357,6 @@ mission-bench: $(MISSION_BENCH)
 $(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC)) \
 $(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC)) \
 $(patsubst %.cpp,$(TGT)/%.o,$(FW_SRC)): $(GEN_PARAM_IDS)
+
+# ---------------------------------------------------------------- the Teensy 4.0 image
+include mk/teensy.mk

@@ -183,6 +183,7 @@ void ah_mavtest_counters(const void *p, int link, ah_mavtest_counters_t *o)
     o->hb_max_gap_us = k.hb_max_gap_us;
     o->budget_bytes_per_s = c->node.budget_bytes_per_s(link);
     o->signing = c->node.signing_enforced(link);
+    o->line_baud = c->links[link].line_baud;
 }
 
 void ah_mavtest_send_hil(void *p, uint64_t time_usec, const float controls[16])

@@ -44,6 +44,7 @@ typedef struct {
 typedef struct {
     uint32_t tx_bytes, tx_frames, tx_overflows, tx_deferred, text_dropped, rx_frames, rx_bad_crc, rx_bad_signature,
         rx_refused, hb_max_gap_us, budget_bytes_per_s, signing;
+    uint32_t line_baud;  // the line rate the node set on the link (RADIO_BAUD / COMP_BAUD), 0 if none
 } ah_mavtest_counters_t;
 
 size_t ah_mavtest_size(void);

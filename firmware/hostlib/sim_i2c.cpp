@@ -23,6 +23,12 @@ public:
     hal::I2cStatus transfer(uint8_t addr7, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx,
                             uint32_t timeout_us) override
     {
+        return tally(transfer_once(addr7, tx, ntx, rx, nrx, timeout_us));
+    }
+
+    hal::I2cStatus transfer_once(uint8_t addr7, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx,
+                                 uint32_t timeout_us)
+    {
         if (addr7 > 0x7F || ntx > kMaxTransfer || nrx > kMaxTransfer || (ntx && !tx) || (nrx && !rx))
             return hal::I2cStatus::bad_arg;
         if (nrx) std::memset(rx, 0xFF, nrx);  // an undriven bus reads high

@@ -43,6 +43,13 @@ struct MemLink final : comm::ByteLink {
         const size_t cap = limit ? limit : TX;
         return tx_len < cap ? cap - tx_len : 0;
     }
+    uint32_t line_baud = 0;  // what the firmware opened the "UART" at (0: never)
+    bool set_baud(uint32_t b) override
+    {
+        line_baud = b;
+        return true;
+    }
+    uint32_t baud() const override { return line_baud; }
     // Room for received bytes (after compacting what was read).
     size_t rx_free() const { return RX - (rx_len - rx_pos); }
     // The caller's bytes into the receive queue: as many as fit.

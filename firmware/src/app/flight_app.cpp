@@ -55,6 +55,14 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     hc.gy87_bus = io.gy87_bus;
     hc.lis_bus = io.lis_bus;
     hc.bmp388_bus = io.bmp388_bus;
+    // each distinct sensor bus once, for the error counts in SYS_STATUS
+    n_buses_ = 0;
+    hal::I2cBus *const all[4] = {io.lsm_bus, io.gy87_bus, io.lis_bus, io.bmp388_bus};
+    for (hal::I2cBus *b : all) {
+        bool seen = b == nullptr;
+        for (int k = 0; k < n_buses_; ++k) seen = seen || buses_[k] == b;
+        if (!seen) buses_[n_buses_++] = b;
+    }
     ok &= hub_.setup(hc);
 
     ah_est_default_params(&vehicle_, &est_p_);
@@ -431,6 +439,11 @@ void FlightApp::mavlink_task(uint32_t now_us)
     if (o.baro_sel.active != sensors::Source::none) healthy |= MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
     if (esc_.forced_min() != esc::ForcedMin::NotConfigured) healthy |= MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
     in.sensors.healthy = healthy;
+    in.sensors.i2c_errors = in.sensors.i2c_bus_stuck = 0;
+    for (int k = 0; k < n_buses_; ++k) {
+        in.sensors.i2c_errors += buses_[k]->counters().errors();
+        in.sensors.i2c_bus_stuck += buses_[k]->counters().bus_stuck;
+    }
 
     for (int i = 0; i < 3; ++i) {
         diag_.pos_std[i] = std::sqrt(est_.P[(AH_EST_POS + i) * AH_EST_N + AH_EST_POS + i]);

@@ -169,6 +169,8 @@ public:
     FlightApp(hal::Uart &dxl_uart, hal::Pwm &esc_pwm) : dxl_uart_(dxl_uart), chain_(dxl_uart), esc_(esc_pwm) {}
 
 private:
+    hal::I2cBus *buses_[4] = {};  // the distinct sensor buses
+    int n_buses_ = 0;
     void imu_task(uint32_t now_us);
     void aiding_task(uint32_t now_us);
     void control_task(uint32_t now_us);

@@ -17,6 +17,11 @@ public:
     virtual size_t write(const uint8_t *buf, size_t n) = 0;
     // Bytes write() accepts right now without overflowing the transmit buffer.
     virtual size_t tx_space() const = 0;
+    // The line rate of a serial link (radio, companion UART): set_baud() reopens the
+    // port at that rate and returns false when the link has no line rate (USB, a
+    // socket) or the UART cannot generate it; baud() is 0 for such links.
+    virtual bool set_baud(uint32_t baud) { (void)baud; return false; }
+    virtual uint32_t baud() const { return 0; }
 
 protected:
     ~ByteLink() = default;  // links live for the whole run and are never deleted through this

@@ -14,6 +14,13 @@ public:
     size_t read(uint8_t *buf, size_t n) override { return uart_.read(buf, n); }
     size_t write(const uint8_t *buf, size_t n) override { return uart_.write(buf, n); }
     size_t tx_space() const override { return uart_.write_space(); }
+    bool set_baud(uint32_t baud) override
+    {
+        hal::UartConfig c;
+        c.baud = baud;
+        return uart_.begin(c);
+    }
+    uint32_t baud() const override { return uart_.baud(); }
 
 private:
     hal::Uart &uart_;

@@ -23,8 +23,22 @@ const char *i2c_status_name(I2cStatus s);
 enum class I2cPort : uint8_t { wire = 0, wire1 = 1, wire2 = 2 };
 constexpr uint8_t kI2cPortCount = 3;
 
+// What one bus has done since start-up: every transfer counts once, by its outcome,
+// so the flight code can report bus errors (SYS_STATUS errors_count2/3) whatever
+// the driver did with them. wire_code counts the platform library's own result
+// codes (Teensyduino Wire: endTransmission 1..5; 6 a short requestFrom; 7 a
+// requestFrom that returned its "bus not idle" code 4 in place of a byte count).
+struct I2cCounters {
+    uint32_t transfers = 0;
+    uint32_t nak = 0, timeout = 0, bus_stuck = 0, bad_arg = 0;
+    uint32_t wire_code[8] = {};
+    uint32_t errors() const { return nak + timeout + bus_stuck + bad_arg; }
+};
+
 class I2cBus {
 public:
+    const I2cCounters &counters() const { return counters_; }
+
     // Teensyduino's Wire buffers are 32 bytes; longer transfers are refused.
     static constexpr uint16_t kMaxTransfer = 32;
 
@@ -49,6 +63,21 @@ public:
     }
 
 protected:
+    // Implementations return every transfer's outcome through this.
+    I2cStatus tally(I2cStatus s)
+    {
+        ++counters_.transfers;
+        switch (s) {
+        case I2cStatus::ok: break;
+        case I2cStatus::nak: ++counters_.nak; break;
+        case I2cStatus::timeout: ++counters_.timeout; break;
+        case I2cStatus::bus_stuck: ++counters_.bus_stuck; break;
+        case I2cStatus::bad_arg: ++counters_.bad_arg; break;
+        }
+        return s;
+    }
+    I2cCounters counters_;
+
     I2cBus() = default;
     ~I2cBus() = default;  // never deleted through the interface: the objects are static
 };

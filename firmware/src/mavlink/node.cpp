@@ -92,6 +92,7 @@ const char *set_result_text(ParamSetResult r)
     case ParamSetResult::OutOfRange: return "out of range";
     case ParamSetResult::NotFinite: return "not finite";
     case ParamSetResult::UsbOnly: return "USB only";
+    case ParamSetResult::NotAllowed: return "not one of its allowed values";
     default: return "ok";
     }
 }
@@ -133,12 +134,26 @@ int Node::add_link(comm::ByteLink *io, LinkKind kind, uint8_t chan, uint32_t now
     l.signing.link_id = chan;
     l.signing.accept_unsigned_callback = accept_unsigned;
     l.signing.timestamp = params_.sign_timestamp();
+    configure_line(l);
     configure_rates(l);
     l.budget.reset(now_us);
     for (int s = 0; s < kStreamCount; ++s) l.next_due_us[s] = now_us + 1000u * static_cast<uint32_t>(s);
     l.hb_last_us = now_us;
     configure_signing(l);
     return n_links_++;
+}
+
+void Node::configure_line(Link &l)
+{
+    l.line_change_due_us = 0;
+    int idx = -1;
+    if (l.kind == LinkKind::Radio) idx = AH_PARAM_RADIO_BAUD;
+    if (l.kind == LinkKind::Companion) idx = AH_PARAM_COMP_BAUD;
+    if (idx < 0) return;
+    const uint32_t want = static_cast<uint32_t>(params_.i(idx));
+    if (l.io->baud() != want && !l.io->set_baud(want)) {
+        l.io->set_baud(static_cast<uint32_t>(Params::def(idx).def));  // a rate the UART can make
+    }
 }
 
 void Node::configure_rates(Link &l)
@@ -198,7 +213,11 @@ void Node::update(uint32_t now_us, const VehicleInputs &in)
         ts_saved_us_ = now_us;
         (void)params_.save(storage_);
     }
-    for (int k = 0; k < n_links_; ++k) service_tx(links_[k], now_us);
+    for (int k = 0; k < n_links_; ++k) {
+        service_tx(links_[k], now_us);
+        Link &l = links_[k];
+        if (l.line_change_due_us != 0 && static_cast<int32_t>(now_us - l.line_change_due_us) >= 0) configure_line(l);
+    }
     in_ = nullptr;
 }
 
@@ -509,9 +528,17 @@ void Node::param_changed(int idx)
     }
     const bool rates = idx == AH_PARAM_RADIO_BAUD || idx == AH_PARAM_TEL_RADIO_FRAC || idx == AH_PARAM_TEL_USB_HZ ||
                        std::strncmp(Params::def(idx).name, "TEL_", 4) == 0;
+    const bool line = idx == AH_PARAM_RADIO_BAUD || idx == AH_PARAM_COMP_BAUD;
     for (int k = 0; k < n_links_; ++k) {
-        if (rates) configure_rates(links_[k]);
-        links_[k].param_pending |= 1ull << idx;  // every link hears the new value
+        Link &l = links_[k];
+        if (rates) configure_rates(l);
+        l.param_pending |= 1ull << idx;  // every link hears the new value
+        // the new line rate once the echo (and what is queued before it) has left at
+        // the old one: 128 bytes of 10 bits, plus 50 ms
+        if (line && l.io->baud() != 0) {
+            const uint32_t old_baud = l.io->baud();
+            l.line_change_due_us = (now_us_ + 50000u + static_cast<uint32_t>(1280000000ull / old_baud)) | 1u;
+        }
     }
 }
 
@@ -888,10 +915,13 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         const uint16_t drop = rx_all ? static_cast<uint16_t>((10000ull * l.c.rx_bad_crc) / rx_all) : 0;
         const uint16_t mv = in.battery.valid ? static_cast<uint16_t>(std::lround(in.battery.voltage_v * 1000.0f)) : UINT16_MAX;
         const int16_t ca = in.battery.current_a >= 0 ? static_cast<int16_t>(std::lround(in.battery.current_a * 100.0f)) : -1;
-        // errors_count1 carries the active AH_FAILSAFE bits (GCS loss has no sensor bit)
+        // errors_count1 carries the active AH_FAILSAFE bits (GCS loss has no sensor bit),
+        // errors_count2 the failed sensor-bus transfers, errors_count3 those with SDA stuck low
+        const auto sat16 = [](uint32_t v) { return static_cast<uint16_t>(v > 0xFFFFu ? 0xFFFFu : v); };
         mavlink_msg_sys_status_pack_chan(sysid_, compid_, ch, &msg, present, enabled, health, in.cpu_load_permille, mv, ca,
                                          in.battery.remaining_pct, drop, static_cast<uint16_t>(l.c.rx_bad_crc),
-                                         fs_.active, 0, 0, 0, 0, 0, 0);
+                                         fs_.active, sat16(in.sensors.i2c_errors), sat16(in.sensors.i2c_bus_stuck), 0, 0,
+                                         0, 0);
         return true;
     }
     case kAttitude: {

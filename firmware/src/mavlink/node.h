@@ -144,6 +144,7 @@ private:
         Text texts[6] = {};
         uint8_t text_head = 0, text_n = 0;
         uint64_t param_pending = 0;              // bit i: send PARAM_VALUE i
+        uint32_t line_change_due_us = 0;         // a new line rate, once the PARAM_VALUE echo has left (0: none)
         int param_list_next = -1;                // -1: no list transfer running
         bool link_stats_pending = false;
         bool mission_pending = false;            // AH_MISSION_STATUS queued
@@ -164,6 +165,7 @@ private:
     };
 
     void configure_rates(Link &l);
+    void configure_line(Link &l);  // the serial line rate of a radio / companion link
     void configure_signing(Link &l);
     void poll_rx(Link &l, uint32_t now_us);
     void rx_byte(Link &l, uint8_t b, uint32_t now_us);

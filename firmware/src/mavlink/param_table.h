@@ -20,6 +20,8 @@ typedef struct {
     const char *unit;
     float min, max, def;     /* range and default, in the parameter's unit */
     const char *description;
+    const int32_t *values;   /* integer parameters: the only values allowed (e.g. line rates), or 0 */
+    uint8_t n_values;
 } ah_param_def_t;
 
 extern const ah_param_def_t ah_param_table[AH_PARAM_COUNT];

@@ -106,6 +106,11 @@ ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, b
         return ParamSetResult::WrongType;
     }
     if (value < static_cast<int64_t>(d.min) || value > static_cast<int64_t>(d.max)) return ParamSetResult::OutOfRange;
+    if (d.n_values != 0) {
+        bool listed = false;
+        for (uint8_t k = 0; k < d.n_values; ++k) listed = listed || d.values[k] == value;
+        if (!listed) return ParamSetResult::NotAllowed;
+    }
     v_[index].i = static_cast<int32_t>(value);
     return ParamSetResult::Ok;
 }

@@ -13,7 +13,7 @@
 
 namespace ah::mav {
 
-enum class ParamSetResult : uint8_t { Ok, UnknownName, WrongType, OutOfRange, NotFinite, UsbOnly };
+enum class ParamSetResult : uint8_t { Ok, UnknownName, WrongType, OutOfRange, NotFinite, UsbOnly, NotAllowed };
 
 enum class ParamLoadResult : uint8_t { Loaded, NoStorage, ReadFailed, BadMagic, BadVersion, BadTable, BadCrc };
 

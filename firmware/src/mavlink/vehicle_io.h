@@ -14,6 +14,8 @@ struct SensorHealth {
     uint32_t present = 0;
     uint32_t enabled = 0;
     uint32_t healthy = 0;
+    uint32_t i2c_errors = 0;     // failed transfers on the sensor buses since start-up
+    uint32_t i2c_bus_stuck = 0;  // of which with SDA held low
 };
 
 struct EstimatorStatus {

@@ -1,9 +1,10 @@
 // teensy_main.cpp — Arduino entry points and the Teensy HAL (Teensyduino only).
 // Built by PlatformIO's [env:teensy40]; excluded from `make target` and SITL.
 //
-// Port plan (provisional until the wiring is frozen in HARDWARE.md): Serial1 RS485
-// to the XH430 chain (SP3485 DE/RE on pin 2, 4 Mbps), Serial2 APC220 radio, Serial3
-// Raspberry Pi (camera poses), Wire for every sensor, FlexPWM2 for the ESCs.
+// Ports (docs/bringup.md has the wiring): Serial1 RS485 to the XH430 chain (SP3485
+// DE/RE on pin 2), Serial2 the APC220 radio, Serial3 the Raspberry Pi (camera
+// poses), Wire for every sensor, FlexPWM2 for the ESCs. The radio and Pi UARTs are
+// opened by the MAVLink node at RADIO_BAUD / COMP_BAUD (at boot and on change).
 #include <Arduino.h>
 
 #include <new>
@@ -25,7 +26,6 @@ void debug_write(const char *text) { Serial.print(text); }
 namespace {
 constexpr uint8_t kDxlSerial = 1, kRadioSerial = 2, kPiSerial = 3;
 constexpr int16_t kDxlDePin = 2;
-constexpr uint32_t kRadioBaud = 57600, kPiBaud = 921600;
 
 ah::hal::teensy::EepromStorage g_storage;
 // constructed in setup() once the UARTs exist (static storage: no heap)
@@ -41,12 +41,6 @@ void setup()
     ah::hal::Uart *dxl = ah::hal::teensy_uart(kDxlSerial);
     ah::hal::Uart *radio = ah::hal::teensy_uart(kRadioSerial);
     ah::hal::Uart *pi = ah::hal::teensy_uart(kPiSerial);
-    ah::hal::UartConfig rc;
-    rc.baud = kRadioBaud;
-    radio->begin(rc);
-    ah::hal::UartConfig pc;
-    pc.baud = kPiBaud;
-    pi->begin(pc);
 
     ah::app::AppIo io;
     io.lsm_bus = io.gy87_bus = io.lis_bus = io.bmp388_bus = &ah::hal::i2c_bus(ah::hal::I2cPort::wire);

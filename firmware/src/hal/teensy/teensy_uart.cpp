@@ -18,11 +18,11 @@ constexpr size_t kExtraBuffer = 256;
 // i.MX RT1060 reference manual; addresses from Teensyduino's imxrt.h.
 constexpr uint32_t kStatOffset = 0x14;
 constexpr uint32_t kStatTc = 1u << 22;
-inline volatile uint32_t *stat_reg(uint32_t base) { return reinterpret_cast<volatile uint32_t *>(base + kStatOffset); }
+inline volatile uint32_t *stat_reg(uintptr_t base) { return reinterpret_cast<volatile uint32_t *>(base + kStatOffset); }
 
 class TeensyUart final : public Uart {
 public:
-    TeensyUart(HardwareSerial &serial, volatile uint32_t *stat) : serial_(serial), stat_(stat) {}
+    TeensyUart(HardwareSerialIMXRT &serial, volatile uint32_t *stat) : serial_(serial), stat_(stat) {}
 
     bool begin(const UartConfig &cfg) override
     {
@@ -73,7 +73,7 @@ public:
     }
 
 private:
-    HardwareSerial &serial_;
+    HardwareSerialIMXRT &serial_;
     volatile uint32_t *stat_;
     uint32_t baud_ = 0;
     int empty_space_ = 0;
