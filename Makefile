@@ -4,6 +4,7 @@
 #   make sim          set up and fly the main job (see README)
 #   make test         set up and run every test: pytest, C unit tests on the host,
 #                     SITL build, Cortex-M7 cross build and the C tests under qemu
+#   make teensy       the flashable Teensy 4.0 image build/teensy/firmware.hex
 #   make target       cross-compile shared_c + firmware (minus the Teensy HAL)
 #   make target-test  C unit tests on the Cortex-M7 under qemu (mps2-an500)
 #   make bench        benchmarks (print figures, never gate)
@@ -194,8 +195,11 @@ $(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) tests/c/ah_te
 	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) tests/c/ah_test_host.c -lm -o $@
 
 # ---------------------------------------------------------------- top-level jobs
+# every core: pytest-xdist workers, one test file per worker at a time (module
+# fixtures such as a flying SITL are set up once per file)
+PYTEST_WORKERS ?= auto
 pytest: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 test: setup
 	$(MAKE) --no-print-directory pytest
@@ -203,6 +207,9 @@ test: setup
 	$(MAKE) --no-print-directory sitl
 	$(MAKE) --no-print-directory target
 	$(MAKE) --no-print-directory target-test
+	$(MAKE) --no-print-directory teensy-hal-test
+	$(MAKE) --no-print-directory teensy-check
+	$(MAKE) --no-print-directory teensy-repro
 	@echo "make test: all stages passed"
 
 sim: setup sitl

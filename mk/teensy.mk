@@ -22,22 +22,21 @@ TEENSY_ROOT ?= $(firstword $(foreach d,$(TEENSY_SEARCH),$(if $(wildcard $(d)/cor
 TEENSY_CORE := $(TEENSY_ROOT)/cores/teensy4
 TEENSY_LIBS := $(TEENSY_ROOT)/libraries
 TEENSY_LD := $(TEENSY_CORE)/imxrt1062.ld
-TNY := $(BUILD)/teensy
+TNY ?= $(BUILD)/teensy
 
-# The core's own configuration (cores/teensy4/Makefile; what Teensyduino and
-# PlatformIO pass for a Teensy 4.0 with USB serial), except USING_MAKEFILE: with it
-# the core's main() is a blink loop that never calls setup()/loop().
-TEENSY_DEFS := -DF_CPU=600000000 -DUSB_SERIAL -DLAYOUT_US_ENGLISH -D__IMXRT1062__ \
-               -DARDUINO=10813 -DTEENSYDUINO=159 -DARDUINO_TEENSY40 -DAH_TARGET_TEENSY=1
-TEENSY_CPU := -mcpu=cortex-m7 -mfloat-abi=hard -mfpu=fpv5-d16 -mthumb
-TEENSY_OPT := -Os -g -ffunction-sections -fdata-sections
-# newlib's vdprintf (Print.h) is only declared in the GNU dialects: every unit that
-# includes <Arduino.h> is C++ gnu++17, as the core wants
-TEENSY_CXX_CORE := -std=gnu++17 -felide-constructors -fno-exceptions -fpermissive -fno-rtti -Wno-error=narrowing
-TEENSY_CXX_OWN := -std=gnu++17 -fno-exceptions -fno-rtti -felide-constructors
+# Flags: mk/teensy_flags.txt, which PlatformIO's [env:teensy40] reads as well.
+TEENSY_FLAGS_FILE := mk/teensy_flags.txt
+teensy_flags = $(shell sed -n 's/^$(1):[[:space:]]*//p' $(TEENSY_FLAGS_FILE))
+TEENSY_DEFS := $(call teensy_flags,core_defines) $(call teensy_flags,own_defines)
+TEENSY_CPU := $(call teensy_flags,cpu)
+TEENSY_OPT := $(call teensy_flags,opt)
+TEENSY_CXX_CORE := $(call teensy_flags,core_cxx)
+TEENSY_CXX_OWN := $(call teensy_flags,own_cxx)
+TEENSY_C_OWN := $(call teensy_flags,own_c)
+TEENSY_WARN := $(call teensy_flags,own_warn)
 TEENSY_SYS := -isystem $(TEENSY_CORE) -isystem $(TEENSY_LIBS)/Wire -isystem $(TEENSY_LIBS)/EEPROM
-TEENSY_LDFLAGS := $(TEENSY_CPU) -Os -Wl,--gc-sections,--relax -T$(TEENSY_LD) -Wl,-Map=$(TNY)/firmware.map
-TEENSY_LIBS_LD := -lm -lstdc++
+TEENSY_LDFLAGS := $(TEENSY_CPU) $(call teensy_flags,link) -T$(TEENSY_LD) -Wl,-Map=$(TNY)/firmware.map
+TEENSY_LIBS_LD := $(call teensy_flags,libs)
 
 # third-party sources (the core's C, C++ and assembly, Wire, EEPROM)
 TEENSY_CORE_SRC = $(sort $(wildcard $(TEENSY_CORE)/*.c $(TEENSY_CORE)/*.cpp $(TEENSY_CORE)/*.S))
@@ -49,39 +48,40 @@ TEENSY_OWN_OBJ := $(patsubst %.cpp,$(TNY)/own/%.o,$(TEENSY_HAL_SRC) $(FW_SRC)) \
                   $(patsubst %.c,$(TNY)/own/%.o,$(SHARED_SRC)) \
                   $(TNY)/own/gen/vehicle_default.o $(TNY)/own/gen/param_table.o
 
-.PHONY: teensy teensy-check teensy-flags teensy-root
+.PHONY: teensy teensy-check teensy-flags teensy-root teensy-repro
 teensy-root:
 	@if [ -z "$(TEENSY_ROOT)" ] || [ ! -f "$(TEENSY_LD)" ]; then \
 	  echo "make teensy: no Teensyduino core found (looked for cores/teensy4/imxrt1062.ld in: $(or $(TEENSY_ROOT),$(TEENSY_SEARCH)))."; \
 	  echo "  Point TEENSY_ROOT at a folder with cores/teensy4 and libraries/{Wire,EEPROM}, e.g."; \
 	  echo "  make teensy TEENSY_ROOT=~/.platformio/packages/framework-arduinoteensy"; exit 2; fi
 
-$(TNY)/core/%.c.o: $(TEENSY_ROOT)/%.c | teensy-root
+TEENSY_CORE_DEFS := $(call teensy_flags,core_defines)
+$(TNY)/core/%.c.o: $(TEENSY_ROOT)/%.c $(TEENSY_FLAGS_FILE) | teensy-root
 	@mkdir -p $(@D)
-	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) -I$(TEENSY_CORE) -w -c $< -o $@
-$(TNY)/core/%.cpp.o: $(TEENSY_ROOT)/%.cpp | teensy-root
+	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_CORE_DEFS) -I$(TEENSY_CORE) -w -c $< -o $@
+$(TNY)/core/%.cpp.o: $(TEENSY_ROOT)/%.cpp $(TEENSY_FLAGS_FILE) | teensy-root
 	@mkdir -p $(@D)
-	$(ARM)g++ $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_CORE) -I$(TEENSY_CORE) \
+	$(ARM)g++ $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_CORE_DEFS) $(TEENSY_CXX_CORE) -I$(TEENSY_CORE) \
 	  -I$(TEENSY_LIBS)/Wire -I$(TEENSY_LIBS)/EEPROM -w -c $< -o $@
-$(TNY)/core/%.S.o: $(TEENSY_ROOT)/%.S | teensy-root
+$(TNY)/core/%.S.o: $(TEENSY_ROOT)/%.S $(TEENSY_FLAGS_FILE) | teensy-root
 	@mkdir -p $(@D)
-	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) -x assembler-with-cpp -I$(TEENSY_CORE) -c $< -o $@
+	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_CORE_DEFS) -x assembler-with-cpp -I$(TEENSY_CORE) -c $< -o $@
 $(TNY)/libteensy_core.a: $(TEENSY_CORE_OBJ)
 	rm -f $@ && $(ARM)ar rcsD $@ $^
 
-TEENSY_OWN_HDR := $(SHARED_HDR) $(shell find firmware/src -name '*.h' 2>/dev/null)
+TEENSY_OWN_HDR := $(TEENSY_FLAGS_FILE) $(SHARED_HDR) $(shell find firmware/src -name '*.h' 2>/dev/null)
 $(TNY)/own/firmware/src/hal/teensy/%.o: firmware/src/hal/teensy/%.cpp $(TEENSY_OWN_HDR) | gen teensy-root
 	@mkdir -p $(@D)
-	$(ARM)g++ $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_OWN) $(WARN) $(INC) $(TEENSY_SYS) -c $< -o $@
+	$(ARM)g++ $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_OWN) $(TEENSY_WARN) $(INC) $(TEENSY_SYS) -c $< -o $@
 $(TNY)/own/%.o: %.cpp $(TEENSY_OWN_HDR) $(GEN_PARAM_IDS) | gen
 	@mkdir -p $(@D)
-	$(ARM)g++ $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_OWN) $(WARN) $(INC) -c $< -o $@
+	$(ARM)g++ $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_OWN) $(TEENSY_WARN) $(INC) -c $< -o $@
 $(TNY)/own/%.o: %.c $(SHARED_HDR) | gen
 	@mkdir -p $(@D)
-	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(CSTD) $(WARN) $(INC) -c $< -o $@
+	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_C_OWN) $(TEENSY_WARN) $(INC) -c $< -o $@
 $(TNY)/own/gen/%.o: $(GEN)/%.c $(GEN_PARAM_IDS)
 	@mkdir -p $(@D)
-	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(CSTD) $(WARN) $(INC) -c $< -o $@
+	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_C_OWN) $(TEENSY_WARN) $(INC) -c $< -o $@
 
 # The core's objects go in as an archive after ours, as Arduino links them: only what
 # the application pulls in (and the startup code it references) is kept.
@@ -101,8 +101,20 @@ teensy: $(TNY)/firmware.hex
 teensy-check: teensy
 	@PYTHONPATH=host $(PY) -m aerohook.board.teensy_image check $(TNY)/firmware.elf --hex $(TNY)/firmware.hex
 
+# Two clean builds give the same image: a second one from scratch in another folder,
+# compared byte for byte (nothing in the image depends on the time or the folder).
+teensy-repro: teensy
+	rm -rf $(BUILD)/teensy-repro
+	$(MAKE) --no-print-directory -s teensy TNY=$(BUILD)/teensy-repro >/dev/null
+	cmp $(TNY)/firmware.hex $(BUILD)/teensy-repro/firmware.hex
+	@echo "teensy-repro: two clean builds give the same firmware.hex ($$(sha256sum < $(TNY)/firmware.hex | cut -c1-16))"
+
 teensy-flags:
-	@for f in $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_OWN) $(WARN); do echo "$$f"; done
+	@echo "core_c: $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_CORE_DEFS)"
+	@echo "core_cxx: $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_CORE_DEFS) $(TEENSY_CXX_CORE)"
+	@echo "own_c: $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_C_OWN) $(TEENSY_WARN)"
+	@echo "own_cxx: $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_CXX_OWN) $(TEENSY_WARN)"
+	@echo "link: $(TEENSY_LDFLAGS) $(TEENSY_LIBS_LD)"
 
 # The Teensy HAL's own logic on the host (ASan/UBSan) against a stand-in of the
 # Teensyduino API (tests/firmware/teensy_api): every Wire result code, the UART

@@ -5,6 +5,7 @@ library, the SITL binary, ...) so that a bare `pytest` works as well as `make te
 """
 from __future__ import annotations
 
+import fcntl
 import subprocess
 from pathlib import Path
 
@@ -15,10 +16,17 @@ _built: dict[str, Path] = {}
 
 
 def build(target: str) -> None:
-    """Run `make -s TARGET` in the repository root (once per session)."""
+    """Run `make -s TARGET` in the repository root (once per session and process).
+
+    pytest-xdist workers are separate processes: a file lock makes them build one at
+    a time, so two makes never write the same object (the second finds it done)."""
     if target in _built:
         return
-    proc = subprocess.run(["make", "-s", "--no-print-directory", target], cwd=ROOT, capture_output=True, text=True)
+    (ROOT / "build").mkdir(exist_ok=True)
+    with open(ROOT / "build" / ".pytest-make.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        proc = subprocess.run(["make", "-s", "--no-print-directory", target], cwd=ROOT, capture_output=True,
+                              text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"make {target} failed:\n{proc.stdout}\n{proc.stderr}")
     _built[target] = ROOT

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bootstrap.sh — install what a fresh Debian/Ubuntu machine lacks for aerohook:
-# the Cortex-M7 cross toolchain with newlib, qemu for the target tests, and a C/C++
-# host compiler. Python packages are installed into .venv by `make setup`.
+# the Cortex-M7 cross toolchain with newlib, qemu for the target tests, a C/C++
+# host compiler and PJRC's teensy_loader_cli. Python packages are installed into .venv by `make setup`.
 # Safe to run again: it installs only what is missing.
 set -euo pipefail
 
@@ -12,6 +12,8 @@ command -v arm-none-eabi-gcc >/dev/null 2>&1 || need+=(gcc-arm-none-eabi)
 command -v qemu-system-arm >/dev/null 2>&1 || need+=(qemu-system-arm)
 command -v g++ >/dev/null 2>&1 || need+=(g++)
 command -v make >/dev/null 2>&1 || need+=(make)
+# PJRC's loader for `aerohook flash` (the board is flashed over USB, no IDE needed)
+command -v teensy_loader_cli >/dev/null 2>&1 || need+=(teensy-loader-cli)
 python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need+=(python3-venv)
 
 if [ ${#need[@]} -eq 0 ]; then
