@@ -103,9 +103,14 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
         nc.joint_min[j] = vehicle_.joint_min[j];
         nc.joint_max[j] = vehicle_.joint_max[j];
     }
-    node_.init(io.storage, nc, now_us);
+    param_load_ = static_cast<uint8_t>(node_.init(io.storage, nc, now_us));
+    watchdog_reset_ = io.reset_cause == esc::ResetCause::Watchdog;
+    radio_link_ = companion_link_ = nullptr;
     for (int k = 0; k < io.n_links && k < mav::Node::kMaxLinks; ++k) {
-        if (io.links[k] != nullptr) ok &= node_.add_link(io.links[k], io.link_kinds[k], static_cast<uint8_t>(k), now_us) >= 0;
+        if (io.links[k] == nullptr) continue;
+        ok &= node_.add_link(io.links[k], io.link_kinds[k], static_cast<uint8_t>(k), now_us) >= 0;
+        if (io.link_kinds[k] == mav::LinkKind::Radio) radio_link_ = io.links[k];
+        if (io.link_kinds[k] == mav::LinkKind::Companion) companion_link_ = io.links[k];
     }
     vin_ = mav::VehicleInputs{};
     for (int j = 0; j < 2; ++j) node_joint_seen_[j] = node_.outputs().joint_target[j];
@@ -116,6 +121,9 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     next_imu_us_ = next_control_us_ = next_mag_us_ = next_baro_us_ = hal::micros();
     last_mag_t_ = last_baro_t_ = 0;
     setup_ok_ = ok;
+    // the boot report once the sensors had time to be probed and configured
+    boot_report_due_us_ = hal::micros() + kBootReportDelayUs;
+    boot_reported_ = false;
     hal::debug_write(ok ? "aerohook: flight application ready\n" : "aerohook: flight application set-up FAILED\n");
     return ok;
 }
@@ -427,8 +435,34 @@ void FlightApp::control_task(uint32_t now_us)
     diag_.airborne = armed && xi[2] - arm_z_ > cfg_.airborne_height;
 }
 
+void FlightApp::report_boot()
+{
+    boot_reported_ = true;
+    BootFacts f;
+    f.lsm6dsox = hub_.lsm().health().online;
+    f.mpu6050 = hub_.mpu().health().online;
+    f.lis3mdl = hub_.lis().health().online;
+    f.gy87_mag_is_qmc = hub_.output().gy87_mag == sensors::Gy87Mag::qmc5883l;
+    f.gy87_mag = f.gy87_mag_is_qmc ? hub_.qmc().health().online : hub_.hmc().health().online;
+    f.bmp388 = hub_.bmp388().health().online;
+    f.bmp180 = hub_.bmp180().health().online;
+    f.param_load = param_load_;
+    f.radio_baud = radio_link_ != nullptr ? radio_link_->baud() : 0;
+    f.companion_baud = companion_link_ != nullptr ? companion_link_->baud() : 0;
+    f.watchdog_reset = watchdog_reset_;
+    f.setup_ok = setup_ok_;
+    char lines[kBootLines][kBootLineChars];
+    const int n = boot_report(f, lines, kBootLines);
+    for (int i = 0; i < n; ++i) {
+        hal::debug_write(lines[i]);
+        hal::debug_write("\n");
+        node_.statustext(MAV_SEVERITY_INFO, lines[i]);
+    }
+}
+
 void FlightApp::mavlink_task(uint32_t now_us)
 {
+    if (!boot_reported_ && due(now_us, boot_report_due_us_)) report_boot();
     const sensors::HubOutput &o = hub_.output();
     mav::VehicleInputs &in = vin_;
     in.sensors.present = in.sensors.enabled = kSensorBits;

@@ -29,6 +29,7 @@
 #include "comm/byte_link.h"
 #include "dynamixel/xh430_chain.h"
 #include "esc/esc_output.h"
+#include "app/boot_report.h"
 #include "hal/i2c.h"
 #include "hal/pwm.h"
 #include "hal/uart.h"
@@ -169,6 +170,13 @@ public:
     FlightApp(hal::Uart &dxl_uart, hal::Pwm &esc_pwm) : dxl_uart_(dxl_uart), chain_(dxl_uart), esc_(esc_pwm) {}
 
 private:
+    static constexpr uint32_t kBootReportDelayUs = 1000000;
+    void report_boot();
+    uint32_t boot_report_due_us_ = 0;
+    bool boot_reported_ = true;
+    uint8_t param_load_ = 0;
+    bool watchdog_reset_ = false;
+    comm::ByteLink *radio_link_ = nullptr, *companion_link_ = nullptr;
     hal::I2cBus *buses_[4] = {};  // the distinct sensor buses
     int n_buses_ = 0;
     void imu_task(uint32_t now_us);
