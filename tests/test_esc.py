@@ -177,3 +177,30 @@ def test_esc_sim_arming_and_rejection():
     assert not esc.armed and esc.throttle() == 0.0
     with pytest.raises(ValueError):
         EscSim(2000.0, 1000.0)
+
+
+def test_end_point_calibration_drives_max_then_min_and_never_while_armed(fw_esc):
+    """Throttle-range calibration of PWM ESCs (props off): every pin at the maximum pulse
+    while the battery is connected and the ESCs learn it, then the minimum, then normal
+    output; refused while armed, and arming is refused while it runs."""
+    esc_mod = fw_esc
+    lo, hi = esc_mod.vehicle_pulse_range()
+    e = esc_mod.EscOutputs(pulse_min_us=lo, pulse_max_us=hi, now=0)
+    e.arm(True, 0)
+    assert not e.start_calibration(1000, 5_000_000, 3_000_000)  # armed: refused
+    e.arm(False, 2000)
+    assert e.start_calibration(10_000, 5_000_000, 3_000_000)
+    e.update(20_000)
+    assert e.calibration_phase == "high" and np.allclose(e.pulses_us(), hi, atol=0.1)
+    assert not e.arm(True, 30_000) and not e.armed
+    e.update(10_000 + 5_000_000 + 1)
+    assert e.calibration_phase == "low" and np.allclose(e.pulses_us(), lo, atol=0.1)
+    e.update(10_000 + 8_000_000 + 1)
+    assert e.calibration_phase == "idle" and np.allclose(e.pulses_us(), lo, atol=0.1)
+    e.set_throttle([50.0] * 4, 8_100_000)
+    assert e.arm(True, 8_100_000)  # normal again
+    e.set_throttle([50.0] * 4, 8_100_100)
+    assert np.allclose(e.pulses_us(), lo + 0.5 * (hi - lo), atol=0.1)
+    # a watchdog-locked output never calibrates
+    w = esc_mod.EscOutputs(now=0, reset_cause="watchdog")
+    assert not w.start_calibration(0, 1, 1)

@@ -66,5 +66,10 @@ float ahesc_commanded_pulse_us(const void *mem, uint8_t k) { return cctx(mem)->e
 int ahesc_forced_min(const void *mem) { return static_cast<int>(cctx(mem)->esc.forced_min()); }
 int ahesc_armed(const void *mem) { return cctx(mem)->esc.armed() ? 1 : 0; }
 uint32_t ahesc_rejected(const void *mem) { return cctx(mem)->esc.rejected_commands(); }
+int ahesc_start_calibration(void *mem, uint32_t now, uint32_t high_us, uint32_t low_us)
+{
+    return ctx(mem)->esc.start_calibration(now, high_us, low_us) ? 1 : 0;
+}
+int ahesc_calibration_phase(const void *mem) { return static_cast<int>(cctx(mem)->esc.calibration_phase()); }
 
 }  // extern "C"

@@ -33,6 +33,9 @@ float ahesc_commanded_pulse_us(const void *mem, uint8_t k);
 int ahesc_forced_min(const void *mem);
 int ahesc_armed(const void *mem);
 uint32_t ahesc_rejected(const void *mem);
+/* End-point calibration: 1 when started; phase 0 idle, 1 high (maximum pulse), 2 low. */
+int ahesc_start_calibration(void *mem, uint32_t now, uint32_t high_us, uint32_t low_us);
+int ahesc_calibration_phase(const void *mem);
 
 #ifdef __cplusplus
 }

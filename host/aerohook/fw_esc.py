@@ -92,3 +92,11 @@ class EscOutputs:
     @property
     def rejected(self) -> int:
         return int(_lib()[1].ahesc_rejected(self._mem))
+
+    def start_calibration(self, now: int, high_us: int, low_us: int) -> bool:
+        """End-point calibration: maximum pulse for high_us, then minimum for low_us."""
+        return bool(_lib()[1].ahesc_start_calibration(self._mem, now, high_us, low_us))
+
+    @property
+    def calibration_phase(self) -> str:
+        return ("idle", "high", "low")[_lib()[1].ahesc_calibration_phase(self._mem)]

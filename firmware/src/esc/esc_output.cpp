@@ -54,7 +54,7 @@ bool EscOutputs::begin(const EscConfig &cfg, ResetCause cause, uint32_t now_us)
 
 bool EscOutputs::arm(bool armed, uint32_t now_us)
 {
-    if (armed && lockout_) {
+    if (armed && (lockout_ || cal_phase_ != CalPhase::Idle)) {
         armed_ = false;
         update(now_us);
         return false;
@@ -79,11 +79,41 @@ void EscOutputs::set_throttle(const float u_percent[kNumMotors], uint32_t now_us
     update(now_us);
 }
 
+bool EscOutputs::start_calibration(uint32_t now_us, uint32_t high_us, uint32_t low_us)
+{
+    if (!configured_ || armed_ || lockout_ || high_us == 0 || low_us == 0) return false;
+    cal_phase_ = CalPhase::High;
+    cal_start_us_ = now_us;
+    cal_high_us_ = high_us;
+    cal_low_us_ = low_us;
+    update(now_us);
+    return true;
+}
+
+void EscOutputs::cancel_calibration(uint32_t now_us)
+{
+    cal_phase_ = CalPhase::Idle;
+    update(now_us);
+}
+
 void EscOutputs::update(uint32_t now_us)
 {
     if (!configured_) {
         forced_ = ForcedMin::NotConfigured;
         return;  // nothing to drive; the pins stay as the HAL left them (low)
+    }
+    if (cal_phase_ != CalPhase::Idle) {
+        const uint32_t t = now_us - cal_start_us_;
+        cal_phase_ = t < cal_high_us_ ? CalPhase::High : (t - cal_high_us_ < cal_low_us_ ? CalPhase::Low : CalPhase::Idle);
+    }
+    if (cal_phase_ != CalPhase::Idle) {
+        forced_ = ForcedMin::Disarmed;  // not flying: the pulses are the calibration's
+        const float p = cal_phase_ == CalPhase::High ? pulse_for(100.0f) : min_pulse_us();
+        for (uint8_t k = 0; k < kNumMotors; ++k) {
+            pulse_us_[k] = p;
+            pwm_.set_pulse_us(k, p);
+        }
+        return;
     }
     if (lockout_) forced_ = ForcedMin::WatchdogReset;
     else if (!armed_) forced_ = ForcedMin::Disarmed;

@@ -25,6 +25,11 @@ constexpr uint8_t kNumMotors = 4;
 enum class Protocol : uint8_t { Pwm400, OneShot125 };
 enum class ResetCause : uint8_t { PowerOn, Watchdog, Software, Unknown };
 enum class ForcedMin : uint8_t { None, Disarmed, WatchdogReset, CommandTimeout, NotConfigured };
+// ESC end-point calibration (props off, disarmed): the maximum pulse while the user
+// connects the battery and the ESCs learn it (their beeps), then the minimum pulse,
+// which they confirm, then normal output. The usual procedure for PWM ESCs
+// (BLHeli / SimonK "throttle range calibration").
+enum class CalPhase : uint8_t { Idle, High, Low };
 
 struct EscConfig {
     Protocol protocol = Protocol::Pwm400;
@@ -52,6 +57,12 @@ public:
     void set_throttle(const float u_percent[kNumMotors], uint32_t now_us);
     void update(uint32_t now_us);
 
+    // Starts the calibration: high_us of maximum pulse, then low_us of minimum.
+    // Refused while armed, during the watchdog lockout or when not configured.
+    bool start_calibration(uint32_t now_us, uint32_t high_us, uint32_t low_us);
+    void cancel_calibration(uint32_t now_us);
+    CalPhase calibration_phase() const { return cal_phase_; }
+
     float frame_hz() const;
     float pulse_us(uint8_t motor) const { return pulse_us_[motor]; }
     float min_pulse_us() const;
@@ -73,6 +84,8 @@ private:
     float pulse_us_[kNumMotors] = {};
     ForcedMin forced_ = ForcedMin::NotConfigured;
     uint32_t rejected_ = 0;
+    CalPhase cal_phase_ = CalPhase::Idle;
+    uint32_t cal_start_us_ = 0, cal_high_us_ = 0, cal_low_us_ = 0;
 };
 
 }  // namespace ah::esc
