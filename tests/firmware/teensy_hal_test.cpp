@@ -9,6 +9,7 @@
 #include "Arduino.h"
 #include "Wire.h"
 #include "hal/i2c.h"
+#include "comm/uart_link.h"
 #include "hal/teensy/teensy_uart.h"
 
 using ah::hal::I2cStatus;
@@ -131,6 +132,13 @@ void test_uart()
     c.baud = 4500000;
     CHECK(!radio->begin(c));
     CHECK(Serial2.fake_baud == 57600u && Serial2.fake_begins == 2);
+
+    // the MAVLink node sets a link's line rate through UartLink (RADIO_BAUD at boot and
+    // on change): it reaches HardwareSerialIMXRT::begin
+    ah::comm::UartLink link(*radio);
+    CHECK(link.set_baud(19200));
+    CHECK(Serial2.fake_baud == 19200u && link.baud() == 19200u);
+    CHECK(!link.set_baud(4500000) && Serial2.fake_baud == 19200u);
 
     // the servo bus: RS485 direction pin handed to transmitterEnable()
     ah::hal::Uart *dxl = ah::hal::teensy_uart(1);
