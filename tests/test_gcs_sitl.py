@@ -94,8 +94,12 @@ def test_dashboard_renders_and_survives_a_3_s_outage(sitl, tmp_path):
     gcs = subprocess.Popen([AEROHOOK, "gcs", link, "--duration", "14", "--log", str(log), "--refresh", "2",
                             "--plot-png", str(png)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(5.0)
-    proc.send_signal(signal.SIGSTOP)     # the radio goes silent
+    # the dashboard is up and logging (its start-up takes longer on a busy machine) ...
+    deadline = time.time() + 8.0
+    while time.time() < deadline and (not log.exists() or log.stat().st_size < 2000):
+        time.sleep(0.1)
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGSTOP)     # ... then the radio goes silent
     time.sleep(3.0)
     proc.send_signal(signal.SIGCONT)
     out, err = gcs.communicate(timeout=60)

@@ -142,7 +142,10 @@ def test_kill_9_of_the_logger_loses_at_most_one_second(tmp_path):
     time.sleep(1.5)   # logger up and listening
     sender = subprocess.Popen([sys.executable, "-c", SENDER, str(port), str(record)])
     try:
-        time.sleep(4.0)
+        # 4 s of traffic, counted from the sender's first message (its start-up may be slow)
+        deadline = time.time() + 60.0
+        while time.time() < deadline and (not record.exists() or len(record.read_text().splitlines()) < 400):
+            time.sleep(0.1)
         kill_time = time.time()
         logger.send_signal(signal.SIGKILL)
         logger.wait(timeout=10)
