@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..sim.hil import HilBridge, HilConfig, HilError, HilLinkLost
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -36,6 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..sim.hil import HilBridge, HilConfig, HilError, HilLinkLost
+
     if not args.duration > 0:
         raise SystemExit("aerohook hil: --duration must be > 0 seconds")
     if not args.rate > 0:

@@ -5,13 +5,18 @@ import argparse
 import json
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    from ..scenarios import SCENARIOS
+# the keys of aerohook.scenarios.SCENARIOS, named here so that parsing the command
+# line does not import the simulator (a test keeps the two equal)
+SCENARIO_NAMES = ("6.1", "6.2", "6.3", "6.4")
 
+
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("scenario", help="run a thesis dynamics scenario (6.1-6.4) on the simulated plant",
-                       description="\n".join(f"{k}: {v.title}" for k, v in SCENARIOS.items()),
+                       description="The thesis's chapter-6 dynamics experiments on the plant model: 6.1 and 6.3 "
+                                   "release the arm from theta2 = -pi/2 / +pi/2, 6.2 drives joint 1, 6.4 joint 2 "
+                                   "(the run prints each scenario's full title).",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("name", choices=list(SCENARIOS), help="scenario number")
+    p.add_argument("name", choices=SCENARIO_NAMES, help="scenario number")
     p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's own)")
     p.add_argument("--dt", type=float, default=1e-3, help="integrator step [s] (default 0.001)")
     p.add_argument("--integrator", choices=["rk4", "semi_implicit"], default="rk4")

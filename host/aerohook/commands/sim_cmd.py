@@ -19,9 +19,6 @@ import json
 import socket
 from pathlib import Path
 
-from ..sim.sitl import LINK_USB, Sitl, SitlConfig
-from ..sim.sitl_flight import FlightPlan, fly
-from ..tlog import FrameSplitter, TlogWriter
 
 
 def _udp_target(spec: str) -> tuple[str, int]:
@@ -96,6 +93,10 @@ def run_scenario(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
+    from ..sim.sitl import LINK_USB, Sitl, SitlConfig
+    from ..sim.sitl_flight import FlightPlan, fly
+    from ..tlog import FrameSplitter, TlogWriter
+
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     args.out.mkdir(parents=True, exist_ok=True)
