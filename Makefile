@@ -225,7 +225,7 @@ bench: setup $(BUILD)/host/ah_cbench $(TGT)/ah_cbench.elf
 clean:
 	rm -rf $(BUILD) host/aerohook/_core*.so host/aerohook/.core_stamp
 
-# ---------------------------------------------------------------- MAVLink parameters, fuzzing (issue 6)
+# ---------------------------------------------------------------- MAVLink parameters, fuzzing
 # The firmware's tunable-parameter table is generated from the [[tunable]] section of
 # params.toml; every firmware build (gen, sitl, fwlib, target) compiles it in.
 GEN_PARAM_TABLE := $(GEN)/param_table.c
@@ -278,7 +278,7 @@ mavlink-bench: $(MAV_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: mavlink-bench
 
-# ---------------------------------------------------------------- Dynamixel status-parser fuzzer (issue 5)
+# ---------------------------------------------------------------- Dynamixel status-parser fuzzer
 # The Protocol 2.0 status parser fed 1,000,000 random, bit-flipped and valid bytes
 # under ASan/UBSan (firmware/fuzz/dxl_status_fuzz.cpp; tests/test_dynamixel_fuzz.py runs it).
 FUZZ_DXL := $(BUILD)/fuzz/dxl_status_fuzz
@@ -290,7 +290,7 @@ $(FUZZ_DXL): $(FUZZ_DXL_SRC) firmware/src/dynamixel/dxl_protocol.h
 dxl-fuzz: $(FUZZ_DXL)
 .PHONY: dxl-fuzz
 
-# ---------------------------------------------------------------- sensor read cycle under qemu (issue 5, sensors)
+# ---------------------------------------------------------------- sensor read cycle under qemu
 # The real drivers + SensorHub against an in-memory fake I2C bus on the Cortex-M7
 # (mps2-an500, -icount shift=0): prints instructions per driver read, per full
 # sensor read cycle and per hub pass. Bus time is not part of the count.
@@ -323,7 +323,7 @@ dxl-bench: $(DXL_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: dxl-bench
 
-# ---------------------------------------------------------------- lockstep SITL of the flight application (issue 7)
+# ---------------------------------------------------------------- lockstep SITL of the flight application
 # `aerohook sim` flies firmware/src/app through build/host/libah_fw.so (firmware/hostlib/
 # app_api.cpp + host/aerohook/sim/sitl.py); the standalone SITL binary is still built.
 sim: fwlib
@@ -342,7 +342,7 @@ app-cycle: $(APP_CYCLE)
 	timeout 300 $(QEMU) -kernel $<
 .PHONY: app-cycle
 
-# ---------------------------------------------------------------- pick-and-place mission (issue 8 item 4)
+# ---------------------------------------------------------------- pick-and-place mission
 # CPU cost of one Mission::step on the Cortex-M7 under qemu over a scripted mission
 # (prints figures, never gates; firmware/bench/mission_bench.cpp).
 MISSION_BENCH := $(TGT)/mission_bench.elf
@@ -357,7 +357,7 @@ mission-bench: $(MISSION_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: mission-bench
 
-# ---------------------------------------------------------------- flight parameters (issue 8 "gains as parameters")
+# ---------------------------------------------------------------- flight parameters
 # Every firmware object can see mav::Node (its Params array is AH_PARAM_COUNT long) or
 # the AH_PARAM_* indices (the flight application reads the gains through them): all of
 # them rebuild when the parameter table changes, not only the MAVLink layer's.

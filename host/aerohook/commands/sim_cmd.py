@@ -45,7 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
                         "and the firmware's mission (host library) in closed loop with the world and write their "
-                        "figures (issue 8's acceptance numbers) to DIR/summary.json")
+                        "figures (the flight-control acceptance numbers) to DIR/summary.json")
     p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
