@@ -23,9 +23,6 @@ import socket
 import sys
 from pathlib import Path
 
-from ..sim.sitl import LINK_USB, Sitl, SitlConfig
-from ..sim.sitl_flight import FlightPlan, fly
-from ..tlog import FrameSplitter, TlogWriter
 
 
 def _udp_target(spec: str) -> tuple[str, int]:
@@ -52,8 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place", "camera_flips"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
                         "and the firmware's mission (host library) in closed loop with the world and write their "
-                        "figures to DIR/summary.json; camera_flips: the thesis's ch. 6.5 experiment with the "
-                        "camera in the loop, single-solution pose vs. the vision pipeline")
+                        "figures (the flight-control acceptance numbers) to DIR/summary.json; camera_flips: the "
+                        "thesis's ch. 6.5 experiment with the camera in the loop, single-solution pose vs. the "
+                        "vision pipeline")
     p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
     p.add_argument("--camera", nargs="?", const="thesis", metavar="camera.yaml",
                    help="camera in the loop: render the marker map from the simulated pose (K and distortion of "
@@ -147,6 +145,10 @@ def run(args: argparse.Namespace) -> int:
         return run_camera(args)
     if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
+    from ..sim.sitl import LINK_USB, Sitl, SitlConfig
+    from ..sim.sitl_flight import FlightPlan, fly
+    from ..tlog import FrameSplitter, TlogWriter
+
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     args.out.mkdir(parents=True, exist_ok=True)
