@@ -20,7 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
-__all__ = ["Params", "default", "load", "DEFAULT_FILE"]
+__all__ = ["Params", "default", "load", "load_vehicle", "apply_overlay", "DEFAULT_FILE"]
 
 DEFAULT_FILE = "params.toml"
 
@@ -157,6 +157,9 @@ def _normalize(raw: dict[str, Any]) -> dict[str, Any]:
     for key in ("landing_gear", "pallet"):
         if key in raw:
             d[key] = copy.deepcopy(raw[key])
+    # sensor calibration results (identify / calibrate commands), optional
+    if "calibration" in raw:
+        d["calibration"] = copy.deepcopy(raw["calibration"])
     # firmware tunables (MAVLink parameter protocol, tools/gen_param_table.py)
     if "tunable" in raw:
         d["tunable"] = copy.deepcopy(raw["tunable"])
@@ -173,3 +176,49 @@ def default() -> Params:
     ref = resources.files("aerohook").joinpath("data", DEFAULT_FILE)
     with resources.as_file(ref) as path:
         return Params.from_toml(path)
+
+
+# sections of a vehicle overlay (``aerohook identify ... --write-vehicle``) and the keys
+# each may replace; [[bodies]] entries replace the body of the same name
+_OVERLAY_KEYS = {
+    "rotors": ("k_r", "k_t", "k_tau", "lag", "battery_nominal"),
+    "servo": ("k_m", "iota", "viscous", "coulomb"),
+    "imu": ("gyro_noise_density", "accel_noise_density", "gyro_bias_walk", "accel_bias_walk"),
+    "drag": ("linear",),
+    "calibration": ("gyro_bias", "accel_bias", "gyro_noise_std", "accel_noise_std", "mag_offset", "mag_soft_iron"),
+}
+
+
+def apply_overlay(base: Params, overlay: dict[str, Any]) -> Params:
+    """``base`` with the entries of a vehicle overlay replaced (validated again).
+    ValueError names an entry the overlay may not set."""
+    d = base.to_dict()
+    for sec, val in overlay.items():
+        if sec == "overlay":
+            continue
+        if sec == "bodies":
+            names = [b["name"] for b in d["bodies"]]
+            for b in val:
+                if b.get("name") not in names:
+                    raise ValueError(f"overlay body {b.get('name')!r}: not one of {', '.join(names)}")
+                tgt = d["bodies"][names.index(b["name"])]
+                for k in ("mass", "com", "inertia"):
+                    if k in b:
+                        tgt[k] = copy.deepcopy(b[k])
+            continue
+        if sec not in _OVERLAY_KEYS or not isinstance(val, dict):
+            raise ValueError(f"overlay section [{sec}] is not a vehicle section ({', '.join(_OVERLAY_KEYS)}, bodies)")
+        for k, v in val.items():
+            if k not in _OVERLAY_KEYS[sec]:
+                raise ValueError(f"overlay entry {sec}.{k} is not one of {', '.join(_OVERLAY_KEYS[sec])}")
+            d.setdefault(sec, {})[k] = copy.deepcopy(v)
+    return Params.from_dict(d)
+
+
+def load_vehicle(path: str | Path, base: Params | None = None) -> Params:
+    """The default parameters (or ``base``) with the vehicle overlay TOML at ``path`` applied."""
+    with open(path, "rb") as fh:
+        raw = tomllib.load(fh)
+    if raw.get("overlay") != 1:
+        raise ValueError(f"{path}: not a vehicle overlay (no 'overlay = 1' line)")
+    return apply_overlay(base or default(), raw)

@@ -103,6 +103,7 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     for (int j = 0; j < 2; ++j) node_joint_seen_[j] = node_.outputs().joint_target[j];
     land_speed_ = cfg.land_speed;
     apply_params();  // what the node loaded from storage (or the defaults)
+    begin_calibration(now_us);
 
     // the set-up's bus traffic took time: the schedule starts after it
     next_imu_us_ = next_control_us_ = next_mag_us_ = next_baro_us_ = hal::micros();
@@ -154,6 +155,8 @@ void FlightApp::set_feedforward(int ff_bits)
 void FlightApp::apply_params()
 {
     params_seen_ = node_.params_generation();
+    apply_vehicle_params();  // first: a new rotor model sets the controller up again
+    apply_cal_params();
     ah_ctrl_gains_t gd;
     ah_arm_gains_t ad;
     ah_est_params_t ed;
@@ -251,7 +254,10 @@ void FlightApp::imu_task(uint32_t now_us)
         // after an outage one nominal step, not one huge one (the estimator caps dt anyway)
         if (gap > 0.0 && gap <= est_p_.dt_max) dt = gap;
     }
-    const int rc = ah_est_predict(&est_, &est_p_, o.imu.gyro, o.imu.accel, dt);
+    double gyro[3], accel[3];
+    correct_imu(o.imu.gyro, o.imu.accel, gyro, accel);  // CAL_GYR_* / CAL_ACC_* offsets
+    calibration_imu(o.imu.gyro, o.imu.accel, gyro, now_us);
+    const int rc = ah_est_predict(&est_, &est_p_, gyro, accel, dt);
     if (rc == AH_OK) {
         ++cnt_.predicts;
         last_predict_us_ = o.imu.t_us;
@@ -267,7 +273,10 @@ void FlightApp::aiding_task(uint32_t now_us)
     if (due(now_us, next_mag_us_) && o.mag_sel.active != sensors::Source::none && o.mag.t_us != last_mag_t_) {
         next_mag_us_ = now_us + cfg_.rates.mag_us;
         last_mag_t_ = o.mag.t_us;
-        const int rc = ah_est_update_mag(&est_, &est_p_, o.mag.field);
+        precal_.add_mag(o.mag.field, now_us);  // a running collection takes the raw field
+        double field[3];
+        correct_mag(o.mag.field, field);  // CAL_MAG_*: soft_iron (raw - offset)
+        const int rc = ah_est_update_mag(&est_, &est_p_, field);
         if (rc == AH_OK) ++cnt_.mag_updates;
         count(rc);
     }
@@ -508,6 +517,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
     in.mission_active = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
 
     in.esc_reset_lockout = esc_.reset_lockout();
+    calibration_task(now_us);  // sets in.calibrating, in.gyro_bias_pending
     node_.update(now_us, in);
     if (node_.params_generation() != params_seen_) apply_params();  // a PARAM_SET was accepted
     mission_commands(now_us);

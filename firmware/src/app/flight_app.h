@@ -26,6 +26,7 @@
 
 #include "aerohook/ah_est.h"
 #include "aerohook/ah_uam_ctrl.h"
+#include "calibration/calibration.h"
 #include "comm/byte_link.h"
 #include "dynamixel/xh430_chain.h"
 #include "esc/esc_output.h"
@@ -76,6 +77,8 @@ struct AppConfig {
     mission::Config mission;         // pick-and-place rules (timeouts, tolerances, aborts)
     // the mission counts the estimate as faulty above this 1-sigma position [m]
     double mission_fault_pos_std = 0.1;
+    // power-on gyro bias (thesis 4.4): averaging window while still; arming waits for it
+    uint32_t gyro_bias_window_us = 500000;
 };
 
 // Where the state the controller uses comes from.
@@ -159,6 +162,8 @@ public:
     const esc::EscOutputs &esc() const { return esc_; }
     const mav::Node &node() const { return node_; }
     const mission::Mission &mission() const { return mission_; }
+    const cal::PowerOnGyroBias &power_on_gyro() const { return gyro_on_; }
+    const ah_vehicle_t &vehicle() const { return vehicle_; }
     // MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN was accepted (disarmed) and its ACK handed to the
     // link: the caller resets the MCU once the ACK has left (Teensy main), or builds the
     // application again over the same storage (host library). Parameters persist.
@@ -183,6 +188,16 @@ private:
     void count(int rc);
     // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
     void apply_params();
+    // calibration side (flight_app_cal.cpp): ROT_* / SRV_* -> vehicle_ and controller,
+    // CAL_* -> the sensor corrections, the power-on gyro bias, PREFLIGHT_CALIBRATION jobs
+    void apply_vehicle_params();
+    void apply_cal_params();
+    void correct_imu(const double g_raw[3], const double a_raw[3], double g[3], double a[3]) const;
+    void correct_mag(const double raw[3], double m[3]) const;
+    void begin_calibration(uint32_t now_us);
+    void calibration_imu(const double g_raw[3], const double a_raw[3], const double g[3], uint32_t now_us);
+    void calibration_task(uint32_t now_us);
+    void store_cal(int first_param, const double v[3]);
 
     AppConfig cfg_{};
     ah_vehicle_t vehicle_{};
@@ -240,6 +255,12 @@ private:
     uint32_t cam_frames_seen_ = 0;
     AppDiag diag_{};
     bool setup_ok_ = false;
+    cal::PowerOnGyroBias gyro_on_;
+    cal::PreflightCal precal_;
+    double cal_gyr_[3] = {}, cal_acc_[3] = {}, cal_mag_off_[3] = {};
+    double cal_mag_S_[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    uint32_t cal_report_us_ = 0;
+    bool gyro_moved_told_ = false;
 };
 
 }  // namespace ah::app

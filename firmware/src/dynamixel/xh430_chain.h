@@ -62,6 +62,12 @@ public:
     // eq 4.5, and compensated friction: ah_arm_current); clamped to the current limit.
     void set_current(uint8_t index, double current_a, uint32_t now_us);
     void step(uint32_t now_us);
+    // The servo model of eq 4.4-4.5 (identified k_m [N m/A], iota [N m]) from now on.
+    void set_torque_model(double k_m, double iota)
+    {
+        cfg_.k_m = k_m;
+        cfg_.iota = iota;
+    }
 
     ChainPhase phase() const { return phase_; }
     const JointState &joint(uint8_t index) const { return joints_[index]; }

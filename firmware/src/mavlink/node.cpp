@@ -534,6 +534,10 @@ uint8_t Node::try_arm(char *why, size_t why_n, bool force)
         reason = "battery low";
     } else if (fs_.active != 0) {
         reason = "failsafe active";
+    } else if (in.calibrating) {
+        reason = "calibration running";
+    } else if (in.gyro_bias_pending) {
+        reason = "gyro bias: keep the vehicle still";  // the power-on estimate (thesis 4.4)
     } else if (in.esc_reset_lockout && !force) {
         // a reset in flight must not spin the rotors up by itself (an arm command
         // retried from before it); the force flag says a person means it
@@ -684,6 +688,9 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         }
         break;
     }
+    case MAV_CMD_PREFLIGHT_CALIBRATION:
+        result = preflight_calibration(l, c);
+        break;
     case MAV_CMD_SET_MESSAGE_INTERVAL:
     case MAV_CMD_REQUEST_MESSAGE: {
         const uint32_t id = static_cast<uint32_t>(std::lround(c.param1));
@@ -724,6 +731,40 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         break;
     }
     queue_ack(l, c.command, result, msg);
+}
+
+// MAV_CMD_PREFLIGHT_CALIBRATION: param1 = 1 gyro, param2 = 1 magnetometer, param5 = 2
+// level accelerometer (board level), one at a time; every parameter 0 cancels. The
+// flight application runs the job (calibration/), reports progress in STATUSTEXT and
+// stores the result in the CAL_* parameters.
+uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
+{
+    const float p[7] = {c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7};
+    int set = 0;
+    for (float v : p) set += v != 0.0f;
+    if (set == 0) {  // cancel
+        if (!in_->calibrating) return MAV_RESULT_DENIED;
+        out_.calibration_request = 255;
+        return MAV_RESULT_ACCEPTED;
+    }
+    uint8_t job = 0;
+    if (set == 1 && p[0] == 1.0f) job = 1;
+    else if (set == 1 && p[1] == 1.0f) job = 2;
+    else if (set == 1 && p[4] == 2.0f) job = 3;
+    if (job == 0) {
+        queue_text(l, MAV_SEVERITY_WARNING, set > 1 ? "Calibration: one at a time" : "Calibration: unsupported");
+        return set > 1 ? MAV_RESULT_DENIED : MAV_RESULT_UNSUPPORTED;
+    }
+    if (out_.armed) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Calibration refused: armed");
+        return MAV_RESULT_DENIED;
+    }
+    if (in_->calibrating) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Calibration refused: one is running");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    out_.calibration_request = job;
+    return MAV_RESULT_ACCEPTED;
 }
 
 // ------------------------------------------------------------------ failsafes

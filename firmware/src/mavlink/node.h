@@ -174,6 +174,7 @@ private:
     void param_changed(int idx);  // save, reconfigure what depends on it, announce
     void handle_hil_sensor(Link &l, const mavlink_message_t &msg);
     uint8_t try_arm(char *why, size_t why_n, bool force);
+    uint8_t preflight_calibration(Link &l, const mavlink_command_long_t &c);
     void run_failsafe(uint32_t now_us);
     void set_armed(bool armed, const char *why);
     void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);

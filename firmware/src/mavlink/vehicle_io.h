@@ -78,6 +78,10 @@ struct VehicleInputs {
     // the ESCs are locked at minimum after a watchdog reset (esc_output.h): arming needs
     // the MAVLink "force" (param2 = 21196), which clears the lockout
     bool esc_reset_lockout = false;
+    // on-board calibration (calibration/calibration.h): the power-on gyro bias is not
+    // estimated yet (the vehicle moved), or a MAV_CMD_PREFLIGHT_CALIBRATION job runs
+    bool gyro_bias_pending = false;
+    bool calibrating = false;
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -146,6 +150,9 @@ struct CommandOutputs {
     bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
     MissionUpload mission;
     MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
+    // MAV_CMD_PREFLIGHT_CALIBRATION accepted: 1 gyro, 2 magnetometer, 3 level accelerometer,
+    // 255 cancel (all parameters 0); the consumer clears it
+    uint8_t calibration_request = 0;
 };
 
 }  // namespace ah::mav

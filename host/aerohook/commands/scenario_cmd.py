@@ -18,6 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rigid", action="store_true",
                    help="rigid-body model only, as the thesis simulated it (no rotor lag, drag, joint friction or "
                         "limits); 6.2 then spins joint 1 up without bound")
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="a vehicle overlay TOML (aerohook identify/calibrate --write-vehicle) to simulate instead of "
+                        "the default vehicle")
     p.add_argument("--plot", metavar="PNG", help="write a plot of states and derivatives")
     p.add_argument("--csv", metavar="FILE", help="write the logged time histories")
     p.set_defaults(func=run)
@@ -32,7 +35,15 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not args.duration > 0:
         raise SystemExit("--duration must be > 0")
     log_every = max(1, int(round(0.005 / args.dt)))
-    res = scenarios.run(args.name, duration=args.duration, dt=args.dt, log_every=log_every,
+    prm = None
+    if args.vehicle:
+        from ..params import load_vehicle
+
+        try:
+            prm = load_vehicle(args.vehicle)
+        except (OSError, ValueError) as exc:
+            raise SystemExit(f"aerohook scenario: --vehicle: {exc}") from None
+    res = scenarios.run(args.name, duration=args.duration, dt=args.dt, log_every=log_every, params=prm,
                         config=(PlantConfig.rigid if args.rigid else PlantConfig)(integrator=args.integrator))
     if args.plot or args.csv:
         from ..scenario_plot import plot, write_csv

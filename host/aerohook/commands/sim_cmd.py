@@ -50,6 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "and the firmware's mission (host library) in closed loop with the world and write their "
                         "figures (issue 8's acceptance numbers) to DIR/summary.json")
     p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
+    p.add_argument("--vehicle", type=Path, metavar="FILE",
+                   help="a vehicle overlay TOML (aerohook identify/calibrate --write-vehicle): the simulated vehicle "
+                        "is the overlay's, and its vehicle parameters (rotor, servo constants) are set in the firmware "
+                        "over MAVLink before the flight, as `aerohook param push` would")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
                         "the default flight always is")
@@ -93,9 +97,30 @@ def run_scenario(args: argparse.Namespace) -> int:
     return 0
 
 
+def _vehicle(path: Path | None):
+    """(plant parameters, firmware parameters) of a vehicle overlay, or (None, {})."""
+    if path is None:
+        return None, {}
+    from .. import params as _params
+    from ..identify import InputError, vehicle_overlay
+
+    try:
+        overlay = vehicle_overlay.read(path)
+        plant = _params.load_vehicle(path)
+    except (InputError, ValueError) as exc:
+        raise SystemExit(f"aerohook sim: --vehicle: {exc}") from None
+    fw, _ = vehicle_overlay.to_params(overlay)
+    # sensor calibrations describe a real sensor's errors; the simulated sensors have their own
+    return plant, {k: v for k, v in fw.items() if not k.startswith("CAL_")}
+
+
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "scenario", "default") != "default":
+        if getattr(args, "vehicle", None) is not None:
+            raise SystemExit("aerohook sim: --vehicle flies the default flight; for the thesis scenarios use "
+                             "`aerohook scenario NAME --vehicle FILE`")
         return run_scenario(args)
+    plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     args.out.mkdir(parents=True, exist_ok=True)
@@ -131,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
                 pass
 
         cfg = SitlConfig(seed=args.seed, start_on_ground=not args.hover,
-                         state_source="truth" if args.true_state else "estimator")
+                         state_source="truth" if args.true_state else "estimator", plant_params=plant,
+                         params=fw_params)
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
@@ -141,6 +167,8 @@ def run(args: argparse.Namespace) -> int:
     if sock is not None:
         sock.close()
     summary["tlog"] = str(tlog_path)
+    if plant is not None:
+        summary["vehicle"] = {"file": str(args.vehicle), "firmware_params": fw_params}
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     fmt = lambda v, unit, scale=1.0: "n/a" if v is None else f"{v * scale:.3g} {unit}"
     print(f"aerohook sim: {args.duration:g} s simulated in {summary['wall_s']:.2f} s wall "
