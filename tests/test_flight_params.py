@@ -96,7 +96,7 @@ def test_old_placeholder_gains_are_gone_and_names_fit_mavlink():
     for name in [*MAP, "UAM_FF", "ESC_THR_MIN", "ESC_THR_MAX", "EST_CAM_STD", "EST_CAM_ATT_STD", "LAND_SPEED"]:
         assert name in TUNABLES and len(name) <= 16
     assert TUNABLES["UAM_FF"]["type"] == "int32" and TUNABLES["UAM_FF"]["max"] == 3
-    assert len(TUNABLES) <= 64  # the node's per-link PARAM_VALUE queue is a 64-bit mask
+    assert len(TUNABLES) <= 128  # the node's per-link PARAM_VALUE queue is a 128-bit mask (node.h ParamMask)
 
 
 def test_toml_defaults_are_the_c_defaults():

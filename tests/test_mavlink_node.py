@@ -108,9 +108,10 @@ def test_every_emitted_message_decodes_and_follows_the_frames(fw):
 # ------------------------------------------------------------------ parameters
 def test_param_list_matches_the_parameter_file(fw):
     b = Bench(fw)
-    msgs = b.send(RADIO, b.gcs.frame("param_request_list", 1, 1), 3.0)
-    vals = of(msgs, "PARAM_VALUE")
     table = tunables()
+    # the whole list over the radio: ~37 bytes per PARAM_VALUE in its share of 960 B/s
+    msgs = b.send(RADIO, b.gcs.frame("param_request_list", 1, 1), 1.0 + 0.06 * len(table))
+    vals = of(msgs, "PARAM_VALUE")
     assert len(vals) == len(table) and {v.param_count for v in vals} == {len(table)}
     assert sorted(v.param_index for v in vals) == list(range(len(table)))
     types = {"real32": D.MAV_PARAM_TYPE_REAL32, "int32": D.MAV_PARAM_TYPE_INT32, "uint8": D.MAV_PARAM_TYPE_UINT8}

@@ -177,7 +177,8 @@ def test_mavproxy_sees_vehicle_and_parameters(sitl_bin, tmp_path):
     for t in tunables():
         assert t["name"] in saved
         if t["type"] == "real32":
-            assert float(saved[t["name"]]) == pytest.approx(t["default"], rel=1e-6)
+            # MAVProxy's parameter file writes %f: six decimals
+            assert float(saved[t["name"]]) == pytest.approx(t["default"], rel=1e-6, abs=5e-7)
 
 
 def tlog_frames(path: Path):

@@ -295,7 +295,7 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         mavlink_msg_param_request_read_decode(&msg, &r);
         if (!target_is_us(r.target_system)) break;
         const int idx = r.param_index >= 0 ? r.param_index : Params::find(r.param_id);
-        if (idx >= 0 && idx < Params::count()) l.param_pending |= 1ull << idx;
+        if (idx >= 0 && idx < Params::count()) l.param_pending.set(idx);
         break;
     }
     case MAVLINK_MSG_ID_PARAM_SET:
@@ -468,7 +468,7 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
     const ParamSetResult r = params_.set_from_wire(idx, p.param_value, p.param_type, l.kind == LinkKind::Radio);
     if (r != ParamSetResult::Ok) {
         // the protocol wants the current (unchanged) value echoed, plus the reason
-        l.param_pending |= 1ull << idx;
+        l.param_pending.set(idx);
         const ah_param_def_t &d = Params::def(idx);
         TextBuf t;
         t.add(d.name).add(" refused: ").add(set_result_text(r));
@@ -511,7 +511,7 @@ void Node::param_changed(int idx)
                        std::strncmp(Params::def(idx).name, "TEL_", 4) == 0;
     for (int k = 0; k < n_links_; ++k) {
         if (rates) configure_rates(links_[k]);
-        links_[k].param_pending |= 1ull << idx;  // every link hears the new value
+        links_[k].param_pending.set(idx);  // every link hears the new value
     }
 }
 
@@ -1043,16 +1043,15 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     if (l.text_n > 0) return;
     // 4. parameter values: single reads/sets first, then a running list transfer
-    while (l.param_pending != 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
-        int idx = 0;
-        while (!(l.param_pending & (1ull << idx))) ++idx;
+    while (l.param_pending.any() && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
+        const int idx = l.param_pending.first();
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
                                           Params::def(idx).type, static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
-        l.param_pending &= ~(1ull << idx);
+        l.param_pending.clear(idx);
     }
-    if (l.param_pending != 0) return;
+    if (l.param_pending.any()) return;
     while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         const int idx = l.param_list_next;
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),

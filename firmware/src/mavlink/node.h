@@ -37,6 +37,31 @@ enum Stream : uint8_t {
     kStreamCount
 };
 
+// PARAM_VALUE frames queued on a link, one bit per parameter index.
+struct ParamMask {
+    static constexpr int kBits = 128;
+    uint64_t w[kBits / 64] = {};
+    void set(int i) { w[i >> 6] |= 1ull << (i & 63); }
+    void clear(int i) { w[i >> 6] &= ~(1ull << (i & 63)); }
+    bool any() const
+    {
+        for (uint64_t v : w)
+            if (v != 0) return true;
+        return false;
+    }
+    int first() const  // lowest set index, -1 when empty
+    {
+        for (int k = 0; k < kBits / 64; ++k) {
+            if (w[k] == 0) continue;
+            int i = 0;
+            while (!(w[k] & (1ull << i))) ++i;
+            return 64 * k + i;
+        }
+        return -1;
+    }
+};
+static_assert(AH_PARAM_COUNT <= ParamMask::kBits, "widen ParamMask for the parameter table");
+
 struct LinkCounters {
     uint32_t tx_bytes = 0;
     uint32_t tx_frames = 0;
@@ -143,7 +168,7 @@ private:
         uint8_t ack_n = 0;
         Text texts[6] = {};
         uint8_t text_head = 0, text_n = 0;
-        uint64_t param_pending = 0;              // bit i: send PARAM_VALUE i
+        ParamMask param_pending;                 // bit i: send PARAM_VALUE i
         int param_list_next = -1;                // -1: no list transfer running
         bool link_stats_pending = false;
         bool mission_pending = false;            // AH_MISSION_STATUS queued

@@ -99,6 +99,10 @@ class SitlConfig:
     camera_att_sigma: float = 0.002  # [rad]
     gyro_sigma: float = 0.002        # per sample [rad/s]
     accel_sigma: float = 0.03        # per sample [m/s^2]
+    # constant sensor errors of the simulated chips (FLU): what calibration must find
+    gyro_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)     # [rad/s]
+    accel_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)    # [m/s^2]
+    mag_hard_iron: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [T]
     gcs_heartbeat_hz: float = 1.0
     wind: Wind = field(default_factory=Wind)
     state_source: str = "estimator"  # or "truth" (external state = world truth)
@@ -377,9 +381,10 @@ class Sitl:
         c = self.cfg
         sf, om = tr.specific_force_B.tolist(), tr.omega_B.tolist()
         nx, ny, nz = self._gauss3(c.accel_sigma)
-        f = (sf[0] + nx, sf[1] + ny, sf[2] + nz)
+        ba, bg = c.accel_bias, c.gyro_bias
+        f = (sf[0] + nx + ba[0], sf[1] + ny + ba[1], sf[2] + nz + ba[2])
         nx, ny, nz = self._gauss3(c.gyro_sigma)
-        w = (om[0] + nx, om[1] + ny, om[2] + nz)
+        w = (om[0] + nx + bg[0], om[1] + ny + bg[1], om[2] + nz + bg[2])
         if self.fast is not None:  # one C call for both chips
             if self.fast.set_truth_raw(*f, *w):
                 raise ValueError(f"specific_force and rate must be finite, got {f!r}, {w!r}")
@@ -388,6 +393,9 @@ class Sitl:
             self.mpu.set_truth(specific_force=f, rate=w)
         if self._steps % 5 == 0:  # the chips' own output rates are <= 200 Hz for field and pressure
             m_B = _world_to_body(tr.xi[3:7].tolist(), _MAG_W)
+            hi = c.mag_hard_iron
+            if hi != (0.0, 0.0, 0.0):
+                m_B = (m_B[0] + hi[0], m_B[1] + hi[1], m_B[2] + hi[2])
             if self.fast is not None:
                 if self.fast.set_field_raw(*m_B):
                     raise ValueError(f"field must be finite, got {m_B!r}")
