@@ -40,7 +40,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     a.add_argument("--unit", default="T", help="unit of the CSV's mx my mz: T, uT, gauss, mgauss, nT (default T)")
     a.add_argument("--field", type=float, metavar="TESLA",
                    help="local field magnitude [T] for the calibrated sphere (default: keep the sensor's scale)")
-    a.add_argument("--duration", type=float, default=60.0, help="--live: seconds of collection (default 60)")
+    a.add_argument("--duration", type=float, default=120.0,
+                   help="--live: longest collection [s] (default 120; it ends when the vehicle reports its end)")
+    a.add_argument("--rate", type=float, default=10.0,
+                   help="--live: HIGHRES_IMU rate asked for during the collection [Hz] (default 10: fits the radio)")
+    a.add_argument("--no-push", action="store_true", help="--live: do not set CAL_MAG_* on the vehicle")
     a.add_argument("--baud", type=int, default=57600, help="--live: serial baud rate")
     a.add_argument("--timeout", type=float, default=5.0, help="--live: seconds to wait for the vehicle")
     a.add_argument("--no-progress", action="store_true", help="--live: no coverage display")
@@ -89,15 +93,20 @@ def run_mag(args: argparse.Namespace) -> int:
     def go() -> int:
         if args.field is not None and not 1e-6 < args.field < 1e-3:
             raise mag.InputError(f"--field {args.field} T is not an Earth field (25e-6 to 65e-6 T)")
+        extra: dict = {}
         if args.live:
             from ..identify import mag_live
 
-            x, skipped, source = mag_live.collect(args), 0, f"live {args.live}"
+            if not args.duration > 0:
+                raise mag.InputError("--duration must be > 0 s")
+            res, extra = mag_live.calibrate(args)
+            source = f"live {args.live}"
         else:
             x, skipped, source = mag.load_mag(args.input, args.unit)
-        res = mag.fit(x, field_norm=args.field, skipped_nan=skipped)
+            res = mag.fit(x, field_norm=args.field, skipped_nan=skipped)
         d = res.to_dict()
         d["source"] = source
+        d.update(extra)
         ov = {"calibration": {"mag_offset": d["offset"], "mag_soft_iron": d["soft_iron"]}}
 
         def plot(out: Path):
