@@ -414,6 +414,7 @@ void FlightApp::control_task(uint32_t now_us)
     } else {
         ah_uam_reset(&ctrl_s_);  // no integrator winds up on the ground
         have_control_ = false;
+        if (motor_test_ != 0) u[motor_test_ - 1] = motor_test_u_;  // the thrust stand's one motor
     }
     esc_.set_throttle(u, now_us);
     // the controller's currents: eq 4.5 inverted with friction compensated and the
@@ -518,6 +519,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
 
     in.esc_reset_lockout = esc_.reset_lockout();
     calibration_task(now_us);  // sets in.calibrating, in.gyro_bias_pending
+    in.motor_test_active = motor_test_ != 0;
     node_.update(now_us, in);
     if (node_.params_generation() != params_seen_) apply_params();  // a PARAM_SET was accepted
     mission_commands(now_us);
@@ -527,7 +529,9 @@ void FlightApp::mavlink_task(uint32_t now_us)
         cmd.clear_esc_reset_lockout = false;
         esc_.clear_reset_lockout();
     }
-    if (cmd.armed != esc_.armed()) esc_.arm(cmd.armed, now_us);
+    motor_test_task(now_us);
+    const bool esc_on = cmd.armed || motor_test_ != 0;
+    if (esc_on != esc_.armed()) esc_.arm(esc_on, now_us);
     if (cmd.camera.fresh) {
         cmd.camera.fresh = false;
         // age from the sender's timestamp when it is on our clock (SITL; TIMESYNC on the Pi)

@@ -261,6 +261,11 @@ private:
     double cal_mag_S_[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     uint32_t cal_report_us_ = 0;
     bool gyro_moved_told_ = false;
+    // MAV_CMD_DO_MOTOR_TEST (thrust stand): one ESC at a throttle until a deadline
+    void motor_test_task(uint32_t now_us);
+    uint8_t motor_test_ = 0;        // 1..4, 0: none
+    float motor_test_u_ = 0.0f;
+    uint32_t motor_test_end_us_ = 0;
 };
 
 }  // namespace ah::app

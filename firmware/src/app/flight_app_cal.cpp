@@ -156,4 +156,23 @@ void FlightApp::calibration_task(uint32_t now_us)
     vin_.gyro_bias_pending = gyro_on_.pending();
 }
 
+// The thrust stand's motor test: disarmed only; ends at its deadline, on a stop
+// command, or the moment the vehicle arms (the controller owns the motors then).
+void FlightApp::motor_test_task(uint32_t now_us)
+{
+    mav::CommandOutputs &cmd = node_.outputs_mut();
+    if (cmd.motor_test.fresh) {
+        cmd.motor_test.fresh = false;
+        const bool stop = cmd.motor_test.timeout_s <= 0.0f;
+        motor_test_ = stop ? 0 : cmd.motor_test.motor;
+        motor_test_u_ = cmd.motor_test.throttle_pct;
+        motor_test_end_us_ = now_us + static_cast<uint32_t>(cmd.motor_test.timeout_s * 1e6f);
+        if (stop) node_.statustext(MAV_SEVERITY_INFO, "Motor test stopped");
+    }
+    if (motor_test_ != 0 && (cmd.armed || static_cast<int32_t>(now_us - motor_test_end_us_) >= 0)) {
+        motor_test_ = 0;
+        motor_test_u_ = 0.0f;
+    }
+}
+
 }  // namespace ah::app

@@ -536,6 +536,8 @@ uint8_t Node::try_arm(char *why, size_t why_n, bool force)
         reason = "failsafe active";
     } else if (in.calibrating) {
         reason = "calibration running";
+    } else if (in.motor_test_active) {
+        reason = "motor test running";
     } else if (in.gyro_bias_pending) {
         reason = "gyro bias: keep the vehicle still";  // the power-on estimate (thesis 4.4)
     } else if (in.esc_reset_lockout && !force) {
@@ -691,6 +693,29 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     case MAV_CMD_PREFLIGHT_CALIBRATION:
         result = preflight_calibration(l, c);
         break;
+    case MAV_CMD_DO_MOTOR_TEST: {
+        // one motor, throttle in percent, disarmed only (a thrust stand); timeout 0 stops
+        const long motor = std::lround(c.param1);
+        const bool stop = c.param4 == 0.0f;
+        if (out_.armed) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Motor test refused: armed");
+        } else if (motor < 1 || motor > 4 || std::lround(c.param2) != MOTOR_TEST_THROTTLE_PERCENT ||
+                   !(c.param3 >= 0.0f && c.param3 <= 100.0f) || !(c.param4 >= 0.0f && c.param4 <= 30.0f) ||
+                   c.param5 > 1.0f) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Motor test refused: one motor 1-4, 0-100 %, <= 30 s");
+        } else if (!stop && in_->calibrating) {
+            result = MAV_RESULT_TEMPORARILY_REJECTED;
+        } else {
+            out_.motor_test.fresh = true;
+            out_.motor_test.motor = static_cast<uint8_t>(motor);
+            out_.motor_test.throttle_pct = stop ? 0.0f : c.param3;
+            out_.motor_test.timeout_s = c.param4;
+            result = MAV_RESULT_ACCEPTED;
+        }
+        break;
+    }
     case MAV_CMD_SET_MESSAGE_INTERVAL:
     case MAV_CMD_REQUEST_MESSAGE: {
         const uint32_t id = static_cast<uint32_t>(std::lround(c.param1));

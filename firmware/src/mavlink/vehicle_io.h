@@ -82,6 +82,7 @@ struct VehicleInputs {
     // estimated yet (the vehicle moved), or a MAV_CMD_PREFLIGHT_CALIBRATION job runs
     bool gyro_bias_pending = false;
     bool calibrating = false;
+    bool motor_test_active = false;  // MAV_CMD_DO_MOTOR_TEST spins one ESC (disarmed, on a stand)
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -153,6 +154,14 @@ struct CommandOutputs {
     // MAV_CMD_PREFLIGHT_CALIBRATION accepted: 1 gyro, 2 magnetometer, 3 level accelerometer,
     // 255 cancel (all parameters 0); the consumer clears it
     uint8_t calibration_request = 0;
+    // MAV_CMD_DO_MOTOR_TEST accepted: motor 1..4 at throttle [%] for timeout [s] (0 s: stop);
+    // fresh until the consumer takes it
+    struct MotorTest {
+        bool fresh = false;
+        uint8_t motor = 0;
+        float throttle_pct = 0;
+        float timeout_s = 0;
+    } motor_test;
 };
 
 }  // namespace ah::mav

@@ -1,6 +1,6 @@
 """``aerohook identify rotor|servo|inertia``: vehicle constants from bench data (thesis ch. 4).
 
-rotor    thrust-stand CSV -> k_r, k_t, k_tau (eq 3.23-3.27)
+rotor    thrust-stand CSV -> k_r, k_t, k_tau (eq 3.23-3.27); ``--live`` records the stand
 servo    current-torque CSV -> k_m and the deadband offset iota (eq 3.39, 4.4-4.5)
 inertia  CAD parts TOML -> mass, CoM and inertia of one body (eq 4.1-4.3)
 Each prints its result (``--json``: one JSON object), writes the figures of thesis
@@ -19,11 +19,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ps = p.add_subparsers(dest="identify_cmd", metavar="WHAT", required=True)
 
+    from ..identify.bench_logger import SAFETY, add_args
+
     a = ps.add_parser("rotor", help="rotor constants k_r, k_t, k_tau from thrust-stand data (eq 3.23-3.27)",
                       description="Thrust-stand CSV: columns throttle_pct [%], omega_rad_s [rad/s] or rpm, "
                                   "thrust_N, thrust_g or thrust_kgf, optional torque_Nm; repeated throttle points "
-                                  "allowed, NaN rows skipped.")
-    a.add_argument("--csv", type=Path, metavar="FILE", required=True, help="thrust-stand data")
+                                  "allowed, NaN rows skipped. --live records such a file on the stand through the "
+                                  "vehicle (one ESC stepped through --schedule, the scale read on --readings).\n\n"
+                                  + SAFETY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    src = a.add_mutually_exclusive_group(required=True)
+    src.add_argument("--csv", type=Path, metavar="FILE", help="thrust-stand data")
+    src.add_argument("--live", metavar="LINK", help="record the stand through the vehicle on LINK (read SAFETY)")
+    add_args(a)
     add_output_args(a)
     a.set_defaults(func=run_rotor)
 
@@ -49,7 +56,12 @@ def run_rotor(args: argparse.Namespace) -> int:
     from ..identify import report, rotor
 
     def go() -> int:
-        res = rotor.identify_csv(args.csv)
+        if args.live:
+            from ..identify import bench_logger
+
+            res = rotor.identify_csv(bench_logger.record(args))
+        else:
+            res = rotor.identify_csv(args.csv)
         ov = {"rotors": {"k_r": res.k_r, "k_t": res.k_t, **({"k_tau": res.k_tau} if res.k_tau else {})}}
 
         def plot(out: Path):
@@ -57,7 +69,7 @@ def run_rotor(args: argparse.Namespace) -> int:
 
             return plots.rotor(res, out)
         return report.emit(args, res.to_dict(), rotor.describe(res), plot, ov,
-                           f"rotors from {args.csv} (aerohook identify rotor)")
+                           f"rotors from {args.csv or args.out} (aerohook identify rotor)")
 
     return report.run_guarded("aerohook identify rotor", go)
 
