@@ -17,7 +17,6 @@ and the result are checked. A part with an all-zero tensor is a point mass.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,11 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import InputError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[no-redef]
+from .toml_input import read_toml
 
 __all__ = ["Part", "InertiaResult", "rpy_matrix", "check_tensor", "combine", "load_parts", "describe"]
 
@@ -119,13 +114,7 @@ def _vec(v: Any, n: int, what: str) -> np.ndarray:
 def load_parts(path: str | Path) -> tuple[list[Part], str | None]:
     """The [[parts]] of a TOML file (and its optional top-level ``body`` name)."""
     p = Path(path)
-    try:
-        with open(p, "rb") as fh:
-            raw = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: not valid TOML ({exc})") from None
+    raw = read_toml(p)
     body = raw.get("body")
     if body is not None and body not in BODIES:
         raise InputError(f"{p}: body = {body!r}; expected one of {', '.join(BODIES)}")

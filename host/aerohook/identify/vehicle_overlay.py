@@ -18,16 +18,11 @@ updates it, so one file can collect the rotor, servo, inertia and IMU results.
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 from . import InputError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[no-redef]
+from .toml_input import read_toml
 
 __all__ = ["PARAMS", "read", "update", "write", "to_params", "dumps"]
 
@@ -47,13 +42,7 @@ PARAMS: list[tuple[str, str, tuple[int, ...] | None, str]] = [
 
 def read(path: str | Path) -> dict[str, Any]:
     p = Path(path)
-    try:
-        with open(p, "rb") as fh:
-            d = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: not valid TOML ({exc})") from None
+    d = read_toml(p)
     if d.get("overlay") != 1:
         raise InputError(f"{p}: not a vehicle overlay (no 'overlay = 1' line)")
     return d

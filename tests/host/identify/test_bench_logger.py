@@ -6,10 +6,8 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -17,76 +15,42 @@ import numpy as np
 import pytest
 
 from aerohook import params
-from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
+from aerohook.sim.sitl import SitlConfig
+from sitl_udp import UdpSitl
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_logger_records_the_simulated_rotor(make_target, tmp_path):
     make_target("fwlib")
     rot = params.default()["rotors"]
-    port = free_port()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(("127.0.0.1", 0))
-    sock.setblocking(False)
     master, slave = os.openpty()
     os.set_blocking(master, False)
-
-    def on_tx(link: int, data: bytes, t_us: int) -> None:
-        if link == LINK_USB:
-            for k in range(0, len(data), 1024):
-                sock.sendto(data[k:k + 1024], ("127.0.0.1", port))
-
-    s = Sitl(SitlConfig(), on_tx=on_tx)
-    stop = threading.Event()
     rng = np.random.default_rng(5)
     spun = [0.0]
 
-    def run() -> None:
-        t0 = time.monotonic()
-        os.write(master, b"rpm,thrust_g\n")
-        k = 0
-        while not stop.is_set():
+    def scale(sitl, t: float) -> None:
+        """The stand: a tachometer and a load cell on rotor 1, printing at 50 Hz."""
+        w = sitl.truth.rotor_w
+        spun[0] = max(spun[0], float(np.max(w[1:])))      # the other rotors stay still
+        if round(t * 1e3) % 20 == 0:
+            rpm = w[0] * 60 / (2 * np.pi) + rng.normal(0, 10)
+            grams = rot["k_t"] * w[0] ** 2 / 9.80665e-3 + rng.normal(0, 2)
             try:
-                while True:
-                    data = sock.recv(4096)
-                    s.lib.ah_app_link_feed(LINK_USB, data, len(data))
-            except (BlockingIOError, InterruptedError):
+                os.write(master, f"{rpm:.1f},{grams:.2f}\n".encode())
+            except BlockingIOError:
                 pass
-            s.step()
-            k += 1
-            w = s.truth.rotor_w
-            spun[0] = max(spun[0], float(np.max(w[1:])))      # the other rotors stay still
-            if k % 20 == 0:  # the scale prints at 50 Hz: tachometer rpm, thrust in grams
-                rpm = w[0] * 60 / (2 * np.pi) + rng.normal(0, 10)
-                grams = rot["k_t"] * w[0] ** 2 / 9.80665e-3 + rng.normal(0, 2)
-                try:
-                    os.write(master, f"{rpm:.1f},{grams:.2f}\n".encode())
-                except BlockingIOError:
-                    pass
-            lag = k * 1e-3 - (time.monotonic() - t0)     # the logger times its steps on the wall clock
-            if lag > 0:
-                time.sleep(lag)
 
-    th = threading.Thread(target=run, daemon=True)
-    th.start()
     out_csv = tmp_path / "stand.csv"
     try:
-        time.sleep(1.0)  # past the power-on gyro window
-        out = subprocess.run([AEROHOOK, "identify", "rotor", "--live", f"udpin:127.0.0.1:{port}", "--motor", "1",
-                              "--schedule", "20:50:6", "--settle", "0.6", "--dwell", "0.6", "--readings",
-                              os.ttyname(slave), "--columns", "rpm,thrust_g", "--out", str(out_csv), "--yes", "--json"],
-                             capture_output=True, text=True, timeout=120)
+        with UdpSitl(SitlConfig(), each=scale) as v:   # the logger times its steps on the wall clock
+            time.sleep(1.0)                             # past the power-on gyro window
+            out = subprocess.run([AEROHOOK, "identify", "rotor", "--live", v.link, "--motor", "1",
+                                  "--schedule", "20:50:6", "--settle", "0.6", "--dwell", "0.6", "--readings",
+                                  os.ttyname(slave), "--columns", "rpm,thrust_g", "--out", str(out_csv), "--yes",
+                                  "--json"], capture_output=True, text=True, timeout=120)
+            s = v.sitl
     finally:
-        stop.set()
-        th.join(timeout=10)
-        sock.close()
         os.close(master)
         os.close(slave)
     assert out.returncode == 0, out.stderr

@@ -52,7 +52,7 @@ def test_allan_deviation_of_white_noise(tmp_path, capsys):
     """White noise of density N: sigma(tau) = N / sqrt(tau), the random walk read at tau = 1 s is N."""
     rate, dens_g, dens_a = 100.0, 2e-4, 2e-3
     csv = gen.rest(tmp_path / "rest.csv", BG, BA, [dens_g * np.sqrt(rate)] * 3, [dens_a * np.sqrt(rate)] * 3,
-                   seed=2, rate=rate, seconds=600)
+                   seed=2, rate=rate, seconds=300)
     rc, out, err = run(capsys, "calibrate", "imu", "--input", str(csv), "--allan", "--json",
                        "--plot", str(tmp_path / "fig"))
     assert rc == 0, err

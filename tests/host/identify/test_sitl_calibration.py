@@ -3,13 +3,13 @@ the power-on gyro bias (thesis 4.4) and MAV_CMD_PREFLIGHT_CALIBRATION (gyro, lev
 accelerometer, magnetometer collection) against sensor errors the simulated chips carry."""
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np
 import pytest
 
 from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
+from sitl_udp import hold_turning
 
 BG = (0.012, -0.007, 0.004)       # rad/s
 BA = (0.08, -0.05, 0.12)          # m/s^2
@@ -124,16 +124,8 @@ def test_magnetometer_collection_finds_the_hard_iron():
     k = [0]
 
     def turn(sitl: Sitl) -> None:
-        t = k[0] * 1e-3
+        hold_turning(sitl, k[0] * 1e-3)
         k[0] += 1
-        # a slow spiral over the sphere: the field's body direction sweeps every direction
-        yaw, pitch, roll = 3.9 * t, 1.4 * math.sin(1.1 * t), 2.4 * t
-        cy, sy, cp, sp, cr, sr = (math.cos(yaw / 2), math.sin(yaw / 2), math.cos(pitch / 2), math.sin(pitch / 2),
-                                  math.cos(roll / 2), math.sin(roll / 2))
-        q = [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-             cr * cp * sy - sr * sp * cy]
-        sitl.world.set_state([0.0, 0.0, 1.0, *q, 0.0, 0.0])
-        sitl.truth = sitl.world.truth()
 
     for _ in range(60):
         s.run_for(0.5, each=turn)

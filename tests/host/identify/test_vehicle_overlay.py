@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +15,7 @@ import pytest
 import identify_gen as gen
 from aerohook import params
 from aerohook.cli import main
+from sitl_udp import free_port
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
 # a new propeller and battery: 30 % more thrust per (rad/s)^2, a faster motor
@@ -95,12 +95,6 @@ def test_scenario_accepts_the_overlay(tmp_path, capsys):
     bad.write_text("overlay = 1\n[rotors]\nk_q = 3.0\n")
     with pytest.raises(SystemExit, match="k_q"):
         main(["scenario", "6.1", "--vehicle", str(bad)])
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_param_push_round_trips_against_the_sitl(tmp_path, capsys, make_target, repo_root):
