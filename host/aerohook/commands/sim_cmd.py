@@ -53,7 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle", type=Path, metavar="FILE",
                    help="a vehicle overlay TOML (aerohook identify/calibrate --write-vehicle): the simulated vehicle "
                         "is the overlay's, and its vehicle parameters (rotor, servo constants) are set in the firmware "
-                        "over MAVLink before the flight, as `aerohook param push` would")
+                        "over MAVLink before the flight, as `aerohook param push` would (closed-loop --scenario: the "
+                        "controller is set up from the overlay); not with pick_and_place")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
                         "the default flight always is")
@@ -70,6 +71,14 @@ def run_scenario(args: argparse.Namespace) -> int:
 
     fn = SCENARIOS[args.scenario]
     kwargs = {"seed": args.seed}
+    if getattr(args, "vehicle", None) is not None:
+        if args.scenario == "pick_and_place":
+            raise SystemExit("aerohook sim: pick_and_place perturbs the default vehicle (Monte Carlo); "
+                             "--vehicle flies the other scenarios")
+        plant, fw = _vehicle(args.vehicle)
+        # with the firmware in the loop the identified constants go in as parameters; the
+        # closed loop's controller is set up from the overlay's vehicle itself
+        kwargs["vehicle"] = (plant, fw) if getattr(args, "sitl", False) else plant
     if args.scenario == "pick_and_place":
         if args.runs < 1:
             raise SystemExit("aerohook sim: --runs must be >= 1")
@@ -89,6 +98,8 @@ def run_scenario(args: argparse.Namespace) -> int:
 
     summary = {"scenario": args.scenario, "seed": args.seed, "sitl": bool(getattr(args, "sitl", False)),
                **plain(result)}
+    if getattr(args, "vehicle", None) is not None:
+        summary["vehicle"] = str(args.vehicle)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
@@ -116,9 +127,6 @@ def _vehicle(path: Path | None):
 
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "scenario", "default") != "default":
-        if getattr(args, "vehicle", None) is not None:
-            raise SystemExit("aerohook sim: --vehicle flies the default flight; for the thesis scenarios use "
-                             "`aerohook scenario NAME --vehicle FILE`")
         return run_scenario(args)
     plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:

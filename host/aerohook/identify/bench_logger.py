@@ -21,8 +21,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from . import InputError
 
 __all__ = ["SAFETY", "add_args", "parse_schedule", "record"]
@@ -60,6 +58,8 @@ def add_args(p: argparse.ArgumentParser) -> None:
 
 
 def parse_schedule(text: str) -> list[float]:
+    import numpy as np
+
     try:
         if ":" in text:
             a, b, c = (float(v) for v in text.split(":"))
@@ -127,6 +127,8 @@ def _confirm(args: argparse.Namespace) -> None:
 
 def record(args: argparse.Namespace) -> Path:
     """Runs the schedule; returns the stand CSV it wrote."""
+    import numpy as np
+
     from ..gcs.client import LinkTimeout, VehicleClient
     from ..mavlink_dialect import connect
     from .rotor import COLUMNS

@@ -35,11 +35,12 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def hover(seconds: float = 30.0, *, estimator: bool = True, camera_faults: bool = True, seed: int = 0,
-          yaw: float = math.radians(45.0), joints=(math.radians(30.0), math.radians(45.0))) -> dict[str, Any]:
+          yaw: float = math.radians(45.0), joints=(math.radians(30.0), math.radians(45.0)),
+          vehicle=None) -> dict[str, Any]:
     """Hover with the arm held out; the controller on the estimate (sensor noise, and
     camera frames dropped (10 %) and flipped (2 %) when ``camera_faults``)."""
     models = {"cam.p_drop": 0.10, "cam.p_flip": 0.02} if camera_faults else {}
-    loop = ClosedLoop(seed=seed, pallet_pos=None, estimator=estimator, sensor_models=models)
+    loop = ClosedLoop(vehicle, vehicle, seed=seed, pallet_pos=None, estimator=estimator, sensor_models=models)
     target = np.array([0.0, 0.0, HOVER_Z])
     loop.hover(target, yaw, joints)
     r = loop.run(seconds, lambda t, lp: (target, yaw, joints))
@@ -53,14 +54,14 @@ def hover(seconds: float = 30.0, *, estimator: bool = True, camera_faults: bool 
 
 
 def step(distance: float = 1.0, direction=(1.0, 0.0), seconds: float = 6.0, *, estimator: bool = False,
-         seed: int = 0, band: float = 0.05) -> dict[str, Any]:
+         seed: int = 0, band: float = 0.05, vehicle=None) -> dict[str, Any]:
     """A horizontal position step from hover; overshoot along the step, settling
     into a ``band`` ball around the target."""
     u = np.array([direction[0], direction[1], 0.0])
     u /= np.linalg.norm(u)
     start = np.array([0.0, 0.0, HOVER_Z])
     target = start + distance * u
-    loop = ClosedLoop(seed=seed, pallet_pos=None, estimator=estimator)
+    loop = ClosedLoop(vehicle, vehicle, seed=seed, pallet_pos=None, estimator=estimator)
     loop.hover(start)
     r = loop.run(seconds, lambda t, lp: (target, 0.0, (0.0, 0.0)))
     along = (r.xi[:, :3] - start) @ u
@@ -80,13 +81,13 @@ def sweep_targets(t: float, amp1: float = math.radians(90.0), amp2: float = math
     return (amp1 if int(t / 3.5) % 2 == 0 else -amp1), (amp2 if int(t / 2.5) % 2 == 0 else -amp2)
 
 
-def arm_sweep(seconds: float = 14.0, *, seed: int = 0, estimator: bool = False) -> dict[str, Any]:
+def arm_sweep(seconds: float = 14.0, *, seed: int = 0, estimator: bool = False, vehicle=None) -> dict[str, Any]:
     """Joint 1 +-90 deg and joint 2 +-60 deg while hovering, with the inverse-dynamics
     feed-forward on and off; the figure is the largest base position error."""
     out: dict[str, Any] = {"scenario": "arm_sweep"}
     target = np.array([0.0, 0.0, HOVER_Z])
     for ff in (True, False):
-        loop = ClosedLoop(seed=seed, pallet_pos=None, estimator=estimator, base_ff=ff)
+        loop = ClosedLoop(vehicle, vehicle, seed=seed, pallet_pos=None, estimator=estimator, base_ff=ff)
         loop.hover(target)
         r = loop.run(seconds, lambda t, lp: (target, 0.0, sweep_targets(t)), log_every=1)
         key = "ff" if ff else "no_ff"
@@ -101,13 +102,13 @@ def arm_sweep(seconds: float = 14.0, *, seed: int = 0, estimator: bool = False) 
 
 
 def wind_gust(amp: float = 3.0, duration: float = 2.0, start: float = 2.0, seconds: float = 10.0, *,
-              seed: int = 0, estimator: bool = False, band: float = 0.01) -> dict[str, Any]:
+              seed: int = 0, estimator: bool = False, band: float = 0.01, vehicle=None) -> dict[str, Any]:
     """A 1-cosine gust of peak ``amp`` [m/s] along x_W while hovering: the largest
     deviation and the time after the gust's end until the vehicle is back within
     ``band`` for good."""
     wind = Wind(gust_amp_W=(amp, 0.0, 0.0), gust_start=start, gust_duration=duration)
     target = np.array([0.0, 0.0, HOVER_Z])
-    loop = ClosedLoop(seed=seed, pallet_pos=None, estimator=estimator, wind=wind)
+    loop = ClosedLoop(vehicle, vehicle, seed=seed, pallet_pos=None, estimator=estimator, wind=wind)
     loop.hover(target)
     r = loop.run(seconds, lambda t, lp: (target, 0.0, (0.0, 0.0)))
     err = np.linalg.norm(r.xi[:, :3] - target, axis=1)

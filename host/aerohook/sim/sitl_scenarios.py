@@ -16,6 +16,7 @@ come from the World's truth against the setpoint the firmware was given.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any, Callable
@@ -47,6 +48,14 @@ def _yaw(q) -> float:
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _with_vehicle(cfg: SitlConfig, vehicle: tuple[Any, dict[str, float]] | None) -> SitlConfig:
+    """``cfg`` flying a vehicle overlay: (plant parameters, firmware parameters set over MAVLink)."""
+    if vehicle is None:
+        return cfg
+    plant, fw = vehicle
+    return dataclasses.replace(cfg, plant_params=plant, params={**cfg.params, **fw})
 
 
 def _fly(cfg: SitlConfig, seconds: float,
@@ -110,7 +119,7 @@ def _common(sitl: Sitl, rec: dict[str, np.ndarray], wall: float, seconds: float)
 
 def hover(seconds: float = 30.0, *, seed: int = 0, camera_faults: bool = True, p_drop: float = 0.10,
           p_flip: float = 0.10, yaw: float = math.radians(45.0),
-          joints=(math.radians(30.0), math.radians(45.0))) -> dict[str, Any]:
+          joints=(math.radians(30.0), math.radians(45.0)), vehicle=None) -> dict[str, Any]:
     """Hover ``seconds`` at 1 m with yaw ``yaw`` and the arm held out, on the firmware's
     estimator (IMU / camera noise; camera frames dropped (and flipped with ``p_flip``)
     when ``camera_faults``).
@@ -118,8 +127,8 @@ def hover(seconds: float = 30.0, *, seed: int = 0, camera_faults: bool = True, p
     A flipped frame is an outlier for the estimator's gate; the divergence failsafe reads
     the smallest test ratio of the last 8 frames (vehicle_io.h ``sustained_ratio``), so
     single flips do not land the vehicle."""
-    cfg = SitlConfig(seed=seed, camera_p_drop=p_drop if camera_faults else 0.0,
-                     camera_p_flip=p_flip if camera_faults else 0.0)
+    cfg = _with_vehicle(SitlConfig(seed=seed, camera_p_drop=p_drop if camera_faults else 0.0,
+                                   camera_p_flip=p_flip if camera_faults else 0.0), vehicle)
     target = np.array([0.0, 0.0, HOVER_Z])
     sitl, r, wall = _fly(cfg, seconds, lambda t: ((0.0, 0.0, HOVER_Z), yaw, joints), takeoff_yaw=yaw)
     err = np.linalg.norm(r["p"] - target, axis=1)
@@ -136,7 +145,7 @@ def hover(seconds: float = 30.0, *, seed: int = 0, camera_faults: bool = True, p
 
 
 def step(distance: float = 1.0, direction=(1.0, 0.0), seconds: float = 6.0, *, seed: int = 0,
-         band: float = 0.05) -> dict[str, Any]:
+         band: float = 0.05, vehicle=None) -> dict[str, Any]:
     """From hover at (0, 0, 1) the position setpoint jumps by ``distance`` along
     ``direction``; overshoot along the step, last time outside a ``band`` ball."""
     u = np.array([direction[0], direction[1], 0.0], dtype=np.float64)
@@ -144,7 +153,7 @@ def step(distance: float = 1.0, direction=(1.0, 0.0), seconds: float = 6.0, *, s
     start = np.array([0.0, 0.0, HOVER_Z])
     target = start + distance * u
     tgt = tuple(float(v) for v in target)
-    sitl, r, wall = _fly(SitlConfig(seed=seed), seconds, lambda t: (tgt, 0.0, (0.0, 0.0)))
+    sitl, r, wall = _fly(_with_vehicle(SitlConfig(seed=seed), vehicle), seconds, lambda t: (tgt, 0.0, (0.0, 0.0)))
     along = (r["p"] - start) @ u
     overshoot = float(max(0.0, along.max() - distance) / distance)
     outside = np.nonzero(np.linalg.norm(r["p"] - target, axis=1) > band)[0]
@@ -170,7 +179,7 @@ SWEEP_SETTLE_S = 8.0  # the climb's integrator transient (~2 mm in z) has decaye
 
 
 def arm_sweep(seconds: float = 14.0, *, seed: int = 0, pose_source: str = "mocap",
-              also_camera: bool = True) -> dict[str, Any]:
+              also_camera: bool = True, vehicle=None) -> dict[str, Any]:
     """Joint 1 +-90 deg and joint 2 +-60 deg (the firmware's 1 rad/s joint trajectory)
     while hovering, with the base feed-forward on and off (the joint feed-forward stays
     on); the figure is the largest base position error during the sweep.
@@ -191,9 +200,9 @@ def arm_sweep(seconds: float = 14.0, *, seed: int = 0, pose_source: str = "mocap
             for sweep in (True, False):
                 if not sweep and src != pose_source:
                     continue
-                cfg = SitlConfig(seed=seed, feedforward=ff, **src_cfg,
-                                 params={"EST_CAM_STD": src_cfg["camera_pos_sigma"],
-                                         "EST_CAM_ATT_STD": src_cfg["camera_att_sigma"]})
+                cfg = _with_vehicle(SitlConfig(seed=seed, feedforward=ff, **src_cfg,
+                                               params={"EST_CAM_STD": src_cfg["camera_pos_sigma"],
+                                                       "EST_CAM_ATT_STD": src_cfg["camera_att_sigma"]}), vehicle)
                 sitl, r, wall = _fly(cfg, seconds, lambda t, sw=sweep: (
                     (0.0, 0.0, HOVER_Z), 0.0, sweep_targets(t) if sw else (0.0, 0.0)), settle=SWEEP_SETTLE_S)
                 e = r["p"] - np.array([0.0, 0.0, HOVER_Z])
@@ -222,12 +231,13 @@ def arm_sweep(seconds: float = 14.0, *, seed: int = 0, pose_source: str = "mocap
 
 
 def wind_gust(amp: float = 3.0, duration: float = 2.0, start: float = 2.0, seconds: float = 10.0, *,
-              seed: int = 0, band: float = 0.02) -> dict[str, Any]:
+              seed: int = 0, band: float = 0.02, vehicle=None) -> dict[str, Any]:
     """A 1-cosine gust of peak ``amp`` [m/s] along x_W ``start`` s into the hover: the
     largest deviation and the time after the gust until the vehicle stays within ``band``."""
     wind = Wind(gust_amp_W=(amp, 0.0, 0.0), gust_start=SCENARIO_AT + start, gust_duration=duration)
     target = np.array([0.0, 0.0, HOVER_Z])
-    sitl, r, wall = _fly(SitlConfig(seed=seed, wind=wind), seconds, lambda t: ((0.0, 0.0, HOVER_Z), 0.0, (0.0, 0.0)))
+    sitl, r, wall = _fly(_with_vehicle(SitlConfig(seed=seed, wind=wind), vehicle), seconds,
+                         lambda t: ((0.0, 0.0, HOVER_Z), 0.0, (0.0, 0.0)))
     err = np.linalg.norm(r["p"] - target, axis=1)
     outside = np.nonzero(err > band)[0]
     back = float(max(0.0, r["t"][outside[-1]] - (start + duration))) if outside.size else 0.0

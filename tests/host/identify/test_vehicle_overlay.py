@@ -134,3 +134,18 @@ def test_param_push_round_trips_against_the_sitl(tmp_path, capsys, make_target, 
     out = subprocess.run([AEROHOOK, "param", "push", str(tmp_path / "x.toml"), "--link", "udpout:127.0.0.1:9"],
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 2 and "not a vehicle overlay" in out.stderr
+
+
+@pytest.mark.parametrize("sitl", [False, True])
+def test_flight_scenarios_accept_the_overlay(tmp_path, capsys, make_target, sitl):
+    if sitl:
+        make_target("fwlib")
+    ov = identified_overlay(tmp_path, capsys)
+    out = tmp_path / "step"
+    rc = main(["sim", "--scenario", "step", "--vehicle", str(ov), "--out", str(out), *(["--sitl"] if sitl else [])])
+    capsys.readouterr()
+    assert rc == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["vehicle"] == str(ov) and s["overshoot"] < 0.1 and s["settling_s"] < 3.0
+    with pytest.raises(SystemExit, match="pick_and_place"):
+        main(["sim", "--scenario", "pick_and_place", "--vehicle", str(ov), "--out", str(out)])
