@@ -220,7 +220,11 @@ def test_arm_prearm_checks_disarm_mode_joints_reboot(fw):
     assert ack(b.send(RADIO, g.command(400, 0.0)), 400) == D.MAV_RESULT_ACCEPTED and not b.node.outputs().armed
     assert ack(b.send(RADIO, g.command(D.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1.0)), 246) == D.MAV_RESULT_ACCEPTED
     assert b.node.outputs().reboot_requested
-    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_MOTOR_TEST, 1.0)), D.MAV_CMD_DO_MOTOR_TEST) == D.MAV_RESULT_UNSUPPORTED
+    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_SET_SERVO, 1.0)), D.MAV_CMD_DO_SET_SERVO) == D.MAV_RESULT_UNSUPPORTED
+    # the thrust stand's motor test: one motor, percent, at most 30 s (timeout 0 stops)
+    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_MOTOR_TEST, 1.0)), D.MAV_CMD_DO_MOTOR_TEST) == D.MAV_RESULT_ACCEPTED
+    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_MOTOR_TEST, 5.0, 0, 20, 2)),
+               D.MAV_CMD_DO_MOTOR_TEST) == D.MAV_RESULT_DENIED
     # a command for another system is ignored
     assert not of(b.send(RADIO, g.command(400, 1.0, target=7)), "COMMAND_ACK")
 

@@ -28,11 +28,6 @@ double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
     return -k.hook_W[2];
 }
 
-// A float32 parameter as the double the C code uses: a parameter that holds the float
-// rounding of the compiled-in default gives exactly that default (the default set-up
-// flies bit for bit as the C structs would), any other value is taken as sent.
-double param_value(float p, double def) { return static_cast<float>(def) == p ? def : static_cast<double>(p); }
-
 constexpr double kPi = 3.14159265358979323846;
 
 constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
@@ -259,7 +254,6 @@ void FlightApp::run()
 
 void FlightApp::imu_task(uint32_t now_us)
 {
-    (void)now_us;
     hub_.update();
     const sensors::HubOutput &o = hub_.output();
     if (!o.imu_fresh) return;

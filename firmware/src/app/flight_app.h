@@ -40,6 +40,11 @@
 
 namespace ah::app {
 
+// A float32 parameter as the double the C code uses: a parameter that holds the float
+// rounding of the compiled-in default gives exactly that default (the default set-up
+// flies bit for bit as the C structs would), any other value is taken as sent.
+inline double param_value(float p, double def) { return static_cast<float>(def) == p ? def : static_cast<double>(p); }
+
 struct AppRates {
     uint32_t imu_us = 1000;
     uint32_t control_us = 2000;

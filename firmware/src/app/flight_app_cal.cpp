@@ -13,9 +13,6 @@ namespace ah::app {
 
 namespace {
 
-// the parameter when it differs from the (float-rounded) compiled-in value, else that value
-double from_param(float p, double def) { return static_cast<float>(def) == p ? def : static_cast<double>(p); }
-
 constexpr uint32_t kCalReportUs = 1000000;  // progress STATUSTEXT period
 
 }  // namespace
@@ -28,11 +25,11 @@ void FlightApp::apply_vehicle_params()
     ah_vehicle_default(&d);
     const mav::Params &pr = node_.params();
     ah_vehicle_t v = vehicle_;
-    v.k_r = from_param(pr.f(AH_PARAM_ROT_KR), d.k_r);           // eq 3.24
-    v.k_t = from_param(pr.f(AH_PARAM_ROT_KT), d.k_t);           // eq 3.23
-    v.k_tau = from_param(pr.f(AH_PARAM_ROT_KTAU), d.k_tau);     // eq 3.27
-    v.servo_km = from_param(pr.f(AH_PARAM_SRV_KM), d.servo_km);  // eq 3.39
-    v.servo_iota = from_param(pr.f(AH_PARAM_SRV_IOTA), d.servo_iota);  // eq 4.4
+    v.k_r = param_value(pr.f(AH_PARAM_ROT_KR), d.k_r);           // eq 3.24
+    v.k_t = param_value(pr.f(AH_PARAM_ROT_KT), d.k_t);           // eq 3.23
+    v.k_tau = param_value(pr.f(AH_PARAM_ROT_KTAU), d.k_tau);     // eq 3.27
+    v.servo_km = param_value(pr.f(AH_PARAM_SRV_KM), d.servo_km);  // eq 3.39
+    v.servo_iota = param_value(pr.f(AH_PARAM_SRV_IOTA), d.servo_iota);  // eq 4.4
     const bool rotors = v.k_r != vehicle_.k_r || v.k_t != vehicle_.k_t || v.k_tau != vehicle_.k_tau;
     const bool servo = v.servo_km != vehicle_.servo_km || v.servo_iota != vehicle_.servo_iota;
     if (!(rotors || servo) || ah_vehicle_check(&v) != AH_OK) return;
