@@ -100,3 +100,28 @@ def test_tlog_highres_imu(tmp_path, capsys):
     assert r["source"] == "HIGHRES_IMU" and r["samples"] == 2000
     assert np.max(np.abs(np.subtract(r["gyro_bias"], BG))) < 2e-4
     assert np.max(np.abs(np.subtract(r["accel_bias"], BA))) < 3e-3
+
+
+def test_tlog_raw_imu_scaled_integers(tmp_path, capsys):
+    """RAW_IMU carries milli-g and milli-rad/s integers (FRD): biases come back in SI, FLU."""
+    from aerohook.mavlink_dialect import load
+    from aerohook.tlog import TlogWriter
+
+    d = load()
+    mav = d.MAVLink(None, srcSystem=1, srcComponent=1)
+    rng = np.random.default_rng(3)
+    g0 = 9.80665
+    with TlogWriter(tmp_path / "raw.tlog") as w:
+        for k in range(4000):
+            g = (np.asarray(BG) + rng.normal(0, 0.004, 3)) * 1e3                        # mrad/s
+            a = (np.array([0, 0, g0]) + np.asarray(BA) + rng.normal(0, 0.05, 3)) / g0 * 1e3  # milli-g
+            frd = lambda v: [int(round(v[0])), int(round(-v[1])), int(round(-v[2]))]
+            m = d.MAVLink_raw_imu_message(k * 5000, *frd(a), *frd(g), 200, 0, -400, 0, 25)
+            w.write(m.pack(mav), 1_000_000 + k * 5000)
+    rc = main(["calibrate", "imu", "--input", str(tmp_path / "raw.tlog"), "--json"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    r = json.loads(out)
+    assert r["source"] == "RAW_IMU"
+    assert np.max(np.abs(np.subtract(r["gyro_bias"], BG))) < 2e-4
+    assert np.max(np.abs(np.subtract(r["accel_bias"], BA))) < 3e-3

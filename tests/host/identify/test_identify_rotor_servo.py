@@ -29,8 +29,9 @@ def test_rotor_recovers_the_thesis_constants(tmp_path, capsys, speed, thrust):
     k = gen.THESIS
     csv = gen.stand(tmp_path / "stand.csv", k["k_r"], k["k_t"], k["k_tau"], seed=3, speed=speed, thrust=thrust,
                     nan_rows=2)
-    d = run_json(capsys, "identify", "rotor", "--csv", str(csv))
+    d = run_json(capsys, "identify", "rotor", "--csv", str(csv), "--plot", str(tmp_path / "fig"))
     assert rel(d["k_r"], k["k_r"]) < 0.01
+    assert d["written"] == [str(tmp_path / "fig" / "rotor_fit.png")] and (tmp_path / "fig" / "rotor_fit.png").stat().st_size > 20_000
     assert rel(d["k_t"], k["k_t"]) < 0.02            # SI: newtons, whatever the scale's unit
     assert rel(d["k_tau"], k["k_tau"]) < 0.03
     assert d["skipped_nan"] == 2
@@ -60,7 +61,8 @@ def test_rotor_other_constants_and_the_top_of_the_range(tmp_path, capsys):
 @pytest.mark.parametrize("k_m,iota", [(gen.THESIS["k_m"], -0.05), (0.9, -0.12), (2.0, 0.0)])
 def test_servo_deadband_fit(tmp_path, capsys, k_m, iota):
     csv = gen.servo(tmp_path / "c.csv", k_m, iota, seed=5)
-    d = run_json(capsys, "identify", "servo", "--csv", str(csv))
+    d = run_json(capsys, "identify", "servo", "--csv", str(csv), "--plot", str(tmp_path / "fig"))
+    assert (tmp_path / "fig" / "servo_fit.png").stat().st_size > 20_000
     assert rel(d["k_m"], k_m) < 0.03
     assert abs(d["iota"] - iota) < 0.010
     assert d["rmse_deadband"] == pytest.approx(0.01, rel=0.3)
