@@ -137,7 +137,8 @@ void FlightApp::calibration_task(uint32_t now_us)
             if (precal_.job() == cal::Job::Mag) store_cal(AH_PARAM_CAL_MAG_XOFF, v);
             const double s = precal_.job() == cal::Job::Mag ? 1e6 : 1e3;  // uT, or milli-units
             t.add("done: ").add_num(v[0] * s, 2).add(" ").add_num(v[1] * s, 2).add(" ").add_num(v[2] * s, 2);
-            t.add(precal_.job() == cal::Job::Mag ? " uT" : " m");
+            static const char *const kUnit[] = {"", " mrad/s", " uT", " mm/s2"};
+            t.add(kUnit[static_cast<int>(precal_.job()) <= 3 ? static_cast<int>(precal_.job()) : 0]);
             node_.statustext(MAV_SEVERITY_INFO, t.c_str());
         } else {
             t.add("FAILED: ").add(precal_.failure());
