@@ -27,6 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     a.add_argument("--input", type=Path, metavar="rest.csv|flight.tlog", required=True)
     a.add_argument("--allan", action="store_true", help="Allan deviation (allantools) with its plot")
     a.add_argument("--gravity", type=float, default=9.80665, help="local gravity [m/s^2] (default 9.80665)")
+    a.add_argument("--level", choices=["z", "measured"], default="z",
+                   help="z: the IMU sat level, gravity is removed on +z (every axis gets its bias); measured: the "
+                        "surface was not level, gravity is removed along the measured direction (only the bias "
+                        "along gravity is observable)")
     add_output_args(a)
     a.set_defaults(func=run_imu)
 
@@ -68,7 +72,7 @@ def run_imu(args: argparse.Namespace) -> int:
         if not (np.isfinite(args.gravity) and 9.7 < args.gravity < 9.9):
             raise imu.InputError(f"--gravity {args.gravity} m/s^2 is not the Earth's (9.7-9.9)")
         t, g, a, skipped, source = imu.load_rest(args.input)
-        res = imu.rest_calibration(t, g, a, gravity=args.gravity, skipped_nan=skipped)
+        res = imu.rest_calibration(t, g, a, gravity=args.gravity, skipped_nan=skipped, level=args.level)
         if args.allan:
             res.allan = {"gyro": imu.allan(g, res.rate_hz), "accel": imu.allan(a, res.rate_hz)}
         d = res.to_dict()

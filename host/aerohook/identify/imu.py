@@ -5,7 +5,9 @@ eq 4.7  var   = (1/n) sum (y - mu)^2       (the sample variance)
 The accelerometer's mean also holds gravity: at rest and level it reads +g on z
 (FLU, specific force), so its bias is mean - [0, 0, g]. The tilt of the measured
 gravity from +z is reported: a surface off level by a angle a moves g sin(a) into
-the horizontal bias estimates, which the rest data cannot tell apart.
+the horizontal bias estimates, which the rest data cannot tell apart. On a surface
+known not to be level, ``level="measured"`` removes g along the measured direction
+instead (only the bias along gravity is then observable).
 Noise densities follow from the standard deviations at the sample rate fs:
 density = std / sqrt(fs) (the white noise an Allan plot shows at tau = 1 s).
 
@@ -50,6 +52,8 @@ class ImuResult:
     duration_s: float
     tilt_deg: float
     gravity: float
+    level: str = "z"
+    gravity_dir: np.ndarray | None = None
     skipped_nan: int = 0
     allan: dict[str, Any] | None = None
     warnings: list[str] = field(default_factory=list)
@@ -61,7 +65,9 @@ class ImuResult:
              "gyro_noise_density": (self.gyro_noise_std / sq).tolist(),
              "accel_noise_density": (self.accel_noise_std / sq).tolist(),
              "rate_hz": self.rate_hz, "samples": self.samples, "duration_s": self.duration_s,
-             "tilt_deg": self.tilt_deg, "gravity": self.gravity, "skipped_nan": self.skipped_nan,
+             "tilt_deg": self.tilt_deg, "gravity": self.gravity, "level": self.level,
+             "gravity_direction": None if self.gravity_dir is None else self.gravity_dir.tolist(),
+             "skipped_nan": self.skipped_nan,
              "units": {"gyro_bias": "rad/s", "accel_bias": "m/s^2", "gyro_noise_std": "rad/s",
                        "accel_noise_std": "m/s^2", "gyro_noise_density": "rad/s/sqrt(Hz)",
                        "accel_noise_density": "m/s^2/sqrt(Hz)"},
@@ -87,7 +93,13 @@ def _check_rest(x: np.ndarray, floor: float, what: str, unit: str) -> None:
                          "vehicle still on a level surface")
 
 
-def rest_calibration(t, gyro, accel, gravity: float = G0, skipped_nan: int = 0) -> ImuResult:
+def rest_calibration(t, gyro, accel, gravity: float = G0, skipped_nan: int = 0, level: str = "z") -> ImuResult:
+    """eq 4.6-4.7 over rest data. ``level``: "z" — the sensor sat level, gravity is removed
+    on +z and every accelerometer axis gets its bias; "measured" — the surface was not
+    level: gravity is removed along the measured mean direction, which leaves only the
+    bias along gravity (the horizontal ones cannot be told from the tilt)."""
+    if level not in ("z", "measured"):
+        raise InputError(f"level must be 'z' or 'measured', got {level!r}")
     t = np.asarray(t, dtype=float)
     g = np.asarray(gyro, dtype=float)
     a = np.asarray(accel, dtype=float)
@@ -107,16 +119,20 @@ def rest_calibration(t, gyro, accel, gravity: float = G0, skipped_nan: int = 0) 
     _check_rest(a, MOTION_ACCEL_FLOOR, "accelerometer", "m/s^2")
     tilt = float(np.degrees(np.arccos(np.clip(a_mean[2] / norm, -1.0, 1.0))))
     warnings = []
-    if tilt > TILT_WARN_DEG:
+    if level == "z":
+        accel_bias = a_mean - np.array([0.0, 0.0, gravity])          # eq 4.6, gravity on +z removed
+    else:
+        accel_bias = a_mean * (1.0 - gravity / norm)                 # eq 4.6, gravity along the measured level
+    if level == "z" and tilt > TILT_WARN_DEG:
         warnings.append(f"gravity is {tilt:.1f} deg off the sensor's +z axis: not level (or z not up), "
                         "the horizontal accelerometer biases hold g sin(tilt)")
     return ImuResult(
         gyro_bias=g.mean(axis=0),                                   # eq 4.6
-        accel_bias=a_mean - np.array([0.0, 0.0, gravity]),          # eq 4.6, gravity removed
+        accel_bias=accel_bias,
         gyro_noise_std=g.std(axis=0),                               # eq 4.7 (1/n)
         accel_noise_std=a.std(axis=0),
         rate_hz=rate, samples=n, duration_s=float(t[-1] - t[0]), tilt_deg=tilt, gravity=gravity,
-        skipped_nan=skipped_nan, warnings=warnings)
+        level=level, gravity_dir=a_mean / norm, skipped_nan=skipped_nan, warnings=warnings)
 
 
 def _slope_point(taus: np.ndarray, dev: np.ndarray, slope: float) -> int | None:
@@ -175,7 +191,8 @@ def describe(res: ImuResult) -> list[str]:
     lines = [f"IMU at rest: {res.samples} samples over {res.duration_s:.1f} s at {res.rate_hz:.4g} Hz "
              f"({res.skipped_nan} NaN rows skipped), tilt {res.tilt_deg:.2f} deg",
              f"  gyro bias        {f(res.gyro_bias)} rad/s   (eq 4.6)",
-             f"  accel bias       {f(res.accel_bias)} m/s^2   (gravity {res.gravity:.5g} removed on z)",
+             f"  accel bias       {f(res.accel_bias)} m/s^2   (gravity {res.gravity:.5g} removed "
+             f"{'on z' if res.level == 'z' else 'along the measured level'})",
              f"  gyro noise std   {f(res.gyro_noise_std)} rad/s   (eq 4.7)",
              f"  accel noise std  {f(res.accel_noise_std)} m/s^2"]
     if res.allan is not None:

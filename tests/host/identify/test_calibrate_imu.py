@@ -125,3 +125,27 @@ def test_tlog_raw_imu_scaled_integers(tmp_path, capsys):
     assert r["source"] == "RAW_IMU"
     assert np.max(np.abs(np.subtract(r["gyro_bias"], BG))) < 2e-4
     assert np.max(np.abs(np.subtract(r["accel_bias"], BA))) < 3e-3
+
+
+def test_tilted_surface_measured_level(tmp_path, capsys):
+    """On a surface tilted by 5 deg, --level measured removes g along the measured direction:
+    the bias along gravity comes back (the horizontal ones are not observable)."""
+    tilt = np.radians(5.0)
+    gdir = np.array([np.sin(tilt), 0.0, np.cos(tilt)])
+    b_along = 0.07
+    rng = np.random.default_rng(9)
+    n = 6000
+    t = np.arange(n) / 200.0
+    a = (9.80665 + b_along) * gdir + rng.normal(0, 0.02, (n, 3))
+    g = np.asarray(BG) + rng.normal(0, 0.002, (n, 3))
+    import identify_gen as gen2
+
+    csv = gen2.write_csv(tmp_path / "tilt.csv", ["t_s", "gx", "gy", "gz", "ax", "ay", "az"], np.column_stack([t, g, a]))
+    rc, out, err = run(capsys, "calibrate", "imu", "--input", str(csv), "--level", "measured", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert np.allclose(d["gravity_direction"], gdir, atol=1e-3)
+    assert np.max(np.abs(np.asarray(d["accel_bias"]) - b_along * gdir)) < 3e-3 and d["warnings"] == []
+    rc, out, _ = run(capsys, "calibrate", "imu", "--input", str(csv), "--json")   # assumed level: warned
+    d = json.loads(out)
+    assert d["tilt_deg"] == pytest.approx(5.0, abs=0.05) and "not level" in d["warnings"][0]
