@@ -108,9 +108,10 @@ def test_every_emitted_message_decodes_and_follows_the_frames(fw):
 # ------------------------------------------------------------------ parameters
 def test_param_list_matches_the_parameter_file(fw):
     b = Bench(fw)
-    msgs = b.send(RADIO, b.gcs.frame("param_request_list", 1, 1), 3.0)
-    vals = of(msgs, "PARAM_VALUE")
     table = tunables()
+    # the whole list over the radio: ~37 bytes per PARAM_VALUE in its share of 960 B/s
+    msgs = b.send(RADIO, b.gcs.frame("param_request_list", 1, 1), 1.0 + 0.06 * len(table))
+    vals = of(msgs, "PARAM_VALUE")
     assert len(vals) == len(table) and {v.param_count for v in vals} == {len(table)}
     assert sorted(v.param_index for v in vals) == list(range(len(table)))
     types = {"real32": D.MAV_PARAM_TYPE_REAL32, "int32": D.MAV_PARAM_TYPE_INT32, "uint8": D.MAV_PARAM_TYPE_UINT8}
@@ -219,7 +220,11 @@ def test_arm_prearm_checks_disarm_mode_joints_reboot(fw):
     assert ack(b.send(RADIO, g.command(400, 0.0)), 400) == D.MAV_RESULT_ACCEPTED and not b.node.outputs().armed
     assert ack(b.send(RADIO, g.command(D.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1.0)), 246) == D.MAV_RESULT_ACCEPTED
     assert b.node.outputs().reboot_requested
-    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_MOTOR_TEST, 1.0)), D.MAV_CMD_DO_MOTOR_TEST) == D.MAV_RESULT_UNSUPPORTED
+    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_SET_SERVO, 1.0)), D.MAV_CMD_DO_SET_SERVO) == D.MAV_RESULT_UNSUPPORTED
+    # the thrust stand's motor test: one motor, percent, at most 30 s (timeout 0 stops)
+    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_MOTOR_TEST, 1.0)), D.MAV_CMD_DO_MOTOR_TEST) == D.MAV_RESULT_ACCEPTED
+    assert ack(b.send(RADIO, g.command(D.MAV_CMD_DO_MOTOR_TEST, 5.0, 0, 20, 2)),
+               D.MAV_CMD_DO_MOTOR_TEST) == D.MAV_RESULT_DENIED
     # a command for another system is ignored
     assert not of(b.send(RADIO, g.command(400, 1.0, target=7)), "COMMAND_ACK")
 

@@ -28,11 +28,6 @@ double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
     return -k.hook_W[2];
 }
 
-// A float32 parameter as the double the C code uses: a parameter that holds the float
-// rounding of the compiled-in default gives exactly that default (the default set-up
-// flies bit for bit as the C structs would), any other value is taken as sent.
-double param_value(float p, double def) { return static_cast<float>(def) == p ? def : static_cast<double>(p); }
-
 constexpr double kPi = 3.14159265358979323846;
 
 constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
@@ -116,6 +111,7 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     for (int j = 0; j < 2; ++j) node_joint_seen_[j] = node_.outputs().joint_target[j];
     land_speed_ = cfg.land_speed;
     apply_params();  // what the node loaded from storage (or the defaults)
+    begin_calibration(now_us);
 
     // the set-up's bus traffic took time: the schedule starts after it
     next_imu_us_ = next_control_us_ = next_mag_us_ = next_baro_us_ = hal::micros();
@@ -170,6 +166,8 @@ void FlightApp::set_feedforward(int ff_bits)
 void FlightApp::apply_params()
 {
     params_seen_ = node_.params_generation();
+    apply_vehicle_params();  // first: a new rotor model sets the controller up again
+    apply_cal_params();
     ah_ctrl_gains_t gd;
     ah_arm_gains_t ad;
     ah_est_params_t ed;
@@ -256,7 +254,6 @@ void FlightApp::run()
 
 void FlightApp::imu_task(uint32_t now_us)
 {
-    (void)now_us;
     hub_.update();
     const sensors::HubOutput &o = hub_.output();
     if (!o.imu_fresh) return;
@@ -267,7 +264,10 @@ void FlightApp::imu_task(uint32_t now_us)
         // after an outage one nominal step, not one huge one (the estimator caps dt anyway)
         if (gap > 0.0 && gap <= est_p_.dt_max) dt = gap;
     }
-    const int rc = ah_est_predict(&est_, &est_p_, o.imu.gyro, o.imu.accel, dt);
+    double gyro[3], accel[3];
+    correct_imu(o.imu.gyro, o.imu.accel, gyro, accel);  // CAL_GYR_* / CAL_ACC_* offsets
+    calibration_imu(o.imu.gyro, o.imu.accel, gyro, now_us);
+    const int rc = ah_est_predict(&est_, &est_p_, gyro, accel, dt);
     if (rc == AH_OK) {
         ++cnt_.predicts;
         last_predict_us_ = o.imu.t_us;
@@ -283,7 +283,10 @@ void FlightApp::aiding_task(uint32_t now_us)
     if (due(now_us, next_mag_us_) && o.mag_sel.active != sensors::Source::none && o.mag.t_us != last_mag_t_) {
         next_mag_us_ = now_us + cfg_.rates.mag_us;
         last_mag_t_ = o.mag.t_us;
-        const int rc = ah_est_update_mag(&est_, &est_p_, o.mag.field);
+        precal_.add_mag(o.mag.field, now_us);  // a running collection takes the raw field
+        double field[3];
+        correct_mag(o.mag.field, field);  // CAL_MAG_*: soft_iron (raw - offset)
+        const int rc = ah_est_update_mag(&est_, &est_p_, field);
         if (rc == AH_OK) ++cnt_.mag_updates;
         count(rc);
     }
@@ -421,6 +424,7 @@ void FlightApp::control_task(uint32_t now_us)
     } else {
         ah_uam_reset(&ctrl_s_);  // no integrator winds up on the ground
         have_control_ = false;
+        if (motor_test_ != 0) u[motor_test_ - 1] = motor_test_u_;  // the thrust stand's one motor
     }
     esc_.set_throttle(u, now_us);
     // the controller's currents: eq 4.5 inverted with friction compensated and the
@@ -557,6 +561,8 @@ void FlightApp::mavlink_task(uint32_t now_us)
     in.mission_active = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
 
     in.esc_reset_lockout = esc_.reset_lockout();
+    calibration_task(now_us);  // sets in.calibrating, in.gyro_bias_pending
+    in.motor_test_active = motor_test_ != 0;
     node_.update(now_us, in);
     if (node_.params_generation() != params_seen_) apply_params();  // a PARAM_SET was accepted
     mission_commands(now_us);
@@ -566,7 +572,9 @@ void FlightApp::mavlink_task(uint32_t now_us)
         cmd.clear_esc_reset_lockout = false;
         esc_.clear_reset_lockout();
     }
-    if (cmd.armed != esc_.armed()) esc_.arm(cmd.armed, now_us);
+    motor_test_task(now_us);
+    const bool esc_on = cmd.armed || motor_test_ != 0;
+    if (esc_on != esc_.armed()) esc_.arm(esc_on, now_us);
     if (cmd.camera.fresh) {
         cmd.camera.fresh = false;
         // age from the sender's timestamp when it is on our clock (SITL; TIMESYNC on the Pi)

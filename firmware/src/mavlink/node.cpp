@@ -325,7 +325,7 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         mavlink_msg_param_request_read_decode(&msg, &r);
         if (!target_is_us(r.target_system)) break;
         const int idx = r.param_index >= 0 ? r.param_index : Params::find(r.param_id);
-        if (idx >= 0 && idx < Params::count()) l.param_pending |= 1ull << idx;
+        if (idx >= 0 && idx < Params::count()) l.param_pending.set(idx);
         break;
     }
     case MAVLINK_MSG_ID_PARAM_SET:
@@ -522,7 +522,7 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
     const ParamSetResult r = params_.set_from_wire(idx, p.param_value, p.param_type, l.kind == LinkKind::Radio);
     if (r != ParamSetResult::Ok) {
         // the protocol wants the current (unchanged) value echoed, plus the reason
-        l.param_pending |= 1ull << idx;
+        l.param_pending.set(idx);
         const ah_param_def_t &d = Params::def(idx);
         TextBuf t;
         t.add(d.name).add(" refused: ").add(set_result_text(r));
@@ -567,7 +567,7 @@ void Node::param_changed(int idx)
     for (int k = 0; k < n_links_; ++k) {
         Link &l = links_[k];
         if (rates) configure_rates(l);
-        l.param_pending |= 1ull << idx;  // every link hears the new value
+        l.param_pending.set(idx);  // every link hears the new value
         // the new line rate once the echo (and what is queued before it) has left at
         // the old one: 128 bytes of 10 bits, plus 50 ms
         if (line && l.io->baud() != 0) {
@@ -596,6 +596,12 @@ uint8_t Node::try_arm(char *why, size_t why_n, bool force)
         reason = "battery low";
     } else if (fs_.active != 0) {
         reason = "failsafe active";
+    } else if (in.calibrating) {
+        reason = "calibration running";
+    } else if (in.motor_test_active) {
+        reason = "motor test running";
+    } else if (in.gyro_bias_pending) {
+        reason = "gyro bias: keep the vehicle still";  // the power-on estimate (thesis 4.4)
     } else if (in.esc_reset_lockout && !force) {
         // a reset in flight must not spin the rotors up by itself (an arm command
         // retried from before it); the force flag says a person means it
@@ -746,6 +752,32 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         }
         break;
     }
+    case MAV_CMD_PREFLIGHT_CALIBRATION:
+        result = preflight_calibration(l, c);
+        break;
+    case MAV_CMD_DO_MOTOR_TEST: {
+        // one motor, throttle in percent, disarmed only (a thrust stand); timeout 0 stops
+        const long motor = std::lround(c.param1);
+        const bool stop = c.param4 == 0.0f;
+        if (out_.armed) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Motor test refused: armed");
+        } else if (motor < 1 || motor > 4 || std::lround(c.param2) != MOTOR_TEST_THROTTLE_PERCENT ||
+                   !(c.param3 >= 0.0f && c.param3 <= 100.0f) || !(c.param4 >= 0.0f && c.param4 <= 30.0f) ||
+                   c.param5 > 1.0f) {
+            result = MAV_RESULT_DENIED;
+            queue_text(l, MAV_SEVERITY_WARNING, "Motor test refused: one motor 1-4, 0-100 %, <= 30 s");
+        } else if (!stop && in_->calibrating) {
+            result = MAV_RESULT_TEMPORARILY_REJECTED;
+        } else {
+            out_.motor_test.fresh = true;
+            out_.motor_test.motor = static_cast<uint8_t>(motor);
+            out_.motor_test.throttle_pct = stop ? 0.0f : c.param3;
+            out_.motor_test.timeout_s = c.param4;
+            result = MAV_RESULT_ACCEPTED;
+        }
+        break;
+    }
     case MAV_CMD_SET_MESSAGE_INTERVAL:
     case MAV_CMD_REQUEST_MESSAGE: {
         const uint32_t id = static_cast<uint32_t>(std::lround(c.param1));
@@ -786,6 +818,40 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         break;
     }
     queue_ack(l, c.command, result, msg);
+}
+
+// MAV_CMD_PREFLIGHT_CALIBRATION: param1 = 1 gyro, param2 = 1 magnetometer, param5 = 2
+// level accelerometer (board level), one at a time; every parameter 0 cancels. The
+// flight application runs the job (calibration/), reports progress in STATUSTEXT and
+// stores the result in the CAL_* parameters.
+uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
+{
+    const float p[7] = {c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7};
+    int set = 0;
+    for (float v : p) set += v != 0.0f;
+    if (set == 0) {  // cancel
+        if (!in_->calibrating) return MAV_RESULT_DENIED;
+        out_.calibration_request = 255;
+        return MAV_RESULT_ACCEPTED;
+    }
+    uint8_t job = 0;
+    if (set == 1 && p[0] == 1.0f) job = 1;
+    else if (set == 1 && p[1] == 1.0f) job = 2;
+    else if (set == 1 && p[4] == 2.0f) job = 3;
+    if (job == 0) {
+        queue_text(l, MAV_SEVERITY_WARNING, set > 1 ? "Calibration: one at a time" : "Calibration: unsupported");
+        return set > 1 ? MAV_RESULT_DENIED : MAV_RESULT_UNSUPPORTED;
+    }
+    if (out_.armed) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Calibration refused: armed");
+        return MAV_RESULT_DENIED;
+    }
+    if (in_->calibrating) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Calibration refused: one is running");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    out_.calibration_request = job;
+    return MAV_RESULT_ACCEPTED;
 }
 
 // ------------------------------------------------------------------ failsafes
@@ -1073,16 +1139,15 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     if (l.text_n > 0) return;
     // 4. parameter values: single reads/sets first, then a running list transfer
-    while (l.param_pending != 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
-        int idx = 0;
-        while (!(l.param_pending & (1ull << idx))) ++idx;
+    while (l.param_pending.any() && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
+        const int idx = l.param_pending.first();
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
                                           Params::def(idx).type, static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
-        l.param_pending &= ~(1ull << idx);
+        l.param_pending.clear(idx);
     }
-    if (l.param_pending != 0) return;
+    if (l.param_pending.any()) return;
     while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         const int idx = l.param_list_next;
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),

@@ -80,6 +80,11 @@ struct VehicleInputs {
     // the ESCs are locked at minimum after a watchdog reset (esc_output.h): arming needs
     // the MAVLink "force" (param2 = 21196), which clears the lockout
     bool esc_reset_lockout = false;
+    // on-board calibration (calibration/calibration.h): the power-on gyro bias is not
+    // estimated yet (the vehicle moved), or a MAV_CMD_PREFLIGHT_CALIBRATION job runs
+    bool gyro_bias_pending = false;
+    bool calibrating = false;
+    bool motor_test_active = false;  // MAV_CMD_DO_MOTOR_TEST spins one ESC (disarmed, on a stand)
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -157,6 +162,17 @@ struct CommandOutputs {
     bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
     MissionUpload mission;
     MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
+    // MAV_CMD_PREFLIGHT_CALIBRATION accepted: 1 gyro, 2 magnetometer, 3 level accelerometer,
+    // 255 cancel (all parameters 0); the consumer clears it
+    uint8_t calibration_request = 0;
+    // MAV_CMD_DO_MOTOR_TEST accepted: motor 1..4 at throttle [%] for timeout [s] (0 s: stop);
+    // fresh until the consumer takes it
+    struct MotorTest {
+        bool fresh = false;
+        uint8_t motor = 0;
+        float throttle_pct = 0;
+        float timeout_s = 0;
+    } motor_test;
 };
 
 }  // namespace ah::mav

@@ -60,6 +60,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--map", type=Path, help="--camera: marker map (TOML); default a field of ground markers")
     p.add_argument("--camera-mode", choices=["pipeline", "single"], default="pipeline",
                    help="--camera: our pipeline, or the thesis's single-solution pose")
+    p.add_argument("--vehicle", type=Path, metavar="FILE",
+                   help="a vehicle overlay TOML (aerohook identify/calibrate --write-vehicle): the simulated vehicle "
+                        "is the overlay's, and its vehicle parameters (rotor, servo constants) are set in the firmware "
+                        "over MAVLink before the flight, as `aerohook param push` would (closed-loop --scenario: the "
+                        "controller is set up from the overlay); not with pick_and_place")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
                         "the default flight always is")
@@ -76,6 +81,14 @@ def run_scenario(args: argparse.Namespace) -> int:
 
     fn = SCENARIOS[args.scenario]
     kwargs = {"seed": args.seed}
+    if getattr(args, "vehicle", None) is not None:
+        if args.scenario == "pick_and_place":
+            raise SystemExit("aerohook sim: pick_and_place perturbs the default vehicle (Monte Carlo); "
+                             "--vehicle flies the other scenarios")
+        plant, fw = _vehicle(args.vehicle)
+        # with the firmware in the loop the identified constants go in as parameters; the
+        # closed loop's controller is set up from the overlay's vehicle itself
+        kwargs["vehicle"] = (plant, fw) if getattr(args, "sitl", False) else plant
     if args.scenario == "pick_and_place":
         if args.runs < 1:
             raise SystemExit("aerohook sim: --runs must be >= 1")
@@ -95,6 +108,8 @@ def run_scenario(args: argparse.Namespace) -> int:
 
     summary = {"scenario": args.scenario, "seed": args.seed, "sitl": bool(getattr(args, "sitl", False)),
                **plain(result)}
+    if getattr(args, "vehicle", None) is not None:
+        summary["vehicle"] = str(args.vehicle)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
@@ -140,6 +155,23 @@ def run_camera(args: argparse.Namespace) -> int:
     return 0
 
 
+def _vehicle(path: Path | None):
+    """(plant parameters, firmware parameters) of a vehicle overlay, or (None, {})."""
+    if path is None:
+        return None, {}
+    from .. import params as _params
+    from ..identify import InputError, vehicle_overlay
+
+    try:
+        overlay = vehicle_overlay.read(path)
+        plant = _params.load_vehicle(path)
+    except (InputError, ValueError) as exc:
+        raise SystemExit(f"aerohook sim: --vehicle: {exc}") from None
+    fw, _ = vehicle_overlay.to_params(overlay)
+    # sensor calibrations describe a real sensor's errors; the simulated sensors have their own
+    return plant, {k: v for k, v in fw.items() if not k.startswith("CAL_")}
+
+
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "camera", None) is not None or getattr(args, "scenario", "default") == "camera_flips":
         return run_camera(args)
@@ -149,6 +181,7 @@ def run(args: argparse.Namespace) -> int:
     from ..sim.sitl_flight import FlightPlan, fly
     from ..tlog import FrameSplitter, TlogWriter
 
+    plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     args.out.mkdir(parents=True, exist_ok=True)
@@ -184,7 +217,8 @@ def run(args: argparse.Namespace) -> int:
                 pass
 
         cfg = SitlConfig(seed=args.seed, start_on_ground=not args.hover,
-                         state_source="truth" if args.true_state else "estimator")
+                         state_source="truth" if args.true_state else "estimator", plant_params=plant,
+                         params=fw_params)
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
@@ -194,6 +228,8 @@ def run(args: argparse.Namespace) -> int:
     if sock is not None:
         sock.close()
     summary["tlog"] = str(tlog_path)
+    if plant is not None:
+        summary["vehicle"] = {"file": str(args.vehicle), "firmware_params": fw_params}
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     fmt = lambda v, unit, scale=1.0: "n/a" if v is None else f"{v * scale:.3g} {unit}"
     print(f"aerohook sim: {args.duration:g} s simulated in {summary['wall_s']:.2f} s wall "
