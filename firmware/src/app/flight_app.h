@@ -181,6 +181,10 @@ public:
 
 private:
     static constexpr uint32_t kBootReportDelayUs = 1000000;
+    // ESC end-point calibration: the maximum pulse while the user connects the battery
+    // and the ESCs beep (their "throttle range" procedure), then the minimum
+    static constexpr uint32_t kEscCalHighUs = 10000000, kEscCalLowUs = 4000000;
+    esc::CalPhase esc_cal_seen_ = esc::CalPhase::Idle;
     void report_boot();
     uint32_t boot_report_due_us_ = 0;
     bool boot_reported_ = true;

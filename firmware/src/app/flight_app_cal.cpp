@@ -116,6 +116,17 @@ void FlightApp::calibration_task(uint32_t now_us)
         cmd.calibration_request = 0;
         if (r == 255) {
             precal_.cancel();
+            if (esc_.calibration_phase() != esc::CalPhase::Idle) {
+                esc_.cancel_calibration(now_us);
+                node_.statustext(MAV_SEVERITY_INFO, "ESC calibration cancelled");
+            }
+        } else if (r == 4) {
+            if (esc_.start_calibration(now_us, kEscCalHighUs, kEscCalLowUs)) {
+                node_.statustext(MAV_SEVERITY_WARNING, "ESC calibration: PROPS OFF! max pulse for 10 s:");
+                node_.statustext(MAV_SEVERITY_WARNING, "connect the battery now, wait for the beeps");
+            } else {
+                node_.statustext(MAV_SEVERITY_WARNING, "ESC calibration refused (armed or ESC lockout)");
+            }
         } else if (!esc_.armed() && !precal_.running()) {
             precal_.start(static_cast<cal::Job>(r), now_us);
             cal_report_us_ = now_us;
@@ -150,7 +161,14 @@ void FlightApp::calibration_task(uint32_t now_us)
         t.add(name).add(" calibration: ").add_num(precal_.progress_pct(), 0).add("%");
         node_.statustext(MAV_SEVERITY_INFO, t.c_str());
     }
-    vin_.calibrating = precal_.running();
+    const esc::CalPhase ep = esc_.calibration_phase();
+    if (ep != esc_cal_seen_) {
+        if (ep == esc::CalPhase::Low) node_.statustext(MAV_SEVERITY_INFO, "ESC calibration: min pulse, ESCs confirm");
+        if (ep == esc::CalPhase::Idle && esc_cal_seen_ == esc::CalPhase::Low)
+            node_.statustext(MAV_SEVERITY_INFO, "ESC calibration done: disconnect the battery");
+        esc_cal_seen_ = ep;
+    }
+    vin_.calibrating = precal_.running() || ep != esc::CalPhase::Idle;
     vin_.gyro_bias_pending = gyro_on_.pending();
 }
 

@@ -821,7 +821,8 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
 }
 
 // MAV_CMD_PREFLIGHT_CALIBRATION: param1 = 1 gyro, param2 = 1 magnetometer, param5 = 2
-// level accelerometer (board level), one at a time; every parameter 0 cancels. The
+// level accelerometer (board level), param7 = 1 ESC end points (props off), one at a
+// time; every parameter 0 cancels. The
 // flight application runs the job (calibration/), reports progress in STATUSTEXT and
 // stores the result in the CAL_* parameters.
 uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
@@ -838,6 +839,7 @@ uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
     if (set == 1 && p[0] == 1.0f) job = 1;
     else if (set == 1 && p[1] == 1.0f) job = 2;
     else if (set == 1 && p[4] == 2.0f) job = 3;
+    else if (set == 1 && p[6] == 1.0f) job = 4;
     if (job == 0) {
         queue_text(l, MAV_SEVERITY_WARNING, set > 1 ? "Calibration: one at a time" : "Calibration: unsupported");
         return set > 1 ? MAV_RESULT_DENIED : MAV_RESULT_UNSUPPORTED;

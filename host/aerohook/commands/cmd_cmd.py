@@ -5,6 +5,9 @@
   aerohook cmd mode hold|land|offboard|manual
   aerohook cmd joints T1 T2             joint targets [deg]
   aerohook cmd goto X Y Z [--yaw DEG]   position setpoint in ENU [m] (switch to offboard first)
+  aerohook cmd esc-cal                  ESC end-point calibration (PROPS OFF, battery disconnected):
+                                        the maximum pulse for 10 s while you connect the battery and
+                                        the ESCs beep, then the minimum for 4 s; disarmed only
 """
 from __future__ import annotations
 
@@ -16,9 +19,9 @@ _RESULTS = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORT
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("cmd", help="send a command to the vehicle (arm, disarm, mode, joints, goto)",
+    p = sub.add_parser("cmd", help="send a command to the vehicle (arm, disarm, mode, joints, goto, esc-cal)",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("action", choices=["arm", "disarm", "mode", "joints", "goto"])
+    p.add_argument("action", choices=["arm", "disarm", "mode", "joints", "goto", "esc-cal"])
     p.add_argument("values", nargs="*", help="mode name, joint angles [deg] or x y z [m]")
     p.add_argument("--yaw", type=float, default=0.0, help="goto: heading in ENU [deg] (0 = east)")
     p.add_argument("--force", action="store_true", help="arm/disarm without the checks (MAVLink magic 21196)")
@@ -61,6 +64,13 @@ def run(args: argparse.Namespace) -> int:
                 raise SystemExit(f"aerohook cmd mode: {exc}") from None
         elif args.action == "joints":
             result = set_joint_targets(cl, math.radians(vals[0]), math.radians(vals[1]))
+        elif args.action == "esc-cal":
+            # MAV_CMD_PREFLIGHT_CALIBRATION param7 = 1: ESC calibration (common.xml)
+            result = cl.command(cl.d.MAV_CMD_PREFLIGHT_CALIBRATION, 0, 0, 0, 0, 0, 0, 1.0)
+            if result == 0:
+                print("esc-cal: PROPS OFF. The ESCs get the maximum pulse now: connect the battery, wait for the "
+                      "beeps; after 10 s the minimum pulse follows for 4 s (a second beep sequence), then normal "
+                      "output. Disconnect the battery afterwards.")
         else:
             send_position_setpoint(cl, vals, math.radians(args.yaw))
             print(f"goto: setpoint ({vals[0]:g}, {vals[1]:g}, {vals[2]:g}) m ENU sent (no ACK in MAVLink for "
