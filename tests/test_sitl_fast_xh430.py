@@ -17,6 +17,7 @@ import pytest
 from aerohook.sim.devices import dxl_packet as dp
 from aerohook.sim.devices.fast_xh430 import FastServos
 from aerohook.sim.devices.xh430 import ITEMS, RAD_PER_COUNT, RAD_S_PER_UNIT, TABLE_SIZE, XH430, Rs485Bus
+from aerohook.sim.devices.xh430_line import Xh430Line
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -341,6 +342,9 @@ def test_exchange_pushes_what_the_reference_path_pushes():
     sitl = Sitl(SitlConfig(seed=5, fast_servos=False))  # the Python path, then the C++ call put in its place
     fast = FastServos((1, 2))
     ref = Rs485Bus([XH430(1), XH430(2)])
+    for s in (*fast.servos, *ref.servos):
+        s.table[8] = 6  # the firmware's 4 Mbps (a servo hears only its own rate: xh430_line)
+    line = Xh430Line(ref.servos)
     lib, seen = sitl.lib, {"exchanges": 0, "bytes": 0, "current": 0}
 
     def check(th, thd, t_s, pushed):
@@ -353,7 +357,7 @@ def test_exchange_pushes_what_the_reference_path_pushes():
             s.set_joint(th[k], thd[k], time_s=t_s)
         now = lib.ah_sim_time_us()
         want = [((now + int(start)) & 0xFFFFFFFF, start, data)
-                for start, data in ref.transmit(wire, 1e7 / lib.ah_app_dxl_baud())]
+                for start, data in line.transmit(wire, lib.ah_app_dxl_baud())]
         got = [(at, start, data) for start, at, data in fast.last_replies()]
         assert got == want
         assert pushed == sum(len(d) for _, _, d in want)  # the UART took every byte

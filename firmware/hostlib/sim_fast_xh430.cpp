@@ -337,6 +337,76 @@ struct Replies {
         }
     }
 
+    // xh430_line.Xh430Line: replies of one order (a unicast instruction to an ID that two
+    // servos share) all start their own return delay after the previous order's end
+    void schedule_line(double byte_time_us)
+    {
+        double t = 0.0;
+        for (size_t i = 0; i < count;) {
+            double end = t;
+            size_t j = i;
+            for (; j < count && desc[j].order == desc[i].order; ++j) {
+                const double start = t + desc[j].delay_us;
+                desc[j].start_us = start;
+                const double e = start + double(desc[j].len) * byte_time_us;
+                if (e > end) end = e;
+            }
+            t = end;
+            i = j;
+        }
+    }
+    // xh430_line._merge: a cluster of overlapping replies becomes one transmission from its
+    // first start, byte slots ANDed (replies that overlap nobody are left alone)
+    void merge_overlaps(double byte_time_us)
+    {
+        if (count < 2) return;
+        size_t idx[kMaxReplies];
+        for (size_t k = 0; k < count; ++k) idx[k] = k;
+        for (size_t k = 1; k < count; ++k)  // stable insertion sort by start
+            for (size_t m = k; m > 0 && desc[idx[m]].start_us < desc[idx[m - 1]].start_us; --m) {
+                const size_t tmp = idx[m];
+                idx[m] = idx[m - 1];
+                idx[m - 1] = tmp;
+            }
+        size_t n_out = 0;
+        for (size_t i = 0; i < count;) {
+            const ReplyDesc &first = desc[idx[i]];
+            double end = first.start_us + double(first.len) * byte_time_us;
+            size_t j = i + 1;
+            for (; j < count && desc[idx[j]].start_us < end; ++j) {
+                const double e = desc[idx[j]].start_us + double(desc[idx[j]].len) * byte_time_us;
+                if (e > end) end = e;
+            }
+            ReplyDesc out = first;
+            if (j > i + 1) {
+                size_t total = 0;
+                for (size_t k = i; k < j; ++k) {
+                    const ReplyDesc &d = desc[idx[k]];
+                    const size_t at = size_t(std::nearbyint((d.start_us - first.start_us) / byte_time_us)) + d.len;
+                    if (at > total) total = at;
+                }
+                if (used + total > kPoolSize) {
+                    overflow = true;
+                    return;
+                }
+                uint8_t *p = pool + used;
+                std::memset(p, 0xFF, total);
+                for (size_t k = i; k < j; ++k) {
+                    const ReplyDesc &d = desc[idx[k]];
+                    const size_t at = size_t(std::nearbyint((d.start_us - first.start_us) / byte_time_us));
+                    for (size_t m = 0; m < d.len; ++m) p[at + m] &= pool[d.off + m];
+                }
+                out.off = used;
+                out.len = total;
+                used += total;
+            }
+            scratch[n_out++] = out;
+            i = j;
+        }
+        std::memcpy(desc, scratch, n_out * sizeof(ReplyDesc));
+        count = n_out;
+    }
+
 private:
     static bool less(const ReplyDesc &x, const ReplyDesc &y)
     {
@@ -668,17 +738,41 @@ Chain g_chain;
 
 bool bad_index(int k) { return k < 0 || k >= g_chain.n; }
 
-int transmit(const uint8_t *data, size_t n, double byte_time_us)
+// The rate a servo's UART runs at (Baud Rate register, XH430 e-manual), 0 for a bad code.
+double servo_rate(const Servo &s)
+{
+    static const double kRate[8] = {9600, 57600, 115200, 1e6, 2e6, 3e6, 4e6, 4.5e6};
+    return s.t[kBaud] < 8 ? kRate[s.t[kBaud]] : 0.0;
+}
+
+// xh430_line.rates_match: 8N1 UARTs tolerate about 3 %
+bool hears(const Servo &s, double line_baud)
+{
+    const double r = servo_rate(s);
+    return r > 0 && std::fabs(r - line_baud) <= 0.03 * (r > line_baud ? r : line_baud);
+}
+
+// line_baud == 0: xh430.Rs485Bus (every servo listens, IDs unique). Otherwise
+// xh430_line.Xh430Line: only the servos at that rate hear it, and replies that overlap
+// (two servos sharing an ID) are merged as on the wire.
+int transmit(const uint8_t *data, size_t n, double byte_time_us, double line_baud = 0.0)
 {
     Chain &c = g_chain;
     c.replies.clear();
     c.parser.feed(data, n);
     Frame f{};
     while (c.parser.next(f))
-        for (int s = 0; s < c.n; ++s) c.servo[s].handle(f, c.replies, s);
+        for (int s = 0; s < c.n; ++s)
+            if (line_baud == 0.0 || hears(c.servo[s], line_baud)) c.servo[s].handle(f, c.replies, s);
     if (c.replies.overflow) return AH_FAST_DXL_EOVERFLOW;  // not reached within the bounds above
     c.replies.sort();
-    c.replies.schedule(byte_time_us);
+    if (line_baud == 0.0) {
+        c.replies.schedule(byte_time_us);
+    } else {
+        c.replies.schedule_line(byte_time_us);
+        c.replies.merge_overlaps(byte_time_us);
+        if (c.replies.overflow) return AH_FAST_DXL_EOVERFLOW;
+    }
     return int(c.replies.count);
 }
 
@@ -698,7 +792,7 @@ int exchange(const double *theta, const double *theta_dot, double time_s)
         return 0;
     }
     for (int s = 0; s < c.n; ++s) c.servo[s].apply_joint(j[s]);
-    const int count = transmit(c.wire, n, 1e7 / double(baud));
+    const int count = transmit(c.wire, n, 1e7 / double(baud), double(baud));
     if (count < 0) return count;
     const uint32_t now = ah_sim_time_us();
     size_t pushed = 0;

@@ -30,6 +30,15 @@
       <entry value="2" name="AH_EST_DIVERGED"><description>Innovation test ratio or covariance out of bounds.</description></entry>
       <entry value="4" name="AH_EST_CAMERA_FUSED"><description>A camera pose was fused within the last second.</description></entry>
     </enum>
+    <enum name="AH_SERVO_BUS_STATUS">
+      <description>What the firmware knows about its Dynamixel bus (AH_JOINT_STATE.bus_status).</description>
+      <entry value="0" name="AH_SERVO_BUS_RUNNING"><description>Set up, cycling (or not yet probed).</description></entry>
+      <entry value="1" name="AH_SERVO_BUS_PROBING"><description>No set-up at the bus rate: looking for servos at the other standard rates.</description></entry>
+      <entry value="2" name="AH_SERVO_BUS_NOT_FOUND"><description>No servo answers at any standard rate (power, wiring).</description></entry>
+      <entry value="3" name="AH_SERVO_BUS_WRONG_SETTINGS"><description>A servo answers at another rate or ID (found_baud, found_id): run aerohook servo setup.</description></entry>
+      <entry value="4" name="AH_SERVO_BUS_SETUP_FAILED"><description>The servos answer at the bus rate but the set-up fails (model, hardware error, a missing ID).</description></entry>
+      <entry value="5" name="AH_SERVO_BUS_PASSTHROUGH"><description>The bus is bridged to a ground tool (SERIAL_CONTROL); the chain is stopped.</description></entry>
+    </enum>
     <enum name="MAV_CMD">
       <entry value="42100" name="MAV_CMD_AH_SET_JOINT_TARGET" hasLocation="false" isDestination="false">
         <description>Set the arm joint targets (SPEC DH joint angles).</description>
@@ -106,6 +115,10 @@
       <field type="float[2]" name="target" units="rad">Active joint target angles.</field>
       <field type="uint8_t" name="torque_enabled">Bit i set: servo i has torque enabled.</field>
       <field type="uint8_t" name="health">Bit i set: servo i answers and reports no hardware error.</field>
+      <extensions/>
+      <field type="uint8_t" name="bus_status" enum="AH_SERVO_BUS_STATUS">Servo bus state (0 while the chain runs, so the normal frame is unchanged on the wire).</field>
+      <field type="uint32_t" name="found_baud" units="bit/s">Rate a misconfigured servo answered at (boot probe), 0 = none.</field>
+      <field type="uint8_t" name="found_id">ID that answered at found_baud.</field>
     </message>
     <message id="42001" name="AH_JOINT_TARGET">
       <description>Arm joint targets (streamed alternative to MAV_CMD_AH_SET_JOINT_TARGET).</description>

@@ -77,13 +77,9 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     mission_seen_ = mission::Phase::Idle;
     mission_clock_init_ = false;
 
-    hal::UartConfig uc;
-    uc.baud = cfg.dxl_baud;
-    uc.rs485_de_pin = cfg.dxl_de_pin;
-    ok &= dxl_uart_.begin(uc);
     dxl::ChainConfig chc = cfg.chain;
     dxl::apply_vehicle(chc, vehicle_);
-    ok &= chain_.begin(chc, now_us);
+    ok &= servo_bus_.begin(chc, cfg.dxl_baud, cfg.dxl_de_pin, now_us);
     last_dxl_cycle_ = 0;
 
     esc::EscConfig ec = cfg.esc;
@@ -283,7 +279,7 @@ void FlightApp::aiding_task(uint32_t now_us)
 
 void FlightApp::dxl_task(uint32_t now_us)
 {
-    chain_.step(now_us);
+    servo_bus_.step(now_us, node_, esc_.armed());
     if (chain_.phase() != dxl::ChainPhase::Running || chain_.cycles() == last_dxl_cycle_) return;
     last_dxl_cycle_ = chain_.cycles();
     const dxl::JointState &a = chain_.joint(0), &b = chain_.joint(1);
@@ -497,6 +493,9 @@ void FlightApp::mavlink_task(uint32_t now_us)
         if (chain_.phase() == dxl::ChainPhase::Running) in.joints.torque_enabled |= static_cast<uint8_t>(1u << j);
         if (js.healthy && js.hardware_error == 0) in.joints.health |= static_cast<uint8_t>(1u << j);
     }
+    in.joints.bus_status = static_cast<uint8_t>(servo_bus_.status());
+    in.joints.found_baud = servo_bus_.found_baud();
+    in.joints.found_id = servo_bus_.found_id();
     for (uint8_t k = 0; k < esc::kNumMotors; ++k) {
         in.esc_pulse_us[k] = static_cast<uint16_t>(std::lround(esc_.pulse_us(k)));
         diag_.pulse_us[k] = esc_.pulse_us(k);

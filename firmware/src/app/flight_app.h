@@ -26,6 +26,7 @@
 
 #include "aerohook/ah_est.h"
 #include "aerohook/ah_uam_ctrl.h"
+#include "app/servo_bus.h"
 #include "comm/byte_link.h"
 #include "dynamixel/xh430_chain.h"
 #include "esc/esc_output.h"
@@ -166,7 +167,10 @@ public:
     bool setup_ok() const { return setup_ok_; }
 
     // The RS485 port of the XH430 chain and the ESC timer outlive the application.
-    FlightApp(hal::Uart &dxl_uart, hal::Pwm &esc_pwm) : dxl_uart_(dxl_uart), chain_(dxl_uart), esc_(esc_pwm) {}
+    FlightApp(hal::Uart &dxl_uart, hal::Pwm &esc_pwm)
+        : dxl_uart_(dxl_uart), chain_(dxl_uart), servo_bus_(dxl_uart, chain_), esc_(esc_pwm) {}
+    // The Dynamixel bus beyond the cycle: boot probe / report, pass-through.
+    const ServoBus &servo_bus() const { return servo_bus_; }
 
 private:
     void imu_task(uint32_t now_us);
@@ -194,6 +198,7 @@ private:
     ah_uam_setpoint_t sp_{};
     hal::Uart &dxl_uart_;
     dxl::Xh430Chain chain_;
+    ServoBus servo_bus_;
     esc::EscOutputs esc_;
     mav::Node node_;
     mav::VehicleInputs vin_{};

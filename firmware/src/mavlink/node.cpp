@@ -933,7 +933,8 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
             t[k] = static_cast<float>(out_.joint_target[k]);
         }
         mavlink_msg_ah_joint_state_pack_chan(sysid_, compid_, ch, &msg, now_us - boot_us_, p, v, e, t,
-                                             in.joints.torque_enabled, in.joints.health);
+                                             in.joints.torque_enabled, in.joints.health, in.joints.bus_status,
+                                             in.joints.found_baud, in.joints.found_id);
         return true;
     }
     case kServoOutput: {

@@ -60,6 +60,9 @@ struct JointState {
     double effort[2] = {0, 0};    // [N m]
     uint8_t torque_enabled = 0;   // bit i: servo i
     uint8_t health = 0;           // bit i: servo i answers without hardware error
+    uint8_t bus_status = 0;       // AH_SERVO_BUS_STATUS (0 = running)
+    uint32_t found_baud = 0;      // a misconfigured servo answered at this rate (boot probe)
+    uint8_t found_id = 0;
 };
 
 struct VehicleInputs {

@@ -43,6 +43,7 @@ from .devices.lis3mdl import Lis3mdl
 from .devices.lsm6dsox import Lsm6dsox
 from .devices.mpu6050 import Mpu6050
 from .devices.xh430 import XH430, Rs485Bus
+from .devices.xh430_line import Xh430Line
 from .devices.fast_chips import FastImuChips
 from .devices.fast_baro import FastBaros
 from .devices.fast_esc import FastEscs
@@ -83,6 +84,8 @@ def _tunables() -> dict[str, dict]:
         _TUNABLES.update({t["name"]: t for t in _params.default()["tunable"]})
     return _TUNABLES
 
+
+_BUS_BAUD_CODE = 6  # Baud Rate code of the firmware's 4 Mbps bus (params.toml [servo] bus_baud)
 
 ADDR = {"lsm": 0x6A, "mpu": 0x68, "lis": 0x1C, "bmp388": 0x76, "bmp180": 0x77, "hmc": 0x1E}
 
@@ -130,6 +133,11 @@ class SitlConfig:
     # the firmware's parameter storage (its EEPROM) outlives reboots of one Sitl; a new Sitl
     # starts from the defaults unless keep_params (then it finds what the last one saved)
     keep_params: bool = False
+    # the two XH430s at power-on: "configured" (IDs 1 and 2 at the firmware's bus rate, Baud
+    # Rate code 6 = 4 Mbps, as `aerohook servo setup` leaves them) or "factory" (both ID 1 at
+    # 57,600 bps, out of the box: the firmware's boot probe finds and reports them). A servo
+    # hears the bus only at its own rate (devices/xh430_line.py)
+    servo_start: str = "configured"
 
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -217,13 +225,20 @@ class Sitl:
             self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
         else:  # the C++ HMC5883L is gated by the C++ MPU6050's bypass itself
             self.hmc = self.fast.hmc
+        starts = {"configured": ((1, 2), _BUS_BAUD_CODE), "factory": ((1, 1), 1)}
+        if c.servo_start not in starts:
+            raise ValueError(f"servo_start must be one of {sorted(starts)}, got {c.servo_start!r}")
+        servo_ids, baud_code = starts[c.servo_start]
         if c.fast_servos:  # .servos: views of the C++ servos (table, get, current_command, ...)
-            self.servos = FastServos((1, 2), path=path)
+            self.servos = FastServos(servo_ids, path=path)
             self._exchange_raw = self.servos.exchange_raw
             self._servo_current = self.servos.lib.ah_fast_dxl_current
         else:
-            self.servos = Rs485Bus([XH430(1), XH430(2)])
+            self.servos = Rs485Bus([XH430(i) for i in servo_ids])
             self._exchange_raw = None
+        for s in self.servos.servos:
+            s.table[8] = baud_code
+        self._line = Xh430Line(self.servos.servos)
         self.escs = [EscSim() for _ in range(4)]
         self._fast_esc = FastEscs(self.escs, path) if c.fast_esc else None
         if self._fast_esc is not None:  # views of the C++ decoders (armed, rejected, throttle()) in their place
@@ -485,7 +500,7 @@ class Sitl:
             s.set_joint(float(tr.xi[7 + k]), float(tr.nu[6 + k]), time_s=self.t_us * 1e-6)
         baud = self.lib.ah_app_dxl_baud()
         now = self.lib.ah_sim_time_us()
-        for start, data in self.servos.transmit(sent, 1e7 / baud):
+        for start, data in self._line.transmit(sent, baud):
             self.lib.ah_app_dxl_push_rx(data, len(data), (now + int(start)) & 0xFFFFFFFF)
 
     def _drain_links(self) -> None:

@@ -48,28 +48,37 @@ def rates_match(a: float, b: float, tolerance: float = 0.03) -> bool:
 
 
 def _merge(replies: list[tuple[float, bytes]], byte_time_us: float) -> list[tuple[float, bytes]]:
-    """Overlapping transmissions -> what the line carries, in time order."""
+    """Overlapping transmissions -> what the line carries, in time order.
+
+    Replies that overlap nobody pass unchanged; a cluster of overlapping ones becomes one
+    transmission from the cluster's first start, byte slots (rounded to whole byte times
+    from that start) ANDed together."""
     if len(replies) < 2:
         return replies
-    slots: dict[int, int] = {}
-    for start, data in replies:
-        first = int(round(start / byte_time_us))
-        for k, b in enumerate(data):
-            slots[first + k] = slots.get(first + k, 0xFF) & b
+    order = sorted(range(len(replies)), key=lambda k: replies[k][0])  # stable
     out: list[tuple[float, bytes]] = []
-    run = bytearray()
-    run_start = prev = None
-    for slot in sorted(slots):
-        if prev is not None and slot != prev + 1:
-            out.append((run_start * byte_time_us, bytes(run)))
-            run = bytearray()
-            run_start = None
-        if run_start is None:
-            run_start = slot
-        run.append(slots[slot])
-        prev = slot
-    if run:
-        out.append((run_start * byte_time_us, bytes(run)))
+    i = 0
+    while i < len(order):
+        start0, data0 = replies[order[i]]
+        end = start0 + len(data0) * byte_time_us
+        j = i + 1
+        while j < len(order) and replies[order[j]][0] < end:
+            s, d = replies[order[j]]
+            end = max(end, s + len(d) * byte_time_us)
+            j += 1
+        if j == i + 1:
+            out.append((start0, data0))
+        else:
+            slots = bytearray()
+            for k in order[i:j]:
+                s, d = replies[k]
+                first = round((s - start0) / byte_time_us)
+                if len(slots) < first + len(d):
+                    slots += b"\xff" * (first + len(d) - len(slots))
+                for m, b in enumerate(d):
+                    slots[first + m] &= b
+            out.append((start0, bytes(slots)))
+        i = j
     return out
 
 

@@ -1,0 +1,126 @@
+// servo_bus.cpp — chain / boot probe / pass-through on the Dynamixel UART (see servo_bus.h).
+#include "app/servo_bus.h"
+
+#include "mavlink/text.h"
+
+namespace ah::app {
+namespace {
+
+bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0; }
+
+}  // namespace
+
+bool ServoBus::begin(const dxl::ChainConfig &chain_cfg, uint32_t baud, int16_t de_pin, uint32_t now_us)
+{
+    chain_cfg_ = chain_cfg;
+    baud_ = baud;
+    de_pin_ = de_pin;
+    status_ = ServoBusStatus::Running;
+    found_baud_ = 0;
+    found_id_ = 0;
+    next_probe_us_ = now_us;  // the first failed set-up probes at once
+    reported_ = 0;
+    probes_ = 0;
+    hal::UartConfig uc;
+    uc.baud = baud;
+    uc.rs485_de_pin = de_pin;
+    const bool ok = uart_.begin(uc);
+    return chain_.begin(chain_cfg_, now_us) && ok;
+}
+
+bool ServoBus::configured_id(uint8_t id) const
+{
+    for (uint8_t k = 0; k < chain_cfg_.n_servos; ++k)
+        if (chain_cfg_.ids[k] == id) return true;
+    return false;
+}
+
+void ServoBus::restart_chain(uint32_t now_us)
+{
+    hal::UartConfig uc;
+    uc.baud = baud_;
+    uc.rs485_de_pin = de_pin_;
+    (void)uart_.begin(uc);
+    (void)chain_.begin(chain_cfg_, now_us);
+}
+
+void ServoBus::step(uint32_t now_us, mav::Node &node, bool armed)
+{
+    (void)armed;
+    if (probe_.active()) {
+        if (probe_.step(now_us)) finish_probe(now_us, node);
+        return;
+    }
+    chain_.step(now_us);
+    if (chain_.phase() == dxl::ChainPhase::Running) {
+        if (status_ != ServoBusStatus::Running && reported_ != 0) node.statustext(MAV_SEVERITY_INFO, "Servos: set up and running");
+        status_ = ServoBusStatus::Running;
+        found_baud_ = 0;
+        found_id_ = 0;
+        reported_ = 0;
+        return;
+    }
+    if (chain_.phase() != dxl::ChainPhase::SetupFailed || chain_.bus().state() == dxl::BusState::Busy) return;
+    if (!due(now_us, next_probe_us_)) return;
+    if (probe_.start(chain_cfg_.ids, chain_cfg_.n_servos, de_pin_, now_us)) {
+        ++probes_;
+        if (status_ == ServoBusStatus::Running) status_ = ServoBusStatus::Probing;
+    } else {
+        next_probe_us_ = now_us + kReprobeUs;
+    }
+}
+
+// What the sweep found -> status, AH_JOINT_STATE fields, STATUSTEXT (on change only);
+// then the bus rate again and a fresh set-up.
+void ServoBus::finish_probe(uint32_t now_us, mav::Node &node)
+{
+    const dxl::ProbeResult &r = probe_.result();
+    found_baud_ = 0;
+    found_id_ = 0;
+    uint32_t sig = 0x811C9DC5u;  // FNV-1a over the finding
+    auto mix = [&sig](uint32_t v) {
+        for (int k = 0; k < 4; ++k) {
+            sig ^= (v >> (8 * k)) & 0xFFu;
+            sig *= 16777619u;
+        }
+    };
+    size_t wrong = 0;
+    for (size_t k = 0; k < r.n_hits; ++k) {
+        const dxl::ProbeHit &h = r.hits[k];
+        mix(h.baud);
+        mix(h.id);
+        if (h.baud == baud_ && configured_id(h.id)) continue;
+        if (wrong++ == 0) {
+            found_baud_ = h.baud;
+            found_id_ = h.id;
+        }
+    }
+    status_ = r.n_hits == 0 ? ServoBusStatus::NotFound
+              : wrong > 0   ? ServoBusStatus::WrongSettings
+                            : ServoBusStatus::SetupFailed;
+    mix(static_cast<uint32_t>(status_));
+    if (sig == 0) sig = 1;
+    if (sig != reported_) {
+        reported_ = sig;
+        if (status_ == ServoBusStatus::NotFound) {
+            node.statustext(MAV_SEVERITY_CRITICAL, "Servos: none answers at any rate (12 V? A/B?)");
+        } else if (status_ == ServoBusStatus::SetupFailed) {
+            mav::TextBuf t;
+            t.add("Servos answer at ").add_num(baud_, 0).add(" bps but set-up fails");
+            node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
+        } else {
+            for (size_t k = 0; k < r.n_hits; ++k) {
+                const dxl::ProbeHit &h = r.hits[k];
+                if (h.baud == baud_ && configured_id(h.id)) continue;
+                mav::TextBuf t;  // "Servo ID 1 at 57600 bps, bus 4000000" fits the 50 chars
+                t.add("Servo ID ").add_num(h.id, 0).add(" at ").add_num(h.baud, 0).add(" bps, bus ").add_num(baud_, 0);
+                node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
+            }
+            node.statustext(MAV_SEVERITY_CRITICAL, "Servos: run aerohook servo setup");
+        }
+    }
+    next_probe_us_ = now_us + kReprobeUs;
+    restart_chain(now_us);
+}
+
+}  // namespace ah::app
