@@ -507,6 +507,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
     in.mission_active = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
 
     in.esc_reset_lockout = esc_.reset_lockout();
+    in.servo_passthrough = servo_bus_.passthrough();
     node_.update(now_us, in);
     if (node_.params_generation() != params_seen_) apply_params();  // a PARAM_SET was accepted
     mission_commands(now_us);

@@ -46,7 +46,15 @@ void ServoBus::restart_chain(uint32_t now_us)
 
 void ServoBus::step(uint32_t now_us, mav::Node &node, bool armed)
 {
-    (void)armed;
+    if (node.outputs().serial.fresh && !collecting_) pass_request(now_us, node, armed);
+    if (pass_) {
+        if (collecting_) {
+            pass_collect(now_us, node);
+        } else if (due(now_us, last_request_us_ + kPassIdleUs)) {
+            pass_leave(now_us, node);  // the tool went away without handing the bus back
+        }
+        return;
+    }
     if (probe_.active()) {
         if (probe_.step(now_us)) finish_probe(now_us, node);
         return;
@@ -120,6 +128,87 @@ void ServoBus::finish_probe(uint32_t now_us, mav::Node &node)
         }
     }
     next_probe_us_ = now_us + kReprobeUs;
+    restart_chain(now_us);
+}
+
+// ------------------------------------------------------------------ pass-through
+void ServoBus::pass_request(uint32_t now_us, mav::Node &node, bool armed)
+{
+    mav::SerialControlRequest &q = node.outputs_mut().serial;
+    q.fresh = false;
+    if (armed) {
+        // at most one text a second: a tool retrying must not flood the radio
+        if (!refused_once_ || due(now_us, refused_text_us_ + 1000000u)) {
+            node.statustext(MAV_SEVERITY_WARNING, "Servo pass-through refused: armed");
+            refused_text_us_ = now_us;
+            refused_once_ = true;
+        }
+        return;
+    }
+    if (!(q.flags & SERIAL_CONTROL_FLAG_EXCLUSIVE)) {
+        if (pass_) pass_leave(now_us, node);
+        return;  // without exclusive access nothing goes on the bus the chain owns
+    }
+    last_request_us_ = now_us;
+    if (!pass_) {
+        pass_ = true;
+        probe_.stop();
+        status_ = ServoBusStatus::Passthrough;
+        node.statustext(MAV_SEVERITY_INFO, "Servo pass-through on (ESCs at minimum)");
+    }
+    pass_link_ = q.link;
+    multi_ = (q.flags & SERIAL_CONTROL_FLAG_MULTI) != 0;
+    pend_n_ = 0;
+    bool ok = true;
+    if (q.baudrate != 0 && q.baudrate != uart_.baud()) {
+        hal::UartConfig uc;
+        uc.baud = q.baudrate;
+        uc.rs485_de_pin = de_pin_;
+        ok = uart_.begin(uc);
+        if (!ok) {
+            mav::TextBuf t;
+            t.add("Servo pass-through: ").add_num(q.baudrate, 0).add(" bps not possible");
+            node.statustext(MAV_SEVERITY_WARNING, t.c_str());
+        }
+    }
+    if (ok && q.count > 0) {
+        uart_.discard_input();  // each request is a new transaction: stale bytes belong to nobody
+        ok = uart_.write(q.data, q.count) == q.count;
+    }
+    if (q.flags & SERIAL_CONTROL_FLAG_RESPOND) {
+        collecting_ = true;
+        // the window opens when our bytes have left (10 bits each at the bus rate)
+        const uint32_t tx_us = ok ? static_cast<uint32_t>(q.count) * uart_.byte_time_us() : 0u;
+        collect_until_us_ = now_us + tx_us + (ok ? static_cast<uint32_t>(q.timeout_ms) * 1000u : 0u);
+    }
+}
+
+void ServoBus::pass_collect(uint32_t now_us, mav::Node &node)
+{
+    const bool closed = due(now_us, collect_until_us_);
+    while (pend_n_ < sizeof pend_) {
+        const size_t n = uart_.read(pend_ + pend_n_, sizeof pend_ - pend_n_);
+        if (n == 0) break;
+        pend_n_ = static_cast<uint8_t>(pend_n_ + n);
+        if (pend_n_ == sizeof pend_ && multi_ && node.serial_control_reply(pass_link_, pend_, pend_n_)) pend_n_ = 0;
+    }
+    if (!closed) return;
+    if (node.serial_control_reply(pass_link_, pend_, pend_n_)) {
+        pend_n_ = 0;
+        collecting_ = false;
+    }
+}
+
+void ServoBus::pass_leave(uint32_t now_us, mav::Node &node)
+{
+    pass_ = false;
+    collecting_ = false;
+    status_ = ServoBusStatus::Running;
+    found_baud_ = 0;
+    found_id_ = 0;
+    reported_ = 0;
+    next_probe_us_ = now_us;  // a set-up that still fails is reported afresh
+    node.statustext(MAV_SEVERITY_INFO, "Servo pass-through off");
     restart_chain(now_us);
 }
 

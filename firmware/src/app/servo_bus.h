@@ -8,6 +8,15 @@
 // setup") and in AH_JOINT_STATE.bus_status / found_baud / found_id. The probe runs
 // again every kReprobeUs while the set-up keeps failing (servo power switched on after
 // the Teensy's USB power); the STATUSTEXT is repeated only when the finding changes.
+//
+// Pass-through (what ArduPilot users know from GPS pass-through over MAVLink): a
+// SERIAL_CONTROL with device SERIAL_CONTROL_SERIAL1 and flag EXCLUSIVE from a USB link
+// stops the chain and hands the UART to the ground tool: each message's bytes go out on
+// the bus (at its baudrate, 0 = unchanged), and with RESPOND what comes back within its
+// timeout [ms] returns as SERIAL_CONTROL replies (MULTI: in 70-byte pieces as they fill,
+// then the rest, possibly empty, when the window closes). Refused while armed; arming is
+// refused while it runs (the ESCs stay at minimum). A message without EXCLUSIVE, or
+// kPassIdleUs without any, gives the bus back: the chain sets up again at the bus rate.
 #pragma once
 
 #include <cstdint>
@@ -31,6 +40,7 @@ enum class ServoBusStatus : uint8_t {  // = AH_SERVO_BUS_STATUS
 class ServoBus {
 public:
     static constexpr uint32_t kReprobeUs = 30000000;
+    static constexpr uint32_t kPassIdleUs = 5000000;
 
     ServoBus(hal::Uart &uart, dxl::Xh430Chain &chain) : uart_(uart), chain_(chain), probe_(uart) {}
     // Opens the UART at the bus rate and starts the chain's set-up.
@@ -43,8 +53,12 @@ public:
     uint8_t found_id() const { return found_id_; }
     const dxl::ProbeResult &last_probe() const { return probe_.result(); }
     uint32_t probes() const { return probes_; }
+    bool passthrough() const { return pass_; }
 
 private:
+    void pass_request(uint32_t now_us, mav::Node &node, bool armed);
+    void pass_collect(uint32_t now_us, mav::Node &node);
+    void pass_leave(uint32_t now_us, mav::Node &node);
     void finish_probe(uint32_t now_us, mav::Node &node);
     void restart_chain(uint32_t now_us);
     bool configured_id(uint8_t id) const;
@@ -61,6 +75,17 @@ private:
     uint32_t next_probe_us_ = 0;
     uint32_t reported_ = 0;  // signature of the last finding reported (0: none yet)
     uint32_t probes_ = 0;
+    // pass-through
+    bool pass_ = false;
+    bool collecting_ = false;
+    bool multi_ = false;
+    int8_t pass_link_ = -1;
+    uint32_t collect_until_us_ = 0;
+    uint32_t last_request_us_ = 0;
+    uint32_t refused_text_us_ = 0;
+    bool refused_once_ = false;
+    uint8_t pend_[70] = {};
+    uint8_t pend_n_ = 0;
 };
 
 }  // namespace ah::app

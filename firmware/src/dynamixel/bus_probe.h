@@ -49,6 +49,8 @@ public:
     // Advances; true once every rate is done (result() then holds what answered).
     bool step(uint32_t now_us);
     bool active() const { return active_; }
+    // Abandons a sweep (the UART is handed to someone else).
+    void stop() { active_ = false; }
     const ProbeResult &result() const { return res_; }
 
 private:

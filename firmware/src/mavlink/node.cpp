@@ -50,6 +50,7 @@ bool needs_signature(uint32_t msgid)
     case MAVLINK_MSG_ID_AH_PICK_PLACE_MISSION:
     case MAVLINK_MSG_ID_HIL_SENSOR:
     case MAVLINK_MSG_ID_AH_HIL_JOINT_SENSOR:
+    case MAVLINK_MSG_ID_SERIAL_CONTROL:
         return true;
     default:
         return false;
@@ -298,6 +299,25 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         if (idx >= 0 && idx < Params::count()) l.param_pending |= 1ull << idx;
         break;
     }
+    case MAVLINK_MSG_ID_SERIAL_CONTROL: {
+        // pass-through to the servo bus, from a USB ground tool only (never the radio)
+        mavlink_serial_control_t r;
+        mavlink_msg_serial_control_decode(&msg, &r);
+        if (r.flags & SERIAL_CONTROL_FLAG_REPLY) break;
+        if (l.kind != LinkKind::Usb || r.device != kServoSerialDevice || r.count > sizeof r.data) {
+            ++l.c.rx_refused;
+            break;
+        }
+        SerialControlRequest &q = out_.serial;
+        q.fresh = true;
+        q.link = static_cast<int8_t>(&l - links_);
+        q.flags = r.flags;
+        q.timeout_ms = r.timeout;
+        q.baudrate = r.baudrate;
+        q.count = r.count;
+        std::memcpy(q.data, r.data, r.count);
+        break;
+    }
     case MAVLINK_MSG_ID_PARAM_SET:
         handle_param_set(l, msg);
         break;
@@ -534,6 +554,8 @@ uint8_t Node::try_arm(char *why, size_t why_n, bool force)
         reason = "battery low";
     } else if (fs_.active != 0) {
         reason = "failsafe active";
+    } else if (in.servo_passthrough) {
+        reason = "servo pass-through active";
     } else if (in.esc_reset_lockout && !force) {
         // a reset in flight must not spin the rotors up by itself (an arm command
         // retried from before it); the force flag says a person means it
@@ -549,6 +571,17 @@ uint8_t Node::try_arm(char *why, size_t why_n, bool force)
 }
 
 void Node::disarm(const char *why) { set_armed(false, why); }
+
+bool Node::serial_control_reply(int link, const uint8_t *data, uint8_t n)
+{
+    if (link < 0 || link >= n_links_ || n > sizeof links_[link].serial_data) return false;
+    Link &l = links_[link];
+    if (l.serial_pending) return false;
+    std::memcpy(l.serial_data, data, n);
+    l.serial_n = n;
+    l.serial_pending = true;
+    return true;
+}
 
 void Node::report_mission(const MissionStatus &s)
 {
@@ -992,6 +1025,13 @@ void Node::service_tx(Link &l, uint32_t now_us)
         --l.ack_n;
     }
     if (l.ack_n > 0) return;
+    // 2b. the servo pass-through's reply (a ground tool is waiting for it)
+    if (l.serial_pending && fits(l, MAVLINK_MSG_ID_SERIAL_CONTROL, limited)) {
+        mavlink_msg_serial_control_pack_chan(sysid_, compid_, l.chan, &msg, kServoSerialDevice,
+                                             SERIAL_CONTROL_FLAG_REPLY, 0, 0, l.serial_n, l.serial_data);
+        if (!emit(l, msg)) return;
+        l.serial_pending = false;
+    }
     // 3. STATUSTEXT events
     const int cap = static_cast<int>(sizeof l.texts / sizeof l.texts[0]);
     while (l.text_n > 0 && fits(l, MAVLINK_MSG_ID_STATUSTEXT, limited)) {

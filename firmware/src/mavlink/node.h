@@ -63,6 +63,9 @@ struct NodeConfig {
     uint32_t radio_fifo_bytes = 0;              // informational (link_stats)
 };
 
+// SERIAL_CONTROL device of the Dynamixel bus (the Teensy's Serial1 in the port plan).
+constexpr uint8_t kServoSerialDevice = SERIAL_CONTROL_SERIAL1;
+
 class Node {
 public:
     static constexpr int kMaxLinks = 3;
@@ -94,6 +97,9 @@ public:
     void report_mission(const MissionStatus &s);
     // Queue a STATUSTEXT (MAV_SEVERITY) on every link.
     void statustext(uint8_t severity, const char *text);
+    // Queue a SERIAL_CONTROL reply (flags REPLY) with n <= 70 bytes of the servo bus on
+    // one link; false while the previous one has not left yet (call again later).
+    bool serial_control_reply(int link, const uint8_t *data, uint8_t n);
 
     const CommandOutputs &outputs() const { return out_; }
     CommandOutputs &outputs_mut() { return out_; }  // the consumer clears the *fresh flags
@@ -147,6 +153,9 @@ private:
         int param_list_next = -1;                // -1: no list transfer running
         bool link_stats_pending = false;
         bool mission_pending = false;            // AH_MISSION_STATUS queued
+        bool serial_pending = false;             // SERIAL_CONTROL reply queued
+        uint8_t serial_n = 0;
+        uint8_t serial_data[70] = {};
         bool hb_sent = false;
         uint32_t hb_last_us = 0;
         // receive resynchronisation: the bytes of the frame being parsed, re-scanned

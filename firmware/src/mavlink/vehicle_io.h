@@ -81,6 +81,8 @@ struct VehicleInputs {
     // the ESCs are locked at minimum after a watchdog reset (esc_output.h): arming needs
     // the MAVLink "force" (param2 = 21196), which clears the lockout
     bool esc_reset_lockout = false;
+    // the servo bus is bridged to a ground tool (SERIAL_CONTROL): arming is refused
+    bool servo_passthrough = false;
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -136,6 +138,18 @@ struct MissionStatus {
 };
 
 // What the MAVLink layer decided, for the rest of the firmware to act on.
+// SERIAL_CONTROL for the servo bus (the ground tool's pass-through, MAVLink common):
+// the bytes to send on the Dynamixel UART and how to answer.
+struct SerialControlRequest {
+    bool fresh = false;           // set on arrival; the consumer clears it
+    int8_t link = -1;             // where it came from (the reply goes back there)
+    uint8_t flags = 0;            // SERIAL_CONTROL_FLAG
+    uint16_t timeout_ms = 0;      // collect the reply this long
+    uint32_t baudrate = 0;        // 0 = keep
+    uint8_t count = 0;
+    uint8_t data[70] = {};
+};
+
 struct CommandOutputs {
     bool armed = false;
     uint8_t mode = 0;             // AH_MODE (failsafe modes override the pilot's choice)
@@ -149,6 +163,7 @@ struct CommandOutputs {
     bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
     MissionUpload mission;
     MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
+    SerialControlRequest serial;
 };
 
 }  // namespace ah::mav

@@ -72,12 +72,15 @@ class DxlClient:
         return (tx_len + n_replies * rx_len) * self.byte_s() + n_replies * RETURN_DELAY_MAX_US * 1e-6 + self.margin_s
 
     # ------------------------------------------------------------ transactions
-    def _send(self, dxl_id: int, inst: int, params: bytes) -> bytes:
+    def _send(self, dxl_id: int, inst: int, params: bytes, rx_len: int, n_replies: int = 1) -> float:
+        """Sends one instruction; returns the deadline for its replies."""
         pkt = packet(dxl_id, inst, params)
+        budget = self._budget(len(pkt), rx_len, n_replies)
         self.t.discard_input()  # stale bytes belong to nobody
-        self.t.write(pkt)
+        # the bus time alone: a pass-through collects that long on the far side
+        self.t.write(pkt, budget - self.margin_s)
         self.sent.append(pkt)
-        return pkt
+        return time.monotonic() + budget
 
     def _collect(self, deadline: float, want_id: int | None, ids: set[int] | None = None,
                  settle_s: float = 0.0) -> tuple[list[Status], int]:
@@ -113,10 +116,10 @@ class DxlClient:
 
     def transact(self, dxl_id: int, inst: int, params: bytes, rx_params: int,
                  accept_ids: set[int] | None = None) -> Status:
-        pkt = self._send(dxl_id, inst, params)
+        deadline = self._send(dxl_id, inst, params, 11 + rx_params)
         ids = accept_ids or {dxl_id}
         settle = 2 * (RETURN_DELAY_MAX_US * 1e-6 + (11 + rx_params) * self.byte_s())
-        got, bad = self._collect(time.monotonic() + self._budget(len(pkt), 11 + rx_params), dxl_id, ids, settle)
+        got, bad = self._collect(deadline, dxl_id, ids, settle)
         if len(got) > 1 or (got and bad):
             raise Collision(f"two replies for ID {dxl_id}")
         if bad and not got:
@@ -141,8 +144,6 @@ class DxlClient:
         """Every servo answers a broadcast PING in turn; the window covers one status packet
         and the longest return delay per possible ID up to max_id (the dynamixel-sdk's
         broadcastPing window). Returns the replies (ID order) and the corrupt packets seen."""
-        pkt = self._send(BROADCAST_ID, PING, b"")
-        n = max(1, min(max_id, 252) + 1)
-        deadline = time.monotonic() + self._budget(len(pkt), 14, n)
+        deadline = self._send(BROADCAST_ID, PING, b"", 14, max(1, min(max_id, 252) + 1))
         got, bad = self._collect(deadline, None)
         return sorted(got, key=lambda s: s.dxl_id), bad

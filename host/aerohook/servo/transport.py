@@ -15,7 +15,8 @@ class Transport(Protocol):
     baud: int
 
     def set_baud(self, baud: int) -> None: ...
-    def write(self, data: bytes) -> None: ...
+    # reply_window_s: how long the replies take on the bus (a pass-through collects that long)
+    def write(self, data: bytes, reply_window_s: float = 0.0) -> None: ...
     def read(self, deadline: float) -> bytes: ...  # what arrives before time.monotonic() > deadline
     def discard_input(self) -> None: ...
     def close(self) -> None: ...
@@ -43,7 +44,7 @@ class SerialTransport:
             raise TransportError(f"{self.port}: cannot set {baud} bps: {_reason(exc)}") from None
         self.baud = baud
 
-    def write(self, data: bytes) -> None:
+    def write(self, data: bytes, reply_window_s: float = 0.0) -> None:
         try:
             self._s.write(data)
             self._s.flush()
