@@ -75,3 +75,53 @@ def test_setup_at_runtime_is_picked_up() -> None:
     assert "Servos: set up and running" in texts
     last = [m for m in sitl.received if m.get_type() == "AH_JOINT_STATE"][-1]
     assert (last.bus_status, last.health) == (RUNNING, 0b11)
+
+
+def test_cpp_line_model_matches_python_with_factory_servos() -> None:
+    """The SITL's C++ exchange in line mode (rate gating, colliding replies merged) against
+    devices/xh430_line.Xh430Line on Python servos, byte for byte and table for table,
+    through the boot probe and pass-through PINGs / READs that collide."""
+    from aerohook.sim.devices.fast_xh430 import FastServos
+    from aerohook.sim.devices.xh430 import XH430
+    from aerohook.sim.devices.xh430_line import Xh430Line
+    from aerohook.sim.devices.dxl_packet import crc16, packet
+    from aerohook.sim.sitl import LINK_USB
+
+    sitl = Sitl(SitlConfig(servo_start="factory"))
+    zc = [2048, 2300]  # two horns at different angles: their Present Position replies collide
+    fast = FastServos((1, 1), zero_counts=zc)
+    ref = [XH430(1, zero_counts=z) for z in zc]
+    line = Xh430Line(ref)
+    lib, seen = sitl.lib, {"exchanges": 0, "merged": 0}
+
+    def exchange() -> None:
+        tr = sitl.truth
+        th, thd, t_s = (float(tr.xi[7]), float(tr.xi[8])), (float(tr.nu[6]), float(tr.nu[7])), sitl.t_us * 1e-6
+        fast.exchange(th, thd, t_s)
+        wire = fast.last_wire()
+        if not wire:
+            return
+        for k, s in enumerate(ref):
+            s.set_joint(th[k], thd[k], time_s=t_s)
+        now = lib.ah_sim_time_us()
+        want = [((now + int(start)) & 0xFFFFFFFF, start, data) for start, data in line.transmit(wire, lib.ah_app_dxl_baud())]
+        got = [(at, start, data) for start, at, data in fast.last_replies()]
+        assert got == want, wire.hex()
+        for k in range(2):
+            assert bytes(fast.servos[k].table) == bytes(ref[k].table)
+        seen["exchanges"] += 1
+        for _, _, d in want:
+            if len(d) > 14:  # longer than a PING status: the READ both servos answered at once
+                assert crc16(d[:-2]) != d[-2] | d[-1] << 8  # the collision broke it
+                seen["merged"] += 1
+            else:
+                assert crc16(d[:-2]) == d[-2] | d[-1] << 8  # identical PING replies pass intact
+
+    sitl._exchange_dxl = exchange
+    sitl.servos = fast
+    sitl.run_for(0.3)  # boot, failed set-up at 4 Mbps, probe at every rate
+    for pkt in (packet(1, 0x01), packet(1, 0x02, bytes([132, 0, 4, 0]))):  # PING, READ Present Position
+        m = sitl.gcs.serial_control_encode(101, 4 | 2 | 16, 5, 57600, len(pkt), list(pkt.ljust(70, b"\0")))
+        sitl.send(LINK_USB, m.pack(sitl.gcs))
+        sitl.run_for(0.05)
+    assert seen["exchanges"] > 20 and seen["merged"] == 1

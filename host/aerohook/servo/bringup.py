@@ -83,16 +83,17 @@ def setup_servo(client: DxlClient, f: Found, new_id: int, new_baud: int) -> Setu
     t.set_baud(f.baud)
     dxl_id = f.dxl_id
 
-    def write(addr: int, value: int, what: str, accept: set[int] | None = None) -> None:
+    def write(addr: int, value: int, what: str, accept: set[int] | None = None, retries: int = 0) -> None:
         try:
-            st = client.write(dxl_id, addr, bytes([value]), accept)
+            st = client.write(dxl_id, addr, bytes([value]), accept, retries)
         except (NoReply, Collision) as exc:
-            raise SetupFailed(f"{what}: {exc}; the servo now holds ID {dxl_id} at {t.baud} bps") from None
+            # a lost status packet does not say whether the write took: look before saying
+            raise SetupFailed(f"{what}: {exc}; {_whereabouts(client, f, dxl_id, new_id, new_baud)}") from None
         if st.error & 0x7F:
             raise SetupFailed(f"{what}: servo answered {st.error_text}; it holds ID {dxl_id} at {t.baud} bps")
         rep.steps.append(what)
 
-    write(ADDR_TORQUE_ENABLE, 0, "torque off")
+    write(ADDR_TORQUE_ENABLE, 0, "torque off", retries=1)  # idempotent: safe to repeat
     if new_id != dxl_id:
         write(ADDR_ID, new_id, f"ID {dxl_id} -> {new_id}", {dxl_id, new_id})
         dxl_id = new_id
@@ -113,3 +114,17 @@ def setup_servo(client: DxlClient, f: Found, new_id: int, new_baud: int) -> Setu
                           f"expected ID {new_id}, code {CODE_BY_BAUD[new_baud]}, model {f.model}")
     rep.steps.append(f"read back ID {got_id}, baud code {got_code} ({new_baud} bps)")
     return rep
+
+
+def _whereabouts(client: DxlClient, f: Found, dxl_id: int, new_id: int, new_baud: int) -> str:
+    """Where the servo answers now, among the IDs and rates it could hold."""
+    t = client.t
+    for baud in dict.fromkeys((t.baud, f.baud, new_baud)):
+        t.set_baud(baud)
+        for i in dict.fromkeys((dxl_id, new_id, f.dxl_id)):
+            try:
+                client.ping(i)
+            except (NoReply, Collision):
+                continue
+            return f"the servo now answers as ID {i} at {baud} bps"
+    return "the servo no longer answers: rescan with `aerohook servo scan`"

@@ -57,10 +57,11 @@ class Status:
 
 
 class DxlClient:
-    def __init__(self, transport: Transport, margin_s: float = 0.02) -> None:
+    def __init__(self, transport: Transport, margin_s: float = 0.05) -> None:
         self.t = transport
-        # USB adapters deliver in bursts (FTDI latency timer, 16 ms by default; 1 ms set up
-        # as Dynamixel Wizard recommends) and the pass-through adds a MAVLink round trip
+        # USB adapters deliver in bursts: the FTDI latency timer is 16 ms by default, and the
+        # dynamixel-sdk allows two of them + 2 ms per packet; the pass-through adds a MAVLink
+        # round trip
         self.margin_s = margin_s
         self.sent: list[bytes] = []  # every instruction packet, for the tests and -v
 
@@ -115,30 +116,35 @@ class DxlClient:
                 return got, bad
 
     def transact(self, dxl_id: int, inst: int, params: bytes, rx_params: int,
-                 accept_ids: set[int] | None = None) -> Status:
-        deadline = self._send(dxl_id, inst, params, 11 + rx_params)
+                 accept_ids: set[int] | None = None, retries: int = 0) -> Status:
+        """One instruction and its status packet; a silent servo is asked ``retries`` more times
+        (a lost reply, as the firmware's bus does; never for writes whose effect moves the servo)."""
         ids = accept_ids or {dxl_id}
         settle = 2 * (RETURN_DELAY_MAX_US * 1e-6 + (11 + rx_params) * self.byte_s())
-        got, bad = self._collect(deadline, dxl_id, ids, settle)
-        if len(got) > 1 or (got and bad):
-            raise Collision(f"two replies for ID {dxl_id}")
-        if bad and not got:
-            raise Collision(f"corrupt reply for ID {dxl_id}")
-        if not got:
-            raise NoReply(f"ID {dxl_id}: no reply at {self.t.baud} bps")
-        return got[0]
+        for attempt in range(retries + 1):
+            deadline = self._send(dxl_id, inst, params, 11 + rx_params)
+            got, bad = self._collect(deadline, dxl_id, ids, settle)
+            if len(got) > 1 or (got and bad):
+                raise Collision(f"two replies for ID {dxl_id}")
+            if bad and not got:
+                raise Collision(f"corrupt reply for ID {dxl_id}")
+            if got:
+                return got[0]
+        raise NoReply(f"ID {dxl_id}: no reply at {self.t.baud} bps")
 
     def ping(self, dxl_id: int) -> Status:
-        return self.transact(dxl_id, PING, b"", 3)
+        return self.transact(dxl_id, PING, b"", 3, retries=1)
 
     def read(self, dxl_id: int, addr: int, length: int) -> Status:
-        st = self.transact(dxl_id, READ, bytes([addr & 0xFF, addr >> 8, length & 0xFF, length >> 8]), length)
+        st = self.transact(dxl_id, READ, bytes([addr & 0xFF, addr >> 8, length & 0xFF, length >> 8]), length,
+                           retries=1)
         if not (st.error & 0x7F) and len(st.params) != length:
             raise NoReply(f"ID {dxl_id}: {len(st.params)} bytes instead of {length}")
         return st
 
-    def write(self, dxl_id: int, addr: int, data: bytes, accept_ids: set[int] | None = None) -> Status:
-        return self.transact(dxl_id, WRITE, bytes([addr & 0xFF, addr >> 8]) + bytes(data), 0, accept_ids)
+    def write(self, dxl_id: int, addr: int, data: bytes, accept_ids: set[int] | None = None,
+              retries: int = 0) -> Status:
+        return self.transact(dxl_id, WRITE, bytes([addr & 0xFF, addr >> 8]) + bytes(data), 0, accept_ids, retries)
 
     def broadcast_ping(self, max_id: int = 252) -> tuple[list[Status], int]:
         """Every servo answers a broadcast PING in turn; the window covers one status packet

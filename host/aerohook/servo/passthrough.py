@@ -39,6 +39,7 @@ class MavSerialTransport:
         self._rx = bytearray()
         self._window_open = False
         self._owned = False
+        self.grace_s = 2.0
         hb = self._wait_heartbeat(heartbeat_timeout_s)
         if hb is None:
             self.close()
@@ -75,6 +76,10 @@ class MavSerialTransport:
         self._window_open = True
 
     def read(self, deadline: float) -> bytes:
+        # the firmware always closes a reply window with a short (maybe empty) reply: while
+        # one is open, wait for it a little past the bus-time deadline (a busy USB host,
+        # a vehicle loop slower than real time in SITL) rather than lose the reply
+        deadline += self.grace_s
         while True:
             if self._rx:
                 out = bytes(self._rx)

@@ -28,10 +28,16 @@ class SerialTransport:
     def __init__(self, port: str, baud: int = 57600) -> None:
         import serial  # pyserial; imported here so the CLI stays cheap to start
 
-        self._serial_mod = serial
+        self._errors: tuple[type[BaseException], ...] = (serial.SerialException, OSError, ValueError)
+        try:
+            import termios  # tcdrain on a vanished tty raises termios.error, not OSError
+
+            self._errors += (termios.error,)
+        except ImportError:  # not POSIX
+            pass
         try:
             self._s = serial.serial_for_url(port, baudrate=baud, timeout=0, write_timeout=1.0)
-        except (serial.SerialException, ValueError, OSError) as exc:
+        except self._errors as exc:
             raise TransportError(f"cannot open {port}: {_reason(exc)}") from None
         self.port = port
         self.baud = baud
@@ -40,7 +46,7 @@ class SerialTransport:
         try:
             self._s.flush()  # the bytes already queued leave at the old rate
             self._s.baudrate = baud
-        except (self._serial_mod.SerialException, ValueError, OSError) as exc:
+        except self._errors as exc:
             raise TransportError(f"{self.port}: cannot set {baud} bps: {_reason(exc)}") from None
         self.baud = baud
 
@@ -48,7 +54,7 @@ class SerialTransport:
         try:
             self._s.write(data)
             self._s.flush()
-        except (self._serial_mod.SerialException, OSError) as exc:
+        except self._errors as exc:
             raise TransportError(f"{self.port}: write failed ({_reason(exc)}): unplugged?") from None
 
     def read(self, deadline: float) -> bytes:
@@ -63,7 +69,7 @@ class SerialTransport:
                 if chunk:
                     out += chunk
                     return bytes(out) + self._drain()
-        except (self._serial_mod.SerialException, OSError) as exc:
+        except self._errors as exc:
             raise TransportError(f"{self.port}: read failed ({_reason(exc)}): unplugged?") from None
 
     def _drain(self) -> bytes:
@@ -73,7 +79,7 @@ class SerialTransport:
     def discard_input(self) -> None:
         try:
             self._s.reset_input_buffer()
-        except (self._serial_mod.SerialException, OSError) as exc:
+        except self._errors as exc:
             raise TransportError(f"{self.port}: {_reason(exc)}: unplugged?") from None
 
     def close(self) -> None:
@@ -90,6 +96,8 @@ _ERRNO = {2: "no such device (unplugged?)", 13: "permission denied (on Linux: ad
 
 def _reason(exc: BaseException) -> str:
     code = getattr(exc, "errno", None)
+    if code is None and exc.args and isinstance(exc.args[0], int):
+        code = exc.args[0]
     if code in _ERRNO:
         return _ERRNO[code]
     text = str(exc).strip().splitlines()

@@ -139,7 +139,7 @@ def test_wrong_baud_gets_no_answer() -> None:
             assert DxlClient(t).ping(1).params == bytes([0xF2, 0x03, 48])  # model 1010, firmware 48
         finally:
             t.close()
-    assert [b for b, _ in line.chunks] == [115200, 57600]
+    assert [b for b, _ in line.chunks] == [115200, 115200, 57600]  # asked twice, then heard
 
 
 def test_baud_change_applies_after_the_status_packet() -> None:
@@ -212,3 +212,12 @@ def test_bad_rate_is_refused_before_opening(capsys, tmp_path) -> None:
     assert e.value.code == 2
     rc, _, err = cli(capsys, "servo", "setup", "--port", str(tmp_path / "x"), "--id", "1", "--baud", "38400")
     assert rc == 2 and "--baud must be one of" in err
+
+
+def test_adapter_unplugged_during_setup(capsys) -> None:
+    s = factory(0.0)
+    with PtyServoLine([s]) as line:
+        line.unplug_after = 3  # broadcast PING, identity READ, position READ; then gone
+        rc, out, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", "2", "--bauds", "57600", *FAST)
+    assert rc == 2 and err.count("\n") == 1 and "unplugged?" in err
+    assert (s.id, s.get("baud_rate")) == (1, 1)  # the torque-off write never reached it

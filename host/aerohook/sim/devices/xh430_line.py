@@ -129,6 +129,7 @@ class PtyServoLine:
         self.line = Xh430Line(servos)
         self.on_bytes = on_bytes
         self.dead = False
+        self.unplug_after: int | None = None  # pull the adapter out after this many chunks
         self.chunks: list[tuple[int, bytes]] = []
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)
@@ -152,10 +153,9 @@ class PtyServoLine:
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
         for fd in (self._master, self._slave):
-            try:
+            if fd >= 0:
                 os.close(fd)
-            except OSError:
-                pass
+        self._master = self._slave = -1
 
     def _serve(self) -> None:
         while not self._stop.is_set():
@@ -172,5 +172,10 @@ class PtyServoLine:
                 self.on_bytes(data, baud)
             if self.dead:
                 continue
+            if self.unplug_after is not None and len(self.chunks) >= self.unplug_after:
+                self._stop.set()
+                os.close(self._master)
+                self._master = -1  # never closed twice (the number may belong to someone else by then)
+                return
             for _start, reply in self.line.transmit(data, baud):
                 os.write(self._master, reply)
