@@ -19,13 +19,17 @@ def _fwlib(make_target):
     make_target("fwlib")
 
 
+def heard(sitl: Sitl) -> tuple[list[str], list]:
+    """The STATUSTEXTs and AH_JOINT_STATEs the firmware sent on USB so far."""
+    texts = [m.text for m in sitl.received if m.get_type() == "STATUSTEXT"]
+    return texts, [m for m in sitl.received if m.get_type() == "AH_JOINT_STATE"]
+
+
 def boot(seconds: float, **cfg) -> tuple[Sitl, list[str], list]:
     sitl = Sitl(SitlConfig(**cfg))
     sitl.keep_messages = True
     sitl.run_for(seconds)
-    texts = [m.text for m in sitl.received if m.get_type() == "STATUSTEXT"]
-    joints = [m for m in sitl.received if m.get_type() == "AH_JOINT_STATE"]
-    return sitl, texts, joints
+    return (sitl, *heard(sitl))
 
 
 @pytest.mark.parametrize("fast", [True, False])
@@ -58,23 +62,21 @@ def test_no_servo_at_any_rate() -> None:
         s.table[8] = 9  # a code no rate answers to: as good as unpowered
     sitl.keep_messages = True
     sitl.run_for(0.8)
-    texts = [m.text for m in sitl.received if m.get_type() == "STATUSTEXT"]
+    texts, joints = heard(sitl)
     assert "Servos: none answers at any rate (12 V? A/B?)" in texts
-    last = [m for m in sitl.received if m.get_type() == "AH_JOINT_STATE"][-1]
-    assert (last.bus_status, last.found_baud) == (NOT_FOUND, 0)
+    assert (joints[-1].bus_status, joints[-1].found_baud) == (NOT_FOUND, 0)
 
 
 def test_setup_at_runtime_is_picked_up() -> None:
     """The user fixes the servos while the firmware runs (the chain retries its set-up)."""
-    sitl, texts, _ = boot(0.5, servo_start="factory")
+    sitl, _, _ = boot(0.5, servo_start="factory")
     for k, s in enumerate(sitl.servos.servos):  # what `aerohook servo setup --id k+1` leaves
         s.table[7], s.table[8] = k + 1, 6
     sitl.received.clear()
     sitl.run_for(0.5)
-    texts = [m.text for m in sitl.received if m.get_type() == "STATUSTEXT"]
+    texts, joints = heard(sitl)
     assert "Servos: set up and running" in texts
-    last = [m for m in sitl.received if m.get_type() == "AH_JOINT_STATE"][-1]
-    assert (last.bus_status, last.health) == (RUNNING, 0b11)
+    assert (joints[-1].bus_status, joints[-1].health) == (RUNNING, 0b11)
 
 
 def test_cpp_line_model_matches_python_with_factory_servos() -> None:

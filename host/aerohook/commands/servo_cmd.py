@@ -100,29 +100,45 @@ def _scan(client, args: argparse.Namespace):
             bar.close()
 
 
-def run_scan(args: argparse.Namespace) -> int:
+def _session(args: argparse.Namespace, job):
+    """Opens the port, runs job(client) and closes it; (exit status, result): transport
+    trouble and refusals are one line on stderr and status 2, a failed set-up 1."""
+    from ..servo.bringup import SetupFailed, SetupRefused
     from ..servo.transport import TransportError
 
     try:
         client, t = _open(args)
     except TransportError as exc:
         _err(str(exc))
-        return 2
+        return 2, None
     try:
-        res, bauds = _scan(client, args)
+        return 0, job(client)
     except TransportError as exc:
         _err(str(exc))
-        return 2
+        return 2, None
+    except SetupRefused as exc:
+        _err(f"{exc} (nothing written)")
+        return 2, None
+    except SetupFailed as exc:
+        _err(str(exc))
+        return 1, None
     finally:
         t.close()
-    if args.json:
-        print(json.dumps(res.to_json(), indent=1))
-    else:
-        for f in res.found:
-            print(f.describe())
-        total = sum(res.seconds_per_baud.values())
-        n_ok = sum(1 for f in res.found if not f.collision)
-        print(f"{n_ok} servo(s), {len(res.found) - n_ok} collision(s); {len(bauds)} rates in {total:.1f} s")
+
+
+def _print(args: argparse.Namespace, doc: dict, lines: list[str]) -> None:
+    print(json.dumps(doc, indent=1) if args.json else "\n".join(lines))
+
+
+def run_scan(args: argparse.Namespace) -> int:
+    rc, out = _session(args, lambda client: _scan(client, args))
+    if rc:
+        return rc
+    res, bauds = out
+    n_ok = sum(1 for f in res.found if not f.collision)
+    _print(args, res.to_json(), [f.describe() for f in res.found] + [
+        f"{n_ok} servo(s), {len(res.found) - n_ok} collision(s); {len(bauds)} rates in "
+        f"{sum(res.seconds_per_baud.values()):.1f} s"])
     if not res.found:
         _err(f"no servo answered at {', '.join(str(b) for b in bauds)} bps: check power (12 V) and the A/B wiring")
         return 1
@@ -130,9 +146,8 @@ def run_scan(args: argparse.Namespace) -> int:
 
 
 def run_setup(args: argparse.Namespace) -> int:
-    from ..servo.bringup import SetupFailed, SetupRefused, choose, firmware_settings, setup_servo
+    from ..servo.bringup import choose, firmware_settings, setup_servo
     from ..servo.client import CODE_BY_BAUD
-    from ..servo.transport import TransportError
 
     ids, fw_baud = firmware_settings()
     new_baud = fw_baud if args.baud is None else args.baud
@@ -140,28 +155,19 @@ def run_setup(args: argparse.Namespace) -> int:
         if b is not None and b not in CODE_BY_BAUD:
             _err(f"{what} must be one of {sorted(CODE_BY_BAUD)}, got {b}")
             return 2
-    try:
-        client, t = _open(args)
-    except TransportError as exc:
-        _err(str(exc))
-        return 2
-    try:
-        args.bauds = args.bauds or ([args.from_baud] if args.from_baud else None)
+    args.bauds = args.bauds or ([args.from_baud] if args.from_baud else None)
+
+    def job(client):
         res, _ = _scan(client, args)
         f = choose(res, args.from_id, args.from_baud, args.id, new_baud)
-        rep = setup_servo(client, f, args.id, new_baud)
-    except (TransportError, SetupRefused) as exc:
-        _err(str(exc) + " (nothing written)" if isinstance(exc, SetupRefused) else str(exc))
-        return 2
-    except SetupFailed as exc:
-        _err(str(exc))
-        return 1
-    finally:
-        t.close()
-    if args.json:
-        print(json.dumps(rep.to_json(), indent=1))
-    else:
-        print(f"servo ID {f.dxl_id} at {f.baud} bps -> ID {rep.dxl_id} at {rep.baud} bps: " + ", ".join(rep.steps))
-        if rep.dxl_id not in ids or rep.baud != fw_baud:
-            print(f"note: the firmware uses IDs {', '.join(map(str, ids))} at {fw_baud} bps")
+        return f, setup_servo(client, f, args.id, new_baud)
+
+    rc, out = _session(args, job)
+    if rc:
+        return rc
+    f, rep = out
+    lines = [f"servo ID {f.dxl_id} at {f.baud} bps -> ID {rep.dxl_id} at {rep.baud} bps: " + ", ".join(rep.steps)]
+    if rep.dxl_id not in ids or rep.baud != fw_baud:
+        lines.append(f"note: the firmware uses IDs {', '.join(map(str, ids))} at {fw_baud} bps")
+    _print(args, rep.to_json(), lines)
     return 0
