@@ -11,7 +11,7 @@ import pytest
 from aerohook.servo.bringup import firmware_settings
 from aerohook.sim.sitl import Sitl, SitlConfig
 
-RUNNING, NOT_FOUND, WRONG_SETTINGS = 0, 2, 3  # AH_SERVO_BUS_STATUS (firmware/mavlink/aerohook.xml)
+RUNNING, NOT_FOUND, WRONG_SETTINGS, SETUP_FAILED = 0, 2, 3, 4  # AH_SERVO_BUS_STATUS (firmware/mavlink/aerohook.xml)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -39,6 +39,7 @@ def test_factory_servos_found_and_reported(fast: bool) -> None:
     assert sitl.lib.ah_app_dxl_baud() == bus_baud  # the UART is back at the bus rate after the probe
     assert "Servo ID 1 at 57600 bps, bus 4000000" in texts
     assert "Servos: run aerohook servo setup" in texts
+    assert "Servo ID 2 not found at any rate" in texts  # both answer as ID 1
     assert texts.count("Servo ID 1 at 57600 bps, bus 4000000") == 1  # once, not every retry
     last = joints[-1]
     assert (last.bus_status, last.found_baud, last.found_id) == (WRONG_SETTINGS, 57600, 1)
@@ -127,3 +128,14 @@ def test_cpp_line_model_matches_python_with_factory_servos() -> None:
         sitl.send(LINK_USB, m.pack(sitl.gcs))
         sitl.run_for(0.05)
     assert seen["exchanges"] > 20 and seen["merged"] == 1
+
+
+def test_one_servo_missing() -> None:
+    sitl = Sitl(SitlConfig())
+    sitl.servos.servos[1].table[8] = 9  # the joint-2 servo unplugged
+    sitl.keep_messages = True
+    sitl.run_for(0.5)
+    texts, joints = heard(sitl)
+    assert "Servo ID 2 not found at any rate" in texts
+    assert not [t for t in texts if t.startswith("Servos answer") or "run aerohook" in t]
+    assert (joints[-1].bus_status, joints[-1].found_baud) == (SETUP_FAILED, 0)

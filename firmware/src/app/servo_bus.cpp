@@ -110,25 +110,45 @@ void ServoBus::finish_probe(uint32_t now_us, mav::Node &node)
     if (sig == 0) sig = 1;
     if (sig != reported_) {
         reported_ = sig;
-        if (status_ == ServoBusStatus::NotFound) {
-            node.statustext(MAV_SEVERITY_CRITICAL, "Servos: none answers at any rate (12 V? A/B?)");
-        } else if (status_ == ServoBusStatus::SetupFailed) {
-            mav::TextBuf t;
-            t.add("Servos answer at ").add_num(baud_, 0).add(" bps but set-up fails");
-            node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
-        } else {
-            for (size_t k = 0; k < r.n_hits; ++k) {
-                const dxl::ProbeHit &h = r.hits[k];
-                if (h.baud == baud_ && configured_id(h.id)) continue;
-                mav::TextBuf t;  // "Servo ID 1 at 57600 bps, bus 4000000" fits the 50 chars
-                t.add("Servo ID ").add_num(h.id, 0).add(" at ").add_num(h.baud, 0).add(" bps, bus ").add_num(baud_, 0);
-                node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
-            }
-            node.statustext(MAV_SEVERITY_CRITICAL, "Servos: run aerohook servo setup");
-        }
+        report(node);
     }
     next_probe_us_ = now_us + kReprobeUs;
     restart_chain(now_us);
+}
+
+// The finding in words: each servo at the wrong rate / ID, each configured ID that
+// answered nowhere, and what to do (STATUSTEXT is 50 characters: one fact per line).
+void ServoBus::report(mav::Node &node) const
+{
+    const dxl::ProbeResult &r = probe_.result();
+    if (status_ == ServoBusStatus::NotFound) {
+        node.statustext(MAV_SEVERITY_CRITICAL, "Servos: none answers at any rate (12 V? A/B?)");
+        return;
+    }
+    for (size_t k = 0; k < r.n_hits; ++k) {
+        const dxl::ProbeHit &h = r.hits[k];
+        if (h.baud == baud_ && configured_id(h.id)) continue;
+        mav::TextBuf t;  // "Servo ID 1 at 57600 bps, bus 4000000" fits the 50 characters
+        t.add("Servo ID ").add_num(h.id, 0).add(" at ").add_num(h.baud, 0).add(" bps, bus ").add_num(baud_, 0);
+        node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
+    }
+    bool all_here = true;
+    for (uint8_t k = 0; k < chain_cfg_.n_servos; ++k) {
+        bool seen = false;
+        for (size_t i = 0; i < r.n_hits; ++i) seen = seen || r.hits[i].id == chain_cfg_.ids[k];
+        if (seen) continue;
+        all_here = false;
+        mav::TextBuf t;
+        t.add("Servo ID ").add_num(chain_cfg_.ids[k], 0).add(" not found at any rate");
+        node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
+    }
+    if (status_ == ServoBusStatus::WrongSettings) {
+        node.statustext(MAV_SEVERITY_CRITICAL, "Servos: run aerohook servo setup");
+    } else if (all_here) {  // every ID answers where it should: the set-up itself fails
+        mav::TextBuf t;
+        t.add("Servos answer at ").add_num(baud_, 0).add(" bps but set-up fails");
+        node.statustext(MAV_SEVERITY_CRITICAL, t.c_str());
+    }
 }
 
 // ------------------------------------------------------------------ pass-through

@@ -60,6 +60,7 @@ private:
     void pass_collect(uint32_t now_us, mav::Node &node);
     void pass_leave(uint32_t now_us, mav::Node &node);
     void finish_probe(uint32_t now_us, mav::Node &node);
+    void report(mav::Node &node) const;
     void restart_chain(uint32_t now_us);
     bool configured_id(uint8_t id) const;
 

@@ -28,6 +28,7 @@ bool BusProbe::start(const uint8_t *ids, size_t n, int16_t de_pin, uint32_t now_
     bc.return_delay_us = 500;
     bc.retries = 1;
     bus_.configure(bc);
+    bus_.abort();  // a sweep cut short by the pass-through left a transaction behind
     rate_ = 0;
     start_us_ = now_us;
     active_ = true;

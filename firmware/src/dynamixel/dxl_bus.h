@@ -65,6 +65,8 @@ public:
     BusState state() const { return state_; }
     // Done/Timeout -> Idle (the replies stay readable until the next start).
     void acknowledge() { if (state_ != BusState::Busy) state_ = BusState::Idle; }
+    // Abandons whatever is under way (the UART was re-begun or handed to someone else).
+    void abort() { state_ = BusState::Idle; }
 
     size_t n_expected() const { return n_expected_; }
     const Reply &reply(size_t k) const { return replies_[k]; }

@@ -30,6 +30,7 @@ bool Xh430Chain::begin(const ChainConfig &cfg, uint32_t now_us)
     BusConfig bc = cfg_.bus;
     if (bc.return_delay_us < 500u) bc.return_delay_us = 500u;
     bus_.configure(bc);
+    bus_.abort();  // a restart abandons the transaction of the previous run
     for (uint8_t k = 0; k < kMaxServos; ++k) {
         joints_[k] = JointState{};
         torque_cmd_[k] = 0.0;

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .client import (ADDR_BAUD, ADDR_ID, ADDR_MODEL, ADDR_TORQUE_ENABLE, BAUD_BY_CODE, CODE_BY_BAUD, XH430_MODELS,
+from .client import (ADDR_BAUD, ADDR_ID, ADDR_MODEL, ADDR_TORQUE_ENABLE, BAUD_BY_CODE, CODE_BY_BAUD, MODEL_XH430_W210,
                      Collision, DxlClient, NoReply)
 from .scan import Found, ScanResult
 
@@ -63,9 +63,10 @@ def choose(scan: ScanResult, from_id: int | None, from_baud: int | None, new_id:
     if f.collision:
         raise SetupRefused(f"more than one servo answers at ID {f.dxl_id} at {f.baud} bps (their replies collide): "
                            "connect one servo at a time")
-    if f.model not in XH430_MODELS:
-        raise SetupRefused(f"ID {f.dxl_id} at {f.baud} bps is {f.model_name}, not an XH430"
-                           + (f" ({f.error})" if f.error else ""))
+    if f.model != MODEL_XH430_W210:
+        raise SetupRefused(f"ID {f.dxl_id} at {f.baud} bps is {f.model_name}"
+                           + (f" ({f.error})" if f.error else "")
+                           + f": the firmware drives the XH430-W210 (model {MODEL_XH430_W210}) only")
     for other in scan.found:
         if other is not f and other.dxl_id == new_id and other.baud == new_baud:
             raise SetupRefused(f"ID {new_id} at {new_baud} bps is already taken by another servo: "

@@ -18,7 +18,8 @@ PING, READ, WRITE = 0x01, 0x02, 0x03
 # XH430-W210 control table (e-manual): EEPROM (writable with torque off), then RAM
 ADDR_MODEL, ADDR_FIRMWARE, ADDR_ID, ADDR_BAUD, ADDR_RETURN_DELAY = 0, 6, 7, 8, 9
 ADDR_TORQUE_ENABLE, ADDR_PRESENT_POSITION = 64, 132
-XH430_MODELS = {1010: "XH430-W210", 1000: "XH430-W350", 1011: "XH430-V210", 1001: "XH430-V350"}
+MODEL_XH430_W210 = 1010  # Model Number (address 0) of the XH430-W210; the firmware drives this one
+MODEL_NAMES = {MODEL_XH430_W210: "XH430-W210"}
 
 #: Baud Rate register (8) codes of the X series
 BAUD_BY_CODE = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000,

@@ -9,8 +9,8 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable, Iterable
 
-from .client import (ADDR_MODEL, ADDR_PRESENT_POSITION, BAUD_BY_CODE, SCAN_ORDER, XH430_MODELS, Collision,
-                     DxlClient, NoReply)
+from .client import (ADDR_MODEL, ADDR_PRESENT_POSITION, BAUD_BY_CODE, MODEL_NAMES, SCAN_ORDER, Collision, DxlClient,
+                     NoReply)
 
 
 @dataclass
@@ -27,7 +27,7 @@ class Found:
     def model_name(self) -> str:
         if self.model is None:
             return "?"
-        return XH430_MODELS.get(self.model, f"model {self.model}")
+        return MODEL_NAMES.get(self.model, f"model {self.model}")
 
     def describe(self) -> str:
         if self.collision:

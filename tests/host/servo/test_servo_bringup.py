@@ -221,3 +221,13 @@ def test_adapter_unplugged_during_setup(capsys) -> None:
         rc, out, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", "2", "--bauds", "57600", *FAST)
     assert rc == 2 and err.count("\n") == 1 and "unplugged?" in err
     assert (s.id, s.get("baud_rate")) == (1, 1)  # the torque-off write never reached it
+
+
+def test_other_model_is_refused(capsys) -> None:
+    s = factory(0.0)
+    s.table[0:2] = (1030).to_bytes(2, "little")  # an XM430 answers (model 1030, the e-manual PING example)
+    before = bytes(s.table)
+    with PtyServoLine([s]) as line:
+        rc, _, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", "2", "--bauds", "57600", *FAST)
+    assert rc == 2 and "model 1030" in err and "XH430-W210 (model 1010) only" in err
+    assert bytes(s.table) == before
