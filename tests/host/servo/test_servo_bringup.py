@@ -50,6 +50,20 @@ def sdk_packets(build) -> bytes:
     return port.written[-1]
 
 
+def sdk_encoding(stream: bytes) -> bytes:
+    """Every instruction in a byte stream re-encoded by the dynamixel-sdk from its ID,
+    instruction and parameters (the SDK does its own stuffing, length and CRC)."""
+    from aerohook.sim.devices.dxl_packet import FrameParser
+
+    out = b""
+    for f in FrameParser().feed(stream):
+        assert f.crc_ok
+        n = len(f.params) + 3
+        out += sdk_packets(lambda p, port: p.txPacket(port, [0] * 4 + [f.dxl_id, n & 0xFF, n >> 8, f.inst]
+                                                      + list(f.params) + [0, 0]))
+    return out
+
+
 def test_firmware_settings_are_ids_1_2_at_4m() -> None:
     assert firmware_settings() == ((1, 2), 4_000_000)
 
@@ -63,6 +77,9 @@ def test_two_factory_servos_to_firmware_settings(capsys) -> None:
             rc, out, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", str(new_id), *FAST)
             assert rc == 0, err
             assert f"-> ID {new_id} at {fw_baud} bps" in out
+        # every packet of the scan and the set-up is what the SDK would have sent
+        stream = b"".join(d for _, d in line.chunks)
+        assert len(line.chunks) >= 13 and sdk_encoding(stream) == stream
         assert (servo.id, BAUD_BY_CODE[servo.get("baud_rate")], servo.torque_enabled) == (new_id, fw_baud, False)
     # both on the bus: the scan sees them at the firmware's rate only
     with PtyServoLine(servos) as line:
@@ -231,3 +248,10 @@ def test_other_model_is_refused(capsys) -> None:
         rc, _, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", "2", "--bauds", "57600", *FAST)
     assert rc == 2 and "model 1030" in err and "XH430-W210 (model 1010) only" in err
     assert bytes(s.table) == before
+
+
+def test_via_teensy_on_a_port_without_mavlink(capsys) -> None:
+    """An adapter (or anything else) given as the Teensy: no HEARTBEAT, a clear refusal."""
+    with PtyServoLine([factory(0.0)]) as line:
+        rc, out, err = cli(capsys, "servo", "scan", "--port", line.port, "--via-teensy")
+    assert rc == 2 and out == "" and err.count("\n") == 1 and "no MAVLink HEARTBEAT" in err
