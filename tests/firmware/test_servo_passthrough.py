@@ -105,14 +105,13 @@ def test_two_factory_servos_set_up_through_the_teensy(capsys) -> None:
         assert rc == 0, err
         assert "servo ID 1 at 57600 bps -> ID 2 at 4000000 bps" in out
 
-        def settle(s: Sitl) -> None:
-            s.received.clear()
+        def settle(s: Sitl) -> None:  # the tool has handed the bus back: the chain takes over
             s.run_for(0.5)
         br.call(settle)
     tables = [(s.id, s.get("baud_rate")) for s in sitl.servos.servos]
     assert tables == [(1, 6), (2, 6)]
     seen = texts(sitl)
-    assert "Servos: set up and running" in seen or "Servo pass-through off" in seen
+    assert seen[-2:] == ["Servo pass-through off", "Servos: set up and running"]
     js = [m for m in sitl.received if m.get_type() == "AH_JOINT_STATE"][-1]
     assert (js.bus_status, js.health, js.torque_enabled) == (0, 0b11, 0b11)
 
@@ -151,10 +150,10 @@ def test_arming_refused_during_passthrough_and_bus_handed_back_after_silence() -
     assert not d["armed"] and "Arming denied: servo pass-through active" in texts(sitl)
     assert list(d["pulse_us"]) == [1000.0] * 4  # ESCs at the minimum pulse
     js = [x for x in sitl.received if x.get_type() == "AH_JOINT_STATE"][-1]
-    assert js.bus_status == 5  # AH_SERVO_BUS_PASSTHROUGH
+    assert (js.bus_status, js.health, js.torque_enabled) == (5, 0, 0)  # AH_SERVO_BUS_PASSTHROUGH: chain let go
     sitl.received.clear()
     sitl.run_for(5.2)
-    assert "Servo pass-through off" in texts(sitl)
+    assert texts(sitl)[:2] == ["Servo pass-through off", "Servos: set up and running"]
     js = [x for x in sitl.received if x.get_type() == "AH_JOINT_STATE"][-1]
     assert (js.bus_status, js.health) == (0, 0b11)
 

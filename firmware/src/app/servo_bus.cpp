@@ -20,6 +20,7 @@ bool ServoBus::begin(const dxl::ChainConfig &chain_cfg, uint32_t baud, int16_t d
     found_id_ = 0;
     next_probe_us_ = now_us;  // the first failed set-up probes at once
     reported_ = 0;
+    announce_ = false;
     probes_ = 0;
     hal::UartConfig uc;
     uc.baud = baud;
@@ -61,7 +62,8 @@ void ServoBus::step(uint32_t now_us, mav::Node &node, bool armed)
     }
     chain_.step(now_us);
     if (chain_.phase() == dxl::ChainPhase::Running) {
-        if (status_ != ServoBusStatus::Running && reported_ != 0) node.statustext(MAV_SEVERITY_INFO, "Servos: set up and running");
+        if (announce_) node.statustext(MAV_SEVERITY_INFO, "Servos: set up and running");
+        announce_ = false;
         status_ = ServoBusStatus::Running;
         found_baud_ = 0;
         found_id_ = 0;
@@ -111,6 +113,7 @@ void ServoBus::finish_probe(uint32_t now_us, mav::Node &node)
     if (sig != reported_) {
         reported_ = sig;
         report(node);
+        announce_ = true;  // and say so once it is fixed
     }
     next_probe_us_ = now_us + kReprobeUs;
     restart_chain(now_us);
@@ -173,6 +176,7 @@ void ServoBus::pass_request(uint32_t now_us, mav::Node &node, bool armed)
     if (!pass_) {
         pass_ = true;
         probe_.stop();
+        chain_.stop();
         status_ = ServoBusStatus::Passthrough;
         node.statustext(MAV_SEVERITY_INFO, "Servo pass-through on (ESCs at minimum)");
     }
@@ -228,6 +232,7 @@ void ServoBus::pass_leave(uint32_t now_us, mav::Node &node)
     found_id_ = 0;
     reported_ = 0;
     next_probe_us_ = now_us;  // a set-up that still fails is reported afresh
+    announce_ = true;         // one that works is announced
     node.statustext(MAV_SEVERITY_INFO, "Servo pass-through off");
     restart_chain(now_us);
 }

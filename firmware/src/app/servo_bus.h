@@ -75,6 +75,7 @@ private:
     uint8_t found_id_ = 0;
     uint32_t next_probe_us_ = 0;
     uint32_t reported_ = 0;  // signature of the last finding reported (0: none yet)
+    bool announce_ = false;  // say "set up and running" when the chain comes up
     uint32_t probes_ = 0;
     // pass-through
     bool pass_ = false;

@@ -45,6 +45,14 @@ bool Xh430Chain::begin(const ChainConfig &cfg, uint32_t now_us)
     return start_setup_step(now_us);
 }
 
+void Xh430Chain::stop()
+{
+    bus_.abort();
+    phase_ = ChainPhase::SetupFailed;
+    step_ = Step::Idle;
+    for (uint8_t k = 0; k < kMaxServos; ++k) joints_[k].healthy = false;
+}
+
 void Xh430Chain::set_torque(uint8_t index, double torque_nm, uint32_t now_us)
 {
     if (index >= cfg_.n_servos) return;

@@ -62,6 +62,9 @@ public:
     // eq 4.5, and compensated friction: ah_arm_current); clamped to the current limit.
     void set_current(uint8_t index, double current_a, uint32_t now_us);
     void step(uint32_t now_us);
+    // Lets go of the bus (handed to a ground tool): no servo counts as healthy or torqued
+    // until begin() sets them up again.
+    void stop();
 
     ChainPhase phase() const { return phase_; }
     const JointState &joint(uint8_t index) const { return joints_[index]; }
