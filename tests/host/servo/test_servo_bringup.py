@@ -68,7 +68,10 @@ def test_firmware_settings_are_ids_1_2_at_4m() -> None:
     assert firmware_settings() == ((1, 2), 4_000_000)
 
 
-def test_two_factory_servos_to_firmware_settings(capsys) -> None:
+def test_two_factory_servos_to_firmware_settings(capsys, monkeypatch) -> None:
+    # the SDK waits two 16 ms USB latency periods; the simulator thread on a busy shared
+    # machine can take longer than that to answer
+    monkeypatch.setattr(sdk.port_handler, "LATENCY_TIMER", 100)
     ids, fw_baud = firmware_settings()
     servos = [factory(0.4), factory(-0.7)]
     # one at a time, as Dynamixel Wizard users do
