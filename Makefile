@@ -4,6 +4,7 @@
 #   make sim          set up and fly the main job (see README)
 #   make test         set up and run every test: pytest, C unit tests on the host,
 #                     SITL build, Cortex-M7 cross build and the C tests under qemu
+#   make teensy       the flashable Teensy 4.0 image build/teensy/firmware.hex
 #   make target       cross-compile shared_c + firmware (minus the Teensy HAL)
 #   make target-test  C unit tests on the Cortex-M7 under qemu (mps2-an500)
 #   make bench        benchmarks (print figures, never gate)
@@ -194,8 +195,11 @@ $(BUILD)/host/ah_cbench: $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) tests/c/ah_te
 	  $(SHARED_SRC) $(CBENCH_SRC) $(CTEST_MAIN) tests/c/ah_test_host.c -lm -o $@
 
 # ---------------------------------------------------------------- top-level jobs
+# every core: pytest-xdist workers, one test file per worker at a time (module
+# fixtures such as a flying SITL are set up once per file)
+PYTEST_WORKERS ?= auto
 pytest: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 test: setup
 	$(MAKE) --no-print-directory pytest
@@ -203,6 +207,9 @@ test: setup
 	$(MAKE) --no-print-directory sitl
 	$(MAKE) --no-print-directory target
 	$(MAKE) --no-print-directory target-test
+	$(MAKE) --no-print-directory teensy-hal-test
+	$(MAKE) --no-print-directory teensy-check
+	$(MAKE) --no-print-directory teensy-repro
 	@echo "make test: all stages passed"
 
 sim: setup sitl
@@ -218,7 +225,7 @@ bench: setup $(BUILD)/host/ah_cbench $(TGT)/ah_cbench.elf
 clean:
 	rm -rf $(BUILD) host/aerohook/_core*.so host/aerohook/.core_stamp
 
-# ---------------------------------------------------------------- MAVLink parameters, fuzzing (issue 6)
+# ---------------------------------------------------------------- MAVLink parameters, fuzzing
 # The firmware's tunable-parameter table is generated from the [[tunable]] section of
 # params.toml; every firmware build (gen, sitl, fwlib, target) compiles it in.
 GEN_PARAM_TABLE := $(GEN)/param_table.c
@@ -271,7 +278,7 @@ mavlink-bench: $(MAV_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: mavlink-bench
 
-# ---------------------------------------------------------------- Dynamixel status-parser fuzzer (issue 5)
+# ---------------------------------------------------------------- Dynamixel status-parser fuzzer
 # The Protocol 2.0 status parser fed 1,000,000 random, bit-flipped and valid bytes
 # under ASan/UBSan (firmware/fuzz/dxl_status_fuzz.cpp; tests/test_dynamixel_fuzz.py runs it).
 FUZZ_DXL := $(BUILD)/fuzz/dxl_status_fuzz
@@ -283,7 +290,7 @@ $(FUZZ_DXL): $(FUZZ_DXL_SRC) firmware/src/dynamixel/dxl_protocol.h
 dxl-fuzz: $(FUZZ_DXL)
 .PHONY: dxl-fuzz
 
-# ---------------------------------------------------------------- sensor read cycle under qemu (issue 5, sensors)
+# ---------------------------------------------------------------- sensor read cycle under qemu
 # The real drivers + SensorHub against an in-memory fake I2C bus on the Cortex-M7
 # (mps2-an500, -icount shift=0): prints instructions per driver read, per full
 # sensor read cycle and per hub pass. Bus time is not part of the count.
@@ -316,7 +323,7 @@ dxl-bench: $(DXL_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: dxl-bench
 
-# ---------------------------------------------------------------- lockstep SITL of the flight application (issue 7)
+# ---------------------------------------------------------------- lockstep SITL of the flight application
 # `aerohook sim` flies firmware/src/app through build/host/libah_fw.so (firmware/hostlib/
 # app_api.cpp + host/aerohook/sim/sitl.py); the standalone SITL binary is still built.
 sim: fwlib
@@ -335,7 +342,7 @@ app-cycle: $(APP_CYCLE)
 	timeout 300 $(QEMU) -kernel $<
 .PHONY: app-cycle
 
-# ---------------------------------------------------------------- pick-and-place mission (issue 8 item 4)
+# ---------------------------------------------------------------- pick-and-place mission
 # CPU cost of one Mission::step on the Cortex-M7 under qemu over a scripted mission
 # (prints figures, never gates; firmware/bench/mission_bench.cpp).
 MISSION_BENCH := $(TGT)/mission_bench.elf
@@ -350,10 +357,13 @@ mission-bench: $(MISSION_BENCH)
 	timeout 120 $(QEMU) -kernel $<
 .PHONY: mission-bench
 
-# ---------------------------------------------------------------- flight parameters (issue 8 "gains as parameters")
+# ---------------------------------------------------------------- flight parameters
 # Every firmware object can see mav::Node (its Params array is AH_PARAM_COUNT long) or
 # the AH_PARAM_* indices (the flight application reads the gains through them): all of
 # them rebuild when the parameter table changes, not only the MAVLink layer's.
 $(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC)) \
 $(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC)) \
 $(patsubst %.cpp,$(TGT)/%.o,$(FW_SRC)): $(GEN_PARAM_IDS)
+
+# ---------------------------------------------------------------- the Teensy 4.0 image
+include mk/teensy.mk

@@ -19,9 +19,6 @@ import json
 import socket
 from pathlib import Path
 
-from ..sim.sitl import LINK_USB, Sitl, SitlConfig
-from ..sim.sitl_flight import FlightPlan, fly
-from ..tlog import FrameSplitter, TlogWriter
 
 
 def _udp_target(spec: str) -> tuple[str, int]:
@@ -48,7 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
                         "and the firmware's mission (host library) in closed loop with the world and write their "
-                        "figures (issue 8's acceptance numbers) to DIR/summary.json")
+                        "figures (the flight-control acceptance numbers) to DIR/summary.json")
     p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
@@ -96,6 +93,10 @@ def run_scenario(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
+    from ..sim.sitl import LINK_USB, Sitl, SitlConfig
+    from ..sim.sitl_flight import FlightPlan, fly
+    from ..tlog import FrameSplitter, TlogWriter
+
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     args.out.mkdir(parents=True, exist_ok=True)
