@@ -30,6 +30,7 @@ bool Xh430Chain::begin(const ChainConfig &cfg, uint32_t now_us)
     BusConfig bc = cfg_.bus;
     if (bc.return_delay_us < 500u) bc.return_delay_us = 500u;
     bus_.configure(bc);
+    bus_.abort();  // a restart abandons the transaction of the previous run
     for (uint8_t k = 0; k < kMaxServos; ++k) {
         joints_[k] = JointState{};
         torque_cmd_[k] = 0.0;
@@ -42,6 +43,14 @@ bool Xh430Chain::begin(const ChainConfig &cfg, uint32_t now_us)
     step_ = Step::Ping;
     cycles_ = overruns_ = 0;
     return start_setup_step(now_us);
+}
+
+void Xh430Chain::stop()
+{
+    bus_.abort();
+    phase_ = ChainPhase::SetupFailed;
+    step_ = Step::Idle;
+    for (uint8_t k = 0; k < kMaxServos; ++k) joints_[k].healthy = false;
 }
 
 void Xh430Chain::set_torque(uint8_t index, double torque_nm, uint32_t now_us)

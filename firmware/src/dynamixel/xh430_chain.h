@@ -68,6 +68,9 @@ public:
         cfg_.k_m = k_m;
         cfg_.iota = iota;
     }
+    // Lets go of the bus (handed to a ground tool): no servo counts as healthy or torqued
+    // until begin() sets them up again.
+    void stop();
 
     ChainPhase phase() const { return phase_; }
     const JointState &joint(uint8_t index) const { return joints_[index]; }

@@ -62,6 +62,9 @@ struct JointState {
     double effort[2] = {0, 0};    // [N m]
     uint8_t torque_enabled = 0;   // bit i: servo i
     uint8_t health = 0;           // bit i: servo i answers without hardware error
+    uint8_t bus_status = 0;       // AH_SERVO_BUS_STATUS (0 = running)
+    uint32_t found_baud = 0;      // a misconfigured servo answered at this rate (boot probe)
+    uint8_t found_id = 0;
 };
 
 struct VehicleInputs {
@@ -85,6 +88,8 @@ struct VehicleInputs {
     bool gyro_bias_pending = false;
     bool calibrating = false;
     bool motor_test_active = false;  // MAV_CMD_DO_MOTOR_TEST spins one ESC (disarmed, on a stand)
+    // the servo bus is bridged to a ground tool (SERIAL_CONTROL): arming is refused
+    bool servo_passthrough = false;
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -148,6 +153,18 @@ struct MissionStatus {
 };
 
 // What the MAVLink layer decided, for the rest of the firmware to act on.
+// SERIAL_CONTROL for the servo bus (the ground tool's pass-through, MAVLink common):
+// the bytes to send on the Dynamixel UART and how to answer.
+struct SerialControlRequest {
+    bool fresh = false;           // set on arrival; the consumer clears it
+    int8_t link = -1;             // where it came from (the reply goes back there)
+    uint8_t flags = 0;            // SERIAL_CONTROL_FLAG
+    uint16_t timeout_ms = 0;      // collect the reply this long
+    uint32_t baudrate = 0;        // 0 = keep
+    uint8_t count = 0;
+    uint8_t data[70] = {};
+};
+
 struct CommandOutputs {
     bool armed = false;
     uint8_t mode = 0;             // AH_MODE (failsafe modes override the pilot's choice)
@@ -173,6 +190,7 @@ struct CommandOutputs {
         float throttle_pct = 0;
         float timeout_s = 0;
     } motor_test;
+    SerialControlRequest serial;
 };
 
 }  // namespace ah::mav
