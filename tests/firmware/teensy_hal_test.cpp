@@ -159,6 +159,25 @@ void test_uart()
     Serial1.fake_tx_space = 10;
     CHECK(!dxl->tx_complete());
 }
+
+void test_usb()
+{
+    ah::hal::Uart *usb = ah::hal::teensy_usb_uart();
+    ah::comm::UartLink link(*usb);
+    CHECK(link.baud() == 0u);           // no line rate: the node never sets one
+    CHECK(!link.set_baud(57600) || usb->baud() == 0u);
+    Serial.fake_tx_space = 10;
+    const uint8_t frame[40] = {0xFD};
+    CHECK(link.tx_space() == 10u);
+    CHECK(link.write(frame, sizeof frame) == 10u && Serial.fake_tx_total == 10u);  // never more than fits
+    Serial.fake_tx_space = 0;
+    CHECK(link.write(frame, sizeof frame) == 0u);
+    const uint8_t in[3] = {1, 2, 3};
+    for (int i = 0; i < 3; ++i) Serial.fake_rx[i] = in[i];
+    Serial.fake_rx_len = 3;
+    uint8_t got[8];
+    CHECK(link.read(got, sizeof got) == 3u && got[2] == 3);
+}
 }  // namespace
 
 namespace ah::hal {
@@ -170,6 +189,7 @@ int main()
 {
     test_wire_codes();
     test_uart();
+    test_usb();
     std::printf("%d passed, %d failed\n", g_pass, g_fail);
     return g_fail == 0 ? 0 : 1;
 }

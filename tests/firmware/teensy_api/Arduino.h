@@ -56,6 +56,24 @@ public:
     int fake_tx_space = 40;
 };
 
+// USB serial (usb_serial.h: class usb_serial_class, object Serial)
+class usb_serial_class {
+public:
+    void begin(long) {}
+    int available() { return static_cast<int>(fake_rx_len - fake_rx_pos); }
+    int read() { return fake_rx_pos < fake_rx_len ? fake_rx[fake_rx_pos++] : -1; }
+    int availableForWrite() { return fake_tx_space; }
+    size_t write(const uint8_t *buffer, size_t size);
+    void print(const char *) {}
+    void flush() {}
+
+    uint8_t fake_rx[64] = {};
+    size_t fake_rx_len = 0, fake_rx_pos = 0;
+    int fake_tx_space = 64;
+    size_t fake_tx_total = 0;
+};
+extern usb_serial_class Serial;
+
 extern HardwareSerialIMXRT Serial1, Serial2, Serial3, Serial4, Serial5, Serial6, Serial7;
 
 // LPUART register blocks (imxrt.h IMXRT_LPUARTn_ADDRESS); the STAT register sits at

@@ -31,6 +31,13 @@ size_t HardwareSerialIMXRT::write(const uint8_t *, size_t n) { return n; }
 int HardwareSerialIMXRT::available() { return 0; }
 int HardwareSerialIMXRT::read() { return -1; }
 
+size_t usb_serial_class::write(const uint8_t *, size_t n)
+{
+    fake_tx_total += n;
+    return n;
+}
+usb_serial_class Serial;
+
 HardwareSerialIMXRT Serial1, Serial2, Serial3, Serial4, Serial5, Serial6, Serial7;
 
 size_t TwoWire::write(const uint8_t *, size_t n)

@@ -3,7 +3,7 @@
 //
 // Ports (docs/bringup.md has the wiring): Serial1 RS485 to the XH430 chain (SP3485
 // DE/RE on pin 2), Serial2 the APC220 radio, Serial3 the Raspberry Pi (camera
-// poses), Wire for every sensor, FlexPWM2 for the ESCs. The radio and Pi UARTs are
+// poses), USB serial a third MAVLink link, Wire for every sensor, FlexPWM2 for the ESCs. The radio and Pi UARTs are
 // opened by the MAVLink node at RADIO_BAUD / COMP_BAUD (at boot and on change).
 #include <Arduino.h>
 
@@ -32,6 +32,7 @@ ah::hal::teensy::EepromStorage g_storage;
 alignas(ah::app::FlightApp) unsigned char g_app_mem[sizeof(ah::app::FlightApp)];
 alignas(ah::comm::UartLink) unsigned char g_radio_mem[sizeof(ah::comm::UartLink)];
 alignas(ah::comm::UartLink) unsigned char g_pi_mem[sizeof(ah::comm::UartLink)];
+alignas(ah::comm::UartLink) unsigned char g_usb_mem[sizeof(ah::comm::UartLink)];
 ah::app::FlightApp *g_app = nullptr;
 }  // namespace
 
@@ -48,7 +49,11 @@ void setup()
     io.link_kinds[0] = ah::mav::LinkKind::Radio;
     io.links[1] = new (g_pi_mem) ah::comm::UartLink(*pi);
     io.link_kinds[1] = ah::mav::LinkKind::Companion;
-    io.n_links = 2;
+    // USB: the ground station on the bench, HIL, parameters and the servo pass-through
+    // (the console text of debug_write shares it; MAVLink parsers skip it)
+    io.links[2] = new (g_usb_mem) ah::comm::UartLink(*ah::hal::teensy_usb_uart());
+    io.link_kinds[2] = ah::mav::LinkKind::Usb;
+    io.n_links = 3;
     io.storage = &g_storage;
     io.reset_cause = ah::hal::watchdog_caused_reset() ? ah::esc::ResetCause::Watchdog : ah::esc::ResetCause::PowerOn;
     ah::app::AppConfig cfg;

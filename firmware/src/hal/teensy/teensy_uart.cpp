@@ -82,7 +82,46 @@ private:
     uint8_t rx_extra_[kExtraBuffer];
 };
 
-// Serial<n> -> LPUART (HARDWARE.md section 9 table).
+// USB serial (the core's usb_serial_class `Serial`, CDC ACM): the ground station's
+// and HIL's link over the cable. It has no line rate (baud() 0: the MAVLink node never
+// sets one) and no half-duplex turnaround; write() queues only what fits in the
+// core's transmit buffers (usb_serial_write_buffer_free), so it never blocks.
+class TeensyUsb final : public Uart {
+public:
+    bool begin(const UartConfig &) override { return true; }
+    uint32_t baud() const override { return 0; }
+    size_t write(const uint8_t *data, size_t n) override
+    {
+        const size_t space = write_space();
+        if (n > space) n = space;
+        return n ? Serial.write(data, n) : 0u;
+    }
+    size_t write_space() const override
+    {
+        const int space = Serial.availableForWrite();
+        return space > 0 ? static_cast<size_t>(space) : 0u;
+    }
+    bool tx_complete() const override { return true; }
+    size_t read(uint8_t *out, size_t n) override
+    {
+        size_t k = 0;
+        while (k < n && Serial.available() > 0) out[k++] = static_cast<uint8_t>(Serial.read());
+        return k;
+    }
+    size_t available() const override
+    {
+        const int a = Serial.available();
+        return a > 0 ? static_cast<size_t>(a) : 0u;
+    }
+    void discard_input() override
+    {
+        while (Serial.available() > 0) (void)Serial.read();
+    }
+};
+
+TeensyUsb g_usb;
+
+// Serial<n> -> LPUART (i.MX RT1060 reference manual / the core's HardwareSerial<n>.cpp).
 TeensyUart g_uart1(Serial1, stat_reg(IMXRT_LPUART6_ADDRESS));
 TeensyUart g_uart2(Serial2, stat_reg(IMXRT_LPUART4_ADDRESS));
 TeensyUart g_uart3(Serial3, stat_reg(IMXRT_LPUART2_ADDRESS));
@@ -92,6 +131,8 @@ TeensyUart g_uart6(Serial6, stat_reg(IMXRT_LPUART1_ADDRESS));
 TeensyUart g_uart7(Serial7, stat_reg(IMXRT_LPUART7_ADDRESS));
 
 }  // namespace
+
+Uart *teensy_usb_uart() { return &g_usb; }
 
 Uart *teensy_uart(uint8_t serial_number)
 {

@@ -9,5 +9,7 @@ namespace ah::hal {
 // and receive buffers (addMemoryFor*): the stock 40-byte transmit buffer of
 // Serial2..7 is smaller than one Dynamixel sync-write of the whole arm.
 Uart *teensy_uart(uint8_t serial_number);
+// USB serial (CDC ACM) as a hal::Uart: no line rate, never blocks.
+Uart *teensy_usb_uart();
 
 }  // namespace ah::hal
