@@ -46,10 +46,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
                         "and the firmware's mission (host library) in closed loop with the world and write their "
                         "figures (the flight-control acceptance numbers) to DIR/summary.json")
-    p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
+    p.add_argument("--runs", type=int, default=None,
+                   help="Monte Carlo campaign of N runs (pick_and_place: default 100; see aerohook.campaign)")
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
                         "the default flight always is")
+    from ..campaign.cli import add_arguments as add_campaign_arguments  # argparse only: cheap
+    add_campaign_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -91,6 +94,9 @@ def run_scenario(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..campaign import cli as campaign_cli
+    if campaign_cli.wants_campaign(args):
+        return campaign_cli.run(args)
     if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
     from ..sim.sitl import LINK_USB, Sitl, SitlConfig

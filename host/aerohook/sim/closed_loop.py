@@ -328,13 +328,20 @@ def run_mission(seed: int = 0, *, perturb: float = 0.10, pallet_offset: float = 
                 full: bool = True, max_seconds: float = 90.0, place_tol: float = 0.10,
                 mission_config: dict[str, float] | None = None, description: dict[str, Any] | None = None,
                 events: Callable[[float, Any], None] | None = None,
-                health: Callable[[float], tuple[bool, bool]] | None = None) -> MissionRun:
+                health: Callable[[float], tuple[bool, bool]] | None = None,
+                plant_params: "_params.Params | None" = None, pallet_pos=None,
+                on_loop: Callable[[ClosedLoop], None] | None = None) -> MissionRun:
     """One pick-and-place: the plant perturbed by ``perturb`` (relative), the pallet
     put at a uniformly random point within ``pallet_offset`` of the nominal (the
     mission is told where: the perception of the pallet is not part of this test),
     the mission from the firmware library flying it. ``full=False`` ends the run once
     the hook is out of the loop again and the vehicle has climbed (the landing is
-    then not simulated)."""
+    then not simulated).
+
+    A campaign that draws its own randomization passes ``plant_params`` (the World's
+    plant instead of the perturbed one), ``pallet_pos`` (instead of the drawn point)
+    and ``on_loop`` (called with the ClosedLoop before it flies, e.g. to scale the
+    sensor models); the seed's draws are made either way, so other runs are unchanged."""
     from ..fw_mission import ABORTS, PHASES, Mission
 
     rng = np.random.default_rng(seed)
@@ -342,8 +349,14 @@ def run_mission(seed: int = 0, *, perturb: float = 0.10, pallet_offset: float = 
     plant_p, factors = perturbed_params(rng, perturb, nominal) if perturb > 0 else (nominal, {})
     r, a = pallet_offset * math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
     pallet = np.asarray(pallet_nominal, float) + [r * math.cos(a), r * math.sin(a), 0.0]
+    if plant_params is not None:
+        plant_p, factors = plant_params, {}
+    if pallet_pos is not None:
+        pallet = np.asarray(pallet_pos, float)
     factors["pallet_offset"] = [float(pallet[0] - pallet_nominal[0]), float(pallet[1] - pallet_nominal[1])]
     loop = ClosedLoop(plant_p, nominal, seed=seed, pallet_pos=tuple(pallet), estimator=estimator, wind=wind)
+    if on_loop is not None:
+        on_loop(loop)
     loop.place_on_ground()
     drop = hook_drop(nominal)
     mis = Mission(**(mission_config or {}))

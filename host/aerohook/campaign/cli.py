@@ -1,0 +1,65 @@
+"""``aerohook sim --scenario S --runs N`` as a campaign: the options it adds to the
+sim command and the command body (argparse namespace in, exit status out)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_arguments", "wants_campaign", "run"]
+
+CAMPAIGN_OPTS = ("workers", "scheduler", "resume", "vary")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("campaigns (--scenario pick_and_place or hover with --runs N)")
+    g.add_argument("--workers", type=int, metavar="K", help="local worker processes (default: all cores)")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler")
+    g.add_argument("--resume", type=Path, metavar="DIR", help="finish the campaign in DIR without redoing its runs")
+    g.add_argument("--vary", action="append", metavar="NAME=LO:HI",
+                   help="draw NAME uniformly in [LO, HI] per run and record it (payload_mass, wind, sensor_noise, "
+                        "pallet_offset, or a vehicle parameter path such as rotors.k_t); repeatable")
+
+
+def wants_campaign(args: argparse.Namespace) -> bool:
+    """A Monte Carlo scenario, an explicit --runs, or any campaign option."""
+    if getattr(args, "resume", None) is not None:
+        return True
+    if any(getattr(args, k, None) for k in CAMPAIGN_OPTS):
+        return True
+    return getattr(args, "scenario", "default") == "pick_and_place" or getattr(args, "runs", None) is not None
+
+
+def _fail(msg: str) -> int:
+    print(f"aerohook sim: {msg}", file=sys.stderr)
+    return 2
+
+
+def run(args: argparse.Namespace) -> int:
+    from .engine import EngineError, run_campaign
+    from .spec import CampaignSpec, SpecError, parse_vary
+
+    try:
+        if args.resume is not None:
+            spec, out = None, args.resume
+        else:
+            runs = 100 if args.runs is None else args.runs
+            spec = CampaignSpec(scenario=args.scenario, runs=runs, seed=args.seed, vary=parse_vary(args.vary),
+                                sitl=bool(getattr(args, "sitl", False))).validate()
+            out = args.out
+        if args.scheduler and not args.scheduler.startswith(("tcp://", "tls://", "ucx://", "inproc://")):
+            raise SpecError(f"--scheduler expects tcp://HOST:PORT, got {args.scheduler!r}")
+        summary = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
+                               resume=args.resume is not None, progress=not args.no_progress)
+    except (SpecError, EngineError) as exc:
+        return _fail(str(exc))
+    except KeyboardInterrupt:
+        print(f"aerohook sim: cut; the finished runs are in {out}/runs.csv (aerohook sim --resume {out} "
+              "finishes the campaign)", file=sys.stderr)
+        return 130
+    lo, hi = summary["success_rate_wilson_95"]
+    print(f"aerohook sim --scenario {summary['scenario']}: {summary['successes']} of {summary['runs']} runs "
+          f"succeeded ({summary['success_rate'] * 100:.1f} %, 95 % Wilson {lo * 100:.1f}-{hi * 100:.1f} %); "
+          f"{summary['runs_this_session']} runs in {summary['wall_s']:.1f} s on {summary['engine']}")
+    print(f"  runs in {Path(out) / 'runs.csv'}, summary in {Path(out) / 'summary.json'}")
+    return 0
