@@ -73,7 +73,7 @@ setup: $(VENV)/.stamp ext
 # rebuild aerohook._core in place when shared_c changes (the editable install
 # points at host/aerohook, so this is all a C change needs)
 ext: $(VENV)/.stamp host/aerohook/.core_stamp
-host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/_build_core.py
+host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/_build_core.py host/aerohook/_fastcall.c
 	$(PY) setup.py -q build_ext --inplace >/dev/null
 	@touch $@
 

@@ -23,10 +23,42 @@ import numpy as np
 from ._ffi import check, ffi, lib
 from .params import Params
 
-__all__ = ["aba", "lagrange", "rnea", "mass_matrix", "kinematics", "step", "xi_dot_from_nu", "nu_dot_from_xi_ddot",
-           "model_of"]
+__all__ = ["aba", "lagrange", "rnea", "mass_matrix", "kinematics", "frames", "step", "xi_dot_from_nu",
+           "nu_dot_from_xi_ddot", "model_of", "aba_batch", "rnea_batch", "mass_matrix_batch"]
 
 _MODELS: "weakref.WeakKeyDictionary[Params, tuple[Any, Any]]" = weakref.WeakKeyDictionary()
+
+# Per-call fast path (aerohook._fastcall): float64 numpy arguments go straight into
+# the C core, on the model built once per Params object. _FAST maps id(params) to
+# that model's address; a weakref finalizer drops the entry with its Params (so an
+# id in it always belongs to a live Params). The first call for a Params, and any
+# call the fast path refuses (lists, other dtypes or shapes, a C error status),
+# takes the checked cffi path, which builds the entry or says what is wrong.
+try:
+    from ._fastcall import dyn3 as _dyn3, frames as _frames, mm as _mm
+except ImportError:  # pragma: no cover - a build without the extension: the cffi path serves
+    _dyn3 = _frames = _mm = None
+_FAST: dict[int, int] = {}
+_KEEP: dict[int, Any] = {}
+_ADDR = {name: int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
+         for name in ("ah_aba_md", "ah_rnea_md", "ah_mass_matrix_md", "ah_frames_md")}
+_ABA, _RNEA, _CRBA, _FK = (_ADDR[k] for k in ("ah_aba_md", "ah_rnea_md", "ah_mass_matrix_md", "ah_frames_md"))
+_MISS = (KeyError, TypeError, ValueError, RuntimeError)
+
+
+def _drop(key: int) -> None:
+    _FAST.pop(key, None)
+    _KEEP.pop(key, None)
+
+
+def _cache_fast(params: Any) -> None:
+    """Put a Params' model into _FAST (a dict has no lasting identity: it is not cached)."""
+    if _dyn3 is None or type(params) is not Params or id(params) in _FAST:
+        return
+    veh, model = model_of(params)
+    _KEEP[id(params)] = (veh, model)
+    _FAST[id(params)] = int(ffi.cast("uintptr_t", model))
+    weakref.finalize(params, _drop, id(params))
 
 
 def model_of(params: Params | dict) -> tuple[Any, Any]:
@@ -60,6 +92,10 @@ def _p(a: np.ndarray):
 
 def aba(params: Params | dict, xi, nu, u_B) -> np.ndarray:
     """Forward dynamics (articulated-body algorithm): nu_dot, shape (8,)."""
+    try:
+        return _dyn3(_ABA, _FAST[id(params)], xi, nu, u_B)
+    except _MISS:
+        _cache_fast(params)
     model = model_of(params)[1]
     out = np.empty(8)
     check(lib.ah_aba_md(model, _p(_vec(xi, 9, "xi")), _p(_vec(nu, 8, "nu")), _p(_vec(u_B, 8, "u_B")), _p(out)),
@@ -76,6 +112,10 @@ def lagrange(params: Params | dict, xi, xi_dot, u_B) -> np.ndarray:
 
 def rnea(params: Params | dict, xi, nu, nu_dot) -> np.ndarray:
     """Inverse dynamics (recursive Newton-Euler): the u_B producing nu_dot, shape (8,)."""
+    try:
+        return _dyn3(_RNEA, _FAST[id(params)], xi, nu, nu_dot)
+    except _MISS:
+        _cache_fast(params)
     model = model_of(params)[1]
     out = np.empty(8)
     check(lib.ah_rnea_md(model, _p(_vec(xi, 9, "xi")), _p(_vec(nu, 8, "nu")), _p(_vec(nu_dot, 8, "nu_dot")),
@@ -86,6 +126,10 @@ def rnea(params: Params | dict, xi, nu, nu_dot) -> np.ndarray:
 def mass_matrix(params: Params | dict, xi) -> np.ndarray:
     """Mass matrix in nu coordinates (8, 8): kinetic energy = 1/2 nu^T M nu; it maps
     nu_dot to the generalized force conjugate to nu, [R(q) f_t; tau_t; tau_J]."""
+    try:
+        return _mm(_CRBA, _FAST[id(params)], xi)
+    except _MISS:
+        _cache_fast(params)
     _, model = model_of(params)
     out = np.empty((8, 8))
     check(lib.ah_mass_matrix_md(model, _p(_vec(xi, 9, "xi")), _p(out.reshape(-1))), "mass_matrix")
@@ -125,6 +169,66 @@ def kinematics(params: Params | dict, xi) -> dict[str, np.ndarray]:
     check(lib.ah_system_jacobian_nu(veh, _p(x), _p(j_nu.reshape(-1))), "system_jacobian_nu")
     check(lib.ah_hook_jacobian_nu(veh, _p(x), _p(j_hook.reshape(-1))), "hook_jacobian_nu")
     out.update(J_xi=j_xi, J_nu=j_nu, J_hook_nu=j_hook)
+    return out
+
+
+def frames(params: Params | dict, xi) -> np.ndarray:
+    """Forward kinematics only: the frames {B}, {L1}, {L2} and the hook in {W}, shape
+    (4, 4, 4) (``kinematics(...)["T_W"]`` without the Jacobians and copies)."""
+    try:
+        return _frames(_FK, _FAST[id(params)], xi)
+    except _MISS:
+        _cache_fast(params)
+    model = model_of(params)[1]
+    out = np.empty((4, 4, 4))
+    check(lib.ah_frames_md(model, _p(_vec(xi, 9, "xi")), _p(out.reshape(-1))), "frames")
+    return out
+
+
+def _rows(x, n: int, name: str) -> np.ndarray:
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != n:
+        raise ValueError(f"{name} must have shape (N, {n}), got {a.shape}")
+    return a
+
+
+def _batch_check(st: int, bad, what: str) -> None:
+    if st < 0:
+        check(st, f"{what}: row {int(bad[0])}")
+
+
+def aba_batch(params: Params | dict, xi, nu, u_B) -> np.ndarray:
+    """``aba`` over N states in one C loop: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8)."""
+    model = model_of(params)[1]
+    x, v, u = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(u_B, 8, "u_B")
+    if not x.shape[0] == v.shape[0] == u.shape[0]:
+        raise ValueError(f"xi, nu, u_B need the same N, got {x.shape[0]}, {v.shape[0]}, {u.shape[0]}")
+    out = np.empty((x.shape[0], 8))
+    bad = ffi.new("long *")
+    _batch_check(lib.ah_aba_batch(model, x.shape[0], _p(x), _p(v), _p(u), _p(out), bad), bad, "aba_batch")
+    return out
+
+
+def rnea_batch(params: Params | dict, xi, nu, nu_dot) -> np.ndarray:
+    """``rnea`` over N states: xi (N, 9), nu (N, 8), nu_dot (N, 8) -> u_B (N, 8)."""
+    model = model_of(params)[1]
+    x, v, a = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(nu_dot, 8, "nu_dot")
+    if not x.shape[0] == v.shape[0] == a.shape[0]:
+        raise ValueError(f"xi, nu, nu_dot need the same N, got {x.shape[0]}, {v.shape[0]}, {a.shape[0]}")
+    out = np.empty((x.shape[0], 8))
+    bad = ffi.new("long *")
+    _batch_check(lib.ah_rnea_batch(model, x.shape[0], _p(x), _p(v), _p(a), _p(out), bad), bad, "rnea_batch")
+    return out
+
+
+def mass_matrix_batch(params: Params | dict, xi) -> np.ndarray:
+    """``mass_matrix`` over N configurations: xi (N, 9) -> M (N, 8, 8)."""
+    model = model_of(params)[1]
+    x = _rows(xi, 9, "xi")
+    out = np.empty((x.shape[0], 8, 8))
+    bad = ffi.new("long *")
+    _batch_check(lib.ah_mass_matrix_batch(model, x.shape[0], _p(x), _p(out.reshape(-1)), bad), bad,
+                 "mass_matrix_batch")
     return out
 
 

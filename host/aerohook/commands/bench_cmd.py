@@ -9,7 +9,9 @@ import argparse
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks: `aerohook bench dynamics` (ABA, RNEA, Euler-Lagrange, plant step), "
                                      "`aerohook bench sitl` (lockstep SITL speed and per-step breakdown)")
-    p.add_argument("what", choices=["dynamics", "sitl"], help="which benchmark")
+    p.add_argument("what", choices=["dynamics", "sitl", "bindings", "campaign"],
+                   help="which benchmark (bindings: aerohook.dynamics against pinocchio per call, and the batch API; "
+                        "campaign: runs per second on 1 and 2 local workers and a 2-worker Dask LocalCluster)")
     p.add_argument("--reps", type=int, default=15, help="batches; the median is reported")
     p.add_argument("--calls", type=int, default=2000, help="calls per batch (C loops; Python uses a quarter)")
     p.add_argument("--duration", type=float, default=10.0, help="sitl: simulated seconds per run")
@@ -22,6 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.what == "sitl":
         return _sitl(args)
+    if args.what == "bindings":
+        from .. import bench_bindings
+        return bench_bindings.main(["--reps", str(args.reps), "--calls", str(max(1, args.calls // 4))])
+    if args.what == "campaign":
+        from ..campaign import bench as campaign_bench
+        return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8)])
     from .. import bench
 
     return bench.main(["--reps", str(args.reps), "--calls", str(args.calls)])

@@ -1,0 +1,38 @@
+/* ah_dyn_batch.h — entry points on a prebuilt model for callers that pay per call
+ * (Python): forward kinematics alone, and the dynamics over N states in one call
+ * (row-major arrays, one state per row), for Monte Carlo, sampling-based planners
+ * and learning code that would otherwise pay a Python call per state:
+ *
+ *   ah_frames_md          xi (9) -> T_W (4 frames x 4x4 row-major: {B}, {L1}, {L2}, hook), the
+ *                         T_W of ah_kinematics without its CoMs and Jacobians (eq 3.18)
+ *
+ *   ah_aba_batch          xi (n, 9), nu (n, 8), u_B (n, 8)    -> nu_dot (n, 8)
+ *   ah_rnea_batch         xi (n, 9), nu (n, 8), nu_dot (n, 8) -> u_B (n, 8)
+ *   ah_mass_matrix_batch  xi (n, 9)                           -> M (n, 8, 8)
+ *
+ * Each row is exactly the corresponding *_md call (ah_dynamics.h). A row that fails
+ * (non-finite input, zero quaternion) leaves its output row untouched and the rest
+ * are still computed; the return value is AH_OK, or the status of the first failing
+ * row with its index in *bad_row (when bad_row is not NULL; -1 when all succeeded). */
+#ifndef AH_DYN_BATCH_H
+#define AH_DYN_BATCH_H
+
+#include "aerohook/ah_common.h"
+#include "aerohook/ah_dynamics.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+int ah_frames_md(const ah_dyn_model_t *m, const double xi[9], double T_W[64]);
+
+int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
+                 double *nu_dot, long *bad_row);
+int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *nu_dot,
+                  double *u_B, long *bad_row);
+int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* AH_DYN_BATCH_H */
