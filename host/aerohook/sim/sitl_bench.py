@@ -32,6 +32,8 @@ class BenchResult:
     cpu_median: float                      # simulated s per CPU s of this process (less disturbed by a busy machine)
     steps: int                             # steps of the instrumented run
     us_per_step: dict[str, float] = field(default_factory=dict)   # phase -> wall us per step
+    # the reference in the same run: the SITL's own World stepped alone (no firmware, no devices)
+    plant_only: dict[str, float] = field(default_factory=dict)    # loop -> simulated s per wall s
 
 
 class _Timer:
@@ -107,6 +109,34 @@ def _instrumented(duration: float, seed: int) -> tuple[int, dict[str, float]]:
     return n, out
 
 
+def _plant_only(duration: float, seed: int, runs: int) -> dict[str, float]:
+    """Simulated s per wall s of the SITL's World alone, median of ``runs``: stepped
+    1 ms at a time from Python (what Sitl.step calls) and as one C loop
+    (ah_world_run over all steps, the bare plant). The World starts where the SITL's
+    does (on the ground, its pallet placed) with the rotors at the hover command."""
+    import numpy as np
+
+    n = int(round(duration * 1e3))
+    throttle, current = np.full(4, 50.0), np.zeros(2)
+    rates: dict[str, list[float]] = {}
+
+    def timed(name: str, body: Callable[[Any], None]) -> None:
+        w = Sitl(SitlConfig(seed=seed)).world
+        t0, c0 = time.perf_counter(), time.process_time()
+        body(w)
+        rates.setdefault(name, []).append(duration / (time.perf_counter() - t0))
+        rates.setdefault(name + " [per CPU s]", []).append(duration / max(time.process_time() - c0, 1e-9))
+
+    def python_loop(w: Any) -> None:
+        for _k in range(n):
+            w.step(1e-3, throttle, current, battery_v=16.0)
+
+    for _ in range(runs):
+        timed("plant, one Python World.step per 1 ms", python_loop)
+        timed("bare plant, one C loop (ah_world_run)", lambda w: w.step(1e-3, throttle, current, n=n, battery_v=16.0))
+    return {k: statistics.median(v) for k, v in rates.items()}
+
+
 def run(duration: float = 10.0, runs: int = 3, seed: int = 0, breakdown: bool = True) -> BenchResult:
     rates, cpu = [], []
     for _ in range(runs):
@@ -116,7 +146,8 @@ def run(duration: float = 10.0, runs: int = 3, seed: int = 0, breakdown: bool = 
         cpu.append(duration / max(time.process_time() - c0, 1e-9))
         rates.append(float(s["realtime_factor"]))
     steps, us = _instrumented(duration, seed) if breakdown else (0, {})
-    return BenchResult(duration, rates, statistics.median(rates), statistics.median(cpu), steps, us)
+    plant = _plant_only(duration, seed, runs)
+    return BenchResult(duration, rates, statistics.median(rates), statistics.median(cpu), steps, us, plant)
 
 
 def format_result(r: BenchResult) -> str:
@@ -124,6 +155,12 @@ def format_result(r: BenchResult) -> str:
              f"(median of {len(r.runs)} runs of {r.duration_s:g} s: " + ", ".join(f"{v:.2f}" for v in r.runs) + ")",
              f"  = {1e3 / r.median:.1f} us of wall time per 1 ms step; {r.cpu_median:.2f} simulated s per CPU s "
              "of this process (the machine's other load left out)"]
+    for k, v in r.plant_only.items():
+        if k.endswith("[per CPU s]"):
+            continue
+        cpu = r.plant_only[k + " [per CPU s]"]
+        lines.append(f"  reference, {k:<40s} {v:8.1f} sim s per wall s ({1e3 / v:6.1f} us per step; "
+                     f"{cpu:8.1f} per CPU s): the SITL step costs {v / r.median:5.1f}x it")
     if r.us_per_step:
         lines.append(f"per-step cost, one instrumented run ({r.steps} steps; timers add their own overhead):")
         for k, v in r.us_per_step.items():

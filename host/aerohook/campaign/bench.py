@@ -1,0 +1,71 @@
+"""``aerohook bench campaign``: runs per second of one campaign on each engine, in one
+process, one after the other: in-process (1 worker), a local pool of 2 and a Dask
+LocalCluster of 2 worker processes. The campaign and its seeds are the same on
+each, so the runs (and their runs.csv apart from ``*_wall_s``) are the same; the
+figure includes each engine's start-up, as a user pays it."""
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["run", "main"]
+
+
+def run(scenario: str = "hover", runs: int = 8, seed: int = 0, sitl: bool = False) -> list[dict[str, Any]]:
+    from .engine import run_campaign
+    from .spec import CampaignSpec
+
+    out: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory(prefix="aerohook-bench-campaign-") as tmp:
+        def one(name: str, **kw: Any) -> None:
+            t0 = time.perf_counter()
+            s = run_campaign(CampaignSpec(scenario, runs=runs, seed=seed, sitl=sitl), Path(tmp) / name,
+                             progress=False, plot=False, **kw)
+            wall = time.perf_counter() - t0
+            out.append({"engine": name, "runs": runs, "wall_s": wall, "runs_per_s": runs / wall,
+                        "successes": s["successes"], "run_wall_s_mean": s["run_wall_s_total"] / runs})
+
+        one("1 worker (in-process)", workers=1)
+        one("local pool, 2 workers", workers=2)
+        try:
+            from distributed import LocalCluster
+        except ImportError:
+            out.append({"engine": "Dask LocalCluster, 2 workers", "runs": runs, "wall_s": None, "runs_per_s": None,
+                        "successes": None, "run_wall_s_mean": None, "note": "pip install 'aerohook[cluster]'"})
+        else:
+            t0 = time.perf_counter()
+            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+                start = time.perf_counter() - t0
+                one("Dask LocalCluster, 2 workers", scheduler=c.scheduler_address)
+            out[-1]["cluster_start_s"] = start
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m aerohook.campaign.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="hover", choices=["hover", "pick_and_place"])
+    ap.add_argument("--runs", type=int, default=8)
+    ap.add_argument("--sitl", action="store_true")
+    a = ap.parse_args(argv)
+    if a.runs < 1:
+        ap.error("--runs must be >= 1")
+    rows = run(a.scenario, a.runs, sitl=a.sitl)
+    base = rows[0]["runs_per_s"]
+    print(f"campaign {a.scenario}{' (firmware in the loop)' if a.sitl else ''}, {a.runs} runs per engine "
+          "(wall time includes the engine's start-up)")
+    for r in rows:
+        if r["runs_per_s"] is None:
+            print(f"  {r['engine']:32s} -  ({r.get('note', '')})")
+            continue
+        extra = f", cluster start {r['cluster_start_s']:.1f} s (not included)" if "cluster_start_s" in r else ""
+        print(f"  {r['engine']:32s} {r['runs_per_s']:6.2f} runs/s  x{r['runs_per_s'] / base:4.2f}  "
+              f"({r['wall_s']:.1f} s, {r['run_wall_s_mean']:.2f} s per run{extra})")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+    sys.exit(main())
