@@ -20,6 +20,7 @@
 
 typedef int (*dyn3_fn)(const void *model, const double *a, const double *b, const double *c, double *out);
 typedef int (*mm_fn)(const void *model, const double *xi, double *out);
+typedef int (*est2_fn)(void *e, const void *p, const double *a, const double *b, double t);
 
 /* The data of an aligned, C-contiguous float64 ndarray of exactly n values, or NULL
  * with ValueError (the Python wrapper then converts the argument itself and retries,
@@ -116,7 +117,35 @@ static PyObject *frames(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return xi_call(args, nargs, 3, dims);
 }
 
+/* est2(fn, est, est_params, a, na, b, nb, t) -> status: ah_est_predict (gyro 3, accel 3, dt),
+ * ah_est_update_body_pose / ah_est_update_camera (p 3, q 4, age) */
+static PyObject *est2(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    const double *a, *b;
+    void *fn, *e, *p;
+    Py_ssize_t na, nb;
+    double t;
+    int st;
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "est2(fn, est, params, a, na, b, nb, t)");
+        return NULL;
+    }
+    fn = as_ptr(args[0]);
+    e = as_ptr(args[1]);
+    p = as_ptr(args[2]);
+    na = PyLong_AsSsize_t(args[4]);
+    nb = PyLong_AsSsize_t(args[6]);
+    t = PyFloat_AsDouble(args[7]);
+    if (PyErr_Occurred() || (a = in_f64(args[3], na)) == NULL || (b = in_f64(args[5], nb)) == NULL) {
+        return NULL;
+    }
+    st = ((est2_fn)fn)(e, p, a, b, t);
+    return PyLong_FromLong(st);
+}
+
 static PyMethodDef methods[] = {
+    {"est2", (PyCFunction)(void (*)(void))est2, METH_FASTCALL, "est2(fn, est, params, a, na, b, nb, t) -> status"},
     {"dyn3", (PyCFunction)(void (*)(void))dyn3, METH_FASTCALL, "dyn3(fn, model, xi, nu, u) -> (8,)"},
     {"mm", (PyCFunction)(void (*)(void))mm, METH_FASTCALL, "mm(fn, model, xi) -> (8, 8)"},
     {"frames", (PyCFunction)(void (*)(void))frames, METH_FASTCALL, "frames(fn, model, xi) -> (4, 4, 4)"},

@@ -11,6 +11,9 @@ dependency; without it the Pinocchio columns are empty.
     rnea    aerohook.dynamics.rnea         pinocchio.rnea
     crba    aerohook.dynamics.mass_matrix  pinocchio.crba
     fk      aerohook.dynamics.frames       pinocchio.forwardKinematics
+
+and the estimator's predict step against the same C call made through cffi with
+pre-cast pointers (its binding overhead; Pinocchio has no estimator).
 """
 from __future__ import annotations
 
@@ -82,6 +85,21 @@ def run(reps: int = 15, calls: int = 500, batch_n: int = 1000) -> dict[str, Any]
         a, b, r = _paired(fn, theirs.get(name), calls, reps)
         rows.append({"function": name, "aerohook_ns": a, "pinocchio_ns": b, "ratio": r})
 
+    # the estimator step: no Pinocchio counterpart; the reference is the same C call from Python
+    # with every argument already a cffi pointer (no conversion at all): the difference is the
+    # binding's own per-call cost
+    from ._ffi import ffi, lib
+    from .estimator import Estimator
+
+    est = Estimator(prm)
+    gyro, accel = np.array([0.01, -0.02, 0.03]), np.array([0.1, 0.0, 9.8])
+    pg, pa = ffi.cast("double *", ffi.from_buffer(gyro)), ffi.cast("double *", ffi.from_buffer(accel))
+    e_c, p_c = est.c_state
+    a, b, r = _paired(lambda: est.predict(gyro, accel, 0.002), lambda: lib.ah_est_predict(e_c, p_c, pg, pa, 0.002),
+                      calls, reps)
+    rows.append({"function": "est predict", "aerohook_ns": a, "pinocchio_ns": None, "ratio": None,
+                 "raw_c_ns": b, "overhead_ns": a - b})
+
     # batch: N states through one call against N single calls (the same states)
     rng = np.random.default_rng(0)
     X = np.tile(xi, (batch_n, 1))
@@ -108,9 +126,15 @@ def format_result(r: dict[str, Any]) -> str:
              f"(ratio = aerohook / pinocchio {r['pinocchio'] or '(not installed)'}, median of per-repeat ratios)",
              f"{'function':10s} {'aerohook ns':>12s} {'pinocchio ns':>13s} {'ratio':>7s}", "-" * 46]
     for row in r["rows"]:
+        if "raw_c_ns" in row:
+            continue
         pin_ns = "-" if row["pinocchio_ns"] is None else f"{row['pinocchio_ns']:.0f}"
         ratio = "-" if row["ratio"] is None else f"{row['ratio']:.2f}"
         lines.append(f"{row['function']:10s} {row['aerohook_ns']:12.0f} {pin_ns:>13s} {ratio:>7s}")
+    for row in r["rows"]:
+        if "raw_c_ns" in row:
+            lines.append(f"{row['function']}: {row['aerohook_ns']:.0f} ns per call, the bare cffi call "
+                         f"{row['raw_c_ns']:.0f} ns: binding overhead {row['overhead_ns']:.0f} ns")
     b = r["batch"]
     lines.append(f"aba_batch over N={r['batch_n']}: {b['batch_ns_per_state']:.0f} ns per state vs "
                  f"{b['single_ns_per_state']:.0f} ns per single call: throughput x{b['throughput_ratio']:.1f}")

@@ -45,6 +45,15 @@ def _cbuf(a: np.ndarray):
     return ffi.cast("double *", ffi.from_buffer(a))
 
 
+_PREDICT, _BODY_POSE, _CAMERA = (int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
+                                 for name in ("ah_est_predict", "ah_est_update_body_pose", "ah_est_update_camera"))
+
+try:  # float64 arrays straight into the C core; None in a build without the extension
+    from ._fastcall import est2 as _est2
+except ImportError:  # pragma: no cover
+    _est2 = None
+
+
 class Estimator:
     """19-error-state unscented quaternion estimator (one C ``ah_est_t``)."""
 
@@ -58,6 +67,7 @@ class Estimator:
         for key, value in config.items():
             self._set_param(key, value)
         self._e = ffi.new("ah_est_t *")
+        self._e_addr, self._p_addr = (int(ffi.cast("uintptr_t", c)) for c in (self._e, self._p))
         self._baro_deferred = 0
         q = _vec([1.0, 0.0, 0.0, 0.0] if q0 is None else q0, 4, "q0")
         x = None if x0 is None else _vec(x0, N, "x0")
@@ -105,6 +115,11 @@ class Estimator:
 
     # ---- filter steps -------------------------------------------------------------
     def predict(self, gyro_B, accel_B, dt: float) -> bool:
+        if _est2 is not None:  # float64 arrays straight into the C core (aerohook._fastcall)
+            try:
+                return _est2(_PREDICT, self._e_addr, self._p_addr, gyro_B, 3, accel_B, 3, dt) == lib.AH_OK
+            except (TypeError, ValueError):
+                pass          # lists, other dtypes or shapes: the checked path converts or says what is wrong
         g = _vec(gyro_B, 3, "gyro_B")
         a = _vec(accel_B, 3, "accel_B")
         st = lib.ah_est_predict(self._e, self._p, _cbuf(g), _cbuf(a), float(dt))
@@ -113,6 +128,12 @@ class Estimator:
     def update_camera(self, p_W, q_WB, *, age: float = 0.0, frame: str = "body") -> bool:
         """Camera pose measurement. ``frame='body'``: p_W, q_WB is the body pose;
         ``frame='camera'``: the camera's own pose in {W} (p_WC, q_WC)."""
+        if _est2 is not None and frame in ("body", "camera"):
+            try:
+                return _est2(_BODY_POSE if frame == "body" else _CAMERA, self._e_addr, self._p_addr, p_W, 3, q_WB, 4,
+                            age) == lib.AH_OK
+            except (TypeError, ValueError):
+                pass
         p = _vec(p_W, 3, "p_W")
         q = _vec(q_WB, 4, "q_WB")
         if frame == "body":

@@ -112,3 +112,27 @@ def test_frames_match_pinocchio_forward_kinematics(prm):
         for f in range(3):   # {B}, {L1}, {L2}: pinocchio joints 1..3
             assert np.allclose(T[f], data.oMi[f + 1].homogeneous, atol=1e-12)
         assert np.allclose(T[3], data.oMf[hook].homogeneous, atol=1e-12)
+
+
+def test_estimator_fast_steps_equal_the_checked_path(monkeypatch):
+    import aerohook.estimator as E
+
+    fast, checked = E.Estimator(), E.Estimator()
+    rng = np.random.default_rng(5)
+    for k in range(60):
+        g, a = rng.normal(0, 0.05, 3), rng.normal(0, 0.2, 3) + [0, 0, 9.8]
+        r_fast = fast.predict(g, a, 0.002)
+        with monkeypatch.context() as m:
+            m.setattr(E, "_est2", None)
+            r_checked = checked.predict(g, a, 0.002)
+        assert r_fast == r_checked
+        if k % 15 == 14:
+            p, q = rng.normal(0, 0.01, 3), np.array([1.0, 0.0, 0.0, 0.0])
+            with monkeypatch.context() as m:
+                m.setattr(E, "_est2", None)
+                ok_checked = checked.update_camera(p, q)
+            assert fast.update_camera(p, q) == ok_checked
+    assert np.array_equal(fast.x, checked.x) and np.array_equal(fast.P, checked.P)
+    assert not fast.predict(np.array([np.nan, 0, 0]), np.zeros(3), 0.002)   # refused as before, not raised
+    with pytest.raises(ValueError, match="gyro_B"):
+        fast.predict(np.zeros(2), np.zeros(3), 0.002)
