@@ -1,0 +1,78 @@
+/* test_dyn_batch.c — ah_frames_md against ah_kinematics' T_W (an independent chain:
+ * it multiplies the DH transforms of the vehicle itself), the batch loops row for
+ * row against the single *_md calls, a bad row reported and skipped, bad arguments
+ * refused; host and Cortex-M7. */
+#include "ah_test.h"
+#include "ah_test_vehicle.h"
+
+#include "aerohook/ah_dyn_batch.h"
+#include "aerohook/ah_kinematics.h"
+
+#define NB 6
+
+static void states(double *xi, double *nu, double *u)
+{
+    int k, i;
+    for (k = 0; k < NB; ++k) {
+        double *x = xi + 9 * k, n;
+        x[0] = 0.1 * k;
+        x[1] = -0.2 + 0.05 * k;
+        x[2] = 1.0;
+        x[3] = 0.9;
+        x[4] = 0.1 * k;
+        x[5] = -0.2;
+        x[6] = 0.05 * (k - 2);
+        n = sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]);
+        for (i = 3; i < 7; ++i) x[i] /= n;
+        x[7] = -1.2 + 0.5 * k;
+        x[8] = 0.8 - 0.3 * k;
+        for (i = 0; i < 8; ++i) {
+            nu[8 * k + i] = 0.1 * (i - 3) + 0.02 * k;
+            u[8 * k + i] = (i == 2 ? 15.0 : 0.05 * (i - k));
+        }
+    }
+}
+
+void ah_suite_dyn_batch(void)
+{
+    ah_vehicle_t p;
+    ah_dyn_model_t m;
+    ah_kin_t kin;
+    double xi[9 * NB], nu[8 * NB], u[8 * NB], out[8 * NB], back[8 * NB], one[8], M[64 * NB], M1[64], T[64];
+    long bad;
+    int k;
+    ah_test_spec_vehicle(&p);
+    AH_CHECK(ah_dyn_model_from_vehicle(&p, &m) == AH_OK);
+    states(xi, nu, u);
+
+    for (k = 0; k < NB; ++k) {
+        AH_CHECK(ah_frames_md(&m, xi + 9 * k, T) == AH_OK);
+        AH_CHECK(ah_kinematics(&p, xi + 9 * k, &kin) == AH_OK);
+        AH_CHECK_ARRAY_NEAR(T, kin.T_W, 64, 1e-13);
+    }
+
+    AH_CHECK(ah_aba_batch(&m, NB, xi, nu, u, out, &bad) == AH_OK && bad == -1);
+    AH_CHECK(ah_rnea_batch(&m, NB, xi, nu, out, back, &bad) == AH_OK && bad == -1);
+    AH_CHECK(ah_mass_matrix_batch(&m, NB, xi, M, &bad) == AH_OK && bad == -1);
+    for (k = 0; k < NB; ++k) {
+        AH_CHECK(ah_aba_md(&m, xi + 9 * k, nu + 8 * k, u + 8 * k, one) == AH_OK);
+        AH_CHECK_ARRAY_NEAR(out + 8 * k, one, 8, 0.0);
+        AH_CHECK_ARRAY_NEAR(back + 8 * k, u + 8 * k, 8, 1e-9); /* RNEA(ABA(u)) = u */
+        AH_CHECK(ah_mass_matrix_md(&m, xi + 9 * k, M1) == AH_OK);
+        AH_CHECK_ARRAY_NEAR(M + 64 * k, M1, 64, 0.0);
+    }
+
+    /* row 3 non-finite: its output untouched, the others computed, the row named */
+    for (k = 0; k < 8 * NB; ++k) out[k] = 42.0;
+    xi[9 * 3 + 1] = NAN;
+    AH_CHECK(ah_aba_batch(&m, NB, xi, nu, u, out, &bad) == AH_ERR_NONFINITE && bad == 3);
+    AH_CHECK_NEAR(out[8 * 3], 42.0, 0.0);
+    AH_CHECK(ah_aba_md(&m, xi + 9 * 4, nu + 8 * 4, u + 8 * 4, one) == AH_OK);
+    AH_CHECK_ARRAY_NEAR(out + 8 * 4, one, 8, 0.0);
+    AH_CHECK(ah_frames_md(&m, xi + 9 * 3, T) == AH_ERR_NONFINITE);
+
+    AH_CHECK(ah_aba_batch(&m, -1, xi, nu, u, out, &bad) == AH_ERR_ARG);
+    AH_CHECK(ah_rnea_batch(0, NB, xi, nu, u, out, 0) == AH_ERR_ARG);
+    AH_CHECK(ah_mass_matrix_batch(&m, 0, 0, 0, &bad) == AH_OK && bad == -1);
+    AH_CHECK(ah_frames_md(&m, 0, T) == AH_ERR_ARG);
+}
