@@ -197,28 +197,26 @@ def _batch_check(st: int, bad, what: str) -> None:
         check(st, f"{what}: row {int(bad[0])}")
 
 
-def aba_batch(params: Params | dict, xi, nu, u_B) -> np.ndarray:
-    """``aba`` over N states in one C loop: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8)."""
+def _batch3(params: Params | dict, fn: Any, what: str, xi, nu, third, third_name: str) -> np.ndarray:
+    """One of the (xi, nu, X) -> (N, 8) batch loops of ah_dyn_batch.h."""
     model = model_of(params)[1]
-    x, v, u = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(u_B, 8, "u_B")
-    if not x.shape[0] == v.shape[0] == u.shape[0]:
-        raise ValueError(f"xi, nu, u_B need the same N, got {x.shape[0]}, {v.shape[0]}, {u.shape[0]}")
+    x, v, w = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(third, 8, third_name)
+    if not x.shape[0] == v.shape[0] == w.shape[0]:
+        raise ValueError(f"xi, nu, {third_name} need the same N, got {x.shape[0]}, {v.shape[0]}, {w.shape[0]}")
     out = np.empty((x.shape[0], 8))
     bad = ffi.new("long *")
-    _batch_check(lib.ah_aba_batch(model, x.shape[0], _p(x), _p(v), _p(u), _p(out), bad), bad, "aba_batch")
+    _batch_check(fn(model, x.shape[0], _p(x), _p(v), _p(w), _p(out), bad), bad, what)
     return out
+
+
+def aba_batch(params: Params | dict, xi, nu, u_B) -> np.ndarray:
+    """``aba`` over N states in one C loop: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8)."""
+    return _batch3(params, lib.ah_aba_batch, "aba_batch", xi, nu, u_B, "u_B")
 
 
 def rnea_batch(params: Params | dict, xi, nu, nu_dot) -> np.ndarray:
     """``rnea`` over N states: xi (N, 9), nu (N, 8), nu_dot (N, 8) -> u_B (N, 8)."""
-    model = model_of(params)[1]
-    x, v, a = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(nu_dot, 8, "nu_dot")
-    if not x.shape[0] == v.shape[0] == a.shape[0]:
-        raise ValueError(f"xi, nu, nu_dot need the same N, got {x.shape[0]}, {v.shape[0]}, {a.shape[0]}")
-    out = np.empty((x.shape[0], 8))
-    bad = ffi.new("long *")
-    _batch_check(lib.ah_rnea_batch(model, x.shape[0], _p(x), _p(v), _p(a), _p(out), bad), bad, "rnea_batch")
-    return out
+    return _batch3(params, lib.ah_rnea_batch, "rnea_batch", xi, nu, nu_dot, "nu_dot")
 
 
 def mass_matrix_batch(params: Params | dict, xi) -> np.ndarray:

@@ -69,40 +69,38 @@ static int first_failure(int st, long row, int *first, long *bad_row)
     return st;
 }
 
-int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
-                 double *nu_dot, long *bad_row)
+typedef int (*dyn3_md_fn)(const ah_dyn_model_t *m, const double xi[9], const double a[8], const double b[8],
+                          double out[8]);
+
+/* out row k = fn(xi row k, a row k, b row k): ah_aba_md, ah_rnea_md */
+static int loop3(dyn3_md_fn fn, const ah_dyn_model_t *m, long n, const double *xi, const double *a, const double *b,
+                 double *out, long *bad_row)
 {
     int first = AH_OK;
     long k;
     if (bad_row != 0) {
         *bad_row = -1;
     }
-    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || nu == 0 || u_B == 0 || nu_dot == 0))) {
+    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || a == 0 || b == 0 || out == 0))) {
         return AH_ERR_ARG;
     }
     for (k = 0; k < n; ++k) {
-        (void)first_failure(ah_aba_md(m, xi + AH_NQ * k, nu + AH_NV * k, u_B + AH_NV * k, nu_dot + AH_NV * k), k,
-                            &first, bad_row);
+        (void)first_failure(fn(m, xi + AH_NQ * k, a + AH_NV * k, b + AH_NV * k, out + AH_NV * k), k, &first,
+                            bad_row);
     }
     return first;
+}
+
+int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
+                 double *nu_dot, long *bad_row)
+{
+    return loop3(ah_aba_md, m, n, xi, nu, u_B, nu_dot, bad_row);
 }
 
 int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *nu_dot,
                   double *u_B, long *bad_row)
 {
-    int first = AH_OK;
-    long k;
-    if (bad_row != 0) {
-        *bad_row = -1;
-    }
-    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || nu == 0 || nu_dot == 0 || u_B == 0))) {
-        return AH_ERR_ARG;
-    }
-    for (k = 0; k < n; ++k) {
-        (void)first_failure(ah_rnea_md(m, xi + AH_NQ * k, nu + AH_NV * k, nu_dot + AH_NV * k, u_B + AH_NV * k), k,
-                            &first, bad_row);
-    }
-    return first;
+    return loop3(ah_rnea_md, m, n, xi, nu, nu_dot, u_B, bad_row);
 }
 
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
