@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from aerohook.campaign.engine import run_campaign
-from aerohook.campaign.records import read_runs
+from aerohook.campaign.records import format_value, read_runs
 from aerohook.campaign.spec import CampaignSpec
 
 
@@ -59,10 +59,11 @@ def test_resume_finishes_a_cut_campaign_without_redoing_its_runs(tmp_path):
     assert sorted(redone) == [2, 3] and s["runs"] == 4 and s["runs_this_session"] == 2
     _, final = read_runs(tmp_path / "cut" / "runs.csv")
     assert sorted(final) == [0, 1, 2, 3]
+    text = lambda row: {k: format_value(v) for k, v in row.items()}   # as written (NaN == NaN there)
     for i in (0, 1):  # the rows of the first session are untouched, timings included
-        assert final[i] == first[i]
+        assert text(final[i]) == text(first[i])
     whole = run_campaign(CampaignSpec(**{**spec.__dict__}), tmp_path / "whole", workers=1, progress=False,
                          plot=False)
     _, ref = read_runs(tmp_path / "whole" / "runs.csv")
-    strip = lambda t: {k: {c: v for c, v in r.items() if not c.endswith("_wall_s")} for k, r in t.items()}
+    strip = lambda t: {k: {c: v for c, v in text(r).items() if not c.endswith("_wall_s")} for k, r in t.items()}
     assert strip(final) == strip(ref) and whole["successes"] == s["successes"]
