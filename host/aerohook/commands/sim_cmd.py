@@ -52,7 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "figures (the flight-control acceptance numbers) to DIR/summary.json; camera_flips: the "
                         "thesis's ch. 6.5 experiment with the camera in the loop, single-solution pose vs. the "
                         "vision pipeline")
-    p.add_argument("--runs", type=int, default=100, help="pick_and_place: Monte Carlo runs (default 100)")
+    p.add_argument("--runs", type=int, default=None,
+                   help="Monte Carlo campaign of N runs (pick_and_place: default 100; see aerohook.campaign)")
     p.add_argument("--camera", nargs="?", const="thesis", metavar="camera.yaml",
                    help="camera in the loop: render the marker map from the simulated pose (K and distortion of "
                         "camera.yaml, default the thesis camera at 1164x874), run the vision pipeline on it and feed "
@@ -68,6 +69,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sitl", action="store_true",
                    help="with --scenario: fly it with the whole firmware in the loop (aerohook.sim.sitl_scenarios); "
                         "the default flight always is")
+    from ..campaign.cli import add_arguments as add_campaign_arguments  # argparse only: cheap
+    add_campaign_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -173,6 +176,9 @@ def _vehicle(path: Path | None):
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..campaign import cli as campaign_cli
+    if campaign_cli.wants_campaign(args):
+        return campaign_cli.run(args)
     if getattr(args, "camera", None) is not None or getattr(args, "scenario", "default") == "camera_flips":
         return run_camera(args)
     if getattr(args, "scenario", "default") != "default":
