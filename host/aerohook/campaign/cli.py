@@ -39,6 +39,10 @@ def run(args: argparse.Namespace) -> int:
     from .engine import EngineError, run_campaign
     from .spec import CampaignSpec, SpecError, parse_vary
 
+    if getattr(args, "vehicle", None) is not None:
+        # the campaign draws its vehicles around the default one (--vary NAME=LO:HI sweeps a parameter)
+        raise SystemExit(f"aerohook sim: --vehicle is not taken by a campaign ({args.scenario}): "
+                         "vary the vehicle with --vary NAME=LO:HI instead")
     try:
         if args.resume is not None:
             spec, out = None, args.resume
