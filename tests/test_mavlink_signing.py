@@ -74,8 +74,9 @@ def test_hardware_md_vectors_against_the_firmware(fw):
     v.send(RADIO, bytes(forged))
     c3 = v.n.counters(RADIO)
     assert c3["rx_bad_signature"] == c2["rx_bad_signature"] + 1 and c3["rx_frames"] == c2["rx_frames"]
-    v.send(RADIO, VEC_UNSIGNED)  # an unsigned HEARTBEAT changes nothing: accepted
-    assert v.n.counters(RADIO)["rx_frames"] == c3["rx_frames"] + 1
+    v.send(RADIO, VEC_UNSIGNED)  # an unsigned HEARTBEAT on the signed link: dropped and counted
+    c4 = v.n.counters(RADIO)
+    assert c4["rx_frames"] == c3["rx_frames"] and c4["rx_bad_signature"] == c3["rx_bad_signature"] + 1
 
 
 def test_signed_commands_accepted_unsigned_wrong_key_replayed_rejected(fw):
@@ -137,3 +138,36 @@ def test_key_only_over_usb_outgoing_signed_and_persisted(fw):
     # an all-zero key from USB turns signing off
     v.send(USB, Gcs().frame("setup_signing", 1, 1, [0] * 32, 0))
     assert v.n.counters(RADIO)["signing"] == 0
+
+
+def test_unsigned_heartbeats_on_the_signed_radio_do_not_hold_off_the_gcs_loss_failsafe(fw):
+    # a ground station was heard (signed), then only unsigned GCS heartbeats arrive from
+    # someone else in radio range, once a second: after FS_GCS_HOLD_S (5 s) the vehicle
+    # must be in the GCS-loss HOLD all the same
+    v = Vehicle(fw)
+    v.enable_signing()
+    good = Gcs(key=KEY, link_id=3, timestamp=1000)
+    v.send(RADIO, good.heartbeat(), 0.1)
+    bad0 = v.n.counters(RADIO)["rx_bad_signature"]
+    stranger = Gcs(sysid=254)
+    for _ in range(7):
+        v.send(RADIO, stranger.heartbeat(), 1.0)
+    assert v.n.outputs().failsafe & D.AH_FAILSAFE_GCS_HOLD
+    assert v.n.counters(RADIO)["rx_bad_signature"] == bad0 + 7
+    # signed heartbeats from the real ground station clear it
+    v.send(RADIO, good.heartbeat(), 0.2)
+    assert not v.n.outputs().failsafe & D.AH_FAILSAFE_GCS_HOLD
+
+
+@pytest.mark.parametrize("name,args", [("heartbeat", (6, 8, 0, 0, 0)), ("param_request_list", (1, 1)),
+                                       ("request_data_stream", (1, 1, 0, 4, 1))])
+def test_unsigned_frames_of_any_id_are_dropped_on_the_signed_radio(fw, name, args):
+    v = Vehicle(fw)
+    v.enable_signing()
+    v.send(USB, Gcs().heartbeat(), 1.0)  # the radio's PARAM_VALUE echoes of the set-up leave first
+    v.n.take_tx(RADIO)
+    c0 = v.n.counters(RADIO)
+    msgs = v.send(RADIO, Gcs().frame(name, *args), 0.2)
+    c1 = v.n.counters(RADIO)
+    assert c1["rx_frames"] == c0["rx_frames"] and c1["rx_bad_signature"] == c0["rx_bad_signature"] + 1
+    assert not [m for m in msgs if m.get_type() == "PARAM_VALUE"]

@@ -4,12 +4,15 @@
 //
 // usage: aerohook_sitl [seconds] [--duration S] [--speed X] [--port P] [--link radio|usb]
 //                      [--baud B] [--fifo N] [--out HOST:PORT] [--usb-port Q]
-//                      [--params FILE] [--tlog FILE] [--stats FILE]
+//                      [--params FILE] [--tlog FILE] [--stats FILE] [--listen ADDR]
 //   --duration S  run S simulated seconds and exit (default: until SIGINT/SIGTERM;
 //                 a bare number does the same); headless either way
 //   --speed X     simulated seconds per wall second (default 1; 0 = as fast as possible)
-//   --port P      MAVLink telemetry link on UDP port P: answers to the last sender
-//                 (QGroundControl, MAVProxy `--master=udpout:127.0.0.1:P`, pymavlink)
+//   --port P      MAVLink telemetry link on UDP port P: sends to every ground station
+//                 that talked to it, as the radio reaches all in range (QGroundControl,
+//                 MAVProxy `--master=udpout:127.0.0.1:P`, pymavlink)
+//   --listen ADDR the local IPv4 address the UDP links listen on (default 127.0.0.1:
+//                 this machine only; 0.0.0.0 opens them to every interface)
 //   --link        what that port stands for: the APC220 radio (default: byte budget,
 //                 signing policy) or the USB serial (full rate, may set the key)
 //   --baud B      radio UART model: FIFO of --fifo bytes (default 1024) drained at
@@ -65,6 +68,7 @@ struct Options {
     long fifo = 1024;
     int usb_port = 0;
     const char *out = nullptr;
+    const char *listen = "127.0.0.1";
     const char *params = nullptr;
     const char *tlog = nullptr;
     const char *stats = nullptr;
@@ -112,6 +116,8 @@ Options parse(int argc, char **argv)
             o.baud = static_cast<long>(number(val(), "--baud needs a number"));
         } else if (std::strcmp(a, "--fifo") == 0) {
             o.fifo = static_cast<long>(number(val(), "--fifo needs a number"));
+        } else if (std::strcmp(a, "--listen") == 0) {
+            o.listen = val();
         } else if (std::strcmp(a, "--out") == 0) {
             o.out = val();
         } else if (std::strcmp(a, "--params") == 0) {
@@ -200,9 +206,9 @@ int main(int argc, char **argv)
     const char *stat_kind[3] = {};
     std::FILE *tlog = nullptr;
     if (opt.port) {
-        if (!tel.open(static_cast<uint16_t>(opt.port), static_cast<uint32_t>(opt.radio ? opt.baud : 0),
+        if (!tel.open(opt.listen, static_cast<uint16_t>(opt.port), static_cast<uint32_t>(opt.radio ? opt.baud : 0),
                       static_cast<size_t>(opt.fifo))) {
-            std::fprintf(stderr, "aerohook_sitl: cannot bind UDP port %d\n", opt.port);
+            std::fprintf(stderr, "aerohook_sitl: cannot bind UDP %s:%d\n", opt.listen, opt.port);
             return 2;
         }
         if (opt.out) {
@@ -218,8 +224,8 @@ int main(int argc, char **argv)
             tel.set_tlog(tlog);
         }
     }
-    if (opt.usb_port && !usb.open(static_cast<uint16_t>(opt.usb_port), 0, 1024)) {
-        std::fprintf(stderr, "aerohook_sitl: cannot bind UDP port %d\n", opt.usb_port);
+    if (opt.usb_port && !usb.open(opt.listen, static_cast<uint16_t>(opt.usb_port), 0, 1024)) {
+        std::fprintf(stderr, "aerohook_sitl: cannot bind UDP %s:%d\n", opt.listen, opt.usb_port);
         return 2;
     }
     if (opt.serial && !serial.open(opt.serial, static_cast<uint32_t>(opt.serial_baud))) {

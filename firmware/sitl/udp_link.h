@@ -1,7 +1,11 @@
 // udp_link.h — SITL: a MAVLink link on a UDP socket (host-only, POSIX).
 //
-// Listens on a port and answers to whoever sent the last datagram (QGroundControl,
-// MAVProxy, pymavlink connect unchanged), or to a fixed peer given up front. With
+// Listens on a port of one local address (loopback unless told otherwise: a SITL is
+// nobody's business beyond this machine) and sends every frame to every peer that
+// has sent it a datagram, up to kPeersMax (the newest replaces the one heard from
+// longest ago), as the radio's broadcast reaches every ground station in range;
+// QGroundControl, MAVProxy and pymavlink connect unchanged. A fixed peer given up
+// front is served from the start and never replaced. With
 // baud > 0 it models the APC220 radio's UART: writes go into a transmit FIFO of
 // fifo_bytes that drains at baud/10 bytes/s of simulated time (8N1); each frame
 // leaves as one datagram when its last byte has gone out, and is optionally logged
@@ -21,8 +25,10 @@ class UdpLink final : public ah::comm::ByteLink {
 public:
     static constexpr size_t kFifoMax = 4096;
     static constexpr int kFramesMax = 256;
+    static constexpr int kPeersMax = 8;
 
-    bool open(uint16_t port, uint32_t baud, size_t fifo_bytes);
+    // listen_addr: a dotted IPv4 address ("127.0.0.1", "0.0.0.0" for every interface)
+    bool open(const char *listen_addr, uint16_t port, uint32_t baud, size_t fifo_bytes);
     bool set_peer(const char *host, uint16_t port);
     void set_tlog(FILE *f) { tlog_ = f; }
 
@@ -37,15 +43,22 @@ public:
     uint32_t overflows() const { return overflows_; }
     size_t max_fill() const { return max_fill_; }
     uint64_t datagrams_in() const { return datagrams_in_; }
+    int peers() const { return n_peers_; }
 
 private:
     void send_now(const uint8_t *buf, size_t n, uint64_t t_us);
+    void heard(const sockaddr_in &from);
 
     int fd_ = -1;
     uint32_t baud_ = 0;
     size_t fifo_cap_ = 0;
-    sockaddr_in peer_{};
-    bool have_peer_ = false;
+    struct Peer {
+        sockaddr_in addr;
+        uint64_t heard;  // datagram count when last heard (age order)
+        bool fixed;      // given up front (--out): never replaced
+    };
+    Peer peers_[kPeersMax] = {};
+    int n_peers_ = 0;
     // receive: one datagram at a time
     uint8_t rx_[2048];
     size_t rx_len_ = 0, rx_pos_ = 0;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "mavlink/command_check.h"
 #include "mavlink/frames.h"
 #include "mavlink/text.h"
 
@@ -32,34 +33,11 @@ const int kStreamRateParam[kStreamCount] = {
     AH_PARAM_TEL_JOINT_HZ, AH_PARAM_TEL_SERVO_HZ, AH_PARAM_TEL_BARO_HZ, AH_PARAM_TEL_IMU_HZ,
 };
 
-// Messages that change the vehicle: with signing enforced they must be signed.
-bool needs_signature(uint32_t msgid)
-{
-    switch (msgid) {
-    case MAVLINK_MSG_ID_COMMAND_LONG:
-    case MAVLINK_MSG_ID_COMMAND_INT:
-    case MAVLINK_MSG_ID_PARAM_SET:
-    case MAVLINK_MSG_ID_PARAM_EXT_SET:
-    case MAVLINK_MSG_ID_SET_MODE:
-    case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
-    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
-    case MAVLINK_MSG_ID_MANUAL_CONTROL:
-    case MAVLINK_MSG_ID_VISION_POSITION_ESTIMATE:
-    case MAVLINK_MSG_ID_SETUP_SIGNING:
-    case MAVLINK_MSG_ID_AH_JOINT_TARGET:
-    case MAVLINK_MSG_ID_AH_PICK_PLACE_MISSION:
-    case MAVLINK_MSG_ID_HIL_SENSOR:
-    case MAVLINK_MSG_ID_AH_HIL_JOINT_SENSOR:
-        return true;
-    default:
-        return false;
-    }
-}
-
-bool accept_unsigned(const mavlink_status_t *, uint32_t msgid)
-{
-    return !needs_signature(msgid);
-}
+// With signing enforced on a link, every frame must be signed (MAVLink 2 message
+// signing: "accept unsigned" is a per-system choice; here it is never). A HEARTBEAT
+// is no exception: an unsigned one from anyone in radio range would otherwise keep
+// the GCS-loss failsafe from firing. The library counts nothing itself: rx_byte does.
+bool accept_unsigned(const mavlink_status_t *, uint32_t) { return false; }
 
 uint32_t period_from_hz(float hz)
 {
@@ -264,7 +242,9 @@ void Node::rx_byte(Link &l, uint8_t b, uint32_t now_us)
         // a signed frame whose signature fails may be a truncated frame that took the
         // next frame's first bytes as its signature, or garbage whose CRC held by
         // chance: either way a real frame can start inside it, so it is parsed again
-        // from the byte after its start (an unsigned frame refused by policy is whole)
+        // from the byte after its start. An unsigned frame refused on a signed link
+        // passed its CRC and is whole: re-scanning it would only start false frames
+        // at the 0xFD / 0xFE bytes of its own header and payload
         if (msg.incompat_flags & MAVLINK_IFLAG_SIGNED) requeue_window(l);
         l.window_n = 0;
     } else if (r == MAVLINK_FRAMING_BAD_CRC || (!was_idle && ps.parse_state <= MAVLINK_PARSE_STATE_IDLE)) {
@@ -323,6 +303,17 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
     case MAVLINK_MSG_ID_COMMAND_LONG:
         handle_command(l, msg, now_us);
         break;
+    case MAVLINK_MSG_ID_COMMAND_INT: {
+        // no command here takes a position: the sender learns to use COMMAND_LONG
+        mavlink_command_int_t ci;
+        mavlink_msg_command_int_decode(&msg, &ci);
+        if (!target_is_us(ci.target_system)) break;
+        TextBuf why;
+        unsupported_text(ci.command, why);
+        queue_text(l, MAV_SEVERITY_WARNING, why.add(" as COMMAND_INT").c_str());
+        queue_ack(l, ci.command, MAV_RESULT_UNSUPPORTED, msg);
+        break;
+    }
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: {
         mavlink_set_position_target_local_ned_t s;
         mavlink_msg_set_position_target_local_ned_decode(&msg, &s);
@@ -603,6 +594,14 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     mavlink_msg_command_long_decode(&msg, &c);
     if (!target_is_us(c.target_system)) return;
     uint8_t result = MAV_RESULT_UNSUPPORTED;
+    TextBuf why;
+    result = check_command_params(c, why);  // NaN / out-of-domain parameters never reach a handler
+    if (result != MAV_RESULT_ACCEPTED) {
+        queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        queue_ack(l, c.command, result, msg);
+        return;
+    }
+    result = MAV_RESULT_UNSUPPORTED;
     switch (c.command) {
     case MAV_CMD_COMPONENT_ARM_DISARM: {
         if (c.param1 == 1.0f) {
@@ -638,6 +637,8 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || custom < kModeManual ||
             custom > kModeOffboard) {
             result = MAV_RESULT_DENIED;
+            why.add("Mode ").add_num(static_cast<double>(custom), 0).add(" unknown");
+            queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
         } else if ((fs_.active & ~kFsGcsHold) != 0 && out_.armed) {
             result = MAV_RESULT_TEMPORARILY_REJECTED;  // a landing failsafe is running
             queue_text(l, MAV_SEVERITY_WARNING, "Mode change refused: failsafe");
@@ -702,6 +703,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     case MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: {
         if (std::lround(c.param1) != 1) {
             result = MAV_RESULT_UNSUPPORTED;  // only "reboot autopilot"
+            queue_text(l, MAV_SEVERITY_WARNING, "Reboot: only param1 = 1 supported");
         } else if (out_.armed) {
             result = MAV_RESULT_DENIED;
             queue_text(l, MAV_SEVERITY_WARNING, "Reboot refused: armed");
@@ -729,7 +731,9 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
                 l.oneshot[s] = true;
                 result = MAV_RESULT_ACCEPTED;
             }
-        } else if (s >= 0) {
+        } else if (s < 0) {
+            result = MAV_RESULT_UNSUPPORTED;
+        } else {
             const float iv = c.param2;
             if (iv == 0.0f) {
                 configure_rates(l);  // back to the defaults
@@ -743,11 +747,18 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
                 result = MAV_RESULT_ACCEPTED;
             } else {
                 result = MAV_RESULT_DENIED;
+                queue_text(l, MAV_SEVERITY_WARNING, "Interval refused: not -1, 0 or >= 1000 us");
             }
+        }
+        if (result == MAV_RESULT_UNSUPPORTED) {
+            why.add("Message ").add_num(static_cast<double>(id), 0).add(" not available");
+            queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
         }
         break;
     }
     default:
+        unsupported_text(c.command, why);
+        queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
         break;
     }
     queue_ack(l, c.command, result, msg);
