@@ -22,6 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="aerohook: flight stack of an unmanned aerial manipulator (simulator, ground station, tools)",
     )
     parser.add_argument("--version", action="version", version=f"aerohook {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the Python traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     from . import commands
 
@@ -41,11 +42,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
-    try:
-        return int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    from .cli_errors import guard  # one error boundary: one line and exit 2 for a user error
+
+    return guard(lambda: args.func(args), debug=bool(getattr(args, "debug", False)))
 
 
 if __name__ == "__main__":  # pragma: no cover

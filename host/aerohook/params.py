@@ -15,12 +15,14 @@ from typing import Any
 
 import numpy as np
 
+from .params_check import ParamsError, check_keys, check_values
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
-__all__ = ["Params", "default", "load", "DEFAULT_FILE"]
+__all__ = ["Params", "ParamsError", "default", "load", "DEFAULT_FILE"]
 
 DEFAULT_FILE = "params.toml"
 
@@ -34,9 +36,26 @@ class Params:
 
     # ---- construction -------------------------------------------------------------
     @classmethod
-    def from_toml(cls, path: str | Path) -> "Params":
-        with open(path, "rb") as fh:
-            return cls(_normalize(tomllib.load(fh)))
+    def from_toml(cls, path: str | Path, schema: dict[str, Any] | None = None) -> "Params":
+        """Parameters from a TOML file; ParamsError (one line, naming the file and the
+        key) for anything that is not a vehicle. ``schema``: the raw default file, whose
+        keys are the only ones allowed (None: no key check)."""
+        raw = _read_toml(Path(path))
+        if schema is not None:
+            try:
+                check_keys(raw, schema)
+            except ParamsError as e:
+                raise ParamsError(f"{path}: {e}") from None
+        try:
+            d = _normalize(raw)
+        except KeyError as e:
+            raise ParamsError(f"{path}: missing key {e}") from None
+        except (TypeError, ValueError, AttributeError) as e:
+            raise ParamsError(f"{path}: wrong type: {e}") from None
+        try:
+            return cls(d)
+        except ParamsError as e:
+            raise ParamsError(f"{path}: {e}") from None
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Params":
@@ -109,29 +128,36 @@ class Params:
 
     # ---- checks -------------------------------------------------------------------
     def _validate(self) -> None:
+        try:
+            self._validate_layout()
+        except (KeyError, TypeError) as e:
+            raise ParamsError(f"parameter set: missing or mistyped {e}") from None
+
+    def _validate_layout(self) -> None:
         d = self._d
         for key in ("gravity", "bodies", "dh", "rotors", "joints", "drag", "servo", "camera", "imu"):
             if key not in d:
-                raise ValueError(f"parameter set lacks '{key}'")
+                raise ParamsError(f"parameter set lacks '{key}'")
+        check_values(d)
         names = [b["name"] for b in d["bodies"]]
         if names != ["base", "link1", "link2"]:
-            raise ValueError(f"bodies must be base, link1, link2 in that order, got {names}")
+            raise ParamsError(f"bodies must be base, link1, link2 in that order, got {names}")
         for b in d["bodies"]:
             inertia = np.asarray(b["inertia"], dtype=float)
             if not b["mass"] > 0:
-                raise ValueError(f"body {b['name']}: mass must be > 0, got {b['mass']}")
+                raise ParamsError(f"body {b['name']}: mass must be > 0, got {b['mass']}")
             if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T):
-                raise ValueError(f"body {b['name']}: inertia must be a symmetric 3x3 matrix")
+                raise ParamsError(f"body {b['name']}: inertia must be a symmetric 3x3 matrix")
             if np.any(np.linalg.eigvalsh(inertia) <= 0):
-                raise ValueError(f"body {b['name']}: inertia must be positive definite")
+                raise ParamsError(f"body {b['name']}: inertia must be positive definite")
         if len(d["dh"]) != 3:
-            raise ValueError("dh must hold three rows (joint 1, joint 2, hook)")
+            raise ParamsError("dh must hold three rows (joint 1, joint 2, hook)")
         r = d["rotors"]
         if np.asarray(r["positions"]).shape != (4, 3) or len(r["spin"]) != 4:
-            raise ValueError("rotors.positions must be 4x3 and rotors.spin 4 long")
+            raise ParamsError("rotors.positions must be 4x3 and rotors.spin 4 long")
         for k in ("k_r", "k_t", "k_tau"):
             if not r[k] > 0:
-                raise ValueError(f"rotors.{k} must be > 0, got {r[k]}")
+                raise ParamsError(f"rotors.{k} must be > 0, got {r[k]}")
 
 
 def _normalize(raw: dict[str, Any]) -> dict[str, Any]:
@@ -163,9 +189,38 @@ def _normalize(raw: dict[str, Any]) -> dict[str, Any]:
     return d
 
 
+def _read_toml(path: Path) -> dict[str, Any]:
+    """The TOML table of a parameter file, or a ParamsError that says what is wrong."""
+    if not path.exists():
+        raise ParamsError(f"parameter file {path}: no such file")
+    if path.is_dir():
+        raise ParamsError(f"parameter file {path}: is a directory")
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ParamsError(f"parameter file {path}: [Errno {e.errno}] {e.strerror}") from None
+    if not data.strip():
+        raise ParamsError(f"parameter file {path}: is empty")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = ""
+    if not text or "\x00" in text:
+        raise ParamsError(f"parameter file {path}: not a text file (binary data)")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ParamsError(f"parameter file {path}: not valid TOML: {e}") from None
+
+
+def _default_raw() -> dict[str, Any]:
+    ref = resources.files("aerohook").joinpath("data", DEFAULT_FILE)
+    return tomllib.loads(ref.read_text(encoding="utf-8"))
+
+
 def load(path: str | Path) -> Params:
-    """Parameters from a TOML file in the layout of the default file."""
-    return Params.from_toml(path)
+    """Parameters from a TOML file in the layout of the default file (its keys only)."""
+    return Params.from_toml(path, schema=_default_raw())
 
 
 def default() -> Params:

@@ -58,7 +58,9 @@ def _save(fig, path: Path) -> Path:
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from .outputs import savefig_atomic
+
+    savefig_atomic(fig, path, dpi=110)  # whole or not at all
     plt.close(fig)
     return path
 

@@ -9,6 +9,7 @@ cut loses at most the last second.
 """
 from __future__ import annotations
 
+import errno
 import os
 import struct
 import time
@@ -43,13 +44,22 @@ class TlogWriter:
         self.bytes += 8 + len(packet)
         now = time.monotonic()
         if now - self._last_sync >= self._sync_interval:
-            os.fsync(self._fh.fileno())
+            self._sync()
             self._last_sync = now
+
+    def _sync(self) -> None:
+        try:
+            os.fsync(self._fh.fileno())
+        except OSError as e:
+            if e.errno not in (errno.EINVAL, errno.ENOTSUP):  # a pipe or a device that cannot sync
+                raise
 
     def close(self) -> None:
         if not self._fh.closed:
-            os.fsync(self._fh.fileno())
-            self._fh.close()
+            try:
+                self._sync()
+            finally:
+                self._fh.close()
 
     def __enter__(self) -> "TlogWriter":
         return self

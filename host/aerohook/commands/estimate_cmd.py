@@ -150,7 +150,9 @@ def plot(res: dict[str, Any], path: str | Path) -> None:
         a.grid(True)
         a.legend(fontsize=7, ncol=3)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    from ..outputs import savefig_atomic
+
+    savefig_atomic(fig, path, dpi=100)  # whole or not at all
     plt.close(fig)
 
 

@@ -17,5 +17,5 @@ def run(args: argparse.Namespace) -> int:
     prm = params.load(args.file) if args.file else params.default()
     d = prm.to_dict()
     d["derived"] = {"total_mass": prm.total_mass, "hover_throttle_percent": prm.hover_throttle()}
-    print(json.dumps(d, indent=2))
+    print(json.dumps(d, indent=2, allow_nan=False))  # strict JSON: the checks keep every number finite
     return 0

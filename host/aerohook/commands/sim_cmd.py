@@ -7,7 +7,10 @@ XH430s, its PWM pulses drive simulated ESCs. The default flight (aerohook.sim.
 sitl_flight) takes off from the ground, hovers at 1 m and moves the arm.
 
 Writes DIR/summary.json (errors, realtime factor, failover / rejection counts) and
-DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link).
+DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link). One run per
+DIR (a lock file names the owner's PID); summary.json appears whole or not at all; the
+tlog is DIR/flight.tlog.partial while it is written, and DIR/flight.tlog.truncated if a
+write error (full disk) cut it.
 ``--gcs udpout:HOST:PORT`` forwards that link to a ground station over UDP (and
 what the ground station sends back into the firmware); ``--realtime`` paces the
 simulation to the wall clock.
@@ -19,6 +22,8 @@ import json
 import socket
 from pathlib import Path
 
+from ..cli_errors import UserError, os_error_text
+from ..outputs import OutputLock, StreamedFile, write_atomic
 from ..sim.sitl import LINK_USB, Sitl, SitlConfig
 from ..sim.sitl_flight import FlightPlan, fly
 from ..tlog import FrameSplitter, TlogWriter
@@ -85,8 +90,8 @@ def run_scenario(args: argparse.Namespace) -> int:
 
     summary = {"scenario": args.scenario, "seed": args.seed, "sitl": bool(getattr(args, "sitl", False)),
                **plain(result)}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    with OutputLock(args.out, "aerohook sim --scenario"):
+        write_atomic(args.out / "summary.json", json.dumps(summary, indent=2, default=str))
     scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     print(f"aerohook sim --scenario {args.scenario}: " + ", ".join(f"{k} {v:.4g}" for k, v in scalars.items()))
     print(f"  summary in {args.out / 'summary.json'}")
@@ -98,24 +103,43 @@ def run(args: argparse.Namespace) -> int:
         return run_scenario(args)
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
-    args.out.mkdir(parents=True, exist_ok=True)
-    tlog_path = args.out / "flight.tlog"
-    tlog_path.unlink(missing_ok=True)  # TlogWriter appends
+    with OutputLock(args.out, "aerohook sim"):
+        return _run_flight(args)
+
+
+class _TlogWriteError(Exception):
+    """An OSError of the tlog's own writes (not of the UDP forwarding or anything else)."""
+
+    def __init__(self, err: OSError):
+        super().__init__(str(err))
+        self.err = err
+
+
+def _run_flight(args: argparse.Namespace) -> int:
+    tlog_file = StreamedFile(args.out / "flight.tlog")
+    tlog_path = tlog_file.final
     gcs = _udp_target(args.gcs) if args.gcs else None
     sock = None
     if gcs:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.setblocking(False)
 
-    with TlogWriter(tlog_path) as tlog:
+    try:
+        tlog = TlogWriter(tlog_file.partial)
+    except OSError as e:
+        raise UserError(os_error_text(e, "cannot write")) from None
+    try:
         sitl: Sitl
         frames = FrameSplitter()  # cut, not decoded: the log is read back by pymavlink anyway
 
         def on_tx(link: int, data: bytes, t_us: int) -> None:
             if link != LINK_USB:
                 return
-            for frame in frames.feed(data):
-                tlog.write(frame, t_us)
+            try:
+                for frame in frames.feed(data):
+                    tlog.write(frame, t_us)
+            except OSError as e:
+                raise _TlogWriteError(e) from None
             if sock is not None:
                 for k in range(0, len(data), 1024):
                     sock.sendto(data[k:k + 1024], gcs)
@@ -138,10 +162,32 @@ def run(args: argparse.Namespace) -> int:
         summary = fly(sitl, args.duration, FlightPlan(), progress=not args.no_progress, realtime=args.realtime,
                       each_step=from_gcs if sock is not None else None)
         summary["tlog_records"] = tlog.records
-    if sock is not None:
-        sock.close()
+        try:
+            tlog.close()
+        except OSError as e:
+            raise _TlogWriteError(e) from None
+    except _TlogWriteError as e:  # the log cannot be trusted past here: say so in its name
+        try:
+            tlog.close()
+        except OSError:
+            pass
+        kept = tlog_file.mark_truncated()
+        err = OSError(e.err.errno, e.err.strerror, str(tlog_path))
+        raise UserError(os_error_text(err, "cannot write") + f"; the {tlog.records} records written are in {kept}, "
+                        "no summary written") from None
+    except BaseException:  # interrupted or failed otherwise: the log is cut all the same
+        try:
+            tlog.close()
+        except OSError:
+            pass
+        tlog_file.mark_truncated()
+        raise
+    finally:
+        if sock is not None:
+            sock.close()
+    tlog_file.commit()
     summary["tlog"] = str(tlog_path)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_atomic(args.out / "summary.json", json.dumps(summary, indent=2))
     fmt = lambda v, unit, scale=1.0: "n/a" if v is None else f"{v * scale:.3g} {unit}"
     print(f"aerohook sim: {args.duration:g} s simulated in {summary['wall_s']:.2f} s wall "
           f"({summary['realtime_factor']:.2f}x realtime), state from the {cfg.state_source}")
