@@ -312,10 +312,11 @@ def test_failsafe_machine_pure(fw):
     assert a == 2 and s == 4
     a, s, r, c = step(s, CFG, (32e6, 1, 32e6, 0, 0, 1, 15.0, 0, 0.0))  # disarmed: cleared
     assert (a, s) == (0, 0)
-    # estimator divergence: disarm on the ground, land in the air (flag or ratio)
+    # estimator divergence: disarm on the ground; in the air the estimator cannot be
+    # trusted to land on: the levelled open-loop descent (4) (flag or ratio)
     assert step(0, CFG, (1e6, 1, 1e6, 1, 0, 1, 16.0, 1, 0.0))[0] == 3
-    assert step(0, CFG, (1e6, 1, 1e6, 1, 1, 1, 16.0, 1, 0.0))[0] == 2
-    assert step(0, CFG, (1e6, 1, 1e6, 1, 1, 1, 16.0, 0, 7.0))[0] == 2
+    assert step(0, CFG, (1e6, 1, 1e6, 1, 1, 1, 16.0, 1, 0.0))[0] == 4
+    assert step(0, CFG, (1e6, 1, 1e6, 1, 1, 1, 16.0, 0, 7.0))[0] == 4
     # time wraps at 2^32 us: silence is an unsigned difference
     a, s, r, c = step(0, CFG, (2.0e6, 1, 2**32 - 4.0e6, 1, 1, 1, 16.0, 0, 0.0))
     assert (a, s) == (1, 1)

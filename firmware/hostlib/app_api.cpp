@@ -230,6 +230,9 @@ void ah_app_diag(ah_app_diag_t *o)
     o->airborne = d.airborne;
     o->mode = d.mode;
     o->failsafe = d.failsafe;
+    o->fs_action = d.fs_action;
+    o->ld_landed = d.ld_landed ? 1 : 0;
+    o->descent_source = d.descent_source;
     o->esc_forced_min = d.esc_forced_min;
     o->chain_phase = d.chain_phase;
     const sensors::HubOutput &h = a.hub().output();

@@ -27,6 +27,7 @@ typedef struct {
     uint32_t imu_failovers, mag_failovers, baro_failovers, dxl_cycles, dxl_timeouts;
     uint32_t est_accepted[5], est_rejected[5];
     uint32_t now_us;
+    int32_t fs_action, ld_landed, descent_source;  /* failsafe action, land detector, descent's attitude source */
 } ah_app_diag_t;
 
 int ah_app_create(uint32_t now_us, int reset_cause);

@@ -98,6 +98,11 @@ void ah_mavtest_set_inputs(void *p, const ah_mavtest_inputs_t *s)
     for (int k = 0; k < 4; ++k) in.esc_pulse_us[k] = s->esc_us[k];
     in.throttle_pct = s->throttle_pct;
     in.airborne = s->airborne != 0;
+    in.safety.landed = !in.airborne;  // the node bench has no land detector: the flag stands for both
+    in.safety.imu_lost = s->imu_lost != 0;
+    in.safety.imu_stuck = s->imu_stuck != 0;
+    in.safety.attitude_limit = s->attitude_limit != 0;
+    in.safety.servo_lost = s->servo_lost != 0;
 }
 
 int ah_mavtest_feed(void *p, int link, const uint8_t *bytes, size_t n)
@@ -222,15 +227,56 @@ int ah_mavtest_failsafe(uint8_t *state, const double cfg[4], const double in[9],
     i.gcs_last_us = static_cast<uint32_t>(in[2]);
     i.armed = in[3] != 0;
     i.airborne = in[4] != 0;
+    i.landed = !i.airborne;  // this older surface has no land detector of its own
     i.batt_valid = in[5] != 0;
     i.batt_v = static_cast<float>(in[6]);
     i.est_diverged = in[7] != 0;
     i.est_innovation_ratio = in[8];
     const mav::FailsafeResult r = mav::failsafe_update(st, c, i);
-    *state = st.active;
-    *raised = r.raised;
-    *cleared = r.cleared;
+    *state = static_cast<uint8_t>(st.active);
+    *raised = static_cast<uint8_t>(r.raised);
+    *cleared = static_cast<uint8_t>(r.cleared);
     return static_cast<int>(r.action);
+}
+
+int ah_mavtest_failsafe_ext(ah_mavtest_fs_t *f)
+{
+    mav::FailsafeState st;
+    st.active = f->state;
+    st.fence_since_us = f->fence_since_us;
+    mav::FailsafeConfig c;
+    c.gcs_hold_us = f->gcs_hold_us;
+    c.gcs_land_us = f->gcs_land_us;
+    c.batt_low_v = f->batt_low_v;
+    c.est_ratio_max = f->est_ratio_max;
+    c.cam_hold_us = f->cam_hold_us;
+    c.cam_land_us = f->cam_land_us;
+    c.fence_hold_us = f->fence_hold_us;
+    mav::FailsafeInputs i;
+    i.now_us = f->now_us;
+    i.gcs_seen = f->gcs_seen != 0;
+    i.gcs_last_us = f->gcs_last_us;
+    i.armed = f->armed != 0;
+    i.landed = f->landed != 0;
+    i.batt_valid = f->batt_valid != 0;
+    i.batt_v = f->batt_v;
+    i.est_diverged = f->est_diverged != 0;
+    i.est_innovation_ratio = f->est_ratio;
+    i.imu_lost = f->imu_lost != 0;
+    i.imu_stuck = f->imu_stuck != 0;
+    i.attitude_limit = f->attitude_limit != 0;
+    i.cam_seen = f->cam_seen != 0;
+    i.cam_last_us = f->cam_last_us;
+    i.servo_lost = f->servo_lost != 0;
+    i.fence_breach = f->fence_breach != 0;
+    const mav::FailsafeResult r = mav::failsafe_update(st, c, i);
+    f->state = st.active;
+    f->fence_since_us = st.fence_since_us;
+    f->raised = r.raised;
+    f->cleared = r.cleared;
+    f->arm_safe = r.arm_safe ? 1 : 0;
+    f->action = static_cast<int32_t>(r.action);
+    return f->action;
 }
 
 }  // extern "C"

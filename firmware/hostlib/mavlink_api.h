@@ -23,6 +23,7 @@ typedef struct {
     uint16_t esc_us[4];
     double throttle_pct;
     int32_t airborne;
+    int32_t imu_lost, imu_stuck, attitude_limit, servo_lost;  /* the application's monitors (SafetyInputs) */
 } ah_mavtest_inputs_t;
 
 typedef struct {
@@ -69,6 +70,23 @@ float ah_mavtest_param(const void *ctx, const char *name);
 // in = {now_us, gcs_seen, gcs_last_us, armed, airborne, batt_valid, batt_v, diverged, ratio}.
 // Returns the action (0 none, 1 hold, 2 land, 3 disarm); *state carries the cause bits.
 int ah_mavtest_failsafe(uint8_t *state, const double cfg[4], const double in[9], uint8_t *raised, uint8_t *cleared);
+
+// The whole failsafe machine (failsafe.h): config, inputs, state in; action, state,
+// raised / cleared bits and arm_safe out. Returns the action (FailsafeAction).
+typedef struct {
+    uint32_t gcs_hold_us, gcs_land_us, cam_hold_us, cam_land_us, fence_hold_us;
+    float batt_low_v;
+    double est_ratio_max;
+    uint32_t now_us, gcs_last_us, cam_last_us;
+    int32_t gcs_seen, armed, landed, batt_valid, est_diverged, imu_lost, imu_stuck, attitude_limit, cam_seen,
+        servo_lost, fence_breach;
+    float batt_v;
+    double est_ratio;
+    uint16_t state, raised, cleared;
+    uint32_t fence_since_us;
+    int32_t arm_safe, action;
+} ah_mavtest_fs_t;
+int ah_mavtest_failsafe_ext(ah_mavtest_fs_t *f);
 
 #ifdef __cplusplus
 }

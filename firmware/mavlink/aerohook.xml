@@ -22,7 +22,22 @@
       <entry value="1" name="AH_FAILSAFE_GCS_HOLD"><description>GCS heartbeat lost for FS_GCS_HOLD_S: holding.</description></entry>
       <entry value="2" name="AH_FAILSAFE_GCS_LAND"><description>GCS heartbeat lost for FS_GCS_LAND_S: landing.</description></entry>
       <entry value="4" name="AH_FAILSAFE_BATTERY"><description>Battery below FS_BATT_LOW_V: landing.</description></entry>
-      <entry value="8" name="AH_FAILSAFE_ESTIMATOR"><description>Estimator diverged: disarmed on the ground, landing in the air.</description></entry>
+      <entry value="8" name="AH_FAILSAFE_ESTIMATOR"><description>Estimator diverged (or its innovation ratio over FS_EST_RATIO): disarmed on the ground, levelled open-loop descent in the air.</description></entry>
+      <entry value="16" name="AH_FAILSAFE_IMU_LOST"><description>No IMU delivers samples (FS_IMU_TIMEOUT): levelled open-loop descent.</description></entry>
+      <entry value="32" name="AH_FAILSAFE_SENSOR_STUCK"><description>IMU samples identical for FS_STUCK_S: levelled open-loop descent.</description></entry>
+      <entry value="64" name="AH_FAILSAFE_ATTITUDE"><description>Body rate over FS_RATE_MAX or tilt over TILT_MAX + 30 deg: levelled open-loop descent.</description></entry>
+      <entry value="128" name="AH_FAILSAFE_CAMERA"><description>Camera poses stopped: HOLD after FS_CAM_HOLD_S, LAND after FS_CAM_LAND_S (SYS_STATUS errors_count1 only).</description></entry>
+      <entry value="256" name="AH_FAILSAFE_SERVO"><description>Servos silent for FS_SERVO_S: arm to its safe pose, mission aborted (SYS_STATUS errors_count1 only).</description></entry>
+      <entry value="512" name="AH_FAILSAFE_GEOFENCE"><description>Outside GF_MAX_DIST / GF_MAX_ALT: HOLD, then LAND (SYS_STATUS errors_count1 only).</description></entry>
+    </enum>
+    <enum name="AH_FAILSAFE_ACTION">
+      <description>What the failsafe machine commands (diagnostics; the HEARTBEAT shows it as custom mode and MAV_STATE_CRITICAL / EMERGENCY).</description>
+      <entry value="0" name="AH_FS_ACTION_NONE"><description>Nothing.</description></entry>
+      <entry value="1" name="AH_FS_ACTION_HOLD"><description>Hold position.</description></entry>
+      <entry value="2" name="AH_FS_ACTION_LAND"><description>Land on the estimator.</description></entry>
+      <entry value="3" name="AH_FS_ACTION_DISARM"><description>Disarm (on the ground).</description></entry>
+      <entry value="4" name="AH_FS_ACTION_LEVEL_DESCENT"><description>Level on the best remaining attitude source and descend at a fixed throttle ramp; disarm on the impact / stillness detector.</description></entry>
+      <entry value="5" name="AH_FS_ACTION_ARM_SAFE"><description>Arm to its safe pose (no flight action).</description></entry>
     </enum>
     <enum name="AH_ESTIMATOR_FLAGS" bitmask="true">
       <description>Estimator status bits.</description>

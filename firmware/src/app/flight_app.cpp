@@ -69,6 +69,7 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     const double q0[4] = {1.0, 0.0, 0.0, 0.0};  // level; the magnetometer settles the heading
     ok &= ah_est_init(&est_, &est_p_, q0, nullptr, nullptr) == AH_OK;
     have_predict_ = false;
+    safety_reset(now_us);
 
     ok &= ah_uam_init(&ctrl_, &vehicle_) == AH_OK;
     ah_uam_reset(&ctrl_s_);
@@ -393,7 +394,10 @@ void FlightApp::control_task(uint32_t now_us)
     float u[esc::kNumMotors] = {0.0f, 0.0f, 0.0f, 0.0f};
     double tau[AH_NUM_JOINTS] = {0.0, 0.0};
     double amps[AH_NUM_JOINTS] = {0.0, 0.0};
-    if (armed && land_idle_) {  // on the ground in LAND: idle until the node disarms
+    if (armed && safety_control(now_us, u)) {  // failsafe: the levelled open-loop descent flies
+        ah_uam_reset(&ctrl_s_);
+        have_control_ = false;
+    } else if (armed && land_idle_) {  // on the ground in LAND: idle until the node disarms
         for (float &v : u) v = static_cast<float>(ctrl_.alloc.u_min);
         ah_uam_reset(&ctrl_s_);
         have_control_ = false;
@@ -555,6 +559,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
     in.mission_active = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
 
     in.esc_reset_lockout = esc_.reset_lockout();
+    safety_inputs(now_us, in);
     node_.update(now_us, in);
     if (node_.params_generation() != params_seen_) apply_params();  // a PARAM_SET was accepted
     mission_commands(now_us);
@@ -581,6 +586,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
     diag_.armed = esc_.armed();
     diag_.mode = cmd.mode;
     diag_.failsafe = node_.failsafe_active();
+    diag_.fs_action = cmd.fs_action;
     diag_.esc_forced_min = static_cast<uint8_t>(esc_.forced_min());
     diag_.chain_phase = static_cast<uint8_t>(chain_.phase());
     diag_.est_faults = est_.faults;

@@ -34,6 +34,9 @@
 #include "hal/pwm.h"
 #include "hal/uart.h"
 #include "mavlink/node.h"
+#include "safety/land_detector.h"
+#include "safety/level_descent.h"
+#include "safety/sensor_monitor.h"
 #include "mission/mission.h"
 #include "sensors/sensor_hub.h"
 
@@ -111,7 +114,10 @@ struct AppDiag {
     bool converged = false;
     bool airborne = false;
     uint8_t mode = 0;
-    uint8_t failsafe = 0;
+    uint16_t failsafe = 0;         // AH_FAILSAFE bits
+    uint8_t fs_action = 0;         // mav::FailsafeAction
+    bool ld_landed = true;         // the estimator-independent land detector
+    uint8_t descent_source = 0;    // safety::AttitudeSource of the levelled descent
     uint8_t esc_forced_min = 0;
     uint8_t chain_phase = 0;
     uint32_t est_faults = 0;
@@ -193,6 +199,23 @@ private:
     void count(int rc);
     // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
     void apply_params();
+    // failsafe monitors, land detector, levelled descent, servo loss (flight_safety.cpp)
+    void safety_inputs(uint32_t now_us, mav::VehicleInputs &in);  // before each node_.update
+    bool safety_control(uint32_t now_us, float u[esc::kNumMotors]);  // true: the descent flies, not the controller
+    void safety_reset(uint32_t now_us);
+    safety::SensorMonitor monitor_;
+    safety::LandDetector land_det_;
+    safety::LevelDescent descent_;
+    double hover_u_ = 0;          // [%] collective throttle low-passed while the controller flies
+    double hover_rotor_[4] = {};  // [%] each rotor's throttle, low-passed likewise (the trim)
+    double hover_held_[4] = {};   // their values when the descent began
+    bool descent_on_ = false;
+    bool arm_safe_done_ = false;
+    uint64_t cam_seen_time_ = 0;  // camera pose timestamp last consumed by the land detector
+    uint64_t descent_cam_time_ = 0;  // ... and by the levelled descent
+    uint32_t cam_rx_us_ = 0;
+    uint32_t safety_us_ = 0;
+    uint32_t dxl_cycles_seen_ = 0;
 
     AppConfig cfg_{};
     ah_vehicle_t vehicle_{};

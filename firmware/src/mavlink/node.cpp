@@ -11,10 +11,13 @@
 
 #include "mavlink/command_check.h"
 #include "mavlink/frames.h"
+#include "mavlink/geofence.h"
 #include "mavlink/text.h"
 
 namespace ah::mav {
 namespace {
+
+static_assert(AH_PARAM_COUNT <= 64, "Link::param_pending is one 64-bit mask: widen it for more parameters");
 
 constexpr uint8_t kModeManual = AH_MODE_MANUAL, kModeHold = AH_MODE_HOLD, kModeLand = AH_MODE_LAND,
                   kModeOffboard = AH_MODE_OFFBOARD;
@@ -91,6 +94,7 @@ ParamLoadResult Node::init(Storage *storage, const NodeConfig &cfg, uint32_t now
     fs_ = FailsafeState();
     fs_land_latched_ = false;
     gcs_seen_ = false;
+    cam_seen_ = false;
     now_us_ = boot_us_ = ts_saved_us_ = now_us;
     return r;
 }
@@ -337,6 +341,15 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
             ++l.c.rx_refused;
             break;
         }
+        {
+            TextBuf why;  // geofence and setpoint limits: refused with the reason
+            const bool has_pos = (s.type_mask & 7u) != 7u, has_vel = (s.type_mask & 0x38u) != 0x38u;
+            if (!fence_allows_setpoint(fence_config(), home_, sp.pos, has_pos, sp.vel, has_vel, why)) {
+                ++l.c.rx_refused;
+                queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+                break;
+            }
+        }
         sp.valid = true;
         out_.setpoint = sp;
         break;
@@ -363,6 +376,8 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         c.time_us = v.usec;
         c.reset_counter = v.reset_counter;
         c.fresh = true;
+        cam_seen_ = true;  // the camera-loss failsafe watches the arrivals
+        cam_last_us_ = now_us;
         out_.camera = c;
         break;
     }
@@ -580,7 +595,10 @@ void Node::set_armed(bool armed, const char *why)
     out_.armed = armed;
     if (!armed) {
         fs_land_latched_ = false;
+        out_.level_descent = false;
         out_.mode = out_.pilot_mode;
+    } else if (in_ != nullptr) {
+        for (int k = 0; k < 3; ++k) home_[k] = in_->estimator.pos[k];  // the geofence's centre
     }
     TextBuf t;
     t.add(armed ? "Armed" : "Disarmed");
@@ -639,7 +657,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
             result = MAV_RESULT_DENIED;
             why.add("Mode ").add_num(static_cast<double>(custom), 0).add(" unknown");
             queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
-        } else if ((fs_.active & ~kFsGcsHold) != 0 && out_.armed) {
+        } else if ((fs_.active & ~(kFsGcsHold | kFsServo)) != 0 && out_.armed) {
             result = MAV_RESULT_TEMPORARILY_REJECTED;  // a landing failsafe is running
             queue_text(l, MAV_SEVERITY_WARNING, "Mode change refused: failsafe");
         } else {
@@ -765,38 +783,59 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
 }
 
 // ------------------------------------------------------------------ failsafes
+FenceConfig Node::fence_config() const
+{
+    FenceConfig f;
+    f.max_dist = params_.f(AH_PARAM_GF_MAX_DIST);
+    f.max_alt = params_.f(AH_PARAM_GF_MAX_ALT);
+    f.max_speed = params_.f(AH_PARAM_GF_MAX_SPEED);
+    return f;
+}
+
 void Node::run_failsafe(uint32_t now_us)
 {
     const VehicleInputs &in = *in_;
+    const auto us = [](float s) { return static_cast<uint32_t>(s * 1e6f); };
     FailsafeConfig cfg;
-    cfg.gcs_hold_us = static_cast<uint32_t>(params_.f(AH_PARAM_FS_GCS_HOLD_S) * 1e6f);
-    cfg.gcs_land_us = static_cast<uint32_t>(params_.f(AH_PARAM_FS_GCS_LAND_S) * 1e6f);
+    cfg.gcs_hold_us = us(params_.f(AH_PARAM_FS_GCS_HOLD_S));
+    cfg.gcs_land_us = us(params_.f(AH_PARAM_FS_GCS_LAND_S));
     if (cfg.gcs_land_us < cfg.gcs_hold_us) cfg.gcs_land_us = cfg.gcs_hold_us;
     cfg.batt_low_v = params_.f(AH_PARAM_FS_BATT_LOW_V);
     cfg.est_ratio_max = params_.f(AH_PARAM_FS_EST_RATIO);
+    cfg.cam_hold_us = us(params_.f(AH_PARAM_FS_CAM_HOLD_S));
+    cfg.cam_land_us = us(params_.f(AH_PARAM_FS_CAM_LAND_S));
+    if (cfg.cam_land_us < cfg.cam_hold_us) cfg.cam_land_us = cfg.cam_hold_us;
     FailsafeInputs fi;
     fi.now_us = now_us;
     fi.gcs_seen = gcs_seen_;
     fi.gcs_last_us = gcs_last_us_;
     fi.armed = out_.armed;
     fi.airborne = in.airborne;
+    fi.landed = in.safety.landed;
     fi.batt_valid = in.battery.valid;
     fi.batt_v = in.battery.voltage_v;
     fi.est_diverged = in.estimator.diverged;
     fi.est_innovation_ratio = in.estimator.sustained_ratio;
+    fi.imu_lost = in.safety.imu_lost;
+    fi.imu_stuck = in.safety.imu_stuck;
+    fi.attitude_limit = in.safety.attitude_limit;
+    fi.cam_seen = cam_seen_;
+    fi.cam_last_us = cam_last_us_;
+    fi.servo_lost = in.safety.servo_lost;
+    fi.fence_breach = out_.armed && fence_breached(fence_config(), home_, in.estimator.pos);
     const FailsafeResult r = failsafe_update(fs_, cfg, fi);
-
-    static const char *const kRaised[4] = {"Failsafe: GCS lost, HOLD", "Failsafe: GCS lost, LAND",
-                                           "Failsafe: battery low, LAND", "Failsafe: estimator diverged"};
-    static const char *const kCleared[4] = {"Failsafe cleared: GCS regained", nullptr, "Failsafe cleared: battery",
-                                            "Failsafe cleared: estimator"};
-    for (int b = 0; b < 4; ++b) {
-        if (r.raised & (1u << b)) statustext(MAV_SEVERITY_CRITICAL, kRaised[b]);
-        if ((r.cleared & (1u << b)) && kCleared[b] != nullptr) statustext(MAV_SEVERITY_INFO, kCleared[b]);
-    }
+    report_failsafe(r);
+    out_.arm_safe = r.arm_safe;
+    out_.fs_action = static_cast<uint8_t>(r.action);
+    if (r.action != FailsafeAction::LevelDescent && r.action != FailsafeAction::Disarm) out_.level_descent = false;
     switch (r.action) {
     case FailsafeAction::Disarm:
-        set_armed(false, "estimator failsafe");
+        set_armed(false, "failsafe on the ground");
+        break;
+    case FailsafeAction::LevelDescent:
+        fs_land_latched_ = true;
+        out_.level_descent = true;
+        out_.mode = kModeLand;
         break;
     case FailsafeAction::Land:
         fs_land_latched_ = true;
@@ -809,8 +848,11 @@ void Node::run_failsafe(uint32_t now_us)
         if (!fs_land_latched_) out_.mode = out_.pilot_mode;  // a HOLD ends when the GCS is back
         break;
     }
-    // landing finished: on the ground in LAND for a while -> disarm
-    if (out_.armed && out_.mode == kModeLand && !in.airborne) {
+    // landing finished: on the ground in LAND for a while -> disarm; on the ground by
+    // the estimator's height and by the independent land detector both (a failed
+    // estimator must not disarm the vehicle in the air); the levelled descent is
+    // disarmed by the application's detector alone
+    if (out_.armed && out_.mode == kModeLand && !in.airborne && in.safety.landed && !out_.level_descent) {
         // (a separate flag, not "since == 0": the old "now | 1" stamp was 1 us in the future
         // on even times and the unsigned difference wrapped: LAND disarmed at once, in the air)
         if (!land_on_ground_) {
@@ -907,6 +949,7 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         if (params_.i(AH_PARAM_HIL_ENABLE) == 1) base |= MAV_MODE_FLAG_HIL_ENABLED;
         uint8_t state = out_.armed ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
         if (out_.armed && fs_.active != 0) state = MAV_STATE_CRITICAL;
+        if (out_.armed && out_.level_descent) state = MAV_STATE_EMERGENCY;  // flying without its estimator
         mavlink_msg_heartbeat_pack_chan(sysid_, compid_, ch, &msg, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
                                         out_.mode, state);
         return true;
@@ -922,6 +965,17 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
             if (!(fs_.active & kFsBattery)) health |= MAV_SYS_STATUS_SENSOR_BATTERY;
         }
         if (fs_.active == 0) health |= MAV_SYS_STATUS_PREARM_CHECK;
+        if (fs_.active & (kFsImuLost | kFsStuck)) health &= ~(MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL);
+        if (cam_seen_) {
+            present |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+            enabled |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+            if (!(fs_.active & kFsCamera)) health |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+        }
+        if (params_.f(AH_PARAM_GF_MAX_DIST) > 0 || params_.f(AH_PARAM_GF_MAX_ALT) > 0) {
+            present |= MAV_SYS_STATUS_GEOFENCE;
+            enabled |= MAV_SYS_STATUS_GEOFENCE;
+            if (!(fs_.active & kFsGeofence)) health |= MAV_SYS_STATUS_GEOFENCE;
+        }
         const uint32_t rx_all = l.c.rx_frames + l.c.rx_bad_crc;
         const uint16_t drop = rx_all ? static_cast<uint16_t>((10000ull * l.c.rx_bad_crc) / rx_all) : 0;
         const uint16_t mv = in.battery.valid ? static_cast<uint16_t>(std::lround(in.battery.voltage_v * 1000.0f)) : UINT16_MAX;
@@ -962,7 +1016,8 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         if (in.estimator.diverged || (fs_.active & kFsEstimator)) flags |= AH_EST_DIVERGED;
         if (in.estimator.camera_fused) flags |= AH_EST_CAMERA_FUSED;
         mavlink_msg_ah_estimator_health_pack_chan(sysid_, compid_, ch, &msg, now_us - boot_us_, ps, as,
-                                                  static_cast<float>(in.estimator.innovation_ratio), flags, fs_.active);
+                                                  static_cast<float>(in.estimator.innovation_ratio), flags,
+                                                  static_cast<uint8_t>(fs_.active));  // the low 8 causes
         return true;
     }
     case kJointState: {

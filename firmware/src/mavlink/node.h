@@ -14,6 +14,7 @@
 #include "comm/byte_link.h"
 #include "comm/tx_budget.h"
 #include "mavlink/failsafe.h"
+#include "mavlink/geofence.h"
 #include "mavlink/mav.h"
 #include "mavlink/params.h"
 #include "mavlink/storage.h"
@@ -115,7 +116,7 @@ public:
         return links_[link].tally;
     }
     int link_count() const { return n_links_; }
-    uint8_t failsafe_active() const { return fs_.active; }
+    uint16_t failsafe_active() const { return fs_.active; }
     bool signing_enforced(int link) const { return links_[link].signing_on; }
     uint32_t budget_bytes_per_s(int link) const { return links_[link].budget.bytes_per_s(); }
     uint8_t sysid() const { return sysid_; }
@@ -177,6 +178,8 @@ private:
     void handle_hil_sensor(Link &l, const mavlink_message_t &msg);
     uint8_t try_arm(char *why, size_t why_n, bool force);
     void run_failsafe(uint32_t now_us);
+    void report_failsafe(const FailsafeResult &r);  // STATUSTEXT per transition (node_failsafe_text.cpp)
+    FenceConfig fence_config() const;
     void set_armed(bool armed, const char *why);
     void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);
     void queue_text(Link &l, uint8_t severity, const char *text);
@@ -203,6 +206,9 @@ private:
     bool land_on_ground_ = false;
     bool gcs_seen_ = false;
     uint32_t gcs_last_us_ = 0;
+    bool cam_seen_ = false;        // a VISION_POSITION_ESTIMATE arrived at least once
+    uint32_t cam_last_us_ = 0;
+    double home_[3] = {0, 0, 0};   // estimator position at arming (ENU): the geofence's centre
     uint32_t now_us_ = 0;
     uint32_t boot_us_ = 0;
     uint32_t ts_saved_us_ = 0;

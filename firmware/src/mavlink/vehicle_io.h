@@ -64,6 +64,15 @@ struct JointState {
     uint8_t health = 0;           // bit i: servo i answers without hardware error
 };
 
+// What the application's monitors (firmware/src/safety) found, for the failsafe machine.
+struct SafetyInputs {
+    bool landed = true;           // the estimator-independent land detector
+    bool imu_lost = false;        // no IMU delivers samples
+    bool imu_stuck = false;       // identical IMU samples over the window
+    bool attitude_limit = false;  // body rate or tilt beyond the limits
+    bool servo_lost = false;      // the servos stopped answering
+};
+
 struct VehicleInputs {
     SensorHealth sensors;
     EstimatorStatus estimator;
@@ -80,6 +89,7 @@ struct VehicleInputs {
     // the ESCs are locked at minimum after a watchdog reset (esc_output.h): arming needs
     // the MAVLink "force" (param2 = 21196), which clears the lockout
     bool esc_reset_lockout = false;
+    SafetyInputs safety;
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -148,6 +158,11 @@ struct CommandOutputs {
     bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
     MissionUpload mission;
     MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
+    // failsafe: the levelled open-loop descent replaces the controller (mode is LAND);
+    // arm_safe parks the arm; fs_action is the machine's FailsafeAction (diagnostics)
+    bool level_descent = false;
+    bool arm_safe = false;
+    uint8_t fs_action = 0;
 };
 
 }  // namespace ah::mav

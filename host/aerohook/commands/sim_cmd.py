@@ -49,6 +49,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--true-state", action="store_true",
                    help="control from the true state instead of the firmware's estimator")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND@T",
+                   help="inject a fault at T simulated seconds (repeatable): imu_lost, imu_stuck, i2c_stuck, "
+                        "camera_lost, servo_lost, gcs_lost; summary.json then lists the failsafes")
     p.add_argument("--scenario", default="default",
                    choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
@@ -103,6 +106,9 @@ def run(args: argparse.Namespace) -> int:
         return run_scenario(args)
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
+    from ..sim.sitl_faults import parse_fault
+
+    args.fault_specs = [parse_fault(f) for f in args.fault]  # refused before anything is written
     with OutputLock(args.out, "aerohook sim"):
         return _run_flight(args)
 
@@ -159,7 +165,7 @@ def _run_flight(args: argparse.Namespace) -> int:
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
-        summary = fly(sitl, args.duration, FlightPlan(), progress=not args.no_progress, realtime=args.realtime,
+        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs), progress=not args.no_progress, realtime=args.realtime,
                       each_step=from_gcs if sock is not None else None)
         summary["tlog_records"] = tlog.records
         try:

@@ -272,6 +272,7 @@ class Sitl:
         self._next_cam_us = 0
         self._next_hb_us = 0
         self._steps = 0
+        self.imu_frozen = False  # sim/sitl_faults.py "imu_stuck": the IMU chips keep their last sample
         for name, value in c.params.items():
             self.set_param(name, value)
 
@@ -375,6 +376,8 @@ class Sitl:
     # ---- one lockstep step
     def _set_chips(self, tr: Truth) -> None:
         c = self.cfg
+        if self.imu_frozen:
+            return self._set_slow_chips(tr)
         sf, om = tr.specific_force_B.tolist(), tr.omega_B.tolist()
         nx, ny, nz = self._gauss3(c.accel_sigma)
         f = (sf[0] + nx, sf[1] + ny, sf[2] + nz)
@@ -386,6 +389,10 @@ class Sitl:
         else:
             self.lsm.set_truth(specific_force=f, rate=w)
             self.mpu.set_truth(specific_force=f, rate=w)
+        self._set_slow_chips(tr)
+
+    def _set_slow_chips(self, tr: Truth) -> None:
+        """Magnetometers and barometers, at their output rates (every 5th step)."""
         if self._steps % 5 == 0:  # the chips' own output rates are <= 200 Hz for field and pressure
             m_B = _world_to_body(tr.xi[3:7].tolist(), _MAG_W)
             if self.fast is not None:
@@ -554,7 +561,8 @@ class Sitl:
         self.lib.ah_app_diag(d)
         unpack = self.ffi.unpack
         return {"armed": bool(d.armed), "xi": np.array(unpack(d.xi, 9)), "q_des": np.array(unpack(d.q_des, 4)),
-                "joint_ref": np.array(unpack(d.joint_ref, 2))}
+                "joint_ref": np.array(unpack(d.joint_ref, 2)), "failsafe": int(d.failsafe),
+                "fs_action": int(getattr(d, "fs_action", 0))}
 
     def diag(self) -> dict:
         d = self._diag

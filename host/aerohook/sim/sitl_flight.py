@@ -35,6 +35,16 @@ class FlightPlan:
     arm_move_s: float = 2.0
     arm_pose: tuple[float, float] = (0.6, 0.5)
     faults: list[tuple[float, str, int]] = field(default_factory=list)  # (t, chip, aerohook.fw_sensors.Fault)
+    # whole-vehicle faults (aerohook.sim.sitl_faults: imu_lost, i2c_stuck, camera_lost, ...)
+    fault_kinds: list = field(default_factory=list)  # [FaultSpec]
+
+
+# AH_FAILSAFE bits (aerohook.xml) -> the summary's reason names
+FAILSAFE_REASONS = {1: "gcs_hold", 2: "gcs_lost", 4: "battery_low", 8: "estimator", 16: "imu_lost",
+                    32: "sensor_stuck", 64: "attitude_limit", 128: "camera_lost", 256: "servo_lost",
+                    512: "geofence"}
+# AH_FAILSAFE_ACTION (aerohook.xml) -> the summary's action names
+FAILSAFE_ACTIONS = {0: "none", 1: "hold", 2: "land", 3: "disarm", 4: "level_descent"}
 
 
 def _angle(qa, qb) -> float:
@@ -65,6 +75,10 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
     climb_s = max(0.0, plan.hover_z - z0) / plan.climb_speed
     hover_from = plan.arm_at + climb_s + plan.settle_s
     faults = sorted(plan.faults)
+    kinds = sorted(plan.fault_kinds)
+    first_fault = kinds[0].t_s if kinds else (faults[0][0] if faults else None)
+    touchdown_speed = None
+    fs_seen, fs_events = 0, []
     pos_err, att_err, est_pos_err, est_att_err, joint_err = [], [], [], [], []
     max_tilt = 0.0
     armed_at = None
@@ -80,6 +94,9 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         while faults and faults[0][0] <= t:
             _, chip, fault = faults.pop(0)
             sitl.inject_i2c_fault(chip, fault)
+        while kinds and kinds[0].t_s <= t:
+            from .sitl_faults import apply_fault
+            apply_fault(sitl, kinds.pop(0).kind)
         if abs(t - plan.arm_at) < 0.5 * dt:
             sitl.arm(True)
         # the firmware holds what it was given: only changes are sent (as a ground station would)
@@ -95,6 +112,9 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         if each_step is not None:
             each_step(sitl)
         tr = sitl.step()
+        if (touchdown_speed is None and first_fault is not None and t >= first_fault
+                and (tr.hook_contact or bool(tr.foot_contact.any()))):
+            touchdown_speed = float(np.linalg.norm(tr.nu[0:3]))  # speed at the first ground contact
         if realtime:
             lag = (k + 1) * dt - (time.perf_counter() - wall0)
             if lag > 0:
@@ -107,6 +127,12 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         if d["armed"] and armed_at is None:
             armed_at = (k + 1) * dt
         max_tilt = max(max_tilt, _tilt_deg(tr.xi[3:7]))
+        fs = int(d.get("failsafe", 0))
+        for bit, reason in FAILSAFE_REASONS.items():
+            if fs & bit and not fs_seen & bit:
+                action = "arm_safe" if bit == 256 else FAILSAFE_ACTIONS.get(int(d.get("fs_action", 0)), "unknown")
+                fs_events.append({"t_s": round((k + 1) * dt, 3), "reason": reason, "action": action})
+        fs_seen = fs
         if (k + 1) * dt >= hover_from and d["armed"]:
             pos_err.append(tr.xi[0:3] - np.array([x0, y0, plan.hover_z]))
             att_err.append(_angle(tr.xi[3:7], d["q_des"]))
@@ -142,6 +168,9 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         "attitude_rms_deg": None if not att_err else math.degrees(rms(att_err)),
         "attitude_max_deg": None if not att_err else math.degrees(peak(att_err)),
         "max_tilt_deg": max_tilt,
+        "touchdown_speed_mps": touchdown_speed,
+        "disarmed": not d["armed"],
+        "failsafes": fs_events,
         "joint_tracking_rms_rad": [rms(np.array(joint_err)[:, i]) for i in range(2)] if joint_err else None,
         "estimator_position_rms_m": rms(np.linalg.norm(ep, axis=1)) if len(ep) else None,
         "estimator_attitude_rms_deg": None if not est_att_err else math.degrees(rms(est_att_err)),

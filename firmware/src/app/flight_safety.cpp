@@ -1,0 +1,157 @@
+// flight_safety.cpp — FlightApp's side of the failsafes: the sensor-loss monitors and
+// the estimator-independent land detector feed the node's failsafe machine (one call
+// before each node update), and while the machine commands the levelled descent it
+// flies the vehicle instead of the controller and disarms it on touchdown. Servo loss
+// parks the arm (joint targets to the hanging pose, the thesis's theta = 0) and aborts
+// a running mission. Every threshold is a parameter (params.toml FS_*, LD_*).
+#include <cmath>
+
+#include "app/flight_app.h"
+#include "mavlink/failsafe.h"
+
+namespace ah::app {
+namespace {
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
+constexpr double kHoverTau = 1.0;                     // [s] low-pass of the hover throttle
+constexpr double kG = 9.80665;
+}  // namespace
+
+void FlightApp::safety_reset(uint32_t now_us)
+{
+    monitor_.reset(now_us);
+    land_det_.reset();
+    descent_.reset();
+    // hover throttle of the nominal vehicle until the controller has flown: eq 3.23, 3.24
+    double m = 0.0;
+    for (const ah_body_t &b : vehicle_.bodies) m += b.mass;
+    hover_u_ = std::sqrt(m * kG / (4.0 * vehicle_.k_t)) / vehicle_.k_r;
+    for (int k = 0; k < 4; ++k) hover_rotor_[k] = hover_held_[k] = hover_u_;
+    descent_on_ = arm_safe_done_ = false;
+    cam_seen_time_ = descent_cam_time_ = 0;
+    cam_rx_us_ = safety_us_ = now_us;
+    dxl_cycles_seen_ = 0;
+}
+
+void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
+{
+    const mav::Params &pr = node_.params();
+    safety::MonitorConfig mc;
+    mc.imu_timeout_us = static_cast<uint32_t>(pr.f(AH_PARAM_FS_IMU_TIMEOUT) * 1e6f);
+    mc.stuck_us = static_cast<uint32_t>(pr.f(AH_PARAM_FS_STUCK_S) * 1e6f);
+    mc.rate_max = pr.f(AH_PARAM_FS_RATE_MAX) * kDegToRad;
+    mc.tilt_max = pr.f(AH_PARAM_TILT_MAX) * kDegToRad + kTiltMarginRad;
+    mc.servo_timeout_us = static_cast<uint32_t>(pr.f(AH_PARAM_FS_SERVO_S) * 1e6f);
+    const sensors::HubOutput &o = hub_.output();
+    const bool armed = node_.outputs().armed && esc_.armed();
+    monitor_.imu(mc, now_us, o.imu_fresh, o.imu.gyro, o.imu.accel);
+    monitor_.attitude(mc, est_.q, armed && !land_det_.landed() && source_ == StateSource::Estimator);
+    const bool new_cycle = chain_.cycles() != dxl_cycles_seen_;
+    dxl_cycles_seen_ = chain_.cycles();
+    const bool answered = new_cycle && chain_.joint(0).healthy && chain_.joint(1).healthy;
+    monitor_.servos(mc, now_us, chain_.phase() == dxl::ChainPhase::Running, answered);
+    const safety::MonitorState &ms = monitor_.state();
+
+    // the camera's own pose, as it arrived (the estimator is not asked)
+    const mav::CameraPose &cam = node_.outputs().camera;
+    const bool cam_new = cam.time_us != cam_seen_time_ && cam.time_us != 0;
+    if (cam_new) {
+        cam_seen_time_ = cam.time_us;
+        cam_rx_us_ = now_us;
+    }
+    safety::LandConfig lc;
+    lc.still_s = pr.f(AH_PARAM_LD_STILL_S);
+    const double ceiling = pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0;
+    lc.max_descent_s = 2.0 + 1.5 * ceiling / pr.f(AH_PARAM_FS_DESC_SPEED);
+    safety::LandInputs li;
+    li.dt = static_cast<uint32_t>(now_us - safety_us_) * 1e-6;
+    safety_us_ = now_us;
+    li.armed = armed;
+    li.level_descent = descent_on_;
+    double u_mean = 0.0;
+    for (float v : diag_.throttle_cmd) u_mean += v * 0.25;
+    li.thrust_frac = hover_u_ > 0.0 ? (u_mean / hover_u_) * (u_mean / hover_u_) : 0.0;  // T ~ u^2 (eq 3.24)
+    li.cam_fresh = cam_new;
+    li.cam_z = cam.pos[2];
+    li.cam_xy[0] = cam.pos[0];
+    li.cam_xy[1] = cam.pos[1];
+    li.cam_age_s = static_cast<uint32_t>(now_us - cam_rx_us_) * 1e-6;
+    li.imu_ok = o.imu_fresh && !ms.imu_lost && !ms.imu_stuck && !(node_.failsafe_active() & mav::kFsStuck);
+    for (int k = 0; k < 3; ++k) {
+        li.accel[k] = o.imu.accel[k];
+        li.gyro[k] = o.imu.gyro[k];
+    }
+    land_det_.update(lc, li);
+
+    in.safety.landed = land_det_.landed();
+    in.safety.imu_lost = ms.imu_lost;
+    in.safety.imu_stuck = ms.imu_stuck;
+    in.safety.attitude_limit = ms.attitude_limit;
+    in.safety.servo_lost = ms.servo_lost;
+    diag_.ld_landed = land_det_.landed();
+}
+
+bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
+{
+    mav::CommandOutputs &cmd = node_.outputs_mut();
+    diag_.fs_action = cmd.fs_action;
+    if (cmd.arm_safe && !arm_safe_done_) {  // servos lost: park the arm, abort a mission
+        arm_safe_done_ = true;
+        for (double &t : sp_.joint_target) t = 0.0;
+        const mission::Phase ph = mission_.phase();
+        if (ph != mission::Phase::Idle && ph != mission::Phase::Done) mission_.abort_command();
+    }
+    if (!cmd.arm_safe) arm_safe_done_ = false;
+    if (!cmd.level_descent) {
+        if (descent_on_) descent_.reset();
+        descent_on_ = false;
+        if (have_control_ && !land_det_.landed()) {  // the hover throttle while the controller flies
+            double m = 0.0;
+            for (double v : diag_.ctrl.throttle) m += v * 0.25;
+            const double a = (cfg_.rates.control_us * 1e-6) / kHoverTau;
+            if (std::isfinite(m) && m > 0.0) {
+                hover_u_ += a * (m - hover_u_);
+                for (int k = 0; k < 4; ++k) hover_rotor_[k] += a * (diag_.ctrl.throttle[k] - hover_rotor_[k]);
+            }
+        }
+        return false;
+    }
+    if (!descent_on_) {
+        descent_on_ = true;
+        for (int k = 0; k < 4; ++k) hover_held_[k] = hover_rotor_[k];
+        descent_.reset();
+    }
+    const mav::Params &pr = node_.params();
+    safety::DescentConfig dc;
+    dc.sink_speed = pr.f(AH_PARAM_FS_DESC_SPEED);
+    for (int k = 0; k < 12; ++k) dc.rotor_pos[k] = vehicle_.rotor_pos[k];
+    dc.inertia[0] = vehicle_.bodies[0].inertia[0];
+    dc.inertia[1] = vehicle_.bodies[0].inertia[4];
+    dc.k_t = vehicle_.k_t;
+    dc.k_r = vehicle_.k_r;
+    const sensors::HubOutput &o = hub_.output();
+    const safety::MonitorState &ms = monitor_.state();
+    safety::DescentInputs di;
+    di.dt = cfg_.rates.control_us * 1e-6;
+    for (int k = 0; k < 4; ++k) di.u_hover[k] = hover_held_[k];
+    const mav::CameraPose &cam = cmd.camera;
+    static_assert(sizeof di.cam_q == sizeof cam.q, "quaternions");
+    for (int k = 0; k < 4; ++k) di.cam_q[k] = cam.q[k];
+    di.cam_fresh = cam.time_us != descent_cam_time_ && cam.time_us != 0;
+    descent_cam_time_ = cam.time_us;
+    di.cam_age_s = static_cast<uint32_t>(now_us - cam_rx_us_) * 1e-6;
+    di.gyro_ok = o.imu_fresh && !ms.imu_lost && !ms.imu_stuck && !(node_.failsafe_active() & mav::kFsStuck);
+    for (int k = 0; k < 3; ++k) di.gyro[k] = o.imu.gyro[k];
+    di.landed = land_det_.landed();
+    di.touchdown = land_det_.touchdown();
+    di.vz_ok = di.cam_age_s < 0.3;
+    di.vz = land_det_.cam_vz();
+    di.vxy[0] = land_det_.cam_vx();
+    di.vxy[1] = land_det_.cam_vy();
+    descent_.step(dc, di, u);
+    diag_.descent_source = static_cast<uint8_t>(descent_.source());
+    if (descent_.idle()) node_.disarm("landed (impact / stillness detector)");
+    return true;
+}
+
+}  // namespace ah::app

@@ -1,0 +1,92 @@
+// level_descent.cpp — see level_descent.h.
+#include "safety/level_descent.h"
+
+#include <cmath>
+
+namespace ah::safety {
+namespace {
+constexpr double kG = 9.80665;
+constexpr double kRateTau = 0.05;  // [s] low-pass of the camera-derived body rate
+
+double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+}  // namespace
+
+void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u[4])
+{
+    t_ += in.dt;
+    cam_dt_ += in.dt;
+    if (in.cam_fresh) {
+        const double *p = in.cam_q;
+        if (have_q_ && cam_dt_ > 0.0 && cam_dt_ < 0.2) {
+            // q_prev^-1 q_now = the rotation over cam_dt_ in the body frame: omega ~ 2 vec / dt
+            const double a0 = q_[0], a1 = -q_[1], a2 = -q_[2], a3 = -q_[3];
+            const double d0 = a0 * p[0] - a1 * p[1] - a2 * p[2] - a3 * p[3];
+            const double d[3] = {a0 * p[1] + a1 * p[0] + a2 * p[3] - a3 * p[2],
+                                 a0 * p[2] - a1 * p[3] + a2 * p[0] + a3 * p[1],
+                                 a0 * p[3] + a1 * p[2] - a2 * p[1] + a3 * p[0]};
+            const double s = d0 < 0.0 ? -2.0 : 2.0;
+            const double k = cam_dt_ / (kRateTau + cam_dt_);
+            for (int i = 0; i < 3; ++i) w_cam_[i] += k * (s * d[i] / cam_dt_ - w_cam_[i]);
+        }
+        for (int i = 0; i < 4; ++i) q_[i] = p[i];
+        have_q_ = true;
+        cam_dt_ = 0.0;
+    }
+    const bool cam_ok = have_q_ && in.cam_age_s < 0.3;
+    src_ = !cam_ok ? AttitudeSource::None : (in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera);
+
+    // collective: the fixed ramp, then idle after touchdown
+    const double t_acc = c.sink_speed / (c.accel_frac * kG);
+    double tw = t_ < t_acc ? 1.0 - c.accel_frac : 1.0;
+    if (in.vz_ok) {
+        const double v_target = t_ < t_acc ? c.accel_frac * kG * t_ : c.sink_speed;
+        tw = clamp(1.0 - c.kv * (in.vz + v_target), 1.0 - 2.0 * c.accel_frac, 1.0 + 2.0 * c.accel_frac);
+    }
+    if (in.touchdown && tw > c.touchdown_tw) tw = c.touchdown_tw;
+    if (in.landed) {
+        idle_t_ += in.dt;
+        tw *= clamp(1.0 - idle_t_ / c.idle_s, 0.0, 1.0);
+        idle_done_ = idle_t_ >= c.idle_s;
+    }
+    const double scale = std::sqrt(tw);
+    const double u0 = 0.25 * (in.u_hover[0] + in.u_hover[1] + in.u_hover[2] + in.u_hover[3]) * scale;
+    double du[4] = {0, 0, 0, 0};
+    if (src_ != AttitudeSource::None && !in.landed && !in.touchdown && u0 > 1.0) {
+        // world up in the body frame: (R[2][0], R[2][1], R[2][2]); rotating the body
+        // about z_B x up brings its z axis up: small-angle error (-R21, R20)
+        // the wanted thrust direction in {W}: up, tilted to brake the horizontal drift
+        double up[3] = {0.0, 0.0, 1.0};
+        if (in.vz_ok) {
+            const double amax = kG * std::tan(c.tilt_brake_max);
+            up[0] = clamp(-c.kh * in.vxy[0], -amax, amax) / kG;
+            up[1] = clamp(-c.kh * in.vxy[1], -amax, amax) / kG;
+        }
+        // ... in the body frame: R^T up (R from the camera's quaternion, eq 3.6)
+        const double w = q_[0], x = q_[1], y = q_[2], z = q_[3];
+        const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z);
+        const double r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z);
+        const double r20 = 2.0 * (x * z - w * y), r21 = 2.0 * (y * z + w * x);
+        const double ub[2] = {r00 * up[0] + r10 * up[1] + r20 * up[2], r01 * up[0] + r11 * up[1] + r21 * up[2]};
+        // rotating the body about z_B x ub brings its z axis there: small-angle error (-ub_y, ub_x)
+        const double e[2] = {clamp(-ub[1], -c.tilt_cmd_max, c.tilt_cmd_max), clamp(ub[0], -c.tilt_cmd_max, c.tilt_cmd_max)};
+        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro : w_cam_;
+        for (int i = 0; i < 2; ++i) e_int_[i] = clamp(e_int_[i] + e[i] * in.dt, -c.i_max, c.i_max);
+        const double tau[2] = {c.inertia[0] * (c.kp * e[0] + c.ki * e_int_[0] - c.kd * om[0]),
+                               c.inertia[1] * (c.kp * e[1] + c.ki * e_int_[1] - c.kd * om[1])};
+        // rotor i at (x_i, y_i) with thrust T_i along z_B: tau_x = sum y_i T_i,
+        // tau_y = -sum x_i T_i; least-norm split per axis
+        double sx = 0.0, sy = 0.0;
+        for (int i = 0; i < 4; ++i) {
+            sx += c.rotor_pos[3 * i] * c.rotor_pos[3 * i];
+            sy += c.rotor_pos[3 * i + 1] * c.rotor_pos[3 * i + 1];
+        }
+        const double dT_du = 2.0 * c.k_t * c.k_r * c.k_r * u0;  // d/du of k_t (k_r u)^2
+        for (int i = 0; i < 4 && sx > 0.0 && sy > 0.0 && dT_du > 0.0; ++i) {
+            const double dT = tau[0] * c.rotor_pos[3 * i + 1] / sy - tau[1] * c.rotor_pos[3 * i] / sx;
+            du[i] = clamp(dT / dT_du, -0.3 * u0, 0.3 * u0);
+        }
+    }
+    for (int i = 0; i < 4; ++i) u[i] = static_cast<float>(clamp(in.u_hover[i] * scale + du[i], 0.0, 100.0));
+}
+
+}  // namespace ah::safety

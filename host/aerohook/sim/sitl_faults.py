@@ -1,0 +1,70 @@
+"""Faults injected into a running SITL, for anyone to try (`aerohook sim --hover
+--fault KIND@T`, repeatable) and for the failsafe tests.
+
+Kinds (what the hardware would do):
+
+- ``imu_lost``: both IMUs stop answering (LSM6DSOX and MPU6050 vanish from the bus);
+- ``imu_stuck``: both IMUs keep answering with one frozen sample (the chips' output
+  registers stop updating, as a latched-up sensor does);
+- ``i2c_stuck``: the Wire bus's SDA line held low by a slave: every sensor on it is gone;
+- ``camera_lost``: the Raspberry Pi's VISION_POSITION_ESTIMATE frames stop;
+- ``servo_lost``: the XH430s stop replying on the RS485 bus (the servos keep their last goal);
+- ``gcs_lost``: the ground station's HEARTBEATs stop.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..cli_errors import UserError, did_you_mean
+from ..fw_sensors import Fault
+
+__all__ = ["FAULT_KINDS", "FaultSpec", "parse_fault", "apply_fault"]
+
+FAULT_KINDS = ("imu_lost", "imu_stuck", "i2c_stuck", "camera_lost", "servo_lost", "gcs_lost")
+
+
+@dataclass(frozen=True, order=True)
+class FaultSpec:
+    t_s: float
+    kind: str
+
+
+def parse_fault(spec: str) -> FaultSpec:
+    """'imu_lost@2.5' -> FaultSpec(2.5, 'imu_lost'); UserError saying why otherwise."""
+    kind, sep, when = spec.partition("@")
+    if not sep:
+        raise UserError(f"--fault expects KIND@T (seconds), got {spec!r}")
+    if kind not in FAULT_KINDS:
+        raise UserError(f"--fault: unknown kind {kind!r}{did_you_mean(kind, FAULT_KINDS)}; "
+                        f"one of {', '.join(FAULT_KINDS)}")
+    try:
+        t = float(when)
+    except ValueError:
+        raise UserError(f"--fault {spec!r}: T must be a number of seconds") from None
+    if not (math.isfinite(t) and t >= 0.0):
+        raise UserError(f"--fault {spec!r}: T must be finite and >= 0 s")
+    return FaultSpec(t, kind)
+
+
+def apply_fault(sitl, kind: str) -> None:
+    """Start fault ``kind`` on ``sitl`` (aerohook.sim.sitl.Sitl) now; it lasts to the end."""
+    if kind == "imu_lost":
+        sitl.inject_i2c_fault("lsm", Fault.VANISH)
+        sitl.inject_i2c_fault("mpu", Fault.VANISH)
+    elif kind == "imu_stuck":
+        sitl.imu_frozen = True
+    elif kind == "i2c_stuck":
+        sitl.inject_i2c_fault("lsm", Fault.STUCK_SDA_HARD)  # a port fault: the whole of Wire
+    elif kind == "camera_lost":
+        sitl.cfg.camera_hz = 0.0
+    elif kind == "servo_lost":
+        lib, buf = sitl.lib, sitl._tx
+
+        def silent() -> None:  # what the firmware sends goes nowhere; nothing comes back
+            lib.ah_app_dxl_take_wire(buf, 1 << 17)
+        sitl._exchange_dxl = silent
+    elif kind == "gcs_lost":
+        sitl.cfg.gcs_heartbeat_hz = 0.0
+    else:
+        raise ValueError(f"unknown fault kind {kind!r}")
