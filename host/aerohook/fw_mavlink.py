@@ -127,3 +127,19 @@ def failsafe_step(state: int, cfg: Sequence[float], inputs: Sequence[float]) -> 
     cleared = ffi.new("uint8_t *")
     a = lib.ah_mavtest_failsafe(st, ffi.new("double[4]", list(cfg)), ffi.new("double[9]", list(inputs)), raised, cleared)
     return int(a), int(st[0]), int(raised[0]), int(cleared[0])
+
+
+def failsafe_ext(**fields: float) -> dict[str, int]:
+    """The firmware's whole failsafe machine (failsafe.h) for one call: any field of
+    ah_mavtest_fs_t by name (config, inputs, state); returns action, state, raised,
+    cleared, arm_safe and fence_since_us. Actions: 0 none, 1 hold, 2 land, 3 disarm,
+    4 levelled descent."""
+    ffi, lib = _lib()
+    f = ffi.new("ah_mavtest_fs_t *")
+    defaults = {"gcs_hold_us": 5_000_000, "gcs_land_us": 15_000_000, "cam_hold_us": 500_000,
+                "cam_land_us": 5_000_000, "fence_hold_us": 2_000_000, "est_ratio_max": 5.0, "landed": 1,
+                "batt_v": 16.0, "batt_valid": 1}
+    for name, value in {**defaults, **fields}.items():
+        setattr(f, name, value)
+    lib.ah_mavtest_failsafe_ext(f)
+    return {k: int(getattr(f, k)) for k in ("action", "state", "raised", "cleared", "arm_safe", "fence_since_us")}

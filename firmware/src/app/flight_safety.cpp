@@ -95,11 +95,11 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
 {
     mav::CommandOutputs &cmd = node_.outputs_mut();
     diag_.fs_action = cmd.fs_action;
-    if (cmd.arm_safe && !arm_safe_done_) {  // servos lost: park the arm, abort a mission
-        arm_safe_done_ = true;
+    if (cmd.arm_safe) {  // servos lost: the arm parked (whatever else asks), a mission aborted once
         for (double &t : sp_.joint_target) t = 0.0;
         const mission::Phase ph = mission_.phase();
-        if (ph != mission::Phase::Idle && ph != mission::Phase::Done) mission_.abort_command();
+        if (!arm_safe_done_ && ph != mission::Phase::Idle && ph != mission::Phase::Done) mission_.abort_command();
+        arm_safe_done_ = true;
     }
     if (!cmd.arm_safe) arm_safe_done_ = false;
     if (!cmd.level_descent) {

@@ -19,7 +19,7 @@ bool fence_allows_setpoint(const FenceConfig &f, const double home[3], const dou
     if (has_pos) {
         const double d = std::hypot(pos[0] - home[0], pos[1] - home[1]);
         if (f.max_dist > 0 && !(d <= f.max_dist)) {
-            why.add("Setpoint refused: ").add_num(d, 0).add(" m from home > GF_MAX_DIST ").add_num(f.max_dist, 0);
+            why.add("Setpoint refused: ").add_num(d, 0).add(" m > GF_MAX_DIST ").add_num(f.max_dist, 0);
             return false;
         }
         if (f.max_alt > 0 && !(pos[2] - home[2] <= f.max_alt)) {

@@ -17,7 +17,7 @@ struct FenceConfig {
 bool fence_breached(const FenceConfig &f, const double home[3], const double pos[3]);
 
 // nullptr when an offboard setpoint may be flown; otherwise false and the reason in
-// why ("Setpoint refused: 1000000 m from home > GF_MAX_DIST 20"). Fields the type mask
+// why ("Setpoint refused: 1000000 m > GF_MAX_DIST 20"). Fields the type mask
 // ignores are not judged (has_pos / has_vel).
 bool fence_allows_setpoint(const FenceConfig &f, const double home[3], const double pos[3], bool has_pos,
                            const double vel[3], bool has_vel, TextBuf &why);

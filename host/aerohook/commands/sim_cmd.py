@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
     from ..sim.sitl_faults import parse_fault
 
-    args.fault_specs = [parse_fault(f) for f in args.fault]  # refused before anything is written
+    args.fault_specs = [parse_fault(f) for f in getattr(args, "fault", [])]  # refused before anything is written
     with OutputLock(args.out, "aerohook sim"):
         return _run_flight(args)
 

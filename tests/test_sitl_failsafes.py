@@ -1,0 +1,65 @@
+"""Failsafes with the firmware in the loop: each fault injected mid-hover (3 s into a
+hover at 1 m) as `aerohook sim --hover --fault KIND@T` would. Judged on the world's
+truth, not on the firmware's word: the vehicle's tilt (R[2][2] of the true attitude),
+its speed when a foot or the hook first touches the ground, where it ends up (on its
+feet: feet 0.33 m below the CoM), and that it disarmed. Before these failsafes the
+same runs flipped (about 180 deg) and hit the ground at 3.5 to 5.7 m/s."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aerohook.sim.sitl import Sitl, SitlConfig
+from aerohook.sim.sitl_faults import FaultSpec
+from aerohook.sim.sitl_flight import FlightPlan, fly
+
+FEET_BELOW_COM = 0.33  # params.toml [landing_gear] feet z
+
+
+@pytest.fixture(scope="module", autouse=True)
+def fwlib(make_target):
+    make_target("fwlib")
+
+
+def hover_with(kind: str, seconds: float, at: float = 3.0) -> tuple[dict, Sitl]:
+    sitl = Sitl(SitlConfig(seed=0, start_on_ground=False))
+    summary = fly(sitl, seconds, FlightPlan(fault_kinds=[FaultSpec(at, kind)]))
+    return summary, sitl
+
+
+@pytest.mark.parametrize("kind,first_reason", [("imu_lost", "imu_lost"), ("imu_stuck", "sensor_stuck"),
+                                               ("i2c_stuck", "imu_lost")])
+def test_sensor_loss_levels_descends_touches_down_softly_and_disarms(kind, first_reason):
+    s, sitl = hover_with(kind, 9.0)
+    assert s["max_tilt_deg"] < 30.0
+    assert s["touchdown_speed_mps"] is not None and s["touchdown_speed_mps"] < 1.0
+    assert s["disarmed"]
+    first = s["failsafes"][0]
+    assert first["reason"] == first_reason and first["action"] == "level_descent"
+    assert 3.0 <= first["t_s"] <= 3.1  # caught within 100 ms, long before a flip
+    tr = sitl.truth
+    assert tr.xi[2] == pytest.approx(FEET_BELOW_COM, abs=0.02) and bool(tr.foot_contact.all())  # on its feet
+    assert np.linalg.norm(tr.nu[0:3]) < 0.05
+
+
+def test_camera_loss_holds_then_lands_and_disarms():
+    s, sitl = hover_with("camera_lost", 15.0)
+    reasons = [(e["reason"], e["action"]) for e in s["failsafes"]]
+    assert reasons[0] == ("camera_lost", "hold") and 3.4 <= s["failsafes"][0]["t_s"] <= 3.6  # FS_CAM_HOLD_S 0.5
+    assert s["max_tilt_deg"] < 5.0 and s["touchdown_speed_mps"] < 1.0 and s["disarmed"]
+    assert sitl.truth.xi[2] == pytest.approx(FEET_BELOW_COM, abs=0.02)
+
+
+def test_servo_loss_parks_the_arm_reports_and_keeps_flying():
+    s, sitl = hover_with("servo_lost", 6.0)
+    assert [(e["reason"], e["action"]) for e in s["failsafes"]] == [("servo_lost", "arm_safe")]
+    assert 3.0 < s["failsafes"][0]["t_s"] <= 3.0 + 0.3 + 0.1  # FS_SERVO_S 0.3
+    assert not s["disarmed"] and s["touchdown_speed_mps"] is None
+    assert sitl.truth.xi[2] == pytest.approx(1.0, abs=0.05)  # still hovering where it was
+    assert np.allclose(sitl.diag()["joint_ref"], 0.0, atol=1e-6)  # arm to the hanging pose
+
+
+def test_gcs_loss_holds():
+    s, _ = hover_with("gcs_lost", 9.0)
+    assert [(e["reason"], e["action"]) for e in s["failsafes"]] == [("gcs_hold", "hold")]
+    assert s["max_tilt_deg"] < 5.0 and not s["disarmed"]
