@@ -63,3 +63,32 @@ def test_gcs_loss_holds():
     s, _ = hover_with("gcs_lost", 9.0)
     assert [(e["reason"], e["action"]) for e in s["failsafes"]] == [("gcs_hold", "hold")]
     assert s["max_tilt_deg"] < 5.0 and not s["disarmed"]
+
+
+def _aerohook(*argv: str, timeout: float = 120):
+    import subprocess
+    import sys
+    exe = [sys.executable, "-c", "import sys; from aerohook.cli import main; sys.exit(main(sys.argv[1:]))"]
+    return subprocess.run(exe + list(argv), capture_output=True, text=True, timeout=timeout)
+
+
+def test_the_cli_injects_repeated_faults_and_names_the_summary_fields(tmp_path):
+    import json
+    r = _aerohook("sim", "--hover", "--duration", "5", "--no-progress", "--fault", "servo_lost@2",
+                  "--fault", "imu_lost@3", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert {"max_tilt_deg", "touchdown_speed_mps", "disarmed", "failsafes"} <= set(s)
+    assert [e["reason"] for e in s["failsafes"]][:2] == ["servo_lost", "imu_lost"]
+    assert all(set(e) == {"t_s", "reason", "action"} for e in s["failsafes"])
+    assert s["max_tilt_deg"] < 30.0
+
+
+@pytest.mark.parametrize("spec,why", [("imu_lsot@3", "unknown kind 'imu_lsot' (did you mean 'imu_lost'?)"),
+                                      ("imu_lost", "expects KIND@T"), ("imu_lost@soon", "T must be a number"),
+                                      ("imu_lost@-1", "finite and >= 0")])
+def test_a_bad_fault_is_refused_before_anything_is_written(tmp_path, spec, why):
+    out = tmp_path / "out"
+    r = _aerohook("sim", "--hover", "--fault", spec, "--out", str(out), timeout=60)
+    assert r.returncode == 2 and why in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
