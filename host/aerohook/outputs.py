@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 import socket
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from .cli_errors import UserError, os_error_text
 
@@ -72,7 +72,7 @@ class OutputLock:
             except OSError as e:
                 os.close(fd)
                 self.path.unlink(missing_ok=True)
-                raise UserError(os_error_text(OSError(e.errno, e.strerror, str(self.path)), "cannot write")) from None
+                raise _write_error(e, self.path) from None
             os.close(fd)
             self._held = True
             return self
@@ -97,40 +97,36 @@ class OutputLock:
         self.release()
 
 
-def _tmp_for(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+def _write_error(e: OSError, path: Path) -> UserError:
+    """'cannot write PATH: [Errno N] reason (ENAME)', naming the file the user asked for."""
+    return UserError(os_error_text(OSError(e.errno, e.strerror, str(path)), "cannot write"))
+
+
+def _publish(path: Path, tmp: Path, write: Callable[[Path], None]) -> Path:
+    """write(tmp), fsync it, rename it to path: whole or not at all."""
+    try:
+        write(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise _write_error(e, path) from None
+    return path
 
 
 def write_atomic(path: str | Path, data: str | bytes) -> Path:
     """``data`` into ``path`` whole or not at all; UserError naming ``path`` on failure."""
     path = Path(path)
-    tmp = _tmp_for(path)
     raw = data.encode() if isinstance(data, str) else bytes(data)
-    try:
-        with open(tmp, "wb") as fh:
-            fh.write(raw)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise UserError(os_error_text(OSError(e.errno, e.strerror, str(path)), "cannot write")) from None
-    return path
+    return _publish(path, path.with_name(f".{path.name}.{os.getpid()}.tmp"), lambda t: t.write_bytes(raw))
 
 
 def savefig_atomic(fig, path: str | Path, **kwargs: Any) -> Path:
     """``fig.savefig`` through a temporary file in the same folder (same format suffix)."""
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        fig.savefig(tmp, **kwargs)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise UserError(os_error_text(OSError(e.errno, e.strerror, str(path)), "cannot write")) from None
-    return path
+    return _publish(path, tmp, lambda t: fig.savefig(t, **kwargs))
 
 
 class StreamedFile:
@@ -148,7 +144,7 @@ class StreamedFile:
             os.replace(self.partial, self.final)
             self.truncated.unlink(missing_ok=True)
         except OSError as e:
-            raise UserError(os_error_text(OSError(e.errno, e.strerror, str(self.final)), "cannot write")) from None
+            raise _write_error(e, self.final) from None
         return self.final
 
     def mark_truncated(self) -> Path | None:

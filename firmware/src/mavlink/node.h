@@ -178,7 +178,7 @@ private:
     void handle_hil_sensor(Link &l, const mavlink_message_t &msg);
     uint8_t try_arm(char *why, size_t why_n, bool force);
     void run_failsafe(uint32_t now_us);
-    void report_failsafe(const FailsafeResult &r);  // STATUSTEXT per transition (node_failsafe_text.cpp)
+    void report_failsafe(const FailsafeResult &r);  // STATUSTEXT per transition (node_failsafe.cpp)
     FenceConfig fence_config() const;
     void set_armed(bool armed, const char *why);
     void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);
