@@ -46,6 +46,7 @@ def test_camera_loss_holds_then_lands_and_disarms():
     s, sitl = hover_with("camera_lost", 15.0)
     reasons = [(e["reason"], e["action"]) for e in s["failsafes"]]
     assert reasons[0] == ("camera_lost", "hold") and 3.4 <= s["failsafes"][0]["t_s"] <= 3.6  # FS_CAM_HOLD_S 0.5
+    assert reasons[1] == ("camera_lost", "land") and 7.9 <= s["failsafes"][1]["t_s"] <= 8.1  # FS_CAM_LAND_S 5
     assert s["max_tilt_deg"] < 5.0 and s["touchdown_speed_mps"] < 1.0 and s["disarmed"]
     assert sitl.truth.xi[2] == pytest.approx(FEET_BELOW_COM, abs=0.02)
 

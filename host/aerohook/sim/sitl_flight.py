@@ -79,6 +79,7 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
     first_fault = kinds[0].t_s if kinds else (faults[0][0] if faults else None)
     touchdown_speed = None
     fs_seen, fs_events = 0, []
+    fs_last_reason, fs_last_action = "", 0
     pos_err, att_err, est_pos_err, est_att_err, joint_err = [], [], [], [], []
     max_tilt = 0.0
     armed_at = None
@@ -127,11 +128,17 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         if d["armed"] and armed_at is None:
             armed_at = (k + 1) * dt
         max_tilt = max(max_tilt, _tilt_deg(tr.xi[3:7]))
-        fs = int(d.get("failsafe", 0))
+        fs, fs_act = int(d.get("failsafe", 0)), int(d.get("fs_action", 0))
+        action_name = FAILSAFE_ACTIONS.get(fs_act, "unknown")
         for bit, reason in FAILSAFE_REASONS.items():
             if fs & bit and not fs_seen & bit:
-                action = "arm_safe" if bit == 256 else FAILSAFE_ACTIONS.get(int(d.get("fs_action", 0)), "unknown")
-                fs_events.append({"t_s": round((k + 1) * dt, 3), "reason": reason, "action": action})
+                fs_events.append({"t_s": round((k + 1) * dt, 3), "reason": reason,
+                                  "action": "arm_safe" if bit == 256 else action_name})
+                fs_last_reason, fs_last_action = reason, fs_act
+        if fs and fs_act != fs_last_action and fs_act != 0 and d["armed"]:
+            # the same cause escalating (camera lost: HOLD, then LAND)
+            fs_events.append({"t_s": round((k + 1) * dt, 3), "reason": fs_last_reason, "action": action_name})
+            fs_last_action = fs_act
         fs_seen = fs
         if (k + 1) * dt >= hover_from and d["armed"]:
             pos_err.append(tr.xi[0:3] - np.array([x0, y0, plan.hover_z]))
