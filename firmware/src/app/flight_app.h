@@ -210,6 +210,7 @@ private:
     double hover_rotor_[4] = {};  // [%] each rotor's throttle, low-passed likewise (the trim)
     double hover_held_[4] = {};   // their values when the descent began
     bool descent_on_ = false;
+    double descent_h_ = 0;        // [m] height the descent began at (its no-source timeout)
     bool arm_safe_done_ = false;
     uint64_t cam_seen_time_ = 0;  // camera pose timestamp last consumed by the land detector
     uint64_t descent_cam_time_ = 0;  // ... and by the levelled descent

@@ -15,6 +15,8 @@ constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
 constexpr double kHoverTau = 1.0;                     // [s] low-pass of the hover throttle
 constexpr double kG = 9.80665;
+
+double pr_ceiling(const mav::Params &pr) { return pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0; }
 }  // namespace
 
 void FlightApp::safety_reset(uint32_t now_us)
@@ -28,6 +30,7 @@ void FlightApp::safety_reset(uint32_t now_us)
     hover_u_ = std::sqrt(m * kG / (4.0 * vehicle_.k_t)) / vehicle_.k_r;
     for (int k = 0; k < 4; ++k) hover_rotor_[k] = hover_held_[k] = hover_u_;
     descent_on_ = arm_safe_done_ = false;
+    descent_h_ = pr_ceiling(node_.params());
     cam_seen_time_ = descent_cam_time_ = 0;
     cam_rx_us_ = safety_us_ = now_us;
     dxl_cycles_seen_ = 0;
@@ -61,8 +64,9 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     }
     safety::LandConfig lc;
     lc.still_s = pr.f(AH_PARAM_LD_STILL_S);
-    const double ceiling = pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0;
-    lc.max_descent_s = 2.0 + 1.5 * ceiling / pr.f(AH_PARAM_FS_DESC_SPEED);
+    // no source left: landed once a descent from the height it began at (the last
+    // estimate above the arming point, at least 1 m, at most the fence ceiling) is over
+    lc.max_descent_s = 2.0 + 1.5 * descent_h_ / pr.f(AH_PARAM_FS_DESC_SPEED);
     safety::LandInputs li;
     li.dt = static_cast<uint32_t>(now_us - safety_us_) * 1e-6;
     safety_us_ = now_us;
@@ -118,6 +122,9 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
     }
     if (!descent_on_) {
         descent_on_ = true;
+        const double ceiling = pr_ceiling(node_.params());
+        const double h = est_.x[AH_EST_POS + 2] - arm_z_;
+        descent_h_ = std::isfinite(h) ? (h < 1.0 ? 1.0 : (h > ceiling ? ceiling : h)) : ceiling;
         for (int k = 0; k < 4; ++k) hover_held_[k] = hover_rotor_[k];
         descent_.reset();
     }
