@@ -9,15 +9,17 @@
 #include <cmath>
 #include <cstring>
 
+#include "mavlink/command_check.h"
 #include "mavlink/frames.h"
+#include "mavlink/geofence.h"
 #include "mavlink/text.h"
 
 namespace ah::mav {
 namespace {
 
+
 constexpr uint8_t kModeManual = AH_MODE_MANUAL, kModeHold = AH_MODE_HOLD, kModeLand = AH_MODE_LAND,
                   kModeOffboard = AH_MODE_OFFBOARD;
-constexpr uint32_t kLandDisarmDelayUs = 2000000;  // on the ground in LAND this long -> disarm
 constexpr uint32_t kTimestampSaveUs = 60000000;   // persist the signing timestamp once a minute
 constexpr uint16_t kForceMagic = 21196;           // MAV_CMD_COMPONENT_ARM_DISARM param2 "force"
 
@@ -32,35 +34,11 @@ const int kStreamRateParam[kStreamCount] = {
     AH_PARAM_TEL_JOINT_HZ, AH_PARAM_TEL_SERVO_HZ, AH_PARAM_TEL_BARO_HZ, AH_PARAM_TEL_IMU_HZ,
 };
 
-// Messages that change the vehicle: with signing enforced they must be signed.
-bool needs_signature(uint32_t msgid)
-{
-    switch (msgid) {
-    case MAVLINK_MSG_ID_COMMAND_LONG:
-    case MAVLINK_MSG_ID_COMMAND_INT:
-    case MAVLINK_MSG_ID_PARAM_SET:
-    case MAVLINK_MSG_ID_PARAM_EXT_SET:
-    case MAVLINK_MSG_ID_SET_MODE:
-    case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
-    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
-    case MAVLINK_MSG_ID_MANUAL_CONTROL:
-    case MAVLINK_MSG_ID_VISION_POSITION_ESTIMATE:
-    case MAVLINK_MSG_ID_SETUP_SIGNING:
-    case MAVLINK_MSG_ID_AH_JOINT_TARGET:
-    case MAVLINK_MSG_ID_AH_PICK_PLACE_MISSION:
-    case MAVLINK_MSG_ID_HIL_SENSOR:
-    case MAVLINK_MSG_ID_AH_HIL_JOINT_SENSOR:
-    case MAVLINK_MSG_ID_SERIAL_CONTROL:
-        return true;
-    default:
-        return false;
-    }
-}
-
-bool accept_unsigned(const mavlink_status_t *, uint32_t msgid)
-{
-    return !needs_signature(msgid);
-}
+// With signing enforced on a link, every frame must be signed (MAVLink 2 message
+// signing: "accept unsigned" is a per-system choice; here it is never). A HEARTBEAT
+// is no exception: an unsigned one from anyone in radio range would otherwise keep
+// the GCS-loss failsafe from firing. The library counts nothing itself: rx_byte does.
+bool accept_unsigned(const mavlink_status_t *, uint32_t) { return false; }
 
 uint32_t period_from_hz(float hz)
 {
@@ -114,6 +92,7 @@ ParamLoadResult Node::init(Storage *storage, const NodeConfig &cfg, uint32_t now
     fs_ = FailsafeState();
     fs_land_latched_ = false;
     gcs_seen_ = false;
+    cam_seen_ = false;
     now_us_ = boot_us_ = ts_saved_us_ = now_us;
     return r;
 }
@@ -265,7 +244,9 @@ void Node::rx_byte(Link &l, uint8_t b, uint32_t now_us)
         // a signed frame whose signature fails may be a truncated frame that took the
         // next frame's first bytes as its signature, or garbage whose CRC held by
         // chance: either way a real frame can start inside it, so it is parsed again
-        // from the byte after its start (an unsigned frame refused by policy is whole)
+        // from the byte after its start. An unsigned frame refused on a signed link
+        // passed its CRC and is whole: re-scanning it would only start false frames
+        // at the 0xFD / 0xFE bytes of its own header and payload
         if (msg.incompat_flags & MAVLINK_IFLAG_SIGNED) requeue_window(l);
         l.window_n = 0;
     } else if (r == MAVLINK_FRAMING_BAD_CRC || (!was_idle && ps.parse_state <= MAVLINK_PARSE_STATE_IDLE)) {
@@ -354,6 +335,17 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
     case MAVLINK_MSG_ID_COMMAND_LONG:
         handle_command(l, msg, now_us);
         break;
+    case MAVLINK_MSG_ID_COMMAND_INT: {
+        // no command here takes a position: the sender learns to use COMMAND_LONG
+        mavlink_command_int_t ci;
+        mavlink_msg_command_int_decode(&msg, &ci);
+        if (!target_is_us(ci.target_system)) break;
+        TextBuf why;
+        unsupported_text(ci.command, why);
+        queue_text(l, MAV_SEVERITY_WARNING, why.add(" as COMMAND_INT").c_str());
+        queue_ack(l, ci.command, MAV_RESULT_UNSUPPORTED, msg);
+        break;
+    }
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: {
         mavlink_set_position_target_local_ned_t s;
         mavlink_msg_set_position_target_local_ned_decode(&msg, &s);
@@ -376,6 +368,15 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         if (!finite) {
             ++l.c.rx_refused;
             break;
+        }
+        {
+            TextBuf why;  // geofence and setpoint limits: refused with the reason
+            const bool has_pos = (s.type_mask & 7u) != 7u, has_vel = (s.type_mask & 0x38u) != 0x38u;
+            if (!fence_allows_setpoint(fence_config(), home_, sp.pos, has_pos, sp.vel, has_vel, why)) {
+                ++l.c.rx_refused;
+                queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+                break;
+            }
         }
         sp.valid = true;
         out_.setpoint = sp;
@@ -403,6 +404,8 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         c.time_us = v.usec;
         c.reset_counter = v.reset_counter;
         c.fresh = true;
+        cam_seen_ = true;  // the camera-loss failsafe watches the arrivals
+        cam_last_us_ = now_us;
         out_.camera = c;
         break;
     }
@@ -663,7 +666,10 @@ void Node::set_armed(bool armed, const char *why)
     out_.armed = armed;
     if (!armed) {
         fs_land_latched_ = false;
+        out_.level_descent = false;
         out_.mode = out_.pilot_mode;
+    } else if (in_ != nullptr) {
+        for (int k = 0; k < 3; ++k) home_[k] = in_->estimator.pos[k];  // the geofence's centre
     }
     TextBuf t;
     t.add(armed ? "Armed" : "Disarmed");
@@ -677,6 +683,14 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     mavlink_msg_command_long_decode(&msg, &c);
     if (!target_is_us(c.target_system)) return;
     uint8_t result = MAV_RESULT_UNSUPPORTED;
+    TextBuf why;
+    result = check_command_params(c, why);  // NaN / out-of-domain parameters never reach a handler
+    if (result != MAV_RESULT_ACCEPTED) {
+        queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        queue_ack(l, c.command, result, msg);
+        return;
+    }
+    result = MAV_RESULT_UNSUPPORTED;
     switch (c.command) {
     case MAV_CMD_COMPONENT_ARM_DISARM: {
         if (c.param1 == 1.0f) {
@@ -712,7 +726,9 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || custom < kModeManual ||
             custom > kModeOffboard) {
             result = MAV_RESULT_DENIED;
-        } else if ((fs_.active & ~kFsGcsHold) != 0 && out_.armed) {
+            why.add("Mode ").add_num(static_cast<double>(custom), 0).add(" unknown");
+            queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        } else if ((fs_.active & ~(kFsGcsHold | kFsServo)) != 0 && out_.armed) {
             result = MAV_RESULT_TEMPORARILY_REJECTED;  // a landing failsafe is running
             queue_text(l, MAV_SEVERITY_WARNING, "Mode change refused: failsafe");
         } else {
@@ -776,6 +792,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     case MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: {
         if (std::lround(c.param1) != 1) {
             result = MAV_RESULT_UNSUPPORTED;  // only "reboot autopilot"
+            queue_text(l, MAV_SEVERITY_WARNING, "Reboot: only param1 = 1 supported");
         } else if (out_.armed) {
             result = MAV_RESULT_DENIED;
             queue_text(l, MAV_SEVERITY_WARNING, "Reboot refused: armed");
@@ -829,7 +846,9 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
                 l.oneshot[s] = true;
                 result = MAV_RESULT_ACCEPTED;
             }
-        } else if (s >= 0) {
+        } else if (s < 0) {
+            result = MAV_RESULT_UNSUPPORTED;
+        } else {
             const float iv = c.param2;
             if (iv == 0.0f) {
                 configure_rates(l);  // back to the defaults
@@ -843,11 +862,18 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
                 result = MAV_RESULT_ACCEPTED;
             } else {
                 result = MAV_RESULT_DENIED;
+                queue_text(l, MAV_SEVERITY_WARNING, "Interval refused: not -1, 0 or >= 1000 us");
             }
+        }
+        if (result == MAV_RESULT_UNSUPPORTED) {
+            why.add("Message ").add_num(static_cast<double>(id), 0).add(" not available");
+            queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
         }
         break;
     }
     default:
+        unsupported_text(c.command, why);
+        queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
         break;
     }
     queue_ack(l, c.command, result, msg);
@@ -890,63 +916,7 @@ uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
 }
 
 // ------------------------------------------------------------------ failsafes
-void Node::run_failsafe(uint32_t now_us)
-{
-    const VehicleInputs &in = *in_;
-    FailsafeConfig cfg;
-    cfg.gcs_hold_us = static_cast<uint32_t>(params_.f(AH_PARAM_FS_GCS_HOLD_S) * 1e6f);
-    cfg.gcs_land_us = static_cast<uint32_t>(params_.f(AH_PARAM_FS_GCS_LAND_S) * 1e6f);
-    if (cfg.gcs_land_us < cfg.gcs_hold_us) cfg.gcs_land_us = cfg.gcs_hold_us;
-    cfg.batt_low_v = params_.f(AH_PARAM_FS_BATT_LOW_V);
-    cfg.est_ratio_max = params_.f(AH_PARAM_FS_EST_RATIO);
-    FailsafeInputs fi;
-    fi.now_us = now_us;
-    fi.gcs_seen = gcs_seen_;
-    fi.gcs_last_us = gcs_last_us_;
-    fi.armed = out_.armed;
-    fi.airborne = in.airborne;
-    fi.batt_valid = in.battery.valid;
-    fi.batt_v = in.battery.voltage_v;
-    fi.est_diverged = in.estimator.diverged;
-    fi.est_innovation_ratio = in.estimator.sustained_ratio;
-    const FailsafeResult r = failsafe_update(fs_, cfg, fi);
-
-    static const char *const kRaised[4] = {"Failsafe: GCS lost, HOLD", "Failsafe: GCS lost, LAND",
-                                           "Failsafe: battery low, LAND", "Failsafe: estimator diverged"};
-    static const char *const kCleared[4] = {"Failsafe cleared: GCS regained", nullptr, "Failsafe cleared: battery",
-                                            "Failsafe cleared: estimator"};
-    for (int b = 0; b < 4; ++b) {
-        if (r.raised & (1u << b)) statustext(MAV_SEVERITY_CRITICAL, kRaised[b]);
-        if ((r.cleared & (1u << b)) && kCleared[b] != nullptr) statustext(MAV_SEVERITY_INFO, kCleared[b]);
-    }
-    switch (r.action) {
-    case FailsafeAction::Disarm:
-        set_armed(false, "estimator failsafe");
-        break;
-    case FailsafeAction::Land:
-        fs_land_latched_ = true;
-        out_.mode = kModeLand;
-        break;
-    case FailsafeAction::Hold:
-        if (!fs_land_latched_) out_.mode = kModeHold;
-        break;
-    case FailsafeAction::None:
-        if (!fs_land_latched_) out_.mode = out_.pilot_mode;  // a HOLD ends when the GCS is back
-        break;
-    }
-    // landing finished: on the ground in LAND for a while -> disarm
-    if (out_.armed && out_.mode == kModeLand && !in.airborne) {
-        // (a separate flag, not "since == 0": the old "now | 1" stamp was 1 us in the future
-        // on even times and the unsigned difference wrapped: LAND disarmed at once, in the air)
-        if (!land_on_ground_) {
-            land_on_ground_ = true;
-            land_ground_since_us_ = now_us;
-        }
-        if (now_us - land_ground_since_us_ >= kLandDisarmDelayUs) set_armed(false, "landed");
-    } else {
-        land_on_ground_ = false;
-    }
-}
+// run_failsafe, fence_config and report_failsafe: node_failsafe.cpp
 
 // ------------------------------------------------------------------ transmit
 void Node::queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req)
@@ -1032,6 +1002,7 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         if (params_.i(AH_PARAM_HIL_ENABLE) == 1) base |= MAV_MODE_FLAG_HIL_ENABLED;
         uint8_t state = out_.armed ? MAV_STATE_ACTIVE : MAV_STATE_STANDBY;
         if (out_.armed && fs_.active != 0) state = MAV_STATE_CRITICAL;
+        if (out_.armed && out_.level_descent) state = MAV_STATE_EMERGENCY;  // flying without its estimator
         mavlink_msg_heartbeat_pack_chan(sysid_, compid_, ch, &msg, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
                                         out_.mode, state);
         return true;
@@ -1047,6 +1018,17 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
             if (!(fs_.active & kFsBattery)) health |= MAV_SYS_STATUS_SENSOR_BATTERY;
         }
         if (fs_.active == 0) health |= MAV_SYS_STATUS_PREARM_CHECK;
+        if (fs_.active & (kFsImuLost | kFsStuck)) health &= ~(MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL);
+        if (cam_seen_) {
+            present |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+            enabled |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+            if (!(fs_.active & kFsCamera)) health |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+        }
+        if (params_.f(AH_PARAM_GF_MAX_DIST) > 0 || params_.f(AH_PARAM_GF_MAX_ALT) > 0) {
+            present |= MAV_SYS_STATUS_GEOFENCE;
+            enabled |= MAV_SYS_STATUS_GEOFENCE;
+            if (!(fs_.active & kFsGeofence)) health |= MAV_SYS_STATUS_GEOFENCE;
+        }
         const uint32_t rx_all = l.c.rx_frames + l.c.rx_bad_crc;
         const uint16_t drop = rx_all ? static_cast<uint16_t>((10000ull * l.c.rx_bad_crc) / rx_all) : 0;
         const uint16_t mv = in.battery.valid ? static_cast<uint16_t>(std::lround(in.battery.voltage_v * 1000.0f)) : UINT16_MAX;
@@ -1087,7 +1069,8 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         if (in.estimator.diverged || (fs_.active & kFsEstimator)) flags |= AH_EST_DIVERGED;
         if (in.estimator.camera_fused) flags |= AH_EST_CAMERA_FUSED;
         mavlink_msg_ah_estimator_health_pack_chan(sysid_, compid_, ch, &msg, now_us - boot_us_, ps, as,
-                                                  static_cast<float>(in.estimator.innovation_ratio), flags, fs_.active);
+                                                  static_cast<float>(in.estimator.innovation_ratio), flags,
+                                                  static_cast<uint8_t>(fs_.active));  // the low 8 causes
         return true;
     }
     case kJointState: {

@@ -67,6 +67,15 @@ struct JointState {
     uint8_t found_id = 0;
 };
 
+// What the application's monitors (firmware/src/safety) found, for the failsafe machine.
+struct SafetyInputs {
+    bool landed = true;           // the estimator-independent land detector
+    bool imu_lost = false;        // no IMU delivers samples
+    bool imu_stuck = false;       // identical IMU samples over the window
+    bool attitude_limit = false;  // body rate or tilt beyond the limits
+    bool servo_lost = false;      // the servos stopped answering
+};
+
 struct VehicleInputs {
     SensorHealth sensors;
     EstimatorStatus estimator;
@@ -90,6 +99,7 @@ struct VehicleInputs {
     bool motor_test_active = false;  // MAV_CMD_DO_MOTOR_TEST spins one ESC (disarmed, on a stand)
     // the servo bus is bridged to a ground tool (SERIAL_CONTROL): arming is refused
     bool servo_passthrough = false;
+    SafetyInputs safety;
 };
 
 // Camera pose from VISION_POSITION_ESTIMATE (Raspberry Pi), already in ENU / FLU.
@@ -191,6 +201,11 @@ struct CommandOutputs {
         float timeout_s = 0;
     } motor_test;
     SerialControlRequest serial;
+    // failsafe: the levelled open-loop descent replaces the controller (mode is LAND);
+    // arm_safe parks the arm; fs_action is the machine's FailsafeAction (diagnostics)
+    bool level_descent = false;
+    bool arm_safe = false;
+    uint8_t fs_action = 0;
 };
 
 }  // namespace ah::mav

@@ -7,7 +7,10 @@ XH430s, its PWM pulses drive simulated ESCs. The default flight (aerohook.sim.
 sitl_flight) takes off from the ground, hovers at 1 m and moves the arm.
 
 Writes DIR/summary.json (errors, realtime factor, failover / rejection counts) and
-DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link).
+DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link). One run per
+DIR (a lock file names the owner's PID); summary.json appears whole or not at all; the
+tlog is DIR/flight.tlog.partial while it is written, and DIR/flight.tlog.truncated if a
+write error (full disk) cut it.
 ``--camera [camera.yaml]`` puts the camera in the loop (aerohook.vision.sim_scenario): the
 marker map rendered from the simulated pose, through the vision pipeline, into the companion
 link; ``--scenario camera_flips`` is the thesis's ch. 6.5 experiment with it.
@@ -23,6 +26,8 @@ import socket
 import sys
 from pathlib import Path
 
+from ..cli_errors import UserError, os_error_text
+from ..outputs import OutputLock, StreamedFile, write_atomic
 
 
 def _udp_target(spec: str) -> tuple[str, int]:
@@ -45,6 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--true-state", action="store_true",
                    help="control from the true state instead of the firmware's estimator")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND@T",
+                   help="inject a fault at T simulated seconds (repeatable): imu_lost, imu_stuck, i2c_stuck, "
+                        "camera_lost, servo_lost, gcs_lost; summary.json then lists the failsafes")
     p.add_argument("--scenario", default="default",
                    choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place", "camera_flips"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "
@@ -113,8 +121,8 @@ def run_scenario(args: argparse.Namespace) -> int:
                **plain(result)}
     if getattr(args, "vehicle", None) is not None:
         summary["vehicle"] = str(args.vehicle)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    with OutputLock(args.out, "aerohook sim --scenario"):
+        write_atomic(args.out / "summary.json", json.dumps(summary, indent=2, default=str))
     scalars = {k: v for k, v in summary.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     print(f"aerohook sim --scenario {args.scenario}: " + ", ".join(f"{k} {v:.4g}" for k, v in scalars.items()))
     print(f"  summary in {args.out / 'summary.json'}")
@@ -190,24 +198,46 @@ def run(args: argparse.Namespace) -> int:
     plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
-    args.out.mkdir(parents=True, exist_ok=True)
-    tlog_path = args.out / "flight.tlog"
-    tlog_path.unlink(missing_ok=True)  # TlogWriter appends
+    from ..sim.sitl_faults import parse_fault
+
+    args.fault_specs = [parse_fault(f) for f in getattr(args, "fault", [])]  # refused before anything is written
+    with OutputLock(args.out, "aerohook sim"):
+        return _run_flight(args)
+
+
+class _TlogWriteError(Exception):
+    """An OSError of the tlog's own writes (not of the UDP forwarding or anything else)."""
+
+    def __init__(self, err: OSError):
+        super().__init__(str(err))
+        self.err = err
+
+
+def _run_flight(args: argparse.Namespace) -> int:
+    tlog_file = StreamedFile(args.out / "flight.tlog")
+    tlog_path = tlog_file.final
     gcs = _udp_target(args.gcs) if args.gcs else None
     sock = None
     if gcs:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.setblocking(False)
 
-    with TlogWriter(tlog_path) as tlog:
+    try:
+        tlog = TlogWriter(tlog_file.partial)
+    except OSError as e:
+        raise UserError(os_error_text(e, "cannot write")) from None
+    try:
         sitl: Sitl
         frames = FrameSplitter()  # cut, not decoded: the log is read back by pymavlink anyway
 
         def on_tx(link: int, data: bytes, t_us: int) -> None:
             if link != LINK_USB:
                 return
-            for frame in frames.feed(data):
-                tlog.write(frame, t_us)
+            try:
+                for frame in frames.feed(data):
+                    tlog.write(frame, t_us)
+            except OSError as e:
+                raise _TlogWriteError(e) from None
             if sock is not None:
                 for k in range(0, len(data), 1024):
                     sock.sendto(data[k:k + 1024], gcs)
@@ -228,15 +258,37 @@ def run(args: argparse.Namespace) -> int:
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
-        summary = fly(sitl, args.duration, FlightPlan(), progress=not args.no_progress, realtime=args.realtime,
+        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs), progress=not args.no_progress, realtime=args.realtime,
                       each_step=from_gcs if sock is not None else None)
         summary["tlog_records"] = tlog.records
-    if sock is not None:
-        sock.close()
+        try:
+            tlog.close()
+        except OSError as e:
+            raise _TlogWriteError(e) from None
+    except _TlogWriteError as e:  # the log cannot be trusted past here: say so in its name
+        try:
+            tlog.close()
+        except OSError:
+            pass
+        kept = tlog_file.mark_truncated()
+        err = OSError(e.err.errno, e.err.strerror, str(tlog_path))
+        raise UserError(os_error_text(err, "cannot write") + f"; the {tlog.records} records written are in {kept}, "
+                        "no summary written") from None
+    except BaseException:  # interrupted or failed otherwise: the log is cut all the same
+        try:
+            tlog.close()
+        except OSError:
+            pass
+        tlog_file.mark_truncated()
+        raise
+    finally:
+        if sock is not None:
+            sock.close()
+    tlog_file.commit()
     summary["tlog"] = str(tlog_path)
     if plant is not None:
         summary["vehicle"] = {"file": str(args.vehicle), "firmware_params": fw_params}
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_atomic(args.out / "summary.json", json.dumps(summary, indent=2))
     fmt = lambda v, unit, scale=1.0: "n/a" if v is None else f"{v * scale:.3g} {unit}"
     print(f"aerohook sim: {args.duration:g} s simulated in {summary['wall_s']:.2f} s wall "
           f"({summary['realtime_factor']:.2f}x realtime), state from the {cfg.state_source}")
