@@ -19,7 +19,9 @@ def test_dialect_ids_private_units_given():
                                             "AH_ESTIMATOR_HEALTH"}
     unitless = {"innovation_ratio"}
     for m in msgs:
-        assert 42000 <= int(m.get("id")) < 42100
+        if m.get("name") == "PROTOCOL_VERSION":  # the standard message, absent from the wheel's XML
+            continue
+        assert 44800 <= int(m.get("id")) < 44900
         for f in m.findall("field"):
             if f.get("type").startswith("float") and f.get("name") not in unitless:
                 assert f.get("units"), f"{m.get('name')}.{f.get('name')} has no units"
@@ -32,9 +34,9 @@ def test_generated_on_demand_equals_the_build(tmp_path, monkeypatch):
     spec = importlib.util.spec_from_file_location("aerohook_dialect_copy", path)
     fresh = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(fresh)
-    for msg_id in (0, 22, 76, 42000, 42001, 42002, 42003, 42004):
+    for msg_id in (0, 22, 76, 44800, 44801, 44802, 44803, 44804):
         assert fresh.mavlink_map[msg_id].crc_extra == mod.mavlink_map[msg_id].crc_extra
-    assert mod.MAVLINK_MSG_ID_AH_JOINT_STATE == 42000
+    assert mod.MAVLINK_MSG_ID_AH_JOINT_STATE == 44800
 
 
 def test_mavutil_connection_with_the_dialect():

@@ -24,7 +24,7 @@ def generate(outdir: pathlib.Path) -> None:
     xml_src = pathlib.Path(pymavlink.__file__).parent / "dialects" / "v20"
     xml_dir = outdir / "xml"
     xml_dir.mkdir(parents=True, exist_ok=True)
-    for name in ("common.xml", "standard.xml", "minimal.xml"):
+    for name in ("development.xml", "common.xml", "standard.xml", "minimal.xml"):
         shutil.copy(xml_src / name, xml_dir / name)
     shutil.copy(DIALECT, xml_dir / DIALECT.name)
     (outdir / "python").mkdir(parents=True, exist_ok=True)

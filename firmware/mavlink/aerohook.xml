@@ -1,21 +1,24 @@
 <?xml version="1.0"?>
 <!-- aerohook MAVLink dialect: what common.xml lacks (arm joint state and targets,
-     joint sensors for HIL, estimator health, link statistics). Message ids in the
-     private range 42000-42099 and command ids 42100+ agreed for this project; C and
+     joint sensors for HIL, estimator health, link statistics). Message ids 44800-44899
+     and command ids 44900-44999: blocks no dialect shipped with pymavlink uses (the
+     ICAROUS dialect, included by ardupilotmega.xml, holds 42000-42001); C and
      Python code are generated from this file by mavgen at build time (make mavlink).
      Frames: joint angles follow the DH table of SPEC section 3 (joint 1 yaw, joint 2
      pitch, zero = arm hanging straight down). -->
 <mavlink>
-  <include>common.xml</include>
+  <include>development.xml</include>
   <version>3</version>
   <dialect>0</dialect>
   <enums>
     <enum name="AH_MODE">
-      <description>aerohook flight mode, sent as HEARTBEAT.custom_mode (with MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and set by MAV_CMD_DO_SET_MODE param2.</description>
-      <entry value="0" name="AH_MODE_MANUAL"><description>Attitude from the pilot / ground station, no position hold.</description></entry>
-      <entry value="1" name="AH_MODE_HOLD"><description>Hold the current position (also the first GCS-loss failsafe stage).</description></entry>
-      <entry value="2" name="AH_MODE_LAND"><description>Descend at the landing rate and disarm on touchdown.</description></entry>
-      <entry value="3" name="AH_MODE_OFFBOARD"><description>Follow SET_POSITION_TARGET_LOCAL_NED setpoints.</description></entry>
+      <description>aerohook flight mode, sent as HEARTBEAT.custom_mode (with MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and set by MAV_CMD_DO_SET_MODE param2 or SET_MODE. The numbers are those of the ArduCopter modes of the same meaning, which pymavlink and MAVProxy assume for a generic multicopter; the standard modes service (AVAILABLE_MODES) names them for any ground station.</description>
+      <entry value="0" name="AH_MODE_MANUAL"><description>Attitude from the pilot / ground station, no position hold (ArduCopter STABILIZE).</description></entry>
+      <entry value="3" name="AH_MODE_MISSION"><description>Fly the uploaded mission (ArduCopter AUTO, MAV_STANDARD_MODE_MISSION).</description></entry>
+      <entry value="4" name="AH_MODE_OFFBOARD"><description>Follow SET_POSITION_TARGET_LOCAL_NED setpoints, NAV_TAKEOFF and DO_REPOSITION targets (ArduCopter GUIDED).</description></entry>
+      <entry value="5" name="AH_MODE_HOLD"><description>Hold the current position, also the first GCS-loss failsafe stage (ArduCopter LOITER, MAV_STANDARD_MODE_POSITION_HOLD).</description></entry>
+      <entry value="6" name="AH_MODE_RTL"><description>Climb to RTL_ALT if lower, fly above home, then LAND (MAV_STANDARD_MODE_SAFE_RECOVERY).</description></entry>
+      <entry value="9" name="AH_MODE_LAND"><description>Descend at the landing rate and disarm on touchdown (MAV_STANDARD_MODE_LAND).</description></entry>
     </enum>
     <enum name="AH_FAILSAFE" bitmask="true">
       <description>Active failsafe causes (AH_ESTIMATOR_HEALTH.failsafe and STATUSTEXT events).</description>
@@ -31,7 +34,7 @@
       <entry value="4" name="AH_EST_CAMERA_FUSED"><description>A camera pose was fused within the last second.</description></entry>
     </enum>
     <enum name="MAV_CMD">
-      <entry value="42100" name="MAV_CMD_AH_SET_JOINT_TARGET" hasLocation="false" isDestination="false">
+      <entry value="44900" name="MAV_CMD_AH_SET_JOINT_TARGET" hasLocation="false" isDestination="false">
         <description>Set the arm joint targets (SPEC DH joint angles).</description>
         <param index="1" label="Joint 1" units="rad">Joint 1 (yaw) target angle.</param>
         <param index="2" label="Joint 2" units="rad">Joint 2 (pitch) target angle.</param>
@@ -41,8 +44,8 @@
         <param index="6">Empty</param>
         <param index="7">Empty</param>
       </entry>
-      <entry value="42101" name="MAV_CMD_AH_MISSION_START" hasLocation="false" isDestination="false">
-        <description>Start the uploaded pick-and-place mission (AH_PICK_PLACE_MISSION) from the ground. Refused (DENIED) when disarmed, without a valid mission or while one runs; TEMPORARILY_REJECTED while the estimator has not converged. Phase changes are reported as STATUSTEXT "Mission: PHASE".</description>
+      <entry value="44901" name="MAV_CMD_AH_MISSION_START" hasLocation="false" isDestination="false">
+        <description>Start the uploaded pick-and-place mission (AH_PICK_PLACE_MISSION, or the standard mission as converted) from the ground; MAV_CMD_MISSION_START does the same. Refused (DENIED) when disarmed, without a valid mission or while one runs; TEMPORARILY_REJECTED while the estimator has not converged. Phase changes are reported as STATUSTEXT "Mission: PHASE".</description>
         <param index="1">Empty</param>
         <param index="2">Empty</param>
         <param index="3">Empty</param>
@@ -51,7 +54,7 @@
         <param index="6">Empty</param>
         <param index="7">Empty</param>
       </entry>
-      <entry value="42102" name="MAV_CMD_AH_MISSION_ABORT" hasLocation="false" isDestination="false">
+      <entry value="44902" name="MAV_CMD_AH_MISSION_ABORT" hasLocation="false" isDestination="false">
         <description>Abort the running pick-and-place mission: hold, then descend where the vehicle is (a carried pallet is set down under it, never dropped) and land. DENIED when no mission runs.</description>
         <param index="1">Empty</param>
         <param index="2">Empty</param>
@@ -97,7 +100,15 @@
     </enum>
   </enums>
   <messages>
-    <message id="42000" name="AH_JOINT_STATE">
+    <message id="300" name="PROTOCOL_VERSION">
+      <description>The MAVLink version service's PROTOCOL_VERSION (mavlink.io services/version.md, CRC_EXTRA 217), absent from the XML shipped in the pymavlink wheel; defined here with the standard's fields so the CRC matches what every ground station expects.</description>
+      <field type="uint16_t" name="version">Currently active MAVLink version number * 100: v1.0 is 100, v2.0 is 200, etc.</field>
+      <field type="uint16_t" name="min_version">Minimum MAVLink version supported</field>
+      <field type="uint16_t" name="max_version">Maximum MAVLink version supported (set to the same value as version by default)</field>
+      <field type="uint8_t[8]" name="spec_version_hash">The first 8 bytes (not characters printed in hex!) of the git hash.</field>
+      <field type="uint8_t[8]" name="library_version_hash">The first 8 bytes (not characters printed in hex!) of the git hash.</field>
+    </message>
+    <message id="44800" name="AH_JOINT_STATE">
       <description>Arm joint state measured by the Dynamixel servos and the active targets.</description>
       <field type="uint64_t" name="time_usec" units="us">Timestamp (time since boot).</field>
       <field type="float[2]" name="position" units="rad">Joint angles (joint 1 yaw, joint 2 pitch).</field>
@@ -107,21 +118,21 @@
       <field type="uint8_t" name="torque_enabled">Bit i set: servo i has torque enabled.</field>
       <field type="uint8_t" name="health">Bit i set: servo i answers and reports no hardware error.</field>
     </message>
-    <message id="42001" name="AH_JOINT_TARGET">
+    <message id="44801" name="AH_JOINT_TARGET">
       <description>Arm joint targets (streamed alternative to MAV_CMD_AH_SET_JOINT_TARGET).</description>
       <field type="uint8_t" name="target_system">System ID.</field>
       <field type="uint8_t" name="target_component">Component ID.</field>
       <field type="float[2]" name="position" units="rad">Joint target angles.</field>
       <field type="float[2]" name="velocity" units="rad/s">Feed-forward joint rates (NaN = none).</field>
     </message>
-    <message id="42002" name="AH_HIL_JOINT_SENSOR">
+    <message id="44802" name="AH_HIL_JOINT_SENSOR">
       <description>Simulated joint sensors for HIL (sent with HIL_SENSOR, same time_usec).</description>
       <field type="uint64_t" name="time_usec" units="us">Simulation time, equal to the matching HIL_SENSOR.time_usec.</field>
       <field type="float[2]" name="position" units="rad">Joint angles as the encoders read them.</field>
       <field type="float[2]" name="velocity" units="rad/s">Joint rates.</field>
       <field type="float[2]" name="effort" units="N.m">Joint torques.</field>
     </message>
-    <message id="42003" name="AH_ESTIMATOR_HEALTH">
+    <message id="44803" name="AH_ESTIMATOR_HEALTH">
       <description>State estimator health and active failsafes.</description>
       <field type="uint64_t" name="time_usec" units="us">Timestamp (time since boot).</field>
       <field type="float[3]" name="pos_std" units="m">Position standard deviations (ENU).</field>
@@ -130,7 +141,7 @@
       <field type="uint16_t" name="flags" enum="AH_ESTIMATOR_FLAGS" display="bitmask">Estimator status bits.</field>
       <field type="uint8_t" name="failsafe" enum="AH_FAILSAFE" display="bitmask">Active failsafes.</field>
     </message>
-    <message id="42004" name="AH_LINK_STATS">
+    <message id="44804" name="AH_LINK_STATS">
       <description>Per-link counters of the firmware's MAVLink layer (sent on MAV_CMD_REQUEST_MESSAGE).</description>
       <field type="uint32_t" name="tx_bytes" units="bytes">Bytes queued for transmission.</field>
       <field type="uint32_t" name="tx_overflows">Frames that did not fit the transmit buffer (must stay 0).</field>
@@ -142,7 +153,7 @@
       <field type="uint8_t" name="link">Link index (0 radio, 1 USB, 2 companion).</field>
       <field type="uint8_t" name="signing">1 if signing is enforced on this link.</field>
     </message>
-    <message id="42005" name="AH_PICK_PLACE_MISSION">
+    <message id="44805" name="AH_PICK_PLACE_MISSION">
       <description>Upload the pick-and-place mission (started by MAV_CMD_AH_MISSION_START). Positions in the vehicle's local world frame as ENU (x east, y north, z up; NOT the NED of LOCAL_POSITION_NED), bottom centres of the pallet and of its destination. The firmware answers STATUSTEXT "Mission accepted" or "Mission refused: ...".</description>
       <field type="uint8_t" name="target_system">System ID.</field>
       <field type="uint8_t" name="target_component">Component ID.</field>
@@ -154,7 +165,7 @@
       <field type="float" name="pallet_mass" units="kg">Pallet mass for the load detection, 0 = firmware default.</field>
       <field type="float" name="speed_xy" units="m/s">Horizontal transit speed, 0 = firmware default.</field>
     </message>
-    <message id="42006" name="AH_MISSION_STATUS">
+    <message id="44806" name="AH_MISSION_STATUS">
       <description>Pick-and-place mission state: sent on every phase change, at 1 Hz while a mission runs and on MAV_CMD_REQUEST_MESSAGE.</description>
       <field type="uint64_t" name="time_usec" units="us">Timestamp (time since boot).</field>
       <field type="float" name="load_mass" units="kg">Supported mass above the empty-hook baseline (0 outside lift..return).</field>

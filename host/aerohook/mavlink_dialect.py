@@ -58,7 +58,7 @@ def _generate(xml: Path) -> Path:
     xml_dir = out / "xml"
     xml_dir.mkdir(parents=True, exist_ok=True)
     src = Path(pymavlink.__file__).parent / "dialects" / "v20"
-    for name in ("common.xml", "standard.xml", "minimal.xml"):
+    for name in ("development.xml", "common.xml", "standard.xml", "minimal.xml"):
         shutil.copy(src / name, xml_dir / name)
     shutil.copy(xml, xml_dir / xml.name)
     tmp = out / f".{DIALECT}.{os.getpid()}.py"

@@ -80,6 +80,8 @@ const char *mode_name(uint8_t m)
     case kModeHold: return "HOLD";
     case kModeLand: return "LAND";
     case kModeOffboard: return "OFFBOARD";
+    case AH_MODE_MISSION: return "MISSION";
+    case AH_MODE_RTL: return "RTL";
     default: return "?";
     }
 }
@@ -206,6 +208,7 @@ void Node::update(uint32_t now_us, const VehicleInputs &in)
 
     for (int k = 0; k < n_links_; ++k) poll_rx(links_[k], now_us);
     run_failsafe(now_us);
+    gcs_update(now_us);
 
     bool any_signing = false;
     for (int k = 0; k < n_links_; ++k) any_signing = any_signing || links_[k].signing_on;
@@ -322,6 +325,9 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         break;
     case MAVLINK_MSG_ID_COMMAND_LONG:
         handle_command(l, msg, now_us);
+        break;
+    case MAVLINK_MSG_ID_COMMAND_INT:
+        handle_command_int(l, msg, now_us);
         break;
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: {
         mavlink_set_position_target_local_ned_t s;
@@ -444,6 +450,7 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         break;
     }
     default:
+        gcs_handle(l, msg, now_us);  // gcs_*.cpp: SET_MODE, MAVFTP, ...
         break;
     }
 }
@@ -635,8 +642,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     }
     case MAV_CMD_DO_SET_MODE: {
         const long custom = std::lround(c.param2);
-        if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || custom < kModeManual ||
-            custom > kModeOffboard) {
+        if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || !ah_mode_valid(custom)) {
             result = MAV_RESULT_DENIED;
         } else if ((fs_.active & ~kFsGcsHold) != 0 && out_.armed) {
             result = MAV_RESULT_TEMPORARILY_REJECTED;  // a landing failsafe is running
@@ -667,6 +673,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         }
         break;
     }
+    case MAV_CMD_MISSION_START:  // the standard mission (converted) and the shortcut's: one engine
     case MAV_CMD_AH_MISSION_START: {
         if (!out_.armed) {
             result = MAV_RESULT_DENIED;
@@ -728,6 +735,8 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
             } else if (s >= 0) {
                 l.oneshot[s] = true;
                 result = MAV_RESULT_ACCEPTED;
+            } else if (gcs_request_message(l, id, c.param2)) {
+                result = MAV_RESULT_ACCEPTED;
             }
         } else if (s >= 0) {
             const float iv = c.param2;
@@ -748,6 +757,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         break;
     }
     default:
+        result = gcs_command(l, c);  // gcs_*.cpp: identity, standard modes, take-off, land, RTL, ...
         break;
     }
     queue_ack(l, c.command, result, msg);
@@ -1066,6 +1076,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
                                                 m.abort_cause, m.flags);
         if (emit(l, msg)) l.mission_pending = false;
     }
+    gcs_service_tx(l, limited);  // 5c. identity, standard modes, MAVFTP refusals
     // 6. telemetry streams in priority order; the first one that does not fit stops
     //    the rest, so a short budget always goes to the more important streams
     for (int s = kSysStatus; s < kStreamCount; ++s) {
@@ -1084,6 +1095,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
             if (due(now_us, l.next_due_us[s])) l.next_due_us[s] = now_us + l.period_us[s];
         }
     }
+    global_streams_tx(l, now_us, limited);  // 7. GLOBAL_POSITION_INT, ATTITUDE, ... (gcs_global.cpp)
 }
 
 void Node::send_hil_actuator_controls(uint64_t time_usec, const float controls[16])

@@ -14,6 +14,8 @@
 #include "comm/byte_link.h"
 #include "comm/tx_budget.h"
 #include "mavlink/failsafe.h"
+#include "mavlink/gcs_mission.h"
+#include "mavlink/gcs_state.h"
 #include "mavlink/mav.h"
 #include "mavlink/params.h"
 #include "mavlink/storage.h"
@@ -61,6 +63,7 @@ struct NodeConfig {
     double joint_min[2] = {-3.14159, -2.0944};  // rad; the lead fills these from ah_vehicle_t
     double joint_max[2] = {3.14159, 2.0944};
     uint32_t radio_fifo_bytes = 0;              // informational (link_stats)
+    uint64_t uid = 0;                           // board serial for AUTOPILOT_VERSION (0: none)
 };
 
 class Node {
@@ -162,6 +165,7 @@ private:
         LinkCounters c;
         MsgTally tally[kMaxTally] = {};
         int tally_n = 0;
+        GcsLinkState g;                          // ground-station services (gcs_*.cpp)
     };
 
     void configure_rates(Link &l);
@@ -186,6 +190,37 @@ private:
     bool pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_us);
     void tally(Link &l, uint32_t msgid, uint32_t bytes);
     bool target_is_us(uint8_t target_system) const { return target_system == 0 || target_system == sysid_; }
+    // ground-station services, one file each: gcs_identity.cpp, gcs_modes.cpp, gcs_link.cpp
+    void gcs_handle(Link &l, const mavlink_message_t &msg, uint32_t now_us);
+    void handle_command_int(Link &l, const mavlink_message_t &msg, uint32_t now_us);
+    uint8_t gcs_command(Link &l, const mavlink_command_long_t &c);
+    bool gcs_request_message(Link &l, uint32_t id, float param2);
+    void gcs_service_tx(Link &l, bool limited);
+    void gcs_update(uint32_t now_us);
+    bool identity_tx(Link &l, bool limited);
+    bool modes_tx(Link &l, bool limited);
+    uint8_t set_mode_checked(Link &l, uint8_t mode);
+    uint8_t takeoff(Link &l, float alt);
+    void command_setpoint(const double enu[3]);
+    bool gcs_request_modes(Link &l, uint32_t id, float param2);
+    uint8_t mode_command(Link &l, const mavlink_command_long_t &c, bool *handled);
+    void modes_update();
+    // standard mission protocol (gcs_mission.cpp)
+    bool mission_handle(Link &l, const mavlink_message_t &msg);
+    bool mission_tx(Link &l, bool limited);
+    void mission_update();
+    uint8_t mission_check_item(const MissionItem &it, bool float_x_nan, bool float_y_nan) const;
+    void mission_reply_ack(Link &l, uint8_t result, uint8_t type, const mavlink_message_t &to);
+    void mission_item_in(Link &l, const mavlink_message_t &msg, const MissionItem &it, uint16_t seq, uint8_t type,
+                         bool x_nan, bool y_nan);
+    // global frame and the telemetry ground stations expect (gcs_global.cpp)
+    bool global_handle(Link &l, const mavlink_message_t &msg);
+    uint8_t global_command(Link &l, const mavlink_command_long_t &c, bool *handled);
+    bool global_request(Link &l, uint32_t id);
+    bool global_tx(Link &l, bool limited);
+    void global_streams_tx(Link &l, uint32_t now_us, bool limited);
+    void global_load_origin();
+    uint8_t reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, float z, uint8_t frame);
 
     Params params_;
     uint32_t params_gen_ = 0;
@@ -210,6 +245,9 @@ private:
     uint8_t compid_ = 1;  // MAV_COMP_ID_AUTOPILOT1
     RxObserver rx_observer_ = nullptr;
     void *rx_observer_ctx_ = nullptr;
+    GcsState gcs_;
+    MissionStore mstore_;
+    GlobalOrigin origin_;
 };
 
 }  // namespace ah::mav

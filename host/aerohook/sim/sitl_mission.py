@@ -31,8 +31,8 @@ from .world import PALLET_CONTACT_HOOK
 __all__ = ["MissionPlan", "GroundStation", "fly_mission", "run", "monte_carlo", "MAV_CMD_AH_MISSION_START",
            "MAV_CMD_AH_MISSION_ABORT", "PHASE_PREFIX"]
 
-MAV_CMD_AH_MISSION_START = 42101  # aerohook.xml
-MAV_CMD_AH_MISSION_ABORT = 42102
+MAV_CMD_AH_MISSION_START = 44901  # aerohook.xml
+MAV_CMD_AH_MISSION_ABORT = 44902
 MAV_CMD_COMPONENT_ARM_DISARM = 400
 PHASE_PREFIX = "Mission: "
 
