@@ -113,7 +113,8 @@ def test_param_list_matches_the_parameter_file(fw):
     table = tunables()
     assert len(vals) == len(table) and {v.param_count for v in vals} == {len(table)}
     assert sorted(v.param_index for v in vals) == list(range(len(table)))
-    types = {"real32": D.MAV_PARAM_TYPE_REAL32, "int32": D.MAV_PARAM_TYPE_INT32, "uint8": D.MAV_PARAM_TYPE_UINT8}
+    # integers are announced as INT32 (byte-wise), whatever their storage type
+    types = {"real32": D.MAV_PARAM_TYPE_REAL32, "int32": D.MAV_PARAM_TYPE_INT32, "uint8": D.MAV_PARAM_TYPE_INT32}
     for v in vals:
         t = table[v.param_index]
         assert v.param_id == t["name"] and v.param_type == types[t["type"]]

@@ -7,7 +7,7 @@
 #include "mavlink/node.h"
 
 #ifndef AH_FW_GIT_HASH
-#define AH_FW_GIT_HASH 0x0ull  // the build passes the first 8 bytes of the commit hash
+#define AH_FW_GIT_HASH "00000000"  // the first 8 hex digits of the commit (a build may define it)
 #endif
 
 namespace ah::mav {
@@ -20,6 +20,7 @@ constexpr uint16_t kProductId = 0x0483;  // Teensy USB serial
 // What the node really does; parameter integers travel byte-wise in param_value
 // (mavlink.io services/parameter.md "Parameter Encoding")
 constexpr uint64_t kCapabilities = MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE | MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
+                                   MAV_PROTOCOL_CAPABILITY_MISSION_INT |
                                    MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED |
                                    MAV_PROTOCOL_CAPABILITY_MAVLINK2;
 
@@ -30,9 +31,10 @@ bool Node::identity_tx(Link &l, bool limited)
     mavlink_message_t msg;
     if (l.g.autopilot_version) {
         if (!fits(l, MAVLINK_MSG_ID_AUTOPILOT_VERSION, limited)) return false;
+        // flight_custom_version: the git hash as 8 ASCII characters, how QGroundControl
+        // reads it for every firmware but PX4 (ArduPilot's convention)
         uint8_t flight_custom[8], none[8] = {};
-        const uint64_t hash = AH_FW_GIT_HASH;
-        for (int k = 0; k < 8; ++k) flight_custom[k] = static_cast<uint8_t>(hash >> (8 * (7 - k)));  // hash bytes in order
+        std::memcpy(flight_custom, AH_FW_GIT_HASH, 8);
         uint8_t uid2[18] = {};
         mavlink_msg_autopilot_version_pack_chan(sysid_, compid_, l.chan, &msg, kCapabilities, kVersion, 0, 0, 0,
                                                 flight_custom, none, none, kVendorId, kProductId, cfg_.uid, uid2);

@@ -1046,7 +1046,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
         int idx = 0;
         while (!(l.param_pending & (1ull << idx))) ++idx;
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
-                                          Params::def(idx).type, static_cast<uint16_t>(Params::count()),
+                                          Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
         l.param_pending &= ~(1ull << idx);
@@ -1055,7 +1055,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         const int idx = l.param_list_next;
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
-                                          Params::def(idx).type, static_cast<uint16_t>(Params::count()),
+                                          Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
         l.param_list_next = idx + 1 < Params::count() ? idx + 1 : -1;

@@ -83,11 +83,21 @@ float Params::wire_value(int index) const
     return bits_float(u);
 }
 
+uint8_t Params::wire_type(int index)
+{
+    // integers travel as INT32 (every uint8 value fits): clients that list only
+    // INT32 and REAL32 parameters (MAVSDK) then see them all
+    return ah_param_table[index].type == kTypeReal32 ? kTypeReal32 : kTypeInt32;
+}
+
 ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, bool from_radio)
 {
     if (index < 0 || index >= AH_PARAM_COUNT) return ParamSetResult::UnknownName;
     const ah_param_def_t &d = ah_param_table[index];
-    if (wire_type != d.type) return ParamSetResult::WrongType;
+    // an integer parameter takes any integer MAV_PARAM_TYPE (MAVSDK and QGC send
+    // INT32 for every integer, as PARAM_VALUE announces them)
+    const bool int_wire = wire_type >= kTypeUint8 && wire_type <= kTypeInt32;
+    if (wire_type != d.type && !(d.type != kTypeReal32 && int_wire)) return ParamSetResult::WrongType;
     if (from_radio && d.usb_only) return ParamSetResult::UsbOnly;
     if (d.type == kTypeReal32) {
         if (!std::isfinite(wire)) return ParamSetResult::NotFinite;
@@ -97,10 +107,15 @@ ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, b
     }
     const uint32_t u = float_bits(wire);
     int64_t value = 0;
-    if (d.type == kTypeUint8) {
+    if (std::isfinite(wire) && std::fabs(wire) >= 1.0f && wire == std::trunc(wire) && std::fabs(wire) < 2.2e9f) {
+        // C-cast encoding (ArduPilot's, what MAVProxy sends): a whole float. Byte-wise
+        // integers below 2^30 are denormal or fractional floats, so the two never
+        // meet in this vehicle's ranges (mavlink.io services/parameter.md "Parameter Encoding")
+        value = static_cast<int64_t>(wire);
+    } else if (d.type == kTypeUint8 && wire_type == kTypeUint8) {
         if (u > 0xFFu) return ParamSetResult::OutOfRange;  // stray bytes beyond the uint8
         value = static_cast<int64_t>(u);
-    } else if (d.type == kTypeInt32) {
+    } else if (d.type == kTypeInt32 || d.type == kTypeUint8) {
         value = static_cast<int32_t>(u);
     } else {
         return ParamSetResult::WrongType;

@@ -34,6 +34,8 @@ public:
 
     // Value as it travels in PARAM_VALUE.param_value: REAL32 as is, integers byte-wise.
     float wire_value(int index) const;
+    // MAV_PARAM_TYPE announced in PARAM_VALUE: REAL32, or INT32 for every integer.
+    static uint8_t wire_type(int index);
     // A PARAM_SET: checks type, finiteness, range and the radio's rights; the value
     // is unchanged unless Ok.
     ParamSetResult set_from_wire(int index, float wire, uint8_t wire_type, bool from_radio);
