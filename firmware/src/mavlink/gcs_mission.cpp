@@ -325,6 +325,10 @@ void Node::mission_update()
             up.last_us = now_us_;
         }
     }
+    if (now_us_ - gcs_.mission_current_us >= 1000000u) {
+        gcs_.mission_current_us = now_us_;
+        for (int k = 0; k < n_links_; ++k) links_[k].g.mis_current = true;
+    }
     if (mstore_.count == 0) return;
     const int cur = mission_item_of_phase(mstore_.items, mstore_.count, mission_status_.phase);
     if (cur < 0 || cur == mstore_.current) return;

@@ -43,6 +43,7 @@ struct GcsState {
     bool rtl_descend_sent = false;   // RTL: LAND requested once above home
     float speed_xy = 0;              // DO_CHANGE_SPEED [m/s], 0 = default
     uint32_t params_gen = 0;         // parameter generation the origin was read at
+    uint32_t mission_current_us = 0; // last periodic MISSION_CURRENT (1 Hz, as GCSs expect it streamed)
 };
 
 // AH_MODE values this firmware flies (DO_SET_MODE / SET_MODE refuse the rest).
