@@ -36,7 +36,11 @@ bool Node::identity_tx(Link &l, bool limited)
         uint8_t flight_custom[8], none[8] = {};
         std::memcpy(flight_custom, AH_FW_GIT_HASH, 8);
         uint8_t uid2[18] = {};
-        mavlink_msg_autopilot_version_pack_chan(sysid_, compid_, l.chan, &msg, kCapabilities, kVersion, 0, 0, 0,
+        // the encoding this link's PARAM_VALUEs use (see param_wire)
+        const uint64_t caps = l.g.c_cast ? (kCapabilities & ~static_cast<uint64_t>(MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE)) |
+                                               MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                                         : kCapabilities;
+        mavlink_msg_autopilot_version_pack_chan(sysid_, compid_, l.chan, &msg, caps, kVersion, 0, 0, 0,
                                                 flight_custom, none, none, kVendorId, kProductId, cfg_.uid, uid2);
         if (!emit(l, msg)) return false;
         l.g.autopilot_version = false;

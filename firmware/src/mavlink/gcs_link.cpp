@@ -18,10 +18,33 @@ constexpr float kSpeedMax = 5.0f;  // [m/s] DO_CHANGE_SPEED upper bound (the mis
 
 }  // namespace
 
+// Parameter encoding per link (mavlink.io services/parameter.md "Parameter
+// Encoding"): byte-wise, as AUTOPILOT_VERSION declares, until the client shows it
+// reads values C-cast (ArduPilot's encoding, which MAVProxy and pymavlink's mavparm
+// assume for every autopilot): a C-cast PARAM_SET for an integer parameter, or the
+// ArduPilot-only REQUEST_DATA_STREAM. From then on that link gets C-cast values.
+float Node::param_wire(const Link &l, int idx) const
+{
+    return l.g.c_cast ? params_.cast_value(idx) : params_.wire_value(idx);
+}
+
+void Node::param_client_encoding(Link &l, int idx, float wire, uint8_t wire_type)
+{
+    if (idx >= 0 && Params::def(idx).type != MAV_PARAM_TYPE_REAL32 && Params::looks_c_cast(wire, wire_type) &&
+        !l.g.c_cast) {
+        l.g.c_cast = true;
+        l.param_list_next = 0;  // every value again, now as this client reads them
+    }
+}
+
 void Node::gcs_handle(Link &l, const mavlink_message_t &msg, uint32_t)
 {
     if (mission_handle(l, msg) || global_handle(l, msg)) return;
     switch (msg.msgid) {
+    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:  // an ArduPilot-style client (see param_wire)
+        if (!l.g.c_cast) l.param_list_next = 0;
+        l.g.c_cast = true;
+        break;
     case MAVLINK_MSG_ID_SET_MODE: {
         // common.xml SET_MODE (deprecated for MAV_CMD_DO_SET_MODE but sent by
         // pymavlink's set_mode and older GCSs): no reply message, HEARTBEAT shows it

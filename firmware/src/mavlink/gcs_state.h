@@ -8,6 +8,7 @@
 namespace ah::mav {
 
 struct GcsLinkState {
+    bool c_cast = false;             // the client on this link uses C-cast parameter values
     bool autopilot_version = false;  // AUTOPILOT_VERSION queued (REQUEST_MESSAGE 148 / cmd 520)
     bool protocol_version = false;   // PROTOCOL_VERSION queued (REQUEST_MESSAGE 300)
     uint16_t modes_pending = 0;      // bit i: AVAILABLE_MODES of mode index i + 1 queued

@@ -57,7 +57,10 @@ const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalO
     // the stages in order: 0 take-off (optional), 1 pallet waypoint, 2 grab, 3 place
     // waypoint, 4 release, 5 land / RTL (optional), 6 nothing more
     int stage = 0;
-    for (int k = 0; k < n; ++k) {
+    // ArduPilot's convention (MAVProxy `wp load`, QGC WPL files): item 0 is home, a
+    // NAV_WAYPOINT before the take-off; it is not part of the plan
+    const int first = n >= 2 && items[0].command == MAV_CMD_NAV_WAYPOINT && items[1].command == MAV_CMD_NAV_TAKEOFF ? 1 : 0;
+    for (int k = first; k < n; ++k) {
         const MissionItem &it = items[k];
         double p[3] = {0, 0, 0};
         const bool has_pos = frame_to_enu(o, it.frame, it.x, it.y, it.z, p);
@@ -133,7 +136,8 @@ int mission_item_of_phase(const MissionItem *items, int n, uint8_t phase)
     default: return -1;
     }
     int stage = 0, last = -1;
-    for (int k = 0; k < n; ++k) {
+    const int first = n >= 2 && items[0].command == MAV_CMD_NAV_WAYPOINT && items[1].command == MAV_CMD_NAV_TAKEOFF ? 1 : 0;
+    for (int k = first; k < n; ++k) {
         const uint16_t c = items[k].command;
         int s = -1;
         if (c == MAV_CMD_NAV_TAKEOFF) s = 0;

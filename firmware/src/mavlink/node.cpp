@@ -491,6 +491,7 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
         queue_text(l, MAV_SEVERITY_WARNING, t.c_str());
         return;
     }
+    param_client_encoding(l, idx, p.param_value, p.param_type);  // gcs_link.cpp
     const ParamSetResult r = params_.set_from_wire(idx, p.param_value, p.param_type, l.kind == LinkKind::Radio);
     if (r != ParamSetResult::Ok) {
         // the protocol wants the current (unchanged) value echoed, plus the reason
@@ -1045,7 +1046,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     while (l.param_pending != 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         int idx = 0;
         while (!(l.param_pending & (1ull << idx))) ++idx;
-        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
+        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, param_wire(l, idx),
                                           Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
@@ -1054,7 +1055,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     if (l.param_pending != 0) return;
     while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         const int idx = l.param_list_next;
-        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
+        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, param_wire(l, idx),
                                           Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;

@@ -205,6 +205,8 @@ private:
     bool gcs_request_modes(Link &l, uint32_t id, float param2);
     uint8_t mode_command(Link &l, const mavlink_command_long_t &c, bool *handled);
     void modes_update();
+    float param_wire(const Link &l, int idx) const;
+    void param_client_encoding(Link &l, int idx, float wire, uint8_t wire_type);
     // standard mission protocol (gcs_mission.cpp)
     bool mission_handle(Link &l, const mavlink_message_t &msg);
     bool mission_tx(Link &l, bool limited);

@@ -83,6 +83,18 @@ float Params::wire_value(int index) const
     return bits_float(u);
 }
 
+bool Params::looks_c_cast(float wire, uint8_t wire_type)
+{
+    if (!std::isfinite(wire) || wire != std::trunc(wire) || !(std::fabs(wire) < 2.2e9f)) return false;
+    return wire_type == kTypeReal32 || std::fabs(wire) >= 1.0f;
+}
+
+float Params::cast_value(int index) const
+{
+    const ah_param_def_t &d = ah_param_table[index];
+    return d.type == kTypeReal32 ? v_[index].f : static_cast<float>(v_[index].i);
+}
+
 uint8_t Params::wire_type(int index)
 {
     // integers travel as INT32 (every uint8 value fits): clients that list only
@@ -96,8 +108,11 @@ ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, b
     const ah_param_def_t &d = ah_param_table[index];
     // an integer parameter takes any integer MAV_PARAM_TYPE (MAVSDK and QGC send
     // INT32 for every integer, as PARAM_VALUE announces them)
-    const bool int_wire = wire_type >= kTypeUint8 && wire_type <= kTypeInt32;
+    const bool int_wire = (wire_type >= kTypeUint8 && wire_type <= kTypeInt32) || wire_type == kTypeReal32;
     if (wire_type != d.type && !(d.type != kTypeReal32 && int_wire)) return ParamSetResult::WrongType;
+    if (d.type != kTypeReal32 && wire_type == kTypeReal32 && !(std::isfinite(wire) && wire == std::trunc(wire))) {
+        return ParamSetResult::WrongType;  // a REAL32 for an integer: only a whole C-cast value (MAVProxy sends these)
+    }
     if (from_radio && d.usb_only) return ParamSetResult::UsbOnly;
     if (d.type == kTypeReal32) {
         if (!std::isfinite(wire)) return ParamSetResult::NotFinite;
@@ -107,7 +122,7 @@ ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, b
     }
     const uint32_t u = float_bits(wire);
     int64_t value = 0;
-    if (std::isfinite(wire) && std::fabs(wire) >= 1.0f && wire == std::trunc(wire) && std::fabs(wire) < 2.2e9f) {
+    if (looks_c_cast(wire, wire_type)) {
         // C-cast encoding (ArduPilot's, what MAVProxy sends): a whole float. Byte-wise
         // integers below 2^30 are denormal or fractional floats, so the two never
         // meet in this vehicle's ranges (mavlink.io services/parameter.md "Parameter Encoding")

@@ -36,6 +36,11 @@ public:
     float wire_value(int index) const;
     // MAV_PARAM_TYPE announced in PARAM_VALUE: REAL32, or INT32 for every integer.
     static uint8_t wire_type(int index);
+    // The C-cast encoding (ArduPilot's): integers as float values. looks_c_cast tells
+    // a C-cast integer in a PARAM_SET from a byte-wise one (whole floats; byte-wise
+    // integers of this vehicle's ranges are denormal or fractional as floats).
+    float cast_value(int index) const;
+    static bool looks_c_cast(float wire, uint8_t wire_type);
     // A PARAM_SET: checks type, finiteness, range and the radio's rights; the value
     // is unchanged unless Ok.
     ParamSetResult set_from_wire(int index, float wire, uint8_t wire_type, bool from_radio);
