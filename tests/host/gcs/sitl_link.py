@@ -39,8 +39,13 @@ class Station:
     def __init__(self, port: int):
         self.D = mavlink_dialect.load()
         self.m = mavlink_dialect.connect(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190)
-        self.m.mav.heartbeat_send(6, 8, 0, 0, 0)
-        assert self.m.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None, "no HEARTBEAT"
+        # the SITL answers whoever sent last: repeat until it has bound its port and heard us
+        end = time.time() + 15
+        while True:
+            self.m.mav.heartbeat_send(6, 8, 0, 0, 0)
+            if self.m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5) is not None:
+                break
+            assert time.time() < end, "no HEARTBEAT"
         # a GCS heartbeat at 1 Hz, or the vehicle's GCS-loss failsafe takes over
         self._stop = threading.Event()
         threading.Thread(target=self._beat, daemon=True).start()
