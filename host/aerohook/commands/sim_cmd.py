@@ -8,25 +8,28 @@ sitl_flight) takes off from the ground, hovers at 1 m and moves the arm.
 
 Writes DIR/summary.json (errors, realtime factor, failover / rejection counts) and
 DIR/flight.tlog (the firmware's own MAVLink telemetry on its USB link).
-``--gcs udpout:HOST:PORT`` forwards that link to a ground station over UDP (and
-what the ground station sends back into the firmware); ``--realtime`` paces the
-simulation to the wall clock.
+``--gcs ENDPOINT`` (repeatable: udpout:HOST:PORT, udpin:[HOST:]PORT, tcpin:[HOST:]PORT,
+loopback unless a host is given) serves that link to any number of ground stations
+through aerohook.gcs.router (and what they send back into the firmware);
+``--realtime`` paces the simulation to the wall clock.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import socket
+import sys
 from pathlib import Path
 
 
 
-def _udp_target(spec: str) -> tuple[str, int]:
-    kind, _, rest = spec.partition(":")
-    host, _, port = rest.rpartition(":")
-    if kind != "udpout" or not host or not port.isdigit():
-        raise SystemExit(f"aerohook sim: --gcs expects udpout:HOST:PORT, got {spec!r}")
-    return host, int(port)
+def _endpoints(specs: list[str]):
+    from ..gcs.router import parse_endpoint
+
+    try:
+        return [parse_endpoint(s) for s in specs]
+    except ValueError as e:
+        print(f"aerohook sim: --gcs {e}", file=sys.stderr)
+        raise SystemExit(2)  # a user error
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -36,7 +39,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-gui", action="store_true", help="no plot window (there is none yet; accepted for scripts)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random source (default 0)")
     p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
-    p.add_argument("--gcs", metavar="udpout:HOST:PORT", help="forward the firmware's USB MAVLink link over UDP")
+    p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
+                   help="serve the firmware's USB MAVLink link to ground stations: udpout:HOST:PORT, "
+                        "udpin:[HOST:]PORT (any number of GCSs), tcpin:[HOST:]PORT; repeatable; "
+                        "HOST defaults to 127.0.0.1")
     p.add_argument("--hover", action="store_true", help="start in hover at 1 m instead of on the ground")
     p.add_argument("--true-state", action="store_true",
                    help="control from the true state instead of the firmware's estimator")
@@ -102,11 +108,15 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     tlog_path = args.out / "flight.tlog"
     tlog_path.unlink(missing_ok=True)  # TlogWriter appends
-    gcs = _udp_target(args.gcs) if args.gcs else None
-    sock = None
-    if gcs:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.setblocking(False)
+    router = None
+    if args.gcs:
+        from ..gcs.router import Router
+
+        try:
+            router = Router(_endpoints(args.gcs))
+        except OSError as e:
+            print(f"aerohook sim: --gcs: {e}", file=sys.stderr)
+            raise SystemExit(2)
 
     with TlogWriter(tlog_path) as tlog:
         sitl: Sitl
@@ -117,19 +127,12 @@ def run(args: argparse.Namespace) -> int:
                 return
             for frame in frames.feed(data):
                 tlog.write(frame, t_us)
-            if sock is not None:
-                for k in range(0, len(data), 1024):
-                    sock.sendto(data[k:k + 1024], gcs)
+            if router is not None:
+                router.send(data)
 
         def from_gcs(s: Sitl) -> None:
-            if sock is None:
-                return
-            try:
-                while True:
-                    data = sock.recv(4096)
-                    s.lib.ah_app_link_feed(LINK_USB, data, len(data))
-            except (BlockingIOError, InterruptedError):
-                pass
+            for frame in router.poll():
+                s.lib.ah_app_link_feed(LINK_USB, frame, len(frame))
 
         cfg = SitlConfig(seed=args.seed, start_on_ground=not args.hover,
                          state_source="truth" if args.true_state else "estimator")
@@ -137,10 +140,10 @@ def run(args: argparse.Namespace) -> int:
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
         summary = fly(sitl, args.duration, FlightPlan(), progress=not args.no_progress, realtime=args.realtime,
-                      each_step=from_gcs if sock is not None else None)
+                      each_step=from_gcs if router is not None else None)
         summary["tlog_records"] = tlog.records
-    if sock is not None:
-        sock.close()
+    if router is not None:
+        router.close()
     summary["tlog"] = str(tlog_path)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     fmt = lambda v, unit, scale=1.0: "n/a" if v is None else f"{v * scale:.3g} {unit}"
