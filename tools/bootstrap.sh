@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bootstrap.sh — install what a fresh Debian/Ubuntu machine lacks for aerohook:
 # the Cortex-M7 cross toolchain with newlib, qemu for the target tests, a C/C++
-# host compiler and PJRC's teensy_loader_cli. Python packages are installed into .venv by `make setup`.
+# host compiler, PJRC's teensy_loader_cli and chromium (the report-page test). Python packages are installed into .venv by `make setup`.
 # Safe to run again: it installs only what is missing.
 set -euo pipefail
 
@@ -15,6 +15,8 @@ command -v make >/dev/null 2>&1 || need+=(make)
 # PJRC's loader for `aerohook flash` (the board is flashed over USB, no IDE needed)
 command -v teensy_loader_cli >/dev/null 2>&1 || need+=(teensy-loader-cli)
 python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need+=(python3-venv)
+# a real browser for the flight-report page test (headless)
+command -v chromium >/dev/null 2>&1 || need+=(chromium)
 
 if [ ${#need[@]} -eq 0 ]; then
     echo "bootstrap: system packages present"
