@@ -1,0 +1,70 @@
+"""A pick-and-place planned as standard mission items, uploaded over the standard
+mission protocol to the flying SITL (the whole firmware in lockstep with the world),
+is flown by the same mission engine as AH_PICK_PLACE_MISSION: the flight app accepts
+it, MAV_CMD_MISSION_START starts it, the vehicle climbs and flies towards the pallet
+while the heartbeat says MISSION and MISSION_CURRENT / MISSION_ITEM_REACHED follow the
+engine's phases. 12 simulated seconds (about 5 s here)."""
+from __future__ import annotations
+
+import pytest
+
+
+def test_standard_items_fly_in_the_mission_engine(make_target):
+    make_target("fwlib")
+    from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
+
+    got: list = []
+    sitl_ref: list = []
+    requests: list[int] = []  # MISSION_REQUEST_INT seqs not answered yet
+
+    def on_tx(link, data, t_us):
+        if link == LINK_USB and sitl_ref:
+            for m in sitl_ref[0].gcs_rx.parse_buffer(data) or []:
+                got.append((t_us * 1e-6, m))
+                if m.get_type() == "MISSION_REQUEST_INT":
+                    requests.append(m.seq)
+
+    s = Sitl(SitlConfig(seed=3), on_tx=on_tx)
+    sitl_ref.append(s)
+    D, g = s.mavmod, s.gcs
+    ned = D.MAV_FRAME_LOCAL_NED  # x north, y east (m * 1e4), z down
+    # pallet at ENU (1, 0, 0): north 0, east 1; place at ENU (0, 1, 0): north 1, east 0
+    items = [(D.MAV_CMD_NAV_TAKEOFF, ned, (0, 0, 0, 0), 0, 0, -1.0),
+             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 0, 10000, -1.0),   # heading 90 deg: ENU yaw 0
+             (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 1, 0, 0), 0, 0, 0),
+             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 10000, 0, -1.0),
+             (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 0, 0, 0), 0, 0, 0),
+             (D.MAV_CMD_NAV_LAND, ned, (0, 0, 0, 0), 0, 0, 0.0)]
+    sent = set()
+
+    def of(kind):
+        return [(t, m) for t, m in got if m.get_type() == kind]
+
+    def each(sim):
+        t = sim.t_us * 1e-6
+        if abs(t - 0.5) < 5e-4:
+            sim.send(LINK_USB, g.mission_count_encode(1, 1, len(items), 0).pack(g))
+        while requests:
+            seq = requests.pop(0)
+            if seq not in sent:
+                sent.add(seq)
+                c, f, p, x, y, z = items[seq]
+                sim.send(LINK_USB, g.mission_item_int_encode(1, 1, seq, f, c, 0, 1, *p, x, y, z, 0).pack(g))
+        if abs(t - 1.5) < 5e-4:
+            sim.send(LINK_USB, g.command_long_encode(1, 1, D.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(g))
+        if abs(t - 2.0) < 5e-4:
+            sim.send(LINK_USB, g.command_long_encode(1, 1, D.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0).pack(g))
+
+    s.run_for(12.0, each)
+    acks = of("MISSION_ACK")
+    assert acks and acks[-1][1].type == D.MAV_MISSION_ACCEPTED, [a.type for _, a in acks]
+    texts = [m.text for _, m in of("STATUSTEXT")]
+    assert any(t.startswith("Mission accepted") for t in texts), texts        # the flight app's own rules
+    assert [m.result for _, m in of("COMMAND_ACK") if m.command == D.MAV_CMD_MISSION_START] == [D.MAV_RESULT_ACCEPTED]
+    assert {"Mission: takeoff", "Mission: fly_to_pallet", "Mission: lower_hook"} <= set(texts), texts
+    assert D.AH_MODE_MISSION in {m.custom_mode for _, m in of("HEARTBEAT")}
+    assert {0, 1} <= {m.seq for _, m in of("MISSION_ITEM_REACHED")}            # take-off, pallet waypoint done
+    assert {1, 2} <= {m.seq for _, m in of("MISSION_CURRENT")}                 # then the gripper grab
+    lp = [m for _, m in of("LOCAL_POSITION_NED")]
+    assert max(-m.z for m in lp) == pytest.approx(1.0, abs=0.1)   # the cruise altitude the waypoint gives
+    assert (lp[-1].x, lp[-1].y) == pytest.approx((0.0, 1.0), abs=0.1)  # over the pallet: 1 m east
