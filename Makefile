@@ -235,6 +235,21 @@ $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) &: $(PARAMS_TOML) tools/gen_param_table.py
 	$(PYTHON) tools/gen_param_table.py $< $(GEN)
 gen: $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS)
 $(SITL_BIN): $(BUILD)/sitl/obj/$(GEN)/param_table.o
+
+# The commit's first 8 hex digits for AUTOPILOT_VERSION (gcs_identity.cpp), rewritten
+# only when the commit changes, so nothing else rebuilds.
+GEN_FW_GIT := $(GEN)/fw_git.h
+FW_GIT_HASH := $(shell git rev-parse HEAD 2>/dev/null | cut -c1-8)
+$(GEN_FW_GIT): fw-git-check
+	@:
+fw-git-check:
+	@mkdir -p $(GEN)
+	@echo '#define AH_FW_GIT_HASH "$(or $(FW_GIT_HASH),00000000)"' > $(GEN_FW_GIT).tmp
+	@cmp -s $(GEN_FW_GIT).tmp $(GEN_FW_GIT) || mv -f $(GEN_FW_GIT).tmp $(GEN_FW_GIT); rm -f $(GEN_FW_GIT).tmp
+.PHONY: fw-git-check
+gen: $(GEN_FW_GIT)
+$(BUILD)/sitl/obj/firmware/src/mavlink/gcs_identity.o $(BUILD)/fwlib/obj/firmware/src/mavlink/gcs_identity.o \
+  $(TGT)/firmware/src/mavlink/gcs_identity.o: $(GEN_FW_GIT)
 $(FWLIB): $(BUILD)/fwlib/obj/$(GEN)/param_table.o
 $(TGT)/libah_firmware.a: $(TGT)/gen/param_table.o
 $(TGT)/gen/param_table.o: $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS)
