@@ -8,8 +8,11 @@
 //   --duration S  run S simulated seconds and exit (default: until SIGINT/SIGTERM;
 //                 a bare number does the same); headless either way
 //   --speed X     simulated seconds per wall second (default 1; 0 = as fast as possible)
-//   --port P      MAVLink telemetry link on UDP port P: answers to the last sender
-//                 (QGroundControl, MAVProxy `--master=udpout:127.0.0.1:P`, pymavlink)
+//   --port P      MAVLink telemetry link on UDP port P: sends to every ground station that
+//                 sent to it in the last 10 s (QGroundControl, MAVProxy
+//                 `--master=udpout:127.0.0.1:P`, pymavlink; several at once)
+//   --bind ADDR   listen on this IPv4 address (default 127.0.0.1: this machine only;
+//                 0.0.0.0 for ground stations elsewhere)
 //   --link        what that port stands for: the APC220 radio (default: byte budget,
 //                 signing policy) or the USB serial (full rate, may set the key)
 //   --baud B      radio UART model: FIFO of --fifo bytes (default 1024) drained at
@@ -70,6 +73,7 @@ struct Options {
     const char *stats = nullptr;
     const char *serial = nullptr;
     long serial_baud = 921600;
+    const char *bind = nullptr;
 };
 
 [[noreturn]] void usage(const char *why)
@@ -120,6 +124,8 @@ Options parse(int argc, char **argv)
             o.tlog = val();
         } else if (std::strcmp(a, "--stats") == 0) {
             o.stats = val();
+        } else if (std::strcmp(a, "--bind") == 0) {
+            o.bind = val();
         } else if (std::strcmp(a, "--serial") == 0) {
             o.serial = val();
         } else if (std::strcmp(a, "--serial-baud") == 0) {
@@ -201,7 +207,7 @@ int main(int argc, char **argv)
     std::FILE *tlog = nullptr;
     if (opt.port) {
         if (!tel.open(static_cast<uint16_t>(opt.port), static_cast<uint32_t>(opt.radio ? opt.baud : 0),
-                      static_cast<size_t>(opt.fifo))) {
+                      static_cast<size_t>(opt.fifo), opt.bind)) {
             std::fprintf(stderr, "aerohook_sitl: cannot bind UDP port %d\n", opt.port);
             return 2;
         }
@@ -218,7 +224,7 @@ int main(int argc, char **argv)
             tel.set_tlog(tlog);
         }
     }
-    if (opt.usb_port && !usb.open(static_cast<uint16_t>(opt.usb_port), 0, 1024)) {
+    if (opt.usb_port && !usb.open(static_cast<uint16_t>(opt.usb_port), 0, 1024, opt.bind)) {
         std::fprintf(stderr, "aerohook_sitl: cannot bind UDP port %d\n", opt.usb_port);
         return 2;
     }

@@ -10,13 +10,13 @@
 
 namespace ah::sitl {
 
-bool UdpLink::open(uint16_t port, uint32_t baud, size_t fifo_bytes)
+bool UdpLink::open(uint16_t port, uint32_t baud, size_t fifo_bytes, const char *bind_addr)
 {
     fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
     if (fd_ < 0) return false;
     sockaddr_in a{};
     a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_ANY);
+    if (::inet_pton(AF_INET, bind_addr != nullptr ? bind_addr : "127.0.0.1", &a.sin_addr) != 1) return false;
     a.sin_port = htons(port);
     if (::bind(fd_, reinterpret_cast<sockaddr *>(&a), sizeof a) != 0) return false;
     ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL, 0) | O_NONBLOCK);
@@ -27,11 +27,30 @@ bool UdpLink::open(uint16_t port, uint32_t baud, size_t fifo_bytes)
 
 bool UdpLink::set_peer(const char *host, uint16_t port)
 {
-    peer_ = sockaddr_in{};
-    peer_.sin_family = AF_INET;
-    peer_.sin_port = htons(port);
-    have_peer_ = ::inet_pton(AF_INET, host, &peer_.sin_addr) == 1;
-    return have_peer_;
+    sockaddr_in p{};
+    p.sin_family = AF_INET;
+    p.sin_port = htons(port);
+    if (::inet_pton(AF_INET, host, &p.sin_addr) != 1 || n_peers_ >= kPeersMax) return false;
+    peers_[n_peers_++] = Peer{p, 0, true};
+    return true;
+}
+
+void UdpLink::heard(const sockaddr_in &from)
+{
+    int oldest = -1;
+    for (int k = 0; k < n_peers_; ++k) {
+        Peer &p = peers_[k];
+        if (p.addr.sin_addr.s_addr == from.sin_addr.s_addr && p.addr.sin_port == from.sin_port) {
+            p.last_us = now_us_;
+            return;
+        }
+        if (!p.fixed && (oldest < 0 || p.last_us < peers_[oldest].last_us)) oldest = k;
+    }
+    if (n_peers_ < kPeersMax) {
+        peers_[n_peers_++] = Peer{from, now_us_, false};
+    } else if (oldest >= 0) {
+        peers_[oldest] = Peer{from, now_us_, false};  // the longest silent one makes room
+    }
 }
 
 size_t UdpLink::read(uint8_t *buf, size_t n)
@@ -43,8 +62,7 @@ size_t UdpLink::read(uint8_t *buf, size_t n)
         if (r <= 0) return 0;
         rx_len_ = static_cast<size_t>(r);
         rx_pos_ = 0;
-        peer_ = from;  // answer to the sender
-        have_peer_ = true;
+        heard(from);  // a ground station: it gets everything from now on
         ++datagrams_in_;
     }
     const size_t k = (rx_len_ - rx_pos_) < n ? (rx_len_ - rx_pos_) : n;
@@ -69,9 +87,14 @@ void UdpLink::send_now(const uint8_t *buf, size_t n, uint64_t t_us)
         std::fwrite(ts, 1, 8, tlog_);
         std::fwrite(buf, 1, n, tlog_);
     }
-    if (have_peer_) {
-        (void)::sendto(fd_, buf, n, 0, reinterpret_cast<const sockaddr *>(&peer_), sizeof peer_);
+    int keep = 0;
+    for (int k = 0; k < n_peers_; ++k) {
+        const Peer &p = peers_[k];
+        if (!p.fixed && now_us_ > p.last_us + kPeerTimeoutUs) continue;  // gone quiet: dropped
+        (void)::sendto(fd_, buf, n, 0, reinterpret_cast<const sockaddr *>(&p.addr), sizeof p.addr);
+        peers_[keep++] = p;
     }
+    n_peers_ = keep;
 }
 
 size_t UdpLink::write(const uint8_t *buf, size_t n)

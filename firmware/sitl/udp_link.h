@@ -1,7 +1,9 @@
 // udp_link.h — SITL: a MAVLink link on a UDP socket (host-only, POSIX).
 //
-// Listens on a port and answers to whoever sent the last datagram (QGroundControl,
-// MAVProxy, pymavlink connect unchanged), or to a fixed peer given up front. With
+// Listens on a port (loopback unless another address is given) and sends to every
+// address that sent to it within kPeerTimeoutUs, up to kPeersMax at once (several
+// ground stations: QGroundControl, MAVProxy, pymavlink connect unchanged), plus a
+// fixed peer given up front. With
 // baud > 0 it models the APC220 radio's UART: writes go into a transmit FIFO of
 // fifo_bytes that drains at baud/10 bytes/s of simulated time (8N1); each frame
 // leaves as one datagram when its last byte has gone out, and is optionally logged
@@ -22,7 +24,11 @@ public:
     static constexpr size_t kFifoMax = 4096;
     static constexpr int kFramesMax = 256;
 
-    bool open(uint16_t port, uint32_t baud, size_t fifo_bytes);
+    static constexpr int kPeersMax = 8;
+    static constexpr uint64_t kPeerTimeoutUs = 10000000;  // a ground station silent this long is dropped
+
+    // bind_addr: IPv4 address to listen on (nullptr: 127.0.0.1)
+    bool open(uint16_t port, uint32_t baud, size_t fifo_bytes, const char *bind_addr = nullptr);
     bool set_peer(const char *host, uint16_t port);
     void set_tlog(FILE *f) { tlog_ = f; }
 
@@ -44,8 +50,14 @@ private:
     int fd_ = -1;
     uint32_t baud_ = 0;
     size_t fifo_cap_ = 0;
-    sockaddr_in peer_{};
-    bool have_peer_ = false;
+    struct Peer {
+        sockaddr_in addr;
+        uint64_t last_us;
+        bool fixed;
+    };
+    void heard(const sockaddr_in &from);
+    Peer peers_[kPeersMax] = {};
+    int n_peers_ = 0;
     // receive: one datagram at a time
     uint8_t rx_[2048];
     size_t rx_len_ = 0, rx_pos_ = 0;
