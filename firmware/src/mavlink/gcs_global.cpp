@@ -12,6 +12,8 @@
 namespace ah::mav {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;  // (M_PI is not standard C++)
+
 enum Tel : uint8_t { kTelGlobal, kTelAttitude, kTelExtState, kTelHud, kTelBattery, kTelCount };
 // radio periods [us]: about 140 bytes/s together, a sixth of a 9600-baud APC220
 const uint32_t kRadioPeriodUs[kTelCount] = {1000000, 1000000, 1000000, 1000000, 5000000};
@@ -164,7 +166,7 @@ void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)
         const float sp = 2 * (qn[0] * qn[2] - qn[3] * qn[1]);
         const float pitch = std::asin(sp > 1 ? 1 : sp < -1 ? -1 : sp);
         const float yaw = std::atan2(2 * (qn[0] * qn[3] + qn[1] * qn[2]), 1 - 2 * (qn[2] * qn[2] + qn[3] * qn[3]));
-        const float heading_deg = std::fmod(yaw * 180.0f / static_cast<float>(M_PI) + 360.0f, 360.0f);
+        const float heading_deg = std::fmod(yaw * 180.0f / static_cast<float>(kPi) + 360.0f, 360.0f);
         const double *v = in.estimator.vel;
         switch (s) {
         case kTelGlobal: {

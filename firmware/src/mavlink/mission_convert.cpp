@@ -10,8 +10,10 @@
 namespace ah::mav {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;  // (M_PI is not standard C++)
+
 constexpr double kEarthRadius = 6378137.0;  // [m] WGS-84 semi-major axis
-constexpr double kDegE7 = 1e-7 * M_PI / 180.0;  // [rad] per degE7
+constexpr double kDegE7 = 1e-7 * kPi / 180.0;  // [rad] per degE7
 constexpr uint8_t kGripperRelease = 0, kGripperGrab = 1;  // GRIPPER_ACTIONS (common.xml)
 
 }  // namespace
@@ -81,7 +83,7 @@ const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalO
                 u->cruise_alt = p[2];
                 // param4 yaw: heading [deg] clockwise from north -> ENU yaw
                 const float yaw = it.param[3];
-                u->pallet_yaw = std::isfinite(yaw) ? M_PI / 2 - yaw * M_PI / 180.0 : 0.0;
+                u->pallet_yaw = std::isfinite(yaw) ? kPi / 2 - yaw * kPi / 180.0 : 0.0;
                 stage = 2;
             } else if (stage == 3) {
                 u->place[0] = p[0], u->place[1] = p[1], u->place[2] = 0;
