@@ -10,13 +10,13 @@
 
 namespace ah::sitl {
 
-bool UdpLink::open(const char *listen_addr, uint16_t port, uint32_t baud, size_t fifo_bytes)
+bool UdpLink::open(uint16_t port, uint32_t baud, size_t fifo_bytes, const char *bind_addr)
 {
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    if (::inet_pton(AF_INET, listen_addr, &a.sin_addr) != 1) return false;
     fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
     if (fd_ < 0) return false;
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    if (::inet_pton(AF_INET, bind_addr != nullptr ? bind_addr : "127.0.0.1", &a.sin_addr) != 1) return false;
     a.sin_port = htons(port);
     if (::bind(fd_, reinterpret_cast<sockaddr *>(&a), sizeof a) != 0) return false;
     ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL, 0) | O_NONBLOCK);
@@ -41,15 +41,15 @@ void UdpLink::heard(const sockaddr_in &from)
     for (int k = 0; k < n_peers_; ++k) {
         Peer &p = peers_[k];
         if (p.addr.sin_addr.s_addr == from.sin_addr.s_addr && p.addr.sin_port == from.sin_port) {
-            p.heard = datagrams_in_;
+            p.last_us = now_us_;
             return;
         }
-        if (!p.fixed && (oldest < 0 || p.heard < peers_[oldest].heard)) oldest = k;
+        if (!p.fixed && (oldest < 0 || p.last_us < peers_[oldest].last_us)) oldest = k;
     }
     if (n_peers_ < kPeersMax) {
-        peers_[n_peers_++] = Peer{from, datagrams_in_, false};
+        peers_[n_peers_++] = Peer{from, now_us_, false};
     } else if (oldest >= 0) {
-        peers_[oldest] = Peer{from, datagrams_in_, false};
+        peers_[oldest] = Peer{from, now_us_, false};  // the longest silent one makes room
     }
 }
 
@@ -62,8 +62,8 @@ size_t UdpLink::read(uint8_t *buf, size_t n)
         if (r <= 0) return 0;
         rx_len_ = static_cast<size_t>(r);
         rx_pos_ = 0;
+        heard(from);  // a ground station: it gets everything from now on
         ++datagrams_in_;
-        heard(from);  // served from now on, with everyone else who talked
     }
     const size_t k = (rx_len_ - rx_pos_) < n ? (rx_len_ - rx_pos_) : n;
     std::memcpy(buf, rx_ + rx_pos_, k);
@@ -87,9 +87,14 @@ void UdpLink::send_now(const uint8_t *buf, size_t n, uint64_t t_us)
         std::fwrite(ts, 1, 8, tlog_);
         std::fwrite(buf, 1, n, tlog_);
     }
+    int keep = 0;
     for (int k = 0; k < n_peers_; ++k) {
-        (void)::sendto(fd_, buf, n, 0, reinterpret_cast<const sockaddr *>(&peers_[k].addr), sizeof peers_[k].addr);
+        const Peer &p = peers_[k];
+        if (!p.fixed && now_us_ > p.last_us + kPeerTimeoutUs) continue;  // gone quiet: dropped
+        (void)::sendto(fd_, buf, n, 0, reinterpret_cast<const sockaddr *>(&p.addr), sizeof p.addr);
+        peers_[keep++] = p;
     }
+    n_peers_ = keep;
 }
 
 size_t UdpLink::write(const uint8_t *buf, size_t n)

@@ -1,11 +1,9 @@
 // udp_link.h — SITL: a MAVLink link on a UDP socket (host-only, POSIX).
 //
-// Listens on a port of one local address (loopback unless told otherwise: a SITL is
-// nobody's business beyond this machine) and sends every frame to every peer that
-// has sent it a datagram, up to kPeersMax (the newest replaces the one heard from
-// longest ago), as the radio's broadcast reaches every ground station in range;
-// QGroundControl, MAVProxy and pymavlink connect unchanged. A fixed peer given up
-// front is served from the start and never replaced. With
+// Listens on a port (loopback unless another address is given) and sends to every
+// address that sent to it within kPeerTimeoutUs, up to kPeersMax at once (several
+// ground stations: QGroundControl, MAVProxy, pymavlink connect unchanged), plus a
+// fixed peer given up front. With
 // baud > 0 it models the APC220 radio's UART: writes go into a transmit FIFO of
 // fifo_bytes that drains at baud/10 bytes/s of simulated time (8N1); each frame
 // leaves as one datagram when its last byte has gone out, and is optionally logged
@@ -25,10 +23,12 @@ class UdpLink final : public ah::comm::ByteLink {
 public:
     static constexpr size_t kFifoMax = 4096;
     static constexpr int kFramesMax = 256;
-    static constexpr int kPeersMax = 8;
 
-    // listen_addr: a dotted IPv4 address ("127.0.0.1", "0.0.0.0" for every interface)
-    bool open(const char *listen_addr, uint16_t port, uint32_t baud, size_t fifo_bytes);
+    static constexpr int kPeersMax = 8;
+    static constexpr uint64_t kPeerTimeoutUs = 10000000;  // a ground station silent this long is dropped
+
+    // bind_addr: IPv4 address to listen on (nullptr: 127.0.0.1)
+    bool open(uint16_t port, uint32_t baud, size_t fifo_bytes, const char *bind_addr = nullptr);
     bool set_peer(const char *host, uint16_t port);
     void set_tlog(FILE *f) { tlog_ = f; }
 
@@ -43,20 +43,19 @@ public:
     uint32_t overflows() const { return overflows_; }
     size_t max_fill() const { return max_fill_; }
     uint64_t datagrams_in() const { return datagrams_in_; }
-    int peers() const { return n_peers_; }
 
 private:
     void send_now(const uint8_t *buf, size_t n, uint64_t t_us);
-    void heard(const sockaddr_in &from);
 
     int fd_ = -1;
     uint32_t baud_ = 0;
     size_t fifo_cap_ = 0;
     struct Peer {
         sockaddr_in addr;
-        uint64_t heard;  // datagram count when last heard (age order)
-        bool fixed;      // given up front (--out): never replaced
+        uint64_t last_us;
+        bool fixed;
     };
+    void heard(const sockaddr_in &from);
     Peer peers_[kPeersMax] = {};
     int n_peers_ = 0;
     // receive: one datagram at a time

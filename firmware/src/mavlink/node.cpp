@@ -59,6 +59,8 @@ const char *mode_name(uint8_t m)
     case kModeHold: return "HOLD";
     case kModeLand: return "LAND";
     case kModeOffboard: return "OFFBOARD";
+    case AH_MODE_MISSION: return "MISSION";
+    case AH_MODE_RTL: return "RTL";
     default: return "?";
     }
 }
@@ -186,6 +188,7 @@ void Node::update(uint32_t now_us, const VehicleInputs &in)
 
     for (int k = 0; k < n_links_; ++k) poll_rx(links_[k], now_us);
     run_failsafe(now_us);
+    gcs_update(now_us);
 
     bool any_signing = false;
     for (int k = 0; k < n_links_; ++k) any_signing = any_signing || links_[k].signing_on;
@@ -335,17 +338,9 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
     case MAVLINK_MSG_ID_COMMAND_LONG:
         handle_command(l, msg, now_us);
         break;
-    case MAVLINK_MSG_ID_COMMAND_INT: {
-        // no command here takes a position: the sender learns to use COMMAND_LONG
-        mavlink_command_int_t ci;
-        mavlink_msg_command_int_decode(&msg, &ci);
-        if (!target_is_us(ci.target_system)) break;
-        TextBuf why;
-        unsupported_text(ci.command, why);
-        queue_text(l, MAV_SEVERITY_WARNING, why.add(" as COMMAND_INT").c_str());
-        queue_ack(l, ci.command, MAV_RESULT_UNSUPPORTED, msg);
+    case MAVLINK_MSG_ID_COMMAND_INT:
+        handle_command_int(l, msg, now_us);
         break;
-    }
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: {
         mavlink_set_position_target_local_ned_t s;
         mavlink_msg_set_position_target_local_ned_decode(&msg, &s);
@@ -502,6 +497,7 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         break;
     }
     default:
+        gcs_handle(l, msg, now_us);  // gcs_*.cpp: SET_MODE, MAVFTP, ...
         break;
     }
 }
@@ -542,6 +538,7 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
         queue_text(l, MAV_SEVERITY_WARNING, t.c_str());
         return;
     }
+    param_client_encoding(l, idx, p.param_value, p.param_type);  // gcs_link.cpp
     const ParamSetResult r = params_.set_from_wire(idx, p.param_value, p.param_type, l.kind == LinkKind::Radio);
     if (r != ParamSetResult::Ok) {
         // the protocol wants the current (unchanged) value echoed, plus the reason
@@ -723,8 +720,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
     }
     case MAV_CMD_DO_SET_MODE: {
         const long custom = std::lround(c.param2);
-        if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || custom < kModeManual ||
-            custom > kModeOffboard) {
+        if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || !ah_mode_valid(custom)) {
             result = MAV_RESULT_DENIED;
             why.add("Mode ").add_num(static_cast<double>(custom), 0).add(" unknown");
             queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
@@ -757,6 +753,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         }
         break;
     }
+    case MAV_CMD_MISSION_START:  // the standard mission (converted) and the shortcut's: one engine
     case MAV_CMD_AH_MISSION_START: {
         if (!out_.armed) {
             result = MAV_RESULT_DENIED;
@@ -845,6 +842,8 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
             } else if (s >= 0) {
                 l.oneshot[s] = true;
                 result = MAV_RESULT_ACCEPTED;
+            } else if (gcs_request_message(l, id, c.param2)) {
+                result = MAV_RESULT_ACCEPTED;
             }
         } else if (s < 0) {
             result = MAV_RESULT_UNSUPPORTED;
@@ -872,8 +871,11 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         break;
     }
     default:
-        unsupported_text(c.command, why);
-        queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        result = gcs_command(l, c);  // gcs_*.cpp: identity, standard modes, take-off, land, RTL, ...
+        if (result == MAV_RESULT_UNSUPPORTED) {
+            unsupported_text(c.command, why);
+            queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        }
         break;
     }
     queue_ack(l, c.command, result, msg);
@@ -1167,8 +1169,8 @@ void Node::service_tx(Link &l, uint32_t now_us)
     // 4. parameter values: single reads/sets first, then a running list transfer
     while (l.param_pending.any() && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         const int idx = l.param_pending.first();
-        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
-                                          Params::def(idx).type, static_cast<uint16_t>(Params::count()),
+        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, param_wire(l, idx),
+                                          Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
         l.param_pending.clear(idx);
@@ -1176,8 +1178,8 @@ void Node::service_tx(Link &l, uint32_t now_us)
     if (l.param_pending.any()) return;
     while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
         const int idx = l.param_list_next;
-        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, params_.wire_value(idx),
-                                          Params::def(idx).type, static_cast<uint16_t>(Params::count()),
+        mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, param_wire(l, idx),
+                                          Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
                                           static_cast<uint16_t>(idx));
         if (!emit(l, msg)) return;
         l.param_list_next = idx + 1 < Params::count() ? idx + 1 : -1;
@@ -1198,6 +1200,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
                                                 m.abort_cause, m.flags);
         if (emit(l, msg)) l.mission_pending = false;
     }
+    gcs_service_tx(l, limited);  // 5c. identity, standard modes, MAVFTP refusals
     // 6. telemetry streams in priority order; the first one that does not fit stops
     //    the rest, so a short budget always goes to the more important streams
     for (int s = kSysStatus; s < kStreamCount; ++s) {
@@ -1216,6 +1219,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
             if (due(now_us, l.next_due_us[s])) l.next_due_us[s] = now_us + l.period_us[s];
         }
     }
+    global_streams_tx(l, now_us, limited);  // 7. GLOBAL_POSITION_INT, ATTITUDE, ... (gcs_global.cpp)
 }
 
 void Node::send_hil_actuator_controls(uint64_t time_usec, const float controls[16])

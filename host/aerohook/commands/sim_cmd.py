@@ -14,15 +14,15 @@ write error (full disk) cut it.
 ``--camera [camera.yaml]`` puts the camera in the loop (aerohook.vision.sim_scenario): the
 marker map rendered from the simulated pose, through the vision pipeline, into the companion
 link; ``--scenario camera_flips`` is the thesis's ch. 6.5 experiment with it.
-``--gcs udpout:HOST:PORT`` forwards that link to a ground station over UDP (and
-what the ground station sends back into the firmware); ``--realtime`` paces the
-simulation to the wall clock.
+``--gcs ENDPOINT`` (repeatable: udpout:HOST:PORT, udpin:[HOST:]PORT, tcpin:[HOST:]PORT,
+loopback unless a host is given) serves that link to any number of ground stations
+through aerohook.gcs.router (and what they send back into the firmware);
+``--realtime`` paces the simulation to the wall clock.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import socket
 import sys
 from pathlib import Path
 
@@ -30,12 +30,14 @@ from ..cli_errors import UserError, os_error_text
 from ..outputs import OutputLock, StreamedFile, write_atomic
 
 
-def _udp_target(spec: str) -> tuple[str, int]:
-    kind, _, rest = spec.partition(":")
-    host, _, port = rest.rpartition(":")
-    if kind != "udpout" or not host or not port.isdigit():
-        raise SystemExit(f"aerohook sim: --gcs expects udpout:HOST:PORT, got {spec!r}")
-    return host, int(port)
+def _endpoints(specs: list[str]):
+    from ..gcs.router import parse_endpoint
+
+    try:
+        return [parse_endpoint(s) for s in specs]
+    except ValueError as e:
+        print(f"aerohook sim: --gcs {e}", file=sys.stderr)
+        raise SystemExit(2)  # a user error
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,7 +47,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-gui", action="store_true", help="no plot window (there is none yet; accepted for scripts)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random source (default 0)")
     p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
-    p.add_argument("--gcs", metavar="udpout:HOST:PORT", help="forward the firmware's USB MAVLink link over UDP")
+    p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
+                   help="serve the firmware's USB MAVLink link to ground stations: udpout:HOST:PORT, "
+                        "udpin:[HOST:]PORT (any number of GCSs), tcpin:[HOST:]PORT; repeatable; "
+                        "HOST defaults to 127.0.0.1")
     p.add_argument("--hover", action="store_true", help="start in hover at 1 m instead of on the ground")
     p.add_argument("--true-state", action="store_true",
                    help="control from the true state instead of the firmware's estimator")
@@ -191,18 +196,14 @@ def run(args: argparse.Namespace) -> int:
         return run_camera(args)
     if getattr(args, "scenario", "default") != "default":
         return run_scenario(args)
-    from ..sim.sitl import LINK_USB, Sitl, SitlConfig
-    from ..sim.sitl_flight import FlightPlan, fly
-    from ..tlog import FrameSplitter, TlogWriter
+    from ..sim.sitl_faults import parse_fault
 
     plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
-    from ..sim.sitl_faults import parse_fault
-
     args.fault_specs = [parse_fault(f) for f in getattr(args, "fault", [])]  # refused before anything is written
     with OutputLock(args.out, "aerohook sim"):
-        return _run_flight(args)
+        return _run_flight(args, plant, fw_params)
 
 
 class _TlogWriteError(Exception):
@@ -213,18 +214,28 @@ class _TlogWriteError(Exception):
         self.err = err
 
 
-def _run_flight(args: argparse.Namespace) -> int:
+def _run_flight(args: argparse.Namespace, plant, fw_params: dict) -> int:
+    from ..sim.sitl import LINK_USB, Sitl, SitlConfig
+    from ..sim.sitl_flight import FlightPlan, fly
+    from ..tlog import FrameSplitter, TlogWriter
+
     tlog_file = StreamedFile(args.out / "flight.tlog")
     tlog_path = tlog_file.final
-    gcs = _udp_target(args.gcs) if args.gcs else None
-    sock = None
-    if gcs:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.setblocking(False)
+    router = None
+    if args.gcs:
+        from ..gcs.router import Router
+
+        try:
+            router = Router(_endpoints(args.gcs))
+        except OSError as e:
+            print(f"aerohook sim: --gcs: {e}", file=sys.stderr)
+            raise SystemExit(2)
 
     try:
         tlog = TlogWriter(tlog_file.partial)
     except OSError as e:
+        if router is not None:
+            router.close()
         raise UserError(os_error_text(e, "cannot write")) from None
     try:
         sitl: Sitl
@@ -238,19 +249,12 @@ def _run_flight(args: argparse.Namespace) -> int:
                     tlog.write(frame, t_us)
             except OSError as e:
                 raise _TlogWriteError(e) from None
-            if sock is not None:
-                for k in range(0, len(data), 1024):
-                    sock.sendto(data[k:k + 1024], gcs)
+            if router is not None:
+                router.send(data)
 
         def from_gcs(s: Sitl) -> None:
-            if sock is None:
-                return
-            try:
-                while True:
-                    data = sock.recv(4096)
-                    s.lib.ah_app_link_feed(LINK_USB, data, len(data))
-            except (BlockingIOError, InterruptedError):
-                pass
+            for frame in router.poll():
+                s.lib.ah_app_link_feed(LINK_USB, frame, len(frame))
 
         cfg = SitlConfig(seed=args.seed, start_on_ground=not args.hover,
                          state_source="truth" if args.true_state else "estimator", plant_params=plant,
@@ -258,8 +262,8 @@ def _run_flight(args: argparse.Namespace) -> int:
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
-        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs), progress=not args.no_progress, realtime=args.realtime,
-                      each_step=from_gcs if sock is not None else None)
+        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs), progress=not args.no_progress,
+                      realtime=args.realtime, each_step=from_gcs if router is not None else None)
         summary["tlog_records"] = tlog.records
         try:
             tlog.close()
@@ -282,8 +286,8 @@ def _run_flight(args: argparse.Namespace) -> int:
         tlog_file.mark_truncated()
         raise
     finally:
-        if sock is not None:
-            sock.close()
+        if router is not None:
+            router.close()
     tlog_file.commit()
     summary["tlog"] = str(tlog_path)
     if plant is not None:

@@ -18,7 +18,6 @@ from .dictionaries import VisionError
 
 MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY = 197
 MSG_ATTITUDE_QUATERNION = 31
-MSG_AH_ESTIMATOR_HEALTH = 42003
 
 
 def parse_link(spec: str) -> tuple[str, int]:

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import camera_model, marker_map, sources, vehicle_pose
 from .dictionaries import VisionError
-from .link import MSG_AH_ESTIMATOR_HEALTH, MSG_ATTITUDE_QUATERNION, CompanionLink
+from .link import MSG_ATTITUDE_QUATERNION, CompanionLink
 from .pipeline import Pipeline, mavlink_fields, pallet_fields, rotation_from_quat
 
 
@@ -40,7 +40,9 @@ class Runner:
             self.link.heartbeat()
             # (re)ask for the vehicle's attitude and estimator status on this link
             self.link.request_interval(MSG_ATTITUDE_QUATERNION, 20.0)
-            self.link.request_interval(MSG_AH_ESTIMATOR_HEALTH, 2.0)
+            from ..mavlink_dialect import load  # the id is the dialect's (aerohook.xml)
+
+            self.link.request_interval(load().MAVLINK_MSG_ID_AH_ESTIMATOR_HEALTH, 2.0)
         if now >= self._next_ts:
             self._next_ts = now + 1.0
             self.link.request_timesync()
