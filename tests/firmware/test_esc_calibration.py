@@ -60,10 +60,15 @@ def test_cancel_and_refusal_when_armed(sim):
     sitl = Sitl(SitlConfig(seed=5))
     sitl.keep_messages = True
     sitl.run_for(1.0)
-    assert command(sitl, CAL, 0, 0, 0, 0, 0, 0, 1)[0] == 0
-    ack, texts = command(sitl, CAL)                        # every parameter 0: cancel
-    assert ack == 0 and any("cancelled" in t for t in texts)
-    assert np.allclose(pulses(sitl), lo, atol=1.0)
-    assert command(sitl, 400, 1.0)[0] == 0
+    assert command(sitl, 400, 1.0)[0] == 0 and sitl.diag()["armed"]
     ack, texts = command(sitl, CAL, 0, 0, 0, 0, 0, 0, 1)   # armed: refused, the motors untouched
     assert ack == 2 and any("armed" in t for t in texts)
+    # a fresh vehicle (the simulated rotors spin at the maximum pulse: the real ESCs would
+    # have no battery yet): every parameter 0 cancels at once
+    sitl = Sitl(SitlConfig(seed=6))
+    sitl.keep_messages = True
+    sitl.run_for(1.0)
+    assert command(sitl, CAL, 0, 0, 0, 0, 0, 0, 1)[0] == 0
+    ack, texts = command(sitl, CAL)
+    assert ack == 0 and any("cancelled" in t for t in texts)
+    assert np.allclose(pulses(sitl), lo, atol=1.0)

@@ -413,6 +413,7 @@ class Sitl:
 
     def _set_slow_chips(self, tr: Truth) -> None:
         """Magnetometers and barometers, at their output rates (every 5th step)."""
+        c = self.cfg
         if self._steps % 5 == 0:  # the chips' own output rates are <= 200 Hz for field and pressure
             m_B = _world_to_body(tr.xi[3:7].tolist(), _MAG_W)
             hi = c.mag_hard_iron
