@@ -20,60 +20,69 @@ constexpr uint32_t kStatOffset = 0x14;
 constexpr uint32_t kStatTc = 1u << 22;
 inline volatile uint32_t *stat_reg(uintptr_t base) { return reinterpret_cast<volatile uint32_t *>(base + kStatOffset); }
 
-class TeensyUart final : public Uart {
+// The byte moving both kinds of port share: the core's Stream interface (available,
+// read, availableForWrite, write). Nothing here blocks: write() queues what fits.
+template <class S>
+class StreamUart : public Uart {
 public:
-    TeensyUart(HardwareSerialIMXRT &serial, volatile uint32_t *stat) : serial_(serial), stat_(stat) {}
+    explicit StreamUart(S &s) : s_(s) {}
+    size_t write(const uint8_t *data, size_t n) override
+    {
+        const size_t space = write_space();
+        if (n > space) n = space;
+        return n ? s_.write(data, n) : 0u;  // fits, so the core does not wait
+    }
+    size_t write_space() const override
+    {
+        const int space = s_.availableForWrite();
+        return space > 0 ? static_cast<size_t>(space) : 0u;
+    }
+    size_t read(uint8_t *out, size_t n) override
+    {
+        size_t k = 0;
+        while (k < n && s_.available() > 0) out[k++] = static_cast<uint8_t>(s_.read());
+        return k;
+    }
+    size_t available() const override
+    {
+        const int a = s_.available();
+        return a > 0 ? static_cast<size_t>(a) : 0u;
+    }
+    void discard_input() override
+    {
+        while (s_.available() > 0) (void)s_.read();
+    }
+
+protected:
+    ~StreamUart() = default;
+    S &s_;
+};
+
+class TeensyUart final : public StreamUart<HardwareSerialIMXRT> {
+public:
+    TeensyUart(HardwareSerialIMXRT &serial, volatile uint32_t *stat) : StreamUart(serial), stat_(stat) {}
 
     bool begin(const UartConfig &cfg) override
     {
         if (!lpuart_baud_ok(cfg.baud)) return false;
         if (!buffers_added_) {
-            serial_.addMemoryForWrite(tx_extra_, sizeof tx_extra_);
-            serial_.addMemoryForRead(rx_extra_, sizeof rx_extra_);
+            s_.addMemoryForWrite(tx_extra_, sizeof tx_extra_);
+            s_.addMemoryForRead(rx_extra_, sizeof rx_extra_);
             buffers_added_ = true;
         }
-        serial_.begin(cfg.baud, SERIAL_8N1);
-        if (cfg.rs485_de_pin >= 0) serial_.transmitterEnable(static_cast<uint8_t>(cfg.rs485_de_pin));
+        s_.begin(cfg.baud, SERIAL_8N1);
+        if (cfg.rs485_de_pin >= 0) s_.transmitterEnable(static_cast<uint8_t>(cfg.rs485_de_pin));
         baud_ = cfg.baud;
-        empty_space_ = serial_.availableForWrite();  // the level that means "buffer empty"
+        empty_space_ = s_.availableForWrite();  // the level that means "buffer empty"
         return true;
     }
     uint32_t baud() const override { return baud_; }
-
-    size_t write(const uint8_t *data, size_t n) override
-    {
-        const int space = serial_.availableForWrite();
-        if (space <= 0) return 0;
-        if (n > static_cast<size_t>(space)) n = static_cast<size_t>(space);
-        return serial_.write(data, n);  // fits, so HardwareSerial does not block
-    }
-    size_t write_space() const override
-    {
-        const int space = serial_.availableForWrite();
-        return space > 0 ? static_cast<size_t>(space) : 0u;
-    }
     bool tx_complete() const override
     {
-        return serial_.availableForWrite() >= empty_space_ && (*stat_ & kStatTc) != 0;
-    }
-    size_t read(uint8_t *out, size_t n) override
-    {
-        size_t k = 0;
-        while (k < n && serial_.available() > 0) out[k++] = static_cast<uint8_t>(serial_.read());
-        return k;
-    }
-    size_t available() const override
-    {
-        const int a = serial_.available();
-        return a > 0 ? static_cast<size_t>(a) : 0u;
-    }
-    void discard_input() override
-    {
-        while (serial_.available() > 0) (void)serial_.read();
+        return s_.availableForWrite() >= empty_space_ && (*stat_ & kStatTc) != 0;
     }
 
 private:
-    HardwareSerialIMXRT &serial_;
     volatile uint32_t *stat_;
     uint32_t baud_ = 0;
     int empty_space_ = 0;
@@ -85,38 +94,13 @@ private:
 // USB serial (the core's usb_serial_class `Serial`, CDC ACM): the ground station's
 // and HIL's link over the cable. It has no line rate (baud() 0: the MAVLink node never
 // sets one) and no half-duplex turnaround; write() queues only what fits in the
-// core's transmit buffers (usb_serial_write_buffer_free), so it never blocks.
-class TeensyUsb final : public Uart {
+// core's transmit buffers (usb_serial_write_buffer_free).
+class TeensyUsb final : public StreamUart<usb_serial_class> {
 public:
+    TeensyUsb() : StreamUart(Serial) {}
     bool begin(const UartConfig &) override { return true; }
     uint32_t baud() const override { return 0; }
-    size_t write(const uint8_t *data, size_t n) override
-    {
-        const size_t space = write_space();
-        if (n > space) n = space;
-        return n ? Serial.write(data, n) : 0u;
-    }
-    size_t write_space() const override
-    {
-        const int space = Serial.availableForWrite();
-        return space > 0 ? static_cast<size_t>(space) : 0u;
-    }
     bool tx_complete() const override { return true; }
-    size_t read(uint8_t *out, size_t n) override
-    {
-        size_t k = 0;
-        while (k < n && Serial.available() > 0) out[k++] = static_cast<uint8_t>(Serial.read());
-        return k;
-    }
-    size_t available() const override
-    {
-        const int a = Serial.available();
-        return a > 0 ? static_cast<size_t>(a) : 0u;
-    }
-    void discard_input() override
-    {
-        while (Serial.available() > 0) (void)Serial.read();
-    }
 };
 
 TeensyUsb g_usb;
