@@ -47,7 +47,6 @@ def answer(msgs, cmd):
     (D.MAV_CMD_SET_MESSAGE_INTERVAL, (33, NAN), "param2 NaN"),
     (D.MAV_CMD_SET_MESSAGE_INTERVAL, (NAN, 1e5), "param1 NaN"),
     (D.MAV_CMD_COMPONENT_ARM_DISARM, (NAN,), "param1 NaN"),
-    (D.MAV_CMD_COMPONENT_ARM_DISARM, (1.0, NAN), "param2 NaN"),
     (D.MAV_CMD_COMPONENT_ARM_DISARM, (0.5,), "param1 not 0 or 1"),
     (D.MAV_CMD_DO_SET_MODE, (NAN, 3), "param1 NaN"),
     (D.MAV_CMD_DO_SET_MODE, (1, INF), "param2 infinite"),
@@ -75,7 +74,7 @@ def test_unused_parameters_may_be_nan(fw):
     (D.MAV_CMD_SET_MESSAGE_INTERVAL, (D.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 10.0), D.MAV_RESULT_DENIED, "Interval refused"),
     (D.MAV_CMD_DO_SET_MODE, (1, 17), D.MAV_RESULT_DENIED, "Mode 17 unknown"),
     (D.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, (3,), D.MAV_RESULT_UNSUPPORTED, "Reboot: only param1 = 1"),
-    (D.MAV_CMD_DO_MOTOR_TEST, (1,), D.MAV_RESULT_UNSUPPORTED, "CMD 209 unsupported"),
+    (D.MAV_CMD_DO_SET_SERVO, (1,), D.MAV_RESULT_UNSUPPORTED, "CMD 183 unsupported"),
 ])
 def test_an_unknown_value_or_command_is_refused_with_the_reason(fw, cmd, params, result, why):
     _, msgs = exchange(fw, Gcs().command(cmd, *params))
@@ -84,8 +83,18 @@ def test_an_unknown_value_or_command_is_refused_with_the_reason(fw, cmd, params,
 
 
 def test_command_int_is_answered_unsupported(fw):
-    frame = Gcs().frame("command_int", 1, 1, 0, D.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 1.0, 0, 0, 0, 0, 0, 0)
+    """COMMAND_INT is answered like COMMAND_LONG: a command the vehicle does not have is
+    UNSUPPORTED with the reason, and changes nothing."""
+    frame = Gcs().frame("command_int", 1, 1, 0, D.MAV_CMD_DO_SET_SERVO, 0, 0, 1.0, 1500, 0, 0, 0, 0, 0)
     n, msgs = exchange(fw, frame)
-    got, texts = answer(msgs, D.MAV_CMD_COMPONENT_ARM_DISARM)
-    assert got == D.MAV_RESULT_UNSUPPORTED and "CMD 400 unsupported as COMMAND_INT" in texts
+    got, texts = answer(msgs, D.MAV_CMD_DO_SET_SERVO)
+    assert got == D.MAV_RESULT_UNSUPPORTED and any(t.startswith("CMD 183 unsupported") for t in texts), texts
     assert not n.outputs().armed
+
+
+def test_arm_with_an_unset_force_parameter_is_a_plain_arm(fw):
+    """MAVSDK leaves unset COMMAND_LONG parameters NaN: ARM's param2 NaN is "no force"
+    (the pre-arm checks still run), not a refusal."""
+    _, msgs = exchange(fw, Gcs().command(D.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, NAN))
+    got, texts = answer(msgs, D.MAV_CMD_COMPONENT_ARM_DISARM)
+    assert got is not None and not any("param2" in t for t in texts), texts

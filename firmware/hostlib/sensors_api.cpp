@@ -125,6 +125,7 @@ void ah_sim_advance_us(uint32_t us) { sim::advance_us(us); }
 void ah_sim_i2c_set_callback(ah_sim_i2c_cb cb) { sim::set_i2c_callback(cb); }
 void ah_sim_i2c_set_fault(uint8_t port, uint8_t addr, int fault) { sim::set_i2c_fault(port, addr, fault); }
 void ah_sim_i2c_clear_faults(void) { sim::clear_i2c_faults(); }
+void ah_sim_i2c_reset_counters(void) { sim::reset_i2c_counters(); }
 void ah_sim_i2c_set_clock(uint8_t port, uint32_t hz)
 {
     if (hal::I2cBus *b = bus_of(port)) b->set_clock(hz);

@@ -57,6 +57,8 @@ void ah_sim_advance_us(uint32_t us);
 void ah_sim_i2c_set_callback(ah_sim_i2c_cb cb);
 void ah_sim_i2c_set_fault(uint8_t port, uint8_t addr, int fault);
 void ah_sim_i2c_clear_faults(void);
+/* A new vehicle: every bus's statistics and outcome counters back to zero. */
+void ah_sim_i2c_reset_counters(void);
 void ah_sim_i2c_set_clock(uint8_t port, uint32_t hz);
 void ah_sim_i2c_get_stats(uint8_t port, ah_sim_i2c_stats *out);
 int ah_sim_i2c_transfer(uint8_t port, uint8_t addr, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx,

@@ -44,6 +44,8 @@ enum I2cFault : int {
 // Per device (addr) for nak/vanish/timeout; per port (addr ignored) for stuck SDA.
 void set_i2c_fault(uint8_t port, uint8_t addr, int fault);
 void clear_i2c_faults();
+// A new vehicle on the same buses: statistics and outcome counters from zero.
+void reset_i2c_counters();
 
 struct I2cStats {
     uint32_t transfers;

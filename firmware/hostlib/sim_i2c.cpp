@@ -19,6 +19,11 @@ public:
     int faults[128] = {};
     int port_fault = fault_none;
     I2cStats stats = {};
+    void reset_counts()
+    {
+        stats = I2cStats{};
+        counters_ = hal::I2cCounters{};
+    }
 
     hal::I2cStatus transfer(uint8_t addr7, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx,
                             uint32_t timeout_us) override
@@ -132,6 +137,11 @@ void clear_i2c_faults()
         b.port_fault = fault_none;
         for (int &f : b.faults) f = fault_none;
     }
+}
+
+void reset_i2c_counters()
+{
+    for (auto &b : g_buses) b.reset_counts();
 }
 
 I2cStats i2c_stats(uint8_t port) { return bus(port).stats; }

@@ -22,7 +22,8 @@ struct Rule {
 
 // clang-format off
 constexpr Rule kRules[] = {
-    {MAV_CMD_COMPONENT_ARM_DISARM,        {kBool, kInteger, kAny, kAny, kAny, kAny, kAny}},
+    // param2 (21196 = force) may be NaN: "not set" for senders such as MAVSDK, i.e. no force
+    {MAV_CMD_COMPONENT_ARM_DISARM,        {kBool, kAny, kAny, kAny, kAny, kAny, kAny}},
     {MAV_CMD_DO_SET_MODE,                 {kInteger, kInteger, kAny, kAny, kAny, kAny, kAny}},
     {MAV_CMD_AH_SET_JOINT_TARGET,         {kFinite, kFinite, kNonNeg, kAny, kAny, kAny, kAny}},
     {MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN,   {kInteger, kAny, kAny, kAny, kAny, kAny, kAny}},

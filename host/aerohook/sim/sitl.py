@@ -255,6 +255,7 @@ class Sitl:
         if self._fast_baro is not None:
             self._fast_baro.enable(ADDR["bmp388"], ADDR["bmp180"])
         self.lib.ah_sim_i2c_clear_faults()
+        self.lib.ah_sim_i2c_reset_counters()  # the buses outlive a Sitl in this process
         for port in range(3):
             self.lib.ah_sim_i2c_set_clock(port, c.i2c_hz)
         # ---- MAVLink peers

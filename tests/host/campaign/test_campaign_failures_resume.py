@@ -27,7 +27,9 @@ def test_a_run_that_raises_is_recorded_and_the_campaign_completes(tmp_path):
     good = [r for r in table if float(r["bodies.0.mass"]) > 0.0]
     assert bad and good, "the draw range must give both kinds"
     for r in bad:
-        assert r["success"] == "0" and r["reason"].startswith("error: ValueError") and "mass" in r["reason"]
+        # ParamsError is the parameter checks' ValueError
+        assert r["success"] == "0" and r["reason"].startswith(("error: ValueError", "error: ParamsError"))
+        assert "mass" in r["reason"]
     for r in good:
         assert not r["reason"].startswith("error:")
     assert s["errors"] == len(bad)

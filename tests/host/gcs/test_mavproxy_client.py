@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from mav_helpers import tunables
 from sitl_link import Station, sitl
 
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
@@ -71,7 +72,7 @@ def test_mavproxy_scripted(make_target, tmp_path):
         time.sleep(1.2)
         con = Console(port, tmp_path)
         try:
-            assert con.until("Received 56 parameters", 20), con.text()[-2000:]
+            assert con.until(f"Received {len(tunables())} parameters", 20), con.text()[-2000:]
             assert "STABILIZE>" in con.text()        # AH_MODE_MANUAL by its ArduCopter-numbered name
             # MAVProxy reads and writes values C-cast: its first integer set tells the
             # vehicle, which then re-sends every value that way on this link

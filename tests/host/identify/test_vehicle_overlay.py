@@ -93,8 +93,9 @@ def test_scenario_accepts_the_overlay(tmp_path, capsys):
     assert rc == 0 and json.loads(capsys.readouterr().out)["scenario"] == "6.1"
     bad = tmp_path / "bad.toml"
     bad.write_text("overlay = 1\n[rotors]\nk_q = 3.0\n")
-    with pytest.raises(SystemExit, match="k_q"):
-        main(["scenario", "6.1", "--vehicle", str(bad)])
+    capsys.readouterr()
+    assert main(["scenario", "6.1", "--vehicle", str(bad)]) == 2  # the CLI's error boundary: one line, exit 2
+    assert "k_q" in capsys.readouterr().err
 
 
 def test_param_push_round_trips_against_the_sitl(tmp_path, capsys, make_target, repo_root):
@@ -147,5 +148,6 @@ def test_flight_scenarios_accept_the_overlay(tmp_path, capsys, make_target, sitl
     assert rc == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["vehicle"] == str(ov) and s["overshoot"] < 0.1 and s["settling_s"] < 3.0
-    with pytest.raises(SystemExit, match="pick_and_place"):
-        main(["sim", "--scenario", "pick_and_place", "--vehicle", str(ov), "--out", str(out)])
+    capsys.readouterr()
+    assert main(["sim", "--scenario", "pick_and_place", "--vehicle", str(ov), "--out", str(out)]) == 2
+    assert "pick_and_place" in capsys.readouterr().err

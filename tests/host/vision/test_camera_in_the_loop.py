@@ -18,7 +18,9 @@ def flights(make_target):
 
 def test_flips_appear_with_the_single_solution(flights):
     s = flights["single"]
-    assert s["armed"] and s["frames"] >= 100
+    # the flipped poses the estimator took can end this flight early (the failsafes then land
+    # it): at least 6 s of 10 Hz camera
+    assert s["armed"] and s["frames"] >= 60
     assert s["flipped_sent"] >= 1 and s["sent_att_err_max_deg"] > 10.0
     assert s["camera_rejected"] > 0.25 * s["poses_sent"]
 
