@@ -69,9 +69,12 @@ def test_three_stations_at_once(make_target, tmp_path):
                     hb = None
             assert hb is not None, f"station {k} hears no vehicle"
         for k, s in enumerate(stations):  # each one's own command, answered to it
-            s.mav.command_long_send(1, 1, D.MAV_CMD_REQUEST_MESSAGE, 0, D.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
-            ack, t_end = None, time.time() + 10
+            ack, t_end, tries = None, time.time() + 10, 0
             while ack is None and time.time() < t_end:
+                # the command protocol: a sender retries until the ACK comes (a busy machine loses some)
+                s.mav.command_long_send(1, 1, D.MAV_CMD_REQUEST_MESSAGE, tries, D.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                                        0, 0, 0, 0, 0, 0)
+                tries += 1
                 a = s.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0)
                 if a is not None and a.command == D.MAV_CMD_REQUEST_MESSAGE and a.target_system == 250 + k:
                     ack = a
