@@ -83,6 +83,9 @@ $(TNY)/own/gen/%.o: $(GEN)/%.c $(GEN_PARAM_IDS)
 	@mkdir -p $(@D)
 	$(ARM)gcc $(TEENSY_CPU) $(TEENSY_OPT) $(TEENSY_DEFS) $(TEENSY_C_OWN) $(TEENSY_WARN) $(INC) -c $< -o $@
 
+# AUTOPILOT_VERSION carries the commit (gen/fw_git.h): rebuilt when the commit changes
+$(TNY)/own/firmware/src/mavlink/gcs_identity.o: $(GEN_FW_GIT)
+
 # The core's objects go in as an archive after ours, as Arduino links them: only what
 # the application pulls in (and the startup code it references) is kept.
 $(TNY)/firmware.elf: $(TEENSY_OWN_OBJ) $(TNY)/libteensy_core.a $(TEENSY_LD)
