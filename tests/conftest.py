@@ -40,3 +40,10 @@ def repo_root() -> Path:
 @pytest.fixture(scope="session")
 def make_target():
     return build
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _firmware_host_library():
+    """The firmware host library before any test: several modules load it at import or
+    in plain fixtures, and under pytest-xdist a worker may start with one of them."""
+    build("fwlib")
