@@ -129,7 +129,7 @@ sitl: $(SITL_BIN)
 # ---------------------------------------------------------------- firmware as a host library
 # firmware/src (minus the Teensy HAL) + firmware/hostlib (extern "C" surface and the
 # sim HAL) + shared_c as one shared object that pytest loads through cffi (ABI mode).
-HOSTLIB_SRC := $(sort $(wildcard firmware/hostlib/*.cpp))
+HOSTLIB_SRC := $(sort $(shell find firmware/hostlib -name '*.cpp'))
 FWLIB := $(BUILD)/host/libah_fw.so
 FWLIB_OBJ := $(patsubst %.c,$(BUILD)/fwlib/obj/%.o,$(SHARED_SRC) $(GEN_PARAMS)) \
              $(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC) $(HOSTLIB_SRC))

@@ -26,7 +26,9 @@ LIBRARY = ROOT / "build" / "host" / "libah_fw.so"
 PACKAGE = ROOT / "host" / "aerohook"
 
 # a C surface header opens an extern "C" block on a line of its own (sim_hal.h & co. are C++)
-SURFACES = sorted(p.name for p in HOSTLIB.glob("*.h") if re.search(r'^extern "C" \{$', p.read_text(), re.M))
+# (the library is split by job into hal/, capi/ and chips/; a header's .cpp sits next to it)
+HEADERS = {p.name: p for p in HOSTLIB.rglob("*.h") if re.search(r'^extern "C" \{$', p.read_text(), re.M)}
+SURFACES = sorted(HEADERS)
 
 
 def _functions(header: str) -> list[str]:
@@ -52,7 +54,7 @@ def test_surfaces_found():
 @pytest.mark.parametrize("header", SURFACES)
 def test_header_parses_and_its_cpp_includes_it(header):
     assert _functions(header), f"{header} declares no function"
-    cpp = HOSTLIB / header.replace(".h", ".cpp")
+    cpp = HEADERS[header].with_suffix(".cpp")
     assert cpp.is_file(), f"{header} has no {cpp.name} defining it"
     assert re.search(rf'^#include "{re.escape(header)}"', cpp.read_text(), re.M), \
         f"{cpp.name} must #include \"{header}\" so the compiler checks the definitions against it"
@@ -81,7 +83,7 @@ def test_every_hostlib_c_function_is_declared_once(library):
             declared.setdefault(name, []).append(header)
     twice = {k: v for k, v in declared.items() if len(v) > 1}
     assert not twice, f"declared by more than one header: {twice}"
-    objects = [OBJ_DIR / f"{cpp.stem}.o" for cpp in sorted(HOSTLIB.glob("*.cpp"))]
+    objects = [OBJ_DIR / cpp.relative_to(HOSTLIB).with_suffix(".o") for cpp in sorted(HOSTLIB.rglob("*.cpp"))]
     assert all(o.is_file() for o in objects), "`make fwlib` left hostlib objects out"
     undeclared = []
     for obj in objects:

@@ -1,5 +1,5 @@
 """The firmware's MAVLink layer (firmware/src/mavlink) driven from Python through the
-firmware host library (``make fwlib``; C surface in firmware/hostlib/mavlink_api.h).
+firmware host library (``make fwlib``; C surface in firmware/hostlib/capi/mavlink_api.h).
 
 ``FwMavlink`` holds one firmware MAVLink node on in-memory links: feed it bytes,
 step it with simulated time, take what it transmitted. Tests pair it with pymavlink
@@ -18,7 +18,7 @@ from . import fwlib
 __all__ = ["FwMavlink", "LINK_RADIO", "LINK_USB", "LINK_COMPANION", "failsafe_step"]
 
 LINK_RADIO, LINK_USB, LINK_COMPANION = 0, 1, 2
-_HEADER = "firmware/hostlib/mavlink_api.h"
+_HEADER = "firmware/hostlib/capi/mavlink_api.h"
 _lib_cache: tuple | None = None
 
 

@@ -54,8 +54,10 @@ def header_cdef(name: str) -> str:
     surface that could drift from what the library was compiled with."""
     here = Path(__file__).resolve()
     for root in [Path.cwd(), *here.parents]:
-        hdr = root / _HOSTLIB / name
-        if hdr.is_file():
+        # the library is split by job (hal/, capi/, chips/): a surface's name is unique in it
+        found = sorted((root / _HOSTLIB).glob(f"*/{name}")) + [root / _HOSTLIB / name]
+        hdr = next((h for h in found if h.is_file()), None)
+        if hdr is not None:
             text = hdr.read_text()
             break
     else:

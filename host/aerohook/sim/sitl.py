@@ -48,12 +48,14 @@ from .devices.fast_chips import FastImuChips
 from .devices.fast_baro import FastBaros
 from .devices.fast_esc import FastEscs
 from .devices.fast_xh430 import FastServos
+from .sitl_lockstep import Lockstep
 from .world import Truth, Wind, World
 
 __all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
 
 # the C surfaces, read from the headers the library is compiled with
-CDEF = fwlib.header_cdef("sensors_api.h") + fwlib.header_cdef("app_api.h")
+CDEF = (fwlib.header_cdef("sensors_api.h") + fwlib.header_cdef("app_api.h") + fwlib.header_cdef("instance_api.h")
+        + fwlib.header_cdef("lockstep_api.h"))
 
 LINK_USB, LINK_COMPANION = 0, 1
 G0 = 9.80665
@@ -144,6 +146,37 @@ class SitlConfig:
     servo_start: str = "configured"
 
 
+# the parameter storage a Sitl with keep_params takes over: the last simulation's ("inst":
+# its live board, as an address, while it exists; "image": its bytes once it is freed)
+_EEPROM: dict = {"inst": None, "image": None}
+
+
+def _storage_of(ffi, lib, h) -> bytes:
+    """The parameter storage (EEPROM image) of board h."""
+    prev = lib.ah_sim_instance_select(h)
+    try:
+        n = lib.ah_app_storage_image(ffi.NULL, 0)
+        buf = ffi.new("uint8_t[]", n)
+        lib.ah_app_storage_image(buf, n)
+        return bytes(ffi.buffer(buf, n))
+    finally:
+        lib.ah_sim_instance_select(prev)
+
+
+def _new_instance(ffi, lib):
+    """A new board in the firmware library, freed with the Sitl (its EEPROM image kept for
+    the next keep_params simulation)."""
+    inst = lib.ah_sim_instance_new()
+    if inst == ffi.NULL:
+        raise MemoryError("the firmware library could not create a simulation instance")
+
+    def free(h) -> None:
+        if _EEPROM["inst"] == int(ffi.cast("uintptr_t", h)):
+            _EEPROM["image"], _EEPROM["inst"] = _storage_of(ffi, lib, h), None
+        lib.ah_sim_instance_free(h)
+    return ffi.gc(inst, free)
+
+
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """ENU position and FLU->ENU quaternion [w,x,y,z] -> NED position, (roll, pitch, yaw) FRD->NED."""
     return frames.enu_to_ned(p_W), frames.euler_zyx(frames.quat_enu_flu_to_ned_frd(q_WB))
@@ -191,6 +224,10 @@ class Sitl:
                  on_tx: Callable[[int, bytes, int], None] | None = None) -> None:
         self.cfg = c = config or SitlConfig()
         self.ffi, self.lib = fwlib.load(CDEF, path)
+        # this simulation's own board in the library (clock, buses, chips, firmware): selected
+        # now, and again by every call below that steps or reads it
+        self._inst = _new_instance(self.ffi, self.lib)
+        self.lib.ah_sim_instance_select(self._inst)
         for name in ("camera_pos_sigma", "camera_att_sigma", "gyro_sigma", "accel_sigma"):
             v = getattr(c, name)
             if not (math.isfinite(v) and v >= 0.0):  # numpy's normal() refused these before the noise was buffered
@@ -273,6 +310,12 @@ class Sitl:
         self.lib.ah_sim_set_time_us(0)
         if not c.keep_params:
             self.lib.ah_app_storage_clear()
+        else:  # what the last simulation of this process saved
+            last = _EEPROM["inst"]
+            img = _storage_of(self.ffi, self.lib, self.ffi.cast("ah_sim_instance_t *", last)) if last else _EEPROM["image"]
+            if img is not None:
+                self.lib.ah_app_storage_set_image(img, len(img))
+        _EEPROM["inst"] = int(self.ffi.cast("uintptr_t", self._inst))
         causes = {"power_on": 0, "watchdog": 1}
         if c.reset_cause not in causes:
             raise ValueError(f"reset_cause must be one of {sorted(causes)}, got {c.reset_cause!r}")
@@ -293,8 +336,13 @@ class Sitl:
         self._next_hb_us = 0
         self._steps = 0
         self.imu_frozen = False  # sim/sitl_faults.py "imu_stuck": the IMU chips keep their last sample
+        self._lockstep = Lockstep(self)
         for name, value in c.params.items():
             self.set_param(name, value)
+
+    def use(self) -> None:
+        """Select this simulation's board in the library (the calls of sitl.lib act on it)."""
+        self.lib.ah_sim_instance_select(self._inst)
 
     # ---- the seeded noise: standard normals drawn from self.rng in blocks, consumed in
     # the order the samples are taken (the same stream as drawing them one call at a time)
@@ -316,6 +364,7 @@ class Sitl:
             raise ValueError("setpoint must be 3 finite numbers and a finite yaw") from None
         if not math.isfinite(yaw):
             raise ValueError("setpoint must be 3 finite numbers and a finite yaw")
+        self.use()
         self.lib.ah_app_set_setpoint(p, float(yaw))
 
     def set_joint_target(self, theta) -> None:
@@ -328,6 +377,7 @@ class Sitl:
             raise ValueError("joint target must be 2 finite numbers") from None
         if not (math.isfinite(th[0]) and math.isfinite(th[1])):
             raise ValueError("joint target must be 2 finite numbers")
+        self.use()
         self.lib.ah_app_set_joint_target(th)
 
     def set_param(self, name: str, value: float, timeout_ms: int = 50) -> float:
@@ -376,6 +426,7 @@ class Sitl:
 
     def inject_i2c_fault(self, chip: str, fault: int) -> None:
         """A sim-HAL fault (aerohook.fw_sensors.Fault) on one chip of Wire."""
+        self.use()
         self.lib.ah_sim_i2c_set_fault(0, ADDR[chip], int(fault))
 
     def clear_i2c_faults(self) -> None:
@@ -384,6 +435,7 @@ class Sitl:
     def send(self, link: int, msg) -> None:
         """A MAVLink message (pymavlink object packed by its sender) into a firmware link."""
         buf = bytes(msg)
+        self.use()
         if self.lib.ah_app_link_feed(link, buf, len(buf)) != len(buf):
             raise RuntimeError("firmware link receive buffer full")
 
@@ -532,7 +584,29 @@ class Sitl:
                 self.received.extend(self.gcs_rx.parse_buffer(data) or [])
 
     def step(self) -> Truth:
-        """One lockstep period: chips <- truth, firmware pass, actuators -> world."""
+        """One lockstep period: chips <- truth, firmware pass, actuators -> world (in compiled
+        code, sitl_lockstep.py, whenever the configuration allows it)."""
+        if self._lockstep.usable():
+            self._lockstep.run(1)
+            return self.truth
+        self.use()
+        return self._step_python()
+
+    def run_steps(self, n: int, events=None, samples=None) -> int:
+        """n lockstep periods in compiled spans (sitl_lockstep.Lockstep.run), with setpoint /
+        joint-target events at given steps and per-step samples; one Python step at a
+        time where the configuration needs Python (then events and samples are not
+        supported). Returns the steps done."""
+        if self._lockstep.usable():
+            return self._lockstep.run(n, events, samples)
+        if events is not None or samples is not None:
+            raise ValueError("events and samples need the compiled stepper (fast devices, no camera faults)")
+        for _ in range(n):
+            self.step()
+        return n
+
+    def _step_python(self) -> Truth:
+        """Sitl.step in Python: what the compiled stepper does, for the configurations it does not cover."""
         c = self.cfg
         tr = self.truth
         self._set_chips(tr)
@@ -574,15 +648,19 @@ class Sitl:
         return self.truth
 
     def run_for(self, seconds: float, each: Callable[["Sitl"], None] | None = None) -> None:
-        for _ in range(int(round(seconds * 1e6 / self.cfg.dt_us))):
-            if each is not None:
-                each(self)
+        n = int(round(seconds * 1e6 / self.cfg.dt_us))
+        if each is None:
+            self.run_steps(n)
+            return
+        for _ in range(n):
+            each(self)
             self.step()
 
     def diag_brief(self) -> dict:
         """armed, xi, q_des and joint_ref of ``diag()`` (float64 arrays), at a fraction of its cost:
         what a flight's figures read at 100 Hz."""
         d = self._diag
+        self.use()
         self.lib.ah_app_diag(d)
         unpack = self.ffi.unpack
         return {"armed": bool(d.armed), "xi": np.array(unpack(d.xi, 9)), "q_des": np.array(unpack(d.q_des, 4)),
@@ -591,6 +669,7 @@ class Sitl:
 
     def diag(self) -> dict:
         d = self._diag
+        self.use()
         self.lib.ah_app_diag(d)
         unpack = self.ffi.unpack
         arr = lambda a, n: np.array(unpack(a, n), dtype=np.float64)

@@ -13,7 +13,7 @@
 #include "dynamixel/dxl_protocol.h"
 #include "dynamixel/xh430.h"
 #include "dynamixel/xh430_chain.h"
-#include "sim_uart.h"
+#include "../hal/sim_uart.h"
 
 using namespace ah;
 

@@ -1,16 +1,19 @@
 // sim_i2c.cpp — the host I2C HAL: transfers go to a device-simulator callback
-// (Python, through cffi) and cost sim time like the real bus: 9 clocks per byte
+// (Python, through cffi) unless a C++ chip model owns the address and cost sim time like the real bus: 9 clocks per byte
 // plus START/STOP at the configured clock; a fault costs the full timeout.
 #include <cstring>
 
 #include "hal/hal.h"
 #include "hal/i2c.h"
 #include "sim_hal.h"
+#include "sim_instance.h"
 
 namespace ah::sim {
 namespace {
 
 constexpr uint32_t kRecoverClocks = 10;  // 9 clocks + STOP
+
+I2cCallback device_callback();  // the selected instance's (below)
 
 class SimI2cBus final : public hal::I2cBus {
 public:
@@ -60,7 +63,10 @@ public:
             return fail(hal::I2cStatus::nak);
         }
         int r = fast_chip_transfer(port, addr7, hal::micros(), tx, ntx, rx, nrx);
-        if (r == fast_not_mine) r = g_cb ? g_cb(port, addr7, hal::micros(), tx, ntx, rx, nrx) : int(cb_nak_addr);
+        if (r == fast_not_mine) {
+            const I2cCallback cb = device_callback();
+            r = cb ? cb(port, addr7, hal::micros(), tx, ntx, rx, nrx) : int(cb_nak_addr);
+        }
         if (r == cb_nak_addr) {
             spend(bits_us(1 + 9 + 1));
             if (nrx) std::memset(rx, 0xFF, nrx);
@@ -90,8 +96,6 @@ public:
 
     void set_clock(uint32_t hz) override { clock_hz = hz ? hz : 100000; }
 
-    static I2cCallback g_cb;
-
 private:
     uint32_t bits_us(uint32_t bits) const { return static_cast<uint32_t>((bits * 1000000ull + clock_hz - 1) / clock_hz); }
     void spend(uint32_t us)
@@ -106,17 +110,27 @@ private:
     }
 };
 
-I2cCallback SimI2cBus::g_cb = nullptr;
+// the buses of one simulated board (sim_instance.h)
+struct I2cState {
+    SimI2cBus buses[hal::kI2cPortCount];
+    I2cCallback cb = nullptr;
+};
+I2cState &i2c() { return state<I2cState>(); }
+I2cCallback device_callback() { return i2c().cb; }
 
-SimI2cBus g_buses[hal::kI2cPortCount];
-
-SimI2cBus &bus(uint8_t port) { return g_buses[port < hal::kI2cPortCount ? port : 0]; }
+SimI2cBus &bus(uint8_t port)
+{
+    const uint8_t p = port < hal::kI2cPortCount ? port : 0;
+    SimI2cBus &b = i2c().buses[p];
+    b.port = p;
+    return b;
+}
 
 }  // namespace
 
 void set_i2c_callback(I2cCallback cb)
 {
-    SimI2cBus::g_cb = cb;
+    i2c().cb = cb;
     fast_chips_off();  // a new set of simulators owns every address
 }
 
@@ -133,7 +147,7 @@ void set_i2c_fault(uint8_t port, uint8_t addr, int fault)
 
 void clear_i2c_faults()
 {
-    for (auto &b : g_buses) {
+    for (auto &b : i2c().buses) {
         b.port_fault = fault_none;
         for (int &f : b.faults) f = fault_none;
     }
@@ -141,7 +155,7 @@ void clear_i2c_faults()
 
 void reset_i2c_counters()
 {
-    for (auto &b : g_buses) b.reset_counts();
+    for (auto &b : i2c().buses) b.reset_counts();
 }
 
 I2cStats i2c_stats(uint8_t port) { return bus(port).stats; }
@@ -151,7 +165,6 @@ I2cStats i2c_stats(uint8_t port) { return bus(port).stats; }
 namespace ah::hal {
 I2cBus &i2c_bus(I2cPort port)
 {
-    for (uint8_t i = 0; i < kI2cPortCount; ++i) sim::g_buses[i].port = i;
     return sim::bus(static_cast<uint8_t>(port));
 }
 }  // namespace ah::hal

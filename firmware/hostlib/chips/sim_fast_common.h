@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "sim_hal.h"
+#include "../hal/sim_hal.h"
 
 namespace ah::sim::fast {
 

@@ -1,5 +1,5 @@
 // sensors_api.cpp — extern "C" wrappers over the drivers, the hub and the sim HAL
-// for Python (cffi ABI mode). Host-only: static instances are fine here.
+// for Python (cffi ABI mode). Host-only; the drivers belong to the selected instance.
 #include "sensors_api.h"
 
 #include <cstring>
@@ -16,19 +16,24 @@
 #include "hal/i2c.h"
 #include "hal/watchdog.h"
 #include "sensors/sensor_hub.h"
-#include "sim_hal.h"
+#include "../hal/sim_hal.h"
+#include "../hal/sim_instance.h"
 
 using namespace ah;
 
 namespace {
-drivers::Lsm6dsox g_lsm;
-drivers::Lis3mdl g_lis;
-drivers::Mpu6050 g_mpu;
-drivers::Hmc5883l g_hmc;
-drivers::Qmc5883l g_qmc;
-drivers::Bmp388 g_bmp388;
-drivers::Bmp180 g_bmp180;
-sensors::SensorHub g_hub;
+// the drivers and the hub of one simulated board (hal/sim_instance.h)
+struct Drivers {
+    drivers::Lsm6dsox lsm;
+    drivers::Lis3mdl lis;
+    drivers::Mpu6050 mpu;
+    drivers::Hmc5883l hmc;
+    drivers::Qmc5883l qmc;
+    drivers::Bmp388 bmp388;
+    drivers::Bmp180 bmp180;
+    sensors::SensorHub hub;
+};
+Drivers &drv() { return sim::state<Drivers>(); }
 
 hal::I2cBus *bus_of(uint8_t port)
 {
@@ -38,13 +43,13 @@ hal::I2cBus *bus_of(uint8_t port)
 drivers::SensorBase *base_of(int kind)
 {
     switch (kind) {
-    case AH_DRV_LSM6DSOX: return &g_lsm;
-    case AH_DRV_LIS3MDL: return &g_lis;
-    case AH_DRV_MPU6050: return &g_mpu;
-    case AH_DRV_HMC5883L: return &g_hmc;
-    case AH_DRV_QMC5883L: return &g_qmc;
-    case AH_DRV_BMP388: return &g_bmp388;
-    case AH_DRV_BMP180: return &g_bmp180;
+    case AH_DRV_LSM6DSOX: return &drv().lsm;
+    case AH_DRV_LIS3MDL: return &drv().lis;
+    case AH_DRV_MPU6050: return &drv().mpu;
+    case AH_DRV_HMC5883L: return &drv().hmc;
+    case AH_DRV_QMC5883L: return &drv().qmc;
+    case AH_DRV_BMP388: return &drv().bmp388;
+    case AH_DRV_BMP180: return &drv().bmp180;
     default: return nullptr;
     }
 }
@@ -54,13 +59,13 @@ template <typename F>
 int with_driver(int kind, F f)
 {
     switch (kind) {
-    case AH_DRV_LSM6DSOX: return f(g_lsm);
-    case AH_DRV_LIS3MDL: return f(g_lis);
-    case AH_DRV_MPU6050: return f(g_mpu);
-    case AH_DRV_HMC5883L: return f(g_hmc);
-    case AH_DRV_QMC5883L: return f(g_qmc);
-    case AH_DRV_BMP388: return f(g_bmp388);
-    case AH_DRV_BMP180: return f(g_bmp180);
+    case AH_DRV_LSM6DSOX: return f(drv().lsm);
+    case AH_DRV_LIS3MDL: return f(drv().lis);
+    case AH_DRV_MPU6050: return f(drv().mpu);
+    case AH_DRV_HMC5883L: return f(drv().hmc);
+    case AH_DRV_QMC5883L: return f(drv().qmc);
+    case AH_DRV_BMP388: return f(drv().bmp388);
+    case AH_DRV_BMP180: return f(drv().bmp180);
     default: return -1;
     }
 }
@@ -179,7 +184,7 @@ int ah_fw_drv_attach(int kind, uint8_t port, uint8_t addr, const ah_fw_drv_confi
         k.accel_range_g = u8(c->b);
         k.gyro_range_dps = static_cast<uint16_t>(c->c);
         k.timing = timing_of(*c, k.timing);
-        ok = g_lsm.attach(*b, addr, k);
+        ok = drv().lsm.attach(*b, addr, k);
         break;
     }
     case AH_DRV_LIS3MDL: {
@@ -187,7 +192,7 @@ int ah_fw_drv_attach(int kind, uint8_t port, uint8_t addr, const ah_fw_drv_confi
         k.range_gauss = u8(c->a);
         k.perf_mode = u8(c->b);
         k.timing = timing_of(*c, k.timing);
-        ok = g_lis.attach(*b, addr, k);
+        ok = drv().lis.attach(*b, addr, k);
         break;
     }
     case AH_DRV_MPU6050: {
@@ -198,7 +203,7 @@ int ah_fw_drv_attach(int kind, uint8_t port, uint8_t addr, const ah_fw_drv_confi
         k.smplrt_div = u8(c->d);
         k.bypass = c->e != 0;
         k.timing = timing_of(*c, k.timing);
-        ok = g_mpu.attach(*b, addr, k);
+        ok = drv().mpu.attach(*b, addr, k);
         break;
     }
     case AH_DRV_HMC5883L: {
@@ -207,7 +212,7 @@ int ah_fw_drv_attach(int kind, uint8_t port, uint8_t addr, const ah_fw_drv_confi
         k.rate_code = u8(c->b);
         k.avg_code = u8(c->c);
         k.timing = timing_of(*c, k.timing);
-        ok = g_hmc.attach(*b, addr, k);
+        ok = drv().hmc.attach(*b, addr, k);
         break;
     }
     case AH_DRV_QMC5883L: {
@@ -216,7 +221,7 @@ int ah_fw_drv_attach(int kind, uint8_t port, uint8_t addr, const ah_fw_drv_confi
         k.odr_code = u8(c->b);
         k.osr_code = u8(c->c);
         k.timing = timing_of(*c, k.timing);
-        ok = g_qmc.attach(*b, addr, k);
+        ok = drv().qmc.attach(*b, addr, k);
         break;
     }
     case AH_DRV_BMP388: {
@@ -225,14 +230,14 @@ int ah_fw_drv_attach(int kind, uint8_t port, uint8_t addr, const ah_fw_drv_confi
         k.osr_t = u8(c->b);
         k.iir = u8(c->c);
         k.timing = timing_of(*c, k.timing);
-        ok = g_bmp388.attach(*b, addr, k);
+        ok = drv().bmp388.attach(*b, addr, k);
         break;
     }
     case AH_DRV_BMP180: {
         drivers::Bmp180::Config k;
         k.oss = u8(c->a);
         k.timing = timing_of(*c, k.timing);
-        ok = g_bmp180.attach(*b, addr, k);
+        ok = drv().bmp180.attach(*b, addr, k);
         break;
     }
     default: return -1;
@@ -269,36 +274,36 @@ int ah_fw_drv_health(int kind, ah_fw_health *out)
 int ah_fw_drv_imu(int kind, ah_fw_imu *out)
 {
     if (!out) return -1;
-    if (kind == AH_DRV_LSM6DSOX) copy_imu(g_lsm.sample(), out);
-    else if (kind == AH_DRV_MPU6050) copy_imu(g_mpu.sample(), out);
+    if (kind == AH_DRV_LSM6DSOX) copy_imu(drv().lsm.sample(), out);
+    else if (kind == AH_DRV_MPU6050) copy_imu(drv().mpu.sample(), out);
     else return -1;
     return 0;
 }
 int ah_fw_drv_mag(int kind, ah_fw_mag *out)
 {
     if (!out) return -1;
-    if (kind == AH_DRV_LIS3MDL) copy_mag(g_lis.sample(), out);
-    else if (kind == AH_DRV_HMC5883L) copy_mag(g_hmc.sample(), out);
-    else if (kind == AH_DRV_QMC5883L) copy_mag(g_qmc.sample(), out);
+    if (kind == AH_DRV_LIS3MDL) copy_mag(drv().lis.sample(), out);
+    else if (kind == AH_DRV_HMC5883L) copy_mag(drv().hmc.sample(), out);
+    else if (kind == AH_DRV_QMC5883L) copy_mag(drv().qmc.sample(), out);
     else return -1;
     return 0;
 }
 int ah_fw_drv_baro(int kind, ah_fw_baro *out)
 {
     if (!out) return -1;
-    if (kind == AH_DRV_BMP388) copy_baro(g_bmp388.sample(), out);
-    else if (kind == AH_DRV_BMP180) copy_baro(g_bmp180.sample(), out);
+    if (kind == AH_DRV_BMP388) copy_baro(drv().bmp388.sample(), out);
+    else if (kind == AH_DRV_BMP180) copy_baro(drv().bmp180.sample(), out);
     else return -1;
     return 0;
 }
 int ah_fw_drv_lsb(int kind, double out[2])
 {
     switch (kind) {
-    case AH_DRV_LSM6DSOX: out[0] = g_lsm.accel_lsb(); out[1] = g_lsm.gyro_lsb(); return 0;
-    case AH_DRV_MPU6050: out[0] = g_mpu.accel_lsb(); out[1] = g_mpu.gyro_lsb(); return 0;
-    case AH_DRV_LIS3MDL: out[0] = out[1] = g_lis.lsb_tesla(); return 0;
-    case AH_DRV_HMC5883L: out[0] = out[1] = g_hmc.lsb_tesla(); return 0;
-    case AH_DRV_QMC5883L: out[0] = out[1] = g_qmc.lsb_tesla(); return 0;
+    case AH_DRV_LSM6DSOX: out[0] = drv().lsm.accel_lsb(); out[1] = drv().lsm.gyro_lsb(); return 0;
+    case AH_DRV_MPU6050: out[0] = drv().mpu.accel_lsb(); out[1] = drv().mpu.gyro_lsb(); return 0;
+    case AH_DRV_LIS3MDL: out[0] = out[1] = drv().lis.lsb_tesla(); return 0;
+    case AH_DRV_HMC5883L: out[0] = out[1] = drv().hmc.lsb_tesla(); return 0;
+    case AH_DRV_QMC5883L: out[0] = out[1] = drv().qmc.lsb_tesla(); return 0;
     default: return -1;
     }
 }
@@ -334,12 +339,12 @@ int ah_fw_hub_setup(const ah_fw_hub_config *c)
     std::memcpy(k.R_lis, c->R_lis, sizeof k.R_lis);
     std::memcpy(k.R_gy87_mag, c->R_gy87_mag, sizeof k.R_gy87_mag);
     k.return_hold_us = c->return_hold_us;
-    return g_hub.setup(k) ? 0 : -1;
+    return drv().hub.setup(k) ? 0 : -1;
 }
-void ah_fw_hub_update(void) { g_hub.update(); }
+void ah_fw_hub_update(void) { drv().hub.update(); }
 void ah_fw_hub_output(ah_fw_hub_out *o)
 {
-    const sensors::HubOutput &h = g_hub.output();
+    const sensors::HubOutput &h = drv().hub.output();
     copy_imu(h.imu, &o->imu);
     copy_mag(h.mag, &o->mag);
     copy_baro(h.baro, &o->baro);
@@ -356,13 +361,13 @@ int ah_fw_hub_health(int kind, ah_fw_health *out)
 {
     const drivers::SensorBase *b = nullptr;
     switch (kind) {
-    case AH_DRV_LSM6DSOX: b = &g_hub.lsm(); break;
-    case AH_DRV_LIS3MDL: b = &g_hub.lis(); break;
-    case AH_DRV_MPU6050: b = &g_hub.mpu(); break;
-    case AH_DRV_HMC5883L: b = &g_hub.hmc(); break;
-    case AH_DRV_QMC5883L: b = &g_hub.qmc(); break;
-    case AH_DRV_BMP388: b = &g_hub.bmp388(); break;
-    case AH_DRV_BMP180: b = &g_hub.bmp180(); break;
+    case AH_DRV_LSM6DSOX: b = &drv().hub.lsm(); break;
+    case AH_DRV_LIS3MDL: b = &drv().hub.lis(); break;
+    case AH_DRV_MPU6050: b = &drv().hub.mpu(); break;
+    case AH_DRV_HMC5883L: b = &drv().hub.hmc(); break;
+    case AH_DRV_QMC5883L: b = &drv().hub.qmc(); break;
+    case AH_DRV_BMP388: b = &drv().hub.bmp388(); break;
+    case AH_DRV_BMP180: b = &drv().hub.bmp180(); break;
     default: return -1;
     }
     if (!out) return -1;

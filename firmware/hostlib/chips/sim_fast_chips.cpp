@@ -12,7 +12,8 @@
 #include <cstring>
 
 #include "sim_fast_common.h"
-#include "sim_hal.h"
+#include "../hal/sim_hal.h"
+#include "../hal/sim_instance.h"
 
 namespace ah::sim {
 namespace {
@@ -400,14 +401,18 @@ private:
     }
 };
 
-Lsm6dsox g_lsm;
-Mpu6050 g_mpu;
-Lis3mdl g_lis;
-Hmc5883l g_hmc;
-uint8_t g_lis_addr = kOff, g_hmc_addr = kOff;
-// 7-bit addresses the fast chips answer on Wire (port 0); kOff = off (the callback answers)
-uint8_t g_lsm_addr = kOff, g_mpu_addr = kOff;
-uint32_t g_refusals = 0;
+// what the chips of one simulated board hold (sim_instance.h)
+struct ImuMagState {
+    Lsm6dsox lsm;
+    Mpu6050 mpu;
+    Lis3mdl lis;
+    Hmc5883l hmc;
+    // 7-bit addresses the fast chips answer on Wire (port 0); kOff = off (the callback answers)
+    uint8_t lis_addr = kOff, hmc_addr = kOff;
+    uint8_t lsm_addr = kOff, mpu_addr = kOff;
+    uint32_t refusals = 0;
+};
+ImuMagState &chips() { return state<ImuMagState>(); }
 
 bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
@@ -418,24 +423,24 @@ int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
 {
     if (!fast::on_wire(port, addr)) return fast_not_mine;
     bool ok;
-    if (addr == g_lsm_addr)
-        ok = g_lsm.transfer(now_us, tx, ntx, rx, nrx);
-    else if (addr == g_mpu_addr)
-        ok = g_mpu.transfer(now_us, tx, ntx, rx, nrx);
-    else if (addr == g_lis_addr)
-        ok = g_lis.transfer(now_us, tx, ntx, rx, nrx);
-    else if (addr == g_hmc_addr) {
+    if (addr == chips().lsm_addr)
+        ok = chips().lsm.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == chips().mpu_addr)
+        ok = chips().mpu.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == chips().lis_addr)
+        ok = chips().lis.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == chips().hmc_addr) {
         // the GY-87 magnetometer is on the host bus only through the MPU6050's bypass
-        if (g_mpu_addr == kOff || !g_mpu.bypass()) return cb_nak_addr;
-        ok = g_hmc.transfer(now_us, tx, ntx, rx, nrx);
+        if (chips().mpu_addr == kOff || !chips().mpu.bypass()) return cb_nak_addr;
+        ok = chips().hmc.transfer(now_us, tx, ntx, rx, nrx);
     } else
         return fast_baro_transfer(port, addr, now_us, tx, ntx, rx, nrx);  // sim_fast_baro.cpp, or not mine
-    return fast::bus_answer(ok, g_refusals);
+    return fast::bus_answer(ok, chips().refusals);
 }
 
 void fast_chips_off()
 {
-    g_lsm_addr = g_mpu_addr = g_lis_addr = g_hmc_addr = kOff;
+    chips().lsm_addr = chips().mpu_addr = chips().lis_addr = chips().hmc_addr = kOff;
     fast_baros_off();
 }
 
@@ -450,11 +455,11 @@ extern "C" {
 // them off again, so a driver test that brings its own simulators never meets them.
 void ah_fast_chips_enable(uint8_t lsm_addr, uint8_t mpu_addr)
 {
-    g_lsm.reset();
-    g_mpu.reset();
-    g_refusals = 0;
-    fast::place_pair(lsm_addr, mpu_addr, g_lsm_addr, g_mpu_addr);
-    g_lis_addr = g_hmc_addr = kOff;  // the magnetometers: ah_fast_mags_enable
+    chips().lsm.reset();
+    chips().mpu.reset();
+    chips().refusals = 0;
+    fast::place_pair(lsm_addr, mpu_addr, chips().lsm_addr, chips().mpu_addr);
+    chips().lis_addr = chips().hmc_addr = kOff;  // the magnetometers: ah_fast_mags_enable
 }
 
 void ah_fast_chips_disable(void) { fast_chips_off(); }
@@ -465,10 +470,10 @@ int ah_fast_imu_set_truth(double fx, double fy, double fz, double wx, double wy,
 {
     const double f[3] = {fx, fy, fz}, w[3] = {wx, wy, wz};
     if (!finite3(f) || !finite3(w)) return -1;
-    std::memcpy(g_lsm.truth.f, f, sizeof f);
-    std::memcpy(g_lsm.truth.w, w, sizeof w);
-    std::memcpy(g_mpu.truth.f, f, sizeof f);
-    std::memcpy(g_mpu.truth.w, w, sizeof w);
+    std::memcpy(chips().lsm.truth.f, f, sizeof f);
+    std::memcpy(chips().lsm.truth.w, w, sizeof w);
+    std::memcpy(chips().mpu.truth.f, f, sizeof f);
+    std::memcpy(chips().mpu.truth.w, w, sizeof w);
     return 0;
 }
 
@@ -477,7 +482,7 @@ int ah_fast_imu_set_truth(double fx, double fy, double fz, double wx, double wy,
 int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], double temp_c)
 {
     if (!f || !w || !finite3(f) || !finite3(w) || !std::isfinite(temp_c)) return -1;
-    Truth *t = which == 0 ? &g_lsm.truth : which == 1 ? &g_mpu.truth : nullptr;
+    Truth *t = which == 0 ? &chips().lsm.truth : which == 1 ? &chips().mpu.truth : nullptr;
     if (!t) return -1;
     std::memcpy(t->f, f, sizeof t->f);
     std::memcpy(t->w, w, sizeof t->w);
@@ -490,7 +495,7 @@ int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], doub
 int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
     if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != 0 && which != 1)) return -1;
-    const bool ok = which == 0 ? g_lsm.transfer(now_us, tx, ntx, rx, nrx) : g_mpu.transfer(now_us, tx, ntx, rx, nrx);
+    const bool ok = which == 0 ? chips().lsm.transfer(now_us, tx, ntx, rx, nrx) : chips().mpu.transfer(now_us, tx, ntx, rx, nrx);
     return fast::direct_answer(ok);
 }
 
@@ -500,10 +505,10 @@ int ah_fast_chip_regs(int which, uint8_t *out)
 {
     if (!out) return -1;
     switch (which) {
-    case 0: return fast::copy_regs(g_lsm, out);
-    case 1: return fast::copy_regs(g_mpu, out);
-    case 2: return fast::copy_regs(g_lis, out);
-    case 3: return fast::copy_regs(g_hmc, out);
+    case 0: return fast::copy_regs(chips().lsm, out);
+    case 1: return fast::copy_regs(chips().mpu, out);
+    case 2: return fast::copy_regs(chips().lis, out);
+    case 3: return fast::copy_regs(chips().hmc, out);
     default: return -1;
     }
 }
@@ -513,9 +518,9 @@ int ah_fast_chip_regs(int which, uint8_t *out)
 // Call after ah_fast_chips_enable (which turns them off).
 void ah_fast_mags_enable(uint8_t lis_addr, uint8_t hmc_addr)
 {
-    g_lis.reset();
-    g_hmc.reset();
-    fast::place_pair(lis_addr, hmc_addr, g_lis_addr, g_hmc_addr, g_lsm_addr, g_mpu_addr);
+    chips().lis.reset();
+    chips().hmc.reset();
+    fast::place_pair(lis_addr, hmc_addr, chips().lis_addr, chips().hmc_addr, chips().lsm_addr, chips().mpu_addr);
 }
 
 // One call every field update: the same field [T] (chip frame) into both magnetometers;
@@ -523,9 +528,9 @@ void ah_fast_mags_enable(uint8_t lis_addr, uint8_t hmc_addr)
 int ah_fast_mags_set_field(double x, double y, double z)
 {
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return -1;
-    g_lis.field[0] = g_hmc.field[0] = x;
-    g_lis.field[1] = g_hmc.field[1] = y;
-    g_lis.field[2] = g_hmc.field[2] = z;
+    chips().lis.field[0] = chips().hmc.field[0] = x;
+    chips().lis.field[1] = chips().hmc.field[1] = y;
+    chips().lis.field[2] = chips().hmc.field[2] = z;
     return 0;
 }
 
@@ -534,25 +539,25 @@ int ah_fast_mags_set_field(double x, double y, double z)
 int ah_fast_mag_set_truth(int which, double x, double y, double z, double temp_c)
 {
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !std::isfinite(temp_c)) return -1;
-    double *f = which == 2 ? g_lis.field : which == 3 ? g_hmc.field : nullptr;
+    double *f = which == 2 ? chips().lis.field : which == 3 ? chips().hmc.field : nullptr;
     if (!f) return -1;
     f[0] = x, f[1] = y, f[2] = z;
-    if (which == 2) g_lis.temp_c = temp_c;
+    if (which == 2) chips().lis.temp_c = temp_c;
     return 0;
 }
 int ah_fast_mag_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
     if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != 2 && which != 3)) return -1;
-    if (which == 2) g_lis.transfer(now_us, tx, ntx, rx, nrx);
-    else g_hmc.transfer(now_us, tx, ntx, rx, nrx);
+    if (which == 2) chips().lis.transfer(now_us, tx, ntx, rx, nrx);
+    else chips().hmc.transfer(now_us, tx, ntx, rx, nrx);
     return 0;
 }
 
 // MPU6050 INT_PIN_CFG.I2C_BYPASS_EN and not USER_CTRL.I2C_MST_EN: the GY-87 magnetometer
 // is on the host bus (the Python bus gates the HMC5883L with this).
-int ah_fast_mpu_bypass(void) { return g_mpu.bypass() ? 1 : 0; }
+int ah_fast_mpu_bypass(void) { return chips().mpu.bypass() ? 1 : 0; }
 
 // Transfers the fast chips refused where the reference raises (see latch_g).
-uint32_t ah_fast_chips_refusals(void) { return g_refusals; }
+uint32_t ah_fast_chips_refusals(void) { return chips().refusals; }
 
 }  // extern "C"

@@ -7,7 +7,7 @@
 
 #include "app/vehicle_default.h"
 #include "esc/esc_output.h"
-#include "sim_pwm.h"
+#include "../hal/sim_pwm.h"
 
 using namespace ah;
 

@@ -16,7 +16,8 @@
 #include <initializer_list>
 
 #include "sim_fast_common.h"
-#include "sim_hal.h"
+#include "../hal/sim_hal.h"
+#include "../hal/sim_instance.h"
 
 namespace ah::sim {
 namespace {
@@ -526,21 +527,25 @@ private:
     }
 };
 
-Bmp388 g_bmp388;
-Bmp180 g_bmp180;
-// 7-bit addresses the chips answer on Wire (port 0); kOff = off (the callback answers)
-uint8_t g_bmp388_addr = kOff, g_bmp180_addr = kOff;
-uint32_t g_baro_refusals = 0;
+// what the chips of one simulated board hold (sim_instance.h)
+struct BaroState {
+    Bmp388 bmp388;
+    Bmp180 bmp180;
+    // 7-bit addresses the chips answer on Wire (port 0); kOff = off (the callback answers)
+    uint8_t bmp388_addr = kOff, bmp180_addr = kOff;
+    uint32_t refusals = 0;
+};
+BaroState &baros() { return state<BaroState>(); }
 
 BaroTruth *baro_truth(int which)
 {
-    return which == AH_FAST_BMP388 ? &g_bmp388.truth : which == AH_FAST_BMP180 ? &g_bmp180.truth : nullptr;
+    return which == AH_FAST_BMP388 ? &baros().bmp388.truth : which == AH_FAST_BMP180 ? &baros().bmp180.truth : nullptr;
 }
 
 bool baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
-    return which == AH_FAST_BMP388 ? g_bmp388.transfer(now_us, tx, ntx, rx, nrx)
-                                   : g_bmp180.transfer(now_us, tx, ntx, rx, nrx);
+    return which == AH_FAST_BMP388 ? baros().bmp388.transfer(now_us, tx, ntx, rx, nrx)
+                                   : baros().bmp180.transfer(now_us, tx, ntx, rx, nrx);
 }
 
 }  // namespace
@@ -550,16 +555,16 @@ int fast_baro_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
 {
     if (!fast::on_wire(port, addr)) return fast_not_mine;
     int which;
-    if (addr == g_bmp388_addr)
+    if (addr == baros().bmp388_addr)
         which = AH_FAST_BMP388;
-    else if (addr == g_bmp180_addr)
+    else if (addr == baros().bmp180_addr)
         which = AH_FAST_BMP180;
     else
         return fast_not_mine;
-    return fast::bus_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx), g_baro_refusals);
+    return fast::bus_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx), baros().refusals);
 }
 
-void fast_baros_off() { g_bmp388_addr = g_bmp180_addr = kOff; }
+void fast_baros_off() { baros().bmp388_addr = baros().bmp180_addr = kOff; }
 
 }  // namespace ah::sim
 
@@ -569,10 +574,10 @@ extern "C" {
 
 void ah_fast_baros_enable(uint8_t bmp388_addr, uint8_t bmp180_addr)
 {
-    g_bmp388.reset();
-    g_bmp180.reset();
-    g_baro_refusals = 0;
-    fast::place_pair(bmp388_addr, bmp180_addr, g_bmp388_addr, g_bmp180_addr);
+    baros().bmp388.reset();
+    baros().bmp180.reset();
+    baros().refusals = 0;
+    fast::place_pair(bmp388_addr, bmp180_addr, baros().bmp388_addr, baros().bmp180_addr);
 }
 
 void ah_fast_baros_disable(void) { fast_baros_off(); }
@@ -580,7 +585,7 @@ void ah_fast_baros_disable(void) { fast_baros_off(); }
 int ah_fast_baros_set_truth(double pressure_pa, double temp_c)
 {
     if (!std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
-    g_bmp388.truth = g_bmp180.truth = BaroTruth{pressure_pa, temp_c};
+    baros().bmp388.truth = baros().bmp180.truth = BaroTruth{pressure_pa, temp_c};
     return 0;
 }
 
@@ -610,11 +615,11 @@ int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_
 int ah_fast_baro_regs(int which, uint8_t *out)
 {
     if (!out) return -1;
-    if (which == AH_FAST_BMP388) return fast::copy_regs(g_bmp388, out);
-    if (which == AH_FAST_BMP180) return fast::copy_regs(g_bmp180, out);
+    if (which == AH_FAST_BMP388) return fast::copy_regs(baros().bmp388, out);
+    if (which == AH_FAST_BMP180) return fast::copy_regs(baros().bmp180, out);
     return -1;
 }
 
-uint32_t ah_fast_baros_refusals(void) { return g_baro_refusals; }
+uint32_t ah_fast_baros_refusals(void) { return baros().refusals; }
 
 }  // extern "C"

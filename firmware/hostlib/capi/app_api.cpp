@@ -7,7 +7,8 @@
 // outputs land in a SimPwm, and two in-memory MAVLink links stand for the USB
 // serial (link 0: telemetry at full rate, GCS) and the Raspberry Pi UART (link 1:
 // camera poses). ah_app_advance(us) moves the sim clock and runs the scheduler
-// every time a task falls due. Host-only: one static instance.
+// every time a task falls due. Host-only: one application per instance
+// (hal/sim_instance.h).
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -17,10 +18,11 @@
 #include "hal/hal.h"
 #include "hal/i2c.h"
 #include "app_api.h"
-#include "sim_hal.h"
-#include "sim_mem_io.h"
-#include "sim_pwm.h"
-#include "sim_uart.h"
+#include "../hal/sim_hal.h"
+#include "../hal/sim_instance.h"
+#include "../hal/sim_mem_io.h"
+#include "../hal/sim_pwm.h"
+#include "../hal/sim_uart.h"
 
 using namespace ah;
 
@@ -34,12 +36,6 @@ constexpr int kLinks = 2;
 // The parameter image's non-volatile bytes (the Teensy's EEPROM): outlives the
 // application, so a reboot (ah_app_create again) finds what was saved.
 using MemStorage = hostlib::MemStorage<2048>;
-MemStorage g_storage;
-uint32_t g_reboots = 0;
-// what the host feeds in as "hardware" survives a reboot too: the pack voltage the ADC
-// reads, and which state the controller flies on (SITL's truth option)
-double g_battery_v = 0.0;
-int g_state_source = 0;
 
 struct Sim {
     hostlib::SimUart dxl_uart;
@@ -48,8 +44,22 @@ struct Sim {
     app::FlightApp app{dxl_uart, pwm};
 };
 
-alignas(Sim) unsigned char g_mem[sizeof(Sim)];
-Sim *g_sim = nullptr;
+// the application of one simulated board and what outlives its reboots (hal/sim_instance.h)
+struct AppState {
+    MemStorage storage;
+    uint32_t reboots = 0;
+    // what the host feeds in as "hardware" survives a reboot too: the pack voltage the ADC
+    // reads, and which state the controller flies on (SITL's truth option)
+    double battery_v = 0.0;
+    int state_source = 0;
+    alignas(Sim) unsigned char mem[sizeof(Sim)];
+    Sim *sim = nullptr;
+    ~AppState()
+    {
+        if (sim != nullptr) sim->~Sim();
+    }
+};
+AppState &app_state() { return sim::state<AppState>(); }
 
 bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0; }
 
@@ -64,50 +74,50 @@ extern "C" {
 int ah_app_create(uint32_t now_us, int reset_cause)
 {
     if (reset_cause != 2) {  // a new vehicle, not a reboot of this one
-        g_battery_v = 0.0;
-        g_state_source = 0;
+        app_state().battery_v = 0.0;
+        app_state().state_source = 0;
     }
-    if (g_sim != nullptr) g_sim->~Sim();
-    g_sim = new (g_mem) Sim();
+    if (app_state().sim != nullptr) app_state().sim->~Sim();
+    app_state().sim = new (app_state().mem) Sim();
     sim::set_time_us(now_us);
-    g_sim->dxl_uart.advance(now_us);
+    app_state().sim->dxl_uart.advance(now_us);
     app::AppIo io;
     io.lsm_bus = &hal::i2c_bus(hal::I2cPort::wire);
     io.gy87_bus = &hal::i2c_bus(hal::I2cPort::wire);
     io.lis_bus = &hal::i2c_bus(hal::I2cPort::wire);
     io.bmp388_bus = &hal::i2c_bus(hal::I2cPort::wire);
-    io.links[0] = &g_sim->links[0];
+    io.links[0] = &app_state().sim->links[0];
     io.link_kinds[0] = mav::LinkKind::Usb;
-    io.links[1] = &g_sim->links[1];
+    io.links[1] = &app_state().sim->links[1];
     io.link_kinds[1] = mav::LinkKind::Companion;
     io.n_links = kLinks;
     io.reset_cause = reset_cause == 1 ? esc::ResetCause::Watchdog : reset_cause == 2 ? esc::ResetCause::Software
                                                                                      : esc::ResetCause::PowerOn;
-    io.storage = &g_storage;
+    io.storage = &app_state().storage;
     app::AppConfig cfg;
-    return g_sim->app.setup(io, cfg, now_us) ? 1 : 0;
+    return app_state().sim->app.setup(io, cfg, now_us) ? 1 : 0;
 }
 
 // Moves the sim clock us forward, running the scheduler whenever a task is due
 // (bus transfers inside a pass take sim time too). Returns the passes run.
 uint32_t ah_app_advance(uint32_t us)
 {
-    if (g_sim == nullptr) {
+    if (app_state().sim == nullptr) {
         sim::advance_us(us);
         return 0;
     }
-    if (g_sim->app.reboot_requested()) {
+    if (app_state().sim->app.reboot_requested()) {
         // reboot once the caller has taken every byte sent (the COMMAND_ACK among them)
         bool drained = true;
-        for (const MemLink &l : g_sim->links) drained = drained && l.tx_len == 0;
+        for (const MemLink &l : app_state().sim->links) drained = drained && l.tx_len == 0;
         if (drained) {
-            ++g_reboots;
+            ++app_state().reboots;
             ah_app_create(hal::micros(), 2);
-            ah_app_set_battery(g_battery_v);
-            ah_app_set_state_source(g_state_source);
+            ah_app_set_battery(app_state().battery_v);
+            ah_app_set_state_source(app_state().state_source);
         }
     }
-    Sim &s = *g_sim;
+    Sim &s = *app_state().sim;
     const uint32_t end = hal::micros() + us;
     const uint32_t passes0 = s.app.counters().passes;
     for (;;) {
@@ -127,36 +137,51 @@ uint32_t ah_app_advance(uint32_t us)
     return s.app.counters().passes - passes0;
 }
 
-uint32_t ah_app_reboots(void) { return g_reboots; }
+size_t ah_app_storage_image(uint8_t *out, size_t cap)
+{
+    const MemStorage &m = app_state().storage;
+    if (out != nullptr) std::memcpy(out, m.bytes, cap < sizeof m.bytes ? cap : sizeof m.bytes);
+    return sizeof m.bytes;
+}
+int ah_app_storage_set_image(const uint8_t *data, size_t n)
+{
+    MemStorage &m = app_state().storage;
+    if (n > sizeof m.bytes || (n && !data)) return -1;
+    m = MemStorage{};
+    if (n) std::memcpy(m.bytes, data, n);
+    return 0;
+}
+
+uint32_t ah_app_reboots(void) { return app_state().reboots; }
 void ah_app_storage_clear(void)
 {
-    g_storage = MemStorage{};
-    g_reboots = 0;
+    app_state().storage = MemStorage{};
+    app_state().reboots = 0;
 }
 
 // 1 when taken, 0 when refused (non-finite) or no application exists
 int ah_app_set_setpoint(const double p[3], double yaw)
 {
-    return g_sim && g_sim->app.set_setpoint(p, yaw, hal::micros()) ? 1 : 0;
+    return app_state().sim && app_state().sim->app.set_setpoint(p, yaw, hal::micros()) ? 1 : 0;
 }
 int ah_app_set_joint_target(const double th[2])
 {
-    return g_sim && g_sim->app.set_joint_target(th, hal::micros()) ? 1 : 0;
+    return app_state().sim && app_state().sim->app.set_joint_target(th, hal::micros()) ? 1 : 0;
 }
 void ah_app_set_battery(double volts)
 {
-    g_battery_v = volts;
-    if (g_sim) g_sim->app.set_battery(volts);
+    app_state().battery_v = volts;
+    if (app_state().sim) app_state().sim->app.set_battery(volts);
 }
 // 0: the on-board estimator, 1: the external state of ah_app_set_external_state
 void ah_app_set_state_source(int src)
 {
-    g_state_source = src;
-    if (g_sim) g_sim->app.set_state_source(src == 1 ? app::StateSource::External : app::StateSource::Estimator);
+    app_state().state_source = src;
+    if (app_state().sim) app_state().sim->app.set_state_source(src == 1 ? app::StateSource::External : app::StateSource::Estimator);
 }
 void ah_app_set_external_state(const double xi[9], const double nu[8])
 {
-    if (g_sim) g_sim->app.set_external_state(xi, nu);
+    if (app_state().sim) app_state().sim->app.set_external_state(xi, nu);
 }
 
 // The controller's feed-forward bits (AH_UAM_FF_BASE | AH_UAM_FF_JOINT), through the
@@ -164,16 +189,16 @@ void ah_app_set_external_state(const double xi[9], const double nu[8])
 // when no application exists.
 int ah_app_set_feedforward(int ff_bits)
 {
-    if (!g_sim) return -1;
-    g_sim->app.set_feedforward(ff_bits);
-    return g_sim->app.feedforward();
+    if (!app_state().sim) return -1;
+    app_state().sim->app.set_feedforward(ff_bits);
+    return app_state().sim->app.feedforward();
 }
 
 int ah_app_flight_config(ah_app_flight_config_t *o)
 {
     std::memset(o, 0, sizeof *o);
-    if (!g_sim) return 0;
-    const ah_uam_ctrl_t &c = g_sim->app.controller();
+    if (!app_state().sim) return 0;
+    const ah_uam_ctrl_t &c = app_state().sim->app.controller();
     const ah_ctrl_gains_t &g = c.base;
     std::memcpy(o->att_p, g.att_p, sizeof o->att_p);
     std::memcpy(o->rate_p, g.rate_p, sizeof o->rate_p);
@@ -195,10 +220,10 @@ int ah_app_flight_config(ah_app_flight_config_t *o)
     std::memcpy(o->jnt_acc_max, c.arm.acc_max, sizeof o->jnt_acc_max);
     o->u_min = c.alloc.u_min;
     o->u_max = c.alloc.u_max;
-    o->cam_pos_sigma = g_sim->app.estimator_params().cam_pos_sigma;
-    o->cam_att_sigma = g_sim->app.estimator_params().cam_att_sigma;
-    o->land_speed = g_sim->app.land_speed();
-    o->mission_land_speed = g_sim->app.mission().land_speed();
+    o->cam_pos_sigma = app_state().sim->app.estimator_params().cam_pos_sigma;
+    o->cam_att_sigma = app_state().sim->app.estimator_params().cam_att_sigma;
+    o->land_speed = app_state().sim->app.land_speed();
+    o->mission_land_speed = app_state().sim->app.mission().land_speed();
     o->ff = c.ff;
     return 1;
 }
@@ -207,8 +232,8 @@ void ah_app_diag(ah_app_diag_t *o)
 {
     std::memset(o, 0, sizeof *o);
     o->now_us = hal::micros();
-    if (!g_sim) return;
-    const app::FlightApp &a = g_sim->app;
+    if (!app_state().sim) return;
+    const app::FlightApp &a = app_state().sim->app;
     const app::AppDiag &d = a.diag();
     const app::AppCounters &c = a.counters();
     std::memcpy(o->xi, d.xi, sizeof o->xi);
@@ -267,23 +292,23 @@ void ah_app_diag(ah_app_diag_t *o)
 // MAVLink links: 0 = USB (GCS, telemetry), 1 = companion (camera).
 size_t ah_app_link_feed(int link, const uint8_t *data, size_t n)
 {
-    return (g_sim && link >= 0 && link < kLinks) ? g_sim->links[link].feed(data, n) : 0;
+    return (app_state().sim && link >= 0 && link < kLinks) ? app_state().sim->links[link].feed(data, n) : 0;
 }
 size_t ah_app_link_take_tx(int link, uint8_t *out, size_t cap)
 {
-    return (g_sim && link >= 0 && link < kLinks) ? g_sim->links[link].take(out, cap) : 0;
+    return (app_state().sim && link >= 0 && link < kLinks) ? app_state().sim->links[link].take(out, cap) : 0;
 }
 
 // The XH430 chain's RS485 wire.
-size_t ah_app_dxl_take_wire(uint8_t *out, size_t cap) { return g_sim ? g_sim->dxl_uart.take_wire(out, cap) : 0; }
+size_t ah_app_dxl_take_wire(uint8_t *out, size_t cap) { return app_state().sim ? app_state().sim->dxl_uart.take_wire(out, cap) : 0; }
 size_t ah_app_dxl_push_rx(const uint8_t *data, size_t n, uint32_t start_us)
 {
-    return g_sim ? g_sim->dxl_uart.push_rx(data, n, start_us) : 0;
+    return app_state().sim ? app_state().sim->dxl_uart.push_rx(data, n, start_us) : 0;
 }
-uint32_t ah_app_dxl_baud(void) { return g_sim ? g_sim->dxl_uart.baud() : 0; }
+uint32_t ah_app_dxl_baud(void) { return app_state().sim ? app_state().sim->dxl_uart.baud() : 0; }
 
 // What the ESC pins carry: quantised high time [us] and frame rate [Hz].
-float ah_app_pwm_pulse_us(int ch) { return g_sim ? g_sim->pwm.pulse_us(static_cast<uint8_t>(ch)) : 0.0f; }
-float ah_app_pwm_frequency_hz(int ch) { return g_sim ? g_sim->pwm.frequency_hz(static_cast<uint8_t>(ch)) : 0.0f; }
+float ah_app_pwm_pulse_us(int ch) { return app_state().sim ? app_state().sim->pwm.pulse_us(static_cast<uint8_t>(ch)) : 0.0f; }
+float ah_app_pwm_frequency_hz(int ch) { return app_state().sim ? app_state().sim->pwm.frequency_hz(static_cast<uint8_t>(ch)) : 0.0f; }
 
 }  // extern "C"

@@ -40,6 +40,11 @@ uint32_t ah_app_reboots(void);
 /* The parameter storage (the Teensy's EEPROM; it outlives the application) back to
  * blank: the next ah_app_create starts from the defaults. */
 void ah_app_storage_clear(void);
+/* The parameter storage's bytes (the EEPROM image): copies up to cap into out and returns
+ * the image size; set copies n bytes in (the rest blank) and returns 0, -1 when too long.
+ * A new instance can take over what an earlier one saved. */
+size_t ah_app_storage_image(uint8_t *out, size_t cap);
+int ah_app_storage_set_image(const uint8_t *data, size_t n);
 int ah_app_set_setpoint(const double p[3], double yaw);
 int ah_app_set_joint_target(const double th[2]);
 void ah_app_set_battery(double volts);

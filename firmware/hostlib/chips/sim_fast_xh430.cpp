@@ -12,10 +12,12 @@
 #include <cstdint>
 #include <cstring>
 
-#include "app_api.h"
-#include "sensors_api.h"
+#include "../capi/app_api.h"
+#include "../capi/sensors_api.h"
+#include "../hal/sim_instance.h"
 
 namespace {
+using ah::sim::state;
 
 constexpr int kTableSize = AH_FAST_DXL_TABLE_SIZE;
 constexpr int kMaxServos = AH_FAST_DXL_MAX_SERVOS;
@@ -734,9 +736,9 @@ struct Chain {
     uint8_t wire[kMaxInput];
     size_t wire_n = 0;  // bytes the last exchange took off the wire (kept for the tests)
 };
-Chain g_chain;
+Chain &chain() { return state<Chain>(); }  // the chain of the selected board (sim_instance.h)
 
-bool bad_index(int k) { return k < 0 || k >= g_chain.n; }
+bool bad_index(int k) { return k < 0 || k >= chain().n; }
 
 // The rate a servo's UART runs at (Baud Rate register, XH430 e-manual), 0 for a bad code.
 double servo_rate(const Servo &s)
@@ -757,7 +759,7 @@ bool hears(const Servo &s, double line_baud)
 // (two servos sharing an ID) are merged as on the wire.
 int transmit(const uint8_t *data, size_t n, double byte_time_us, double line_baud = 0.0)
 {
-    Chain &c = g_chain;
+    Chain &c = chain();
     c.replies.clear();
     c.parser.feed(data, n);
     Frame f{};
@@ -779,7 +781,7 @@ int transmit(const uint8_t *data, size_t n, double byte_time_us, double line_bau
 // Sitl._exchange_dxl for the whole chain; truth checked before anything moves
 int exchange(const double *theta, const double *theta_dot, double time_s)
 {
-    Chain &c = g_chain;
+    Chain &c = chain();
     Joint j[kMaxServos];
     for (int s = 0; s < c.n; ++s)
         if (!prepare_joint(theta[s], theta_dot[s], true, time_s, c.servo[s].zero_counts, j[s])) return AH_FAST_DXL_EARG;
@@ -819,7 +821,7 @@ int ah_fast_dxl_reset(int n, const uint8_t ids[], const int32_t zero_counts[], c
             !prepare_joint(0.0, 0.0, false, 0.0, zero_counts[k], j))
             return AH_FAST_DXL_EARG;
     }
-    Chain &c = g_chain;
+    Chain &c = chain();
     c.n = n;
     c.parser.clear();
     c.replies.clear();
@@ -828,31 +830,31 @@ int ah_fast_dxl_reset(int n, const uint8_t ids[], const int32_t zero_counts[], c
     return 0;
 }
 
-int ah_fast_dxl_count(void) { return g_chain.n; }
+int ah_fast_dxl_count(void) { return chain().n; }
 
 int ah_fast_dxl_set_joint(int k, double theta, double theta_dot, double time_s)
 {
     Joint j{};
-    if (bad_index(k) || !prepare_joint(theta, theta_dot, true, time_s, g_chain.servo[k].zero_counts, j))
+    if (bad_index(k) || !prepare_joint(theta, theta_dot, true, time_s, chain().servo[k].zero_counts, j))
         return AH_FAST_DXL_EARG;
-    g_chain.servo[k].apply_joint(j);
+    chain().servo[k].apply_joint(j);
     return 0;
 }
 
 int ah_fast_dxl_set_joint_untimed(int k, double theta, double theta_dot)
 {
     Joint j{};
-    if (bad_index(k) || !prepare_joint(theta, theta_dot, false, 0.0, g_chain.servo[k].zero_counts, j))
+    if (bad_index(k) || !prepare_joint(theta, theta_dot, false, 0.0, chain().servo[k].zero_counts, j))
         return AH_FAST_DXL_EARG;
-    g_chain.servo[k].apply_joint(j);
+    chain().servo[k].apply_joint(j);
     return 0;
 }
 
 int ah_fast_dxl_set_supply(int k, double voltage, double temperature)
 {
     if (bad_index(k) || !supply_ok(voltage, temperature)) return AH_FAST_DXL_EARG;
-    g_chain.servo[k].voltage = voltage;
-    g_chain.servo[k].temperature = temperature;
+    chain().servo[k].voltage = voltage;
+    chain().servo[k].temperature = temperature;
     return 0;
 }
 
@@ -865,7 +867,7 @@ int ah_fast_dxl_transmit(const uint8_t *data, size_t n, double byte_time_us)
 
 int ah_fast_dxl_reply(int i, uint8_t *out, size_t cap, double *start_us)
 {
-    const Replies &r = g_chain.replies;
+    const Replies &r = chain().replies;
     if (i < 0 || size_t(i) >= r.count || !out || cap < r.desc[i].len) return AH_FAST_DXL_EARG;
     std::memcpy(out, r.pool + r.desc[i].off, r.desc[i].len);
     if (start_us) *start_us = r.desc[i].start_us;
@@ -874,14 +876,14 @@ int ah_fast_dxl_reply(int i, uint8_t *out, size_t cap, double *start_us)
 
 uint32_t ah_fast_dxl_reply_at(int i)
 {
-    const Replies &r = g_chain.replies;
+    const Replies &r = chain().replies;
     return i >= 0 && size_t(i) < r.count ? r.desc[i].at_us : 0;
 }
 
 size_t ah_fast_dxl_last_wire(uint8_t *out, size_t cap)
 {
-    const size_t n = g_chain.wire_n < cap ? g_chain.wire_n : cap;
-    if (out && n) std::memcpy(out, g_chain.wire, n);
+    const size_t n = chain().wire_n < cap ? chain().wire_n : cap;
+    if (out && n) std::memcpy(out, chain().wire, n);
     return out ? n : 0;
 }
 
@@ -893,18 +895,18 @@ int ah_fast_dxl_exchange(const double theta[], const double theta_dot[], double 
 
 int ah_fast_dxl_exchange2(double theta0, double theta1, double theta_dot0, double theta_dot1, double time_s)
 {
-    if (g_chain.n != 2) return AH_FAST_DXL_EARG;
+    if (chain().n != 2) return AH_FAST_DXL_EARG;
     const double th[2] = {theta0, theta1}, thd[2] = {theta_dot0, theta_dot1};
     return exchange(th, thd, time_s);
 }
 
-double ah_fast_dxl_current(int k) { return bad_index(k) ? NAN : g_chain.servo[k].current_command(); }
-double ah_fast_dxl_torque(int k) { return bad_index(k) ? NAN : g_chain.servo[k].torque(); }
+double ah_fast_dxl_current(int k) { return bad_index(k) ? NAN : chain().servo[k].current_command(); }
+double ah_fast_dxl_torque(int k) { return bad_index(k) ? NAN : chain().servo[k].torque(); }
 
 int ah_fast_dxl_table(int k, uint8_t *out)
 {
     if (bad_index(k) || !out) return AH_FAST_DXL_EARG;
-    std::memcpy(out, g_chain.servo[k].t, kTableSize);
+    std::memcpy(out, chain().servo[k].t, kTableSize);
     return kTableSize;
 }
 
@@ -912,22 +914,22 @@ int ah_fast_dxl_poke(int k, size_t addr, const uint8_t *data, size_t n)
 {
     if (bad_index(k) || (n && !data) || addr > size_t(kTableSize) || n > size_t(kTableSize) - addr)
         return AH_FAST_DXL_EARG;
-    if (n) std::memcpy(g_chain.servo[k].t + addr, data, n);
+    if (n) std::memcpy(chain().servo[k].t + addr, data, n);
     return 0;
 }
 
 int ah_fast_dxl_inject_hardware_error(int k, int64_t bits)
 {
     if (bad_index(k)) return AH_FAST_DXL_EARG;
-    g_chain.servo[k].inject_hardware_error(bits);
+    chain().servo[k].inject_hardware_error(bits);
     return 0;
 }
 
 int64_t ah_fast_dxl_counter(int k, int which)
 {
     if (bad_index(k)) return AH_FAST_DXL_EARG;
-    if (which == AH_FAST_DXL_COUNT_INSTRUCTIONS) return g_chain.servo[k].instructions;
-    if (which == AH_FAST_DXL_COUNT_CRC_ERRORS) return g_chain.servo[k].crc_errors;
+    if (which == AH_FAST_DXL_COUNT_INSTRUCTIONS) return chain().servo[k].instructions;
+    if (which == AH_FAST_DXL_COUNT_CRC_ERRORS) return chain().servo[k].crc_errors;
     return AH_FAST_DXL_EARG;
 }
 

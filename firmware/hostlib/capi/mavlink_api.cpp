@@ -8,7 +8,7 @@
 
 #include "mavlink/failsafe.h"
 #include "mavlink/node.h"
-#include "sim_mem_io.h"
+#include "../hal/sim_mem_io.h"
 
 using namespace ah;
 

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <cstdint>
 
-#include "app_api.h"  // ah_app_pwm_pulse_us: the quantised high time on an ESC pin
+#include "../capi/app_api.h"  // ah_app_pwm_pulse_us: the quantised high time on an ESC pin
+#include "../hal/sim_instance.h"
 
 namespace {
+using ah::sim::state;
 
 constexpr int kEscs = 4;
 constexpr double kOneshotDivider = 8.0;
@@ -73,7 +75,11 @@ struct EscDecoder {
     double output() const { return armed ? throttle : 0.0; }
 };
 
-EscDecoder g_esc[kEscs];
+// what the chips of one simulated board hold (sim_instance.h)
+struct EscState {
+    EscDecoder esc[kEscs];
+};
+EscState &escs() { return state<EscState>(); }
 
 }  // namespace
 
@@ -90,7 +96,7 @@ int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int one
     for (double x : v)
         if (!std::isfinite(x)) return -1;
     if (!(pulse_max_us > pulse_min_us && pulse_min_us > 0.0)) return -1;
-    EscDecoder &e = g_esc[ch];
+    EscDecoder &e = escs().esc[ch];
     e.pulse_min_us = pulse_min_us;
     e.pulse_max_us = pulse_max_us;
     e.oneshot125 = oneshot125 != 0;
@@ -107,7 +113,7 @@ int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int one
 int ah_fast_esc_pulse(int ch, double width_us, double t_s)
 {
     if (ch < 0 || ch >= kEscs) return -1;
-    g_esc[ch].pulse(width_us, t_s);
+    escs().esc[ch].pulse(width_us, t_s);
     return 0;
 }
 
@@ -116,14 +122,14 @@ int ah_fast_esc_pulse(int ch, double width_us, double t_s)
 void ah_fast_esc_step(double t_s, double *throttle_out)
 {
     for (int k = 0; k < kEscs; ++k) {
-        g_esc[k].pulse(static_cast<double>(ah_app_pwm_pulse_us(k)), t_s);
-        if (throttle_out) throttle_out[k] = g_esc[k].output();
+        escs().esc[k].pulse(static_cast<double>(ah_app_pwm_pulse_us(k)), t_s);
+        if (throttle_out) throttle_out[k] = escs().esc[k].output();
     }
 }
 
 // State of ESC ch: throttle [%] (EscSim.throttle()), armed, rejected pulses; -1 / NaN for a bad channel.
-double ah_fast_esc_throttle(int ch) { return ch >= 0 && ch < kEscs ? g_esc[ch].output() : NAN; }
-int ah_fast_esc_armed(int ch) { return ch >= 0 && ch < kEscs ? (g_esc[ch].armed ? 1 : 0) : -1; }
-int64_t ah_fast_esc_rejected(int ch) { return ch >= 0 && ch < kEscs ? int64_t(g_esc[ch].rejected) : -1; }
+double ah_fast_esc_throttle(int ch) { return ch >= 0 && ch < kEscs ? escs().esc[ch].output() : NAN; }
+int ah_fast_esc_armed(int ch) { return ch >= 0 && ch < kEscs ? (escs().esc[ch].armed ? 1 : 0) : -1; }
+int64_t ah_fast_esc_rejected(int ch) { return ch >= 0 && ch < kEscs ? int64_t(escs().esc[ch].rejected) : -1; }
 
 }  // extern "C"

@@ -1,0 +1,301 @@
+// lockstep_api.cpp — the compiled lockstep stepper (see lockstep_api.h): the Python
+// Sitl.step of aerohook.sim.sitl, one step after another in C++, operation for
+// operation in the same order and the same floating-point expressions, so a span of
+// K steps leaves the firmware, the chip models and the world where K Python steps
+// would have left them.
+#include "lockstep_api.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "aerohook/ah_actuators.h"
+#include "aerohook/ah_world.h"
+#include "mavlink/mav.h"
+#include "../chips/sim_fast_baro.h"
+#include "../chips/sim_fast_chips.h"
+#include "../chips/sim_fast_esc.h"
+#include "../chips/sim_fast_xh430.h"
+#include "app_api.h"
+#include "sensors_api.h"
+
+namespace {
+
+constexpr double kP0Pa = 101325.0;
+constexpr int kLinkUsb = 0, kLinkCompanion = 1;
+constexpr uint32_t kAdvanceFirstUs = 100;  // the pass runs at the start of the period
+
+// a normal deviate buffer the caller filled (the Sitl's seeded generator)
+struct Noise {
+    const double *z;
+    size_t n, i;
+    // three deviates times sigma (step() checked that a whole step's worth is there)
+    void take3(double sigma, double out[3])
+    {
+        out[0] = sigma * z[i];
+        out[1] = sigma * z[i + 1];
+        out[2] = sigma * z[i + 2];
+        i += 3;
+    }
+};
+
+// R(q)^T v for a quaternion [w, x, y, z], normalised first (Sitl's _world_to_body)
+void world_to_body(const double q[4], const double v[3], double out[3])
+{
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    const double w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
+    const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - z * w), r02 = 2 * (x * z + y * w);
+    const double r10 = 2 * (x * y + z * w), r11 = 1 - 2 * (x * x + z * z), r12 = 2 * (y * z - x * w);
+    const double r20 = 2 * (x * z - y * w), r21 = 2 * (y * z + x * w), r22 = 1 - 2 * (x * x + y * y);
+    out[0] = r00 * v[0] + r10 * v[1] + r20 * v[2];
+    out[1] = r01 * v[0] + r11 * v[1] + r21 * v[2];
+    out[2] = r02 * v[0] + r12 * v[1] + r22 * v[2];
+}
+
+// unit quaternion of a rotation vector (series near zero)
+void rotvec_to_quat(const double v[3], double q[4])
+{
+    const double th = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const double k = th <= 1e-3 ? 0.5 - th * th / 48.0 + std::pow(th, 4.0) / 3840.0 : std::sin(0.5 * th) / th;
+    q[0] = std::cos(0.5 * th);
+    q[1] = k * v[0];
+    q[2] = k * v[1];
+    q[3] = k * v[2];
+}
+
+// Hamilton product a b
+void quat_mul(const double a[4], const double b[4], double o[4])
+{
+    o[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    o[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    o[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    o[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+// ENU position and FLU->ENU quaternion -> NED position and ZYX Euler angles of FRD->NED
+void camera_pose_ned(const double p[3], const double q[4], float ned[3], float rpy[3])
+{
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    const double n2 = w * w + x * x + y * y + z * z;
+    const double r00 = 1.0 - 2.0 * (y * y + z * z) / n2;
+    const double r10 = 2.0 * (x * y + z * w) / n2;
+    const double r20 = 2.0 * (x * z - y * w) / n2, r21 = 2.0 * (y * z + x * w) / n2;
+    const double r22 = 1.0 - 2.0 * (x * x + y * y) / n2;
+    ned[0] = static_cast<float>(p[1]);
+    ned[1] = static_cast<float>(p[0]);
+    ned[2] = static_cast<float>(-p[2]);
+    rpy[0] = static_cast<float>(std::atan2(r21, r22));
+    rpy[1] = static_cast<float>(std::asin(r20 < -1.0 ? -1.0 : r20 > 1.0 ? 1.0 : r20));
+    rpy[2] = static_cast<float>(std::atan2(r00, r10));
+}
+
+bool feed(int link, const mavlink_message_t &m)
+{
+    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+    const uint16_t n = mavlink_msg_to_send_buffer(buf, &m);
+    return ah_app_link_feed(link, buf, n) == n;
+}
+
+// a sender's own MAVLink 2 status (sequence only, unsigned), apart from the firmware's channels
+mavlink_status_t sender(uint32_t seq)
+{
+    mavlink_status_t s;
+    std::memset(&s, 0, sizeof s);
+    s.current_tx_seq = static_cast<uint8_t>(seq);
+    return s;
+}
+
+class Span {
+public:
+    Span(const ah_lockstep_config_t &c, ah_lockstep_state_t &st, ah_lockstep_span_t &sp)
+        : c_(c), st_(st), sp_(sp), w_(static_cast<ah_world_t *>(sp.world)),
+          tr_(static_cast<ah_world_truth_t *>(sp.truth)), noise_{sp.noise, sp.noise_n, sp.noise_i}
+    {
+    }
+
+    // one step; AH_LOCKSTEP_OK or why it could not be done (nothing changed for the
+    // resumable errors: ENOISE and EFULL are checked before anything moves)
+    int step(uint32_t k)
+    {
+        if (noise_.i + 12 > noise_.n) return AH_LOCKSTEP_ENOISE;
+        if (sp_.tx_cap - sp_.tx_n < 2 * kLinkTxCap || sp_.chunk_cap - sp_.chunk_n < 2) return AH_LOCKSTEP_EFULL;
+        while (ev_ < sp_.n_events && sp_.events[ev_].step <= st_.steps) apply(sp_.events[ev_++]);
+        if (int e = chips(); e) return e;
+        if (int e = camera(); e) return e;
+        if (int e = heartbeat(); e) return e;
+        if (c_.state_source_truth) ah_app_set_external_state(tr_->xi, tr_->nu);
+        const uint32_t t0 = ah_sim_time_us();
+        ah_app_advance(kAdvanceFirstUs < c_.dt_us ? kAdvanceFirstUs : c_.dt_us);
+        if (ah_fast_dxl_exchange2(tr_->xi[7], tr_->xi[8], tr_->nu[6], tr_->nu[7], double(st_.t_us) * 1e-6) < 0)
+            return AH_LOCKSTEP_EDXL;
+        const uint32_t spent = ah_sim_time_us() - t0;
+        if (spent < c_.dt_us) ah_app_advance(c_.dt_us - spent);
+        drain(kLinkUsb);
+        drain(kLinkCompanion);
+        ah_fast_esc_step(double(st_.t_us) * 1e-6, st_.throttle);
+        st_.joint_current[0] = ah_fast_dxl_current(0);
+        st_.joint_current[1] = ah_fast_dxl_current(1);
+        if (int e = world(); e) return e;
+        st_.t_us += c_.dt_us;
+        ++st_.steps;
+        if (sp_.samples) sample(sp_.samples[k]);
+        return AH_LOCKSTEP_OK;
+    }
+
+    size_t noise_index() const { return noise_.i; }
+
+private:
+    static constexpr size_t kLinkTxCap = 1u << 17;  // a link's tx queue (app_api.cpp MemLink)
+
+    void apply(const ah_lockstep_event_t &e)
+    {
+        if (e.kind == AH_LOCKSTEP_SETPOINT) ah_app_set_setpoint(e.v, e.v[3]);
+        else if (e.kind == AH_LOCKSTEP_JOINT_TARGET) ah_app_set_joint_target(e.v);
+    }
+
+    int chips()
+    {
+        if (!c_.imu_frozen) {
+            double na[3], ng[3];
+            noise_.take3(c_.accel_sigma, na);
+            noise_.take3(c_.gyro_sigma, ng);
+            const double *sf = tr_->specific_force_B, *om = tr_->omega_B, *ba = c_.accel_bias, *bg = c_.gyro_bias;
+            if (ah_fast_imu_set_truth(sf[0] + na[0] + ba[0], sf[1] + na[1] + ba[1], sf[2] + na[2] + ba[2],
+                                      om[0] + ng[0] + bg[0], om[1] + ng[1] + bg[1], om[2] + ng[2] + bg[2]))
+                return AH_LOCKSTEP_ECHIPS;
+        }
+        if (st_.steps % 5 != 0) return AH_LOCKSTEP_OK;  // field and pressure: the chips' output rates are <= 200 Hz
+        double m[3];
+        world_to_body(tr_->xi + 3, c_.mag_W, m);
+        if (c_.hard_iron_on)
+            for (int i = 0; i < 3; ++i) m[i] = m[i] + c_.mag_hard_iron[i];
+        if (ah_fast_mags_set_field(m[0], m[1], m[2])) return AH_LOCKSTEP_ECHIPS;
+        const double p = kP0Pa * std::pow(1.0 - 2.25577e-5 * tr_->xi[2], 5.25588);  // standard atmosphere
+        if (ah_fast_baros_set_truth(p, 25.0)) return AH_LOCKSTEP_ECHIPS;
+        return AH_LOCKSTEP_OK;
+    }
+
+    int camera()
+    {
+        if (c_.camera_period_us == 0 || st_.t_us < st_.next_cam_us) return AH_LOCKSTEP_OK;
+        st_.next_cam_us += c_.camera_period_us;
+        double np[3], rv[3], dq[4], q[4];
+        noise_.take3(c_.camera_pos_sigma, np);
+        const double p[3] = {tr_->xi[0] + np[0], tr_->xi[1] + np[1], tr_->xi[2] + np[2]};
+        noise_.take3(c_.camera_att_sigma, rv);  // the truth composed with a small rotation (body side)
+        rotvec_to_quat(rv, dq);
+        quat_mul(tr_->xi + 3, dq, q);
+        ++st_.camera_sent;
+        float ned[3], rpy[3], cov[21] = {};
+        cov[0] = NAN;  // covariance unknown
+        camera_pose_ned(p, q, ned, rpy);
+        mavlink_status_t s = sender(st_.camera_seq);
+        mavlink_message_t m;
+        mavlink_msg_vision_position_estimate_pack_status(c_.camera_sysid, c_.camera_compid, &s, &m, st_.t_us, ned[0],
+                                                         ned[1], ned[2], rpy[0], rpy[1], rpy[2], cov, 0);
+        st_.camera_seq = (st_.camera_seq + 1) & 0xFF;
+        return feed(kLinkCompanion, m) ? AH_LOCKSTEP_OK : AH_LOCKSTEP_ELINK;
+    }
+
+    int heartbeat()
+    {
+        if (c_.heartbeat_period_us == 0 || st_.t_us < st_.next_hb_us) return AH_LOCKSTEP_OK;
+        st_.next_hb_us += c_.heartbeat_period_us;
+        mavlink_status_t s = sender(st_.gcs_seq);
+        mavlink_message_t m;
+        mavlink_msg_heartbeat_pack_status(c_.gcs_sysid, c_.gcs_compid, &s, &m, MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0,
+                                          0, 0);
+        st_.gcs_seq = (st_.gcs_seq + 1) & 0xFF;
+        return feed(kLinkUsb, m) ? AH_LOCKSTEP_OK : AH_LOCKSTEP_ELINK;
+    }
+
+    void drain(int link)
+    {
+        const size_t n = ah_app_link_take_tx(link, sp_.tx + sp_.tx_n, sp_.tx_cap - sp_.tx_n);
+        if (n == 0) return;
+        ah_lockstep_chunk_t &ch = sp_.chunks[sp_.chunk_n++];
+        ch.t_us = st_.t_us;
+        ch.link = link;
+        ch.offset = static_cast<uint32_t>(sp_.tx_n);
+        ch.len = static_cast<uint32_t>(n);
+        sp_.tx_n += n;
+    }
+
+    int world()
+    {
+        ah_plant_input_t in;
+        std::memset(&in, 0, sizeof in);
+        for (int i = 0; i < 4; ++i) {
+            const double u = st_.throttle[i];
+            if (!std::isfinite(u) || u < 0.0 || u > AH_THROTTLE_MAX) return AH_LOCKSTEP_EWORLD;
+            in.throttle[i] = u;
+        }
+        for (int j = 0; j < 2; ++j) {
+            if (!std::isfinite(st_.joint_current[j])) return AH_LOCKSTEP_EWORLD;
+            in.joint_cmd[j] = st_.joint_current[j];
+        }
+        in.battery_v = c_.battery_v;
+        const int s = ah_world_step(w_, &in, double(c_.dt_us) * 1e-6, tr_);
+        if (s < 0) {
+            sp_.world_status = s;
+            return AH_LOCKSTEP_EWORLD;
+        }
+        tr_->pallet_event = w_->last_event;
+        return AH_LOCKSTEP_OK;
+    }
+
+    void sample(ah_lockstep_sample_t &o)
+    {
+        std::memcpy(o.xi, tr_->xi, sizeof o.xi);
+        std::memcpy(o.nu, tr_->nu, sizeof o.nu);
+        ah_app_diag(&diag_);
+        std::memcpy(o.est_xi, diag_.xi, sizeof o.est_xi);
+        std::memcpy(o.q_des, diag_.q_des, sizeof o.q_des);
+        std::memcpy(o.joint_ref, diag_.joint_ref, sizeof o.joint_ref);
+        o.armed = diag_.armed;
+        o.failsafe = diag_.failsafe;
+        o.fs_action = diag_.fs_action;
+        int contact = tr_->hook_contact;
+        for (int i = 0; i < AH_WORLD_NFEET; ++i) contact |= tr_->foot_contact[i];
+        o.contact = contact != 0;
+    }
+
+    const ah_lockstep_config_t &c_;
+    ah_lockstep_state_t &st_;
+    ah_lockstep_span_t &sp_;
+    ah_world_t *w_;
+    ah_world_truth_t *tr_;
+    Noise noise_;
+    size_t ev_ = 0;
+    ah_app_diag_t diag_;
+};
+
+}  // namespace
+
+extern "C" {
+
+uint32_t ah_lockstep_run(ah_sim_instance_t *h, const ah_lockstep_config_t *cfg, ah_lockstep_state_t *st,
+                         ah_lockstep_span_t *span, uint32_t steps)
+{
+    if (!cfg || !st || !span || !span->world || !span->truth || !span->tx || !span->chunks || cfg->dt_us == 0 ||
+        span->tx_n > span->tx_cap || span->chunk_n > span->chunk_cap || span->noise_i > span->noise_n ||
+        (span->noise_n && !span->noise) || (span->n_events && !span->events) || ah_fast_dxl_count() < 0) {
+        if (span) span->error = AH_LOCKSTEP_EARG;
+        return 0;
+    }
+    ah_sim_instance_t *const prev = ah_sim_instance_select(h);
+    span->error = AH_LOCKSTEP_OK;
+    Span s(*cfg, *st, *span);
+    uint32_t k = 0;
+    for (; k < steps; ++k) {
+        const int e = s.step(k);
+        if (e != AH_LOCKSTEP_OK) {
+            span->error = e;
+            break;
+        }
+    }
+    span->noise_i = s.noise_index();
+    ah_sim_instance_select(prev);
+    return k;
+}
+
+}  // extern "C"

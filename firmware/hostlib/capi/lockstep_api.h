@@ -1,0 +1,104 @@
+/* lockstep_api.h — extern "C" surface of the compiled lockstep stepper (lockstep.cpp):
+ * whole spans of SITL steps in one call. Each 1 ms step does what
+ * aerohook.sim.sitl.Sitl's Python step does: truth -> IMU, magnetometer and barometer
+ * register models (seeded noise from the caller's buffer), the camera's
+ * VISION_POSITION_ESTIMATE and the ground station's HEARTBEAT into the firmware links,
+ * the FlightApp passes on the sim HAL, the XH430 chain exchange, the link bytes out,
+ * the ESC decoders, the servo currents and the world step (shared_c ah_world_step).
+ * The outgoing link bytes and per-step samples go into the caller's arrays; Python
+ * handles the edges between spans. aerohook.sim.sitl reads this header itself
+ * (aerohook.fwlib.header_cdef): keep it plain C. */
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "instance_api.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* What stays fixed over a span (SitlConfig). */
+typedef struct {
+    uint32_t dt_us;
+    uint32_t camera_period_us;     /* 0: no camera frames */
+    uint32_t heartbeat_period_us;  /* 0: no ground-station heartbeats */
+    int32_t state_source_truth;    /* 1: the controller flies on the truth (ah_app_set_external_state) */
+    int32_t imu_frozen;            /* 1: the IMU models keep their last sample (no noise drawn) */
+    int32_t hard_iron_on;          /* 1: mag_hard_iron is added to the field */
+    uint8_t camera_sysid, camera_compid, gcs_sysid, gcs_compid;
+    double accel_sigma, gyro_sigma, camera_pos_sigma, camera_att_sigma; /* per sample */
+    double battery_v;
+    double accel_bias[3], gyro_bias[3], mag_hard_iron[3]; /* FLU, SI */
+    double mag_W[3];               /* the Earth field in {W} [T] */
+} ah_lockstep_config_t;
+
+/* What moves from span to span (both ways). */
+typedef struct {
+    uint64_t t_us, next_cam_us, next_hb_us, steps;
+    uint32_t camera_sent;
+    uint32_t camera_seq, gcs_seq;  /* the senders' next MAVLink sequence numbers */
+    double throttle[4];            /* [%] the ESCs drove the motors with in the last step */
+    double joint_current[2];       /* [A] the servos' current command in the last step */
+} ah_lockstep_state_t;
+
+/* A scenario event applied before the chips of the step that starts with st->steps == step. */
+enum { AH_LOCKSTEP_SETPOINT = 1, AH_LOCKSTEP_JOINT_TARGET = 2 };
+typedef struct {
+    uint64_t step;
+    int32_t kind;
+    double v[4];                   /* setpoint: x, y, z, yaw; joint target: theta1, theta2 */
+} ah_lockstep_event_t;
+
+/* One step's sample, taken after its world step. */
+typedef struct {
+    double xi[9], nu[8];           /* the truth */
+    double est_xi[9];              /* the firmware's state estimate */
+    double q_des[4], joint_ref[2];
+    int32_t armed, failsafe, fs_action;
+    int32_t contact;               /* the hook or a foot touches the ground */
+} ah_lockstep_sample_t;
+
+/* A run of bytes a firmware link sent in one step. */
+typedef struct {
+    uint64_t t_us;                 /* the step's start */
+    int32_t link;
+    uint32_t offset, len;          /* in tx */
+} ah_lockstep_chunk_t;
+
+enum {
+    AH_LOCKSTEP_OK = 0,
+    AH_LOCKSTEP_ENOISE = 1,        /* the noise buffer ran out (refill and go on) */
+    AH_LOCKSTEP_EFULL = 2,         /* the tx or chunk arrays are full (drain and go on) */
+    AH_LOCKSTEP_ECHIPS = -1,       /* a chip truth was not finite */
+    AH_LOCKSTEP_EDXL = -2,         /* the XH430 exchange refused */
+    AH_LOCKSTEP_EWORLD = -3,       /* the world step failed (status in world_status) */
+    AH_LOCKSTEP_ELINK = -4,        /* a link's receive buffer was full */
+    AH_LOCKSTEP_EARG = -5
+};
+
+typedef struct {
+    void *world;                   /* ah_world_t * (shared_c) */
+    void *truth;                   /* ah_world_truth_t *: the current truth in, the last one out */
+    const double *noise;           /* standard normals, consumed from noise_i on */
+    size_t noise_n, noise_i;
+    const ah_lockstep_event_t *events; /* sorted by step */
+    size_t n_events;
+    ah_lockstep_sample_t *samples; /* NULL or one per step */
+    uint8_t *tx;                   /* the bytes the links sent */
+    size_t tx_cap, tx_n;
+    ah_lockstep_chunk_t *chunks;
+    size_t chunk_cap, chunk_n;
+    int32_t error;                 /* AH_LOCKSTEP_* of the step that stopped the span */
+    int32_t world_status;
+} ah_lockstep_span_t;
+
+/* Up to `steps` steps of instance h (selected for the span); returns the steps done.
+ * Fewer when span->error says why (the state is that after the last step done). */
+uint32_t ah_lockstep_run(ah_sim_instance_t *h, const ah_lockstep_config_t *cfg, ah_lockstep_state_t *st,
+                         ah_lockstep_span_t *span, uint32_t steps);
+
+#ifdef __cplusplus
+}
+#endif

@@ -1,0 +1,193 @@
+"""The compiled lockstep stepper behind ``Sitl.step`` / ``Sitl.run_steps``
+(firmware/hostlib/capi/lockstep_api.cpp): whole spans of 1 ms steps in one C call,
+Python only at the edges.
+
+A span does, step after step, what the Python step of ``Sitl`` does (chips <- truth with
+the seeded noise, camera frame and ground-station heartbeat into the links, the firmware
+passes, the XH430 exchange, the ESC decoders, the world step), in the same order and with
+the same floating-point expressions; the noise comes from the Sitl's own buffered stream
+of standard normals, so a run gives the same flight either way. What the firmware sent
+comes back as byte chunks stamped with their step's time, handed to ``on_tx`` and the
+ground-station parser after the span, as the Python step does after each step.
+
+Configurations that need Python inside the step (the Python register simulators, the
+camera fault model, a signing ground station) are left to the Python step.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .world import _truth
+
+if TYPE_CHECKING:
+    from .sitl import Sitl
+
+__all__ = ["Lockstep", "SAMPLE_DTYPE", "EVENT_DTYPE", "SETPOINT", "JOINT_TARGET"]
+
+SETPOINT, JOINT_TARGET = 1, 2   # AH_LOCKSTEP_SETPOINT / _JOINT_TARGET
+
+# ah_lockstep_sample_t / ah_lockstep_event_t as numpy records (layouts checked against the C structs)
+SAMPLE_DTYPE = np.dtype([("xi", "f8", 9), ("nu", "f8", 8), ("est_xi", "f8", 9), ("q_des", "f8", 4),
+                         ("joint_ref", "f8", 2), ("armed", "i4"), ("failsafe", "i4"), ("fs_action", "i4"),
+                         ("contact", "i4")])
+EVENT_DTYPE = np.dtype([("step", "u8"), ("kind", "i4"), ("pad", "i4"), ("v", "f8", 4)])
+
+_SPAN_MAX = 1000                 # steps per C call at most
+_TX_CAP = 4 << 20                # bytes the links may send in one call
+_CHUNK_CAP = 2 * _SPAN_MAX + 8   # two links per step
+_ERRORS = {-1: (ValueError, "chip truth must be finite (specific force, rate, field or pressure)"),
+           -2: (ValueError, "the XH430 exchange was refused (the firmware's servo UART has no baud rate?)"),
+           -3: (ValueError, "the world step failed"),
+           -4: (RuntimeError, "firmware link receive buffer full"),
+           -5: (ValueError, "bad lockstep arguments")}
+
+
+class Lockstep:
+    """The compiled stepper of one Sitl (its buffers, allocated once)."""
+
+    def __init__(self, sitl: "Sitl") -> None:
+        self.sitl = s = sitl
+        ffi, c = s.ffi, s.cfg
+        if ffi.sizeof("ah_lockstep_sample_t") != SAMPLE_DTYPE.itemsize or \
+                ffi.sizeof("ah_lockstep_event_t") != EVENT_DTYPE.itemsize:
+            raise ImportError("lockstep_api.h no longer has the layouts sitl_lockstep.py reads")
+        self.cfg = cfg = ffi.new("ah_lockstep_config_t *")
+        cfg.dt_us = c.dt_us
+        cfg.camera_period_us = int(round(1e6 / c.camera_hz)) if c.camera_hz > 0 else 0
+        cfg.heartbeat_period_us = int(round(1e6 / c.gcs_heartbeat_hz)) if c.gcs_heartbeat_hz > 0 else 0
+        cfg.state_source_truth = int(c.state_source == "truth")
+        cfg.hard_iron_on = int(tuple(c.mag_hard_iron) != (0.0, 0.0, 0.0))
+        cfg.camera_sysid, cfg.camera_compid = s.pi.srcSystem, s.pi.srcComponent
+        cfg.gcs_sysid, cfg.gcs_compid = s.gcs.srcSystem, s.gcs.srcComponent
+        cfg.accel_sigma, cfg.gyro_sigma = c.accel_sigma, c.gyro_sigma
+        cfg.camera_pos_sigma, cfg.camera_att_sigma = c.camera_pos_sigma, c.camera_att_sigma
+        cfg.battery_v = c.battery_v
+        from .sitl import _MAG_W
+        for i in range(3):
+            cfg.accel_bias[i], cfg.gyro_bias[i] = c.accel_bias[i], c.gyro_bias[i]
+            cfg.mag_hard_iron[i], cfg.mag_W[i] = c.mag_hard_iron[i], _MAG_W[i]
+        self.st = ffi.new("ah_lockstep_state_t *")
+        self.span = sp = ffi.new("ah_lockstep_span_t *")
+        self._tx = ffi.new("uint8_t[]", _TX_CAP)
+        self._chunks = ffi.new("ah_lockstep_chunk_t[]", _CHUNK_CAP)
+        sp.tx, sp.tx_cap = self._tx, _TX_CAP
+        sp.chunks, sp.chunk_cap = self._chunks, _CHUNK_CAP
+        # the world's C structs belong to the shared_c extension's ffi: handed over as addresses
+        from .world import ffi as wffi
+        self._wffi = wffi
+        sp.world = ffi.cast("void *", int(wffi.cast("uintptr_t", s.world._w)))
+        sp.truth = ffi.cast("void *", int(wffi.cast("uintptr_t", s.world._tr)))
+        self._truth_size = wffi.sizeof("ah_world_truth_t")
+        self._noise: np.ndarray | None = None   # the Sitl's noise list as an array (rebuilt when it changes)
+        self._noise_list: list | None = None
+        self._run = s.lib.ah_lockstep_run
+        self.fast = (c.fast_chips and c.fast_baro and c.fast_esc and c.fast_servos
+                     and s._exchange_raw is not None and s._cam is None)
+
+    def usable(self) -> bool:
+        """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
+        s = self.sitl
+        return self.fast and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
+
+    # ------------------------------------------------------------------ noise
+    def _noise_for(self, need: int) -> None:
+        """At least ``need`` normals from the Sitl's position on, in span.noise (the same list
+        Sitl._gauss3 draws from: blocks of the seeded generator, consumed in order)."""
+        s = self.sitl
+        if len(s._z) - s._zi < need:
+            s._z = s._z[s._zi:] + s.rng.standard_normal(max(s._NOISE_BLOCK, need)).tolist()
+            s._zi = 0
+        if self._noise_list is not s._z:
+            self._noise_list = s._z
+            self._noise = np.array(s._z, dtype=np.float64)
+        sp = self.span
+        sp.noise = s.ffi.cast("double *", s.ffi.from_buffer(self._noise))
+        sp.noise_n, sp.noise_i = len(self._noise), s._zi
+
+    # ------------------------------------------------------------------ one call
+    def run(self, n: int, events: np.ndarray | None = None, samples: np.ndarray | None = None) -> int:
+        """n steps in spans; events (EVENT_DTYPE, absolute step numbers, sorted) applied on the
+        way; samples (SAMPLE_DTYPE, n of them) filled. Returns n (raises on a failed step)."""
+        s, ffi = self.sitl, self.sitl.ffi
+        st, sp = self.st, self.span
+        s.use()
+        self._to_c()
+        done = 0
+        if events is not None and len(events):
+            if events.dtype != EVENT_DTYPE:
+                raise ValueError("events must be an EVENT_DTYPE array")
+            events = np.ascontiguousarray(events)
+        if samples is not None and (samples.dtype != SAMPLE_DTYPE or len(samples) < n or
+                                    not samples.flags.c_contiguous):
+            raise ValueError(f"samples must be a contiguous SAMPLE_DTYPE array of at least {n}")
+        ev_i = 0
+        while done < n:
+            k = min(n - done, _SPAN_MAX)
+            self._noise_for(12 * k + 12)
+            if events is not None and len(events):
+                while ev_i < len(events) and events["step"][ev_i] < st.steps:
+                    ev_i += 1
+                rest = events[ev_i:]
+                sp.events, sp.n_events = ffi.cast("ah_lockstep_event_t *", ffi.from_buffer(rest)), len(rest)
+            else:
+                sp.events, sp.n_events = ffi.NULL, 0
+            sp.samples = (ffi.cast("ah_lockstep_sample_t *", ffi.from_buffer(samples[done:]))
+                          if samples is not None else ffi.NULL)
+            sp.tx_n, sp.chunk_n = 0, 0
+            got = self._run(s._inst, self.cfg, st, sp, k)
+            s._zi = sp.noise_i
+            done += got
+            self._from_c()
+            self._deliver()
+            s.raise_pending()
+            if sp.error < 0:
+                exc, text = _ERRORS.get(sp.error, (RuntimeError, f"lockstep error {sp.error}"))
+                if sp.error == -3:
+                    text += f" (ah_world_step status {sp.world_status}: bad throttle/current or a non-finite state)"
+                raise exc(text)
+        return done
+
+    # ------------------------------------------------------------------ edges
+    def _to_c(self) -> None:
+        s, st = self.sitl, self.st
+        st.t_us, st.steps = s.t_us, s._steps
+        st.next_cam_us, st.next_hb_us = s._next_cam_us, s._next_hb_us
+        st.camera_sent = s.camera_frames["sent"]
+        st.camera_seq, st.gcs_seq = s.pi.seq, s.gcs.seq
+        self.cfg.imu_frozen = int(bool(s.imu_frozen))
+        # the truth the next step reads: the Sitl's (the world's struct holds it after a step)
+        raw = s.truth.__dict__.get("_raw")
+        if raw is None:
+            raw = s.world.truth().__dict__["_raw"]
+        self._wffi.memmove(s.world._tr, raw.base, self._truth_size)
+
+    def _from_c(self) -> None:
+        s, st = self.sitl, self.st
+        s.t_us, s._steps = int(st.t_us), int(st.steps)
+        s._next_cam_us, s._next_hb_us = int(st.next_cam_us), int(st.next_hb_us)
+        s.camera_frames["sent"] = int(st.camera_sent)
+        s.pi.seq, s.gcs.seq = int(st.camera_seq), int(st.gcs_seq)
+        s.throttle[:] = s.ffi.unpack(st.throttle, 4)
+        s.joint_current[:] = s.ffi.unpack(st.joint_current, 2)
+        s.truth = _truth(s.world._tr)
+
+    def _deliver(self) -> None:
+        """The link bytes of the span, step by step, as the Python step hands them on."""
+        s, sp = self.sitl, self.span
+        if not sp.chunk_n:
+            return
+        data = s.ffi.buffer(self._tx, sp.tx_n)[:]
+        on_tx, keep = s.on_tx, s.keep_messages
+        if on_tx is None and not keep:
+            return
+        for i in range(sp.chunk_n):
+            ch = self._chunks[i]
+            part = data[ch.offset:ch.offset + ch.len]
+            if on_tx is not None:
+                on_tx(int(ch.link), part, int(ch.t_us))
+            if ch.link == 0 and s.keep_messages:
+                s.received.extend(s.gcs_rx.parse_buffer(part) or [])
+
+
