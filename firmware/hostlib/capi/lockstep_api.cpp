@@ -5,12 +5,14 @@
 // would have left them.
 #include "lockstep_api.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 
 #include "aerohook/ah_actuators.h"
 #include "aerohook/ah_world.h"
 #include "mavlink/mav.h"
+#include "../hal/sim_hal.h"
 #include "../chips/sim_fast_baro.h"
 #include "../chips/sim_fast_chips.h"
 #include "../chips/sim_fast_esc.h"
@@ -119,31 +121,62 @@ public:
         if (noise_.i + 12 > noise_.n) return AH_LOCKSTEP_ENOISE;
         if (sp_.tx_cap - sp_.tx_n < 2 * kLinkTxCap || sp_.chunk_cap - sp_.chunk_n < 2) return AH_LOCKSTEP_EFULL;
         while (ev_ < sp_.n_events && sp_.events[ev_].step <= st_.steps) apply(sp_.events[ev_++]);
+        mark();
         if (int e = chips(); e) return e;
+        lap(AH_LOCKSTEP_PHASE_CHIPS);
         if (int e = camera(); e) return e;
         if (int e = heartbeat(); e) return e;
         if (c_.state_source_truth) ah_app_set_external_state(tr_->xi, tr_->nu);
+        lap(AH_LOCKSTEP_PHASE_LINKS_IN);
         const uint32_t t0 = ah_sim_time_us();
         ah_app_advance(kAdvanceFirstUs < c_.dt_us ? kAdvanceFirstUs : c_.dt_us);
+        lap(AH_LOCKSTEP_PHASE_FIRMWARE);
         if (ah_fast_dxl_exchange2(tr_->xi[7], tr_->xi[8], tr_->nu[6], tr_->nu[7], double(st_.t_us) * 1e-6) < 0)
             return AH_LOCKSTEP_EDXL;
+        lap(AH_LOCKSTEP_PHASE_SERVOS);
         const uint32_t spent = ah_sim_time_us() - t0;
         if (spent < c_.dt_us) ah_app_advance(c_.dt_us - spent);
+        lap(AH_LOCKSTEP_PHASE_FIRMWARE);
         drain(kLinkUsb);
         drain(kLinkCompanion);
+        lap(AH_LOCKSTEP_PHASE_LINKS_OUT);
         ah_fast_esc_step(double(st_.t_us) * 1e-6, st_.throttle);
         st_.joint_current[0] = ah_fast_dxl_current(0);
         st_.joint_current[1] = ah_fast_dxl_current(1);
+        lap(AH_LOCKSTEP_PHASE_ESC);
         if (int e = world(); e) return e;
+        lap(AH_LOCKSTEP_PHASE_WORLD);
         st_.t_us += c_.dt_us;
         ++st_.steps;
         if (sp_.samples) sample(sp_.samples[k]);
+        lap(AH_LOCKSTEP_PHASE_SAMPLE);
         return AH_LOCKSTEP_OK;
     }
 
     size_t noise_index() const { return noise_.i; }
 
 private:
+    using Clock = std::chrono::steady_clock;
+    void mark()
+    {
+        if (sp_.timing) t_ = Clock::now();
+    }
+    // the time since the last mark goes to phase p (the firmware's minus the I2C models it called)
+    void lap(int p)
+    {
+        if (!sp_.timing) return;
+        const Clock::time_point now = Clock::now();
+        double ns = std::chrono::duration<double, std::nano>(now - t_).count();
+        if (p == AH_LOCKSTEP_PHASE_FIRMWARE) {
+            const double dev = ah::sim::take_device_time_ns();
+            sp_.phase_ns[AH_LOCKSTEP_PHASE_I2C_MODELS] += dev;
+            ns -= dev;
+        }
+        sp_.phase_ns[p] += ns;
+        t_ = now;
+    }
+    Clock::time_point t_{};
+
     static constexpr size_t kLinkTxCap = 1u << 17;  // a link's tx queue (app_api.cpp MemLink)
 
     void apply(const ah_lockstep_event_t &e)
@@ -284,6 +317,8 @@ uint32_t ah_lockstep_run(ah_sim_instance_t *h, const ah_lockstep_config_t *cfg, 
     }
     ah_sim_instance_t *const prev = ah_sim_instance_select(h);
     span->error = AH_LOCKSTEP_OK;
+    ah::sim::set_device_timing(span->timing != 0);
+    ah::sim::take_device_time_ns();
     Span s(*cfg, *st, *span);
     uint32_t k = 0;
     for (; k < steps; ++k) {
@@ -294,6 +329,7 @@ uint32_t ah_lockstep_run(ah_sim_instance_t *h, const ah_lockstep_config_t *cfg, 
         }
     }
     span->noise_i = s.noise_index();
+    ah::sim::set_device_timing(false);
     ah_sim_instance_select(prev);
     return k;
 }

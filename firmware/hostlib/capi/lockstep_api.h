@@ -92,7 +92,23 @@ typedef struct {
     size_t chunk_cap, chunk_n;
     int32_t error;                 /* AH_LOCKSTEP_* of the step that stopped the span */
     int32_t world_status;
+    /* timing != 0: wall time per phase added to phase_ns (AH_LOCKSTEP_PHASE_*), for the bench */
+    int32_t timing;
+    double phase_ns[9];
 } ah_lockstep_span_t;
+
+/* the phases of a step, as timed */
+enum {
+    AH_LOCKSTEP_PHASE_CHIPS = 0,      /* truth -> IMU / magnetometer / barometer models (noise included) */
+    AH_LOCKSTEP_PHASE_LINKS_IN = 1,   /* camera frame and heartbeat packed and fed */
+    AH_LOCKSTEP_PHASE_FIRMWARE = 2,   /* the FlightApp passes (the I2C register models they read excluded) */
+    AH_LOCKSTEP_PHASE_I2C_MODELS = 3, /* the register models answering the firmware's I2C transfers */
+    AH_LOCKSTEP_PHASE_SERVOS = 4,     /* the XH430 chain exchange */
+    AH_LOCKSTEP_PHASE_LINKS_OUT = 5,  /* the link bytes taken out */
+    AH_LOCKSTEP_PHASE_ESC = 6,        /* ESC decoders and servo currents */
+    AH_LOCKSTEP_PHASE_WORLD = 7,      /* ah_world_step */
+    AH_LOCKSTEP_PHASE_SAMPLE = 8      /* the per-step sample (diag) */
+};
 
 /* Up to `steps` steps of instance h (selected for the span); returns the steps done.
  * Fewer when span->error says why (the state is that after the last step done). */

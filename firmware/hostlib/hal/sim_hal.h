@@ -55,6 +55,11 @@ struct I2cStats {
 };
 I2cStats i2c_stats(uint8_t port);
 
+// For the lockstep bench: while on, the wall time the device models spend answering
+// transfers (fast chips or callback) is added up, per instance [ns].
+void set_device_timing(bool on);
+double take_device_time_ns();
+
 // Watchdog and GPIO state for tests.
 bool watchdog_running();
 uint32_t watchdog_timeout_ms();

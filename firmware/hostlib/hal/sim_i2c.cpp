@@ -1,6 +1,7 @@
 // sim_i2c.cpp — the host I2C HAL: transfers go to a device-simulator callback
 // (Python, through cffi) unless a C++ chip model owns the address and cost sim time like the real bus: 9 clocks per byte
 // plus START/STOP at the configured clock; a fault costs the full timeout.
+#include <chrono>
 #include <cstring>
 
 #include "hal/hal.h"
@@ -14,6 +15,7 @@ namespace {
 constexpr uint32_t kRecoverClocks = 10;  // 9 clocks + STOP
 
 I2cCallback device_callback();  // the selected instance's (below)
+double *device_timer();          // nullptr unless set_device_timing(true)
 
 class SimI2cBus final : public hal::I2cBus {
 public:
@@ -62,11 +64,14 @@ public:
             spend(bits_us(1 + 9 + 9 + 1));
             return fail(hal::I2cStatus::nak);
         }
+        double *const timer = device_timer();
+        const auto t0 = timer ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
         int r = fast_chip_transfer(port, addr7, hal::micros(), tx, ntx, rx, nrx);
         if (r == fast_not_mine) {
             const I2cCallback cb = device_callback();
             r = cb ? cb(port, addr7, hal::micros(), tx, ntx, rx, nrx) : int(cb_nak_addr);
         }
+        if (timer) *timer += std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
         if (r == cb_nak_addr) {
             spend(bits_us(1 + 9 + 1));
             if (nrx) std::memset(rx, 0xFF, nrx);
@@ -114,9 +119,12 @@ private:
 struct I2cState {
     SimI2cBus buses[hal::kI2cPortCount];
     I2cCallback cb = nullptr;
+    bool timing = false;
+    double device_ns = 0.0;
 };
 I2cState &i2c() { return state<I2cState>(); }
 I2cCallback device_callback() { return i2c().cb; }
+double *device_timer() { return i2c().timing ? &i2c().device_ns : nullptr; }
 
 SimI2cBus &bus(uint8_t port)
 {
@@ -159,6 +167,14 @@ void reset_i2c_counters()
 }
 
 I2cStats i2c_stats(uint8_t port) { return bus(port).stats; }
+
+void set_device_timing(bool on) { i2c().timing = on; }
+double take_device_time_ns()
+{
+    const double t = i2c().device_ns;
+    i2c().device_ns = 0.0;
+    return t;
+}
 
 }  // namespace ah::sim
 

@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="sitl: seed of the runs")
     p.add_argument("--no-breakdown", action="store_true", help="sitl: skip the instrumented breakdown run")
     p.add_argument("--frames", type=int, default=40, help="vision: rendered frames per resolution")
-    p.add_argument("--json", action="store_true", help="vision: print the figures as JSON")
+    p.add_argument("--json", action="store_true", help="sitl, vision: print the figures as JSON")
     p.set_defaults(func=run)
 
 
@@ -48,7 +48,12 @@ def _sitl(args: argparse.Namespace) -> int:
     from ..sim import sitl_bench
 
     r = sitl_bench.run(args.duration, args.runs, args.seed, breakdown=not args.no_breakdown)
-    print(sitl_bench.format_result(r))
+    if args.json:
+        import json
+
+        print(json.dumps(sitl_bench.as_json(r), indent=2))
+    else:
+        print(sitl_bench.format_result(r))
     return 0
 
 

@@ -1,119 +1,86 @@
 """``aerohook bench sitl``: how fast the lockstep SITL runs, and where a 1 ms step goes.
 
-Two kinds of run of the default flight (``sitl_flight.fly``, 1 kHz, estimator in the
-loop, no tlog):
+Runs of the default flight (``sitl_flight.fly``, 1 kHz, estimator in the loop, no tlog),
+all in one process, one after the other:
 
-- clean runs (nothing instrumented): simulated seconds per wall second, the median
-  of ``runs`` flights of ``duration`` s each;
-- one instrumented run: the same flight with wall-clock timers wrapped around the
-  phases of ``Sitl.step`` (the wrappers cost a little themselves, so its total is
-  somewhat above a clean step). The firmware's share is the time inside
-  ``ah_app_advance`` minus the device simulators it calls back into (the sim I2C
-  callback's bus transfers); the cffi crossings of those callbacks stay in it.
+- clean runs in compiled spans (``sitl_lockstep``): simulated seconds per wall second,
+  the median of ``runs`` flights of ``duration`` s, and per CPU second of this process
+  (less disturbed by other load on the machine);
+- the same flight with one Python ``Sitl.step`` per 1 ms (the stepping of before, kept
+  for the configurations the compiled stepper does not cover): the same-run reference
+  of what compiling the loop gained;
+- one timed run: the compiled span's own wall-clock timers around each phase of a step
+  (firmware passes, the I2C register models they read, the other device models, the
+  links, the world step, the per-step sample); what is left of the wall time is Python
+  around the spans (flight plan, figures, delivery of the link bytes);
+- the bare plant: the SITL's World stepped alone, 1 ms at a time from Python and as one C
+  loop (ah_world_run), started where the SITL's starts.
 """
 from __future__ import annotations
 
+import os
 import statistics
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
 from .sitl import Sitl, SitlConfig
 from .sitl_flight import FlightPlan, fly
 
-__all__ = ["BenchResult", "run", "format_result"]
+__all__ = ["BenchResult", "run", "format_result", "as_json"]
+
+_PHASES = ("sensor models <- truth (noise)", "links in (camera frame, GCS heartbeat)",
+           "firmware passes (FlightApp)", "I2C register models (inside the passes)", "XH430 chain exchange",
+           "links out (bytes taken)", "ESC decoders, servo currents", "world (ah_world_step)",
+           "per-step sample (diag, truth)")
 
 
 @dataclass
 class BenchResult:
     duration_s: float
-    runs: list[float]                      # simulated s per wall s, one per clean run
+    runs: list[float]                      # simulated s per wall s, one per clean compiled run
     median: float
-    cpu_median: float                      # simulated s per CPU s of this process (less disturbed by a busy machine)
-    steps: int                             # steps of the instrumented run
-    us_per_step: dict[str, float] = field(default_factory=dict)   # phase -> wall us per step
-    # the reference in the same run: the SITL's own World stepped alone (no firmware, no devices)
-    plant_only: dict[str, float] = field(default_factory=dict)    # loop -> simulated s per wall s
+    cpu_median: float                      # simulated s per CPU s of this process
+    python_step: dict[str, float] = field(default_factory=dict)  # the per-step Python loop: wall, cpu
+    steps: int = 0                         # steps of the timed run
+    us_per_step: dict[str, float] = field(default_factory=dict)  # phase -> wall us per step
+    groups: dict[str, float] = field(default_factory=dict)       # firmware / devices / plant / links / glue
+    plant_only: dict[str, float] = field(default_factory=dict)   # loop -> simulated s per wall s
+    load_average: list[float] = field(default_factory=list)      # 1, 5, 15 min at the start and the end
 
 
-class _Timer:
-    """Accumulated wall time of the calls of one wrapped callable."""
-
-    def __init__(self) -> None:
-        self.total = 0.0
-
-    def wrap(self, fn: Callable[..., Any]) -> Callable[..., Any]:
-        clock = time.perf_counter
-
-        def timed(*args: Any, **kw: Any) -> Any:
-            t0 = clock()
-            try:
-                return fn(*args, **kw)
-            finally:
-                self.total += clock() - t0
-        return timed
-
-
-class _TimedLib:
-    """The firmware library with ah_app_advance timed (every other symbol passes through)."""
-
-    def __init__(self, lib: Any, timer: _Timer) -> None:
-        self._lib = lib
-        self.ah_app_advance = timer.wrap(lib.ah_app_advance)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._lib, name)
-
-
-def _instrumented(duration: float, seed: int) -> tuple[int, dict[str, float]]:
+def _flight(duration: float, seed: int, compiled: bool = True, timing: bool = False) -> tuple[Sitl, dict, float]:
     sitl = Sitl(SitlConfig(seed=seed))
-    t = {k: _Timer() for k in ("step", "advance", "i2c", "chips", "xh430", "esc", "world", "links")}
-    sitl.step = t["step"].wrap(sitl.step)  # type: ignore[method-assign]
-    sitl.lib = _TimedLib(sitl.lib, t["advance"])
-    sitl.bus.transfer = t["i2c"].wrap(sitl.bus.transfer)  # type: ignore[method-assign]
-    sitl._set_chips = t["chips"].wrap(sitl._set_chips)  # type: ignore[method-assign]
-    if sitl._exchange_raw is not None:  # the C++ chain: one call per step does all of the exchange
-        sitl._exchange_raw = t["xh430"].wrap(sitl._exchange_raw)
-    else:
-        sitl.servos.transmit = t["xh430"].wrap(sitl.servos.transmit)  # type: ignore[method-assign]
-    sitl.world.step = t["world"].wrap(sitl.world.step)  # type: ignore[method-assign]
-    if sitl._fast_esc is not None:  # the C++ decoders: one call per step
-        sitl._fast_esc.step = t["esc"].wrap(sitl._fast_esc.step)  # type: ignore[method-assign]
-    else:
-        for esc in sitl.escs:
-            esc.pulse = t["esc"].wrap(esc.pulse)  # type: ignore[method-assign]
-    for name in ("_camera", "_gcs", "_drain_links"):
-        setattr(sitl, name, t["links"].wrap(getattr(sitl, name)))
-    wall0 = time.perf_counter()
-    fly(sitl, duration, FlightPlan())
-    wall = time.perf_counter() - wall0
+    sitl._lockstep.fast = sitl._lockstep.fast and compiled
+    sitl._lockstep.span.timing = int(timing)
+    c0 = time.process_time()
+    s = fly(sitl, duration, FlightPlan())
+    return sitl, s, duration / max(time.process_time() - c0, 1e-9)
+
+
+def _timed(duration: float, seed: int) -> tuple[int, dict[str, float], dict[str, float]]:
+    sitl, s, _ = _flight(duration, seed, timing=True)
     n = sitl._steps
-    us = {k: v.total / n * 1e6 for k, v in t.items()}
-    devices = us["chips"] + us["i2c"] + us["xh430"] + us["esc"]
-    out = {
-        "world (ah_world_step + Truth)": us["world"],
-        "firmware pass (C, with the I2C callback crossings)": us["advance"] - us["i2c"],
-        "device simulators": devices,
-        "  chips <- truth (noise, set_truth)": us["chips"],
-        # with the fast chips and barometers (C++) nothing answers here: their time is in the pass
-        "  I2C register files (Python bus transfers)": us["i2c"],
-        "  XH430 chain (Protocol 2.0)": us["xh430"],
-        "  ESC pulse decoders": us["esc"],
-        "MAVLink links (camera, GCS, drain)": us["links"],
-    }
-    out["rest of Sitl.step (glue)"] = us["step"] - sum(out[k] for k in (
-        "world (ah_world_step + Truth)", "firmware pass (C, with the I2C callback crossings)", "device simulators",
-        "MAVLink links (camera, GCS, drain)"))
-    out["flight plan loop (setpoints, diag, figures)"] = wall / n * 1e6 - us["step"]
-    out["total per step (instrumented)"] = wall / n * 1e6
-    return n, out
+    sp = sitl._lockstep.span
+    us = {name: sp.phase_ns[i] / n * 1e-3 for i, name in enumerate(_PHASES)}
+    total = s["wall_s"] / n * 1e6
+    inside = sum(us.values())
+    us["Python between spans (plan, figures, link delivery)"] = total - inside
+    us["total per step (timed run)"] = total
+    groups = {"firmware": us[_PHASES[2]],
+              "devices": us[_PHASES[0]] + us[_PHASES[3]] + us[_PHASES[4]] + us[_PHASES[6]],
+              "plant": us[_PHASES[7]],
+              "links": us[_PHASES[1]] + us[_PHASES[5]],
+              "logging (samples)": us[_PHASES[8]],
+              "glue (Python)": total - inside}
+    return n, us, groups
 
 
 def _plant_only(duration: float, seed: int, runs: int) -> dict[str, float]:
     """Simulated s per wall s of the SITL's World alone, median of ``runs``: stepped
-    1 ms at a time from Python (what Sitl.step calls) and as one C loop
-    (ah_world_run over all steps, the bare plant). The World starts where the SITL's
-    does (on the ground, its pallet placed) with the rotors at the hover command."""
+    1 ms at a time from Python and as one C loop (ah_world_run over all steps, the bare
+    plant). The World starts where the SITL's does (on the ground, its pallet placed)
+    with the rotors at the hover command."""
     import numpy as np
 
     n = int(round(duration * 1e3))
@@ -138,23 +105,39 @@ def _plant_only(duration: float, seed: int, runs: int) -> dict[str, float]:
 
 
 def run(duration: float = 10.0, runs: int = 3, seed: int = 0, breakdown: bool = True) -> BenchResult:
+    load = list(os.getloadavg())
     rates, cpu = [], []
     for _ in range(runs):
-        sitl = Sitl(SitlConfig(seed=seed))
-        c0 = time.process_time()
-        s = fly(sitl, duration, FlightPlan())
-        cpu.append(duration / max(time.process_time() - c0, 1e-9))
+        _, s, c = _flight(duration, seed)
+        cpu.append(c)
         rates.append(float(s["realtime_factor"]))
-    steps, us = _instrumented(duration, seed) if breakdown else (0, {})
+    # the stepping of before, in the same run (shorter: it is several times slower)
+    py_s = max(1.0, duration / 4)
+    _, s, c = _flight(py_s, seed, compiled=False)
+    python_step = {"duration_s": py_s, "wall": float(s["realtime_factor"]), "cpu": c}
+    steps, us, groups = _timed(duration, seed) if breakdown else (0, {}, {})
     plant = _plant_only(duration, seed, runs)
-    return BenchResult(duration, rates, statistics.median(rates), statistics.median(cpu), steps, us, plant)
+    load += list(os.getloadavg())
+    return BenchResult(duration, rates, statistics.median(rates), statistics.median(cpu), python_step, steps, us,
+                       groups, plant, load)
+
+
+def as_json(r: BenchResult) -> dict:
+    return asdict(r)
 
 
 def format_result(r: BenchResult) -> str:
-    lines = [f"lockstep SITL at 1 kHz: {r.median:.2f} simulated s per wall s "
+    la = r.load_average
+    lines = [f"lockstep SITL at 1 kHz, compiled spans: {r.median:.2f} simulated s per wall s "
              f"(median of {len(r.runs)} runs of {r.duration_s:g} s: " + ", ".join(f"{v:.2f}" for v in r.runs) + ")",
              f"  = {1e3 / r.median:.1f} us of wall time per 1 ms step; {r.cpu_median:.2f} simulated s per CPU s "
-             "of this process (the machine's other load left out)"]
+             "of this process (the machine's other load left out)",
+             f"  machine load average {la[0]:.2f} at the start, {la[3]:.2f} at the end" if len(la) >= 4 else ""]
+    if r.python_step:
+        p = r.python_step
+        lines.append(f"  reference, one Python Sitl.step per 1 ms ({p['duration_s']:g} s): {p['wall']:.2f} sim s per "
+                     f"wall s, {p['cpu']:.2f} per CPU s: the compiled spans run {r.median / p['wall']:.1f}x "
+                     f"(wall), {r.cpu_median / p['cpu']:.1f}x (CPU) faster")
     for k, v in r.plant_only.items():
         if k.endswith("[per CPU s]"):
             continue
@@ -162,7 +145,8 @@ def format_result(r: BenchResult) -> str:
         lines.append(f"  reference, {k:<40s} {v:8.1f} sim s per wall s ({1e3 / v:6.1f} us per step; "
                      f"{cpu:8.1f} per CPU s): the SITL step costs {v / r.median:5.1f}x it")
     if r.us_per_step:
-        lines.append(f"per-step cost, one instrumented run ({r.steps} steps; timers add their own overhead):")
+        lines.append(f"per-step cost, one timed run ({r.steps} steps; wall clock, the timers cost a little):")
         for k, v in r.us_per_step.items():
-            lines.append(f"  {k:<52s} {v:8.1f} us")
-    return "\n".join(lines)
+            lines.append(f"  {k:<52s} {v:8.2f} us")
+        lines.append("by kind: " + ", ".join(f"{k} {v:.2f} us" for k, v in r.groups.items()))
+    return "\n".join(x for x in lines if x)

@@ -90,6 +90,13 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         from tqdm import tqdm
         bar = tqdm(total=n, unit="ms", desc="sitl", mininterval=0.5, leave=False)
     wall0 = time.perf_counter()
+    if each_step is None and sitl._lockstep.usable():
+        from .sitl_flight_spans import fly_spans
+        figures = fly_spans(sitl, n, plan, faults, kinds, (x0, y0, z0), hover_from, first_fault, realtime, bar)
+        wall = time.perf_counter() - wall0
+        if bar is not None:
+            bar.close()
+        return _summary(sitl, plan, duration, wall, figures)
     for k in range(n):
         t = k * dt
         while faults and faults[0][0] <= t:
@@ -149,6 +156,18 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
     if bar is not None:
         bar.close()
     wall = time.perf_counter() - wall0
+    figures = {"pos_err": pos_err, "att_err": att_err, "joint_err": joint_err, "est_pos_err": est_pos_err,
+               "est_att_err": est_att_err, "max_tilt": max_tilt, "armed_at": armed_at,
+               "touchdown_speed": touchdown_speed, "fs_events": fs_events, "hover_from": hover_from}
+    return _summary(sitl, plan, duration, wall, figures)
+
+
+def _summary(sitl: Sitl, plan: FlightPlan, duration: float, wall: float, f: dict) -> dict:
+    """The summary figures of a flight from what its loop gathered."""
+    pos_err, att_err, joint_err = f["pos_err"], f["att_err"], f["joint_err"]
+    est_pos_err, est_att_err = f["est_pos_err"], f["est_att_err"]
+    max_tilt, armed_at, touchdown_speed = f["max_tilt"], f["armed_at"], f["touchdown_speed"]
+    fs_events, hover_from = f["fs_events"], f["hover_from"]
     d = sitl.diag()
 
     def rms(a) -> float | None:
@@ -172,15 +191,15 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         "position_rms_m": rms(pe_norm),
         "position_max_m": peak(pe_norm),
         "position_rms_xyz_m": [rms(pe[:, i]) for i in range(3)] if len(pe) else None,
-        "attitude_rms_deg": None if not att_err else math.degrees(rms(att_err)),
-        "attitude_max_deg": None if not att_err else math.degrees(peak(att_err)),
+        "attitude_rms_deg": None if not len(att_err) else math.degrees(rms(att_err)),
+        "attitude_max_deg": None if not len(att_err) else math.degrees(peak(att_err)),
         "max_tilt_deg": max_tilt,
         "touchdown_speed_mps": touchdown_speed,
         "disarmed": not d["armed"],
         "failsafes": fs_events,
-        "joint_tracking_rms_rad": [rms(np.array(joint_err)[:, i]) for i in range(2)] if joint_err else None,
+        "joint_tracking_rms_rad": [rms(np.array(joint_err)[:, i]) for i in range(2)] if len(joint_err) else None,
         "estimator_position_rms_m": rms(np.linalg.norm(ep, axis=1)) if len(ep) else None,
-        "estimator_attitude_rms_deg": None if not est_att_err else math.degrees(rms(est_att_err)),
+        "estimator_attitude_rms_deg": None if not len(est_att_err) else math.degrees(rms(est_att_err)),
         "final_position_m": sitl.truth.xi[0:3].tolist(),
         "final_joints_rad": sitl.truth.xi[7:9].tolist(),
         "armed": d["armed"],

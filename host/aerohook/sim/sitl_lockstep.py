@@ -89,7 +89,8 @@ class Lockstep:
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
         s = self.sitl
-        return self.fast and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
+        return (self.fast and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
+                and "_exchange_dxl" not in s.__dict__)  # servo_lost swaps the exchange for silence
 
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
@@ -156,7 +157,11 @@ class Lockstep:
         st.next_cam_us, st.next_hb_us = s._next_cam_us, s._next_hb_us
         st.camera_sent = s.camera_frames["sent"]
         st.camera_seq, st.gcs_seq = s.pi.seq, s.gcs.seq
-        self.cfg.imu_frozen = int(bool(s.imu_frozen))
+        c, cfg = s.cfg, self.cfg
+        cfg.imu_frozen = int(bool(s.imu_frozen))
+        # what a fault may have switched off since (camera_lost, gcs_lost)
+        cfg.camera_period_us = int(round(1e6 / c.camera_hz)) if c.camera_hz > 0 else 0
+        cfg.heartbeat_period_us = int(round(1e6 / c.gcs_heartbeat_hz)) if c.gcs_heartbeat_hz > 0 else 0
         # the truth the next step reads: the Sitl's (the world's struct holds it after a step)
         raw = s.truth.__dict__.get("_raw")
         if raw is None:
