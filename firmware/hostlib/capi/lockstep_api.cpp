@@ -5,6 +5,8 @@
 // would have left them.
 #include "lockstep_api.h"
 
+#include "instance_api.h"
+
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -225,7 +227,6 @@ private:
         mavlink_message_t m;
         mavlink_msg_vision_position_estimate_pack_status(c_.camera_sysid, c_.camera_compid, &s, &m, st_.t_us, ned[0],
                                                          ned[1], ned[2], rpy[0], rpy[1], rpy[2], cov, 0);
-        st_.camera_seq = (st_.camera_seq + 1) & 0xFF;
         return feed(kLinkCompanion, m) ? AH_LOCKSTEP_OK : AH_LOCKSTEP_ELINK;
     }
 
@@ -237,7 +238,6 @@ private:
         mavlink_message_t m;
         mavlink_msg_heartbeat_pack_status(c_.gcs_sysid, c_.gcs_compid, &s, &m, MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, 0,
                                           0, 0);
-        st_.gcs_seq = (st_.gcs_seq + 1) & 0xFF;
         return feed(kLinkUsb, m) ? AH_LOCKSTEP_OK : AH_LOCKSTEP_ELINK;
     }
 
@@ -306,7 +306,7 @@ private:
 
 extern "C" {
 
-uint32_t ah_lockstep_run(ah_sim_instance_t *h, const ah_lockstep_config_t *cfg, ah_lockstep_state_t *st,
+uint32_t ah_lockstep_run(struct ah_sim_instance *h, const ah_lockstep_config_t *cfg, ah_lockstep_state_t *st,
                          ah_lockstep_span_t *span, uint32_t steps)
 {
     if (!cfg || !st || !span || !span->world || !span->truth || !span->tx || !span->chunks || cfg->dt_us == 0 ||

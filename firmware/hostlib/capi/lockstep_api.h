@@ -13,8 +13,6 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "instance_api.h"
-
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -38,7 +36,8 @@ typedef struct {
 typedef struct {
     uint64_t t_us, next_cam_us, next_hb_us, steps;
     uint32_t camera_sent;
-    uint32_t camera_seq, gcs_seq;  /* the senders' next MAVLink sequence numbers */
+    uint32_t camera_seq, gcs_seq;  /* the senders' MAVLink sequence numbers (pymavlink's pack() keeps
+                                      them: only its send() advances them) */
     double throttle[4];            /* [%] the ESCs drove the motors with in the last step */
     double joint_current[2];       /* [A] the servos' current command in the last step */
 } ah_lockstep_state_t;
@@ -112,7 +111,7 @@ enum {
 
 /* Up to `steps` steps of instance h (selected for the span); returns the steps done.
  * Fewer when span->error says why (the state is that after the last step done). */
-uint32_t ah_lockstep_run(ah_sim_instance_t *h, const ah_lockstep_config_t *cfg, ah_lockstep_state_t *st,
+uint32_t ah_lockstep_run(struct ah_sim_instance *h, const ah_lockstep_config_t *cfg, ah_lockstep_state_t *st,
                          ah_lockstep_span_t *span, uint32_t steps);
 
 #ifdef __cplusplus
