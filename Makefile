@@ -88,7 +88,7 @@ $(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py
 	$(PYTHON) tools/gen_params_c.py $< $@
 gen: $(GEN_PARAMS) $(MAVLINK_STAMP)
 
-$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/est_reference.py) | $(VENV)/.stamp
+$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/helpers/est_reference.py) | $(VENV)/.stamp
 	$(PY) tests/vectors/write_c_headers.py $(BUILD)/vectors
 	@touch $@
 

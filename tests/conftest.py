@@ -2,16 +2,25 @@
 
 ``make_target(name)`` builds a Makefile target once per session (the firmware host
 library, the SITL binary, ...) so that a bare `pytest` works as well as `make test`.
+
+The tests mirror the source tree: tests/shared_c (the C core through Python),
+tests/firmware (the firmware through its host library), tests/host/<area> (the
+Python package). Helpers several folders share live in tests/helpers and are
+imported as ``from helpers.mav_helpers import ...``: this folder is put on sys.path
+here, whatever the import mode.
 """
 from __future__ import annotations
 
 import fcntl
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT / "tests") not in sys.path:
+    sys.path.insert(0, str(ROOT / "tests"))
 _built: dict[str, Path] = {}
 
 

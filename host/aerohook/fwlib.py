@@ -5,7 +5,7 @@ gives them an extern "C" surface, one header per part (sensors_api.h, app_api.h,
 that its .cpp includes. Each Python module that drives a part reads that header with
 ``header_cdef(name)`` (never a hand-kept copy) and gets its own cffi library object
 over the same shared object with ``load(cdef)`` (ABI mode: no compiler needed at
-import; tests/test_fwlib_headers.py checks headers and exports agree).
+import; tests/firmware/hostlib/test_fwlib_headers.py checks headers and exports agree).
 """
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from mav_helpers import D, Gcs, bytewise_int, int_from_bytewise, tunables
+from helpers.mav_helpers import D, Gcs, bytewise_int, int_from_bytewise, tunables
 
 RADIO, USB, COMPANION = 0, 1, 2
 APC220_RATES = [1200, 2400, 4800, 9600, 19200, 38400, 57600]

@@ -1,7 +1,7 @@
 """The per-call fast path of aerohook.dynamics (aerohook._fastcall) and the batch API
 give the checked path's numbers, fall back for inputs the fast path cannot take, and
 keep its errors; frames() agrees with Pinocchio's forward kinematics on the model
-built from the parameter dict alone (tests/pin_model.py)."""
+built from the parameter dict alone (tests/helpers/pin_model.py)."""
 from __future__ import annotations
 
 import gc
@@ -99,7 +99,7 @@ def test_batch_equals_single_calls_and_names_a_bad_row(prm):
 
 def test_frames_match_pinocchio_forward_kinematics(prm):
     pin = pytest.importorskip("pinocchio")
-    import pin_model
+    from helpers import pin_model
 
     model, data = pin_model.build(prm.to_dict())
     hook = model.getFrameId("hook")

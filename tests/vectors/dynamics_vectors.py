@@ -1,4 +1,4 @@
-"""Dynamics reference vectors from Pinocchio (through tests/pin_model.py) for the C
+"""Dynamics reference vectors from Pinocchio (through tests/helpers/pin_model.py) for the C
 test tests/c/test_dynamics.c, which runs on the host and on the Cortex-M7.
 
 Two vehicles: the default one (read straight from params.toml, so this module does
@@ -23,7 +23,7 @@ else:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
-import pin_model  # noqa: E402
+from helpers import pin_model  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 N_STATES = 6  # per vehicle

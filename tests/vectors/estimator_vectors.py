@@ -1,6 +1,6 @@
 """Estimator reference vectors for the C test (tests/c/test_estimator.c): a
 short simulated flight run through the independent numpy reference
-(tests/est_reference.py, scipy rotations), and one unscented transform computed
+(tests/helpers/est_reference.py, scipy rotations), and one unscented transform computed
 by filterpy."""
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, unscented_transform
 from scipy.spatial.transform import Rotation
 
-import est_reference as ref
+from helpers import est_reference as ref
 
 K = 40          # IMU steps
 DT = 1e-3

@@ -1,5 +1,5 @@
 """Reference vectors for the Euler-Lagrange model (tests/c/test_lagrange.c, host
-and Cortex-M7), computed by Pinocchio through tests/pin_model.py.
+and Cortex-M7), computed by Pinocchio through tests/helpers/pin_model.py.
 
 Two vehicles: the default one (read straight from params.toml, so this module does
 not need the compiled aerohook core) and a perturbed one (off-centre base CoM, full
@@ -22,7 +22,7 @@ else:  # pragma: no cover
     import tomli as tomllib  # type: ignore[no-redef]
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
-import pin_model  # noqa: E402
+from helpers import pin_model  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 N_STATES = 8  # per vehicle

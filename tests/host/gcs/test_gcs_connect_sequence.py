@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from mav_helpers import int_from_bytewise, tunables
+from helpers.mav_helpers import int_from_bytewise, tunables
 from sitl_link import Station, sitl
 
 

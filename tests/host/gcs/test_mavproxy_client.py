@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from mav_helpers import tunables
+from helpers.mav_helpers import tunables
 from sitl_link import Station, sitl
 
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from mav_helpers import tunables
+from helpers.mav_helpers import tunables
 from sitl_link import sitl
 
 mavsdk = pytest.importorskip("mavsdk")

@@ -7,17 +7,13 @@ tool sent is compared with the SDK's encoding of the same instruction."""
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # tests/ (dxl_sdk_port)
+from helpers.dxl_sdk_port import CapturePort
 
-from dxl_sdk_port import CapturePort  # noqa: E402
-
-from aerohook.cli import main  # noqa: E402
-from aerohook.servo.bringup import firmware_settings  # noqa: E402
+from aerohook.cli import main
+from aerohook.servo.bringup import firmware_settings
 from aerohook.servo.client import DxlClient, NoReply  # noqa: E402
 from aerohook.servo.transport import SerialTransport  # noqa: E402
 from aerohook.sim.devices.xh430 import XH430  # noqa: E402

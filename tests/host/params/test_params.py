@@ -1,0 +1,77 @@
+"""The single default parameter file: SPEC section 4 values and section 6 layout,
+checked against physics (hover throttle, DH geometry) rather than copied output."""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aerohook import params, rotation
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def test_spec_section6_layout():
+    d = params.default().to_dict()
+    assert d["gravity"] == 9.80665
+    assert [b["name"] for b in d["bodies"]] == ["base", "link1", "link2"]
+    for b in d["bodies"]:
+        assert set(b) >= {"name", "mass", "com", "inertia"}
+        assert np.asarray(b["inertia"]).shape == (3, 3)
+    assert len(d["dh"]) == 3 and all(set(r) >= {"alpha", "a", "d", "theta_offset"} for r in d["dh"])
+    r = d["rotors"]
+    assert np.asarray(r["positions"]).shape == (4, 3) and r["spin"] == [1, 1, -1, -1]
+    assert {"k_r", "k_t", "k_tau"} <= set(r)
+
+
+def test_total_mass_and_k_t_unit_fix_give_hover_at_51_percent():
+    p = params.default()
+    assert p.total_mass == pytest.approx(1.582, abs=1e-9)
+    # kgf fit of the thesis times g: four rotors must lift the vehicle at ~51 % (SPEC)
+    assert p["rotors"]["k_t"] == pytest.approx(1.095e-6 * 9.80665, rel=2e-3)
+    assert p.hover_throttle() == pytest.approx(51.0, abs=0.1)
+    thrust_max = 4 * p["rotors"]["k_t"] * (p["rotors"]["k_r"] * 100.0) ** 2
+    assert thrust_max / (p.total_mass * p["gravity"]) == pytest.approx(3.8, abs=0.1)
+
+
+def test_dh_table_hangs_the_hook_straight_down_and_points_it_aft_at_plus_90_deg():
+    p = params.default().to_dict()
+    arm = p["arm"]
+    hook = rotation.dh_chain(p["dh"], [0.0, 0.0])[-1]
+    np.testing.assert_allclose(hook[:3, 3], [0, 0, -(arm["l0"] + arm["l1"] + arm["l2"])], atol=1e-15)
+    hook = rotation.dh_chain(p["dh"], [0.0, math.pi / 2])[-1]
+    np.testing.assert_allclose(hook[:3, 3], [-arm["l2"], 0, -(arm["l0"] + arm["l1"])], atol=1e-15)
+    # joint 1 turns about +z_B, joint 2 about +y_B at theta_1 = 0
+    frames = rotation.dh_chain(p["dh"], [0.0, 0.0])
+    np.testing.assert_allclose(frames[0][:3, 2], [0, 0, 1], atol=1e-15)
+    np.testing.assert_allclose(frames[1][:3, 2], [0, 1, 0], atol=1e-15)
+
+
+def test_rotor_positions_are_the_arms_minus_the_com_offset():
+    pos = np.asarray(params.default()["rotors"]["positions"])
+    geometric = np.array([[1, -1], [-1, 1], [1, 1], [-1, -1]]) * 0.159
+    np.testing.assert_allclose(pos[:, :2], geometric - [0.004, -0.002], atol=1e-12)
+
+
+def test_c_struct_round_trip_and_validation():
+    p = params.default()
+    c = p.to_c()
+    assert c.k_t == p["rotors"]["k_t"] and c.bodies[2].com[1] == 0.12
+    bad = p.to_dict()
+    bad["bodies"][1]["mass"] = -1.0
+    with pytest.raises(ValueError, match="mass"):
+        params.Params.from_dict(bad)
+
+
+def test_firmware_defaults_are_generated_from_the_same_file(tmp_path):
+    out = tmp_path / "vehicle_default.c"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "gen_params_c.py"),
+                    str(ROOT / "host" / "aerohook" / "data" / "params.toml"), str(out)], check=True)
+    text = out.read_text()
+    d = params.default().to_dict()
+    assert f"p->k_t = {d['rotors']['k_t']!r};" in text
+    assert f"p->bodies[0].mass = {d['bodies'][0]['mass']!r};" in text
