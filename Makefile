@@ -70,10 +70,10 @@ $(VENV)/.stamp: pyproject.toml setup.py
 
 setup: $(VENV)/.stamp ext
 
-# rebuild aerohook._core in place when shared_c changes (the editable install
+# rebuild aerohook.core._core in place when shared_c changes (the editable install
 # points at host/aerohook, so this is all a C change needs)
 ext: $(VENV)/.stamp host/aerohook/.core_stamp
-host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/_build_core.py host/aerohook/_fastcall.c
+host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/core/_build_core.py host/aerohook/_fastcall.c
 	$(PY) setup.py -q build_ext --inplace >/dev/null
 	@touch $@
 
@@ -220,10 +220,10 @@ bench: setup $(BUILD)/host/ah_cbench $(TGT)/ah_cbench.elf
 	$(BUILD)/host/ah_cbench
 	@echo "== shared_c on the Cortex-M7 under qemu (instructions per call) =="
 	timeout 600 $(QEMU) -kernel $(TGT)/ah_cbench.elf
-	$(PY) -m aerohook.bench
+	$(PY) -m aerohook.bench.dynamics
 
 clean:
-	rm -rf $(BUILD) host/aerohook/_core*.so host/aerohook/.core_stamp
+	rm -rf $(BUILD) host/aerohook/core/_core*.so host/aerohook/_fastcall*.so host/aerohook/.core_stamp
 
 # ---------------------------------------------------------------- MAVLink parameters, fuzzing
 # The firmware's tunable-parameter table is generated from the [[tunable]] section of

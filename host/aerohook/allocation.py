@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._ffi import check, dptr, f64, ffi, lib
+from .core.ffi import check, dptr, f64, ffi, lib
 from .params import Params, default
 
 __all__ = ["Allocator", "Allocation"]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._ffi import check, dptr, f64, ffi, lib
+from .core.ffi import check, dptr, f64, ffi, lib
 from .params import Params, default
 
 __all__ = ["Controller"]

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import check, ffi, lib
+from .core.ffi import check, ffi, lib
 from .params import Params
 
 __all__ = ["aba", "lagrange", "rnea", "mass_matrix", "kinematics", "frames", "step", "xi_dot_from_nu",
@@ -249,10 +249,10 @@ def nu_dot_from_xi_ddot(xi, xi_dot, xi_ddot) -> np.ndarray:
 
 def step(params: Params | dict, xi, nu, rotor_w, throttle, joint_cmd=(0.0, 0.0), dt: float = 1e-3, n: int = 1,
          config=None, **inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One or ``n`` plant steps from a given state (functional form of ``aerohook.plant.Plant``):
+    """One or ``n`` plant steps from a given state (functional form of ``aerohook.sim.plant.Plant``):
     returns the new (xi, nu, rotor_w). ``config`` is a ``plant.PlantConfig``; ``inputs``
     are the optional ``battery_v``, ``f_ext_W``, ``tau_ext_W`` of ``Plant.step``."""
-    from .plant import Plant  # the plant wraps these dynamics; imported late to keep this module light
+    from .sim.plant import Plant  # the plant wraps these dynamics; imported late to keep this module light
 
     prm = params if isinstance(params, Params) else Params.from_dict(params)
     plant = Plant(prm, config, xi=xi, nu=nu, rotor_w=rotor_w)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import ffi, lib
+from .core.ffi import ffi, lib
 
 __all__ = ["Estimator", "SENSORS", "FAULTS", "N"]
 

@@ -33,7 +33,8 @@ def _pressure_altitude(hpa: float) -> float:
 
 def replay(log: str | Path, gating: bool = True, use_baro: bool = True, use_mag: bool = True) -> dict[str, Any]:
     """Runs the estimator over the log; returns time series and counts."""
-    from . import frames, tlog
+    from . import frames
+    from .mavlink import tlog
     from .estimator import Estimator
 
     est: Estimator | None = None

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import check, ffi, lib
+from .core.ffi import check, ffi, lib
 from .params import Params
 
 __all__ = ["lagrange", "lagrange_inverse", "mass_matrix", "mass_matrix_derivative", "coriolis",

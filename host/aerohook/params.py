@@ -82,7 +82,7 @@ class Params:
 
     def to_c(self):
         """A freshly allocated ``ah_vehicle_t *`` (cffi) holding these parameters."""
-        from ._ffi import check, ffi, lib
+        from .core.ffi import check, ffi, lib
 
         d = self._d
         p = ffi.new("ah_vehicle_t *")

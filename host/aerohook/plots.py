@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from . import frames
-from .tlog import read_messages
+from .mavlink.tlog import read_messages
 
 __all__ = ["load_series", "render"]
 

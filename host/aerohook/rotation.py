@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._ffi import check, dptr, ffi, lib
+from .core.ffi import check, dptr, ffi, lib
 
 __all__ = [
     "mul", "conj", "normalize", "rotate", "rotate_inv", "to_matrix", "from_matrix", "xi",

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import check, dptr, f64, ffi, lib
+from .core.ffi import check, dptr, f64, ffi, lib
 from .params import Params, default
 
 __all__ = ["UamController", "UamCommand"]

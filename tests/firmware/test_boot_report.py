@@ -12,7 +12,7 @@ import pytest
 @pytest.fixture(scope="module")
 def sim(make_target):
     make_target("fwlib")
-    from aerohook.fw_sensors import Fault
+    from aerohook.fw.sensors import Fault
     from aerohook.sim.sitl import Sitl, SitlConfig
     return Sitl, SitlConfig, Fault
 

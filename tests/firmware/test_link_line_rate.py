@@ -15,7 +15,7 @@ APC220_RATES = [1200, 2400, 4800, 9600, 19200, 38400, 57600]
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_mavlink
+    from aerohook.fw import mavlink as fw_mavlink
     return fw_mavlink
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from aerohook.fw_sensors import FwSensors
+from aerohook.fw.sensors import FwSensors
 
 
 @pytest.fixture

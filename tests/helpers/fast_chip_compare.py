@@ -8,7 +8,7 @@ from typing import Callable
 
 import pytest
 
-from aerohook.fw_sensors import FwSensors
+from aerohook.fw.sensors import FwSensors
 
 
 def assert_same_state(ref, fast, what: str) -> None:

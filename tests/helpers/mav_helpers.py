@@ -6,7 +6,7 @@ import struct
 import tomllib
 from pathlib import Path
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 
 ROOT = Path(__file__).resolve().parents[2]
 D = mavlink_dialect.load()

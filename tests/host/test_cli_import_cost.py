@@ -6,7 +6,7 @@ import json
 import subprocess
 import sys
 
-HEAVY = ["numpy", "pymavlink", "scipy", "matplotlib", "cv2", "cffi", "aerohook._core", "aerohook.sim.sitl"]
+HEAVY = ["numpy", "pymavlink", "scipy", "matplotlib", "cv2", "cffi", "aerohook.core._core", "aerohook.sim.sitl"]
 
 
 def loaded_after(code: str) -> set[str]:
@@ -34,7 +34,7 @@ def test_attribute_access_still_finds_the_sub_modules():
 
 
 def test_the_scenario_names_the_parser_offers_are_the_simulators():
-    from aerohook import scenarios
+    from aerohook.sim import scenarios
     from aerohook.commands.scenario_cmd import SCENARIO_NAMES
 
     assert list(SCENARIO_NAMES) == list(scenarios.SCENARIOS)

@@ -11,7 +11,7 @@ import pytest
 
 from aerohook import dynamics as D
 from aerohook import params
-from aerohook._ffi import CoreError
+from aerohook.core.ffi import CoreError
 
 
 @pytest.fixture(scope="module")

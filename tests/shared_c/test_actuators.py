@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aerohook import actuators as A
+from aerohook.sim import actuators as A
 from aerohook import params
-from aerohook.plant import Plant, PlantConfig
+from aerohook.sim.plant import Plant, PlantConfig
 
 P = params.default()
 D = P.to_dict()

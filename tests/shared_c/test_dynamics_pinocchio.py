@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from helpers import pin_model
 from aerohook import dynamics, params
-from aerohook._ffi import CoreError
+from aerohook.core.ffi import CoreError
 
 P = params.default()
 MODEL, DATA = pin_model.build(P.to_dict())

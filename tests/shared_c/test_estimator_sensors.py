@@ -8,7 +8,7 @@ from scipy import stats
 from scipy.spatial.transform import Rotation
 
 from aerohook import params
-from aerohook._ffi import ffi, lib
+from aerohook.core.ffi import ffi, lib
 
 VEH = params.default().to_c()
 

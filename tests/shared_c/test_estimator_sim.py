@@ -9,7 +9,7 @@ from scipy.stats import chi2
 
 from helpers import est_reference as ref
 from aerohook.estimator import Estimator
-from aerohook.sensors import BITS, EVENTS, SimulatedSensors, schedule
+from aerohook.sim.sensors import BITS, EVENTS, SimulatedSensors, schedule
 
 DT = 1e-3
 SIG0 = np.r_[[0.02] * 3, [0.05] * 3, [0.05] * 3, [0.005] * 2, [0.02] * 2, [0.05] * 3, [0.005] * 3]

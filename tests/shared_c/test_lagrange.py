@@ -18,7 +18,7 @@ import pytest
 from helpers import pin_model
 from aerohook import lagrange_model as lg
 from aerohook import params as ah_params
-from aerohook._ffi import CoreError
+from aerohook.core.ffi import CoreError
 
 SEED = 20261213
 

@@ -16,7 +16,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook import params
-from aerohook.plant import Plant, PlantConfig
+from aerohook.sim.plant import Plant, PlantConfig
 
 P = params.default()
 
@@ -26,7 +26,7 @@ def zero_gravity(plant: Plant) -> None:
 
     (ah_vehicle_check, run by Params.to_c, refuses gravity <= 0 for a real vehicle,
     so the copy with gravity 0 is made on the checked struct.)"""
-    from aerohook._ffi import check, lib
+    from aerohook.core.ffi import check, lib
 
     plant._p.gravity = 0.0
     check(lib.ah_dyn_model_from_vehicle(plant._p, plant._m), "ah_dyn_model_from_vehicle")
@@ -162,7 +162,7 @@ def test_quaternion_stays_unit_over_long_rotation():
 
 
 def test_bad_input_is_refused_and_loses_nothing():
-    from aerohook._ffi import CoreError
+    from aerohook.core.ffi import CoreError
 
     plant = Plant(P, PlantConfig(), xi=XI0, nu=NU0, rotor_w=600.0)
     before = (plant.xi, plant.nu, plant.rotor_w, plant.t)
@@ -176,7 +176,7 @@ def test_bad_input_is_refused_and_loses_nothing():
     for a, b in zip(before, after):
         assert np.array_equal(a, b)
     # the C core refuses on its own as well (a caller that skips the Python checks)
-    from aerohook._ffi import lib
+    from aerohook.core.ffi import lib
 
     plant._in.throttle[0] = 150.0
     assert lib.ah_plant_step(plant._p, plant._m, plant._cfg, plant._in, 1e-3, plant._s) == lib.AH_ERR_RANGE
@@ -217,7 +217,7 @@ def test_reference_momentum_matches_pinocchio_centroidal_momentum():
 
 def test_functional_step_matches_the_plant_object():
     from aerohook import dynamics
-    from aerohook.plant import Plant
+    from aerohook.sim.plant import Plant
 
     prm = params.default()
     plant = Plant(prm)

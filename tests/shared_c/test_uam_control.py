@@ -1,5 +1,5 @@
 """Closed loop: the manipulator-aware controller (aerohook.uam_control, C core
-ah_uam_ctrl.c) flying the full multibody C plant (aerohook.plant: RK4 at 1 kHz,
+ah_uam_ctrl.c) flying the full multibody C plant (aerohook.sim.plant: RK4 at 1 kHz,
 rotor lag, drag, joint friction, servo deadband, joint limits, current-mode
 joints), controller at 500 Hz on the TRUE state (no estimator, no sensor noise,
 no camera faults: those belong to the SITL tests with the firmware in the loop).
@@ -15,8 +15,8 @@ from scipy.spatial.transform import Rotation
 
 from helpers import pin_model
 from aerohook import params
-from aerohook._ffi import CoreError
-from aerohook.plant import Plant, PlantConfig
+from aerohook.core.ffi import CoreError
+from aerohook.sim.plant import Plant, PlantConfig
 from aerohook.uam_control import UamController
 
 P = params.default()

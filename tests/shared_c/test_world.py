@@ -26,8 +26,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook import dynamics, params
-from aerohook._ffi import ffi, lib
-from aerohook.plant import PlantConfig
+from aerohook.core.ffi import ffi, lib
+from aerohook.sim.plant import PlantConfig
 from aerohook.sim.world import PALLET_CONTACT_HOOK, Wind, World
 
 P = params.default()

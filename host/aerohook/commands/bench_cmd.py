@@ -32,12 +32,12 @@ def run(args: argparse.Namespace) -> int:
     if args.what == "vision":
         return _vision(args)
     if args.what == "bindings":
-        from .. import bench_bindings
+        from ..bench import bindings as bench_bindings
         return bench_bindings.main(["--reps", str(args.reps), "--calls", str(max(1, args.calls // 4))])
     if args.what == "campaign":
         from ..campaign import bench as campaign_bench
         return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8)])
-    from .. import bench
+    from ..bench import dynamics as bench
 
     return bench.main(["--reps", str(args.reps), "--calls", str(args.calls)])
 

@@ -45,7 +45,7 @@ def _need(args: argparse.Namespace, n: int, what: str) -> list[float]:
 
 def run(args: argparse.Namespace) -> int:
     from ..gcs.client import LinkTimeout, VehicleClient, send_position_setpoint, set_joint_targets, set_mode
-    from ..mavlink_dialect import connect
+    from ..mavlink.dialect import connect
 
     if args.action == "mode" and len(args.values) != 1:
         raise SystemExit("aerohook cmd mode: needs one of manual, hold, land, offboard")

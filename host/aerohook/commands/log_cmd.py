@@ -23,8 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..mavlink_dialect import connect
-    from ..tlog import TlogWriter
+    from ..mavlink.dialect import connect
+    from ..mavlink.tlog import TlogWriter
 
     stop_at = time.monotonic() + args.duration if args.duration > 0 else None
     last_status = time.monotonic()

@@ -85,7 +85,7 @@ def _push(cl, args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from ..gcs.client import LinkTimeout, VehicleClient
-    from ..mavlink_dialect import connect
+    from ..mavlink.dialect import connect
 
     if args.param_cmd == "push":  # read the file before touching the link: bad input changes nothing
         try:

@@ -5,7 +5,7 @@ import argparse
 import json
 
 
-# the keys of aerohook.scenarios.SCENARIOS, named here so that parsing the command
+# the keys of aerohook.sim.scenarios.SCENARIOS, named here so that parsing the command
 # line does not import the simulator (a test keeps the two equal)
 SCENARIO_NAMES = ("6.1", "6.2", "6.3", "6.4")
 
@@ -32,8 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import scenarios
-    from ..plant import PlantConfig
+    from ..sim import scenarios
+    from ..sim.plant import PlantConfig
 
     if args.dt is not None and not args.dt > 0:
         raise SystemExit("--dt must be > 0")
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     res = scenarios.run(args.name, duration=args.duration, dt=args.dt, log_every=log_every, params=prm,
                         config=(PlantConfig.rigid if args.rigid else PlantConfig)(integrator=args.integrator))
     if args.plot or args.csv:
-        from ..scenario_plot import plot, write_csv
+        from ..sim.scenario_plot import plot, write_csv
 
         if args.csv:
             write_csv(res, args.csv)

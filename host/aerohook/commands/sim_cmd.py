@@ -217,7 +217,7 @@ class _TlogWriteError(Exception):
 def _run_flight(args: argparse.Namespace, plant, fw_params: dict) -> int:
     from ..sim.sitl import LINK_USB, Sitl, SitlConfig
     from ..sim.sitl_flight import FlightPlan, fly
-    from ..tlog import FrameSplitter, TlogWriter
+    from ..mavlink.tlog import FrameSplitter, TlogWriter
 
     tlog_file = StreamedFile(args.out / "flight.tlog")
     tlog_path = tlog_file.final

@@ -38,7 +38,7 @@ class VehicleClient:
     """Parameters and commands of the vehicle behind a pymavlink connection."""
 
     def __init__(self, conn: Any, target_system: int = 1, target_component: int = 1, timeout_s: float = 5.0):
-        from ..mavlink_dialect import load
+        from ..mavlink.dialect import load
 
         self.d = load()
         self.conn = conn

@@ -18,7 +18,7 @@ import socket
 import time
 from dataclasses import dataclass, field
 
-from ..tlog import FrameSplitter
+from ..mavlink.tlog import FrameSplitter
 
 LOOPBACK = "127.0.0.1"
 

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from ..tlog import TlogWriter
+from ..mavlink.tlog import TlogWriter
 from .telemetry import Telemetry
 
 __all__ = ["GcsSession"]
@@ -19,7 +19,7 @@ class GcsSession:
     def __init__(self, url: str, baud: int = 57600, log_path: Path | None = None,
                  link_timeout_s: float = 5.0, source_system: int = 255,
                  connect: Callable[..., Any] | None = None):
-        from ..mavlink_dialect import connect as default_connect
+        from ..mavlink.dialect import connect as default_connect
 
         self.url, self.baud = url, baud
         self.telemetry = Telemetry()

@@ -130,7 +130,7 @@ def record(args: argparse.Namespace) -> Path:
     import numpy as np
 
     from ..gcs.client import LinkTimeout, VehicleClient
-    from ..mavlink_dialect import connect
+    from ..mavlink.dialect import connect
     from .rotor import COLUMNS
 
     if args.out is None or args.readings is None:

@@ -82,7 +82,7 @@ def _collect(cl, args: argparse.Namespace) -> tuple[np.ndarray, list[str]]:
 def calibrate(args: argparse.Namespace) -> tuple[MagResult, dict]:
     """Collect over ``args.live``, fit, push; returns the fit and what happened on the vehicle."""
     from ..gcs.client import LinkTimeout, VehicleClient
-    from ..mavlink_dialect import connect
+    from ..mavlink.dialect import connect
     from . import vehicle_overlay
 
     try:

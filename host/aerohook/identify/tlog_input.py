@@ -34,7 +34,7 @@ class ImuLog:
 
 def read_imu(path: str | Path) -> ImuLog:
     """The first IMU message type found in the log (HIGHRES_IMU preferred)."""
-    from ..tlog import read_messages
+    from ..mavlink.tlog import read_messages
 
     p = Path(path)
     if not p.is_file():

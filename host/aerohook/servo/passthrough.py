@@ -23,7 +23,7 @@ class MavSerialTransport:
 
     def __init__(self, port: str, baud: int = 57600, link_baud: int = 115200, conn=None,
                  heartbeat_timeout_s: float = 5.0) -> None:
-        from .. import mavlink_dialect
+        from ..mavlink import dialect as mavlink_dialect
 
         self.port = port
         self.baud = baud

@@ -1,6 +1,6 @@
 """Closed-loop scenarios without the firmware process: World (truth) -> controller
 (aerohook.uam_control, C core ah_uam_ctrl.c) -> throttles / joint currents -> World,
-with the firmware's pick-and-place mission (aerohook.fw_mission over
+with the firmware's pick-and-place mission (aerohook.fw.mission over
 build/host/libah_fw.so) or a plain setpoint function driving the setpoints.
 
 Rates: controller and mission at 500 Hz, world at 1 kHz (``ah_world_run`` with the
@@ -21,8 +21,8 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import params as _params
-from .._ffi import check, ffi, lib
-from ..plant import PlantConfig
+from ..core.ffi import check, ffi, lib
+from .plant import PlantConfig
 from ..uam_control import UamController
 from .world import Wind, World
 
@@ -109,7 +109,7 @@ class ClosedLoop:
     # ---- estimator -----------------------------------------------------------------
     def _init_estimator(self, seed: int, models: dict[str, Any]) -> None:
         from ..estimator import Estimator
-        from ..sensors import SimulatedSensors, schedule
+        from .sensors import SimulatedSensors, schedule
         self.estimator = Estimator(self.ctrl_params, **self.est_config)
         self.sensors = SimulatedSensors(DT_CTRL, seed + 7919, self.ctrl_params, **models)
         self._sched_fn = schedule
@@ -189,7 +189,7 @@ class ClosedLoop:
             mission: Any = None, log_every: int = 5, f_ext: Callable[[float], Any] | None = None,
             stop: Callable[["ClosedLoop", int], bool] | None = None,
             health: Callable[[float], tuple[bool, bool]] | None = None) -> Run:
-        """Fly for ``seconds``. Setpoints come from ``mission`` (an aerohook.fw_mission
+        """Fly for ``seconds``. Setpoints come from ``mission`` (an aerohook.fw.mission
         Mission, already started) or ``setpoint(t, loop) -> (pos, yaw, joints[, vel])``.
         ``stop(loop, phase)`` may end the run early (checked at each record);
         ``health(t) -> (est_ok, link_ok)`` injects estimator / link faults into the mission."""
@@ -342,7 +342,7 @@ def run_mission(seed: int = 0, *, perturb: float = 0.10, pallet_offset: float = 
     plant instead of the perturbed one), ``pallet_pos`` (instead of the drawn point)
     and ``on_loop`` (called with the ClosedLoop before it flies, e.g. to scale the
     sensor models); the seed's draws are made either way, so other runs are unchanged."""
-    from ..fw_mission import ABORTS, PHASES, Mission
+    from ..fw.mission import ABORTS, PHASES, Mission
 
     rng = np.random.default_rng(seed)
     nominal = _params.default()

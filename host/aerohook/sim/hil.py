@@ -34,10 +34,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .. import frames, mavlink_dialect, params as _params
-from .._ffi import ffi, lib
-from ..plant import PlantConfig
-from ..tlog import TlogWriter
+from .. import frames, params as _params
+from ..mavlink import dialect as mavlink_dialect
+from ..core.ffi import ffi, lib
+from .plant import PlantConfig
+from ..mavlink.tlog import TlogWriter
 from .world import Truth, World
 
 __all__ = ["HilConfig", "HilBridge", "HilError", "HilLinkLost", "open_port", "JOINT_CURRENT_FULL_A"]

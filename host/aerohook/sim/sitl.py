@@ -29,11 +29,13 @@ from typing import Callable
 
 import numpy as np
 
-from .. import _ffi as _core
-from .. import frames, fwlib, mavlink_dialect
+from ..core import ffi as _core
+from .. import frames
+from ..fw import fwlib
+from ..mavlink import dialect as mavlink_dialect
 from .. import params as _params
 from ..gcs.client import decode_param, encode_param
-from ..plant import PlantConfig
+from .plant import PlantConfig
 from .devices.bmp180 import Bmp180
 from .devices.bmp388 import Bmp388
 from .devices.esc import EscSim
@@ -375,7 +377,7 @@ class Sitl:
         return int(self.lib.ah_app_reboots())
 
     def inject_i2c_fault(self, chip: str, fault: int) -> None:
-        """A sim-HAL fault (aerohook.fw_sensors.Fault) on one chip of Wire."""
+        """A sim-HAL fault (aerohook.fw.sensors.Fault) on one chip of Wire."""
         self.lib.ah_sim_i2c_set_fault(0, ADDR[chip], int(fault))
 
     def clear_i2c_faults(self) -> None:

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from ..cli_errors import UserError, did_you_mean
-from ..fw_sensors import Fault
+from ..fw.sensors import Fault
 
 __all__ = ["FAULT_KINDS", "FaultSpec", "parse_fault", "apply_fault"]
 

@@ -34,7 +34,7 @@ class FlightPlan:
     arm_move_at: float = 5.5
     arm_move_s: float = 2.0
     arm_pose: tuple[float, float] = (0.6, 0.5)
-    faults: list[tuple[float, str, int]] = field(default_factory=list)  # (t, chip, aerohook.fw_sensors.Fault)
+    faults: list[tuple[float, str, int]] = field(default_factory=list)  # (t, chip, aerohook.fw.sensors.Fault)
     # whole-vehicle faults (aerohook.sim.sitl_faults: imu_lost, i2c_stuck, camera_lost, ...)
     fault_kinds: list = field(default_factory=list)  # [FaultSpec]
 

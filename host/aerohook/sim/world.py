@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from .. import params as _params
-from .._ffi import check, f64, ffi, lib
-from ..plant import PlantConfig
+from ..core.ffi import check, f64, ffi, lib
+from .plant import PlantConfig
 
 __all__ = ["Wind", "Truth", "World", "PALLET_CONTACT_HOOK"]
 

@@ -43,7 +43,7 @@ class LinkCounters:
 
 class CompanionLink:
     def __init__(self, port, clock=time.monotonic_ns) -> None:
-        from .. import mavlink_dialect
+        from ..mavlink import dialect as mavlink_dialect
 
         self.port = port
         self.clock = clock

@@ -40,7 +40,7 @@ class Runner:
             self.link.heartbeat()
             # (re)ask for the vehicle's attitude and estimator status on this link
             self.link.request_interval(MSG_ATTITUDE_QUATERNION, 20.0)
-            from ..mavlink_dialect import load  # the id is the dialect's (aerohook.xml)
+            from ..mavlink.dialect import load  # the id is the dialect's (aerohook.xml)
 
             self.link.request_interval(load().MAVLINK_MSG_ID_AH_ESTIMATOR_HEALTH, 2.0)
         if now >= self._next_ts:

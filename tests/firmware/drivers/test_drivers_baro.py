@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from aerohook.fw_sensors import Kind
+from aerohook.fw.sensors import Kind
 from aerohook.sim.devices.bmp180 import Bmp180, Bmp180Calib
 from aerohook.sim.devices.bmp388 import Bmp388, Bmp388Calib, TEST_VECTOR_NVM
 from helpers.drivers_sim import fw, run  # noqa: F401  (fixture)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aerohook.fw_sensors import Fault, I2cStatus, Kind
+from aerohook.fw.sensors import Fault, I2cStatus, Kind
 from aerohook.sim.devices.bmp180 import Bmp180
 from aerohook.sim.devices.lsm6dsox import Lsm6dsox
 from helpers.drivers_sim import fw, run  # noqa: F401  (fixture)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aerohook.fw_sensors import Fault, Kind
+from aerohook.fw.sensors import Fault, Kind
 from aerohook.sim.devices.bmp180 import Bmp180
 from aerohook.sim.devices.bmp388 import Bmp388
 from aerohook.sim.devices.hmc5883l import Hmc5883l

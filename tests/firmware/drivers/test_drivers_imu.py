@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from aerohook.fw_sensors import Kind
+from aerohook.fw.sensors import Kind
 from aerohook.sim.devices.lsm6dsox import Lsm6dsox
 from aerohook.sim.devices.mpu6050 import Mpu6050
 from aerohook.sim.devices.hmc5883l import Hmc5883l

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aerohook.fw_sensors import Kind
+from aerohook.fw.sensors import Kind
 from aerohook.sim.devices.hmc5883l import Hmc5883l
 from aerohook.sim.devices.lis3mdl import Lis3mdl
 from aerohook.sim.devices.qmc5883l import Qmc5883l

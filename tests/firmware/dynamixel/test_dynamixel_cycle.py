@@ -27,7 +27,7 @@ STEP_US = 50
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_dynamixel
+    from aerohook.fw import dynamixel as fw_dynamixel
     return fw_dynamixel
 
 

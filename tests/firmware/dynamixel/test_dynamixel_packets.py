@@ -16,7 +16,7 @@ from helpers.dxl_sdk_port import CapturePort  # noqa: E402
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_dynamixel
+    from aerohook.fw import dynamixel as fw_dynamixel
     return fw_dynamixel
 
 

@@ -26,7 +26,7 @@ USED_ELSEWHERE = {0, 1, 7, 8, 16, 17, 18, 19, 10, 11, 12, 13}  # Serial1/2, Wire
 @pytest.fixture(scope="module")
 def fw_esc(make_target):
     make_target("fwlib")
-    from aerohook import fw_esc
+    from aerohook.fw import esc as fw_esc
     return fw_esc
 
 

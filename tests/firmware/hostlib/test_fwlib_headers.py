@@ -17,7 +17,7 @@ from pathlib import Path
 import cffi
 import pytest
 
-from aerohook import fwlib
+from aerohook.fw import fwlib
 
 ROOT = Path(__file__).resolve().parents[3]
 HOSTLIB = ROOT / "firmware" / "hostlib"

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.sim.hil import HilBridge, HilConfig, HilError, HilLinkLost, open_port
 
 D = mavlink_dialect.load()

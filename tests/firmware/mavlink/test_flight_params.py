@@ -3,7 +3,7 @@
 (a) consistency: every tunable's default (read with tomllib) equals, as the float32 the
     firmware stores, the C default it stands for (ah_ctrl_default_gains,
     ah_arm_default_gains, ah_uam_init, ah_alloc_init, ah_est_default_params through
-    aerohook._core); with the defaults the firmware's controller holds exactly the C
+    aerohook.core._core); with the defaults the firmware's controller holds exactly the C
     defaults, and every parameter lands in its own field (PARAM_SET -> ah_app_flight_config);
 (b) behaviour in the lockstep SITL, PARAM_SET over the USB link (pymavlink), figures from
     the World's truth: halved position / velocity gains slow a 1 m step; UAM_FF by
@@ -24,10 +24,10 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook import params as _params
-from aerohook._ffi import ffi as cffi_core
-from aerohook._ffi import lib as core
+from aerohook.core.ffi import ffi as cffi_core
+from aerohook.core.ffi import lib as core
 from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
 from helpers.mav_helpers import tunables
 

@@ -17,7 +17,7 @@ NAN, INF = math.nan, math.inf
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_mavlink
+    from aerohook.fw import mavlink as fw_mavlink
     return fw_mavlink
 
 

@@ -8,7 +8,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from aerohook import mavlink_dialect, params
+from aerohook import params
+from aerohook.mavlink import dialect as mavlink_dialect
 from helpers.mav_helpers import ROOT, tunables
 
 

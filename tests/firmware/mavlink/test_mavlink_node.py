@@ -19,7 +19,7 @@ RADIO, USB = 0, 1
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_mavlink
+    from aerohook.fw import mavlink as fw_mavlink
     return fw_mavlink
 
 

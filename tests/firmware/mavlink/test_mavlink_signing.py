@@ -19,7 +19,7 @@ VEC_SIGNED = bytes.fromhex("FD 09 01 00 00 01 01 00 00 00 00 00 00 00 02 00 00 0
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_mavlink
+    from aerohook.fw import mavlink as fw_mavlink
     return fw_mavlink
 
 

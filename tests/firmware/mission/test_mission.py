@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-fw_mission = pytest.importorskip("aerohook.fw_mission")
-from aerohook.fw_mission import ABORTS, PHASES, Mission, default_config, default_description  # noqa: E402
+fw_mission = pytest.importorskip("aerohook.fw.mission")
+from aerohook.fw.mission import ABORTS, PHASES, Mission, default_config, default_description  # noqa: E402
 
 G = 9.80665
 DT = 0.002

@@ -16,7 +16,7 @@ S = 1_000_000
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_mavlink
+    from aerohook.fw import mavlink as fw_mavlink
     return fw_mavlink
 
 

@@ -14,7 +14,7 @@ G0 = 9.80665
 @pytest.fixture(scope="module")
 def lib(make_target):
     make_target("fwlib")
-    from aerohook import fwlib
+    from aerohook.fw import fwlib
     ffi, lib = fwlib.load(fwlib.header_cdef("safety_api.h"))
     sizes = ffi.new("ah_safety_sizes_t *")
     lib.ah_safety_sizes(sizes)

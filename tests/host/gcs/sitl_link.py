@@ -9,7 +9,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 
 ROOT = Path(__file__).resolve().parents[3]
 SITL = ROOT / "build" / "sitl" / "aerohook_sitl"

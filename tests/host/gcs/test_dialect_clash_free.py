@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from sitl_link import SITL, free_port
 
 STANDARD = {"PROTOCOL_VERSION"}  # a common message the wheel's XML lacks, defined with its standard id

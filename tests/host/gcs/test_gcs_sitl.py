@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from aerohook.tlog import read_messages
+from aerohook.mavlink.tlog import read_messages
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
 

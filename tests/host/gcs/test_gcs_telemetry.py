@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aerohook import frames, mavlink_dialect
+from aerohook import frames
+from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.gcs.dashboard import render
 from aerohook.gcs.telemetry import Telemetry
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.gcs.router import LOOPBACK, parse_endpoint
 from sitl_link import free_port
 

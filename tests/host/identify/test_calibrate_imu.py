@@ -80,8 +80,8 @@ def test_wrong_units_are_refused(tmp_path, capsys):
 
 def test_tlog_highres_imu(tmp_path, capsys):
     """HIGHRES_IMU is FRD: the reader turns it into FLU (the level accelerometer reads +g on z)."""
-    from aerohook.mavlink_dialect import load
-    from aerohook.tlog import TlogWriter
+    from aerohook.mavlink.dialect import load
+    from aerohook.mavlink.tlog import TlogWriter
 
     d = load()
     mav = d.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -104,8 +104,8 @@ def test_tlog_highres_imu(tmp_path, capsys):
 
 def test_tlog_raw_imu_scaled_integers(tmp_path, capsys):
     """RAW_IMU carries milli-g and milli-rad/s integers (FRD): biases come back in SI, FLU."""
-    from aerohook.mavlink_dialect import load
-    from aerohook.tlog import TlogWriter
+    from aerohook.mavlink.dialect import load
+    from aerohook.mavlink.tlog import TlogWriter
 
     d = load()
     mav = d.MAVLink(None, srcSystem=1, srcComponent=1)

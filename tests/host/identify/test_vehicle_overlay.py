@@ -78,7 +78,7 @@ def test_the_overlay_flies_in_sim(tmp_path, capsys, make_target):
     assert fw["ROT_KT"] == pytest.approx(NEW["k_t"], rel=0.02) and "CAL_GYR_XOFF" not in fw
     assert summary["position_rms_m"] < 0.02 and summary["attitude_rms_deg"] < 1.0
     # the simulated vehicle is the overlay's: at hover the ESC pulses carry its hover throttle
-    from aerohook.tlog import read_messages
+    from aerohook.mavlink.tlog import read_messages
 
     prm = params.load_vehicle(ov)
     pulses = [np.mean([m.servo1_raw, m.servo2_raw, m.servo3_raw, m.servo4_raw])

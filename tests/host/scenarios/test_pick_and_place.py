@@ -16,7 +16,7 @@ import os
 import numpy as np
 import pytest
 
-pytest.importorskip("aerohook.fw_mission")
+pytest.importorskip("aerohook.fw.mission")
 from aerohook.sim.closed_loop import run_mission  # noqa: E402
 from aerohook.sim.scenarios_flight import pick_and_place  # noqa: E402
 

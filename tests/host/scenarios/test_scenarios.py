@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from aerohook import cli, params
-from aerohook import scenarios as S
+from aerohook.sim import scenarios as S
 
 P = params.default()
 D = P.to_dict()
@@ -22,7 +22,7 @@ def runs() -> dict[str, S.ScenarioResult]:
 
 
 def test_hover_thrust_balances_weight_about_the_base_com():
-    from aerohook import actuators
+    from aerohook.sim import actuators
 
     for scale in (1.0, S.ARM_SCALE):
         prm = S.scale_arm(P, scale)

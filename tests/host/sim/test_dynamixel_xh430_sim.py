@@ -114,7 +114,7 @@ def test_deadband_torque():
 
 def test_bus_reports_refusal(make_target):
     make_target("fwlib")
-    from aerohook import fw_dynamixel as fw
+    from aerohook.fw import dynamixel as fw
     servo = XH430(1)
     servo.table[64] = 1                                        # torque on: EEPROM locked
     bus = Rs485Bus([servo])

@@ -19,7 +19,7 @@ import pytest
 
 from aerohook.cli_errors import UserError
 from aerohook.outputs import LOCK_NAME, OutputLock, write_atomic
-from aerohook.tlog import TlogWriter
+from aerohook.mavlink.tlog import TlogWriter
 
 SIM = [sys.executable, "-c", "import sys; from aerohook.cli import main; sys.exit(main(sys.argv[1:]))", "sim",
        "--no-progress"]

@@ -13,7 +13,7 @@ import random
 import numpy as np
 import pytest
 
-from aerohook.fw_sensors import FwSensors, Kind
+from aerohook.fw.sensors import FwSensors, Kind
 from aerohook.sim.devices.bmp180 import Bmp180
 from aerohook.sim.devices.bmp388 import Bmp388
 from aerohook.sim.devices.fast_baro import BMP180, BMP388, FastBaros

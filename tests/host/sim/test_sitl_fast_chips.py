@@ -14,7 +14,7 @@ import random
 import numpy as np
 import pytest
 
-from aerohook.fw_sensors import FwSensors, Kind
+from aerohook.fw.sensors import FwSensors, Kind
 from aerohook.sim.devices.fast_chips import HMC, LIS, LSM, MPU, FastImuChips
 from aerohook.sim.devices.hmc5883l import Hmc5883l
 from aerohook.sim.devices.lis3mdl import Lis3mdl

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aerohook.plant import PlantConfig
+from aerohook.sim.plant import PlantConfig
 from aerohook.sim.devices import dxl_packet
 from aerohook.sim.devices.i2c_bus import RegisterDevice, finite_vector, quantize, quantize3
 from aerohook.sim.devices.lsm6dsox import Lsm6dsox

@@ -110,7 +110,7 @@ def test_dynamixel_sdk_traffic_gets_the_same_answers():
 
 # ------------------------------------------------------------ the firmware's chain driver
 def test_the_firmware_chain_driver_sees_the_same_servos():
-    from aerohook import fw_dynamixel as fw
+    from aerohook.fw import dynamixel as fw
 
     twin = Twin((1, 2), zero_counts=[2048, 1000])
     master = fw.Chain((1, 2), baud=4_000_000, zero_counts=[2048, 1000], period_us=5000)

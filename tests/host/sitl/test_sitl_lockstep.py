@@ -17,10 +17,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook import params as ah_params
-from aerohook.fw_sensors import Fault
+from aerohook.fw.sensors import Fault
 from aerohook.sim.sitl import Sitl, SitlConfig
 from aerohook.sim.sitl_flight import FlightPlan, fly
-from aerohook.tlog import read_messages
+from aerohook.mavlink.tlog import read_messages
 
 NO_ARM_MOTION = dict(arm_move_at=1e9)
 

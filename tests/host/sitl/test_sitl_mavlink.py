@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from helpers.mav_helpers import D, bytewise_int, int_from_bytewise, tunables
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 
 RADIO_BYTES_PER_S = 9600 / 10  # 8N1
 

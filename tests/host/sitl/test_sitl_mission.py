@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
 from aerohook.sim.sitl_mission import (MAV_CMD_AH_MISSION_ABORT, MAV_CMD_AH_MISSION_START, GroundStation,
                                        MissionPlan, fly_mission)

@@ -11,8 +11,8 @@ from scipy.spatial.transform import Rotation
 
 from helpers import est_reference as ref
 from aerohook.commands import estimate_cmd
-from aerohook.mavlink_dialect import load
-from aerohook.tlog import TlogWriter
+from aerohook.mavlink.dialect import load
+from aerohook.mavlink.tlog import TlogWriter
 
 _FRD = np.array([1.0, -1.0, -1.0])
 _W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])

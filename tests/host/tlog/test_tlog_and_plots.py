@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aerohook import frames, mavlink_dialect
-from aerohook.tlog import TlogWriter, count_messages, read_messages
+from aerohook import frames
+from aerohook.mavlink import dialect as mavlink_dialect
+from aerohook.mavlink.tlog import TlogWriter, count_messages, read_messages
 
 VENV_BIN = Path(sys.executable).parent
 
@@ -113,7 +114,7 @@ def test_plot_series_are_converted_back_to_enu(tmp_path):
 SENDER = r"""
 import os, sys, time
 os.environ["MAVLINK20"] = "1"
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 mavlink_dialect.load()
 from pymavlink import mavutil
 port, record = int(sys.argv[1]), sys.argv[2]
@@ -164,7 +165,7 @@ def test_kill_9_of_the_logger_loses_at_most_one_second(tmp_path):
 
 
 def test_frame_splitter_cuts_what_pymavlink_packs_at_any_chunking():
-    from aerohook.tlog import FrameSplitter
+    from aerohook.mavlink.tlog import FrameSplitter
 
     d, m = mav()
     signed = d.MAVLink(None, srcSystem=1, srcComponent=1)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ...tlog import read_messages
+from ...mavlink.tlog import read_messages
 
 TYPES = ["ATTITUDE_QUATERNION", "ATTITUDE", "LOCAL_POSITION_NED", "POSITION_TARGET_LOCAL_NED", "AH_JOINT_STATE",
          "SERVO_OUTPUT_RAW", "AH_ESTIMATOR_HEALTH", "SYS_STATUS", "STATUSTEXT", "HEARTBEAT", "AH_LINK_STATS"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ... import fwlib
+from ...fw import fwlib
 from .fast_view import FastChipSet, FastRegisterView, bus_addresses
 from .i2c_bus import finite_scalar
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ... import fwlib
+from ...fw import fwlib
 from .esc import EscSim
 
 __all__ = ["CDEF", "FastEscs", "FastEscView"]

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Iterable
 
-from ... import fwlib
+from ...fw import fwlib
 
 __all__ = ["NO_ADDR", "FastChipSet", "FastRegisterView", "bus_addresses"]
 

@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 from typing import Sequence
 
-from ... import fwlib
+from ...fw import fwlib
 from .xh430 import _CODEC, TABLE_SIZE
 
 __all__ = ["CDEF", "FastServos", "FastServoView", "FastTable"]

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import params as _params
-from ._ffi import check, dptr, f64, lib
+from .. import params as _params
+from ..core.ffi import check, dptr, f64, lib
 
 __all__ = [
     "rotor_speed_cmd", "throttle_for_speed", "rotor_wrench", "rotor_lag_rate", "rotor_lag_step",

@@ -1,6 +1,6 @@
 """The thesis's dynamics experiments (chapter 6) on the aerohook plant.
 
-Each runner flies the plant (``aerohook.plant.Plant``, RK4 at 1 kHz, default
+Each runner flies the plant (``aerohook.sim.plant.Plant``, RK4 at 1 kHz, default
 effects: rotor lag, drag, joint friction and limits) from rest at 0.5 m with the
 rotors at *hover thrust*, and returns the time histories plus the numbers the
 thesis states as outcomes:
@@ -37,8 +37,8 @@ from typing import Callable
 
 import numpy as np
 
-from . import params as _params
-from . import rotation
+from .. import params as _params
+from .. import rotation
 from .plant import Plant, PlantConfig
 
 __all__ = ["SCENARIOS", "ScenarioResult", "hover_speeds", "scale_arm", "run", "names"]

@@ -72,7 +72,7 @@ def read_messages(path: str | Path, types: list[str] | None = None) -> Iterator[
     """Every decodable message of a tlog (pymavlink, project dialect), in order.
 
     Each message carries ``_timestamp`` (seconds, from the record header)."""
-    from .mavlink_dialect import connect
+    from .dialect import connect
 
     conn = connect(str(path), robust_parsing=True)
     try:

@@ -7,7 +7,7 @@ try:
     from ._core import ffi, lib  # type: ignore[import-not-found]
 except ImportError as exc:  # pragma: no cover - only when the package was not built
     raise ImportError(
-        f"aerohook._core (the compiled shared_c core) cannot be loaded ({exc}): install the package with "
+        f"aerohook.core._core (the compiled shared_c core) cannot be loaded ({exc}): install the package with "
         "`pip install .` (or `make setup` / `make ext` in a checkout), which builds it through cffi"
     ) from exc
 

@@ -3,7 +3,7 @@ firmware host library (``make fwlib``; C surface in firmware/hostlib/mavlink_api
 
 ``FwMavlink`` holds one firmware MAVLink node on in-memory links: feed it bytes,
 step it with simulated time, take what it transmitted. Tests pair it with pymavlink
-(``aerohook.mavlink_dialect``) as the independent other end.
+(``aerohook.mavlink.dialect``) as the independent other end.
 """
 from __future__ import annotations
 

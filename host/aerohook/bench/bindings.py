@@ -52,9 +52,9 @@ def _paired(a: Callable[[], Any], b: Callable[[], Any] | None, k: int, reps: int
 
 
 def run(reps: int = 15, calls: int = 500, batch_n: int = 1000) -> dict[str, Any]:
-    from . import dynamics
-    from . import params as _params
-    from .bench import NU, U_B, XI, _pinocchio_model, _quat_matrix
+    from .. import dynamics
+    from .. import params as _params
+    from .dynamics import NU, U_B, XI, _pinocchio_model, _quat_matrix
 
     prm = _params.default()
     xi, nu, ub = XI.copy(), NU.copy(), U_B.copy()
@@ -88,8 +88,8 @@ def run(reps: int = 15, calls: int = 500, batch_n: int = 1000) -> dict[str, Any]
     # the estimator step: no Pinocchio counterpart; the reference is the same C call from Python
     # with every argument already a cffi pointer (no conversion at all): the difference is the
     # binding's own per-call cost
-    from ._ffi import ffi, lib
-    from .estimator import Estimator
+    from ..core.ffi import ffi, lib
+    from ..estimator import Estimator
 
     est = Estimator(prm)
     gyro, accel = np.array([0.01, -0.02, 0.03]), np.array([0.1, 0.0, 9.8])
@@ -144,7 +144,7 @@ def format_result(r: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m aerohook.bench_bindings", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m aerohook.bench.bindings", description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--calls", type=int, default=500)
     ap.add_argument("--batch", type=int, default=1000)

@@ -1,6 +1,6 @@
 """Python side of the firmware sensor drivers (build/host/libah_fw.so, `make fwlib`).
 
-``FwSensors`` loads the library through :func:`aerohook.fwlib.load`, plugs the
+``FwSensors`` loads the library through :func:`aerohook.fw.fwlib.load`, plugs the
 register-level device simulators of :mod:`aerohook.sim.devices` into the firmware's
 sim I2C HAL (one :class:`~aerohook.sim.devices.i2c_bus.I2cBus` per port: Wire,
 Wire1, Wire2) with a cffi callback, and drives the real C++ drivers and the sensor
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import fwlib
-from .sim.devices.i2c_bus import HalCallback, I2cBus
+from ..sim.devices.i2c_bus import HalCallback, I2cBus
 
 __all__ = ["FwSensors", "Driver", "Fault", "Kind", "I2cStatus", "CDEF"]
 

@@ -1,4 +1,4 @@
-"""``python -m aerohook.bench`` / ``aerohook bench dynamics``: cost of the dynamics.
+"""``python -m aerohook.bench.dynamics`` / ``aerohook bench dynamics``: cost of the dynamics.
 
 Median ns per call over repeated batches of:
   - C loops (no Python in the timed region; ah_timing.h): ABA and RNEA from the
@@ -18,8 +18,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from . import params as _params
-from ._ffi import check, dptr, ffi, lib
+from .. import params as _params
+from ..core.ffi import check, dptr, ffi, lib
 
 __all__ = ["run", "main"]
 
@@ -121,7 +121,7 @@ def run(reps: int = 15, n: int = 2000) -> list[tuple[str, float | None, str]]:
     cfg.integrator = lib.AH_PLANT_SEMI_IMPLICIT
     rows.append(("C ah_plant_step (semi-implicit)", _median_ns(plant_batch, n, reps), "C loop, 1 ABA + actuators"))
 
-    from . import dynamics
+    from .. import dynamics
 
     rows.append(("Python aerohook.dynamics.aba", _median_ns(lambda k: [dynamics.aba(prm, xi, nu, ub) for _ in range(k)],
                                                              n // 4, reps), "numpy in/out through cffi"))
@@ -167,7 +167,7 @@ def format_table(rows: list[tuple[str, float | None, str]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m aerohook.bench", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m aerohook.bench.dynamics", description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--calls", type=int, default=2000)
     a = ap.parse_args(argv)

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import ffi, lib
-from .estimator import Estimator
+from ..core.ffi import ffi, lib
+from ..estimator import Estimator
 
 __all__ = ["SimulatedSensors", "schedule", "BITS", "EVENTS", "TRUTH_COLS"]
 
@@ -44,7 +44,7 @@ class SimulatedSensors:
     """One set of sensor models (C ``ah_sim_t``) with its own seeded RNG."""
 
     def __init__(self, dt: float, seed: int, params: Any = None, **models: Any):
-        from . import params as params_mod
+        from .. import params as params_mod
 
         prm = params if params is not None else params_mod.default()
         self._vehicle = prm.to_c()

@@ -1,10 +1,10 @@
-"""cffi (API mode) builder for ``aerohook._core``: every shared_c source, one extension.
+"""cffi (API mode) builder for ``aerohook.core._core``: every shared_c source, one extension.
 
 The cdef is not written by hand: the public headers are run through the C
 preprocessor with ``AH_CFFI_CDEF`` defined (which hides system includes), and
 integer ``#define AH_*`` constants are appended so Python sees the same sizes as
 C. Adding a header under shared_c/include/aerohook/ and sources under
-shared_c/src/ is all it takes for a new module to appear in ``aerohook._core.lib``.
+shared_c/src/ is all it takes for a new module to appear in ``aerohook.core._core.lib``.
 """
 from __future__ import annotations
 
@@ -17,11 +17,13 @@ import tempfile
 
 import cffi
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 INCLUDE = os.path.join(ROOT, "shared_c", "include")
 HEADERS = sorted(glob.glob(os.path.join(INCLUDE, "aerohook", "*.h")))
 # setuptools wants paths relative to setup.py
-SOURCES = sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "shared_c", "src", "*.c")))
+# (every folder below src/: what flies and what only simulates are compiled alike here)
+SOURCES = sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "shared_c", "src", "**", "*.c"),
+                                                             recursive=True))
 _DEFINE = re.compile(r"^\s*#\s*define\s+(AH_[A-Z0-9_]+)\s+\(?(-?(?:0x[0-9A-Fa-f]+|[0-9]+))[uUlL]*\)?\s*(?:/\*.*)?$")
 
 
@@ -61,7 +63,7 @@ def make_ffi() -> cffi.FFI:
     ffi.cdef(_preprocess() + "\n" + _int_defines())
     includes = "\n".join(f'#include "aerohook/{os.path.basename(h)}"' for h in HEADERS)
     ffi.set_source(
-        "aerohook._core",
+        "aerohook.core._core",
         includes,
         sources=SOURCES,
         include_dirs=[os.path.relpath(INCLUDE, ROOT)],

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import rotation
+from .. import rotation
 from .scenarios import ScenarioResult
 
 __all__ = ["plot", "write_csv", "quaternion_derivatives"]
@@ -74,7 +74,7 @@ def plot(res: ScenarioResult, path: str | Path) -> None:
         ax.set_xlabel("t [s]")
     outcome = textwrap.fill(", ".join(f"{k} = {v:.3g}" for k, v in res.outcome.items()), width=150)
     fig.suptitle(f"scenario {res.title}\n{outcome}", fontsize=10)
-    from .outputs import savefig_atomic
+    from ..outputs import savefig_atomic
 
     savefig_atomic(fig, path, dpi=90)  # whole or not at all
     plt.close(fig)

@@ -1,4 +1,4 @@
-"""``python -m aerohook.bench_estimator``: cost of one estimator step (run manually).
+"""``python -m aerohook.bench.estimator``: cost of one estimator step (run manually).
 
 Median ns per call of
   - the C loop ``ah_sim_run`` with only the IMU scheduled (IMU model + one predict
@@ -21,8 +21,8 @@ from typing import Callable
 
 import numpy as np
 
-from .estimator import Estimator
-from .sensors import SimulatedSensors, schedule
+from ..estimator import Estimator
+from ..sim.sensors import SimulatedSensors, schedule
 
 __all__ = ["run", "main"]
 

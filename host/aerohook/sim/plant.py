@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from . import params as _params
-from ._ffi import check, f64, ffi, lib
+from .. import params as _params
+from ..core.ffi import check, f64, ffi, lib
 
 __all__ = ["PlantConfig", "Plant"]
 

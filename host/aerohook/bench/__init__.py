@@ -1,0 +1,1 @@
+"""Benchmarks: they print figures (median of repeats, ratios against a reference), never gate."""

@@ -1,0 +1,1 @@
+"""MAVLink on the host: the aerohook dialect and tlog files."""
