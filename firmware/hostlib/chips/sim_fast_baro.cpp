@@ -1,6 +1,6 @@
 // sim_fast_baro.cpp — C++ register models of the two barometers (BMP388, BMP180) answering
-// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer
-// (issue 7 benchmark). Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
+// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer.
+// Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
 // which stay THE reference: every rule below is that code's rule, evaluated in the same
 // floating-point order with the same libm, so the bytes are identical; where the reference
 // raises (ZeroDivisionError, OverflowError, round(nan)) the chip refuses the transfer at the
@@ -15,72 +15,17 @@
 #include <cstring>
 #include <initializer_list>
 
+#include "py_float.h"
 #include "sim_fast_common.h"
 #include "../hal/sim_hal.h"
 #include "../hal/sim_instance.h"
 
 namespace ah::sim {
 namespace {
+using namespace pyfloat;
 
 using fast::kOff;
 using fast::RegisterDevice;
-
-// ------------------------------------------------------------------ Python float semantics
-// float ** float as CPython's float_pow computes it: its special cases, then libm pow on the
-// magnitude, and OverflowError (false here) for an infinite result of finite operands or
-// an ERANGE underflow that did not reach zero. The exponent goes through a volatile so the
-// compiler cannot fold pow(x, 2.0) into x * x (which can differ in the last bit).
-bool py_pow(double x, double y, double &out)
-{
-    if (y == 0.0) {
-        out = 1.0;
-        return true;
-    }
-    if (std::isnan(x) || std::isinf(x)) {  // (only integer exponents 2, 3 are used here)
-        const bool odd = std::fmod(y, 2.0) != 0.0;
-        out = std::isnan(x) ? x : odd ? x : std::fabs(x);
-        return true;
-    }
-    if (x == 0.0) {
-        out = std::fmod(y, 2.0) != 0.0 ? x : 0.0;
-        return true;
-    }
-    bool negate = false;
-    if (x < 0.0) {
-        x = -x;
-        negate = std::fmod(y, 2.0) != 0.0;
-    }
-    if (x == 1.0) {
-        out = negate ? -1.0 : 1.0;
-        return true;
-    }
-    volatile double e = y;
-    errno = 0;
-    double r = std::pow(x, e);
-    int err = errno;
-    if (err == 0 && std::isinf(r)) err = ERANGE;
-    else if (err == ERANGE && r == 0.0) err = 0;
-    if (negate) r = -r;
-    out = r;
-    return err == 0;
-}
-
-// round(x) of a float: half to even (nearbyint in the default mode); ValueError /
-// OverflowError for nan / inf
-bool py_round(double x, double &out)
-{
-    if (!std::isfinite(x)) return false;
-    out = std::nearbyint(x);
-    return true;
-}
-
-constexpr double kTwo42 = 4398046511104.0;  // 2^42: |u| below it has an exact cube in __int128
-// the largest double whose integer cube Python still converts to a (finite) float; the
-// integers next to it behave alike (checked with exact integers when this was derived)
-constexpr double kCubeMax = 0x1.428a2f98d728ap+341;
-
-// bmp388._clip24 of an integer-valued double
-int32_t clip24(double v) { return v < 0.0 ? 0 : v > 16777215.0 ? 0xFFFFFF : static_cast<int32_t>(v); }
 
 // ------------------------------------------------------------------ BMP388 (bmp388.py)
 constexpr uint8_t kBmp388Nvm[21] = {0x23, 0x6B, 0x58, 0x49, 0xF6, 0x5C, 0xFF, 0xCE, 0xF4, 0x23, 0x00,
