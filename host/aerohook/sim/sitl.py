@@ -183,7 +183,7 @@ class Sitl(PythonStep):
             if not (math.isfinite(v) and v >= 0.0):  # numpy's normal() refused these before the noise was buffered
                 raise ValueError(f"SitlConfig.{name} must be finite and >= 0, got {v!r}")
         self.rng = np.random.default_rng(c.seed)
-        self._z: list[float] = []  # buffered standard normals of self.rng (see _gauss3)
+        self._z = np.empty(0)  # buffered standard normals of self.rng (see _gauss3; the compiled stepper reads it too)
         self._zi = 0
         self.on_tx = on_tx  # (link, bytes, t_us) for everything the firmware transmits
         # ---- world
@@ -301,10 +301,11 @@ class Sitl(PythonStep):
     def _gauss3(self, sigma: float) -> tuple[float, float, float]:
         z, i = self._z, self._zi
         if i + 3 > len(z):
-            z = self._z = z[i:] + self.rng.standard_normal(self._NOISE_BLOCK).tolist()
+            z = self._z = np.concatenate((z[i:], self.rng.standard_normal(self._NOISE_BLOCK)))
             i = 0
         self._zi = i + 3
-        return sigma * z[i], sigma * z[i + 1], sigma * z[i + 2]
+        a, b, c = z[i:i + 3].tolist()
+        return sigma * a, sigma * b, sigma * c
 
     # ---- host-side commands
     def set_setpoint(self, p_W, yaw: float = 0.0) -> None:

@@ -80,8 +80,8 @@ class Lockstep:
         sp.world = ffi.cast("void *", int(wffi.cast("uintptr_t", s.world._w)))
         sp.truth = ffi.cast("void *", int(wffi.cast("uintptr_t", s.world._tr)))
         self._truth_size = wffi.sizeof("ah_world_truth_t")
-        self._noise: np.ndarray | None = None   # the Sitl's noise list as an array (rebuilt when it changes)
-        self._noise_list: list | None = None
+        self._noise: np.ndarray | None = None   # the Sitl's noise array the pointer below points into
+        self._noise_ptr: Any = None
         self._run = s.lib.ah_lockstep_run
         self.fast = (c.fast_chips and c.fast_baro and c.fast_esc and c.fast_servos
                      and s._exchange_raw is not None and s._cam is None)
@@ -94,18 +94,17 @@ class Lockstep:
 
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
-        """At least ``need`` normals from the Sitl's position on, in span.noise (the same list
+        """At least ``need`` normals from the Sitl's position on, in span.noise (the array
         Sitl._gauss3 draws from: blocks of the seeded generator, consumed in order)."""
         s = self.sitl
         if len(s._z) - s._zi < need:
-            s._z = s._z[s._zi:] + s.rng.standard_normal(max(s._NOISE_BLOCK, need)).tolist()
+            s._z = np.concatenate((s._z[s._zi:], s.rng.standard_normal(max(s._NOISE_BLOCK, need))))
             s._zi = 0
-        if self._noise_list is not s._z:
-            self._noise_list = s._z
-            self._noise = np.array(s._z, dtype=np.float64)
         sp = self.span
-        sp.noise = s.ffi.cast("double *", s.ffi.from_buffer(self._noise))
-        sp.noise_n, sp.noise_i = len(self._noise), s._zi
+        if self._noise is not s._z:
+            self._noise = s._z
+            self._noise_ptr = s.ffi.cast("double *", s.ffi.from_buffer(s._z))
+        sp.noise, sp.noise_n, sp.noise_i = self._noise_ptr, len(s._z), s._zi
 
     # ------------------------------------------------------------------ one call
     def run(self, n: int, events: np.ndarray | None = None, samples: np.ndarray | None = None) -> int:
@@ -181,12 +180,10 @@ class Lockstep:
     def _deliver(self) -> None:
         """The link bytes of the span, step by step, as the Python step hands them on."""
         s, sp = self.sitl, self.span
-        if not sp.chunk_n:
+        on_tx, keep = s.on_tx, s.keep_messages
+        if not sp.chunk_n or (on_tx is None and not keep):
             return
         data = s.ffi.buffer(self._tx, sp.tx_n)[:]
-        on_tx, keep = s.on_tx, s.keep_messages
-        if on_tx is None and not keep:
-            return
         for i in range(sp.chunk_n):
             ch = self._chunks[i]
             part = data[ch.offset:ch.offset + ch.len]

@@ -33,7 +33,7 @@ def test_spans_match_the_python_step(kw):
         s.run_steps(700)
         d = s.diag()
         # where the seeded noise stream stands (the buffer's blocking may differ; the stream may not)
-        nxt = s._z[s._zi:s._zi + 16]
+        nxt = s._z[s._zi:s._zi + 16].tolist()
         runs.append((s.truth.xi.copy(), s.truth.nu.copy(), d, tx, s.camera_frames, s.gcs.seq, s.pi.seq, nxt))
     (xa, na, da, ta, ca, ga, pa, za), (xb, nb, db, tb, cb, gb, pb, zb) = runs
     np.testing.assert_array_equal(xa, xb)
