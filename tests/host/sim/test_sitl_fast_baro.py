@@ -1,4 +1,4 @@
-"""The C++ BMP388 and BMP180 models (firmware/hostlib/sim_fast_baro.cpp), the SITL's fast path
+"""The C++ BMP388 and BMP180 models (firmware/hostlib/chips/sim_fast_baro.cpp), the SITL's fast path
 for the barometers, against the Python simulators, which are the reference: the same truth
 and the same register traffic (the firmware drivers' own transactions, then random reads and
 writes: power modes, forced / normal conversions read before and after they end, oversampling,

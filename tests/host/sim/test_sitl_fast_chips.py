@@ -1,4 +1,4 @@
-"""The C++ LSM6DSOX, MPU6050, LIS3MDL and HMC5883L models (firmware/hostlib/sim_fast_chips.cpp)
+"""The C++ LSM6DSOX, MPU6050, LIS3MDL and HMC5883L models (firmware/hostlib/chips/sim_fast_chips.cpp)
 and ESC decoders (sim_fast_esc.cpp), the SITL's fast paths, against the Python simulators,
 which are the reference. For the chips: the
 same truth and the same register traffic (the firmware drivers' own transactions, then

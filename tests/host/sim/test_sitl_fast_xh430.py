@@ -1,4 +1,4 @@
-"""The C++ XH430 chain (firmware/hostlib/sim_fast_xh430.cpp, the SITL's fast path) against
+"""The C++ XH430 chain (firmware/hostlib/chips/sim_fast_xh430.cpp, the SITL's fast path) against
 the Python simulator (aerohook.sim.devices.xh430 + dxl_packet), which is the reference:
 the same instruction bytes and joint truth must give every status packet byte for byte,
 every start delay, the whole control table of every servo, current_command(), torque()

@@ -1,4 +1,4 @@
-"""The C++ fast paths of the BMP388 and BMP180 simulators (firmware/hostlib/sim_fast_baro.cpp):
+"""The C++ fast paths of the BMP388 and BMP180 simulators (firmware/hostlib/chips/sim_fast_baro.cpp):
 register models that answer the sim I2C bus of the firmware host library directly, so the
 lockstep SITL pays no Python callback per barometer transfer.
 

@@ -1,4 +1,4 @@
-"""The C++ fast path of the ESC input simulator (firmware/hostlib/sim_fast_esc.cpp): the
+"""The C++ fast path of the ESC input simulator (firmware/hostlib/chips/sim_fast_esc.cpp): the
 four ESCs decode the firmware's PWM pins in one call per lockstep step. ``esc.EscSim``
 remains the reference (tests/test_sitl_fast_chips.py compares every decision)."""
 from __future__ import annotations

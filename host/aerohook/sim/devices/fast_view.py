@@ -1,4 +1,4 @@
-"""What the C++ register-chip fast paths (firmware/hostlib/sim_fast_chips.cpp,
+"""What the C++ register-chip fast paths (firmware/hostlib/chips/sim_fast_chips.cpp,
 sim_fast_baro.cpp) have in common on the Python side: a set of chips in the firmware
 host library that answer Wire at addresses ``enable`` gives them, each seen like its
 Python simulator (``regs``, ``ptr``, ``transfer``), so the tests can hold one against

@@ -1,4 +1,4 @@
-"""The C++ fast path of the XH430 servo chain (firmware/hostlib/sim_fast_xh430.cpp): the
+"""The C++ fast path of the XH430 servo chain (firmware/hostlib/chips/sim_fast_xh430.cpp): the
 servos answer the firmware's RS485 wire in one call per lockstep step (``exchange``),
 instead of the Python framing, handling and reply scheduling of ``Sitl._exchange_dxl``.
 
