@@ -51,6 +51,7 @@ from .devices.fast_esc import FastEscs
 from .devices.fast_xh430 import FastServos
 from .sitl_lockstep import Lockstep
 from .sitl_pystep import G0, MAG_W, P0_PA, _MAG_W, PythonStep  # noqa: F401  (the constants are public here)
+from .sitl_pystep import _camera_pose_ned, _quat_mul, _rotvec_to_quat, _world_to_body  # noqa: F401
 from .world import Truth, Wind, World
 
 __all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
