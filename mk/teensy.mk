@@ -7,7 +7,7 @@
 #                                  DIR/libraries/{Wire,EEPROM}: PlatformIO's
 #                                  framework-arduinoteensy package has this layout)
 #   make teensy-check              the image checks CI runs (application linked,
-#                                  no heap, stack room)
+#                                  no heap, stack room, no shared_c/src/sim symbol)
 #   make teensy-flags              the compiler flags, one per line (platformio.ini
 #                                  is compared against them by a test)
 #
@@ -42,10 +42,11 @@ TEENSY_LIBS_LD := $(call teensy_flags,libs)
 TEENSY_CORE_SRC = $(sort $(wildcard $(TEENSY_CORE)/*.c $(TEENSY_CORE)/*.cpp $(TEENSY_CORE)/*.S))
 TEENSY_LIB_SRC = $(sort $(wildcard $(TEENSY_LIBS)/Wire/*.cpp $(TEENSY_LIBS)/EEPROM/*.cpp))
 TEENSY_CORE_OBJ = $(patsubst $(TEENSY_ROOT)/%,$(TNY)/core/%.o,$(TEENSY_CORE_SRC) $(TEENSY_LIB_SRC))
-# our sources: the Teensy HAL (the only Arduino code), the portable firmware, shared_c
+# our sources: the Teensy HAL (the only Arduino code), the portable firmware, the
+# flight half of shared_c
 TEENSY_HAL_SRC := $(sort $(wildcard firmware/src/hal/teensy/*.cpp))
 TEENSY_OWN_OBJ := $(patsubst %.cpp,$(TNY)/own/%.o,$(TEENSY_HAL_SRC) $(FW_SRC)) \
-                  $(patsubst %.c,$(TNY)/own/%.o,$(SHARED_SRC)) \
+                  $(patsubst %.c,$(TNY)/own/%.o,$(SHARED_FLIGHT_SRC)) \
                   $(TNY)/own/gen/vehicle_default.o $(TNY)/own/gen/param_table.o
 
 .PHONY: teensy teensy-check teensy-flags teensy-root teensy-repro
@@ -101,8 +102,16 @@ teensy: $(TNY)/firmware.hex
 # HardwareSerialIMXRT linked (with --gc-sections they vanish unless the core's
 # main() runs the application), no malloc/operator new, RAM1 stack >= 256 KiB,
 # and the hex is a Teensy 4.0 image.
-teensy-check: teensy
+teensy-check: teensy teensy-sim-check
 	@PYTHONPATH=host $(PY) -m aerohook.board.teensy_image check $(TNY)/firmware.elf --hex $(TNY)/firmware.hex
+
+# No simulation code in the image: the sim objects are compiled with the image's own
+# flags (never linked) and none of their global symbols may be defined in firmware.elf
+# (tools/check_sim_symbols.py; tests/firmware/test_no_sim_in_firmware.py).
+TEENSY_SIM_OBJ := $(patsubst %.c,$(TNY)/own/%.o,$(SHARED_SIM_SRC))
+.PHONY: teensy-sim-check
+teensy-sim-check: $(TNY)/firmware.elf $(TEENSY_SIM_OBJ)
+	@$(PYTHON) tools/check_sim_symbols.py --nm $(ARM)nm $(TNY)/firmware.elf $(TEENSY_SIM_OBJ)
 
 # Two clean builds give the same image: a second one from scratch in another folder,
 # compared byte for byte (nothing in the image depends on the time or the folder).

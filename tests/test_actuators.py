@@ -1,4 +1,4 @@
-"""Actuator models (shared_c/src/ah_actuators.c) against hand physics: rotor force and
+"""Actuator models (shared_c/src/flight/ah_actuators.c) against hand physics: rotor force and
 moment sums about the CoM written out from s_i with numpy, the first-order lag
 against exp(-t/T), the servo deadband of eqs 4.4/4.5, friction and joint limits,
 each also checked where it enters the plant (u_B handed to the dynamics)."""

@@ -1,4 +1,4 @@
-"""The UAM estimator in C (shared_c/src/ah_est*.c) through aerohook.estimator:
+"""The UAM estimator in C (shared_c/src/flight/ah_est*.c) through aerohook.estimator:
 agreement with the independent numpy reference (tests/est_reference.py), the
 Python API, and its robustness to bad input."""
 from __future__ import annotations

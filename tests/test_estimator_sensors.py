@@ -1,4 +1,4 @@
-"""Sensor models for simulation (shared_c/src/ah_sensors.c, ah_rng.c) against their
+"""Sensor models for simulation (shared_c/src/sim/ah_sensors.c, ah_rng.c) against their
 specification: noise statistics, quantization, rates and the marker z-flip geometry
 (checked with scipy)."""
 from __future__ import annotations

@@ -4,7 +4,7 @@ The cdef is not written by hand: the public headers are run through the C
 preprocessor with ``AH_CFFI_CDEF`` defined (which hides system includes), and
 integer ``#define AH_*`` constants are appended so Python sees the same sizes as
 C. Adding a header under shared_c/include/aerohook/ and sources under
-shared_c/src/ is all it takes for a new module to appear in ``aerohook._core.lib``.
+shared_c/src/flight/ or src/sim/ is all it takes for a new module to appear in ``aerohook._core.lib``.
 """
 from __future__ import annotations
 
@@ -21,7 +21,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 INCLUDE = os.path.join(ROOT, "shared_c", "include")
 HEADERS = sorted(glob.glob(os.path.join(INCLUDE, "aerohook", "*.h")))
 # setuptools wants paths relative to setup.py
-SOURCES = sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "shared_c", "src", "*.c")))
+# both halves of the core: src/flight (what the Teensy links) and src/sim (plant,
+# world, sensor models); Python needs them all
+SOURCES = sorted(os.path.relpath(p, ROOT)
+                 for p in glob.glob(os.path.join(ROOT, "shared_c", "src", "**", "*.c"), recursive=True))
 _DEFINE = re.compile(r"^\s*#\s*define\s+(AH_[A-Z0-9_]+)\s+\(?(-?(?:0x[0-9A-Fa-f]+|[0-9]+))[uUlL]*\)?\s*(?:/\*.*)?$")
 
 

@@ -1,4 +1,4 @@
-"""Actuator models of the C core (shared_c/src/ah_actuators.c), numpy float64 in/out.
+"""Actuator models of the C core (shared_c/src/flight/ah_actuators.c), numpy float64 in/out.
 
 Rotors: throttle [%] -> speed (eq 3.24, optional battery scaling) -> thrust and
 drag torque about the base CoM (eqs 3.23-3.30), first-order lag (eq 7.2). Body

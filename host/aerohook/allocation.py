@@ -1,4 +1,4 @@
-"""Control allocation of the C core (shared_c/src/ah_alloc.c): body thrust and
+"""Control allocation of the C core (shared_c/src/flight/ah_alloc.c): body thrust and
 torques -> rotor thrusts -> throttles, with roll/pitch protected under saturation."""
 from __future__ import annotations
 

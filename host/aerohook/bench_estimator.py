@@ -10,7 +10,7 @@ Median ns per call of
     states, 39 Merwe sigma points, the same constant-velocity-like linear model for
     the 13 non-attitude states, a 4-D linear measurement): predict and update.
 The C figures on the Cortex-M7 (instructions) come from ``make bench``
-(tests/c/bench/bench_estimator.c).
+(tests/shared_c/c/bench/bench_estimator.c).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Cascaded flight controller of the C core (shared_c/src/ah_control.c)."""
+"""Cascaded flight controller of the C core (shared_c/src/flight/ah_control.c)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""The UAM state estimator (thesis section 5.2, shared_c/src/ah_est*.c) from Python.
+"""The UAM state estimator (thesis section 5.2, shared_c/src/flight/ah_est*.c) from Python.
 
 ``Estimator`` is a thin wrapper over one C ``ah_est_t`` and its ``ah_est_params_t``:
 

@@ -1,4 +1,4 @@
-"""The simulated UAM plant: a thin wrapper over ``ah_plant_step`` (shared_c/src/ah_plant.c).
+"""The simulated UAM plant: a thin wrapper over ``ah_plant_step`` (shared_c/src/sim/ah_plant.c).
 
 State: ``xi`` (9: r_W, q_wxyz, theta), ``nu`` (8: v_W, omega_B, theta_dot), rotor
 speeds ``rotor_w`` (4) and time ``t``. Inputs held over a step: throttles [%],

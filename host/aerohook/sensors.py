@@ -1,5 +1,5 @@
-"""Simulated sensors (shared_c/src/ah_sensors.c) and the C "fly N steps" loop
-(shared_c/src/ah_est_sim.c) that feeds them through an ``Estimator``.
+"""Simulated sensors (shared_c/src/sim/ah_sensors.c) and the C "fly N steps" loop
+(shared_c/src/flight/ah_est_sim.c) that feeds them through an ``Estimator``.
 
 ``schedule`` builds the per-step sensor / fault bit array, ``SimulatedSensors``
 holds one set of sensor models with its own seeded RNG, and ``run`` flies a truth

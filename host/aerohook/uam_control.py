@@ -1,4 +1,4 @@
-"""Manipulator-aware flight + arm controller of the C core (shared_c/src/ah_uam_ctrl.c).
+"""Manipulator-aware flight + arm controller of the C core (shared_c/src/flight/ah_uam_ctrl.c).
 
 One ``step`` per control period: estimated state (xi, nu) and setpoints (base
 position / yaw, joint targets) in; rotor throttles [%], Dynamixel goal currents [A]

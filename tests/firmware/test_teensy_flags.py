@@ -89,10 +89,10 @@ def test_the_ini_runs_the_flag_script_on_the_make_teensy_sources(repo_root):
     assert t["board"] == "teensy40" and t["framework"] == "arduino" and t["board_build.f_cpu"] == "600000000"
     assert "post:tools/pio_flags.py" in t["extra_scripts"] and "${common.extra_scripts}" in t["extra_scripts"]
     src = ini["common"]["build_src_filter"].split()
-    assert src == ["-<*>", "+<shared_c/src/>", "+<firmware/src/>", "+<build/gen/>"]
+    assert src == ["-<*>", "+<shared_c/src/flight/>", "+<firmware/src/>", "+<build/gen/>"]
     assert t["build_src_filter"] == "${common.build_src_filter}"  # hal/teensy included, as in make teensy
     mk = (repo_root / "mk" / "teensy.mk").read_text()
-    for part in ("firmware/src/hal/teensy/*.cpp", "$(FW_SRC)", "$(SHARED_SRC)", "gen/vehicle_default.o",
+    for part in ("firmware/src/hal/teensy/*.cpp", "$(FW_SRC)", "$(SHARED_FLIGHT_SRC)", "gen/vehicle_default.o",
                  "gen/param_table.o"):
         assert part in mk
 

@@ -1,5 +1,5 @@
 """Dynamics reference vectors from Pinocchio (through tests/pin_model.py) for the C
-test tests/c/test_dynamics.c, which runs on the host and on the Cortex-M7.
+test tests/shared_c/c/test_dynamics.c, which runs on the host and on the Cortex-M7.
 
 Two vehicles: the default one (read straight from params.toml, so this module does
 not need the compiled aerohook core) and a perturbed one with an off-centre base

@@ -1,4 +1,4 @@
-"""Estimator reference vectors for the C test (tests/c/test_estimator.c): a
+"""Estimator reference vectors for the C test (tests/shared_c/c/test_estimator.c): a
 short simulated flight run through the independent numpy reference
 (tests/est_reference.py, scipy rotations), and one unscented transform computed
 by filterpy."""

@@ -1,4 +1,4 @@
-"""Reference vectors for the Euler-Lagrange model (tests/c/test_lagrange.c, host
+"""Reference vectors for the Euler-Lagrange model (tests/shared_c/c/test_lagrange.c, host
 and Cortex-M7), computed by Pinocchio through tests/pin_model.py.
 
 Two vehicles: the default one (read straight from params.toml, so this module does

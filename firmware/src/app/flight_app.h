@@ -206,6 +206,7 @@ private:
     void imu_task(uint32_t now_us);
     void aiding_task(uint32_t now_us);
     void control_task(uint32_t now_us);
+    void write_outputs(const float u[esc::kNumMotors], const double amps[AH_NUM_JOINTS], uint32_t now_us);
     void dxl_task(uint32_t now_us);
     void mavlink_task(uint32_t now_us);
     void current_state(double xi[AH_NQ], double nu[AH_NV]) const;

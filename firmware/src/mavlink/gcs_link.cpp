@@ -1,5 +1,5 @@
 // gcs_link.cpp — the node's ground-station services that are not a telemetry
-// stream: the dispatch for messages node.cpp does not handle (SET_MODE, MAVFTP),
+// stream: the dispatch for messages node_rx.cpp does not handle (SET_MODE, MAVFTP),
 // COMMAND_INT (answered with COMMAND_ACK like COMMAND_LONG, mavlink.io
 // services/command.md), the commands and REQUEST_MESSAGE ids of the identity and
 // standard-modes services, and their queued replies.

@@ -1,6 +1,6 @@
 """The simulated world around the plant: ground, landing gear, payload pallet, wind.
 
-A thin wrapper over ``ah_world_*`` (shared_c/src/ah_world.c, ah_contact.c): the
+A thin wrapper over ``ah_world_*`` (shared_c/src/sim/ah_world.c, ah_contact.c): the
 C core owns the whole step (contact forces evaluated at every RK4 stage, the
 pallet's catch / carry / place state machine, the seeded turbulence filter), so
 the same code can run under the firmware-side HIL plant. Geometry and contact

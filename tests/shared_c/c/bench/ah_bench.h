@@ -1,4 +1,4 @@
-/* ah_bench.h — helpers for the shared_c benchmarks (tests/c/bench/bench_*.c).
+/* ah_bench.h — helpers for the shared_c benchmarks (tests/shared_c/c/bench/bench_*.c).
  * A benchmark times `reps` repeats of `calls` calls with ah_test_counter() and
  * prints the median per call: ns on the host, instructions on the Cortex-M7 under
  * qemu -icount shift=0. Benchmarks print figures only; they never fail. */

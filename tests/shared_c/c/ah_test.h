@@ -1,7 +1,7 @@
 /* ah_test.h — the tiny C test framework of shared_c's unit tests.
  *
  * The same test sources run on the host (gcc) and on the Cortex-M7 under qemu
- * (semihosting printf). Each file tests/c/test_NAME.c defines
+ * (semihosting printf). Each file tests/shared_c/c/test_NAME.c defines
  * `void ah_suite_NAME(void)`; the Makefile generates the list of suites from the
  * file names, so adding a file is enough. Reference vectors come from generated
  * headers (build/vectors/ah_vectors_*.h, written by tests/vectors/write_c_headers.py

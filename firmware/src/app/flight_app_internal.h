@@ -1,0 +1,20 @@
+// flight_app_internal.h — what the files of FlightApp (flight_*.cpp) share and
+// nothing else includes.
+#pragma once
+
+#include <cstdint>
+
+#include "mavlink/mav.h"
+
+namespace ah::app {
+
+// a deadline on the wrapping microsecond clock has passed
+inline bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0; }
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+inline constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
+                                        MAV_SYS_STATUS_SENSOR_3D_MAG | MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE |
+                                        MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+
+}  // namespace ah::app

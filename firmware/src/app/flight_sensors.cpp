@@ -1,0 +1,47 @@
+// flight_sensors.cpp — the sensor phase of a FlightApp pass: the sensor hub's IMU
+// sample (offsets applied) into the estimator's prediction, and the servo bus's
+// joint readings into its encoder update.
+#include "app/flight_app.h"
+
+namespace ah::app {
+
+void FlightApp::imu_task(uint32_t now_us)
+{
+    hub_.update();
+    const sensors::HubOutput &o = hub_.output();
+    if (!o.imu_fresh) return;
+    ++cnt_.imu_samples;
+    double dt = cfg_.rates.imu_us * 1e-6;
+    if (have_predict_) {
+        const double gap = static_cast<uint32_t>(o.imu.t_us - last_predict_us_) * 1e-6;
+        // after an outage one nominal step, not one huge one (the estimator caps dt anyway)
+        if (gap > 0.0 && gap <= est_p_.dt_max) dt = gap;
+    }
+    double gyro[3], accel[3];
+    correct_imu(o.imu.gyro, o.imu.accel, gyro, accel);  // CAL_GYR_* / CAL_ACC_* offsets
+    calibration_imu(o.imu.gyro, o.imu.accel, gyro, now_us);
+    const int rc = ah_est_predict(&est_, &est_p_, gyro, accel, dt);
+    if (rc == AH_OK) {
+        ++cnt_.predicts;
+        last_predict_us_ = o.imu.t_us;
+        have_predict_ = true;
+    } else {
+        ++cnt_.predict_rejected;
+    }
+}
+
+void FlightApp::dxl_task(uint32_t now_us)
+{
+    servo_bus_.step(now_us, node_, esc_.armed());
+    if (chain_.phase() != dxl::ChainPhase::Running || chain_.cycles() == last_dxl_cycle_) return;
+    last_dxl_cycle_ = chain_.cycles();
+    const dxl::JointState &a = chain_.joint(0), &b = chain_.joint(1);
+    if (!(a.healthy && b.healthy)) return;
+    const double th[2] = {a.position_rad, b.position_rad};
+    const double thd[2] = {a.velocity_rad_s, b.velocity_rad_s};
+    const int rc = ah_est_update_encoders(&est_, &est_p_, th, thd);
+    if (rc == AH_OK) ++cnt_.encoder_updates;
+    count(rc);
+}
+
+}  // namespace ah::app

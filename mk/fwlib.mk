@@ -1,0 +1,47 @@
+# fwlib.mk — the firmware on the host. Both builds compile firmware/src (minus the
+# Teensy HAL), the generated tables and every shared_c source (flight and sim):
+#   fwlib  build/host/libah_fw.so: + firmware/hostlib (the simulation HAL, the
+#          extern "C" surface, the chip models), loaded by Python through cffi
+#   sitl   build/sitl/aerohook_sitl: + firmware/sitl (UDP and serial links), a
+#          standalone binary a ground station talks to
+
+.PHONY: fwlib sitl
+
+# firmware/hostlib is collected recursively: it is organised in subfolders by job
+HOSTLIB_SRC := $(sort $(shell find firmware/hostlib -name '*.cpp'))
+HOSTLIB_HDR := $(shell find firmware/hostlib -name '*.h')
+FWLIB := $(BUILD)/host/libah_fw.so
+FWLIB_FW_OBJ := $(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC) $(HOSTLIB_SRC))
+FWLIB_OBJ := $(patsubst %.c,$(BUILD)/fwlib/obj/%.o,$(SHARED_SRC) $(GEN_C)) $(FWLIB_FW_OBJ)
+$(BUILD)/fwlib/obj/%.o: %.c $(SHARED_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
+$(BUILD)/fwlib/obj/%.o: %.cpp $(SHARED_HDR) $(FW_HDR) $(HOSTLIB_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
+$(FWLIB): $(FWLIB_OBJ)
+	@mkdir -p $(@D)
+	$(HOST_CXX) -shared $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: loaders never see half a file
+fwlib: $(FWLIB)
+
+SITL_SRC := $(sort $(shell find firmware/sitl -name '*.cpp'))
+SITL_HDR := $(shell find firmware/sitl -name '*.h')
+SITL_BIN := $(BUILD)/sitl/aerohook_sitl
+SITL_FW_OBJ := $(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC) $(SITL_SRC))
+SITL_OBJ := $(patsubst %.c,$(BUILD)/sitl/obj/%.o,$(SHARED_SRC) $(GEN_C)) $(SITL_FW_OBJ)
+$(BUILD)/sitl/obj/%.o: %.c $(SHARED_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
+$(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) $(FW_HDR) $(SITL_HDR) | gen
+	@mkdir -p $(@D)
+	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
+$(SITL_BIN): $(SITL_OBJ)
+	$(HOST_CXX) $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: a running test never execs half a file
+sitl: $(SITL_BIN)
+	@echo "built $(SITL_BIN)"
+
+# Every firmware object can see mav::Node (its Params array is AH_PARAM_COUNT long) or
+# the AH_PARAM_* indices (the flight application reads the gains through them): all
+# rebuild when the parameter table changes. AUTOPILOT_VERSION carries the commit.
+$(FWLIB_FW_OBJ) $(SITL_FW_OBJ): $(GEN_PARAM_IDS)
+$(BUILD)/fwlib/obj/firmware/src/mavlink/gcs_identity.o $(BUILD)/sitl/obj/firmware/src/mavlink/gcs_identity.o: $(GEN_FW_GIT)

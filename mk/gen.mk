@@ -1,0 +1,52 @@
+# gen.mk — generated code every firmware build compiles in: the MAVLink C headers
+# (mavgen over firmware/mavlink/aerohook.xml), the default vehicle and the tunable-
+# parameter table (both from params.toml), the commit for AUTOPILOT_VERSION, and the
+# reference vectors the C tests read.
+
+PARAMS_TOML := host/aerohook/data/params.toml
+GEN_PARAMS := $(GEN)/vehicle_default.c
+# the firmware's tunable-parameter table: the [[tunable]] section of params.toml
+GEN_PARAM_TABLE := $(GEN)/param_table.c
+GEN_PARAM_IDS := $(GEN)/param_ids.h
+# the commit's first 8 hex digits for AUTOPILOT_VERSION (gcs_identity.cpp)
+GEN_FW_GIT := $(GEN)/fw_git.h
+GEN_C := $(GEN_PARAMS) $(GEN_PARAM_TABLE)
+MAVLINK_STAMP := $(MAVLINK)/.stamp
+VECTORS_STAMP := $(BUILD)/vectors/.stamp
+
+.PHONY: mavlink gen fw-git-check
+
+$(MAVLINK_STAMP): firmware/mavlink/aerohook.xml tools/gen_mavlink.py | $(VENV)/.stamp
+	rm -rf $(MAVLINK)
+	$(PY) tools/gen_mavlink.py $(MAVLINK) >/dev/null
+	@touch $@
+mavlink: $(MAVLINK_STAMP)
+
+$(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py
+	$(PYTHON) tools/gen_params_c.py $< $@
+
+$(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) &: $(PARAMS_TOML) tools/gen_param_table.py
+	$(PYTHON) tools/gen_param_table.py $< $(GEN)
+
+# rewritten only when the commit changes, so nothing else rebuilds
+FW_GIT_HASH := $(shell git rev-parse HEAD 2>/dev/null | cut -c1-8)
+$(GEN_FW_GIT): fw-git-check
+	@:
+fw-git-check:
+	@mkdir -p $(GEN)
+	@echo '#define AH_FW_GIT_HASH "$(or $(FW_GIT_HASH),00000000)"' > $(GEN_FW_GIT).tmp
+	@cmp -s $(GEN_FW_GIT).tmp $(GEN_FW_GIT) || mv -f $(GEN_FW_GIT).tmp $(GEN_FW_GIT); rm -f $(GEN_FW_GIT).tmp
+
+gen: $(GEN_PARAMS) $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) $(GEN_FW_GIT) $(MAVLINK_STAMP)
+
+$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/est_reference.py) | $(VENV)/.stamp
+	$(PY) tests/vectors/write_c_headers.py $(BUILD)/vectors
+	@touch $@
+
+# the C test runner's suite list (one AH_SUITE per test_NAME.c / bench_NAME.c)
+$(BUILD)/ctest/ah_test_suites.h: $(CTEST_SRC)
+	@mkdir -p $(@D)
+	@echo '#define AH_TEST_SUITES $(foreach s,$(CTEST_SUITES),AH_SUITE($(s)))' > $@
+$(BUILD)/cbench/ah_test_suites.h: $(CBENCH_SRC)
+	@mkdir -p $(@D)
+	@echo '#define AH_TEST_SUITES $(foreach s,$(CBENCH_SUITES),AH_SUITE($(s)))' > $@
