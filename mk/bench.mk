@@ -34,7 +34,7 @@ bench: setup $(BUILD)/host/ah_cbench $(TGT)/ah_cbench.elf
 	$(BUILD)/host/ah_cbench
 	@echo "== shared_c on the Cortex-M7 under qemu (instructions per call) =="
 	timeout 600 $(QEMU) -kernel $(TGT)/ah_cbench.elf
-	$(PY) -m aerohook.bench
+	$(PY) -m aerohook.bench.dynamics
 
 # ---------------------------------------------------------------- MAVLink layer
 # (MAV_FW_SRC, MAV_SHARED: mk/fuzz.mk)

@@ -39,7 +39,7 @@ fw-git-check:
 
 gen: $(GEN_PARAMS) $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) $(GEN_FW_GIT) $(MAVLINK_STAMP)
 
-$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/est_reference.py) | $(VENV)/.stamp
+$(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/helpers/est_reference.py) | $(VENV)/.stamp
 	$(PY) tests/vectors/write_c_headers.py $(BUILD)/vectors
 	@touch $@
 
