@@ -16,7 +16,8 @@
 # files keep -Wall -Wextra -Werror.
 
 # Where the core lives: an explicit TEENSY_ROOT, else the first of these that holds
-# the core (the project's sibling third_party folder, PlatformIO's package).
+# the core (a third_party folder next to the checkout, PlatformIO's package;
+# docs/bringup.md).
 TEENSY_SEARCH := ../shared/third_party/teensy $(HOME)/.platformio/packages/framework-arduinoteensy
 TEENSY_ROOT ?= $(firstword $(foreach d,$(TEENSY_SEARCH),$(if $(wildcard $(d)/cores/teensy4/imxrt1062.ld),$(d))))
 TEENSY_CORE := $(TEENSY_ROOT)/cores/teensy4

@@ -329,7 +329,7 @@ int main(int argc, char **argv)
     const size_t random_bytes = argc > 1 ? static_cast<size_t>(std::strtoull(argv[1], nullptr, 10)) : 1000000u;
     const uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 0x9E3779B97F4A7C15ull;
     const uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
-    if (crc_x25(check, 9, 0xFFFF) != 0x6F91) fail("CRC-16/MCRF4XX self-check (HARDWARE.md 8.1: 0x6F91)");
+    if (crc_x25(check, 9, 0xFFFF) != 0x6F91) fail("CRC-16/MCRF4XX self-check (MAVLink serialization, CRC check value 0x6F91)");
     Rng r{seed | 1};
     static Harness h;
     run_phase(h, r, random_bytes, false);

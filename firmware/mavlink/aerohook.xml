@@ -4,7 +4,7 @@
      and command ids 44900-44999: blocks no dialect shipped with pymavlink uses (the
      ICAROUS dialect, included by ardupilotmega.xml, holds 42000-42001); C and
      Python code are generated from this file by mavgen at build time (make mavlink).
-     Frames: joint angles follow the DH table of SPEC section 3 (joint 1 yaw, joint 2
+     Frames: joint angles follow the DH table of docs/conventions.md (joint 1 yaw, joint 2
      pitch, zero = arm hanging straight down). -->
 <mavlink>
   <include>development.xml</include>
@@ -59,7 +59,7 @@
     </enum>
     <enum name="MAV_CMD">
       <entry value="44900" name="MAV_CMD_AH_SET_JOINT_TARGET" hasLocation="false" isDestination="false">
-        <description>Set the arm joint targets (SPEC DH joint angles).</description>
+        <description>Set the arm joint targets (DH joint angles, docs/conventions.md).</description>
         <param index="1" label="Joint 1" units="rad">Joint 1 (yaw) target angle.</param>
         <param index="2" label="Joint 2" units="rad">Joint 2 (pitch) target angle.</param>
         <param index="3" label="Speed" units="rad/s" minValue="0">Maximum joint speed, 0 = servo default.</param>

@@ -1,6 +1,6 @@
-// bmp180.cpp — registers, timing and the datasheet integer compensation (figure 4),
-// HARDWARE.md §3.4. "/ 2^n" is an arithmetic shift, "/" is C division, as in the
-// datasheet's reference code.
+// bmp180.cpp — registers, timing and the integer compensation of the Bosch BMP180
+// datasheet (BST-BMP180-DS000-09, figure 4). "/ 2^n" is an arithmetic shift, "/" is
+// C division, as in the datasheet's reference code.
 #include "drivers/bmp180.h"
 
 #include "hal/hal.h"

@@ -1,4 +1,4 @@
-// bmp180.h — Bosch BMP180 barometer on the GY-87 (HARDWARE.md §3.4). Conversions
+// bmp180.h — Bosch BMP180 barometer on the GY-87 (Bosch BMP180 datasheet). Conversions
 // run as a state machine over successive update() calls (temperature, then
 // pressure), never a blocking delay; datasheet integer compensation.
 // Output: pressure [Pa] (1 Pa steps), temperature [degC] (0.1 degC steps).

@@ -1,4 +1,4 @@
-// bmp388.cpp — registers, NVM layout and float compensation from HARDWARE.md §4
+// bmp388.cpp — registers, NVM layout and float compensation from the Bosch BMP388 datasheet
 // (Bosch BMP3_SensorAPI bmp3.c parse_calib_data / compensate_*).
 #include "drivers/bmp388.h"
 

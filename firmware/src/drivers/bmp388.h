@@ -1,4 +1,4 @@
-// bmp388.h — Bosch BMP388 barometer (HARDWARE.md §4), forced-mode conversions run
+// bmp388.h — Bosch BMP388 barometer (Bosch BMP388 datasheet), forced-mode conversions run
 // as a state machine: start -> poll STATUS on later calls -> read + compensate.
 // Bosch's floating-point compensation (double). Output: pressure [Pa], temp [degC].
 #pragma once

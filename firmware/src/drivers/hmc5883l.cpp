@@ -1,4 +1,4 @@
-// hmc5883l.cpp — register map and gain table from HARDWARE.md §3.2 (i2cdevlib).
+// hmc5883l.cpp — register map and gain table from the Honeywell HMC5883L datasheet (i2cdevlib).
 #include "drivers/hmc5883l.h"
 
 #include "drivers/units.h"

@@ -1,5 +1,5 @@
 // hmc5883l.h — Honeywell HMC5883L magnetometer on the GY-87 aux bus (reached through
-// the MPU6050 bypass), HARDWARE.md §3.2. Output: field [T] in the chip frame.
+// the MPU6050 bypass), Honeywell HMC5883L datasheet. Output: field [T] in the chip frame.
 #pragma once
 
 #include "drivers/sensor_base.h"

@@ -1,4 +1,4 @@
-// lis3mdl.cpp — register map and sensitivities from HARDWARE.md §2 (ST lis3mdl_reg.h).
+// lis3mdl.cpp — register map and sensitivities from the ST LIS3MDL datasheet (ST lis3mdl_reg.h).
 #include "drivers/lis3mdl.h"
 
 #include "drivers/units.h"

@@ -1,4 +1,4 @@
-// lis3mdl.h — ST LIS3MDL magnetometer (HARDWARE.md §2). Output: field [T] in the
+// lis3mdl.h — ST LIS3MDL magnetometer (ST LIS3MDL datasheet). Output: field [T] in the
 // chip frame, die temperature [degC]. Address 0x1C (SA1 low) so it does not clash
 // with the GY-87's HMC5883L at 0x1E.
 #pragma once

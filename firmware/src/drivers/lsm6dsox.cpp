@@ -1,4 +1,4 @@
-// lsm6dsox.cpp — register map and sensitivities from HARDWARE.md §1 (ST lsm6dsox_reg.h).
+// lsm6dsox.cpp — register map and sensitivities from the ST LSM6DSOX datasheet (ST lsm6dsox_reg.h).
 #include "drivers/lsm6dsox.h"
 
 #include "drivers/units.h"

@@ -1,4 +1,4 @@
-// lsm6dsox.h — ST LSM6DSOX accelerometer + gyroscope (HARDWARE.md §1).
+// lsm6dsox.h — ST LSM6DSOX accelerometer + gyroscope (ST LSM6DSOX datasheet).
 // Output: specific force [m/s^2] and rate [rad/s] in the chip frame, temp [degC].
 #pragma once
 

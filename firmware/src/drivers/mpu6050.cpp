@@ -1,4 +1,4 @@
-// mpu6050.cpp — register map and scales from HARDWARE.md §3.1 (i2cdevlib, Adafruit).
+// mpu6050.cpp — register map and scales from the MPU-6000/6050 register map (i2cdevlib, Adafruit).
 #include "drivers/mpu6050.h"
 
 #include "drivers/units.h"

@@ -1,4 +1,4 @@
-// mpu6050.h — InvenSense MPU6050 (GY-87) accelerometer + gyroscope (HARDWARE.md §3.1).
+// mpu6050.h — InvenSense MPU6050 (GY-87) accelerometer + gyroscope (MPU-6000/6050 register map).
 // Output: specific force [m/s^2], rate [rad/s] in the chip frame, temp [degC].
 // configure() also opens the I2C bypass so the GY-87's magnetometer (HMC5883L at
 // 0x1E or a QMC5883L at 0x0D) sits directly on the host bus.
@@ -17,7 +17,7 @@ public:
     struct Config {
         uint8_t accel_range_g = 16;      // 2, 4, 8, 16
         uint16_t gyro_range_dps = 2000;  // 250, 500, 1000, 2000
-        uint8_t dlpf_cfg = 1;            // 1..6: 1 kHz internal rate (HARDWARE.md DLPF table)
+        uint8_t dlpf_cfg = 1;            // 1..6: 1 kHz internal rate (register map, CONFIG DLPF_CFG)
         uint8_t smplrt_div = 0;          // sample rate = 1 kHz / (1 + div)
         bool bypass = true;              // expose the aux-bus magnetometer
         SensorTiming timing{1000, 5000, 20000};

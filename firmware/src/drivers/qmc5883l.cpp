@@ -1,4 +1,4 @@
-// qmc5883l.cpp — register map from HARDWARE.md §3.3 (ArduPilot, i2cdevlib STM32).
+// qmc5883l.cpp — register map of the QST QMC5883L datasheet (as ArduPilot and i2cdevlib STM32 use it).
 #include "drivers/qmc5883l.h"
 
 #include "drivers/units.h"

@@ -1,5 +1,5 @@
 // qmc5883l.h — QST QMC5883L, the magnetometer some GY-87 clones carry instead of the
-// HMC5883L (HARDWARE.md §3.3). Output: field [T] in the chip frame.
+// HMC5883L (QST QMC5883L datasheet). Output: field [T] in the chip frame.
 #pragma once
 
 #include "drivers/sensor_base.h"

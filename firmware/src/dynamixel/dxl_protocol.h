@@ -1,6 +1,6 @@
 // dxl_protocol.h — DYNAMIXEL Protocol 2.0 framing: CRC-16, instruction packets with
 // byte stuffing, and a streaming status-packet parser that resynchronises on the
-// next header after garbage (HARDWARE.md sections 5.1-5.5).
+// next header after garbage (ROBOTIS e-manual, Protocol 2.0: packet, instructions, CRC, byte stuffing).
 //
 // Pure functions and one parser object; no I/O, no heap. The transaction layer
 // (dxl_bus.h) and the XH430 chain driver (xh430_chain.h) sit on top.
@@ -53,7 +53,7 @@ constexpr size_t kHeaderLen = 7;  // FF FF FD 00 ID LEN_L LEN_H
 constexpr size_t kMaxStatusParams = kMaxPacket - kHeaderLen - 4;  // minus 0x55, ERR, CRC
 
 // CRC-16/UMTS (poly 0x8005, init 0, MSB first, no reflection, no final XOR), the
-// table-driven update of ROBOTIS's update_crc (HARDWARE.md 5.3).
+// table-driven update of ROBOTIS's update_crc (ROBOTIS e-manual, Protocol 2.0 CRC).
 uint16_t crc16(uint16_t crc, const uint8_t *data, size_t n);
 
 // Builds FF FF FD 00 | id | LEN | inst | params (stuffed) | CRC into out. Returns the

@@ -1,4 +1,4 @@
-// xh430.h — the XH430-W210-R control table (HARDWARE.md 5.6) and the conversions
+// xh430.h — the XH430-W210-R control table (ROBOTIS e-manual, XH430-W210) and the conversions
 // between its raw units and SI, including the servo torque model with deadband.
 #pragma once
 
@@ -36,7 +36,7 @@ constexpr uint8_t kModeCurrent = 0;
 constexpr uint16_t kDefaultCurrentLimit = 648;
 constexpr uint8_t kBaudCode4M = 6;  // 4.5 Mbps (code 7) cannot be made by the Teensy 4 LPUART
 
-// Raw units (HARDWARE.md 5.6; ROBOTIS e-manual, Dynamixel2Arduino)
+// Raw units (ROBOTIS e-manual XH430-W210 control table, Dynamixel2Arduino)
 constexpr double kAmpPerUnit = 2.69e-3;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadPerCount = 2.0 * kPi / 4096.0;

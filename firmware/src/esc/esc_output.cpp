@@ -25,7 +25,7 @@ float EscOutputs::min_pulse_us() const
 
 float EscOutputs::pulse_for(float u) const
 {
-    // SPEC: pulse = 1000 + 10 u us for u in [0, 100] %, i.e. linear between the end points.
+    // docs/conventions.md: pulse = 1000 + 10 u us for u in [0, 100] %, i.e. linear between the end points.
     const float p = cfg_.pulse_min_us + (cfg_.pulse_max_us - cfg_.pulse_min_us) * (u / 100.0f);
     return cfg_.protocol == Protocol::OneShot125 ? p / kOneShotDivider : p;
 }

@@ -1,5 +1,5 @@
-// esc_output.h — the four ESC outputs: throttle u [%] -> pulse 1000 + 10 u us (SPEC
-// section 4) at 400 Hz, or OneShot125 (the same pulse divided by 8, at 2 kHz).
+// esc_output.h — the four ESC outputs: throttle u [%] -> pulse 1000 + 10 u us at
+// 400 Hz, or OneShot125 (the same pulse divided by 8, at 2 kHz); docs/conventions.md.
 //
 // Motors are held at the minimum pulse whenever
 //   - the vehicle is disarmed,
@@ -8,7 +8,7 @@
 //   - no throttle command arrived for command_timeout_us.
 // update(now) must run every main-loop pass; it re-evaluates those conditions.
 //
-// Pins: 4, 5, 6, 9 are all on FlexPWM2 (SM0, SM1, SM2 A, SM2 B; HARDWARE.md 6.2), so
+// Pins: 4, 5, 6, 9 are all on FlexPWM2 (SM0, SM1, SM2 A, SM2 B; Teensyduino core teensy4/pwm.c), so
 // the four outputs share one timer module and frequency, and none of them collides
 // with Serial1/2 (0/1, 7/8), Wire (18/19), Wire1 (16/17) or SPI (10-13).
 #pragma once

@@ -1,7 +1,7 @@
 // i2c.h — I2C master access with bounded time and explicit error codes.
 //
 // One I2cBus object per port (Wire, Wire1, Wire2 on the Teensy 4.0, see
-// HARDWARE.md §9); the platform (hal/teensy/ or the host sim HAL) provides them
+// PJRC Wire, WireIMXRT.cpp; docs/bringup.md); the platform (hal/teensy/ or the host sim HAL) provides them
 // through i2c_bus(). Every transfer takes a timeout; no call waits longer than
 // that (plus the bus recovery when it reports bus_stuck). No heap anywhere.
 #pragma once

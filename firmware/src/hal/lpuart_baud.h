@@ -1,5 +1,5 @@
 // lpuart_baud.h — what the i.MX RT1062 LPUART (Teensy 4) can make of a baud rate:
-// baud = 24 MHz / (OSR * SBR), OSR 4..32, SBR 1..8191 (HARDWARE.md section 9).
+// baud = 24 MHz / (OSR * SBR), OSR 4..32, SBR 1..8191 (i.MX RT1060 reference manual, LPUART BAUD register).
 // Portable so the host UART rejects exactly the rates the Teensy cannot make.
 #pragma once
 

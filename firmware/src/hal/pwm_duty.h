@@ -1,6 +1,6 @@
 // pwm_duty.h — pulse width -> analogWrite() value for the Teensy 4 timers, shared by
 // the Teensy HAL and the host PWM model so both quantise the same way
-// (HARDWARE.md 6.2: duty = pulse_us * f_Hz * 2^bits / 1e6, 2^bits = always high).
+// (Teensyduino core teensy4/pwm.c: duty = pulse_us * f_Hz * 2^bits / 1e6, 2^bits = always high).
 #pragma once
 
 #include <cstdint>

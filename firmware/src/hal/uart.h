@@ -23,7 +23,7 @@ struct UartConfig {
 class Uart {
 public:
     // (Re)opens the port; returns false if the baud rate cannot be generated
-    // within 3 % (the Teensy 4 LPUART cannot make 4.5 Mbps, HARDWARE.md section 9).
+    // within 3 % (the Teensy 4 LPUART cannot make 4.5 Mbps, i.MX RT1060 reference manual, LPUART BAUD).
     virtual bool begin(const UartConfig &cfg) = 0;
     virtual uint32_t baud() const = 0;
 

@@ -1,4 +1,4 @@
-// frames.h — ENU/FLU (inside the stack, SPEC) <-> NED/FRD (MAVLink) at the message
+// frames.h — ENU/FLU (inside the stack, docs/conventions.md) <-> NED/FRD (MAVLink) at the message
 // boundary: x_ned = y_enu, y_ned = x_enu, z_ned = -z_enu; FRD = FLU with y, z negated.
 #pragma once
 

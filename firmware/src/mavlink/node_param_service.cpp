@@ -70,7 +70,7 @@ ParamSetResult Node::set_param_int(int index, int32_t value)
 {
     if (index < 0 || index >= Params::count()) return ParamSetResult::UnknownName;
     if (Params::def(index).type == MAV_PARAM_TYPE_REAL32) return ParamSetResult::WrongType;
-    // byte-wise in the float's 4 bytes (HARDWARE.md 8.2), as a ground station sends it
+    // byte-wise in the float's 4 bytes (MAVLink parameter protocol, byte-wise encoding), as a ground station sends it
     const uint32_t u = static_cast<uint32_t>(value);
     float wire;
     std::memcpy(&wire, &u, sizeof wire);

@@ -317,7 +317,7 @@ void Node::handle_hil_sensor(Link &l, const mavlink_message_t &msg)
     mavlink_hil_sensor_t h;
     mavlink_msg_hil_sensor_decode(&msg, &h);
     HilInput &hil = out_.hil;
-    // HIL_SENSOR is in the FRD body frame (HARDWARE.md 8.2); the stack works in FLU
+    // HIL_SENSOR is in the FRD body frame (MAVLink common.xml, HIL_SENSOR); the stack works in FLU
     const float acc[3] = {h.xacc, h.yacc, h.zacc}, gyr[3] = {h.xgyro, h.ygyro, h.zgyro},
                 mag[3] = {h.xmag, h.ymag, h.zmag};
     frd_to_flu(acc, hil.imu.accel);

@@ -73,7 +73,7 @@ float Params::wire_value(int index) const
 {
     const ah_param_def_t &d = ah_param_table[index];
     if (d.type == kTypeReal32) return v_[index].f;
-    // byte-wise (HARDWARE.md 8.2): the integer's bytes inside the float's 4 bytes
+    // byte-wise (MAVLink parameter protocol, byte-wise encoding): the integer's bytes inside the float's 4 bytes
     uint32_t u = 0;
     if (d.type == kTypeUint8) {
         u = static_cast<uint8_t>(v_[index].i);

@@ -1,7 +1,7 @@
 // vehicle_io.h — what the MAVLink layer reads from the rest of the firmware and what
 // it hands back, as plain structs. The lead's main loop fills VehicleInputs from the
 // drivers, the estimator and the ESC/servo modules; the MAVLink layer never calls
-// them. Frames: ENU world, FLU body, quaternions [w, x, y, z] body -> world (SPEC);
+// them. Frames: ENU world, FLU body, quaternions [w, x, y, z] body -> world (docs/conventions.md);
 // conversion to MAVLink's NED/FRD happens at the message boundary only.
 #pragma once
 

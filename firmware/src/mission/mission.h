@@ -12,7 +12,7 @@
 //   -> Release (joint 2 swings the hook back out across the loop plane) -> Return
 //   (climb, fly home, hang the arm) -> Land (descend until ground contact) -> Done.
 // The vehicle heads pallet_yaw + pi/2 throughout: joint 2 (about y_B, +theta_2
-// moves the hook to -x_B, SPEC section 3) then swings the hook perpendicular to
+// moves the hook to -x_B, docs/conventions.md) then swings the hook perpendicular to
 // the loop's plane (y_P = 0), which is how a hook enters and leaves a loop.
 //
 // Aborts (command, estimator fault or invalid estimate, link lost longer than

@@ -164,7 +164,7 @@ int main()
     total += count_sample(b388, "BMP388", 5000);
     total += count_sample(b180, "BMP180", 5000);
     std::printf("  full cycle %6llu instructions (one sample of each of the six sensors)\n", total);
-    std::printf("  BMP388 check: %.4f degC %.3f Pa (HARDWARE.md vector 30.4993, 100876.006)\n", b388.sample().temp_c,
+    std::printf("  BMP388 check: %.4f degC %.3f Pa (Bosch BMP3_SensorAPI vector 30.4993, 100876.006)\n", b388.sample().temp_c,
                 b388.sample().pressure_pa);
     std::printf("  BMP180 check: %.1f degC (datasheet UT 27898 -> 15.0)\n", b180.sample().temp_c);
 

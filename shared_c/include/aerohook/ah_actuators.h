@@ -1,11 +1,11 @@
 /* ah_actuators.h — actuator models and unmodelled effects mapped into the body
- * inputs u_B = [f_t (3, {B}, at the base CoM), tau_t (3, {B}), tau_J (2)] (SPEC 3).
+ * inputs u_B = [f_t (3, {B}, at the base CoM), tau_t (3, {B}), tau_J (2)] (docs/conventions.md).
  *
  * Rotors (eqs 3.23-3.30): throttle u [%] -> speed w = k_r u (eq 3.24, optionally
  * scaled by battery voltage V / V_nominal), thrust k_t w^2 along +z_B at s_i
  * (asymmetric positions from ah_vehicle_t), yaw drag torque -d_i k_tau w^2 about
  * +z_B (d_i = +1 CCW), first-order lag w_dot = (w_cmd - w) / T (eq 7.2).
- * Body drag (eq 7.1 as in SPEC 4): f_d = -A v_W, applied at the base CoM.
+ * Body drag (eq 7.1, docs/conventions.md): f_d = -A v_W, applied at the base CoM.
  * Servos: torque from current with the deadband model (eqs 3.39, 4.4, 4.5), joint
  * viscous + Coulomb friction and joint limits (spring-damper). Pure functions of
  * their arguments; nothing allocates, nothing keeps state. */
@@ -48,7 +48,7 @@ int ah_rotor_lag_step(const ah_vehicle_t *p, const double w_cmd[AH_NUM_ROTORS], 
 
 /* ---- body drag ---- */
 
-/* Linear drag of eq 7.1 (SPEC 4: f_d = -A v_W, A = diag(drag_linear)), rotated
+/* Linear drag of eq 7.1 (docs/conventions.md: f_d = -A v_W, A = diag(drag_linear)), rotated
  * into {B} with q (body -> world) so it can be added to u_B's f_t. */
 void ah_drag_body_force(const ah_vehicle_t *p, const double q[4], const double v_W[3], double f_B[3]);
 

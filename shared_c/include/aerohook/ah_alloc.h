@@ -4,7 +4,7 @@
  * the base CoM -> four rotor thrusts f_i, then thrust -> throttle by inverting
  * f = k_t (k_r u)^2 (eqs 3.23-3.24). Rotor i at s_i = (x_i, y_i, z_i) gives torque
  * s_i x [0, 0, f_i] = [y_i f_i, -x_i f_i, 0] and yaw torque -d_i (k_tau/k_t) f_i
- * (SPEC rotor convention), so [T, tau] = A f with a 4x4 A built from ah_vehicle_t.
+ * (rotor convention of docs/conventions.md), so [T, tau] = A f with a 4x4 A built from ah_vehicle_t.
  *
  * Saturation (every f_i in [f(u_min), f(u_max)], the thrusts of the armed throttle
  * range at the battery-scaled k_r; [0, f_max] by default) is resolved in priority

@@ -1,11 +1,11 @@
 /* ah_dynamics.h — recursive rigid-body dynamics of the UAM: floating base + two
- * revolute joints (what thesis section 3.4 attempted), in SPEC's nu / u_B convention.
+ * revolute joints (what thesis section 3.4 attempted), in the nu / u_B convention of docs/conventions.md.
  *
  *   ah_aba          Featherstone's articulated-body algorithm (forward dynamics)
  *   ah_rnea         recursive Newton-Euler (inverse dynamics)
  *   ah_mass_matrix  joint-space mass matrix (composite-rigid-body algorithm)
  *
- * Conventions (SPEC section 3):
+ * Conventions (docs/conventions.md):
  *   xi     = [r_W (3), q = [w,x,y,z] body->world (4), theta (2)]
  *   nu     = [v_W (3, world velocity of the {B} origin = base CoM), omega_B (3), theta_dot (2)]
  *   u_B    = [f_t (3, {B}, at the base CoM), tau_t (3, {B}), tau_J (2)]

@@ -1,7 +1,7 @@
 /* ah_kinematics.h — forward kinematics and Jacobians of the UAM (thesis 3.2-3.3).
  *
  * Frames: {W} world (ENU), {L0} = {B} the base (origin at the base CoM), {L1}, {L2}
- * the links by the modified-DH table of SPEC section 3 (rows in ah_vehicle_t.dh),
+ * the links by the modified-DH table of docs/conventions.md (rows in ah_vehicle_t.dh),
  * {L3} the hook frame (third DH row, fixed on link 2; its origin is the hook).
  * Body i's CoM is ah_vehicle_t.bodies[i].com in {Li}.
  * The quaternion of xi is normalized before use (a zero one gives AH_ERR_SINGULAR);
@@ -42,7 +42,7 @@ int ah_kinematics(const ah_vehicle_t *p, const double xi[9], ah_kin_t *k);
 /* The thesis's system Jacobian (eqs 3.48-3.50), 21 x 9 row-major, v = J xi_dot with
  * v = [^W r_dot_B0; ^W r_dot_B1; ^W r_dot_B2; [0; ^W omega_B0]; [0; ^W omega_B1]; [0; ^W omega_B2]]
  * (eq 3.47): rows 0-8 are J_t,i (eq 3.49), rows 9-20 the 4-row J_w,i (eq 3.50) whose
- * quaternion block 2 [q]_(x)^T equals 2 [q*]_R in SPEC's Hamilton convention
+ * quaternion block 2 [q]_(x)^T equals 2 [q*]_R in the Hamilton convention (docs/conventions.md)
  * ([0; omega_W] = 2 q_dot (x) q*); its first row 2 q^T q_dot is 0 on |q| = 1. */
 int ah_system_jacobian_xi(const ah_vehicle_t *p, const double xi[9], double J[189]);
 

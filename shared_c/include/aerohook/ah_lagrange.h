@@ -14,7 +14,7 @@
  * derivative directions), never by finite differences.
  *
  * Where the thesis is wrong, and what this code does instead:
- *   - eq 3.12 prints "- 2 w [v]x" in R(q); the plus sign is used (SPEC section 3).
+ *   - eq 3.12 prints "- 2 w [v]x" in R(q); the plus sign is used (docs/conventions.md).
  *   - eq 3.60 prints "+ dM_jk/dxi_i"; the Christoffel symbols of the first kind
  *     have a MINUS there. With the plus sign M_dot - 2C is not skew-symmetric and
  *     the model does not conserve energy. The minus sign is used.
@@ -27,7 +27,7 @@
  *     q . q_ddot = -|q_dot|^2, which ah_lagrange_fd enforces exactly (dropping it
  *     makes |q| drift at second order).
  *   - eq 3.53 leaves g_0 undefined and the thesis writes g = [0 0 g] elsewhere
- *     (eqs 3.82, 5.34d). In SPEC's ENU world the potential is E_pot = sum m_i g z_i,
+ *     (eqs 3.82, 5.34d). In the ENU world the potential is E_pot = sum m_i g z_i,
  *     i.e. E_pot = -sum m_i g_W . r_i with g_W = [0, 0, -gravity] (so g_0 = +g e_z
  *     is right in eq 3.53, but it is not the gravity vector). Gravity is part of
  *     g(xi), never of u_B.

@@ -27,7 +27,7 @@ typedef struct {
 typedef struct {
     double gravity;                     /* |g| [m/s^2]; g_W = [0, 0, -gravity] */
     ah_body_t bodies[AH_NUM_BODIES];    /* 0 base {B}, 1 link1 {L1}, 2 link2 {L2} */
-    ah_dh_row_t dh[AH_NUM_DH];          /* SPEC DH table, rows for joint 1, joint 2, hook */
+    ah_dh_row_t dh[AH_NUM_DH];          /* DH table (docs/conventions.md), rows for joint 1, joint 2, hook */
     double joint_min[AH_NUM_JOINTS];    /* [rad] */
     double joint_max[AH_NUM_JOINTS];    /* [rad] */
 

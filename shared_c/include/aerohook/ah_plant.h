@@ -1,7 +1,7 @@
 /* ah_plant.h — the simulated UAM plant: rigid-body dynamics (ah_aba) driven by the
  * actuator models of ah_actuators.h, integrated with a fixed step.
  *
- * State s = [xi (9), nu (8), rotor speeds w (4)] (SPEC 3 layouts). One call
+ * State s = [xi (9), nu (8), rotor speeds w (4)] (layouts of docs/conventions.md). One call
  * ah_plant_step() advances it by dt for inputs held constant over the step
  * (zero-order hold, as a flight controller's outputs are).
  *

@@ -1,7 +1,7 @@
 /* ah_rotation.h — unit quaternions, rotation vectors, generalized Rodrigues
  * parameters and Denavit-Hartenberg transforms.
  *
- * Conventions (SPEC section 3): q = [w, x, y, z], Hamilton product (eq 3.9a),
+ * Conventions (docs/conventions.md): q = [w, x, y, z], Hamilton product (eq 3.9a),
  * q maps body to world (v_W = R(q) v_B), angular velocity omega in the body frame,
  * q_{k+1} = q_k (x) dq(omega dt). Homogeneous transforms are row-major double[16]. */
 #ifndef AH_ROTATION_H
@@ -24,7 +24,7 @@ int ah_quat_normalize(double q[4]);
 void ah_quat_rotate(const double q[4], const double v[3], double out[3]);
 /* out = R(q)^T v (world to body). out may alias v. */
 void ah_quat_rotate_inv(const double q[4], const double v[3], double out[3]);
-/* R(q), eq 3.12 with the sign of the skew term corrected (SPEC section 3). */
+/* R(q), eq 3.12 with the sign of the skew term corrected (docs/conventions.md). */
 void ah_quat_to_mat(const double q[4], double r[9]);
 /* Quaternion of a rotation matrix (Shepperd's method, w >= 0). */
 void ah_quat_from_mat(const double r[9], double q[4]);
@@ -46,7 +46,7 @@ int ah_grp_from_quat(const double dq[4], double a, double f, double dtheta[3]);
 /* Generalized Rodrigues parameters -> error quaternion, eq 5.22a-b. */
 int ah_quat_from_grp(const double dtheta[3], double a, double f, double dq[4]);
 
-/* One row of the modified (Craig) DH table (SPEC section 3). */
+/* One row of the modified (Craig) DH table (docs/conventions.md). */
 typedef struct {
     double alpha;        /* alpha_{i-1} [rad] */
     double a;            /* a_{i-1} [m] */

@@ -58,7 +58,7 @@ void ah_rotor_wrench(const ah_vehicle_t *p, const double w[AH_NUM_ROTORS], doubl
         double fi[3], m[3];
         ah_v3_set(fi, 0.0, 0.0, p->k_t * w2);   /* eqs 3.23, 3.25 */
         ah_v3_cross(s, fi, m);                   /* eq 3.28, s_i x f_i */
-        m[2] += -p->rotor_spin[i] * p->k_tau * w2; /* eq 3.27, sign per SPEC 3 */
+        m[2] += -p->rotor_spin[i] * p->k_tau * w2; /* eq 3.27, sign per docs/conventions.md */
         ah_v3_add(f_B, fi, f_B);                 /* eq 3.29 */
         ah_v3_add(tau_B, m, tau_B);              /* eq 3.30 */
     }

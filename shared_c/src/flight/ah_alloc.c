@@ -45,7 +45,7 @@ int ah_alloc_init(ah_alloc_t *al, const ah_vehicle_t *p)
         al->a[0 * 4 + i] = 1.0;                     /* eq 3.23: thrust along +z_B */
         al->a[1 * 4 + i] = s[1];                    /* s_i x f_i z_B, x component */
         al->a[2 * 4 + i] = -s[0];                   /* y component */
-        al->a[3 * 4 + i] = -p->rotor_spin[i] * kappa; /* drag torque, SPEC sign */
+        al->a[3 * 4 + i] = -p->rotor_spin[i] * kappa; /* drag torque, sign of docs/conventions.md */
     }
     w_max = p->k_r * 100.0;
     al->f_max = p->k_t * w_max * w_max;

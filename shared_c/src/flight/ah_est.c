@@ -351,7 +351,7 @@ int ah_est_predict(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3]
              * and a_hat are those of the centre, and so is a_W */
             for (k = 0; k < 3; ++k) n[3 + k] = nl[3 + k];
         } else {
-            /* eq 5.34d with SPEC's specific force: a_W = R(q) a_hat + g_W, g_W = -g z */
+            /* eq 5.34d with the specific force of docs/conventions.md: a_W = R(q) a_hat + g_W, g_W = -g z */
             ah_quat_rotate(qi, a_hat, a_W);
             a_W[2] -= p->gravity;
             for (k = 0; k < 3; ++k) n[3 + k] = use_accel ? a_W[k] * dt : 0.0;

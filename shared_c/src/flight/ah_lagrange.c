@@ -71,7 +71,7 @@ typedef struct {
     lg_dt_t Tww[4];  /* sum Jw_i^T Phi_i Jw_i (2x2) */
 } lg_arm_t;
 
-/* Manipulator kinematics in {L0}, eqs 3.31-3.38 (SPEC's DH table), and the sums of
+/* Manipulator kinematics in {L0}, eqs 3.31-3.38 (the DH table of docs/conventions.md), and the sums of
  * lg_arm_t. Body b (1, 2) moves with joints j < b; the velocity of its CoM about
  * joint j is z_j x (c_b - o_j) (eq 3.36b-c). */
 static void lg_arm(const ah_vehicle_t *p, const double theta[2], lg_arm_t *a)

@@ -16,7 +16,7 @@ constexpr uint8_t kMaxChannels = 8;
 
 bool pwm_capable(uint8_t pin)
 {
-    // Teensy 4.0: 0-15, 18, 19, 22-25, 28, 29, 33-39 (HARDWARE.md 6.2)
+    // Teensy 4.0: 0-15, 18, 19, 22-25, 28, 29, 33-39 (Teensyduino core teensy4/pwm.c, PJRC td_pulse)
     return pin <= 15 || pin == 18 || pin == 19 || (pin >= 22 && pin <= 25) || pin == 28 || pin == 29 ||
            (pin >= 33 && pin <= 39);
 }

@@ -2,7 +2,7 @@
 //
 // RS485 direction: HardwareSerial::transmitterEnable(pin) raises the pin when a byte
 // is queued and drops it from the LPUART "transmission complete" interrupt, so the
-// SP3485's DE + /RE release the bus right after the last stop bit (HARDWARE.md 5.7).
+// SP3485's DE + /RE release the bus right after the last stop bit (SP3485 datasheet, driver enable timing; Teensyduino transmitterEnable).
 // tx_complete() reads the same TC flag plus the software buffer level, because
 // HardwareSerial keeps its own "transmitting" flag private.
 #include <Arduino.h>
