@@ -1,6 +1,6 @@
 // sim_fast_chips.cpp — C++ register models of the two IMUs the firmware reads on every
 // pass (LSM6DSOX, MPU6050), answering the sim I2C bus directly so that the lockstep SITL
-// pays no Python callback per transfer (issue 7 benchmark). They are fast paths of the
+// pays no Python callback per transfer. They are fast paths of the
 // Python simulators host/aerohook/sim/devices/{lsm6dsox,mpu6050,i2c_bus,_odr}.py, which
 // stay THE reference: every rule below is that code's rule, evaluated in the same
 // floating-point order, and tests/test_sitl_fast_chips.py compares every byte read back.

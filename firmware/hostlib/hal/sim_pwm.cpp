@@ -7,7 +7,7 @@ namespace ah::hostlib {
 namespace {
 bool pwm_capable(uint8_t pin)
 {
-    // Teensy 4.0 PWM pins (HARDWARE.md 6.2); the host refuses what the board refuses.
+    // Teensy 4.0 PWM pins (the PJRC pinout card); the host refuses what the board refuses.
     return pin <= 15 || pin == 18 || pin == 19 || (pin >= 22 && pin <= 25) || pin == 28 || pin == 29 ||
            (pin >= 33 && pin <= 39);
 }

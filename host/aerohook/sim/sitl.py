@@ -97,7 +97,7 @@ class SitlConfig:
     gcs_heartbeat_hz: float = 1.0
     wind: Wind = field(default_factory=Wind)
     state_source: str = "estimator"  # or "truth" (external state = world truth)
-    i2c_hz: int = 1_000_000          # Fast-mode Plus on Wire (HARDWARE.md)
+    i2c_hz: int = 1_000_000          # Fast-mode Plus on Wire (docs/sensors.md)
     # LSM6DSOX, MPU6050, LIS3MDL and HMC5883L as C++ models on the sim bus (devices/fast_chips.py, proven
     # byte for byte against the Python simulators by tests/test_sitl_fast_chips.py); False: the Python ones
     fast_chips: bool = True
@@ -197,7 +197,7 @@ class Sitl(PythonStep):
         self.throttle = np.zeros(4)
         self.joint_current = np.zeros(2)
         self.truth: Truth = self.world.truth()
-        # ---- chips (HARDWARE.md address plan, all on Wire)
+        # ---- chips (the I2C address plan of docs/sensors.md, all on Wire)
         self.bus = I2cBus()
         self.fast = FastImuChips(path) if c.fast_chips else None
         if self.fast is None:
