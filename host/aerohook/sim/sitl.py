@@ -97,7 +97,7 @@ class SitlConfig:
     gcs_heartbeat_hz: float = 1.0
     wind: Wind = field(default_factory=Wind)
     state_source: str = "estimator"  # or "truth" (external state = world truth)
-    i2c_hz: int = 1_000_000          # Fast-mode Plus on Wire (docs/sensors.md)
+    i2c_hz: int = 1_000_000          # Wire at I2C Fast-mode Plus (1 MHz)
     # LSM6DSOX, MPU6050, LIS3MDL and HMC5883L as C++ models on the sim bus (devices/fast_chips.py, proven
     # byte for byte against the Python simulators by tests/test_sitl_fast_chips.py); False: the Python ones
     fast_chips: bool = True
