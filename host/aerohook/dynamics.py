@@ -15,50 +15,68 @@ accepted by ``Params.from_dict``.
 """
 from __future__ import annotations
 
+import functools
 import weakref
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
-from ._ffi import check, ffi, lib
+from ._ffi import CoreError, ffi, lib
+from ._ffi import check as _core_check
 from .params import Params
 
 __all__ = ["aba", "lagrange", "rnea", "mass_matrix", "kinematics", "frames", "step", "xi_dot_from_nu",
-           "nu_dot_from_xi_ddot", "model_of", "aba_batch", "rnea_batch", "mass_matrix_batch"]
+           "nu_dot_from_xi_ddot", "model_of", "aba_batch", "rnea_batch", "mass_matrix_batch", "frames_batch",
+           "DynamicsInputError"]
 
 _MODELS: "weakref.WeakKeyDictionary[Params, tuple[Any, Any]]" = weakref.WeakKeyDictionary()
 
-# Per-call fast path (aerohook._fastcall): float64 numpy arguments go straight into
-# the C core, on the model built once per Params object. _FAST maps id(params) to
-# that model's address; a weakref finalizer drops the entry with its Params (so an
-# id in it always belongs to a live Params). The first call for a Params, and any
-# call the fast path refuses (lists, other dtypes or shapes, a C error status),
-# takes the checked cffi path, which builds the entry or says what is wrong.
+
+class DynamicsInputError(CoreError, ValueError):
+    """The C core refused the input (NaN/Inf, a zero quaternion, a bad batch row): a
+    ValueError, and the CoreError that the checked path has always raised."""
+
+
+def _check(status: int, what: str) -> int:
+    try:
+        return _core_check(status, what)
+    except CoreError as e:
+        raise DynamicsInputError(str(e)) from None
+
+
+# Fast path (aerohook._fastcall): the public functions below are C ``fastfn`` objects
+# that find the model of a Params they have seen in a small identity-keyed registry
+# and hand float64 arrays straight to the C core (no Python frame, no dict, no cffi
+# cdata per call). Everything else (a dict or a new Params, lists, other dtypes or
+# shapes, a C error status) goes to the checked Python function, which converts,
+# registers the Params' model (built once, cached per Params) or raises.
 try:
-    from ._fastcall import dyn3 as _dyn3, frames as _frames, mm as _mm
-except ImportError:  # pragma: no cover - a build without the extension: the cffi path serves
-    _dyn3 = _frames = _mm = None
-_FAST: dict[int, int] = {}
-_KEEP: dict[int, Any] = {}
-_ADDR = {name: int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
-         for name in ("ah_aba_md", "ah_rnea_md", "ah_mass_matrix_md", "ah_frames_md")}
-_ABA, _RNEA, _CRBA, _FK = (_ADDR[k] for k in ("ah_aba_md", "ah_rnea_md", "ah_mass_matrix_md", "ah_frames_md"))
-_MISS = (KeyError, TypeError, ValueError, RuntimeError)
+    from . import _fastcall
+except ImportError:  # pragma: no cover - a build without the extension: the checked path serves
+    _fastcall = None  # type: ignore[assignment]
 
 
-def _drop(key: int) -> None:
-    _FAST.pop(key, None)
-    _KEEP.pop(key, None)
+def _addr(name: str) -> int:
+    return int(ffi.cast("uintptr_t", ffi.addressof(lib, name)))
 
 
-def _cache_fast(params: Any) -> None:
-    """Put a Params' model into _FAST (a dict has no lasting identity: it is not cached)."""
-    if _dyn3 is None or type(params) is not Params or id(params) in _FAST:
-        return
-    veh, model = model_of(params)
-    _KEEP[id(params)] = (veh, model)
-    _FAST[id(params)] = int(ffi.cast("uintptr_t", model))
-    weakref.finalize(params, _drop, id(params))
+def _register(params: Any) -> None:
+    """Make a Params' model known to the fast functions (a dict has no lasting identity)."""
+    if _fastcall is not None and type(params) is Params and not _fastcall.registered(params):
+        veh, model = model_of(params)
+        _fastcall.register(params, int(ffi.cast("uintptr_t", model)), (veh, model))
+
+
+def _fast(checked: Callable[..., Any], name: str, c_name: str, batch: bool, in_lens: tuple[int, ...],
+          out_shape: tuple[int, ...]) -> Any:
+    """The public function ``name``: a fastfn over C ``c_name`` falling back to ``checked``."""
+    if _fastcall is None:  # pragma: no cover
+        fn: Any = checked
+    else:
+        fn = _fastcall.fastfn(checked, _addr(c_name), batch, in_lens, out_shape)
+        functools.update_wrapper(fn, checked)
+    fn.__name__ = fn.__qualname__ = name
+    return fn
 
 
 def model_of(params: Params | dict) -> tuple[Any, Any]:
@@ -75,8 +93,13 @@ def model_of(params: Params | dict) -> tuple[Any, Any]:
 def _build(params: Params) -> tuple[Any, Any]:
     veh = params.to_c()
     model = ffi.new("ah_dyn_model_t *")
-    check(lib.ah_dyn_model_from_vehicle(veh, model), "ah_dyn_model_from_vehicle")
+    _check(lib.ah_dyn_model_from_vehicle(veh, model), "ah_dyn_model_from_vehicle")
     return veh, model
+
+
+def _model(params: Params | dict) -> Any:
+    _register(params)
+    return model_of(params)[1]
 
 
 def _vec(x, n: int, name: str) -> np.ndarray:
@@ -86,21 +109,54 @@ def _vec(x, n: int, name: str) -> np.ndarray:
     return a
 
 
+def _out(out: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray:
+    """``out`` checked (float64, C-contiguous, writeable, exactly ``shape``) or a new array."""
+    if out is None:
+        return np.empty(shape)
+    if not isinstance(out, np.ndarray) or out.dtype != np.float64:
+        raise TypeError(f"out must be a float64 numpy array, got {type(out).__name__} "
+                        f"{getattr(out, 'dtype', '')}".rstrip())
+    if out.shape != shape or not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError(f"out must be a writeable C-contiguous array of shape {shape}, got {out.shape}")
+    return out
+
+
 def _p(a: np.ndarray):
     return ffi.from_buffer("double[]", a)
 
 
-def aba(params: Params | dict, xi, nu, u_B) -> np.ndarray:
-    """Forward dynamics (articulated-body algorithm): nu_dot, shape (8,)."""
-    try:
-        return _dyn3(_ABA, _FAST[id(params)], xi, nu, u_B)
-    except _MISS:
-        _cache_fast(params)
-    model = model_of(params)[1]
-    out = np.empty(8)
-    check(lib.ah_aba_md(model, _p(_vec(xi, 9, "xi")), _p(_vec(nu, 8, "nu")), _p(_vec(u_B, 8, "u_B")), _p(out)),
-          "aba")
-    return out
+def _aba(params: Params | dict, xi, nu, u_B, *, out: np.ndarray | None = None) -> np.ndarray:
+    """Forward dynamics (articulated-body algorithm): nu_dot, shape (8,). ``out``: a
+    float64 (8,) array to fill and return instead of a new one."""
+    model = _model(params)
+    x, v, u = _vec(xi, 9, "xi"), _vec(nu, 8, "nu"), _vec(u_B, 8, "u_B")
+    res = _out(out, (8,))
+    _check(lib.ah_aba_md(model, _p(x), _p(v), _p(u), _p(res)), "aba")
+    return res
+
+
+def _rnea(params: Params | dict, xi, nu, nu_dot, *, out: np.ndarray | None = None) -> np.ndarray:
+    """Inverse dynamics (recursive Newton-Euler): the u_B producing nu_dot, shape (8,)."""
+    model = _model(params)
+    x, v, a = _vec(xi, 9, "xi"), _vec(nu, 8, "nu"), _vec(nu_dot, 8, "nu_dot")
+    res = _out(out, (8,))
+    _check(lib.ah_rnea_md(model, _p(x), _p(v), _p(a), _p(res)), "rnea")
+    return res
+
+
+def _mass_matrix(params: Params | dict, xi, *, out: np.ndarray | None = None) -> np.ndarray:
+    """Mass matrix in nu coordinates (8, 8): kinetic energy = 1/2 nu^T M nu; it maps
+    nu_dot to the generalized force conjugate to nu, [R(q) f_t; tau_t; tau_J]."""
+    model = _model(params)
+    x = _vec(xi, 9, "xi")
+    res = _out(out, (8, 8))
+    _check(lib.ah_mass_matrix_md(model, _p(x), _p(res.reshape(-1))), "mass_matrix")
+    return res
+
+
+aba = _fast(_aba, "aba", "ah_aba_md", False, (9, 8, 8), (8,))
+rnea = _fast(_rnea, "rnea", "ah_rnea_md", False, (9, 8, 8), (8,))
+mass_matrix = _fast(_mass_matrix, "mass_matrix", "ah_mass_matrix_md", False, (9,), (8, 8))
 
 
 def lagrange(params: Params | dict, xi, xi_dot, u_B) -> np.ndarray:
@@ -108,32 +164,6 @@ def lagrange(params: Params | dict, xi, xi_dot, u_B) -> np.ndarray:
     (9,). Forwards to ``aerohook.lagrange_model.lagrange`` (its options live there)."""
     from .lagrange_model import lagrange as _lagrange  # imported late: that module is optional here
     return _lagrange(params, xi, xi_dot, u_B)
-
-
-def rnea(params: Params | dict, xi, nu, nu_dot) -> np.ndarray:
-    """Inverse dynamics (recursive Newton-Euler): the u_B producing nu_dot, shape (8,)."""
-    try:
-        return _dyn3(_RNEA, _FAST[id(params)], xi, nu, nu_dot)
-    except _MISS:
-        _cache_fast(params)
-    model = model_of(params)[1]
-    out = np.empty(8)
-    check(lib.ah_rnea_md(model, _p(_vec(xi, 9, "xi")), _p(_vec(nu, 8, "nu")), _p(_vec(nu_dot, 8, "nu_dot")),
-                         _p(out)), "rnea")
-    return out
-
-
-def mass_matrix(params: Params | dict, xi) -> np.ndarray:
-    """Mass matrix in nu coordinates (8, 8): kinetic energy = 1/2 nu^T M nu; it maps
-    nu_dot to the generalized force conjugate to nu, [R(q) f_t; tau_t; tau_J]."""
-    try:
-        return _mm(_CRBA, _FAST[id(params)], xi)
-    except _MISS:
-        _cache_fast(params)
-    _, model = model_of(params)
-    out = np.empty((8, 8))
-    check(lib.ah_mass_matrix_md(model, _p(_vec(xi, 9, "xi")), _p(out.reshape(-1))), "mass_matrix")
-    return out
 
 
 def kinematics(params: Params | dict, xi) -> dict[str, np.ndarray]:
@@ -151,7 +181,7 @@ def kinematics(params: Params | dict, xi) -> dict[str, np.ndarray]:
     veh, _ = model_of(params)
     x = _vec(xi, 9, "xi")
     k = ffi.new("ah_kin_t *")
-    check(lib.ah_kinematics(veh, _p(x), k), "kinematics")
+    _check(lib.ah_kinematics(veh, _p(x), k), "kinematics")
 
     def arr(field, shape):
         return np.frombuffer(ffi.buffer(field), dtype=np.float64).reshape(shape).copy()
@@ -165,75 +195,107 @@ def kinematics(params: Params | dict, xi) -> dict[str, np.ndarray]:
         "Jt_hook_L0": arr(k.Jt_hook_L0, (3, 2)),
     }
     j_xi, j_nu, j_hook = np.empty((21, 9)), np.empty((18, 8)), np.empty((6, 8))
-    check(lib.ah_system_jacobian_xi(veh, _p(x), _p(j_xi.reshape(-1))), "system_jacobian_xi")
-    check(lib.ah_system_jacobian_nu(veh, _p(x), _p(j_nu.reshape(-1))), "system_jacobian_nu")
-    check(lib.ah_hook_jacobian_nu(veh, _p(x), _p(j_hook.reshape(-1))), "hook_jacobian_nu")
+    _check(lib.ah_system_jacobian_xi(veh, _p(x), _p(j_xi.reshape(-1))), "system_jacobian_xi")
+    _check(lib.ah_system_jacobian_nu(veh, _p(x), _p(j_nu.reshape(-1))), "system_jacobian_nu")
+    _check(lib.ah_hook_jacobian_nu(veh, _p(x), _p(j_hook.reshape(-1))), "hook_jacobian_nu")
     out.update(J_xi=j_xi, J_nu=j_nu, J_hook_nu=j_hook)
     return out
 
 
-def frames(params: Params | dict, xi) -> np.ndarray:
+def _frames(params: Params | dict, xi, *, out: np.ndarray | None = None) -> np.ndarray:
     """Forward kinematics only: the frames {B}, {L1}, {L2} and the hook in {W}, shape
-    (4, 4, 4) (``kinematics(...)["T_W"]`` without the Jacobians and copies)."""
-    try:
-        return _frames(_FK, _FAST[id(params)], xi)
-    except _MISS:
-        _cache_fast(params)
-    model = model_of(params)[1]
-    out = np.empty((4, 4, 4))
-    check(lib.ah_frames_md(model, _p(_vec(xi, 9, "xi")), _p(out.reshape(-1))), "frames")
-    return out
+    (4, 4, 4) (``kinematics(...)["T_W"]`` without the CoMs and Jacobians; what
+    Pinocchio's framesForwardKinematics puts in data.oMi / data.oMf). ``out``: a
+    float64 (4, 4, 4) array to fill and return instead of a new one."""
+    model = _model(params)
+    x = _vec(xi, 9, "xi")
+    res = _out(out, (4, 4, 4))
+    _check(lib.ah_frames_md(model, _p(x), _p(res.reshape(-1))), "frames")
+    return res
+
+
+frames = _fast(_frames, "frames", "ah_frames_md", False, (9,), (4, 4, 4))
 
 
 def _rows(x, n: int, name: str) -> np.ndarray:
-    a = np.ascontiguousarray(x, dtype=np.float64)
+    """A batch argument as it is: a float64 C-contiguous (N, n) array (large arrays are
+    never copied behind the caller's back); sequences are converted once."""
+    if isinstance(x, np.ndarray):
+        if x.dtype != np.float64:
+            raise TypeError(f"{name} must be a float64 array, got {x.dtype} (use {name}.astype(np.float64))")
+        a = x
+    else:
+        try:
+            a = np.array(x, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"{name} must be an (N, {n}) float64 array: {e}") from None
     if a.ndim != 2 or a.shape[1] != n:
         raise ValueError(f"{name} must have shape (N, {n}), got {a.shape}")
+    if not (a.flags.c_contiguous and a.flags.aligned):
+        raise ValueError(f"{name} must be C-contiguous (use np.ascontiguousarray({name}))")
     return a
 
 
 def _batch_check(st: int, bad, what: str) -> None:
     if st < 0:
-        check(st, f"{what}: row {int(bad[0])}")
+        _check(st, f"{what}: row {int(bad[0])}")
 
 
-def _batch3(params: Params | dict, fn: Any, what: str, xi, nu, third, third_name: str) -> np.ndarray:
-    """One of the (xi, nu, X) -> (N, 8) batch loops of ah_dyn_batch.h."""
-    model = model_of(params)[1]
+def _batch3(params: Params | dict, fn: Any, what: str, xi, nu, third, third_name: str,
+            out: np.ndarray | None) -> np.ndarray:
+    """One of the (xi, nu, X) -> (N, 8) batch loops of ah_dyn_batch.h, checked."""
     x, v, w = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(third, 8, third_name)
     if not x.shape[0] == v.shape[0] == w.shape[0]:
         raise ValueError(f"xi, nu, {third_name} need the same N, got {x.shape[0]}, {v.shape[0]}, {w.shape[0]}")
-    out = np.empty((x.shape[0], 8))
+    model = _model(params)
+    res = _out(out, (x.shape[0], 8))
     bad = ffi.new("long *")
-    _batch_check(fn(model, x.shape[0], _p(x), _p(v), _p(w), _p(out), bad), bad, what)
-    return out
+    _batch_check(fn(model, x.shape[0], _p(x), _p(v), _p(w), _p(res), bad), bad, what)
+    return res
 
 
-def aba_batch(params: Params | dict, xi, nu, u_B) -> np.ndarray:
-    """``aba`` over N states in one C loop: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8)."""
-    return _batch3(params, lib.ah_aba_batch, "aba_batch", xi, nu, u_B, "u_B")
-
-
-def rnea_batch(params: Params | dict, xi, nu, nu_dot) -> np.ndarray:
-    """``rnea`` over N states: xi (N, 9), nu (N, 8), nu_dot (N, 8) -> u_B (N, 8)."""
-    return _batch3(params, lib.ah_rnea_batch, "rnea_batch", xi, nu, nu_dot, "nu_dot")
-
-
-def mass_matrix_batch(params: Params | dict, xi) -> np.ndarray:
-    """``mass_matrix`` over N configurations: xi (N, 9) -> M (N, 8, 8)."""
-    model = model_of(params)[1]
+def _batch_xi(params: Params | dict, fn: Any, what: str, xi, shape: tuple[int, ...],
+              out: np.ndarray | None) -> np.ndarray:
     x = _rows(xi, 9, "xi")
-    out = np.empty((x.shape[0], 8, 8))
+    model = _model(params)
+    res = _out(out, (x.shape[0], *shape))
     bad = ffi.new("long *")
-    _batch_check(lib.ah_mass_matrix_batch(model, x.shape[0], _p(x), _p(out.reshape(-1)), bad), bad,
-                 "mass_matrix_batch")
-    return out
+    _batch_check(fn(model, x.shape[0], _p(x), _p(res.reshape(-1)), bad), bad, what)
+    return res
+
+
+def _aba_batch(params: Params | dict, xi, nu, u_B, *, out: np.ndarray | None = None) -> np.ndarray:
+    """``aba`` over N states in one C loop: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8).
+    Inputs are float64 C-contiguous arrays (TypeError / ValueError otherwise); a row the
+    C core refuses (NaN, zero quaternion) raises DynamicsInputError naming the row."""
+    return _batch3(params, lib.ah_aba_batch, "aba_batch", xi, nu, u_B, "u_B", out)
+
+
+def _rnea_batch(params: Params | dict, xi, nu, nu_dot, *, out: np.ndarray | None = None) -> np.ndarray:
+    """``rnea`` over N states: xi (N, 9), nu (N, 8), nu_dot (N, 8) -> u_B (N, 8)."""
+    return _batch3(params, lib.ah_rnea_batch, "rnea_batch", xi, nu, nu_dot, "nu_dot", out)
+
+
+def _mass_matrix_batch(params: Params | dict, xi, *, out: np.ndarray | None = None) -> np.ndarray:
+    """``mass_matrix`` over N configurations: xi (N, 9) -> M (N, 8, 8)."""
+    return _batch_xi(params, lib.ah_mass_matrix_batch, "mass_matrix_batch", xi, (8, 8), out)
+
+
+def _frames_batch(params: Params | dict, xi, *, out: np.ndarray | None = None) -> np.ndarray:
+    """``frames`` over N configurations: xi (N, 9) -> T_W (N, 4, 4, 4)."""
+    return _batch_xi(params, lib.ah_frames_batch, "frames_batch", xi, (4, 4, 4), out)
+
+
+aba_batch = _fast(_aba_batch, "aba_batch", "ah_aba_batch", True, (9, 8, 8), (8,))
+rnea_batch = _fast(_rnea_batch, "rnea_batch", "ah_rnea_batch", True, (9, 8, 8), (8,))
+mass_matrix_batch = _fast(_mass_matrix_batch, "mass_matrix_batch", "ah_mass_matrix_batch", True, (9,), (8, 8))
+frames_batch = _fast(_frames_batch, "frames_batch", "ah_frames_batch", True, (9,), (4, 4, 4))
 
 
 def xi_dot_from_nu(xi, nu) -> np.ndarray:
     """xi_dot = [v_W, 1/2 Xi(q) omega_B (eq 3.15), theta_dot], shape (9,)."""
     out = np.empty(9)
-    check(lib.ah_xi_dot_from_nu(_p(_vec(xi, 9, "xi")), _p(_vec(nu, 8, "nu")), _p(out)), "xi_dot_from_nu")
+    _check(lib.ah_xi_dot_from_nu(_p(_vec(xi, 9, "xi")), _p(_vec(nu, 8, "nu")), _p(out)), "xi_dot_from_nu")
     return out
 
 
@@ -242,7 +304,7 @@ def nu_dot_from_xi_ddot(xi, xi_dot, xi_ddot) -> np.ndarray:
     omega_dot_B = 2 (Xi(q)^T q_ddot - (q . q_dot) omega_B) / |q|^2 (= 2 Xi(q)^T q_ddot
     on |q| = 1), the time derivative of omega_B = 2 Xi(q)^T q_dot / |q|^2."""
     out = np.empty(8)
-    check(lib.ah_nu_dot_from_xi_ddot(_p(_vec(xi, 9, "xi")), _p(_vec(xi_dot, 9, "xi_dot")),
+    _check(lib.ah_nu_dot_from_xi_ddot(_p(_vec(xi, 9, "xi")), _p(_vec(xi_dot, 9, "xi_dot")),
                                      _p(_vec(xi_ddot, 9, "xi_ddot")), _p(out)), "nu_dot_from_xi_ddot")
     return out
 

@@ -49,9 +49,9 @@ _PREDICT, _BODY_POSE, _CAMERA = (int(ffi.cast("uintptr_t", ffi.addressof(lib, na
                                  for name in ("ah_est_predict", "ah_est_update_body_pose", "ah_est_update_camera"))
 
 try:  # float64 arrays straight into the C core; None in a build without the extension
-    from ._fastcall import est2 as _est2
+    from ._fastcall import est2 as _est2, est_rows as _est_rows
 except ImportError:  # pragma: no cover
-    _est2 = None
+    _est2 = _est_rows = None
 
 
 class Estimator:
@@ -124,6 +124,24 @@ class Estimator:
         a = _vec(accel_B, 3, "accel_B")
         st = lib.ah_est_predict(self._e, self._p, _cbuf(g), _cbuf(a), float(dt))
         return st == lib.AH_OK
+
+    def predict_rows(self, gyro_B, accel_B, dt: float) -> np.ndarray:
+        """``predict`` over N IMU samples in one call (a log replay between two
+        measurements): gyro_B, accel_B (N, 3) float64 arrays; returns the (N,) bools
+        ``predict`` would have returned one by one (a refused row changes nothing and
+        the next rows still run)."""
+        g, a = np.asarray(gyro_B), np.asarray(accel_B)
+        for name, x in (("gyro_B", g), ("accel_B", a)):
+            if x.dtype != np.float64:
+                raise TypeError(f"{name} must be a float64 array, got {x.dtype}")
+            if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] != g.shape[0]:
+                raise ValueError(f"{name} must have shape (N, 3) with the same N, got {x.shape}")
+            if not x.flags.c_contiguous:
+                raise ValueError(f"{name} must be C-contiguous (use np.ascontiguousarray({name}))")
+        dt = float(dt)
+        if _est_rows is not None:
+            return _est_rows(_PREDICT, self._e_addr, self._p_addr, g, a, dt)
+        return np.array([self.predict(g[k], a[k], dt) for k in range(g.shape[0])], dtype=bool)  # pragma: no cover
 
     def update_camera(self, p_W, q_WB, *, age: float = 0.0, frame: str = "body") -> bool:
         """Camera pose measurement. ``frame='body'``: p_W, q_WB is the body pose;

@@ -118,3 +118,19 @@ int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, doub
     }
     return first;
 }
+
+int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
+{
+    int first = AH_OK;
+    long k;
+    if (bad_row != 0) {
+        *bad_row = -1;
+    }
+    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || T_W == 0))) {
+        return AH_ERR_ARG;
+    }
+    for (k = 0; k < n; ++k) {
+        (void)first_failure(ah_frames_md(m, xi + AH_NQ * k, T_W + 64 * k), k, &first, bad_row);
+    }
+    return first;
+}

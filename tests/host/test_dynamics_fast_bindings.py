@@ -69,14 +69,39 @@ def test_errors_are_the_checked_paths(prm):
 
 
 def test_the_model_cache_follows_the_params_lifetime():
+    import weakref
+
+    from aerohook import _fastcall
+
+    gc.collect()
+    before = _fastcall.count()
     p = params.default()
     xi, nu, u = states(1)
-    D.aba(p, xi[0], nu[0], u[0])
-    key = id(p)
-    assert key in D._FAST
+    ref = D.aba(p, xi[0], nu[0], u[0])       # the first call registers p's model
+    assert _fastcall.registered(p) and _fastcall.count() == before + 1
+    assert np.array_equal(D.aba(p, xi[0], nu[0], u[0]), ref)
+    alive = weakref.ref(p)
     del p
     gc.collect()
-    assert key not in D._FAST
+    assert alive() is None                   # the registry does not keep the Params alive
+    assert _fastcall.count() == before       # and drops its model with it
+
+
+def test_out_fills_the_given_array(prm):
+    xi, nu, u = states(1)
+    out = np.full(8, np.nan)
+    assert D.aba(prm, xi[0], nu[0], u[0], out=out) is out
+    assert np.array_equal(out, D.aba(prm, xi[0], nu[0], u[0]))
+    T = np.empty((4, 4, 4))
+    assert D.frames(prm, xi[0], out=T) is T and np.array_equal(T, D.frames(prm, xi[0]))
+    M = np.empty((8, 8))
+    assert D.mass_matrix(prm, xi[0], out=M) is M and np.array_equal(M, D.mass_matrix(prm, xi[0]))
+    with pytest.raises(ValueError, match=r"shape \(8,\)"):
+        D.aba(prm, xi[0], nu[0], u[0], out=np.empty(9))
+    with pytest.raises(TypeError, match="float64"):
+        D.frames(prm, xi[0], out=np.empty((4, 4, 4), dtype=np.float32))
+    with pytest.raises(TypeError):
+        D.frames(prm, xi[0], bogus=1)
 
 
 def test_batch_equals_single_calls_and_names_a_bad_row(prm):

@@ -9,6 +9,7 @@
  *   ah_aba_batch          xi (n, 9), nu (n, 8), u_B (n, 8)    -> nu_dot (n, 8)
  *   ah_rnea_batch         xi (n, 9), nu (n, 8), nu_dot (n, 8) -> u_B (n, 8)
  *   ah_mass_matrix_batch  xi (n, 9)                           -> M (n, 8, 8)
+ *   ah_frames_batch       xi (n, 9)                           -> T_W (n, 4, 4, 4)
  *
  * Each row is exactly the corresponding *_md call (ah_dynamics.h). A row that fails
  * (non-finite input, zero quaternion) leaves its output row untouched and the rest
@@ -31,6 +32,7 @@ int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double
 int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *nu_dot,
                   double *u_B, long *bad_row);
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row);
+int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row);
 
 #ifdef __cplusplus
 }
