@@ -1,22 +1,48 @@
-"""``aerohook bench bindings``: the Python per-call cost of ``aerohook.dynamics``
-against Pinocchio's own Python bindings on the same model, and the batch API's
-throughput against N single calls.
+"""``aerohook bench bindings``: the Python per-call cost of ``aerohook.dynamics`` and of
+the estimator step against Pinocchio's own Python bindings on the same model, and the
+batch API's throughput against N single calls.
 
-Each figure is the median over repeats of a batch of calls; ours and Pinocchio's
-batches alternate inside every repeat and the ratio is taken per repeat, so a busy
-machine slows both sides of a ratio alike. Pinocchio (``pin``) is a test-only
-dependency; without it the Pinocchio columns are empty.
+How it measures (a shared 2-core machine is the normal case):
 
-    aba     aerohook.dynamics.aba          pinocchio.aba
-    rnea    aerohook.dynamics.rnea         pinocchio.rnea
-    crba    aerohook.dynamics.mass_matrix  pinocchio.crba
-    fk      aerohook.dynamics.frames       pinocchio.forwardKinematics
+- Every figure is the median over repeats of a short run of calls. Ours and
+  Pinocchio's runs alternate inside every repeat (which goes first alternates too) and
+  the ratio is taken per repeat, so a busy machine slows both sides of a ratio alike.
+- The clock is this thread's CPU time by default (``--clock cpu``): time the scheduler
+  gives to other processes is not counted. ``--clock wall`` uses perf_counter.
+- The load average is printed with the figures.
 
-and the estimator's predict step against the same C call made through cffi with
-pre-cast pointers (its binding overhead; Pinocchio has no estimator).
+Like with like (the same model: Pinocchio's is built from the same parameter dict,
+with the hook as an operational frame, and the run checks that both give the same
+frames):
+
+    aba        dynamics.aba(prm, xi, nu, u)          pinocchio.aba(model, data, q, v, tau)
+    rnea       dynamics.rnea                         pinocchio.rnea
+    crba       dynamics.mass_matrix                  pinocchio.crba
+    fk         dynamics.frames(prm, xi) -> (4,4,4)   pinocchio.framesForwardKinematics(model, data, q)
+               (the frames {B}, {L1}, {L2} and the hook: what framesForwardKinematics puts in
+               data.oMi / data.oMf, except that ours also hands back a new array)
+    fk out=    dynamics.frames(prm, xi, out=T)       pinocchio.framesForwardKinematics (both fill
+                                                     preallocated memory)
+    fk joints  dynamics.frames                       pinocchio.forwardKinematics (joints only,
+                                                     no hook frame: Pinocchio does less)
+    fk+read    dynamics.frames                       framesForwardKinematics, then the four
+                                                     placements read as 4x4 arrays (what a user
+                                                     of Pinocchio pays to hold the same result)
+
+Binding overhead: ours is the single call minus the C time per state (the batch call
+over N = 1000 states, one crossing); Pinocchio's is the same call on an empty model
+(no joint: the algorithm does nothing, what is left is boost.python + eigenpy). The
+estimator has no Pinocchio counterpart; its step's overhead is measured on a sample
+that the C core refuses at once (dt <= 0) and compared with Pinocchio's empty-model
+aba, the same crossing with three arrays.
+
+Batch: N single calls over the rows of (N, k) arrays against one batch call, N = 1000
+and 10000. The ratio is bounded by (C time + call overhead) / C time: the figures
+show both.
 """
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from typing import Any, Callable
@@ -25,119 +51,219 @@ import numpy as np
 
 __all__ = ["run", "format_result", "main"]
 
+_CLOCKS = {"cpu": time.thread_time_ns, "wall": time.perf_counter_ns}
 
-def _batch_ns(fn: Callable[[], Any], k: int) -> float:
-    t0 = time.perf_counter_ns()
+
+def _run_ns(fn: Callable[[], Any], k: int, clock: Callable[[], int]) -> float:
+    t0 = clock()
     for _ in range(k):
         fn()
-    return (time.perf_counter_ns() - t0) / k
+    return (clock() - t0) / k
 
 
-def _paired(a: Callable[[], Any], b: Callable[[], Any] | None, k: int, reps: int) -> tuple[float, float | None,
-                                                                                        float | None]:
+def _paired(a: Callable[[], Any], b: Callable[[], Any] | None, k: int, reps: int,
+            clock: Callable[[], int]) -> tuple[float, float | None, float | None]:
     """(median ns of a, median ns of b, median of the per-repeat ratios a / b)."""
-    _batch_ns(a, max(1, k // 10))
+    _run_ns(a, max(1, k // 4), clock)
     if b is not None:
-        _batch_ns(b, max(1, k // 10))
+        _run_ns(b, max(1, k // 4), clock)
     ta, tb, ratio = [], [], []
-    for _ in range(reps):
-        x = _batch_ns(a, k)
+    for r in range(reps):
+        if b is None:
+            ta.append(_run_ns(a, k, clock))
+            continue
+        if r % 2:
+            y, x = _run_ns(b, k, clock), _run_ns(a, k, clock)
+        else:
+            x, y = _run_ns(a, k, clock), _run_ns(b, k, clock)
         ta.append(x)
-        if b is not None:
-            y = _batch_ns(b, k)
-            tb.append(y)
-            ratio.append(x / y)
+        tb.append(y)
+        ratio.append(x / y)
     return (statistics.median(ta), statistics.median(tb) if tb else None,
             statistics.median(ratio) if ratio else None)
 
 
-def run(reps: int = 15, calls: int = 500, batch_n: int = 1000) -> dict[str, Any]:
-    from . import dynamics
-    from . import params as _params
-    from .bench import NU, U_B, XI, _pinocchio_model, _quat_matrix
+def _pin_models(d: dict) -> tuple[Any, Any, Any, Any, Any, int]:
+    """pinocchio, the UAM model + data with the hook frame, an empty model + data, the hook id."""
+    from .bench import _pinocchio_model, _rz
 
+    pin, model, _ = _pinocchio_model(d)
+    row = d["dh"][2]   # the hook in {L2}: Rot_x(alpha) Trans_x(a) Rot_z(offset) Trans_z(d)
+    ca, sa = np.cos(row["alpha"]), np.sin(row["alpha"])
+    r = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]) @ _rz(row["theta_offset"])
+    p = np.array([row["a"], 0.0, 0.0]) + r @ np.array([0.0, 0.0, row["d"]])
+    hook = model.addFrame(pin.Frame("hook", model.njoints - 1, 0, pin.SE3(r, p), pin.FrameType.OP_FRAME))
+    empty = pin.Model()
+    return pin, model, model.createData(), empty, empty.createData(), hook
+
+
+def _states(xi: np.ndarray, nu: np.ndarray, ub: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(0)
+    X = np.tile(xi, (n, 1))
+    X[:, 7:9] = rng.uniform(-1.5, 1.5, (n, 2))
+    V = np.tile(nu, (n, 1)) + rng.normal(0.0, 0.1, (n, 8))
+    U = np.tile(ub, (n, 1)) + rng.normal(0.0, 0.1, (n, 8))
+    return X, V, U
+
+
+def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 10000),
+        clock: str = "cpu") -> dict[str, Any]:
+    from . import dynamics as D
+    from . import params as _params
+    from .bench import NU, U_B, XI, _quat_matrix
+    from .estimator import Estimator
+
+    tick = _CLOCKS[clock]
+    load0 = os.getloadavg()
     prm = _params.default()
     xi, nu, ub = XI.copy(), NU.copy(), U_B.copy()
     xi[3:7] /= np.linalg.norm(xi[3:7])
-    nu_dot = dynamics.aba(prm, xi, nu, ub)
+    nu_dot = D.aba(prm, xi, nu, ub)
+    T = np.empty((4, 4, 4))
     try:
-        pin, model, data = _pinocchio_model(prm.to_dict())
+        pin, model, data, m0, d0, hook = _pin_models(prm.to_dict())
         version = pin.__version__
     except ImportError:
-        pin = model = data = None
+        pin = None
         version = None
-    q_pin = np.concatenate([xi[:3], xi[4:7], xi[3:4], xi[7:9]])
-    v_pin = np.concatenate([_quat_matrix(xi[3:7]).T @ nu[:3], nu[3:8]])
-    ours = {
-        "aba": lambda: dynamics.aba(prm, xi, nu, ub),
-        "rnea": lambda: dynamics.rnea(prm, xi, nu, nu_dot),
-        "crba": lambda: dynamics.mass_matrix(prm, xi),
-        "fk": lambda: dynamics.frames(prm, xi),
+    ours: dict[str, Callable[[], Any]] = {
+        "aba": lambda: D.aba(prm, xi, nu, ub),
+        "rnea": lambda: D.rnea(prm, xi, nu, nu_dot),
+        "crba": lambda: D.mass_matrix(prm, xi),
+        "fk": lambda: D.frames(prm, xi),
+        "fk out=": lambda: D.frames(prm, xi, out=T),
+        "fk joints": lambda: D.frames(prm, xi),
+        "fk+read": lambda: D.frames(prm, xi),
     }
-    theirs = {} if pin is None else {
-        "aba": lambda: pin.aba(model, data, q_pin, v_pin, ub),
-        "rnea": lambda: pin.rnea(model, data, q_pin, v_pin, nu_dot),
-        "crba": lambda: pin.crba(model, data, q_pin),
-        "fk": lambda: pin.forwardKinematics(model, data, q_pin),
-    }
+    theirs: dict[str, Callable[[], Any]] = {}
+    empty: dict[str, Callable[[], Any]] = {}
+    same_model = None
+    if pin is not None:
+        q = np.concatenate([xi[:3], xi[4:7], xi[3:4], xi[7:9]])
+        v = np.concatenate([_quat_matrix(xi[3:7]).T @ nu[:3], nu[3:8]])
+        theirs = {
+            "aba": lambda: pin.aba(model, data, q, v, ub),
+            "rnea": lambda: pin.rnea(model, data, q, v, nu_dot),
+            "crba": lambda: pin.crba(model, data, q),
+            "fk": lambda: pin.framesForwardKinematics(model, data, q),
+            "fk out=": lambda: pin.framesForwardKinematics(model, data, q),
+            "fk joints": lambda: pin.forwardKinematics(model, data, q),
+            "fk+read": lambda: (pin.framesForwardKinematics(model, data, q), data.oMi[1].homogeneous,
+                                data.oMi[2].homogeneous, data.oMi[3].homogeneous, data.oMf[hook].homogeneous),
+        }
+        z = np.zeros(0)
+        empty = {
+            "aba": lambda: pin.aba(m0, d0, z, z, z),
+            "rnea": lambda: pin.rnea(m0, d0, z, z, z),
+            "crba": lambda: pin.crba(m0, d0, z),
+            "fk": lambda: pin.framesForwardKinematics(m0, d0, z),
+        }
+        pin.framesForwardKinematics(model, data, q)
+        ref = np.array([data.oMi[k].homogeneous for k in (1, 2, 3)] + [data.oMf[hook].homogeneous])
+        same_model = float(np.max(np.abs(D.frames(prm, xi) - ref)))
+
+    # C time per state: one batch call over N = 1000 states, one crossing
+    n_c = 1000
+    X, V, U = _states(xi, nu, ub, n_c)
+    A = D.aba_batch(prm, X, V, U)
+    c_batch = {"aba": lambda: D.aba_batch(prm, X, V, U), "rnea": lambda: D.rnea_batch(prm, X, V, A),
+               "crba": lambda: D.mass_matrix_batch(prm, X), "fk": lambda: D.frames_batch(prm, X)}
+    c_ns = {name: _paired(fn, None, 1, max(5, reps // 4), tick)[0] / n_c for name, fn in c_batch.items()}
+
     rows = []
     for name, fn in ours.items():
-        a, b, r = _paired(fn, theirs.get(name), calls, reps)
-        rows.append({"function": name, "aerohook_ns": a, "pinocchio_ns": b, "ratio": r})
+        a, b, r = _paired(fn, theirs.get(name), calls, reps, tick)
+        base = name.split()[0]
+        row = {"function": name, "aerohook_ns": a, "pinocchio_ns": b, "ratio": r}
+        if name in c_ns:
+            row["c_ns"] = c_ns[name]
+            row["overhead_ns"] = a - c_ns[name]
+            if base in empty:
+                row["pinocchio_overhead_ns"] = _paired(empty[base], None, calls, reps, tick)[0]
+                row["overhead_ratio"] = row["overhead_ns"] / row["pinocchio_overhead_ns"]
+        rows.append(row)
 
-    # the estimator step: no Pinocchio counterpart; the reference is the same C call from Python
-    # with every argument already a cffi pointer (no conversion at all): the difference is the
-    # binding's own per-call cost
-    from ._ffi import ffi, lib
-    from .estimator import Estimator
-
+    # the estimator step
     est = Estimator(prm)
-    gyro, accel = np.array([0.01, -0.02, 0.03]), np.array([0.1, 0.0, 9.8])
-    pg, pa = ffi.cast("double *", ffi.from_buffer(gyro)), ffi.cast("double *", ffi.from_buffer(accel))
-    e_c, p_c = est.c_state
-    a, b, r = _paired(lambda: est.predict(gyro, accel, 0.002), lambda: lib.ah_est_predict(e_c, p_c, pg, pa, 0.002),
-                      calls, reps)
-    rows.append({"function": "est predict", "aerohook_ns": a, "pinocchio_ns": None, "ratio": None,
-                 "raw_c_ns": b, "overhead_ns": a - b})
+    rng = np.random.default_rng(1)
+    G = rng.normal(0.0, 0.02, (n_c, 3))
+    Acc = rng.normal(0.0, 0.1, (n_c, 3)) + [0.0, 0.0, 9.8]
+    g_rows, a_rows = list(G), list(Acc)
+    it = iter(range(1 << 62))
 
-    # batch: N states through one call against N single calls (the same states)
-    rng = np.random.default_rng(0)
-    X = np.tile(xi, (batch_n, 1))
-    X[:, 7:9] = rng.uniform(-1.5, 1.5, (batch_n, 2))
-    V = np.tile(nu, (batch_n, 1)) + rng.normal(0.0, 0.1, (batch_n, 8))
-    U = np.tile(ub, (batch_n, 1))
-    rows_x, rows_v, rows_u = list(X), list(V), list(U)
+    def predict() -> None:
+        k = next(it) % n_c
+        est.predict(g_rows[k], a_rows[k], 0.002)
 
-    def singles() -> None:
-        for x, v, u in zip(rows_x, rows_v, rows_u):
-            dynamics.aba(prm, x, v, u)
+    t_pred = _paired(predict, None, calls, reps, tick)[0]
+    est_c = _paired(lambda: est.predict_rows(G, Acc, 0.002), None, 1, max(5, reps // 4), tick)[0] / n_c
+    refused = _paired(lambda: est.predict(g_rows[0], a_rows[0], -1.0), empty.get("aba"), calls, reps, tick)
+    rows.append({"function": "est predict", "aerohook_ns": t_pred, "pinocchio_ns": None, "ratio": None,
+                 "c_ns": est_c, "overhead_ns": refused[0], "pinocchio_overhead_ns": refused[1],
+                 "overhead_ratio": refused[2]})
 
-    # ratio = (N single calls) / (one batch call): the throughput gain
-    single_ns, batch_ns, batch_ratio = _paired(singles, lambda: dynamics.aba_batch(prm, X, V, U), 1,
-                                               max(5, reps // 2))
-    return {"rows": rows, "pinocchio": version, "reps": reps, "calls": calls, "batch_n": batch_n,
-            "batch": {"n_single_calls_ns": single_ns, "batch_call_ns": batch_ns,
-                      "throughput_ratio": batch_ratio, "batch_ns_per_state": batch_ns / batch_n,
-                      "single_ns_per_state": single_ns / batch_n}}
+    # batch throughput: N single calls over the rows against one batch call
+    batches = []
+    for n in batch_sizes:
+        X, V, U = _states(xi, nu, ub, n)
+        A = D.aba_batch(prm, X, V, U)
+        rx, rv, ru, ra = list(X), list(V), list(U), list(A)
+        G = rng.normal(0.0, 0.02, (n, 3))
+        Acc = rng.normal(0.0, 0.1, (n, 3)) + [0.0, 0.0, 9.8]
+        rg, rac = list(G), list(Acc)
+        est_s, est_b = Estimator(prm), Estimator(prm)
+        pairs: dict[str, tuple[Callable[[], Any], Callable[[], Any]]] = {
+            "aba": (lambda: [D.aba(prm, x, v, u) for x, v, u in zip(rx, rv, ru)],
+                    lambda: D.aba_batch(prm, X, V, U)),
+            "rnea": (lambda: [D.rnea(prm, x, v, a) for x, v, a in zip(rx, rv, ra)],
+                     lambda: D.rnea_batch(prm, X, V, A)),
+            "crba": (lambda: [D.mass_matrix(prm, x) for x in rx], lambda: D.mass_matrix_batch(prm, X)),
+            "fk": (lambda: [D.frames(prm, x) for x in rx], lambda: D.frames_batch(prm, X)),
+            "est predict": (lambda: [est_s.predict(g, a, 0.002) for g, a in zip(rg, rac)],
+                            lambda: est_b.predict_rows(G, Acc, 0.002)),
+        }
+        for name, (single, batch) in pairs.items():
+            k_reps = max(3, reps // (8 if name == "est predict" else 4))
+            s_ns, b_ns, ratio = _paired(single, batch, 1, k_reps, tick)
+            assert b_ns is not None
+            batches.append({"function": name, "n": n, "single_ns_per_state": s_ns / n,
+                            "batch_ns_per_state": b_ns / n, "throughput_ratio": ratio,
+                            "overhead_ns_per_call": (s_ns - b_ns) / n})
+    return {"rows": rows, "batch": batches, "pinocchio": version, "reps": reps, "calls": calls, "clock": clock,
+            "same_model_max_abs": same_model, "load_avg": [load0, os.getloadavg()]}
+
+
+def _f(x: float | None, fmt: str = ".0f") -> str:
+    return "-" if x is None else format(x, fmt)
 
 
 def format_result(r: dict[str, Any]) -> str:
-    lines = [f"Python bindings: median ns per call over {r['reps']} repeats of {r['calls']} calls "
-             f"(ratio = aerohook / pinocchio {r['pinocchio'] or '(not installed)'}, median of per-repeat ratios)",
-             f"{'function':10s} {'aerohook ns':>12s} {'pinocchio ns':>13s} {'ratio':>7s}", "-" * 46]
+    la0, la1 = r["load_avg"]
+    lines = [f"Python bindings: median ns per call, {r['reps']} repeats of {r['calls']} calls, {r['clock']} clock, "
+             f"pinocchio {r['pinocchio'] or '(not installed)'}; load average {la0[0]:.2f} {la0[1]:.2f} {la0[2]:.2f} "
+             f"at the start, {la1[0]:.2f} {la1[1]:.2f} {la1[2]:.2f} at the end"]
+    if r["same_model_max_abs"] is not None:
+        lines.append(f"same model: frames vs pinocchio oMi/oMf max |diff| = {r['same_model_max_abs']:.1e}")
+    lines += [f"{'function':12s} {'aerohook':>9s} {'pinocchio':>10s} {'ratio':>6s} {'C/state':>8s} "
+              f"{'overhead':>9s} {'pin ovh':>8s} {'ovh ratio':>9s}", "-" * 78]
     for row in r["rows"]:
-        if "raw_c_ns" in row:
-            continue
-        pin_ns = "-" if row["pinocchio_ns"] is None else f"{row['pinocchio_ns']:.0f}"
-        ratio = "-" if row["ratio"] is None else f"{row['ratio']:.2f}"
-        lines.append(f"{row['function']:10s} {row['aerohook_ns']:12.0f} {pin_ns:>13s} {ratio:>7s}")
-    for row in r["rows"]:
-        if "raw_c_ns" in row:
-            lines.append(f"{row['function']}: {row['aerohook_ns']:.0f} ns per call, the bare cffi call "
-                         f"{row['raw_c_ns']:.0f} ns: binding overhead {row['overhead_ns']:.0f} ns")
-    b = r["batch"]
-    lines.append(f"aba_batch over N={r['batch_n']}: {b['batch_ns_per_state']:.0f} ns per state vs "
-                 f"{b['single_ns_per_state']:.0f} ns per single call: throughput x{b['throughput_ratio']:.1f}")
+        lines.append(f"{row['function']:12s} {row['aerohook_ns']:9.0f} {_f(row['pinocchio_ns']):>10s} "
+                     f"{_f(row['ratio'], '.2f'):>6s} {_f(row.get('c_ns')):>8s} {_f(row.get('overhead_ns')):>9s} "
+                     f"{_f(row.get('pinocchio_overhead_ns')):>8s} {_f(row.get('overhead_ratio'), '.2f'):>9s}")
+    lines.append("ratio = aerohook / pinocchio per call (median of per-repeat ratios); C/state = batch time per "
+                 "state; overhead = call - C/state (est predict: a refused sample); pin ovh = the same pinocchio "
+                 "call on an empty model (est: empty-model aba)")
+    lines += ["", f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'batch ns':>9s} {'ratio':>6s} {'call ovh':>9s} "
+                  f"{'bound':>6s}", "-" * 64]
+    for b in r["batch"]:
+        bound = b["single_ns_per_state"] / b["batch_ns_per_state"] if b["batch_ns_per_state"] > 0 else None
+        label = "est rows" if b["function"] == "est predict" else b["function"] + "_batch"
+        lines.append(f"{label:12s} {b['n']:6d} {b['single_ns_per_state']:10.0f} "
+                     f"{b['batch_ns_per_state']:9.0f} {b['throughput_ratio']:6.1f} {b['overhead_ns_per_call']:9.0f} "
+                     f"{_f(bound, '.1f'):>6s}")
+    lines.append("ratio = N single calls / one batch call (median of per-repeat ratios); per state: single = C + call "
+                 "overhead, batch = C, so the ratio cannot exceed (C + overhead) / C (bound, from the medians); est rows = "
+                 "Estimator.predict_rows against N predict calls")
     return "\n".join(lines)
 
 
@@ -145,14 +271,16 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m aerohook.bench_bindings", description=__doc__.splitlines()[0])
-    ap.add_argument("--reps", type=int, default=15)
-    ap.add_argument("--calls", type=int, default=500)
-    ap.add_argument("--batch", type=int, default=1000)
+    ap.add_argument("--reps", type=int, default=41, help="repeats; medians are reported")
+    ap.add_argument("--calls", type=int, default=200, help="calls per repeat (per-call rows)")
+    ap.add_argument("--batch", type=int, nargs="+", default=[1000, 10000], help="batch sizes N")
+    ap.add_argument("--clock", choices=sorted(_CLOCKS), default="cpu",
+                    help="cpu: this thread's CPU time (default); wall: perf_counter")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    if a.reps < 1 or a.calls < 1 or a.batch < 1:
+    if a.reps < 1 or a.calls < 1 or min(a.batch) < 1:
         ap.error("--reps, --calls and --batch must be >= 1")
-    r = run(a.reps, a.calls, a.batch)
+    r = run(a.reps, a.calls, tuple(a.batch), a.clock)
     if a.json:
         import json
         print(json.dumps(r, indent=2))

@@ -38,23 +38,19 @@ static void tf_mul_rp(const double A[16], const double R[9], const double p[3], 
 int ah_frames_md(const ah_dyn_model_t *m, const double xi[9], double T_W[64])
 {
     ah_dyn_pose_t ps;
-    double T[64];
     int st, k;
     if (m == 0 || xi == 0 || T_W == 0) {
         return AH_ERR_ARG;
     }
     st = ah_dyn_pose(m, xi, &ps); /* finiteness, unit quaternion, R_fix Rot_z(theta) per joint */
     if (st != AH_OK) {
-        return st;
+        return st;                /* the only failure: T_W is untouched */
     }
-    tf_set(ps.R, xi, T);          /* ^W T_B: R(q), r_W (eq 3.18) */
+    tf_set(ps.R, xi, T_W);        /* ^W T_B: R(q), r_W (eq 3.18) */
     for (k = 0; k < AH_NUM_JOINTS; ++k) {
-        tf_mul_rp(T + 16 * k, ps.Rj + 9 * k, ps.pj + 3 * k, T + 16 * (k + 1));
+        tf_mul_rp(T_W + 16 * k, ps.Rj + 9 * k, ps.pj + 3 * k, T_W + 16 * (k + 1));
     }
-    tf_mul_rp(T + 16 * AH_NUM_JOINTS, m->hook_R, m->hook_p, T + 16 * (AH_NUM_JOINTS + 1));
-    for (k = 0; k < 64; ++k) {
-        T_W[k] = T[k];
-    }
+    tf_mul_rp(T_W + 16 * AH_NUM_JOINTS, m->hook_R, m->hook_p, T_W + 16 * (AH_NUM_JOINTS + 1));
     return AH_OK;
 }
 

@@ -8,6 +8,8 @@ from aerohook import cli
 def test_bench_bindings_prints_every_function(capsys):
     assert cli.main(["bench", "bindings", "--reps", "2", "--calls", "16"]) == 0
     out = capsys.readouterr().out
-    for row in ("aba ", "rnea ", "crba ", "fk ", "est predict:", "aba_batch over N=1000"):
+    for row in ("aba ", "rnea ", "crba ", "fk ", "fk out= ", "fk+read ", "est predict ", "same model:",
+                "load average", "aba_batch      1000", "rnea_batch", "crba_batch", "fk_batch", "est rows",
+                "aba_batch     10000"):
         assert row in out, out
     assert "pinocchio" in out
