@@ -409,6 +409,25 @@ static PyObject *fastfn_repr(PyObject *self)
                         : PyUnicode_FromString("<aerohook fast function>");
 }
 
+/* pickled (and copied) by reference, as a module-level Python function would be */
+static PyObject *fastfn_reduce(PyObject *self, PyObject *unused)
+{
+    fastfn_t *f = (fastfn_t *)self;
+    PyObject *name = f->dict != NULL ? PyDict_GetItemString(f->dict, "__name__") : NULL;
+    (void)unused;
+    if (name == NULL) {
+        PyErr_SetString(PyExc_TypeError, "cannot pickle an unnamed fastfn");
+        return NULL;
+    }
+    Py_INCREF(name);
+    return name;
+}
+
+static PyMethodDef fastfn_methods[] = {
+    {"__reduce__", fastfn_reduce, METH_NOARGS, NULL},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyGetSetDef fastfn_getset[] = {
     {"__dict__", PyObject_GenericGetDict, PyObject_GenericSetDict, NULL, NULL},
     {NULL, NULL, NULL, NULL, NULL},
@@ -432,6 +451,7 @@ static PyTypeObject fastfn_type = {
               "with a Python fallback (see the module comment)",
     .tp_traverse = fastfn_traverse,
     .tp_clear = fastfn_clear,
+    .tp_methods = fastfn_methods,
     .tp_members = fastfn_members,
     .tp_getset = fastfn_getset,
     .tp_dictoffset = offsetof(fastfn_t, dict),

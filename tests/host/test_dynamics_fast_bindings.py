@@ -161,3 +161,13 @@ def test_estimator_fast_steps_equal_the_checked_path(monkeypatch):
     assert not fast.predict(np.array([np.nan, 0, 0]), np.zeros(3), 0.002)   # refused as before, not raised
     with pytest.raises(ValueError, match="gyro_B"):
         fast.predict(np.zeros(2), np.zeros(3), 0.002)
+
+
+def test_fast_functions_behave_like_module_functions():
+    import inspect
+    import pickle
+
+    assert pickle.loads(pickle.dumps(D.aba)) is D.aba          # by reference, like a def
+    assert D.frames_batch.__name__ == "frames_batch" and D.frames.__module__ == "aerohook.dynamics"
+    assert "Forward dynamics" in D.aba.__doc__
+    assert list(inspect.signature(D.rnea).parameters) == ["params", "xi", "nu", "nu_dot", "out"]
