@@ -1,7 +1,7 @@
 /* test_dyn_batch.c — ah_frames_md against ah_kinematics' T_W (an independent chain:
  * it multiplies the DH transforms of the vehicle itself), the batch loops row for
  * row against the single *_md calls, a bad row reported and skipped, bad arguments
- * refused; host and Cortex-M7. */
+ * refused (ah_frames_batch too); host and Cortex-M7. */
 #include "ah_test.h"
 #include "ah_test_vehicle.h"
 
@@ -39,6 +39,7 @@ void ah_suite_dyn_batch(void)
     ah_dyn_model_t m;
     ah_kin_t kin;
     double xi[9 * NB], nu[8 * NB], u[8 * NB], out[8 * NB], back[8 * NB], one[8], M[64 * NB], M1[64], T[64];
+    double TB[64 * NB];
     long bad;
     int k;
     ah_test_spec_vehicle(&p);
@@ -54,7 +55,10 @@ void ah_suite_dyn_batch(void)
     AH_CHECK(ah_aba_batch(&m, NB, xi, nu, u, out, &bad) == AH_OK && bad == -1);
     AH_CHECK(ah_rnea_batch(&m, NB, xi, nu, out, back, &bad) == AH_OK && bad == -1);
     AH_CHECK(ah_mass_matrix_batch(&m, NB, xi, M, &bad) == AH_OK && bad == -1);
+    AH_CHECK(ah_frames_batch(&m, NB, xi, TB, &bad) == AH_OK && bad == -1);
     for (k = 0; k < NB; ++k) {
+        AH_CHECK(ah_frames_md(&m, xi + 9 * k, T) == AH_OK);
+        AH_CHECK_ARRAY_NEAR(TB + 64 * k, T, 64, 0.0);
         AH_CHECK(ah_aba_md(&m, xi + 9 * k, nu + 8 * k, u + 8 * k, one) == AH_OK);
         AH_CHECK_ARRAY_NEAR(out + 8 * k, one, 8, 0.0);
         AH_CHECK_ARRAY_NEAR(back + 8 * k, u + 8 * k, 8, 1e-9); /* RNEA(ABA(u)) = u */
@@ -70,9 +74,15 @@ void ah_suite_dyn_batch(void)
     AH_CHECK(ah_aba_md(&m, xi + 9 * 4, nu + 8 * 4, u + 8 * 4, one) == AH_OK);
     AH_CHECK_ARRAY_NEAR(out + 8 * 4, one, 8, 0.0);
     AH_CHECK(ah_frames_md(&m, xi + 9 * 3, T) == AH_ERR_NONFINITE);
+    for (k = 0; k < 64 * NB; ++k) TB[k] = 42.0;
+    AH_CHECK(ah_frames_batch(&m, NB, xi, TB, &bad) == AH_ERR_NONFINITE && bad == 3);
+    AH_CHECK_NEAR(TB[64 * 3 + 5], 42.0, 0.0);
+    AH_CHECK(ah_frames_md(&m, xi + 9 * 5, T) == AH_OK);
+    AH_CHECK_ARRAY_NEAR(TB + 64 * 5, T, 64, 0.0);
 
     AH_CHECK(ah_aba_batch(&m, -1, xi, nu, u, out, &bad) == AH_ERR_ARG);
     AH_CHECK(ah_rnea_batch(0, NB, xi, nu, u, out, 0) == AH_ERR_ARG);
     AH_CHECK(ah_mass_matrix_batch(&m, 0, 0, 0, &bad) == AH_OK && bad == -1);
     AH_CHECK(ah_frames_md(&m, 0, T) == AH_ERR_ARG);
+    AH_CHECK(ah_frames_batch(&m, NB, xi, 0, &bad) == AH_ERR_ARG && bad == -1);
 }
