@@ -83,6 +83,25 @@ def _paired(a: Callable[[], Any], b: Callable[[], Any] | None, k: int, reps: int
             statistics.median(ratio) if ratio else None)
 
 
+def _interleaved(runs: list[tuple[Callable[[], Any], int, int]], reps: int,
+                 clock: Callable[[], int]) -> list[list[float]]:
+    """runs: (fn, calls per repeat, units per call). Per repeat and run, ns per unit; every
+    repeat times each run once, starting from a rotating run, so all see the same load."""
+    for fn, k, _ in runs:
+        _run_ns(fn, max(1, k // 4), clock)
+    out: list[list[float]] = [[] for _ in runs]
+    for r in range(reps):
+        for j in range(len(runs)):
+            i = (j + r) % len(runs)
+            fn, k, units = runs[i]
+            out[i].append(_run_ns(fn, k, clock) / units)
+    return out
+
+
+def _med(x: list[float]) -> float:
+    return statistics.median(x)
+
+
 def _pin_models(d: dict) -> tuple[Any, Any, Any, Any, Any, int]:
     """pinocchio, the UAM model + data with the hook frame, an empty model + data, the hook id."""
     from .bench import _pinocchio_model, _rz
@@ -168,19 +187,30 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
     A = D.aba_batch(prm, X, V, U)
     c_batch = {"aba": lambda: D.aba_batch(prm, X, V, U), "rnea": lambda: D.rnea_batch(prm, X, V, A),
                "crba": lambda: D.mass_matrix_batch(prm, X), "fk": lambda: D.frames_batch(prm, X)}
-    c_ns = {name: _paired(fn, None, 1, max(5, reps // 4), tick)[0] / n_c for name, fn in c_batch.items()}
 
     rows = []
     for name, fn in ours.items():
-        a, b, r = _paired(fn, theirs.get(name), calls, reps, tick)
-        base = name.split()[0]
-        row = {"function": name, "aerohook_ns": a, "pinocchio_ns": b, "ratio": r}
-        if name in c_ns:
-            row["c_ns"] = c_ns[name]
-            row["overhead_ns"] = a - c_ns[name]
-            if base in empty:
-                row["pinocchio_overhead_ns"] = _paired(empty[base], None, calls, reps, tick)[0]
-                row["overhead_ratio"] = row["overhead_ns"] / row["pinocchio_overhead_ns"]
+        base = "fk" if name == "fk out=" else name   # the same C work and Pinocchio call as fk
+        runs = [(fn, calls, 1)]
+        idx: dict[str, int] = {}
+        for key, extra in (("pin", theirs.get(name) and (theirs[name], calls, 1)),
+                           ("c", base in c_batch and (c_batch[base], 1, n_c)),
+                           ("empty", base in empty and (empty[base], calls, 1))):
+            if extra:
+                idx[key] = len(runs)
+                runs.append(extra)
+        t = _interleaved(runs, reps, tick)
+        row: dict[str, Any] = {"function": name, "aerohook_ns": _med(t[0]), "pinocchio_ns": None, "ratio": None}
+        if "pin" in idx:
+            tp = t[idx["pin"]]
+            row.update(pinocchio_ns=_med(tp), ratio=_med([x / y for x, y in zip(t[0], tp)]))
+        if "c" in idx:
+            tc = t[idx["c"]]
+            ovh = [x - c for x, c in zip(t[0], tc)]
+            row.update(c_ns=_med(tc), overhead_ns=_med(ovh))
+            if "empty" in idx:
+                te = t[idx["empty"]]
+                row.update(pinocchio_overhead_ns=_med(te), overhead_ratio=_med([o / e for o, e in zip(ovh, te)]))
         rows.append(row)
 
     # the estimator step
@@ -195,12 +225,16 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
         k = next(it) % n_c
         est.predict(g_rows[k], a_rows[k], 0.002)
 
-    t_pred = _paired(predict, None, calls, reps, tick)[0]
-    est_c = _paired(lambda: est.predict_rows(G, Acc, 0.002), None, 1, max(5, reps // 4), tick)[0] / n_c
-    refused = _paired(lambda: est.predict(g_rows[0], a_rows[0], -1.0), empty.get("aba"), calls, reps, tick)
-    rows.append({"function": "est predict", "aerohook_ns": t_pred, "pinocchio_ns": None, "ratio": None,
-                 "c_ns": est_c, "overhead_ns": refused[0], "pinocchio_overhead_ns": refused[1],
-                 "overhead_ratio": refused[2]})
+    runs = [(predict, calls, 1), (lambda: est.predict_rows(G, Acc, 0.002), 1, n_c),
+            (lambda: est.predict(g_rows[0], a_rows[0], -1.0), calls, 1)]
+    if "aba" in empty:
+        runs.append((empty["aba"], calls, 1))
+    t = _interleaved(runs, max(5, reps // 2), tick)
+    row = {"function": "est predict", "aerohook_ns": _med(t[0]), "pinocchio_ns": None, "ratio": None,
+           "c_ns": _med(t[1]), "overhead_ns": _med(t[2])}
+    if len(t) > 3:
+        row.update(pinocchio_overhead_ns=_med(t[3]), overhead_ratio=_med([o / e for o, e in zip(t[2], t[3])]))
+    rows.append(row)
 
     # batch throughput: N single calls over the rows against one batch call
     batches = []
