@@ -141,13 +141,13 @@ static PyObject *reg_dead(PyObject *self, PyObject *wr)
 }
 
 /* ------------------------------------------------------------------ array checks */
-/* The data of an aligned, C-contiguous, 1-D float64 ndarray of exactly n values, else NULL
+/* The data of an aligned, C-contiguous, native-byte-order, 1-D float64 ndarray of exactly n values, else NULL
  * (no exception set: the caller hands the call to the fallback). */
 static const double *in_vec(PyObject *obj, npy_intp n)
 {
     PyArrayObject *a = (PyArrayObject *)obj;
     if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != n ||
-        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a)) {
+        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISNOTSWAPPED(a)) {
         return NULL;
     }
     return (const double *)PyArray_DATA(a);
@@ -158,7 +158,7 @@ static npy_intp in_rows(PyObject *obj, npy_intp n)
 {
     PyArrayObject *a = (PyArrayObject *)obj;
     if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 2 || PyArray_DIM(a, 1) != n ||
-        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a)) {
+        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISNOTSWAPPED(a)) {
         return -1;
     }
     return PyArray_DIM(a, 0);
@@ -170,7 +170,7 @@ static double *out_arr(PyObject *obj, int nd, const npy_intp *dims)
     PyArrayObject *a = (PyArrayObject *)obj;
     int i;
     if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != nd ||
-        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISWRITEABLE(a)) {
+        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISNOTSWAPPED(a) || !PyArray_ISWRITEABLE(a)) {
         return NULL;
     }
     for (i = 0; i < nd; ++i) {

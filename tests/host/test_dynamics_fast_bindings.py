@@ -50,6 +50,7 @@ def test_inputs_the_fast_path_refuses_still_work(prm):
     wide[:, 0] = xi[0]
     assert np.array_equal(D.aba(prm, wide[:, 0], nu[0], u[0]), ref)      # a strided view
     assert np.allclose(D.aba(prm, xi[0].astype(np.float32), nu[0], u[0]), ref, atol=1e-3)
+    assert np.array_equal(D.aba(prm, xi[0].astype(">f8"), nu[0], u[0]), ref)   # byte-swapped: converted
     out = D.aba(prm, xi[0], nu[0], u[0])
     out[:] = 0.0   # results are fresh arrays, not a shared buffer
     assert np.array_equal(D.aba(prm, xi[0], nu[0], u[0]), ref)

@@ -94,6 +94,7 @@ def test_bad_batch_input_is_a_one_line_error(prm):
     one_line_error(ValueError, lambda: D.rnea_batch(prm, xi, nu[:29], u), "same N")
     one_line_error(TypeError, lambda: D.aba_batch(prm, xi.astype(np.float32), nu, u), "float64")
     one_line_error(TypeError, lambda: D.mass_matrix_batch(prm, xi.astype(np.int64)), "float64")
+    one_line_error(TypeError, lambda: D.frames_batch(prm, xi.astype(">f8")), "float64")   # not native order
     one_line_error(ValueError, lambda: D.aba_batch(prm, np.asfortranarray(xi), nu, u), "C-contiguous")
     wide = np.zeros((30, 18))
     wide[:, ::2] = xi
