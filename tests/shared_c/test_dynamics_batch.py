@@ -1,7 +1,7 @@
 """The batch API of aerohook.dynamics (one C call over N states, ah_dyn_batch.c) and the
 estimator's row replay give what N single calls give, agree with Pinocchio's
 framesForwardKinematics on a model built from the parameter dict alone
-(tests/pin_model.py), and refuse bad input with a one-line ValueError / TypeError."""
+(tests/helpers/pin_model.py), and refuse bad input with a one-line ValueError / TypeError."""
 from __future__ import annotations
 
 import threading
@@ -132,7 +132,7 @@ def test_estimator_rows_equal_single_predicts():
 
 def test_frames_batch_matches_pinocchio_frames_forward_kinematics(prm):
     pin = pytest.importorskip("pinocchio")
-    import pin_model
+    from helpers import pin_model
 
     model, data = pin_model.build(prm.to_dict())
     hook = model.getFrameId("hook")
