@@ -9,7 +9,7 @@
  *    vectorcall object that finds the model of its Params argument in a small
  *    identity-keyed registry, reads the numpy arrays' data pointers directly (numpy's
  *    C API, as eigenpy does), calls the C core through a function pointer that the
- *    cffi module (aerohook._core) hands over, and returns a new float64 array (or
+ *    cffi module (aerohook.core._core) hands over, and returns a new float64 array (or
  *    fills `out=`). There is one copy of the C core: the addresses come from
  *    ffi.addressof(lib, ...), so this file holds no dynamics.
  *  - Anything the fast path does not take as it is (a dict or an unseen Params, lists,
