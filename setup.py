@@ -1,10 +1,46 @@
-# setuptools needs setup.py only for cffi_modules: it builds aerohook.core._core from
-# shared_c during `pip install .`. All other metadata lives in pyproject.toml.
-# aerohook._fastcall is the buffer-protocol entry of aerohook.dynamics' per-call
-# functions (it calls the C core through function pointers from aerohook.core._core).
+# setuptools needs setup.py for what pyproject.toml cannot say; all other metadata
+# lives in pyproject.toml.
+# - cffi_modules: aerohook.core._core, the shared_c core, built during `pip install .`.
+# - aerohook._fastcall: the buffer-protocol entry of aerohook.dynamics' per-call
+#   functions (it calls the C core through function pointers from aerohook.core._core).
+# - build_ext also builds the firmware host library (libah_fw.so, the firmware's C++
+#   with the sim HAL) and the declarations Python reads into the package
+#   (tools/build_fwlib.py), so an installed wheel needs no checkout. Not for an
+#   editable install (`make setup`): there `make fwlib` builds build/host/libah_fw.so.
+import pathlib
+import sys
+
 import numpy
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+
+class build_ext_and_fwlib(build_ext):
+    def run(self):
+        super().run()
+        if self.inplace or getattr(self, "editable_mode", False):
+            return
+        self._prune()
+        sys.path.insert(0, str(HERE / "tools"))
+        try:
+            import build_fwlib
+        finally:
+            sys.path.pop(0)
+        build_fwlib.build(pathlib.Path(self.build_lib) / "aerohook")
+
+    def _prune(self):
+        """build/lib outlives a build: a module moved or an extension renamed since the
+        last one would still be packed. Keep only what this build produced."""
+        keep = {pathlib.Path(p).resolve() for p in self.get_finalized_command("build_py").get_outputs()}
+        keep |= {pathlib.Path(p).resolve() for p in self.get_outputs()}
+        for f in (pathlib.Path(self.build_lib) / "aerohook").rglob("*"):
+            if f.is_file() and f.resolve() not in keep:
+                f.unlink()
+
 
 setup(cffi_modules=["host/aerohook/core/_build_core.py:ffibuilder"],
       ext_modules=[Extension("aerohook._fastcall", ["host/aerohook/_fastcall.c"], include_dirs=[numpy.get_include()],
-                             extra_compile_args=["-O2", "-Wall", "-Wextra"])])
+                             extra_compile_args=["-O2", "-Wall", "-Wextra"])],
+      cmdclass={"build_ext": build_ext_and_fwlib})

@@ -1,7 +1,9 @@
 """The aerohook MAVLink 2 dialect for pymavlink (firmware/mavlink/aerohook.xml + common.xml).
 
-``load()`` returns the mavgen-generated Python module (``build/mavlink/python/aerohook.py``
-from ``make mavlink``; generated on demand into a cache folder when missing) and
+``load()`` returns the mavgen-generated Python module (the installed package's
+``aerohook/mavlink/generated/aerohook.py``, built into the wheel; in a checkout
+``build/mavlink/python/aerohook.py`` from ``make mavlink``, generated on demand into a
+cache folder when missing) and
 registers it as ``pymavlink.dialects.v20.aerohook`` so that pymavlink's
 ``mavutil.mavlink_connection(..., dialect="aerohook")`` finds it. ``connect()`` opens
 such a connection. The firmware's C headers come from the same XML, so both sides
@@ -26,18 +28,30 @@ _MODNAME = f"pymavlink.dialects.v20.{DIALECT}"
 _ENV_CACHE = "AEROHOOK_CACHE"
 
 
+_PACKAGED = Path(__file__).resolve().parent / "generated"
+
+
 def xml_path() -> Path:
-    """The dialect XML in the checkout (firmware/mavlink/aerohook.xml)."""
+    """The dialect XML: the installed package's copy, else the checkout's
+    firmware/mavlink/aerohook.xml."""
+    packaged = _PACKAGED / f"{DIALECT}.xml"
+    if packaged.is_file():
+        return packaged
     here = Path(__file__).resolve()
     for root in [*here.parents, Path.cwd()]:
         cand = root / "firmware" / "mavlink" / "aerohook.xml"
         if cand.is_file():
             return cand
-    raise FileNotFoundError("firmware/mavlink/aerohook.xml was not found (run from the aerohook checkout)")
+    raise FileNotFoundError("firmware/mavlink/aerohook.xml was not found (install the aerohook wheel or run from "
+                            "the aerohook checkout)")
 
 
 def _built_module(xml: Path) -> Path | None:
-    """build/mavlink/python/aerohook.py if it exists and is newer than the XML."""
+    """The packaged module next to the packaged XML, or the checkout's
+    build/mavlink/python/aerohook.py, if it exists and is newer than the XML."""
+    if xml.parent == _PACKAGED:
+        cand = _PACKAGED / f"{DIALECT}.py"
+        return cand if cand.is_file() else None
     cand = xml.parent.parent.parent / "build" / "mavlink" / "python" / f"{DIALECT}.py"
     if cand.is_file() and cand.stat().st_mtime >= xml.stat().st_mtime:
         return cand
