@@ -84,7 +84,7 @@ $(MAVLINK_STAMP): firmware/mavlink/aerohook.xml tools/gen_mavlink.py | $(VENV)/.
 	@touch $@
 mavlink: $(MAVLINK_STAMP)
 
-$(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py
+$(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py host/aerohook/vehicle_fields.py
 	$(PYTHON) tools/gen_params_c.py $< $@
 gen: $(GEN_PARAMS) $(MAVLINK_STAMP)
 

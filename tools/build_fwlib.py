@@ -88,7 +88,7 @@ def generate() -> None:
     """The generated inputs, when missing or older than what they come from."""
     py = sys.executable
     tools = ROOT / "tools"
-    if _newer(GEN / "vehicle_default.c", [PARAMS_TOML, tools / "gen_params_c.py"]):
+    if _newer(GEN / "vehicle_default.c", [PARAMS_TOML, tools / "gen_params_c.py", ROOT / "host" / "aerohook" / "vehicle_fields.py"]):
         _run([py, str(tools / "gen_params_c.py"), str(PARAMS_TOML), str(GEN / "vehicle_default.c")])
     if _newer(GEN / "param_table.c", [PARAMS_TOML, tools / "gen_param_table.py"]) or not (GEN / "param_ids.h").is_file():
         _run([py, str(tools / "gen_param_table.py"), str(PARAMS_TOML), str(GEN)])

@@ -2,12 +2,15 @@
 
 ``default()`` reads ``aerohook/data/params.toml``; ``Params.to_dict()`` gives the
 plain nested dict of SPEC section 6 (plus extra keys); ``Params.to_c()`` fills the
-C core's ``ah_vehicle_t`` so every C model sees exactly the same numbers.
+C core's ``ah_vehicle_t`` so every C model sees exactly the same numbers. The TOML
+layout and the struct's fields are mapped once, in ``aerohook.vehicle_fields``,
+which the firmware's defaults generator reads as well.
 """
 from __future__ import annotations
 
 import copy
 import math
+import re
 import sys
 from importlib import resources
 from pathlib import Path
@@ -16,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .params_check import ParamsError, check_keys, check_values
+from .vehicle_fields import assignments, normalize
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -47,7 +51,7 @@ class Params:
             except ParamsError as e:
                 raise ParamsError(f"{path}: {e}") from None
         try:
-            d = _normalize(raw)
+            d = normalize(raw)
         except KeyError as e:
             raise ParamsError(f"{path}: missing key {e}") from None
         except (TypeError, ValueError, AttributeError) as e:
@@ -84,45 +88,9 @@ class Params:
         """A freshly allocated ``ah_vehicle_t *`` (cffi) holding these parameters."""
         from .core.ffi import check, ffi, lib
 
-        d = self._d
         p = ffi.new("ah_vehicle_t *")
-        p.gravity = d["gravity"]
-        for i, b in enumerate(d["bodies"]):
-            p.bodies[i].mass = b["mass"]
-            for j in range(3):
-                p.bodies[i].com[j] = b["com"][j]
-            for j, v in enumerate(np.asarray(b["inertia"], dtype=float).ravel()):
-                p.bodies[i].inertia[j] = v
-        for i, row in enumerate(d["dh"]):
-            p.dh[i].alpha, p.dh[i].a, p.dh[i].d = row["alpha"], row["a"], row["d"]
-            p.dh[i].theta_offset = row["theta_offset"]
-        j = d["joints"]
-        for i in range(2):
-            p.joint_min[i], p.joint_max[i] = j["min"][i], j["max"][i]
-        r = d["rotors"]
-        for i, v in enumerate(np.asarray(r["positions"], dtype=float).ravel()):
-            p.rotor_pos[i] = v
-        for i in range(4):
-            p.rotor_spin[i] = r["spin"][i]
-        p.k_r, p.k_t, p.k_tau = r["k_r"], r["k_t"], r["k_tau"]
-        p.rotor_lag, p.battery_nominal = r["lag"], r["battery_nominal"]
-        p.esc_pulse_min_us, p.esc_pulse_max_us = r["esc_pulse_min_us"], r["esc_pulse_max_us"]
-        for i in range(3):
-            p.drag_linear[i] = d["drag"]["linear"][i]
-        s = d["servo"]
-        p.servo_km, p.servo_iota = s["k_m"], s["iota"]
-        p.joint_viscous, p.joint_coulomb = s["viscous"], s["coulomb"]
-        p.encoder_counts = s["encoder_counts"]
-        c = d["camera"]
-        for i, v in enumerate(np.asarray(c["K"], dtype=float).ravel()):
-            p.camera_K[i] = v
-        for i in range(3):
-            p.camera_pos_B[i] = c["position_B"][i]
-        for i in range(4):
-            p.camera_q_BC[i] = c["q_BC"][i]
-        m = d["imu"]
-        p.gyro_noise_density, p.accel_noise_density = m["gyro_noise_density"], m["accel_noise_density"]
-        p.gyro_bias_walk, p.accel_bias_walk = m["gyro_bias_walk"], m["accel_bias_walk"]
+        for field, value in assignments(self._d):  # the table tools/gen_params_c.py writes as C
+            _set_field(p, field, value)
         check(lib.ah_vehicle_check(p), "ah_vehicle_check")
         return p
 
@@ -160,36 +128,24 @@ class Params:
                 raise ParamsError(f"rotors.{k} must be > 0, got {r[k]}")
 
 
-def _normalize(raw: dict[str, Any]) -> dict[str, Any]:
-    """TOML layout -> the dict layout of SPEC section 6."""
-    arm = raw["arm"]
-    d: dict[str, Any] = {
-        "schema": raw.get("schema", 1),
-        "gravity": float(raw["gravity"]),
-        "bodies": [
-            {"name": b["name"], "mass": float(b["mass"]), "com": [float(v) for v in b["com"]],
-             "inertia": [[float(v) for v in row] for row in b["inertia"]]}
-            for b in raw["bodies"]
-        ],
-        "dh": [{k: float(row[k]) for k in ("alpha", "a", "d", "theta_offset")} for row in arm["dh"]],
-        "arm": {"l0": float(arm["l0"]), "l1": float(arm["l1"]), "l2": float(arm["l2"])},
-        "joints": {"min": [float(v) for v in arm["joint_min"]], "max": [float(v) for v in arm["joint_max"]]},
-        "rotors": {k: (copy.deepcopy(v) if isinstance(v, list) else v) for k, v in raw["rotors"].items()},
-    }
-    d["rotors"]["spin"] = [int(s) for s in d["rotors"]["spin"]]
-    for key in ("drag", "servo", "camera", "imu"):
-        d[key] = copy.deepcopy(raw[key])
-    # simulated world (sim/world.py): optional, the vehicle does not need them
-    for key in ("landing_gear", "pallet"):
-        if key in raw:
-            d[key] = copy.deepcopy(raw[key])
-    # sensor calibration results (identify / calibrate commands), optional
-    if "calibration" in raw:
-        d["calibration"] = copy.deepcopy(raw["calibration"])
-    # firmware tunables (MAVLink parameter protocol, tools/gen_param_table.py)
-    if "tunable" in raw:
-        d["tunable"] = copy.deepcopy(raw["tunable"])
-    return d
+_PATH_STEP = re.compile(r"(\w+)|\[(\d+)\]")
+
+
+def _set_field(p, field: str, value: float) -> None:
+    """``p.<field> = value`` for a field path such as ``bodies[1].com[2]``."""
+    steps = [(name, int(idx)) if idx else (name, None) for name, idx in _PATH_STEP.findall(field)]
+    obj = p
+    for k, (name, idx) in enumerate(steps):
+        last = k == len(steps) - 1
+        if idx is None:
+            if last:
+                setattr(obj, name, value)
+            else:
+                obj = getattr(obj, name)
+        elif last:
+            obj[idx] = value
+        else:
+            obj = obj[idx]
 
 
 def _read_toml(path: Path) -> dict[str, Any]:

@@ -75,3 +75,46 @@ def test_firmware_defaults_are_generated_from_the_same_file(tmp_path):
     d = params.default().to_dict()
     assert f"p->k_t = {d['rotors']['k_t']!r};" in text
     assert f"p->bodies[0].mass = {d['bodies'][0]['mass']!r};" in text
+
+
+def _scalar_paths(ctype, prefix: str = ""):
+    """Every scalar field of a cffi struct type, as ``bodies[1].com[2]`` (read from the
+    header through cffi, not from the mapping table)."""
+    if ctype.kind == "struct":
+        for name, field in ctype.fields:
+            yield from _scalar_paths(field.type, f"{prefix}.{name}" if prefix else name)
+    elif ctype.kind == "array":
+        for i in range(ctype.length):
+            yield from _scalar_paths(ctype.item, f"{prefix}[{i}]")
+    else:
+        yield prefix
+
+
+def test_the_one_mapping_table_fills_every_field_of_the_vehicle_struct_once():
+    from aerohook.core.ffi import ffi
+    from aerohook.vehicle_fields import assignments
+
+    want = set(_scalar_paths(ffi.typeof("ah_vehicle_t")))
+    got = [field for field, _ in assignments(params.default().to_dict())]
+    assert len(got) == len(set(got)), "a field is assigned twice"
+    assert set(got) == want
+
+
+def test_python_struct_and_firmware_defaults_hold_the_same_numbers(tmp_path):
+    """to_c() and the generated C defaults, compared field by field through the C
+    struct that cffi reads back (the generated file is parsed, not the table)."""
+    import re
+
+    out = tmp_path / "vehicle_default.c"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "gen_params_c.py"),
+                    str(ROOT / "host" / "aerohook" / "data" / "params.toml"), str(out)], check=True)
+    c_values = dict(re.findall(r"p->(\S+) = (\S+);", out.read_text()))
+    p = params.default().to_c()
+    for path, text in c_values.items():
+        obj = p
+        for name, idx in re.findall(r"(\w+)|\[(\d+)\]", path):
+            obj = obj[int(idx)] if idx else getattr(obj, name)
+        assert obj == float(text), path
+    from aerohook.core.ffi import ffi
+
+    assert len(c_values) == len(list(_scalar_paths(ffi.typeof("ah_vehicle_t"))))
