@@ -4,7 +4,6 @@ NED/FRD messages are converted to ENU/FLU here, at the boundary.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -17,15 +16,6 @@ _FRD = np.array([1.0, -1.0, -1.0])  # FRD <-> FLU
 _P0_SIGMA = np.r_[[0.1] * 3, [0.1] * 3, [1.0] * 3, [np.pi] * 2, [3.0] * 2, [0.3] * 3, [0.02] * 3]
 
 
-def _quat_from_euler_ned(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """FRD->NED quaternion [w, x, y, z] from ZYX Euler angles."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
-
-
 def _pressure_altitude(hpa: float) -> float:
     """International standard atmosphere altitude [m] of an absolute pressure."""
     return 44330.0 * (1.0 - (hpa / 1013.25) ** 0.190284)
@@ -33,7 +23,7 @@ def _pressure_altitude(hpa: float) -> float:
 
 def replay(log: str | Path, gating: bool = True, use_baro: bool = True, use_mag: bool = True) -> dict[str, Any]:
     """Runs the estimator over the log; returns time series and counts."""
-    from . import frames
+    from . import frames, rotation
     from .mavlink import tlog
     from .estimator import Estimator
 
@@ -53,7 +43,7 @@ def replay(log: str | Path, gating: bool = True, use_baro: bool = True, use_mag:
             t0 = stamp * 1e-6
         if kind == "VISION_POSITION_ESTIMATE" and est is None:
             p = frames.ned_to_enu([msg.x, msg.y, msg.z])
-            q = frames.quat_ned_frd_to_enu_flu(_quat_from_euler_ned(msg.roll, msg.pitch, msg.yaw))
+            q = frames.quat_ned_frd_to_enu_flu(rotation.from_euler([msg.roll, msg.pitch, msg.yaw]))
             x0 = np.zeros(19)
             x0[3:6] = p
             est = Estimator(gating=gating, q0=q, x0=x0, P0=_P0_SIGMA ** 2)
@@ -81,7 +71,7 @@ def replay(log: str | Path, gating: bool = True, use_baro: bool = True, use_mag:
             continue
         elif kind == "VISION_POSITION_ESTIMATE":
             p = frames.ned_to_enu([msg.x, msg.y, msg.z])
-            q = frames.quat_ned_frd_to_enu_flu(_quat_from_euler_ned(msg.roll, msg.pitch, msg.yaw))
+            q = frames.quat_ned_frd_to_enu_flu(rotation.from_euler([msg.roll, msg.pitch, msg.yaw]))
             est.update_camera(p, q)
             series["cam_t"].append(msg.usec * 1e-6 - (t0 or 0.0))
             series["cam_p"].append(p)
@@ -109,7 +99,7 @@ def plot(res: dict[str, Any], path: str | Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import frames
+    from . import rotation
 
     fig, ax = plt.subplots(3, 1, figsize=(10, 10), sharex=True)
     t = res["t"]
@@ -118,11 +108,11 @@ def plot(res: dict[str, Any], path: str | Path) -> None:
         if len(res["cam_t"]):
             ax[0].plot(res["cam_t"], res["cam_p"][:, i], ".", ms=3, label=f"{name} camera")
     ax[0].set_ylabel("position ENU [m]")
-    eul = np.degrees(frames.euler_zyx(res["q"]))
+    eul = np.degrees(rotation.to_euler(res["q"]))
     for i, name in enumerate(("roll", "pitch", "yaw")):
         ax[1].plot(t, eul[:, i], label=f"{name} estimate")
         if len(res["cam_t"]):
-            ax[1].plot(res["cam_t"], np.degrees(frames.euler_zyx(res["cam_q"]))[:, i], ".", ms=3, label=f"{name} camera")
+            ax[1].plot(res["cam_t"], np.degrees(rotation.to_euler(res["cam_q"]))[:, i], ".", ms=3, label=f"{name} camera")
     ax[1].set_ylabel("attitude [deg]")
     for i in range(2):
         ax[2].plot(t, res["theta"][:, i], label=f"joint {i + 1} estimate")

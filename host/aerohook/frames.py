@@ -3,6 +3,7 @@
 Inside aerohook everything is ENU (world) and FLU (body). MAVLink's NED/FRD
 messages are converted here and nowhere else on the host side:
 x_ned = y_enu, y_ned = x_enu, z_ned = -z_enu; FRD = FLU with y and z negated.
+Quaternions and Euler angles themselves live in ``aerohook.rotation``.
 """
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 from . import rotation
 
 __all__ = ["ned_to_enu", "enu_to_ned", "flu_to_frd", "frd_to_flu", "quat_ned_frd_to_enu_flu",
-           "quat_enu_flu_to_ned_frd", "euler_zyx"]
+           "quat_enu_flu_to_ned_frd"]
 
 # both maps are their own inverse
 _W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
@@ -41,12 +42,3 @@ def quat_ned_frd_to_enu_flu(q) -> np.ndarray:
 
 
 quat_enu_flu_to_ned_frd = quat_ned_frd_to_enu_flu
-
-
-def euler_zyx(q) -> np.ndarray:
-    """(roll, pitch, yaw) [rad] of body->world quaternions (..., 4), for display only."""
-    r = rotation.to_matrix(np.asarray(q, dtype=float))
-    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
-    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
-    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
-    return np.stack([roll, pitch, yaw], axis=-1)

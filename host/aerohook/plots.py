@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import frames
+from . import frames, rotation
 from .mavlink.tlog import read_messages
 
 __all__ = ["load_series", "render"]
@@ -74,7 +74,7 @@ def render(tlog: str | Path, out_dir: str | Path) -> list[Path]:
     if "ATTITUDE_QUATERNION" in s:
         a = s["ATTITUDE_QUATERNION"]
         q = frames.quat_ned_frd_to_enu_flu(np.stack([a["q1"], a["q2"], a["q3"], a["q4"]], axis=-1))
-        eul = np.degrees(frames.euler_zyx(q))
+        eul = np.degrees(rotation.to_euler(q))
         rate = np.stack([a["rollspeed"], -a["pitchspeed"], -a["yawspeed"]], axis=-1)  # FRD -> FLU
         fig, ax = _fig(2, "Attitude (FLU body, ENU world)")
         for i, n in enumerate(("roll", "pitch", "yaw")):

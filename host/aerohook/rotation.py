@@ -3,6 +3,11 @@
 Conventions (SPEC section 3): q = [w, x, y, z], Hamilton product, q maps body to
 world, omega in the body frame. Every function takes array-likes and returns new
 float64 arrays; leading batch dimensions are accepted (``(..., 4)``).
+
+The one place for quaternions and Euler angles on the Python side: Euler angles are
+always (roll, pitch, yaw) in that order, the ZYX (yaw-pitch-roll) sequence
+R = Rz(yaw) Ry(pitch) Rx(roll) of aerospace and of MAVLink's ATTITUDE, pitch in
+[-pi/2, pi/2] (``to_euler``, ``from_euler``, ``euler_matrix``, ``yaw``).
 """
 from __future__ import annotations
 
@@ -13,7 +18,7 @@ from .core.ffi import check, dptr, ffi, lib
 __all__ = [
     "mul", "conj", "normalize", "rotate", "rotate_inv", "to_matrix", "from_matrix", "xi",
     "omega_matrix", "propagate", "from_rotvec", "to_rotvec", "to_grp", "from_grp",
-    "dh_transform", "dh_chain",
+    "to_euler", "from_euler", "euler_matrix", "yaw", "dh_transform", "dh_chain",
 ]
 
 
@@ -117,6 +122,48 @@ def from_grp(dtheta, a: float = 1.0, f: float = 4.0) -> np.ndarray:
     def fn(dp, o):
         check(lib.ah_quat_from_grp(dp, float(a), float(f), o), "from_grp")
     return _map(fn, (4,), _batch(dtheta, 3, "dtheta"))
+
+
+def to_euler(q) -> np.ndarray:
+    """(roll, pitch, yaw) [rad] (..., 3) of quaternions (..., 4): R(q) = Rz(yaw) Ry(pitch) Rx(roll).
+    Quaternions are normalised first (telemetry is float32). At pitch = +-pi/2 only
+    yaw - roll (yaw + roll) is defined: roll is then 0 and yaw carries the rest, so the
+    angles still describe the same rotation."""
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    s = np.clip(2.0 * (w * y - x * z), -1.0, 1.0)  # sin(pitch) = -R[2, 0]
+    pitch = np.arcsin(s)
+    lock = np.abs(s) > 1.0 - 1e-12
+    roll = np.where(lock, 0.0, np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)))
+    yaw_ = np.where(lock, np.arctan2(2.0 * (w * z - x * y), 1.0 - 2.0 * (x * x + z * z)),  # -R[0, 1], R[1, 1]
+                    np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+    return np.stack([roll, pitch, yaw_], axis=-1)
+
+
+def from_euler(rpy) -> np.ndarray:
+    """Quaternions [w, x, y, z] (..., 4) of (roll, pitch, yaw) [rad] (..., 3):
+    q = q_z(yaw) q_y(pitch) q_x(roll)."""
+    a = np.asarray(rpy, dtype=np.float64)
+    if a.shape[-1:] != (3,):
+        raise ValueError(f"rpy must have shape (..., 3), got {a.shape}")
+    cr, cp, cy = np.moveaxis(np.cos(0.5 * a), -1, 0)
+    sr, sp, sy = np.moveaxis(np.sin(0.5 * a), -1, 0)
+    return np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], axis=-1)
+
+
+def euler_matrix(rpy) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) (..., 3, 3) of (roll, pitch, yaw) [rad]."""
+    return to_matrix(from_euler(rpy))
+
+
+def yaw(q) -> np.ndarray:
+    """Heading [rad] of quaternions (..., 4): the yaw of ``to_euler`` (the direction of
+    x_B projected on the ground, from +x of the world)."""
+    q = np.asarray(q, dtype=np.float64)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
 
 
 def _dh_rows(rows) -> "ffi.CData":

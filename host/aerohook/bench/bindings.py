@@ -54,7 +54,8 @@ def _paired(a: Callable[[], Any], b: Callable[[], Any] | None, k: int, reps: int
 def run(reps: int = 15, calls: int = 500, batch_n: int = 1000) -> dict[str, Any]:
     from .. import dynamics
     from .. import params as _params
-    from .dynamics import NU, U_B, XI, _pinocchio_model, _quat_matrix
+    from .. import rotation
+    from .dynamics import NU, U_B, XI, _pinocchio_model
 
     prm = _params.default()
     xi, nu, ub = XI.copy(), NU.copy(), U_B.copy()
@@ -67,7 +68,7 @@ def run(reps: int = 15, calls: int = 500, batch_n: int = 1000) -> dict[str, Any]
         pin = model = data = None
         version = None
     q_pin = np.concatenate([xi[:3], xi[4:7], xi[3:4], xi[7:9]])
-    v_pin = np.concatenate([_quat_matrix(xi[3:7]).T @ nu[:3], nu[3:8]])
+    v_pin = np.concatenate([rotation.to_matrix(xi[3:7]).T @ nu[:3], nu[3:8]])
     ours = {
         "aba": lambda: dynamics.aba(prm, xi, nu, ub),
         "rnea": lambda: dynamics.rnea(prm, xi, nu, nu_dot),

@@ -19,6 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import params as _params
+from .. import rotation
 from ..core.ffi import check, dptr, ffi, lib
 
 __all__ = ["run", "main"]
@@ -130,20 +131,13 @@ def run(reps: int = 15, n: int = 2000) -> list[tuple[str, float | None, str]]:
     except ImportError:
         rows.append(("Python pinocchio.aba", None, "pinocchio not installed (test-only dependency)"))
     else:
-        r = _quat_matrix(xi[3:7])
+        r = rotation.to_matrix(xi[3:7])
         q_pin = np.concatenate([xi[:3], xi[4:7], xi[3:4], xi[7:9]])
         v_pin = np.concatenate([r.T @ nu[:3], nu[3:8]])
         rows.append(("Python pinocchio.aba", _median_ns(lambda k: [pin.aba(model, data, q_pin, v_pin, ub)
                                                                    for _ in range(k)], n // 4, reps),
                      f"pinocchio {pin.__version__} Python binding"))
     return rows
-
-
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def format_table(rows: list[tuple[str, float | None, str]]) -> str:

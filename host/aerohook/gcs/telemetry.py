@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import frames
+from .. import frames, rotation
 
 __all__ = ["LinkStats", "Telemetry"]
 
@@ -92,7 +92,7 @@ class Telemetry:
 
     def _on_attitude_quaternion(self, m: Any, now: float) -> None:
         q = frames.quat_ned_frd_to_enu_flu(np.array([m.q1, m.q2, m.q3, m.q4]))
-        self.attitude_rpy = frames.euler_zyx(q)
+        self.attitude_rpy = rotation.to_euler(q)
         self.rates_B = np.array([m.rollspeed, -m.pitchspeed, -m.yawspeed])
 
     def _on_local_position_ned(self, m: Any, now: float) -> None:

@@ -57,13 +57,10 @@ class InertiaResult:
 
 
 def rpy_matrix(rpy) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rz @ ry @ rx
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of a CAD part's (roll, pitch, yaw) [rad]."""
+    from .. import rotation
+
+    return rotation.euler_matrix([float(v) for v in rpy])
 
 
 def check_tensor(J: np.ndarray, what: str, allow_zero: bool = False) -> None:

@@ -45,14 +45,14 @@ def plot(res: ScenarioResult, path: str | Path) -> None:
     t = res.t
     q = res.xi[:, 3:7]
     qd, qdd = quaternion_derivatives(q, res.nu[:, 3:6], res.nu_dot[:, 3:6])
-    ang = np.degrees(res.euler_zyx())
+    ang = np.degrees(res.euler())
     xyz = ["x", "y", "z"]
     wxyz = ["w", "x", "y", "z"]
     rows = [
         ("base position", [(res.xi[:, 0:3], xyz, "r_W [m]"), (res.nu[:, 0:3], xyz, "v_W [m/s]"),
                            (res.nu_dot[:, 0:3], xyz, "a_W [m/s²]")]),
         ("quaternion", [(q, wxyz, "q"), (qd, wxyz, "q̇ [1/s]"), (qdd, wxyz, "q̈ [1/s²]")]),
-        ("attitude", [(ang, ["yaw", "pitch", "roll"], "ZYX angles [deg]"), (res.nu[:, 3:6], xyz, "ω_B [rad/s]"),
+        ("attitude", [(ang, ["roll", "pitch", "yaw"], "ZYX angles [deg]"), (res.nu[:, 3:6], xyz, "ω_B [rad/s]"),
                       (res.nu_dot[:, 3:6], xyz, "ω̇_B [rad/s²]")]),
         ("joints", [(res.xi[:, 7:9], ["θ1", "θ2"], "θ [rad]"), (res.nu[:, 6:8], ["θ̇1", "θ̇2"], "θ̇ [rad/s]"),
                     (res.nu_dot[:, 6:8], ["θ̈1", "θ̈2"], "θ̈ [rad/s²]")]),

@@ -85,13 +85,9 @@ class ScenarioResult:
     params: _params.Params
     outcome: dict[str, float] = field(default_factory=dict)
 
-    def euler_zyx(self) -> np.ndarray:
-        """Base yaw, pitch, roll [rad] (ZYX), for readers who do not read quaternions."""
-        rm = rotation.to_matrix(self.xi[:, 3:7])
-        yaw = np.arctan2(rm[:, 1, 0], rm[:, 0, 0])
-        pitch = -np.arcsin(np.clip(rm[:, 2, 0], -1.0, 1.0))
-        roll = np.arctan2(rm[:, 2, 1], rm[:, 2, 2])
-        return np.column_stack([yaw, pitch, roll])
+    def euler(self) -> np.ndarray:
+        """Base (roll, pitch, yaw) [rad] (``rotation.to_euler``), for readers who do not read quaternions."""
+        return rotation.to_euler(self.xi[:, 3:7])
 
     def columns(self) -> dict[str, np.ndarray]:
         """Flat named columns for CSV."""
@@ -102,8 +98,8 @@ class ScenarioResult:
             cols[n] = self.nu[:, i]
         for i, n in enumerate(["ax", "ay", "az", "wx_dot", "wy_dot", "wz_dot", "theta1_ddot", "theta2_ddot"]):
             cols[n] = self.nu_dot[:, i]
-        e = self.euler_zyx()
-        cols["yaw"], cols["pitch"], cols["roll"] = e[:, 0], e[:, 1], e[:, 2]
+        e = self.euler()
+        cols["yaw"], cols["pitch"], cols["roll"] = e[:, 2], e[:, 1], e[:, 0]
         for i, n in enumerate(["fx_B", "fy_B", "fz_B", "tx_B", "ty_B", "tz_B", "tau_J1", "tau_J2"]):
             cols[n] = self.u_B[:, i]
         return cols
@@ -121,7 +117,7 @@ class _Spec:
 
 def _swing_outcome(res: ScenarioResult) -> dict[str, float]:
     th2 = res.xi[:, 8]
-    e = res.euler_zyx()
+    e = res.euler()
     z = res.xi[:, 2]
     return {
         "theta2_start": float(th2[0]), "theta2_min": float(th2.min()), "theta2_max": float(th2.max()),
@@ -136,13 +132,13 @@ def _swing_outcome(res: ScenarioResult) -> dict[str, float]:
 
 
 def _yaw_outcome(res: ScenarioResult) -> dict[str, float]:
-    e = res.euler_zyx()
+    e = res.euler()
     thd = res.nu[:, 6]
     k = int(np.argmax(np.abs(thd)))
     dr = res.xi[:, 0:3] - res.xi[0, 0:3]
     return {
-        "base_yaw_end": float(e[-1, 0]),
-        "link1_yaw_end": float(e[-1, 0] + res.xi[-1, 7]),
+        "base_yaw_end": float(e[-1, 2]),
+        "link1_yaw_end": float(e[-1, 2] + res.xi[-1, 7]),
         "theta1_end": float(res.xi[-1, 7]),
         "theta1_dot_peak": float(thd[k]), "t_peak": float(res.t[k]),
         "theta1_dot_end": float(thd[-1]),

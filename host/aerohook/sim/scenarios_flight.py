@@ -16,18 +16,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .. import rotation
 from .closed_loop import ClosedLoop, run_mission
 from .world import Wind
 
 __all__ = ["SCENARIOS", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place"]
 
 HOVER_Z = 1.0
-
-
-def _yaw(q: np.ndarray) -> np.ndarray:
-    """Heading of x_B from quaternions [w, x, y, z] (n x 4)."""
-    w, x, y, z = q.T
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -45,7 +40,7 @@ def hover(seconds: float = 30.0, *, estimator: bool = True, camera_faults: bool 
     loop.hover(target, yaw, joints)
     r = loop.run(seconds, lambda t, lp: (target, yaw, joints))
     err = np.linalg.norm(r.xi[:, :3] - target, axis=1)
-    yaw_err = np.abs(_wrap(_yaw(r.xi[:, 3:7]) - yaw))
+    yaw_err = np.abs(_wrap(rotation.yaw(r.xi[:, 3:7]) - yaw))
     rms = float(np.sqrt(np.mean(err ** 2)))
     return {"scenario": "hover", "seconds": seconds, "estimator": estimator, "camera_faults": camera_faults,
             "position_rms_m": rms, "position_max_m": float(err.max()), "yaw_err_max_deg": math.degrees(yaw_err.max()),

@@ -30,7 +30,7 @@ from typing import Callable
 import numpy as np
 
 from ..core import ffi as _core
-from .. import frames
+from .. import frames, rotation
 from ..fw import fwlib
 from ..mavlink import dialect as mavlink_dialect
 from .. import params as _params
@@ -148,7 +148,7 @@ class SitlConfig:
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """ENU position and FLU->ENU quaternion [w,x,y,z] -> NED position, (roll, pitch, yaw) FRD->NED."""
-    return frames.enu_to_ned(p_W), frames.euler_zyx(frames.quat_enu_flu_to_ned_frd(q_WB))
+    return frames.enu_to_ned(p_W), rotation.to_euler(frames.quat_enu_flu_to_ned_frd(q_WB))
 
 
 _CAMERA_COV = [float("nan")] + [0.0] * 20  # "covariance unknown" (MAVLink: NaN in the first element)

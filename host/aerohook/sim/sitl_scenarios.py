@@ -24,6 +24,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import params as _params
+from .. import rotation
 from .closed_loop import perturbed_params
 from .scenarios_flight import sweep_targets
 from .sitl import Sitl, SitlConfig
@@ -39,11 +40,6 @@ ARM_AT = 1.0
 CLIMB_SPEED = 0.5
 SETTLE_S = 3.0
 SCENARIO_AT = ARM_AT + HOVER_Z / CLIMB_SPEED + SETTLE_S  # the scenario's phase starts here [s]
-
-
-def _yaw(q) -> float:
-    w, x, y, z = (float(v) for v in q)
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def _wrap(a: float) -> float:
@@ -99,7 +95,7 @@ def _fly(cfg: SitlConfig, seconds: float,
         if k % 10 == 9 and (k + 1) * dt > start:
             rec["t"].append((k + 1) * dt - start)
             rec["p"].append(tr.xi[0:3].copy())
-            rec["yaw"].append(_yaw(tr.xi[3:7]))
+            rec["yaw"].append(float(rotation.yaw(tr.xi[3:7])))
             rec["joints"].append(tr.xi[7:9].copy())
             rec["joint_rates"].append(tr.nu[6:8].copy())
             rec["armed"].append(sitl.diag_brief()["armed"])

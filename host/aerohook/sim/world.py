@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .. import params as _params
+from .. import rotation
 from ..core.ffi import check, f64, ffi, lib
 from .plant import PlantConfig
 
@@ -368,7 +369,7 @@ class World:
     def contact_energy(self) -> float:
         """Elastic energy in the feet and hook contact springs (ground and resting pallet) [J]."""
         tr = self.truth()
-        R = _quat_to_mat(tr.xi[3:7])
+        R = rotation.to_matrix(tr.xi[3:7])
         e = 0.0
         for i, fb in enumerate(self.feet_B):
             p = tr.xi[0:3] + R @ fb
@@ -431,7 +432,3 @@ class World:
         return f"World(t={self.t:.4f}, seed={self.seed}, r_W={np.round(self.xi[:3], 4)}, carried={self.pallet_carried})"
 
 
-def _quat_to_mat(q) -> np.ndarray:
-    r = ffi.new("double[9]")
-    lib.ah_quat_to_mat(list(np.asarray(q, dtype=np.float64)), r)
-    return np.array(list(r)).reshape(3, 3)

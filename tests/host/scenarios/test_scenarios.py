@@ -65,7 +65,7 @@ def test_6_2_base_yaws_against_link_1_and_holds_position(runs):
 def test_6_3_base_drifts_minus_x_tilts_then_loses_altitude(runs):
     r = runs["6.3"]
     o = r.outcome
-    e = r.euler_zyx()
+    e = r.euler()
     assert o["theta2_min"] < 0.2 < 1.5 < o["theta2_start"]    # link 2 swings down from +pi/2
     assert o["x_end"] < -0.05 and o["vx_end"] < 0 and r.nu_dot[-1, 0] < 0
     assert o["pitch_end"] < -0.1
@@ -91,7 +91,7 @@ def test_6_1_and_6_3_mirror_each_other_in_sign():
 def test_6_4_link_rises_base_pitches_back_drifts_minus_x_and_falls(runs):
     r = runs["6.4"]
     o = r.outcome
-    e = r.euler_zyx()
+    e = r.euler()
     assert o["theta2_end"] > 0.2                               # link 2 rises (towards -x_B)
     assert o["pitch_end"] < -0.1 and np.all(e[1:, 1] < 0)      # the base pitches the other way
     assert o["x_end"] < -0.05 and o["vx_end"] < 0

@@ -14,10 +14,10 @@ TYPES = ["ATTITUDE_QUATERNION", "ATTITUDE", "LOCAL_POSITION_NED", "POSITION_TARG
 
 
 def _euler_deg(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
-    """ZYX Euler angles [deg] of a NED/FRD quaternion (ATTITUDE_QUATERNION q1..q4)."""
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    """(roll, pitch, yaw) [deg] of a NED/FRD quaternion (ATTITUDE_QUATERNION q1..q4)."""
+    from ... import rotation
+
+    roll, pitch, yaw = rotation.to_euler([w, x, y, z])
     return math.degrees(roll), math.degrees(pitch), math.degrees(yaw)
 
 
