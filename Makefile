@@ -87,6 +87,10 @@ mavlink: $(MAVLINK_STAMP)
 $(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py host/aerohook/vehicle_fields.py
 	$(PYTHON) tools/gen_params_c.py $< $@
 gen: $(GEN_PARAMS) $(MAVLINK_STAMP)
+# the controller's default gains, from the flight tunables of params.toml: kept in the
+# tree (every shared_c build sees it as a header), rewritten when the file changes
+shared_c/include/aerohook/ah_control_defaults.h: $(PARAMS_TOML) tools/gen_params_c.py
+	$(PYTHON) tools/gen_params_c.py --gains $< $@
 
 $(VECTORS_STAMP): $(wildcard tests/vectors/*.py) $(wildcard tests/helpers/est_reference.py) | $(VENV)/.stamp
 	$(PY) tests/vectors/write_c_headers.py $(BUILD)/vectors

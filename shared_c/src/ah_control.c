@@ -1,5 +1,6 @@
 /* ah_control.c — cascaded position / attitude control (see ah_control.h). */
 #include "aerohook/ah_control.h"
+#include "aerohook/ah_control_defaults.h"
 
 #include <math.h>
 
@@ -24,22 +25,24 @@ int ah_ctrl_default_gains(const ah_vehicle_t *p, ah_ctrl_gains_t *g)
         g->inertia[0] += m1 * z1 * z1 + m2 * z2 * z2;
         g->inertia[4] += m1 * z1 * z1 + m2 * z2 * z2;
     }
+    /* the gains are the flight tunables' defaults of params.toml (ah_control_defaults.h
+     * is generated from it); the integrator clamps are not tunable */
     for (i = 0; i < 3; ++i) {
-        g->att_p[i] = (i < 2) ? 8.0 : 4.0;
-        g->rate_p[i] = (i < 2) ? 40.0 : 15.0;
-        g->rate_i[i] = (i < 2) ? 60.0 : 10.0;
-        g->rate_d[i] = 0.0;
+        g->att_p[i] = (i < 2) ? AH_CTRL_ATT_P_RP : AH_CTRL_ATT_P_Y;
+        g->rate_p[i] = (i < 2) ? AH_CTRL_RATE_P_RP : AH_CTRL_RATE_P_Y;
+        g->rate_i[i] = (i < 2) ? AH_CTRL_RATE_I_RP : AH_CTRL_RATE_I_Y;
+        g->rate_d[i] = (i < 2) ? AH_CTRL_RATE_D_RP : AH_CTRL_RATE_D_Y;
         g->rate_i_limit[i] = (i < 2) ? 20.0 : 5.0;
-        g->rate_max[i] = (i < 2) ? 6.0 : 3.0;
-        g->pos_p[i] = (i < 2) ? 1.3 : 2.0;
-        g->vel_p[i] = (i < 2) ? 3.6 : 5.0;
-        g->vel_i[i] = (i < 2) ? 0.5 : 2.0;
+        g->rate_max[i] = (i < 2) ? AH_CTRL_RATE_MAX_RP : AH_CTRL_RATE_MAX_Y;
+        g->pos_p[i] = (i < 2) ? AH_CTRL_POS_P_XY : AH_CTRL_POS_P_Z;
+        g->vel_p[i] = (i < 2) ? AH_CTRL_VEL_P_XY : AH_CTRL_VEL_P_Z;
+        g->vel_i[i] = (i < 2) ? AH_CTRL_VEL_I_XY : AH_CTRL_VEL_I_Z;
         g->vel_i_limit[i] = (i < 2) ? 2.0 : 3.0;
     }
-    g->vel_max_xy = 2.0;
-    g->vel_max_z = 1.0;
-    g->acc_max_xy = 5.0;
-    g->tilt_max = 0.6;
+    g->vel_max_xy = AH_CTRL_VEL_MAX_XY;
+    g->vel_max_z = AH_CTRL_VEL_MAX_Z;
+    g->acc_max_xy = AH_CTRL_ACC_MAX_XY;
+    g->tilt_max = AH_CTRL_TILT_MAX;
     g->thrust_min = 0.05 * g->mass * g->gravity;
     {
         double w = p->k_r * 100.0;

@@ -118,3 +118,29 @@ def test_python_struct_and_firmware_defaults_hold_the_same_numbers(tmp_path):
     from aerohook.core.ffi import ffi
 
     assert len(c_values) == len(list(_scalar_paths(ffi.typeof("ah_vehicle_t"))))
+
+
+def test_the_controller_gains_header_is_generated_from_the_parameter_file(tmp_path):
+    """shared_c's default gains are the tunables of params.toml: the header in the tree
+    is what the generator writes from the file now (`make` rewrites it; a hand edit or a
+    stale copy fails here), and each macro is the tunable's default in C units."""
+    import re
+
+    out = tmp_path / "ah_control_defaults.h"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "gen_params_c.py"), "--gains",
+                    str(ROOT / "host" / "aerohook" / "data" / "params.toml"), str(out)], check=True)
+    header = ROOT / "shared_c" / "include" / "aerohook" / "ah_control_defaults.h"
+    assert header.read_text() == out.read_text(), "run: make shared_c/include/aerohook/ah_control_defaults.h"
+    tun = {t["name"]: t["default"] for t in params.default().to_dict()["tunable"]}
+    macros = dict(re.findall(r"#define AH_CTRL_(\w+) (\S+)", out.read_text()))
+    assert float(macros["TILT_MAX"]) == pytest.approx(math.radians(tun["TILT_MAX"]), abs=1e-15)
+    for name, text in macros.items():
+        if name != "TILT_MAX":
+            assert float(text) == tun[name], name
+    assert "ah_control_defaults.h" in (ROOT / "shared_c").joinpath(*_control_c()).read_text()
+
+
+def _control_c() -> tuple[str, ...]:
+    """ah_control.c wherever shared_c/src keeps it (flight/ or flat)."""
+    (path,) = (ROOT / "shared_c" / "src").rglob("ah_control.c")
+    return path.relative_to(ROOT / "shared_c").parts
