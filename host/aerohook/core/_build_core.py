@@ -4,7 +4,8 @@ The cdef is not written by hand: the public headers are run through the C
 preprocessor with ``AH_CFFI_CDEF`` defined (which hides system includes), and
 integer ``#define AH_*`` constants are appended so Python sees the same sizes as
 C. Adding a header under shared_c/include/aerohook/ and sources under
-shared_c/src/ is all it takes for a new module to appear in ``aerohook.core._core.lib``.
+shared_c/src/flight/ or src/sim/ is all it takes for a new module to appear in
+``aerohook.core._core.lib``.
 """
 from __future__ import annotations
 
