@@ -129,8 +129,9 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
         clock: str = "cpu") -> dict[str, Any]:
     from .. import dynamics as D
     from .. import params as _params
+    from .. import rotation
     from ..estimator import Estimator
-    from .dynamics import NU, U_B, XI, _quat_matrix
+    from .dynamics import NU, U_B, XI
 
     tick = _CLOCKS[clock]
     load0 = os.getloadavg()
@@ -159,7 +160,7 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
     same_model = None
     if pin is not None:
         q = np.concatenate([xi[:3], xi[4:7], xi[3:4], xi[7:9]])
-        v = np.concatenate([_quat_matrix(xi[3:7]).T @ nu[:3], nu[3:8]])
+        v = np.concatenate([rotation.to_matrix(xi[3:7]).T @ nu[:3], nu[3:8]])
         theirs = {
             "aba": lambda: pin.aba(model, data, q, v, ub),
             "rnea": lambda: pin.rnea(model, data, q, v, nu_dot),
