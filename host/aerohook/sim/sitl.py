@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from .. import frames
+from .. import frames, rotation
 from ..fw import fwlib
 from ..mavlink import dialect as mavlink_dialect
 from .. import params as _params
@@ -165,7 +165,7 @@ def _new_instance(ffi, lib):
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """ENU position and FLU->ENU quaternion [w,x,y,z] -> NED position, (roll, pitch, yaw) FRD->NED."""
-    return frames.enu_to_ned(p_W), frames.euler_zyx(frames.quat_enu_flu_to_ned_frd(q_WB))
+    return frames.enu_to_ned(p_W), rotation.to_euler(frames.quat_enu_flu_to_ned_frd(q_WB))
 
 
 class Sitl(PythonStep):
