@@ -1,8 +1,9 @@
 """Marker detection and pose (thesis ch. 5.1) made trustworthy.
 
-Detection: OpenCV's ``cv::aruco::ArucoDetector`` with sub-pixel corner refinement
-(``CORNER_REFINE_SUBPIX``: ``cornerSubPix`` on each corner), then the corners re-made from
-the four outer edges (``edge_refine``: cornerSubPix pulls an L corner inwards). Pose: ``cv::solvePnPGeneric``
+Detection: OpenCV's ``cv::aruco::ArucoDetector``, then sub-pixel corners made from the four
+outer edges (``edge_refine``: ArUco's ``CORNER_REFINE_SUBPIX``, ``cornerSubPix`` on each corner,
+pulls an L corner inwards, so the detector runs without it and only a marker whose edge fit
+fails gets ``cornerSubPix`` corners; with ``edge_refine=False`` ArUco's own step is used). Pose: ``cv::solvePnPGeneric``
 with ``SOLVEPNP_IPPE_SQUARE`` (Collins & Bartoli, "Infinitesimal Plane-based Pose
 Estimation", IJCV 2014), which returns BOTH poses of a square: a planar target seen from
 far away or nearly frontally has two poses that reproject almost alike, mirror images
@@ -78,14 +79,25 @@ def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
     return math.acos(max(-1.0, min(1.0, c)))
 
 
+SUBPIX_WIN = 4                # cornerSubPix half window [px], iterations, accuracy [px]
+SUBPIX_ITER, SUBPIX_EPS = 50, 0.01
+
+
 def detector_parameters(refine: bool = True):
+    """ArUco's parameters with (``refine``) or without its ``cornerSubPix`` step."""
     p = cv2.aruco.DetectorParameters()
     if refine:
         p.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-        p.cornerRefinementWinSize = 4
-        p.cornerRefinementMaxIterations = 50
-        p.cornerRefinementMinAccuracy = 0.01
+        p.cornerRefinementWinSize = SUBPIX_WIN
+        p.cornerRefinementMaxIterations = SUBPIX_ITER
+        p.cornerRefinementMinAccuracy = SUBPIX_EPS
+    else:
+        p.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_NONE
     return p
+
+
+_SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, SUBPIX_ITER, SUBPIX_EPS)
+_SQRT2 = math.sqrt(2.0)
 
 
 class MarkerDetector:
@@ -101,7 +113,7 @@ class MarkerDetector:
         self.camera = camera
         self.dict_name = dictionary
         self.dictionary = dictionaries.get(dictionary)
-        self.detector = cv2.aruco.ArucoDetector(self.dictionary, detector_parameters(refine))
+        self._refine = refine
         self.marker_size = float(marker_size)
         self.sizes = dict(sizes or {})
         self.max_reproj_px = max_reproj_px
@@ -110,15 +122,26 @@ class MarkerDetector:
         self.prior_tol = math.radians(prior_tol_deg)
         self.harmless = math.radians(harmless_deg)
         self._K, self._d = camera.k_array(), camera.dist_array()
-        self.edge_refine = edge_refine and refine
         self._bits = self.dictionary.markerSize
+        self._squares: dict[float, np.ndarray] = {}
+        self.edge_refine = edge_refine and refine   # builds self.detector
+
+    @property
+    def edge_refine(self) -> bool:
+        return self._edge_refine
+
+    @edge_refine.setter
+    def edge_refine(self, on: bool) -> None:
+        """Corners from the edge fit (ArUco without its cornerSubPix step) or from ArUco's own step."""
+        self._edge_refine = bool(on)
+        self.detector = cv2.aruco.ArucoDetector(self.dictionary, detector_parameters(self._refine and not on))
 
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
         self._K, self._d = camera.k_array(), camera.dist_array()
 
     def detect_raw(self, gray: np.ndarray):
-        """(corners, ids) of ``ArucoDetector.detectMarkers`` (what the benchmark compares against)."""
+        """(corners, ids) of ``ArucoDetector.detectMarkers`` (contour corners when the edge fit follows)."""
         corners, ids, _ = self.detector.detectMarkers(gray)
         return corners, ids
 
@@ -128,13 +151,15 @@ class MarkerDetector:
         [rad] how far the prior may be off (default: the detector's)."""
         tol = self.prior_tol if prior_tol is None else prior_tol
         size = self.sizes.get(int(marker_id), self.marker_size)
-        obj = square_points(size)
+        obj = self._squares.get(size)
+        if obj is None:
+            obj = self._squares[size] = square_points(size)
         img = np.asarray(corners, np.float64).reshape(4, 2)
         n, rvecs, tvecs, errs = cv2.solvePnPGeneric(obj, img, self._K, self._d, flags=cv2.SOLVEPNP_IPPE_SQUARE)
         # OpenCV's reprojectionError is the RMS over the 2N coordinates; x sqrt(2) = RMS corner distance
-        sols = [Solution(np.asarray(r, float).ravel(), np.asarray(t, float).ravel(), float(e) * math.sqrt(2.0))
-                for r, t, e in zip(rvecs[:n], tvecs[:n], np.asarray(errs).ravel()[:n])]
-        sols = [s for s in sols if s.tvec[2] > 0]  # in front of the camera
+        errs = errs.ravel()
+        sols = [Solution(rvecs[k].ravel(), tvecs[k].ravel(), float(errs[k]) * _SQRT2) for k in range(n)
+                if tvecs[k][2, 0] > 0]  # in front of the camera
         sols.sort(key=lambda s: s.reproj_px)
         if not sols:
             dummy = Solution(np.zeros(3), np.zeros(3), float("inf"))
@@ -162,6 +187,19 @@ class MarkerDetector:
         ok = best.reproj_px <= self.max_reproj_px
         return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
 
+    def refine_corners(self, gray: np.ndarray, corners) -> np.ndarray:
+        """M x 4 x 2 sub-pixel corners of ArUco's contour corners: the edge fit, ``cornerSubPix`` (as
+        ArUco's own step) for a marker whose edges do not fit."""
+        c = np.concatenate([np.asarray(x, np.float64).reshape(1, 4, 2) for x in corners]) \
+            if isinstance(corners, (list, tuple)) else np.asarray(corners, np.float64).reshape(-1, 4, 2)
+        out, good = edge_refine.refine(gray, c, self._K, self._d, self._bits)
+        if not good.all():
+            bad = ~good
+            pts = c[bad].reshape(-1, 1, 2).astype(np.float32)
+            cv2.cornerSubPix(gray, pts, (SUBPIX_WIN, SUBPIX_WIN), (-1, -1), _SUBPIX_CRITERIA)
+            out[bad] = pts.reshape(-1, 4, 2)
+        return out
+
     def process(self, gray: np.ndarray, priors: dict[int, np.ndarray] | None = None,
                 corners_ids=None, prior_tol: float | None = None) -> Detection:
         """Every marker of one frame; ``priors`` the expected R (marker -> camera) by id."""
@@ -169,10 +207,10 @@ class MarkerDetector:
             gray = cv2.cvtColor(gray, cv2.COLOR_BGR2GRAY)
         corners, ids = corners_ids if corners_ids is not None else self.detect_raw(gray)
         out = Detection()
-        if ids is None:
+        if ids is None or len(ids) == 0:
             return out
         if self.edge_refine:  # cornerSubPix's inward pull on L corners removed (edge_refine.py)
-            corners = edge_refine.refine_all(gray, corners, self._K, self._d, self._bits)
+            corners = self.refine_corners(gray, corners)
         for c, i in zip(corners, np.asarray(ids).ravel()):
             out.raw_ids.append(int(i))
             m, ok = self.solve(int(i), c, (priors or {}).get(int(i)), prior_tol)

@@ -68,11 +68,6 @@ class BodyPose:
     ids: list[int]
 
 
-def _reproj(obj, img, rvec, tvec, K, d) -> float:
-    uv, _ = cv2.projectPoints(obj, rvec, tvec, K, d)
-    return float(np.sqrt(np.mean(np.sum((uv.reshape(-1, 2) - img) ** 2, axis=1))))
-
-
 def _to_frame(sol_rvec, sol_tvec, mm: MapMarker) -> tuple[np.ndarray, np.ndarray]:
     """T_CF = T_CM T_FM^-1 for one marker's solution."""
     R_CM, _ = cv2.Rodrigues(np.asarray(sol_rvec, float))
@@ -111,25 +106,35 @@ def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: Camera
         for rv, tv in starts:
             rv, tv = rv.reshape(3, 1).copy(), tv.reshape(3, 1).copy()
             rv, tv = cv2.solvePnPRefineLM(obj, img, K, d, rv, tv, _LM)
-            if (cv2.Rodrigues(rv)[0] @ obj.T + tv)[2].min() <= 0:
+            R = cv2.Rodrigues(rv)[0]
+            if (obj @ R[2] + tv[2, 0]).min() <= 0:
                 continue  # behind the camera
-            cands.append((_reproj(obj, img, rv, tv, K, d), rv.ravel(), tv.ravel()))
+            uv, J = cv2.projectPoints(obj, rv, tv, K, d)
+            res = uv.reshape(-1, 2) - img
+            cands.append((math.sqrt(float(np.einsum("ij,ij->", res, res)) / len(res)), rv.ravel(), tv.ravel(), R,
+                          res, J))
         if not cands:
             return None
         cands.sort(key=lambda c: c[0])
-        e0, rv, tv = cands[0]
-        R0 = cv2.Rodrigues(rv)[0]
+        e0, rv, tv, R0, res, J = cands[0]
         # another local minimum (a different attitude) that reprojects nearly as well: ambiguous
-        amb = any(rotation_angle(R0, cv2.Rodrigues(c[1])[0]) > math.radians(5.0)
+        amb = any(rotation_angle(R0, c[3]) > math.radians(5.0)
                   and c[0] <= ambiguity_ratio * e0 + ambiguity_margin_px for c in cands[1:])
         pose = RigidPose(rv, tv, e0, ids, amb)
+        pose.cov6 = _covariance(res, J)
+        return pose
     pose.cov6 = _pose_covariance(obj, img, pose.rvec, pose.tvec, K, d)
     return pose
 
 
 def _pose_covariance(obj, img, rvec, tvec, K, d) -> np.ndarray:
     uv, J = cv2.projectPoints(obj, rvec, tvec, K, d)
-    r = (uv.reshape(-1, 2) - img).ravel()
+    return _covariance(uv.reshape(-1, 2) - img, J)
+
+
+def _covariance(res: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """sigma^2 (J^T J)^-1 of the residuals ``res`` (N x 2) and projectPoints' Jacobian ``J``."""
+    r = res.ravel()
     J6 = J[:, :6]
     dof = max(r.size - 6, 2)
     sigma = max(math.sqrt(float(r @ r) / dof), SIGMA_FLOOR_PX)
@@ -163,23 +168,32 @@ def ned_pose(p_W: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
     return out
 
 
-def _mavlink_pose(x6: np.ndarray, ext: Extrinsic) -> np.ndarray:
-    """ned_pose of the body pose of T_CW = x6."""
-    return ned_pose(*_body_from_cw(x6, ext))
+def mavlink_jacobian(rvec: np.ndarray, tvec: np.ndarray, ext: Extrinsic) -> np.ndarray:
+    """d(ned_pose of the body) / d(rvec, tvec of T_CW), 6 x 6, in closed form: Rodrigues' own
+    derivative dR_CW/drvec through the chain of ``_body_from_cw`` and ``ned_pose``."""
+    R_CW, dR = cv2.Rodrigues(np.asarray(rvec, float))
+    D = dR.reshape(3, 3, 3)                     # D[k] = dR_CW / drvec_k
+    R_WC = R_CW.T
+    dR_WC = D.transpose(0, 2, 1)
+    dR_WB = dR_WC @ ext.R_BC.T                  # R_WB = R_WC R_BC^T
+    t = np.asarray(tvec, float)
+    J = np.zeros((6, 6))
+    # p_W = -R_WC t - R_WB p_B
+    J[:3, :3] = _W @ (-(dR_WC @ t) - dR_WB @ ext.p_B).T
+    J[:3, 3:] = -_W @ R_WC
+    Rn = _W @ (R_WC @ ext.R_BC.T) @ _B
+    dRn = _W @ dR_WB @ _B                       # 3 x 3 x 3
+    # roll = atan2(Rn21, Rn22), pitch = -asin(Rn20), yaw = atan2(Rn10, Rn00) (ned_pose)
+    J[3, :3] = (Rn[2, 2] * dRn[:, 2, 1] - Rn[2, 1] * dRn[:, 2, 2]) / (Rn[2, 1] ** 2 + Rn[2, 2] ** 2)
+    J[4, :3] = -dRn[:, 2, 0] / math.sqrt(max(1.0 - Rn[2, 0] ** 2, 1e-18))
+    J[5, :3] = (Rn[0, 0] * dRn[:, 1, 0] - Rn[1, 0] * dRn[:, 0, 0]) / (Rn[0, 0] ** 2 + Rn[1, 0] ** 2)
+    return J
 
 
 def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:
     x6 = np.concatenate([ground.rvec, ground.tvec])
     p, R = _body_from_cw(x6, ext)
-    f0 = _mavlink_pose(x6, ext)
-    J = np.empty((6, 6))
-    h = 1e-7
-    for k in range(6):  # forward differences: the pose is smooth, h far below its noise
-        x = x6.copy()
-        x[k] += h
-        df = _mavlink_pose(x, ext) - f0
-        df[3:] = (df[3:] + np.pi) % (2 * np.pi) - np.pi
-        J[:, k] = df / h
+    J = mavlink_jacobian(ground.rvec, ground.tvec, ext)
     cov = J @ ground.cov6 @ J.T
     return BodyPose(p, R, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
 

@@ -63,7 +63,9 @@ def test_far_frontal_markers_never_flip_unambiguously():
     det = detect.MarkerDetector(cam, "DICT_4X4_50", 0.10)
     flips_best, reported_bad = 0, 0
     for _ in range(30):
-        rv, tv = random_view(rng, r_range=(2.0, 4.0), tilt_deg=(5.0, 30.0))
+        # 3-5 m, 5-20 deg off the normal: far enough that even the edge-fitted corners leave
+        # the two poses a coin toss (at 2-4 m and up to 30 deg they pick the right one every time)
+        rv, tv = random_view(rng, r_range=(3.0, 5.0), tilt_deg=(5.0, 20.0))
         res = det.process(marker_frame(cam, rv, tv, rng=rng, noise=3.0))
         for m in res.markers:
             bad = att_err_deg(m.best.rvec, rv) > 5.0
