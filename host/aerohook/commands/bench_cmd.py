@@ -23,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-breakdown", action="store_true", help="sitl: skip the instrumented breakdown run")
     p.add_argument("--frames", type=int, default=40, help="vision: rendered frames per resolution")
     p.add_argument("--json", action="store_true", help="vision: print the figures as JSON")
+    p.add_argument("--threads", type=int, default=1, help="vision: OpenCV threads (1: one core, timed by CPU time)")
     p.set_defaults(func=run)
 
 
@@ -53,13 +54,13 @@ def _sitl(args: argparse.Namespace) -> int:
 
 
 def _vision(args: argparse.Namespace) -> int:
-    if args.frames < 2 or args.reps < 1:
-        raise SystemExit("aerohook bench vision: --frames must be >= 2 and --reps >= 1")
+    if args.frames < 2 or args.reps < 1 or args.threads < 1:
+        raise SystemExit("aerohook bench vision: --frames must be >= 2, --reps >= 1 and --threads >= 1")
     import json
 
     from ..vision import bench
 
     reps = 5 if args.reps == 15 else args.reps  # the shared default is dynamics' 15 batches; 5 passes here
-    rows = bench.run(n_frames=args.frames, reps=reps, progress=not args.json)
+    rows = bench.run(n_frames=args.frames, reps=reps, progress=not args.json, threads=args.threads)
     print(json.dumps(rows, indent=2) if args.json else bench.format_result(rows))
     return 0

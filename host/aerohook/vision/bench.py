@@ -2,15 +2,22 @@
 the 1164x874 detection stream, on the same rendered flight (a vehicle drifting and turning
 1 m above a field of markers, 30 frames per second):
 
-- raw:      ``ArucoDetector.detectMarkers`` alone (same detector parameters as ours);
-- pipeline: our whole per-frame work (detection, edge-fitted corners, both IPPE poses, the
-            fused body pose, covariance, jump gate) -> overhead = pipeline / raw time - 1
-            (goal <= 10 %), and the same without the edge-fitted corners (their share);
+- raw:      ``ArucoDetector.detectMarkers`` alone with OpenCV's sub-pixel corners
+            (``CORNER_REFINE_SUBPIX``), the reference: what OpenCV gives for the job by itself;
+- pipeline: our whole per-frame work (detection, edge-fitted corners in place of ArUco's
+            cornerSubPix, both IPPE poses, the fused body pose, covariance, jump gate)
+            -> overhead = pipeline / raw time - 1 (goal <= 10 %); also the same pipeline with
+            ArUco's cornerSubPix instead of the edge fit, and the overhead against
+            ``detectMarkers`` without any corner refinement (the bare detection, for scale);
 - tracking: the pipeline searching only around the predicted markers (goal >= 3x the
-            full-frame rate at the same detection rate).
+            full-frame pipeline's rate at the same detection rate).
 
-Median of ``reps`` passes over the frames; the Pi 4 rate is estimated from them with the ratio
-of single-core speeds (Cortex-A72 at 1.5 GHz vs. this machine), an engineering factor, printed.
+All of them run interleaved frame by frame in one process, so a busy machine disturbs them
+alike. Each call is timed by the CPU time of the calling thread (OpenCV on one thread runs
+there; time spent waiting for a core on a shared machine is not counted) and by the wall
+clock; a pass is the mean over the frames, the figures the median of the passes. The Pi 4 rate
+is estimated from them with the ratio of single-core speeds (Cortex-A72 at 1.5 GHz vs. this
+machine), an engineering factor, printed.
 """
 from __future__ import annotations
 
@@ -45,22 +52,35 @@ def _flight_frames(width: int, height: int, n: int, seed: int = 0):
     return cam, mmap, ext, frames
 
 
-def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, progress: bool = True) -> list[dict]:
+MODES = ("raw", "raw_contour", "pipeline", "tracking", "no_edges")
+
+
+def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, progress: bool = True,
+        threads: int = 1) -> list[dict]:
     import cv2
 
+    from .detect import detector_parameters
     from .pipeline import Pipeline
 
-    cv2.setNumThreads(1)  # one core, as the Pi's pipeline thread (and a fair ratio)
+    # one core by default, as the Pi's pipeline thread (and a fair ratio); with more threads
+    # only the wall clock means anything (the workers' CPU time is not the caller's)
+    cv2.setNumThreads(threads)
+    clock = time.thread_time if threads == 1 else time.perf_counter
     out = []
     for w, h in sizes:
         cam, mmap, ext, frames = _flight_frames(w, h, n_frames)
         pipe = Pipeline(cam, mmap, ext)
         plain = Pipeline(cam, mmap, ext)
-        plain.det.edge_refine = False  # the same without the edge-fitted corners: their share of the cost
-        raw_det = pipe.det.detector
+        plain.det.edge_refine = False  # ArUco's cornerSubPix instead of the edge fit
+        raw_det = cv2.aruco.ArucoDetector(pipe.det.dictionary, detector_parameters(refine=True))
+        contour_det = cv2.aruco.ArucoDetector(pipe.det.dictionary, detector_parameters(refine=False))
 
-        def raw(t, img):
-            _, ids, _ = raw_det.detectMarkers(img)
+        def raw(t, img, d=raw_det):
+            _, ids, _ = d.detectMarkers(img)
+            return 0 if ids is None else len(ids)
+
+        def raw_contour(t, img, d=contour_det):
+            _, ids, _ = d.detectMarkers(img)
             return 0 if ids is None else len(ids)
 
         def full(t, img, p=pipe):
@@ -69,47 +89,79 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
         def no_edges(t, img, p=plain):
             return p.process(img, t).n_markers
 
-        times = {"raw": [], "pipeline": [], "tracking": [], "no_edges": []}
+        cpu = {k: [] for k in MODES}
+        wall = {k: [] for k in MODES}
         found = {}
+        searches = (0, 0)
         for r in range(reps):
-            # the three interleaved frame by frame: a busy machine disturbs them alike
             tp = Pipeline(cam, mmap, ext, track=True)  # a fresh tracker per pass: it starts with a full search
 
             def tracked(t, img, p=tp):
                 return p.process(img, t).n_markers
 
-            acc = {"raw": 0.0, "pipeline": 0.0, "tracking": 0.0, "no_edges": 0.0}
-            nf = {"raw": 0, "pipeline": 0, "tracking": 0, "no_edges": 0}
+            fns = {"raw": raw, "raw_contour": raw_contour, "pipeline": full, "tracking": tracked, "no_edges": no_edges}
+            acc_c = dict.fromkeys(MODES, 0.0)
+            acc_w = dict.fromkeys(MODES, 0.0)
+            nf = dict.fromkeys(MODES, 0)
             for t, img in frames:
-                for name, fn in (("raw", raw), ("pipeline", full), ("tracking", tracked), ("no_edges", no_edges)):
-                    t0 = time.perf_counter()
+                for name in MODES:
+                    fn = fns[name]
+                    w0, c0 = time.perf_counter(), clock()
                     nf[name] += fn(t, img)
-                    acc[name] += time.perf_counter() - t0
-            for name in acc:
-                times[name].append(acc[name] / len(frames))
+                    acc_c[name] += clock() - c0
+                    acc_w[name] += time.perf_counter() - w0
+            for name in MODES:
+                cpu[name].append(acc_c[name] / len(frames))
+                wall[name].append(acc_w[name] / len(frames))
                 found[name] = nf[name]
+            searches = (tp.tracker.full_searches, tp.tracker.roi_searches)
             if progress:
                 print(f"  {w}x{h}: pass {r + 1}/{reps}", flush=True)
-        med = {k: statistics.median(v) for k, v in times.items()}
-        out.append({"size": f"{w}x{h}", "frames": n_frames, "reps": reps,
-                    "fps_raw": 1 / med["raw"], "fps_pipeline": 1 / med["pipeline"], "fps_tracking": 1 / med["tracking"],
-                    "overhead": med["pipeline"] / med["raw"] - 1.0, "tracking_speedup": med["pipeline"] / med["tracking"],
-                    "overhead_without_edge_refine": med["no_edges"] / med["raw"] - 1.0,
-                    "markers_raw": found["raw"], "markers_pipeline": found["pipeline"],
-                    "markers_tracking": found["tracking"],
-                    "pi4_fps_pipeline": 1 / med["pipeline"] / PI4_SLOWDOWN,
-                    "pi4_fps_tracking": 1 / med["tracking"] / PI4_SLOWDOWN})
+        med = {k: statistics.median(v) for k, v in cpu.items()}
+        medw = {k: statistics.median(v) for k, v in wall.items()}
+        row = {"size": f"{w}x{h}", "frames": n_frames, "reps": reps, "threads": threads,
+               "clock": "thread CPU time" if threads == 1 else "wall clock",
+               "fps_raw": 1 / med["raw"], "fps_raw_contour": 1 / med["raw_contour"],
+               "fps_pipeline": 1 / med["pipeline"], "fps_tracking": 1 / med["tracking"],
+               "overhead": med["pipeline"] / med["raw"] - 1.0,
+               "tracking_speedup": med["pipeline"] / med["tracking"],
+               "overhead_with_cornersubpix": med["no_edges"] / med["raw"] - 1.0,
+               "overhead_vs_bare_detection": med["pipeline"] / med["raw_contour"] - 1.0,
+               "wall_fps_raw": 1 / medw["raw"], "wall_fps_pipeline": 1 / medw["pipeline"],
+               "wall_fps_tracking": 1 / medw["tracking"],
+               "wall_overhead": medw["pipeline"] / medw["raw"] - 1.0,
+               "wall_tracking_speedup": medw["pipeline"] / medw["tracking"],
+               "markers_raw": found["raw"], "markers_pipeline": found["pipeline"],
+               "markers_tracking": found["tracking"],
+               "tracking_full_searches": searches[0], "tracking_roi_searches": searches[1],
+               "pi4_fps_pipeline": 1 / med["pipeline"] / PI4_SLOWDOWN,
+               "pi4_fps_tracking": 1 / med["tracking"] / PI4_SLOWDOWN}
+        row["overhead_goal_met"] = row["overhead"] <= 0.10
+        row["tracking_goal_met"] = row["tracking_speedup"] >= 3.0 and row["markers_tracking"] >= row["markers_pipeline"]
+        out.append(row)
     return out
 
 
 def format_result(rows: list[dict]) -> str:
-    lines = ["aerohook bench vision (one core, median of passes over the same rendered flight)"]
+    def met(ok: bool) -> str:
+        return "met" if ok else "NOT met"
+
+    lines = [f"aerohook bench vision ({rows[0]['threads']} OpenCV thread(s), {rows[0]['clock']}, median of "
+             f"{rows[0]['reps']} passes over the same rendered flight)" if rows else "aerohook bench vision"]
     for r in rows:
-        lines.append(f"  {r['size']}: raw detectMarkers {r['fps_raw']:.1f} fps, pipeline {r['fps_pipeline']:.1f} fps "
-                     f"(overhead {100 * r['overhead']:+.1f} %, goal <= 10 %), tracking {r['fps_tracking']:.1f} fps "
-                     f"({r['tracking_speedup']:.2f}x the full frame, goal >= 3x)")
-        lines.append(f"    overhead without the edge-fitted corners {100 * r['overhead_without_edge_refine']:+.1f} %")
+        lines.append(f"  {r['size']}: raw detectMarkers (sub-pixel corners) {r['fps_raw']:.1f} fps, pipeline "
+                     f"{r['fps_pipeline']:.1f} fps (overhead {100 * r['overhead']:+.1f} %, goal <= 10 %: "
+                     f"{met(r['overhead_goal_met'])}), tracking {r['fps_tracking']:.1f} fps "
+                     f"({r['tracking_speedup']:.2f}x the full frame, goal >= 3x: {met(r['tracking_goal_met'])})")
+        lines.append(f"    overhead with ArUco's cornerSubPix instead of the edge fit "
+                     f"{100 * r['overhead_with_cornersubpix']:+.1f} %; against detectMarkers without corner "
+                     f"refinement ({r['fps_raw_contour']:.1f} fps) {100 * r['overhead_vs_bare_detection']:+.1f} %")
+        lines.append(f"    wall clock: raw {r['wall_fps_raw']:.1f} fps, pipeline {r['wall_fps_pipeline']:.1f} fps "
+                     f"({100 * r['wall_overhead']:+.1f} %), tracking {r['wall_fps_tracking']:.1f} fps "
+                     f"({r['wall_tracking_speedup']:.2f}x)")
         lines.append(f"    markers found: raw {r['markers_raw']}, pipeline {r['markers_pipeline']} (after the "
-                     f"reprojection check), tracking {r['markers_tracking']}; Pi 4 estimate (/{PI4_SLOWDOWN:g}): "
-                     f"pipeline {r['pi4_fps_pipeline']:.1f} fps, tracking {r['pi4_fps_tracking']:.1f} fps")
+                     f"reprojection check), tracking {r['markers_tracking']} ({r['tracking_full_searches']} full-frame "
+                     f"and {r['tracking_roi_searches']} window searches in the last pass); Pi 4 estimate "
+                     f"(/{PI4_SLOWDOWN:g}): pipeline {r['pi4_fps_pipeline']:.1f} fps, tracking "
+                     f"{r['pi4_fps_tracking']:.1f} fps")
     return "\n".join(lines)

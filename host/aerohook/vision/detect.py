@@ -187,6 +187,10 @@ class MarkerDetector:
         ok = best.reproj_px <= self.max_reproj_px
         return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
 
+    def edge_fit(self, gray: np.ndarray, corners: np.ndarray, max_move: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+        """(corners, good) of the edge fit alone from M x 4 x 2 starting corners (edge_refine.refine)."""
+        return edge_refine.refine(gray, corners, self._K, self._d, self._bits, max_move=max_move)
+
     def refine_corners(self, gray: np.ndarray, corners) -> np.ndarray:
         """M x 4 x 2 sub-pixel corners of ArUco's contour corners: the edge fit, ``cornerSubPix`` (as
         ArUco's own step) for a marker whose edges do not fit."""
@@ -201,8 +205,10 @@ class MarkerDetector:
         return out
 
     def process(self, gray: np.ndarray, priors: dict[int, np.ndarray] | None = None,
-                corners_ids=None, prior_tol: float | None = None) -> Detection:
-        """Every marker of one frame; ``priors`` the expected R (marker -> camera) by id."""
+                corners_ids=None, prior_tol: float | None = None, refined: np.ndarray | None = None) -> Detection:
+        """Every marker of one frame; ``priors`` the expected R (marker -> camera) by id; ``corners_ids``
+        a detection made elsewhere (the tracker), ``refined`` which of its markers' corners are
+        edge-fitted already."""
         if gray.ndim == 3:
             gray = cv2.cvtColor(gray, cv2.COLOR_BGR2GRAY)
         corners, ids = corners_ids if corners_ids is not None else self.detect_raw(gray)
@@ -210,7 +216,13 @@ class MarkerDetector:
         if ids is None or len(ids) == 0:
             return out
         if self.edge_refine:  # cornerSubPix's inward pull on L corners removed (edge_refine.py)
-            corners = self.refine_corners(gray, corners)
+            if refined is None or not np.any(refined):
+                corners = self.refine_corners(gray, corners)
+            elif not np.all(refined):
+                c = np.concatenate([np.asarray(x, np.float64).reshape(1, 4, 2) for x in corners])
+                todo = ~np.asarray(refined, bool)
+                c[todo] = self.refine_corners(gray, c[todo])
+                corners = c
         for c, i in zip(corners, np.asarray(ids).ravel()):
             out.raw_ids.append(int(i))
             m, ok = self.solve(int(i), c, (priors or {}).get(int(i)), prior_tol)

@@ -38,9 +38,10 @@ def _pattern(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarray, bits: int,
-           n: int = 16, m: int = 25) -> tuple[np.ndarray, np.ndarray]:
+           n: int = 16, m: int = 25, max_move: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
     """(refined corners M x 4 x 2, fit good M) of the markers ``corners`` (M x 4 x 2, OpenCV order,
-    ``bits`` x ``bits`` data cells); a marker whose fit fails keeps its corners, flagged not good."""
+    ``bits`` x ``bits`` data cells); a marker whose fit fails or moves a corner by more than
+    ``max_move`` px keeps its corners, flagged not good."""
     c = np.asarray(corners, np.float64).reshape(-1, 4, 2)
     M = len(c)
     if M == 0:
@@ -98,9 +99,9 @@ def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarra
     good = (cnt.reshape(M, 4) >= max(3, n // 3)).all(1) & okd.all(1) & (length >= 4.0).all(1)
     uv, _ = cv2.projectPoints(obj, _ZERO3, _ZERO3, K, dist)
     uv = uv.reshape(M, 4, 2)
-    # a fit that moves a corner by more than 2 px is not trusted
+    # a fit that moves a corner by more than max_move (2 px from ArUco's corners) is not trusted
     dd = uv - c
-    good &= np.einsum("mck,mck->mc", dd, dd).max(1) <= 4.0
+    good &= np.einsum("mck,mck->mc", dd, dd).max(1) <= max_move * max_move
     return np.where(good[:, None, None], uv, c), good
 
 

@@ -74,7 +74,7 @@ class Pipeline:
         if track:  # search around the predicted markers only (tracking.py)
             from .tracking import RoiTracker
 
-            self.tracker = RoiTracker(self.det.detector)
+            self.tracker = RoiTracker(self.det.detector, edge_fit=self.det.edge_fit)
 
     def _frame_camera(self, gray: np.ndarray) -> None:
         h, w = gray.shape[:2]
@@ -118,8 +118,11 @@ class Pipeline:
                                                    self.det.prior_tol)
         priors = vehicle_pose.ground_priors(self.map, R_WB_prior, self.ext) \
             if (self.use_priors and R_WB_prior is not None) else None
-        raw = self.tracker.detect(gray) if self.tracker is not None else None
-        det = self.det.process(gray, priors=priors, corners_ids=raw, prior_tol=tol)
+        raw, refined = None, None
+        if self.tracker is not None:
+            raw = self.tracker.detect(gray)
+            refined = self.tracker.refined
+        det = self.det.process(gray, priors=priors, corners_ids=raw, prior_tol=tol, refined=refined)
         res = FrameResult(n_markers=len(det.markers), rejected=len(det.rejected))
         self.c.markers_rejected += len(det.rejected)
         self.c.resolved_by_prior += sum(m.by_prior for m in det.markers)

@@ -1,42 +1,95 @@
-"""Region-of-interest tracking: search only around where the markers are predicted to be.
+"""Tracking: search only around where the markers are predicted to be.
 
-The ArUco detector's cost is mostly the adaptive thresholding and contour search over the
-whole frame; a marker tracked from the previous frames is looked for in a window around its
-predicted corners (constant image velocity of each corner, window = the marker's outline
-grown by ``margin`` x its size plus the predicted motion), with the detector's perimeter
-limits and a single adaptive-threshold window set from the predicted marker size. Overlapping windows are searched each (a union of two
-neighbours is mostly empty floor); a marker found twice is kept once.
-A full-frame search runs when nothing is tracked, when a tracked marker was lost, and every
-``full_every`` frames (markers entering the view).
+Each tracked marker's corners are predicted with a constant image velocity per corner. Then,
+from the cheapest search to the widest:
+
+1. edge tracking: the outer edges are fitted from the predicted outline (``edge_refine``, the
+   same fit that makes the detection stream's corners, with a sampling depth of half a border
+   cell: it finds the edges when the prediction is off by a few pixels), and the marker is
+   read back through the fitted corners (cell means through the homography of its square,
+   thresholded half-way between its darkest and brightest cells, as ArUco reads a candidate):
+   the whole border must be black and the data cells must be that id's code in that
+   orientation, bit for bit. A marker that passes needs no ArUco search at all;
+2. window search: a marker that does not pass is looked for with ``ArucoDetector`` in a
+   window around its prediction (its outline grown by ``margin`` x its size plus the
+   predicted motion), with the detector's perimeter limits and a single adaptive-threshold
+   window set from the predicted size;
+3. a full-frame search when nothing is tracked, when a tracked marker inside the frame was
+   lost by both, and every ``full_every`` frames (markers entering the view).
 """
 from __future__ import annotations
 
 import numpy as np
 
+_SUB = np.linspace(0.3, 0.7, 3)   # 3 x 3 samples over the middle of each cell
+
 
 class RoiTracker:
-    def __init__(self, detector, margin: float = 0.25, full_every: int = 15, min_window: int = 48) -> None:
-        self.det = detector          # cv2.aruco.ArucoDetector
+    def __init__(self, detector, margin: float = 0.25, full_every: int = 15, min_window: int = 48,
+                 edge_fit=None) -> None:
+        """``detector``: the cv2.aruco.ArucoDetector; ``edge_fit``: (gray, M x 4 x 2 corners, max_move)
+        -> (corners, good) (MarkerDetector.edge_fit), None for window searches only."""
+        import cv2
+
+        self.det = detector
         self.margin = margin
         self.full_every = full_every
         self.min_window = min_window
+        self.edge_fit = edge_fit
         self._prev: dict[int, np.ndarray] = {}   # id -> 4x2 corners of the last frame
         self._vel: dict[int, np.ndarray] = {}
         self._since_full = 0
         self.full_searches = 0
         self.roi_searches = 0
-        import cv2
-
+        self.edge_tracked = 0
+        self.refined: np.ndarray | None = None   # which of the last detect()'s markers are edge-fitted
         # a second detector with the same dictionary and parameters for the windows
         self._params = detector.getDetectorParameters()
         self._roi_det = cv2.aruco.ArucoDetector(detector.getDictionary(), self._params)
-        self._bits = detector.getDictionary().markerSize
+        d = detector.getDictionary()
+        self._bits = d.markerSize
+        self._codes = {}
+        self._bytes = d.bytesList
+        B = self._bits + 2
+        # sample points of the unit square: cells row-major, 3 x 3 samples each, homogeneous
+        r, c, a, b = np.meshgrid(np.arange(B), np.arange(B), np.arange(3), np.arange(3), indexing="ij")
+        self._grid = np.stack([((c + _SUB[b]) / B).ravel(), ((r + _SUB[a]) / B).ravel(), np.ones(B * B * 9)], 1)
+        self._unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
 
-    def _windows(self, shape) -> list[tuple[tuple[int, int, int, int], float]]:
-        """(window x0, y0, x1, y1; predicted perimeter [px]) of every tracked marker."""
+    def _code(self, mid: int) -> np.ndarray:
+        c = self._codes.get(mid)
+        if c is None:
+            import cv2
+
+            c = self._codes[mid] = cv2.aruco.Dictionary.getBitsFromByteList(
+                self._bytes[mid:mid + 1], self._bits).astype(bool)
+        return c
+
+    def _reads_as(self, gray: np.ndarray, corners: np.ndarray, ids: list[int]) -> np.ndarray:
+        """Which markers (M x 4 x 2 corners, OpenCV order) read as their ids: black border, code bits."""
+        import cv2
+
+        M, B = len(corners), self._bits + 2
+        H = np.stack([cv2.getPerspectiveTransform(self._unit, c.astype(np.float32)) for c in corners])
+        p = np.einsum("mij,pj->mpi", H, self._grid)
+        xy = (p[..., :2] / p[..., 2:]).astype(np.float32)                  # M x P x 2
+        v = cv2.remap(gray, xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        cells = v.reshape(M, B * B, 9).mean(2)
+        lo, hi = cells.min(1), cells.max(1)
+        white = (cells > (0.5 * (lo + hi))[:, None]).reshape(M, B, B)
+        border = white[:, 0].any(1) | white[:, -1].any(1) | white[:, :, 0].any(1) | white[:, :, -1].any(1)
+        ok = (hi - lo > 30.0) & ~border
+        for k in np.flatnonzero(ok):
+            ok[k] = np.array_equal(white[k, 1:-1, 1:-1], self._code(ids[k]))
+        return ok
+
+    def _windows(self, shape, only=None) -> list[tuple[tuple[int, int, int, int], float]]:
+        """(window x0, y0, x1, y1; predicted perimeter [px]) of every tracked marker (of ``only``)."""
         h, w = shape[:2]
         boxes = []
         for mid, c in self._prev.items():
+            if only is not None and mid not in only:
+                continue
             pred = c + self._vel.get(mid, 0.0)
             side = max(np.ptp(pred[:, 0]), np.ptp(pred[:, 1]), 1.0)
             # the quiet zone around the border must be in the window, plus twice the predicted motion
@@ -59,50 +112,81 @@ class RoiTracker:
         self.full_searches += 1
         self._since_full = 0
         corners, ids, _ = self.det.detectMarkers(gray)
-        return list(corners), (None if ids is None else ids.ravel().tolist())
+        ids = None if ids is None else ids.ravel().tolist()
+        return list(corners), ids, [False] * len(ids or [])
+
+    def _edge_track(self, gray) -> tuple[list, list, list]:
+        """Markers found by their predicted edges (step 1): corners, ids."""
+        h, w = gray.shape[:2]
+        ids = [i for i, c in self._prev.items() if self._inside(c + self._vel.get(i, 0.0), w, h, 8.0)]
+        if not ids or self.edge_fit is None:
+            return [], [], []
+        pred = np.stack([self._prev[i] + self._vel.get(i, 0.0) for i in ids])
+        fitted, good = self.edge_fit(gray, pred, 6.0)
+        if good.any():
+            good[good] = self._reads_as(gray, fitted[good], [i for i, g in zip(ids, good) if g])
+        keep = np.flatnonzero(good)
+        self.edge_tracked += len(keep)
+        return [fitted[k] for k in keep], [ids[k] for k in keep], [True] * len(keep)
+
+    def _window_search(self, gray, only) -> tuple[list, list]:
+        corners, ids = [], []
+        for (x0, y0, x1, y1), perim in self._windows(gray.shape, only):
+            self.roi_searches += 1
+            # the detector's perimeter limits are relative to the image: in a window they must be
+            # set from the predicted marker, else every speck of noise is a candidate
+            side = max(x1 - x0, y1 - y0)
+            self._params.minMarkerPerimeterRate = 0.5 * perim / side
+            self._params.maxMarkerPerimeterRate = 2.0 * perim / side
+            # one adaptive-threshold window of about a cell instead of the full search's range of
+            # sizes (3 thresholded images): the marker's scale is known here
+            cell = perim / 4.0 / (self._bits + 2)
+            win = int(min(max(cell, 3.0), 23.0)) | 1
+            self._params.adaptiveThreshWinSizeMin = self._params.adaptiveThreshWinSizeMax = win
+            self._roi_det.setDetectorParameters(self._params)
+            c, i, _ = self._roi_det.detectMarkers(np.ascontiguousarray(gray[y0:y1, x0:x1]))
+            if i is None:
+                continue
+            for cc, ii in zip(c, i.ravel()):
+                if ii in ids:
+                    continue
+                corners.append(cc + np.array([x0, y0], np.float32))
+                ids.append(int(ii))
+        return corners, ids
 
     def detect(self, gray: np.ndarray):
-        """(corners, ids) like ``ArucoDetector.detectMarkers`` (ids as an N x 1 int array or None)."""
+        """(corners, ids) like ``ArucoDetector.detectMarkers`` (ids as an N x 1 int array or None);
+        ``self.refined`` says which markers' corners are edge-fitted already."""
         self._since_full += 1
         if not self._prev or self._since_full >= self.full_every:
-            corners, ids = self._full(gray)
+            corners, ids, refined = self._full(gray)
         else:
-            corners, ids = [], []
-            for (x0, y0, x1, y1), perim in self._windows(gray.shape):
-                self.roi_searches += 1
-                # the detector's perimeter limits are relative to the image: in a window they must be
-                # set from the predicted marker, else every speck of noise is a candidate
-                side = max(x1 - x0, y1 - y0)
-                self._params.minMarkerPerimeterRate = 0.5 * perim / side
-                self._params.maxMarkerPerimeterRate = 2.0 * perim / side
-                # one adaptive-threshold window of about a cell instead of the full search's range of
-                # sizes (3 thresholded images): the marker's scale is known here
-                cell = perim / 4.0 / (self._bits + 2)
-                win = int(min(max(cell, 3.0), 23.0)) | 1
-                self._params.adaptiveThreshWinSizeMin = self._params.adaptiveThreshWinSizeMax = win
-                self._roi_det.setDetectorParameters(self._params)
-                c, i, _ = self._roi_det.detectMarkers(np.ascontiguousarray(gray[y0:y1, x0:x1]))
-                if i is None:
-                    continue
-                for cc, ii in zip(c, i.ravel()):
-                    if ii in ids:
-                        continue
-                    corners.append(cc + np.array([x0, y0], np.float32))
-                    ids.append(int(ii))
+            corners, ids, refined = self._edge_track(gray)
+            rest = set(self._prev) - set(ids)
+            if rest:
+                c, i = self._window_search(gray, rest)
+                fresh = [k for k, x in enumerate(i) if x not in ids]
+                corners += [c[k] for k in fresh]
+                ids += [i[k] for k in fresh]
+                refined += [False] * len(fresh)
             h, w = gray.shape[:2]
             lost = [i for i in set(self._prev) - set(ids) if self._inside(self._prev[i] + self._vel.get(i, 0.0), w, h)]
             if lost:  # a tracked marker vanished inside the frame: look everywhere
-                corners, ids = self._full(gray)
+                corners, ids, refined = self._full(gray)
         new = {}
         for c, i in zip(corners, ids or []):
             c2 = np.asarray(c, np.float64).reshape(4, 2)
-            if i in self._prev:
-                self._vel[i] = c2 - self._prev[i]
-            else:
-                self._vel[i] = np.zeros((4, 2))
+            old = self._prev.get(i)
+            v = None if old is None else c2 - old
+            # found far from its prediction (half its size): found again elsewhere, not moved
+            if v is None or np.abs(v - self._vel.get(i, 0.0)).max() > 0.5 * max(np.ptp(c2[:, 0]), np.ptp(c2[:, 1])):
+                v = np.zeros((4, 2))
+            self._vel[i] = v
             new[i] = c2
         self._prev = new
         self._vel = {i: v for i, v in self._vel.items() if i in new}
         if not ids:
+            self.refined = None
             return (), None
+        self.refined = np.array(refined, bool)
         return [np.asarray(c, np.float32).reshape(1, 4, 2) for c in corners], np.array(ids, np.int32).reshape(-1, 1)

@@ -30,3 +30,17 @@ def att_err_deg(rvec_a, rvec_b) -> float:
     Rb, _ = cv2.Rodrigues(np.asarray(rvec_b, float))
     c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def map_toml(markers: list[dict], size: float, dictionary: str = "DICT_4X4_50") -> str:
+    """A marker map file's text: ``markers`` as {"id", "position", optional "q", "size", "pallet"}."""
+    lines = [f'dictionary = "{dictionary}"', f"size = {size!r}"]
+    for m in markers:
+        lines += ["[[marker]]", f"id = {m['id']}"]
+        for key in ("size", "pallet", "position", "q"):
+            if key in m:
+                v = m[key]
+                lines.append(f"{key} = " + ("true" if v is True else "false" if v is False else
+                                            f"[{', '.join(repr(float(x)) for x in v)}]" if isinstance(v, (list, tuple))
+                                            else repr(v)))
+    return "\n".join(lines) + "\n"

@@ -11,8 +11,7 @@ from aerohook.vision import sim_scenario
 
 
 @pytest.fixture(scope="module")
-def flights(make_target):
-    make_target("fwlib")
+def flights(fwlib):
     return sim_scenario.camera_flips(seed=0, duration=12.0)
 
 

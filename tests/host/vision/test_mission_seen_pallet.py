@@ -5,17 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from aerohook.vision.pipeline import pallet_fields
 
 WORLD_PALLET = (1.3, 0.12, 0.0)   # where it really is: 32 cm from where the mission is told
 YAW = 0.2
-
-
-@pytest.fixture(scope="module")
-def fwlib(make_target):
-    make_target("fwlib")
 
 
 def _seen(t, sitl, gs):

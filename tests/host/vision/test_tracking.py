@@ -17,7 +17,9 @@ def test_tracking_finds_the_same_markers():
         assert a.n_markers == b.n_markers and a.status == b.status == "sent"
         assert np.linalg.norm(a.body.p_W - b.body.p_W) < 1e-3
     tr = tracked.tracker
-    assert tr.full_searches <= 2 and tr.roi_searches >= 4 * (len(frames) - 2)
+    # after the first frames every marker is found around its prediction, by its edges or in a window
+    assert tr.full_searches <= 2 and tr.edge_tracked + tr.roi_searches >= 4 * (len(frames) - 2)
+    assert tr.edge_tracked >= 3 * (len(frames) - 2)
     windows = tr._windows(frames[-1][1].shape)
     area = sum((x1 - x0) * (y1 - y0) for (x0, y0, x1, y1), _ in windows)
     assert area < 0.5 * cam.width * cam.height

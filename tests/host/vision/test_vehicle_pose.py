@@ -8,29 +8,13 @@ import pytest
 
 from aerohook.vision import camera_model, marker_map, pipeline, vehicle_pose
 from aerohook.vision.scene import Scene
+from scenes import map_toml
 
-MAP_TOML = """
-dictionary = "DICT_4X4_50"
-size = 0.15
-[[marker]]
-id = 0
-position = [0.0, 0.0, 0.0]
-[[marker]]
-id = 1
-position = [0.35, 0.0, 0.0]
-q = [0.7071067811865476, 0.0, 0.0, 0.7071067811865476]
-[[marker]]
-id = 2
-position = [0.0, 0.35, 0.0]
-[[marker]]
-id = 3
-position = [-0.35, -0.25, 0.0]
-[[marker]]
-id = 9
-size = 0.10
-pallet = true
-position = [0.0, 0.0, 0.12]
-"""
+MAP_TOML = map_toml([{"id": 0, "position": [0.0, 0.0, 0.0]},
+                     {"id": 1, "position": [0.35, 0.0, 0.0], "q": [0.7071067811865476, 0.0, 0.0, 0.7071067811865476]},
+                     {"id": 2, "position": [0.0, 0.35, 0.0]},
+                     {"id": 3, "position": [-0.35, -0.25, 0.0]},
+                     {"id": 9, "size": 0.10, "pallet": True, "position": [0.0, 0.0, 0.12]}], size=0.15)
 
 
 def rot_z(a):

@@ -14,37 +14,17 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import pytest
 
 from aerohook.vision import camera_model, marker_map, vehicle_pose
 from aerohook.vision.scene import Scene
+from scenes import map_toml
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
-MAP = """
-dictionary = "DICT_4X4_50"
-size = 0.06
-[[marker]]
-id = 0
-position = [0.05, 0.0, 0.0]
-[[marker]]
-id = 1
-position = [0.15, 0.07, 0.0]
-q = [0.9238795325112867, 0.0, 0.0, 0.3826834323650898]
-[[marker]]
-id = 2
-position = [-0.06, -0.07, 0.0]
-[[marker]]
-id = 5
-pallet = true
-size = 0.05
-position = [0.0, 0.0, 0.0]
-"""
+MAP = map_toml([{"id": 0, "position": [0.05, 0.0, 0.0]},
+                {"id": 1, "position": [0.15, 0.07, 0.0], "q": [0.9238795325112867, 0.0, 0.0, 0.3826834323650898]},
+                {"id": 2, "position": [-0.06, -0.07, 0.0]},
+                {"id": 5, "pallet": True, "size": 0.05, "position": [0.0, 0.0, 0.0]}], size=0.06)
 PALLET = np.array([0.15, -0.08, 0.0])
-
-
-@pytest.fixture(scope="module")
-def fwlib(make_target):
-    make_target("fwlib")
 
 
 def _frames(tmp_path: Path, p_W, R_WB) -> tuple[Path, Path, Path]:
