@@ -75,7 +75,7 @@ def square_points(size: float) -> np.ndarray:
 
 def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
     """Angle of R_a^T R_b [rad]."""
-    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
+    c = (float(np.vdot(R_a, R_b)) - 1.0) / 2.0   # trace(R_a^T R_b) = sum of the elementwise products
     return math.acos(max(-1.0, min(1.0, c)))
 
 

@@ -138,10 +138,8 @@ def _covariance(res: np.ndarray, J: np.ndarray) -> np.ndarray:
     J6 = J[:, :6]
     dof = max(r.size - 6, 2)
     sigma = max(math.sqrt(float(r @ r) / dof), SIGMA_FLOOR_PX)
-    try:
-        return sigma * sigma * np.linalg.inv(J6.T @ J6)
-    except np.linalg.LinAlgError:
-        return np.full((6, 6), np.inf)
+    ok, inv = cv2.invert(J6.T @ J6, flags=cv2.DECOMP_LU)   # (np.linalg.inv: ~10x the call overhead)
+    return sigma * sigma * inv if ok else np.full((6, 6), np.inf)
 
 
 _W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # ENU <-> NED
