@@ -43,6 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--fps", type=float, default=0.0, help="pace a folder source to this rate (0: as fast as read)")
     r.add_argument("--loop", action="store_true", help="repeat a folder source")
     r.add_argument("--duration", type=float, default=0.0, help="stop after this many seconds (0: at the source's end)")
+    r.add_argument("--track", action="store_true",
+                   help="search around the markers predicted from the last frames (a full search every 15 frames)")
     r.add_argument("--json", action="store_true", help="print the final counters as JSON")
     r.set_defaults(func=_run)
 

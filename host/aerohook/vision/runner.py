@@ -91,7 +91,7 @@ def main(args: argparse.Namespace) -> dict:
     ext = vehicle_pose.Extrinsic.from_params(vp)
     if not args.duration >= 0:
         raise VisionError("--duration must be >= 0 s")
-    pipe = Pipeline(cam, mmap, ext)
+    pipe = Pipeline(cam, mmap, ext, track=bool(getattr(args, "track", False)))
     link = CompanionLink.open(args.link)
     src = sources.open_source(args.source, fps=args.fps, loop=args.loop)
     src.on_stall = lambda text: link.statustext(f"vision: {text}")

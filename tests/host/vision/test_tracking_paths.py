@@ -113,3 +113,27 @@ def test_mavlink_pose_jacobian_against_finite_differences():
             df[3:] = (df[3:] + np.pi) % (2 * np.pi) - np.pi
             Jn[:, k] = df / 2e-6
         assert np.abs(vehicle_pose.mavlink_jacobian(x[:3], x[3:], ext) - Jn).max() < 1e-6
+
+
+def test_vision_run_tracks(tmp_path, capsys):
+    """`aerohook vision run --track`: every frame of a looped folder gives a pose sent."""
+    import json
+
+    from aerohook import cli
+    from scenes import map_toml
+
+    (tmp_path / "markers.toml").write_text(map_toml([{"id": i, "position": q} for i, q in
+                                                     enumerate([[-0.2, -0.15, 0.0], [0.2, -0.15, 0.0],
+                                                                [-0.2, 0.15, 0.0], [0.2, 0.15, 0.0]])], size=0.15))
+    cam = camera_model.thesis_camera(1164, 874)
+    cam.rms = 0.2
+    camera_model.save(cam, tmp_path / "camera.yaml")
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for k, img in enumerate(_flight([_map([0, 1, 2, 3])] * 3, 3)):
+        cv2.imwrite(str(frames / f"f{k}.png"), img)
+    rc = cli.main(["vision", "run", "--source", str(frames), "--camera", str(tmp_path / "camera.yaml"), "--map",
+                   str(tmp_path / "markers.toml"), "--link", "serial:loop://:921600", "--loop", "--duration", "1.5",
+                   "--track", "--json"])
+    counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rc == 0 and counts["frames"] >= 3 and counts["poses_sent"] == counts["frames"]
