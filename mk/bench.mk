@@ -1,6 +1,6 @@
 # bench.mk — benchmarks: they print figures (median of repeats, instruction counts
 # under qemu -icount) and never gate.
-#   bench          shared_c on the host and on the Cortex-M7, then `python -m aerohook.bench`
+#   bench          shared_c on the host and on the Cortex-M7, then `python -m aerohook.bench.dynamics`
 #   mavlink-bench  CPU cost of the MAVLink layer on the Cortex-M7
 #   dxl-bench      one 200 Hz Dynamixel cycle on the Cortex-M7
 #   mission-bench  one Mission::step over a scripted pick-and-place mission
