@@ -36,12 +36,15 @@ void ah_est_default_params(const ah_vehicle_t *v, ah_est_params_t *p)
     p->cam_pos_sigma = 0.01;
     p->cam_att_sigma = 0.01;
     p->cam_latency_comp = 1;
-    p->cam_max_age = 0.5;
+    p->cam_max_age = 0.3; /* the delayed-fusion horizon (ah_est_history.h holds 0.336 s) */
     p->cam_relock_frames = 10;
     p->cam_timeout = 1.0;
     p->relock_sigma[0] = 0.1;
-    p->relock_sigma[1] = 1.0;
+    p->relock_sigma[1] = 0.05;
     p->relock_sigma[2] = 0.5;
+    /* LSM6DSOX zero-rate level +-1 dps (datasheet table 3): what a change of IMU or an
+       unmodelled step can put on the bias at once */
+    p->relock_bias_sigma = 0.0175;
     /* half a count: the quantization error (uniform, sd = step / sqrt(12)) stays put
      * while a joint moves slowly, so it does not average out like white noise */
     p->enc_theta_sigma = 0.5 * (v->encoder_counts > 0.0 ? 6.283185307179586 / v->encoder_counts : 1.5e-3);

@@ -24,6 +24,25 @@ int ah_est_ut_update(ah_est_t *e, const ah_est_params_t *p, int m, const double 
 int ah_est_linear_update(ah_est_t *e, const ah_est_params_t *p, int m, const int *idx, const double *z,
                          const double *r, double gate, int sensor);
 
+/* Where a camera frame was exposed, relative to the current state: T = now - s [s],
+ * Dq the body rotation since (q_s = q (x) Dq^-1), and, when exact (the recorded IMU
+ * history of ah_est_history.h), p_s = p - v T + D with Tint = sum dt_j sum_{i>=j} dt_i.
+ * Not exact: the first-order prediction p - v T, the measurement carried forward
+ * with the last bias-corrected rate (Dq unused). */
+typedef struct {
+    int exact;
+    double T, D[3], Dq[4], Tint;
+} ah_est_cam_delay_t;
+
+/* The camera update proper (inputs already checked): relock and statistics included. */
+int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[3], const double q_WC[4],
+                       const ah_est_cam_delay_t *d);
+/* Finite, in range, unit quaternion: AH_OK, else rejected (counted) with the status. */
+int ah_est_camera_check(ah_est_t *e, const ah_est_params_t *p, const double p_WC[3], const double q_WC[4], double age);
+/* Body pose -> camera pose through the fixed transform. */
+void ah_est_body_to_camera(const ah_est_params_t *p, const double p_W[3], const double q_WB[4], double p_WC[3],
+                           double q_WC[4]);
+
 /* Marks an input rejected: counts it and sets the fault bit. Returns status. */
 int ah_est_reject_input(ah_est_t *e, int sensor, int status);
 

@@ -69,7 +69,8 @@ extern "C" {
 #define AH_EST_FAULT_MEAS_INPUT 8    /* a measurement was non-finite or absurd and dropped */
 #define AH_EST_FAULT_COV_REPAIRED 16 /* P lost positive definiteness and was repaired */
 #define AH_EST_FAULT_NUMERIC 32      /* a step produced non-finite numbers and was undone */
-#define AH_EST_FAULT_CAM_RELOCK 64   /* camera gated cam_relock_frames times running: P re-opened */
+#define AH_EST_FAULT_CAM_RELOCK 64   /* camera gated cam_relock_frames times running: attitude,
+                                        velocity and gyro bias re-opened, the frame fused */
 #define AH_EST_FAULT_CAM_TIMEOUT 128 /* no camera frame accepted for cam_timeout seconds */
 
 typedef struct {
@@ -98,7 +99,9 @@ typedef struct {
     double cam_timeout;           /* camera outage reported after this long [s] (0 = never) */
     int cam_relock_frames;        /* consecutive gated frames after which the filter, not the
                                      camera, is presumed lost and P is re-opened (0 = never) */
-    double relock_sigma[3];       /* attitude [rad], position [m], velocity [m/s] then */
+    double relock_sigma[3];       /* attitude [rad], position floor [m] (used only when the frame's
+                                     position innovation fails on its own), velocity [m/s] then */
+    double relock_bias_sigma;     /* gyro bias then [rad/s] */
 
     double enc_theta_sigma;       /* eq 3.91 [rad] */
     double enc_rate_sigma;        /* [rad/s] */
@@ -142,6 +145,7 @@ typedef struct {
     double camera_time;               /* e->time of the last accepted camera frame */
     uint32_t faults;                  /* AH_EST_FAULT_* bits */
     uint32_t cov_repairs;
+    uint32_t relocks;                 /* camera relocks (AH_EST_FAULT_CAM_RELOCK events) */
     ah_est_sensor_stats_t stats[AH_EST_NUM_SENSORS];
     ah_ut_weights_t w;
     /* scratch of the unscented transform: kept here so nothing allocates */
