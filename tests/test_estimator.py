@@ -137,7 +137,6 @@ def _assert_untouched(est: Estimator, snap) -> None:
 
 @pytest.mark.parametrize("call", [
     lambda e: e.predict([np.nan, 0, 0], [0, 0, 9.8], 1e-3),
-    lambda e: e.predict([0, 0, 0], [0, np.inf, 9.8], 1e-3),
     lambda e: e.predict([100.0, 0, 0], [0, 0, 9.8], 1e-3),      # beyond the 2000 dps range
     lambda e: e.predict([0, 0, 0], [0, 0, 9.8], -1e-3),
     lambda e: e.predict([0, 0, 0], [0, 0, 9.8], np.nan),
@@ -221,3 +220,25 @@ def test_body_pose_and_camera_pose_are_the_same_measurement() -> None:
     assert a.update_camera(p_W, q_WB) and b.update_camera(p_C, q_C, frame="camera")
     np.testing.assert_allclose(a.x, b.x, atol=1e-12)
     np.testing.assert_allclose(a.P, b.P, atol=1e-12)
+
+
+@pytest.mark.parametrize("accel", [[0, np.inf, 9.8], [np.nan, 0, 9.8], [0, 0, 500.0]])
+def test_unusable_accelerometer_gives_gyro_only_propagation(accel) -> None:
+    """An accelerometer sample that is non-finite or beyond its 16 g range does not cost
+    the gyro's: the attitude turns by the measured rate (eq 3.16: 0.5 rad/s about z for
+    0.1 s is 0.05 rad), the velocity is held (no specific force to integrate, only its
+    covariance grows), and each such sample is counted as invalid IMU input."""
+    est = Estimator()
+    for _ in range(3):
+        est.predict([0.0, 0.0, 0.0], [0.1, 0.0, 9.80665], 1e-3)
+    v0 = est.x[6:9].copy()
+    pvv0 = est.P[6, 6]
+    before = est.stats["imu"]["invalid"]
+    for _ in range(100):
+        assert est.predict([0.0, 0.0, 0.5], accel, 1e-3) is True
+    q = est.state["q"]
+    assert 2.0 * np.arctan2(q[3], q[0]) == pytest.approx(0.05, abs=1e-6)
+    assert np.allclose(est.x[6:9], v0, atol=1e-12)
+    assert est.P[6, 6] > pvv0
+    assert est.stats["imu"]["invalid"] == before + 100
+    assert {"imu_input", "accel_stuck"} <= est.faults

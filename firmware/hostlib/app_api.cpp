@@ -258,6 +258,14 @@ void ah_app_diag(ah_app_diag_t *o)
     o->late_passes = c.late_passes;
     o->dxl_cycles = a.chain().cycles();
     o->dxl_timeouts = a.chain().bus().stats().timeouts;
+    o->cam_late = c.cam_late;
+    o->cam_early = c.cam_early;
+    o->cam_unstamped = c.cam_unstamped;
+    o->cam_delayed = c.cam_delayed;
+    o->imu_switches = c.imu_switches;
+    o->est_relocks = a.estimator().relocks;
+    o->lsm_stuck = h.lsm_stuck ? 1 : 0;
+    o->mpu_stuck = h.mpu_stuck ? 1 : 0;
     for (int s = 0; s < 5; ++s) {
         o->est_accepted[s] = a.estimator().stats[s].accepted;
         o->est_rejected[s] = a.estimator().stats[s].gated + a.estimator().stats[s].invalid;

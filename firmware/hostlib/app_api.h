@@ -28,6 +28,10 @@ typedef struct {
     uint32_t est_accepted[5], est_rejected[5];
     uint32_t now_us;
     int32_t fs_action, ld_landed, descent_source;  /* failsafe action, land detector, descent's attitude source */
+    /* camera frames refused before the estimator (older than the delayed-fusion horizon, stamped in the
+     * future, unstamped on a synchronised link) and fused at their exposure time; IMU change-overs */
+    uint32_t cam_late, cam_early, cam_unstamped, cam_delayed, imu_switches, est_relocks;
+    int32_t lsm_stuck, mpu_stuck;
 } ah_app_diag_t;
 
 int ah_app_create(uint32_t now_us, int reset_cause);

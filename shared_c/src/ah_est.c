@@ -301,19 +301,26 @@ int ah_est_predict(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3]
      * the square root leave n_i = n_0, so n is evaluated at 19 points. */
     static const int nrow[6] = {AH_EST_ATT, AH_EST_ATT + 1, AH_EST_ATT + 2, AH_EST_VEL, AH_EST_VEL + 1, AH_EST_VEL + 2};
     double nl[(2 * NNL + 1) * 6], nbar[6], C[N * 6], D[36], xmean[N], q0[4], qtmp[4 * (2 * NNL + 1)];
-    double *P, W;
-    int i, j, k, st, use_accel, npt;
+    double *P, W, accel_ok[3];
+    int i, j, k, st, use_accel, npt, accel_bad;
     if (!e || !p || !gyro_B || !accel_B) return AH_ERR_ARG;
     P = e->P;
     W = e->w.wi;
     st = bad_vec(gyro_B, 3, p->gyro_max);
-    if (st == AH_OK) st = bad_vec(accel_B, 3, p->accel_max);
     if (st == AH_OK && !isfinite(dt)) st = AH_ERR_NONFINITE;
     if (st == AH_OK && !(dt > 0.0 && dt <= p->dt_max)) st = AH_ERR_RANGE;
     if (st != AH_OK) return ah_est_reject_input(e, AH_EST_IMU, st);
+    accel_bad = bad_vec(accel_B, 3, p->accel_max) != AH_OK;
 
     /* a frozen accelerometer repeats its output bit for bit; real samples carry noise */
-    if (accel_B[0] == e->accel_last[0] && accel_B[1] == e->accel_last[1] && accel_B[2] == e->accel_last[2]) {
+    if (accel_bad) {
+        /* gyro-only propagation: the attitude on the gyro (eq 5.26), the velocity without
+         * its specific force (held, with the stuck-accelerometer walk) */
+        e->stats[AH_EST_IMU].invalid++;
+        e->faults |= AH_EST_FAULT_IMU_INPUT | AH_EST_FAULT_ACCEL_STUCK;
+        for (i = 0; i < 3; ++i) accel_ok[i] = e->accel_last[i];
+        accel_B = accel_ok;
+    } else if (accel_B[0] == e->accel_last[0] && accel_B[1] == e->accel_last[1] && accel_B[2] == e->accel_last[2]) {
         if (e->accel_same < p->stuck_samples) e->accel_same++;
     } else {
         e->accel_same = 0;
@@ -321,7 +328,7 @@ int ah_est_predict(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3]
     for (i = 0; i < 3; ++i) e->accel_last[i] = accel_B[i];
     e->accel_stuck = p->stuck_samples > 0 && e->accel_same >= p->stuck_samples;
     if (e->accel_stuck) e->faults |= AH_EST_FAULT_ACCEL_STUCK;
-    use_accel = !e->accel_stuck;
+    use_accel = !e->accel_stuck && !accel_bad;
 
     st = factor_or_repair(e);
     if (st != AH_OK) return st;

@@ -63,6 +63,7 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     ah_est_default_params(&vehicle_, &est_p_);
     const double q0[4] = {1.0, 0.0, 0.0, 0.0};  // level; the magnetometer settles the heading
     ok &= ah_est_init(&est_, &est_p_, q0, nullptr, nullptr) == AH_OK;
+    estimator_reset();
     have_predict_ = false;
     safety_reset(now_us);
 
@@ -264,7 +265,8 @@ void FlightApp::imu_task(uint32_t now_us)
     double gyro[3], accel[3];
     correct_imu(o.imu.gyro, o.imu.accel, gyro, accel);  // CAL_GYR_* / CAL_ACC_* offsets
     calibration_imu(o.imu.gyro, o.imu.accel, gyro, now_us);
-    const int rc = ah_est_predict(&est_, &est_p_, gyro, accel, dt);
+    imu_changeover(static_cast<uint8_t>(o.imu_sel.active));
+    const int rc = ah_est_predict_hist(&est_, &est_p_, &hist_, gyro, accel, dt);
     if (rc == AH_OK) {
         ++cnt_.predicts;
         last_predict_us_ = o.imu.t_us;
@@ -580,15 +582,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
     motor_test_task(now_us);
     const bool esc_on = cmd.armed || motor_test_ != 0;
     if (esc_on != esc_.armed()) esc_.arm(esc_on, now_us);
-    if (cmd.camera.fresh) {
-        cmd.camera.fresh = false;
-        // age from the sender's timestamp when it is on our clock (SITL; TIMESYNC on the Pi)
-        const double age = static_cast<int32_t>(now_us - static_cast<uint32_t>(cmd.camera.time_us)) * 1e-6;
-        const int rc = ah_est_update_body_pose(&est_, &est_p_, cmd.camera.pos, cmd.camera.q,
-                                               age >= 0.0 && age <= est_p_.cam_max_age ? age : 0.0);
-        if (rc == AH_OK) ++cnt_.camera_updates;
-        count(rc);
-    }
+    camera_task(now_us);
     if (cmd.joint_target[0] != node_joint_seen_[0] || cmd.joint_target[1] != node_joint_seen_[1]) {
         // a new joint target from the ground station
         for (int j = 0; j < 2; ++j) sp_.joint_target[j] = node_joint_seen_[j] = cmd.joint_target[j];

@@ -25,6 +25,7 @@
 #include <cstdint>
 
 #include "aerohook/ah_est.h"
+#include "aerohook/ah_est_history.h"
 #include "aerohook/ah_uam_ctrl.h"
 #include "calibration/calibration.h"
 #include "app/servo_bus.h"
@@ -108,6 +109,14 @@ struct AppCounters {
     uint32_t est_gated = 0;      // measurements the estimator's gates rejected
     uint32_t est_invalid = 0;    // measurements the estimator refused as bad input
     uint32_t late_passes = 0;    // a pass started more than one IMU period late
+    // camera frames refused before the estimator: exposed longer ago than the delayed-fusion
+    // horizon (EST cam_max_age, 0.3 s), stamped in the future, unstamped on a link that
+    // synchronised its clock (TIMESYNC: it promised stamps)
+    uint32_t cam_late = 0;
+    uint32_t cam_early = 0;
+    uint32_t cam_unstamped = 0;
+    uint32_t cam_delayed = 0;    // frames fused at their exposure time (age > one IMU step)
+    uint32_t imu_switches = 0;   // IMU changes the estimator was told about (bias carried over)
 };
 
 struct AppDiag {
@@ -216,6 +225,17 @@ private:
     void report_mission(uint32_t now_us);   // AH_MISSION_STATUS through the node
     mission::Description seen_or_planned_pallet(const mav::SeenPallet &sp, uint32_t now_us);
     void count(int rc);
+    // estimator side (flight_estimator.cpp): the camera frame at its exposure time, the
+    // IMU change-over (bias and its covariance carried across), gyro-only propagation
+    void camera_task(uint32_t now_us);
+    void imu_changeover(uint8_t source);
+    void estimator_reset();
+    ah_est_hist_t hist_{};
+    uint8_t imu_source_seen_ = 0;
+    double bias_of_[3][3] = {};       // gyro bias last estimated for each IMU source [rad/s]
+    bool bias_known_[3] = {};
+    uint32_t cam_told_us_ = 0;        // last "camera frames refused" STATUSTEXT
+    bool cam_told_ = false;
     // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
     void apply_params();
     // calibration side (flight_app_cal.cpp): ROT_* / SRV_* -> vehicle_ and controller,

@@ -296,6 +296,7 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         if (t.tc1 == 0) {
             l.timesync_ts1 = t.ts1;
             l.timesync_pending = true;
+            l.timesync_seen = true;
         }
         break;
     }
@@ -397,6 +398,7 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
             c.pos_var[2] = v.covariance[11];
         }
         c.time_us = v.usec;
+        c.stamps_promised = l.timesync_seen;
         c.reset_counter = v.reset_counter;
         c.fresh = true;
         cam_seen_ = true;  // the camera-loss failsafe watches the arrivals

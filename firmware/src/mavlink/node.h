@@ -185,6 +185,7 @@ private:
         bool mission_pending = false;            // AH_MISSION_STATUS queued
         bool timesync_pending = false;           // TIMESYNC reply queued (answers ts1 below)
         int64_t timesync_ts1 = 0;
+        bool timesync_seen = false;              // the peer synchronises its clock to ours (stamps its frames)
         bool serial_pending = false;             // SERIAL_CONTROL reply queued
         uint8_t serial_n = 0;
         uint8_t serial_data[70] = {};

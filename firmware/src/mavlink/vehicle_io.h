@@ -106,6 +106,7 @@ struct VehicleInputs {
 struct CameraPose {
     bool fresh = false;           // set on arrival; the consumer clears it
     uint64_t time_us = 0;         // sender's timestamp [us]
+    bool stamps_promised = false; // it came on a link that synchronised its clock (TIMESYNC): 0 = unstamped
     double pos[3] = {0, 0, 0};    // ENU [m]
     double q[4] = {1, 0, 0, 0};   // body FLU -> world ENU
     double pos_var[3] = {-1, -1, -1};  // ENU variances [m^2], < 0: not given

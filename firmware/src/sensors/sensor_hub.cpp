@@ -52,6 +52,7 @@ bool SensorHub::setup(const HubConfig &cfg)
     cfg_ = cfg;
     out_ = HubOutput{};
     slot_ = 0;
+    lsm_watch_ = mpu_watch_ = StuckWatch{};
     if (!cfg.lsm_bus || !cfg.gy87_bus || !cfg.lis_bus || !cfg.bmp388_bus) return false;
     bool ok = lsm_.attach(*cfg.lsm_bus, cfg.lsm_addr, cfg.lsm);
     ok = mpu_.attach(*cfg.gy87_bus, cfg.mpu_addr, cfg.mpu) && ok;
@@ -100,6 +101,34 @@ bool SensorHub::update_gy87_mag()
     return false;
 }
 
+bool StuckWatch::update(const drivers::ImuSample &s)
+{
+    const double v[6] = {s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0], s.accel[1], s.accel[2]};
+    const bool seen_before = seen;
+    bool same = seen;
+    for (int k = 0; k < 6; ++k) {
+        same = same && v[k] == last[k];
+        last[k] = v[k];
+    }
+    seen = true;
+    if (!same) {
+        varied = varied || seen_before;
+        this->same = 0;
+    } else if (this->same < kStuckSamples) {
+        ++this->same;
+    }
+    return this->same >= kStuckSamples;
+}
+
+void imu_health(bool lsm_healthy, bool lsm_stuck, bool lsm_varied, bool mpu_healthy, bool mpu_stuck, bool mpu_varied,
+                bool &lsm_ok, bool &mpu_ok)
+{
+    const bool lsm_live = lsm_healthy && !lsm_stuck && lsm_varied;
+    const bool mpu_live = mpu_healthy && !mpu_stuck && mpu_varied;
+    lsm_ok = lsm_healthy && !(lsm_stuck && mpu_live);
+    mpu_ok = mpu_healthy && !(mpu_stuck && lsm_live);
+}
+
 void SensorHub::update()
 {
     ++out_.updates;
@@ -136,7 +165,14 @@ void SensorHub::update()
     slot_ = static_cast<uint8_t>((slot_ + 1) % 4);
 
     const uint32_t now = hal::micros();
-    select_source(out_.imu_sel, lsm_.healthy(), mpu_.healthy(), now, hold);
+    if (lsm_new) out_.lsm_stuck = lsm_watch_.update(lsm_.sample());
+    if (mpu_new) out_.mpu_stuck = mpu_watch_.update(mpu_.sample());
+    out_.lsm_varied = lsm_watch_.varied;
+    out_.mpu_varied = mpu_watch_.varied;
+    bool lsm_ok = false, mpu_ok = false;
+    imu_health(lsm_.healthy(), out_.lsm_stuck, out_.lsm_varied, mpu_.healthy(), out_.mpu_stuck, out_.mpu_varied,
+               lsm_ok, mpu_ok);
+    select_source(out_.imu_sel, lsm_ok, mpu_ok, now, hold);
     select_source(out_.mag_sel, lis_.healthy(), gy87_mag_healthy(), now, hold);
     select_source(out_.baro_sel, bmp388_.healthy(), bmp180_.healthy(), now, hold);
 

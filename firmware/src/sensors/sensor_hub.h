@@ -73,6 +73,24 @@ struct HubOutput {
     Selection baro_sel;
     Gy87Mag gy87_mag;
     uint32_t updates;
+    // an IMU whose output repeats itself bit for bit (a latched-up chip, a frozen output
+    // register: live MEMS noise flips LSBs every sample) for kStuckSamples samples: the
+    // selection treats it as unhealthy while the other IMU is live
+    bool lsm_stuck;
+    bool mpu_stuck;
+    bool lsm_varied;  // its samples have been seen to change (only such a chip counts as live)
+    bool mpu_varied;
+};
+
+// Bit-identical consecutive IMU samples (all six axes) of one chip.
+struct StuckWatch {
+    double last[6] = {};
+    uint16_t same = 0;
+    bool seen = false;
+    bool varied = false;  // two consecutive samples differed at least once
+    // counts a new sample; true once the last kStuckSamples were identical
+    bool update(const drivers::ImuSample &s);
+    static constexpr uint16_t kStuckSamples = 20;  // 20 ms active, 80 ms as the standby
 };
 
 class SensorHub {
@@ -106,7 +124,14 @@ private:
     HubOutput out_{};
     uint8_t slot_ = 0;
     bool mag_turn_lis_ = true;
+    StuckWatch lsm_watch_, mpu_watch_;
 };
+
+// IMU health for the selection: a stuck chip counts as failed only while the other chip is
+// live (healthy, not stuck, its output seen to change); with both stuck the selection stays
+// (the failsafe's stuck monitor takes it from there).
+void imu_health(bool lsm_healthy, bool lsm_stuck, bool lsm_varied, bool mpu_healthy, bool mpu_stuck, bool mpu_varied,
+                bool &lsm_ok, bool &mpu_ok);
 
 // Selection step, exposed for tests: switch to the fallback as soon as the primary
 // is unhealthy, back only after the primary was healthy for hold_us.

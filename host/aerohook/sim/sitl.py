@@ -603,7 +603,8 @@ class Sitl:
                      "est_faults", "passes", "imu_samples", "predicts", "predict_rejected", "control_steps",
                      "control_errors", "mag_updates", "baro_updates", "camera_updates", "encoder_updates",
                      "est_gated", "est_invalid", "late_passes", "imu_failovers", "mag_failovers", "baro_failovers",
-                     "dxl_cycles", "dxl_timeouts", "now_us"):
+                     "dxl_cycles", "dxl_timeouts", "now_us", "cam_late", "cam_early", "cam_unstamped",
+                     "cam_delayed", "imu_switches", "est_relocks", "lsm_stuck", "mpu_stuck"):
             out[name] = int(getattr(d, name))
         out["est_accepted"] = [int(d.est_accepted[i]) for i in range(5)]
         out["est_rejected"] = [int(d.est_rejected[i]) for i in range(5)]
