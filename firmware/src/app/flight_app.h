@@ -236,6 +236,8 @@ private:
     bool bias_known_[3] = {};
     uint32_t cam_told_us_ = 0;        // last "camera frames refused" STATUSTEXT
     bool cam_told_ = false;
+    uint32_t cam_usable_us_ = 0;      // arrival of the last frame not refused for its timing
+    bool cam_usable_ = false;
     // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
     void apply_params();
     // calibration side (flight_app_cal.cpp): ROT_* / SRV_* -> vehicle_ and controller,

@@ -32,7 +32,7 @@ void FlightApp::estimator_reset()
     ah_est_hist_init(&hist_, 0.002);
     imu_source_seen_ = 0;
     for (bool &k : bias_known_) k = false;
-    cam_told_ = false;
+    cam_told_ = cam_usable_ = false;
 }
 
 void FlightApp::imu_changeover(uint8_t source)
@@ -92,6 +92,10 @@ void FlightApp::camera_task(uint32_t now_us)
             refused = "Camera frames stamped in the future: refused";
         }
         if (rc != AH_EST_LATE) count(rc);
+    }
+    if (!refused) {
+        cam_usable_ = true;
+        cam_usable_us_ = now_us;
     }
     if (refused && (!cam_told_ || now_us - cam_told_us_ >= kCamTellUs)) {
         mav::TextBuf t;

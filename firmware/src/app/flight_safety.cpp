@@ -92,6 +92,8 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     in.safety.imu_stuck = ms.imu_stuck;
     in.safety.attitude_limit = ms.attitude_limit;
     in.safety.servo_lost = ms.servo_lost;
+    in.safety.cam_usable_valid = cam_usable_;
+    in.safety.cam_usable_us = cam_usable_us_;
     diag_.ld_landed = land_det_.landed();
 }
 

@@ -51,7 +51,7 @@ void Node::run_failsafe(uint32_t now_us)
     fi.imu_stuck = in.safety.imu_stuck;
     fi.attitude_limit = in.safety.attitude_limit;
     fi.cam_seen = cam_seen_;
-    fi.cam_last_us = cam_last_us_;
+    fi.cam_last_us = in.safety.cam_usable_valid ? in.safety.cam_usable_us : cam_last_us_;
     fi.servo_lost = in.safety.servo_lost;
     fi.fence_breach = out_.armed && fence_breached(fence_config(), home_, in.estimator.pos);
     const FailsafeResult r = failsafe_update(fs_, cfg, fi);

@@ -74,6 +74,11 @@ struct SafetyInputs {
     bool imu_stuck = false;       // identical IMU samples over the window
     bool attitude_limit = false;  // body rate or tilt beyond the limits
     bool servo_lost = false;      // the servos stopped answering
+    // the last camera frame the estimator could use (not refused for its age or a missing
+    // stamp): the camera-loss failsafe counts from it once one came (frames that arrive
+    // but are all too late are a lost camera, not a live one)
+    bool cam_usable_valid = false;
+    uint32_t cam_usable_us = 0;
 };
 
 struct VehicleInputs {
