@@ -254,6 +254,7 @@ private:
     void safety_inputs(uint32_t now_us, mav::VehicleInputs &in);  // before each node_.update
     bool safety_control(uint32_t now_us, float u[esc::kNumMotors]);  // true: the descent flies, not the controller
     void safety_reset(uint32_t now_us);
+    double no_source_touchdown_s() const;  // [s] descent start -> ground, no source left
     safety::SensorMonitor monitor_;
     safety::LandDetector land_det_;
     safety::LevelDescent descent_;

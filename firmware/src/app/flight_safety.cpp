@@ -13,11 +13,27 @@ namespace ah::app {
 namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
-constexpr double kHoverTau = 1.0;                     // [s] low-pass of the hover throttle
+constexpr double kHoverTau = 0.3;  // [s] low-pass of the hover throttle: the trim settles within a second of hover
 constexpr double kG = 9.80665;
+constexpr double kPressRampS = 0.5;       // [s] thrust ramp onto the expected ground (no source left)
+constexpr double kNoSourceMarginS = 0.3;  // pressed down this long before "landed" (no source left)
+constexpr double kNoSourceSlack = 1.0;   // the ramp's time to the ground, stretched by this
+constexpr double kMinDescentH = 0.3;      // [m] least height a descent is assumed to start from
 
 double pr_ceiling(const mav::Params &pr) { return pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0; }
 }  // namespace
+
+// Time from the start of the levelled descent to the ground at the last estimated height
+// above the arming point: the fixed ramp (DescentConfig accel_frac of g until the sink
+// speed) then the coast.
+double FlightApp::no_source_touchdown_s() const
+{
+    const double v = node_.params().f(AH_PARAM_FS_DESC_SPEED), a = safety::DescentConfig{}.accel_frac * kG;
+    if (!(v > 0.0)) return 30.0;
+    const double h_acc = v * v / (2.0 * a);
+    // x kNoSourceSlack: the trim held from the hover is not exact, the coast can be slower
+    return kNoSourceSlack * (v / a + (descent_h_ > h_acc ? (descent_h_ - h_acc) / v : 0.0));
+}
 
 void FlightApp::safety_reset(uint32_t now_us)
 {
@@ -66,7 +82,7 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     lc.still_s = pr.f(AH_PARAM_LD_STILL_S);
     // no source left: landed once a descent from the height it began at (the last
     // estimate above the arming point, at least 1 m, at most the fence ceiling) is over
-    lc.max_descent_s = 2.0 + 1.5 * descent_h_ / pr.f(AH_PARAM_FS_DESC_SPEED);
+    lc.max_descent_s = no_source_touchdown_s() + kPressRampS + kNoSourceMarginS;
     safety::LandInputs li;
     li.dt = static_cast<uint32_t>(now_us - safety_us_) * 1e-6;
     safety_us_ = now_us;
@@ -126,7 +142,7 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
         descent_on_ = true;
         const double ceiling = pr_ceiling(node_.params());
         const double h = est_.x[AH_EST_POS + 2] - arm_z_;
-        descent_h_ = std::isfinite(h) ? (h < 1.0 ? 1.0 : (h > ceiling ? ceiling : h)) : ceiling;
+        descent_h_ = std::isfinite(h) ? (h < kMinDescentH ? kMinDescentH : (h > ceiling ? ceiling : h)) : ceiling;
         for (int k = 0; k < 4; ++k) hover_held_[k] = hover_rotor_[k];
         descent_.reset();
     }
@@ -152,7 +168,14 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
     di.gyro_ok = o.imu_fresh && !ms.imu_lost && !ms.imu_stuck && !(node_.failsafe_active() & mav::kFsStuck);
     for (int k = 0; k < 3; ++k) di.gyro[k] = o.imu.gyro[k];
     di.landed = land_det_.landed();
+    // with neither gyro nor camera the touchdown is where the fixed ramp puts the ground:
+    // the thrust ramps down from then on (the trimmed hover thrust would bounce it over its
+    // feet; a ramp, not a step, in case the ground is a little further)
     di.touchdown = land_det_.touchdown();
+    if (!di.gyro_ok && di.cam_age_s >= 0.3) {
+        const double t = descent_.t() - no_source_touchdown_s();
+        di.press = t <= 0.0 ? 0.0 : (t >= kPressRampS ? 1.0 : t / kPressRampS);
+    }
     di.vz_ok = di.cam_age_s < 0.3;
     di.vz = land_det_.cam_vz();
     di.vxy[0] = land_det_.cam_vx();

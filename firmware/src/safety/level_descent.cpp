@@ -42,6 +42,7 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
         const double v_target = t_ < t_acc ? c.accel_frac * kG * t_ : c.sink_speed;
         tw = clamp(1.0 - c.kv * (in.vz + v_target), 1.0 - 2.0 * c.accel_frac, 1.0 + 2.0 * c.accel_frac);
     }
+    if (in.press > 0.0 && tw > c.touchdown_tw) tw -= clamp(in.press, 0.0, 1.0) * (tw - c.touchdown_tw);
     if (in.touchdown && tw > c.touchdown_tw) tw = c.touchdown_tw;
     if (in.landed) {
         idle_t_ += in.dt;

@@ -54,6 +54,8 @@ struct DescentInputs {
     double gyro[3] = {0, 0, 0};
     bool landed = false;
     bool touchdown = false;      // on the ground: thrust to touchdown_tw, no more levelling
+    double press = 0.0;          // 0..1: thrust blended towards touchdown_tw (a ramp onto the
+                                 // ground where it is expected, when nothing can see it)
     bool vz_ok = false;          // the camera's own vertical speed is current
     double vz = 0.0;             // [m/s] ENU (negative sinking)
     double vxy[2] = {0, 0};      // [m/s] ENU, the camera's horizontal velocity (with vz_ok)
