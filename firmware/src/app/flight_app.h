@@ -215,6 +215,7 @@ private:
     void imu_task(uint32_t now_us);
     void aiding_task(uint32_t now_us);
     void control_task(uint32_t now_us);
+    void write_outputs(const float u[esc::kNumMotors], const double amps[AH_NUM_JOINTS], uint32_t now_us);
     void dxl_task(uint32_t now_us);
     void mavlink_task(uint32_t now_us);
     void current_state(double xi[AH_NQ], double nu[AH_NV]) const;
@@ -225,7 +226,7 @@ private:
     void report_mission(uint32_t now_us);   // AH_MISSION_STATUS through the node
     mission::Description seen_or_planned_pallet(const mav::SeenPallet &sp, uint32_t now_us);
     void count(int rc);
-    // estimator side (flight_estimator.cpp): the camera frame at its exposure time, the
+    // estimator side (flight_estimator_inputs.cpp): the camera frame at its exposure time, the
     // IMU change-over (bias and its covariance carried across), gyro-only propagation
     void camera_task(uint32_t now_us);
     void imu_changeover(uint8_t source);

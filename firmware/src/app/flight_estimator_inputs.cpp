@@ -1,4 +1,4 @@
-// flight_estimator.cpp — FlightApp's estimator side beyond the IMU predict: camera frames
+// flight_estimator_inputs.cpp — what reaches the estimator besides the IMU predict: camera frames
 // fused at their exposure time (the history of ah_est_history.h), refused and counted when
 // they cannot be (older than the horizon, stamped in the future, unstamped on a link that
 // promised stamps), and the IMU change-over: the hub switched IMU, so the gyro and
