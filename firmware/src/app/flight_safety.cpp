@@ -172,6 +172,10 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
     // the thrust ramps down from then on (the trimmed hover thrust would bounce it over its
     // feet; a ramp, not a step, in case the ground is a little further)
     di.touchdown = land_det_.touchdown();
+    // the estimate the sources left behind: where the dead-reckoned attitude starts
+    di.last_valid = std::isfinite(est_.q[0]) && std::isfinite(est_.omega_hat[0]);
+    for (int k = 0; k < 4; ++k) di.last_q[k] = est_.q[k];
+    for (int k = 0; k < 3; ++k) di.last_w[k] = est_.omega_hat[k];
     if (!di.gyro_ok && di.cam_age_s >= 0.3) {
         const double t = descent_.t() - no_source_touchdown_s();
         di.press = t <= 0.0 ? 0.0 : (t >= kPressRampS ? 1.0 : t / kPressRampS);

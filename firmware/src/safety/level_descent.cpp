@@ -9,6 +9,21 @@ constexpr double kG = 9.80665;
 constexpr double kRateTau = 0.05;  // [s] low-pass of the camera-derived body rate
 
 double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// q <- q (x) exp(w dt / 2) to first order, renormalised
+void propagate(double q[4], const double w[3], double dt)
+{
+    const double h = 0.5 * dt;
+    const double d[4] = {-h * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2]), h * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]),
+                         h * (q[0] * w[1] - q[1] * w[2] + q[3] * w[0]), h * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0])};
+    double n = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        q[i] += d[i];
+        n += q[i] * q[i];
+    }
+    n = std::sqrt(n);
+    for (int i = 0; i < 4; ++i) q[i] /= n;
+}
 }  // namespace
 
 void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u[4])
@@ -33,7 +48,13 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
         cam_dt_ = 0.0;
     }
     const bool cam_ok = have_q_ && in.cam_age_s < 0.3;
-    src_ = !cam_ok ? AttitudeSource::None : (in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera);
+    if (in.last_valid && !have_model_) {
+        for (int i = 0; i < 4; ++i) qm_[i] = in.last_q[i];
+        for (int i = 0; i < 3; ++i) wm_[i] = in.last_w[i];
+        have_model_ = true;
+    }
+    src_ = !cam_ok ? (in.gyro_ok || !have_model_ ? AttitudeSource::None : AttitudeSource::Model)
+                   : (in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera);
 
     // collective: the fixed ramp, then idle after touchdown
     const double t_acc = c.sink_speed / (c.accel_frac * kG);
@@ -63,14 +84,17 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
             up[1] = clamp(-c.kh * in.vxy[1], -amax, amax) / kG;
         }
         // ... in the body frame: R^T up (R from the camera's quaternion, eq 3.6)
-        const double w = q_[0], x = q_[1], y = q_[2], z = q_[3];
+        const double *qa = src_ == AttitudeSource::Model ? qm_ : q_;
+        const double w = qa[0], x = qa[1], y = qa[2], z = qa[3];
         const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z);
         const double r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z);
         const double r20 = 2.0 * (x * z - w * y), r21 = 2.0 * (y * z + w * x);
         const double ub[2] = {r00 * up[0] + r10 * up[1] + r20 * up[2], r01 * up[0] + r11 * up[1] + r21 * up[2]};
         // rotating the body about z_B x ub brings its z axis there: small-angle error (-ub_y, ub_x)
         const double e[2] = {clamp(-ub[1], -c.tilt_cmd_max, c.tilt_cmd_max), clamp(ub[0], -c.tilt_cmd_max, c.tilt_cmd_max)};
-        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro : w_cam_;
+        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro
+                           : src_ == AttitudeSource::Model       ? wm_
+                                                                 : w_cam_;
         for (int i = 0; i < 2; ++i) e_int_[i] = clamp(e_int_[i] + e[i] * in.dt, -c.i_max, c.i_max);
         const double tau[2] = {c.inertia[0] * (c.kp * e[0] + c.ki * e_int_[0] - c.kd * om[0]),
                                c.inertia[1] * (c.kp * e[1] + c.ki * e_int_[1] - c.kd * om[1])};
@@ -85,6 +109,12 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
         for (int i = 0; i < 4 && sx > 0.0 && sy > 0.0 && dT_du > 0.0; ++i) {
             const double dT = tau[0] * c.rotor_pos[3 * i + 1] / sy - tau[1] * c.rotor_pos[3 * i] / sx;
             du[i] = clamp(dT / dT_du, -0.3 * u0, 0.3 * u0);
+        }
+        if (src_ == AttitudeSource::Model) {
+            // the torques just commanded turn the dead-reckoned body (eq 3.16 for q)
+            wm_[0] += tau[0] / c.inertia[0] * in.dt;
+            wm_[1] += tau[1] / c.inertia[1] * in.dt;
+            propagate(qm_, wm_, in.dt);
         }
     }
     for (int i = 0; i < 4; ++i) u[i] = static_cast<float>(clamp(in.u_hover[i] * scale + du[i], 0.0, 100.0));

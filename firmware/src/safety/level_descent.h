@@ -59,9 +59,16 @@ struct DescentInputs {
     bool vz_ok = false;          // the camera's own vertical speed is current
     double vz = 0.0;             // [m/s] ENU (negative sinking)
     double vxy[2] = {0, 0};      // [m/s] ENU, the camera's horizontal velocity (with vz_ok)
+    bool last_valid = false;     // the last good estimate below (taken once, at the first step)
+    double last_q[4] = {1, 0, 0, 0};
+    double last_w[3] = {0, 0, 0};  // [rad/s] body
 };
 
-enum class AttitudeSource : uint8_t { None = 0, CameraAndGyro = 1, Camera = 2 };
+// Model: neither camera nor gyro, but the last good estimate (attitude and body rate) when
+// the sources went: the attitude is dead-reckoned from it through the rigid body's roll and
+// pitch dynamics under the levelling torques themselves (J w_dot = tau, eq 3.31 without the
+// disturbances the trim cancelled), so the initial rate and tilt are nulled, not kept.
+enum class AttitudeSource : uint8_t { None = 0, CameraAndGyro = 1, Camera = 2, Model = 3 };
 
 class LevelDescent {
 public:
@@ -80,6 +87,9 @@ private:
     double w_cam_[3] = {0, 0, 0};  // body rate from camera attitudes, low-passed
     double e_int_[2] = {0, 0};     // integral of the tilt error [rad s]
     double cam_dt_ = 0;
+    bool have_model_ = false;
+    double qm_[4] = {1, 0, 0, 0};  // dead-reckoned attitude (AttitudeSource::Model)
+    double wm_[3] = {0, 0, 0};
     AttitudeSource src_ = AttitudeSource::None;
 };
 
