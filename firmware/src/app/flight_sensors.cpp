@@ -20,7 +20,8 @@ void FlightApp::imu_task(uint32_t now_us)
     double gyro[3], accel[3];
     correct_imu(o.imu.gyro, o.imu.accel, gyro, accel);  // CAL_GYR_* / CAL_ACC_* offsets
     calibration_imu(o.imu.gyro, o.imu.accel, gyro, now_us);
-    const int rc = ah_est_predict(&est_, &est_p_, gyro, accel, dt);
+    imu_changeover(static_cast<uint8_t>(o.imu_sel.active));  // bias carried across an IMU change
+    const int rc = ah_est_predict_hist(&est_, &est_p_, &hist_, gyro, accel, dt);
     if (rc == AH_OK) {
         ++cnt_.predicts;
         last_predict_us_ = o.imu.t_us;
