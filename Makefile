@@ -361,8 +361,8 @@ app-cycle: $(APP_CYCLE)
 # CPU cost of one Mission::step on the Cortex-M7 under qemu over a scripted mission
 # (prints figures, never gates; firmware/bench/mission_bench.cpp).
 MISSION_BENCH := $(TGT)/mission_bench.elf
-MISSION_BENCH_SRC := firmware/bench/mission_bench.cpp firmware/src/mission/mission.cpp
-$(MISSION_BENCH): $(MISSION_BENCH_SRC) firmware/src/mission/mission.h $(MPS2)/startup.c $(MPS2)/counter.c
+MISSION_BENCH_SRC := firmware/bench/mission_bench.cpp $(sort $(wildcard firmware/src/mission/*.cpp))
+$(MISSION_BENCH): $(MISSION_BENCH_SRC) $(wildcard firmware/src/mission/*.h) $(MPS2)/startup.c $(MPS2)/counter.c
 	@mkdir -p $(TGT)/mission_bench
 	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/startup.c -o $(TGT)/mission_bench/startup.o
 	$(ARM)gcc $(CSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Itests/c -c $(MPS2)/counter.c -o $(TGT)/mission_bench/counter.o

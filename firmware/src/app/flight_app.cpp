@@ -371,7 +371,9 @@ void FlightApp::control_task(uint32_t now_us)
         // touchdown: near the arming height and still for kLandIdleS -> rotors to idle
         // and the integrators cleared (they wind up against the ground: the allocation
         // then raised the collective to make their torques and lifted the vehicle off)
-        const bool still = !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
+        // (ground contact from the estimator-independent land detector: low thrust, no
+        // vertical acceleration, still; a failed estimate that reads "down" in the air cuts nothing)
+        const bool still = land_det_.landed() && !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
         land_still_s_ = still ? land_still_s_ + cfg_.rates.control_us * 1e-6 : 0.0;
         if (land_still_s_ >= kLandIdleS) land_idle_ = true;
         // the descent rate ramps up at kLandAccel (position, velocity and acceleration
@@ -626,26 +628,17 @@ void FlightApp::mission_input(const double xi[AH_NQ], const double nu[AH_NV], ui
     in.joints[0] = xi[7];
     in.joints[1] = xi[8];
     const uint8_t fs = node_.failsafe_active();
-    bool est_ok = finite;
-    if (source_ == StateSource::Estimator) {
-        // once aborting (latched in the mission) only the landing detection reads the
-        // estimate, and it needs the height alone: judge the vertical channel only then
-        const mission::Phase ph = mission_.phase();
-        const int n = ph == mission::Phase::AbortHold || ph == mission::Phase::AbortLand ? 1 : 3;
-        for (int i = 3 - n; i < 3; ++i) {
-            const double sd = std::sqrt(est_.P[(AH_EST_POS + i) * AH_EST_N + AH_EST_POS + i]);
-            est_ok = est_ok && sd < cfg_.mission_fault_pos_std;  // NaN fails too
-        }
-        est_ok = est_ok && !(fs & mav::kFsEstimator);
-    }
-    in.est_ok = est_ok;
+    const mission::Health health = mission_health(xi, nu);
+    in.est_ok = finite && health != mission::Health::Lost;
+    in.degraded = health == mission::Health::Degraded;
     in.link_ok = !(fs & (mav::kFsGcsHold | mav::kFsGcsLand));
-    // supported mass = T_z / (g + a_z): the collective thrust's vertical share of the
-    // last control step (no acceleration estimate: a_z = 0, the mission low-passes)
+    // the supported mass is T_z / f_Wz (mission/load_detector.h): the collective thrust's
+    // vertical share of the last control step here, f_Wz from the IMU in mission_sense
     const double qx = xi[4], qy = xi[5];
     in.thrust_z = have_control_ ? diag_.ctrl.wrench[0] * (1.0 - 2.0 * (qx * qx + qy * qy)) : NAN;
     in.accel_z = 0.0;
     in.load_flag = -1;
+    mission_sense(xi, in);  // measured f_Wz, joint-2 torque, the land detector
 }
 
 // The node has decoded / ACKed them; the mission rules decide the rest.
@@ -696,6 +689,7 @@ void FlightApp::mission_commands(uint32_t now_us)
     mission_input(xi, nu, now_us, in);
     const mission::Description d = seen_or_planned_pallet(cmd.seen_pallet, now_us);
     const mission::StartResult r = mission_.start(d, in);
+    seen_pallet_said_ = false;
     if (r != mission::StartResult::Ok) {
         node_.statustext(MAV_SEVERITY_WARNING, r == mission::StartResult::Busy ? "Mission start failed: busy"
                                                : r == mission::StartResult::BadDescription
@@ -750,6 +744,7 @@ bool FlightApp::mission_step(const double xi[AH_NQ], const double nu[AH_NV], boo
     if (active && (!armed || node_.outputs().mode == AH_MODE_LAND)) mission_.abort_command();
     mission::Input in;
     mission_input(xi, nu, now_us, in);
+    mission_observe(now_us, in);  // the camera's pallet re-plans the approach
     const mission::Output &o = mission_.step(in);
     if (o.phase != mission_seen_) {
         if (o.phase == mission::Phase::AbortHold) {
@@ -785,7 +780,11 @@ bool FlightApp::mission_step(const double xi[AH_NQ], const double nu[AH_NV], boo
         sp_.v[i] = o.vel[i];
         sp_.a[i] = 0.0;
     }
-    if (o.abort == mission::Abort::EstimatorFault || !in.est_ok) {
+    // the mission's short moves clear of the pallet after the fault (relative to the
+    // estimate where it stood) are flown; nothing farther from the estimate is
+    const double ox = o.pos[0] - xi[0], oy = o.pos[1] - xi[1];
+    const bool near_estimate = in.est_ok && o.phase == mission::Phase::AbortLand && ox * ox + oy * oy < 0.25;
+    if ((o.abort == mission::Abort::EstimatorFault || !in.est_ok) && !near_estimate) {
         // the horizontal position estimate is drifting: chasing it would tilt the
         // vehicle; damp only the (once-integrated, slower-drifting) horizontal velocity
         // and let the mission's descent run on the barometer-aided height

@@ -87,6 +87,8 @@ struct AppConfig {
     mission::Config mission;         // pick-and-place rules (timeouts, tolerances, aborts)
     // the mission counts the estimate as faulty above this 1-sigma position [m]
     double mission_fault_pos_std = 0.1;
+    // ... as lost (not merely degraded: the mission holds, then aborts) above this one
+    double mission_lost_pos_std = 1.5;
     // power-on gyro bias (thesis 4.4): averaging window while still; arming waits for it
     uint32_t gyro_bias_window_us = 500000;
 };
@@ -215,6 +217,10 @@ private:
     bool mission_step(const double xi[AH_NQ], const double nu[AH_NV], bool armed, uint32_t now_us);
     void report_mission(uint32_t now_us);   // AH_MISSION_STATUS through the node
     mission::Description seen_or_planned_pallet(const mav::SeenPallet &sp, uint32_t now_us);
+    // flight_mission_sense.cpp: health, load and landing inputs, the seen pallet's re-plan
+    mission::Health mission_health(const double xi[AH_NQ], const double nu[AH_NV]) const;
+    void mission_sense(const double xi[AH_NQ], mission::Input &in);
+    void mission_observe(uint32_t now_us, const mission::Input &in);
     void count(int rc);
     // node parameters -> ctrl_.base / .arm / .ff / .alloc, est_p_, land_speed_
     void apply_params();
@@ -297,6 +303,8 @@ private:
     uint32_t mission_last_us_ = 0;
     bool mission_clock_init_ = false;
     uint32_t mission_report_us_ = 0;  // last AH_MISSION_STATUS
+    uint32_t seen_pallet_used_us_ = 0;  // the LANDING_TARGET last handed to the mission
+    bool seen_pallet_said_ = false;
     AppCounters cnt_{};
     // test ratios of the last kRatioFrames camera frames (sustained-divergence check)
     static constexpr int kRatioFrames = 8;  // 8 flips in a row at 10 % each: 1e-8

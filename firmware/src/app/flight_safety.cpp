@@ -14,6 +14,7 @@ namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
 constexpr double kHoverTau = 1.0;                     // [s] low-pass of the hover throttle
+constexpr double kHoverBand = 0.2;                    // learnt only within this fraction of it
 constexpr double kG = 9.80665;
 
 double pr_ceiling(const mav::Params &pr) { return pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0; }
@@ -113,7 +114,10 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
             double m = 0.0;
             for (double v : diag_.ctrl.throttle) m += v * 0.25;
             const double a = (cfg_.rates.control_us * 1e-6) / kHoverTau;
-            if (std::isfinite(m) && m > 0.0) {
+            // only near hover: pressed into the ground after touchdown the controller
+            // throttles down, and learning that as "hover" would hide the contact from the
+            // land detector (the ratio back at 1 within a second)
+            if (std::isfinite(m) && m > 0.0 && std::fabs(m - hover_u_) < kHoverBand * hover_u_) {
                 hover_u_ += a * (m - hover_u_);
                 for (int k = 0; k < 4; ++k) hover_rotor_[k] += a * (diag_.ctrl.throttle[k] - hover_rotor_[k]);
             }

@@ -71,8 +71,14 @@ StartResult Mission::start(const Description &d, const Input &in)
     out_.success = false;
     out_.loaded = false;
     out_.load_mass = 0.0;
-    m_valid_ = false;
-    m_base_ = 0.0;
+    load_.reset();
+    load_cfg_.tau = cfg_.load_tau;
+    load_cfg_.on_frac = cfg_.load_fraction;
+    load_cfg_.off_frac = 0.5 * cfg_.load_fraction;
+    load_cfg_.gravity = cfg_.gravity;
+    carried_load_ = 0.0;
+    degraded_t_ = 0.0;
+    seen_n_ = 0;
     link_lost_t_ = 0.0;
     abort_req_ = false;
     enter(Phase::Takeoff, in);
@@ -232,9 +238,18 @@ void Mission::begin_abort(Abort why, const Input &in)
 
 void Mission::abort_step(int from, const Input &in)
 {
-    const bool trusted = out_.abort != Abort::EstimatorFault && estimate_ok(in);
+    // after an estimator fault the app judges only the vertical channel (that is all the
+    // set-down, unhook and climb need) and the sidestep is a short move relative to the
+    // estimate where it stands: a drifting fix moves little in the seconds it takes, and
+    // landing straight down over the pallet is what tips the vehicle over
+    const bool trusted = estimate_ok(in);
     const double z_set = d_.pallet[2] + d_.hook_in_loop + d_.hook_drop;  // the pallet's ground, flat
     const bool hook_in_loop = abort_hook_in_loop_;
+    if (out_.abort == Abort::EstimatorFault && trusted) {
+        // the app has held the estimate, not this setpoint, since the fault: start from there
+        out_.pos[0] = in.pos[0];
+        out_.pos[1] = in.pos[1];
+    }
     const double dx = out_.pos[0] - pallet_xy_[0], dy = out_.pos[1] - pallet_xy_[1];
     const bool over_pallet = std::sqrt(dx * dx + dy * dy) < cfg_.clear_radius;
     double g[3] = {out_.pos[0], out_.pos[1], out_.pos[2]};
@@ -264,8 +279,15 @@ void Mission::abort_step(int from, const Input &in)
     case kSidestep: {
         // to clear_radius from the pallet on the -x_B side (the vehicle heads out_.yaw)
         const double ux = -std::cos(out_.yaw), uy = -std::sin(out_.yaw);
-        g[0] = pallet_xy_[0] + cfg_.clear_radius * ux;
-        g[1] = pallet_xy_[1] + cfg_.clear_radius * uy;
+        if (out_.abort == Abort::EstimatorFault) {  // relative: clear_radius beyond where we believe it is
+            const double along = dx * ux + dy * uy;
+            const double go = cfg_.clear_radius - (along > 0.0 ? along : 0.0);
+            g[0] = out_.pos[0] + go * ux;
+            g[1] = out_.pos[1] + go * uy;
+        } else {
+            g[0] = pallet_xy_[0] + cfg_.clear_radius * ux;
+            g[1] = pallet_xy_[1] + cfg_.clear_radius * uy;
+        }
         set_leg(g, d_.speed_hook);
         break;
     }
@@ -274,28 +296,6 @@ void Mission::abort_step(int from, const Input &in)
         set_leg(g, cfg_.land_speed);
         break;
     }
-}
-
-void Mission::update_load(const Input &in, double dt)
-{
-    const double den = cfg_.gravity + in.accel_z;
-    if (std::isfinite(in.thrust_z) && std::isfinite(in.accel_z) && den > 0.1 * cfg_.gravity) {
-        const double m = in.thrust_z / den;
-        if (!m_valid_) {
-            m_filt_ = m;
-            m_valid_ = true;
-        } else {
-            m_filt_ += (m - m_filt_) * dt / (cfg_.load_tau + dt);
-        }
-    }
-    const bool have_base = out_.phase >= Phase::Lift && out_.phase <= Phase::Return;
-    out_.load_mass = have_base && m_valid_ ? m_filt_ - m_base_ : 0.0;
-    if (in.load_flag >= 0)
-        out_.loaded = in.load_flag == 1;
-    else if (have_base || out_.phase == Phase::AbortHold || out_.phase == Phase::AbortLand)
-        out_.loaded = m_valid_ && m_base_ > 0.0 && m_filt_ - m_base_ > cfg_.load_fraction * d_.pallet_mass;
-    else
-        out_.loaded = false;
 }
 
 const Output &Mission::step(const Input &in)
@@ -324,11 +324,20 @@ const Output &Mission::step(const Input &in)
         pallet_xy_[1] = in.pos[1];
     }
 
+    // degraded but flyable: hold the setpoint where it is, advance nothing, let no
+    // timeout run; an estimate that stays degraded too long aborts (with a usable one)
+    const bool degraded = est && in.degraded && p != Phase::Land && p != Phase::AbortHold && p != Phase::AbortLand;
+    degraded_t_ = degraded ? degraded_t_ + dt : 0.0;
+    if (degraded) {
+        const uint64_t pause = static_cast<uint64_t>(dt * 1e6);
+        phase_t0_us_ = phase_t0_us_ + pause < in.now_us ? phase_t0_us_ + pause : in.now_us;
+    }
+
     if (p != Phase::AbortHold && p != Phase::AbortLand) {
         link_lost_t_ = in.link_ok ? 0.0 : link_lost_t_ + dt;
         if (abort_req_) {
             begin_abort(Abort::Command, in);
-        } else if (!est) {
+        } else if (!est || degraded_t_ > cfg_.degraded_max_s) {
             begin_abort(Abort::EstimatorFault, in);
         } else if (link_lost_t_ > cfg_.link_timeout && p != Phase::Land) {
             begin_abort(Abort::LinkLoss, in);
@@ -339,6 +348,11 @@ const Output &Mission::step(const Input &in)
         abort_req_ = false;
     }
 
+    if (degraded && degraded_t_ <= cfg_.degraded_max_s) {
+        for (double &v : out_.vel) v = 0.0;
+        dwell_t_ = 0.0;
+        return out_;
+    }
     const bool at_goal = move_setpoint(dt);
     const bool joints_at = slew_joints(dt);
     const bool joints_settled = joints_at && std::fabs(in.joints[0] - joint_goal_[0]) < cfg_.joint_tol &&
@@ -358,7 +372,7 @@ const Output &Mission::step(const Input &in)
         break;
     case Phase::LowerHook:
         if (dwell(joints_settled && fine, dt, cfg_.hook_dwell)) {
-            m_base_ = m_filt_;   // the empty-hook baseline of the supported mass
+            load_.take_baseline();   // the empty-hook baseline of the supported mass
             enter(Phase::Lift, in);
         }
         break;
@@ -369,10 +383,11 @@ const Output &Mission::step(const Input &in)
             begin_abort(Abort::NotCaught, in);
         break;
     case Phase::Carry:
+        if (out_.loaded && out_.load_mass > carried_load_) carried_load_ = out_.load_mass;
         if (dwell(arrived, dt, cfg_.carry_dwell)) enter(Phase::Place, in);
         break;
     case Phase::Place:
-        if (dwell(fine && !out_.loaded, dt, cfg_.fine_dwell)) {
+        if (placed(in, at_goal, dt)) {
             pallet_xy_[0] = d_.place[0];  // set down where it was to go
             pallet_xy_[1] = d_.place[1];
             enter(Phase::Release, in);
@@ -402,7 +417,7 @@ const Output &Mission::step(const Input &in)
             const bool late = elapsed(in) > timeout_;   // a step that cannot finish gives way
             if (!est)
                 abort_step(kDescend, in);
-            else if (sub_ == kSetDown && (dwell(fine && !out_.loaded, dt, cfg_.fine_dwell) || late))
+            else if (sub_ == kSetDown && (placed(in, at_goal, dt) || late))
                 abort_step(kUnhook, in);
             else if (sub_ == kUnhook && (dwell(joints_settled, dt, cfg_.hook_dwell) || late))
                 abort_step(kClimb, in);
@@ -414,17 +429,7 @@ const Output &Mission::step(const Input &in)
         }
         [[fallthrough]];
     case Phase::Land: {
-        bool landed = false;
-        if (est) {
-            const bool still = std::fabs(in.vel[2]) < cfg_.landed_vz;
-            const bool down = in.pos[2] < ground_z_ + 0.05;
-            const bool blocked = out_.pos[2] < in.pos[2] - 0.15;   // something under us higher than home
-            landed_t_ = still && (down || blocked) ? landed_t_ + dt : 0.0;
-            landed = landed_t_ >= cfg_.landed_time;
-        } else {
-            landed = elapsed(in) > timeout_;   // blind: give the descent its time, then stop
-        }
-        if (landed) {
+        if (landed(in, est, dt)) {
             out_.success = out_.phase == Phase::Land;
             for (double &v : out_.vel) v = 0.0;
             enter(Phase::Done, in);

@@ -38,7 +38,11 @@
 // load_fraction * pallet_mass. Relative, so unknown vehicle-mass errors cancel.
 #pragma once
 
+#include <cmath>
+
 #include <cstdint>
+
+#include "mission/load_detector.h"
 
 namespace ah::mission {
 
@@ -46,6 +50,10 @@ enum class Phase : uint8_t {
     Idle, Takeoff, FlyToPallet, Descend, LowerHook, Lift, Carry, Place, Release, Return, Land, Done,
     AbortHold, AbortLand,
 };
+
+// The estimate as the mission sees it: Ok, Degraded (usable, but no phase advances on
+// it: Input::degraded) or Lost (Input::est_ok false: abort, vertical legs only).
+enum class Health : uint8_t { Ok, Degraded, Lost };
 
 enum class Abort : uint8_t { None, Command, EstimatorFault, LinkLoss, Timeout, NotCaught, NotPlaced };
 
@@ -87,6 +95,17 @@ struct Config {
     // the stowed hook over the pallet and its loop before the sidestep
     double clear_radius = 0.35;                   // [m], horizontal, vehicle CoM to pallet centre
     double clear_climb = 0.20;                    // [m] above the set-down height
+    // the estimate degraded but flyable (Input::degraded): the mission holds where it is
+    // (no phase advances, timeouts paused) for at most this long, then aborts [s]
+    double degraded_max_s = 12.0;
+    // placed: the hook geometry puts the pallet's bottom within this of the place
+    // surface (base height - hook_drop - hook_in_loop) while the load has dropped [m]
+    double place_z_tol = 0.03;
+    double place_dwell = 0.5;                     // [s]
+    // the seen pallet (observe_pallet): a re-plan farther than tol_pos during Descend
+    // climbs back into FlyToPallet; measurements averaged over this many frames
+    int seen_frames = 8;
+    double seen_yaw_min = 0.05;                   // [rad] heading changes smaller than this are noise
 };
 
 struct Input {
@@ -99,6 +118,15 @@ struct Input {
     double thrust_z = 0.0;           // vertical component of the collective thrust [N]
     double accel_z = 0.0;            // estimated vertical acceleration [m/s^2] (0: unknown)
     int load_flag = -1;              // hook-loaded sensor: -1 none, 0 empty, 1 loaded
+    // measured vertical specific force in {W} (IMU f_B rotated by the attitude) [m/s^2];
+    // NaN: not measured, g + accel_z is used
+    double f_wz = NAN;
+    double tau_j2 = NAN;             // joint 2 torque from its servo current [N m] (NaN: none)
+    double lever_j2 = 0.0;           // l_2 sin(theta_2): joint 2's lever on a vertical pull at the hook [m]
+    // the estimate is usable but not good enough to progress on (est_ok stays true)
+    bool degraded = false;
+    // the estimator-independent land detector: -1 none (the estimate decides), 0 flying, 1 landed
+    int ground_contact = -1;
 };
 
 struct Output {
@@ -126,6 +154,11 @@ public:
     const Output &output() const { return out_; }
     Phase phase() const { return out_.phase; }
     static bool valid(const Description &d);
+    // The pallet as the camera sees it now (LANDING_TARGET, {W}): before the hook goes
+    // down (Takeoff, FlyToPallet, Descend) the approach is re-planned onto it; ignored after.
+    // True when it moved the plan.
+    bool observe_pallet(const double pos[3], double yaw, const Input &in);
+    const Description &description() const { return d_; }
     // The descent rate of Land / AbortLand legs entered from now on (the LAND_SPEED
     // parameter, shared with LAND mode); non-positive or non-finite values are ignored.
     void set_land_speed(double v)
@@ -150,6 +183,8 @@ private:
     enum AbortStep : int { kSetDown = 0, kUnhook = 1, kClimb = 2, kSidestep = 3, kDescend = 4 };
     void abort_step(int from, const Input &in);
     void update_load(const Input &in, double dt);
+    bool placed(const Input &in, bool at_goal, double dt);
+    bool landed(const Input &in, bool est, double dt);
     double elapsed(const Input &in) const;
 
     Config cfg_;
@@ -163,8 +198,12 @@ private:
     double dwell_t_ = 0.0;
     double link_lost_t_ = 0.0;
     double landed_t_ = 0.0;
-    double m_filt_ = 0.0, m_base_ = 0.0;
-    bool m_valid_ = false;
+    LoadDetector load_;
+    LoadConfig load_cfg_;
+    double carried_load_ = 0.0;       // the load measured while carrying [kg]
+    double degraded_t_ = 0.0;
+    double seen_sum_[3] = {0, 0, 0};  // running mean of the seen pallet (x, y, heading offset)
+    int seen_n_ = 0;
     int sub_ = 0;                    // step within a phase
     Phase abort_from_ = Phase::Idle; // the phase an abort interrupted
     bool abort_hook_in_loop_ = false; // ... with the hook possibly in the loop (decided then)

@@ -128,17 +128,28 @@ def summarize(spec_json: dict[str, Any], rows: dict[int, dict[str, Any]], wall_s
     run_wall = sum(r[WALL_COLUMN] for r in rows.values())
     return {
         "scenario": spec_json["scenario"], "sitl": spec_json["sitl"], "seed": spec_json["seed"],
-        "vary": spec_json["vary"], "runs": n, "successes": ok, "success_rate": ok / n if n else None,
+        "vary": spec_json["vary"], "perturbations": spec_json.get("perturb") or {}, "runs": n, "successes": ok, "success_rate": ok / n if n else None,
         "success_rate_wilson_95": [lo, hi],
         "crashes": sum(r["reason"].startswith("crash") for r in failed),
         "errors": sum(r["reason"].startswith("error:") for r in failed),
         "place_error_max_m": max(placed) if placed else None,
         "place_error_mean_m": sum(placed) / len(placed) if placed else None,
         "failures": [{"run": r["run"], "seed": r["seed"], "reason": r["reason"]} for r in failed],
+        "failure_reasons": _reason_counts(failed),
         "wall_s": wall_s, "run_wall_s_total": run_wall, "engine": engine, "workers": workers,
         "runs_this_session": runs_now, "runs_per_s": runs_now / wall_s if wall_s > 0 and runs_now else None,
         "pass": bool(n and ok >= math.ceil(0.95 * n)),
     }
+
+
+def _reason_counts(failed: list[dict[str, Any]]) -> dict[str, int]:
+    """How many failed runs gave each reason, its figures in brackets left out (so the
+    same cause with another tilt or time counts once)."""
+    out: dict[str, int] = {}
+    for r in failed:
+        key = r["reason"].split(" (", 1)[0] or "unknown"
+        out[key] = out.get(key, 0) + 1
+    return dict(sorted(out.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:

@@ -85,7 +85,13 @@ def _pick_and_place(spec: CampaignSpec, seed: int, draws: dict[str, float]) -> t
             cfg.camera_att_sigma *= noise
             cfg.gyro_sigma *= noise
             cfg.accel_sigma *= noise
-        res = run_mission(MissionPlan(pallet=pallet, pallet_yaw=draws["pallet_yaw_rad"]), cfg)
+        plan = MissionPlan(pallet=pallet, pallet_yaw=draws["pallet_yaw_rad"])
+        on_step = None
+        if spec.perturb:
+            from ..sim.perturb import apply as apply_perturbations
+
+            on_step = apply_perturbations(draws, cfg, plan, seed)
+        res = run_mission(plan, cfg, on_step=on_step)
         reason = "" if res["success"] else mission_cause(res)
         return bool(res["success"]), reason, float(res["place_error_m"]), float(res["duration_s"])
     from ..sim.closed_loop import run_mission

@@ -45,6 +45,8 @@ class CampaignSpec:
     vary: dict[str, tuple[float, float]] = field(default_factory=dict)
     sitl: bool = False            # firmware in the loop (Sitl) instead of the closed loop without it
     hover_s: float = 4.0          # hover scenario: seconds of the RMS window (after runner.HOVER_SETTLE_S)
+    # perturbations of the firmware-in-the-loop run (aerohook.sim.perturb.Perturbations.to_dict())
+    perturb: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> "CampaignSpec":
         if self.scenario not in SCENARIOS:
@@ -53,6 +55,16 @@ class CampaignSpec:
             raise SpecError(f"--runs must be >= 1, got {self.runs}")
         if self.sitl and not SCENARIOS[self.scenario][1]:
             raise SpecError(f"campaign scenario {self.scenario!r} has no firmware-in-the-loop (--sitl) variant")
+        if self.perturb:
+            from ..sim.perturb import Perturbations, PerturbError
+
+            if not (self.sitl and SCENARIOS[self.scenario][0]):
+                raise SpecError("--wind, --gyro-bias-step, --camera-* and --pallet-offset perturb the firmware-in-the-"
+                                "loop pick-and-place: use them with --scenario pick_and_place --sitl")
+            try:
+                Perturbations.from_dict(self.perturb)
+            except (PerturbError, TypeError) as exc:
+                raise SpecError(str(exc)) from None
         for name, (lo, hi) in self.vary.items():
             if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
                 raise SpecError(f"--vary {name}: need finite LO <= HI, got {lo}:{hi}")
@@ -161,4 +173,8 @@ def draw(spec: CampaignSpec, run: int) -> dict[str, float]:
         if name == "wind":
             out["wind_heading_rad"] = heading
         out[name] = value
+    if spec.perturb:
+        from ..sim.perturb import Perturbations, draw_perturbations
+
+        out.update(draw_perturbations(Perturbations.from_dict(spec.perturb), spec.seed, run))
     return out

@@ -1,6 +1,7 @@
 """``aerohook bench dynamics``: median ns per call of the dynamics (C loops and Python wrappers).
 ``aerohook bench sitl``: simulated seconds per wall second of the lockstep SITL at 1 kHz
 (median of --runs flights of --duration s) and the per-step cost breakdown.
+``aerohook bench robust``: pick-and-place success / crashes per perturbation (aerohook.campaign.perturb_bench).
 ``aerohook bench vision``: marker detection fps at 2328x1748 and 1164x874, raw ArucoDetector vs. the
 whole vision pipeline vs. region-of-interest tracking (aerohook.vision.bench)."""
 from __future__ import annotations
@@ -12,9 +13,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmarks: `aerohook bench dynamics` (ABA, RNEA, Euler-Lagrange, plant step), "
                                      "`aerohook bench sitl` (lockstep SITL speed and per-step breakdown), "
                                      "`aerohook bench vision` (marker detection fps, pipeline overhead, tracking)")
-    p.add_argument("what", choices=["dynamics", "sitl", "vision", "bindings", "campaign"],
+    p.add_argument("what", choices=["dynamics", "sitl", "vision", "bindings", "campaign", "robust"],
                    help="which benchmark (bindings: aerohook.dynamics against pinocchio per call, and the batch API; "
-                        "campaign: runs per second on 1 and 2 local workers and a 2-worker Dask LocalCluster)")
+                        "campaign: runs per second on 1 and 2 local workers and a 2-worker Dask LocalCluster; "
+                        "robust: the firmware-in-the-loop pick-and-place per perturbation, "
+                        "`python -m aerohook.campaign.perturb_bench --help` for its options)")
     p.add_argument("--reps", type=int, default=15, help="batches; the median is reported")
     p.add_argument("--calls", type=int, default=2000, help="calls per batch (C loops; Python uses a quarter)")
     p.add_argument("--duration", type=float, default=10.0, help="sitl: simulated seconds per run")
@@ -34,6 +37,9 @@ def run(args: argparse.Namespace) -> int:
     if args.what == "bindings":
         from .. import bench_bindings
         return bench_bindings.main(["--reps", str(args.reps), "--calls", str(max(1, args.calls // 4))])
+    if args.what == "robust":
+        from ..campaign import perturb_bench
+        return perturb_bench.main(["--runs", str(args.runs if args.runs != 3 else 20), "--seed", str(args.seed or 19)])
     if args.what == "campaign":
         from ..campaign import bench as campaign_bench
         return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8)])

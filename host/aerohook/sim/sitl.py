@@ -126,6 +126,8 @@ class SitlConfig:
     # camera faults of the marker camera model (ah_sens_camera): frames lost / the marker's z axis flipped
     camera_p_drop: float = 0.0
     camera_p_flip: float = 0.0
+    # the companion's frames arrive this long after their exposure, stamped with it (usec) [s]
+    camera_latency_s: float = 0.0
     # the firmware controller's feed-forward bits (AH_UAM_FF_BASE 1 | AH_UAM_FF_JOINT 2); None: as set up (both)
     feedforward: int | None = None
     # firmware parameters (params.toml [[tunable]] names) set over MAVLink PARAM_SET before the
@@ -289,6 +291,9 @@ class Sitl:
             self.lib.ah_app_set_feedforward(c.feedforward)
         self._cam = self._camera_fault_model(c)
         self.camera_frames = {"sent": 0, "dropped": 0, "flipped": 0}
+        if not (math.isfinite(c.camera_latency_s) and c.camera_latency_s >= 0.0):
+            raise ValueError(f"SitlConfig.camera_latency_s must be finite and >= 0, got {c.camera_latency_s!r}")
+        self._cam_late: list[tuple[int, bytes]] = []  # (due t_us, frame) while the latency holds them
         self._next_cam_us = 0
         self._next_hb_us = 0
         self._steps = 0
@@ -454,7 +459,15 @@ class Sitl:
         self.camera_frames["sent"] += 1
         p_ned, rpy = _camera_pose_ned(p, q)
         m = self.pi.vision_position_estimate_encode(self.t_us, *p_ned, *rpy, _CAMERA_COV, 0)
-        self.send(LINK_COMPANION, m.pack(self.pi))
+        if c.camera_latency_s > 0.0:  # stamped at the exposure, delivered late
+            self._cam_late.append((self.t_us + int(round(c.camera_latency_s * 1e6)), bytes(m.pack(self.pi))))
+        else:
+            self.send(LINK_COMPANION, m.pack(self.pi))
+
+    def _camera_deliver(self) -> None:
+        late = self._cam_late
+        while late and late[0][0] <= self.t_us:
+            self.send(LINK_COMPANION, late.pop(0)[1])
 
     @staticmethod
     def _camera_fault_model(c: SitlConfig):
@@ -537,6 +550,8 @@ class Sitl:
         tr = self.truth
         self._set_chips(tr)
         self._camera(tr)
+        if self._cam_late:
+            self._camera_deliver()
         self._gcs()
         if c.state_source == "truth":
             self.lib.ah_app_set_external_state(tr.xi.tolist(), tr.nu.tolist())
