@@ -5,6 +5,9 @@
 // parks the arm (joint targets to the hanging pose, the thesis's theta = 0) and aborts
 // a running mission. Every threshold is a parameter (params.toml FS_*, LD_*).
 #include <cmath>
+#ifdef AH_DEBUG_LD
+#include <cstdio>
+#endif
 
 #include "app/flight_app.h"
 #include "mavlink/failsafe.h"
@@ -14,7 +17,7 @@ namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
 constexpr double kHoverTau = 1.0;                     // [s] low-pass of the hover throttle
-constexpr double kHoverBand = 0.2;                    // learnt only within this fraction of it
+constexpr double kHoverBand = 0.1;                    // learnt only within this fraction of it
 constexpr double kG = 9.80665;
 
 double pr_ceiling(const mav::Params &pr) { return pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0; }
@@ -87,6 +90,9 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
         li.gyro[k] = o.imu.gyro[k];
     }
     land_det_.update(lc, li);
+#ifdef AH_DEBUG_LD
+    if (armed && now_us % 250000 < 3000) fprintf(stderr, "LD t=%u frac=%.3f hover=%.2f u=%.2f camok_age=%.3f vz=%.3f imu=%d f=%.2f %.2f %.2f w=%.3f %.3f %.3f landed=%d still_s=%.2f\n", now_us, li.thrust_frac, hover_u_, u_mean, li.cam_age_s, land_det_.cam_vz(), li.imu_ok, li.accel[0], li.accel[1], li.accel[2], li.gyro[0], li.gyro[1], li.gyro[2], land_det_.landed(), lc.still_s);
+#endif
 
     in.safety.landed = land_det_.landed();
     in.safety.imu_lost = ms.imu_lost;
