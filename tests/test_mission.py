@@ -216,7 +216,7 @@ def abort_then_land(m: Mission, v: Vehicle, cause: str, pallet_xy=None, hook_in_
                         else pallet_xy if pallet_xy is not None else d["pallet"][:2], dtype=float)
     z_set = d["pallet"][2] + d["hook_in_loop"] + d["hook_drop"]
     near = np.hypot(*(start[:2] - pallet)) < cfg["clear_radius"]
-    if not (near or hook_in_loop) or cause == "estimator_fault":
+    if not (near or hook_in_loop):
         assert np.allclose(xy, start[:2])   # straight down
     else:
         moved = [i for i in range(len(land)) if not np.allclose(xy[i], start[:2])]
@@ -282,7 +282,9 @@ def test_estimator_fault_and_invalid_estimates_abort():
             v.pos = np.array([1.0, 0.0, 1.0])
         assert o.phase == "abort_hold" and o.abort == "estimator_fault"
         assert np.all(np.isfinite(o.position))
-        abort_then_land(m, v, "estimator_fault")
+        # the height is still usable: the carried pallet is set down, the hook swung out and
+        # the vehicle moves clear of it (relative to the estimate) before it descends
+        abort_then_land(m, v, "estimator_fault", pallet_xy="under", hook_in_loop=True)
 
 
 def test_a_carried_pallet_is_not_let_go_on_abort():

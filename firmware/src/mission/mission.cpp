@@ -74,9 +74,8 @@ StartResult Mission::start(const Description &d, const Input &in)
     load_.reset();
     load_cfg_.tau = cfg_.load_tau;
     load_cfg_.on_frac = cfg_.load_fraction;
-    load_cfg_.off_frac = 0.5 * cfg_.load_fraction;
+    load_cfg_.off_frac = 0.6 * cfg_.load_fraction;
     load_cfg_.gravity = cfg_.gravity;
-    carried_load_ = 0.0;
     degraded_t_ = 0.0;
     seen_n_ = 0;
     link_lost_t_ = 0.0;
@@ -383,7 +382,6 @@ const Output &Mission::step(const Input &in)
             begin_abort(Abort::NotCaught, in);
         break;
     case Phase::Carry:
-        if (out_.loaded && out_.load_mass > carried_load_) carried_load_ = out_.load_mass;
         if (dwell(arrived, dt, cfg_.carry_dwell)) enter(Phase::Place, in);
         break;
     case Phase::Place:

@@ -200,7 +200,6 @@ private:
     double landed_t_ = 0.0;
     LoadDetector load_;
     LoadConfig load_cfg_;
-    double carried_load_ = 0.0;       // the load measured while carrying [kg]
     double degraded_t_ = 0.0;
     double seen_sum_[3] = {0, 0, 0};  // running mean of the seen pallet (x, y, heading offset)
     int seen_n_ = 0;

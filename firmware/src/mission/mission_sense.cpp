@@ -43,16 +43,15 @@ void Mission::update_load(const Input &in, double dt)
 
 // Placed: the hook geometry says the pallet's bottom is down on the place surface
 // (base height - hook_drop - hook_in_loop within place_z_tol of it, with the setpoint
-// at its goal) and the load has dropped with it (the hysteresis says empty, or less
-// than half of what was carried remains), for place_dwell. No fine horizontal hold
+// at its goal) and the load has dropped with it (the hysteresis says empty), for
+// place_dwell. No fine horizontal hold
 // is asked for: the pallet is down where it is, wind or not.
 bool Mission::placed(const Input &in, bool at_goal, double dt)
 {
     const double surface = (out_.phase == Phase::Place ? d_.place[2] : d_.pallet[2]);
     const double bottom = in.pos[2] - d_.hook_drop - d_.hook_in_loop;
     const bool down = at_goal && std::fabs(bottom - surface) < cfg_.place_z_tol && std::fabs(in.vel[2]) < cfg_.tol_vel;
-    const bool dropped = !out_.loaded || (carried_load_ > 0.0 && out_.load_mass < 0.5 * carried_load_);
-    return dwell(down && dropped, dt, cfg_.place_dwell);
+    return dwell(down && !out_.loaded, dt, cfg_.place_dwell);
 }
 
 // Landed: with the app's estimator-independent land detector (thrust low, no vertical
