@@ -357,7 +357,19 @@ const Output &Mission::step(const Input &in)
     const bool joints_settled = joints_at && std::fabs(in.joints[0] - joint_goal_[0]) < cfg_.joint_tol &&
                                 std::fabs(in.joints[1] - joint_goal_[1]) < cfg_.joint_tol;
     const bool arrived = at_goal && est && near(in, leg_.goal, cfg_.tol_pos, cfg_.tol_vel);
-    const bool fine = at_goal && est && near(in, leg_.goal, cfg_.fine_pos, cfg_.fine_vel);
+    // fine: the position error and velocity low-passed over fine_tau inside the fine
+    // tolerance (gusts and turbulence shake the instantaneous values by centimetres while
+    // the mean sits on the goal; in still air the two agree)
+    const double a_f = dt > 0.0 ? dt / (cfg_.fine_tau + dt) : 0.0;
+    double e2 = 0.0, v2 = 0.0;
+    for (int j = 0; j < 3; ++j) {
+        fine_e_[j] += a_f * (in.pos[j] - leg_.goal[j] - fine_e_[j]);
+        fine_v_[j] += a_f * (in.vel[j] - fine_v_[j]);
+        e2 += fine_e_[j] * fine_e_[j];
+        v2 += fine_v_[j] * fine_v_[j];
+    }
+    const bool fine = at_goal && est && near(in, leg_.goal, cfg_.fine_gate * cfg_.fine_pos, cfg_.fine_gate * cfg_.fine_vel) &&
+                      e2 < cfg_.fine_pos * cfg_.fine_pos && v2 < cfg_.fine_vel * cfg_.fine_vel;
 
     switch (out_.phase) {
     case Phase::Takeoff:

@@ -78,6 +78,8 @@ struct Config {
     double tol_pos = 0.10, tol_vel = 0.15;        // transit arrival [m], [m/s]
     double fine_pos = 0.012, fine_vel = 0.03;     // hover before lowering / setting down
     double fine_dwell = 1.0;                      // time inside the fine tolerance [s]
+    double fine_tau = 0.4;                        // low-pass of the error the fine tolerance judges [s]
+    double fine_gate = 3.0;                       // the instantaneous error within this many tolerances too
     double carry_dwell = 2.0;                     // settle the swinging pallet above the place point [s]
     double hook_dwell = 1.0;                      // arm settled after a swing [s]
     double joint_tol = 0.05;                      // [rad]
@@ -201,6 +203,7 @@ private:
     LoadDetector load_;
     LoadConfig load_cfg_;
     double degraded_t_ = 0.0;
+    double fine_e_[3] = {0, 0, 0}, fine_v_[3] = {0, 0, 0};  // low-passed error / velocity (fine)
     double seen_sum_[3] = {0, 0, 0};  // running mean of the seen pallet (x, y, heading offset)
     int seen_n_ = 0;
     int sub_ = 0;                    // step within a phase
