@@ -1,9 +1,9 @@
-"""Cascaded flight controller of the C core (shared_c/src/ah_control.c)."""
+"""Cascaded flight controller of the C core (shared_c/src/flight/ah_control.c)."""
 from __future__ import annotations
 
 import numpy as np
 
-from ._ffi import check, dptr, f64, ffi, lib
+from .core.ffi import check, dptr, f64, ffi, lib
 from .params import Params, default
 
 __all__ = ["Controller"]

@@ -1,4 +1,4 @@
-"""The UAM state estimator (thesis section 5.2, shared_c/src/ah_est*.c) from Python.
+"""The UAM state estimator (thesis section 5.2, shared_c/src/flight/ah_est*.c) from Python.
 
 ``Estimator`` is a thin wrapper over one C ``ah_est_t`` and its ``ah_est_params_t``:
 
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import ffi, lib
+from .core.ffi import ffi, lib
 
 __all__ = ["Estimator", "SENSORS", "FAULTS", "N"]
 

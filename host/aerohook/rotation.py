@@ -1,4 +1,4 @@
-"""Quaternion and rotation functions of the C core (shared_c/src/ah_rotation.c).
+"""Quaternion and rotation functions of the C core (shared_c/src/flight/ah_rotation.c).
 
 Conventions (SPEC section 3): q = [w, x, y, z], Hamilton product, q maps body to
 world, omega in the body frame. Every function takes array-likes and returns new
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._ffi import check, dptr, ffi, lib
+from .core.ffi import check, dptr, ffi, lib
 
 __all__ = [
     "mul", "conj", "normalize", "rotate", "rotate_inv", "to_matrix", "from_matrix", "xi",

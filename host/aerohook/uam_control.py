@@ -1,4 +1,4 @@
-"""Manipulator-aware flight + arm controller of the C core (shared_c/src/ah_uam_ctrl.c).
+"""Manipulator-aware flight + arm controller of the C core (shared_c/src/flight/ah_uam_ctrl.c).
 
 One ``step`` per control period: estimated state (xi, nu) and setpoints (base
 position / yaw, joint targets) in; rotor throttles [%], Dynamixel goal currents [A]
@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ._ffi import check, dptr, f64, ffi, lib
+from .core.ffi import check, dptr, f64, ffi, lib
 from .params import Params, default
 
 __all__ = ["UamController", "UamCommand"]
