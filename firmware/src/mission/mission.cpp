@@ -280,7 +280,7 @@ void Mission::abort_step(int from, const Input &in)
         const double ux = -std::cos(out_.yaw), uy = -std::sin(out_.yaw);
         if (out_.abort == Abort::EstimatorFault) {  // relative: clear_radius beyond where we believe it is
             const double along = dx * ux + dy * uy;
-            const double go = cfg_.clear_radius - (along > 0.0 ? along : 0.0);
+            const double go = cfg_.clear_radius - along > 0.0 ? cfg_.clear_radius - along : 0.0;
             g[0] = out_.pos[0] + go * ux;
             g[1] = out_.pos[1] + go * uy;
         } else {
