@@ -244,7 +244,7 @@ void Mission::abort_step(int from, const Input &in)
     const bool trusted = estimate_ok(in);
     const double z_set = d_.pallet[2] + d_.hook_in_loop + d_.hook_drop;  // the pallet's ground, flat
     const bool hook_in_loop = abort_hook_in_loop_;
-    if (out_.abort == Abort::EstimatorFault && trusted) {
+    if (out_.abort == Abort::EstimatorFault && trusted && from == kSetDown) {
         // the app has held the estimate, not this setpoint, since the fault: start from there
         out_.pos[0] = in.pos[0];
         out_.pos[1] = in.pos[1];
