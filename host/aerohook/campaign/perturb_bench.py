@@ -26,7 +26,7 @@ __all__ = ["CONDITIONS", "run", "main"]
 
 BIAS_STEP_AT_S = 19.5   # mid-carry of the nominal mission (carry ~16.9 s to ~22.8 s)
 
-# condition -> Perturbations fields (the "Done when" list)
+# condition -> Perturbations fields: each perturbation alone at the strength the stack must hold
 CONDITIONS: dict[str, dict[str, Any]] = {
     "nominal": {},
     "gusts 3 m/s + turbulence 1 m/s + gust 3 m/s": {"wind": (3.0, 1.0, 3.0)},
