@@ -1,7 +1,7 @@
 """LAND on an estimate that has failed high: the camera (the companion's frames, sent
-here by the test) drifts 0.7 m downwards over 3 s in hover, slowly enough that the
+here by the test) drifts 0.7 m downwards over 10 s in hover, slowly enough that the
 estimator follows it, so the firmware believes it is 0.7 m lower than it is. Then LAND
-(MAV_CMD_NAV_LAND). With the estimate's "near the arming height" as touchdown the
+(MAV_CMD_NAV_LAND) while it still drifts. With the estimate's "near the arming height" as touchdown the
 rotors went to idle 0.7 m up; with the estimator-independent land detector (collective
 low, still) they idle only on the ground. Judged on the World's truth: the vehicle is
 on its feet when it disarms, and its first touch of the ground is slower than 1 m/s
@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 FEET_BELOW_COM = 0.33   # params.toml [landing_gear] feet z
-DRIFT_M, DRIFT_FROM, DRIFT_S, LAND_AT, END = 0.7, 4.5, 3.0, 9.0, 22.0
+DRIFT_M, DRIFT_FROM, DRIFT_S, LAND_AT, END = 0.7, 4.5, 10.0, 12.0, 26.0
 ARM_AT, CLIMB = 1.0, 0.5
 MAV_CMD_NAV_LAND = 21
 
@@ -61,4 +61,4 @@ def test_a_drifted_estimate_never_disarms_in_the_air():
     # disarmed on its feet (CoM at the feet's height), not in the air
     assert float(sitl.truth.xi[2]) == pytest.approx(FEET_BELOW_COM, abs=0.05)
     assert max(armed_heights) > 1.5        # the drift did lift it: the firmware believed 0.7 m less
-    assert believed_low_by > 0.5           # when LAND began
+    assert believed_low_by > 0.4           # when LAND began
