@@ -64,7 +64,10 @@ void LandDetector::update(const LandConfig &c, const LandInputs &in)
     } else {
         still = false;
     }
-    if (in.imu_ok && cam_ok) still = still && std::sqrt(w2) < c.rate_still;
+    // with the camera's height rate as the motion source the IMU still vetoes: a body
+    // rate, or a specific force away from g (a vehicle sinking on a low collective feels
+    // f < g; one pressed onto the ground feels f = g) is no stillness
+    if (in.imu_ok && cam_ok) still = still && std::sqrt(w2) < c.rate_still && std::fabs(f_dev) < 1.0;
     if (in.level_descent && ((descent_seen_ && cam_ok && std::fabs(vz_) < c.vz_still) || impact_seen_)) touchdown_ = true;
     const bool contact = in.level_descent ? touchdown_ : in.thrust_frac < c.low_frac;
     still_s_ = still && contact ? still_s_ + in.dt : 0.0;
