@@ -22,8 +22,13 @@ $(MAVLINK_STAMP): firmware/mavlink/aerohook.xml tools/gen_mavlink.py | $(VENV)/.
 	@touch $@
 mavlink: $(MAVLINK_STAMP)
 
-$(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py
+$(GEN_PARAMS): $(PARAMS_TOML) tools/gen_params_c.py host/aerohook/vehicle_fields.py
 	$(PYTHON) tools/gen_params_c.py $< $@
+
+# the controller's default gains, from the flight tunables of params.toml: kept in the
+# tree (every shared_c build sees it as a header), rewritten when the file changes
+shared_c/include/aerohook/ah_control_defaults.h: $(PARAMS_TOML) tools/gen_params_c.py
+	$(PYTHON) tools/gen_params_c.py --gains $< $@
 
 $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) &: $(PARAMS_TOML) tools/gen_param_table.py
 	$(PYTHON) tools/gen_param_table.py $< $(GEN)

@@ -75,3 +75,72 @@ def test_firmware_defaults_are_generated_from_the_same_file(tmp_path):
     d = params.default().to_dict()
     assert f"p->k_t = {d['rotors']['k_t']!r};" in text
     assert f"p->bodies[0].mass = {d['bodies'][0]['mass']!r};" in text
+
+
+def _scalar_paths(ctype, prefix: str = ""):
+    """Every scalar field of a cffi struct type, as ``bodies[1].com[2]`` (read from the
+    header through cffi, not from the mapping table)."""
+    if ctype.kind == "struct":
+        for name, field in ctype.fields:
+            yield from _scalar_paths(field.type, f"{prefix}.{name}" if prefix else name)
+    elif ctype.kind == "array":
+        for i in range(ctype.length):
+            yield from _scalar_paths(ctype.item, f"{prefix}[{i}]")
+    else:
+        yield prefix
+
+
+def test_the_one_mapping_table_fills_every_field_of_the_vehicle_struct_once():
+    from aerohook.core.ffi import ffi
+    from aerohook.vehicle_fields import assignments
+
+    want = set(_scalar_paths(ffi.typeof("ah_vehicle_t")))
+    got = [field for field, _ in assignments(params.default().to_dict())]
+    assert len(got) == len(set(got)), "a field is assigned twice"
+    assert set(got) == want
+
+
+def test_python_struct_and_firmware_defaults_hold_the_same_numbers(tmp_path):
+    """to_c() and the generated C defaults, compared field by field through the C
+    struct that cffi reads back (the generated file is parsed, not the table)."""
+    import re
+
+    out = tmp_path / "vehicle_default.c"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "gen_params_c.py"),
+                    str(ROOT / "host" / "aerohook" / "data" / "params.toml"), str(out)], check=True)
+    c_values = dict(re.findall(r"p->(\S+) = (\S+);", out.read_text()))
+    p = params.default().to_c()
+    for path, text in c_values.items():
+        obj = p
+        for name, idx in re.findall(r"(\w+)|\[(\d+)\]", path):
+            obj = obj[int(idx)] if idx else getattr(obj, name)
+        assert obj == float(text), path
+    from aerohook.core.ffi import ffi
+
+    assert len(c_values) == len(list(_scalar_paths(ffi.typeof("ah_vehicle_t"))))
+
+
+def test_the_controller_gains_header_is_generated_from_the_parameter_file(tmp_path):
+    """shared_c's default gains are the tunables of params.toml: the header in the tree
+    is what the generator writes from the file now (`make` rewrites it; a hand edit or a
+    stale copy fails here), and each macro is the tunable's default in C units."""
+    import re
+
+    out = tmp_path / "ah_control_defaults.h"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "gen_params_c.py"), "--gains",
+                    str(ROOT / "host" / "aerohook" / "data" / "params.toml"), str(out)], check=True)
+    header = ROOT / "shared_c" / "include" / "aerohook" / "ah_control_defaults.h"
+    assert header.read_text() == out.read_text(), "run: make shared_c/include/aerohook/ah_control_defaults.h"
+    tun = {t["name"]: t["default"] for t in params.default().to_dict()["tunable"]}
+    macros = dict(re.findall(r"#define AH_CTRL_(\w+) (\S+)", out.read_text()))
+    assert float(macros["TILT_MAX"]) == pytest.approx(math.radians(tun["TILT_MAX"]), abs=1e-15)
+    for name, text in macros.items():
+        if name != "TILT_MAX":
+            assert float(text) == tun[name], name
+    assert "ah_control_defaults.h" in (ROOT / "shared_c").joinpath(*_control_c()).read_text()
+
+
+def _control_c() -> tuple[str, ...]:
+    """ah_control.c wherever shared_c/src keeps it (flight/ or flat)."""
+    (path,) = (ROOT / "shared_c" / "src").rglob("ah_control.c")
+    return path.relative_to(ROOT / "shared_c").parts
