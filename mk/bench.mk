@@ -62,8 +62,8 @@ dxl-bench: $(DXL_BENCH)
 
 # ---------------------------------------------------------------- pick-and-place mission
 MISSION_BENCH := $(TGT)/mission_bench.elf
-MISSION_BENCH_SRC := firmware/bench/mission_bench.cpp firmware/src/mission/mission.cpp
-$(MISSION_BENCH): $(MISSION_BENCH_SRC) firmware/src/mission/mission.h $(MPS2_SRC)
+MISSION_BENCH_SRC := firmware/bench/mission_bench.cpp $(sort $(wildcard firmware/src/mission/*.cpp))
+$(MISSION_BENCH): $(MISSION_BENCH_SRC) $(wildcard firmware/src/mission/*.h) $(MPS2_SRC)
 	$(call mps2_objs,$(TGT)/mission_bench)
 	$(ARM)g++ $(CXXSTD) $(WARN) $(ARM_CPU) $(ARM_OPT) -Ifirmware/src $(MISSION_BENCH_SRC) \
 	  $(TGT)/mission_bench/startup.o $(TGT)/mission_bench/counter.o $(TGT_LDFLAGS) -o $@

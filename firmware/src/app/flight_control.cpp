@@ -79,7 +79,9 @@ void FlightApp::control_task(uint32_t now_us)
         // touchdown: near the arming height and still for kLandIdleS -> rotors to idle
         // and the integrators cleared (they wind up against the ground: the allocation
         // then raised the collective to make their torques and lifted the vehicle off)
-        const bool still = !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
+        // (ground contact from the estimator-independent land detector: low thrust, no
+        // vertical acceleration, still; a failed estimate that reads "down" in the air cuts nothing)
+        const bool still = land_det_.landed() && !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
         land_still_s_ = still ? land_still_s_ + cfg_.rates.control_us * 1e-6 : 0.0;
         if (land_still_s_ >= kLandIdleS) land_idle_ = true;
         // the descent rate ramps up at kLandAccel (position, velocity and acceleration

@@ -114,6 +114,8 @@ class SitlConfig:
     # camera faults of the marker camera model (ah_sens_camera): frames lost / the marker's z axis flipped
     camera_p_drop: float = 0.0
     camera_p_flip: float = 0.0
+    # the companion's frames arrive this long after their exposure, stamped with it (usec) [s]
+    camera_latency_s: float = 0.0
     # the firmware controller's feed-forward bits (AH_UAM_FF_BASE 1 | AH_UAM_FF_JOINT 2); None: as set up (both)
     feedforward: int | None = None
     # firmware parameters (params.toml [[tunable]] names) set over MAVLink PARAM_SET before the
@@ -283,6 +285,9 @@ class Sitl(PythonStep):
             self.lib.ah_app_set_feedforward(c.feedforward)
         self._cam = self._camera_fault_model(c)
         self.camera_frames = {"sent": 0, "dropped": 0, "flipped": 0}
+        if not (math.isfinite(c.camera_latency_s) and c.camera_latency_s >= 0.0):
+            raise ValueError(f"SitlConfig.camera_latency_s must be finite and >= 0, got {c.camera_latency_s!r}")
+        self._cam_late: list[tuple[int, bytes]] = []  # (due t_us, frame) while the latency holds them
         self._next_cam_us = 0
         self._next_hb_us = 0
         self._steps = 0

@@ -44,6 +44,9 @@ _ERRORS = {-1: (ValueError, "chip truth must be finite (specific force, rate, fi
            -5: (ValueError, "bad lockstep arguments")}
 
 
+# per-step methods of Sitl that scenario hooks replace on the instance
+_HOOKABLE = frozenset({"_exchange_dxl", "_camera", "_set_chips", "_set_slow_chips", "send"})
+
 class Lockstep:
     """The compiled stepper of one Sitl (its buffers, allocated once)."""
 
@@ -89,8 +92,10 @@ class Lockstep:
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
         s = self.sitl
+        # a scenario hook that replaces a per-step method on the instance (servo_lost's silent
+        # exchange, a held or re-stamped camera, one frozen IMU) or delays the camera needs Python
         return (self.fast and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
-                and "_exchange_dxl" not in s.__dict__)  # servo_lost swaps the exchange for silence
+                and s.cfg.camera_latency_s == 0.0 and not (_HOOKABLE & s.__dict__.keys()))
 
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
@@ -158,6 +163,8 @@ class Lockstep:
         st.camera_seq, st.gcs_seq = s.pi.seq, s.gcs.seq
         c, cfg = s.cfg, self.cfg
         cfg.imu_frozen = int(bool(s.imu_frozen))
+        for i in range(3):  # a bias step may have moved them since (sim.perturbations.gyro_bias_step)
+            cfg.accel_bias[i], cfg.gyro_bias[i] = c.accel_bias[i], c.gyro_bias[i]
         # what a fault may have switched off since (camera_lost, gcs_lost)
         cfg.camera_period_us = int(round(1e6 / c.camera_hz)) if c.camera_hz > 0 else 0
         cfg.heartbeat_period_us = int(round(1e6 / c.gcs_heartbeat_hz)) if c.gcs_heartbeat_hz > 0 else 0

@@ -132,7 +132,15 @@ class PythonStep:
         self.camera_frames["sent"] += 1
         p_ned, rpy = _camera_pose_ned(p, q)
         m = self.pi.vision_position_estimate_encode(self.t_us, *p_ned, *rpy, _CAMERA_COV, 0)
-        self.send(LINK_COMPANION, m.pack(self.pi))
+        if c.camera_latency_s > 0.0:  # stamped at the exposure, delivered late
+            self._cam_late.append((self.t_us + int(round(c.camera_latency_s * 1e6)), bytes(m.pack(self.pi))))
+        else:
+            self.send(LINK_COMPANION, m.pack(self.pi))
+
+    def _camera_deliver(self) -> None:
+        late = self._cam_late
+        while late and late[0][0] <= self.t_us:
+            self.send(LINK_COMPANION, late.pop(0)[1])
 
     @staticmethod
     def _camera_fault_model(c: SitlConfig):
@@ -215,6 +223,8 @@ class PythonStep:
         tr = self.truth
         self._set_chips(tr)
         self._camera(tr)
+        if self._cam_late:
+            self._camera_deliver()
         self._gcs()
         if c.state_source == "truth":
             self.lib.ah_app_set_external_state(tr.xi.tolist(), tr.nu.tolist())
