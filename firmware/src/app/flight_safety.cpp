@@ -13,8 +13,11 @@ namespace ah::app {
 namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
-constexpr double kHoverTau = 0.3;   // [s] low-pass of the hover throttle: the trim settles within a second of hover
-constexpr double kHoverBand = 0.1;  // learnt only within this fraction of it (not while throttling down on the ground)
+constexpr double kHoverTau = 1.0;   // [s] low-pass of the hover throttle the land detector compares with
+constexpr double kTrimTau = 0.3;    // [s] low-pass of each rotor's trim: a level descent may need it
+                                    // within a second of hover
+constexpr double kHoverBand = 0.1;  // both learnt only within this fraction of hover (not while
+                                    // throttling down on the ground)
 constexpr double kG = 9.80665;
 constexpr double kPressRampS = 0.5;       // [s] thrust ramp onto the expected ground (no source left)
 constexpr double kNoSourceMarginS = 0.3;  // pressed down this long before "landed" (no source left)
@@ -132,12 +135,13 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
             double m = 0.0;
             for (double v : diag_.ctrl.throttle) m += v * 0.25;
             const double a = (cfg_.rates.control_us * 1e-6) / kHoverTau;
+            const double at = (cfg_.rates.control_us * 1e-6) / kTrimTau;
             // only near hover: pressed into the ground after touchdown the controller
             // throttles down, and learning that as "hover" would hide the contact from the
             // land detector (the ratio back at 1 within a second)
             if (std::isfinite(m) && m > 0.0 && std::fabs(m - hover_u_) < kHoverBand * hover_u_) {
                 hover_u_ += a * (m - hover_u_);
-                for (int k = 0; k < 4; ++k) hover_rotor_[k] += a * (diag_.ctrl.throttle[k] - hover_rotor_[k]);
+                for (int k = 0; k < 4; ++k) hover_rotor_[k] += at * (diag_.ctrl.throttle[k] - hover_rotor_[k]);
             }
         }
         return false;
