@@ -30,7 +30,7 @@
 // lockstep: the simulator's time_usec is the clock, one HIL_ACTUATOR_CONTROLS per frame.
 // Until the plant-in-the-loop SITL lands, the vehicle inputs are those of a healthy
 // vehicle at rest whose attitude the firmware integrates from a constant yaw rate
-// (the app's ah_quat_propagate), checked against the closed form at exit.
+// (rate_selfcheck.cpp, ah_quat_propagate), checked against the closed form at exit.
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -38,10 +38,10 @@
 #include <cstring>
 #include <ctime>
 
-#include "app/app.h"
 #include "file_storage.h"
 #include "hal/hal.h"
 #include "mavlink/node.h"
+#include "rate_selfcheck.h"
 #include "serial_link.h"
 #include "udp_link.h"
 
@@ -255,7 +255,7 @@ int main(int argc, char **argv)
     };
 
     const double omega[3] = {0.0, 0.0, 1.0};
-    ah::app::setup();
+    ah::sitl::setup();
     boot();
     timespec wall0;
     clock_gettime(CLOCK_MONOTONIC, &wall0);
@@ -312,11 +312,11 @@ int main(int argc, char **argv)
                 for (int j = 0; j < 2; ++j) in.joints.position[j] = h.joint_pos[j];
             }
         }
-        ah::app::step(omega, step_us * 1e-6);
+        ah::sitl::step(omega, step_us * 1e-6);
         ah::hal::sim_advance_us(step_us);
         sim_total_us += step_us;
         ++k;
-        const auto &s = ah::app::status();
+        const auto &s = ah::sitl::status();
         const uint32_t now = ah::hal::micros();
         for (int j = 0; j < 4; ++j) in.estimator.q[j] = s.q[j];
         in.estimator.omega[2] = omega[2];
@@ -352,7 +352,7 @@ int main(int argc, char **argv)
     if (tlog) std::fclose(tlog);
     const double sim_s = ah::hal::micros() * 1e-6;
     if (opt.stats) write_stats(opt.stats, node, stat_links, stat_baud, stat_kind, sim_s);
-    const auto &s = ah::app::status();
+    const auto &s = ah::sitl::status();
     const double angle = omega[2] * sim_total_us * 1e-6;
     std::printf("sitl: %lu loops in %.3f s simulated; q = [%.9f %.9f %.9f %.9f]; closed form z-angle %.6f rad -> q_w %.9f\n",
                 static_cast<unsigned long>(s.loops), sim_s, s.q[0], s.q[1], s.q[2], s.q[3], angle, std::cos(angle / 2));

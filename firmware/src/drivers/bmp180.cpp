@@ -66,13 +66,7 @@ bool Bmp180::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps, sizeof steps / sizeof steps[0]);
 }
 
-bool Bmp180::probe()
-{
-    uint8_t id = 0;
-    return read(CHIP_ID, &id, 1) == hal::I2cStatus::ok && id == kChipId;
-}
-
-bool Bmp180::configure() { return run_all_steps() && finish(); }
+bool Bmp180::probe() { return probe_id(CHIP_ID, kChipId); }
 
 bool Bmp180::finish()
 {
@@ -86,15 +80,6 @@ bool Bmp180::finish()
     return true;
 }
 
-bool Bmp180::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Bmp180::reset() { set_offline(hal::micros() - timing_.retry_us); }
-
 bool Bmp180::poll_done(uint32_t conv_us, bool &io_ok)
 {
     // SCO (bit 5 of 0xF4) stays 1 while converting; the read doubles as liveness check
@@ -105,12 +90,7 @@ bool Bmp180::poll_done(uint32_t conv_us, bool &io_ok)
 
 bool Bmp180::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     bool fresh = false;
     bool ok = true;
     switch (phase_) {

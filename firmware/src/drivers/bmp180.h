@@ -19,7 +19,7 @@ Bmp180Calib bmp180_parse_calib(const uint8_t eeprom[22]);  // 11 words MSB first
 int32_t bmp180_temperature_01c(const Bmp180Calib &c, int32_t ut);
 int32_t bmp180_pressure_pa(const Bmp180Calib &c, int32_t ut, int32_t up, uint8_t oss);
 
-class Bmp180 : public SensorBase {
+class Bmp180 : public SensorDriver<Bmp180> {
 public:
     static constexpr uint8_t kAddr = 0x77;
     static constexpr uint8_t kChipId = 0x55;
@@ -32,11 +32,11 @@ public:
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
     // probe + configure at once (start-up); a lost device is re-configured by update(),
     // one step (<= 3 register transfers) per call
-    bool begin();
     bool probe();
-    bool configure();  // ID check, then read the calibration EEPROM (the BMP180 has no other settings)
+    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
+    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
+    // configure(): ID check, then read the calibration EEPROM (the BMP180 has no other settings)
     bool update();     // one step: start T / poll / read T, start p / poll / read p + compensate
-    void reset();
 
     const BaroSample &sample() const { return sample_; }
     const Bmp180Calib &calib() const { return calib_; }
@@ -45,6 +45,7 @@ public:
     static uint32_t conversion_us(bool pressure, uint8_t oss);  // datasheet maximum times
 
 private:
+    friend class SensorDriver<Bmp180>;
     bool finish();  // parse the calibration read by the last configuration step
     enum class Phase : uint8_t { start_t, wait_t, start_p, wait_p };
     bool poll_done(uint32_t conv_us, bool &io_ok);

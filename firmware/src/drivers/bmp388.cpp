@@ -99,8 +99,6 @@ bool Bmp388::probe()
     return read(CHIP_ID, &id, 1) == hal::I2cStatus::ok && (id == kChipId || id == kChipIdBmp390);
 }
 
-bool Bmp388::configure() { return run_all_steps() && finish(); }
-
 bool Bmp388::finish()
 {
     calib_ = bmp388_parse_calib(block_);
@@ -108,23 +106,9 @@ bool Bmp388::finish()
     return true;
 }
 
-bool Bmp388::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Bmp388::reset() { set_offline(hal::micros() - timing_.retry_us); }
-
 bool Bmp388::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     bool fresh = false;
     if (phase_ == Phase::start) {
         if (write(PWR_CTRL, PWR_PRESS_EN | PWR_TEMP_EN | PWR_MODE_FORCED) == hal::I2cStatus::ok) {

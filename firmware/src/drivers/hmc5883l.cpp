@@ -38,25 +38,9 @@ bool Hmc5883l::probe()
     return read(ID_A, id, 3) == hal::I2cStatus::ok && id[0] == 'H' && id[1] == '4' && id[2] == '3';
 }
 
-bool Hmc5883l::configure() { return run_all_steps() && finish(); }
-
-bool Hmc5883l::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Hmc5883l::reset() { set_offline(hal::micros() - timing_.retry_us); }
-
 bool Hmc5883l::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     bool fresh = false;
     uint8_t st = 0;
     uint8_t b[6];
@@ -71,9 +55,7 @@ bool Hmc5883l::update()
         }
         const uint32_t now = hal::micros();
         sample_.temp_c = 0.0;
-        sample_.saturated = sat;
-        sample_.t_us = now;
-        sample_taken(now);
+        publish(sample_, sat, now);
         fresh = true;
     }
     evaluate(hal::micros());

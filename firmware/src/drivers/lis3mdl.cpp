@@ -42,47 +42,20 @@ bool Lis3mdl::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps, sizeof steps / sizeof steps[0]);
 }
 
-bool Lis3mdl::probe()
-{
-    uint8_t id = 0;
-    return read(WHO_AM_I, &id, 1) == hal::I2cStatus::ok && id == kWhoAmI;
-}
-
-bool Lis3mdl::configure() { return run_all_steps() && finish(); }
-
-bool Lis3mdl::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Lis3mdl::reset() { set_offline(hal::micros() - timing_.retry_us); }
+bool Lis3mdl::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
 
 bool Lis3mdl::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     uint8_t b[7];
     bool fresh = false;
     if (read(STATUS_REG | AUTO_INC, b, sizeof b) == hal::I2cStatus::ok && (b[0] & STATUS_ZYXDA)) {
         uint8_t t[2];
         const bool tok = read(TEMP_OUT_L | AUTO_INC, t, 2) == hal::I2cStatus::ok;
         const uint32_t now = hal::micros();
-        bool sat = false;
-        for (int i = 0; i < 3; ++i) {
-            const int16_t r = le16(&b[1 + 2 * i]);
-            sat = sat || r == INT16_MAX || r == INT16_MIN;
-            sample_.field[i] = r * lsb_;
-        }
+        const bool sat = axes16(&b[1], false, lsb_, sample_.field);
         if (tok) sample_.temp_c = le16(t) / 8.0 + 25.0;
-        sample_.saturated = sat;
-        sample_.t_us = now;
-        sample_taken(now);
+        publish(sample_, sat, now);
         fresh = true;
     }
     evaluate(hal::micros());

@@ -7,7 +7,7 @@
 
 namespace ah::drivers {
 
-class Lis3mdl : public SensorBase {
+class Lis3mdl : public SensorDriver<Lis3mdl> {
 public:
     static constexpr uint8_t kAddrSa1Low = 0x1C;
     static constexpr uint8_t kAddrSa1High = 0x1E;
@@ -24,16 +24,17 @@ public:
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
     // probe + configure at once (start-up); a lost device is re-configured by update(),
     // one step (<= 3 register transfers) per call
-    bool begin();
     bool probe();
-    bool configure();  // ID check, then soft reset, FAST_ODR + perf mode, range, continuous, BDU
+    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
+    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
+    // configure(): ID check, then soft reset, FAST_ODR + perf mode, range, continuous, BDU
     bool update();     // one 7-byte burst from STATUS_REG (sub-address bit 7: auto-increment)
-    void reset();
 
     const MagSample &sample() const { return sample_; }
     double lsb_tesla() const { return lsb_; }
 
 private:
+    friend class SensorDriver<Lis3mdl>;
     bool finish() { return true; }
     uint8_t ctrl1_ = 0, ctrl2_ = 0, ctrl4_ = 0;
     double lsb_ = 0;

@@ -56,49 +56,21 @@ bool Lsm6dsox::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps, sizeof steps / sizeof steps[0]);
 }
 
-bool Lsm6dsox::probe()
-{
-    uint8_t id = 0;
-    return read(WHO_AM_I, &id, 1) == hal::I2cStatus::ok && id == kWhoAmI;
-}
-
-bool Lsm6dsox::configure() { return run_all_steps() && finish(); }
-
-bool Lsm6dsox::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Lsm6dsox::reset() { set_offline(hal::micros() - timing_.retry_us); }
+bool Lsm6dsox::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
 
 bool Lsm6dsox::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     // STATUS_REG, (0x1F), OUT_TEMP, OUTX_G..OUTZ_G, OUTX_A..OUTZ_A: one burst
     uint8_t b[16];
     const bool ok = read(STATUS_REG, b, sizeof b) == hal::I2cStatus::ok;
     const uint32_t now = hal::micros();
     bool fresh = false;
     if (ok && (b[0] & (STATUS_XLDA | STATUS_GDA))) {  // the burst clears both flags: take either
-        bool sat = false;
-        for (int i = 0; i < 3; ++i) {
-            const int16_t g = le16(&b[4 + 2 * i]);
-            const int16_t a = le16(&b[10 + 2 * i]);
-            sat = sat || g == INT16_MAX || g == INT16_MIN || a == INT16_MAX || a == INT16_MIN;
-            sample_.gyro[i] = g * gyro_lsb_;
-            sample_.accel[i] = a * accel_lsb_;
-        }
+        const bool sat_g = axes16(&b[4], false, gyro_lsb_, sample_.gyro);
+        const bool sat = axes16(&b[10], false, accel_lsb_, sample_.accel) || sat_g;
         sample_.temp_c = le16(&b[2]) / 256.0 + 25.0;
-        sample_.t_us = now;
-        sample_.saturated = sat;
-        sample_taken(now);
+        publish(sample_, sat, now);
         fresh = true;
     }
     evaluate(now);

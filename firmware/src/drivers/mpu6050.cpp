@@ -57,49 +57,21 @@ bool Mpu6050::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps, sizeof steps / sizeof steps[0]);
 }
 
-bool Mpu6050::probe()
-{
-    uint8_t id = 0;
-    return read(WHO_AM_I, &id, 1) == hal::I2cStatus::ok && id == kWhoAmI;
-}
-
-bool Mpu6050::configure() { return run_all_steps() && finish(); }
-
-bool Mpu6050::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Mpu6050::reset() { set_offline(hal::micros() - timing_.retry_us); }
+bool Mpu6050::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
 
 bool Mpu6050::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     // INT_STATUS, ACCEL_XOUT_H..ACCEL_ZOUT_L, TEMP_OUT_H/L, GYRO_XOUT_H..GYRO_ZOUT_L (big-endian)
     uint8_t b[15];
     const bool ok = read(INT_STATUS, b, sizeof b) == hal::I2cStatus::ok;
     const uint32_t now = hal::micros();
     bool fresh = false;
     if (ok && (b[0] & INT_STATUS_DATA_RDY)) {
-        bool sat = false;
-        for (int i = 0; i < 3; ++i) {
-            const int16_t a = be16(&b[1 + 2 * i]);
-            const int16_t g = be16(&b[9 + 2 * i]);
-            sat = sat || a == INT16_MAX || a == INT16_MIN || g == INT16_MAX || g == INT16_MIN;
-            sample_.accel[i] = a * accel_lsb_;
-            sample_.gyro[i] = g * gyro_lsb_;
-        }
+        const bool sat_a = axes16(&b[1], true, accel_lsb_, sample_.accel);
+        const bool sat = axes16(&b[9], true, gyro_lsb_, sample_.gyro) || sat_a;
         sample_.temp_c = be16(&b[7]) / 340.0 + 36.53;
-        sample_.t_us = now;
-        sample_.saturated = sat;
-        sample_taken(now);
+        publish(sample_, sat, now);
         fresh = true;
     }
     evaluate(now);

@@ -35,31 +35,11 @@ bool Qmc5883l::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps, sizeof steps / sizeof steps[0]);
 }
 
-bool Qmc5883l::probe()
-{
-    uint8_t id = 0;
-    return read(CHIP_ID, &id, 1) == hal::I2cStatus::ok && id == kChipId;
-}
-
-bool Qmc5883l::configure() { return run_all_steps() && finish(); }
-
-bool Qmc5883l::begin()
-{
-    begin_attempt();
-    const uint32_t now = hal::micros();
-    return begin_result(configure(), now);
-}
-
-void Qmc5883l::reset() { set_offline(hal::micros() - timing_.retry_us); }
+bool Qmc5883l::probe() { return probe_id(CHIP_ID, kChipId); }
 
 bool Qmc5883l::update()
 {
-    if (!online()) {  // re-probe / re-configure one step per call
-        const uint32_t t = hal::micros();
-        if (offline_step(t)) begin_result(finish(), t);
-        evaluate(hal::micros());
-        return false;
-    }
+    if (offline_pass()) return false;  // re-probe / re-configure one step per call
     uint8_t st = 0;
     uint8_t b[6];
     bool fresh = false;
@@ -67,11 +47,9 @@ bool Qmc5883l::update()
     if (read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_DRDY) &&
         read(DATA_X_LSB, b, sizeof b) == hal::I2cStatus::ok) {
         const uint32_t now = hal::micros();
-        for (int i = 0; i < 3; ++i) sample_.field[i] = le16(&b[2 * i]) * lsb_;
+        (void)axes16(b, false, lsb_, sample_.field);  // saturation: the chip's OVL flag below
         sample_.temp_c = 0.0;
-        sample_.saturated = (st & STATUS_OVL) != 0;
-        sample_.t_us = now;
-        sample_taken(now);
+        publish(sample_, (st & STATUS_OVL) != 0, now);
         fresh = true;
     }
     evaluate(hal::micros());

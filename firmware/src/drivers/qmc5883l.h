@@ -6,7 +6,7 @@
 
 namespace ah::drivers {
 
-class Qmc5883l : public SensorBase {
+class Qmc5883l : public SensorDriver<Qmc5883l> {
 public:
     static constexpr uint8_t kAddr = 0x0D;
     static constexpr uint8_t kChipId = 0xFF;
@@ -21,16 +21,17 @@ public:
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
     // probe + configure at once (start-up); a lost device is re-configured by update(),
     // one step (<= 3 register transfers) per call
-    bool begin();
     bool probe();      // chip ID 0x0D = 0xFF
-    bool configure();  // ID check, then soft reset, SET/RESET period, continuous mode
+    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
+    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
+    // configure(): ID check, then soft reset, SET/RESET period, continuous mode
     bool update();     // status (DRDY), then X Y Z little-endian when ready
-    void reset();
 
     const MagSample &sample() const { return sample_; }
     double lsb_tesla() const { return lsb_; }
 
 private:
+    friend class SensorDriver<Qmc5883l>;
     bool finish() { return true; }
     uint8_t ctrl1_ = 0;
     double lsb_ = 0;

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 
+#include "hal/hal.h"
 #include "hal/i2c.h"
 
 namespace ah::drivers {
@@ -113,6 +114,15 @@ protected:
     void set_online(uint32_t now);
     void set_offline(uint32_t now);
     void sample_taken(uint32_t now) { health_.last_sample_us = now; }
+    // a new IMU or magnetometer sample read at now: its time and saturation set, the
+    // stale clock restarted
+    template <class Sample>
+    void publish(Sample &s, bool saturated, uint32_t now)
+    {
+        s.saturated = saturated;
+        s.t_us = now;
+        sample_taken(now);
+    }
     // recompute health_.healthy; take the driver offline when it failed
     void evaluate(uint32_t now);
 
@@ -131,5 +141,61 @@ protected:
 // little/big-endian 16-bit two's complement
 inline int16_t le16(const uint8_t *p) { return static_cast<int16_t>(static_cast<uint16_t>(p[0] | (p[1] << 8))); }
 inline int16_t be16(const uint8_t *p) { return static_cast<int16_t>(static_cast<uint16_t>((p[0] << 8) | p[1])); }
+
+// Three consecutive signed 16-bit axes at p (x, y, z; little- or big-endian, as the
+// chip's data registers hold them) times lsb into out. True when one of them sits at
+// the end of the 16-bit range (INT16_MIN or INT16_MAX: the axis is saturated).
+inline bool axes16(const uint8_t *p, bool big_endian, double lsb, double out[3])
+{
+    bool sat = false;
+    for (int i = 0; i < 3; ++i) {
+        const int16_t r = big_endian ? be16(p + 2 * i) : le16(p + 2 * i);
+        sat = sat || r == INT16_MAX || r == INT16_MIN;
+        out[i] = r * lsb;
+    }
+    return sat;
+}
+
+// What every driver's begin / configure / reset and the offline pass of update()
+// share. Driver (the derived class, which befriends this one) provides finish(): the
+// step after its configuration sequence (parse the calibration it read, start the
+// conversion state machine), false when what it read is unusable.
+template <class Driver>
+class SensorDriver : public SensorBase {
+public:
+    // probe + configure (bounded, no delays); online when it succeeded
+    bool begin()
+    {
+        begin_attempt();
+        const uint32_t now = hal::micros();
+        return begin_result(configure(), now);
+    }
+    // the whole configuration sequence at once, then finish()
+    bool configure() { return run_all_steps() && self().finish(); }
+    // drop offline: the next update() re-probes and reconfigures
+    void reset() { set_offline(hal::micros() - timing_.retry_us); }
+
+protected:
+    // The start of update(): while offline, one re-probe / re-configure step (the
+    // driver goes online when its sequence completes and finish() accepts it). True
+    // when the driver was offline: update() then has nothing to read.
+    bool offline_pass()
+    {
+        if (online()) return false;
+        const uint32_t t = hal::micros();
+        if (offline_step(t)) begin_result(self().finish(), t);
+        evaluate(hal::micros());
+        return true;
+    }
+    // an ID register holds the chip's ID
+    bool probe_id(uint8_t reg, uint8_t id)
+    {
+        uint8_t v = 0;
+        return read(reg, &v, 1) == hal::I2cStatus::ok && v == id;
+    }
+
+private:
+    Driver &self() { return static_cast<Driver &>(*this); }
+};
 
 }  // namespace ah::drivers

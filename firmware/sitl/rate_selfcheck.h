@@ -1,12 +1,12 @@
-// app.h — the attitude-integration self-check the standalone SITL binary
-// (firmware/sitl/sitl_main.cpp) runs: set-up once, then one call per loop pass.
-// The flight application itself (drivers, estimator, control, actuators, MAVLink
-// in one scheduler) is app/flight_app.h.
+// rate_selfcheck.h — the attitude-integration self-check the standalone SITL binary
+// (sitl_main.cpp) runs: set-up once, then one call per loop pass. Host-only: the
+// one flight application (drivers, estimator, control, actuators, MAVLink in one
+// scheduler) is FlightApp, firmware/src/app/flight_app.h.
 #pragma once
 
 #include <cstdint>
 
-namespace ah::app {
+namespace ah::sitl {
 
 struct Status {
     uint32_t loops;      // main-loop passes so far
@@ -18,4 +18,4 @@ void setup();
 void step(const double omega_B[3], double dt);
 const Status &status();
 
-}  // namespace ah::app
+}  // namespace ah::sitl

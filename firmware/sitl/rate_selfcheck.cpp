@@ -1,13 +1,12 @@
-// app.cpp — the SITL binary's self-check: the vehicle parameters and the attitude
-// integration from gyro rates (shared_c's ah_quat_propagate, eq 3.16). The flight
-// application is app/flight_app.cpp.
-#include "app/app.h"
+// rate_selfcheck.cpp — the SITL binary's self-check: the vehicle parameters and the
+// attitude integration from gyro rates (shared_c's ah_quat_propagate, eq 3.16).
+#include "rate_selfcheck.h"
 
 #include "aerohook/ah_rotation.h"
 #include "app/vehicle_default.h"
 #include "hal/hal.h"
 
-namespace ah::app {
+namespace ah::sitl {
 namespace {
 Status g_status;            // firmware state lives in one place, set up once
 ah_vehicle_t g_vehicle;
@@ -33,4 +32,4 @@ void step(const double omega_B[3], double dt)
 
 const Status &status() { return g_status; }
 
-}  // namespace ah::app
+}  // namespace ah::sitl
