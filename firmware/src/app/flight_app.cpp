@@ -58,6 +58,7 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
     ah_est_default_params(&vehicle_, &est_p_);
     const double q0[4] = {1.0, 0.0, 0.0, 0.0};  // level; the magnetometer settles the heading
     ok &= ah_est_init(&est_, &est_p_, q0, nullptr, nullptr) == AH_OK;
+    estimator_reset();
     have_predict_ = false;
     safety_reset(now_us);
 

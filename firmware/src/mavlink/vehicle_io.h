@@ -74,6 +74,11 @@ struct SafetyInputs {
     bool imu_stuck = false;       // identical IMU samples over the window
     bool attitude_limit = false;  // body rate or tilt beyond the limits
     bool servo_lost = false;      // the servos stopped answering
+    // the last camera frame the estimator could use (not refused for its age or a missing
+    // stamp): the camera-loss failsafe counts from it once one came (frames that arrive
+    // but are all too late are a lost camera, not a live one)
+    bool cam_usable_valid = false;
+    uint32_t cam_usable_us = 0;
 };
 
 struct VehicleInputs {
@@ -106,6 +111,7 @@ struct VehicleInputs {
 struct CameraPose {
     bool fresh = false;           // set on arrival; the consumer clears it
     uint64_t time_us = 0;         // sender's timestamp [us]
+    bool stamps_promised = false; // it came on a link that synchronised its clock (TIMESYNC): 0 = unstamped
     double pos[3] = {0, 0, 0};    // ENU [m]
     double q[4] = {1, 0, 0, 0};   // body FLU -> world ENU
     double pos_var[3] = {-1, -1, -1};  // ENU variances [m^2], < 0: not given

@@ -1,6 +1,6 @@
 // sim_fast_baro.cpp — C++ register models of the two barometers (BMP388, BMP180) answering
-// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer
-// (issue 7 benchmark). Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
+// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer.
+// Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
 // which stay THE reference: every rule below is that code's rule, evaluated in the same
 // floating-point order with the same libm, so the bytes are identical; where the reference
 // raises (ZeroDivisionError, OverflowError, round(nan)) the chip refuses the transfer at the
@@ -15,71 +15,17 @@
 #include <cstring>
 #include <initializer_list>
 
+#include "py_float.h"
 #include "sim_fast_common.h"
-#include "sim_hal.h"
+#include "../hal/sim_hal.h"
+#include "../hal/sim_instance.h"
 
 namespace ah::sim {
 namespace {
+using namespace pyfloat;
 
 using fast::kOff;
 using fast::RegisterDevice;
-
-// ------------------------------------------------------------------ Python float semantics
-// float ** float as CPython's float_pow computes it: its special cases, then libm pow on the
-// magnitude, and OverflowError (false here) for an infinite result of finite operands or
-// an ERANGE underflow that did not reach zero. The exponent goes through a volatile so the
-// compiler cannot fold pow(x, 2.0) into x * x (which can differ in the last bit).
-bool py_pow(double x, double y, double &out)
-{
-    if (y == 0.0) {
-        out = 1.0;
-        return true;
-    }
-    if (std::isnan(x) || std::isinf(x)) {  // (only integer exponents 2, 3 are used here)
-        const bool odd = std::fmod(y, 2.0) != 0.0;
-        out = std::isnan(x) ? x : odd ? x : std::fabs(x);
-        return true;
-    }
-    if (x == 0.0) {
-        out = std::fmod(y, 2.0) != 0.0 ? x : 0.0;
-        return true;
-    }
-    bool negate = false;
-    if (x < 0.0) {
-        x = -x;
-        negate = std::fmod(y, 2.0) != 0.0;
-    }
-    if (x == 1.0) {
-        out = negate ? -1.0 : 1.0;
-        return true;
-    }
-    volatile double e = y;
-    errno = 0;
-    double r = std::pow(x, e);
-    int err = errno;
-    if (err == 0 && std::isinf(r)) err = ERANGE;
-    else if (err == ERANGE && r == 0.0) err = 0;
-    if (negate) r = -r;
-    out = r;
-    return err == 0;
-}
-
-// round(x) of a float: half to even (nearbyint in the default mode); ValueError /
-// OverflowError for nan / inf
-bool py_round(double x, double &out)
-{
-    if (!std::isfinite(x)) return false;
-    out = std::nearbyint(x);
-    return true;
-}
-
-constexpr double kTwo42 = 4398046511104.0;  // 2^42: |u| below it has an exact cube in __int128
-// the largest double whose integer cube Python still converts to a (finite) float; the
-// integers next to it behave alike (checked with exact integers when this was derived)
-constexpr double kCubeMax = 0x1.428a2f98d728ap+341;
-
-// bmp388._clip24 of an integer-valued double
-int32_t clip24(double v) { return v < 0.0 ? 0 : v > 16777215.0 ? 0xFFFFFF : static_cast<int32_t>(v); }
 
 // ------------------------------------------------------------------ BMP388 (bmp388.py)
 constexpr uint8_t kBmp388Nvm[21] = {0x23, 0x6B, 0x58, 0x49, 0xF6, 0x5C, 0xFF, 0xCE, 0xF4, 0x23, 0x00,
@@ -526,21 +472,25 @@ private:
     }
 };
 
-Bmp388 g_bmp388;
-Bmp180 g_bmp180;
-// 7-bit addresses the chips answer on Wire (port 0); kOff = off (the callback answers)
-uint8_t g_bmp388_addr = kOff, g_bmp180_addr = kOff;
-uint32_t g_baro_refusals = 0;
+// what the chips of one simulated board hold (sim_instance.h)
+struct BaroState {
+    Bmp388 bmp388;
+    Bmp180 bmp180;
+    // 7-bit addresses the chips answer on Wire (port 0); kOff = off (the callback answers)
+    uint8_t bmp388_addr = kOff, bmp180_addr = kOff;
+    uint32_t refusals = 0;
+};
+BaroState &baros() { return state<BaroState>(); }
 
 BaroTruth *baro_truth(int which)
 {
-    return which == AH_FAST_BMP388 ? &g_bmp388.truth : which == AH_FAST_BMP180 ? &g_bmp180.truth : nullptr;
+    return which == AH_FAST_BMP388 ? &baros().bmp388.truth : which == AH_FAST_BMP180 ? &baros().bmp180.truth : nullptr;
 }
 
 bool baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
-    return which == AH_FAST_BMP388 ? g_bmp388.transfer(now_us, tx, ntx, rx, nrx)
-                                   : g_bmp180.transfer(now_us, tx, ntx, rx, nrx);
+    return which == AH_FAST_BMP388 ? baros().bmp388.transfer(now_us, tx, ntx, rx, nrx)
+                                   : baros().bmp180.transfer(now_us, tx, ntx, rx, nrx);
 }
 
 }  // namespace
@@ -550,16 +500,16 @@ int fast_baro_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
 {
     if (!fast::on_wire(port, addr)) return fast_not_mine;
     int which;
-    if (addr == g_bmp388_addr)
+    if (addr == baros().bmp388_addr)
         which = AH_FAST_BMP388;
-    else if (addr == g_bmp180_addr)
+    else if (addr == baros().bmp180_addr)
         which = AH_FAST_BMP180;
     else
         return fast_not_mine;
-    return fast::bus_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx), g_baro_refusals);
+    return fast::bus_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx), baros().refusals);
 }
 
-void fast_baros_off() { g_bmp388_addr = g_bmp180_addr = kOff; }
+void fast_baros_off() { baros().bmp388_addr = baros().bmp180_addr = kOff; }
 
 }  // namespace ah::sim
 
@@ -569,10 +519,10 @@ extern "C" {
 
 void ah_fast_baros_enable(uint8_t bmp388_addr, uint8_t bmp180_addr)
 {
-    g_bmp388.reset();
-    g_bmp180.reset();
-    g_baro_refusals = 0;
-    fast::place_pair(bmp388_addr, bmp180_addr, g_bmp388_addr, g_bmp180_addr);
+    baros().bmp388.reset();
+    baros().bmp180.reset();
+    baros().refusals = 0;
+    fast::place_pair(bmp388_addr, bmp180_addr, baros().bmp388_addr, baros().bmp180_addr);
 }
 
 void ah_fast_baros_disable(void) { fast_baros_off(); }
@@ -580,7 +530,7 @@ void ah_fast_baros_disable(void) { fast_baros_off(); }
 int ah_fast_baros_set_truth(double pressure_pa, double temp_c)
 {
     if (!std::isfinite(pressure_pa) || !std::isfinite(temp_c)) return -1;
-    g_bmp388.truth = g_bmp180.truth = BaroTruth{pressure_pa, temp_c};
+    baros().bmp388.truth = baros().bmp180.truth = BaroTruth{pressure_pa, temp_c};
     return 0;
 }
 
@@ -610,11 +560,11 @@ int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_
 int ah_fast_baro_regs(int which, uint8_t *out)
 {
     if (!out) return -1;
-    if (which == AH_FAST_BMP388) return fast::copy_regs(g_bmp388, out);
-    if (which == AH_FAST_BMP180) return fast::copy_regs(g_bmp180, out);
+    if (which == AH_FAST_BMP388) return fast::copy_regs(baros().bmp388, out);
+    if (which == AH_FAST_BMP180) return fast::copy_regs(baros().bmp180, out);
     return -1;
 }
 
-uint32_t ah_fast_baros_refusals(void) { return g_baro_refusals; }
+uint32_t ah_fast_baros_refusals(void) { return baros().refusals; }
 
 }  // extern "C"
