@@ -1,8 +1,8 @@
 # fuzz.mk — fuzzers under ASan/UBSan on the host.
 #   fuzz-mavlink  the firmware's MAVLink receive path fed random bytes, truncated and
-#                 bit-flipped frames (tests/test_mavlink_fuzz.py runs it)
+#                 bit-flipped frames (tests/firmware/mavlink/test_mavlink_fuzz.py runs it)
 #   dxl-fuzz      the Dynamixel Protocol 2.0 status parser fed 1,000,000 random,
-#                 bit-flipped and valid bytes (tests/test_dynamixel_fuzz.py runs it)
+#                 bit-flipped and valid bytes (tests/firmware/dynamixel/test_dynamixel_fuzz.py runs it)
 
 .PHONY: fuzz-mavlink dxl-fuzz
 

@@ -1,6 +1,6 @@
 // dxl_status_fuzz.cpp — robustness test of the Dynamixel status-packet parser
 // (firmware/src/dynamixel/dxl_protocol.cpp), built with AddressSanitizer and UBSan
-// (`make dxl-fuzz`, run by tests/test_dynamixel_fuzz.py).
+// (`make dxl-fuzz`, run by tests/firmware/dynamixel/test_dynamixel_fuzz.py).
 //
 // A deterministic stream of N bytes (default 1,000,000) mixes
 //   - valid status packets (random ID, error byte, 0-40 parameters, with FF FF FD

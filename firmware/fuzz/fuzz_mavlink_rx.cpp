@@ -1,5 +1,5 @@
 // fuzz_mavlink_rx.cpp — receive-path robustness of the firmware's MAVLink layer,
-// built with ASan/UBSan (`make fuzz-mavlink`, run by tests/test_mavlink_fuzz.py).
+// built with ASan/UBSan (`make fuzz-mavlink`, run by tests/firmware/mavlink/test_mavlink_fuzz.py).
 //
 // A whole Node (parser, signing policy, every message handler) is fed
 //   1. random bytes (1,000,000 by default), unsigned and with signing enforced;

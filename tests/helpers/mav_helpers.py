@@ -50,7 +50,7 @@ class Gcs:
 
 
 def bytewise_int(value: int, type_: int) -> float:
-    """An integer parameter value packed byte-wise into param_value (HARDWARE.md 8.2)."""
+    """An integer parameter value packed byte-wise into param_value (MAVLink PARAM_VALUE: MAV_PARAM_TYPE bytewise encoding)."""
     fmt = {D.MAV_PARAM_TYPE_UINT8: "<I", D.MAV_PARAM_TYPE_INT32: "<i"}[type_]
     return struct.unpack("<f", struct.pack(fmt, value))[0]
 

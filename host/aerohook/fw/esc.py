@@ -14,7 +14,7 @@ _CDEF = fwlib.header_cdef("esc_api.h")
 _lib_cache: tuple | None = None
 FORCED = ("none", "disarmed", "watchdog_reset", "command_timeout", "not_configured")
 RESET_CAUSES = {"power_on": 0, "watchdog": 1, "software": 2, "unknown": 3}
-DEFAULT_PINS = (4, 5, 6, 9)  # FlexPWM2 SM0, SM1, SM2 A/B: one timer module (HARDWARE.md 6.2)
+DEFAULT_PINS = (4, 5, 6, 9)  # FlexPWM2 SM0, SM1, SM2 A/B: one timer module (Teensy 4.0 pin table)
 
 
 def _lib():

@@ -43,7 +43,7 @@ from .world import Truth, World
 
 __all__ = ["HilConfig", "HilBridge", "HilError", "HilLinkLost", "open_port", "JOINT_CURRENT_FULL_A"]
 
-# controls[4..5] = +-1 is the XH430's Current Limit (HARDWARE.md: 648 x 2.69 mA)
+# controls[4..5] = +-1 is the XH430's Current Limit (XH430 e-Manual control table: 648 x 2.69 mA)
 JOINT_CURRENT_FULL_A = 648 * 2.69e-3
 P0_HPA = 1013.25                        # ISA sea level
 # HIL_SENSOR fields_updated bits: accel xyz + gyro xyz every step, mag and baro when sampled

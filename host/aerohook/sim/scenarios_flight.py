@@ -1,4 +1,4 @@
-"""Flight scenarios of issue 8 on the closed loop without the firmware process
+"""Flight scenarios on the closed loop without the firmware process
 (aerohook.sim.closed_loop): each function flies one and returns the figures of the
 issue's Done-when as a flat dict (floats / bools / strings, JSON-ready), so that
 ``aerohook sim --scenario NAME`` can write them to summary.json.

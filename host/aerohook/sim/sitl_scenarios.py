@@ -1,4 +1,4 @@
-"""Issue 8's acceptance scenarios with the whole firmware in the loop (``Sitl``):
+"""The acceptance scenarios with the whole firmware in the loop (``Sitl``):
 the same figures as ``scenarios_flight`` (closed loop without the firmware), but
 the vehicle is flown by the firmware's drivers, estimator, UAM controller, XH430
 chain, ESC outputs and MAVLink node, from the chip simulators' registers.

@@ -22,7 +22,7 @@
  *     M_tt = s^2 (sum m_i Jt_i^T Jt_i + s^2 sum Jw_i^T Phi_i^L0 Jw_i)
  * (I_c: the composite inertia of the three bodies about the {L0} origin). Because
  * the identities hold off the unit sphere too, the partial derivatives dM/dq are
- * the thesis's own, not those of some other extension of M; tests/test_lagrange.py
+ * the thesis's own, not those of some other extension of M; tests/shared_c/test_lagrange.py
  * checks M and dM against a literal J^T M_L J built from Pinocchio's kinematics.
  *
  * The derivatives: every quantity above is computed in forward-mode dual numbers

@@ -9,9 +9,9 @@ from aerohook.sim.devices.bmp180 import Bmp180, Bmp180Calib
 from aerohook.sim.devices.bmp388 import Bmp388, Bmp388Calib, TEST_VECTOR_NVM
 from helpers.drivers_sim import fw, run  # noqa: F401  (fixture)
 
-# BMP180 datasheet worked example (HARDWARE.md §3.4)
+# BMP180 datasheet worked example (calculating pressure and temperature)
 DS_UT, DS_UP = 27898, 23843
-# BMP388 third-party vector (HARDWARE.md §4): data bytes 0x04..0x09 = 97 9F 6D 73 D8 85
+# BMP388 third-party vector (elixir-sensors/bmp3xx calibration test): data bytes 0x04..0x09 = 97 9F 6D 73 D8 85
 BMP388_DATA = bytes.fromhex("979F6D73D885")
 BMP388_UP = BMP388_DATA[0] | BMP388_DATA[1] << 8 | BMP388_DATA[2] << 16
 BMP388_UT = BMP388_DATA[3] | BMP388_DATA[4] << 8 | BMP388_DATA[5] << 16

@@ -24,7 +24,7 @@ R_MPU = Rotation.from_euler("xyz", [180, 0, -90], degrees=True)
 
 
 def _rig(fw, gy87_mag=Hmc5883l):
-    """HARDWARE.md §0 address plan, everything on Wire."""
+    """The address plan of docs/sensors.md, everything on Wire."""
     bus = fw.buses[0]
     chips = {"lsm": bus.attach(Lsm6dsox(0x6A)), "mpu": bus.attach(Mpu6050(0x68)), "lis": bus.attach(Lis3mdl(0x1C)),
              "bmp388": bus.attach(Bmp388(0x76)), "bmp180": bus.attach(Bmp180(0x77))}

@@ -1,7 +1,7 @@
 """LSM6DSOX and MPU6050 drivers (firmware C++) against their register-level simulators.
 
 Expected register values and sensitivities are the datasheet tables quoted in
-HARDWARE.md §1 and §3.1, written out here independently of the driver code."""
+the LSM6DSOX and MPU6050 datasheets' register tables, written out here independently of the driver code."""
 from __future__ import annotations
 
 import math

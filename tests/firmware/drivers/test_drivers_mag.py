@@ -1,5 +1,5 @@
 """LIS3MDL, HMC5883L and QMC5883L drivers against their register-level simulators.
-Register codes and sensitivities: HARDWARE.md §2, §3.2, §3.3 (datasheet tables)."""
+Register codes and sensitivities: the LIS3MDL, HMC5883L and QMC5883L datasheets' register tables."""
 from __future__ import annotations
 
 import numpy as np

@@ -18,7 +18,7 @@ dxl_sdk = pytest.importorskip("dynamixel_sdk")
 from helpers.dxl_sdk_port import CapturePort  # noqa: E402
 
 K_M, IOTA = 1.402, -0.05          # SPEC: servo k_m, deadband offset iota
-AMP = 2.69e-3                     # A per Goal/Present Current unit (HARDWARE.md 5.6)
+AMP = 2.69e-3                     # A per Goal/Present Current unit (XH430 e-Manual control table, Goal/Present Current)
 RAD = 2 * math.pi / 4096          # rad per position count
 RADS = 0.229 * 2 * math.pi / 60   # rad/s per velocity unit
 STEP_US = 50
@@ -258,7 +258,7 @@ def test_hardware_error_alert_is_read(fw):
 
 def test_baud_rates(fw):
     with pytest.raises(ValueError):
-        fw.Chain((1, 2), baud=4_500_000)  # Teensy 4 LPUART cannot make it (HARDWARE.md 9)
+        fw.Chain((1, 2), baud=4_500_000)  # Teensy 4 LPUART cannot make it (i.MX RT1062 LPUART baud-rate generator)
     servos, bus, chain, _ = setup_chain(fw, baud=1_000_000)
     t = run(fw, chain, bus, servos, 0, 60_000)
     c0 = chain.stats()["cycles"]

@@ -1,6 +1,6 @@
 """Dynamixel Protocol 2.0 packets built by the firmware (firmware/src/dynamixel/) are
 byte-identical to what dynamixel-sdk builds for the same request and to the
-e-manual's worked packets (HARDWARE.md 5.5); the firmware parser reads the e-manual's
+e-manual's worked packets (DYNAMIXEL Protocol 2.0, instruction examples); the firmware parser reads the e-manual's
 status packets; the transaction layer puts the same bytes on the wire."""
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def h(s: str) -> bytes:
     return bytes.fromhex(s)
 
 
-# HARDWARE.md 5.5: instruction packets from the e-manual
+# DYNAMIXEL Protocol 2.0 e-Manual: instruction packets from its examples
 EMANUAL = {
     "ping1": h("FF FF FD 00 01 03 00 01 19 4E"),
     "ping_bcast": h("FF FF FD 00 FE 03 00 01 31 42"),
@@ -101,7 +101,7 @@ def _sdk_stuffed(ph, dxl_id: int, inst: int, params: bytes) -> bytes:
 
 def test_stuffing(fw):
     ph = dxl_sdk.PacketHandler(2.0)
-    # HARDWARE.md 5.4 computed example: WRITE ID 1, addr 116, data FF FF FD 00
+    # DYNAMIXEL Protocol 2.0 e-Manual CRC computed example: WRITE ID 1, addr 116, data FF FF FD 00
     want = h("FF FF FD 00 01 0A 00 03 74 00 FF FF FD FD 00 21 E7")
     assert fw.build_write(1, 116, h("FF FF FD 00")) == want
     assert _sdk_stuffed(ph, 1, 0x03, h("74 00 FF FF FD 00")) == want

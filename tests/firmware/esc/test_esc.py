@@ -11,7 +11,7 @@ from aerohook.sim.devices.esc import EscSim
 
 FRAME_US = 2500  # 400 Hz
 
-# HARDWARE.md 6.2, Teensy 4.0 pin -> timer (frequency-sharing group)
+# Teensy 4.0 pin -> timer (i.MX RT1062 FlexPWM/QuadTimer, PJRC pin table) (frequency-sharing group)
 TIMER_OF_PIN = {
     1: "FlexPWM1", 36: "FlexPWM1", 37: "FlexPWM1", 0: "FlexPWM1", 34: "FlexPWM1", 35: "FlexPWM1", 24: "FlexPWM1",
     38: "FlexPWM1", 39: "FlexPWM1", 7: "FlexPWM1", 8: "FlexPWM1", 25: "FlexPWM1",
@@ -20,7 +20,7 @@ TIMER_OF_PIN = {
     10: "QuadTimer1", 12: "QuadTimer1", 11: "QuadTimer1", 13: "QuadTimer2",
     19: "QuadTimer3", 18: "QuadTimer3", 14: "QuadTimer3", 15: "QuadTimer3",
 }
-USED_ELSEWHERE = {0, 1, 7, 8, 16, 17, 18, 19, 10, 11, 12, 13}  # Serial1/2, Wire, Wire1, SPI (HARDWARE.md 9)
+USED_ELSEWHERE = {0, 1, 7, 8, 16, 17, 18, 19, 10, 11, 12, 13}  # Serial1/2, Wire, Wire1, SPI (Teensy 4.0 pinout)
 
 
 @pytest.fixture(scope="module")

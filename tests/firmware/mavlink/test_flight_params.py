@@ -1,4 +1,4 @@
-"""The flight tunables of params.toml really tune the flight (issue 8, "gains as parameters").
+"""The flight tunables of params.toml really tune the flight.
 
 (a) consistency: every tunable's default (read with tomllib) equals, as the float32 the
     firmware stores, the C default it stands for (ah_ctrl_default_gains,

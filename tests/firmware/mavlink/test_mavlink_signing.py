@@ -1,7 +1,7 @@
 """MAVLink 2 signing on the radio link: the key is set over USB only and kept like
 the parameters; with SIGN_RADIO = 1 unsigned, wrongly signed and replayed commands
 and parameter sets from the radio are dropped and counted. pymavlink signs the
-ground station's frames; HARDWARE.md 8.3's vectors pin the wire format."""
+ground station's frames; fixed frames below pin the wire format."""
 from __future__ import annotations
 
 import pytest
@@ -10,7 +10,7 @@ from helpers.mav_helpers import D, Gcs, bytewise_int
 
 RADIO, USB = 0, 1
 KEY = bytes(range(32))
-# HARDWARE.md 8.3: HEARTBEAT sysid 1 compid 1 seq 0 type 2 autopilot 0 base_mode 0 custom_mode 0 status 3
+# MAVLink 2 frame (message signing spec): HEARTBEAT sysid 1 compid 1 seq 0 type 2 autopilot 0 base_mode 0 custom_mode 0 status 3
 VEC_UNSIGNED = bytes.fromhex("FD 09 00 00 00 01 01 00 00 00 00 00 00 00 02 00 00 03 03 83 46")
 VEC_SIGNED = bytes.fromhex("FD 09 01 00 00 01 01 00 00 00 00 00 00 00 02 00 00 03 03 64 BE "
                            "00 01 00 00 00 00 00 18 08 5F 80 07 01")

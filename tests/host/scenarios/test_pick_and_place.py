@@ -1,4 +1,4 @@
-"""Pick-and-place Monte Carlo (issue 8 Done-when): the firmware's mission
+"""Pick-and-place Monte Carlo (docs/mission.md acceptance figures): the firmware's mission
 (build/host/libah_fw.so) flies the manipulator-aware controller on a World whose
 plant has +-10 % on every body's mass and inertia, on k_t (and the pallet's mass),
 the controller keeping the nominal parameters; the pallet lies at a random point

@@ -1,4 +1,4 @@
-"""Flight scenarios of issue 8 on the closed loop without the firmware process
+"""Flight scenarios on the closed loop without the firmware process
 (aerohook.sim.scenarios_flight): the Done-when figures they report, checked
 against the issue's thresholds, and the figures checked against the recorded
 response they come from."""

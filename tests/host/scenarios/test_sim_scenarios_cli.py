@@ -1,4 +1,4 @@
-"""`aerohook sim --scenario NAME` runs issue 8's flight scenarios and writes their
+"""`aerohook sim --scenario NAME` runs the flight scenarios and writes their
 figures to summary.json (the scenario physics is tested in test_scenarios_flight.py)."""
 from __future__ import annotations
 

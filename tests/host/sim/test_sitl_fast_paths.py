@@ -1,4 +1,4 @@
-"""The fast paths the lockstep SITL takes (issue 7 benchmark) give what the plain
+"""The fast paths the lockstep SITL takes (see `aerohook bench sitl`) give what the plain
 definitions give: the table-driven Dynamixel CRC against dynamixel-sdk, the buffered
 noise stream against numpy drawing one sample at a time, the shared framing of the
 RS485 bus against each servo framing the bytes itself, the register-file block read

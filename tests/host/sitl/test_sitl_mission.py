@@ -1,4 +1,4 @@
-"""Pick-and-place with the whole firmware in the loop (issue 8 item 4, SITL part).
+"""Pick-and-place with the whole firmware in the loop (SITL).
 
 The lockstep SITL (build/host/libah_fw.so: drivers on the chip simulators, the
 estimator, the UAM controller, the XH430 chain, the ESC outputs, the MAVLink node and

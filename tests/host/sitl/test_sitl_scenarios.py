@@ -1,4 +1,4 @@
-"""Issue 8's Done-when figures with the whole firmware in the loop (SITL).
+"""The flight scenarios' acceptance figures with the whole firmware in the loop (SITL).
 
 Each flight (aerohook.sim.sitl_scenarios) takes off from the ground: the firmware's
 drivers read the chip simulators, its estimator fuses the IMU / magnetometer /
@@ -70,7 +70,7 @@ def test_flipped_camera_frames_are_outliers_the_firmware_rejects():
     assert np.linalg.norm(d["xi"][0:3] - s.truth.xi[0:3]) < 0.05
 
 
-# ---- issue 8 Done-when ---------------------------------------------------------------
+# ---- acceptance figures ---------------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def hover_result():
