@@ -10,58 +10,36 @@ coordinates and the CoMs and hook in {W}.
 """
 from __future__ import annotations
 
-import copy
 import pathlib
 import sys
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[no-redef]
-
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 from helpers import pin_model  # noqa: E402
+from vectors.vehicle_set import VEHICLE_KEYS, default_dict, perturbed, vehicle_rows  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 N_STATES = 6  # per vehicle
 SEED = 20261214
-TOML = pathlib.Path(__file__).resolve().parents[2] / "host" / "aerohook" / "data" / "params.toml"
 
 
-def default_dict() -> dict:
-    raw = tomllib.loads(TOML.read_text())
-    return {"gravity": float(raw["gravity"]), "bodies": raw["bodies"], "dh": raw["arm"]["dh"]}
-
-
-def perturbed(d: dict, rng: np.random.Generator) -> dict:
-    d = copy.deepcopy(d)
-    for b in d["bodies"]:
-        b["com"] = list(np.asarray(b["com"], float) + rng.normal(scale=0.03, size=3))
-        size = np.sqrt(np.trace(np.asarray(b["inertia"], float)) / b["mass"])
-        pts = rng.normal(scale=size, size=(4, 3))
-        inertia = sum(b["mass"] / 4 * (pt @ pt * np.eye(3) - np.outer(pt, pt)) for pt in pts)
-        b["inertia"] = (0.5 * (inertia + inertia.T)).tolist()
-    for row in d["dh"]:
-        row["a"] = float(rng.normal(scale=0.05))
-        row["theta_offset"] = float(rng.uniform(-np.pi, np.pi))
-    return d
+def _point_mass_inertia(b: dict, rng: np.random.Generator) -> np.ndarray:
+    """Four point masses spread at the body's radius of gyration: a full tensor."""
+    size = np.sqrt(np.trace(np.asarray(b["inertia"], float)) / b["mass"])
+    pts = rng.normal(scale=size, size=(4, 3))
+    return sum(b["mass"] / 4 * (pt @ pt * np.eye(3) - np.outer(pt, pt)) for pt in pts)
 
 
 def make() -> dict[str, np.ndarray]:
     rng = np.random.default_rng(SEED)
     vehicles = [default_dict()]
-    vehicles.append(perturbed(vehicles[0], rng))
-    out: dict[str, list] = {k: [] for k in ("veh_gravity", "veh_mass", "veh_com", "veh_inertia", "veh_dh", "xi", "nu",
-                                            "u", "nu_dot", "nu_dot_in", "u_rnea", "M", "com_W", "hook_W")}
+    vehicles.append(perturbed(vehicles[0], rng, _point_mass_inertia))
+    out: dict[str, list] = {k: [] for k in VEHICLE_KEYS + ("xi", "nu", "u", "nu_dot", "nu_dot_in", "u_rnea", "M",
+                                                           "com_W", "hook_W")}
     for d in vehicles:
-        out["veh_gravity"].append([d["gravity"]])
-        out["veh_mass"].append([b["mass"] for b in d["bodies"]])
-        out["veh_com"].append(np.ravel([b["com"] for b in d["bodies"]]))
-        out["veh_inertia"].append(np.ravel([b["inertia"] for b in d["bodies"]]))
-        out["veh_dh"].append(np.ravel([[r["alpha"], r["a"], r["d"], r["theta_offset"]] for r in d["dh"]]))
+        vehicle_rows(d, out)
         model, data = pin_model.build(d)
         hook = model.getFrameId("hook")
         for k in range(N_STATES):

@@ -10,24 +10,18 @@ Pinocchio's answer mapped to xi: xi_ddot (from pin.aba), e_kin and e_pot.
 """
 from __future__ import annotations
 
-import copy
 import pathlib
 import sys
 
 import numpy as np
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib  # type: ignore[no-redef]
-
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 from helpers import pin_model  # noqa: E402
+from vectors.vehicle_set import VEHICLE_KEYS, default_dict, perturbed, vehicle_rows  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 N_STATES = 8  # per vehicle
 SEED = 20261215
-TOML = pathlib.Path(__file__).resolve().parents[2] / "host" / "aerohook" / "data" / "params.toml"
 
 
 def _qmul(a, b) -> np.ndarray:
@@ -35,37 +29,20 @@ def _qmul(a, b) -> np.ndarray:
     return np.concatenate([[w1 * w2 - v1 @ v2], w1 * v2 + w2 * v1 + np.cross(v1, v2)])
 
 
-def _default() -> dict:
-    raw = tomllib.loads(TOML.read_text())
-    return {"gravity": float(raw["gravity"]), "bodies": raw["bodies"], "dh": raw["arm"]["dh"]}
-
-
-def _perturbed(d: dict, rng: np.random.Generator) -> dict:
-    d = copy.deepcopy(d)
-    for b in d["bodies"]:
-        b["com"] = list(np.asarray(b["com"], float) + rng.normal(scale=0.03, size=3))
-        rot = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-        inertia = rot @ np.asarray(b["inertia"], float) @ rot.T
-        b["inertia"] = (0.5 * (inertia + inertia.T)).tolist()
-    for row in d["dh"]:
-        row["a"] = float(rng.normal(scale=0.05))
-        row["theta_offset"] = float(rng.uniform(-np.pi, np.pi))
-    return d
+def _rotated_inertia(b: dict, rng: np.random.Generator) -> np.ndarray:
+    """The body's inertia turned by a random rotation: a full tensor, same eigenvalues."""
+    rot = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    return rot @ np.asarray(b["inertia"], float) @ rot.T
 
 
 def make() -> dict[str, np.ndarray]:
     rng = np.random.default_rng(SEED)
-    vehicles = [_default()]
-    vehicles.append(_perturbed(vehicles[0], rng))
-    keys = ("veh_gravity", "veh_mass", "veh_com", "veh_inertia", "veh_dh",
-            "xi", "xi_dot", "u", "xi_ddot", "e_kin", "e_pot")
+    vehicles = [default_dict()]
+    vehicles.append(perturbed(vehicles[0], rng, _rotated_inertia))
+    keys = VEHICLE_KEYS + ("xi", "xi_dot", "u", "xi_ddot", "e_kin", "e_pot")
     out: dict[str, list] = {k: [] for k in keys}
     for d in vehicles:
-        out["veh_gravity"].append([d["gravity"]])
-        out["veh_mass"].append([b["mass"] for b in d["bodies"]])
-        out["veh_com"].append(np.ravel([b["com"] for b in d["bodies"]]))
-        out["veh_inertia"].append(np.ravel([b["inertia"] for b in d["bodies"]]))
-        out["veh_dh"].append(np.ravel([[r["alpha"], r["a"], r["d"], r["theta_offset"]] for r in d["dh"]]))
+        vehicle_rows(d, out)
         model, data = pin_model.build(d)
         for _ in range(N_STATES):
             q = rng.normal(size=4)
