@@ -1,13 +1,43 @@
-/* ah_test_vehicle.c — SPEC section 4 defaults for the C tests (see ah_test_vehicle.h). */
+/* ah_test_vehicle.c — the default vehicle for the C tests (see ah_test_vehicle.h). */
 #include "ah_test_vehicle.h"
 
+#include <math.h>
 #include <string.h>
+
+void ah_test_vehicle_rows(ah_vehicle_t *p, int k, const double *gravity, const double *mass,
+                          const double *com, const double *inertia, const double *dh)
+{
+    int b, i;
+    p->gravity = gravity[k];
+    for (b = 0; b < 3; ++b) {
+        p->bodies[b].mass = mass[3 * k + b];
+        for (i = 0; i < 3; ++i) p->bodies[b].com[i] = com[9 * k + 3 * b + i];
+        for (i = 0; i < 9; ++i) p->bodies[b].inertia[i] = inertia[27 * k + 9 * b + i];
+        p->dh[b].alpha = dh[12 * k + 4 * b];
+        p->dh[b].a = dh[12 * k + 4 * b + 1];
+        p->dh[b].d = dh[12 * k + 4 * b + 2];
+        p->dh[b].theta_offset = dh[12 * k + 4 * b + 3];
+    }
+}
+
+double ah_test_max_abs(const double *x, int n)
+{
+    double m = 0.0;
+    int i;
+    for (i = 0; i < n; ++i)
+        if (fabs(x[i]) > m) m = fabs(x[i]);
+    return m;
+}
 
 void ah_test_spec_vehicle(ah_vehicle_t *p)
 {
     static const double mass[3] = {1.442, 0.119, 0.021};
     static const double com[9] = {0, 0, 0, 0, 0, 0.015, 0, 0.12, 0};
-    static const double inertia[9] = {0.0162, 0.0171, 0.0330, 4.0e-5, 3.5e-5, 2.5e-5, 7.2e-5, 1.0e-6, 7.2e-5};
+    /* diagonal inertia tensors, row-major per body */
+    static const double inertia[27] = {0.0162, 0, 0, 0, 0.0171, 0, 0, 0, 0.0330,
+                                       4.0e-5, 0, 0, 0, 3.5e-5, 0, 0, 0, 2.5e-5,
+                                       7.2e-5, 0, 0, 0, 1.0e-6, 0, 0, 0, 7.2e-5};
+    static const double gravity = 9.80665;
     /* rows: alpha_{i-1}, a_{i-1}, d_i (= -(l0 + l1), 0, -l2), theta offset */
     static const double dh[12] = {0, 0, -0.105, 0, -1.5707963267948966, 0, 0, 0, 1.5707963267948966, 0, -0.2, 0};
     /* (+-0.159, +-0.159, 0.035) minus the CoM offset (0.004, -0.002, 0), quad-X order 1 FR, 2 RL, 3 FL, 4 RR */
@@ -15,18 +45,9 @@ void ah_test_spec_vehicle(ah_vehicle_t *p)
                                    0.155, 0.161, 0.035, -0.163, -0.157, 0.035};
     static const double spin[4] = {1.0, 1.0, -1.0, -1.0};
     static const double cam_k[9] = {1764.6, 0, 1182.5, 0, 1764.6, 895.71, 0, 0, 1};
-    int b, i;
+    int i;
     memset(p, 0, sizeof(*p));
-    p->gravity = 9.80665;
-    for (b = 0; b < 3; ++b) {
-        p->bodies[b].mass = mass[b];
-        for (i = 0; i < 3; ++i) p->bodies[b].com[i] = com[3 * b + i];
-        for (i = 0; i < 9; ++i) p->bodies[b].inertia[i] = (i % 4 == 0) ? inertia[3 * b + i / 4] : 0.0;
-        p->dh[b].alpha = dh[4 * b];
-        p->dh[b].a = dh[4 * b + 1];
-        p->dh[b].d = dh[4 * b + 2];
-        p->dh[b].theta_offset = dh[4 * b + 3];
-    }
+    ah_test_vehicle_rows(p, 0, &gravity, mass, com, inertia, dh);
     p->joint_min[0] = -3.14159;
     p->joint_max[0] = 3.14159;
     p->joint_min[1] = -2.0944;

@@ -1,7 +1,7 @@
-/* ah_test_vehicle.h — the default vehicle of SPEC section 4, written out by hand for
+/* ah_test_vehicle.h — the default vehicle (the thesis's values), written out by hand for
  * the C tests and benchmarks. It is deliberately independent of params.toml (and of
  * the header generated from it), so the C suites check the models against the
- * specification's numbers rather than against our own parameter plumbing. */
+ * published numbers rather than against our own parameter plumbing. */
 #ifndef AH_TEST_VEHICLE_H
 #define AH_TEST_VEHICLE_H
 
@@ -12,8 +12,15 @@
 extern "C" {
 #endif
 
-/* Every field of *p set (unused ones zero) to the SPEC section 4 defaults. */
+/* Every field of *p set (unused ones zero) to the default vehicle. */
 void ah_test_spec_vehicle(ah_vehicle_t *p);
+/* Gravity, the three bodies and the DH rows of vehicle k from reference-vector tables
+ * laid out per vehicle as 1 gravity, 3 masses, 9 CoM, 27 inertia and 12 DH values
+ * (alpha, a, d, theta offset per joint); the other fields of *p are left alone. */
+void ah_test_vehicle_rows(ah_vehicle_t *p, int k, const double *gravity, const double *mass,
+                          const double *com, const double *inertia, const double *dh);
+/* max |x_i| over n values */
+double ah_test_max_abs(const double *x, int n);
 /* One contact law's constants: normal stiffness/damping, friction, tangential spring/damper. */
 void ah_test_contact(ah_contact_params_t *c, double k, double d, double mu, double kt, double dt_);
 /* The world of the C world tests and benchmark: four feet 0.33 m below the CoM, the

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "ah_test.h"
+#include "ah_test_vehicle.h"
 #include "ah_vectors_dynamics.h"
 
 #include "aerohook/ah_dynamics.h"
@@ -12,30 +13,9 @@
 
 static void vehicle_from_vectors(int v, ah_vehicle_t *p)
 {
-    int b, i;
     memset(p, 0, sizeof(*p));
-    p->gravity = AHV_DYNAMICS_VEH_GRAVITY[v];
-    for (b = 0; b < AH_NUM_BODIES; ++b) {
-        p->bodies[b].mass = AHV_DYNAMICS_VEH_MASS[3 * v + b];
-        for (i = 0; i < 3; ++i) p->bodies[b].com[i] = AHV_DYNAMICS_VEH_COM[9 * v + 3 * b + i];
-        for (i = 0; i < 9; ++i) p->bodies[b].inertia[i] = AHV_DYNAMICS_VEH_INERTIA[27 * v + 9 * b + i];
-    }
-    for (b = 0; b < AH_NUM_DH; ++b) {
-        const double *r = AHV_DYNAMICS_VEH_DH + 12 * v + 4 * b;
-        p->dh[b].alpha = r[0];
-        p->dh[b].a = r[1];
-        p->dh[b].d = r[2];
-        p->dh[b].theta_offset = r[3];
-    }
-}
-
-static double max_abs(const double *x, int n)
-{
-    double m = 0.0;
-    int i;
-    for (i = 0; i < n; ++i)
-        if (fabs(x[i]) > m) m = fabs(x[i]);
-    return m;
+    ah_test_vehicle_rows(p, v, AHV_DYNAMICS_VEH_GRAVITY, AHV_DYNAMICS_VEH_MASS, AHV_DYNAMICS_VEH_COM, AHV_DYNAMICS_VEH_INERTIA,
+                         AHV_DYNAMICS_VEH_DH);
 }
 
 static void check_bad_input(const ah_vehicle_t *p)
@@ -87,20 +67,20 @@ void ah_suite_dynamics(void)
             int i, j;
 
             AH_CHECK(ah_aba(&p, xi, nu, u, nd) == AH_OK);
-            tol = 1e-9 * (1.0 + max_abs(want, 8));
+            tol = 1e-9 * (1.0 + ah_test_max_abs(want, 8));
             AH_CHECK_ARRAY_NEAR(nd, want, 8, tol);
             AH_CHECK(ah_aba_md(&m, xi, nu, u, back) == AH_OK);
             AH_CHECK_ARRAY_NEAR(back, nd, 8, 0.0); /* the entry point is the model call */
 
             AH_CHECK(ah_rnea(&p, xi, nu, AHV_DYNAMICS_NU_DOT_IN + 8 * s, ub) == AH_OK);
-            tol = 1e-9 * (1.0 + max_abs(AHV_DYNAMICS_U_RNEA + 8 * s, 8));
+            tol = 1e-9 * (1.0 + ah_test_max_abs(AHV_DYNAMICS_U_RNEA + 8 * s, 8));
             AH_CHECK_ARRAY_NEAR(ub, AHV_DYNAMICS_U_RNEA + 8 * s, 8, tol);
 
             AH_CHECK(ah_rnea(&p, xi, nu, nd, back) == AH_OK);
-            AH_CHECK_ARRAY_NEAR(back, u, 8, 1e-10 * (1.0 + max_abs(u, 8)));
+            AH_CHECK_ARRAY_NEAR(back, u, 8, 1e-10 * (1.0 + ah_test_max_abs(u, 8)));
 
             AH_CHECK(ah_mass_matrix(&p, xi, M) == AH_OK);
-            AH_CHECK_ARRAY_NEAR(M, Mw, 64, 1e-12 * max_abs(Mw, 64));
+            AH_CHECK_ARRAY_NEAR(M, Mw, 64, 1e-12 * ah_test_max_abs(Mw, 64));
             for (i = 0; i < 8; ++i)
                 for (j = 0; j < i; ++j) AH_CHECK(M[8 * i + j] == M[8 * j + i]);
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "ah_test.h"
+#include "ah_test_vehicle.h"
 #include "ah_vectors_lagrange.h"
 
 #include "aerohook/ah_lagrange.h"
@@ -13,27 +14,9 @@
 
 static void fill_vehicle(int k, ah_vehicle_t *p)
 {
-    int b, j;
     memset(p, 0, sizeof(*p));
-    p->gravity = AHV_LAGRANGE_VEH_GRAVITY[k];
-    for (b = 0; b < 3; ++b) {
-        p->bodies[b].mass = AHV_LAGRANGE_VEH_MASS[3 * k + b];
-        for (j = 0; j < 3; ++j) p->bodies[b].com[j] = AHV_LAGRANGE_VEH_COM[9 * k + 3 * b + j];
-        for (j = 0; j < 9; ++j) p->bodies[b].inertia[j] = AHV_LAGRANGE_VEH_INERTIA[27 * k + 9 * b + j];
-        p->dh[b].alpha = AHV_LAGRANGE_VEH_DH[12 * k + 4 * b];
-        p->dh[b].a = AHV_LAGRANGE_VEH_DH[12 * k + 4 * b + 1];
-        p->dh[b].d = AHV_LAGRANGE_VEH_DH[12 * k + 4 * b + 2];
-        p->dh[b].theta_offset = AHV_LAGRANGE_VEH_DH[12 * k + 4 * b + 3];
-    }
-}
-
-static double max_abs(const double *x, int n)
-{
-    double m = 0.0;
-    int i;
-    for (i = 0; i < n; ++i)
-        if (fabs(x[i]) > m) m = fabs(x[i]);
-    return m;
+    ah_test_vehicle_rows(p, k, AHV_LAGRANGE_VEH_GRAVITY, AHV_LAGRANGE_VEH_MASS, AHV_LAGRANGE_VEH_COM, AHV_LAGRANGE_VEH_INERTIA,
+                         AHV_LAGRANGE_VEH_DH);
 }
 
 static void check_bad_input(const ah_vehicle_t *p)
@@ -75,7 +58,7 @@ void ah_suite_lagrange(void)
         const double *xi = AHV_LAGRANGE_XI + 9 * k, *xd = AHV_LAGRANGE_XI_DOT + 9 * k;
         const double *u = AHV_LAGRANGE_U + 8 * k, *want = AHV_LAGRANGE_XI_DDOT + 9 * k;
         double xdd[9], ub[8], M[81], M2[81], L[81], C[81], e_kin, e_pot, s, qd2;
-        double scale = max_abs(want, 9);
+        double scale = ah_test_max_abs(want, 9);
         int i, j, n, iv;
 
         fill_vehicle(k / per, &veh);
@@ -94,7 +77,7 @@ void ah_suite_lagrange(void)
             AH_CHECK_NEAR(s, -qd2, 1e-12 * (qd2 + 1.0));
             /* inverse dynamics (eq 3.77) of Pinocchio's accelerations gives u back */
             AH_CHECK(ah_lagrange_id(&veh, vs[iv], xi, xd, want, ub) == AH_OK);
-            for (i = 0; i < 8; ++i) AH_CHECK_NEAR(ub[i], u[i], 1e-9 * max_abs(u, 8));
+            for (i = 0; i < 8; ++i) AH_CHECK_NEAR(ub[i], u[i], 1e-9 * ah_test_max_abs(u, 8));
             /* energies (eqs 3.52, 3.53) = Pinocchio's */
             AH_CHECK(ah_lagrange_energy(&veh, vs[iv], xi, xd, &e_kin, &e_pot) == AH_OK);
             AH_CHECK_NEAR(e_kin, AHV_LAGRANGE_E_KIN[k], 1e-12 * AHV_LAGRANGE_E_KIN[k]);
