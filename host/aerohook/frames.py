@@ -1,4 +1,4 @@
-"""ENU/FLU <-> NED/FRD at the MAVLink boundary (SPEC section 3).
+"""ENU/FLU <-> NED/FRD at the MAVLink boundary (docs/conventions.md, MAVLink boundary).
 
 Inside aerohook everything is ENU (world) and FLU (body). MAVLink's NED/FRD
 messages are converted here and nowhere else on the host side:

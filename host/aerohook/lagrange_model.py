@@ -1,7 +1,7 @@
 """The thesis's Euler-Lagrange model of the UAM (section 3.3) through the C core.
 
 Thin wrappers over shared_c's ah_lagrange (ah_lagrange.h), in the generalized
-coordinates of eq 3.46 and SPEC section 3:
+coordinates of eq 3.46 and docs/conventions.md:
 
     xi      = [r_W (3), q = [w, x, y, z] (4), theta (2)]      (9)
     xi_dot  = [v_W (3), q_dot (4), theta_dot (2)]             (9, q . q_dot = 0)

@@ -1,7 +1,7 @@
-"""Vehicle parameters from the single default parameter file (SPEC sections 4 and 6).
+"""Vehicle parameters from the single default parameter file (layout: docs/conventions.md, Parameters).
 
 ``default()`` reads ``aerohook/data/params.toml``; ``Params.to_dict()`` gives the
-plain nested dict of SPEC section 6 (plus extra keys); ``Params.to_c()`` fills the
+plain nested dict of the documented layout (plus extra keys); ``Params.to_c()`` fills the
 C core's ``ah_vehicle_t`` so every C model sees exactly the same numbers. The TOML
 layout and the struct's fields are mapped once, in ``aerohook.vehicle_fields``,
 which the firmware's defaults generator reads as well.
@@ -68,7 +68,7 @@ class Params:
 
     # ---- views --------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """Plain nested dict in SI (lists, floats): SPEC section 6 keys plus extras."""
+        """Plain nested dict in SI (lists, floats): the documented keys plus extras."""
         return copy.deepcopy(self._d)
 
     def __getitem__(self, key: str) -> Any:
@@ -183,7 +183,7 @@ def load(path: str | Path) -> Params:
 
 
 def default() -> Params:
-    """The default vehicle parameters (SPEC section 4)."""
+    """The default vehicle parameters (aerohook/data/params.toml)."""
     ref = resources.files("aerohook").joinpath("data", DEFAULT_FILE)
     with resources.as_file(ref) as path:
         return Params.from_toml(path)

@@ -1,6 +1,6 @@
 """Quaternion and rotation functions of the C core (shared_c/src/flight/ah_rotation.c).
 
-Conventions (SPEC section 3): q = [w, x, y, z], Hamilton product, q maps body to
+Conventions (docs/conventions.md, Attitude): q = [w, x, y, z], Hamilton product, q maps body to
 world, omega in the body frame. Every function takes array-likes and returns new
 float64 arrays; leading batch dimensions are accepted (``(..., 4)``).
 

@@ -2,7 +2,7 @@
 
 ``build(params_dict)`` makes a free-flyer root whose joint frame is {B} (origin at
 the base CoM) and two revolute-z joints placed by the modified-DH rows of the
-parameter dict (SPEC section 3), with the body inertias of ``bodies``; the hook is
+parameter dict (docs/conventions.md), with the body inertias of ``bodies``; the hook is
 an operational frame "hook" on joint 2. Everything here is derived from the dict
 with numpy/scipy, never from aerohook's C core, so agreement is evidence.
 

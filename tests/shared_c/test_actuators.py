@@ -17,7 +17,7 @@ R = D["rotors"]
 
 
 def hand_wrench(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sum of f_i = [0, 0, k_t w_i^2] at s_i and yaw drag -d_i k_tau w_i^2 (SPEC 3), about the CoM."""
+    """Sum of f_i = [0, 0, k_t w_i^2] at s_i and yaw drag -d_i k_tau w_i^2 (docs/conventions.md, Rotors), about the CoM."""
     f, m = np.zeros(3), np.zeros(3)
     for s, d, wi in zip(np.asarray(R["positions"]), R["spin"], w):
         fi = np.array([0.0, 0.0, R["k_t"] * wi**2])

@@ -91,7 +91,7 @@ def test_aba_free_fall_and_static_hover():
 
 
 def test_spec_lagrange_entry_point_agrees_with_aba():
-    # SPEC section 6 names aerohook.dynamics.lagrange; mapped to nu_dot it must give ABA's answer
+    # aerohook.dynamics.lagrange is public; mapped to nu_dot it must give ABA's answer
     rng = np.random.default_rng(40)
     for xi, nu, u in random_states(rng, 20):
         xi_dot = dynamics.xi_dot_from_nu(xi, nu)

@@ -209,7 +209,7 @@ def test_hook_touches_the_ground_when_the_legs_are_short():
 
 
 def fk_hook(xi: np.ndarray) -> np.ndarray:
-    """Hook position by the modified-DH chain of SPEC section 3 (numpy, scipy)."""
+    """Hook position by the modified-DH chain of docs/conventions.md (numpy, scipy)."""
     q = xi[3:7] / np.linalg.norm(xi[3:7])
     T = np.eye(4)
     T[:3, :3] = Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix()

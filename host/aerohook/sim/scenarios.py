@@ -16,7 +16,7 @@ thesis states as outcomes:
 
 Hover thrust: the thesis sets equal rotor thrusts that cancel the weight, on a
 rotor layout symmetric about the base CoM. Our rotors sit asymmetrically about
-the CoM (SPEC 4), where equal thrusts would pitch the base at ~3 rad/s^2 by
+the CoM (the default vehicle), where equal thrusts would pitch the base at ~3 rad/s^2 by
 themselves; "hover" here is the rotor speeds whose total thrust equals the
 total weight with zero torque about the base CoM (the thesis's intent), fixed
 for the run. 6.3 and 6.4 scale the arm's masses and inertias up (the thesis

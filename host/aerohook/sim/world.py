@@ -57,7 +57,7 @@ class Wind:
 
 @dataclass
 class Truth:
-    """The physical truth after a step (numpy float64 arrays; SPEC section 3 layouts)."""
+    """The physical truth after a step (numpy float64 arrays; layouts of docs/conventions.md)."""
 
     t: float
     xi: np.ndarray

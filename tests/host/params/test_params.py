@@ -1,4 +1,4 @@
-"""The single default parameter file: SPEC section 4 values and section 6 layout,
+"""The single default parameter file: the default vehicle's values and the documented layout (docs/conventions.md, Parameters),
 checked against physics (hover throttle, DH geometry) rather than copied output."""
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 /* bench_dynamics_aba.c — cost of one call of the recursive dynamics (ah_aba,
  * ah_rnea, ah_mass_matrix), through the ah_vehicle_t entry points (which build the
  * model each call) and on a precomputed ah_dyn_model_t (what the plant and the
- * Python wrapper use). The vehicle holds SPEC section 4's default masses and
+ * Python wrapper use). The vehicle holds the default vehicle's masses and
  * geometry; the cost does not depend on the values. */
 #include "ah_bench.h"
 #include "ah_test_vehicle.h"

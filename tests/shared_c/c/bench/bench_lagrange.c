@@ -3,7 +3,7 @@
  * the Christoffel C, g, a 9x9 Cholesky and the projection of eqs 3.76-3.79), the
  * inverse dynamics, M alone and M with dM, next to Featherstone's ABA on the same
  * state for the ratio. (The thesis's symbolic M and C took 24,000 and 249,000
- * operations.) The vehicle holds SPEC section 4's default masses and geometry; the
+ * operations.) The vehicle holds the default vehicle's masses and geometry; the
  * cost does not depend on the values. */
 #include "ah_bench.h"
 #include "ah_test_vehicle.h"

@@ -1,6 +1,6 @@
 /* bench_plant.c — cost of one plant step (ah_plant_step): RK4 (four ABA calls plus
  * the rotor, drag, servo, friction and limit models) and the semi-implicit option
- * (one ABA call), hovering with the arm hanging. SPEC section 4 defaults; the cost
+ * (one ABA call), hovering with the arm hanging. The default vehicle; the cost
  * does not depend on the values. */
 #include "ah_bench.h"
 #include "ah_test_vehicle.h"
