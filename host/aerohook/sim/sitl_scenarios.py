@@ -260,12 +260,9 @@ def mission_cause(r: dict[str, Any]) -> str:
                 f"{on_pallet})")
     if aborts:
         return f"{aborts[0]} (last phase {last})"
-    if not r["caught"]:
-        return f"pallet not caught (last phase {last})"
-    if not r["carried"]:
-        return f"pallet not lifted (last phase {last})"
-    if not r["placed"]:
-        return f"pallet not placed (last phase {last})"
+    for flag, what in (("caught", "caught"), ("carried", "lifted"), ("placed", "placed")):
+        if not r[flag]:
+            return f"pallet not {what} (last phase {last})"
     if not r["placed_within_tol"]:
         return f"placed {r['place_error_m'] * 100:.1f} cm from the target"
     if not r["mission_done"]:
