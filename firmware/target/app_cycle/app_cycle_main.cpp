@@ -18,10 +18,10 @@
 #include "app/vehicle_default.h"
 #include "hal/hal.h"
 
-extern "C" unsigned long long ah_test_counter(void);
+#include "../mps2_an500/bench_hal.h"
 
 namespace {
-uint32_t g_now_us = 0;
+using ah::bench::g_now_us;
 
 class ImuOnlyBus final : public ah::hal::I2cBus {
 public:
@@ -93,11 +93,6 @@ void put16(int reg, int16_t v)
     g_bus.lsm[reg + 1] = static_cast<uint8_t>((v >> 8) & 0xFF);
 }
 }  // namespace
-
-namespace ah::hal {
-uint32_t micros() { return g_now_us; }
-void debug_write(const char *text) { std::fputs(text, stdout); }
-}  // namespace ah::hal
 
 int main()
 {

@@ -20,10 +20,10 @@
 #include "hal/i2c.h"
 #include "sensors/sensor_hub.h"
 
-extern "C" unsigned long long ah_test_counter(void);
+#include "../mps2_an500/bench_hal.h"
 
 namespace {
-uint32_t g_now_us = 0;
+using ah::bench::g_now_us;
 
 class FakeBus final : public ah::hal::I2cBus {
 public:
@@ -133,11 +133,6 @@ unsigned long long count_sample(D &d, const char *name, uint32_t step_us)
     return n;
 }
 }  // namespace
-
-namespace ah::hal {
-uint32_t micros() { return g_now_us; }
-void debug_write(const char *text) { std::fputs(text, stdout); }
-}  // namespace ah::hal
 
 int main()
 {

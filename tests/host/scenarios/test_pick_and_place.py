@@ -45,14 +45,22 @@ def summary(results) -> str:
     return "\n".join(f"seed {i}: {res.cause}  factors {res.factors}" for i, res in results if not res.success)
 
 
-def test_monte_carlo_pick_and_place_on_the_true_state():
-    results = [(s, run_mission(s)) for s in range(RUNS)]
+def check_campaign(label: str, seeds, **kw) -> list:
+    """Fly one mission per seed: none may crash, >= 95 % succeed, each success
+    checked against the truth; returns the (seed, result) pairs."""
+    seeds = list(seeds)
+    results = [(s, run_mission(s, **kw)) for s in seeds]
     ok = [res for _, res in results if res.success]
-    print(f"\npick-and-place MC: {len(ok)}/{RUNS} succeeded; failures:\n{summary(results) or '  none'}")
+    print(f"\n{label}: {len(ok)}/{len(seeds)} succeeded; failures:\n{summary(results) or '  none'}")
     assert not [s for s, res in results if res.crashed], summary(results)
-    assert len(ok) >= math.ceil(0.95 * RUNS), summary(results)
+    assert len(ok) >= math.ceil(0.95 * len(seeds)), summary(results)
     for res in ok:
         check_truth(res)
+    return results
+
+
+def test_monte_carlo_pick_and_place_on_the_true_state():
+    results = check_campaign("pick-and-place MC", range(RUNS))
     # the Monte Carlo really spread the plant and the pallet
     f = np.array([[*res.factors["mass"], *res.factors["inertia"], res.factors["k_t"]] for _, res in results])
     assert np.all(np.abs(f - 1.0) <= 0.10) and (f.min() < 0.93 or RUNS < 5) and (f.max() > 1.07 or RUNS < 5)
@@ -64,13 +72,7 @@ def test_monte_carlo_pick_and_place_on_the_true_state():
 def test_monte_carlo_with_the_estimator_in_the_loop():
     """The controller and the mission on the UKF's estimate (IMU, encoders, baro,
     mag, camera; the load inferred without an acceleration estimate)."""
-    results = [(s, run_mission(10_000 + s, estimator=True)) for s in range(EST_RUNS)]
-    ok = [res for _, res in results if res.success]
-    print(f"\nwith the estimator: {len(ok)}/{EST_RUNS}; failures:\n{summary(results) or '  none'}")
-    assert not [s for s, res in results if res.crashed], summary(results)
-    assert len(ok) >= math.ceil(0.95 * EST_RUNS), summary(results)
-    for res in ok:
-        check_truth(res)
+    check_campaign("with the estimator", range(10_000, 10_000 + EST_RUNS), estimator=True)
 
 
 def test_a_misplaced_pallet_is_a_listed_failure_not_a_crash():
