@@ -50,6 +50,7 @@ def test_inputs_the_fast_path_refuses_still_work(prm):
     wide[:, 0] = xi[0]
     assert np.array_equal(D.aba(prm, wide[:, 0], nu[0], u[0]), ref)      # a strided view
     assert np.allclose(D.aba(prm, xi[0].astype(np.float32), nu[0], u[0]), ref, atol=1e-3)
+    assert np.array_equal(D.aba(prm, xi[0].astype(">f8"), nu[0], u[0]), ref)   # byte-swapped: converted
     out = D.aba(prm, xi[0], nu[0], u[0])
     out[:] = 0.0   # results are fresh arrays, not a shared buffer
     assert np.array_equal(D.aba(prm, xi[0], nu[0], u[0]), ref)
@@ -69,14 +70,39 @@ def test_errors_are_the_checked_paths(prm):
 
 
 def test_the_model_cache_follows_the_params_lifetime():
+    import weakref
+
+    from aerohook import _fastcall
+
+    gc.collect()
+    before = _fastcall.count()
     p = params.default()
     xi, nu, u = states(1)
-    D.aba(p, xi[0], nu[0], u[0])
-    key = id(p)
-    assert key in D._FAST
+    ref = D.aba(p, xi[0], nu[0], u[0])       # the first call registers p's model
+    assert _fastcall.registered(p) and _fastcall.count() == before + 1
+    assert np.array_equal(D.aba(p, xi[0], nu[0], u[0]), ref)
+    alive = weakref.ref(p)
     del p
     gc.collect()
-    assert key not in D._FAST
+    assert alive() is None                   # the registry does not keep the Params alive
+    assert _fastcall.count() == before       # and drops its model with it
+
+
+def test_out_fills_the_given_array(prm):
+    xi, nu, u = states(1)
+    out = np.full(8, np.nan)
+    assert D.aba(prm, xi[0], nu[0], u[0], out=out) is out
+    assert np.array_equal(out, D.aba(prm, xi[0], nu[0], u[0]))
+    T = np.empty((4, 4, 4))
+    assert D.frames(prm, xi[0], out=T) is T and np.array_equal(T, D.frames(prm, xi[0]))
+    M = np.empty((8, 8))
+    assert D.mass_matrix(prm, xi[0], out=M) is M and np.array_equal(M, D.mass_matrix(prm, xi[0]))
+    with pytest.raises(ValueError, match=r"shape \(8,\)"):
+        D.aba(prm, xi[0], nu[0], u[0], out=np.empty(9))
+    with pytest.raises(TypeError, match="float64"):
+        D.frames(prm, xi[0], out=np.empty((4, 4, 4), dtype=np.float32))
+    with pytest.raises(TypeError):
+        D.frames(prm, xi[0], bogus=1)
 
 
 def test_batch_equals_single_calls_and_names_a_bad_row(prm):
@@ -136,3 +162,13 @@ def test_estimator_fast_steps_equal_the_checked_path(monkeypatch):
     assert not fast.predict(np.array([np.nan, 0, 0]), np.zeros(3), 0.002)   # refused as before, not raised
     with pytest.raises(ValueError, match="gyro_B"):
         fast.predict(np.zeros(2), np.zeros(3), 0.002)
+
+
+def test_fast_functions_behave_like_module_functions():
+    import inspect
+    import pickle
+
+    assert pickle.loads(pickle.dumps(D.aba)) is D.aba          # by reference, like a def
+    assert D.frames_batch.__name__ == "frames_batch" and D.frames.__module__ == "aerohook.dynamics"
+    assert "Forward dynamics" in D.aba.__doc__
+    assert list(inspect.signature(D.rnea).parameters) == ["params", "xi", "nu", "nu_dot", "out"]
