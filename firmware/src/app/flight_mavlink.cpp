@@ -127,15 +127,7 @@ void FlightApp::mavlink_task(uint32_t now_us)
     motor_test_task(now_us);
     const bool esc_on = cmd.armed || motor_test_ != 0;
     if (esc_on != esc_.armed()) esc_.arm(esc_on, now_us);
-    if (cmd.camera.fresh) {
-        cmd.camera.fresh = false;
-        // age from the sender's timestamp when it is on our clock (SITL; TIMESYNC on the Pi)
-        const double age = static_cast<int32_t>(now_us - static_cast<uint32_t>(cmd.camera.time_us)) * 1e-6;
-        const int rc = ah_est_update_body_pose(&est_, &est_p_, cmd.camera.pos, cmd.camera.q,
-                                               age >= 0.0 && age <= est_p_.cam_max_age ? age : 0.0);
-        if (rc == AH_OK) ++cnt_.camera_updates;
-        count(rc);
-    }
+    camera_task(now_us);  // the frame at its exposure time (flight_estimator_inputs.cpp)
     if (cmd.joint_target[0] != node_joint_seen_[0] || cmd.joint_target[1] != node_joint_seen_[1]) {
         // a new joint target from the ground station
         for (int j = 0; j < 2; ++j) sp_.joint_target[j] = node_joint_seen_[j] = cmd.joint_target[j];

@@ -28,6 +28,10 @@ typedef struct {
     uint32_t est_accepted[5], est_rejected[5];
     uint32_t now_us;
     int32_t fs_action, ld_landed, descent_source;  /* failsafe action, land detector, descent's attitude source */
+    /* camera frames refused before the estimator (older than the delayed-fusion horizon, stamped in the
+     * future, unstamped on a synchronised link) and fused at their exposure time; IMU change-overs */
+    uint32_t cam_late, cam_early, cam_unstamped, cam_delayed, imu_switches, est_relocks;
+    int32_t lsm_stuck, mpu_stuck;
 } ah_app_diag_t;
 
 int ah_app_create(uint32_t now_us, int reset_cause);
@@ -40,6 +44,11 @@ uint32_t ah_app_reboots(void);
 /* The parameter storage (the Teensy's EEPROM; it outlives the application) back to
  * blank: the next ah_app_create starts from the defaults. */
 void ah_app_storage_clear(void);
+/* The parameter storage's bytes (the EEPROM image): copies up to cap into out and returns
+ * the image size; set copies n bytes in (the rest blank) and returns 0, -1 when too long.
+ * A new instance can take over what an earlier one saved. */
+size_t ah_app_storage_image(uint8_t *out, size_t cap);
+int ah_app_storage_set_image(const uint8_t *data, size_t n);
 int ah_app_set_setpoint(const double p[3], double yaw);
 int ah_app_set_joint_target(const double th[2]);
 void ah_app_set_battery(double volts);
