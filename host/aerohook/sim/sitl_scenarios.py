@@ -1,4 +1,4 @@
-"""Issue 8's acceptance scenarios with the whole firmware in the loop (``Sitl``):
+"""The acceptance scenarios with the whole firmware in the loop (``Sitl``):
 the same figures as ``scenarios_flight`` (closed loop without the firmware), but
 the vehicle is flown by the firmware's drivers, estimator, UAM controller, XH430
 chain, ESC outputs and MAVLink node, from the chip simulators' registers.
@@ -260,12 +260,9 @@ def mission_cause(r: dict[str, Any]) -> str:
                 f"{on_pallet})")
     if aborts:
         return f"{aborts[0]} (last phase {last})"
-    if not r["caught"]:
-        return f"pallet not caught (last phase {last})"
-    if not r["carried"]:
-        return f"pallet not lifted (last phase {last})"
-    if not r["placed"]:
-        return f"pallet not placed (last phase {last})"
+    for flag, what in (("caught", "caught"), ("carried", "lifted"), ("placed", "placed")):
+        if not r[flag]:
+            return f"pallet not {what} (last phase {last})"
     if not r["placed_within_tol"]:
         return f"placed {r['place_error_m'] * 100:.1f} cm from the target"
     if not r["mission_done"]:
