@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from aerohook.gcs.modes import ah_mode
 from mav_helpers import D, Gcs, bytewise_int, int_from_bytewise, tunables
 
 RADIO, USB = 0, 1
@@ -342,7 +343,7 @@ def test_failsafe_in_the_node_gcs_loss_battery_estimator(fw):
         for m in b.run(0.1, step_us=5000)[RADIO]:
             if m.get_type() in ("HEARTBEAT", "STATUSTEXT"):
                 seen.append(((b.t - t_hb) * 1e-6, m))
-    modes = [(t, m.custom_mode) for t, m in seen if m.get_type() == "HEARTBEAT"]
+    modes = [(t, ah_mode(m.custom_mode)) for t, m in seen if m.get_type() == "HEARTBEAT"]  # either numbering
     first_hold = min(t for t, mode in modes if mode == D.AH_MODE_HOLD)
     first_land = min(t for t, mode in modes if mode == D.AH_MODE_LAND)
     assert 5.0 <= first_hold <= 6.1 and 15.0 <= first_land <= 16.1

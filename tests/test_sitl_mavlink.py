@@ -17,6 +17,7 @@ import pytest
 
 from mav_helpers import D, bytewise_int, int_from_bytewise, tunables
 from aerohook import mavlink_dialect
+from aerohook.gcs.modes import ah_mode
 
 RADIO_BYTES_PER_S = 9600 / 10  # 8N1
 
@@ -286,7 +287,7 @@ def test_gcs_heartbeat_loss_hold_then_land(sitl_bin):
                 continue
             track(msg)
             if msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == 1:
-                seen.setdefault(msg.custom_mode, clock["t"] - t_stop)
+                seen.setdefault(ah_mode(msg.custom_mode), clock["t"] - t_stop)  # either numbering
                 assert msg.base_mode & D.MAV_MODE_FLAG_SAFETY_ARMED
             if msg.get_type() == "STATUSTEXT":
                 texts.append(msg.text)

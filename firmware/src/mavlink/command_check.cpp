@@ -24,7 +24,8 @@ struct Rule {
 constexpr Rule kRules[] = {
     // param2 (21196 = force) may be NaN: "not set" for senders such as MAVSDK, i.e. no force
     {MAV_CMD_COMPONENT_ARM_DISARM,        {kBool, kAny, kAny, kAny, kAny, kAny, kAny}},
-    {MAV_CMD_DO_SET_MODE,                 {kInteger, kInteger, kAny, kAny, kAny, kAny, kAny}},
+    // param2 may be PX4's whole custom_mode word (> 2^24, whole in a float): gcs_modes.cpp checks it
+    {MAV_CMD_DO_SET_MODE,                 {kInteger, kNonNeg, kAny, kAny, kAny, kAny, kAny}},
     {MAV_CMD_AH_SET_JOINT_TARGET,         {kFinite, kFinite, kNonNeg, kAny, kAny, kAny, kAny}},
     {MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN,   {kInteger, kAny, kAny, kAny, kAny, kAny, kAny}},
     {MAV_CMD_SET_MESSAGE_INTERVAL,        {kInteger, kFinite, kAny, kAny, kAny, kAny, kAny}},

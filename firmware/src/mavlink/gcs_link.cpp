@@ -32,8 +32,7 @@ void Node::param_client_encoding(Link &l, int idx, float wire, uint8_t wire_type
 {
     if (idx >= 0 && Params::def(idx).type != MAV_PARAM_TYPE_REAL32 && Params::looks_c_cast(wire, wire_type) &&
         !l.g.c_cast) {
-        l.g.c_cast = true;
-        l.param_list_next = 0;  // every value again, now as this client reads them
+        ardupilot_client(l, true);  // every value again, now as this client reads them
     }
 }
 
@@ -42,8 +41,7 @@ void Node::gcs_handle(Link &l, const mavlink_message_t &msg, uint32_t)
     if (mission_handle(l, msg) || global_handle(l, msg)) return;
     switch (msg.msgid) {
     case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:  // an ArduPilot-style client (see param_wire)
-        if (!l.g.c_cast) l.param_list_next = 0;
-        l.g.c_cast = true;
+        ardupilot_client(l, true);
         break;
     case MAVLINK_MSG_ID_SET_MODE: {
         // common.xml SET_MODE (deprecated for MAV_CMD_DO_SET_MODE but sent by
@@ -51,11 +49,12 @@ void Node::gcs_handle(Link &l, const mavlink_message_t &msg, uint32_t)
         mavlink_set_mode_t s;
         mavlink_msg_set_mode_decode(&msg, &s);
         if (!target_is_us(s.target_system)) break;
-        if (!(s.base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || !ah_mode_valid(static_cast<long>(s.custom_mode))) {
+        const int mode = (s.base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) ? mode_from_wire(l, s.custom_mode, 0, false) : -1;
+        if (mode < 0) {
             ++l.c.rx_refused;
             break;
         }
-        (void)set_mode_checked(l, static_cast<uint8_t>(s.custom_mode));
+        (void)set_mode_checked(l, static_cast<uint8_t>(mode));
         break;
     }
     case MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: {
@@ -70,6 +69,7 @@ void Node::gcs_handle(Link &l, const mavlink_message_t &msg, uint32_t)
         l.g.ftp_sysid = msg.sysid;
         l.g.ftp_compid = msg.compid;
         l.g.ftp_nak = f.payload[3] != kFtpOpNak && f.payload[3] != 128;  // never answer an ACK / NAK
+        modes_note_ftp(l, f.payload);
         break;
     }
     default:

@@ -4,7 +4,18 @@
 // the mode-changing commands NAV_TAKEOFF, NAV_LAND, NAV_RETURN_TO_LAUNCH (common.xml
 // MAV_CMD). The node flies take-off and RTL itself by handing the controller position
 // setpoints, the same path as SET_POSITION_TARGET_LOCAL_NED.
+//
+// custom_mode on the wire (HEARTBEAT, CURRENT_MODE, AVAILABLE_MODES): clients decode it
+// from HEARTBEAT.autopilot, and this vehicle says MAV_AUTOPILOT_GENERIC. MAVSDK then
+// reads PX4's layout (px4_custom_mode.h: main mode in bits 16-23, sub mode in bits
+// 24-31); pymavlink and MAVProxy read ArduCopter's numbers (mavutil.mode_mapping_acm,
+// chosen by MAV_TYPE_QUADROTOR). One number cannot be both, so each link carries one
+// numbering (GCS_MODE_MAP): PX4's, until the client on that link shows it follows
+// ArduPilot's conventions (REQUEST_DATA_STREAM, MAVFTP "@PARAM/" download, C-cast
+// parameter values, an ArduCopter mode number), then ArduCopter's. Internally the mode
+// is AH_MODE, numbered as ArduCopter. Mode commands are read in both numberings.
 #include <cmath>
+#include <cstring>
 
 #include "mavlink/node.h"
 #include "mavlink/text.h"
@@ -12,21 +23,30 @@
 namespace ah::mav {
 namespace {
 
+// PX4 custom mode parts (PX4 commander px4_custom_mode.h, as MAVSDK and pymavlink copy it)
+constexpr uint8_t kPx4Manual = 1, kPx4Auto = 4, kPx4Offboard = 6, kPx4Stabilized = 7;
+constexpr uint8_t kPx4AutoLoiter = 3, kPx4AutoMission = 4, kPx4AutoRtl = 5, kPx4AutoLand = 6;
+
 struct ModeInfo {
-    uint8_t custom;    // AH_MODE
+    uint8_t custom;    // AH_MODE (= the ArduCopter number)
+    uint8_t px4_main, px4_sub;
     uint8_t standard;  // MAV_STANDARD_MODE
     const char *name;
-    bool selectable;   // MISSION is entered by MAV_CMD_MISSION_START, not by a mode change
 };
-// index + 1 = AVAILABLE_MODES.mode_index
+// index + 1 = AVAILABLE_MODES.mode_index. PX4 names: STABILIZED, Hold (AUTO_LOITER),
+// OFFBOARD, MISSION, RTL, LAND; ArduCopter names: STABILIZE, LOITER, GUIDED, AUTO, RTL, LAND.
+// MISSION is entered by starting the uploaded mission (MAV_CMD_MISSION_START, or a mode
+// change to it as PX4's Mission mode and ArduCopter's AUTO start theirs).
 const ModeInfo kModes[] = {
-    {AH_MODE_MANUAL, MAV_STANDARD_MODE_NON_STANDARD, "MANUAL", true},
-    {AH_MODE_HOLD, MAV_STANDARD_MODE_POSITION_HOLD, "HOLD", true},
-    {AH_MODE_OFFBOARD, MAV_STANDARD_MODE_NON_STANDARD, "OFFBOARD", true},
-    {AH_MODE_MISSION, MAV_STANDARD_MODE_MISSION, "MISSION", false},
-    {AH_MODE_RTL, MAV_STANDARD_MODE_SAFE_RECOVERY, "RTL", true},
-    {AH_MODE_LAND, MAV_STANDARD_MODE_LAND, "LAND", true},
+    {AH_MODE_MANUAL, kPx4Stabilized, 0, MAV_STANDARD_MODE_NON_STANDARD, "MANUAL"},
+    {AH_MODE_HOLD, kPx4Auto, kPx4AutoLoiter, MAV_STANDARD_MODE_POSITION_HOLD, "HOLD"},
+    {AH_MODE_OFFBOARD, kPx4Offboard, 0, MAV_STANDARD_MODE_NON_STANDARD, "OFFBOARD"},
+    {AH_MODE_MISSION, kPx4Auto, kPx4AutoMission, MAV_STANDARD_MODE_MISSION, "MISSION"},
+    {AH_MODE_RTL, kPx4Auto, kPx4AutoRtl, MAV_STANDARD_MODE_SAFE_RECOVERY, "RTL"},
+    {AH_MODE_LAND, kPx4Auto, kPx4AutoLand, MAV_STANDARD_MODE_LAND, "LAND"},
 };
+constexpr uint8_t kModeMapPerLink = 0, kModeMapPx4 = 1;  // GCS_MODE_MAP (2: ArduCopter everywhere)
+constexpr uint8_t kFtpOpOpenFileRO = 4;                  // mavlink.io services/ftp.md
 constexpr int kModeCount = static_cast<int>(sizeof kModes / sizeof kModes[0]);
 constexpr double kDefaultTakeoffAlt = 1.0;  // [m] above home when NAV_TAKEOFF gives none
 constexpr double kRtlMinAlt = 1.0;          // [m] above home for the RTL transit
@@ -40,6 +60,18 @@ const ModeInfo *by_custom(uint8_t custom)
     return nullptr;
 }
 
+// PX4 (main, sub) -> AH_MODE, or -1. PX4's MANUAL is taken as our MANUAL too.
+int by_px4(long main, long sub)
+{
+    if (main == kPx4Manual && sub == 0) return AH_MODE_MANUAL;
+    for (const ModeInfo &m : kModes) {
+        if (m.px4_main == main && m.px4_sub == sub) return m.custom;
+    }
+    return -1;
+}
+
+uint32_t px4_word(uint8_t main, uint8_t sub) { return static_cast<uint32_t>(main) << 16 | static_cast<uint32_t>(sub) << 24; }
+
 double yaw_of(const double q[4])  // ENU yaw of the body x axis (q = w, x, y, z, body -> world)
 {
     return std::atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
@@ -49,14 +81,93 @@ double yaw_of(const double q[4])  // ENU yaw of the body x axis (q = w, x, y, z,
 
 bool ah_mode_valid(long custom_mode)
 {
-    if (custom_mode < 0 || custom_mode > 255) return false;
-    const ModeInfo *m = by_custom(static_cast<uint8_t>(custom_mode));
-    return m != nullptr && m->selectable;
+    return custom_mode >= 0 && custom_mode <= 255 && by_custom(static_cast<uint8_t>(custom_mode)) != nullptr;
+}
+
+uint8_t Node::mission_start(Link &l)
+{
+    if (!out_.armed) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: disarmed");
+        return MAV_RESULT_DENIED;
+    }
+    if (!in_->estimator.converged || in_->estimator.diverged) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: estimator");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    if (in_->mission_active) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: running");
+        return MAV_RESULT_DENIED;
+    }
+    if (!in_->mission_loaded) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: no mission");
+        return MAV_RESULT_DENIED;
+    }
+    if (fs_.active != 0) {
+        queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: failsafe");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    out_.mission_cmd = MissionCommand::Start;
+    return MAV_RESULT_ACCEPTED;
+}
+
+bool Node::ardupilot_modes(const Link &l) const
+{
+    const int32_t map = params_.i(AH_PARAM_GCS_MODE_MAP);
+    return map == kModeMapPerLink ? l.g.ardupilot_client : map != kModeMapPx4;
+}
+
+uint32_t Node::mode_wire(const Link &l, uint8_t mode) const
+{
+    if (ardupilot_modes(l)) return mode;
+    const ModeInfo *m = by_custom(mode);
+    return m ? px4_word(m->px4_main, m->px4_sub) : 0u;
+}
+
+// The client on this link follows ArduPilot's conventions: C-cast parameter values
+// and (GCS_MODE_MAP = 0) ArduCopter's mode numbers from now on. restart_params: send
+// the parameter list again, now as the client reads it.
+void Node::ardupilot_client(Link &l, bool restart_params)
+{
+    if (l.g.ardupilot_client) return;
+    l.g.ardupilot_client = true;
+    l.g.c_cast = true;
+    if (restart_params) l.param_list_next = 0;
+}
+
+// DO_SET_MODE param2 / param3 (pair = true) or SET_MODE.custom_mode -> AH_MODE, or -1.
+// A value of 2^16 or more is PX4's whole custom_mode word (what QGroundControl sends
+// back from AVAILABLE_MODES); below, PX4's (main, sub) pair of DO_SET_MODE on a
+// PX4-numbered link, else the ArduCopter number. An ArduCopter number from a client on
+// a PX4-numbered link (no PX4 mode of ours) tells that client's convention: the link
+// switches.
+int Node::mode_from_wire(Link &l, double custom, double sub, bool pair)
+{
+    if (!std::isfinite(custom) || custom < 0 || custom > 4294967295.0 || custom != std::floor(custom)) return -1;
+    const uint32_t v = static_cast<uint32_t>(std::llround(custom));
+    if (v >= 65536u) return by_px4((v >> 16) & 0xFFu, v >> 24);
+    const long s = std::isfinite(sub) ? std::lround(sub) : 0;
+    if (pair && !ardupilot_modes(l)) {
+        const int m = by_px4(static_cast<long>(v), s);
+        if (m >= 0) return m;
+    }
+    if (s != 0 || !ah_mode_valid(static_cast<long>(v))) return -1;
+    if (params_.i(AH_PARAM_GCS_MODE_MAP) == kModeMapPerLink) ardupilot_client(l, true);
+    return static_cast<int>(v);
+}
+
+// MAVFTP OpenFileRO of "@PARAM/...": ArduPilot's parameter download (MAVProxy's default).
+void Node::modes_note_ftp(Link &l, const uint8_t payload[251])
+{
+    static const char kParamFile[] = "@PARAM/";
+    if (payload[3] == kFtpOpOpenFileRO && std::memcmp(payload + 12, kParamFile, sizeof kParamFile - 1) == 0) {
+        ardupilot_client(l, false);
+    }
 }
 
 uint8_t Node::set_mode_checked(Link &l, uint8_t mode)
 {
     if (!ah_mode_valid(mode)) return MAV_RESULT_DENIED;
+    if (mode == AH_MODE_MISSION) return mission_start(l);
     if ((fs_.active & ~kFsGcsHold) != 0 && out_.armed) {
         queue_text(l, MAV_SEVERITY_WARNING, "Mode change refused: failsafe");
         return MAV_RESULT_TEMPORARILY_REJECTED;  // a landing failsafe is running
@@ -111,22 +222,22 @@ bool Node::modes_tx(Link &l, bool limited)
         while (!(l.g.modes_pending & (1u << k))) ++k;
         const ModeInfo &m = kModes[k];
         mavlink_msg_available_modes_pack_chan(sysid_, compid_, l.chan, &msg, kModeCount, static_cast<uint8_t>(k + 1),
-                                              m.standard, m.custom, m.selectable ? 0 : MAV_MODE_PROPERTY_NOT_USER_SELECTABLE,
-                                              m.name);
+                                              m.standard, mode_wire(l, m.custom), 0, m.name);
         if (!emit(l, msg)) return false;
         l.g.modes_pending &= static_cast<uint16_t>(~(1u << k));
     }
     if (l.g.current_mode) {
         if (!fits(l, MAVLINK_MSG_ID_CURRENT_MODE, limited)) return false;
         const ModeInfo *m = by_custom(out_.mode);
-        mavlink_msg_current_mode_pack_chan(sysid_, compid_, l.chan, &msg, m ? m->standard : 0, out_.mode,
-                                           out_.pilot_mode);
+        mavlink_msg_current_mode_pack_chan(sysid_, compid_, l.chan, &msg, m ? m->standard : 0, mode_wire(l, out_.mode),
+                                           mode_wire(l, out_.pilot_mode));
         if (!emit(l, msg)) return false;
         l.g.current_mode = false;
     }
     if (l.g.modes_monitor) {
         if (!fits(l, MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR, limited)) return false;
-        mavlink_msg_available_modes_monitor_pack_chan(sysid_, compid_, l.chan, &msg, 0);  // the set never changes
+        // the set never changes, its numbering may: the sequence tells which (a client re-reads the modes)
+        mavlink_msg_available_modes_monitor_pack_chan(sysid_, compid_, l.chan, &msg, ardupilot_modes(l) ? 1 : 0);
         if (!emit(l, msg)) return false;
         l.g.modes_monitor = false;
     }
@@ -154,7 +265,7 @@ uint8_t Node::mode_command(Link &l, const mavlink_command_long_t &c, bool *handl
     case MAV_CMD_DO_SET_STANDARD_MODE: {
         const long want = std::isfinite(c.param1) ? std::lround(c.param1) : -1;
         for (const ModeInfo &m : kModes) {
-            if (want > 0 && m.standard == want && m.selectable) return set_mode_checked(l, m.custom);
+            if (want > 0 && m.standard == want) return set_mode_checked(l, m.custom);
         }
         return MAV_RESULT_DENIED;  // a standard mode this vehicle does not fly
     }
@@ -182,6 +293,14 @@ void Node::modes_update()
         for (int k = 0; k < n_links_; ++k) links_[k].g.home = true;
     }
     gcs_.armed_seen = out_.armed;
+    for (int k = 0; k < n_links_; ++k) {  // a link's numbering changed: say so at once
+        Link &l = links_[k];
+        const bool ap = ardupilot_modes(l);
+        if (ap == l.g.modes_ardupilot) continue;
+        l.g.modes_ardupilot = ap;
+        l.g.current_mode = l.g.modes_monitor = true;
+        l.next_due_us[kHeartbeat] = now_us_;
+    }
     // a running mission shows as MISSION unless a LAND (pilot or failsafe) or a
     // failsafe HOLD overrides it; its aborts and landings stay the engine's
     if (in.mission_active && out_.mode == out_.pilot_mode && out_.mode != AH_MODE_LAND) out_.mode = AH_MODE_MISSION;

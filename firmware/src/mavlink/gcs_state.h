@@ -9,6 +9,8 @@ namespace ah::mav {
 
 struct GcsLinkState {
     bool c_cast = false;             // the client on this link uses C-cast parameter values
+    bool ardupilot_client = false;   // ... and follows ArduPilot's conventions (gcs_modes.cpp)
+    bool modes_ardupilot = false;    // custom_mode numbering last announced: ArduCopter's (else PX4's)
     bool autopilot_version = false;  // AUTOPILOT_VERSION queued (REQUEST_MESSAGE 148 / cmd 520)
     bool protocol_version = false;   // PROTOCOL_VERSION queued (REQUEST_MESSAGE 300)
     uint16_t modes_pending = 0;      // bit i: AVAILABLE_MODES of mode index i + 1 queued

@@ -719,11 +719,14 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         break;
     }
     case MAV_CMD_DO_SET_MODE: {
-        const long custom = std::lround(c.param2);
-        if (!(static_cast<long>(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) || !ah_mode_valid(custom)) {
+        const long custom = (std::lround(c.param1) & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+                                ? mode_from_wire(l, c.param2, c.param3, true) : -1;  // gcs_modes.cpp
+        if (custom < 0) {
             result = MAV_RESULT_DENIED;
-            why.add("Mode ").add_num(static_cast<double>(custom), 0).add(" unknown");
+            why.add("Mode ").add_num(static_cast<double>(c.param2), 0).add(" unknown");
             queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        } else if (custom == AH_MODE_MISSION) {
+            result = mission_start(l);
         } else if ((fs_.active & ~(kFsGcsHold | kFsServo)) != 0 && out_.armed) {
             result = MAV_RESULT_TEMPORARILY_REJECTED;  // a landing failsafe is running
             queue_text(l, MAV_SEVERITY_WARNING, "Mode change refused: failsafe");
@@ -754,28 +757,9 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
         break;
     }
     case MAV_CMD_MISSION_START:  // the standard mission (converted) and the shortcut's: one engine
-    case MAV_CMD_AH_MISSION_START: {
-        if (!out_.armed) {
-            result = MAV_RESULT_DENIED;
-            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: disarmed");
-        } else if (!in_->estimator.converged || in_->estimator.diverged) {
-            result = MAV_RESULT_TEMPORARILY_REJECTED;
-            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: estimator");
-        } else if (in_->mission_active) {
-            result = MAV_RESULT_DENIED;
-            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: running");
-        } else if (!in_->mission_loaded) {
-            result = MAV_RESULT_DENIED;
-            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: no mission");
-        } else if (fs_.active != 0) {
-            result = MAV_RESULT_TEMPORARILY_REJECTED;
-            queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: failsafe");
-        } else {
-            result = MAV_RESULT_ACCEPTED;
-            out_.mission_cmd = MissionCommand::Start;
-        }
+    case MAV_CMD_AH_MISSION_START:
+        result = mission_start(l);  // gcs_modes.cpp (also the mode change to MISSION)
         break;
-    }
     case MAV_CMD_AH_MISSION_ABORT: {
         if (in_->mission_active) {
             result = MAV_RESULT_ACCEPTED;
@@ -1006,7 +990,7 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         if (out_.armed && fs_.active != 0) state = MAV_STATE_CRITICAL;
         if (out_.armed && out_.level_descent) state = MAV_STATE_EMERGENCY;  // flying without its estimator
         mavlink_msg_heartbeat_pack_chan(sysid_, compid_, ch, &msg, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
-                                        out_.mode, state);
+                                        mode_wire(l, out_.mode), state);  // gcs_modes.cpp
         return true;
     }
     case kSysStatus: {

@@ -240,6 +240,12 @@ private:
     bool identity_tx(Link &l, bool limited);
     bool modes_tx(Link &l, bool limited);
     uint8_t set_mode_checked(Link &l, uint8_t mode);
+    bool ardupilot_modes(const Link &l) const;               // custom_mode numbering of this link
+    uint32_t mode_wire(const Link &l, uint8_t mode) const;   // AH_MODE -> this link's custom_mode
+    int mode_from_wire(Link &l, double custom, double sub, bool pair);  // -> AH_MODE or -1
+    void ardupilot_client(Link &l, bool restart_params);
+    uint8_t mission_start(Link &l);  // MAV_CMD_MISSION_START, or a mode change to MISSION
+    void modes_note_ftp(Link &l, const uint8_t payload[251]);
     uint8_t takeoff(Link &l, float alt);
     void command_setpoint(const double enu[3]);
     bool gcs_request_modes(Link &l, uint32_t id, float param2);

@@ -3,7 +3,13 @@
 Examples:
   aerohook gcs --port /dev/ttyUSB0 --baud 9600      (the APC220 radio)
   aerohook gcs udpin:0.0.0.0:14550                   (SITL)
+  aerohook gcs --port /dev/ttyUSB0 --serve udpin:14551 --serve tcpin:5760
+                        (and serve the link to QGroundControl, MAVProxy, MAVSDK ... at once)
 It reconnects on its own when the radio drops out; the gap stays visible in the log.
+--serve ENDPOINT (repeatable; udpout:HOST:PORT, udpin:[HOST:]PORT, tcpin:[HOST:]PORT,
+127.0.0.1 unless a host is given) routes the link to any number of ground stations
+(aerohook.gcs.router): each gets the vehicle's telemetry and can command it; answers
+addressed to one station go to that station only.
 """
 from __future__ import annotations
 
@@ -26,7 +32,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--refresh", type=float, default=4.0, help="dashboard refreshes per second")
     p.add_argument("--plot", action="store_true", help="open a live plot window (needs a display)")
     p.add_argument("--plot-png", type=Path, default=None, help="keep a live plot PNG up to date (headless)")
+    p.add_argument("--serve", metavar="ENDPOINT", action="append", default=[],
+                   help="serve the link to more ground stations: udpout:HOST:PORT, udpin:[HOST:]PORT, "
+                        "tcpin:[HOST:]PORT; repeatable; HOST defaults to 127.0.0.1")
     p.set_defaults(func=run)
+
+
+def _router(specs: list[str]):
+    if not specs:
+        return None
+    from ..gcs.router import Router, parse_endpoint
+
+    try:
+        return Router([parse_endpoint(s) for s in specs])
+    except (ValueError, OSError) as e:
+        print(f"aerohook gcs: --serve {e}", file=sys.stderr)
+        raise SystemExit(2)  # a user error: nothing was opened or written
 
 
 def run(args: argparse.Namespace) -> int:
@@ -37,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     if not url:
         raise SystemExit("aerohook gcs: give a link, e.g. `aerohook gcs --port /dev/ttyUSB0 --baud 9600` "
                          "or `aerohook gcs udpin:0.0.0.0:14550`")
+    router = _router(args.serve)
     log = None if args.no_log else (args.log or Path("out") / f"gcs-{datetime.now():%Y%m%d-%H%M%S}.tlog")
     plot = None
     if args.plot or args.plot_png:
@@ -47,17 +69,24 @@ def run(args: argparse.Namespace) -> int:
         except RuntimeError as exc:
             raise SystemExit(f"aerohook gcs: {exc}") from None
     session = GcsSession(url, baud=args.baud, log_path=log)
+    if router is not None:
+        session.forward = router.send
     tty = sys.stdout.isatty()
     stop_at = time.monotonic() + args.duration if args.duration > 0 else None
     next_draw = 0.0
     try:
         while stop_at is None or time.monotonic() < stop_at:
-            session.poll(timeout=0.05)
+            session.poll(timeout=0.05 if router is None else 0.01)
+            if router is not None:
+                for frame in router.poll():
+                    session.write(frame)
             now = time.monotonic()
             if now >= next_draw:
                 text = render(session.telemetry, now, title=f"aerohook gcs {url}")
                 if session.last_error and not session.telemetry.connected(now):
                     text += f"\n! {session.last_error}"
+                if router is not None:
+                    text += f"\nserving {router.clients()} ground station(s) on {', '.join(args.serve)}"
                 if log is not None:
                     text += f"\nlogging to {log} ({session.log.records if session.log else 0} messages)"
                 sys.stdout.write(("\x1b[H\x1b[2J" if tty else "\n") + text + "\n")
@@ -70,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
         pass
     finally:
         session.close()
+        if router is not None:
+            router.close()
         if plot is not None:
             plot.close()
     return 0

@@ -17,7 +17,8 @@ link; ``--scenario camera_flips`` is the thesis's ch. 6.5 experiment with it.
 ``--gcs ENDPOINT`` (repeatable: udpout:HOST:PORT, udpin:[HOST:]PORT, tcpin:[HOST:]PORT,
 loopback unless a host is given) serves that link to any number of ground stations
 through aerohook.gcs.router (and what they send back into the firmware);
-``--realtime`` paces the simulation to the wall clock.
+``--realtime [X]`` paces the simulation to the wall clock (X times real time); ``--idle``
+flies no script: the vehicle waits on the ground for its ground stations (docs/gcs.md).
 """
 from __future__ import annotations
 
@@ -46,7 +47,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("out/sim"), help="output folder (summary.json, flight.tlog)")
     p.add_argument("--no-gui", action="store_true", help="no plot window (there is none yet; accepted for scripts)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random source (default 0)")
-    p.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    p.add_argument("--realtime", nargs="?", type=float, const=1.0, default=None, metavar="X",
+                   help="pace the simulation to the wall clock (X times real time, default 1)")
+    p.add_argument("--idle", action="store_true",
+                   help="no scripted flight (arming, climb, arm motion): the vehicle waits on the ground for the "
+                        "ground stations of --gcs")
     p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
                    help="serve the firmware's USB MAVLink link to ground stations: udpout:HOST:PORT, "
                         "udpin:[HOST:]PORT (any number of GCSs), tcpin:[HOST:]PORT; repeatable; "
@@ -201,6 +206,9 @@ def run(args: argparse.Namespace) -> int:
     plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
+    if args.realtime is not None and not 0 < args.realtime < 1000:
+        print("aerohook sim: --realtime X: X must be a pace between 0 and 1000 times real time", file=sys.stderr)
+        raise SystemExit(2)
     args.fault_specs = [parse_fault(f) for f in getattr(args, "fault", [])]  # refused before anything is written
     with OutputLock(args.out, "aerohook sim"):
         return _run_flight(args, plant, fw_params)
@@ -262,8 +270,8 @@ def _run_flight(args: argparse.Namespace, plant, fw_params: dict) -> int:
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
-        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs), progress=not args.no_progress,
-                      realtime=args.realtime, each_step=from_gcs if router is not None else None)
+        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs, scripted=not args.idle), progress=not args.no_progress,
+                      realtime=args.realtime or False, each_step=from_gcs if router is not None else None)
         summary["tlog_records"] = tlog.records
         try:
             tlog.close()

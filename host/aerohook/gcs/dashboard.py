@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .modes import AH_MODES
 from .telemetry import Telemetry
 
 __all__ = ["render"]
@@ -22,7 +23,7 @@ def render(t: Telemetry, now: float, title: str = "aerohook ground station") -> 
     link = "CONNECTED" if t.connected(now) else ("NO HEARTBEAT" if t.last_heartbeat is None else "LINK LOST")
     lines = [
         f"{title} — {link}  (heartbeat {hb:5.1f} s ago)" if np.isfinite(hb) else f"{title} — {link}",
-        f"armed: {'YES' if t.armed else 'no '}   mode: {t.mode}   battery: {_f(t.battery_v, '{:5.2f}')} V"
+        f"armed: {'YES' if t.armed else 'no '}   mode: {AH_MODES.get(t.mode, t.mode)}   battery: {_f(t.battery_v, '{:5.2f}')} V"
         f" ({t.battery_remaining if t.battery_remaining >= 0 else '--'} %)",
         "",
         f"attitude  roll/pitch/yaw [deg] {_vec(np.degrees(t.attitude_rpy))}",

@@ -32,6 +32,8 @@ class GcsSession:
         self._opened_at = 0.0
         self._last_hb_sent = 0.0
         self.last_error = ""
+        # every frame the vehicle sent, whole and unchanged (aerohook gcs --serve: the router)
+        self.forward: Callable[[bytes], None] | None = None
 
     def _open(self) -> None:
         self.conn = self._connect(self.url, baud=self.baud, source_system=self.source_system,
@@ -71,6 +73,8 @@ class GcsSession:
                 if msg.get_type() == "BAD_DATA":
                     continue
                 t = time.monotonic()
+                if self.forward is not None:
+                    self.forward(bytes(msg.get_msgbuf()))
                 self.telemetry.update(msg, t)
                 if self.log is not None:
                     self.log.write(msg.get_msgbuf())
@@ -88,6 +92,16 @@ class GcsSession:
             self.last_error = f"no data for {self.link_timeout_s:g} s: reconnecting to {self.url}"
             self._drop()
         return n
+
+    def write(self, frame: bytes) -> bool:
+        """A ground station's frame to the vehicle (False: the link is down)."""
+        if self.conn is None:
+            return False
+        try:
+            self.conn.write(frame)
+        except (OSError, ValueError):
+            return False
+        return True
 
     def _drop(self) -> None:
         try:

@@ -88,7 +88,10 @@ class Telemetry:
     def _on_heartbeat(self, m: Any, now: float) -> None:
         self.last_heartbeat = now
         self.armed = bool(m.base_mode & 128)   # MAV_MODE_FLAG_SAFETY_ARMED
-        self.mode = int(m.custom_mode)
+        from .modes import ah_mode
+
+        mode = ah_mode(m.custom_mode)        # either numbering (aerohook.gcs.modes)
+        self.mode = int(m.custom_mode) if mode is None else mode
 
     def _on_attitude_quaternion(self, m: Any, now: float) -> None:
         q = frames.quat_ned_frd_to_enu_flu(np.array([m.q1, m.q2, m.q3, m.q4]))

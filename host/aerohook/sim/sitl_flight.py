@@ -37,6 +37,9 @@ class FlightPlan:
     faults: list[tuple[float, str, int]] = field(default_factory=list)  # (t, chip, aerohook.fw_sensors.Fault)
     # whole-vehicle faults (aerohook.sim.sitl_faults: imu_lost, i2c_stuck, camera_lost, ...)
     fault_kinds: list = field(default_factory=list)  # [FaultSpec]
+    # False: no scripted arming, setpoints or arm motion; the vehicle waits on the ground
+    # for its ground stations' commands (`aerohook sim --idle --gcs ...`)
+    scripted: bool = True
 
 
 # AH_FAILSAFE bits (aerohook.xml) -> the summary's reason names
@@ -65,9 +68,11 @@ def _tilt_deg(q) -> float:
 
 
 def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: bool = False,
-        realtime: bool = False, each_step: Callable[[Sitl], None] | None = None) -> dict:
-    """Fly the plan for ``duration`` simulated seconds; returns the summary figures."""
+        realtime: bool | float = False, each_step: Callable[[Sitl], None] | None = None) -> dict:
+    """Fly the plan for ``duration`` simulated seconds; returns the summary figures.
+    ``realtime``: pace to the wall clock (a number: that many times real time)."""
     plan = plan or FlightPlan()
+    speed = float(realtime)
     n = int(round(duration * 1e6 / sitl.cfg.dt_us))
     dt = sitl.cfg.dt_us * 1e-6
     z0 = float(sitl.truth.xi[2])
@@ -83,7 +88,8 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
     pos_err, att_err, est_pos_err, est_att_err, joint_err = [], [], [], [], []
     max_tilt = 0.0
     armed_at = None
-    sitl.set_setpoint([x0, y0, z0])
+    if plan.scripted:
+        sitl.set_setpoint([x0, y0, z0])
     last_z_sp, last_moving = z0, None
     bar = None
     if progress:
@@ -98,16 +104,16 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         while kinds and kinds[0].t_s <= t:
             from .sitl_faults import apply_fault
             apply_fault(sitl, kinds.pop(0).kind)
-        if abs(t - plan.arm_at) < 0.5 * dt:
+        if plan.scripted and abs(t - plan.arm_at) < 0.5 * dt:
             sitl.arm(True)
         # the firmware holds what it was given: only changes are sent (as a ground station would)
-        if t >= plan.arm_at:
+        if plan.scripted and t >= plan.arm_at:
             z_sp = min(plan.hover_z, z0 + plan.climb_speed * (t - plan.arm_at))
             if z_sp != last_z_sp:
                 sitl.set_setpoint([x0, y0, z_sp])
                 last_z_sp = z_sp
         moving = plan.arm_move_at <= t < plan.arm_move_at + plan.arm_move_s
-        if moving != last_moving:
+        if plan.scripted and moving != last_moving:
             sitl.set_joint_target(plan.arm_pose if moving else (0.0, 0.0))
             last_moving = moving
         if each_step is not None:
@@ -117,7 +123,7 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
                 and (tr.hook_contact or bool(tr.foot_contact.any()))):
             touchdown_speed = float(np.linalg.norm(tr.nu[0:3]))  # speed at the first ground contact
         if realtime:
-            lag = (k + 1) * dt - (time.perf_counter() - wall0)
+            lag = (k + 1) * dt / speed - (time.perf_counter() - wall0)
             if lag > 0:
                 time.sleep(lag)
         if bar is not None and k % 100 == 99:

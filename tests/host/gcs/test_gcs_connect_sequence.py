@@ -57,10 +57,14 @@ def test_qgc_initial_connect_sequence(gs):
     assert by_name["LAND"].standard_mode == D.MAV_STANDARD_MODE_LAND
     assert by_name["HOLD"].standard_mode == D.MAV_STANDARD_MODE_POSITION_HOLD
     assert by_name["RTL"].standard_mode == D.MAV_STANDARD_MODE_SAFE_RECOVERY
-    assert by_name["LAND"].custom_mode == D.AH_MODE_LAND and by_name["HOLD"].custom_mode == D.AH_MODE_HOLD
+    # QGC names HEARTBEAT.custom_mode by these words: PX4's layout on this link (MAVSDK's too)
+    from pymavlink import mavutil
+    assert mavutil.interpret_px4_mode(0, by_name["LAND"].custom_mode) == "LAND"
+    assert mavutil.interpret_px4_mode(0, by_name["HOLD"].custom_mode) == "LOITER"
+    assert len({m.custom_mode for m in modes.values()}) == len(modes)
     cur = request(gs, D.MAVLINK_MSG_ID_CURRENT_MODE, "CURRENT_MODE")
     hb = gs.wait("HEARTBEAT")
-    assert cur.custom_mode == hb.custom_mode
+    assert cur.custom_mode == hb.custom_mode == by_name["MANUAL"].custom_mode
     # 4. component information: refused at once, so QGC moves on without a timeout
     assert gs.command(D.MAV_CMD_REQUEST_MESSAGE, 397)  # COMPONENT_METADATA (newer common.xml) == D.MAV_RESULT_UNSUPPORTED
     assert gs.command(D.MAV_CMD_REQUEST_MESSAGE, 395)  # COMPONENT_INFORMATION == D.MAV_RESULT_UNSUPPORTED

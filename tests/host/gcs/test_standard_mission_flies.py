@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import pytest
 
+from aerohook.gcs.modes import ah_mode
+
 
 def test_standard_items_fly_in_the_mission_engine(make_target):
     make_target("fwlib")
@@ -62,7 +64,7 @@ def test_standard_items_fly_in_the_mission_engine(make_target):
     assert any(t.startswith("Mission accepted") for t in texts), texts        # the flight app's own rules
     assert [m.result for _, m in of("COMMAND_ACK") if m.command == D.MAV_CMD_MISSION_START] == [D.MAV_RESULT_ACCEPTED]
     assert {"Mission: takeoff", "Mission: fly_to_pallet", "Mission: lower_hook"} <= set(texts), texts
-    assert D.AH_MODE_MISSION in {m.custom_mode for _, m in of("HEARTBEAT")}
+    assert D.AH_MODE_MISSION in {ah_mode(m.custom_mode) for _, m in of("HEARTBEAT")}  # either numbering
     assert {0, 1} <= {m.seq for _, m in of("MISSION_ITEM_REACHED")}            # take-off, pallet waypoint done
     assert {1, 2} <= {m.seq for _, m in of("MISSION_CURRENT")}                 # then the gripper grab
     lp = [m for _, m in of("LOCAL_POSITION_NED")]

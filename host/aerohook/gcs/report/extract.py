@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from ...tlog import read_messages
+from ..modes import mode_name
 
 TYPES = ["ATTITUDE_QUATERNION", "ATTITUDE", "LOCAL_POSITION_NED", "POSITION_TARGET_LOCAL_NED", "AH_JOINT_STATE",
          "SERVO_OUTPUT_RAW", "AH_ESTIMATOR_HEALTH", "SYS_STATUS", "STATUSTEXT", "HEARTBEAT", "AH_LINK_STATS"]
@@ -84,7 +85,8 @@ def extract(path: str | Path) -> dict:
             last_hb = t
             armed = bool(m.base_mode & 128)
             if last_mode is not None and m.custom_mode != last_mode:
-                events.append({"t": round(t, 3), "kind": "mode", "text": f"mode {last_mode} -> {m.custom_mode}"})
+                events.append({"t": round(t, 3), "kind": "mode",
+                               "text": f"mode {mode_name(last_mode)} -> {mode_name(m.custom_mode)}"})
             if last_armed is not None and armed != last_armed:
                 events.append({"t": round(t, 3), "kind": "arming", "text": "armed" if armed else "disarmed"})
             last_mode, last_armed = m.custom_mode, armed

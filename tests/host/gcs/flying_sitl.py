@@ -1,0 +1,38 @@
+"""The flying SITL (`aerohook sim`: the whole firmware in lockstep with the simulated
+world) serving ground stations, for the real-client tests: `--idle` (no scripted
+flight: the clients fly it), paced to the wall clock, on free loopback ports."""
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+
+AEROHOOK = str(Path(sys.executable).parent / "aerohook")
+PACE = 2.0  # simulated seconds per wall second: MAVSDK's and MAVProxy's timeouts are wall-clock, all far above
+
+
+def free_port(kind: int = socket.SOCK_DGRAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def flying_sitl(out: Path, duration: float = 120.0, gcs: tuple[str, ...] | None = None, pace: float = PACE):
+    """Yields the UDP port of ``--gcs udpin:127.0.0.1:PORT`` (or the given endpoints' first)."""
+    port = free_port()
+    endpoints = gcs or (f"udpin:127.0.0.1:{port}",)
+    args = [AEROHOOK, "sim", "--idle", "--realtime", str(pace), "--duration", str(duration), "--no-progress",
+            "--out", str(out)]
+    for ep in endpoints:
+        args += ["--gcs", ep]
+    log = open(out.parent / f"{out.name}-sim.log", "w")
+    proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        yield port
+    finally:
+        proc.kill()
+        proc.wait(timeout=10)
+        log.close()

@@ -1,0 +1,129 @@
+"""The real MAVProxy, scripted through its console with its default parameter download
+(MAVFTP first) and the stand-in of nothing: it flies the flying SITL (`aerohook sim
+--idle --gcs udpin:...`, the whole firmware in lockstep with the world, 2x the wall
+clock). Every parameter with integers set and read back, `wp load` / `wp list` of a
+QGC WPL pick-and-place, then two flights read by MAVProxy's own mode names (its
+ArduCopter map): `arm throttle`, `mode AUTO` (the mission starts: AUTO), `mode LAND`
+(LAND, touchdown, DISARMED); `arm throttle`, `takeoff 1` (GUIDED), `mode LOITER`
+(LOITER), `mode LAND`. A pymavlink station on the same SITL port (the router serves
+both) sets the site's origin and checks the vehicle's side."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from aerohook import mavlink_dialect
+from flying_sitl import flying_sitl
+from mav_helpers import tunables
+
+MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
+WPL = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t47.3977418\t8.5455939\t488.0\t1
+1\t0\t3\t22\t0\t0\t0\t0\t47.3977418\t8.5455939\t1.0\t1
+2\t0\t3\t16\t0\t0\t0\t90\t47.3977418\t8.5456071\t1.0\t1
+3\t0\t2\t211\t1\t1\t0\t0\t0\t0\t0\t1
+4\t0\t3\t16\t0\t0\t0\t90\t47.3977508\t8.5455939\t1.2\t1
+5\t0\t2\t211\t1\t0\t0\t0\t0\t0\t0\t1
+6\t0\t3\t21\t0\t0\t0\t0\t47.3977418\t8.5455939\t0.0\t1
+"""
+
+
+class Console:
+    def __init__(self, port: int, state: Path):
+        self.p = subprocess.Popen([sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{port}", "--nowait",
+                                   "--default-modules=param,wp,mode,arm,cmdlong,ftp", f"--state-basedir={state}"],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                  bufsize=1, cwd=state)
+        self.lines: list[str] = []
+        threading.Thread(target=lambda: [self.lines.append(x) for x in self.p.stdout], daemon=True).start()
+
+    def text(self, since: int = 0) -> str:
+        return "".join(self.lines[since:])
+
+    def until(self, what: str, timeout: float, since: int = 0) -> bool:
+        end = time.time() + timeout
+        while time.time() < end:
+            if what in self.text(since):
+                return True
+            time.sleep(0.1)
+        return False
+
+    def send(self, cmd: str, expect: str, timeout: float = 10.0, retries: int = 1) -> None:
+        for _ in range(retries):
+            mark = len(self.lines)
+            self.p.stdin.write(cmd + "\n")
+            self.p.stdin.flush()
+            if self.until(expect, timeout, mark):
+                return
+        raise AssertionError(f"{cmd!r}: no {expect!r} in\n{self.text()[-2500:]}")
+
+    def close(self) -> None:
+        self.p.kill()
+        self.p.wait(timeout=10)
+
+
+@pytest.mark.skipif(not MAVPROXY.exists(), reason="MAVProxy not installed")
+def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
+    make_target("fwlib")
+    (tmp_path / "plan.txt").write_text(WPL)
+    D = mavlink_dialect.load()
+    with flying_sitl(tmp_path / "sim", duration=300) as port:
+        gs = mavlink_dialect.connect(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
+        hb, end = None, time.time() + 40
+        while hb is None and time.time() < end:        # the simulator takes a while to start
+            gs.mav.heartbeat_send(6, 8, 0, 0, 0)
+            hb = gs.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        assert hb is not None, "no vehicle"
+        got, end = None, time.time() + 10
+        while got is None and time.time() < end:
+            gs.mav.set_gps_global_origin_send(1, 473977418, 85455939, 488000)
+            got = gs.recv_match(type="GPS_GLOBAL_ORIGIN", blocking=True, timeout=1.0)
+        assert got is not None and got.latitude == 473977418
+        con = Console(port, tmp_path)
+        try:
+            t0 = time.time()
+            assert con.until(f"Received {len(tunables())} parameters", 40), con.text()[-2500:]
+            t_params = time.time() - t0
+            assert con.until("STABILIZE>", 5), con.text()[-2500:]     # MANUAL, by MAVProxy's name
+            assert "Mode(" not in con.text()                          # never an unnamed number
+            con.send("param set UAM_FF 2", "")
+            time.sleep(1.0)
+            con.send("param show UAM_FF", "2.0")
+            con.send("param set COMP_BAUD 460800", "")
+            time.sleep(1.0)
+            con.send("param show COMP_BAUD", "460800.0")
+            con.send(f"wp load {tmp_path / 'plan.txt'}", "MISSION_ACK: TYPE_MISSION: ACCEPTED")
+            con.send("wp list", "Saved 7 waypoints")
+            # flight 1: the mission, by ArduCopter's AUTO
+            con.send("arm throttle", "ARMED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
+            con.send("mode AUTO", "AUTO>")
+            con.send("", "Mission: fly_to_pallet", timeout=20.0)
+            con.send("mode LAND", "LAND>")
+            con.send("", "DISARMED", timeout=30.0)
+            # flight 2: guided take-off, loiter, land
+            con.send("arm throttle", "ARMED", timeout=5.0, retries=3)
+            con.send("takeoff 1", "GUIDED>")
+            con.send("mode LOITER", "LOITER>")
+            con.send("mode LAND", "LAND>")
+            con.send("", "DISARMED", timeout=30.0)
+            assert "Mode(" not in con.text() and "Unknown mode" not in con.text()
+            print(f"\nMAVProxy: {len(tunables())} parameters in {t_params:.1f} s")
+        finally:
+            con.close()
+        # the vehicle's side, as an independent station on the same port reads it: the
+        # integer MAVProxy set, C-cast on this link as MAVProxy reads values
+        v, end = None, time.time() + 10
+        while v is None and time.time() < end:
+            gs.mav.param_request_read_send(1, 1, b"UAM_FF", -1)
+            t_req = time.time() + 1.0
+            while v is None and time.time() < t_req:
+                m = gs.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+                if m is not None and m.param_id == "UAM_FF":
+                    v = m
+        assert v is not None and v.param_type == D.MAV_PARAM_TYPE_INT32 and v.param_value == 2.0
+        gs.close()

@@ -1,0 +1,156 @@
+"""The real MAVSDK (the `mavsdk` wheel, its C++ core unchanged) flies the flying SITL
+(`aerohook sim --idle --gcs udpin:...`: the whole firmware in lockstep with the
+simulated world, paced at 2x the wall clock): connect and identity, every parameter,
+arm, take-off, HOLD, return to launch and its landing, a pick-and-place uploaded with
+mission_raw and started as MAVSDK starts missions (a mode change to Mission), land.
+The flight mode MAVSDK shows is checked at each step against MAVSDK's own names.
+One MAVSDK instance and one simulator for the module (MAVSDK's start is slow)."""
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+
+from flying_sitl import flying_sitl
+from mav_helpers import tunables
+
+mavsdk = pytest.importorskip("mavsdk")
+
+LAT0, LON0 = 473977418, 85455939
+# PJRC's USB vendor id and the Teensy serial product id (pjrc.com / the Teensyduino usb_desc.h)
+PJRC_VID, TEENSY_SERIAL_PID = 0x16C0, 0x0483
+
+
+def wait_for(fn, timeout=10.0, step=0.1):
+    end = time.time() + timeout
+    while time.time() < end:
+        v = fn()
+        if v:
+            return v
+        time.sleep(step)
+    return fn()
+
+
+def retry(fn, timeout=20.0):
+    """A MAVSDK call retried until it stops raising (the vehicle is still booting)."""
+    end = time.time() + timeout
+    while True:
+        try:
+            return fn()
+        except Exception:
+            if time.time() > end:
+                raise
+            time.sleep(0.5)
+
+
+@pytest.fixture(scope="module")
+def vehicle(make_target, tmp_path_factory):
+    make_target("fwlib")
+    from mavsdk import ComponentType, Configuration, Mavsdk
+
+    with flying_sitl(tmp_path_factory.mktemp("mavsdk") / "sim", duration=300) as port:
+        t0 = time.time()
+        m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        m.add_any_connection(f"udpout://127.0.0.1:{port}")
+        system = m.first_autopilot(30.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        from mavsdk.plugins.info.info import Info
+
+        version = retry(lambda: Info(system).get_version())
+        connect_s = time.time() - t0
+        print(f"\nMAVSDK connect to info: {connect_s:.2f} s")
+        yield system, version
+        m.destroy()
+
+
+def mode(system) -> str:
+    from mavsdk.plugins.telemetry.telemetry import Telemetry
+    return Telemetry(system).flight_mode().name
+
+
+def wait_mode(system, name: str, timeout=10.0) -> bool:
+    return bool(wait_for(lambda: mode(system) == name, timeout))
+
+
+def test_identity_and_every_parameter(vehicle):
+    from mavsdk.plugins.info.info import Info
+    from mavsdk.plugins.param.param import Param
+
+    system, v = vehicle
+    assert (v.flight_sw_major, v.flight_sw_minor) != (0, 0)
+    product = Info(system).get_product()
+    assert (product.vendor_id, product.product_id) == (PJRC_VID, TEENSY_SERIAL_PID)
+    p = Param(system)
+    allp = retry(lambda: p.get_all_params())
+    table = {t["name"]: t for t in tunables()}
+    got = {x.name: x.value for x in allp.int_params} | {x.name: x.value for x in allp.float_params}
+    assert set(got) == set(table), set(table) ^ set(got)
+    for name, t in table.items():
+        if t["type"] == "real32":
+            assert got[name] == pytest.approx(t["default"], rel=1e-6), name
+        else:
+            assert got[name] == t["default"], name
+    # the site on Earth (integer parameters, exact): position and home on the map
+    p.set_param_int("ORIGIN_LAT_E7", LAT0)
+    p.set_param_int("ORIGIN_LON_E7", LON0)
+    p.set_param_float("ORIGIN_ALT_M", 488.0)
+    assert p.get_param_int("ORIGIN_LAT_E7") == LAT0
+    assert mode(system) == "STABILIZED"                  # MANUAL on the ground
+
+
+def test_takeoff_hold_return_and_land(vehicle):
+    from mavsdk.plugins.action.action import Action
+    from mavsdk.plugins.telemetry.telemetry import Telemetry
+
+    system, _ = vehicle
+    act, tel = Action(system), Telemetry(system)
+    retry(act.arm, timeout=30.0)                       # pre-arm checks pass once the estimator converged
+    assert wait_for(tel.armed)
+    act.takeoff()                                      # NAV_TAKEOFF: OFFBOARD to 1 m above home
+    assert wait_mode(system, "OFFBOARD"), mode(system)
+    assert wait_for(lambda: tel.in_air() and tel.position().relative_altitude_m > 0.8, 15.0), tel.position()
+    pos = tel.position()
+    assert pos.latitude_deg == pytest.approx(LAT0 * 1e-7, abs=1e-6)   # within ~0.1 m of the site
+    act.hold()                                         # DO_SET_MODE PX4 AUTO / LOITER
+    assert wait_mode(system, "HOLD"), mode(system)
+    act.return_to_launch()                             # NAV_RETURN_TO_LAUNCH: RTL, then LAND above home
+    assert wait_mode(system, "RETURN_TO_LAUNCH", 5.0) or mode(system) == "LAND", mode(system)
+    assert wait_mode(system, "LAND", 15.0), mode(system)
+    assert wait_for(lambda: not tel.armed(), 30.0), "no touchdown disarm"
+    assert tel.position().relative_altitude_m < 0.2
+
+
+def test_mission_raw_flies_and_lands(vehicle):
+    from mavsdk.plugins.action.action import Action
+    from mavsdk.plugins.mission_raw.mission_raw import MissionItem, MissionRaw
+    from mavsdk.plugins.telemetry.telemetry import Telemetry
+
+    system, _ = vehicle
+    act, tel, mr = Action(system), Telemetry(system), MissionRaw(system)
+    # a pick-and-place as standard items in the local NED frame (x north, y east,
+    # metres * 1e4; z down): pallet 1 m east, place 1 m north
+    ned, grip = 1, 211                                              # MAV_FRAME_LOCAL_NED, DO_GRIPPER
+    # (command, frame, param1, param2, x, param4, y, z)
+    rows = [(22, ned, 0, 0, 0, 0, 0, -1.0), (16, ned, 0, 0, 0, 90.0, 10000, -1.0), (grip, 2, 1, 1, 0, 0, 0, 0),
+            (16, ned, 0, 0, 10000, 90.0, 0, -1.0), (grip, 2, 1, 0, 0, 0, 0, 0), (21, ned, 0, 0, 0, 0, 0, 0.0)]
+    items = []
+    for k, (cmd, frame, p1, p2, x, p4, y, z) in enumerate(rows):
+        items.append(MissionItem(seq=k, frame=frame, command=cmd, current=int(k == 0), autocontinue=1, param1=p1,
+                                 param2=p2, param3=0, param4=p4, x=int(x), y=int(y), z=z, mission_type=0))
+    mr.upload_mission(items)
+    back = mr.download_mission()
+    assert [(i.command, i.x, i.y) for i in back] == [(i.command, i.x, i.y) for i in items]
+    progress: list = []
+    mr.subscribe_mission_progress(lambda p, _: progress.append((p.current, p.total)))
+    retry(act.arm, timeout=30.0)
+    assert wait_for(tel.armed)
+    mr.start_mission()                                 # MAVSDK: DO_SET_MODE PX4 AUTO / MISSION
+    assert wait_mode(system, "MISSION"), mode(system)
+    # the engine takes off and flies to the pallet: MISSION_CURRENT moves past the take-off
+    assert wait_for(lambda: any(c >= 1 for c, _ in progress), 20.0), progress
+    assert wait_for(lambda: tel.position().relative_altitude_m > 0.5, 10.0)
+    act.land()                                         # NAV_LAND overrides the mission
+    assert wait_mode(system, "LAND"), mode(system)
+    assert wait_for(lambda: not tel.armed(), 30.0), "no touchdown disarm"
+    assert math.isfinite(tel.position().relative_altitude_m)
