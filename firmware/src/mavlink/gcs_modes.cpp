@@ -107,6 +107,9 @@ uint8_t Node::mission_start(Link &l)
         return MAV_RESULT_TEMPORARILY_REJECTED;
     }
     out_.mission_cmd = MissionCommand::Start;
+    // shown as MISSION while it flies (modes_update); a LAND / RTL left over from the last
+    // flight would hide it, and the mission's end falls back to HOLD, as PX4's does
+    if (out_.pilot_mode == AH_MODE_LAND || out_.pilot_mode == AH_MODE_RTL) out_.pilot_mode = out_.mode = AH_MODE_HOLD;
     return MAV_RESULT_ACCEPTED;
 }
 
