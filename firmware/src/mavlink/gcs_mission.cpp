@@ -12,6 +12,7 @@
 #include "mavlink/text.h"
 
 namespace ah::mav {
+static_assert(MissionStore::kCapacity <= 32, "GcsLinkState::mis_items holds one bit per item");
 namespace {
 
 constexpr uint32_t kRetryUs = 1500000;  // re-request an item after this long (mission.md: 1500 ms default)
@@ -201,7 +202,7 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
         l.g.peer_sysid = msg.sysid;
         l.g.peer_compid = msg.compid;
         l.g.mis_type = r.mission_type;
-        l.g.mis_item = r.seq;
+        l.g.mis_items |= 1u << r.seq;  // r.seq < kCapacity <= 32
         l.g.mis_item_int = msg.msgid == MAVLINK_MSG_ID_MISSION_REQUEST_INT;
         return true;
     }
@@ -268,9 +269,10 @@ bool Node::mission_tx(Link &l, bool limited)
         l.g.mis_request = -1;
         mstore_.up.last_us = now_us_;
     }
-    if (l.g.mis_item >= 0) {
+    while (l.g.mis_items != 0) {
         if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_INT, limited)) return false;
-        const uint16_t s = static_cast<uint16_t>(l.g.mis_item);
+        uint16_t s = 0;
+        while (!(l.g.mis_items & (1u << s))) ++s;
         const MissionItem &it = mstore_.items[s];
         const uint8_t cur = s == mstore_.current ? 1 : 0;
         if (l.g.mis_item_int) {
@@ -285,7 +287,7 @@ bool Node::mission_tx(Link &l, bool limited)
                                                MAV_MISSION_TYPE_MISSION);
         }
         if (!emit(l, msg)) return false;
-        l.g.mis_item = -1;
+        l.g.mis_items &= ~(1u << s);
     }
     if (l.g.mis_reached >= 0) {
         if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_REACHED, limited)) return false;

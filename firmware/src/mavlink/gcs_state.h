@@ -23,7 +23,7 @@ struct GcsLinkState {
     // mission protocol replies (gcs_mission.cpp), addressed to peer_sysid / peer_compid
     uint8_t peer_sysid = 0, peer_compid = 0;
     bool mis_count = false;          // MISSION_COUNT of mis_type queued
-    int mis_item = -1;               // MISSION_ITEM(_INT) of this seq queued
+    uint32_t mis_items = 0;          // bit s: MISSION_ITEM(_INT) of seq s queued (MAVProxy asks for several at once)
     bool mis_item_int = true;        // ... as MISSION_ITEM_INT (else the float MISSION_ITEM)
     bool mis_ack = false;            // MISSION_ACK queued
     uint8_t mis_ack_result = 0, mis_type = 0;
