@@ -40,6 +40,7 @@ class Console:
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                   bufsize=1, cwd=state)
         self.lines: list[str] = []
+        self.times: list[tuple[str, float]] = []
         threading.Thread(target=lambda: [self.lines.append(x) for x in self.p.stdout], daemon=True).start()
 
     def text(self, since: int = 0) -> str:
@@ -54,11 +55,13 @@ class Console:
         return False
 
     def send(self, cmd: str, expect: str, timeout: float = 10.0, retries: int = 1) -> None:
+        t0 = time.time()
         for _ in range(retries):
             mark = len(self.lines)
             self.p.stdin.write(cmd + "\n")
             self.p.stdin.flush()
             if self.until(expect, timeout, mark):
+                self.times.append((cmd, round(time.time() - t0, 2)))
                 return
         raise AssertionError(f"{cmd!r}: no {expect!r} in\n{self.text()[-2500:]}")
 
@@ -112,7 +115,7 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             con.send("mode LAND", "LAND>")
             con.send("", "DISARMED", timeout=30.0)
             assert "Mode(" not in con.text() and "Unknown mode" not in con.text()
-            print(f"\nMAVProxy: {len(tunables())} parameters in {t_params:.1f} s")
+            print(f"\nMAVProxy: {len(tunables())} parameters in {t_params:.1f} s; steps {con.times}")
         finally:
             con.close()
         # the vehicle's side, as an independent station on the same port reads it: the
