@@ -1,7 +1,7 @@
 """The real MAVSDK (the `mavsdk` wheel, its C++ core unchanged) flies the flying SITL
 (`aerohook sim --idle --gcs udpin:...`: the whole firmware in lockstep with the
 simulated world, paced at 2x the wall clock): connect and identity, every parameter,
-arm, take-off, HOLD, return to launch and its landing, a pick-and-place uploaded with
+position, home and attitude on the map, arm, take-off, HOLD, return to launch and its landing, a pick-and-place uploaded with
 mission_raw and started as MAVSDK starts missions (a mode change to Mission), land.
 The flight mode MAVSDK shows is checked at each step against MAVSDK's own names.
 One MAVSDK instance and one simulator for the module (MAVSDK's start is slow)."""
@@ -91,12 +91,35 @@ def test_identity_and_every_parameter(vehicle):
             assert got[name] == pytest.approx(t["default"], rel=1e-6), name
         else:
             assert got[name] == t["default"], name
+    p.set_param_int("UAM_FF", 1)
+    assert p.get_param_int("UAM_FF") == 1
+    p.set_param_int("SIGN_RADIO", 0)                     # a UINT8 in the firmware
+    assert p.get_param_int("SIGN_RADIO") == 0
+    with pytest.raises(Exception):
+        p.set_param_int("UAM_FF", 99)                    # out of range: refused
+    assert p.get_param_int("UAM_FF") == 1
     # the site on Earth (integer parameters, exact): position and home on the map
     p.set_param_int("ORIGIN_LAT_E7", LAT0)
     p.set_param_int("ORIGIN_LON_E7", LON0)
     p.set_param_float("ORIGIN_ALT_M", 488.0)
     assert p.get_param_int("ORIGIN_LAT_E7") == LAT0
     assert mode(system) == "STABILIZED"                  # MANUAL on the ground
+
+
+def test_position_home_attitude_on_the_ground(vehicle):
+    from mavsdk.plugins.telemetry.telemetry import Telemetry
+
+    system, _ = vehicle
+    tel = Telemetry(system)
+    pos = wait_for(lambda: (lambda q: q if math.isfinite(q.latitude_deg) else None)(tel.position()))
+    assert pos is not None, "no GLOBAL_POSITION_INT"
+    assert pos.latitude_deg == pytest.approx(LAT0 * 1e-7, abs=1e-6)     # ~0.1 m
+    assert pos.longitude_deg == pytest.approx(LON0 * 1e-7, abs=1.5e-6)
+    assert 488.0 <= pos.absolute_altitude_m < 488.6     # standing at the origin's level (body above the feet)
+    home = wait_for(lambda: (lambda h: h if math.isfinite(h.latitude_deg) else None)(tel.home()))
+    assert home is not None and home.latitude_deg == pytest.approx(LAT0 * 1e-7, abs=1e-6)
+    assert math.isfinite(tel.attitude_euler().yaw_deg)                   # ATTITUDE
+    assert wait_for(lambda: tel.landed_state().name == "ON_GROUND") and tel.in_air() is False
 
 
 def test_takeoff_hold_return_and_land(vehicle):
@@ -140,7 +163,8 @@ def test_mission_raw_flies_and_lands(vehicle):
                                  param2=p2, param3=0, param4=p4, x=int(x), y=int(y), z=z, mission_type=0))
     mr.upload_mission(items)
     back = mr.download_mission()
-    assert [(i.command, i.x, i.y) for i in back] == [(i.command, i.x, i.y) for i in items]
+    assert [(i.command, i.frame, i.x, i.y) for i in back] == [(i.command, i.frame, i.x, i.y) for i in items]
+    assert [i.z for i in back] == pytest.approx([i.z for i in items])
     progress: list = []
     mr.subscribe_mission_progress(lambda p, _: progress.append((p.current, p.total)))
     retry(act.arm, timeout=30.0)
