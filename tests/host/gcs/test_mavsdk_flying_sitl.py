@@ -53,14 +53,22 @@ def vehicle(make_target, tmp_path_factory):
         t0 = time.time()
         m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         m.add_any_connection(f"udpout://127.0.0.1:{port}")
-        system = m.first_autopilot(30.0)
+        system = m.first_autopilot(30.0)     # includes the simulator's own start
         assert system is not None, "MAVSDK found no autopilot"
+        t1 = time.time()
         from mavsdk.plugins.info.info import Info
 
         version = retry(lambda: Info(system).get_version())
-        connect_s = time.time() - t0
-        print(f"\nMAVSDK connect to info: {connect_s:.2f} s")
+        t2 = time.time()
+        from mavsdk.plugins.telemetry.telemetry import Telemetry
+
+        seen: list[str] = []   # every flight mode MAVSDK reported, in order
+        watch = Telemetry(system)   # kept: a plugin object unsubscribes when it goes
+        watch.subscribe_flight_mode(lambda f, _: seen.append(f.name) if not seen or seen[-1] != f.name else None)
         yield system, version
+        print(f"\nMAVSDK: autopilot found {t1 - t0:.2f} s after the simulator's start, info {t2 - t1:.2f} s later; "
+              f"flight modes shown: {seen}")
+        assert "UNKNOWN" not in seen
         m.destroy()
 
 
@@ -137,11 +145,16 @@ def test_takeoff_hold_return_and_land(vehicle):
     assert pos.latitude_deg == pytest.approx(LAT0 * 1e-7, abs=1e-6)   # within ~0.1 m of the site
     act.hold()                                         # DO_SET_MODE PX4 AUTO / LOITER
     assert wait_mode(system, "HOLD"), mode(system)
+    # 1.5 m north (DO_REPOSITION, degE7 kept whole by COMMAND_INT), so the way home shows
+    act.goto_location(pos.latitude_deg + math.degrees(1.5 / 6378137.0), pos.longitude_deg,
+                      pos.absolute_altitude_m, float("nan"))
+    assert wait_for(lambda: tel.position().latitude_deg > pos.latitude_deg + math.degrees(1.2 / 6378137.0), 15.0)
     act.return_to_launch()                             # NAV_RETURN_TO_LAUNCH: RTL, then LAND above home
-    assert wait_mode(system, "RETURN_TO_LAUNCH", 5.0) or mode(system) == "LAND", mode(system)
+    assert wait_mode(system, "RETURN_TO_LAUNCH", 5.0), mode(system)
     assert wait_mode(system, "LAND", 15.0), mode(system)
     assert wait_for(lambda: not tel.armed(), 30.0), "no touchdown disarm"
     assert tel.position().relative_altitude_m < 0.2
+    assert tel.position().latitude_deg == pytest.approx(LAT0 * 1e-7, abs=math.degrees(0.3 / 6378137.0))  # home
 
 
 def test_mission_raw_flies_and_lands(vehicle):
