@@ -24,7 +24,7 @@ import struct
 import time
 from dataclasses import dataclass, field
 
-from ..tlog import FrameSplitter
+from ..mavlink.tlog import FrameSplitter
 
 LOOPBACK = "127.0.0.1"
 _DATAGRAM = 1024  # bytes of whole frames per UDP datagram (one frame if it is longer)
@@ -58,7 +58,7 @@ def _target_offsets() -> dict[int, tuple[int, int | None]]:
     field), from the wire layout of every message in our dialect (common.xml included)."""
     global _TARGETS
     if _TARGETS is None:
-        from .. import mavlink_dialect
+        from ..mavlink import dialect as mavlink_dialect
 
         D = mavlink_dialect.load()
         table: dict[int, tuple[int, int | None]] = {}

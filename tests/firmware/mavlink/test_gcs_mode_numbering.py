@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 from pymavlink import mavutil
 
-from mav_helpers import D, Gcs
+from helpers.mav_helpers import D, Gcs
 
 USB = 1
 ACM = mavutil.mode_mapping_acm  # ArduCopter number -> name
@@ -18,7 +18,7 @@ ACM = mavutil.mode_mapping_acm  # ArduCopter number -> name
 @pytest.fixture(scope="module")
 def fw(make_target):
     make_target("fwlib")
-    from aerohook import fw_mavlink
+    from aerohook.fw import mavlink as fw_mavlink
     return fw_mavlink
 
 

@@ -12,10 +12,10 @@ import time
 
 import pytest
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.gcs.router import frame_target
 from flying_sitl import AEROHOOK, flying_sitl, free_port
-from mav_helpers import tunables
+from helpers.mav_helpers import tunables
 
 D = mavlink_dialect.load()
 

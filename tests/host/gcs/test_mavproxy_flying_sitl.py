@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from aerohook import mavlink_dialect
+from aerohook.mavlink import dialect as mavlink_dialect
 from flying_sitl import flying_sitl
-from mav_helpers import tunables
+from helpers.mav_helpers import tunables
 
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
 WPL = """QGC WPL 110

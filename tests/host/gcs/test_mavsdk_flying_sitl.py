@@ -13,7 +13,7 @@ import time
 import pytest
 
 from flying_sitl import flying_sitl
-from mav_helpers import tunables
+from helpers.mav_helpers import tunables
 
 mavsdk = pytest.importorskip("mavsdk")
 
