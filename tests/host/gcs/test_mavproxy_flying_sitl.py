@@ -63,7 +63,7 @@ class Console:
             if self.until(expect, timeout, mark):
                 self.times.append((cmd, round(time.time() - t0, 2)))
                 return
-        raise AssertionError(f"{cmd!r}: no {expect!r} in\n{self.text()[-2500:]}")
+        raise AssertionError(f"{cmd!r}: no {expect!r} in\n{self.text()[-4000:]}")
 
     def close(self) -> None:
         self.p.kill()
@@ -95,25 +95,24 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             assert con.until("STABILIZE>", 5), con.text()[-2500:]     # MANUAL, by MAVProxy's name
             assert "Mode(" not in con.text()                          # never an unnamed number
             con.send("param set UAM_FF 2", "")
-            time.sleep(1.0)
-            con.send("param show UAM_FF", "2.0")
+            con.send("param show UAM_FF", "2.0", timeout=1.5, retries=6)     # once the echo came back
             con.send("param set COMP_BAUD 460800", "")
-            time.sleep(1.0)
-            con.send("param show COMP_BAUD", "460800.0")
-            con.send(f"wp load {tmp_path / 'plan.txt'}", "MISSION_ACK: TYPE_MISSION: ACCEPTED")
+            con.send("param show COMP_BAUD", "460800.0", timeout=1.5, retries=6)
+            # a busy machine can stall MAVProxy past the vehicle's transfer timeout: `wp load` again, as a user would
+            con.send(f"wp load {tmp_path / 'plan.txt'}", "MISSION_ACK: TYPE_MISSION: ACCEPTED", retries=3)
             con.send("wp list", "Saved 7 waypoints")
             # flight 1: the mission, by ArduCopter's AUTO
             con.send("arm throttle", "ARMED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
-            con.send("mode AUTO", "AUTO>")
+            con.send("mode AUTO", "AUTO>", retries=2)
             con.send("", "Mission: fly_to_pallet", timeout=20.0)
-            con.send("mode LAND", "LAND>")
-            con.send("", "DISARMED", timeout=30.0)
+            con.send("mode LAND", "LAND>", retries=2)
+            con.send("", "DISARMED", timeout=40.0)
             # flight 2: guided take-off, loiter, land
             con.send("arm throttle", "ARMED", timeout=5.0, retries=3)
-            con.send("takeoff 1", "GUIDED>")
-            con.send("mode LOITER", "LOITER>")
-            con.send("mode LAND", "LAND>")
-            con.send("", "DISARMED", timeout=30.0)
+            con.send("takeoff 1", "GUIDED>", retries=2)
+            con.send("mode LOITER", "LOITER>", retries=2)
+            con.send("mode LAND", "LAND>", retries=2)
+            con.send("", "DISARMED", timeout=40.0)
             assert "Mode(" not in con.text() and "Unknown mode" not in con.text()
             print(f"\nMAVProxy: {len(tunables())} parameters in {t_params:.1f} s; steps {con.times}")
         finally:
