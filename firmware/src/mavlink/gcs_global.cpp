@@ -148,6 +148,28 @@ bool Node::global_tx(Link &l, bool limited)
     return true;
 }
 
+// MAV_CMD_SET_MESSAGE_INTERVAL for one of these streams (param2 [us]: 0 the default
+// rate, -1 off, >= 1000 that interval); UNSUPPORTED for any other message.
+uint8_t Node::global_interval(Link &l, uint32_t id, float interval_us)
+{
+    for (int s = 0; s < kTelCount; ++s) {
+        if (kTelMsgId[s] != id) continue;
+        if (interval_us == 0.0f) {
+            l.g.tel_period_us[s] = 0;
+        } else if (interval_us < 0.0f) {
+            l.g.tel_period_us[s] = UINT32_MAX;
+        } else if (interval_us >= 1000.0f && std::isfinite(interval_us)) {
+            l.g.tel_period_us[s] = interval_us > 4.0e9f ? 4000000000u : static_cast<uint32_t>(interval_us);
+        } else {
+            queue_text(l, MAV_SEVERITY_WARNING, "Interval refused: not -1, 0 or >= 1000 us");
+            return MAV_RESULT_DENIED;
+        }
+        l.g.tel_next_us[s] = now_us_;  // the new rate starts now
+        return MAV_RESULT_ACCEPTED;
+    }
+    return MAV_RESULT_UNSUPPORTED;
+}
+
 void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)
 {
     if (l.kind == LinkKind::Companion) return;  // the Pi asks for what it needs
@@ -155,7 +177,7 @@ void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)
     const uint32_t t_ms = (now_us - boot_us_) / 1000u;
     const float usb_hz = params_.f(AH_PARAM_TEL_USB_HZ);
     for (int s = 0; s < kTelCount; ++s) {
-        if (!due_at(now_us, l.g.tel_next_us[s])) continue;
+        if (l.g.tel_period_us[s] == UINT32_MAX || !due_at(now_us, l.g.tel_next_us[s])) continue;
         if (s == kTelGlobal && !origin_.valid) continue;
         if (!fits(l, kTelMsgId[s], limited)) return;  // lowest priority: wait for budget
         mavlink_message_t msg;
@@ -216,6 +238,7 @@ void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)
         if (!emit(l, msg)) return;
         uint32_t period = kRadioPeriodUs[s];
         if (l.kind == LinkKind::Usb && usb_hz > 0 && s <= kTelAttitude) period = static_cast<uint32_t>(1e6f / usb_hz);
+        if (l.g.tel_period_us[s] != 0) period = l.g.tel_period_us[s];  // the client's SET_MESSAGE_INTERVAL
         l.g.tel_next_us[s] = now_us + period;
     }
 }

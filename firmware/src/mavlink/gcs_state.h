@@ -32,6 +32,7 @@ struct GcsLinkState {
     int mis_reached = -1;            // MISSION_ITEM_REACHED of this seq queued
     bool origin = false;             // GPS_GLOBAL_ORIGIN queued
     uint32_t tel_next_us[5] = {};    // ground-station telemetry (gcs_global.cpp kTel*), next due
+    uint32_t tel_period_us[5] = {};  // ... SET_MESSAGE_INTERVAL of each (0: the default rate, UINT32_MAX: off)
 };
 
 // RTL and take-off legs the node flies itself by handing the controller setpoints

@@ -830,7 +830,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
                 result = MAV_RESULT_ACCEPTED;
             }
         } else if (s < 0) {
-            result = MAV_RESULT_UNSUPPORTED;
+            result = global_interval(l, id, c.param2);  // gcs_global.cpp: GLOBAL_POSITION_INT, ATTITUDE, ...
         } else {
             const float iv = c.param2;
             if (iv == 0.0f) {

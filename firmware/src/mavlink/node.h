@@ -262,6 +262,7 @@ private:
     void mission_item_in(Link &l, const mavlink_message_t &msg, const MissionItem &it, uint16_t seq, uint8_t type,
                          bool x_nan, bool y_nan);
     // global frame and the telemetry ground stations expect (gcs_global.cpp)
+    uint8_t global_interval(Link &l, uint32_t id, float interval_us);
     bool global_handle(Link &l, const mavlink_message_t &msg);
     uint8_t global_command(Link &l, const mavlink_command_long_t &c, bool *handled);
     bool global_request(Link &l, uint32_t id);
