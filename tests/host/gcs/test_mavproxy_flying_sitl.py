@@ -1,5 +1,5 @@
 """The real MAVProxy, scripted through its console with its default parameter download
-(MAVFTP first) and the stand-in of nothing: it flies the flying SITL (`aerohook sim
+(MAVFTP first): it flies the flying SITL (`aerohook sim
 --idle --gcs udpin:...`, the whole firmware in lockstep with the world, 2x the wall
 clock). Every parameter with integers set and read back, `wp load` / `wp list` of a
 QGC WPL pick-and-place, then two flights read by MAVProxy's own mode names (its
@@ -102,17 +102,20 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             con.send(f"wp load {tmp_path / 'plan.txt'}", "MISSION_ACK: TYPE_MISSION: ACCEPTED", retries=3)
             con.send("wp list", "Saved 7 waypoints")
             # flight 1: the mission, by ArduCopter's AUTO
-            con.send("arm throttle", "ARMED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
+            con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
+            mark = len(con.lines)
             con.send("mode AUTO", "AUTO>", retries=2)
-            con.send("", "Mission: fly_to_pallet", timeout=20.0)
+            assert con.until("Mission: fly_to_pallet", 20.0, mark), con.text()[-4000:]
+            mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)
-            con.send("", "DISARMED", timeout=40.0)
+            assert con.until("DISARMED", 40.0, mark), con.text()[-4000:]
             # flight 2: guided take-off, loiter, land
-            con.send("arm throttle", "ARMED", timeout=5.0, retries=3)
+            con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=3)
             con.send("takeoff 1", "GUIDED>", retries=2)
             con.send("mode LOITER", "LOITER>", retries=2)
+            mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)
-            con.send("", "DISARMED", timeout=40.0)
+            assert con.until("DISARMED", 40.0, mark), con.text()[-4000:]
             assert "Mode(" not in con.text() and "Unknown mode" not in con.text()
             print(f"\nMAVProxy: {len(tunables())} parameters in {t_params:.1f} s; steps {con.times}")
         finally:
