@@ -56,8 +56,8 @@ class Console:
 
     def send(self, cmd: str, expect: str, timeout: float = 10.0, retries: int = 1) -> None:
         t0 = time.time()
+        mark = len(self.lines)  # an answer to any of the tries counts
         for _ in range(retries):
-            mark = len(self.lines)
             self.p.stdin.write(cmd + "\n")
             self.p.stdin.flush()
             if self.until(expect, timeout, mark):
