@@ -96,7 +96,8 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         from tqdm import tqdm
         bar = tqdm(total=n, unit="ms", desc="sitl", mininterval=0.5, leave=False)
     wall0 = time.perf_counter()
-    if each_step is None and sitl._lockstep.usable():
+    # the compiled spans fly the script at 1x pace or unpaced; --idle and other paces step here
+    if each_step is None and plan.scripted and speed in (0.0, 1.0) and sitl._lockstep.usable():
         from .sitl_flight_spans import fly_spans
         figures = fly_spans(sitl, n, plan, faults, kinds, (x0, y0, z0), hover_from, first_fault, realtime, bar)
         wall = time.perf_counter() - wall0
