@@ -9,6 +9,8 @@ namespace ah::mav {
 
 struct GcsLinkState {
     bool c_cast = false;             // the client on this link uses C-cast parameter values
+    bool ardupilot_client = false;   // ... and follows ArduPilot's conventions (gcs_modes.cpp)
+    bool modes_ardupilot = false;    // custom_mode numbering last announced: ArduCopter's (else PX4's)
     bool autopilot_version = false;  // AUTOPILOT_VERSION queued (REQUEST_MESSAGE 148 / cmd 520)
     bool protocol_version = false;   // PROTOCOL_VERSION queued (REQUEST_MESSAGE 300)
     uint16_t modes_pending = 0;      // bit i: AVAILABLE_MODES of mode index i + 1 queued
@@ -21,7 +23,7 @@ struct GcsLinkState {
     // mission protocol replies (gcs_mission.cpp), addressed to peer_sysid / peer_compid
     uint8_t peer_sysid = 0, peer_compid = 0;
     bool mis_count = false;          // MISSION_COUNT of mis_type queued
-    int mis_item = -1;               // MISSION_ITEM(_INT) of this seq queued
+    uint32_t mis_items = 0;          // bit s: MISSION_ITEM(_INT) of seq s queued (MAVProxy asks for several at once)
     bool mis_item_int = true;        // ... as MISSION_ITEM_INT (else the float MISSION_ITEM)
     bool mis_ack = false;            // MISSION_ACK queued
     uint8_t mis_ack_result = 0, mis_type = 0;
@@ -30,6 +32,7 @@ struct GcsLinkState {
     int mis_reached = -1;            // MISSION_ITEM_REACHED of this seq queued
     bool origin = false;             // GPS_GLOBAL_ORIGIN queued
     uint32_t tel_next_us[5] = {};    // ground-station telemetry (gcs_global.cpp kTel*), next due
+    uint32_t tel_period_us[5] = {};  // ... SET_MESSAGE_INTERVAL of each (0: the default rate, UINT32_MAX: off)
 };
 
 // RTL and take-off legs the node flies itself by handing the controller setpoints

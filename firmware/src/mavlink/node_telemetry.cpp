@@ -74,7 +74,7 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
         if (out_.armed && fs_.active != 0) state = MAV_STATE_CRITICAL;
         if (out_.armed && out_.level_descent) state = MAV_STATE_EMERGENCY;  // flying without its estimator
         mavlink_msg_heartbeat_pack_chan(sysid_, compid_, ch, &msg, MAV_TYPE_QUADROTOR, MAV_AUTOPILOT_GENERIC, base,
-                                        out_.mode, state);
+                                        mode_wire(l, out_.mode), state);  // gcs_modes.cpp
         return true;
     }
     case kSysStatus: {
