@@ -1,4 +1,4 @@
-"""BMP180 register-level simulator (HARDWARE.md §3.4): chip ID 0xD0 = 0x55, the
+"""BMP180 register-level simulator (Bosch BMP180 datasheet, section 3.4): chip ID 0xD0 = 0x55, the
 calibration EEPROM 0xAA..0xBF (MSB first), control 0xF4 (temperature 0x2E,
 pressure 0x34 + oss<<6, SCO bit 5 while converting), results 0xF6..0xF8, soft
 reset 0xE0 = 0xB6, datasheet conversion times. Truth becomes UT/UP by searching

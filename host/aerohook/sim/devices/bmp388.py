@@ -1,4 +1,4 @@
-"""BMP388 register-level simulator (HARDWARE.md §4): CHIP_ID, calibration NVM
+"""BMP388 register-level simulator (Bosch BMP388 datasheet, section 4 memory map): CHIP_ID, calibration NVM
 0x31..0x45, PWR_CTRL (sleep / forced / normal), OSR, ODR, CONFIG, STATUS drdy
 flags, 24-bit data, ERR_REG (CONF_ERR when normal mode cannot keep its ODR), CMD
 soft reset. Truth (pressure, temperature) becomes the raw ADC codes by inverting
@@ -11,7 +11,7 @@ from .i2c_bus import RegisterDevice, finite_scalar
 
 CHIP_ID, ERR_REG, STATUS, DATA_0 = 0x00, 0x02, 0x03, 0x04
 PWR_CTRL, OSR, ODR, CONFIG, NVM, CMD = 0x1B, 0x1C, 0x1D, 0x1F, 0x31, 0x7E
-#: HARDWARE.md test-vector NVM (elixir-sensors/bmp3xx calibration_test.exs)
+#: test-vector NVM (elixir-sensors/bmp3xx calibration_test.exs)
 TEST_VECTOR_NVM = bytes.fromhex("236B5849F65CFFCEF42300EA636E79F3F6AA4312C4")
 
 

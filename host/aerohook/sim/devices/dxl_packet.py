@@ -1,5 +1,5 @@
 """DYNAMIXEL Protocol 2.0 framing for the simulators: CRC-16, byte stuffing, packet
-building and a streaming instruction-packet parser (HARDWARE.md 5.1-5.4).
+building and a streaming instruction-packet parser (Dynamixel Protocol 2.0: packet, instruction, status, CRC).
 
 Written from the protocol description, independently of the firmware's C++ framing,
 so that each checks the other.

@@ -1,4 +1,4 @@
-"""HMC5883L register-level simulator (HARDWARE.md §3.2): identification 'H43',
+"""HMC5883L register-level simulator (Honeywell HMC5883L datasheet, register map): identification 'H43',
 Config A (rate), Config B (gain), Mode (continuous / single / idle), data X Z Y
 big-endian with -4096 on overflow, status RDY, and the pointer that wraps from
 0x08 back to 0x03 and from 0x0C to 0x00."""

@@ -1,4 +1,4 @@
-"""LIS3MDL register-level simulator (HARDWARE.md §2): WHO_AM_I, CTRL_REG1..5
+"""LIS3MDL register-level simulator (ST LIS3MDL datasheet, section 7 register description): WHO_AM_I, CTRL_REG1..5
 (ODR with FAST_ODR, performance mode, full scale, operating mode, BDU), soft reset,
 STATUS_REG data-ready/overrun, auto-increment only with sub-address bit 7."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""LSM6DSOX register-level simulator (HARDWARE.md §1): WHO_AM_I, CTRL1_XL/CTRL2_G
+"""LSM6DSOX register-level simulator (ST LSM6DSOX datasheet, section 9 register description): WHO_AM_I, CTRL1_XL/CTRL2_G
 ODR and full scale, BDU/IF_INC, SW_RESET, STATUS_REG data-ready flags, 16-bit
 little-endian outputs (temperature, gyro, accel)."""
 from __future__ import annotations

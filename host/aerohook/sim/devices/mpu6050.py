@@ -1,4 +1,4 @@
-"""MPU6050 register-level simulator (HARDWARE.md §3.1): WHO_AM_I, sleep/clock,
+"""MPU6050 register-level simulator (InvenSense MPU-6000/6050 register map): WHO_AM_I, sleep/clock,
 sample rate (SMPLRT_DIV, DLPF_CFG), FS_SEL/AFS_SEL, DATA_RDY in INT_STATUS
 (cleared by reading it), big-endian outputs, and the I2C bypass that puts the
 GY-87 magnetometer on the host bus (INT_PIN_CFG.I2C_BYPASS_EN and not

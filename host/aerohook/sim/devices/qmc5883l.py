@@ -1,4 +1,4 @@
-"""QMC5883L register-level simulator (HARDWARE.md §3.3): chip ID 0x0D = 0xFF,
+"""QMC5883L register-level simulator (QST QMC5883L datasheet, register map): chip ID 0x0D = 0xFF,
 CTRL1 (mode, ODR, range, OSR), CTRL2 soft reset, SET/RESET period, data X Y Z
 little-endian, status DRDY / OVL, temperature (100 LSB/degC, relative)."""
 from __future__ import annotations

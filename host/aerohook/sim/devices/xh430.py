@@ -1,6 +1,6 @@
 """Register-level simulator of a DYNAMIXEL XH430-W210-R on an RS485 bus (Protocol 2.0).
 
-The servo keeps the real control table (HARDWARE.md 5.6: EEPROM and RAM areas,
+The servo keeps the real control table (XH430-W350 e-Manual, control table: EEPROM and RAM areas,
 access rights, value ranges), answers PING / READ / WRITE / REG_WRITE / ACTION /
 SYNC_READ / SYNC_WRITE / BULK_READ / BULK_WRITE / REBOOT / FACTORY_RESET with status
 packets carrying the error byte (alert bit when Hardware Error Status is non-zero),
@@ -31,10 +31,10 @@ AMP_PER_UNIT = 2.69e-3
 RAD_PER_COUNT = 2.0 * math.pi / 4096.0
 RAD_S_PER_UNIT = 0.229 * 2.0 * math.pi / 60.0
 
-# instruction codes (HARDWARE.md 5.2)
+# instruction codes (Dynamixel Protocol 2.0, instruction packet)
 PING, READ, WRITE, REG_WRITE, ACTION, FACTORY_RESET, REBOOT, CLEAR = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x10
 SYNC_READ, SYNC_WRITE, BULK_READ, BULK_WRITE = 0x82, 0x83, 0x92, 0x93
-# error numbers (HARDWARE.md 5.1)
+# error numbers (Dynamixel Protocol 2.0, status packet)
 ERR_RESULT, ERR_INSTRUCTION, ERR_CRC, ERR_RANGE, ERR_LENGTH, ERR_LIMIT, ERR_ACCESS = 1, 2, 3, 4, 5, 6, 7
 ALERT = 0x80
 
