@@ -206,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
     plant, fw_params = _vehicle(getattr(args, "vehicle", None))
     if not args.duration > 0:
         raise SystemExit("aerohook sim: --duration must be > 0 seconds")
+    if args.realtime is False:  # callers of run() that build the namespace by hand: off
+        args.realtime = None
     if args.realtime is not None and not 0 < args.realtime < 1000:
         print("aerohook sim: --realtime X: X must be a pace between 0 and 1000 times real time", file=sys.stderr)
         raise SystemExit(2)
@@ -270,7 +272,7 @@ def _run_flight(args: argparse.Namespace, plant, fw_params: dict) -> int:
         sitl = Sitl(cfg, on_tx=on_tx)
         if not sitl.setup_ok:
             raise SystemExit("aerohook sim: the flight application refused its configuration")
-        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs, scripted=not args.idle), progress=not args.no_progress,
+        summary = fly(sitl, args.duration, FlightPlan(fault_kinds=args.fault_specs, scripted=not getattr(args, "idle", False)), progress=not args.no_progress,
                       realtime=args.realtime or False, each_step=from_gcs if router is not None else None)
         summary["tlog_records"] = tlog.records
         try:
