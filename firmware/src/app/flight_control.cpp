@@ -79,9 +79,12 @@ void FlightApp::control_task(uint32_t now_us)
         // touchdown: near the arming height and still for kLandIdleS -> rotors to idle
         // and the integrators cleared (they wind up against the ground: the allocation
         // then raised the collective to make their torques and lifted the vehicle off)
-        // (ground contact from the estimator-independent land detector: low thrust, no
-        // vertical acceleration, still; a failed estimate that reads "down" in the air cuts nothing)
-        const bool still = land_det_.landed() && !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
+        // Once the estimator has failed, ground contact comes from the estimator-independent
+        // land detector as well (low thrust, no vertical acceleration, still): a failed
+        // estimate that reads "down" in the air cuts nothing. With a healthy estimate the
+        // detector cannot gate the idle: it needs the low thrust that only the idle brings.
+        const bool est_failed = (node_.failsafe_active() & mav::kFsEstimator) != 0;
+        const bool still = (!est_failed || land_det_.landed()) && !diag_.airborne && std::fabs(nu[2]) < kLandStillVz;
         land_still_s_ = still ? land_still_s_ + cfg_.rates.control_us * 1e-6 : 0.0;
         if (land_still_s_ >= kLandIdleS) land_idle_ = true;
         // the descent rate ramps up at kLandAccel (position, velocity and acceleration
