@@ -22,6 +22,9 @@ mission::Health FlightApp::mission_health(const double xi[AH_NQ], const double n
         if (!std::isfinite(xi[i]) || !std::isfinite(nu[i])) return mission::Health::Lost;
     if (source_ != StateSource::Estimator) return mission::Health::Ok;
     if (node_.failsafe_active() & mav::kFsEstimator) return mission::Health::Lost;
+    // degraded is flyable only while frames can close the covariance again: with the
+    // camera lost the position only drifts, so the mission aborts at once (dead reckoning)
+    if (node_.failsafe_active() & mav::kFsCamera) return mission::Health::Lost;
     // once aborting (latched in the mission) only the landing detection and the vertical
     // legs read the estimate, and they need the height alone: judge the vertical channel only then
     const mission::Phase ph = mission_.phase();
