@@ -16,7 +16,13 @@ def sim(make_target):
     from aerohook import params
     from aerohook.sim.sitl import Sitl, SitlConfig
     v = params.default()["rotors"]
-    return Sitl, SitlConfig, (v["esc_pulse_min_us"], v["esc_pulse_max_us"])
+    # PROPS OFF, as the calibration tells the user: the simulated rotors make (next to) no
+    # thrust, so the maximum pulse does not throw the vehicle and it can arm afterwards
+    props_off = params.apply_overlay(params.default(), {"rotors": {"k_t": 1e-12, "k_tau": 1e-14}})
+
+    def config(**kw):
+        return SitlConfig(plant_params=props_off, **kw)
+    return Sitl, config, (v["esc_pulse_min_us"], v["esc_pulse_max_us"])
 
 
 def command(sitl, cmd, *p):
