@@ -98,6 +98,9 @@ static PyObject *reg_register(PyObject *self, PyObject *const *args, Py_ssize_t 
     }
     r = reg_find(args[0]);
     if (r == NULL) {
+        r = reg_find(NULL); /* a free slot first: a live model is evicted only when all REG_SIZE are in use */
+    }
+    if (r == NULL) {
         r = &reg[reg_next];
         reg_next = (reg_next + 1) % REG_SIZE;
     }
@@ -125,6 +128,13 @@ static PyObject *reg_count(PyObject *self, PyObject *unused)
         n += reg[i].key != NULL;
     }
     return PyLong_FromLong(n);
+}
+
+static PyObject *reg_capacity(PyObject *self, PyObject *unused)
+{
+    (void)self;
+    (void)unused;
+    return PyLong_FromLong(REG_SIZE);
 }
 
 /* the weakref callback: the Params is being destroyed */
@@ -551,6 +561,7 @@ static PyMethodDef methods[] = {
      "register(params, model_address, keep): the fast functions find params' model at model_address"},
     {"registered", reg_registered, METH_O, "registered(params) -> bool"},
     {"count", reg_count, METH_NOARGS, "count() -> the number of registered models"},
+    {"capacity", reg_capacity, METH_NOARGS, "capacity() -> how many models the registry holds before evicting"},
     {NULL, NULL, 0, NULL},
 };
 

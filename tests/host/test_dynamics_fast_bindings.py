@@ -79,13 +79,30 @@ def test_the_model_cache_follows_the_params_lifetime():
     p = params.default()
     xi, nu, u = states(1)
     ref = D.aba(p, xi[0], nu[0], u[0])       # the first call registers p's model
-    assert _fastcall.registered(p) and _fastcall.count() == before + 1
+    full = before == _fastcall.capacity()    # other tests' live Params may fill it: then one is evicted
+    assert _fastcall.registered(p) and _fastcall.count() == min(before + 1, _fastcall.capacity())
     assert np.array_equal(D.aba(p, xi[0], nu[0], u[0]), ref)
     alive = weakref.ref(p)
     del p
     gc.collect()
     assert alive() is None                   # the registry does not keep the Params alive
-    assert _fastcall.count() == before       # and drops its model with it
+    assert _fastcall.count() == before - full  # and drops its model with it
+
+
+def test_the_registry_evicts_only_when_full():
+    from aerohook import _fastcall
+
+    gc.collect()
+    cap = _fastcall.capacity()
+    xi, nu, u = states(1)
+    keep = []
+    for _ in range(cap + 2):                 # more live Params than slots
+        keep.append(params.default())
+        D.aba(keep[-1], xi[0], nu[0], u[0])
+        assert _fastcall.registered(keep[-1])
+    assert _fastcall.count() == cap
+    ref = D.aba(keep[0], xi[0], nu[0], u[0])  # an evicted Params is registered again and still correct
+    assert _fastcall.registered(keep[0]) and np.array_equal(ref, D.aba(params.default(), xi[0], nu[0], u[0]))
 
 
 def test_out_fills_the_given_array(prm):

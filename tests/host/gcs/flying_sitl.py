@@ -28,10 +28,14 @@ def flying_sitl(out: Path, duration: float = 120.0, gcs: tuple[str, ...] | None 
             "--out", str(out)]
     for ep in endpoints:
         args += ["--gcs", ep]
-    log = open(out.parent / f"{out.name}-sim.log", "w")
+    log_path = out.parent / f"{out.name}-sim.log"
+    log = open(log_path, "w")
     proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
     try:
         yield port
+    except AssertionError as e:  # a failed check shows what the simulator printed (a crash, its end)
+        log.flush()
+        raise AssertionError(f"{e}\n--- simulator (exit {proc.poll()}) ---\n{log_path.read_text()[-3000:]}") from None
     finally:
         proc.kill()
         proc.wait(timeout=10)

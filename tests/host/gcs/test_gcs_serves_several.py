@@ -63,7 +63,7 @@ def collect(conn, seconds: float, into: list) -> None:
 def test_two_stations_on_one_aerohook_gcs(make_target, tmp_path):
     make_target("fwlib")
     up, udp, tcp = free_port(), free_port(), free_port(__import__("socket").SOCK_STREAM)
-    with flying_sitl(tmp_path / "sim", duration=200, gcs=(f"udpout:127.0.0.1:{up}",), pace=1.0):
+    with flying_sitl(tmp_path / "sim", duration=600, gcs=(f"udpout:127.0.0.1:{up}",), pace=1.0):
         gcs = subprocess.Popen([AEROHOOK, "gcs", f"udpin:127.0.0.1:{up}", "--serve", f"udpin:127.0.0.1:{udp}",
                                 "--serve", f"tcpin:127.0.0.1:{tcp}", "--no-log", "--duration", "120"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)

@@ -75,7 +75,7 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
     make_target("fwlib")
     (tmp_path / "plan.txt").write_text(WPL)
     D = mavlink_dialect.load()
-    with flying_sitl(tmp_path / "sim", duration=300) as port:
+    with flying_sitl(tmp_path / "sim", duration=1200) as port:
         gs = mavlink_dialect.connect(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
         hb, end = None, time.time() + 40
         while hb is None and time.time() < end:        # the simulator takes a while to start

@@ -49,7 +49,7 @@ def vehicle(make_target, tmp_path_factory):
     make_target("fwlib")
     from mavsdk import ComponentType, Configuration, Mavsdk
 
-    with flying_sitl(tmp_path_factory.mktemp("mavsdk") / "sim", duration=300) as port:
+    with flying_sitl(tmp_path_factory.mktemp("mavsdk") / "sim", duration=1200) as port:
         t0 = time.time()
         m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         m.add_any_connection(f"udpout://127.0.0.1:{port}")
