@@ -126,11 +126,12 @@ def summarize(spec_json: dict[str, Any], rows: dict[int, dict[str, Any]], wall_s
     placed = [r["place_error_m"] for r in rows.values() if not math.isnan(r["place_error_m"])]
     failed = [rows[k] for k in sorted(rows) if not rows[k]["success"]]
     run_wall = sum(r[WALL_COLUMN] for r in rows.values())
+    crashes = sum(r["reason"].startswith("crash") for r in failed)
     return {
         "scenario": spec_json["scenario"], "sitl": spec_json["sitl"], "seed": spec_json["seed"],
         "vary": spec_json["vary"], "perturbations": spec_json.get("perturb") or {}, "runs": n, "successes": ok, "success_rate": ok / n if n else None,
         "success_rate_wilson_95": [lo, hi],
-        "crashes": sum(r["reason"].startswith("crash") for r in failed),
+        "crashes": crashes,
         "errors": sum(r["reason"].startswith("error:") for r in failed),
         "place_error_max_m": max(placed) if placed else None,
         "place_error_mean_m": sum(placed) / len(placed) if placed else None,
@@ -138,7 +139,9 @@ def summarize(spec_json: dict[str, Any], rows: dict[int, dict[str, Any]], wall_s
         "failure_reasons": _reason_counts(failed),
         "wall_s": wall_s, "run_wall_s_total": run_wall, "engine": engine, "workers": workers,
         "runs_this_session": runs_now, "runs_per_s": runs_now / wall_s if wall_s > 0 and runs_now else None,
-        "pass": bool(n and ok >= math.ceil(0.95 * n)),
+        # the acceptance: at least 95 % success and not a single crash (a crash can cost
+        # the vehicle; no success rate makes up for it)
+        "pass": bool(n and ok >= math.ceil(0.95 * n) and crashes == 0),
     }
 
 
