@@ -229,7 +229,7 @@ private:
     mission::Description seen_or_planned_pallet(const mav::SeenPallet &sp, uint32_t now_us);
     // flight_mission_sense.cpp: health, load and landing inputs, the seen pallet's re-plan
     mission::Health mission_health(const double xi[AH_NQ], const double nu[AH_NV]) const;
-    void mission_sense(const double xi[AH_NQ], mission::Input &in);
+    void mission_sense(const double xi[AH_NQ], const double nu[AH_NV], mission::Input &in);
     void mission_observe(uint32_t now_us, const mission::Input &in);
     void count(int rc);
     // estimator side (flight_estimator_inputs.cpp): the camera frame at its exposure time, the

@@ -40,7 +40,7 @@ void FlightApp::mission_input(const double xi[AH_NQ], const double nu[AH_NV], ui
     in.thrust_z = have_control_ ? diag_.ctrl.wrench[0] * (1.0 - 2.0 * (qx * qx + qy * qy)) : NAN;
     in.accel_z = 0.0;
     in.load_flag = -1;
-    mission_sense(xi, in);  // measured f_Wz, joint-2 torque, the land detector
+    mission_sense(xi, nu, in);  // measured f_Wz, joint-2 torque, the land detector, the hook
 }
 
 // The node has decoded / ACKed them; the mission rules decide the rest.

@@ -1,8 +1,8 @@
 // flight_mission_sense.cpp — FlightApp's side of what the mission senses beyond the
 // estimate: the estimate's health (ok / degraded but flyable / lost), the measured
 // vertical specific force and the arm's joint-2 torque for the load, the
-// estimator-independent land detector, and the pallet the camera sees (LANDING_TARGET)
-// for re-planning the approach. See mission/mission.h and mission/load_detector.h.
+// estimator-independent land detector, the hook's estimate (over the handle before the
+// lift), and the pallet the camera sees (LANDING_TARGET) for re-planning the approach. See mission/mission.h and mission/load_detector.h.
 #include <cmath>
 
 #include "aerohook/ah_kinematics.h"
@@ -41,7 +41,7 @@ mission::Health FlightApp::mission_health(const double xi[AH_NQ], const double n
     return worst < cfg_.mission_lost_pos_std ? mission::Health::Degraded : mission::Health::Lost;
 }
 
-void FlightApp::mission_sense(const double xi[AH_NQ], mission::Input &in)
+void FlightApp::mission_sense(const double xi[AH_NQ], const double nu[AH_NV], mission::Input &in)
 {
     // vertical specific force in {W}: f_W = R(q) f_B, its z row (IMU at the base CoM)
     const sensors::HubOutput &o = hub_.output();
@@ -64,6 +64,20 @@ void FlightApp::mission_sense(const double xi[AH_NQ], mission::Input &in)
             in.lever_j2 = (kb.hook_W[2] - ka.hook_W[2]) / (2.0 * d);
     }
     in.ground_contact = land_det_.landed() ? 1 : 0;
+    // the hook where the estimate puts it, for the phases that bring it to the loop
+    const mission::Phase ph = mission_.phase();
+    if (ph == mission::Phase::LowerHook || ph == mission::Phase::Lift) {
+        ah_kin_t k;
+        double J[48];
+        if (ah_kinematics(&vehicle_, xi, &k) == AH_OK && ah_hook_jacobian_nu(&vehicle_, xi, J) == AH_OK) {
+            for (int i = 0; i < 3; ++i) {
+                in.hook[i] = k.hook_W[i];
+                double v = 0.0;
+                for (int j = 0; j < AH_NV; ++j) v += J[i * AH_NV + j] * nu[j];
+                in.hook_vel[i] = v;
+            }
+        }
+    }
 }
 
 void FlightApp::mission_observe(uint32_t now_us, const mission::Input &in)

@@ -78,6 +78,7 @@ StartResult Mission::start(const Description &d, const Input &in)
     load_cfg_.gravity = cfg_.gravity;
     degraded_t_ = 0.0;
     seen_n_ = 0;
+    retries_ = 0;
     link_lost_t_ = 0.0;
     abort_req_ = false;
     enter(Phase::Takeoff, in);
@@ -104,6 +105,8 @@ void Mission::enter(Phase p, const Input &in)
     phase_t0_us_ = in.now_us;
     dwell_t_ = 0.0;
     landed_t_ = 0.0;
+    wait_t_ = 0.0;
+    hook_off_valid_ = false;
     sub_ = 0;
     out_.armed = p != Phase::Idle && p != Phase::Done;
     double g[3] = {out_.pos[0], out_.pos[1], out_.pos[2]};
@@ -126,8 +129,9 @@ void Mission::enter(Phase p, const Input &in)
         break;
     case Phase::LowerHook:
     case Phase::Release:
+        // Release keeps the hook in the loop until the base is down at its height (step)
         joint_goal_[0] = 0.0;
-        joint_goal_[1] = p == Phase::LowerHook ? 0.0 : d_.stow_angle;
+        joint_goal_[1] = p == Phase::LowerHook ? 0.0 : out_.joints[1];
         set_leg(g, 1.0);
         timeout_ = std::fabs(d_.stow_angle) / d_.joint_rate + cfg_.timeout_margin;
         break;
@@ -382,16 +386,38 @@ const Output &Mission::step(const Input &in)
         if (dwell(fine, dt, cfg_.fine_dwell)) enter(Phase::LowerHook, in);
         break;
     case Phase::LowerHook:
-        if (dwell(joints_settled && fine, dt, cfg_.hook_dwell)) {
+        if (joints_settled) track_hook(in, dt, sub_ == 1);
+        if (sub_ == 0) {
+            if (dwell(joints_settled && fine, dt, cfg_.hook_dwell)) sub_ = 1;
+        } else if (hook_over_handle(in) || (wait_t_ += dt) > cfg_.lift_gate_max_s) {
             load_.take_baseline();   // the empty-hook baseline of the supported mass
             enter(Phase::Lift, in);
         }
         break;
     case Phase::Lift:
-        if (arrived && out_.loaded)
-            enter(Phase::Carry, in);
-        else if (dwell(arrived, dt, cfg_.catch_wait))
-            begin_abort(Abort::NotCaught, in);
+        if (sub_ == 0) {
+            if (arrived && out_.loaded) {
+                enter(Phase::Carry, in);
+            } else if (dwell(arrived, dt, cfg_.catch_wait)) {
+                if (retries_ >= cfg_.catch_retries) {
+                    begin_abort(Abort::NotCaught, in);
+                } else {
+                    // missed: the hook hangs 0.6 m above the loop; stow it there, then the approach again
+                    ++retries_;
+                    joint_goal_[1] = d_.stow_angle;
+                    timeout_ = std::fabs(d_.stow_angle) / d_.joint_rate + cfg_.timeout_margin;
+                    phase_t0_us_ = in.now_us;
+                    dwell_t_ = 0.0;
+                    sub_ = 1;
+                }
+            }
+        } else if (out_.loaded) {  // a late catch after all: keep the hook where it holds it
+            joint_goal_[1] = out_.joints[1];
+            sub_ = 0;
+            dwell_t_ = 0.0;
+        } else if (dwell(joints_settled, dt, cfg_.hook_dwell)) {
+            enter(Phase::FlyToPallet, in);
+        }
         break;
     case Phase::Carry:
         if (dwell(arrived, dt, cfg_.carry_dwell)) enter(Phase::Place, in);
@@ -404,7 +430,17 @@ const Output &Mission::step(const Input &in)
         }
         break;
     case Phase::Release:
-        if (dwell(joints_settled, dt, cfg_.hook_dwell)) enter(Phase::Return, in);
+        if (sub_ == 0) {
+            const bool low = at_goal && est && std::fabs(in.pos[2] - leg_.goal[2]) < cfg_.release_z_tol &&
+                             std::fabs(in.vel[2]) < cfg_.fine_vel;
+            if (dwell(low, dt, cfg_.release_dwell) || (wait_t_ += dt) > cfg_.release_wait_max_s) {
+                joint_goal_[1] = d_.stow_angle;
+                dwell_t_ = 0.0;
+                sub_ = 1;
+            }
+        } else if (dwell(joints_settled, dt, cfg_.hook_dwell)) {
+            enter(Phase::Return, in);
+        }
         break;
     case Phase::Return:
         if (sub_ == 0 && arrived) {

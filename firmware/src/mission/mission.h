@@ -6,14 +6,25 @@
 //   Idle -> Takeoff (vertical to cruise_alt, arm hanging) -> FlyToPallet (level at
 //   cruise_alt to above the hook point, arm stowed) -> Descend (until the hanging
 //   hook would sit in the loop's opening) -> LowerHook (joint 2 swings the hook
-//   down across the loop plane, through the opening) -> Lift (climb: the hook meets
-//   the loop's bar; the load appears) -> Carry (level at carry_alt to above the
+//   down across the loop plane, through the opening; then it waits for the hook itself
+//   to hang over the handle) -> Lift (climb: the hook meets the loop's bar; the load
+//   appears; a miss stows the hook and goes round again, FlyToPallet) -> Carry (level at carry_alt to above the
 //   place point) -> Place (descend until the pallet rests: the load disappears)
-//   -> Release (joint 2 swings the hook back out across the loop plane) -> Return
+//   -> Release (once the hook is down in the opening, joint 2 swings it back out across
+//   the loop plane) -> Return
 //   (climb, fly home, hang the arm) -> Land (descend until ground contact) -> Done.
 // The vehicle heads pallet_yaw + pi/2 throughout: joint 2 (about y_B, +theta_2
 // moves the hook to -x_B, docs/conventions.md) then swings the hook perpendicular to
 // the loop's plane (y_P = 0), which is how a hook enters and leaves a loop.
+//
+// In wind the base hovers on its fine tolerance while the hook, 0.3 m under it, is
+// carried off by the tilt that holds the base against the wind and by the gusts'
+// buffeting; the loop takes it only within +-2 cm across its plane. So with the hook's
+// estimate (Input::hook, forward kinematics of the estimated state) the base is moved to
+// put the mean hook over the handle, and the lift starts only when the hook is there now
+// and will still be there lift_lead later (its velocity). A lift that ends at carry_alt
+// without the load stows the hook clear above the loop and flies the approach again,
+// catch_retries times, before the NotCaught abort.
 //
 // Aborts (command, estimator fault or invalid estimate, link lost longer than
 // link_timeout, a phase timeout, the pallet not caught): AbortHold (keep the last
@@ -108,6 +119,20 @@ struct Config {
     // climbs back into FlyToPallet; measurements averaged over this many frames
     int seen_frames = 8;
     double seen_yaw_min = 0.05;                   // [rad] heading changes smaller than this are noise
+    // the hook over the handle before the lift (Input::hook): across the loop's plane
+    // (its capture is +-2 cm) and along it (+-6 cm), now and lift_lead from now
+    double lift_gate_across = 0.008;              // [m]
+    double lift_gate_along = 0.03;                // [m]
+    double lift_lead = 0.25;                      // [s] the hook's rise from its height in the loop to the bar
+    double lift_gate_max_s = 8.0;                 // lift anyway after waiting this long (a miss goes round again)
+    double hook_tau = 1.0;                        // low-pass of the hook's offset from the base (the mean tilt) [s]
+    int catch_retries = 2;                        // approaches flown again after a miss
+    // Release swings the hook out only with the base at its set-down height: a hook left
+    // high under the loop's bar (the lighter vehicle rising after the set-down) rises
+    // further on its arc and takes the bar again
+    double release_z_tol = 0.01;                  // [m]
+    double release_dwell = 0.3;                   // [s]
+    double release_wait_max_s = 6.0;              // swing anyway after this long
 };
 
 struct Input {
@@ -129,6 +154,10 @@ struct Input {
     bool degraded = false;
     // the estimator-independent land detector: -1 none (the estimate decides), 0 flying, 1 landed
     int ground_contact = -1;
+    // the hook point estimated {W} (forward kinematics of the estimate) and its velocity
+    // (hook Jacobian times the estimated velocities); NaN: unknown, the lift is not gated
+    double hook[3] = {NAN, NAN, NAN};
+    double hook_vel[3] = {NAN, NAN, NAN};
 };
 
 struct Output {
@@ -187,6 +216,8 @@ private:
     void update_load(const Input &in, double dt);
     bool placed(const Input &in, bool at_goal, double dt);
     bool landed(const Input &in, bool est, double dt);
+    void track_hook(const Input &in, double dt, bool steer);
+    bool hook_over_handle(const Input &in) const;
     double elapsed(const Input &in) const;
 
     Config cfg_;
@@ -206,6 +237,10 @@ private:
     double fine_e_[3] = {0, 0, 0}, fine_v_[3] = {0, 0, 0};  // low-passed error / velocity (fine)
     double seen_sum_[3] = {0, 0, 0};  // running mean of the seen pallet (x, y, heading offset)
     int seen_n_ = 0;
+    double hook_off_[2] = {0, 0};    // low-passed hook minus base, horizontal (LowerHook)
+    bool hook_off_valid_ = false;
+    double wait_t_ = 0.0;            // time waited at a gate (the lift's, the release's)
+    int retries_ = 0;                // approaches flown again after a miss
     int sub_ = 0;                    // step within a phase
     Phase abort_from_ = Phase::Idle; // the phase an abort interrupted
     bool abort_hook_in_loop_ = false; // ... with the hook possibly in the loop (decided then)

@@ -77,6 +77,39 @@ bool Mission::landed(const Input &in, bool est, double dt)
     return landed_t_ >= cfg_.landed_time;
 }
 
+// The hook's mean offset from the base (the tilt that holds the base against a steady
+// wind carries it downwind by hook_drop sin(tilt)), low-passed over hook_tau while it
+// hangs; with steer the base's goal moves so that this mean hook sits over the handle.
+void Mission::track_hook(const Input &in, double dt, bool steer)
+{
+    if (!(std::isfinite(in.hook[0]) && std::isfinite(in.hook[1]))) return;
+    const double off[2] = {in.hook[0] - in.pos[0], in.hook[1] - in.pos[1]};
+    const double a = dt > 0.0 ? dt / (cfg_.hook_tau + dt) : 0.0;
+    for (int j = 0; j < 2; ++j) hook_off_[j] = hook_off_valid_ ? hook_off_[j] + a * (off[j] - hook_off_[j]) : off[j];
+    hook_off_valid_ = true;
+    if (!steer) return;
+    leg_.goal[0] = d_.pallet[0] - hook_off_[0];
+    leg_.goal[1] = d_.pallet[1] - hook_off_[1];
+}
+
+// The hook inside the loop's capture now and lift_lead from now (at its present
+// velocity), across the loop's plane (y_P) and along it (x_P). Without a hook estimate
+// the base's fine hold is all there is to go on: true.
+bool Mission::hook_over_handle(const Input &in) const
+{
+    for (int j = 0; j < 2; ++j)
+        if (!std::isfinite(in.hook[j]) || !std::isfinite(in.hook_vel[j])) return true;
+    const double c = std::cos(d_.pallet_yaw), s = std::sin(d_.pallet_yaw);
+    for (int k = 0; k < 2; ++k) {
+        const double lead = k == 0 ? 0.0 : cfg_.lift_lead;
+        const double ex = in.hook[0] + lead * in.hook_vel[0] - d_.pallet[0];
+        const double ey = in.hook[1] + lead * in.hook_vel[1] - d_.pallet[1];
+        if (std::fabs(c * ex + s * ey) > cfg_.lift_gate_along || std::fabs(-s * ex + c * ey) > cfg_.lift_gate_across)
+            return false;
+    }
+    return true;
+}
+
 bool Mission::observe_pallet(const double pos[3], double yaw, const Input &in)
 {
     const Phase p = out_.phase;
