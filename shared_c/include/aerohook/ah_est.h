@@ -142,6 +142,8 @@ typedef struct {
     int baro_ref_set;
     int baro_ref_count;               /* samples averaged into baro_ref so far */
     int cam_gated_run;                /* consecutive gated camera frames */
+    int cam_agree_run;                /* ... of which the last ones agree with each other (relock) */
+    double cam_gated_dq[4];           /* the last gated frame's attitude innovation q^-1 (x) q_meas */
     double camera_time;               /* e->time of the last accepted camera frame */
     uint32_t faults;                  /* AH_EST_FAULT_* bits */
     uint32_t cov_repairs;

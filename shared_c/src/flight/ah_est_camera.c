@@ -25,6 +25,35 @@
  * is judged on its own before a relock re-opens it */
 #define GATE_POS3 16.266
 
+/* A relock trusts the camera over the filter, so the frames that ask for it must tell
+ * one story: each gated frame's attitude innovation within RELOCK_AGREE_RAD of the one
+ * before it (a filter gone wrong by a bias step is off by the same, slowly growing
+ * rotation in every frame; 0.2 s between frames at 5 Hz and the drift of a 0.05 rad/s
+ * bias step stay far inside it), RELOCK_AGREE_FRAMES of them running. A marker pose
+ * taken for its mirror solution (the planar ambiguity: the marker's z axis flipped,
+ * pi away) never agrees with its neighbours; fused ungated it would turn the estimate
+ * upside down. */
+#define RELOCK_AGREE_RAD 0.35
+#define RELOCK_AGREE_FRAMES 3
+
+/* Whether this gated frame's attitude innovation dq agrees with the previous gated
+ * frame's; keeps the run of agreeing frames and remembers dq for the next one. */
+static int gated_frames_agree(ah_est_t *e, const double dq[4])
+{
+    double prev_conj[4], rel[4], half;
+    int i;
+    if (e->cam_agree_run > 0) {
+        ah_quat_conj(e->cam_gated_dq, prev_conj);
+        ah_quat_mul(prev_conj, dq, rel);
+        half = fabs(rel[0]) > 1.0 ? 1.0 : fabs(rel[0]);
+        e->cam_agree_run = 2.0 * acos(half) < RELOCK_AGREE_RAD ? e->cam_agree_run + 1 : 1;
+    } else {
+        e->cam_agree_run = 1;
+    }
+    for (i = 0; i < 4; ++i) e->cam_gated_dq[i] = dq[i];
+    return e->cam_agree_run >= RELOCK_AGREE_FRAMES;
+}
+
 /* Relock (a long run of gated frames: the filter, not the camera, is presumed lost),
  * as a reset of the blocks that can be wrong rather than a blanket re-opening of P:
  * attitude, velocity and gyro bias (what a bias step or an IMU change corrupts) get
@@ -143,16 +172,22 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
         if (st != AH_EST_GATED) break;
         /* one bad frame is the camera's fault; a long run of them means the filter
          * is confidently wrong (a gate can lock a diverged filter out forever) */
-        if (!(p->cam_relock_frames > 0 && ++e->cam_gated_run >= p->cam_relock_frames)) break;
+        if (!(p->cam_relock_frames > 0 && ++e->cam_gated_run >= p->cam_relock_frames)) {
+            (void)gated_frames_agree(e, dq);
+            break;
+        }
+        if (!gated_frames_agree(e, dq)) break; /* not this frame: the run goes on */
         {
             double y_pos[3];
             for (k = 0; k < 3; ++k) y_pos[k] = z[k] - zsig[k]; /* sigma point 0 is the mean */
             relock(e, p, y_pos);
         }
         e->cam_gated_run = 0;
+        e->cam_agree_run = 0;
     }
     if (st == AH_OK) {
         e->cam_gated_run = 0;
+        e->cam_agree_run = 0;
         e->camera_time = e->time;
     }
     return st;
