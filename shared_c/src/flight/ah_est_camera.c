@@ -35,6 +35,12 @@
  * upside down. */
 #define RELOCK_AGREE_RAD 0.35
 #define RELOCK_AGREE_FRAMES 3
+/* ... and they are asked for by time as well as by count: cam_relock_frames at a slow
+ * camera (10 frames are 2 s at 5 Hz) outlast cam_timeout, and a filter a few degrees off
+ * in attitude dead-reckons its position away by g sin(err) t^2 / 2 (0.3 m in 1.2 s at
+ * 3 deg) meanwhile. With no frame fused for this long (what cam_relock_frames take at
+ * 30 Hz) the agreeing run alone relocks [s]. */
+#define RELOCK_AFTER_S 0.35
 
 /* Whether this gated frame's attitude innovation dq agrees with the previous gated
  * frame's; keeps the run of agreeing frames and remembers dq for the next one. */
@@ -172,7 +178,9 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
         if (st != AH_EST_GATED) break;
         /* one bad frame is the camera's fault; a long run of them means the filter
          * is confidently wrong (a gate can lock a diverged filter out forever) */
-        if (!(p->cam_relock_frames > 0 && ++e->cam_gated_run >= p->cam_relock_frames)) {
+        ++e->cam_gated_run;
+        if (!(p->cam_relock_frames > 0 &&
+              (e->cam_gated_run >= p->cam_relock_frames || e->time - e->camera_time >= RELOCK_AFTER_S))) {
             (void)gated_frames_agree(e, dq);
             break;
         }
