@@ -7,7 +7,8 @@ campaigns (20 runs per condition, the table) are ``aerohook bench robust``.
 
 The seeds: campaign seed 19 for every condition, run index 0 (aerohook.campaign.spec
 draws from (19, 0); aerohook.sim.perturb draws wind heading, gust time, bias axis and
-pallet direction from (19, 0, 2))."""
+pallet direction from (19, 0, 2)); the two regression runs, runs that failed before the
+fix their docstrings name, give their run index there."""
 from __future__ import annotations
 
 import json
@@ -42,6 +43,31 @@ def test_gusts(make_target):
     row = _fly({"wind": (3.0, 1.0, 3.0)})
     _ok(row)
     assert row["wind_mean_m_s"] == 3.0 and row["wind_gust_m_s"] == 3.0
+
+
+def test_gusts_the_lift_waits_for_the_hook_over_the_handle(make_target):
+    """Run 11 of the gust campaign (seed 19; wind from 100 deg, nearly across the loop's
+    plane). The base held its fine tolerance over the pallet while the turbulence carried
+    the hook, 0.3 m below it, 2.6 cm across the loop's plane just as the lift began
+    (the loop takes it within +-2 cm): the hook rose beside the bar, "not caught". The
+    lift now starts only when the estimated hook is over the handle and staying there."""
+    row = _fly({"wind": (3.0, 1.0, 3.0)}, run=11)
+    _ok(row)
+    assert abs(row["wind_heading_rad"] - 1.7439) < 1e-3   # the draw this docstring describes
+
+
+def test_all_at_half_strength_the_relock_never_takes_a_mirror_pose(make_target):
+    """Run 19 of the half-strength campaign (seed 19). The 0.025 rad/s bias step left
+    the attitude 2-3 deg off with a covariance that did not admit it, so every frame was
+    gated; the tenth, which relocked the filter onto the camera ungated, was a marker
+    pose taken for its mirror solution (pi about the marker's x axis): the estimate
+    turned upside down, the attitude-limit failsafe's level descent flipped the vehicle
+    (180 deg, 3.4 m/s). A relock now needs consecutive gated frames that agree."""
+    from aerohook.sim.perturb import Perturbations
+
+    every = Perturbations(wind=(3.0, 1.0, 3.0), gyro_bias_step=(0.05, BIAS_AT), camera_latency=0.2, camera_hz=5.0,
+                          camera_flips=0.10, pallet_offset=0.3).scaled(0.5)
+    _ok(_fly(every.to_dict(), run=19))
 
 
 def test_camera_5hz_with_flips(make_target):
