@@ -175,7 +175,8 @@ def test_camera_latency_compensation_helps(flight30: dict) -> None:
 
 def test_gate_lockout_is_broken_by_relock() -> None:
     """A filter that is confidently wrong (3 m off, tiny P) gates every frame; after
-    cam_relock_frames of them it re-opens P, takes the camera and converges."""
+    cam_relock_frames of them, or sooner once three that agree span 0.35 s without a
+    fused frame, it re-opens P, takes the camera and converges."""
     tr = ref.truth_trajectory(12.0, DT)
     sched = schedule(len(tr["t"]), DT, {"enc": 200, "cam": 5})
     sim = SimulatedSensors(DT, seed=2)
@@ -186,6 +187,6 @@ def test_gate_lockout_is_broken_by_relock() -> None:
     sig[3:6] = 0.01
     est = Estimator(q0=tr["q"][0], x0=x0, P0=np.diag(sig ** 2))
     out = sim.run(est, tr["rows"], sched, rec_every=10)
-    assert "camera_relock" in est.faults and est.stats["camera"]["gated"] >= 10
+    assert "camera_relock" in est.faults and est.stats["camera"]["gated"] >= 3   # the agreeing run
     pos = np.linalg.norm(out["err"][:, 3:6], axis=1)
     assert pos[0] > 2.5 and pos[-300:].max() < 0.05

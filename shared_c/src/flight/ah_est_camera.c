@@ -41,6 +41,10 @@
  * 3 deg) meanwhile. With no frame fused for this long (what cam_relock_frames take at
  * 30 Hz) the agreeing run alone relocks [s]. */
 #define RELOCK_AFTER_S 0.35
+/* ... but by time only from a drift: an innovation under this angle. A few mirror poses
+ * in a row (10 % flips at 5 Hz make three running every few minutes) agree with each
+ * other too, pi away from a filter that is right; they wait for the count. */
+#define RELOCK_DRIFT_RAD 0.5
 
 /* Whether this gated frame's attitude innovation dq agrees with the previous gated
  * frame's; keeps the run of agreeing frames and remembers dq for the next one. */
@@ -180,7 +184,8 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
          * is confidently wrong (a gate can lock a diverged filter out forever) */
         ++e->cam_gated_run;
         if (!(p->cam_relock_frames > 0 &&
-              (e->cam_gated_run >= p->cam_relock_frames || e->time - e->camera_time >= RELOCK_AFTER_S))) {
+              (e->cam_gated_run >= p->cam_relock_frames ||
+               (e->time - e->camera_time >= RELOCK_AFTER_S && 2.0 * acos(dq[0] > 1.0 ? 1.0 : dq[0]) < RELOCK_DRIFT_RAD)))) {
             (void)gated_frames_agree(e, dq);
             break;
         }
