@@ -27,6 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--frames", type=int, default=40, help="vision: rendered frames per resolution")
     p.add_argument("--json", action="store_true", help="sitl, vision: print the figures as JSON")
     p.add_argument("--threads", type=int, default=1, help="vision: OpenCV threads (1: one core, timed by CPU time)")
+    p.add_argument("--workers", type=int, default=1, help="robust: local worker processes")
+    p.add_argument("--only", action="append", help="robust: conditions whose name contains this (repeatable)")
     p.set_defaults(func=run)
 
 
@@ -40,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
         return bench_bindings.main(["--reps", str(args.reps), "--calls", str(max(1, args.calls // 4))])
     if args.what == "robust":
         from ..campaign import perturb_bench
-        return perturb_bench.main(["--runs", str(args.runs if args.runs != 3 else 20), "--seed", str(args.seed or 19)])
+        return perturb_bench.main(["--runs", str(args.runs if args.runs != 3 else 20), "--seed", str(args.seed or 19),
+                                   "--workers", str(args.workers)] + sum((["--only", o] for o in args.only or []), []))
     if args.what == "campaign":
         from ..campaign import bench as campaign_bench
         return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8)])
