@@ -94,21 +94,25 @@ include mk/bench.mk
 include mk/teensy.mk
 
 # ---------------------------------------------------------------- top-level jobs
-# every core: pytest-xdist workers, one test file per worker at a time (module
-# fixtures such as a flying SITL are set up once per file)
+# every core: pytest-xdist workers. A file whose tests share a module fixture (a
+# flying SITL, ...) runs whole on one worker, set up once; the other tests are shared
+# out one by one after those files (tests/conftest.py marks the groups and orders them)
 PYTEST_WORKERS ?= auto
 pytest: setup
-	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
+# The C stages (builds and the tests that need no Python test) run first, JOBS jobs at
+# a time: two compilers where each build was one, the second Teensy build of
+# teensy-repro beside the others, a failing C stage reported before the long pytest
+# run. The same make builds what pytest runs (the firmware library, the SITL, the
+# Teensy image, the fuzzers), so no pytest worker compiles (the session's builds
+# were one make at a time, the other worker waiting on the build lock). -O keeps
+# each stage's output in one piece.
+C_STAGES := host-test sitl target target-test teensy-hal-test teensy-check teensy-repro
+PYTEST_BUILDS := fwlib sitl teensy fuzz-mavlink dxl-fuzz
 test: setup
+	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target $(C_STAGES) $(PYTEST_BUILDS)
 	$(MAKE) --no-print-directory pytest
-	$(MAKE) --no-print-directory host-test
-	$(MAKE) --no-print-directory sitl
-	$(MAKE) --no-print-directory target
-	$(MAKE) --no-print-directory target-test
-	$(MAKE) --no-print-directory teensy-hal-test
-	$(MAKE) --no-print-directory teensy-check
-	$(MAKE) --no-print-directory teensy-repro
 	@echo "make test: all stages passed"
 
 # `aerohook sim` flies firmware/src/app through build/host/libah_fw.so

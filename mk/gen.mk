@@ -39,8 +39,9 @@ $(GEN_FW_GIT): fw-git-check
 	@:
 fw-git-check:
 	@mkdir -p $(GEN)
-	@echo '#define AH_FW_GIT_HASH "$(or $(FW_GIT_HASH),00000000)"' > $(GEN_FW_GIT).tmp
-	@cmp -s $(GEN_FW_GIT).tmp $(GEN_FW_GIT) || mv -f $(GEN_FW_GIT).tmp $(GEN_FW_GIT); rm -f $(GEN_FW_GIT).tmp
+	@# one shell, a temporary of its own: teensy-repro's make runs this beside the outer one
+	@tmp=$(GEN_FW_GIT).tmp.$$$$; echo '#define AH_FW_GIT_HASH "$(or $(FW_GIT_HASH),00000000)"' > $$tmp; \
+	  cmp -s $$tmp $(GEN_FW_GIT) || mv -f $$tmp $(GEN_FW_GIT); rm -f $$tmp
 
 gen: $(GEN_PARAMS) $(GEN_PARAM_TABLE) $(GEN_PARAM_IDS) $(GEN_FW_GIT) $(MAVLINK_STAMP)
 

@@ -12,8 +12,12 @@ here, whatever the import mode.
 from __future__ import annotations
 
 import fcntl
+import json
+import os
+import resource
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -56,3 +60,61 @@ def _firmware_host_library():
     """The firmware host library before any test: several modules load it at import or
     in plain fixtures, and under pytest-xdist a worker may start with one of them."""
     build("fwlib")
+
+
+# ---------------------------------------------------------------- CPU time per test
+# AH_CPU_LOG=DIR writes, per worker, one line per test: its CPU seconds (this process
+# and the children it reaped, e.g. a SITL binary or a make), set-up to teardown. On a
+# shared machine wall time says little; tools/cpu_durations.py sums these per file.
+_CPU_LOG = os.environ.get("AH_CPU_LOG")
+
+
+def _cpu_now() -> tuple[float, float]:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime
+
+
+if _CPU_LOG:
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(item, nextitem):
+        own0, kids0 = _cpu_now()
+        wall0 = time.perf_counter()
+        yield
+        own1, kids1 = _cpu_now()
+        worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+        Path(_CPU_LOG).mkdir(parents=True, exist_ok=True)
+        with open(Path(_CPU_LOG) / f"cpu-{worker}.jsonl", "a") as out:
+            out.write(json.dumps({"test": item.nodeid, "own": round(own1 - own0, 3), "children": round(kids1 - kids0, 3),
+                                  "wall": round(time.perf_counter() - wall0, 3)}) + "\n")
+
+
+# ---------------------------------------------------------------- pytest-xdist distribution
+# `make pytest` runs `--dist loadgroup --no-loadscope-reorder` and each worker collects
+# through this hook: a test file whose tests
+# share a fixture wider than one test (a module-scoped flight, a built image) goes to one
+# worker whole, so that fixture is set up once; every other test is a unit of its own.
+# The shared files are queued first and the single tests after them, so the end of the
+# run is made of short units both workers share, not of a long file one worker runs
+# alone. (loadfile queued the files with the most tests first: a file with one long
+# flight came last.)
+_SHARED_SCOPES = ("module", "class", "package")
+
+
+def _shares_a_fixture(item: pytest.Item) -> bool:
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return False
+    return any(defs and defs[-1].scope in _SHARED_SCOPES for defs in info.name2fixturedefs.values())
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if "PYTEST_XDIST_WORKER" not in os.environ:
+        return  # one process: the collection order as it is
+    shared_files = {item.nodeid.split("::")[0] for item in items if _shares_a_fixture(item)}
+    for item in items:
+        path = item.nodeid.split("::")[0]
+        if path in shared_files:
+            item.add_marker(pytest.mark.xdist_group(path))
+    # stable: within a file, and among the single tests, the collection order stays
+    items.sort(key=lambda item: item.nodeid.split("::")[0] not in shared_files)
