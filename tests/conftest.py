@@ -90,31 +90,46 @@ if _CPU_LOG:
 
 
 # ---------------------------------------------------------------- pytest-xdist distribution
-# `make pytest` runs `--dist loadgroup --no-loadscope-reorder` and each worker collects
-# through this hook: a test file whose tests
-# share a fixture wider than one test (a module-scoped flight, a built image) goes to one
-# worker whole, so that fixture is set up once; every other test is a unit of its own.
-# The shared files are queued first and the single tests after them, so the end of the
-# run is made of short units both workers share, not of a long file one worker runs
-# alone. (loadfile queued the files with the most tests first: a file with one long
-# flight came last.)
+# `make pytest` runs `--dist loadgroup --no-loadscope-reorder`, and each worker orders
+# its collection here. The tests of a file that share a fixture wider than one test
+# (a module-scoped flight, a built wheel) are one unit (an xdist_group), so that
+# fixture is set up once, on one worker; every other test is a unit of its own. The
+# units are queued longest first by the CPU seconds tests/cpu_durations.json lists
+# (tools/cpu_durations.py --write; a test it does not list counts as short), and the
+# workers take the next unit as they finish one: the run ends on short units both
+# workers share, not on one long file a single worker runs alone (loadfile queued
+# the files with the most tests first, so a file of one long flight came last).
 _SHARED_SCOPES = ("module", "class", "package")
+# module fixtures that only make sure a build exists (make_target: done once per
+# worker, and `make test` builds them before pytest): no reason to keep tests together
+_CHEAP_SHARED = {"_fwlib", "fwlib"}
+_UNLISTED_S = 0.5
 
 
 def _shares_a_fixture(item: pytest.Item) -> bool:
     info = getattr(item, "_fixtureinfo", None)
     if info is None:
         return False
-    return any(defs and defs[-1].scope in _SHARED_SCOPES for defs in info.name2fixturedefs.values())
+    return any(defs and defs[-1].scope in _SHARED_SCOPES and name not in _CHEAP_SHARED
+               for name, defs in info.name2fixturedefs.items())
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     if "PYTEST_XDIST_WORKER" not in os.environ:
         return  # one process: the collection order as it is
-    shared_files = {item.nodeid.split("::")[0] for item in items if _shares_a_fixture(item)}
+    table = ROOT / "tests" / "cpu_durations.json"
+    cpu = json.loads(table.read_text()) if table.exists() else {}
+    unit_of: dict[str, str] = {}
     for item in items:
         path = item.nodeid.split("::")[0]
-        if path in shared_files:
+        if _shares_a_fixture(item):
             item.add_marker(pytest.mark.xdist_group(path))
-    # stable: within a file, and among the single tests, the collection order stays
-    items.sort(key=lambda item: item.nodeid.split("::")[0] not in shared_files)
+            unit_of[item.nodeid] = path
+        else:
+            unit_of[item.nodeid] = item.nodeid
+    weight: dict[str, float] = {}
+    for item in items:
+        unit = unit_of[item.nodeid]
+        weight[unit] = weight.get(unit, 0.0) + float(cpu.get(item.nodeid, _UNLISTED_S))
+    # stable: a group's tests stay in their file's order
+    items.sort(key=lambda item: -weight[unit_of[item.nodeid]])

@@ -3,7 +3,10 @@
 file (or per test with --tests), slowest first.
 
     AH_CPU_LOG=build/cpu .venv/bin/python -m pytest -n 2 tests/...
-    python3 tools/cpu_durations.py build/cpu [--tests] [--top N]
+    python3 tools/cpu_durations.py build/cpu [--tests] [--top N] [--write tests/cpu_durations.json]
+
+--write merges the per-test figures into the table tests/conftest.py orders the
+pytest-xdist queue by (longest first); tests it does not list count as short.
 """
 from __future__ import annotations
 
@@ -19,11 +22,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("dir", type=Path)
     ap.add_argument("--tests", action="store_true", help="one line per test, not per file")
     ap.add_argument("--top", type=int, default=40)
+    ap.add_argument("--write", type=Path, metavar="JSON", help="merge the per-test CPU seconds into this table")
     args = ap.parse_args(argv)
     logs = sorted(args.dir.glob("cpu-*.jsonl"))
     if not logs:
         print(f"cpu_durations: no cpu-*.jsonl in {args.dir}", file=sys.stderr)
         return 2
+    if args.write:
+        table = json.loads(args.write.read_text()) if args.write.exists() else {}
+        for log in logs:
+            for line in log.read_text().splitlines():
+                rec = json.loads(line)
+                table[rec["test"]] = round(rec["own"] + rec["children"], 2)
+        args.write.write_text(json.dumps(dict(sorted(table.items())), indent=0) + "\n")
     rows: dict[str, list[float]] = defaultdict(lambda: [0.0, 0.0, 0.0, 0])
     for log in logs:
         for line in log.read_text().splitlines():
