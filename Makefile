@@ -104,14 +104,14 @@ pytest: setup
 # The C stages (builds and the tests that need no Python test) run first, JOBS jobs at
 # a time: two compilers where each build was one, the second Teensy build of
 # teensy-repro beside the others, a failing C stage reported before the long pytest
-# run. The same make builds what pytest runs (the firmware library, the SITL, the
-# Teensy image, the fuzzers), so no pytest worker compiles (the session's builds
-# were one make at a time, the other worker waiting on the build lock). -O keeps
-# each stage's output in one piece.
+# run. The same make builds the Python extension and what pytest runs besides the
+# SITL and the Teensy image (C stages themselves): the firmware library and the
+# fuzzers. So no pytest worker compiles (its builds were one make at a time, the
+# other worker waiting on the build lock). -O keeps each stage's output in one piece.
 C_STAGES := host-test sitl target target-test teensy-hal-test teensy-check teensy-repro
-PYTEST_BUILDS := fwlib sitl teensy fuzz-mavlink dxl-fuzz
-test: setup
-	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target $(C_STAGES) $(PYTEST_BUILDS)
+PYTEST_BUILDS := fwlib fuzz-mavlink dxl-fuzz
+test: $(VENV)/.stamp
+	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target ext $(C_STAGES) $(PYTEST_BUILDS)
 	$(MAKE) --no-print-directory pytest
 	@echo "make test: all stages passed"
 
