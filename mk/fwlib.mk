@@ -2,8 +2,9 @@
 # Teensy HAL), the generated tables and every shared_c source (flight and sim):
 #   fwlib  build/host/libah_fw.so: + firmware/hostlib (the simulation HAL, the
 #          extern "C" surface, the chip models), loaded by Python through cffi
-#   sitl   build/sitl/aerohook_sitl: + firmware/sitl (UDP and serial links), a
-#          standalone binary a ground station talks to
+#   sitl   build/sitl/aerohook_sitl: the same + firmware/sitl (UDP and serial links,
+#          the board: FlightApp on the simulation HAL fed by the bench or by HIL frames),
+#          a standalone binary a ground station or `aerohook hil` talks to
 
 .PHONY: fwlib sitl
 
@@ -27,14 +28,14 @@ fwlib: $(FWLIB)
 SITL_SRC := $(sort $(shell find firmware/sitl -name '*.cpp'))
 SITL_HDR := $(shell find firmware/sitl -name '*.h')
 SITL_BIN := $(BUILD)/sitl/aerohook_sitl
-SITL_FW_OBJ := $(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC) $(SITL_SRC))
+SITL_FW_OBJ := $(patsubst %.cpp,$(BUILD)/sitl/obj/%.o,$(FW_SRC) $(HOSTLIB_SRC) $(SITL_SRC))
 SITL_OBJ := $(patsubst %.c,$(BUILD)/sitl/obj/%.o,$(SHARED_SRC) $(GEN_C)) $(SITL_FW_OBJ)
 $(BUILD)/sitl/obj/%.o: %.c $(SHARED_HDR) | gen
 	@mkdir -p $(@D)
 	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
-$(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) $(FW_HDR) $(SITL_HDR) | gen
+$(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) $(FW_HDR) $(HOSTLIB_HDR) $(SITL_HDR) | gen
 	@mkdir -p $(@D)
-	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -c $< -o $@
+	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -Ifirmware/hostlib -c $< -o $@
 $(SITL_BIN): $(SITL_OBJ)
 	$(HOST_CXX) $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: a running test never execs half a file
 sitl: $(SITL_BIN)

@@ -1,20 +1,23 @@
-// sitl_main.cpp — the firmware built for the host (SITL). Host-only code: POSIX
-// sockets, stdio and argument parsing live here and in firmware/sitl/, never in
-// firmware/src.
+// sitl_main.cpp — the standalone SITL: the flight application (FlightApp, the code the
+// Teensy flies) on the host simulation HAL of firmware/hostlib, as one process a ground
+// station talks to over UDP or a serial device (sitl_board.h: what the chips measure,
+// the bench or HIL frames). Host-only code: POSIX sockets, stdio and argument parsing
+// live here and in firmware/sitl/, never in firmware/src.
 //
 // usage: aerohook_sitl [seconds] [--duration S] [--speed X] [--port P] [--link radio|usb]
-//                      [--baud B] [--fifo N] [--out HOST:PORT] [--usb-port Q]
+//                      [--baud B] [--fifo N] [--out HOST:PORT] [--usb-port Q | --serial DEV]
 //                      [--params FILE] [--tlog FILE] [--stats FILE]
 //   --duration S  run S simulated seconds and exit (default: until SIGINT/SIGTERM;
 //                 a bare number does the same); headless either way
-//   --speed X     simulated seconds per wall second (default 1; 0 = as fast as possible)
+//   --speed X     simulated seconds per wall second on the bench (default 1; 0 = as fast
+//                 as possible); in HIL lockstep the simulator sets the pace
 //   --port P      MAVLink telemetry link on UDP port P: sends to every ground station that
 //                 sent to it in the last 10 s (QGroundControl, MAVProxy
 //                 `--master=udpout:127.0.0.1:P`, pymavlink; several at once)
 //   --listen ADDR listen on this IPv4 address (also --bind; default 127.0.0.1: this machine only;
 //                 0.0.0.0 for ground stations elsewhere)
 //   --link        what that port stands for: the APC220 radio (default: byte budget,
-//                 signing policy) or the USB serial (full rate, may set the key)
+//                 signing policy) or the USB serial (full rate, may set the key, HIL)
 //   --baud B      radio UART model: FIFO of --fifo bytes (default 1024) drained at
 //                 B/10 bytes/s of simulated time (0 = no limit; default 9600 for radio)
 //   --usb-port Q  a second UDP link standing for the USB serial
@@ -26,11 +29,10 @@
 //   --serial DEV  a serial device as a USB link (the HIL bridge's real serial path):
 //                 a tty / pty path, or fd:N for an inherited pty master (serial_link.h);
 //                 --serial-baud B sets a real UART's rate (default 921600)
+// The board has three MAVLink links, the bench camera's companion link among them: the
+// telemetry port and one of --usb-port / --serial.
 // HIL: with HIL_ENABLE = 1 (set over a USB link) the first HIL_SENSOR switches to
 // lockstep: the simulator's time_usec is the clock, one HIL_ACTUATOR_CONTROLS per frame.
-// Until the plant-in-the-loop SITL lands, the vehicle inputs are those of a healthy
-// vehicle at rest whose attitude the firmware integrates from a constant yaw rate
-// (rate_selfcheck.cpp, ah_quat_propagate), checked against the closed form at exit.
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -38,21 +40,14 @@
 #include <cstring>
 #include <ctime>
 
+#include "capi/app_api.h"
+#include "capi/app_board.h"
+#include "capi/sensors_api.h"
 #include "file_storage.h"
-#include "hal/hal.h"
-#include "mavlink/node.h"
-#include "rate_selfcheck.h"
+#include "hil_tap.h"
 #include "serial_link.h"
+#include "sitl_board.h"
 #include "udp_link.h"
-
-namespace ah::hal {
-namespace {
-uint32_t g_sim_us = 0;  // SITL owns the clock: it advances in lockstep with the loop
-}
-uint32_t micros() { return g_sim_us; }
-void debug_write(const char *text) { std::fputs(text, stdout); }
-void sim_advance_us(uint32_t us) { g_sim_us += us; }
-}  // namespace ah::hal
 
 namespace {
 
@@ -156,37 +151,63 @@ void sleep_until(const timespec &start, double wall_s)
     }
 }
 
-void write_stats(const char *path, const ah::mav::Node &node, const ah::sitl::UdpLink *links[], const long *bauds,
-                 const char *const *kinds, double sim_s)
+// A UDP link of the node for the stats file.
+struct StatLink {
+    int node_index;
+    const ah::sitl::UdpLink *udp;
+    long baud;
+    const char *kind;
+};
+
+void write_stats(const char *path, const ah::mav::Node &node, const StatLink *links, int n_links, double sim_s,
+                 bool lockstep)
 {
     std::FILE *f = std::fopen(path, "w");
     if (f == nullptr) return;
-    std::fprintf(f, "{\"sim_s\": %.6f, \"armed\": %s, \"mode\": %u, \"failsafe\": %u, \"links\": [", sim_s,
-                 node.outputs().armed ? "true" : "false", node.outputs().mode, node.failsafe_active());
-    for (int k = 0; k < node.link_count() && links[k] != nullptr; ++k) {  // UDP links (serial last, not listed)
+    std::fprintf(f, "{\"sim_s\": %.6f, \"hil_lockstep\": %s, \"armed\": %s, \"mode\": %u, \"failsafe\": %u, \"links\": [",
+                 sim_s, lockstep ? "true" : "false", node.outputs().armed ? "true" : "false", node.outputs().mode,
+                 node.failsafe_active());
+    for (int j = 0; j < n_links; ++j) {
+        const StatLink &s = links[j];
+        const int k = s.node_index;
         const auto &c = node.counters(k);
-        const double cap = bauds[k] > 0 ? bauds[k] / 10.0 * sim_s : 0;
+        const double cap = s.baud > 0 ? s.baud / 10.0 * sim_s : 0;
         std::fprintf(f,
                      "%s{\"kind\": \"%s\", \"baud\": %ld, \"budget_bytes_per_s\": %u, \"wire_bytes\": %llu, "
                      "\"utilisation\": %.6f, \"uart_overflows\": %u, \"fifo_max\": %zu, \"tx_bytes\": %u, "
                      "\"tx_frames\": %u, \"tx_overflows\": %u, \"tx_deferred\": %u, \"text_dropped\": %u, "
                      "\"rx_frames\": %u, \"rx_bad_crc\": %u, \"rx_bad_signature\": %u, \"rx_refused\": %u, "
                      "\"hb_max_gap_us\": %u, \"tally\": [",
-                     k ? ", " : "", kinds[k], bauds[k], node.budget_bytes_per_s(k),
-                     static_cast<unsigned long long>(links[k]->wire_bytes()),
-                     cap > 0 ? links[k]->wire_bytes() / cap : 0.0, links[k]->overflows(), links[k]->max_fill(),
-                     c.tx_bytes, c.tx_frames, c.tx_overflows, c.tx_deferred, c.text_dropped, c.rx_frames, c.rx_bad_crc,
-                     c.rx_bad_signature, c.rx_refused, c.hb_max_gap_us);
+                     j ? ", " : "", s.kind, s.baud, node.budget_bytes_per_s(k),
+                     static_cast<unsigned long long>(s.udp->wire_bytes()), cap > 0 ? s.udp->wire_bytes() / cap : 0.0,
+                     s.udp->overflows(), s.udp->max_fill(), c.tx_bytes, c.tx_frames, c.tx_overflows, c.tx_deferred,
+                     c.text_dropped, c.rx_frames, c.rx_bad_crc, c.rx_bad_signature, c.rx_refused, c.hb_max_gap_us);
         int n = 0;
         const ah::mav::MsgTally *t = node.tally(k, &n);
-        for (int j = 0; j < n; ++j) {
-            std::fprintf(f, "%s{\"msgid\": %u, \"frames\": %u, \"bytes\": %u}", j ? ", " : "", t[j].msgid, t[j].frames,
-                         t[j].bytes);
+        for (int i = 0; i < n; ++i) {
+            std::fprintf(f, "%s{\"msgid\": %u, \"frames\": %u, \"bytes\": %u}", i ? ", " : "", t[i].msgid, t[i].frames,
+                         t[i].bytes);
         }
         std::fprintf(f, "]}");
     }
     std::fprintf(f, "]}\n");
     std::fclose(f);
+}
+
+// The HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of time_usec, on the link it came
+// from, with a sequence of its own (the node's channels keep theirs).
+void send_controls(ah::comm::ByteLink &link, const ah::mav::Node &node, uint64_t time_usec, mavlink_status_t &tx)
+{
+    float controls[16];
+    ah::sitl::board_controls(controls);
+    uint8_t mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_HIL_ENABLED;
+    if (node.outputs().armed) mode |= MAV_MODE_FLAG_SAFETY_ARMED;
+    mavlink_message_t m;
+    mavlink_msg_hil_actuator_controls_pack_status(node.sysid(), MAV_COMP_ID_AUTOPILOT1, &tx, &m, time_usec, controls,
+                                                  mode, HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP);
+    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+    const uint16_t n = mavlink_msg_to_send_buffer(buf, &m);
+    link.write(buf, n);
 }
 
 }  // namespace
@@ -196,14 +217,13 @@ int main(int argc, char **argv)
     const Options opt = parse(argc, argv);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
+    if (opt.usb_port && opt.serial) usage("--usb-port and --serial both want the board's third link: choose one");
 
     static ah::sitl::FileStorage storage(opt.params);
     static ah::sitl::UdpLink tel, usb;
     static ah::sitl::SerialLink serial;
-    static ah::mav::Node node;
-    const ah::sitl::UdpLink *stat_links[3] = {};
-    long stat_baud[3] = {0, 0, 0};
-    const char *stat_kind[3] = {};
+    static ah::sitl::HilTap tel_tap(tel), usb_tap(usb), serial_tap(serial);
+    static ah::sitl::CompanionLink companion;
     std::FILE *tlog = nullptr;
     if (opt.port) {
         if (!tel.open(static_cast<uint16_t>(opt.port), static_cast<uint32_t>(opt.radio ? opt.baud : 0),
@@ -233,128 +253,104 @@ int main(int argc, char **argv)
         return 2;
     }
 
-    auto boot = [&]() {
-        ah::mav::NodeConfig cfg;
-        cfg.radio_fifo_bytes = static_cast<uint32_t>(opt.fifo);
-        const auto r = node.init(&storage, cfg, ah::hal::micros());
-        int n = 0;
-        if (opt.port) {
-            node.add_link(&tel, opt.radio ? ah::mav::LinkKind::Radio : ah::mav::LinkKind::Usb, 0, ah::hal::micros());
-            stat_links[n] = &tel;
-            stat_baud[n] = opt.radio ? opt.baud : 0;
-            stat_kind[n++] = opt.radio ? "radio" : "usb";
-        }
-        if (opt.usb_port) {
-            node.add_link(&usb, ah::mav::LinkKind::Usb, 1, ah::hal::micros());
-            stat_links[n] = &usb;
-            stat_kind[n++] = "usb";
-        }
-        if (opt.serial) node.add_link(&serial, ah::mav::LinkKind::Usb, 2, ah::hal::micros());
-        node.statustext(MAV_SEVERITY_INFO, r == ah::mav::ParamLoadResult::Loaded ? "aerohook SITL: parameters loaded"
-                                                                                  : "aerohook SITL: parameter defaults");
-    };
-
-    const double omega[3] = {0.0, 0.0, 1.0};
-    ah::sitl::setup();
-    boot();
-    timespec wall0;
-    clock_gettime(CLOCK_MONOTONIC, &wall0);
-    long k = 0;
-    ah::mav::VehicleInputs in;
-    in.sensors.present = in.sensors.enabled = in.sensors.healthy =
-        MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL | MAV_SYS_STATUS_SENSOR_3D_MAG |
-        MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
-    in.battery.valid = true;
-    in.battery.voltage_v = 16.0f;
-    in.battery.current_a = 0.5f;
-    in.battery.remaining_pct = 100;
-    in.baro.pressure_hpa = 1013.25;
-    in.baro.temperature_c = 25.0;
-    in.imu.accel[2] = 9.80665;  // specific force at rest, FLU
-    in.imu.mag[0] = 0.2;
-    in.imu.mag[2] = -0.4;
-    in.estimator.converged = true;
-    for (int j = 0; j < 3; ++j) {
-        in.estimator.pos_std[j] = 0.01;
-        in.estimator.att_std[j] = 0.005;
+    // the board's links: the telemetry port, the bench camera, the USB port or the serial device
+    ah::hostlib::BoardPorts ports;
+    ah::sitl::HilTap *taps[3] = {};  // the ground-station links HIL frames may come on (USB kind)
+    StatLink stats[2];
+    int n_stats = 0, n_node = 0;
+    if (opt.port) {
+        ports.links[0] = &tel_tap;
+        ports.kinds[0] = opt.radio ? ah::mav::LinkKind::Radio : ah::mav::LinkKind::Usb;
+        if (!opt.radio) taps[0] = &tel_tap;
+        stats[n_stats++] = {n_node++, &tel, opt.radio ? opt.baud : 0, opt.radio ? "radio" : "usb"};
     }
-    // HIL lockstep (HIL_ENABLE = 1, HIL_SENSOR over a USB link): after the first
-    // HIL_SENSOR the simulator owns the clock: each sensor frame advances the firmware
-    // to its time_usec, runs one pass and is answered by HIL_ACTUATOR_CONTROLS with the
-    // same time_usec; without sensor frames time stands still.
-    bool lockstep = false;
-    uint64_t hil_last_us = 0;
-    uint64_t sim_total_us = 0;
-    const uint64_t dur_us = opt.duration >= 0 ? static_cast<uint64_t>(std::llround(opt.duration * 1e6)) : UINT64_MAX;
-    while (sim_total_us < dur_us && !g_stop) {
-        uint32_t step_us = 1000;
-        if (lockstep) {
-            while (!node.outputs().hil.fresh && !g_stop) {  // frozen clock: links only
-                node.update(ah::hal::micros(), in);
-                if (opt.port) tel.drain(ah::hal::micros());
-                if (opt.usb_port) usb.drain(ah::hal::micros());
-                if (opt.serial) serial.drain();
-                const timespec nap{0, 200000};
-                nanosleep(&nap, nullptr);
-            }
-            if (g_stop) break;
-            const uint64_t t = node.outputs().hil.time_us;
-            step_us = t > hil_last_us && t - hil_last_us < 1000000u ? static_cast<uint32_t>(t - hil_last_us) : 1000u;
-            hil_last_us = t;
-            const auto &h = node.outputs().hil;
-            for (int j = 0; j < 3; ++j) {
-                in.imu.accel[j] = h.imu.accel[j];
-                in.imu.gyro[j] = h.imu.gyro[j];
-                in.imu.mag[j] = h.imu.mag[j];
-            }
-            in.baro.pressure_hpa = h.baro.pressure_hpa;
-            if (h.joints_fresh) {
-                for (int j = 0; j < 2; ++j) in.joints.position[j] = h.joint_pos[j];
-            }
-        }
-        ah::sitl::step(omega, step_us * 1e-6);
-        ah::hal::sim_advance_us(step_us);
-        sim_total_us += step_us;
-        ++k;
-        const auto &s = ah::sitl::status();
-        const uint32_t now = ah::hal::micros();
-        for (int j = 0; j < 4; ++j) in.estimator.q[j] = s.q[j];
-        in.estimator.omega[2] = omega[2];
-        in.estimator.time_us = now;
-        in.imu.time_us = now;
-        if (!lockstep) in.imu.gyro[2] = omega[2];
-        in.airborne = node.outputs().armed;  // no plant yet: an armed vehicle counts as flying
-        const uint16_t pulse = node.outputs().armed ? 1100 : 1000;
-        for (auto &p : in.esc_pulse_us) p = pulse;
-        if (!lockstep) {
-            for (int j = 0; j < 2; ++j) in.joints.position[j] = node.outputs().joint_target[j];
-        }
-        in.joints.torque_enabled = in.joints.health = 3;
-        node.update(now, in);
-        if (node.outputs().hil.fresh) {
-            if (!lockstep) {
-                lockstep = true;  // the first sensor frame: from now on the simulator's clock
-                hil_last_us = node.outputs().hil.time_us;
-            }
-            // ESC outputs as -1..1 controls: idle when armed (no controller in this SITL yet)
-            float controls[16] = {};
-            for (int j = 0; j < 4; ++j) controls[j] = (in.esc_pulse_us[j] - 1000) / 1000.0f;
-            node.send_hil_actuator_controls(node.outputs().hil.time_us, controls);
-            node.outputs_mut().hil.fresh = false;
-            node.outputs_mut().hil.joints_fresh = false;
-        }
+    ports.links[1] = &companion;
+    ports.kinds[1] = ah::mav::LinkKind::Companion;
+    ++n_node;
+    if (opt.usb_port || opt.serial) {
+        ports.links[2] = opt.serial ? static_cast<ah::comm::ByteLink *>(&serial_tap) : &usb_tap;
+        ports.kinds[2] = ah::mav::LinkKind::Usb;
+        taps[2] = opt.serial ? &serial_tap : &usb_tap;
+        if (opt.usb_port) stats[n_stats++] = {n_node, &usb, 0, "usb"};
+    }
+    ports.storage = &storage;
+    const bool setup_ok = ah::sitl::board_boot(ports, 16.0);
+    const ah::app::FlightApp &app = *ah::hostlib::board_app();
+
+    auto drain = [&]() {
+        const uint64_t now = ah_sim_time_us();
         if (opt.port) tel.drain(now);
         if (opt.usb_port) usb.drain(now);
         if (opt.serial) serial.drain();
-        if (node.outputs().reboot_requested) boot();  // the ACK went out in this update
-        if (opt.speed > 0 && !lockstep) sleep_until(wall0, sim_total_us * 1e-6 / opt.speed);
+    };
+    timespec wall0;
+    clock_gettime(CLOCK_MONOTONIC, &wall0);
+    constexpr uint32_t kBenchStepUs = 1000, kCameraPeriodUs = 33333;  // 1 kHz, the Pi camera's 30 Hz
+    bool lockstep = false;
+    uint64_t hil_last_us = 0, sim_total_us = 0, next_camera_us = 0;
+    uint32_t hil_frames = 0, hil_refused = 0;
+    mavlink_status_t controls_tx{};
+    const double still[2] = {0.0, 0.0};
+    const uint64_t dur_us = opt.duration >= 0 ? static_cast<uint64_t>(std::llround(opt.duration * 1e6)) : UINT64_MAX;
+    while (sim_total_us < dur_us && !g_stop) {
+        if (opt.port) tel_tap.pump();  // every wired link, the radio too: the firmware reads the taps
+        if (opt.usb_port) usb_tap.pump();
+        if (opt.serial) serial_tap.pump();
+        // HIL lockstep (HIL_ENABLE = 1, HIL_SENSOR over a USB link): each sensor frame
+        // advances the firmware to its time_usec and is answered with the same time_usec;
+        // without sensor frames time stands still
+        const bool hil_on = app.node().params().i(AH_PARAM_HIL_ENABLE) == 1;
+        ah::sitl::HilTap *from = nullptr;
+        mavlink_hil_sensor_t h;
+        for (ah::sitl::HilTap *t : taps) {
+            if (t != nullptr && t->take_sensor(&h) && hil_on) from = t;
+        }
+        if (from != nullptr) {
+            if (!ah::sitl::hil_sensors(h)) {
+                ++hil_refused;  // a NaN in the frame: not applied, not answered
+                continue;
+            }
+            const uint64_t t = h.time_usec;
+            uint32_t dt = kBenchStepUs;
+            if (lockstep && t > hil_last_us && t - hil_last_us < 1000000u) dt = static_cast<uint32_t>(t - hil_last_us);
+            lockstep = true;
+            hil_last_us = t;
+            ++hil_frames;
+            mavlink_ah_hil_joint_sensor_t j;
+            double th[2] = {0.0, 0.0}, thd[2] = {0.0, 0.0};
+            if (from->joints(&j)) {
+                for (int k = 0; k < 2; ++k) {
+                    th[k] = j.position[k];
+                    thd[k] = j.velocity[k];
+                }
+            }
+            ah::sitl::board_step(dt, th, thd);
+            sim_total_us += dt;
+            send_controls(*from, app.node(), t, controls_tx);
+            drain();
+            continue;
+        }
+        if (lockstep) {  // frozen clock: links only
+            drain();
+            const timespec nap{0, 200000};
+            nanosleep(&nap, nullptr);
+            continue;
+        }
+        if (sim_total_us >= next_camera_us) {
+            ah::sitl::bench_camera(companion);
+            next_camera_us += kCameraPeriodUs;
+        }
+        ah::sitl::bench_sensors();
+        ah::sitl::board_step(kBenchStepUs, still, still);
+        sim_total_us += kBenchStepUs;
+        drain();
+        if (opt.speed > 0) sleep_until(wall0, sim_total_us * 1e-6 / opt.speed);
     }
     if (tlog) std::fclose(tlog);
-    const double sim_s = ah::hal::micros() * 1e-6;
-    if (opt.stats) write_stats(opt.stats, node, stat_links, stat_baud, stat_kind, sim_s);
-    const auto &s = ah::sitl::status();
-    const double angle = omega[2] * sim_total_us * 1e-6;
-    std::printf("sitl: %lu loops in %.3f s simulated; q = [%.9f %.9f %.9f %.9f]; closed form z-angle %.6f rad -> q_w %.9f\n",
-                static_cast<unsigned long>(s.loops), sim_s, s.q[0], s.q[1], s.q[2], s.q[3], angle, std::cos(angle / 2));
-    return std::fabs(s.q[0] - std::cos(angle / 2)) < 1e-9 ? 0 : 1;
+    const double sim_s = sim_total_us * 1e-6;
+    if (opt.stats) write_stats(opt.stats, app.node(), stats, n_stats, sim_s, lockstep);
+    std::printf("sitl: FlightApp %lu passes in %.3f s simulated, %s, %u HIL frames (%u refused), %s, set-up %s\n",
+                static_cast<unsigned long>(app.counters().passes), sim_s, lockstep ? "HIL lockstep" : "bench",
+                hil_frames, hil_refused, app.node().outputs().armed ? "armed" : "disarmed", setup_ok ? "ok" : "FAILED");
+    return setup_ok ? 0 : 1;
 }

@@ -18,6 +18,7 @@
 #include "hal/hal.h"
 #include "hal/i2c.h"
 #include "app_api.h"
+#include "app_board.h"
 #include "../hal/sim_hal.h"
 #include "../hal/sim_instance.h"
 #include "../hal/sim_mem_io.h"
@@ -52,6 +53,9 @@ struct AppState {
     // reads, and which state the controller flies on (SITL's truth option)
     double battery_v = 0.0;
     int state_source = 0;
+    // a host program's own ports (app_board.h) instead of the memory links and image
+    bool own_ports = false;
+    hostlib::BoardPorts ports;
     alignas(Sim) unsigned char mem[sizeof(Sim)];
     Sim *sim = nullptr;
     ~AppState()
@@ -86,14 +90,24 @@ int ah_app_create(uint32_t now_us, int reset_cause)
     io.gy87_bus = &hal::i2c_bus(hal::I2cPort::wire);
     io.lis_bus = &hal::i2c_bus(hal::I2cPort::wire);
     io.bmp388_bus = &hal::i2c_bus(hal::I2cPort::wire);
-    io.links[0] = &app_state().sim->links[0];
-    io.link_kinds[0] = mav::LinkKind::Usb;
-    io.links[1] = &app_state().sim->links[1];
-    io.link_kinds[1] = mav::LinkKind::Companion;
-    io.n_links = kLinks;
     io.reset_cause = reset_cause == 1 ? esc::ResetCause::Watchdog : reset_cause == 2 ? esc::ResetCause::Software
                                                                                      : esc::ResetCause::PowerOn;
     io.storage = &app_state().storage;
+    if (app_state().own_ports) {
+        const hostlib::BoardPorts &p = app_state().ports;
+        for (int k = 0; k < mav::Node::kMaxLinks; ++k) {
+            io.links[k] = p.links[k];
+            io.link_kinds[k] = p.kinds[k];
+        }
+        io.n_links = mav::Node::kMaxLinks;
+        if (p.storage != nullptr) io.storage = p.storage;
+    } else {
+        io.links[0] = &app_state().sim->links[0];
+        io.link_kinds[0] = mav::LinkKind::Usb;
+        io.links[1] = &app_state().sim->links[1];
+        io.link_kinds[1] = mav::LinkKind::Companion;
+        io.n_links = kLinks;
+    }
     app::AppConfig cfg;
     return app_state().sim->app.setup(io, cfg, now_us) ? 1 : 0;
 }
@@ -136,6 +150,19 @@ uint32_t ah_app_advance(uint32_t us)
     }
     return s.app.counters().passes - passes0;
 }
+
+}  // extern "C"
+
+namespace ah::hostlib {
+void set_board_ports(const BoardPorts *ports)
+{
+    app_state().own_ports = ports != nullptr;
+    app_state().ports = ports != nullptr ? *ports : BoardPorts{};
+}
+const app::FlightApp *board_app() { return app_state().sim != nullptr ? &app_state().sim->app : nullptr; }
+}  // namespace ah::hostlib
+
+extern "C" {
 
 size_t ah_app_storage_image(uint8_t *out, size_t cap)
 {
