@@ -10,6 +10,9 @@ the firmware's main-loop and the world's integration period):
    converted FLU -> FRD at the boundary (``aerohook.frames``);
 2. ``AH_HIL_JOINT_SENSOR`` then ``HIL_SENSOR`` with the same ``time_usec`` (the joint
    frame first, so it is there when the sensor frame triggers the firmware's step);
+   every ``camera_hz`` period before them the companion camera's pose
+   (``VISION_POSITION_ESTIMATE``, NED / FRD, truth + noise, unstamped: this clock is not
+   the firmware's), the position aiding the estimator needs to converge and arm;
 3. wait for the ``HIL_ACTUATOR_CONTROLS`` whose ``time_usec`` equals it (up to
    ``step_timeout_s``; a timeout is a missed step: the last controls are held, and a
    reply that comes later is counted as late, never used);
@@ -74,6 +77,9 @@ class HilConfig:
     battery_v: float = 16.0            # params battery_nominal: k_r unscaled
     mag_hz: float = 100.0
     baro_hz: float = 50.0
+    camera_hz: float = 30.0            # the companion camera's pose frames (0: none)
+    camera_pos_sigma: float = 0.003    # [m] per frame
+    camera_att_sigma: float = 0.002    # [rad] per frame, per axis
     out: Path | None = None            # DIR for hil.tlog and hil_summary.json
 
 
@@ -168,6 +174,22 @@ class HilBridge:
         self._mag_every = max(1, round(self.cfg.rate_hz / self.cfg.mag_hz))
         self._baro_every = max(1, round(self.cfg.rate_hz / self.cfg.baro_hz))
         self._k_m = float(_params.default().to_dict()["servo"]["k_m"])
+        self._camera_every = max(1, round(self.cfg.rate_hz / self.cfg.camera_hz)) if self.cfg.camera_hz > 0 else 0
+
+    def camera_frame(self) -> Any:
+        """VISION_POSITION_ESTIMATE of the current truth: position with white noise, the
+        attitude composed with a small random rotation (body side), as the Pi camera."""
+        from .. import rotation
+
+        tr = self.truth
+        n = [lib.ah_rng_normal(self._rng) for _ in range(6)]
+        p = [tr.xi[i] + self.cfg.camera_pos_sigma * n[i] for i in range(3)]
+        dq = rotation.from_rotvec([self.cfg.camera_att_sigma * n[3 + i] for i in range(3)])
+        q = rotation.mul(tr.xi[3:7], dq)
+        ned = frames.enu_to_ned(p)
+        rpy = rotation.to_euler(frames.quat_enu_flu_to_ned_frd(q))
+        cov = [float("nan")] + [0.0] * 20  # covariance unknown
+        return self.mav.vision_position_estimate_encode(0, *[float(v) for v in ned], *[float(v) for v in rpy], cov, 0)
 
     def sensor_frames(self, k: int, t_us: int) -> tuple[Any, Any]:
         """(AH_HIL_JOINT_SENSOR, HIL_SENSOR) for step k from the current truth."""
@@ -308,7 +330,8 @@ class HilBridge:
     def step(self, k: int) -> bool:
         """One lockstep step; True when answered in time."""
         t_us = self.cfg.t0_us + k * self.dt_us
-        self._send(*self.sensor_frames(k, t_us))
+        camera = (self.camera_frame(),) if self._camera_every and k % self._camera_every == 0 else ()
+        self._send(*camera, *self.sensor_frames(k, t_us))
         t_sent = time.perf_counter()
         end = t_sent + self.cfg.step_timeout_s
         answered = False

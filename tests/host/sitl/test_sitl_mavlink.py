@@ -137,9 +137,8 @@ def test_pymavlink_client_heartbeat_params_set_arm_disarm(sitl_bin):
         assert int_from_bytewise(v.param_value, v.param_type) == 9600
         assert command(m, hb.lock, D.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == D.MAV_RESULT_ACCEPTED
         assert wait(m, "HEARTBEAT", lambda x: x.get_srcSystem() == 1 and x.base_mode & D.MAV_MODE_FLAG_SAFETY_ARMED)
-        # airborne (the SITL stand-in counts an armed vehicle as flying): a plain disarm is refused
-        assert command(m, hb.lock, D.MAV_CMD_COMPONENT_ARM_DISARM, 0.0) == D.MAV_RESULT_DENIED
-        assert command(m, hb.lock, D.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 21196.0) == D.MAV_RESULT_ACCEPTED
+        # on the bench (standing, props off) the vehicle is landed: a plain disarm is accepted
+        assert command(m, hb.lock, D.MAV_CMD_COMPONENT_ARM_DISARM, 0.0) == D.MAV_RESULT_ACCEPTED
         assert wait(m, "HEARTBEAT",
                     lambda x: x.get_srcSystem() == 1 and not x.base_mode & D.MAV_MODE_FLAG_SAFETY_ARMED)
     finally:
@@ -336,7 +335,8 @@ def test_parameters_persist_in_the_sitl_store_and_survive_reboot(sitl_bin, tmp_p
             m.mav.param_set_send(1, 1, b"TEL_ATT_HZ", 7.0, D.MAV_PARAM_TYPE_REAL32)
         assert wait(m, "PARAM_VALUE", lambda x: x.param_id == "TEL_ATT_HZ" and x.param_value == 7.0)
         assert command(m, hb.lock, D.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1.0) == D.MAV_RESULT_ACCEPTED
-        assert wait(m, "STATUSTEXT", lambda x: "parameters loaded" in x.text)
+        # the rebuilt firmware's boot report names where its parameters came from
+        assert wait(m, "STATUSTEXT", lambda x: "params loaded from EEPROM" in x.text)
         assert read_param(m, hb.lock, "TEL_ATT_HZ") == pytest.approx(7.0)
     finally:
         hb.stop()
@@ -367,35 +367,41 @@ def test_hil_lockstep_over_usb(sitl_bin):
         m.mav.param_set_send(1, 1, b"HIL_ENABLE", bytewise_int(1, D.MAV_PARAM_TYPE_UINT8), D.MAV_PARAM_TYPE_UINT8)
         assert wait(m, "PARAM_VALUE", lambda x: x.param_id == "HIL_ENABLE")
         t0 = 50_000_000
-        boot_ms: list[int] = []
+        clock_ns: dict[int, int] = {}
 
-        def step(k: int):
+        def step(k: int, sync: bool = False):
             t = t0 + 4000 * k  # 250 Hz sensor frames
+            if sync:  # MAVLink TIMESYNC request (tc1 = 0): the answer's tc1 is the firmware's clock [ns]
+                m.mav.timesync_send(0, k + 1)
             m.mav.hil_sensor_send(t, 0.0, 0.0, -9.81, 0.0, 0.0, 1.0, 0.2, 0.0, 0.4, 1013.0, 0.0, 0.0, 20.0, 0x1FFF, 0)
+            reply = None
             end = time.time() + 2
-            while time.time() < end:
-                x = m.recv_match(type=["HIL_ACTUATOR_CONTROLS", "ATTITUDE_QUATERNION"], blocking=True, timeout=0.2)
-                if x is not None and x.get_type() == "ATTITUDE_QUATERNION":
-                    boot_ms.append(x.time_boot_ms)
+            while time.time() < end and (reply is None or (sync and k not in clock_ns)):
+                x = m.recv_match(type=["HIL_ACTUATOR_CONTROLS", "TIMESYNC"], blocking=True, timeout=0.2)
+                if x is not None and x.get_type() == "TIMESYNC":
+                    if x.tc1 != 0 and x.ts1 == k + 1:
+                        clock_ns[k] = x.tc1
                 elif x is not None and x.time_usec == t:
-                    return x
-            raise AssertionError(f"no HIL_ACTUATOR_CONTROLS for time_usec {t}")
+                    reply = x
+            assert reply is not None, f"no HIL_ACTUATOR_CONTROLS for time_usec {t}"
+            assert not sync or k in clock_ns, f"no TIMESYNC answer with HIL frame {k}"
+            return reply
 
         for k in range(60):
-            reply = step(k)
+            reply = step(k, sync=k in (1, 59))
             assert reply.flags & D.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP and reply.mode & D.MAV_MODE_FLAG_HIL_ENABLED
-        # the firmware's clock moved by exactly the simulator's time (59 x 4 ms), however
-        # long the exchange took on the wall clock
-        span = boot_ms[-1] - boot_ms[0]
-        assert 59 * 4 - 8 <= span <= 59 * 4
-        # no sensor frames for 0.3 s of wall time: the firmware's time stands still, so
-        # the next frames carry it on from where it stopped (at real time it would be +300 ms)
+            assert not reply.mode & D.MAV_MODE_FLAG_SAFETY_ARMED
+            assert all(c == 0.0 for c in reply.controls[:4])  # disarmed: the ESC pins at their minimum pulse
+        # the firmware's clock moved by exactly the simulator's time (58 x 4 ms), however long
+        # the exchange took on the wall clock (each answer comes from the pass at the start of
+        # its period; the bus transfers before it vary by microseconds)
+        assert abs((clock_ns[59] - clock_ns[1]) * 1e-6 - 58 * 4) < 0.2
+        # no sensor frames for 0.3 s of wall time: the firmware's time stands still, so the
+        # next frames carry it on from where it stopped (at real time it would be +300 ms)
         time.sleep(0.3)
-        last, n_before = boot_ms[-1], len(boot_ms)
         for k in range(60, 66):
-            step(k)
-        # (+ up to one 10 ms attitude period between the last sample and the clock)
-        assert len(boot_ms) > n_before and last < boot_ms[-1] <= last + 6 * 4 + 10
+            step(k, sync=k == 65)
+        assert abs((clock_ns[65] - clock_ns[59]) * 1e-6 - 6 * 4) < 0.2
     finally:
         sitl.proc.terminate()
         sitl.stop()
