@@ -1,5 +1,5 @@
-"""A stand-in SITL (build/sitl/aerohook_sitl: the firmware's MAVLink node in real
-time) on a free UDP port, and a pymavlink ground station talking to it."""
+"""The SITL process (build/sitl/aerohook_sitl: the flight application on the bench,
+in real time) on a free UDP port, and a pymavlink ground station talking to it."""
 from __future__ import annotations
 
 import socket

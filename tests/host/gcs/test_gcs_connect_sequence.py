@@ -112,15 +112,17 @@ def test_modes_by_name_and_commands(gs):
     assert gs.command(D.MAV_CMD_NAV_RETURN_TO_LAUNCH) == D.MAV_RESULT_DENIED
     assert gs.command(D.MAV_CMD_DO_CHANGE_SPEED, 1, 0.8) == D.MAV_RESULT_ACCEPTED
     assert gs.command(D.MAV_CMD_DO_CHANGE_SPEED, 1, 50.0) == D.MAV_RESULT_DENIED
-    # armed (the stand-in counts an armed vehicle as airborne): take-off, RTL, land
+    # armed: take-off, RTL, land are accepted (on the bench the props are off, so the
+    # vehicle never leaves the ground and says so: MAV_LANDED_STATE_ON_GROUND)
     assert gs.command(D.MAV_CMD_COMPONENT_ARM_DISARM, 1) == D.MAV_RESULT_ACCEPTED
     assert gs.command(D.MAV_CMD_NAV_TAKEOFF, *[0] * 6, 2.0) == D.MAV_RESULT_ACCEPTED
     assert mode() == D.AH_MODE_OFFBOARD
     assert gs.command(D.MAV_CMD_NAV_RETURN_TO_LAUNCH) == D.MAV_RESULT_ACCEPTED
     assert gs.wait("HEARTBEAT", 3.0, lambda m: m.custom_mode == D.AH_MODE_RTL) is not None
     assert gs.command(D.MAV_CMD_NAV_LAND) == D.MAV_RESULT_ACCEPTED
-    ess = gs.wait("EXTENDED_SYS_STATE", 3.0, lambda m: m.landed_state == D.MAV_LANDED_STATE_LANDING)
-    assert ess is not None
+    assert gs.wait("HEARTBEAT", 3.0, lambda m: m.custom_mode == D.AH_MODE_LAND) is not None
+    ess = gs.wait("EXTENDED_SYS_STATE", 3.0)
+    assert ess is not None and ess.landed_state == D.MAV_LANDED_STATE_ON_GROUND
     # every COMMAND_INT gets its COMMAND_ACK, unknown ones UNSUPPORTED
     gs.m.mav.command_int_send(1, 1, D.MAV_FRAME_GLOBAL_INT, D.MAV_CMD_DO_SET_MODE, 0, 0,
                               D.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, D.AH_MODE_LAND, 0, 0, 0, 0, 0)

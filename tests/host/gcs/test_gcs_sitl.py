@@ -61,9 +61,11 @@ def test_arm_and_disarm_are_acknowledged(sitl):
     _, link = sitl
     out = cli("cmd", "arm", "--link", link)
     assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
-    # the SITL stand-in counts an armed vehicle as airborne: a plain disarm is refused
+    # the SITL's bench vehicle stands on the ground: a plain disarm is accepted
     out = cli("cmd", "disarm", "--link", link)
-    assert out.returncode == 1 and "DENIED" in out.stdout, out.stdout + out.stderr
+    assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
+    out = cli("cmd", "arm", "--link", link)
+    assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
     out = cli("cmd", "disarm", "--force", "--link", link)
     assert out.returncode == 0 and "ACCEPTED" in out.stdout, out.stdout + out.stderr
 
