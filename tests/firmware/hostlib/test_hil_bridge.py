@@ -23,6 +23,7 @@ import pytest
 
 from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.sim.hil import HilBridge, HilConfig, HilError, HilLinkLost, open_port
+from helpers.sitl_pty import SitlOnPty
 
 D = mavlink_dialect.load()
 ROOT = Path(__file__).resolve().parents[3]
@@ -38,28 +39,6 @@ K_R, K_T, LAG = PRM["rotors"]["k_r"], PRM["rotors"]["k_t"], PRM["rotors"]["lag"]
 def sitl_bin(make_target, repo_root) -> Path:
     make_target("sitl")
     return repo_root / "build" / "sitl" / "aerohook_sitl"
-
-
-class SitlOnPty:
-    """The SITL process on the master of a fresh pty pair; ``path`` is the slave."""
-
-    def __init__(self, binary: Path):
-        master, self.slave = os.openpty()
-        self.path = os.ttyname(self.slave)
-        self.proc = subprocess.Popen([str(binary), "--serial", f"fd:{master}"], pass_fds=[master],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        os.close(master)  # only the SITL holds it: when it dies, the slave side sees the hang-up
-
-    def stop(self) -> str:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-        try:
-            out, err = self.proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            out, err = self.proc.communicate()
-        os.close(self.slave)
-        return out + err
 
 
 def tlog_messages(path: Path) -> list:
