@@ -194,22 +194,6 @@ void write_stats(const char *path, const ah::mav::Node &node, const StatLink *li
     std::fclose(f);
 }
 
-// The HIL_ACTUATOR_CONTROLS answering the HIL_SENSOR of time_usec, on the link it came
-// from, with a sequence of its own (the node's channels keep theirs).
-void send_controls(ah::comm::ByteLink &link, const ah::mav::Node &node, uint64_t time_usec, mavlink_status_t &tx)
-{
-    float controls[16];
-    ah::sitl::board_controls(controls);
-    uint8_t mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_HIL_ENABLED;
-    if (node.outputs().armed) mode |= MAV_MODE_FLAG_SAFETY_ARMED;
-    mavlink_message_t m;
-    mavlink_msg_hil_actuator_controls_pack_status(node.sysid(), MAV_COMP_ID_AUTOPILOT1, &tx, &m, time_usec, controls,
-                                                  mode, HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP);
-    uint8_t buf[MAVLINK_MAX_PACKET_LEN];
-    const uint16_t n = mavlink_msg_to_send_buffer(buf, &m);
-    link.write(buf, n);
-}
-
 }  // namespace
 
 int main(int argc, char **argv)
@@ -275,7 +259,7 @@ int main(int argc, char **argv)
     }
     ports.storage = &storage;
     const bool setup_ok = ah::sitl::board_boot(ports, 16.0);
-    const ah::app::FlightApp &app = *ah::hostlib::board_app();
+    ah::app::FlightApp &app = *ah::hostlib::board_app();
 
     auto drain = [&]() {
         const uint64_t now = ah_sim_time_us();
@@ -289,7 +273,6 @@ int main(int argc, char **argv)
     bool lockstep = false;
     uint64_t hil_last_us = 0, sim_total_us = 0, next_camera_us = 0;
     uint32_t hil_frames = 0, hil_refused = 0;
-    mavlink_status_t controls_tx{};
     const double still[2] = {0.0, 0.0};
     const uint64_t dur_us = opt.duration >= 0 ? static_cast<uint64_t>(std::llround(opt.duration * 1e6)) : UINT64_MAX;
     while (sim_total_us < dur_us && !g_stop) {
@@ -326,7 +309,9 @@ int main(int argc, char **argv)
             }
             ah::sitl::board_step(dt, th, thd);
             sim_total_us += dt;
-            send_controls(*from, app.node(), t, controls_tx);
+            float controls[16];
+            ah::sitl::board_controls(controls);
+            app.node_mut().send_hil_actuator_controls(t, controls);  // on every USB link, as the Teensy would
             drain();
             continue;
         }

@@ -159,7 +159,7 @@ void set_board_ports(const BoardPorts *ports)
     app_state().own_ports = ports != nullptr;
     app_state().ports = ports != nullptr ? *ports : BoardPorts{};
 }
-const app::FlightApp *board_app() { return app_state().sim != nullptr ? &app_state().sim->app : nullptr; }
+app::FlightApp *board_app() { return app_state().sim != nullptr ? &app_state().sim->app : nullptr; }
 }  // namespace ah::hostlib
 
 extern "C" {

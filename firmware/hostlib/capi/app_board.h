@@ -24,6 +24,6 @@ struct BoardPorts {
 void set_board_ports(const BoardPorts *ports);
 
 // The selected instance's application (null before ah_app_create).
-const app::FlightApp *board_app();
+app::FlightApp *board_app();
 
 }  // namespace ah::hostlib

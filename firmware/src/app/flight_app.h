@@ -185,6 +185,9 @@ public:
     const dxl::Xh430Chain &chain() const { return chain_; }
     const esc::EscOutputs &esc() const { return esc_; }
     const mav::Node &node() const { return node_; }
+    // The node for a host simulation that answers HIL frames through it (the SITL binary's
+    // HIL_ACTUATOR_CONTROLS, on the node's own channels and link budgets).
+    mav::Node &node_mut() { return node_; }
     const mission::Mission &mission() const { return mission_; }
     const cal::PowerOnGyroBias &power_on_gyro() const { return gyro_on_; }
     const ah_vehicle_t &vehicle() const { return vehicle_; }
