@@ -136,6 +136,11 @@ class MarkerDetector:
         self._edge_refine = bool(on)
         self.detector = cv2.aruco.ArucoDetector(self.dictionary, detector_parameters(self._refine and not on))
 
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(K, distortion) of the camera as numpy arrays (made once per camera; do not modify)."""
+        return self._K, self._d
+
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
         self._K, self._d = camera.k_array(), camera.dist_array()

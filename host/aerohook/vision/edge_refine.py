@@ -27,14 +27,31 @@ import numpy as np
 _NEXT = np.array([1, 2, 3, 0])   # edge i runs from corner i to corner i + 1
 _PREV = np.array([3, 0, 1, 2])   # corner i is where edge i - 1 (into it) meets edge i (out of it)
 _ZERO3 = np.zeros(3)
+_CROSS = np.array([1.0, -1.0])   # (ab_y, -ab_x) . c = the cross product c x ab
+_LEFT = np.array([-1.0, 1.0])    # (-ab_y, ab_x): the normal to the left of ab
 
 
 @lru_cache(maxsize=8)
-def _pattern(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """(positions along an edge in [0.15, 0.85], n; unit offsets along its normal, outside -> inside, m).
-    The ends stay 0.9 cell of a 4x4 marker from the corners, farther than the half-cell sampling
-    depth: no profile crosses the neighbouring edge."""
-    return np.linspace(0.15, 0.85, n), np.linspace(-1.0, 1.0, m)
+def _pattern(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The sampling pattern, built once per (n, m): positions along an edge in [0.15, 0.85] (n) and
+    unit offsets along its normal, outside -> inside (m); Q, n*m x 3 rows (1, t, u) that map an
+    edge's (start, direction, normal step) to its sample points in one matrix product; W, m x 2,
+    the means of the first and the last three samples of a profile. The ends stay 0.9 cell of a
+    4x4 marker from the corners, farther than the half-cell sampling depth: no profile crosses
+    the neighbouring edge."""
+    ts, unit = np.linspace(0.15, 0.85, n), np.linspace(-1.0, 1.0, m)
+    Q = np.stack([np.ones(n * m), np.repeat(ts, m), np.tile(unit, n)], 1).astype(np.float32)
+    W = np.zeros((m, 2), np.float32)
+    W[:3, 0] = W[-3:, 1] = 1.0 / 3.0
+    return ts, unit, Q, W
+
+
+@lru_cache(maxsize=8)
+def _row_starts(rows: int, m: int) -> np.ndarray:
+    """Flat index of each profile's first sample (read-only, shared)."""
+    r = np.arange(rows) * m
+    r.flags.writeable = False
+    return r
 
 
 def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarray, bits: int,
@@ -46,62 +63,64 @@ def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarra
     M = len(c)
     if M == 0:
         return c, np.zeros(0, bool)
-    ts, unit = _pattern(n, m)
-    ab = c[:, _NEXT] - c                                       # M x 4 x 2, corner i -> i + 1
-    length = np.sqrt(np.einsum("mek,mek->me", ab, ab))         # M x 4
-    d = ab / np.maximum(length, 1e-9)[..., None]
-    inward = np.empty_like(d)
-    inward[..., 0], inward[..., 1] = -d[..., 1], d[..., 0]
-    flip = np.einsum("mek,mek->me", inward, c.mean(1, keepdims=True) - c) < 0
-    inward[flip] *= -1.0
-    depth = np.clip(length.sum(1) * (0.125 / (bits + 2)), 1.0, 6.0)   # half a border cell each way, M
-    offs = unit[None, :] * depth[:, None]                       # M x m [px]
-    base = c[:, :, None, :] + ts[None, None, :, None] * ab[:, :, None, :]        # M x 4 x n x 2
-    step = inward[:, :, None, None, :] * offs[:, None, None, :, None]            # M x 4 x 1 x m x 2
-    rows = M * 4 * n
-    pts = (base[:, :, :, None, :] + step).astype(np.float32).reshape(rows, m, 2)
-    prof = cv2.remap(gray, pts, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
-    inside, outside = prof[:, -3:].sum(1) * (1.0 / 3.0), prof[:, :3].sum(1) * (1.0 / 3.0)
-    mid = 0.5 * (inside + outside)
-    below = prof <= mid[:, None]
-    j = np.argmax(below, axis=1)                # first sample (from outside) at or under the mid level
-    ok = (outside - inside > 20.0) & (j > 0)    # j > 0 also means some sample is below the mid level
-    j = np.maximum(j, 1)
-    r = np.arange(rows)
-    p0, p1 = prof[r, j - 1], prof[r, j]
-    f = (p0 - mid) / np.maximum(p0 - p1, 1e-9)
-    # the crossing's offset along the normal, in px: the offsets are evenly spaced
-    o = (unit[j - 1] + f * (unit[1] - unit[0])) * np.repeat(depth, 4 * n)
-    edge_pts = base.reshape(rows, 2) + o[:, None] * np.repeat(inward.reshape(M * 4, 2), n, axis=0)
-    und = cv2.undistortPoints(edge_pts.reshape(-1, 1, 2), K, dist).reshape(M * 4, n, 2)
-    okm = ok.reshape(M * 4, n)
+    E4 = M * 4
+    ts, unit, Q, W = _pattern(n, m)
+    # per edge: its start c_i, its run ab (to corner i + 1) and its inward normal step (half a
+    # border cell long): sample (t, u) = c_i + t ab + u step
+    E = np.empty((M, 4, 3, 2))
+    E[:, :, 0] = c
+    ab = E[:, :, 1]
+    np.subtract(c[:, _NEXT], c, out=ab)
+    length = np.hypot(ab[..., 0], ab[..., 1])                      # M x 4
+    # the side the marker lies on: twice its signed area's sign (the same for every edge of a
+    # convex outline); the normal to the left of ab, (-ab_y, ab_x), points inwards when positive
+    area2 = np.einsum("mek,mek->m", c, ab[..., ::-1] * _CROSS)
+    depth = np.clip(length.sum(1) * (0.125 / (bits + 2)), 1.0, 6.0)  # half a border cell each way, M
+    scale = (np.copysign(depth, area2)[:, None] / np.maximum(length, 1e-9))[..., None]
+    np.multiply(ab[..., ::-1], scale * _LEFT, out=E[:, :, 2])
+    E = E.reshape(E4, 3, 2)
+    pts = np.matmul(Q, E.astype(np.float32)).reshape(1, E4 * n * m, 2)   # one row: remap's fastest layout
+    prof = cv2.remap(gray, pts, None, cv2.INTER_LINEAR,
+                     borderMode=cv2.BORDER_REPLICATE).reshape(E4 * n, m).astype(np.float32)
+    io = prof @ W                                                   # rows x (outside, inside)
+    mid = io.sum(1) * 0.5
+    j = np.argmax(prof <= mid[:, None], axis=1)   # first sample (from outside) at or under the mid level
+    ok = (io[:, 0] - io[:, 1] > 20.0) & (j > 0)   # j > 0 also means some sample is below the mid level
+    jj = np.maximum(j, 1)
+    flat = _row_starts(E4 * n, m) + jj
+    pv = prof.ravel()
+    p0, p1 = pv[flat - 1], pv[flat]
+    # the crossing's offset along the normal in units of the step: the offsets are evenly spaced
+    coef = np.empty((E4, n, 3))
+    coef[..., 0], coef[..., 1] = 1.0, ts
+    coef[..., 2] = (unit[0] + (jj - 1 + (p0 - mid) / np.maximum(p0 - p1, 1e-9)) * (unit[1] - unit[0])).reshape(E4, n)
+    edge_pts = np.matmul(coef, E)                                   # E4 x n x 2
+    und = cv2.undistortPoints(edge_pts.reshape(-1, 1, 2), K, dist).reshape(E4, n, 2)
     # total least squares per edge, closed form: the line runs along the principal axis of the
     # points' 2x2 scatter, angle 0.5 atan2(2 s_xy, s_xx - s_yy)
-    wgt = okm.astype(np.float64)
+    wgt = ok.reshape(E4, n).astype(np.float64)
     cnt = wgt.sum(1)
     ctr = np.einsum("en,enk->ek", wgt, und) / np.maximum(cnt, 1.0)[:, None]
-    dq = (und - ctr[:, None, :]) * wgt[..., None]
-    sxx = np.einsum("en,en->e", dq[..., 0], dq[..., 0])
-    syy = np.einsum("en,en->e", dq[..., 1], dq[..., 1])
-    sxy = np.einsum("en,en->e", dq[..., 0], dq[..., 1])
-    ang = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
-    nx, ny = -np.sin(ang), np.cos(ang)                # each edge's line: nx x + ny y = nx cx + ny cy
-    rhs = nx * ctr[:, 0] + ny * ctr[:, 1]
-    nx, ny, rhs = nx.reshape(M, 4), ny.reshape(M, 4), rhs.reshape(M, 4)
+    dq = und - ctr[:, None, :]
+    S = np.einsum("en,enk,enl->ekl", wgt, dq, dq)                   # E4 x 2 x 2
+    ang = 0.5 * np.arctan2(2.0 * S[:, 0, 1], S[:, 0, 0] - S[:, 1, 1])
+    nrm = np.empty((M, 4, 2))
+    nrm[..., 0], nrm[..., 1] = -np.sin(ang).reshape(M, 4), np.cos(ang).reshape(M, 4)
+    rhs = np.einsum("mek,mek->me", nrm, ctr.reshape(M, 4, 2))       # each edge's line: n . x = rhs
     # corner i: edge i - 1 and edge i meet (Cramer's rule)
-    ax, ay, ar = nx[:, _PREV], ny[:, _PREV], rhs[:, _PREV]
-    det = ax * ny - ay * nx
+    a, ar = nrm[:, _PREV], rhs[:, _PREV]
+    det = a[..., 0] * nrm[..., 1] - a[..., 1] * nrm[..., 0]
     okd = np.abs(det) > 1e-12
-    det = np.where(okd, det, 1.0)
-    obj = np.ones((M * 4, 3))
-    obj[:, 0] = ((ar * ny - ay * rhs) / det).ravel()
-    obj[:, 1] = ((ax * rhs - ar * nx) / det).ravel()
-    good = (cnt.reshape(M, 4) >= max(3, n // 3)).all(1) & okd.all(1) & (length >= 4.0).all(1)
+    det[~okd] = 1.0
+    obj = np.ones((E4, 3))
+    obj[:, 0] = ((ar * nrm[..., 1] - a[..., 1] * rhs) / det).ravel()
+    obj[:, 1] = ((a[..., 0] * rhs - ar * nrm[..., 0]) / det).ravel()
     uv, _ = cv2.projectPoints(obj, _ZERO3, _ZERO3, K, dist)
     uv = uv.reshape(M, 4, 2)
     # a fit that moves a corner by more than max_move (2 px from ArUco's corners) is not trusted
     dd = uv - c
-    good &= np.einsum("mck,mck->mc", dd, dd).max(1) <= max_move * max_move
+    good = ((cnt.reshape(M, 4) >= max(3, n // 3)) & okd & (length >= 4.0)).all(1) & \
+        (np.einsum("mck,mck->mc", dd, dd).max(1) <= max_move * max_move)
     return np.where(good[:, None, None], uv, c), good
 
 

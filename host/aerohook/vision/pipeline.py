@@ -126,7 +126,7 @@ class Pipeline:
         res = FrameResult(n_markers=len(det.markers), rejected=len(det.rejected))
         self.c.markers_rejected += len(det.rejected)
         self.c.resolved_by_prior += sum(m.by_prior for m in det.markers)
-        ground = vehicle_pose.solve_rigid(det.markers, self._ground, self.det.camera)
+        ground = vehicle_pose.solve_rigid(det.markers, self._ground, self.det.camera, Kd=self.det.arrays)
         if ground is None:
             res.status = "reprojection" if det.rejected else "no_marker"
         elif ground.ambiguous:
@@ -146,7 +146,7 @@ class Pipeline:
         counter = _COUNTER[res.status]
         setattr(self.c, counter, getattr(self.c, counter) + 1)
         # the pallet: through this frame's body pose, else the last accepted one (if recent)
-        pallet = vehicle_pose.solve_rigid(det.markers, self._pallet, self.det.camera)
+        pallet = vehicle_pose.solve_rigid(det.markers, self._pallet, self.det.camera, Kd=self.det.arrays)
         if pallet is not None and not pallet.ambiguous and pallet.reproj_px <= self.det.max_reproj_px:
             body = res.body
             if body is None and self._last is not None and t - self._last[0] < 0.5:

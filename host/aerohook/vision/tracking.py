@@ -14,8 +14,14 @@ from the cheapest search to the widest:
    window around its prediction (its outline grown by ``margin`` x its size plus the
    predicted motion), with the detector's perimeter limits and a single adaptive-threshold
    window set from the predicted size;
-3. a full-frame search when nothing is tracked, when a tracked marker inside the frame was
-   lost by both, and every ``full_every`` frames (markers entering the view).
+3. a full-frame search when nothing is tracked and when a tracked marker inside the frame was
+   lost by both;
+4. every ``full_every`` frames a discovery search for markers entering the view: the whole
+   frame, but with ArUco's own multi-scale mode (``useAruco3Detection``: thresholds and
+   contours on an image scaled down so that a marker ``discover_scale`` x the smallest tracked
+   one still spans ``minSideLengthCanonicalImg`` pixels, the corners then taken back to the
+   full image), about a third of a full search's cost. The tracked markers keep their
+   edge-tracked corners; only new ids are added.
 """
 from __future__ import annotations
 
@@ -26,7 +32,7 @@ _SUB = np.linspace(0.3, 0.7, 3)   # 3 x 3 samples over the middle of each cell
 
 class RoiTracker:
     def __init__(self, detector, margin: float = 0.25, full_every: int = 15, min_window: int = 48,
-                 edge_fit=None) -> None:
+                 edge_fit=None, discover_scale: float = 0.5) -> None:
         """``detector``: the cv2.aruco.ArucoDetector; ``edge_fit``: (gray, M x 4 x 2 corners, max_move)
         -> (corners, good) (MarkerDetector.edge_fit), None for window searches only."""
         import cv2
@@ -40,12 +46,17 @@ class RoiTracker:
         self._vel: dict[int, np.ndarray] = {}
         self._since_full = 0
         self.full_searches = 0
+        self.discovery_searches = 0
+        self.discover_scale = discover_scale
         self.roi_searches = 0
         self.edge_tracked = 0
         self.refined: np.ndarray | None = None   # which of the last detect()'s markers are edge-fitted
         # a second detector with the same dictionary and parameters for the windows
         self._params = detector.getDetectorParameters()
         self._roi_det = cv2.aruco.ArucoDetector(detector.getDictionary(), self._params)
+        self._disc_params = detector.getDetectorParameters()
+        self._disc_params.useAruco3Detection = True
+        self._disc_det = cv2.aruco.ArucoDetector(detector.getDictionary(), self._disc_params)
         d = detector.getDictionary()
         self._bits = d.markerSize
         self._codes = {}
@@ -55,6 +66,11 @@ class RoiTracker:
         r, c, a, b = np.meshgrid(np.arange(B), np.arange(B), np.arange(3), np.arange(3), indexing="ij")
         self._grid = np.stack([((c + _SUB[b]) / B).ravel(), ((r + _SUB[a]) / B).ravel(), np.ones(B * B * 9)], 1)
         self._unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32)
+        cell = np.arange(B * B).reshape(B, B)
+        self._border = np.ones((B, B), bool)
+        self._border[1:-1, 1:-1] = False
+        self._border = self._border.ravel()                    # the border cells (row-major)
+        self._inner = cell[1:-1, 1:-1].ravel()                 # the data cells, row-major
 
     def _code(self, mid: int) -> np.ndarray:
         c = self._codes.get(mid)
@@ -62,7 +78,7 @@ class RoiTracker:
             import cv2
 
             c = self._codes[mid] = cv2.aruco.Dictionary.getBitsFromByteList(
-                self._bytes[mid:mid + 1], self._bits).astype(bool)
+                self._bytes[mid:mid + 1], self._bits).astype(bool).ravel()
         return c
 
     def _reads_as(self, gray: np.ndarray, corners: np.ndarray, ids: list[int]) -> np.ndarray:
@@ -71,16 +87,14 @@ class RoiTracker:
 
         M, B = len(corners), self._bits + 2
         H = np.stack([cv2.getPerspectiveTransform(self._unit, c.astype(np.float32)) for c in corners])
-        p = np.einsum("mij,pj->mpi", H, self._grid)
-        xy = (p[..., :2] / p[..., 2:]).astype(np.float32)                  # M x P x 2
+        p = np.matmul(self._grid, H.transpose(0, 2, 1))                    # M x P x 3
+        xy = (p[..., :2] / p[..., 2:]).astype(np.float32).reshape(1, -1, 2)  # one row: remap's fastest layout
         v = cv2.remap(gray, xy, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        cells = v.reshape(M, B * B, 9).mean(2)
+        cells = v.reshape(M, B * B, 9).sum(2, dtype=np.int32)              # 9 x each cell's mean
         lo, hi = cells.min(1), cells.max(1)
-        white = (cells > (0.5 * (lo + hi))[:, None]).reshape(M, B, B)
-        border = white[:, 0].any(1) | white[:, -1].any(1) | white[:, :, 0].any(1) | white[:, :, -1].any(1)
-        ok = (hi - lo > 30.0) & ~border
-        for k in np.flatnonzero(ok):
-            ok[k] = np.array_equal(white[k, 1:-1, 1:-1], self._code(ids[k]))
+        white = 2 * cells > (lo + hi)[:, None]
+        codes = np.stack([self._code(i) for i in ids])                     # M x bits*bits
+        ok = (hi - lo > 9 * 30) & ~(white & self._border).any(1) & (white[:, self._inner] == codes).all(1)
         return ok
 
     def _windows(self, shape, only=None) -> list[tuple[tuple[int, int, int, int], float]]:
@@ -114,6 +128,18 @@ class RoiTracker:
         corners, ids, _ = self.det.detectMarkers(gray)
         ids = None if ids is None else ids.ravel().tolist()
         return list(corners), ids, [False] * len(ids or [])
+
+    def _discover(self, gray):
+        """Markers anywhere in the frame, no smaller than ``discover_scale`` x the smallest tracked
+        one (step 4): corners, ids."""
+        self.discovery_searches += 1
+        self._since_full = 0
+        side = min(max(np.ptp(c[:, 0]), np.ptp(c[:, 1])) for c in self._prev.values())
+        self._disc_params.minMarkerLengthRatioOriginalImg = float(
+            min(max(self.discover_scale * side / max(gray.shape[:2]), 0.0), 1.0))
+        self._disc_det.setDetectorParameters(self._disc_params)
+        corners, ids, _ = self._disc_det.detectMarkers(gray)
+        return list(corners), [] if ids is None else ids.ravel().tolist()
 
     def _edge_track(self, gray) -> tuple[list, list, list]:
         """Markers found by their predicted edges (step 1): corners, ids."""
@@ -158,7 +184,7 @@ class RoiTracker:
         """(corners, ids) like ``ArucoDetector.detectMarkers`` (ids as an N x 1 int array or None);
         ``self.refined`` says which markers' corners are edge-fitted already."""
         self._since_full += 1
-        if not self._prev or self._since_full >= self.full_every:
+        if not self._prev:
             corners, ids, refined = self._full(gray)
         else:
             corners, ids, refined = self._edge_track(gray)
@@ -173,6 +199,12 @@ class RoiTracker:
             lost = [i for i in set(self._prev) - set(ids) if self._inside(self._prev[i] + self._vel.get(i, 0.0), w, h)]
             if lost:  # a tracked marker vanished inside the frame: look everywhere
                 corners, ids, refined = self._full(gray)
+            elif self._since_full >= self.full_every:  # markers entering the view
+                c, i = self._discover(gray)
+                fresh = [k for k, x in enumerate(i) if x not in ids]
+                corners += [c[k] for k in fresh]
+                ids += [i[k] for k in fresh]
+                refined += [False] * len(fresh)
         new = {}
         for c, i in zip(corners, ids or []):
             c2 = np.asarray(c, np.float64).reshape(4, 2)

@@ -78,12 +78,14 @@ def _to_frame(sol_rvec, sol_tvec, mm: MapMarker) -> tuple[np.ndarray, np.ndarray
 
 
 def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: CameraModel,
-                ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5) -> RigidPose | None:
-    """One pose for every marker of ``markers`` that ``mapped`` places in a common frame."""
+                ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5,
+                Kd: tuple[np.ndarray, np.ndarray] | None = None) -> RigidPose | None:
+    """One pose for every marker of ``markers`` that ``mapped`` places in a common frame; ``Kd`` the
+    camera's (K, distortion) arrays when the caller has them (else made from ``cam``)."""
     use = [m for m in markers if m.id in mapped]
     if not use:
         return None
-    K, d = cam.k_array(), cam.dist_array()
+    K, d = Kd if Kd is not None else (cam.k_array(), cam.dist_array())
     obj = np.concatenate([corners_in_parent(mapped[m.id]) for m in use])
     img = np.concatenate([m.corners for m in use]).astype(np.float64)
     ids = [m.id for m in use]
@@ -166,40 +168,64 @@ def ned_pose(p_W: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
     return out
 
 
+def _ext_consts(ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
+    """(R_BC^T B, R_BC^T p_B) of an extrinsic, cached on it: R_WB B = R_WC (R_BC^T B) and
+    R_WB p_B = R_WC (R_BC^T p_B), so every frame needs only R_WC."""
+    c = ext.__dict__.get("_consts")
+    if c is None:
+        c = ext.__dict__["_consts"] = (ext.R_BC.T @ _B, ext.R_BC.T @ ext.p_B)
+    return c
+
+
+def _jacobian(R_CW: np.ndarray, dR: np.ndarray, t: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
+    """(J, Rn): d(ned_pose of the body) / d(rvec, tvec of T_CW), 6 x 6, from R_CW and Rodrigues'
+    3 x 9 derivative ``dR`` (dR_CW / drvec), and Rn = W R_WB B, the body's FRD attitude in NED."""
+    Rbb, v = _ext_consts(ext)
+    D = dR.reshape(3, 3, 3)                     # D[k] = dR_CW / drvec_k, so dR_WC / drvec_k = D[k]^T
+    J = np.empty((6, 6))
+    # p_W = -R_WC (t + R_BC^T p_B): d/drvec_k = -D[k]^T (t + v); d/dt = -R_WC
+    J[:3, :3] = _W @ -(D.transpose(0, 2, 1) @ (t + v)).T
+    J[:3, 3:] = -_W @ R_CW.T
+    Rn = _W @ R_CW.T @ Rbb
+    dRn = _W @ D.transpose(0, 2, 1) @ Rbb       # 3 x 3 x 3: dRn / drvec_k
+    # roll = atan2(Rn21, Rn22), pitch = -asin(Rn20), yaw = atan2(Rn10, Rn00) (ned_pose)
+    J[3, :3] = (Rn[2, 2] * dRn[:, 2, 1] - Rn[2, 1] * dRn[:, 2, 2]) / (Rn[2, 1] ** 2 + Rn[2, 2] ** 2)
+    J[4, :3] = dRn[:, 2, 0] / -math.sqrt(max(1.0 - Rn[2, 0] ** 2, 1e-18))
+    J[5, :3] = (Rn[0, 0] * dRn[:, 1, 0] - Rn[1, 0] * dRn[:, 0, 0]) / (Rn[0, 0] ** 2 + Rn[1, 0] ** 2)
+    J[3:, 3:] = 0.0
+    return J, Rn
+
+
 def mavlink_jacobian(rvec: np.ndarray, tvec: np.ndarray, ext: Extrinsic) -> np.ndarray:
     """d(ned_pose of the body) / d(rvec, tvec of T_CW), 6 x 6, in closed form: Rodrigues' own
     derivative dR_CW/drvec through the chain of ``_body_from_cw`` and ``ned_pose``."""
     R_CW, dR = cv2.Rodrigues(np.asarray(rvec, float))
-    D = dR.reshape(3, 3, 3)                     # D[k] = dR_CW / drvec_k
-    R_WC = R_CW.T
-    dR_WC = D.transpose(0, 2, 1)
-    dR_WB = dR_WC @ ext.R_BC.T                  # R_WB = R_WC R_BC^T
-    t = np.asarray(tvec, float)
-    J = np.zeros((6, 6))
-    # p_W = -R_WC t - R_WB p_B
-    J[:3, :3] = _W @ (-(dR_WC @ t) - dR_WB @ ext.p_B).T
-    J[:3, 3:] = -_W @ R_WC
-    Rn = _W @ (R_WC @ ext.R_BC.T) @ _B
-    dRn = _W @ dR_WB @ _B                       # 3 x 3 x 3
-    # roll = atan2(Rn21, Rn22), pitch = -asin(Rn20), yaw = atan2(Rn10, Rn00) (ned_pose)
-    J[3, :3] = (Rn[2, 2] * dRn[:, 2, 1] - Rn[2, 1] * dRn[:, 2, 2]) / (Rn[2, 1] ** 2 + Rn[2, 2] ** 2)
-    J[4, :3] = -dRn[:, 2, 0] / math.sqrt(max(1.0 - Rn[2, 0] ** 2, 1e-18))
-    J[5, :3] = (Rn[0, 0] * dRn[:, 1, 0] - Rn[1, 0] * dRn[:, 0, 0]) / (Rn[0, 0] ** 2 + Rn[1, 0] ** 2)
-    return J
+    return _jacobian(R_CW, dR, np.asarray(tvec, float), ext)[0]
 
 
 def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:
-    x6 = np.concatenate([ground.rvec, ground.tvec])
-    p, R = _body_from_cw(x6, ext)
-    J = mavlink_jacobian(ground.rvec, ground.tvec, ext)
+    R_CW, dR = cv2.Rodrigues(ground.rvec)
+    R_WC = R_CW.T
+    _, v = _ext_consts(ext)
+    p = -R_WC @ (ground.tvec + v)               # _body_from_cw with the cached R_BC^T p_B
+    J, _ = _jacobian(R_CW, dR, ground.tvec, ext)
     cov = J @ ground.cov6 @ J.T
-    return BodyPose(p, R, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
+    return BodyPose(p, R_WC @ ext.R_BC.T, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
+
+
+_PRIOR_STACKS: dict = {}
 
 
 def ground_priors(mmap: MarkerMap, R_WB: np.ndarray, ext: Extrinsic) -> dict[int, np.ndarray]:
     """Expected R (marker -> camera) of every ground marker for a vehicle attitude R_WB."""
-    R_CW = (R_WB @ ext.R_BC).T
-    return {m.id: R_CW @ transform(m)[0] for m in mmap.ground()}
+    key = id(mmap)
+    st = _PRIOR_STACKS.get(key)
+    if st is None or st[0] is not mmap:
+        ground = mmap.ground()
+        st = _PRIOR_STACKS[key] = (mmap, [m.id for m in ground],
+                                   np.stack([transform(m)[0] for m in ground]) if ground else np.zeros((0, 3, 3)))
+    R = (R_WB @ ext.R_BC).T @ st[2]             # R_CW R_WM for all of them at once
+    return dict(zip(st[1], R))
 
 
 def pallet_in_world(pallet: RigidPose, body: BodyPose, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
