@@ -12,6 +12,9 @@ the 1164x874 detection stream, on the same rendered flight (a vehicle drifting a
 - tracking: the pipeline searching only around the predicted markers (goal >= 3x the
             full-frame pipeline's rate at the same detection rate).
 
+The detection rates are the markers each mode found (after the reprojection check for the
+pipelines) over the markers wholly in view, counted from the flight's true poses.
+
 All of them run interleaved frame by frame in one process, so a busy machine disturbs them
 alike. Each call is timed by the CPU time of the calling thread (OpenCV on one thread runs
 there; time spent waiting for a core on a shared machine is not counted) and by the wall
@@ -43,13 +46,38 @@ def _flight_frames(width: int, height: int, n: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     frames = []
     for k in range(n):
-        t = k / 30.0
-        p = (0.25 * math.sin(0.8 * t), 0.15 * math.cos(0.6 * t), 1.0 + 0.1 * math.sin(0.5 * t))
-        yaw = 0.4 * t
-        c, s = math.cos(yaw), math.sin(yaw)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        t, p, R = _flight_pose(k)
         frames.append((t, scene.view(cam, p, R, ext, noise_sigma=2.0, rng=rng, ss=1)))
     return cam, mmap, ext, frames
+
+
+def _flight_pose(k: int) -> tuple[float, tuple[float, float, float], np.ndarray]:
+    """(t, body position in {W}, R_WB) of the bench flight's frame ``k``."""
+    t = k / 30.0
+    p = (0.25 * math.sin(0.8 * t), 0.15 * math.cos(0.6 * t), 1.0 + 0.1 * math.sin(0.5 * t))
+    c, s = math.cos(0.4 * t), math.sin(0.4 * t)
+    return t, p, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def markers_in_view(cam, mmap, ext, n: int, border_px: float = 2.0) -> int:
+    """How many (frame, marker) sightings the bench flight offers: markers whose four corners
+    project into the frame (``border_px`` inside it) in front of the camera, from the true poses."""
+    import cv2
+
+    from .marker_map import corners_in_parent
+
+    X = np.concatenate([corners_in_parent(m) for m in mmap.markers.values()])   # 4M x 3 in {W}
+    K, d = cam.k_array(), cam.dist_array()
+    total = 0
+    for k in range(n):
+        _, p, R_WB = _flight_pose(k)
+        R_WC = R_WB @ ext.R_BC
+        Xc = (X - (np.asarray(p) + R_WB @ ext.p_B)) @ R_WC           # rows: R_WC^T (X - p_WC)
+        uv = cv2.projectPoints(Xc, np.zeros(3), np.zeros(3), K, d)[0].reshape(-1, 4, 2)
+        inside = (uv[..., 0] >= border_px) & (uv[..., 0] <= cam.width - 1 - border_px) & \
+            (uv[..., 1] >= border_px) & (uv[..., 1] <= cam.height - 1 - border_px) & (Xc[:, 2].reshape(-1, 4) > 0)
+        total += int(inside.all(1).sum())
+    return total
 
 
 MODES = ("raw", "raw_contour", "pipeline", "tracking", "no_edges")
@@ -114,9 +142,10 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
                 cpu[name].append(acc_c[name] / len(frames))
                 wall[name].append(acc_w[name] / len(frames))
                 found[name] = nf[name]
-            searches = (tp.tracker.full_searches, tp.tracker.roi_searches)
+            searches = (tp.tracker.full_searches, tp.tracker.roi_searches, tp.tracker.discovery_searches)
             if progress:
                 print(f"  {w}x{h}: pass {r + 1}/{reps}", flush=True)
+        in_view = markers_in_view(cam, mmap, ext, n_frames)
         med = {k: statistics.median(v) for k, v in cpu.items()}
         medw = {k: statistics.median(v) for k, v in wall.items()}
         row = {"size": f"{w}x{h}", "frames": n_frames, "reps": reps, "threads": threads,
@@ -133,7 +162,11 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
                "wall_tracking_speedup": medw["pipeline"] / medw["tracking"],
                "markers_raw": found["raw"], "markers_pipeline": found["pipeline"],
                "markers_tracking": found["tracking"],
+               "markers_in_view": in_view, "detection_rate_raw": found["raw"] / max(in_view, 1),
+               "detection_rate_pipeline": found["pipeline"] / max(in_view, 1),
+               "detection_rate_tracking": found["tracking"] / max(in_view, 1),
                "tracking_full_searches": searches[0], "tracking_roi_searches": searches[1],
+               "tracking_discovery_searches": searches[2],
                "pi4_fps_pipeline": 1 / med["pipeline"] / PI4_SLOWDOWN,
                "pi4_fps_tracking": 1 / med["tracking"] / PI4_SLOWDOWN}
         row["overhead_goal_met"] = row["overhead"] <= 0.10
@@ -160,8 +193,11 @@ def format_result(rows: list[dict]) -> str:
                      f"({100 * r['wall_overhead']:+.1f} %), tracking {r['wall_fps_tracking']:.1f} fps "
                      f"({r['wall_tracking_speedup']:.2f}x)")
         lines.append(f"    markers found: raw {r['markers_raw']}, pipeline {r['markers_pipeline']} (after the "
-                     f"reprojection check), tracking {r['markers_tracking']} ({r['tracking_full_searches']} full-frame "
-                     f"and {r['tracking_roi_searches']} window searches in the last pass); Pi 4 estimate "
+                     f"reprojection check), tracking {r['markers_tracking']} ({r['tracking_full_searches']} full-frame, "
+                     f"{r['tracking_discovery_searches']} multi-scale discovery and {r['tracking_roi_searches']} window "
+                     f"searches in the last pass) of {r['markers_in_view']} in view: detection rate raw "
+                     f"{100 * r['detection_rate_raw']:.1f} %, pipeline {100 * r['detection_rate_pipeline']:.1f} %, "
+                     f"tracking {100 * r['detection_rate_tracking']:.1f} %; Pi 4 estimate "
                      f"(/{PI4_SLOWDOWN:g}): pipeline {r['pi4_fps_pipeline']:.1f} fps, tracking "
                      f"{r['pi4_fps_tracking']:.1f} fps")
     return "\n".join(lines)

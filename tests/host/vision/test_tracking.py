@@ -30,3 +30,4 @@ def test_bench_rows():
     (r,) = rows
     assert r["size"] == "582x437" and r["fps_raw"] > 0 and r["fps_pipeline"] > 0 and r["fps_tracking"] > 0
     assert r["markers_raw"] >= r["markers_pipeline"] > 0
+    assert r["markers_in_view"] == 4 * 4 and r["detection_rate_pipeline"] == r["markers_pipeline"] / 16
