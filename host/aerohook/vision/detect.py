@@ -192,9 +192,10 @@ class MarkerDetector:
         ok = best.reproj_px <= self.max_reproj_px
         return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
 
-    def edge_fit(self, gray: np.ndarray, corners: np.ndarray, max_move: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    def edge_fit(self, gray: np.ndarray, corners: np.ndarray, max_move: float = 2.0,
+                 max_depth: float = 6.0) -> tuple[np.ndarray, np.ndarray]:
         """(corners, good) of the edge fit alone from M x 4 x 2 starting corners (edge_refine.refine)."""
-        return edge_refine.refine(gray, corners, self._K, self._d, self._bits, max_move=max_move)
+        return edge_refine.refine(gray, corners, self._K, self._d, self._bits, max_move=max_move, max_depth=max_depth)
 
     def refine_corners(self, gray: np.ndarray, corners) -> np.ndarray:
         """M x 4 x 2 sub-pixel corners of ArUco's contour corners: the edge fit, ``cornerSubPix`` (as

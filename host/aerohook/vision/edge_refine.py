@@ -55,10 +55,11 @@ def _row_starts(rows: int, m: int) -> np.ndarray:
 
 
 def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarray, bits: int,
-           n: int = 16, m: int = 25, max_move: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+           n: int = 16, m: int = 25, max_move: float = 2.0, max_depth: float = 6.0) -> tuple[np.ndarray, np.ndarray]:
     """(refined corners M x 4 x 2, fit good M) of the markers ``corners`` (M x 4 x 2, OpenCV order,
     ``bits`` x ``bits`` data cells); a marker whose fit fails or moves a corner by more than
-    ``max_move`` px keeps its corners, flagged not good."""
+    ``max_move`` px keeps its corners, flagged not good. The profiles reach half a border cell
+    each side of the starting edge, at most ``max_depth`` px (the finer their sampling)."""
     c = np.asarray(corners, np.float64).reshape(-1, 4, 2)
     M = len(c)
     if M == 0:
@@ -75,7 +76,7 @@ def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarra
     # the side the marker lies on: twice its signed area's sign (the same for every edge of a
     # convex outline); the normal to the left of ab, (-ab_y, ab_x), points inwards when positive
     area2 = np.einsum("mek,mek->m", c, ab[..., ::-1] * _CROSS)
-    depth = np.clip(length.sum(1) * (0.125 / (bits + 2)), 1.0, 6.0)  # half a border cell each way, M
+    depth = np.clip(length.sum(1) * (0.125 / (bits + 2)), 1.0, max_depth)  # half a border cell each way, M
     scale = (np.copysign(depth, area2)[:, None] / np.maximum(length, 1e-9))[..., None]
     np.multiply(ab[..., ::-1], scale * _LEFT, out=E[:, :, 2])
     E = E.reshape(E4, 3, 2)

@@ -44,6 +44,7 @@ class RoiTracker:
         self.edge_fit = edge_fit
         self._prev: dict[int, np.ndarray] = {}   # id -> 4x2 corners of the last frame
         self._vel: dict[int, np.ndarray] = {}
+        self._fresh: set[int] = set()            # ids whose image motion is not measured yet
         self._since_full = 0
         self.full_searches = 0
         self.discovery_searches = 0
@@ -129,6 +130,12 @@ class RoiTracker:
         ids = None if ids is None else ids.ravel().tolist()
         return list(corners), ids, [False] * len(ids or [])
 
+    def _max_depth(self, pred: np.ndarray) -> float:
+        """Half a border cell of the largest of the M x 4 x 2 outlines [px]: how deep the widest
+        edge fit samples."""
+        perim = np.sqrt(((pred - pred[:, [1, 2, 3, 0]]) ** 2).sum(2)).sum(1)
+        return float(perim.max()) * 0.125 / (self._bits + 2)
+
     def _discover(self, gray):
         """Markers anywhere in the frame, no smaller than ``discover_scale`` x the smallest tracked
         one (step 4): corners, ids."""
@@ -148,6 +155,13 @@ class RoiTracker:
         if not ids or self.edge_fit is None:
             return [], [], []
         pred = np.stack([self._prev[i] + self._vel.get(i, 0.0) for i in ids])
+        fresh = np.array([i in self._fresh for i in ids])
+        if fresh.any():
+            # no motion measured yet (found by a search in the last frame): a first fit with profiles
+            # half a border cell deep, as far as they can reach without crossing the next edge,
+            # brings the outline near enough for the usual one
+            wide, ok = self.edge_fit(gray, pred[fresh], 2.0 * self._max_depth(pred[fresh]), max_depth=np.inf)
+            pred[np.flatnonzero(fresh)[ok]] = wide[ok]
         fitted, good = self.edge_fit(gray, pred, 6.0)
         if good.any():
             good[good] = self._reads_as(gray, fitted[good], [i for i, g in zip(ids, good) if g])
@@ -205,7 +219,7 @@ class RoiTracker:
                 corners += [c[k] for k in fresh]
                 ids += [i[k] for k in fresh]
                 refined += [False] * len(fresh)
-        new = {}
+        new, fresh = {}, set()
         for c, i in zip(corners, ids or []):
             c2 = np.asarray(c, np.float64).reshape(4, 2)
             old = self._prev.get(i)
@@ -213,9 +227,10 @@ class RoiTracker:
             # found far from its prediction (half its size): found again elsewhere, not moved
             if v is None or np.abs(v - self._vel.get(i, 0.0)).max() > 0.5 * max(np.ptp(c2[:, 0]), np.ptp(c2[:, 1])):
                 v = np.zeros((4, 2))
+                fresh.add(i)
             self._vel[i] = v
             new[i] = c2
-        self._prev = new
+        self._prev, self._fresh = new, fresh
         self._vel = {i: v for i, v in self._vel.items() if i in new}
         if not ids:
             self.refined = None
