@@ -76,7 +76,8 @@ def refine(gray: np.ndarray, corners: np.ndarray, K: np.ndarray, dist: np.ndarra
     # the side the marker lies on: twice its signed area's sign (the same for every edge of a
     # convex outline); the normal to the left of ab, (-ab_y, ab_x), points inwards when positive
     area2 = np.einsum("mek,mek->m", c, ab[..., ::-1] * _CROSS)
-    depth = np.clip(length.sum(1) * (0.125 / (bits + 2)), 1.0, max_depth)  # half a border cell each way, M
+    # half a border cell each way, M (np.minimum / np.maximum: np.clip's dispatch costs more than the work)
+    depth = np.minimum(np.maximum(length.sum(1) * (0.125 / (bits + 2)), 1.0), max_depth)
     scale = (np.copysign(depth, area2)[:, None] / np.maximum(length, 1e-9))[..., None]
     np.multiply(ab[..., ::-1], scale * _LEFT, out=E[:, :, 2])
     E = E.reshape(E4, 3, 2)
