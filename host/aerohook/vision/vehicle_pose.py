@@ -14,7 +14,7 @@ camera->body extrinsic T_BC of the vehicle parameters ([camera] position_B, q_BC
 Covariance: first-order, sigma^2 (J^T J)^-1 with J the reprojection Jacobian of the six
 pose parameters (``projectPoints``) and sigma the residual's standard deviation (floored),
 so it grows with range and with the residuals; propagated to the MAVLink pose (NED
-position, roll pitch yaw of FRD) by a numerical Jacobian.
+position, roll pitch yaw of FRD) by its closed-form Jacobian.
 """
 from __future__ import annotations
 
@@ -148,14 +148,6 @@ _W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # ENU <-> N
 _B = np.diag([1.0, -1.0, -1.0])                                        # FLU <-> FRD
 
 
-def _body_from_cw(x6: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
-    R_CW = cv2.Rodrigues(x6[:3])[0]
-    R_WC = R_CW.T
-    p_WC = -R_WC @ x6[3:]
-    R_WB = R_WC @ ext.R_BC.T
-    return p_WC - R_WB @ ext.p_B, R_WB
-
-
 def ned_pose(p_W: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
     """MAVLink's pose of a body pose in ENU / FLU: (x, y, z) NED and the ZYX angles (roll, pitch,
     yaw) of FRD in NED (converted here, at the boundary)."""
@@ -198,7 +190,7 @@ def _jacobian(R_CW: np.ndarray, dR: np.ndarray, t: np.ndarray, ext: Extrinsic) -
 
 def mavlink_jacobian(rvec: np.ndarray, tvec: np.ndarray, ext: Extrinsic) -> np.ndarray:
     """d(ned_pose of the body) / d(rvec, tvec of T_CW), 6 x 6, in closed form: Rodrigues' own
-    derivative dR_CW/drvec through the chain of ``_body_from_cw`` and ``ned_pose``."""
+    derivative dR_CW/drvec through the chain of ``body_pose`` and ``ned_pose``."""
     R_CW, dR = cv2.Rodrigues(np.asarray(rvec, float))
     return _jacobian(R_CW, dR, np.asarray(tvec, float), ext)[0]
 
@@ -207,7 +199,7 @@ def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:
     R_CW, dR = cv2.Rodrigues(ground.rvec)
     R_WC = R_CW.T
     _, v = _ext_consts(ext)
-    p = -R_WC @ (ground.tvec + v)               # _body_from_cw with the cached R_BC^T p_B
+    p = -R_WC @ (ground.tvec + v)               # p_WC - R_WB p_B, with the cached v = R_BC^T p_B
     J, _ = _jacobian(R_CW, dR, ground.tvec, ext)
     cov = J @ ground.cov6 @ J.T
     return BodyPose(p, R_WC @ ext.R_BC.T, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
