@@ -1,7 +1,7 @@
 """QGroundControl's initial-connect sequence (src/Vehicle/InitialConnectStateMachine.cc:
 AUTOPILOT_VERSION, PROTOCOL_VERSION, standard modes, component information, parameters,
 mission, fence and rally, each by the message QGC sends) walked against the firmware's
-MAVLink node in the stand-in SITL, asserting every answer QGC waits for; then the
+MAVLink node in the SITL binary (FlightApp on the bench), asserting every answer QGC waits for; then the
 mode commands and COMMAND_INT, and the MAVFTP refusal MAVProxy waits on."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The standard mission protocol against the firmware's node (stand-in SITL): a
+"""The standard mission protocol against the firmware's node (the SITL binary): a
 pick-and-place planned as standard items (take-off, waypoint, gripper grab, waypoint,
 gripper release, land) in a global frame goes up and comes back item for item, and
 every refusal is a MISSION_ACK with the MAV_MISSION_RESULT the protocol names."""

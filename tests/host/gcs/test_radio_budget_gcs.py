@@ -1,6 +1,6 @@
 """The ground-station telemetry (GLOBAL_POSITION_INT, ATTITUDE, EXTENDED_SYS_STATE,
 VFR_HUD, BATTERY_STATUS, MISSION_CURRENT) over the 9,600-baud radio model of the
-stand-in SITL: each arrives at its rate, the line never overflows and the total stays
+SITL binary: each arrives at its rate, the line never overflows and the total stays
 within the radio's share of the line. Real time, 12 s."""
 from __future__ import annotations
 

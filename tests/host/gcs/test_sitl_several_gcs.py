@@ -1,4 +1,4 @@
-"""The stand-in SITL serves several ground stations on one UDP port at once (each
+"""The SITL binary serves several ground stations on one UDP port at once (each
 hears the vehicle and gets its own answers) and listens on loopback only unless told
 otherwise (--bind)."""
 from __future__ import annotations
