@@ -38,7 +38,10 @@ $(BUILD)/sitl/obj/%.o: %.cpp $(SHARED_HDR) $(FW_HDR) $(HOSTLIB_HDR) $(SITL_HDR) 
 	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) $(INC) -Ifirmware/hostlib -c $< -o $@
 $(SITL_BIN): $(SITL_OBJ)
 	$(HOST_CXX) $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: a running test never execs half a file
+# the stage boots it too: 2 simulated s on the bench, flat out; a module that refuses its
+# set-up exits 1 (the tests in tests/firmware/sitl and tests/host/sitl fly and talk to it)
 sitl: $(SITL_BIN)
+	@$(SITL_BIN) 2 | tail -1
 	@echo "built $(SITL_BIN)"
 
 # Every firmware object can see mav::Node (its Params array is AH_PARAM_COUNT long) or
