@@ -257,7 +257,9 @@ def test_radio_link_budget_at_9600_baud(sitl_bin, tmp_path, capsys):
 
 def test_gcs_heartbeat_loss_hold_then_land(sitl_bin):
     # the USB-like link streams ATTITUDE_QUATERNION at 100 Hz: its time_boot_ms is the SITL's clock
-    sitl = Sitl(sitl_bin, "--link", "usb", "--duration", "60", "--speed", "4")
+    # paced at the wall clock: a busy machine that stalls the test's heartbeat thread for
+    # 0.5 s must not look like a 2 s GCS loss (at 4x speed it did)
+    sitl = Sitl(sitl_bin, "--link", "usb", "--duration", "60", "--speed", "1")
     m = sitl.connect()
     hb = Heartbeats(m, hz=20.0)
     clock = {"t": 0.0}
@@ -279,7 +281,7 @@ def test_gcs_heartbeat_loss_hold_then_land(sitl_bin):
         t_stop = clock["t"]
         seen: dict[int, float] = {}
         texts = []
-        end = time.time() + 10
+        end = time.time() + 15
         while time.time() < end and D.AH_MODE_LAND not in seen:
             msg = m.recv_match(type=["HEARTBEAT", "ATTITUDE_QUATERNION", "STATUSTEXT"], blocking=True, timeout=0.5)
             if msg is None:
@@ -290,8 +292,8 @@ def test_gcs_heartbeat_loss_hold_then_land(sitl_bin):
                 assert msg.base_mode & D.MAV_MODE_FLAG_SAFETY_ARMED
             if msg.get_type() == "STATUSTEXT":
                 texts.append(msg.text)
-        # the last GCS heartbeat arrived at most one heartbeat period (0.05 s wall = 0.2 s
-        # simulated) before t_stop; each stage shows in the next 1 Hz HEARTBEAT
+        # the last GCS heartbeat arrived at most one heartbeat period (0.05 s) before t_stop;
+        # each stage shows in the next 1 Hz HEARTBEAT
         assert D.AH_MODE_HOLD in seen and D.AH_MODE_LAND in seen, seen
         assert 2.0 - 0.25 <= seen[D.AH_MODE_HOLD] <= 2.0 + 1.1
         assert 5.0 - 0.25 <= seen[D.AH_MODE_LAND] <= 5.0 + 1.1
