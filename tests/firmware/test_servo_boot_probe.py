@@ -1,6 +1,5 @@
 """The firmware's boot report on its Dynamixel bus, in the lockstep SITL: servos that
-answer only at their own rate (devices/xh430_line.py, the C++ fast path and the Python
-reference agreeing), started at factory settings (both ID 1 at 57,600 bps) the
+answer only at their own rate (the C++ XH430 model's line mode), started at factory settings (both ID 1 at 57,600 bps) the
 firmware cannot set up at 4 Mbps: it must find them at 57,600 and say so in
 STATUSTEXT and AH_JOINT_STATE.bus_status / found_baud / found_id, not fail silently;
 set up (IDs 1 and 2 at 4 Mbps) it reports nothing and runs."""
@@ -32,10 +31,9 @@ def boot(seconds: float, **cfg) -> tuple[Sitl, list[str], list]:
     return (sitl, *heard(sitl))
 
 
-@pytest.mark.parametrize("fast", [True, False])
-def test_factory_servos_found_and_reported(fast: bool) -> None:
+def test_factory_servos_found_and_reported() -> None:
     ids, bus_baud = firmware_settings()
-    sitl, texts, joints = boot(0.6, servo_start="factory", fast_servos=fast)
+    sitl, texts, joints = boot(0.6, servo_start="factory")
     assert sitl.lib.ah_app_dxl_baud() == bus_baud  # the UART is back at the bus rate after the probe
     assert "Servo ID 1 at 57600 bps, bus 4000000" in texts
     assert "Servos: run aerohook servo setup" in texts
@@ -80,54 +78,61 @@ def test_setup_at_runtime_is_picked_up() -> None:
     assert (joints[-1].bus_status, joints[-1].health) == (RUNNING, 0b11)
 
 
-def test_cpp_line_model_matches_python_with_factory_servos() -> None:
-    """The SITL's C++ exchange in line mode (rate gating, colliding replies merged) against
-    devices/xh430_line.Xh430Line on Python servos, byte for byte and table for table,
-    through the boot probe and pass-through PINGs / READs that collide."""
+def _crc_ok(pkt: bytes) -> bool:
+    """The status packet's CRC-16 (Protocol 2.0, polynomial 0x8005) checked by dynamixel-sdk."""
+    from dynamixel_sdk.protocol2_packet_handler import Protocol2PacketHandler
+    return Protocol2PacketHandler().updateCRC(0, list(pkt[:-2]), len(pkt) - 2) == pkt[-2] | pkt[-1] << 8
+
+
+def _instruction(dxl_id: int, instr: int, params: bytes = b"") -> bytes:
+    """A Protocol 2.0 instruction packet (header FF FF FD 00, ID, LEN_L LEN_H, INST, params, CRC),
+    framed here from the e-manual's layout with dynamixel-sdk's CRC."""
+    from dynamixel_sdk.protocol2_packet_handler import Protocol2PacketHandler
+    n = len(params) + 3
+    body = bytes([0xFF, 0xFF, 0xFD, 0x00, dxl_id, n & 0xFF, n >> 8, instr]) + params
+    crc = Protocol2PacketHandler().updateCRC(0, list(body), len(body))
+    return body + bytes([crc & 0xFF, crc >> 8])
+
+
+def test_line_model_with_factory_servos_collides_as_on_the_wire() -> None:
+    """Two factory servos (both ID 1, 57,600 bps) on the line: they hear only the probe's
+    57,600 bps instructions; a PING both answer with identical bytes passes intact, a READ of
+    Present Position (two horns at different angles) collides into a broken CRC."""
     from aerohook.sim.devices.fast_xh430 import FastServos
-    from aerohook.sim.devices.xh430 import XH430
-    from aerohook.sim.devices.xh430_line import Xh430Line
-    from aerohook.sim.devices.dxl_packet import crc16, packet
     from aerohook.sim.sitl import LINK_USB
 
     sitl = Sitl(SitlConfig(servo_start="factory"))
-    zc = [2048, 2300]  # two horns at different angles: their Present Position replies collide
-    fast = FastServos((1, 1), zero_counts=zc)
-    ref = [XH430(1, zero_counts=z) for z in zc]
-    line = Xh430Line(ref)
-    lib, seen = sitl.lib, {"exchanges": 0, "merged": 0}
+    fast = FastServos((1, 1), zero_counts=[2048, 2300])  # a chain of its own: horns at different angles
+    for s in fast.servos:
+        assert (s.get("id"), s.get("baud_rate")) == (1, 1)  # e-manual: factory ID 1, Baud Rate code 1
+    lib, seen = sitl.lib, {"exchanges": 0, "merged": 0, "intact": 0, "bauds": set()}
 
     def exchange() -> None:
         tr = sitl.truth
-        th, thd, t_s = (float(tr.xi[7]), float(tr.xi[8])), (float(tr.nu[6]), float(tr.nu[7])), sitl.t_us * 1e-6
-        fast.exchange(th, thd, t_s)
-        wire = fast.last_wire()
-        if not wire:
+        fast.exchange((float(tr.xi[7]), float(tr.xi[8])), (float(tr.nu[6]), float(tr.nu[7])), sitl.t_us * 1e-6)
+        if not fast.last_wire():
             return
-        for k, s in enumerate(ref):
-            s.set_joint(th[k], thd[k], time_s=t_s)
-        now = lib.ah_sim_time_us()
-        want = [((now + int(start)) & 0xFFFFFFFF, start, data) for start, data in line.transmit(wire, lib.ah_app_dxl_baud())]
-        got = [(at, start, data) for start, at, data in fast.last_replies()]
-        assert got == want, wire.hex()
-        for k in range(2):
-            assert bytes(fast.servos[k].table) == bytes(ref[k].table)
         seen["exchanges"] += 1
-        for _, _, d in want:
+        replies = fast.last_replies()
+        if replies:
+            seen["bauds"].add(int(lib.ah_app_dxl_baud()))
+        for _, _, d in replies:
             if len(d) > 14:  # longer than a PING status: the READ both servos answered at once
-                assert crc16(d[:-2]) != d[-2] | d[-1] << 8  # the collision broke it
+                assert not _crc_ok(d)  # the collision broke it
                 seen["merged"] += 1
             else:
-                assert crc16(d[:-2]) == d[-2] | d[-1] << 8  # identical PING replies pass intact
+                assert _crc_ok(d)  # identical PING replies pass intact
+                seen["intact"] += 1
 
     sitl._exchange_dxl = exchange
     sitl.servos = fast
     sitl.run_for(0.3)  # boot, failed set-up at 4 Mbps, probe at every rate
-    for pkt in (packet(1, 0x01), packet(1, 0x02, bytes([132, 0, 4, 0]))):  # PING, READ Present Position
+    for pkt in (_instruction(1, 0x01), _instruction(1, 0x02, bytes([132, 0, 4, 0]))):  # PING, READ Present Position
         m = sitl.gcs.serial_control_encode(101, 4 | 2 | 16, 5, 57600, len(pkt), list(pkt.ljust(70, b"\0")))
         sitl.send(LINK_USB, m.pack(sitl.gcs))
         sitl.run_for(0.05)
-    assert seen["exchanges"] > 20 and seen["merged"] == 1
+    assert seen["exchanges"] > 20 and seen["merged"] == 1 and seen["intact"] >= 2
+    assert seen["bauds"] == {57600}  # only instructions at the servos' own rate were answered
 
 
 def test_one_servo_missing() -> None:

@@ -97,8 +97,6 @@ def gyro_bias_step(rad_s: float, at_s: float, axis: tuple[float, float, float] =
 
 def imu_primary_stuck(sitl) -> None:
     """The LSM6DSOX keeps its last sample; the MPU6050 follows the truth (with its noise)."""
-    if sitl.fast is None:
-        raise ValueError("imu_primary_stuck needs the fast chip models (SitlConfig.fast_chips)")
     mpu = sitl.fast.mpu
 
     def one_frozen(tr) -> None:

@@ -35,16 +35,7 @@ from ..mavlink import dialect as mavlink_dialect
 from .. import params as _params
 from ..gcs.client import decode_param, encode_param
 from .plant import PlantConfig
-from .devices.bmp180 import Bmp180
-from .devices.bmp388 import Bmp388
-from .devices.esc import EscSim
-from .devices.hmc5883l import Hmc5883l
 from .devices.i2c_bus import HalCallback, I2cBus, finite_vector
-from .devices.lis3mdl import Lis3mdl
-from .devices.lsm6dsox import Lsm6dsox
-from .devices.mpu6050 import Mpu6050
-from .devices.xh430 import XH430, Rs485Bus
-from .devices.xh430_line import Xh430Line
 from .devices.fast_chips import FastImuChips
 from .devices.fast_baro import FastBaros
 from .devices.fast_esc import FastEscs
@@ -98,17 +89,6 @@ class SitlConfig:
     wind: Wind = field(default_factory=Wind)
     state_source: str = "estimator"  # or "truth" (external state = world truth)
     i2c_hz: int = 1_000_000          # Wire at I2C Fast-mode Plus (1 MHz)
-    # LSM6DSOX, MPU6050, LIS3MDL and HMC5883L as C++ models on the sim bus (devices/fast_chips.py, proven
-    # byte for byte against the Python simulators by tests/test_sitl_fast_chips.py); False: the Python ones
-    fast_chips: bool = True
-    # the four ESC input decoders in one C++ call per step (devices/fast_esc.py); False: devices/esc.py
-    fast_esc: bool = True
-    # BMP388 and BMP180 as C++ models on the sim bus (devices/fast_baro.py, proven byte for byte
-    # by tests/test_sitl_fast_baro.py); False: the Python ones
-    fast_baro: bool = True
-    # the two XH430s and Sitl._exchange_dxl as one C++ call per step (devices/fast_xh430.py, proven
-    # byte for byte by tests/test_sitl_fast_xh430.py); False: devices/xh430.py on an Rs485Bus
-    fast_servos: bool = True
     # the World's plant (None: params.toml's); the firmware keeps its compiled-in nominal vehicle
     plant_params: _params.Params | None = None
     # camera faults of the marker camera model (ah_sens_camera): frames lost / the marker's z axis flipped
@@ -130,7 +110,7 @@ class SitlConfig:
     # the two XH430s at power-on: "configured" (IDs 1 and 2 at the firmware's bus rate, Baud
     # Rate code 6 = 4 Mbps, as `aerohook servo setup` leaves them) or "factory" (both ID 1 at
     # 57,600 bps, out of the box: the firmware's boot probe finds and reports them). A servo
-    # hears the bus only at its own rate (devices/xh430_line.py)
+    # hears the bus only at its own rate (firmware/hostlib/chips/sim_fast_xh430.cpp)
     servo_start: str = "configured"
 
 
@@ -199,51 +179,30 @@ class Sitl(PythonStep):
         self.throttle = np.zeros(4)
         self.joint_current = np.zeros(2)
         self.truth: Truth = self.world.truth()
-        # ---- chips (the I2C address plan of docs/sensors.md, all on Wire)
-        self.bus = I2cBus()
-        self.fast = FastImuChips(path) if c.fast_chips else None
-        if self.fast is None:
-            self.lsm = self.bus.attach(Lsm6dsox(ADDR["lsm"]))
-            self.mpu = self.bus.attach(Mpu6050(ADDR["mpu"]))
-        else:  # views of the C++ chips (regs, ptr, bypass) in their place
-            self.lsm, self.mpu = self.fast.lsm, self.fast.mpu
-        self.lis = self.bus.attach(Lis3mdl(ADDR["lis"])) if self.fast is None else self.fast.lis
-        self._fast_baro = FastBaros(path) if c.fast_baro else None
-        if self._fast_baro is None:
-            self.bmp388 = self.bus.attach(Bmp388(ADDR["bmp388"]))
-            self.bmp180 = self.bus.attach(Bmp180(ADDR["bmp180"]))
-        else:  # views of the C++ chips in their place
-            self.bmp388, self.bmp180 = self._fast_baro.bmp388, self._fast_baro.bmp180
-        mpu = self.mpu
-        if self.fast is None:
-            self.hmc = self.bus.attach(Hmc5883l(ADDR["hmc"]), gate=lambda: mpu.bypass)
-        else:  # the C++ HMC5883L is gated by the C++ MPU6050's bypass itself
-            self.hmc = self.fast.hmc
+        # ---- chips: the C++ register models of firmware/hostlib/chips on this board's Wire (the
+        # I2C address plan of docs/sensors.md); the HMC5883L answers only behind the MPU6050's bypass
+        self.bus = I2cBus()  # what no C++ chip owns goes to this (empty) bus: not acknowledged
+        self._hal = HalCallback(self.ffi, self.lib, [self.bus])  # Wire (port 0) only
+        self.raise_pending = self._hal.raise_pending
+        self.fast = FastImuChips(path)  # after the callback, which hands every address back to Python
+        self.fast.enable(ADDR["lsm"], ADDR["mpu"])
+        self.fast.enable_mags(ADDR["lis"], ADDR["hmc"])
+        self.lsm, self.mpu, self.lis, self.hmc = self.fast.lsm, self.fast.mpu, self.fast.lis, self.fast.hmc
+        self._fast_baro = FastBaros(path)
+        self._fast_baro.enable(ADDR["bmp388"], ADDR["bmp180"])
+        self.bmp388, self.bmp180 = self._fast_baro.bmp388, self._fast_baro.bmp180
         starts = {"configured": ((1, 2), _BUS_BAUD_CODE), "factory": ((1, 1), 1)}
         if c.servo_start not in starts:
             raise ValueError(f"servo_start must be one of {sorted(starts)}, got {c.servo_start!r}")
         servo_ids, baud_code = starts[c.servo_start]
-        if c.fast_servos:  # .servos: views of the C++ servos (table, get, current_command, ...)
-            self.servos = FastServos(servo_ids, path=path)
-            self._exchange_raw = self.servos.exchange_raw
-            self._servo_current = self.servos.lib.ah_fast_dxl_current
-        else:
-            self.servos = Rs485Bus([XH430(i) for i in servo_ids])
-            self._exchange_raw = None
+        # .servos: the C++ chain (table, get, current_command, ...), exchanged once per step
+        self.servos = FastServos(servo_ids, path=path)
+        self._exchange_raw = self.servos.exchange_raw
+        self._servo_current = self.servos.lib.ah_fast_dxl_current
         for s in self.servos.servos:
-            s.table[8] = baud_code
-        self._line = Xh430Line(self.servos.servos)
-        self.escs = [EscSim() for _ in range(4)]
-        self._fast_esc = FastEscs(self.escs, path) if c.fast_esc else None
-        if self._fast_esc is not None:  # views of the C++ decoders (armed, rejected, throttle()) in their place
-            self.escs = self._fast_esc.escs
-        self._hal = HalCallback(self.ffi, self.lib, [self.bus])  # Wire (port 0) only
-        self.raise_pending = self._hal.raise_pending
-        if self.fast is not None:  # after the callback (which hands every address back to Python)
-            self.fast.enable(ADDR["lsm"], ADDR["mpu"])
-            self.fast.enable_mags(ADDR["lis"], ADDR["hmc"])
-        if self._fast_baro is not None:
-            self._fast_baro.enable(ADDR["bmp388"], ADDR["bmp180"])
+            s.table[8] = baud_code  # Baud Rate (8)
+        self._fast_esc = FastEscs(path=path)  # the four ESC input decoders, one C++ call per step
+        self.escs = self._fast_esc.escs
         self.lib.ah_sim_i2c_clear_faults()
         self.lib.ah_sim_i2c_reset_counters()  # the buses outlive a Sitl in this process
         for port in range(3):

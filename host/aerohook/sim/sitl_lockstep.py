@@ -10,8 +10,8 @@ of standard normals, so a run gives the same flight either way. What the firmwar
 comes back as byte chunks stamped with their step's time, handed to ``on_tx`` and the
 ground-station parser after the span, as the Python step does after each step.
 
-Configurations that need Python inside the step (the Python register simulators, the
-camera fault model, a signing ground station) are left to the Python step.
+Configurations that need Python inside the step (the camera fault model, a signing
+ground station) are left to the Python step.
 """
 from __future__ import annotations
 
@@ -86,8 +86,7 @@ class Lockstep:
         self._noise: np.ndarray | None = None   # the Sitl's noise array the pointer below points into
         self._noise_ptr: Any = None
         self._run = s.lib.ah_lockstep_run
-        self.fast = (c.fast_chips and c.fast_baro and c.fast_esc and c.fast_servos
-                     and s._exchange_raw is not None and s._cam is None)
+        self.fast = s._cam is None  # the camera fault model runs in Python
 
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""

@@ -1,8 +1,9 @@
 """The Python lockstep step of ``aerohook.sim.sitl.Sitl`` (a mixin of it): what the compiled
 stepper (sitl_lockstep, firmware/hostlib/capi/lockstep_api.cpp) does, kept for the
-configurations it does not cover (the Python register simulators, the camera fault
-model, a signing ground station, a replaced servo exchange) and as the reference its
-tests compare it with, step for step and byte for byte.
+configurations it does not cover (the camera fault model, a camera latency, a signing
+ground station, a scenario hook replacing a per-step method) and as the reference its
+tests compare it with, step for step and byte for byte. The chips are the C++ register
+models of firmware/hostlib/chips either way.
 """
 from __future__ import annotations
 
@@ -82,12 +83,8 @@ class PythonStep:
         f = (sf[0] + nx + ba[0], sf[1] + ny + ba[1], sf[2] + nz + ba[2])
         nx, ny, nz = self._gauss3(c.gyro_sigma)
         w = (om[0] + nx + bg[0], om[1] + ny + bg[1], om[2] + nz + bg[2])
-        if self.fast is not None:  # one C call for both chips
-            if self.fast.set_truth_raw(*f, *w):
-                raise ValueError(f"specific_force and rate must be finite, got {f!r}, {w!r}")
-        else:
-            self.lsm.set_truth(specific_force=f, rate=w)
-            self.mpu.set_truth(specific_force=f, rate=w)
+        if self.fast.set_truth_raw(*f, *w):  # one C call for both chips
+            raise ValueError(f"specific_force and rate must be finite, got {f!r}, {w!r}")
         self._set_slow_chips(tr)
 
     def _set_slow_chips(self, tr: Truth) -> None:
@@ -98,20 +95,12 @@ class PythonStep:
             hi = c.mag_hard_iron
             if hi != (0.0, 0.0, 0.0):
                 m_B = (m_B[0] + hi[0], m_B[1] + hi[1], m_B[2] + hi[2])
-            if self.fast is not None:
-                if self.fast.set_field_raw(*m_B):
-                    raise ValueError(f"field must be finite, got {m_B!r}")
-            else:
-                self.lis.set_truth(field=m_B)
-                self.hmc.set_truth(field=m_B)
+            if self.fast.set_field_raw(*m_B):
+                raise ValueError(f"field must be finite, got {m_B!r}")
             h = tr.xi[2]
             p = P0_PA * (1.0 - 2.25577e-5 * h) ** 5.25588
-            if self._fast_baro is not None:  # one C call for both
-                if self._fast_baro.set_truth_raw(p, 25.0):
-                    raise ValueError(f"pressure must be finite, got {p!r}")
-            else:
-                self.bmp388.set_truth(pressure_pa=p, temp_c=25.0)
-                self.bmp180.set_truth(pressure_pa=p, temp_c=25.0)
+            if self._fast_baro.set_truth_raw(p, 25.0):  # one C call for both
+                raise ValueError(f"pressure must be finite, got {p!r}")
 
     def _camera(self, tr: Truth) -> None:
         c = self.cfg
@@ -189,22 +178,11 @@ class PythonStep:
         self.send(LINK_USB, m.pack(self.gcs))
 
     def _exchange_dxl(self) -> None:
-        if self._exchange_raw is not None:  # all of the below in C++
-            xi, nu = self.truth.xi, self.truth.nu
-            if self._exchange_raw(xi[7], xi[8], nu[6], nu[7], self.t_us * 1e-6) < 0:
-                self.servos.exchange((xi[7], xi[8]), (nu[6], nu[7]), self.t_us * 1e-6)  # raises, saying why
-            return
-        n = self.lib.ah_app_dxl_take_wire(self._tx, 1 << 17)
-        if not n:
-            return
-        sent = bytes(self.ffi.buffer(self._tx, n))
-        tr = self.truth
-        for s, k in zip(self.servos.servos, range(2)):
-            s.set_joint(float(tr.xi[7 + k]), float(tr.nu[6 + k]), time_s=self.t_us * 1e-6)
-        baud = self.lib.ah_app_dxl_baud()
-        now = self.lib.ah_sim_time_us()
-        for start, data in self._line.transmit(sent, baud):
-            self.lib.ah_app_dxl_push_rx(data, len(data), (now + int(start)) & 0xFFFFFFFF)
+        """The servos answer the firmware's RS485 wire: set_joint, transmit at the UART's rate,
+        replies pushed back at their start times, all in one C++ call."""
+        xi, nu = self.truth.xi, self.truth.nu
+        if self._exchange_raw(xi[7], xi[8], nu[6], nu[7], self.t_us * 1e-6) < 0:
+            self.servos.exchange((xi[7], xi[8]), (nu[6], nu[7]), self.t_us * 1e-6)  # raises, saying why
 
     def _drain_links(self) -> None:
         for link in (LINK_USB, LINK_COMPANION):
@@ -241,21 +219,11 @@ class PythonStep:
         self._drain_links()
         # actuators: PWM pins -> ESC input decoders; servo goal current -> joint current
         t_s = self.t_us * 1e-6
-        pulse_us = self.lib.ah_app_pwm_pulse_us
         throttle = self.throttle
-        if self._fast_esc is not None:
-            throttle[:] = self._fast_esc.step(t_s)
-        else:
-            for k, esc in enumerate(self.escs):
-                esc.pulse(float(pulse_us(k)), t_s)
-                throttle[k] = esc.throttle()
+        throttle[:] = self._fast_esc.step(t_s)
         current = self.joint_current
-        if self._exchange_raw is not None:
-            cur = self._servo_current
-            current[0], current[1] = cur(0), cur(1)
-        else:
-            for k, s in enumerate(self.servos.servos):
-                current[k] = s.current_command()
+        cur = self._servo_current
+        current[0], current[1] = cur(0), cur(1)
         self.truth = self.world.step(c.dt_us * 1e-6, throttle, current, battery_v=c.battery_v)
         self.t_us += c.dt_us
         self._steps += 1

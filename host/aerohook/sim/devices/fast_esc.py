@@ -1,22 +1,42 @@
-"""The C++ fast path of the ESC input simulator (firmware/hostlib/chips/sim_fast_esc.cpp): the
-four ESCs decode the firmware's PWM pins in one call per lockstep step. ``esc.EscSim``
-remains the reference (tests/test_sitl_fast_chips.py compares every decision)."""
+"""The ESC input model (firmware/hostlib/chips/sim_fast_esc.cpp), driven from Python: the
+four ESCs decode the firmware's PWM pins the way a hobby ESC does, in one call per
+lockstep step.
+
+- throttle [%] = (pulse - min) / (max - min) * 100, clamped to [0, 100] (pulse = 1000 +
+  10 u us for standard PWM; OneShot125 is the same at one eighth of the width);
+- arming: silent until a low-throttle pulse (below ``arm_below_pct``) has been seen
+  continuously for ``arm_time_s``: a high pulse at power-up never spins the motor;
+- pulses outside ``accept_us`` are noise (counted in ``rejected``); ``signal_timeout_s``
+  without a valid pulse disarms the ESC.
+"""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 from ...fw import fwlib
-from .esc import EscSim
 
-__all__ = ["CDEF", "FastEscs", "FastEscView"]
+__all__ = ["CDEF", "EscConfig", "FastEscs", "FastEscView"]
+
+
+@dataclass(frozen=True)
+class EscConfig:
+    """One ESC's input decoder settings (a BLHeli-style hobby ESC's defaults)."""
+    pulse_min_us: float = 1000.0
+    pulse_max_us: float = 2000.0
+    oneshot125: bool = False
+    arm_time_s: float = 0.5
+    arm_below_pct: float = 2.0
+    signal_timeout_s: float = 0.1
+    accept_us: tuple[float, float] = (800.0, 2200.0)  # in PWM units; divided by 8 for OneShot125
 
 # the C surface, read from the header the library is compiled with
 CDEF = fwlib.header_cdef("sim_fast_esc.h")
 
 
 class FastEscView:
-    """One C++ ESC seen like an EscSim: pulse, check-free throttle(), armed, rejected."""
+    """One C++ ESC: pulse, throttle() (0 unless armed), armed, rejected."""
 
     def __init__(self, lib, ch: int) -> None:
         self._lib, self.ch = lib, ch
@@ -37,11 +57,11 @@ class FastEscView:
 
 
 class FastEscs:
-    """The four C++ ESC decoders, configured like the given EscSims (default: EscSim())."""
+    """The four C++ ESC decoders, with the given settings (default: EscConfig())."""
 
-    def __init__(self, configs: list[EscSim] | None = None, path: str | Path | None = None) -> None:
+    def __init__(self, configs: list[EscConfig] | None = None, path: str | Path | None = None) -> None:
         self.ffi, self.lib = fwlib.load(CDEF, path)
-        configs = configs or [EscSim() for _ in range(4)]
+        configs = configs or [EscConfig() for _ in range(4)]
         if len(configs) != 4:
             raise ValueError("four ESC configurations expected")
         for ch, e in enumerate(configs):
