@@ -390,11 +390,13 @@ public:
     static constexpr uint8_t CALIB = 0xAA, CHIP_ID = 0xD0, VERSION = 0xD1, SOFT_RESET = 0xE0, CTRL_MEAS = 0xF4,
                              OUT_MSB = 0xF6;
     BaroTruth truth;
+    int64_t raw_ut = -1, raw_up = -1;  // >= 0: the conversions give these codes (a datasheet example)
 
-    void reset()  // Bmp180.__init__
+    void reset()
     {
         calib = Bmp180Calib();
         truth = BaroTruth();
+        raw_ut = raw_up = -1;
         restart();
         power_on();
     }
@@ -437,14 +439,14 @@ private:
         if (!converting || now_us < conv_done_at) return true;
         converting = false;
         regs[CTRL_MEAS] &= 0xDF;  // SCO back to 0
-        const int64_t ut = calib.raw_temperature(truth.temp_c);
+        const int64_t ut = raw_ut >= 0 ? raw_ut : calib.raw_temperature(truth.temp_c);
         if (conv_temp) {
             regs[OUT_MSB] = static_cast<uint8_t>(ut >> 8);
             regs[OUT_MSB + 1] = static_cast<uint8_t>(ut & 0xFF);
             return true;
         }
-        int64_t up;
-        if (!calib.raw_pressure(truth.pressure_pa, ut, conv_oss, up)) return false;
+        int64_t up = raw_up;
+        if (raw_up < 0 && !calib.raw_pressure(truth.pressure_pa, ut, conv_oss, up)) return false;
         const int64_t v = up << (8 - conv_oss);
         regs[OUT_MSB] = static_cast<uint8_t>((v >> 16) & 0xFF);
         regs[OUT_MSB + 1] = static_cast<uint8_t>((v >> 8) & 0xFF);
@@ -555,6 +557,29 @@ int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_
 {
     if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
     return fast::direct_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx));
+}
+
+int ah_fast_baro_power_on(int which)
+{
+    if (which == AH_FAST_BMP388) baros().bmp388.reset();
+    else if (which == AH_FAST_BMP180) baros().bmp180.reset();
+    else return -1;
+    return 0;
+}
+
+int ah_fast_baro_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n)
+{
+    if (which == AH_FAST_BMP388) return fast::poke_regs(baros().bmp388, reg, data, n);
+    if (which == AH_FAST_BMP180) return fast::poke_regs(baros().bmp180, reg, data, n);
+    return -1;
+}
+
+int ah_fast_bmp180_raw_override(int64_t ut, int64_t up)
+{
+    if (ut > 0xFFFF || up > 0x7FFFF) return -1;
+    baros().bmp180.raw_ut = ut < 0 ? -1 : ut;
+    baros().bmp180.raw_up = up < 0 ? -1 : up;
+    return 0;
 }
 
 int ah_fast_baro_regs(int which, uint8_t *out)

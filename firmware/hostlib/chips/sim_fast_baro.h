@@ -34,6 +34,15 @@ int ah_fast_baro_truth(int which, double *out);
 int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
                           uint16_t nrx);
 
+/* One chip back to power-on with default truth (its bus address kept), and raw bytes into its
+ * register file from reg on; -1 when which is unknown or the bytes run past 0xFF. */
+int ah_fast_baro_power_on(int which);
+int ah_fast_baro_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n);
+
+/* The BMP180's conversions give these raw codes instead of the truth's (UT 16 bits, UP 19
+ * bits: a datasheet example through the driver); a negative value goes back to the truth. */
+int ah_fast_bmp180_raw_override(int64_t ut, int64_t up);
+
 /* The register file (256 bytes into out); returns the register pointer, -1 when which
  * is unknown. */
 int ah_fast_baro_regs(int which, uint8_t *out);

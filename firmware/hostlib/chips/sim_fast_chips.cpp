@@ -1,10 +1,9 @@
-// sim_fast_chips.cpp — C++ register models of the two IMUs the firmware reads on every
-// pass (LSM6DSOX, MPU6050), answering the sim I2C bus directly so that the lockstep SITL
-// pays no Python callback per transfer. They are fast paths of the
-// Python simulators host/aerohook/sim/devices/{lsm6dsox,mpu6050,i2c_bus,_odr}.py, which
-// stay THE reference: every rule below is that code's rule, evaluated in the same
-// floating-point order, and tests/test_sitl_fast_chips.py compares every byte read back.
-// Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
+// sim_fast_chips.cpp — C++ register models of the IMUs (LSM6DSOX datasheet 9; MPU-6000/6050
+// register map 4) and magnetometers (LIS3MDL datasheet 7; HMC5883L datasheet, register
+// descriptions) on the sim I2C bus, answering it directly so that the lockstep SITL pays no
+// Python callback per transfer. tests/firmware/hostlib/test_chip_*_datasheet.py hold them to
+// the datasheets' register tables and the firmware drivers. Host-only (firmware/hostlib):
+// one of each chip per simulation instance, no heap.
 #include "sim_fast_chips.h"
 
 #include <cmath>
@@ -19,57 +18,14 @@ namespace ah::sim {
 namespace {
 
 using fast::kOff;
+using fast::OdrClock;
+using fast::put_be;
+using fast::put_le;
+using fast::quantize;
 using fast::RegisterDevice;
 
 constexpr double kG0 = 9.80665;
 constexpr double kPi = 3.141592653589793;  // math.pi
-
-// _odr.OdrClock: a sample is due every 1/odr s; missed periods are dropped
-struct OdrClock {
-    bool started = false;  // Python: next_us is not None
-    double next_us = 0.0;
-    bool due(uint32_t now_us, double odr_hz)
-    {
-        if (odr_hz <= 0.0) {
-            started = false;
-            return false;
-        }
-        const double period = 1e6 / odr_hz;
-        const double now = static_cast<double>(now_us);
-        if (!started) {
-            started = true;
-            next_us = now + period;
-            return false;
-        }
-        if (now < next_us) return false;
-        next_us += period * (std::floor((now - next_us) / period) + 1.0);
-        return true;
-    }
-};
-
-// i2c_bus.quantize: round half to even (Python round, nearbyint in the default mode)
-// and saturate. The reference refuses a non-finite quotient, which finite truth only
-// gives beyond 1e300; here such a value saturates.
-int16_t quantize(double value, double lsb)
-{
-    const double q = std::nearbyint(value / lsb);
-    if (std::isnan(q)) return 0;
-    return q < -32768.0 ? int16_t(-32768) : q > 32767.0 ? int16_t(32767) : static_cast<int16_t>(q);
-}
-
-void put_le(uint8_t *p, int16_t v)
-{
-    const uint16_t u = static_cast<uint16_t>(v);
-    p[0] = static_cast<uint8_t>(u & 0xFF);
-    p[1] = static_cast<uint8_t>(u >> 8);
-}
-
-void put_be(uint8_t *p, int16_t v)
-{
-    const uint16_t u = static_cast<uint16_t>(v);
-    p[0] = static_cast<uint8_t>(u >> 8);
-    p[1] = static_cast<uint8_t>(u & 0xFF);
-}
 
 struct Truth {
     double f[3] = {0.0, 0.0, kG0};  // specific force [m/s^2], chip frame
@@ -551,6 +507,29 @@ int ah_fast_mag_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t
     if (which == 2) chips().lis.transfer(now_us, tx, ntx, rx, nrx);
     else chips().hmc.transfer(now_us, tx, ntx, rx, nrx);
     return 0;
+}
+
+// One chip (0..3) back to power-on with default truth, its bus address kept; raw bytes into its
+// register file. -1 when which is unknown (or the bytes run past the file).
+int ah_fast_chip_power_on(int which)
+{
+    switch (which) {
+    case 0: chips().lsm.reset(); return 0;
+    case 1: chips().mpu.reset(); return 0;
+    case 2: chips().lis.reset(); return 0;
+    case 3: chips().hmc.reset(); return 0;
+    default: return -1;
+    }
+}
+int ah_fast_chip_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n)
+{
+    switch (which) {
+    case 0: return fast::poke_regs(chips().lsm, reg, data, n);
+    case 1: return fast::poke_regs(chips().mpu, reg, data, n);
+    case 2: return fast::poke_regs(chips().lis, reg, data, n);
+    case 3: return fast::poke_regs(chips().hmc, reg, data, n);
+    default: return -1;
+    }
 }
 
 // MPU6050 INT_PIN_CFG.I2C_BYPASS_EN and not USER_CTRL.I2C_MST_EN: the GY-87 magnetometer

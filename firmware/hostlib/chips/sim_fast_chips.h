@@ -33,6 +33,11 @@ int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_
  * pointer, -1 when which is unknown. */
 int ah_fast_chip_regs(int which, uint8_t *out);
 
+/* One chip (0..3) back to power-on with default truth (its bus address kept), and raw bytes
+ * into its register file from reg on; -1 when which is unknown or the bytes run past 0xFF. */
+int ah_fast_chip_power_on(int which);
+int ah_fast_chip_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n);
+
 /* MPU6050 INT_PIN_CFG.I2C_BYPASS_EN and not USER_CTRL.I2C_MST_EN: the GY-87
  * magnetometer is on the host bus. */
 int ah_fast_mpu_bypass(void);

@@ -1,10 +1,11 @@
-// sim_fast_common.h — what the C++ register-chip fast paths (sim_fast_chips.cpp,
-// sim_fast_baro.cpp) share: the register-file device of the Python simulators
-// (host/aerohook/sim/devices/i2c_bus.py, RegisterDevice) and the glue between the chips,
-// the sim I2C bus and their extern "C" surfaces. Host-only (firmware/hostlib), C++, not
+// sim_fast_common.h — what the C++ register-chip models (sim_fast_chips.cpp, sim_fast_baro.cpp,
+// sim_fast_qmc.cpp) share: the register-file device (a register pointer set by the first byte
+// written, the output data rate clock, the output codes) and the glue between the chips, the
+// sim I2C bus and their extern "C" surfaces. Host-only (firmware/hostlib), C++, not
 // part of any C surface: Python never reads this header. No heap, no state of its own.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -13,6 +14,53 @@
 namespace ah::sim::fast {
 
 constexpr uint8_t kOff = 0xFF;  // a chip's bus address when it is off the bus (the callback answers)
+
+// A chip's output data rate: a sample is due every 1/odr s from the first access at that
+// rate on; missed periods are dropped (the data registers hold the latest sample)
+struct OdrClock {
+    bool started = false;
+    double next_us = 0.0;
+    bool due(uint32_t now_us, double odr_hz)
+    {
+        if (odr_hz <= 0.0) {
+            started = false;
+            return false;
+        }
+        const double period = 1e6 / odr_hz;
+        const double now = static_cast<double>(now_us);
+        if (!started) {
+            started = true;
+            next_us = now + period;
+            return false;
+        }
+        if (now < next_us) return false;
+        next_us += period * (std::floor((now - next_us) / period) + 1.0);
+        return true;
+    }
+};
+
+// A physical value to its nearest 16-bit output code of step lsb (round half to even,
+// nearbyint in the default mode), saturated at the two's-complement limits.
+inline int16_t quantize(double value, double lsb)
+{
+    const double q = std::nearbyint(value / lsb);
+    if (std::isnan(q)) return 0;
+    return q < -32768.0 ? int16_t(-32768) : q > 32767.0 ? int16_t(32767) : static_cast<int16_t>(q);
+}
+
+inline void put_le(uint8_t *p, int16_t v)
+{
+    const uint16_t u = static_cast<uint16_t>(v);
+    p[0] = static_cast<uint8_t>(u & 0xFF);
+    p[1] = static_cast<uint8_t>(u >> 8);
+}
+
+inline void put_be(uint8_t *p, int16_t v)
+{
+    const uint16_t u = static_cast<uint16_t>(v);
+    p[0] = static_cast<uint8_t>(u >> 8);
+    p[1] = static_cast<uint8_t>(u & 0xFF);
+}
 
 // i2c_bus.RegisterDevice: a 256-byte register file, a register pointer and the transfer.
 // Chip (CRTP, a friend) brings tick, write_register and read_block, and may hide
@@ -100,6 +148,16 @@ int copy_regs(const Chip &chip, uint8_t *out)
 {
     std::memcpy(out, chip.regs, sizeof chip.regs);
     return chip.ptr;
+}
+
+// Raw bytes into a chip's register file from reg on (a test's stand-in for a different part or
+// a corrupted register); -1 past the end of the file.
+template <class Chip>
+int poke_regs(Chip &chip, uint8_t reg, const uint8_t *data, uint16_t n)
+{
+    if ((n && !data) || reg + n > 256) return -1;
+    if (n) std::memcpy(&chip.regs[reg], data, n);
+    return 0;
 }
 
 }  // namespace ah::sim::fast

@@ -7,8 +7,6 @@ import numpy as np
 import pytest
 
 from aerohook.fw.sensors import Fault, I2cStatus, Kind
-from aerohook.sim.devices.bmp180 import Bmp180
-from aerohook.sim.devices.lsm6dsox import Lsm6dsox
 from helpers.drivers_sim import fw, run  # noqa: F401  (fixture)
 
 TIMEOUT_US = 800
@@ -17,7 +15,7 @@ G0 = 9.80665
 
 
 def test_hal_error_codes_and_their_cost(fw):
-    fw.buses[0].attach(Lsm6dsox(0x6A))
+    fw.buses[0].attach(fw.chips.lsm)
     t0 = fw.now_us
     assert fw.transfer(0, 0x55, b"\x0f", 1)[0] == I2cStatus.NAK  # nobody there
     assert fw.now_us - t0 < 50
@@ -40,7 +38,7 @@ def test_hal_error_codes_and_their_cost(fw):
 
 @pytest.mark.parametrize("fault", [Fault.NAK, Fault.VANISH, Fault.TIMEOUT, Fault.STUCK_SDA_HARD])
 def test_imu_driver_unhealthy_within_10ms_and_recovers(fw, fault):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
+    chip = fw.buses[0].attach(fw.chips.lsm)
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A, timeout_us=TIMEOUT_US, retry_us=20_000)
     assert drv.begin()
     chip.set_truth(specific_force=[0.5, -0.25, G0])
@@ -71,7 +69,7 @@ def test_imu_driver_unhealthy_within_10ms_and_recovers(fw, fault):
 
 
 def test_stuck_sda_is_clocked_free_by_the_driver(fw):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
+    chip = fw.buses[0].attach(fw.chips.lsm)
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A, timeout_us=TIMEOUT_US)
     assert drv.begin()
     run(fw, drv, 5000)
@@ -89,7 +87,7 @@ def test_stuck_sda_is_clocked_free_by_the_driver(fw):
 
 def test_device_power_cycled_away_and_back_is_reconfigured(fw):
     bus = fw.buses[0]
-    bus.attach(Lsm6dsox(0x6A))
+    bus.attach(fw.chips.lsm)
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A, odr_code=10, accel_range_g=4)
     assert drv.begin()
     run(fw, drv, 5000)
@@ -98,7 +96,8 @@ def test_device_power_cycled_away_and_back_is_reconfigured(fw):
     while drv.health().healthy:
         run(fw, drv, 1)
     assert fw.now_us - t0 < 10_000
-    fresh = bus.attach(Lsm6dsox(0x6A))  # back with power-on defaults
+    fresh = bus.attach(fw.chips.lsm)  # back with power-on defaults
+    fresh.power_on()
     assert fresh.regs[0x10] == 0
     run(fw, drv, 30_000)
     assert drv.health().healthy
@@ -106,7 +105,7 @@ def test_device_power_cycled_away_and_back_is_reconfigured(fw):
 
 
 def test_barometer_vanishing_mid_conversion(fw):
-    chip = fw.buses[0].attach(Bmp180(0x77))
+    chip = fw.buses[0].attach(fw.chips.bmp180)
     drv = fw.driver(Kind.BMP180, 0, 0x77, oss=3, timeout_us=TIMEOUT_US, retry_us=20_000)
     assert drv.begin()
     run(fw, drv, 12_000)  # inside the first pressure conversion
@@ -123,20 +122,17 @@ def test_barometer_vanishing_mid_conversion(fw):
 
 
 SIMS = {
-    Kind.LSM6DSOX: ("lsm6dsox", "Lsm6dsox", 0x6A), Kind.MPU6050: ("mpu6050", "Mpu6050", 0x68),
-    Kind.LIS3MDL: ("lis3mdl", "Lis3mdl", 0x1C), Kind.HMC5883L: ("hmc5883l", "Hmc5883l", 0x1E),
-    Kind.QMC5883L: ("qmc5883l", "Qmc5883l", 0x0D), Kind.BMP388: ("bmp388", "Bmp388", 0x76),
-    Kind.BMP180: ("bmp180", "Bmp180", 0x77),
+    Kind.LSM6DSOX: ("lsm", 0x6A), Kind.MPU6050: ("mpu", 0x68), Kind.LIS3MDL: ("lis", 0x1C),
+    Kind.HMC5883L: ("hmc", 0x1E), Kind.QMC5883L: ("qmc", 0x0D), Kind.BMP388: ("bmp388", 0x76),
+    Kind.BMP180: ("bmp180", 0x77),
 }
 
 
 @pytest.mark.parametrize("kind", sorted(SIMS))
 @pytest.mark.parametrize("fault", [Fault.VANISH, Fault.NAK])
 def test_every_driver_reports_a_lost_device_within_10ms_and_recovers(fw, kind, fault):
-    import importlib
-    module, cls, addr = SIMS[kind]
-    chip_cls = getattr(importlib.import_module(f"aerohook.sim.devices.{module}"), cls)
-    fw.buses[0].attach(chip_cls(addr))
+    name, addr = SIMS[kind]
+    fw.buses[0].attach(getattr(fw.chips, name))
     drv = fw.driver(kind, 0, addr, timeout_us=TIMEOUT_US, retry_us=20_000)
     assert drv.begin()
     run(fw, drv, 100_000)  # the slowest (BMP180 oss 3) completes samples
@@ -159,7 +155,7 @@ def test_every_driver_reports_a_lost_device_within_10ms_and_recovers(fw, kind, f
 
 
 def test_bad_truth_is_refused_and_simulator_errors_surface(fw):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
+    chip = fw.buses[0].attach(fw.chips.lsm)
     with pytest.raises(ValueError):
         chip.set_truth(specific_force=[0.0, float("nan"), 9.8])
     with pytest.raises(ValueError):

@@ -8,13 +8,6 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook.fw.sensors import Fault, Kind
-from aerohook.sim.devices.bmp180 import Bmp180
-from aerohook.sim.devices.bmp388 import Bmp388
-from aerohook.sim.devices.hmc5883l import Hmc5883l
-from aerohook.sim.devices.lis3mdl import Lis3mdl
-from aerohook.sim.devices.lsm6dsox import Lsm6dsox
-from aerohook.sim.devices.mpu6050 import Mpu6050
-from aerohook.sim.devices.qmc5883l import Qmc5883l
 from helpers.drivers_sim import fw  # noqa: F401  (fixture)
 
 G0 = 9.80665
@@ -23,13 +16,13 @@ R_LSM = Rotation.from_euler("z", 90, degrees=True)          # chip x -> body y
 R_MPU = Rotation.from_euler("xyz", [180, 0, -90], degrees=True)
 
 
-def _rig(fw, gy87_mag=Hmc5883l):
+def _rig(fw, gy87_mag: str = "hmc"):
     """The address plan of docs/sensors.md, everything on Wire."""
     bus = fw.buses[0]
-    chips = {"lsm": bus.attach(Lsm6dsox(0x6A)), "mpu": bus.attach(Mpu6050(0x68)), "lis": bus.attach(Lis3mdl(0x1C)),
-             "bmp388": bus.attach(Bmp388(0x76)), "bmp180": bus.attach(Bmp180(0x77))}
+    chips = {"lsm": bus.attach(fw.chips.lsm), "mpu": bus.attach(fw.chips.mpu), "lis": bus.attach(fw.chips.lis),
+             "bmp388": bus.attach(fw.chips.bmp388), "bmp180": bus.attach(fw.chips.bmp180)}
     mpu = chips["mpu"]
-    chips["mag"] = bus.attach(gy87_mag(), gate=lambda: mpu.bypass)
+    chips["mag"] = bus.attach(getattr(fw.chips, gy87_mag), gate=lambda: mpu.bypass)
     fw.hub_setup(R_lsm=R_LSM.as_matrix(), R_mpu=R_MPU.as_matrix(), return_hold_us=50_000)
     return chips
 
@@ -94,7 +87,7 @@ def test_imu_failover_within_10ms_is_reported_and_undone(fw, fault):
 
 
 def test_qmc_clone_is_detected_and_backs_up_the_lis3mdl(fw):
-    chips = _rig(fw, gy87_mag=Qmc5883l)
+    chips = _rig(fw, gy87_mag="qmc")
     b = np.array([2.1e-5, -0.4e-5, -4.3e-5])
     chips["lis"].set_truth(field=b)
     chips["mag"].set_truth(field=b)

@@ -10,9 +10,6 @@ import numpy as np
 import pytest
 
 from aerohook.fw.sensors import Kind
-from aerohook.sim.devices.lsm6dsox import Lsm6dsox
-from aerohook.sim.devices.mpu6050 import Mpu6050
-from aerohook.sim.devices.hmc5883l import Hmc5883l
 from helpers.drivers_sim import fw, run  # noqa: F401  (fixture)
 
 G0 = 9.80665
@@ -33,7 +30,7 @@ def _truths(rng, accel_range_g, gyro_range_dps, n=5):
 @pytest.mark.parametrize("odr_code,accel_g,gyro_dps", [(10, 16, 2000), (8, 2, 125), (9, 4, 250), (4, 8, 1000),
                                                        (10, 16, 500)])
 def test_lsm6dsox_configures_and_reads_within_one_lsb(fw, odr_code, accel_g, gyro_dps):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
+    chip = fw.buses[0].attach(fw.chips.lsm)
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A, odr_code=odr_code, accel_range_g=accel_g, gyro_range_dps=gyro_dps)
     assert drv.probe()
     assert drv.begin()
@@ -58,7 +55,7 @@ def test_lsm6dsox_configures_and_reads_within_one_lsb(fw, odr_code, accel_g, gyr
 
 
 def test_lsm6dsox_saturates_and_flags_it(fw):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
+    chip = fw.buses[0].attach(fw.chips.lsm)
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A, accel_range_g=2, gyro_range_dps=125)
     assert drv.begin()
     chip.set_truth(specific_force=[5 * G0, -5 * G0, 0.0], rate=[0.0, 0.0, 10.0])
@@ -72,7 +69,7 @@ def test_lsm6dsox_saturates_and_flags_it(fw):
 
 
 def test_lsm6dsox_data_ready_follows_the_odr(fw):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
+    chip = fw.buses[0].attach(fw.chips.lsm)
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A, odr_code=4, stale_us=50_000)  # 104 Hz
     assert drv.begin()
     calls = run(fw, drv, 500_000)
@@ -82,8 +79,8 @@ def test_lsm6dsox_data_ready_follows_the_odr(fw):
 
 
 def test_lsm6dsox_rejects_a_wrong_who_am_i_and_bad_config(fw):
-    chip = fw.buses[0].attach(Lsm6dsox(0x6A))
-    chip.regs[0x0F] = 0x6B
+    chip = fw.buses[0].attach(fw.chips.lsm)
+    chip.poke(0x0F, bytes([0x6B]))
     drv = fw.driver(Kind.LSM6DSOX, 0, 0x6A)
     assert not drv.probe()
     assert not drv.begin()
@@ -96,7 +93,7 @@ def test_lsm6dsox_rejects_a_wrong_who_am_i_and_bad_config(fw):
 
 @pytest.mark.parametrize("accel_g,gyro_dps", [(2, 250), (4, 500), (8, 1000), (16, 2000)])
 def test_mpu6050_configures_and_reads_within_one_lsb(fw, accel_g, gyro_dps):
-    chip = fw.buses[0].attach(Mpu6050(0x68))
+    chip = fw.buses[0].attach(fw.chips.mpu)
     drv = fw.driver(Kind.MPU6050, 0, 0x68, accel_range_g=accel_g, gyro_range_dps=gyro_dps, dlpf_cfg=1)
     assert drv.begin()
     afs, lsb_g = MPU_ACCEL[accel_g]
@@ -120,8 +117,8 @@ def test_mpu6050_configures_and_reads_within_one_lsb(fw, accel_g, gyro_dps):
 
 def test_mpu6050_bypass_exposes_the_gy87_magnetometer(fw):
     bus = fw.buses[0]
-    mpu = bus.attach(Mpu6050(0x68))
-    bus.attach(Hmc5883l(0x1E), gate=lambda: mpu.bypass)
+    mpu = bus.attach(fw.chips.mpu)
+    bus.attach(fw.chips.hmc, gate=lambda: mpu.bypass)
     st, _ = fw.transfer(0, 0x1E, bytes([0x0A]), 3)
     assert st == 1  # behind the MPU6050's aux bus: not acknowledged yet
     drv = fw.driver(Kind.MPU6050, 0, 0x68)
@@ -135,7 +132,7 @@ def test_mpu6050_bypass_exposes_the_gy87_magnetometer(fw):
 
 @pytest.mark.parametrize("smplrt_div,rate_hz", [(0, 1000), (4, 200), (9, 100)])
 def test_mpu6050_data_ready_follows_the_sample_rate_divider(fw, smplrt_div, rate_hz):
-    chip = fw.buses[0].attach(Mpu6050(0x68))
+    chip = fw.buses[0].attach(fw.chips.mpu)
     drv = fw.driver(Kind.MPU6050, 0, 0x68, smplrt_div=smplrt_div, dlpf_cfg=3)
     assert drv.begin()
     assert chip.regs[0x19] == smplrt_div and chip.regs[0x1A] & 7 == 3

@@ -6,9 +6,6 @@ import numpy as np
 import pytest
 
 from aerohook.fw.sensors import Kind
-from aerohook.sim.devices.hmc5883l import Hmc5883l
-from aerohook.sim.devices.lis3mdl import Lis3mdl
-from aerohook.sim.devices.qmc5883l import Qmc5883l
 from helpers.drivers_sim import fw  # noqa: F401  (fixture)
 
 GAUSS = 1e-4  # T
@@ -24,7 +21,7 @@ def _fields(rng, range_gauss, n=6):
 
 @pytest.mark.parametrize("range_gauss,perf", [(4, 3), (8, 2), (12, 1), (16, 0)])
 def test_lis3mdl_configures_and_reads_within_one_lsb(fw, range_gauss, perf):
-    chip = fw.buses[0].attach(Lis3mdl(0x1C))
+    chip = fw.buses[0].attach(fw.chips.lis)
     drv = fw.driver(Kind.LIS3MDL, 0, 0x1C, range_gauss=range_gauss, perf_mode=perf)
     assert drv.begin()
     fs, lsb_per_gauss = LIS_FS[range_gauss]
@@ -46,15 +43,15 @@ def test_lis3mdl_configures_and_reads_within_one_lsb(fw, range_gauss, perf):
 
 
 def test_lis3mdl_needs_subaddress_bit7_to_auto_increment(fw):
-    chip = fw.buses[0].attach(Lis3mdl(0x1C))
-    chip.regs[0x20:0x23] = bytes([0x11, 0x22, 0x33])
+    chip = fw.buses[0].attach(fw.chips.lis)
+    chip.poke(0x20, bytes([0x11, 0x22, 0x33]))
     assert fw.transfer(0, 0x1C, bytes([0x20]), 3)[1] == bytes([0x11] * 3)
     assert fw.transfer(0, 0x1C, bytes([0xA0]), 3)[1] == bytes([0x11, 0x22, 0x33])
 
 
 @pytest.mark.parametrize("gain", [0, 1, 5, 7])
 def test_hmc5883l_configures_and_reads_within_one_lsb(fw, gain):
-    chip = fw.buses[0].attach(Hmc5883l(0x1E))
+    chip = fw.buses[0].attach(fw.chips.hmc)
     drv = fw.driver(Kind.HMC5883L, 0, 0x1E, gain_code=gain, rate_code=6)
     assert drv.probe()
     assert drv.begin()
@@ -71,7 +68,7 @@ def test_hmc5883l_configures_and_reads_within_one_lsb(fw, gain):
 
 
 def test_hmc5883l_overflow_reads_minus_4096_and_is_flagged(fw):
-    chip = fw.buses[0].attach(Hmc5883l(0x1E))
+    chip = fw.buses[0].attach(fw.chips.hmc)
     drv = fw.driver(Kind.HMC5883L, 0, 0x1E, gain_code=0)
     assert drv.begin()
     chip.set_truth(field=[3 * GAUSS, 0.0, 0.1 * GAUSS])  # beyond +-0.88 Ga
@@ -84,7 +81,7 @@ def test_hmc5883l_overflow_reads_minus_4096_and_is_flagged(fw):
 
 @pytest.mark.parametrize("range_gauss", [2, 8])
 def test_qmc5883l_configures_and_reads_within_one_lsb(fw, range_gauss):
-    chip = fw.buses[0].attach(Qmc5883l(0x0D))
+    chip = fw.buses[0].attach(fw.chips.qmc)
     drv = fw.driver(Kind.QMC5883L, 0, 0x0D, range_gauss=range_gauss, odr_code=3)
     assert drv.begin()
     rng_code, lsb_per_gauss = QMC_RANGE[range_gauss]
@@ -101,9 +98,9 @@ def test_qmc5883l_configures_and_reads_within_one_lsb(fw, range_gauss):
 
 
 def test_mag_probes_tell_hmc_from_qmc(fw):
-    fw.buses[0].attach(Qmc5883l(0x0D))
+    fw.buses[0].attach(fw.chips.qmc)
     assert not fw.driver(Kind.HMC5883L, 0, 0x1E).probe()
     assert fw.driver(Kind.QMC5883L, 0, 0x0D).probe()
-    fw.buses[1].attach(Hmc5883l(0x1E))
+    fw.buses[1].attach(fw.chips.hmc)
     assert fw.driver(Kind.HMC5883L, 1, 0x1E).probe()
     assert not fw.driver(Kind.QMC5883L, 1, 0x0D).probe()

@@ -1,10 +1,9 @@
-"""The C++ fast paths of the BMP388 and BMP180 simulators (firmware/hostlib/chips/sim_fast_baro.cpp):
-register models that answer the sim I2C bus of the firmware host library directly, so the
-lockstep SITL pays no Python callback per barometer transfer.
-
-The Python simulators (``bmp388.py``, ``bmp180.py``) remain the reference;
-tests/test_sitl_fast_baro.py drives both with the same truth and register traffic and
-compares every byte. The library holds one instance of each chip (process-wide).
+"""The BMP388 and BMP180 register models (firmware/hostlib/chips/sim_fast_baro.cpp), driven
+from Python: they answer the sim I2C bus of the firmware host library directly (``enable``),
+so the lockstep SITL pays no Python callback per barometer transfer, or through a Python
+bus (their views, for the driver tests). One of each per simulation instance; their
+calibration is the datasheets' worked examples (BMP180 datasheet 3.5; the BMP388 test
+vector of tests/firmware/hostlib/test_chip_baro_datasheet.py).
 """
 from __future__ import annotations
 
@@ -22,11 +21,11 @@ BMP388, BMP180 = 0, 1  # AH_FAST_BMP388, AH_FAST_BMP180
 
 
 class FastBaroView(FastRegisterView):
-    """One C++ barometer seen like its Python simulator: ``regs``, ``ptr``, ``pressure_pa``,
-    ``temp_c``, ``set_truth(pressure_pa=, temp_c=)``, ``transfer`` (RuntimeError where the
-    reference raises: truth the compensation cannot invert, a division by zero, an overflow)."""
+    """One C++ barometer: ``regs``, ``ptr``, ``pressure_pa``, ``temp_c``,
+    ``set_truth(pressure_pa=, temp_c=)``, ``transfer`` (RuntimeError where the chip refuses:
+    truth the compensation cannot invert, a division by zero, an overflow)."""
 
-    C_TRANSFER = "ah_fast_baro_transfer"
+    C_TRANSFER, C_POKE, C_POWER_ON = "ah_fast_baro_transfer", "ah_fast_baro_poke", "ah_fast_baro_power_on"
     REFUSED_BECAUSE = "truth it cannot turn into ADC codes"
 
     def _truth(self) -> tuple[float, float]:
@@ -43,8 +42,16 @@ class FastBaroView(FastRegisterView):
     def temp_c(self) -> float:
         return self._truth()[1]
 
+    def raw_override(self, ut: int | None, up: int | None) -> None:
+        """BMP180 only: its conversions give these raw codes (UT, UP at the conversion's oss)
+        instead of the truth's, as in a datasheet example; None goes back to the truth."""
+        if self.which != BMP180:
+            raise ValueError("raw codes can be set on the BMP180 only")
+        if self._o.lib.ah_fast_bmp180_raw_override(-1 if ut is None else int(ut), -1 if up is None else int(up)):
+            raise ValueError(f"UT must fit 16 bits and UP 19: {ut!r}, {up!r}")
+
     def set_truth(self, pressure_pa: float | None = None, temp_c: float | None = None) -> None:
-        """As the reference: None keeps that value; ValueError (nothing changed) when not finite."""
+        """None keeps that value; ValueError (nothing changed) when not finite."""
         p, t = self._truth()
         if pressure_pa is not None:
             p = finite_scalar(pressure_pa, "pressure_pa")
@@ -69,7 +76,7 @@ class FastBaros(FastChipSet):
         self.set_truth_raw = self.lib.ah_fast_baros_set_truth
 
     def enable(self, addr388: int | None = 0x76, addr180: int | None = 0x77) -> None:
-        """Power-on both chips (the references' default truth); answer Wire (port 0) at these
+        """Power-on both chips (default truth); answer Wire (port 0) at these
         addresses (None: that chip stays off the bus). The IMU and magnetometer fast chips are
         asked first; the firmware library's ah_sim_i2c_set_callback turns these off again."""
         self.lib.ah_fast_baros_enable(*bus_addresses(addr388, addr180))

@@ -1,10 +1,9 @@
-"""The C++ fast paths of the LSM6DSOX and MPU6050 simulators (firmware/hostlib/
-sim_fast_chips.cpp): register models that answer the sim I2C bus of the firmware host
-library directly, so the lockstep SITL pays no Python callback per transfer.
-
-The Python simulators (``lsm6dsox.py``, ``mpu6050.py``) remain the reference;
-tests/test_sitl_fast_chips.py drives both with the same truth and register traffic and
-compares every byte. The library holds one instance of each chip (process-wide).
+"""The LSM6DSOX, MPU6050, LIS3MDL and HMC5883L register models (firmware/hostlib/chips/
+sim_fast_chips.cpp), driven from Python: they answer the sim I2C bus of the firmware host
+library directly (``enable``), so the lockstep SITL pays no Python callback per transfer,
+or through a Python bus (their views, for the driver tests). One of each chip per
+simulation instance; tests/firmware/hostlib/test_chip_*_datasheet.py hold them to the
+datasheets' register tables.
 """
 from __future__ import annotations
 
@@ -23,48 +22,65 @@ CDEF = fwlib.header_cdef("sim_fast_chips.h")
 LSM, MPU, LIS, HMC = 0, 1, 2, 3
 
 
-class FastChipView(FastRegisterView):
-    """One C++ IMU seen like its Python simulator: ``regs``, ``ptr``, ``transfer``, ``set_truth``."""
+_G0 = 9.80665
+_POWER_ON_FORCE = (0.0, 0.0, _G0)  # the models' default truth: level and at rest
+_POWER_ON_FIELD = (2e-5, 0.0, -4e-5)  # [T]
 
-    C_TRANSFER = "ah_fast_chip_transfer"
+
+class FastChipView(FastRegisterView):
+    """One C++ IMU: ``regs``, ``ptr``, ``transfer``, ``set_truth`` (what is not given is kept)."""
+
+    C_TRANSFER, C_POKE, C_POWER_ON = "ah_fast_chip_transfer", "ah_fast_chip_poke", "ah_fast_chip_power_on"
     REFUSED_BECAUSE = "a register setting without a scale"
 
     def __init__(self, owner: "FastImuChips", which: int, address: int) -> None:
         super().__init__(owner, which, address)
+        self._powered_on()
+
+    def _powered_on(self) -> None:
         self.temp_c = 25.0
+        self.specific_force, self.rate = _POWER_ON_FORCE, (0.0, 0.0, 0.0)
 
     @property
     def bypass(self) -> bool:  # MPU6050 only
         return bool(self._o.lib.ah_fast_mpu_bypass())
 
-    def set_truth(self, specific_force, rate, temp_c: float | None = None) -> None:
-        f, w = finite_vector(specific_force, "specific_force"), finite_vector(rate, "rate")
+    def set_truth(self, specific_force=None, rate=None, temp_c: float | None = None) -> None:
+        """Specific force [m/s^2], rate [rad/s] (chip frame), temperature [degC]; ValueError,
+        nothing changed, for a value that is not finite."""
+        f = self.specific_force if specific_force is None else finite_vector(specific_force, "specific_force")
+        w = self.rate if rate is None else finite_vector(rate, "rate")
         t = self.temp_c if temp_c is None else float(temp_c)
         if not math.isfinite(t):
             raise ValueError(f"temp_c must be finite, got {temp_c!r}")
         if self._o.lib.ah_fast_chip_set_truth(self.which, f, w, t) != 0:
             raise ValueError("chip truth must be finite")
-        self.temp_c = t
+        self.specific_force, self.rate, self.temp_c = f, w, t
 
 
 class FastMagView(FastRegisterView):
-    """The C++ LIS3MDL (which=LIS) or HMC5883L (which=HMC) seen like its Python simulator."""
+    """The C++ LIS3MDL (which=LIS) or HMC5883L (which=HMC)."""
 
-    C_TRANSFER = "ah_fast_mag_transfer"
+    C_TRANSFER, C_POKE, C_POWER_ON = "ah_fast_mag_transfer", "ah_fast_chip_poke", "ah_fast_chip_power_on"
 
     def __init__(self, owner: "FastImuChips", which: int, address: int) -> None:
         super().__init__(owner, which, address)
+        self._powered_on()
+
+    def _powered_on(self) -> None:
         self.temp_c = 25.0
+        self.field = _POWER_ON_FIELD
 
     def refusal(self, code: int) -> Exception:
-        return ValueError("bad transfer arguments")  # (the magnetometers never refuse: no reference error)
+        return ValueError("bad transfer arguments")  # (the magnetometers never refuse)
 
-    def set_truth(self, field, temp_c: float | None = None) -> None:
-        x, y, z = finite_vector(field, "field")
+    def set_truth(self, field=None, temp_c: float | None = None) -> None:
+        """Field [T] (chip frame), temperature [degC]; what is not given is kept."""
+        x, y, z = self.field if field is None else finite_vector(field, "field")
         t = self.temp_c if temp_c is None else float(temp_c)
         if self._o.lib.ah_fast_mag_set_truth(self.which, x, y, z, t) != 0:
             raise ValueError(f"temp_c must be finite, got {temp_c!r}")
-        self.temp_c = t
+        self.field, self.temp_c = (x, y, z), t
 
 
 class FastImuChips(FastChipSet):
@@ -88,14 +104,18 @@ class FastImuChips(FastChipSet):
         self.lib.ah_fast_chips_enable(*bus_addresses(lsm_addr, mpu_addr))
         self.lsm.placed(lsm_addr)
         self.mpu.placed(mpu_addr)
-        self.lsm.temp_c = self.mpu.temp_c = 25.0
+        self.lsm._powered_on()
+        self.mpu._powered_on()
 
     def enable_mags(self, lis_addr: int | None = 0x1C, hmc_addr: int | None = 0x1E) -> None:
         """Power-on the LIS3MDL and the HMC5883L (reachable only through the fast MPU6050's bypass)
         on Wire; after ``enable``, which takes them off the bus."""
         taken = (self.lsm.address, self.mpu.address)
         self.lib.ah_fast_mags_enable(*bus_addresses(lis_addr, hmc_addr, taken))
-        self.lis.temp_c = 25.0
+        self.lis.placed(lis_addr)
+        self.hmc.placed(hmc_addr)
+        self.lis._powered_on()
+        self.hmc._powered_on()
 
     def set_field(self, field) -> None:
         """The same field [T] into both magnetometers, one C call."""

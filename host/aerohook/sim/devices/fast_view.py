@@ -1,15 +1,18 @@
-"""What the C++ register-chip fast paths (firmware/hostlib/chips/sim_fast_chips.cpp,
-sim_fast_baro.cpp) have in common on the Python side: a set of chips in the firmware
-host library that answer Wire at addresses ``enable`` gives them, each seen like its
-Python simulator (``regs``, ``ptr``, ``transfer``), so the tests can hold one against
-the other and the SITL can put one in the other's place.
+"""What the C++ register-chip models (firmware/hostlib/chips/sim_fast_chips.cpp,
+sim_fast_baro.cpp, sim_fast_qmc.cpp) have in common on the Python side: chips in the
+selected simulation instance of the firmware host library that answer Wire at the
+addresses ``enable`` gives them, or, seen through a view (``regs``, ``ptr``, ``transfer``,
+``poke``, ``power_on``, ``write_log``), a Python bus (i2c_bus.I2cBus) on any port: the
+driver tests unplug them, gate them and break them there.
 
 The C surfaces follow one pattern: ``regs(which, out[256]) -> ptr or -1``,
-``transfer(which, now_us, tx, ntx, rx, nrx) -> 0 or a refusal code``, a refusal counter
-and an enable call taking two addresses (0xFF: off the bus).
+``transfer(which, now_us, tx, ntx, rx, nrx) -> 0 or a refusal code``, ``poke(which, reg,
+data, n)``, ``power_on(which)``, a refusal counter and an enable call taking two
+addresses (0xFF: off the bus).
 """
 from __future__ import annotations
 
+from collections import deque
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -37,7 +40,7 @@ class FastChipSet:
     """The chips of one C++ fast-path file, in the firmware host library (process-wide).
 
     A subclass names its C calls: ``C_REGS`` (register file and pointer of chip which),
-    ``C_REFUSALS`` (bus transfers refused where the reference raises) and ``WHAT`` (the
+    ``C_REFUSALS`` (bus transfers the chips refused) and ``WHAT`` (the
     chip kind, for error messages)."""
 
     C_REGS: str
@@ -58,22 +61,42 @@ class FastChipSet:
         return bytes(self.ffi.buffer(self._regs, 256)), ptr
 
     def refusals(self) -> int:
-        """Bus transfers refused where the reference raises."""
+        """Bus transfers the chips refused (NAK on data)."""
         return int(self._c_refusals())
 
 
 class FastRegisterView:
-    """One C++ register chip seen like its Python simulator (an i2c_bus.RegisterDevice):
-    ``regs``, ``ptr``, ``address``, ``transfer``. A subclass adds the truth its chip takes
-    and sets ``C_TRANSFER`` (the C call of one transfer straight to chip which) and
+    """One C++ register chip: ``regs``, ``ptr``, ``address``, ``transfer`` (what a bus
+    does), ``poke`` (raw register bytes), ``power_on`` and ``write_log`` (the bytes the
+    master wrote through this view). A subclass adds the truth its chip takes and sets
+    ``C_TRANSFER``, ``C_POKE`` and ``C_POWER_ON`` (the C calls for chip which) and
     ``REFUSED_BECAUSE`` (or overrides ``refusal``)."""
 
     C_TRANSFER: str
+    C_POKE: str
+    C_POWER_ON: str
     REFUSED_BECAUSE: str
 
     def __init__(self, owner: FastChipSet, which: int, address: int) -> None:
         self._o, self.which, self.address = owner, which, address
         self._c_transfer: Callable = getattr(owner.lib, self.C_TRANSFER)
+        #: (time [us], sub-address + offset, byte) of the master's register writes through transfer()
+        self.write_log: deque[tuple[int, int, int]] = deque(maxlen=4096)
+
+    def poke(self, reg: int, data: bytes) -> None:
+        """Raw bytes into the register file from reg on (a different part, a corrupted register)."""
+        data = bytes(data)
+        if not 0 <= reg <= 0xFF or getattr(self._o.lib, self.C_POKE)(self.which, reg, data, len(data)) != 0:
+            raise IndexError(f"{len(data)} bytes at {reg:#x} are outside the register file")
+
+    def power_on(self) -> None:
+        """The chip at power-on again (registers at their reset values, default truth)."""
+        getattr(self._o.lib, self.C_POWER_ON)(self.which)
+        self.write_log.clear()
+        self._powered_on()
+
+    def _powered_on(self) -> None:
+        """What a subclass keeps on the Python side that power-on resets."""
 
     @property
     def regs(self) -> bytes:
@@ -88,17 +111,20 @@ class FastRegisterView:
         self.address = address if address is not None else -1
 
     def refusal(self, code: int) -> Exception:
-        """The exception for a non-zero return ``code`` of the C transfer: where the
-        reference raises, the C chip refuses (``REFUSED_BECAUSE`` says when)."""
+        """The exception for a non-zero return ``code`` of the C transfer (``REFUSED_BECAUSE``
+        says when the chip refuses)."""
         return RuntimeError(f"{self._o.WHAT} refused the transfer ({code}): {self.REFUSED_BECAUSE}")
 
     def transfer(self, tx: bytes, nrx: int, now_us: int) -> bytes:
-        """The reference's RegisterDevice.transfer; ``refusal(code)`` where the C chip refuses."""
+        """One I2C transfer at now_us: tx[0] sets the register pointer, the rest of tx is
+        written from there on, then nrx bytes are read; ``refusal(code)`` where the chip refuses."""
         o = self._o
         tx = bytes(tx)
         if not (0 <= nrx <= 0xFFFF and len(tx) <= 0xFFFF and 0 <= now_us <= 0xFFFFFFFF):
             raise ValueError("transfer: ntx, nrx must fit 16 bits and now_us 32 bits")
         rx = o.ffi.new("uint8_t[]", max(nrx, 1))
+        for i, b in enumerate(tx[1:]):
+            self.write_log.append((now_us, (tx[0] + i) & 0xFF, b))
         r = self._c_transfer(self.which, now_us, tx, len(tx), rx, nrx)
         if r != 0:
             raise self.refusal(r)
