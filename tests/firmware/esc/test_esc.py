@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from aerohook import params
-from aerohook.sim.devices.esc import EscSim
+from aerohook.sim.devices.fast_esc import EscConfig, FastEscs
 
 FRAME_US = 2500  # 400 Hz
 
@@ -74,7 +74,7 @@ def test_pins_share_one_timer(fw_esc):
 def test_throttle_to_pulse_0_51_100(fw_esc, pulse_range):
     lo, hi = pulse_range
     esc = fw_esc.EscOutputs(pulse_min_us=lo, pulse_max_us=hi)
-    sims = [EscSim(lo, hi) for _ in range(4)]
+    sims = FastEscs([EscConfig(lo, hi)] * 4).escs
     t = fly(esc, sims, 0, 600_000)  # disarmed: minimum pulse, the ESCs arm on it
     assert all(s.armed for s in sims)
     assert esc.arm(True, t)
@@ -92,7 +92,7 @@ def test_throttle_to_pulse_0_51_100(fw_esc, pulse_range):
 
 def test_minimum_when_disarmed(fw_esc):
     esc = fw_esc.EscOutputs()
-    sims = [EscSim() for _ in range(4)]
+    sims = FastEscs().escs
     t = fly(esc, sims, 0, 600_000)
     assert esc.arm(True, t)
     t = fly(esc, sims, t, t + 10 * FRAME_US, throttle=[60.0] * 4)
@@ -105,7 +105,7 @@ def test_minimum_when_disarmed(fw_esc):
 
 def test_minimum_on_command_timeout(fw_esc):
     esc = fw_esc.EscOutputs(command_timeout_us=100_000)
-    sims = [EscSim() for _ in range(4)]
+    sims = FastEscs().escs
     t = fly(esc, sims, 0, 600_000)
     esc.arm(True, t)
     t = fly(esc, sims, t, t + 10 * FRAME_US, throttle=[40.0] * 4)
@@ -124,7 +124,7 @@ def test_minimum_on_command_timeout(fw_esc):
 
 def test_minimum_after_watchdog_reset(fw_esc):
     esc = fw_esc.EscOutputs(reset_cause="watchdog")
-    sims = [EscSim() for _ in range(4)]
+    sims = FastEscs().escs
     t = fly(esc, sims, 0, 600_000)
     assert not esc.arm(True, t)  # refused until the operator clears the lockout
     t = fly(esc, sims, t, t + 10 * FRAME_US, throttle=[70.0] * 4)
@@ -142,7 +142,7 @@ def test_minimum_after_watchdog_reset(fw_esc):
 def test_oneshot125(fw_esc):
     esc = fw_esc.EscOutputs(oneshot125=True)
     np.testing.assert_array_equal(esc.frequencies_hz(), [2000.0] * 4)
-    sims = [EscSim(oneshot125=True) for _ in range(4)]
+    sims = FastEscs([EscConfig(oneshot125=True)] * 4).escs
     t = 0
     while t < 600_000:
         esc.update(t)
@@ -159,8 +159,8 @@ def test_oneshot125(fw_esc):
         t += 500
 
 
-def test_esc_sim_arming_and_rejection():
-    esc = EscSim()
+def test_esc_model_arming_and_rejection(fw_esc):
+    esc = FastEscs().escs[0]
     for k in range(100):  # high throttle at power-up never arms
         esc.pulse(1500.0, k * 0.0025)
     assert not esc.armed and esc.throttle() == 0.0
@@ -176,7 +176,7 @@ def test_esc_sim_arming_and_rejection():
         esc.pulse(3000.0, 1.01 + 0.0025 * k)
     assert not esc.armed and esc.throttle() == 0.0
     with pytest.raises(ValueError):
-        EscSim(2000.0, 1000.0)
+        FastEscs([EscConfig(2000.0, 1000.0)] * 4)
 
 
 def test_end_point_calibration_drives_max_then_min_and_never_while_armed(fw_esc):

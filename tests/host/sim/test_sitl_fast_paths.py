@@ -1,9 +1,9 @@
 """The fast paths the lockstep SITL takes (see `aerohook bench sitl`) give what the plain
 definitions give: the table-driven Dynamixel CRC against dynamixel-sdk, the buffered
 noise stream against numpy drawing one sample at a time, the shared framing of the
-RS485 bus against each servo framing the bytes itself, the register-file block read
-against the byte-by-byte I2C read, the plain-float camera pose against scipy, the
-packed world input against bad input."""
+RS485 bus against each servo framing the bytes itself, the finite checks of the chip
+truth, the plain-float camera pose against scipy, the packed world input against bad
+input."""
 from __future__ import annotations
 
 import random
@@ -15,9 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from aerohook.sim.plant import PlantConfig
 from aerohook.sim.devices import dxl_packet
-from aerohook.sim.devices.i2c_bus import RegisterDevice, finite_vector, quantize, quantize3
-from aerohook.sim.devices.lsm6dsox import Lsm6dsox
-from aerohook.sim.devices.mpu6050 import Mpu6050
+from aerohook.sim.devices.i2c_bus import finite_scalar, finite_vector
 from aerohook.sim.devices.xh430 import XH430, Rs485Bus
 from aerohook.sim.world import World
 
@@ -87,52 +85,14 @@ def test_shared_framing_equals_each_servo_framing_itself():
     assert [s.crc_errors for s in fast.servos] == [s.crc_errors for s in slow] and slow[0].crc_errors > 0
 
 
-class _ByteByByte(RegisterDevice):
-    """A register file that takes the generic per-byte read (its read_register is its own)."""
-
-    def read_register(self, reg: int) -> int:
-        return self.regs[reg]
-
-
-def test_block_read_equals_byte_by_byte_read():
-    fast, slow = RegisterDevice(0x10), _ByteByByte(0x10)
-    rng = random.Random(5)
-    for dev in (fast, slow):
-        dev.regs[:] = bytes(rng.randrange(256) for _ in range(256)) if dev is fast else fast.regs
-    for _ in range(200):
-        start, n = rng.randrange(256), rng.randrange(1, 40)  # includes reads that wrap past 0xFF
-        assert fast.transfer(bytes([start]), n, 0) == slow.transfer(bytes([start]), n, 0)
-        assert fast.ptr == slow.ptr
-
-
-def test_lsm6dsox_and_mpu6050_codes_match_the_datasheet_scaling():
-    # LSM6DSOX at +-4 g / 2000 dps, MPU6050 at +-8 g / 1000 dps: codes = round(truth / LSB)
-    lsm, mpu = Lsm6dsox(), Mpu6050()
-    lsm.transfer(bytes([0x10, 0x88]), 0, 0)  # CTRL1_XL: 1666 Hz, FS_XL = 10 (+-4 g)
-    lsm.transfer(bytes([0x11, 0x8C]), 0, 0)  # CTRL2_G: 1666 Hz, 2000 dps
-    mpu.transfer(bytes([0x6B, 0x00]), 0, 0)
-    mpu.transfer(bytes([0x1B, 0x10, 0x10]), 0, 0)  # GYRO_CONFIG 1000 dps, ACCEL_CONFIG +-8 g
-    f, w = (1.5, -2.25, 9.7), (0.3, -1.2, 2.0)
-    for dev in (lsm, mpu):
-        dev.set_truth(specific_force=np.array(f), rate=list(w))
-    raw = lsm.transfer(b"\x22", 12, 5000)
-    g = np.frombuffer(raw[:6], "<i2") * 70e-3 * np.pi / 180
-    a = np.frombuffer(raw[6:], "<i2") * 0.122e-3 * 9.80665
-    assert np.allclose(g, w, atol=70e-3 * np.pi / 180) and np.allclose(a, f, atol=0.122e-3 * 9.80665)
-    raw = mpu.transfer(b"\x3b", 14, 5000)
-    v = np.frombuffer(raw, ">i2")
-    assert np.allclose(v[:3] * 9.80665 / 4096, f, atol=9.80665 / 4096)
-    assert np.allclose(v[4:] * np.pi / 180 / 32.8, w, atol=np.pi / 180 / 32.8)
-    assert quantize3((1e9, -1e9, 0.4), 1.0) == (32767, -32768, 0)
-    with pytest.raises(ValueError):
-        quantize3((0.0, float("nan"), 0.0), 1.0)
-    with pytest.raises(ValueError):
-        quantize(float("inf"), 1.0)
+def test_bad_truth_is_refused_by_the_finite_checks():
     for bad in ((0.0, float("nan"), 1.0), (1.0, 2.0), np.zeros((3, 1)), "abc"):
         with pytest.raises(ValueError):
             finite_vector(bad, "x")
-    with pytest.raises(ValueError):
-        lsm.set_truth(rate=(0.0, float("inf"), 0.0))
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError):
+            finite_scalar(bad, "x")
+    assert finite_vector(np.array([1, 2, 3]), "x") == (1.0, 2.0, 3.0)
 
 
 def test_camera_pose_in_plain_floats_equals_scipy():

@@ -1,39 +1,20 @@
-"""A simulated I2C bus and the register-file device model the chip simulators share.
+"""A Python I2C bus in front of the C++ chip models (the views of fast_chips.py,
+fast_baro.py, fast_qmc.py), for the driver tests: chips attached by address on any port,
+unplugged (``detach``), gated (the MPU6050's bypass in front of the GY-87 magnetometer)
+or replaced by a broken ``transfer``.
 
-A transfer is what the master does between START and STOP: write ``tx`` (the first
-byte sets the register pointer, the rest are written from there on), then, after a
-repeated START, read ``nrx`` bytes from the pointer on. How the pointer advances
-(always, only with a flag, wrapping) is each chip's business (``next_pointer``).
-Reads see the register file as it was when the transfer began; side effects of
-reading (clearing data-ready flags) apply after the transfer.
+A transfer is what the master does between START and STOP: write ``tx`` (the first byte
+sets the register pointer, the rest are written from there on), then, after a repeated
+START, read ``nrx`` bytes from the pointer on; each chip model does the rest.
 """
 from __future__ import annotations
 
 import math
-from collections import deque
-from typing import Callable, Sequence
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["I2cBus", "HalCallback", "RegisterDevice", "quantize", "quantize3", "finite_vector", "finite_scalar"]
-
-
-def quantize(value: float, lsb: float, lo: int = -32768, hi: int = 32767) -> int:
-    """Round a physical value to the nearest code of step ``lsb`` and saturate to [lo, hi]."""
-    if not math.isfinite(value):
-        raise ValueError(f"non-finite sensor truth {value!r}")
-    q = round(value / lsb)
-    return lo if q < lo else hi if q > hi else q
-
-
-def quantize3(v, lsb: float) -> tuple[int, int, int]:
-    """``quantize`` of the three components of v (16-bit signed codes), in one call."""
-    x, y, z = v[0] / lsb, v[1] / lsb, v[2] / lsb
-    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-        raise ValueError(f"non-finite sensor truth {tuple(v)!r}")
-    x, y, z = round(x), round(y), round(z)
-    return (-32768 if x < -32768 else 32767 if x > 32767 else x, -32768 if y < -32768 else 32767 if y > 32767 else y,
-            -32768 if z < -32768 else 32767 if z > 32767 else z)
+__all__ = ["I2cBus", "HalCallback", "I2cDevice", "finite_vector", "finite_scalar"]
 
 
 def finite_vector(value, name: str) -> tuple[float, float, float]:
@@ -58,80 +39,11 @@ def finite_scalar(value, name: str) -> float:
     return v
 
 
-class RegisterDevice:
-    """An I2C slave with a 256-byte register file and a register pointer."""
+class I2cDevice(Protocol):
+    """What a bus needs of a chip: its 7-bit address and one transfer at a time."""
+    address: int
 
-    #: registers the master cannot write
-    read_only: frozenset[int] = frozenset()
-
-    def __init__(self, address: int) -> None:
-        if not 0 <= address <= 0x7F:
-            raise ValueError(f"7-bit I2C address expected, got {address:#x}")
-        self.address = address
-        self.regs = bytearray(256)
-        self.ptr = 0
-        self.now_us = 0
-        #: (time, register, value) of the most recent register writes by the master
-        self.write_log: deque[tuple[int, int, int]] = deque(maxlen=4096)
-
-    # ---- chip-specific hooks
-    def tick(self, now_us: int) -> None:
-        """Advance internal state (conversions, output data rate) to ``now_us``."""
-
-    def set_pointer(self, sub_address: int) -> None:
-        self.ptr = sub_address & 0xFF
-
-    def next_pointer(self, reg: int) -> int:
-        return (reg + 1) & 0xFF
-
-    def read_register(self, reg: int) -> int:
-        return self.regs[reg]
-
-    def write_register(self, reg: int, value: int) -> None:
-        if reg not in self.read_only:
-            self.regs[reg] = value
-
-    def after_read(self, regs: list[int]) -> None:
-        """Side effects of having read ``regs`` (data-ready flags, ...)."""
-
-    # ---- the I2C protocol
-    def transfer(self, tx: bytes, nrx: int, now_us: int) -> bytes:
-        self.now_us = now_us
-        self.tick(now_us)
-        if tx:
-            self.set_pointer(tx[0])
-            for b in tx[1:]:
-                self.write_log.append((now_us, self.ptr, b))
-                self.write_register(self.ptr, b)
-                self.ptr = self.next_pointer(self.ptr)
-        if not nrx:
-            return b""
-        out, touched, self.ptr = self.read_block(self.ptr, nrx)
-        self.after_read(touched)
-        return out
-
-    def read_block(self, ptr: int, n: int) -> tuple[bytes, Sequence[int], int]:
-        """(bytes read, registers touched, pointer after) for a read of n bytes from ptr.
-
-        Byte by byte through ``read_register`` / ``next_pointer``; a chip that reads
-        its plain register file with a linearly advancing pointer may take the slice
-        (``_linear_read``), which gives the same bytes without the per-byte calls.
-        """
-        if self._linear_read() and ptr + n <= 256:
-            return bytes(self.regs[ptr:ptr + n]), range(ptr, ptr + n), (ptr + n) & 0xFF
-        out = bytearray(n)
-        touched = [0] * n
-        read, advance = self.read_register, self.next_pointer
-        for i in range(n):
-            out[i] = read(ptr) & 0xFF
-            touched[i] = ptr
-            ptr = advance(ptr)
-        return bytes(out), touched, ptr
-
-    def _linear_read(self) -> bool:
-        """True when reads see ``regs`` unchanged and the pointer advances by one (mod 256)."""
-        cls = type(self)
-        return cls.read_register is RegisterDevice.read_register and cls.next_pointer is RegisterDevice.next_pointer
+    def transfer(self, tx: bytes, nrx: int, now_us: int) -> bytes: ...
 
 
 class I2cBus:
@@ -139,18 +51,18 @@ class I2cBus:
     is open), which is how the MPU6050's bypass exposes the GY-87 magnetometer."""
 
     def __init__(self) -> None:
-        self._devices: dict[int, tuple[RegisterDevice, Callable[[], bool] | None]] = {}
+        self._devices: dict[int, tuple[I2cDevice, Callable[[], bool] | None]] = {}
 
-    def attach(self, device: RegisterDevice, gate: Callable[[], bool] | None = None) -> RegisterDevice:
+    def attach(self, device: I2cDevice, gate: Callable[[], bool] | None = None) -> I2cDevice:
         if device.address in self._devices:
             raise ValueError(f"address {device.address:#04x} already taken on this bus")
         self._devices[device.address] = (device, gate)
         return device
 
-    def detach(self, address: int) -> RegisterDevice:
+    def detach(self, address: int) -> I2cDevice:
         return self._devices.pop(address)[0]
 
-    def device(self, address: int) -> RegisterDevice | None:
+    def device(self, address: int) -> I2cDevice | None:
         entry = self._devices.get(address)
         return entry[0] if entry else None
 
