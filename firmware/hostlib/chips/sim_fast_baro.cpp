@@ -1,12 +1,12 @@
-// sim_fast_baro.cpp — C++ register models of the two barometers (BMP388, BMP180) answering
-// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer.
-// Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
-// which stay THE reference: every rule below is that code's rule, evaluated in the same
-// floating-point order with the same libm, so the bytes are identical; where the reference
-// raises (ZeroDivisionError, OverflowError, round(nan)) the chip refuses the transfer at the
-// same point, leaving the same partial state. tests/test_sitl_fast_baro.py compares every
-// byte. Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
-// The host build has no FMA (-O2, x86-64 baseline), so a * b + c rounds twice, as in Python.
+// sim_fast_baro.cpp — C++ register models of the two barometers, answering the sim I2C bus
+// directly so that the lockstep SITL pays no Python callback per transfer: the BMP388 (BMP388
+// datasheet 4-5 registers; Bosch BMP3 API float compensation, inverted to turn the truth into
+// ADC codes) and the BMP180 (BMP180 datasheet 3.3-3.5: control register, conversion times, the
+// integer compensation of figure 4, inverted by bisection). Where the compensation cannot be
+// inverted (a division by zero, an overflow) the chip refuses the transfer (NAK).
+// tests/firmware/hostlib/test_chip_baro_datasheet.py holds them to the datasheets' worked
+// examples. Host-only (firmware/hostlib): one of each per simulation instance, no heap.
+// The host build has no FMA (-O2, x86-64 baseline), so a * b + c rounds twice.
 #include "sim_fast_baro.h"
 
 #include <cerrno>
@@ -27,7 +27,7 @@ using namespace pyfloat;
 using fast::kOff;
 using fast::RegisterDevice;
 
-// ------------------------------------------------------------------ BMP388 (bmp388.py)
+// ------------------------------------------------------------------ BMP388
 constexpr uint8_t kBmp388Nvm[21] = {0x23, 0x6B, 0x58, 0x49, 0xF6, 0x5C, 0xFF, 0xCE, 0xF4, 0x23, 0x00,
                                     0xEA, 0x63, 0x6E, 0x79, 0xF3, 0xF6, 0xAA, 0x43, 0x12, 0xC4};  // TEST_VECTOR_NVM
 
@@ -153,7 +153,7 @@ struct Bmp388Calib {
     }
 };
 
-// the truth both barometers take, at the Python simulators' defaults
+// the truth both barometers take, at power-on
 struct BaroTruth {
     double pressure_pa = 101325.0, temp_c = 20.0;
 };
@@ -192,8 +192,8 @@ private:
     }
 
     Bmp388Calib calib{};
-    int64_t done_at = -1;      // Python: None (every real value is >= 234)
-    int64_t next_normal = -1;  // Python: None (every real value is >= 5000)
+    int64_t done_at = -1;      // none (every real value is >= 234)
+    int64_t next_normal = -1;  // none (every real value is >= 5000)
 
     void power_on()
     {
@@ -285,9 +285,9 @@ private:
     }
 };
 
-// ------------------------------------------------------------------ BMP180 (bmp180.py)
-// Bmp180Calib: the datasheet's integer compensation (Python integers: >> floors, _cdiv
-// truncates, & works on two's complement) and its inversion by bisection. int64 holds
+// ------------------------------------------------------------------ BMP180
+// Bmp180Calib: the datasheet's integer compensation (3.5 figure 4: >> floors, the divisions
+// truncate, & works on two's complement) and its inversion by bisection. int64 holds
 // every intermediate for 16-bit coefficients and codes.
 struct Bmp180Calib {
     int64_t ac1 = 408, ac2 = -72, ac3 = -14383, ac4 = 32741, ac5 = 32757, ac6 = 23153, b1 = 6190, b2 = 4,
@@ -325,7 +325,7 @@ struct Bmp180Calib {
         return ((ac1 * 4 + x3) * (int64_t(1) << oss) + 2) / 4;
     }
     int64_t temperature_01c(int64_t ut) const { return (b5(ut) + 8) >> 4; }
-    // false where the reference divides by B4 = 0 (ZeroDivisionError)
+    // false where the compensation divides by B4 = 0
     bool pressure_pa(int64_t ut, int64_t up, int oss, int64_t &out) const
     {
         const int64_t b6 = b5(ut) - 4000;
@@ -411,7 +411,7 @@ private:
     }
 
     Bmp180Calib calib;
-    bool converting = false;  // Python: _conv is not None
+    bool converting = false;
     bool conv_temp = false;
     int conv_oss = 0;
     int64_t conv_done_at = 0;

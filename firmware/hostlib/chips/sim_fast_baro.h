@@ -12,7 +12,7 @@ extern "C" {
 /* which chip the per-chip calls mean */
 enum { AH_FAST_BMP388 = 0, AH_FAST_BMP180 = 1 };
 
-/* Both chips to power-on state with the Python simulators' default truth (101325 Pa,
+/* Both chips to power-on state with the default truth (101325 Pa,
  * 20 degC), answering Wire (port 0) at these 7-bit addresses; 0xFF (or anything above
  * 0x7F, or the other chip's address for the BMP180) leaves that chip off the bus.
  * The IMU/magnetometer fast chips are asked first; ah_sim_i2c_set_callback turns
@@ -29,8 +29,8 @@ int ah_fast_baros_set_truth(double pressure_pa, double temp_c);
 int ah_fast_baro_set_truth(int which, double pressure_pa, double temp_c);
 int ah_fast_baro_truth(int which, double *out);
 
-/* One transfer straight to a chip, as the bus would do it: 0 ok, 2 when the Python
- * reference raises (the transfer stops where it would), -1 bad arguments. */
+/* One transfer straight to a chip, as the bus would do it: 0 ok, 2 when the chip refuses
+ * (truth its compensation cannot invert; the transfer stops there), -1 bad arguments. */
 int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx,
                           uint16_t nrx);
 
@@ -47,7 +47,7 @@ int ah_fast_bmp180_raw_override(int64_t ut, int64_t up);
  * is unknown. */
 int ah_fast_baro_regs(int which, uint8_t *out);
 
-/* Bus transfers the chips refused (NAK on data) where the reference raises. */
+/* Bus transfers the chips refused (NAK on data). */
 uint32_t ah_fast_baros_refusals(void);
 
 #ifdef __cplusplus

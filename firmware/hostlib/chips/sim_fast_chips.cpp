@@ -126,7 +126,7 @@ private:
     }
     bool latch_g()
     {
-        // bits 3:1 -> mdps/LSB; codes 3, 5, 7 have no entry in the reference (it raises)
+        // bits 3:1 -> mdps/LSB; codes 3, 5, 7 are no full scale of the datasheet (refused)
         static constexpr double kMdps[8] = {8.75, 4.375, 17.5, -1.0, 35.0, -1.0, 70.0, -1.0};
         const double mdps = kMdps[(regs[CTRL2_G] >> 1) & 7];
         if (mdps < 0.0) return false;
@@ -147,7 +147,7 @@ public:
                              USER_CTRL = 0x6A, PWR_MGMT_1 = 0x6B, WHO_AM_I = 0x75;
     Truth truth;
 
-    void power_on()  // the sample clock runs on (as in the reference)
+    void power_on()  // the sample clock runs on
     {
         std::memset(regs, 0, sizeof regs);
         regs[WHO_AM_I] = 0x68;
@@ -207,7 +207,7 @@ private:
     }
 };
 
-// ------------------------------------------------------------------ LIS3MDL (lis3mdl.py)
+// ------------------------------------------------------------------ LIS3MDL
 class Lis3mdl : public RegisterDevice<Lis3mdl> {
     friend class RegisterDevice<Lis3mdl>;
 
@@ -217,7 +217,7 @@ public:
     double field[3] = {2e-5, 0.0, -4e-5};  // [T], chip frame
     double temp_c = 25.0;
 
-    void power_on()  // the sample clock and the increment flag run on (as in the reference)
+    void power_on()  // the sample clock and the increment flag run on
     {
         std::memset(regs, 0, sizeof regs);
         regs[WHO_AM_I] = 0x3D;
@@ -284,7 +284,7 @@ private:
     }
 };
 
-// ------------------------------------------------------------------ HMC5883L (hmc5883l.py)
+// ------------------------------------------------------------------ HMC5883L
 class Hmc5883l : public RegisterDevice<Hmc5883l> {
     friend class RegisterDevice<Hmc5883l>;
 
@@ -316,7 +316,7 @@ private:
     }
 
     OdrClock clock;
-    int64_t single_at = -1;  // Python: None
+    int64_t single_at = -1;  // no single measurement under way
 
     static uint8_t next_pointer(uint8_t reg)
     {
@@ -447,7 +447,7 @@ int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], doub
 }
 
 // One transfer straight to a chip (what the bus does), for tests: 0 ok, 2 when the
-// reference would have raised (the transfer stops there), -1 bad arguments.
+// chip refused (the transfer stops there), -1 bad arguments.
 int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
     if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != 0 && which != 1)) return -1;
@@ -536,7 +536,7 @@ int ah_fast_chip_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n)
 // is on the host bus (the Python bus gates the HMC5883L with this).
 int ah_fast_mpu_bypass(void) { return chips().mpu.bypass() ? 1 : 0; }
 
-// Transfers the fast chips refused where the reference raises (see latch_g).
+// Transfers the fast chips refused (a gyro full-scale code without a scale, see latch_g).
 uint32_t ah_fast_chips_refusals(void) { return chips().refusals; }
 
 }  // extern "C"

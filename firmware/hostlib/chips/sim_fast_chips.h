@@ -26,7 +26,7 @@ int ah_fast_imu_set_truth(double fx, double fy, double fz, double wx, double wy,
 int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], double temp_c);
 
 /* One transfer straight to an IMU (what the bus does), for tests: 0 ok, 2 when the
- * Python reference would have raised (the transfer stops there), -1 bad arguments. */
+ * chip refused (a gyro full-scale code without a scale; the transfer stops there), -1 bad arguments. */
 int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx);
 
 /* The register file of chip which (0..3; 256 bytes into out); returns its register
@@ -42,7 +42,7 @@ int ah_fast_chip_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n);
  * magnetometer is on the host bus. */
 int ah_fast_mpu_bypass(void);
 
-/* Transfers the fast chips refused (NAK on data) where the reference raises. */
+/* Transfers the fast chips refused (NAK on data). */
 uint32_t ah_fast_chips_refusals(void);
 
 /* The magnetometers at power-on, answering Wire at these addresses (0xFF: off); the

@@ -64,7 +64,7 @@ inline void put_be(uint8_t *p, int16_t v)
 
 // i2c_bus.RegisterDevice: a 256-byte register file, a register pointer and the transfer.
 // Chip (CRTP, a friend) brings tick, write_register and read_block, and may hide
-// set_pointer / next_pointer (the defaults are the reference's: the pointer is the
+// set_pointer / next_pointer (the defaults: the pointer is the
 // sub-address, advancing by one mod 256).
 template <class Chip>
 class RegisterDevice {
@@ -73,7 +73,7 @@ public:
     uint8_t ptr = 0;
 
     // RegisterDevice.transfer: Chip::tick brings the chip to now_us (false where the
-    // reference raises: the transfer stops there, as the exception would), tx[0] sets the
+    // chip refuses: the transfer stops there), tx[0] sets the
     // pointer and the other bytes are written from there on, then Chip::read_block reads
     // nrx bytes from the pointer on, with the side effects of reading.
     bool transfer(uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
@@ -125,7 +125,7 @@ inline void place_pair(uint8_t want1, uint8_t want2, uint8_t &addr1, uint8_t &ad
 // The bus transfers the fast chips may own: the firmware's Wire (port 0), 7-bit addresses.
 inline bool on_wire(uint8_t port, uint8_t addr) { return port == 0 && addr <= 0x7F; }
 
-// The bus's answer to a chip's transfer: where the chip refused (the reference raises) it
+// The bus's answer to a chip's transfer: where the chip refused it
 // NAKs the data, and the refusal is counted.
 inline int bus_answer(bool ok, uint32_t &refusals)
 {
@@ -135,7 +135,7 @@ inline int bus_answer(bool ok, uint32_t &refusals)
 }
 
 // The extern "C" test calls (one transfer straight to a chip): the buffers are there for
-// the bytes asked, and the result is 0, or 2 where the reference raises.
+// the bytes asked, and the result is 0, or 2 where the chip refused.
 inline bool buffers_ok(const uint8_t *tx, uint16_t ntx, const uint8_t *rx, uint16_t nrx)
 {
     return (!ntx || tx) && (!nrx || rx);

@@ -1,8 +1,8 @@
-// sim_fast_esc.cpp — C++ fast path of the ESC input simulator (host/aerohook/sim/devices/
-// esc.py, the reference): the four ESCs decode the pulses on the firmware's PWM pins in
-// one call per lockstep step, instead of eight Python calls. The same rules evaluated in
-// the same floating-point order; tests/test_sitl_fast_chips.py compares every decision.
-// Host-only (firmware/hostlib): one process-wide set of four decoders, no heap.
+// sim_fast_esc.cpp — C++ model of the ESCs' input stage: the four ESCs decode the pulses on
+// the firmware's PWM pins in one call per lockstep step as a hobby ESC does (1000-2000 us or
+// OneShot125 onto 0-100 % throttle, arming after a continuous low signal, noise pulses
+// rejected, disarmed when the signal is lost). tests/firmware/hostlib/test_chip_esc_model.py
+// checks the mapping. Host-only (firmware/hostlib): four decoders per simulation instance.
 #include "sim_fast_esc.h"
 
 #include <cmath>
@@ -27,7 +27,7 @@ struct EscDecoder {
     bool armed = false;
     uint32_t rejected = 0;
     double throttle = 0.0;
-    bool has_low_since = false, has_last_valid = false;  // Python: not None
+    bool has_low_since = false, has_last_valid = false;
     double low_since = 0.0, last_valid = 0.0;
 
     void clear_state()

@@ -1,6 +1,6 @@
 /* sim_fast_esc.h — extern "C" surface of the C++ ESC input decoders (sim_fast_esc.cpp),
- * the SITL's fast path of host/aerohook/sim/devices/esc.py (the reference): the four ESCs
- * read the firmware's PWM pins in one call per lockstep step.
+ * the ESCs' input stage (standard PWM / OneShot125 onto throttle, arming, noise rejection,
+ * signal loss): the four ESCs read the firmware's PWM pins in one call per lockstep step.
  * host/aerohook/sim/devices/fast_esc.py reads this header itself
  * (aerohook.fwlib.header_cdef("sim_fast_esc.h")): keep it plain C (no macros, no inline
  * functions). ch: 0..3. */

@@ -26,7 +26,7 @@ struct Joint {  // set_joint's values, all checked before any is written
     uint16_t tick;
 };
 
-// false where the reference raises (non-finite truth or time, a position beyond 32 bits)
+// false for non-finite truth or time, or a position beyond 32 bits
 bool prepare_joint(double theta, double theta_dot, bool timed, double time_s, int32_t zero_counts, Joint &j)
 {
     if (!(std::isfinite(theta) && std::isfinite(theta_dot))) return false;
@@ -42,14 +42,14 @@ bool prepare_joint(double theta, double theta_dot, bool timed, double time_s, in
     if (timed) {
         if (!std::isfinite(time_s)) return false;  // int(nan) / int(inf) raise
         double ms = std::trunc(time_s * 1000.0);    // int(): towards zero
-        double r = std::fmod(ms, 32768.0);          // exact; Python's % is floored
+        double r = std::fmod(ms, 32768.0);          // exact; the tick wraps at 32767 (floored)
         if (r < 0.0) r += 32768.0;
         j.tick = uint16_t(r);
     }
     return true;
 }
 
-// voltage / temperature the reference can pack (H / clamped B); round(nan) raises
+// voltage / temperature the table can hold (16 bits / clamped 8 bits); NaN refused
 bool supply_ok(double voltage, double temperature)
 {
     return std::isfinite(voltage) && std::isfinite(temperature) && std::nearbyint(voltage * 10.0) <= 65535.0;
@@ -357,9 +357,9 @@ bool hears(const Servo &s, double line_baud)
     return r > 0 && std::fabs(r - line_baud) <= 0.03 * (r > line_baud ? r : line_baud);
 }
 
-// line_baud == 0: xh430.Rs485Bus (every servo listens, IDs unique). Otherwise
-// xh430_line.Xh430Line: only the servos at that rate hear it, and replies that overlap
-// (two servos sharing an ID) are merged as on the wire.
+// line_baud == 0: an ideal bus (every servo listens, IDs unique). Otherwise a real line:
+// only the servos at that rate hear it (8N1 UARTs tolerate about 3 %), and replies that
+// overlap (two servos sharing an ID) are merged as on the wire (wired-AND byte slots).
 int transmit(const uint8_t *data, size_t n, double byte_time_us, double line_baud = 0.0)
 {
     Chain &c = chain();
@@ -466,6 +466,13 @@ int ah_fast_dxl_transmit(const uint8_t *data, size_t n, double byte_time_us)
     if ((n && !data) || !std::isfinite(byte_time_us) || byte_time_us < 0.0) return AH_FAST_DXL_EARG;
     if (n > kMaxInput) return AH_FAST_DXL_ETOOLONG;
     return transmit(data, n, byte_time_us);
+}
+
+int ah_fast_dxl_transmit_line(const uint8_t *data, size_t n, double baud)
+{
+    if ((n && !data) || !std::isfinite(baud) || baud <= 0.0) return AH_FAST_DXL_EARG;
+    if (n > kMaxInput) return AH_FAST_DXL_ETOOLONG;
+    return transmit(data, n, 1e7 / baud, baud);
 }
 
 int ah_fast_dxl_reply(int i, uint8_t *out, size_t cap, double *start_us)

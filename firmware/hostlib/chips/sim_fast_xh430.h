@@ -1,5 +1,5 @@
-/* sim_fast_xh430.h — extern "C" surface of the C++ XH430 servo chain (sim_fast_xh430.cpp),
- * the SITL's fast path of host/aerohook/sim/devices/{xh430,dxl_packet}.py (the reference).
+/* sim_fast_xh430.h — extern "C" surface of the C++ XH430-W210 servo chain (sim_fast_xh430.cpp):
+ * the control table, Protocol 2.0 instructions and status packets of the ROBOTIS e-manual.
  * host/aerohook/sim/devices/fast_xh430.py reads this header itself (aerohook.fwlib.header_cdef):
  * keep it plain C (no macros, no inline functions). */
 #pragma once
@@ -41,6 +41,9 @@ int ah_fast_dxl_set_supply(int k, double voltage, double temperature);
 // read with ah_fast_dxl_reply (bytes, start delay [us]; valid until the next transmit).
 int ah_fast_dxl_transmit(const uint8_t *data, size_t n, double byte_time_us);
 int ah_fast_dxl_reply(int i, uint8_t *out, size_t cap, double *start_us);
+// The same on a real line at baud (8N1, 10 bits a byte): only the servos whose Baud Rate
+// matches within 3 % hear it; overlapping replies are merged byte slot by byte slot.
+int ah_fast_dxl_transmit_line(const uint8_t *data, size_t n, double baud);
 // The SITL step (Sitl._exchange_dxl): the firmware's dxl wire bytes -> set_joint of every
 // servo (theta[k], theta_dot[k], time_s) -> transmit -> every reply pushed back at
 // now + int(start). Returns the reply bytes the UART accepted, 0 without wire bytes.

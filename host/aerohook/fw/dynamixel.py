@@ -9,7 +9,7 @@ host through build/host/libah_fw.so (`make fwlib`) with a simulated UART.
 
 ``Bus`` and ``Chain`` talk to the far side through ``take_wire()`` (bytes that have
 left the transmitter) and ``push_rx(data, start_us)``; ``connect()`` wires them to an
-``aerohook.sim.devices.xh430.Rs485Bus`` in simulated time.
+the C++ servo chain (``aerohook.sim.devices.fast_xh430.FastServos``) in simulated time.
 """
 from __future__ import annotations
 
@@ -298,7 +298,7 @@ class Chain(_Wire):
 
 
 def exchange(master: Bus | Chain, bus, now: int) -> int:
-    """Moves the bytes the master has sent to the servos on ``bus`` (an Rs485Bus) and
+    """Moves the bytes the master has sent to the servos on ``bus`` (a FastServos chain) and
     schedules their replies on the master's receiver. Returns the bytes sent."""
     sent = master.take_wire()
     if sent:

@@ -1,7 +1,7 @@
 """Python side of the firmware sensor drivers (build/host/libah_fw.so, `make fwlib`).
 
 ``FwSensors`` loads the library through :func:`aerohook.fw.fwlib.load`, plugs the
-register-level device simulators of :mod:`aerohook.sim.devices` into the firmware's
+C++ register models of firmware/hostlib/chips (through :mod:`aerohook.sim.devices`) into the firmware's
 sim I2C HAL (one :class:`~aerohook.sim.devices.i2c_bus.I2cBus` per port: Wire,
 Wire1, Wire2) with a cffi callback, and drives the real C++ drivers and the sensor
 hub. Time is the library's simulated clock: it moves with :meth:`FwSensors.advance_us`

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from ..sim.devices.dxl_packet import BROADCAST_ID, STATUS, FrameParser, packet
+from .dxl_packet import BROADCAST_ID, STATUS, FrameParser, packet
 from .transport import Transport
 
 PING, READ, WRITE = 0x01, 0x02, 0x03

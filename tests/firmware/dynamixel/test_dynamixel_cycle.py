@@ -10,8 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from aerohook.sim.devices.dxl_packet import FrameParser
-from aerohook.sim.devices.xh430 import ITEMS, XH430, Rs485Bus
+from aerohook.servo.dxl_packet import FrameParser
+from aerohook.sim.devices.fast_xh430 import FastServos
+from aerohook.sim.devices.xh430_table import ITEMS
 
 dxl_sdk = pytest.importorskip("dynamixel_sdk")
 
@@ -51,11 +52,11 @@ def expected_goal_units(tau: float) -> int:
     return int(max(-648, min(648, round(i / AMP))))
 
 
-class Recorder(Rs485Bus):
-    """Rs485Bus that notes what each servo held when a SYNC_READ reached it."""
+class Recorder(FastServos):
+    """The C++ servo chain, noting what each servo held when a SYNC_READ reached it."""
 
-    def __init__(self, servos, clock):
-        super().__init__(servos)
+    def __init__(self, ids, clock):
+        super().__init__(ids)
         self.clock = clock
         self.reads: list[tuple[int, list[dict]]] = []
         self.writes: list[tuple[int, list[int]]] = []
@@ -97,9 +98,9 @@ def run(fw, chain, bus, servos, t0_us: int, t1_us: int, commands=True, corrupt=N
 
 
 def setup_chain(fw, n_servos=2, baud=4_000_000):
-    servos = [XH430(k + 1) for k in range(n_servos)]
     clock = {"t": 0}
-    bus = Recorder(servos, lambda: clock["t"])
+    bus = Recorder(tuple(range(1, n_servos + 1)), lambda: clock["t"])
+    servos = bus.servos
     chain = fw.Chain(tuple(range(1, n_servos + 1)), baud=baud, k_m=K_M, iota=IOTA)
     return servos, bus, chain, clock
 
@@ -204,16 +205,16 @@ def test_command_timeout_zeroes_goal_current(fw):
 def test_missing_servo_and_recovery(fw):
     servos, bus, chain, _ = setup_chain(fw)
     t = run(fw, chain, bus, servos, 0, 30_000)
-    unplugged = bus.servos.pop(1)
+    servos[1].table[7] = 200  # unplugged: nobody answers ID 2 any more
     bus.sync_read_ids.clear()
-    t = run(fw, chain, bus, servos[:1], t, t + 20_000)
+    t = run(fw, chain, bus, servos, t, t + 20_000)
     # each cycle asks both, then retries the silent one alone
     assert bus.sync_read_ids[:2] == [[1, 2], [2]] and bus.sync_read_ids.count([2]) >= 3
     st = chain.stats()
     assert chain.joint_raw(1)["healthy"] == 0 and chain.joint_raw(1)["missed"] >= 3
     assert chain.joint_raw(0)["healthy"] == 1 and chain.joint_raw(0)["consecutive_missed"] == 0
     assert st["retries"] >= 3 and st["timeouts"] >= 3
-    bus.servos.append(unplugged)
+    servos[1].table[7] = 2  # plugged in again
     t = run(fw, chain, bus, servos, t, t + 20_000)
     assert chain.joint_raw(1)["healthy"] == 1
 
@@ -266,13 +267,14 @@ def test_baud_rates(fw):
     assert 19 <= chain.stats()["cycles"] - c0 <= 21 and chain.stats()["timeouts"] == 0
 
 
-# ---------------------------------------------------------------- simulator vs dynamixel-sdk
+# ---------------------------------------------------------------- the servo model vs dynamixel-sdk
 
-def test_simulator_answers_dynamixel_sdk():
-    s1, s2 = XH430(1), XH430(2)
+def test_servo_model_answers_dynamixel_sdk(fw):
+    bus = FastServos((1, 2))
+    s1, s2 = bus.servos
     s1.set_joint(0.3, -1.0)
     s2.set_joint(-0.2, 0.5)
-    port = CapturePort(Rs485Bus([s1, s2]))
+    port = CapturePort(bus)
     ph = dxl_sdk.PacketHandler(2.0)
     model, res, err = ph.ping(port, 1)
     assert (model, res, err) == (1010, dxl_sdk.COMM_SUCCESS, 0)
@@ -324,10 +326,10 @@ def test_simulator_over_a_pty_with_dynamixel_sdk():
     import threading
 
     master_fd, slave_fd = os.openpty()
-    servos = [XH430(1), XH430(2)]
+    bus = FastServos((1, 2))
+    servos = bus.servos
     servos[0].set_joint(0.25, 0.0)
     servos[1].set_joint(-0.4, 0.0)
-    bus = Rs485Bus(servos)
     stop = threading.Event()
 
     def serve():
@@ -385,16 +387,16 @@ def test_simulator_over_a_pty_with_dynamixel_sdk():
 def test_setup_waits_for_the_right_servo(fw):
     """Set-up fails while a servo is missing or is not an XH430-W210, and is retried."""
     servos, bus, chain, _ = setup_chain(fw)
-    right = servos[1]
-    wrong = XH430(2)
-    wrong.table[0:2] = (1030).to_bytes(2, "little")  # an XM430-W210 answers instead
-    bus.servos = [servos[0], wrong]
-    t = run(fw, chain, bus, bus.servos, 0, 50_000, commands=False)
+    second = servos[1]
+    second.table[0:2] = (1030).to_bytes(2, "little")  # an XM430-W210 answers as ID 2 instead
+    t = run(fw, chain, bus, servos, 0, 50_000, commands=False)
     assert chain.phase == "setup_failed" and chain.joint_raw(1)["model_number"] == 1030
     assert servos[0].get("torque_enable") == 1 and servos[0].get("operating_mode") == 0
-    bus.servos = [servos[0]]  # unplugged: the retries time out
-    t = run(fw, chain, bus, bus.servos, t, t + 250_000, commands=False)
+    assert second.get("operating_mode") == 3  # the wrong model was left alone
+    second.table[7] = 200  # unplugged: nobody answers ID 2, the retries time out
+    t = run(fw, chain, bus, servos, t, t + 250_000, commands=False)
     assert chain.phase in ("setup", "setup_failed") and chain.stats()["timeouts"] >= 1
-    bus.servos = [servos[0], right]  # the right servo
-    t = run(fw, chain, bus, bus.servos, t, t + 150_000, commands=False)
-    assert chain.phase == "running" and right.get("operating_mode") == 0
+    second.table[0:2] = (1010).to_bytes(2, "little")  # the right servo, out of the box as ID 2
+    second.table[7] = 2
+    t = run(fw, chain, bus, servos, t, t + 150_000, commands=False)
+    assert chain.phase == "running" and second.get("operating_mode") == 0

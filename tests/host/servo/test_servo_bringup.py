@@ -1,5 +1,5 @@
-"""`aerohook servo scan / setup` against XH430 simulators behind a real pty: pyserial on
-one end, the simulated bus on the other, answering only at the baud rate the master set
+"""`aerohook servo scan / setup` against the C++ XH430 model behind a real pty: pyserial on
+one end, the simulated line on the other, answering only at the baud rate the master set
 on the port (read back from the pty). Factory servos (ID 1, 57,600 bps) are brought to
 the firmware's settings (params.toml [servo]: IDs 1 and 2, 4 Mbps), checked afterwards
 with ROBOTIS's dynamixel-sdk as an independent master; every instruction packet the
@@ -16,21 +16,36 @@ from aerohook.cli import main
 from aerohook.servo.bringup import firmware_settings
 from aerohook.servo.client import DxlClient, NoReply  # noqa: E402
 from aerohook.servo.transport import SerialTransport  # noqa: E402
-from aerohook.sim.devices.xh430 import XH430  # noqa: E402
-from aerohook.sim.devices.xh430_line import BAUD_BY_CODE, PtyServoLine, Xh430Line  # noqa: E402
-from aerohook.sim.devices.dxl_packet import status_packet  # noqa: E402
+from aerohook.servo.dxl_packet import status_packet  # noqa: E402
+from aerohook.sim.devices.fast_xh430 import FastServos, FastServoView  # noqa: E402
+from aerohook.sim.devices.servo_pty import PtyServoLine  # noqa: E402
+from aerohook.sim.devices.xh430_table import BAUD_BY_CODE  # noqa: E402
 
 sdk = pytest.importorskip("dynamixel_sdk")
 
 FAST = ["--max-id", "4"]  # the broadcast PING window for IDs 0..4 (the simulator answers at once)
 
 
-def factory(theta: float) -> XH430:
-    """A servo out of the box: ID 1 at 57,600 bps, its horn at some angle."""
-    s = XH430(1)
-    s.set_joint(theta, 0.0)
-    assert (s.id, BAUD_BY_CODE[s.get("baud_rate")]) == (1, 57600)
-    return s
+@pytest.fixture(autouse=True)
+def _board(make_target):
+    """A simulation instance of its own (the servo chain lives in it)."""
+    from aerohook.fw import fwlib
+    make_target("fwlib")
+    _, lib = fwlib.load(fwlib.header_cdef("instance_api.h"))
+    h = lib.ah_sim_instance_new()
+    prev = lib.ah_sim_instance_select(h)
+    yield
+    lib.ah_sim_instance_select(prev)
+    lib.ah_sim_instance_free(h)
+
+
+def factory(*thetas: float) -> list[FastServoView]:
+    """Servos out of the box on one line: each ID 1 at 57,600 bps, its horn at some angle."""
+    servos = FastServos([1] * len(thetas)).servos
+    for s, theta in zip(servos, thetas):
+        s.set_joint(theta, 0.0)
+        assert (s.id, BAUD_BY_CODE[s.get("baud_rate")]) == (1, 57600)
+    return servos
 
 
 def cli(capsys, *argv: str) -> tuple[int, str, str]:
@@ -49,7 +64,7 @@ def sdk_packets(build) -> bytes:
 def sdk_encoding(stream: bytes) -> bytes:
     """Every instruction in a byte stream re-encoded by the dynamixel-sdk from its ID,
     instruction and parameters (the SDK does its own stuffing, length and CRC)."""
-    from aerohook.sim.devices.dxl_packet import FrameParser
+    from aerohook.servo.dxl_packet import FrameParser
 
     out = b""
     for f in FrameParser().feed(stream):
@@ -69,10 +84,12 @@ def test_two_factory_servos_to_firmware_settings(capsys, monkeypatch) -> None:
     # machine can take longer than that to answer
     monkeypatch.setattr(sdk.port_handler, "LATENCY_TIMER", 100)
     ids, fw_baud = firmware_settings()
-    servos = [factory(0.4), factory(-0.7)]
+    tables = []
     # one at a time, as Dynamixel Wizard users do
-    for servo, new_id in zip(servos, ids):
-        with PtyServoLine([servo]) as line:
+    for theta, new_id in zip((0.4, -0.7), ids):
+        servos = factory(theta)
+        servo = servos[0]
+        with PtyServoLine(servos) as line:
             rc, out, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", str(new_id), *FAST)
             assert rc == 0, err
             assert f"-> ID {new_id} at {fw_baud} bps" in out
@@ -80,7 +97,12 @@ def test_two_factory_servos_to_firmware_settings(capsys, monkeypatch) -> None:
         stream = b"".join(d for _, d in line.chunks)
         assert len(line.chunks) >= 13 and sdk_encoding(stream) == stream
         assert (servo.id, BAUD_BY_CODE[servo.get("baud_rate")], servo.torque_enabled) == (new_id, fw_baud, False)
-    # both on the bus: the scan sees them at the firmware's rate only
+        tables.append(bytes(servo.table))
+    # both on the bus (the two set-up servos, their control tables as the set-up left them):
+    # the scan sees them at the firmware's rate only
+    servos = factory(0.4, -0.7)
+    for s_, table in zip(servos, tables):
+        s_.table[0:len(table)] = table
     with PtyServoLine(servos) as line:
         rc, out, err = cli(capsys, "servo", "scan", "--port", line.port, "--json", *FAST)
         assert rc == 0, err
@@ -104,7 +126,7 @@ def test_two_factory_servos_to_firmware_settings(capsys, monkeypatch) -> None:
 
 
 def test_every_packet_matches_dynamixel_sdk() -> None:
-    servo = factory(0.1)
+    servo, = factory(0.1)
     with PtyServoLine([servo]) as line:
         t = SerialTransport(line.port, 57600)
         c = DxlClient(t)
@@ -133,7 +155,7 @@ def test_every_packet_matches_dynamixel_sdk() -> None:
 
 @pytest.mark.parametrize("code", sorted(BAUD_BY_CODE))
 def test_scan_finds_a_servo_at_each_standard_rate(capsys, code: int) -> None:
-    s = factory(0.2)
+    s, = factory(0.2)
     s.table[8] = code
     s.table[7] = 3
     with PtyServoLine([s]) as line:
@@ -145,7 +167,7 @@ def test_scan_finds_a_servo_at_each_standard_rate(capsys, code: int) -> None:
 
 
 def test_wrong_baud_gets_no_answer() -> None:
-    s = factory(0.0)
+    s, = factory(0.0)
     with PtyServoLine([s]) as line:
         t = SerialTransport(line.port, 115200)
         try:
@@ -159,18 +181,18 @@ def test_wrong_baud_gets_no_answer() -> None:
 
 
 def test_baud_change_applies_after_the_status_packet() -> None:
-    from aerohook.sim.devices.dxl_packet import packet
+    from aerohook.servo.dxl_packet import packet
 
-    s = factory(0.0)
-    line = Xh430Line([s])
-    reply = line.transmit(packet(1, 0x03, bytes([8, 0, 3])), 57600)  # Baud Rate := 1 Mbps
-    assert [d for _, d in reply] == [status_packet(1, 0)]           # answered at the old rate
-    assert line.transmit(packet(1, 0x01), 57600) == []              # then deaf to it
-    assert [d[:5] for _, d in line.transmit(packet(1, 0x01), 1_000_000)] == [b"\xff\xff\xfd\x00\x01"]
+    s, = factory(0.0)
+    line = s.chain
+    reply = line.transmit_line(packet(1, 0x03, bytes([8, 0, 3])), 57600)  # Baud Rate := 1 Mbps
+    assert [d for _, d in reply] == [status_packet(1, 0)]                # answered at the old rate
+    assert line.transmit_line(packet(1, 0x01), 57600) == []              # then deaf to it
+    assert [d[:5] for _, d in line.transmit_line(packet(1, 0x01), 1_000_000)] == [b"\xff\xff\xfd\x00\x01"]
 
 
 def test_collision_is_refused_and_nothing_written(capsys) -> None:
-    servos = [factory(0.3), factory(-0.3)]
+    servos = factory(0.3, -0.3)
     before = [bytes(s.table) for s in servos]
     with PtyServoLine(servos) as line:
         rc, out, err = cli(capsys, "servo", "scan", "--port", line.port, *FAST)
@@ -182,7 +204,7 @@ def test_collision_is_refused_and_nothing_written(capsys) -> None:
 
 
 def test_two_servos_at_different_ids_need_a_choice(capsys) -> None:
-    a, b = factory(0.3), factory(-0.3)
+    a, b = factory(0.3, -0.3)
     b.table[7] = 5
     with PtyServoLine([a, b]) as line:
         rc, _, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", "2", *FAST)
@@ -193,7 +215,7 @@ def test_two_servos_at_different_ids_need_a_choice(capsys) -> None:
 
 
 def test_target_id_already_taken_is_refused(capsys) -> None:
-    a, b = factory(0.3), factory(-0.3)
+    a, b = factory(0.3, -0.3)
     a.table[7], a.table[8] = 2, 6  # already set up as joint 2
     before = bytes(b.table)
     with PtyServoLine([a, b]) as line:
@@ -203,7 +225,7 @@ def test_target_id_already_taken_is_refused(capsys) -> None:
 
 
 def test_servo_that_never_answers(capsys) -> None:
-    s = factory(0.0)
+    s, = factory(0.0)
     before = bytes(s.table)
     with PtyServoLine([s]) as line:
         line.dead = True
@@ -231,7 +253,7 @@ def test_bad_rate_is_refused_before_opening(capsys, tmp_path) -> None:
 
 
 def test_adapter_unplugged_during_setup(capsys) -> None:
-    s = factory(0.0)
+    s, = factory(0.0)
     with PtyServoLine([s]) as line:
         line.unplug_after = 3  # broadcast PING, identity READ, position READ; then gone
         rc, out, err = cli(capsys, "servo", "setup", "--port", line.port, "--id", "2", "--bauds", "57600", *FAST)
@@ -240,7 +262,7 @@ def test_adapter_unplugged_during_setup(capsys) -> None:
 
 
 def test_other_model_is_refused(capsys) -> None:
-    s = factory(0.0)
+    s, = factory(0.0)
     s.table[0:2] = (1030).to_bytes(2, "little")  # an XM430 answers (model 1030, the e-manual PING example)
     before = bytes(s.table)
     with PtyServoLine([s]) as line:
@@ -251,6 +273,6 @@ def test_other_model_is_refused(capsys) -> None:
 
 def test_via_teensy_on_a_port_without_mavlink(capsys) -> None:
     """An adapter (or anything else) given as the Teensy: no HEARTBEAT, a clear refusal."""
-    with PtyServoLine([factory(0.0)]) as line:
+    with PtyServoLine(factory(0.0)) as line:
         rc, out, err = cli(capsys, "servo", "scan", "--port", line.port, "--via-teensy")
     assert rc == 2 and out == "" and err.count("\n") == 1 and "no MAVLink HEARTBEAT" in err

@@ -1,4 +1,4 @@
-"""The XH430 servo simulator (aerohook.sim.devices.xh430) driven by dynamixel-sdk, an
+"""The C++ XH430 servo model (firmware/hostlib/chips/sim_fast_xh430.cpp) driven by dynamixel-sdk, an
 independent Protocol 2.0 master: access rules, status return level, return delay,
 REG_WRITE/ACTION, FACTORY_RESET, hardware-error alerts; and the firmware's
 transaction layer reports the servo's error byte."""
@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from aerohook.sim.devices.xh430 import XH430, Rs485Bus
+from aerohook.sim.devices.fast_xh430 import FastServos
+from helpers.chip_board import board  # noqa: F401  (fixture)
 
 dxl_sdk = pytest.importorskip("dynamixel_sdk")
 
@@ -16,9 +17,9 @@ OK = dxl_sdk.COMM_SUCCESS
 
 
 @pytest.fixture()
-def rig():
-    servo = XH430(3)
-    bus = Rs485Bus([servo])
+def rig(board):
+    bus = FastServos((3,))
+    servo = bus.servos[0]
     return servo, CapturePort(bus), dxl_sdk.PacketHandler(2.0), bus
 
 
@@ -101,8 +102,8 @@ def test_hardware_error_alert(rig):
     assert ph.read1ByteTxRx(port, 3, 70)[0] == 0 and ph.write1ByteTxRx(port, 3, 64, 1) == (OK, 0)
 
 
-def test_deadband_torque():
-    s = XH430(1, k_m=1.402, iota=-0.05)
+def test_deadband_torque(board):
+    s = FastServos((1,), k_m=1.402, iota=-0.05).servos[0]
     s.table[11] = 0
     s.table[64] = 1
     for units in (0, 5, 13, 14, 100, -100, 648):
@@ -112,12 +113,11 @@ def test_deadband_torque():
         assert s.torque() == pytest.approx((tau if tau > 0 else 0.0) * (1 if units >= 0 else -1))
 
 
-def test_bus_reports_refusal(make_target):
-    make_target("fwlib")
+def test_bus_reports_refusal(board):
     from aerohook.fw import dynamixel as fw
-    servo = XH430(1)
+    bus = FastServos((1,))
+    servo = bus.servos[0]
     servo.table[64] = 1                                        # torque on: EEPROM locked
-    bus = Rs485Bus([servo])
     master = fw.Bus(baud=1_000_000, return_delay_us=500)
     t = 0
     assert master.write(1, 11, b"\x00", t)

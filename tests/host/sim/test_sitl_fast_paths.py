@@ -1,7 +1,7 @@
 """The fast paths the lockstep SITL takes (see `aerohook bench sitl`) give what the plain
 definitions give: the table-driven Dynamixel CRC against dynamixel-sdk, the buffered
 noise stream against numpy drawing one sample at a time, the shared framing of the
-RS485 bus against each servo framing the bytes itself, the finite checks of the chip
+C++ servo chain's framing of a split stream against whole packets, the finite checks of the chip
 truth, the plain-float camera pose against scipy, the packed world input against bad
 input."""
 from __future__ import annotations
@@ -14,9 +14,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook.sim.plant import PlantConfig
-from aerohook.sim.devices import dxl_packet
+from aerohook.servo import dxl_packet
 from aerohook.sim.devices.i2c_bus import finite_scalar, finite_vector
-from aerohook.sim.devices.xh430 import XH430, Rs485Bus
 from aerohook.sim.world import World
 
 dxl_sdk = pytest.importorskip("dynamixel_sdk")
@@ -43,8 +42,9 @@ def test_buffered_noise_is_numpys_stream_one_draw_at_a_time():
         assert np.array_equal(np.array(got), want)
 
 
-def _random_traffic(rng: random.Random) -> list[bytes]:
-    """Instruction packets (some corrupted, some split across writes) with garbage between."""
+def _random_traffic(rng: random.Random) -> tuple[list[bytes], list[bytes]]:
+    """Instruction packets (some corrupted) with garbage between; and the same stream split
+    across writes at random places."""
     ph = []
     for _ in range(60):
         kind = rng.randrange(5)
@@ -64,25 +64,27 @@ def _random_traffic(rng: random.Random) -> list[bytes]:
         ph.append(p)
     stream = b"".join(ph)
     cuts = sorted(rng.sample(range(1, len(stream)), 40))
-    return [stream[a:b] for a, b in zip([0] + cuts, cuts + [len(stream)])]
+    return ph, [stream[a:b] for a, b in zip([0] + cuts, cuts + [len(stream)])]
 
 
-def test_shared_framing_equals_each_servo_framing_itself():
-    rng = random.Random(3)
-    chunks = _random_traffic(rng)
-    fast = Rs485Bus([XH430(1), XH430(2)])
-    slow = [XH430(1), XH430(2)]
-    for s in (*fast.servos, *slow):
-        s.set_joint(0.3, -0.2, time_s=1.0)
-    for chunk in chunks:
-        got = fast.transmit(chunk, 2.5)
-        replies = []
-        for s in slow:  # the per-servo path, as Rs485Bus.transmit did it before
-            replies.extend(s.receive(chunk))
-        replies.sort(key=lambda r: r.order)
-        assert [d for _, d in got] == [r.data for r in replies]
-    assert [bytes(s.table) for s in fast.servos] == [bytes(s.table) for s in slow]
-    assert [s.crc_errors for s in fast.servos] == [s.crc_errors for s in slow] and slow[0].crc_errors > 0
+def test_split_traffic_is_framed_as_whole_packets(make_target):
+    """The C++ servo chain's framing: the stream split at random places gives the replies
+    (one transmit's replies come in the servos' send order, so compared as a set), tables and
+    CRC-error counts it gives packet by packet."""
+    make_target("fwlib")
+    from aerohook.sim.devices.fast_xh430 import FastServos
+    packets, chunks = _random_traffic(random.Random(3))
+    runs = []
+    for pieces in (chunks, packets):
+        chain = FastServos((1, 2))  # power-on afresh
+        for s in chain.servos:
+            s.set_joint(0.3, -0.2, time_s=1.0)
+        replies = [d for piece in pieces for _, d in chain.transmit(piece, 2.5)]
+        runs.append((sorted(replies), [bytes(s.table) for s in chain.servos], [s.crc_errors for s in chain.servos]))
+    assert runs[0] == runs[1]
+    assert len(runs[0][0]) > 20 and runs[0][2][0] > 0  # replies, and the corrupted packets were counted
+    for d in runs[0][0]:
+        assert dxl_packet.crc16(d[:-2]) == d[-2] | d[-1] << 8  # every status packet intact
 
 
 def test_bad_truth_is_refused_by_the_finite_checks():

@@ -1,10 +1,11 @@
-"""The C++ fast path of the XH430 servo chain (firmware/hostlib/chips/sim_fast_xh430.cpp): the
-servos answer the firmware's RS485 wire in one call per lockstep step (``exchange``),
-instead of the Python framing, handling and reply scheduling of ``Sitl._exchange_dxl``.
-
-``xh430.XH430`` / ``xh430.Rs485Bus`` remain the reference; tests/test_sitl_fast_xh430.py
-compares every reply byte, start delay, control table and current command. The library
-holds one chain (process-wide): a new ``FastServos`` powers it on afresh.
+"""The XH430-W210 servo chain (firmware/hostlib/chips/sim_fast_xh430.cpp), driven from
+Python: the control table, the Protocol 2.0 instructions and status packets of the ROBOTIS
+e-manual, Status Return Level and Return Delay Time, the current loop into the joint. The
+SITL has the servos answer the firmware's RS485 wire in one call per lockstep step
+(``exchange``); tests and tools reach them with ``transmit`` (an ideal bus) or
+``transmit_line`` (a real line at one baud rate). One chain per simulation instance: a new
+``FastServos`` powers it on afresh. tests/host/sim/test_xh430_model_emanual.py holds it to the
+e-manual's packets and table.
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ...fw import fwlib
-from .xh430 import _CODEC, TABLE_SIZE
+from .xh430_table import CODEC, TABLE_SIZE
 
 __all__ = ["CDEF", "FastServos", "FastServoView", "FastTable"]
 
@@ -22,9 +23,9 @@ CDEF = fwlib.header_cdef("sim_fast_xh430.h")
 
 
 class FastTable:
-    """A C++ servo's control table seen like the reference's bytearray: indexing and
-    slicing read it, item and slice assignment poke raw bytes (as tests do to the
-    reference's ``table``), ``bytes(view)`` copies the whole of it."""
+    """A C++ servo's control table seen like a bytearray: indexing and slicing read it, item
+    and slice assignment poke raw bytes (a different part, a servo set up by hand),
+    ``bytes(view)`` copies the whole of it."""
 
     def __init__(self, owner: "FastServos", k: int) -> None:
         self._o, self._k = owner, k
@@ -60,10 +61,11 @@ class FastTable:
 
 
 class FastServoView:
-    """One C++ servo seen like an ``XH430`` where the SITL and the tests use it."""
+    """One C++ servo: its table, items by name (``get``), joint truth in, current out."""
 
     def __init__(self, owner: "FastServos", k: int) -> None:
         self._o, self.k = owner, k
+        self.chain = owner
         self._lib = owner.lib
         self.table = FastTable(owner, k)
 
@@ -88,12 +90,13 @@ class FastServoView:
         return int(self._lib.ah_fast_dxl_counter(self.k, self._lib.AH_FAST_DXL_COUNT_CRC_ERRORS))
 
     def get(self, name: str) -> int:
-        codec, addr = _CODEC[name]
+        codec, addr = CODEC[name]
         return codec.unpack_from(bytes(self.table), addr)[0]
 
     def set_joint(self, theta: float, theta_dot: float, *, time_s: float | None = None) -> None:
         """Joint truth [rad, rad/s] -> Present Position / Velocity / Current / Voltage / Temperature
-        (and Realtime Tick with time_s). ValueError, nothing written, where the reference raises."""
+        (and Realtime Tick with time_s). ValueError, nothing written, for non-finite truth or a
+        position beyond the table's range."""
         th, thd = float(theta), float(theta_dot)
         r = (self._lib.ah_fast_dxl_set_joint_untimed(self.k, th, thd) if time_s is None
              else self._lib.ah_fast_dxl_set_joint(self.k, th, thd, float(time_s)))
@@ -102,7 +105,8 @@ class FastServoView:
                              f"{theta_dot!r}, time_s={time_s!r}")
 
     def set_supply(self, voltage: float, temperature: float) -> None:
-        """The reference's ``voltage`` / ``temperature`` attributes (read by the next set_joint)."""
+        """Supply voltage [V] and temperature [degC] (Present Input Voltage / Temperature from the
+        next set_joint on)."""
         if self._lib.ah_fast_dxl_set_supply(self.k, float(voltage), float(temperature)) != 0:
             raise ValueError(f"supply must be finite and fit the table: {voltage!r} V, {temperature!r} C")
 
@@ -115,14 +119,14 @@ class FastServoView:
         return float(self._lib.ah_fast_dxl_torque(self.k))
 
     def inject_hardware_error(self, bits: int) -> None:
-        """Hardware Error Status = bits & 0xFF; any non-zero bits drop torque (as the reference)."""
+        """Hardware Error Status = bits & 0xFF; any non-zero bits drop torque (e-manual: Shutdown)."""
         bits = int(bits)
-        b = bits & 0xFF or (0x100 if bits else 0)  # the two facts the reference uses, within int64
+        b = bits & 0xFF or (0x100 if bits else 0)  # the status byte, and whether any bit was set
         self._lib.ah_fast_dxl_inject_hardware_error(self.k, b)
 
 
 class FastServos:
-    """The C++ chain at power-on, like ``Rs485Bus([XH430(i, ...) for i in ids])``.
+    """The C++ chain at power-on: servos with these IDs, factory settings otherwise.
 
     ``exchange(theta, theta_dot, time_s)`` is the SITL's per-step call: it does all of
     ``Sitl._exchange_dxl`` (wire bytes of the firmware's dxl UART -> set_joint -> transmit
@@ -193,14 +197,25 @@ class FastServos:
             return ValueError(f"more than {lib.AH_FAST_DXL_MAX_INPUT} bytes in one transmit")
         return ValueError(f"joint truth must be finite and within the position range: {what}")
 
-    # ------------------------------------------------------------ Rs485Bus-like access
+    # ------------------------------------------------------------ bus access
     def transmit(self, data: bytes, byte_time_us: float) -> list[tuple[float, bytes]]:
-        """Rs485Bus.transmit: instruction bytes -> [(start delay [us], status bytes)]."""
+        """Instruction bytes on an ideal bus (every servo listens, IDs unique) -> [(start delay
+        after the instruction [us], status bytes)] in the order the servos send them."""
         data = bytes(data)
         bt = float(byte_time_us)
         if not (math.isfinite(bt) and bt >= 0.0):
             raise ValueError(f"byte time must be finite and >= 0, got {byte_time_us!r}")
-        count = self.lib.ah_fast_dxl_transmit(data, len(data), bt)
+        return self._replies(self.lib.ah_fast_dxl_transmit(data, len(data), bt))
+
+    def transmit_line(self, data: bytes, baud: float) -> list[tuple[float, bytes]]:
+        """Instruction bytes on a real line at ``baud``: only the servos at that rate (within
+        3 %) hear them; replies that overlap in time are merged byte slot by byte slot."""
+        data = bytes(data)
+        if not (math.isfinite(float(baud)) and float(baud) > 0.0):
+            raise ValueError(f"baud must be finite and > 0, got {baud!r}")
+        return self._replies(self.lib.ah_fast_dxl_transmit_line(data, len(data), float(baud)))
+
+    def _replies(self, count: int) -> list[tuple[float, bytes]]:
         if count < 0:
             raise self._error(count, "transmit")
         out = []

@@ -1,8 +1,9 @@
-"""DYNAMIXEL Protocol 2.0 framing for the simulators: CRC-16, byte stuffing, packet
-building and a streaming instruction-packet parser (Dynamixel Protocol 2.0: packet, instruction, status, CRC).
+"""DYNAMIXEL Protocol 2.0 framing on the host (the servo tools of this package, and tests):
+CRC-16, byte stuffing, packet building and a streaming packet parser (Dynamixel Protocol
+2.0: packet, instruction, status, CRC).
 
-Written from the protocol description, independently of the firmware's C++ framing,
-so that each checks the other.
+Written from the protocol description, independently of the firmware's C++ framing and of
+the C++ servo model's, so that each checks the other.
 """
 from __future__ import annotations
 
