@@ -47,7 +47,7 @@ def test_surfaces_found():
     # the wrappers' headers (fw_sensors, fw_mavlink, fw_dynamixel, fw_esc, fw_mission, the SITL
     # and its fast paths) must all be recognised, or the checks below would check nothing
     for name in ("sensors_api.h", "mavlink_api.h", "app_api.h", "dynamixel_api.h", "esc_api.h", "mission_api.h",
-                 "sim_fast_baro.h", "sim_fast_xh430.h", "sim_fast_chips.h", "sim_fast_esc.h"):
+                 "sim_fast_baro.h", "sim_fast_xh430.h", "sim_fast_chips.h", "sim_fast_esc.h", "sim_fast_qmc.h"):
         assert name in SURFACES
 
 
