@@ -18,7 +18,7 @@ constexpr int kEscs = 4;
 constexpr double kOneshotDivider = 8.0;
 
 struct EscDecoder {
-    // configuration (EscSim's fields)
+    // configuration (fast_esc.EscConfig's fields)
     double pulse_min_us = 1000.0, pulse_max_us = 2000.0;
     bool oneshot125 = false;
     double arm_time_s = 0.5, arm_below_pct = 2.0, signal_timeout_s = 0.1;
@@ -85,8 +85,8 @@ EscState &escs() { return state<EscState>(); }
 
 extern "C" {
 
-// Configure ESC ch (0..3) as EscSim(...) and put it at power-on; -1 for a bad channel or
-// a configuration EscSim refuses (pulse range not increasing and positive, non-finite).
+// Configure ESC ch (0..3) and put it at power-on; -1 for a bad channel or a configuration
+// no ESC takes (pulse range not increasing and positive, non-finite).
 int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int oneshot125, double arm_time_s,
                        double arm_below_pct, double signal_timeout_s, double accept_lo_us, double accept_hi_us)
 {
@@ -109,7 +109,7 @@ int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int one
     return 0;
 }
 
-// One frame of ESC ch's input: high time [us] seen at t_s [s] (EscSim.pulse).
+// One frame of ESC ch's input: high time [us] seen at t_s [s].
 int ah_fast_esc_pulse(int ch, double width_us, double t_s)
 {
     if (ch < 0 || ch >= kEscs) return -1;
@@ -127,7 +127,7 @@ void ah_fast_esc_step(double t_s, double *throttle_out)
     }
 }
 
-// State of ESC ch: throttle [%] (EscSim.throttle()), armed, rejected pulses; -1 / NaN for a bad channel.
+// State of ESC ch: throttle [%] (0 unless armed), armed, rejected pulses; -1 / NaN for a bad channel.
 double ah_fast_esc_throttle(int ch) { return ch >= 0 && ch < kEscs ? escs().esc[ch].output() : NAN; }
 int ah_fast_esc_armed(int ch) { return ch >= 0 && ch < kEscs ? (escs().esc[ch].armed ? 1 : 0) : -1; }
 int64_t ah_fast_esc_rejected(int ch) { return ch >= 0 && ch < kEscs ? int64_t(escs().esc[ch].rejected) : -1; }

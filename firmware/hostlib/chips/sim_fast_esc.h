@@ -12,12 +12,12 @@
 extern "C" {
 #endif
 
-/* Configure ESC ch as EscSim(...) and put it at power-on; -1 for a bad channel or a
- * configuration EscSim refuses (pulse range not increasing and positive, non-finite). */
+/* Configure ESC ch and put it at power-on; -1 for a bad channel or a configuration no
+ * ESC takes (pulse range not increasing and positive, non-finite). */
 int ah_fast_esc_config(int ch, double pulse_min_us, double pulse_max_us, int oneshot125, double arm_time_s,
                        double arm_below_pct, double signal_timeout_s, double accept_lo_us, double accept_hi_us);
 
-/* One frame of ESC ch's input: high time [us] seen at t_s [s] (EscSim.pulse); -1 for a
+/* One frame of ESC ch's input: high time [us] seen at t_s [s] ; -1 for a
  * bad channel. */
 int ah_fast_esc_pulse(int ch, double width_us, double t_s);
 
@@ -25,7 +25,7 @@ int ah_fast_esc_pulse(int ch, double width_us, double t_s);
  * (may be NULL) gets the throttles [%] the motors are driven with (0 when not armed). */
 void ah_fast_esc_step(double t_s, double *throttle_out);
 
-/* State of ESC ch: throttle [%] (EscSim.throttle()), armed, rejected pulses; NaN / -1
+/* State of ESC ch: throttle [%] (0 unless armed), armed, rejected pulses; NaN / -1
  * for a bad channel. */
 double ah_fast_esc_throttle(int ch);
 int ah_fast_esc_armed(int ch);

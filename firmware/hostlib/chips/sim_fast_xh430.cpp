@@ -330,7 +330,7 @@ void Servo::handle_group(const Frame &f, Replies &out, int me_index)
     }
 }
 
-// ------------------------------------------------------------------ the chain (xh430.Rs485Bus)
+// ------------------------------------------------------------------ the chain
 struct Chain {
     Servo servo[kMaxServos];
     int n = 0;
@@ -350,7 +350,7 @@ double servo_rate(const Servo &s)
     return s.t[kBaud] < 8 ? kRate[s.t[kBaud]] : 0.0;
 }
 
-// xh430_line.rates_match: 8N1 UARTs tolerate about 3 %
+// a servo hears the line at its own Baud Rate only: 8N1 UARTs tolerate about 3 %
 bool hears(const Servo &s, double line_baud)
 {
     const double r = servo_rate(s);

@@ -37,7 +37,7 @@ int ah_fast_dxl_set_joint(int k, double theta, double theta_dot, double time_s);
 int ah_fast_dxl_set_joint_untimed(int k, double theta, double theta_dot);
 // XH430.voltage / .temperature (read by the next set_joint).
 int ah_fast_dxl_set_supply(int k, double voltage, double temperature);
-// Rs485Bus.transmit: instruction bytes in; returns the number of status packets, each then
+// An ideal bus (every servo listens, IDs unique): instruction bytes in; returns the number of status packets, each then
 // read with ah_fast_dxl_reply (bytes, start delay [us]; valid until the next transmit).
 int ah_fast_dxl_transmit(const uint8_t *data, size_t n, double byte_time_us);
 int ah_fast_dxl_reply(int i, uint8_t *out, size_t cap, double *start_us);

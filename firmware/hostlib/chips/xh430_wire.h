@@ -237,7 +237,7 @@ struct Replies {
         }
     }
 
-    // xh430_line.Xh430Line: replies of one order (a unicast instruction to an ID that two
+    // on a real line: replies of one order (a unicast instruction to an ID that two
     // servos share) all start their own return delay after the previous order's end
     void schedule_line(double byte_time_us)
     {
@@ -255,7 +255,7 @@ struct Replies {
             i = j;
         }
     }
-    // xh430_line._merge: a cluster of overlapping replies becomes one transmission from its
+    // overlapping replies merged: a cluster of them becomes one transmission from its
     // first start, byte slots ANDed (replies that overlap nobody are left alone)
     void merge_overlaps(double byte_time_us)
     {

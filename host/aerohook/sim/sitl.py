@@ -5,14 +5,15 @@ one process.
 Each 1 ms step:
 
 1. physical truth of the world (``aerohook.sim.world.World``: plant + ground +
-   pallet + wind) -> the register-level chip simulators of ``aerohook.sim.devices``
+   pallet + wind) -> the C++ register-level chip models (firmware/hostlib/chips, driven
+   through ``aerohook.sim.devices``)
    (specific force and body rate -> LSM6DSOX and MPU6050, field -> LIS3MDL and the
    GY-87 HMC5883L, pressure -> BMP388 and BMP180, joint state -> two XH430s);
 2. the firmware runs one scheduler pass (``ah_app_advance``): its real drivers read
    those chips over the sim I2C HAL, the estimator, the UAM controller, the XH430
    chain over a simulated RS485 UART, the ESC outputs on a simulated PWM timer and
    the MAVLink node;
-3. the PWM pulses go through ESC input simulators (arming sequence, pulse decoding)
+3. the PWM pulses go through the ESC input models (arming sequence, pulse decoding)
    to throttles, the servos' goal current to joint currents, and the world steps.
 
 The camera (Raspberry Pi) is simulated as VISION_POSITION_ESTIMATE frames on the
