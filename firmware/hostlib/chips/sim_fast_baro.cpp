@@ -1,12 +1,12 @@
-// sim_fast_baro.cpp — C++ register models of the two barometers (BMP388, BMP180) answering
-// the sim I2C bus directly, so that the lockstep SITL pays no Python callback per transfer.
-// Fast paths of host/aerohook/sim/devices/{bmp388,bmp180,i2c_bus}.py,
-// which stay THE reference: every rule below is that code's rule, evaluated in the same
-// floating-point order with the same libm, so the bytes are identical; where the reference
-// raises (ZeroDivisionError, OverflowError, round(nan)) the chip refuses the transfer at the
-// same point, leaving the same partial state. tests/test_sitl_fast_baro.py compares every
-// byte. Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
-// The host build has no FMA (-O2, x86-64 baseline), so a * b + c rounds twice, as in Python.
+// sim_fast_baro.cpp — C++ register models of the two barometers, answering the sim I2C bus
+// directly so that the lockstep SITL pays no Python callback per transfer: the BMP388 (BMP388
+// datasheet 4-5 registers; Bosch BMP3 API float compensation, inverted to turn the truth into
+// ADC codes) and the BMP180 (BMP180 datasheet 3.3-3.5: control register, conversion times, the
+// integer compensation of figure 4, inverted by bisection). Where the compensation cannot be
+// inverted (a division by zero, an overflow) the chip refuses the transfer (NAK).
+// tests/firmware/hostlib/test_chip_baro_datasheet.py holds them to the datasheets' worked
+// examples. Host-only (firmware/hostlib): one of each per simulation instance, no heap.
+// The host build has no FMA (-O2, x86-64 baseline), so a * b + c rounds twice.
 #include "sim_fast_baro.h"
 
 #include <cerrno>
@@ -27,7 +27,7 @@ using namespace pyfloat;
 using fast::kOff;
 using fast::RegisterDevice;
 
-// ------------------------------------------------------------------ BMP388 (bmp388.py)
+// ------------------------------------------------------------------ BMP388
 constexpr uint8_t kBmp388Nvm[21] = {0x23, 0x6B, 0x58, 0x49, 0xF6, 0x5C, 0xFF, 0xCE, 0xF4, 0x23, 0x00,
                                     0xEA, 0x63, 0x6E, 0x79, 0xF3, 0xF6, 0xAA, 0x43, 0x12, 0xC4};  // TEST_VECTOR_NVM
 
@@ -153,7 +153,7 @@ struct Bmp388Calib {
     }
 };
 
-// the truth both barometers take, at the Python simulators' defaults
+// the truth both barometers take, at power-on
 struct BaroTruth {
     double pressure_pa = 101325.0, temp_c = 20.0;
 };
@@ -192,8 +192,8 @@ private:
     }
 
     Bmp388Calib calib{};
-    int64_t done_at = -1;      // Python: None (every real value is >= 234)
-    int64_t next_normal = -1;  // Python: None (every real value is >= 5000)
+    int64_t done_at = -1;      // none (every real value is >= 234)
+    int64_t next_normal = -1;  // none (every real value is >= 5000)
 
     void power_on()
     {
@@ -285,9 +285,9 @@ private:
     }
 };
 
-// ------------------------------------------------------------------ BMP180 (bmp180.py)
-// Bmp180Calib: the datasheet's integer compensation (Python integers: >> floors, _cdiv
-// truncates, & works on two's complement) and its inversion by bisection. int64 holds
+// ------------------------------------------------------------------ BMP180
+// Bmp180Calib: the datasheet's integer compensation (3.5 figure 4: >> floors, the divisions
+// truncate, & works on two's complement) and its inversion by bisection. int64 holds
 // every intermediate for 16-bit coefficients and codes.
 struct Bmp180Calib {
     int64_t ac1 = 408, ac2 = -72, ac3 = -14383, ac4 = 32741, ac5 = 32757, ac6 = 23153, b1 = 6190, b2 = 4,
@@ -325,7 +325,7 @@ struct Bmp180Calib {
         return ((ac1 * 4 + x3) * (int64_t(1) << oss) + 2) / 4;
     }
     int64_t temperature_01c(int64_t ut) const { return (b5(ut) + 8) >> 4; }
-    // false where the reference divides by B4 = 0 (ZeroDivisionError)
+    // false where the compensation divides by B4 = 0
     bool pressure_pa(int64_t ut, int64_t up, int oss, int64_t &out) const
     {
         const int64_t b6 = b5(ut) - 4000;
@@ -390,11 +390,13 @@ public:
     static constexpr uint8_t CALIB = 0xAA, CHIP_ID = 0xD0, VERSION = 0xD1, SOFT_RESET = 0xE0, CTRL_MEAS = 0xF4,
                              OUT_MSB = 0xF6;
     BaroTruth truth;
+    int64_t raw_ut = -1, raw_up = -1;  // >= 0: the conversions give these codes (a datasheet example)
 
-    void reset()  // Bmp180.__init__
+    void reset()
     {
         calib = Bmp180Calib();
         truth = BaroTruth();
+        raw_ut = raw_up = -1;
         restart();
         power_on();
     }
@@ -409,7 +411,7 @@ private:
     }
 
     Bmp180Calib calib;
-    bool converting = false;  // Python: _conv is not None
+    bool converting = false;
     bool conv_temp = false;
     int conv_oss = 0;
     int64_t conv_done_at = 0;
@@ -437,14 +439,14 @@ private:
         if (!converting || now_us < conv_done_at) return true;
         converting = false;
         regs[CTRL_MEAS] &= 0xDF;  // SCO back to 0
-        const int64_t ut = calib.raw_temperature(truth.temp_c);
+        const int64_t ut = raw_ut >= 0 ? raw_ut : calib.raw_temperature(truth.temp_c);
         if (conv_temp) {
             regs[OUT_MSB] = static_cast<uint8_t>(ut >> 8);
             regs[OUT_MSB + 1] = static_cast<uint8_t>(ut & 0xFF);
             return true;
         }
-        int64_t up;
-        if (!calib.raw_pressure(truth.pressure_pa, ut, conv_oss, up)) return false;
+        int64_t up = raw_up;
+        if (raw_up < 0 && !calib.raw_pressure(truth.pressure_pa, ut, conv_oss, up)) return false;
         const int64_t v = up << (8 - conv_oss);
         regs[OUT_MSB] = static_cast<uint8_t>((v >> 16) & 0xFF);
         regs[OUT_MSB + 1] = static_cast<uint8_t>((v >> 8) & 0xFF);
@@ -555,6 +557,29 @@ int ah_fast_baro_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_
 {
     if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != AH_FAST_BMP388 && which != AH_FAST_BMP180)) return -1;
     return fast::direct_answer(baro_transfer(which, now_us, tx, ntx, rx, nrx));
+}
+
+int ah_fast_baro_power_on(int which)
+{
+    if (which == AH_FAST_BMP388) baros().bmp388.reset();
+    else if (which == AH_FAST_BMP180) baros().bmp180.reset();
+    else return -1;
+    return 0;
+}
+
+int ah_fast_baro_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n)
+{
+    if (which == AH_FAST_BMP388) return fast::poke_regs(baros().bmp388, reg, data, n);
+    if (which == AH_FAST_BMP180) return fast::poke_regs(baros().bmp180, reg, data, n);
+    return -1;
+}
+
+int ah_fast_bmp180_raw_override(int64_t ut, int64_t up)
+{
+    if (ut > 0xFFFF || up > 0x7FFFF) return -1;
+    baros().bmp180.raw_ut = ut < 0 ? -1 : ut;
+    baros().bmp180.raw_up = up < 0 ? -1 : up;
+    return 0;
 }
 
 int ah_fast_baro_regs(int which, uint8_t *out)
