@@ -98,6 +98,14 @@ include mk/teensy.mk
 # flying SITL, ...) runs whole on one worker, set up once; the other tests are shared
 # out one by one after those files (tests/conftest.py marks the groups and orders them)
 PYTEST_WORKERS ?= auto
+# The two pick-and-place Monte Carlo campaigns at CI size: the same checks (no crash,
+# >= 95 % of the seeded runs succeed, each success against the truth, the plant really
+# spread) over 40 runs on the true state and 20 with the firmware in the loop, not 100
+# and 32 (a third of the suite's CPU time). A bare `pytest`, or these variables set
+# higher, fly the full campaigns; `aerohook sim --scenario pick_and_place --runs N` is
+# the long one.
+export AEROHOOK_MC_RUNS ?= 40
+export AEROHOOK_SITL_MC_RUNS ?= 20
 pytest: setup
 	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
