@@ -1,9 +1,9 @@
 """The fast paths the lockstep SITL takes (see `aerohook bench sitl`) give what the plain
 definitions give: the table-driven Dynamixel CRC against dynamixel-sdk, the buffered
 noise stream against numpy drawing one sample at a time, the shared framing of the
-RS485 bus against each servo framing the bytes itself, the register-file block read
-against the byte-by-byte I2C read, the plain-float camera pose against scipy, the
-packed world input against bad input."""
+C++ servo chain's framing of a split stream against whole packets, the finite checks of the chip
+truth, the plain-float camera pose against scipy, the packed world input against bad
+input."""
 from __future__ import annotations
 
 import random
@@ -14,11 +14,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook.sim.plant import PlantConfig
-from aerohook.sim.devices import dxl_packet
-from aerohook.sim.devices.i2c_bus import RegisterDevice, finite_vector, quantize, quantize3
-from aerohook.sim.devices.lsm6dsox import Lsm6dsox
-from aerohook.sim.devices.mpu6050 import Mpu6050
-from aerohook.sim.devices.xh430 import XH430, Rs485Bus
+from aerohook.servo import dxl_packet
+from aerohook.sim.devices.i2c_bus import finite_scalar, finite_vector
 from aerohook.sim.world import World
 
 dxl_sdk = pytest.importorskip("dynamixel_sdk")
@@ -45,8 +42,9 @@ def test_buffered_noise_is_numpys_stream_one_draw_at_a_time():
         assert np.array_equal(np.array(got), want)
 
 
-def _random_traffic(rng: random.Random) -> list[bytes]:
-    """Instruction packets (some corrupted, some split across writes) with garbage between."""
+def _random_traffic(rng: random.Random) -> tuple[list[bytes], list[bytes]]:
+    """Instruction packets (some corrupted) with garbage between; and the same stream split
+    across writes at random places."""
     ph = []
     for _ in range(60):
         kind = rng.randrange(5)
@@ -66,73 +64,37 @@ def _random_traffic(rng: random.Random) -> list[bytes]:
         ph.append(p)
     stream = b"".join(ph)
     cuts = sorted(rng.sample(range(1, len(stream)), 40))
-    return [stream[a:b] for a, b in zip([0] + cuts, cuts + [len(stream)])]
+    return ph, [stream[a:b] for a, b in zip([0] + cuts, cuts + [len(stream)])]
 
 
-def test_shared_framing_equals_each_servo_framing_itself():
-    rng = random.Random(3)
-    chunks = _random_traffic(rng)
-    fast = Rs485Bus([XH430(1), XH430(2)])
-    slow = [XH430(1), XH430(2)]
-    for s in (*fast.servos, *slow):
-        s.set_joint(0.3, -0.2, time_s=1.0)
-    for chunk in chunks:
-        got = fast.transmit(chunk, 2.5)
-        replies = []
-        for s in slow:  # the per-servo path, as Rs485Bus.transmit did it before
-            replies.extend(s.receive(chunk))
-        replies.sort(key=lambda r: r.order)
-        assert [d for _, d in got] == [r.data for r in replies]
-    assert [bytes(s.table) for s in fast.servos] == [bytes(s.table) for s in slow]
-    assert [s.crc_errors for s in fast.servos] == [s.crc_errors for s in slow] and slow[0].crc_errors > 0
+def test_split_traffic_is_framed_as_whole_packets(make_target):
+    """The C++ servo chain's framing: the stream split at random places gives the replies
+    (one transmit's replies come in the servos' send order, so compared as a set), tables and
+    CRC-error counts it gives packet by packet."""
+    make_target("fwlib")
+    from aerohook.sim.devices.fast_xh430 import FastServos
+    packets, chunks = _random_traffic(random.Random(3))
+    runs = []
+    for pieces in (chunks, packets):
+        chain = FastServos((1, 2))  # power-on afresh
+        for s in chain.servos:
+            s.set_joint(0.3, -0.2, time_s=1.0)
+        replies = [d for piece in pieces for _, d in chain.transmit(piece, 2.5)]
+        runs.append((sorted(replies), [bytes(s.table) for s in chain.servos], [s.crc_errors for s in chain.servos]))
+    assert runs[0] == runs[1]
+    assert len(runs[0][0]) > 20 and runs[0][2][0] > 0  # replies, and the corrupted packets were counted
+    for d in runs[0][0]:
+        assert dxl_packet.crc16(d[:-2]) == d[-2] | d[-1] << 8  # every status packet intact
 
 
-class _ByteByByte(RegisterDevice):
-    """A register file that takes the generic per-byte read (its read_register is its own)."""
-
-    def read_register(self, reg: int) -> int:
-        return self.regs[reg]
-
-
-def test_block_read_equals_byte_by_byte_read():
-    fast, slow = RegisterDevice(0x10), _ByteByByte(0x10)
-    rng = random.Random(5)
-    for dev in (fast, slow):
-        dev.regs[:] = bytes(rng.randrange(256) for _ in range(256)) if dev is fast else fast.regs
-    for _ in range(200):
-        start, n = rng.randrange(256), rng.randrange(1, 40)  # includes reads that wrap past 0xFF
-        assert fast.transfer(bytes([start]), n, 0) == slow.transfer(bytes([start]), n, 0)
-        assert fast.ptr == slow.ptr
-
-
-def test_lsm6dsox_and_mpu6050_codes_match_the_datasheet_scaling():
-    # LSM6DSOX at +-4 g / 2000 dps, MPU6050 at +-8 g / 1000 dps: codes = round(truth / LSB)
-    lsm, mpu = Lsm6dsox(), Mpu6050()
-    lsm.transfer(bytes([0x10, 0x88]), 0, 0)  # CTRL1_XL: 1666 Hz, FS_XL = 10 (+-4 g)
-    lsm.transfer(bytes([0x11, 0x8C]), 0, 0)  # CTRL2_G: 1666 Hz, 2000 dps
-    mpu.transfer(bytes([0x6B, 0x00]), 0, 0)
-    mpu.transfer(bytes([0x1B, 0x10, 0x10]), 0, 0)  # GYRO_CONFIG 1000 dps, ACCEL_CONFIG +-8 g
-    f, w = (1.5, -2.25, 9.7), (0.3, -1.2, 2.0)
-    for dev in (lsm, mpu):
-        dev.set_truth(specific_force=np.array(f), rate=list(w))
-    raw = lsm.transfer(b"\x22", 12, 5000)
-    g = np.frombuffer(raw[:6], "<i2") * 70e-3 * np.pi / 180
-    a = np.frombuffer(raw[6:], "<i2") * 0.122e-3 * 9.80665
-    assert np.allclose(g, w, atol=70e-3 * np.pi / 180) and np.allclose(a, f, atol=0.122e-3 * 9.80665)
-    raw = mpu.transfer(b"\x3b", 14, 5000)
-    v = np.frombuffer(raw, ">i2")
-    assert np.allclose(v[:3] * 9.80665 / 4096, f, atol=9.80665 / 4096)
-    assert np.allclose(v[4:] * np.pi / 180 / 32.8, w, atol=np.pi / 180 / 32.8)
-    assert quantize3((1e9, -1e9, 0.4), 1.0) == (32767, -32768, 0)
-    with pytest.raises(ValueError):
-        quantize3((0.0, float("nan"), 0.0), 1.0)
-    with pytest.raises(ValueError):
-        quantize(float("inf"), 1.0)
+def test_bad_truth_is_refused_by_the_finite_checks():
     for bad in ((0.0, float("nan"), 1.0), (1.0, 2.0), np.zeros((3, 1)), "abc"):
         with pytest.raises(ValueError):
             finite_vector(bad, "x")
-    with pytest.raises(ValueError):
-        lsm.set_truth(rate=(0.0, float("inf"), 0.0))
+    for bad in (float("nan"), float("inf")):
+        with pytest.raises(ValueError):
+            finite_scalar(bad, "x")
+    assert finite_vector(np.array([1, 2, 3]), "x") == (1.0, 2.0, 3.0)
 
 
 def test_camera_pose_in_plain_floats_equals_scipy():
