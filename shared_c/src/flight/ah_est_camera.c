@@ -39,7 +39,7 @@
  * camera (10 frames are 2 s at 5 Hz) outlast cam_timeout, and a filter a few degrees off
  * in attitude dead-reckons its position away by g sin(err) t^2 / 2 (0.3 m in 1.2 s at
  * 3 deg) meanwhile. With no frame fused for this long (what cam_relock_frames take at
- * 30 Hz) the agreeing run alone relocks [s]. */
+ * 30 Hz) since one was, the agreeing run alone relocks [s]. */
 #define RELOCK_AFTER_S 0.35
 /* ... but by time only from a drift: an innovation under this angle. A few mirror poses
  * in a row (10 % flips at 5 Hz make three running every few minutes) agree with each
@@ -185,7 +185,7 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
         ++e->cam_gated_run;
         if (!(p->cam_relock_frames > 0 &&
               (e->cam_gated_run >= p->cam_relock_frames ||
-               (e->time - e->camera_time >= RELOCK_AFTER_S && 2.0 * acos(dq[0] > 1.0 ? 1.0 : dq[0]) < RELOCK_DRIFT_RAD)))) {
+               (e->camera_time > 0.0 && e->time - e->camera_time >= RELOCK_AFTER_S && 2.0 * acos(dq[0] > 1.0 ? 1.0 : dq[0]) < RELOCK_DRIFT_RAD)))) {
             (void)gated_frames_agree(e, dq);
             break;
         }
