@@ -1,5 +1,6 @@
 /* ah_alloc.c — rotor allocation with prioritized saturation (see ah_alloc.h). */
 #include "aerohook/ah_alloc.h"
+#include "aerohook/ah_control_defaults.h"
 
 #include <math.h>
 
@@ -52,8 +53,8 @@ int ah_alloc_init(ah_alloc_t *al, const ah_vehicle_t *p)
     al->k_t = p->k_t;
     al->k_r = p->k_r;
     al->battery_nominal = p->battery_nominal;
-    al->u_min = 0.0;
-    al->u_max = 100.0;
+    al->u_min = AH_ALLOC_U_MIN; /* ESC_THR_MIN / ESC_THR_MAX of params.toml */
+    al->u_max = AH_ALLOC_U_MAX;
     return inv4(al->a, al->a_inv);
 }
 

@@ -1,5 +1,6 @@
 /* ah_arm_ctrl.c — joint trajectory, PD + I and current output (see ah_arm_ctrl.h). */
 #include "aerohook/ah_arm_ctrl.h"
+#include "aerohook/ah_control_defaults.h"
 
 #include <math.h>
 
@@ -21,12 +22,12 @@ int ah_arm_default_gains(const ah_vehicle_t *p, ah_arm_gains_t *g)
     for (j = 0; j < AH_NUM_JOINTS; ++j) {
         /* error dynamics s^3 + kd s^2 + kp s + ki: a double pole at 25 rad/s plus a
          * slow integrator (ki << kd kp keeps it stable); kd dt = 0.1 at 500 Hz */
-        g->kp[j] = 625.0;
-        g->kd[j] = 50.0;
-        g->ki[j] = 1500.0;
+        g->kp[j] = AH_ARM_KP; /* the JNT_* tunables of params.toml */
+        g->kd[j] = AH_ARM_KD;
+        g->ki[j] = AH_ARM_KI;
         g->i_limit[j] = 100.0;
-        g->vel_max[j] = 1.0;
-        g->acc_max[j] = 4.0;
+        g->vel_max[j] = AH_ARM_VEL_MAX;
+        g->acc_max[j] = AH_ARM_ACC_MAX;
         g->joint_min[j] = p->joint_min[j];
         g->joint_max[j] = p->joint_max[j];
         g->inertia_nom[j] = M[(6 + j) * AH_NV + 6 + j];

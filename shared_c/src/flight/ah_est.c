@@ -2,6 +2,7 @@
  * update (USQUE propagation, thesis eqs 5.25-5.27 with the model of eqs 5.34a-g)
  * and the two measurement-update kernels every measurement model calls. */
 #include "ah_est_internal.h"
+#include "aerohook/ah_control_defaults.h"
 
 #include <math.h>
 #include <string.h>
@@ -33,8 +34,8 @@ void ah_est_default_params(const ah_vehicle_t *v, ah_est_params_t *p)
     p->stuck_samples = 20; /* LSM6DSOX noise is ~30 LSB rms: 20 identical 3-axis samples never happen */
     for (i = 0; i < 3; ++i) p->camera_pos_B[i] = v->camera_pos_B[i];
     for (i = 0; i < 4; ++i) p->camera_q_BC[i] = v->camera_q_BC[i];
-    p->cam_pos_sigma = 0.01;
-    p->cam_att_sigma = 0.01;
+    p->cam_pos_sigma = AH_EST_CAM_POS_SIGMA; /* EST_CAM_STD of params.toml */
+    p->cam_att_sigma = AH_EST_CAM_ATT_SIGMA;
     p->cam_latency_comp = 1;
     p->cam_max_age = 0.3; /* the delayed-fusion horizon (ah_est_history.h holds 0.336 s) */
     p->cam_relock_frames = 10;

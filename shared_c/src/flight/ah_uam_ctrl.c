@@ -1,5 +1,6 @@
 /* ah_uam_ctrl.c — manipulator-aware control step (see ah_uam_ctrl.h). */
 #include "aerohook/ah_uam_ctrl.h"
+#include "aerohook/ah_control_defaults.h"
 
 #include <math.h>
 
@@ -18,7 +19,7 @@ int ah_uam_init(ah_uam_ctrl_t *c, const ah_vehicle_t *p)
     if ((st = ah_alloc_init(&c->alloc, p)) != AH_OK) return st;
     if ((st = ah_ctrl_default_gains(p, &c->base)) != AH_OK) return st;
     if ((st = ah_arm_default_gains(p, &c->arm)) != AH_OK) return st;
-    c->ff = AH_UAM_FF_BASE | AH_UAM_FF_JOINT;
+    c->ff = AH_UAM_FF_DEFAULT; /* UAM_FF of params.toml: AH_UAM_FF_BASE | AH_UAM_FF_JOINT */
     return AH_OK;
 }
 

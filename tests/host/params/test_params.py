@@ -138,6 +138,34 @@ def test_the_controller_gains_header_is_generated_from_the_parameter_file(tmp_pa
         if name != "TILT_MAX":
             assert float(text) == tun[name], name
     assert "ah_control_defaults.h" in (ROOT / "shared_c").joinpath(*_control_c()).read_text()
+    # the joint gains, feed-forward bits, camera noise and throttle range: macro -> tunable
+    others = {m: (t, v) for m, v, t in re.findall(r"#define (AH_(?!CTRL_)\w+) (\S+)  /\* (\w+) ", out.read_text())}
+    assert {t for t, _ in others.values()} == {"JNT_KP", "JNT_KD", "JNT_KI", "JNT_VEL_MAX", "JNT_ACC_MAX",
+                                               "UAM_FF", "EST_CAM_STD", "EST_CAM_ATT_STD",
+                                               "ESC_THR_MIN", "ESC_THR_MAX"}
+    for macro, (name, text) in others.items():
+        assert float(text) == tun[name], macro
+
+
+def test_the_flight_defaults_in_c_are_the_tunables_of_the_parameter_file():
+    """what ah_arm_default_gains, ah_uam_init, ah_est_default_params and ah_alloc_init
+    put in their structs is the tunable's default read from params.toml here"""
+    from aerohook.core.ffi import ffi, lib
+
+    tun = {t["name"]: t["default"] for t in params.default().to_dict()["tunable"]}
+    v = params.default().to_c()
+    arm = ffi.new("ah_arm_gains_t *")
+    assert lib.ah_arm_default_gains(v, arm) == 0
+    for j in range(2):
+        assert (arm.kp[j], arm.kd[j], arm.ki[j], arm.vel_max[j], arm.acc_max[j]) == (
+            tun["JNT_KP"], tun["JNT_KD"], tun["JNT_KI"], tun["JNT_VEL_MAX"], tun["JNT_ACC_MAX"])
+    uam = ffi.new("ah_uam_ctrl_t *")
+    assert lib.ah_uam_init(uam, v) == 0
+    assert uam.ff == tun["UAM_FF"] == lib.AH_UAM_FF_BASE | lib.AH_UAM_FF_JOINT
+    assert (uam.alloc.u_min, uam.alloc.u_max) == (tun["ESC_THR_MIN"], tun["ESC_THR_MAX"])
+    est = ffi.new("ah_est_params_t *")
+    lib.ah_est_default_params(v, est)
+    assert (est.cam_pos_sigma, est.cam_att_sigma) == (tun["EST_CAM_STD"], tun["EST_CAM_ATT_STD"])
 
 
 def _control_c() -> tuple[str, ...]:
