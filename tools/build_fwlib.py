@@ -138,14 +138,14 @@ def declarations() -> dict[str, str]:
     the folder inside hostlib does not matter to Python)."""
     sys.path.insert(0, str(ROOT / "host"))
     try:
-        from aerohook.fw.fwlib import cdef_from_header
+        from aerohook.fw.fwlib import cdef_from_header, expand_includes
     finally:
         sys.path.pop(0)
     out: dict[str, str] = {}
     for h in sorted((ROOT / "firmware" / "hostlib").rglob("*.h")):
         if h.name in out:
             raise SystemExit(f"build_fwlib: two hostlib headers named {h.name}")
-        out[h.name] = cdef_from_header(h.read_text())
+        out[h.name] = cdef_from_header(expand_includes(h.read_text(), ROOT / "firmware" / "src"))
     return out
 
 

@@ -1,8 +1,8 @@
 // mission_api.cpp — extern "C" surface of the pick-and-place mission
-// (firmware/src/mission/) for Python (host/aerohook/fw_mission.py). Plain C mirrors
-// of the C++ structs (declared in mission_api.h; layouts pinned by static_asserts and
-// field copies, so the C++ side may grow without silently breaking cffi); the Mission
-// lives in caller memory.
+// (firmware/src/mission/) for Python (host/aerohook/fw/mission.py). The description is
+// the mission's C struct itself; the other structs are plain C mirrors of the C++ ones
+// (declared in mission_api.h; layouts pinned by static_asserts and field copies, so the
+// C++ side may grow without silently breaking cffi); the Mission lives in caller memory.
 #include "mission_api.h"
 
 #include <cstddef>
@@ -16,28 +16,14 @@ using namespace ah::mission;
 namespace {
 
 static_assert(sizeof(ahmis_config_t) == sizeof(double) * 20, "ahmis_config_t mirrors Config");
-static_assert(sizeof(ahmis_description_t) == sizeof(double) * 17, "ahmis_description_t mirrors Description");
+static_assert(sizeof(Description) == sizeof(ahmis_description_t), "Description adds defaults, no fields");
 
 Mission *ctx(void *p) { return static_cast<Mission *>(p); }
 
 Description to_cpp(const ahmis_description_t &c)
 {
     Description d;
-    for (int j = 0; j < 3; ++j) {
-        d.pallet[j] = c.pallet[j];
-        d.place[j] = c.place[j];
-    }
-    d.pallet_yaw = c.pallet_yaw;
-    d.cruise_alt = c.cruise_alt;
-    d.carry_alt = c.carry_alt;
-    d.speed_xy = c.speed_xy;
-    d.speed_z = c.speed_z;
-    d.speed_hook = c.speed_hook;
-    d.hook_drop = c.hook_drop;
-    d.hook_in_loop = c.hook_in_loop;
-    d.pallet_mass = c.pallet_mass;
-    d.stow_angle = c.stow_angle;
-    d.joint_rate = c.joint_rate;
+    static_cast<ahmis_description_t &>(d) = c;  // Description is the C struct with its defaults
     return d;
 }
 
@@ -88,25 +74,7 @@ extern "C" {
 
 size_t ahmis_size(void) { return sizeof(Mission); }
 
-void ahmis_default_description(ahmis_description_t *out)
-{
-    const Description d;
-    for (int j = 0; j < 3; ++j) {
-        out->pallet[j] = d.pallet[j];
-        out->place[j] = d.place[j];
-    }
-    out->pallet_yaw = d.pallet_yaw;
-    out->cruise_alt = d.cruise_alt;
-    out->carry_alt = d.carry_alt;
-    out->speed_xy = d.speed_xy;
-    out->speed_z = d.speed_z;
-    out->speed_hook = d.speed_hook;
-    out->hook_drop = d.hook_drop;
-    out->hook_in_loop = d.hook_in_loop;
-    out->pallet_mass = d.pallet_mass;
-    out->stow_angle = d.stow_angle;
-    out->joint_rate = d.joint_rate;
-}
+void ahmis_default_description(ahmis_description_t *out) { *out = Description(); }
 
 void ahmis_default_config(ahmis_config_t *out)
 {

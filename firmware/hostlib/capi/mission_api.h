@@ -1,25 +1,23 @@
 /* mission_api.h — extern "C" surface of the pick-and-place mission (firmware/src/mission/,
- * wrapped by mission_api.cpp) in the firmware host library (libah_fw.so). The structs are
- * plain C mirrors of the C++ ones (mission_api.cpp pins their layouts and copies field by
- * field, so the C++ side may grow without silently breaking cffi); the Mission lives in
- * caller memory (ahmis_size()). host/aerohook/fw_mission.py reads this header itself
- * (aerohook.fwlib.header_cdef): keep it plain C (no macros, no inline functions). */
+ * wrapped by mission_api.cpp) in the firmware host library (libah_fw.so). The description
+ * is the mission's own C struct (mission/mission_description.h); the config, input and
+ * output structs are plain C mirrors of the C++ ones (mission_api.cpp pins their layouts
+ * and copies field by field, so the C++ side may grow without silently breaking cffi);
+ * the Mission lives in caller memory (ahmis_size()). host/aerohook/fw/mission.py reads
+ * this header and the firmware headers it includes (aerohook.fw.fwlib.header_cdef): keep
+ * them plain C (no macros, no inline functions). */
 #pragma once
 
 #include <stddef.h>
 #include <stdint.h>
 
+#include "mission/mission_description.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    double pallet[3];
-    double pallet_yaw;
-    double place[3];
-    double cruise_alt, carry_alt, speed_xy, speed_z, speed_hook, hook_drop, hook_in_loop, pallet_mass,
-        stow_angle, joint_rate;
-} ahmis_description_t;
+typedef ah_mission_description_t ahmis_description_t;
 
 typedef struct {
     double tol_pos, tol_vel, fine_pos, fine_vel, fine_dwell, carry_dwell, hook_dwell, joint_tol, timeout_margin,

@@ -51,17 +51,15 @@ void FlightApp::mission_commands(uint32_t now_us)
         cmd.mission.fresh = false;
         const mav::MissionUpload &u = cmd.mission;
         mission::Description d = mission_desc_;
-        for (int k = 0; k < 3; ++k) {
-            d.pallet[k] = u.pallet[k];
-            d.place[k] = u.place[k];
-        }
-        d.pallet_yaw = u.pallet_yaw;
-        d.cruise_alt = u.cruise_alt;
-        d.carry_alt = u.carry_alt;
+#define AH_FROM_UPLOAD_V3(f) for (int k = 0; k < 3; ++k) d.f[k] = u.desc.f[k];
+#define AH_FROM_UPLOAD_S(f) d.f = u.desc.f;
+        AH_MISSION_UPLOAD_FIELDS(AH_FROM_UPLOAD_V3, AH_FROM_UPLOAD_S)
+#undef AH_FROM_UPLOAD_V3
+#undef AH_FROM_UPLOAD_S
         const mission::Description defaults{};
         // exactly 0 asks for the default; anything else (negative, NaN) goes to the checks
-        d.pallet_mass = u.pallet_mass == 0.0 ? defaults.pallet_mass : u.pallet_mass;
-        d.speed_xy = u.speed_xy == 0.0 ? defaults.speed_xy : u.speed_xy;
+        if (d.pallet_mass == 0.0) d.pallet_mass = defaults.pallet_mass;
+        if (d.speed_xy == 0.0) d.speed_xy = defaults.speed_xy;
         const bool running = mission_.phase() != mission::Phase::Idle && mission_.phase() != mission::Phase::Done;
         if (running) {
             node_.statustext(MAV_SEVERITY_WARNING, "Mission refused: one is running");

@@ -108,7 +108,7 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
     mstore_.current = 0;
     mstore_.reached_sent = -1;
     ++mstore_.id;
-    if (u.speed_xy <= 0 && gcs_.speed_xy > 0) u.speed_xy = gcs_.speed_xy;
+    if (u.desc.speed_xy <= 0 && gcs_.speed_xy > 0) u.desc.speed_xy = gcs_.speed_xy;
     u.fresh = true;
     out_.mission = u;  // the application checks it against the mission rules and says so
     mission_reply_ack(l, MAV_MISSION_ACCEPTED, type, msg);

@@ -68,7 +68,7 @@ const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalO
         const bool has_pos = frame_to_enu(o, it.frame, it.x, it.y, it.z, p);
         switch (it.command) {
         case MAV_CMD_DO_CHANGE_SPEED:
-            if (it.param[1] > 0) u->speed_xy = it.param[1];
+            if (it.param[1] > 0) u->desc.speed_xy = it.param[1];
             continue;
         case MAV_CMD_NAV_TAKEOFF:
             if (stage != 0) return "take-off must come first";
@@ -79,15 +79,15 @@ const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalO
             if (stage <= 1) {
                 // pallet: the waypoint's horizontal position is the pallet's centre, its
                 // altitude the empty transit height; the pallet stands on the ground
-                u->pallet[0] = p[0], u->pallet[1] = p[1], u->pallet[2] = 0;
-                u->cruise_alt = p[2];
+                u->desc.pallet[0] = p[0], u->desc.pallet[1] = p[1], u->desc.pallet[2] = 0;
+                u->desc.cruise_alt = p[2];
                 // param4 yaw: heading [deg] clockwise from north -> ENU yaw
                 const float yaw = it.param[3];
-                u->pallet_yaw = std::isfinite(yaw) ? kPi / 2 - yaw * kPi / 180.0 : 0.0;
+                u->desc.pallet_yaw = std::isfinite(yaw) ? kPi / 2 - yaw * kPi / 180.0 : 0.0;
                 stage = 2;
             } else if (stage == 3) {
-                u->place[0] = p[0], u->place[1] = p[1], u->place[2] = 0;
-                u->carry_alt = p[2];
+                u->desc.place[0] = p[0], u->desc.place[1] = p[1], u->desc.place[2] = 0;
+                u->desc.carry_alt = p[2];
                 stage = 4;
             } else {
                 return "waypoints must be pallet, grab, place, release";

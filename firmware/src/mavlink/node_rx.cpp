@@ -273,15 +273,11 @@ void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
         mavlink_msg_ah_pick_place_mission_decode(&msg, &m);
         if (!target_is_us(m.target_system)) break;
         MissionUpload u;
-        for (int k = 0; k < 3; ++k) {
-            u.pallet[k] = m.pallet[k];
-            u.place[k] = m.place[k];
-        }
-        u.pallet_yaw = m.pallet_yaw;
-        u.cruise_alt = m.cruise_alt;
-        u.carry_alt = m.carry_alt;
-        u.pallet_mass = m.pallet_mass;
-        u.speed_xy = m.speed_xy;
+#define AH_FROM_MSG_V3(f) for (int k = 0; k < 3; ++k) u.desc.f[k] = m.f[k];
+#define AH_FROM_MSG_S(f) u.desc.f = m.f;
+        AH_MISSION_UPLOAD_FIELDS(AH_FROM_MSG_V3, AH_FROM_MSG_S)
+#undef AH_FROM_MSG_V3
+#undef AH_FROM_MSG_S
         u.fresh = true;
         out_.mission = u;
         break;

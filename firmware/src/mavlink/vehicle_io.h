@@ -7,6 +7,8 @@
 
 #include <cstdint>
 
+#include "mission/mission_description.h"
+
 namespace ah::mav {
 
 // MAV_SYS_STATUS_SENSOR bit masks (common.xml) for SYS_STATUS; filled by the drivers.
@@ -148,14 +150,17 @@ struct HilInput {
     double joint_effort[2] = {0, 0};
 };
 
-// AH_PICK_PLACE_MISSION as received (ENU); zeros in the optional fields = defaults.
+// The fields of the mission description (mission/mission_description.h) an upload
+// sets: AH_PICK_PLACE_MISSION carries them under the same names, as does the standard
+// mission once converted (mission_convert.cpp); V3 names a 3-vector, S a scalar.
+#define AH_MISSION_UPLOAD_FIELDS(V3, S) \
+    V3(pallet) S(pallet_yaw) V3(place) S(cruise_alt) S(carry_alt) S(pallet_mass) S(speed_xy)
+
+// An uploaded mission (ENU): the AH_MISSION_UPLOAD_FIELDS of desc are set, the others
+// stay zero; zeros in the optional pallet_mass / speed_xy = defaults.
 struct MissionUpload {
     bool fresh = false;           // set on arrival; the consumer clears it
-    double pallet[3] = {0, 0, 0};
-    double pallet_yaw = 0;
-    double place[3] = {0, 0, 0};
-    double cruise_alt = 0, carry_alt = 0;
-    double pallet_mass = 0, speed_xy = 0;
+    ah_mission_description_t desc{};
 };
 
 enum class MissionCommand : uint8_t { None, Start, Abort };

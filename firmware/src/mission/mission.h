@@ -43,6 +43,7 @@
 #include <cstdint>
 
 #include "mission/load_detector.h"
+#include "mission/mission_description.h"
 
 namespace ah::mission {
 
@@ -57,21 +58,23 @@ enum class Health : uint8_t { Ok, Degraded, Lost };
 
 enum class Abort : uint8_t { None, Command, EstimatorFault, LinkLoss, Timeout, NotCaught, NotPlaced };
 
-// What the operator uploads. Positions in {W} (ENU) [m]; pallet/place: bottom centre.
-struct Description {
-    double pallet[3] = {1.0, 0.0, 0.0};
-    double pallet_yaw = 0.0;          // [rad], the loop spans x_P
-    double place[3] = {0.0, 1.0, 0.0};
-    double cruise_alt = 1.0;          // base CoM height for transits, empty [m]
-    double carry_alt = 1.0;           // base CoM height while carrying [m]
-    double speed_xy = 0.5;            // [m/s]
-    double speed_z = 0.3;             // climb / descent [m/s]
-    double speed_hook = 0.2;          // descent onto the loop, lift, set-down [m/s]
-    double hook_drop = 0.305;         // hook below the base CoM with the arm hanging (l0 + l1 + l2) [m]
-    double hook_in_loop = 0.12;       // hook height above the pallet bottom inside the loop [m]
-    double pallet_mass = 0.15;        // [kg]
-    double stow_angle = 1.0;          // joint 2 while empty in transit [rad] (hook towards -x_B)
-    double joint_rate = 0.5;          // joint target slew [rad/s]
+// What the operator uploads (the fields: mission_description.h), with the defaults.
+struct Description : ah_mission_description_t {
+    Description() : ah_mission_description_t()
+    {
+        pallet[0] = 1.0;
+        place[1] = 1.0;
+        cruise_alt = 1.0;
+        carry_alt = 1.0;
+        speed_xy = 0.5;
+        speed_z = 0.3;
+        speed_hook = 0.2;
+        hook_drop = 0.305;
+        hook_in_loop = 0.12;
+        pallet_mass = 0.15;
+        stow_angle = 1.0;
+        joint_rate = 0.5;
+    }
 };
 
 struct Config {

@@ -23,7 +23,7 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["library_path", "load", "header_cdef", "cdef_from_header"]
+__all__ = ["library_path", "load", "header_cdef", "cdef_from_header", "expand_includes"]
 
 _ENV = "AEROHOOK_FWLIB"
 _PACKAGED = Path(__file__).resolve().parent / "lib"
@@ -71,6 +71,19 @@ def cdef_from_header(text: str) -> str:
     return re.sub(r"//[^\n]*", "", text)
 
 
+_INCLUDE = re.compile(r'^[ \t]*#[ \t]*include[ \t]+"([^"]+)"[ \t]*$', re.M)
+
+
+def expand_includes(text: str, src: Path) -> str:
+    """The header with each firmware header it includes by a path under ``src``
+    (firmware/src: ``#include "mission/mission_description.h"``) written in its place:
+    a struct the firmware declares once is then part of the C surface Python reads."""
+    def inline(m: re.Match) -> str:
+        path = src / m.group(1)
+        return expand_includes(path.read_text(), src) if path.is_file() else m.group(0)
+    return _INCLUDE.sub(inline, text)
+
+
 @lru_cache(maxsize=1)
 def _packaged_declarations() -> dict[str, str] | None:
     path = _PACKAGED / "declarations.json"
@@ -105,4 +118,5 @@ def header_cdef(name: str) -> str:
     hdr = _checkout_header(name)
     if hdr is None:
         raise FileNotFoundError(f"{_HOSTLIB / name} not found: install the aerohook wheel or run from the checkout")
-    return cdef_from_header(hdr.read_text())
+    src = next(p for p in hdr.parents if p.name == "firmware") / "src"
+    return cdef_from_header(expand_includes(hdr.read_text(), src))

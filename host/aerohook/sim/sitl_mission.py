@@ -37,13 +37,23 @@ MAV_CMD_COMPONENT_ARM_DISARM = 400
 PHASE_PREFIX = "Mission: "
 
 
+def _firmware_default(name: str) -> Any:
+    """A field of the firmware's default mission description (mission_description.h,
+    defaults in mission.h), so the plan never keeps a second copy of them."""
+    from ..fw.mission import default_description
+
+    v = default_description()[name]
+    return tuple(v) if isinstance(v, list) else v
+
+
 @dataclass
 class MissionPlan:
-    pallet: tuple[float, float, float] = (1.0, 0.0, 0.0)   # bottom centre, ENU [m]
-    pallet_yaw: float = 0.0
-    place: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    cruise_alt: float = 1.0
-    carry_alt: float = 1.0
+    # what AH_PICK_PLACE_MISSION uploads (the description fields it carries, by name)
+    pallet: tuple[float, float, float] = field(default_factory=lambda: _firmware_default("pallet"))  # ENU [m]
+    pallet_yaw: float = field(default_factory=lambda: _firmware_default("pallet_yaw"))
+    place: tuple[float, float, float] = field(default_factory=lambda: _firmware_default("place"))
+    cruise_alt: float = field(default_factory=lambda: _firmware_default("cruise_alt"))
+    carry_alt: float = field(default_factory=lambda: _firmware_default("carry_alt"))
     pallet_mass: float = 0.0        # 0: the firmware's default
     speed_xy: float = 0.0           # 0: the firmware's default
     upload_at: float = 0.5
@@ -95,10 +105,11 @@ class GroundStation:
 
     def upload(self, plan: MissionPlan) -> None:
         s = self.sitl
-        m = s.gcs.ah_pick_place_mission_encode(1, 1, [float(v) for v in plan.pallet], float(plan.pallet_yaw),
-                                               [float(v) for v in plan.place], float(plan.cruise_alt),
-                                               float(plan.carry_alt), float(plan.pallet_mass),
-                                               float(plan.speed_xy))
+        # the message's own field list (the dialect) names the plan's fields to send
+        msg = s.mavmod.MAVLink_ah_pick_place_mission_message
+        names = [f for f in msg.fieldnames if not f.startswith("target_")]
+        values = [np.asarray(getattr(plan, f), dtype=np.float64).tolist() for f in names]
+        m = s.gcs.ah_pick_place_mission_encode(1, 1, *values)
         s.send(LINK_USB, m.pack(s.gcs))
 
     def last_ack(self, cmd: int) -> int | None:
