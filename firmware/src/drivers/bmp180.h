@@ -19,7 +19,7 @@ Bmp180Calib bmp180_parse_calib(const uint8_t eeprom[22]);  // 11 words MSB first
 int32_t bmp180_temperature_01c(const Bmp180Calib &c, int32_t ut);
 int32_t bmp180_pressure_pa(const Bmp180Calib &c, int32_t ut, int32_t up, uint8_t oss);
 
-class Bmp180 : public SensorDriver<Bmp180> {
+class Bmp180 : public SensorDriver<Bmp180, BaroSample> {
 public:
     static constexpr uint8_t kAddr = 0x77;
     static constexpr uint8_t kChipId = 0x55;
@@ -30,22 +30,17 @@ public:
     };
 
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
-    // probe + configure at once (start-up); a lost device is re-configured by update(),
-    // one step (<= 3 register transfers) per call
     bool probe();
-    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
-    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
     // configure(): ID check, then read the calibration EEPROM (the BMP180 has no other settings)
     bool update();     // one step: start T / poll / read T, start p / poll / read p + compensate
 
-    const BaroSample &sample() const { return sample_; }
     const Bmp180Calib &calib() const { return calib_; }
     int32_t raw_ut() const { return ut_; }
     int32_t raw_up() const { return up_; }
     static uint32_t conversion_us(bool pressure, uint8_t oss);  // datasheet maximum times
 
 private:
-    friend class SensorDriver<Bmp180>;
+    friend class SensorDriver<Bmp180, BaroSample>;
     bool finish();  // parse the calibration read by the last configuration step
     enum class Phase : uint8_t { start_t, wait_t, start_p, wait_p };
     bool poll_done(uint32_t conv_us, bool &io_ok);
@@ -54,7 +49,6 @@ private:
     Phase phase_ = Phase::start_t;
     uint32_t started_us_ = 0;
     int32_t ut_ = 0, up_ = 0;
-    BaroSample sample_{};
 };
 
 }  // namespace ah::drivers

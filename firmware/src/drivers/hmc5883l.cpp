@@ -41,25 +41,21 @@ bool Hmc5883l::probe()
 bool Hmc5883l::update()
 {
     if (offline_pass()) return false;  // re-probe / re-configure one step per call
-    bool fresh = false;
     uint8_t st = 0;
     uint8_t b[6];
     // the pointer wraps from 0x08 back to 0x03, so status is a separate read
-    if (read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_RDY) &&
-        read(DATA_X_MSB, b, sizeof b) == hal::I2cStatus::ok) {
+    const bool ready = read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_RDY) &&
+                       read(DATA_X_MSB, b, sizeof b) == hal::I2cStatus::ok;
+    return take_sample(ready, [&] {
         const int16_t raw[3] = {be16(&b[0]), be16(&b[4]), be16(&b[2])};  // X, Y, Z from X Z Y
         bool sat = false;
         for (int i = 0; i < 3; ++i) {
             sat = sat || raw[i] == kOverflow;
             sample_.field[i] = raw[i] * lsb_;
         }
-        const uint32_t now = hal::micros();
         sample_.temp_c = 0.0;
-        publish(sample_, sat, now);
-        fresh = true;
-    }
-    evaluate(hal::micros());
-    return fresh;
+        return sat;
+    });
 }
 
 }  // namespace ah::drivers

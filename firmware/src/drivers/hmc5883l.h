@@ -6,7 +6,7 @@
 
 namespace ah::drivers {
 
-class Hmc5883l : public SensorDriver<Hmc5883l> {
+class Hmc5883l : public MagDriver<Hmc5883l> {
 public:
     static constexpr uint8_t kAddr = 0x1E;
 
@@ -18,24 +18,13 @@ public:
     };
 
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
-    // probe + configure at once (start-up); a lost device is re-configured by update(),
-    // one step (<= 3 register transfers) per call
     bool probe();      // identification A/B/C = 'H' '4' '3'
-    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
-    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
     // configure(): ID check, then Config A/B, continuous mode
     // status (RDY), then the 6 data bytes X Z Y (big-endian) when ready
     bool update();
 
-    const MagSample &sample() const { return sample_; }
-    double lsb_tesla() const { return lsb_; }
-
 private:
-    friend class SensorDriver<Hmc5883l>;
-    bool finish() { return true; }
     uint8_t cra_ = 0, crb_ = 0;
-    double lsb_ = 0;
-    MagSample sample_{};
 };
 
 }  // namespace ah::drivers

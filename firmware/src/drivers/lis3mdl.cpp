@@ -11,25 +11,21 @@ constexpr uint8_t WHO_AM_I = 0x0F, CTRL_REG1 = 0x20, CTRL_REG2 = 0x21, CTRL_REG3
 constexpr uint8_t AUTO_INC = 0x80;  // I2C sub-address bit 7: increment in multi-byte reads
 constexpr uint8_t REG1_TEMP_EN = 0x80, REG1_FAST_ODR = 0x02, REG2_SOFT_RST = 0x04, REG5_BDU = 0x40;
 constexpr uint8_t STATUS_ZYXDA = 0x08;
+// FS (CTRL_REG2 bits 6:5) and the sensitivities [LSB/gauss]
+constexpr FullScale kScales[] = {{4, 0, kTeslaPerGauss / 6842}, {8, 1, kTeslaPerGauss / 3421},
+                                 {12, 2, kTeslaPerGauss / 2281}, {16, 3, kTeslaPerGauss / 1711}};
 }  // namespace
 
 bool Lis3mdl::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
 {
     attach_bus(bus, addr, cfg.timing);
     if (cfg.perf_mode > 3) return false;
-    uint8_t fs = 0;
-    double lsb_per_gauss = 0;
-    switch (cfg.range_gauss) {
-    case 4: fs = 0; lsb_per_gauss = 6842; break;
-    case 8: fs = 1; lsb_per_gauss = 3421; break;
-    case 12: fs = 2; lsb_per_gauss = 2281; break;
-    case 16: fs = 3; lsb_per_gauss = 1711; break;
-    default: return false;
-    }
+    const FullScale *fs = find_scale(kScales, cfg.range_gauss);
+    if (!fs) return false;
     ctrl1_ = static_cast<uint8_t>(REG1_TEMP_EN | cfg.perf_mode << 5 | REG1_FAST_ODR);
-    ctrl2_ = static_cast<uint8_t>(fs << 5);
+    ctrl2_ = static_cast<uint8_t>(fs->code << 5);
     ctrl4_ = static_cast<uint8_t>(cfg.perf_mode << 2);
-    lsb_ = kTeslaPerGauss / lsb_per_gauss;
+    lsb_ = fs->lsb;
     const ConfigStep steps[] = {
         {ConfigStep::expect, WHO_AM_I, kWhoAmI, kWhoAmI},
         {ConfigStep::write, CTRL_REG2, REG2_SOFT_RST, 0},
@@ -48,18 +44,12 @@ bool Lis3mdl::update()
 {
     if (offline_pass()) return false;  // re-probe / re-configure one step per call
     uint8_t b[7];
-    bool fresh = false;
-    if (read(STATUS_REG | AUTO_INC, b, sizeof b) == hal::I2cStatus::ok && (b[0] & STATUS_ZYXDA)) {
+    const bool ready = read(STATUS_REG | AUTO_INC, b, sizeof b) == hal::I2cStatus::ok && (b[0] & STATUS_ZYXDA);
+    return take_sample(ready, [&] {
         uint8_t t[2];
-        const bool tok = read(TEMP_OUT_L | AUTO_INC, t, 2) == hal::I2cStatus::ok;
-        const uint32_t now = hal::micros();
-        const bool sat = axes16(&b[1], false, lsb_, sample_.field);
-        if (tok) sample_.temp_c = le16(t) / 8.0 + 25.0;
-        publish(sample_, sat, now);
-        fresh = true;
-    }
-    evaluate(hal::micros());
-    return fresh;
+        if (read(TEMP_OUT_L | AUTO_INC, t, 2) == hal::I2cStatus::ok) sample_.temp_c = le16(t) / 8.0 + 25.0;
+        return axes16(&b[1], false, lsb_, sample_.field);
+    });
 }
 
 }  // namespace ah::drivers

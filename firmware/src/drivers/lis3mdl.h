@@ -7,7 +7,7 @@
 
 namespace ah::drivers {
 
-class Lis3mdl : public SensorDriver<Lis3mdl> {
+class Lis3mdl : public MagDriver<Lis3mdl> {
 public:
     static constexpr uint8_t kAddrSa1Low = 0x1C;
     static constexpr uint8_t kAddrSa1High = 0x1E;
@@ -22,23 +22,12 @@ public:
     };
 
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
-    // probe + configure at once (start-up); a lost device is re-configured by update(),
-    // one step (<= 3 register transfers) per call
     bool probe();
-    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
-    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
     // configure(): ID check, then soft reset, FAST_ODR + perf mode, range, continuous, BDU
     bool update();     // one 7-byte burst from STATUS_REG (sub-address bit 7: auto-increment)
 
-    const MagSample &sample() const { return sample_; }
-    double lsb_tesla() const { return lsb_; }
-
 private:
-    friend class SensorDriver<Lis3mdl>;
-    bool finish() { return true; }
     uint8_t ctrl1_ = 0, ctrl2_ = 0, ctrl4_ = 0;
-    double lsb_ = 0;
-    MagSample sample_{};
 };
 
 }  // namespace ah::drivers

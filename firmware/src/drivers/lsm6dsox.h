@@ -6,7 +6,7 @@
 
 namespace ah::drivers {
 
-class Lsm6dsox : public SensorDriver<Lsm6dsox> {
+class Lsm6dsox : public ImuDriver<Lsm6dsox> {
 public:
     static constexpr uint8_t kAddrSa0Low = 0x6A;
     static constexpr uint8_t kAddrSa0High = 0x6B;
@@ -24,23 +24,13 @@ public:
     // false when the configuration is not one the chip offers
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
     bool probe();      // WHO_AM_I
-    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
-    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
     // configure(): ID check, then soft reset, BDU + IF_INC, I3C off, ODR and full scales
     // Non-blocking: one 16-byte burst from STATUS_REG; true when a new sample was read.
     bool update();
 
-    const ImuSample &sample() const { return sample_; }
-    double accel_lsb() const { return accel_lsb_; }  // m/s^2 per LSB
-    double gyro_lsb() const { return gyro_lsb_; }    // rad/s per LSB
-
 private:
-    friend class SensorDriver<Lsm6dsox>;
-    bool finish() { return true; }
     Config cfg_{};
     uint8_t ctrl1_ = 0, ctrl2_ = 0;
-    double accel_lsb_ = 0, gyro_lsb_ = 0;
-    ImuSample sample_{};
 };
 
 }  // namespace ah::drivers

@@ -11,6 +11,11 @@ constexpr uint8_t SMPLRT_DIV = 0x19, CONFIG = 0x1A, GYRO_CONFIG = 0x1B, ACCEL_CO
                   PWR_MGMT_1 = 0x6B, WHO_AM_I = 0x75;
 constexpr uint8_t PWR_CLKSEL_PLL_X = 0x01;  // SLEEP = 0
 constexpr uint8_t INT_PIN_BYPASS_EN = 0x02, INT_DATA_RDY_EN = 0x01, INT_STATUS_DATA_RDY = 0x01;
+// AFS_SEL / FS_SEL (ACCEL_CONFIG / GYRO_CONFIG bits 4:3) and the sensitivities
+constexpr FullScale kAccelScales[] = {{2, 0, kStandardGravity / 16384}, {4, 1, kStandardGravity / 8192},
+                                      {8, 2, kStandardGravity / 4096}, {16, 3, kStandardGravity / 2048}};
+constexpr FullScale kGyroScales[] = {{250, 0, kDegToRad / 131}, {500, 1, kDegToRad / 65.5},
+                                     {1000, 2, kDegToRad / 32.8}, {2000, 3, kDegToRad / 16.4}};
 }  // namespace
 
 bool Mpu6050::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
@@ -18,30 +23,15 @@ bool Mpu6050::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     attach_bus(bus, addr, cfg.timing);
     cfg_ = cfg;
     if (cfg.dlpf_cfg < 1 || cfg.dlpf_cfg > 6) return false;
-    uint8_t afs = 0;
-    double lsb_per_g = 0;
-    switch (cfg.accel_range_g) {
-    case 2: afs = 0; lsb_per_g = 16384; break;
-    case 4: afs = 1; lsb_per_g = 8192; break;
-    case 8: afs = 2; lsb_per_g = 4096; break;
-    case 16: afs = 3; lsb_per_g = 2048; break;
-    default: return false;
-    }
-    uint8_t fs = 0;
-    double lsb_per_dps = 0;
-    switch (cfg.gyro_range_dps) {
-    case 250: fs = 0; lsb_per_dps = 131; break;
-    case 500: fs = 1; lsb_per_dps = 65.5; break;
-    case 1000: fs = 2; lsb_per_dps = 32.8; break;
-    case 2000: fs = 3; lsb_per_dps = 16.4; break;
-    default: return false;
-    }
+    const FullScale *a = find_scale(kAccelScales, cfg.accel_range_g);
+    const FullScale *g = find_scale(kGyroScales, cfg.gyro_range_dps);
+    if (!a || !g) return false;
     const uint32_t period_us = 1000u * (1u + cfg.smplrt_div);  // 1 kHz internal rate (DLPF 1..6)
     if (timing_.stale_us < 3 * period_us) timing_.stale_us = 3 * period_us;
-    accel_cfg_ = static_cast<uint8_t>(afs << 3);
-    gyro_cfg_ = static_cast<uint8_t>(fs << 3);
-    accel_lsb_ = kStandardGravity / lsb_per_g;
-    gyro_lsb_ = kDegToRad / lsb_per_dps;
+    accel_cfg_ = static_cast<uint8_t>(a->code << 3);
+    gyro_cfg_ = static_cast<uint8_t>(g->code << 3);
+    accel_lsb_ = a->lsb;
+    gyro_lsb_ = g->lsb;
     // No DEVICE_RESET: it needs a ~50-100 ms wait; every register used is written instead.
     const ConfigStep steps[] = {
         {ConfigStep::expect, WHO_AM_I, kWhoAmI, kWhoAmI},
@@ -64,18 +54,12 @@ bool Mpu6050::update()
     if (offline_pass()) return false;  // re-probe / re-configure one step per call
     // INT_STATUS, ACCEL_XOUT_H..ACCEL_ZOUT_L, TEMP_OUT_H/L, GYRO_XOUT_H..GYRO_ZOUT_L (big-endian)
     uint8_t b[15];
-    const bool ok = read(INT_STATUS, b, sizeof b) == hal::I2cStatus::ok;
-    const uint32_t now = hal::micros();
-    bool fresh = false;
-    if (ok && (b[0] & INT_STATUS_DATA_RDY)) {
+    const bool ready = read(INT_STATUS, b, sizeof b) == hal::I2cStatus::ok && (b[0] & INT_STATUS_DATA_RDY);
+    return take_sample(ready, [&] {
         const bool sat_a = axes16(&b[1], true, accel_lsb_, sample_.accel);
-        const bool sat = axes16(&b[9], true, gyro_lsb_, sample_.gyro) || sat_a;
         sample_.temp_c = be16(&b[7]) / 340.0 + 36.53;
-        publish(sample_, sat, now);
-        fresh = true;
-    }
-    evaluate(now);
-    return fresh;
+        return axes16(&b[9], true, gyro_lsb_, sample_.gyro) || sat_a;
+    });
 }
 
 }  // namespace ah::drivers

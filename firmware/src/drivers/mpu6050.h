@@ -8,7 +8,7 @@
 
 namespace ah::drivers {
 
-class Mpu6050 : public SensorDriver<Mpu6050> {
+class Mpu6050 : public ImuDriver<Mpu6050> {
 public:
     static constexpr uint8_t kAddrAd0Low = 0x68;
     static constexpr uint8_t kAddrAd0High = 0x69;
@@ -24,25 +24,13 @@ public:
     };
 
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
-    // probe + configure at once (start-up); a lost device is re-configured by update(),
-    // one step (<= 3 register transfers) per call
     bool probe();
-    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
-    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
     // configure(): ID check, then wake (PLL X gyro), rate, DLPF, ranges, data-ready flag, bypass
     bool update();     // one 15-byte burst from INT_STATUS (DATA_RDY) through GYRO_ZOUT_L
 
-    const ImuSample &sample() const { return sample_; }
-    double accel_lsb() const { return accel_lsb_; }
-    double gyro_lsb() const { return gyro_lsb_; }
-
 private:
-    friend class SensorDriver<Mpu6050>;
-    bool finish() { return true; }
     Config cfg_{};
     uint8_t accel_cfg_ = 0, gyro_cfg_ = 0;
-    double accel_lsb_ = 0, gyro_lsb_ = 0;
-    ImuSample sample_{};
 };
 
 }  // namespace ah::drivers

@@ -15,17 +15,14 @@ bool Qmc5883l::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
 {
     attach_bus(bus, addr, cfg.timing);
     if (cfg.odr_code > 3 || cfg.osr_code > 3) return false;
-    uint8_t rng = 0;
-    double lsb_per_gauss = 0;
-    switch (cfg.range_gauss) {
-    case 2: rng = 0; lsb_per_gauss = 12000; break;
-    case 8: rng = 1; lsb_per_gauss = 3000; break;
-    default: return false;
-    }
+    // RNG (CTRL1 bits 5:4) and the sensitivities [LSB/gauss]
+    static constexpr FullScale kScales[] = {{2, 0, kTeslaPerGauss / 12000}, {8, 1, kTeslaPerGauss / 3000}};
+    const FullScale *rng = find_scale(kScales, cfg.range_gauss);
+    if (!rng) return false;
     static constexpr uint32_t kPeriodUs[4] = {100000, 20000, 10000, 5000};
     if (timing_.stale_us < 3 * kPeriodUs[cfg.odr_code]) timing_.stale_us = 3 * kPeriodUs[cfg.odr_code];
-    ctrl1_ = static_cast<uint8_t>(cfg.osr_code << 6 | rng << 4 | cfg.odr_code << 2 | MODE_CONTINUOUS);
-    lsb_ = kTeslaPerGauss / lsb_per_gauss;
+    ctrl1_ = static_cast<uint8_t>(cfg.osr_code << 6 | rng->code << 4 | cfg.odr_code << 2 | MODE_CONTINUOUS);
+    lsb_ = rng->lsb;
     const ConfigStep steps[] = {
         {ConfigStep::expect, CHIP_ID, kChipId, kChipId},
         {ConfigStep::write, CTRL2, CTRL2_SOFT_RST, 0},
@@ -42,18 +39,14 @@ bool Qmc5883l::update()
     if (offline_pass()) return false;  // re-probe / re-configure one step per call
     uint8_t st = 0;
     uint8_t b[6];
-    bool fresh = false;
     // status first: reading the data registers clears DRDY
-    if (read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_DRDY) &&
-        read(DATA_X_LSB, b, sizeof b) == hal::I2cStatus::ok) {
-        const uint32_t now = hal::micros();
-        (void)axes16(b, false, lsb_, sample_.field);  // saturation: the chip's OVL flag below
+    const bool ready = read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_DRDY) &&
+                       read(DATA_X_LSB, b, sizeof b) == hal::I2cStatus::ok;
+    return take_sample(ready, [&] {
+        (void)axes16(b, false, lsb_, sample_.field);  // saturation: the chip's OVL flag
         sample_.temp_c = 0.0;
-        publish(sample_, (st & STATUS_OVL) != 0, now);
-        fresh = true;
-    }
-    evaluate(hal::micros());
-    return fresh;
+        return (st & STATUS_OVL) != 0;
+    });
 }
 
 }  // namespace ah::drivers

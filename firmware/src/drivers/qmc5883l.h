@@ -6,7 +6,7 @@
 
 namespace ah::drivers {
 
-class Qmc5883l : public SensorDriver<Qmc5883l> {
+class Qmc5883l : public MagDriver<Qmc5883l> {
 public:
     static constexpr uint8_t kAddr = 0x0D;
     static constexpr uint8_t kChipId = 0xFF;
@@ -19,23 +19,12 @@ public:
     };
 
     bool attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg);
-    // probe + configure at once (start-up); a lost device is re-configured by update(),
-    // one step (<= 3 register transfers) per call
     bool probe();      // chip ID 0x0D = 0xFF
-    // begin() (probe + configure, bounded, no delays), configure() and reset() (drop
-    // offline: the next update() re-probes and reconfigures) come from SensorDriver.
     // configure(): ID check, then soft reset, SET/RESET period, continuous mode
     bool update();     // status (DRDY), then X Y Z little-endian when ready
 
-    const MagSample &sample() const { return sample_; }
-    double lsb_tesla() const { return lsb_; }
-
 private:
-    friend class SensorDriver<Qmc5883l>;
-    bool finish() { return true; }
     uint8_t ctrl1_ = 0;
-    double lsb_ = 0;
-    MagSample sample_{};
 };
 
 }  // namespace ah::drivers

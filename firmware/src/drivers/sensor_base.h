@@ -10,6 +10,7 @@
 // bus recovery after bus_stuck).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "hal/hal.h"
@@ -156,11 +157,34 @@ inline bool axes16(const uint8_t *p, bool big_endian, double lsb, double out[3])
     return sat;
 }
 
-// What every driver's begin / configure / reset and the offline pass of update()
-// share. Driver (the derived class, which befriends this one) provides finish(): the
-// step after its configuration sequence (parse the calibration it read, start the
-// conversion state machine), false when what it read is unusable.
-template <class Driver>
+// One full-scale setting a chip offers: the range as configured (g, dps, gauss), the
+// register code that selects it and one LSB in the driver's output unit.
+struct FullScale {
+    uint16_t range;
+    uint8_t code;
+    double lsb;
+};
+
+// The table's entry for range; nullptr when the chip has no such setting.
+template <size_t N>
+const FullScale *find_scale(const FullScale (&table)[N], uint16_t range)
+{
+    for (size_t i = 0; i < N; ++i)
+        if (table[i].range == range) return &table[i];
+    return nullptr;
+}
+
+// What every driver's begin / configure / reset, the offline pass of update() and its
+// sample share. Driver (the derived class) may provide finish(): the step after its
+// configuration sequence (parse the calibration it read, start the conversion state
+// machine), false when what it read is unusable; a driver with nothing to parse keeps
+// this one. A driver that hides its own finish() befriends this class.
+//
+// probe() checks the chip's ID; begin() probes and configures at once (start-up:
+// bounded, no delays), configure() runs the whole sequence, reset() drops the driver
+// offline; a lost device is re-probed and re-configured by update(), one step (<= 3
+// register transfers) per call.
+template <class Driver, class Sample>
 class SensorDriver : public SensorBase {
 public:
     // probe + configure (bounded, no delays); online when it succeeded
@@ -174,8 +198,10 @@ public:
     bool configure() { return run_all_steps() && self().finish(); }
     // drop offline: the next update() re-probes and reconfigures
     void reset() { set_offline(hal::micros() - timing_.retry_us); }
+    const Sample &sample() const { return sample_; }
 
 protected:
+    bool finish() { return true; }
     // The start of update(): while offline, one re-probe / re-configure step (the
     // driver goes online when its sequence completes and finish() accepts it). True
     // when the driver was offline: update() then has nothing to read.
@@ -187,15 +213,51 @@ protected:
         evaluate(hal::micros());
         return true;
     }
+    // The end of an IMU's or magnetometer's update(): when ready (the read succeeded
+    // and the status said new data) decode() converts the bytes into sample_ and
+    // returns whether an axis saturated; the sample is then published at the time it
+    // was taken. The health is evaluated either way; true when a new sample was taken.
+    template <class Decode>
+    bool take_sample(bool ready, Decode decode)
+    {
+        if (ready) {
+            const bool sat = decode();
+            publish(sample_, sat, hal::micros());
+        }
+        evaluate(hal::micros());
+        return ready;
+    }
     // an ID register holds the chip's ID
     bool probe_id(uint8_t reg, uint8_t id)
     {
         uint8_t v = 0;
         return read(reg, &v, 1) == hal::I2cStatus::ok && v == id;
     }
+    Sample sample_{};
 
 private:
     Driver &self() { return static_cast<Driver &>(*this); }
+};
+
+// An accelerometer + gyroscope: its sample and the scales of one LSB.
+template <class Driver>
+class ImuDriver : public SensorDriver<Driver, ImuSample> {
+public:
+    double accel_lsb() const { return accel_lsb_; }  // m/s^2 per LSB
+    double gyro_lsb() const { return gyro_lsb_; }    // rad/s per LSB
+
+protected:
+    double accel_lsb_ = 0, gyro_lsb_ = 0;
+};
+
+// A magnetometer: its sample and the scale of one LSB.
+template <class Driver>
+class MagDriver : public SensorDriver<Driver, MagSample> {
+public:
+    double lsb_tesla() const { return lsb_; }
+
+protected:
+    double lsb_ = 0;
 };
 
 }  // namespace ah::drivers
