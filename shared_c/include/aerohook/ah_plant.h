@@ -111,6 +111,11 @@ void ah_plant_state_init(ah_plant_state_t *s, const double r_W[3], const double 
 int ah_plant_eval(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
                   const ah_plant_input_t *in, const ah_plant_state_t *s, ah_plant_eval_t *ev);
 
+/* The xi and nu part of the state derivative, x = [xi, nu, ...] -> xd: r_dot = v_W,
+ * q_dot = q (x) [0, omega_B] / 2 (eq 3.15), theta_dot, and nu_dot as evaluated; the
+ * entries after xi and nu are the caller's. */
+void ah_plant_xi_nu_deriv(const double *x, const double nu_dot[AH_NV], double *xd);
+
 /* Advance s by dt > 0 with inputs held. AH_ERR_NONFINITE / AH_ERR_RANGE / AH_ERR_ARG
  * for bad inputs (NaN, throttle outside [0, 100], dt <= 0, unknown integrator) and
  * for a step whose result is not finite; s is left unchanged on any failure. */

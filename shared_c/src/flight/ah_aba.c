@@ -129,15 +129,10 @@ int ah_aba_md(const ah_dyn_model_t *m, const double xi[9], const double nu[8], c
     for (i = 0; i < 3; ++i) out[3 + i] = a[0][3 + i];
     out[6] = qdd[0];
     out[7] = qdd[1];
-    if (!ah_all_finite(out, 8)) return AH_ERR_NONFINITE;
-    for (i = 0; i < 8; ++i) nu_dot[i] = out[i];
-    return AH_OK;
+    return ah_dyn_store8(out, nu_dot);
 }
 
 int ah_aba(const ah_vehicle_t *p, const double xi[9], const double nu[8], const double u_B[8], double nu_dot[8])
 {
-    ah_dyn_model_t m;
-    int st = ah_dyn_model_from_vehicle(p, &m);
-    if (st != AH_OK) return st;
-    return ah_aba_md(&m, xi, nu, u_B, nu_dot);
+    return ah_dyn3_from_vehicle(ah_aba_md, p, xi, nu, u_B, nu_dot);
 }

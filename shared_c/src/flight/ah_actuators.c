@@ -19,16 +19,24 @@ static int speed_gain(const ah_vehicle_t *p, double battery_v, double *k)
     return AH_OK;
 }
 
+/* The checks both directions of eq 3.24 share, then the gain: in holds finite values
+ * (throttles within 0..AH_THROTTLE_MAX when is_throttle). */
+static int checked_gain(const ah_vehicle_t *p, const double *in, const double *out, int is_throttle,
+                        double battery_v, double *k)
+{
+    int i;
+    if (!p || !in || !out) return AH_ERR_ARG;
+    if (!ah_all_finite(in, AH_NUM_ROTORS)) return AH_ERR_NONFINITE;
+    for (i = 0; is_throttle && i < AH_NUM_ROTORS; ++i)
+        if (in[i] < 0.0 || in[i] > (double)AH_THROTTLE_MAX) return AH_ERR_RANGE;
+    return speed_gain(p, battery_v, k);
+}
+
 int ah_rotor_speed_cmd(const ah_vehicle_t *p, const double u[AH_NUM_ROTORS], double battery_v,
                        double w_cmd[AH_NUM_ROTORS])
 {
     double k;
-    int i, st;
-    if (!p || !u || !w_cmd) return AH_ERR_ARG;
-    if (!ah_all_finite(u, AH_NUM_ROTORS)) return AH_ERR_NONFINITE;
-    for (i = 0; i < AH_NUM_ROTORS; ++i)
-        if (u[i] < 0.0 || u[i] > (double)AH_THROTTLE_MAX) return AH_ERR_RANGE;
-    st = speed_gain(p, battery_v, &k);
+    int i, st = checked_gain(p, u, w_cmd, 1, battery_v, &k);
     if (st != AH_OK) return st;
     for (i = 0; i < AH_NUM_ROTORS; ++i) w_cmd[i] = k * u[i]; /* eq 3.24 */
     return AH_OK;
@@ -38,10 +46,7 @@ int ah_rotor_throttle_for_speed(const ah_vehicle_t *p, const double w[AH_NUM_ROT
                                 double u[AH_NUM_ROTORS])
 {
     double k;
-    int i, st;
-    if (!p || !w || !u) return AH_ERR_ARG;
-    if (!ah_all_finite(w, AH_NUM_ROTORS)) return AH_ERR_NONFINITE;
-    st = speed_gain(p, battery_v, &k);
+    int i, st = checked_gain(p, w, u, 0, battery_v, &k);
     if (st != AH_OK) return st;
     for (i = 0; i < AH_NUM_ROTORS; ++i) u[i] = w[i] / k;
     return AH_OK;

@@ -65,11 +65,8 @@ static int first_failure(int st, long row, int *first, long *bad_row)
     return st;
 }
 
-typedef int (*dyn3_md_fn)(const ah_dyn_model_t *m, const double xi[9], const double a[8], const double b[8],
-                          double out[8]);
-
 /* out row k = fn(xi row k, a row k, b row k): ah_aba_md, ah_rnea_md */
-static int loop3(dyn3_md_fn fn, const ah_dyn_model_t *m, long n, const double *xi, const double *a, const double *b,
+static int loop3(ah_dyn3_md_fn fn, const ah_dyn_model_t *m, long n, const double *xi, const double *a, const double *b,
                  double *out, long *bad_row)
 {
     int first = AH_OK;
@@ -99,34 +96,32 @@ int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const doubl
     return loop3(ah_rnea_md, m, n, xi, nu, nu_dot, u_B, bad_row);
 }
 
-int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
+typedef int (*dyn1_md_fn)(const ah_dyn_model_t *m, const double xi[9], double out[64]);
+
+/* out row k (out_len values) = fn(xi row k): ah_mass_matrix_md, ah_frames_md */
+static int loop1(dyn1_md_fn fn, const ah_dyn_model_t *m, long n, const double *xi, double *out, long out_len,
+                 long *bad_row)
 {
     int first = AH_OK;
     long k;
     if (bad_row != 0) {
         *bad_row = -1;
     }
-    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || M == 0))) {
+    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || out == 0))) {
         return AH_ERR_ARG;
     }
     for (k = 0; k < n; ++k) {
-        (void)first_failure(ah_mass_matrix_md(m, xi + AH_NQ * k, M + AH_NV * AH_NV * k), k, &first, bad_row);
+        (void)first_failure(fn(m, xi + AH_NQ * k, out + out_len * k), k, &first, bad_row);
     }
     return first;
 }
 
+int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
+{
+    return loop1(ah_mass_matrix_md, m, n, xi, M, AH_NV * AH_NV, bad_row);
+}
+
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
 {
-    int first = AH_OK;
-    long k;
-    if (bad_row != 0) {
-        *bad_row = -1;
-    }
-    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || T_W == 0))) {
-        return AH_ERR_ARG;
-    }
-    for (k = 0; k < n; ++k) {
-        (void)first_failure(ah_frames_md(m, xi + AH_NQ * k, T_W + 64 * k), k, &first, bad_row);
-    }
-    return first;
+    return loop1(ah_frames_md, m, n, xi, T_W, 64, bad_row);
 }

@@ -156,18 +156,11 @@ static void mul3_bt_sym(const double t[9], const double r[9], double out[9])
     out[8] = t[6] * r[6] + t[7] * r[7] + t[8] * r[8];
 }
 
-/* out = a b^T */
+/* out = a b^T: mul3 of a and the transpose (the same products, summed in the same order) */
 static void mul3_bt(const double a[9], const double b[9], double out[9])
 {
-    out[0] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    out[1] = a[0] * b[3] + a[1] * b[4] + a[2] * b[5];
-    out[2] = a[0] * b[6] + a[1] * b[7] + a[2] * b[8];
-    out[3] = a[3] * b[0] + a[4] * b[1] + a[5] * b[2];
-    out[4] = a[3] * b[3] + a[4] * b[4] + a[5] * b[5];
-    out[5] = a[3] * b[6] + a[4] * b[7] + a[5] * b[8];
-    out[6] = a[6] * b[0] + a[7] * b[1] + a[8] * b[2];
-    out[7] = a[6] * b[3] + a[7] * b[4] + a[8] * b[5];
-    out[8] = a[6] * b[6] + a[7] * b[7] + a[8] * b[8];
+    const double bt[9] = {b[0], b[3], b[6], b[1], b[4], b[7], b[2], b[5], b[8]};
+    mul3(a, bt, out);
 }
 
 void ah_dyn_inertia_to_parent_add(const double R[9], const double p[3], const double Ic[36], double Ip[36])
@@ -288,4 +281,21 @@ int ah_nu_dot_from_xi_ddot(const double xi[9], const double xi_dot[9], const dou
     nu_dot[6] = xi_ddot[7];
     nu_dot[7] = xi_ddot[8];
     return AH_OK;
+}
+
+int ah_dyn_store8(const double out[8], double dst[8])
+{
+    int i;
+    if (!ah_all_finite(out, 8)) return AH_ERR_NONFINITE;
+    for (i = 0; i < 8; ++i) dst[i] = out[i];
+    return AH_OK;
+}
+
+int ah_dyn3_from_vehicle(ah_dyn3_md_fn fn, const ah_vehicle_t *p, const double xi[9], const double a[8],
+                         const double b[8], double out[8])
+{
+    ah_dyn_model_t m;
+    int st = ah_dyn_model_from_vehicle(p, &m);
+    if (st != AH_OK) return st;
+    return fn(&m, xi, a, b, out);
 }

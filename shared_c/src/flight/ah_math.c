@@ -90,43 +90,35 @@ void ah_m3_tmulv(const double a[9], const double v[3], double out[3])
 
 static int dim_ok(int n) { return n >= 1 && n <= AH_MAT_MAX; }
 
-int ah_mat_mul(const double *a, const double *b, double *c, int n, int m, int p)
+/* c (n x p) = sum over k < m of A(i, k) B(k, j), where A(i, k) = a[i * ai + k * ak] and
+ * B(k, j) = b[k * bk + j * bj]: the strides say whether a factor is read transposed */
+static int mat_mul_strided(const double *a, int ai, int ak, const double *b, int bk, int bj, double *c, int n,
+                           int m, int p)
 {
     int i, j, k;
     if (!a || !b || !c || !dim_ok(n) || !dim_ok(m) || !dim_ok(p)) return AH_ERR_ARG;
     for (i = 0; i < n; ++i)
         for (j = 0; j < p; ++j) {
             double s = 0.0;
-            for (k = 0; k < m; ++k) s += a[i * m + k] * b[k * p + j];
+            for (k = 0; k < m; ++k) s += a[i * ai + k * ak] * b[k * bk + j * bj];
             c[i * p + j] = s;
         }
     return AH_OK;
+}
+
+int ah_mat_mul(const double *a, const double *b, double *c, int n, int m, int p)
+{
+    return mat_mul_strided(a, m, 1, b, p, 1, c, n, m, p);
 }
 
 int ah_mat_tmul(const double *a, const double *b, double *c, int m, int n, int p)
 {
-    int i, j, k;
-    if (!a || !b || !c || !dim_ok(n) || !dim_ok(m) || !dim_ok(p)) return AH_ERR_ARG;
-    for (i = 0; i < n; ++i)
-        for (j = 0; j < p; ++j) {
-            double s = 0.0;
-            for (k = 0; k < m; ++k) s += a[k * n + i] * b[k * p + j];
-            c[i * p + j] = s;
-        }
-    return AH_OK;
+    return mat_mul_strided(a, 1, n, b, p, 1, c, n, m, p);
 }
 
 int ah_mat_mult(const double *a, const double *b, double *c, int n, int m, int p)
 {
-    int i, j, k;
-    if (!a || !b || !c || !dim_ok(n) || !dim_ok(m) || !dim_ok(p)) return AH_ERR_ARG;
-    for (i = 0; i < n; ++i)
-        for (j = 0; j < p; ++j) {
-            double s = 0.0;
-            for (k = 0; k < m; ++k) s += a[i * m + k] * b[j * m + k];
-            c[i * p + j] = s;
-        }
-    return AH_OK;
+    return mat_mul_strided(a, m, 1, b, 1, m, c, n, m, p);
 }
 
 /* Cholesky-Banachiewicz, row by row. The factor is built in a scratch copy so a

@@ -62,15 +62,10 @@ int ah_rnea_md(const ah_dyn_model_t *m, const double xi[9], const double nu[8], 
         ah_dyn_force_to_parent_add(ps.Rj + 9 * (k - 1), ps.pj + 3 * (k - 1), f[k], f[k - 1]);
     }
     for (i = 0; i < 6; ++i) out[i] = f[0][i];
-    if (!ah_all_finite(out, 8)) return AH_ERR_NONFINITE;
-    for (i = 0; i < 8; ++i) u_B[i] = out[i];
-    return AH_OK;
+    return ah_dyn_store8(out, u_B);
 }
 
 int ah_rnea(const ah_vehicle_t *p, const double xi[9], const double nu[8], const double nu_dot[8], double u_B[8])
 {
-    ah_dyn_model_t m;
-    int st = ah_dyn_model_from_vehicle(p, &m);
-    if (st != AH_OK) return st;
-    return ah_rnea_md(&m, xi, nu, nu_dot, u_B);
+    return ah_dyn3_from_vehicle(ah_rnea_md, p, xi, nu, nu_dot, u_B);
 }

@@ -47,4 +47,15 @@ void ah_dyn_rigid_to_parent_add(const double R[9], const double p[3], double m, 
 /* out = v x* f (spatial force cross product), out may not alias. */
 void ah_dyn_cross_force(const double v[6], const double f[6], double out[6]);
 
+/* A recursion's result out (8 values) into dst when all are finite: AH_OK, else
+ * AH_ERR_NONFINITE with dst untouched. */
+int ah_dyn_store8(const double out[8], double dst[8]);
+
+/* The model-based recursions with two 8-vector inputs (ah_aba_md, ah_rnea_md), and
+ * their vehicle-level entry: the model built from p, then fn. */
+typedef int (*ah_dyn3_md_fn)(const ah_dyn_model_t *m, const double xi[9], const double a[8], const double b[8],
+                             double out[8]);
+int ah_dyn3_from_vehicle(ah_dyn3_md_fn fn, const ah_vehicle_t *p, const double xi[9], const double a[8],
+                         const double b[8], double out[8]);
+
 #endif /* AH_SPATIAL_H */

@@ -147,13 +147,10 @@ int ah_plant_eval(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant
 }
 
 /* x = [xi, nu, w] -> x_dot */
-static int deriv(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
-                 const ah_plant_input_t *in, const double x[AH_PLANT_NX], double xd[AH_PLANT_NX])
+void ah_plant_xi_nu_deriv(const double *x, const double nu_dot[AH_NV], double *xd)
 {
-    ah_plant_eval_t ev;
     double w4[4];
-    int j, st = rhs(p, m, cfg, in, x, x + AH_NQ, x + AH_NQ + AH_NV, &ev);
-    if (st != AH_OK) return st;
+    int j;
     for (j = 0; j < 3; ++j) xd[j] = x[AH_NQ + j];               /* r_dot = v_W */
     w4[0] = 0.0;
     for (j = 0; j < 3; ++j) w4[1 + j] = x[AH_NQ + 3 + j];
@@ -161,7 +158,16 @@ static int deriv(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_
     for (j = 0; j < 4; ++j) xd[3 + j] *= 0.5;
     xd[7] = x[AH_NQ + 6];
     xd[8] = x[AH_NQ + 7];
-    for (j = 0; j < AH_NV; ++j) xd[AH_NQ + j] = ev.nu_dot[j];
+    for (j = 0; j < AH_NV; ++j) xd[AH_NQ + j] = nu_dot[j];
+}
+
+static int deriv(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
+                 const ah_plant_input_t *in, const double x[AH_PLANT_NX], double xd[AH_PLANT_NX])
+{
+    ah_plant_eval_t ev;
+    int j, st = rhs(p, m, cfg, in, x, x + AH_NQ, x + AH_NQ + AH_NV, &ev);
+    if (st != AH_OK) return st;
+    ah_plant_xi_nu_deriv(x, ev.nu_dot, xd);
     for (j = 0; j < AH_NUM_ROTORS; ++j) xd[AH_NQ + AH_NV + j] = ev.rotor_w_dot[j];
     return AH_OK;
 }

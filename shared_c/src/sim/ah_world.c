@@ -10,6 +10,7 @@
 #include "ah_world_internal.h"
 
 #include <math.h>
+#include <string.h>
 
 #define AH_WORLD_PI 3.14159265358979323846
 /* the world's RK4 state: the plant's, then the pendulum pallet's bottom position and velocity */
@@ -188,7 +189,6 @@ static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const double w
     ah_plant_input_t pin;
     ah_plant_state_t s;
     ah_plant_eval_t ev;
-    double w4[4];
     int j, st;
     for (j = 0; j < AH_NQ; ++j) s.xi[j] = x[j];
     for (j = 0; j < AH_NV; ++j) s.nu[j] = x[AH_NQ + j];
@@ -199,14 +199,7 @@ static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const double w
     world_input(w, in, s.xi, &f, &pin);
     st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &s, &ev);
     if (st != AH_OK) return st;
-    for (j = 0; j < 3; ++j) xd[j] = x[AH_NQ + j];
-    w4[0] = 0.0;
-    for (j = 0; j < 3; ++j) w4[1 + j] = x[AH_NQ + 3 + j];
-    ah_quat_mul(x + 3, w4, xd + 3); /* eq 3.15 */
-    for (j = 0; j < 4; ++j) xd[3 + j] *= 0.5;
-    xd[7] = x[AH_NQ + 6];
-    xd[8] = x[AH_NQ + 7];
-    for (j = 0; j < AH_NV; ++j) xd[AH_NQ + j] = ev.nu_dot[j];
+    ah_plant_xi_nu_deriv(x, ev.nu_dot, xd);
     for (j = 0; j < AH_NUM_ROTORS; ++j)
         xd[AH_NQ + AH_NV + j] = (w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0) ? ev.rotor_w_dot[j] : 0.0;
     for (j = 0; j < 3; ++j) {
@@ -416,39 +409,15 @@ typedef struct {
     ah_contact_box_state_t pallet_hook;
 } world_mutable_t;
 
-static void save_mutable(const ah_world_t *w, world_mutable_t *m)
-{
-    int i;
-    m->plant = w->plant;
-    for (i = 0; i < AH_WORLD_NFEET; ++i) m->feet[i] = w->feet[i];
-    m->hook = w->hook;
-    m->pallet = w->pallet;
-    for (i = 0; i < 3; ++i) m->turb_W[i] = w->turb_W[i];
-    m->rng = w->rng;
-    m->last_event = w->last_event;
-    m->n_catches = w->n_catches;
-    m->n_releases = w->n_releases;
-    m->pallet_box = w->pallet_box;
-    for (i = 0; i < AH_WORLD_NFEET; ++i) m->pallet_feet[i] = w->pallet_feet[i];
-    m->pallet_hook = w->pallet_hook;
-}
+/* the members of world_mutable_t, each named alike in ah_world_t: save and restore copy them */
+#define WORLD_MUTABLE(X)                                                                              \
+    X(plant) X(feet) X(hook) X(pallet) X(turb_W) X(rng) X(last_event) X(n_catches) X(n_releases)      \
+    X(pallet_box) X(pallet_feet) X(pallet_hook)
+#define WORLD_COPY(f) memcpy(&dst->f, &src->f, sizeof dst->f);
 
-static void restore_mutable(ah_world_t *w, const world_mutable_t *m)
-{
-    int i;
-    w->plant = m->plant;
-    for (i = 0; i < AH_WORLD_NFEET; ++i) w->feet[i] = m->feet[i];
-    w->hook = m->hook;
-    w->pallet = m->pallet;
-    for (i = 0; i < 3; ++i) w->turb_W[i] = m->turb_W[i];
-    w->rng = m->rng;
-    w->last_event = m->last_event;
-    w->n_catches = m->n_catches;
-    w->n_releases = m->n_releases;
-    w->pallet_box = m->pallet_box;
-    for (i = 0; i < AH_WORLD_NFEET; ++i) w->pallet_feet[i] = m->pallet_feet[i];
-    w->pallet_hook = m->pallet_hook;
-}
+static void save_mutable(const ah_world_t *src, world_mutable_t *dst) { WORLD_MUTABLE(WORLD_COPY) }
+
+static void restore_mutable(ah_world_t *dst, const world_mutable_t *src) { WORLD_MUTABLE(WORLD_COPY) }
 
 int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world_truth_t *truth)
 {
