@@ -41,6 +41,22 @@ def _arr(cdata: Any, n: int) -> np.ndarray:
     return np.frombuffer(ffi.buffer(cdata, 8 * n), dtype=np.float64).copy()
 
 
+class _FeedForwardBit:
+    """A bool attribute that is one bit of the controller's ff mask (ah_uam_ctrl_t.ff)."""
+
+    def __init__(self, bit: str):
+        self.bit = bit
+
+    def __get__(self, obj: "UamController | None", owner: type | None = None):
+        if obj is None:
+            return self
+        return bool(obj.config.ff & getattr(lib, self.bit))
+
+    def __set__(self, obj: "UamController", on: bool) -> None:
+        mask = getattr(lib, self.bit)
+        obj.config.ff = (obj.config.ff | mask) if on else (obj.config.ff & ~mask)
+
+
 class UamController:
     """Position -> attitude -> rate control of the base with the inverse-dynamics
     feed-forward of the arm, and current-mode joint control.
@@ -59,21 +75,8 @@ class UamController:
         self._out = ffi.new("ah_uam_output_t *")
         lib.ah_uam_reset(self._state)
 
-    @property
-    def base_ff(self) -> bool:
-        return bool(self.config.ff & lib.AH_UAM_FF_BASE)
-
-    @base_ff.setter
-    def base_ff(self, on: bool) -> None:
-        self.config.ff = (self.config.ff | lib.AH_UAM_FF_BASE) if on else (self.config.ff & ~lib.AH_UAM_FF_BASE)
-
-    @property
-    def joint_ff(self) -> bool:
-        return bool(self.config.ff & lib.AH_UAM_FF_JOINT)
-
-    @joint_ff.setter
-    def joint_ff(self, on: bool) -> None:
-        self.config.ff = (self.config.ff | lib.AH_UAM_FF_JOINT) if on else (self.config.ff & ~lib.AH_UAM_FF_JOINT)
+    base_ff = _FeedForwardBit("AH_UAM_FF_BASE")    # bool: inverse-dynamics feed-forward for the base
+    joint_ff = _FeedForwardBit("AH_UAM_FF_JOINT")  # bool: ... for the joints
 
     def reset(self) -> None:
         lib.ah_uam_reset(self._state)

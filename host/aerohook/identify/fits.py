@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Fit", "through_origin", "affine"]
+__all__ = ["Fit", "FitParam", "through_origin", "affine"]
 
 
 @dataclass
@@ -18,6 +18,21 @@ class Fit:
     std_err: np.ndarray     # their standard errors (residual variance with n - p dof)
     residuals: np.ndarray   # y - model(x) on the fitted points
     rmse: float             # sqrt(mean(residual^2))
+
+
+class FitParam:
+    """A read-only attribute that is one fitted parameter of a result's Fit field:
+    ``k_m = FitParam("deadband", 0)`` reads ``float(self.deadband.params[0])``
+    (None while that field is None: a fit the data did not allow)."""
+
+    def __init__(self, fit_field: str, index: int):
+        self.fit_field, self.index = fit_field, index
+
+    def __get__(self, obj: object, owner: type | None = None):
+        if obj is None:
+            return self
+        fit = getattr(obj, self.fit_field)
+        return None if fit is None else float(fit.params[self.index])
 
 
 def through_origin(x: np.ndarray, y: np.ndarray) -> Fit:

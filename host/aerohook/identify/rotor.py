@@ -21,7 +21,7 @@ import numpy as np
 
 from . import InputError
 from .csv_input import G0, Column, Table, read_csv
-from .fits import Fit, through_origin
+from .fits import Fit, FitParam, through_origin
 
 __all__ = ["COLUMNS", "RotorResult", "identify", "identify_csv"]
 
@@ -50,17 +50,9 @@ class RotorResult:
     skipped_nan: int
     stopped: int
 
-    @property
-    def k_r(self) -> float:
-        return float(self.fit_kr.params[0])
-
-    @property
-    def k_t(self) -> float:
-        return float(self.fit_kt.params[0])
-
-    @property
-    def k_tau(self) -> float | None:
-        return None if self.fit_ktau is None else float(self.fit_ktau.params[0])
+    k_r = FitParam("fit_kr", 0)        # float
+    k_t = FitParam("fit_kt", 0)        # float
+    k_tau = FitParam("fit_ktau", 0)    # float, None without a torque column
 
     def worst_band(self, key: str) -> dict[str, Any] | None:
         b = [x for x in self.bands.get(key, []) if x["n"] > 0]

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import InputError
 from .csv_input import Column, read_csv
-from .fits import Fit, affine, through_origin
+from .fits import Fit, FitParam, affine, through_origin
 
 __all__ = ["COLUMNS", "ServoResult", "identify", "identify_csv", "describe"]
 
@@ -44,13 +44,8 @@ class ServoResult:
     skipped_nan: int
     iterations: int
 
-    @property
-    def k_m(self) -> float:
-        return float(self.deadband.params[0])
-
-    @property
-    def iota(self) -> float:
-        return float(self.deadband.params[1])
+    k_m = FitParam("deadband", 0)   # float, eq 4.4
+    iota = FitParam("deadband", 1)  # float
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -42,6 +42,18 @@ __all__ = ["Wind", "Truth", "World", "PALLET_CONTACT_HOOK"]
 PALLET_CONTACT_HOOK = lib.AH_WORLD_PALLET_CONTACT_HOOK  # Truth.pallet_contact bit of the hook
 
 
+class _Part:
+    """A copy of a slice of an array field: ``position = _Part("xi", 0, 3)``."""
+
+    def __init__(self, field: str, lo: int, hi: int):
+        self.field, self.lo, self.hi = field, lo, hi
+
+    def __get__(self, obj: Any, owner: type | None = None) -> Any:
+        if obj is None:
+            return self
+        return getattr(obj, self.field)[self.lo:self.hi].copy()
+
+
 @dataclass
 class Wind:
     """Wind in {W} [m/s]: mean + 1-cosine gust + seeded turbulence (all zero: calm air)."""
@@ -110,21 +122,10 @@ class Truth:
         self.__dict__[name] = v
         return v
 
-    @property
-    def position(self) -> np.ndarray:
-        return self.xi[0:3].copy()
-
-    @property
-    def quaternion(self) -> np.ndarray:
-        return self.xi[3:7].copy()
-
-    @property
-    def joints(self) -> np.ndarray:
-        return self.xi[7:9].copy()
-
-    @property
-    def joint_rates(self) -> np.ndarray:
-        return self.nu[6:8].copy()
+    position = _Part("xi", 0, 3)      # r_W
+    quaternion = _Part("xi", 3, 7)    # q (w, x, y, z)
+    joints = _Part("xi", 7, 9)        # theta
+    joint_rates = _Part("nu", 6, 8)   # theta_dot
 
     @property
     def contact_force_W(self) -> np.ndarray:

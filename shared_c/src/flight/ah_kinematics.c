@@ -119,11 +119,14 @@ static void point_rows_nu(const double r[9], const double x[3], const double jt[
     }
 }
 
-/* what every Jacobian below starts from: the kinematics at xi, the unit attitude
- * quaternion q and its rotation matrix r */
-static int kin_rot(const ah_vehicle_t *p, const double xi[9], ah_kin_t *k, double q[4], double r[9])
+/* what every Jacobian below starts from: its output J given, the kinematics at xi, the
+ * unit attitude quaternion q and its rotation matrix r (J is written only after this) */
+static int kin_rot(const ah_vehicle_t *p, const double xi[9], const double *J, ah_kin_t *k, double q[4],
+                   double r[9])
 {
-    int i, st = ah_kinematics(p, xi, k);
+    int i, st;
+    if (!J) return AH_ERR_ARG;
+    st = ah_kinematics(p, xi, k);
     if (st != AH_OK) return st;
     for (i = 0; i < 4; ++i) q[i] = xi[3 + i];
     st = ah_quat_normalize(q);
@@ -135,28 +138,22 @@ static int kin_rot(const ah_vehicle_t *p, const double xi[9], ah_kin_t *k, doubl
 int ah_system_jacobian_nu(const ah_vehicle_t *p, const double xi[9], double J[144])
 {
     ah_kin_t k;
-    double q[4], r[9], out[144];
-    int b, st;
-    if (!J) return AH_ERR_ARG;
-    st = kin_rot(p, xi, &k, q, r);
+    double q[4], r[9];
+    int b, st = kin_rot(p, xi, J, &k, q, r);
     if (st != AH_OK) return st;
     for (b = 0; b < AH_NUM_BODIES; ++b)
-        point_rows_nu(r, k.com_L0 + 3 * b, k.Jt_L0 + 6 * b, k.Jw_L0 + 6 * b, out + 24 * b, out + 72 + 24 * b);
-    for (b = 0; b < 144; ++b) J[b] = out[b];
+        point_rows_nu(r, k.com_L0 + 3 * b, k.Jt_L0 + 6 * b, k.Jw_L0 + 6 * b, J + 24 * b, J + 72 + 24 * b);
     return AH_OK;
 }
 
 int ah_hook_jacobian_nu(const ah_vehicle_t *p, const double xi[9], double J[48])
 {
     ah_kin_t k;
-    double q[4], r[9], out[48];
-    int i, st;
-    if (!J) return AH_ERR_ARG;
-    st = kin_rot(p, xi, &k, q, r);
+    double q[4], r[9];
+    int st = kin_rot(p, xi, J, &k, q, r);
     if (st != AH_OK) return st;
     /* the hook frame is fixed on link 2: link 2's angular Jacobian */
-    point_rows_nu(r, k.hook_L0, k.Jt_hook_L0, k.Jw_L0 + 6 * 2, out, out + 24);
-    for (i = 0; i < 48; ++i) J[i] = out[i];
+    point_rows_nu(r, k.hook_L0, k.Jt_hook_L0, k.Jw_L0 + 6 * 2, J, J + 24);
     return AH_OK;
 }
 
@@ -165,8 +162,7 @@ int ah_system_jacobian_xi(const ah_vehicle_t *p, const double xi[9], double J[18
     ah_kin_t k;
     double r[9], q[4], x4[12], out[189];
     int b, i, j, st;
-    if (!J) return AH_ERR_ARG;
-    st = kin_rot(p, xi, &k, q, r);
+    st = kin_rot(p, xi, J, &k, q, r);
     if (st != AH_OK) return st;
     ah_quat_xi(q, x4);
     for (i = 0; i < 189; ++i) out[i] = 0.0;
