@@ -115,10 +115,7 @@ int ahdxl_goal_current_raw(double i, uint16_t limit) { return dxl::xh430::goal_c
 // The servo model compiled into the firmware (generated from params.toml): k_m, iota.
 void ahdxl_vehicle_servo_model(double out[2])
 {
-    ah_vehicle_t v;
-    ah_vehicle_default(&v);
-    dxl::ChainConfig cfg;
-    dxl::apply_vehicle(cfg, v);
+    const dxl::ChainConfig cfg = config_from_default_vehicle<dxl::ChainConfig>();
     out[0] = cfg.k_m;
     out[1] = cfg.iota;
 }

@@ -26,10 +26,7 @@ size_t ahesc_size(void) { return sizeof(EscCtx); }
 // The pulse end points compiled into the firmware (generated from params.toml) [us].
 void ahesc_vehicle_pulse_range(float out[2])
 {
-    ah_vehicle_t v;
-    ah_vehicle_default(&v);
-    esc::EscConfig cfg;
-    esc::apply_vehicle(cfg, v);
+    const esc::EscConfig cfg = config_from_default_vehicle<esc::EscConfig>();
     out[0] = cfg.pulse_min_us;
     out[1] = cfg.pulse_max_us;
 }

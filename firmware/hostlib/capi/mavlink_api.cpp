@@ -254,21 +254,16 @@ int ah_mavtest_failsafe_ext(ah_mavtest_fs_t *f)
     c.fence_hold_us = f->fence_hold_us;
     mav::FailsafeInputs i;
     i.now_us = f->now_us;
-    i.gcs_seen = f->gcs_seen != 0;
     i.gcs_last_us = f->gcs_last_us;
-    i.armed = f->armed != 0;
-    i.landed = f->landed != 0;
-    i.batt_valid = f->batt_valid != 0;
     i.batt_v = f->batt_v;
-    i.est_diverged = f->est_diverged != 0;
     i.est_innovation_ratio = f->est_ratio;
-    i.imu_lost = f->imu_lost != 0;
-    i.imu_stuck = f->imu_stuck != 0;
-    i.attitude_limit = f->attitude_limit != 0;
-    i.cam_seen = f->cam_seen != 0;
     i.cam_last_us = f->cam_last_us;
-    i.servo_lost = f->servo_lost != 0;
-    i.fence_breach = f->fence_breach != 0;
+    // the flags: int 0/1 in the C struct, bool in FailsafeInputs, named alike
+#define AHMT_FLAG(name) i.name = f->name != 0;
+    AHMT_FLAG(gcs_seen) AHMT_FLAG(armed) AHMT_FLAG(landed) AHMT_FLAG(batt_valid) AHMT_FLAG(est_diverged)
+    AHMT_FLAG(imu_lost) AHMT_FLAG(imu_stuck) AHMT_FLAG(attitude_limit) AHMT_FLAG(cam_seen) AHMT_FLAG(servo_lost)
+    AHMT_FLAG(fence_breach)
+#undef AHMT_FLAG
     const mav::FailsafeResult r = mav::failsafe_update(st, c, i);
     f->state = st.active;
     f->fence_since_us = st.fence_since_us;

@@ -53,20 +53,11 @@ void Xh430Chain::stop()
     for (uint8_t k = 0; k < kMaxServos; ++k) joints_[k].healthy = false;
 }
 
-void Xh430Chain::set_torque(uint8_t index, double torque_nm, uint32_t now_us)
+void Xh430Chain::set_command(uint8_t index, double value, bool is_current, uint32_t now_us)
 {
     if (index >= cfg_.n_servos) return;
-    torque_cmd_[index] = std::isfinite(torque_nm) ? torque_nm : 0.0;  // NaN commands nothing
-    cmd_is_current_[index] = false;
-    cmd_stamp_us_[index] = now_us;
-    cmd_seen_[index] = true;
-}
-
-void Xh430Chain::set_current(uint8_t index, double current_a, uint32_t now_us)
-{
-    if (index >= cfg_.n_servos) return;
-    torque_cmd_[index] = std::isfinite(current_a) ? current_a : 0.0;  // NaN commands nothing
-    cmd_is_current_[index] = true;
+    torque_cmd_[index] = std::isfinite(value) ? value : 0.0;  // NaN commands nothing
+    cmd_is_current_[index] = is_current;
     cmd_stamp_us_[index] = now_us;
     cmd_seen_[index] = true;
 }

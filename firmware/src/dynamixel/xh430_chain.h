@@ -57,10 +57,10 @@ public:
     explicit Xh430Chain(hal::Uart &uart) : bus_(uart) {}
     // Starts (or restarts) the set-up sequence.
     bool begin(const ChainConfig &cfg, uint32_t now_us);
-    void set_torque(uint8_t index, double torque_nm, uint32_t now_us);
+    void set_torque(uint8_t index, double torque_nm, uint32_t now_us) { set_command(index, torque_nm, false, now_us); }
     // The goal current itself [A] (a controller that already inverted the servo model,
     // eq 4.5, and compensated friction: ah_arm_current); clamped to the current limit.
-    void set_current(uint8_t index, double current_a, uint32_t now_us);
+    void set_current(uint8_t index, double current_a, uint32_t now_us) { set_command(index, current_a, true, now_us); }
     void step(uint32_t now_us);
     // The servo model of eq 4.4-4.5 (identified k_m [N m/A], iota [N m]) from now on.
     void set_torque_model(double k_m, double iota)
@@ -81,6 +81,8 @@ public:
     const Bus &bus() const { return bus_; }
 
 private:
+    // a torque [N m] or a current [A] command for servo index, stamped now (NaN: zero)
+    void set_command(uint8_t index, double value, bool is_current, uint32_t now_us);
     enum class Step : uint8_t { Ping, TorqueOff, ReturnDelay, Mode, TorqueOn, Idle, SyncWrite, SyncRead, HwError };
     bool start_setup_step(uint32_t now_us);
     void finish_setup_step();
