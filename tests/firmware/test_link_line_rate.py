@@ -6,17 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from helpers.mav_helpers import D, Gcs, bytewise_int, int_from_bytewise, tunables
+from helpers.mav_helpers import bytewise_int, D, fw, Gcs, int_from_bytewise, tunables  # noqa: F401 (fw: the fixture)
 
 RADIO, USB, COMPANION = 0, 1, 2
 APC220_RATES = [1200, 2400, 4800, 9600, 19200, 38400, 57600]
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 class Bench:

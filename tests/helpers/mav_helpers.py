@@ -6,6 +6,8 @@ import struct
 import tomllib
 from pathlib import Path
 
+import pytest
+
 from aerohook.mavlink import dialect as mavlink_dialect
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -59,3 +61,11 @@ def int_from_bytewise(value: float, type_: int) -> int:
     raw = struct.pack("<f", value)
     return struct.unpack("<i" if type_ == D.MAV_PARAM_TYPE_INT32 else "<I", raw)[0] & (
         0xFF if type_ == D.MAV_PARAM_TYPE_UINT8 else 0xFFFFFFFF)
+
+
+@pytest.fixture(scope="module")
+def fw(make_target):
+    """aerohook.fw.mavlink over a freshly built libah_fw.so (import it into a test module)."""
+    make_target("fwlib")
+    from aerohook.fw import mavlink as fw_mavlink
+    return fw_mavlink

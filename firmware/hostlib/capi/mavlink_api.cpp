@@ -244,25 +244,22 @@ int ah_mavtest_failsafe_ext(ah_mavtest_fs_t *f)
     mav::FailsafeState st;
     st.active = f->state;
     st.fence_since_us = f->fence_since_us;
-    mav::FailsafeConfig c;
-    c.gcs_hold_us = f->gcs_hold_us;
-    c.gcs_land_us = f->gcs_land_us;
-    c.batt_low_v = f->batt_low_v;
-    c.est_ratio_max = f->est_ratio_max;
-    c.cam_hold_us = f->cam_hold_us;
-    c.cam_land_us = f->cam_land_us;
-    c.fence_hold_us = f->fence_hold_us;
-    mav::FailsafeInputs i;
-    i.now_us = f->now_us;
-    i.gcs_last_us = f->gcs_last_us;
-    i.batt_v = f->batt_v;
-    i.est_innovation_ratio = f->est_ratio;
-    i.cam_last_us = f->cam_last_us;
-    // the flags: int 0/1 in the C struct, bool in FailsafeInputs, named alike
+    // the fields the C struct names alike: config and times as they are, the flags
+    // (int 0/1 there) as bools
+#define AHMT_CONFIG(name) c.name = f->name;
+#define AHMT_INPUT(name) i.name = f->name;
 #define AHMT_FLAG(name) i.name = f->name != 0;
+    mav::FailsafeConfig c;
+    AHMT_CONFIG(gcs_hold_us) AHMT_CONFIG(gcs_land_us) AHMT_CONFIG(batt_low_v) AHMT_CONFIG(est_ratio_max)
+    AHMT_CONFIG(cam_hold_us) AHMT_CONFIG(cam_land_us) AHMT_CONFIG(fence_hold_us)
+    mav::FailsafeInputs i;
+    AHMT_INPUT(now_us) AHMT_INPUT(gcs_last_us) AHMT_INPUT(batt_v) AHMT_INPUT(cam_last_us)
+    i.est_innovation_ratio = f->est_ratio;
     AHMT_FLAG(gcs_seen) AHMT_FLAG(armed) AHMT_FLAG(landed) AHMT_FLAG(batt_valid) AHMT_FLAG(est_diverged)
     AHMT_FLAG(imu_lost) AHMT_FLAG(imu_stuck) AHMT_FLAG(attitude_limit) AHMT_FLAG(cam_seen) AHMT_FLAG(servo_lost)
     AHMT_FLAG(fence_breach)
+#undef AHMT_CONFIG
+#undef AHMT_INPUT
 #undef AHMT_FLAG
     const mav::FailsafeResult r = mav::failsafe_update(st, c, i);
     f->state = st.active;

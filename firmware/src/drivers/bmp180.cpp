@@ -63,7 +63,7 @@ bool Bmp180::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::expect, CHIP_ID, kChipId, kChipId},
         {ConfigStep::read_block, CALIB_START, 0, 22},  // the BMP180 has no settings: just its EEPROM
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 bool Bmp180::probe() { return probe_id(CHIP_ID, kChipId); }

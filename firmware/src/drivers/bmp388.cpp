@@ -84,7 +84,7 @@ bool Bmp388::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::expect_masked, ERR_REG, 0x00, 0x07},  // no FATAL / CMD / CONF error
         {ConfigStep::read_block, NVM_START, 0, kNvmLen},   // calibration last: finish() parses it
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 uint32_t Bmp388::conversion_us() const

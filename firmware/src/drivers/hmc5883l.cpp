@@ -29,7 +29,7 @@ bool Hmc5883l::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::write_verify, CONFIG_B, crb_, 0},
         {ConfigStep::write_verify, MODE, 0x00, 0},  // continuous
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 bool Hmc5883l::probe()
@@ -44,9 +44,7 @@ bool Hmc5883l::update()
     uint8_t st = 0;
     uint8_t b[6];
     // the pointer wraps from 0x08 back to 0x03, so status is a separate read
-    const bool ready = read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_RDY) &&
-                       read(DATA_X_MSB, b, sizeof b) == hal::I2cStatus::ok;
-    return take_sample(ready, [&] {
+    return take_sample(read_when_ready(STATUS, STATUS_RDY, st, DATA_X_MSB, b, sizeof b), [&] {
         const int16_t raw[3] = {be16(&b[0]), be16(&b[4]), be16(&b[2])};  // X, Y, Z from X Z Y
         bool sat = false;
         for (int i = 0; i < 3; ++i) {

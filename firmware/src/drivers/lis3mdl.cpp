@@ -35,7 +35,7 @@ bool Lis3mdl::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::write_verify, CTRL_REG5, REG5_BDU, 0},
         {ConfigStep::write_verify, CTRL_REG3, 0x00, 0},  // MD = 00 continuous
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 bool Lis3mdl::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
@@ -44,8 +44,7 @@ bool Lis3mdl::update()
 {
     if (offline_pass()) return false;  // re-probe / re-configure one step per call
     uint8_t b[7];
-    const bool ready = read(STATUS_REG | AUTO_INC, b, sizeof b) == hal::I2cStatus::ok && (b[0] & STATUS_ZYXDA);
-    return take_sample(ready, [&] {
+    return take_sample(read_burst_when_ready(STATUS_REG | AUTO_INC, STATUS_ZYXDA, b, sizeof b), [&] {
         uint8_t t[2];
         if (read(TEMP_OUT_L | AUTO_INC, t, 2) == hal::I2cStatus::ok) sample_.temp_c = le16(t) / 8.0 + 25.0;
         return axes16(&b[1], false, lsb_, sample_.field);

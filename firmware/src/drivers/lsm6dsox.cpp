@@ -44,7 +44,7 @@ bool Lsm6dsox::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::write_verify, CTRL1_XL, ctrl1_, 0},
         {ConfigStep::write_verify, CTRL2_G, ctrl2_, 0},
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 bool Lsm6dsox::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
@@ -55,8 +55,7 @@ bool Lsm6dsox::update()
     // STATUS_REG, (0x1F), OUT_TEMP, OUTX_G..OUTZ_G, OUTX_A..OUTZ_A: one burst
     uint8_t b[16];
     // the burst clears both flags: take either
-    const bool ready = read(STATUS_REG, b, sizeof b) == hal::I2cStatus::ok && (b[0] & (STATUS_XLDA | STATUS_GDA));
-    return take_sample(ready, [&] {
+    return take_sample(read_burst_when_ready(STATUS_REG, STATUS_XLDA | STATUS_GDA, b, sizeof b), [&] {
         const bool sat_g = axes16(&b[4], false, gyro_lsb_, sample_.gyro);
         sample_.temp_c = le16(&b[2]) / 256.0 + 25.0;
         return axes16(&b[10], false, accel_lsb_, sample_.accel) || sat_g;

@@ -44,7 +44,7 @@ bool Mpu6050::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::write_verify, INT_PIN_CFG, static_cast<uint8_t>(cfg.bypass ? INT_PIN_BYPASS_EN : 0x00), 0},
         {ConfigStep::write_verify, INT_ENABLE, INT_DATA_RDY_EN, 0},
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 bool Mpu6050::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
@@ -54,8 +54,7 @@ bool Mpu6050::update()
     if (offline_pass()) return false;  // re-probe / re-configure one step per call
     // INT_STATUS, ACCEL_XOUT_H..ACCEL_ZOUT_L, TEMP_OUT_H/L, GYRO_XOUT_H..GYRO_ZOUT_L (big-endian)
     uint8_t b[15];
-    const bool ready = read(INT_STATUS, b, sizeof b) == hal::I2cStatus::ok && (b[0] & INT_STATUS_DATA_RDY);
-    return take_sample(ready, [&] {
+    return take_sample(read_burst_when_ready(INT_STATUS, INT_STATUS_DATA_RDY, b, sizeof b), [&] {
         const bool sat_a = axes16(&b[1], true, accel_lsb_, sample_.accel);
         sample_.temp_c = be16(&b[7]) / 340.0 + 36.53;
         return axes16(&b[9], true, gyro_lsb_, sample_.gyro) || sat_a;

@@ -29,7 +29,7 @@ bool Qmc5883l::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
         {ConfigStep::write_verify, SET_RESET, 0x01, 0},
         {ConfigStep::write_verify, CTRL1, ctrl1_, 0},
     };
-    return set_steps(steps, sizeof steps / sizeof steps[0]);
+    return set_steps(steps);
 }
 
 bool Qmc5883l::probe() { return probe_id(CHIP_ID, kChipId); }
@@ -40,9 +40,7 @@ bool Qmc5883l::update()
     uint8_t st = 0;
     uint8_t b[6];
     // status first: reading the data registers clears DRDY
-    const bool ready = read(STATUS, &st, 1) == hal::I2cStatus::ok && (st & STATUS_DRDY) &&
-                       read(DATA_X_LSB, b, sizeof b) == hal::I2cStatus::ok;
-    return take_sample(ready, [&] {
+    return take_sample(read_when_ready(STATUS, STATUS_DRDY, st, DATA_X_LSB, b, sizeof b), [&] {
         (void)axes16(b, false, lsb_, sample_.field);  // saturation: the chip's OVL flag
         sample_.temp_c = 0.0;
         return (st & STATUS_OVL) != 0;

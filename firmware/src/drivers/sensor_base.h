@@ -96,6 +96,11 @@ protected:
     enum class StepResult : uint8_t { more, done, failed };
     // false when the sequence does not fit (a programming error in the driver)
     bool set_steps(const ConfigStep *steps, uint8_t n);
+    template <size_t N>
+    bool set_steps(const ConfigStep (&steps)[N])
+    {
+        return N <= kMaxSteps && set_steps(steps, static_cast<uint8_t>(N));
+    }
     StepResult step();
     bool run_all_steps();  // the whole sequence at once (start-up)
     // In update() while offline: when the retry period is due start a new attempt,
@@ -226,6 +231,20 @@ protected:
         }
         evaluate(hal::micros());
         return ready;
+    }
+    // A chip whose data follow its status register: one burst of n bytes from it (the
+    // status first). True when the read succeeded and one of ready's bits is set.
+    bool read_burst_when_ready(uint8_t status_reg, uint8_t ready, uint8_t *b, uint16_t n)
+    {
+        return read(status_reg, b, n) == hal::I2cStatus::ok && (b[0] & ready);
+    }
+    // A chip whose data registers do not follow its status register: the status (into
+    // st), then n data bytes from data_reg when one of ready's bits is set. True when
+    // both reads succeeded and the data is new.
+    bool read_when_ready(uint8_t status_reg, uint8_t ready, uint8_t &st, uint8_t data_reg, uint8_t *b, uint16_t n)
+    {
+        return read(status_reg, &st, 1) == hal::I2cStatus::ok && (st & ready) &&
+               read(data_reg, b, n) == hal::I2cStatus::ok;
     }
     // an ID register holds the chip's ID
     bool probe_id(uint8_t reg, uint8_t id)

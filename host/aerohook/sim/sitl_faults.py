@@ -47,6 +47,16 @@ def parse_fault(spec: str) -> FaultSpec:
     return FaultSpec(t, kind)
 
 
+def apply_due_faults(sitl, t: float, chip_faults: list, kinds: list) -> None:
+    """Start every scheduled fault due by t (both lists in time order, consumed from
+    the front): (t, chip, Fault) register-level chip faults and FaultSpec kinds."""
+    while chip_faults and chip_faults[0][0] <= t:
+        _, chip, fault = chip_faults.pop(0)
+        sitl.inject_i2c_fault(chip, fault)
+    while kinds and kinds[0].t_s <= t:
+        apply_fault(sitl, kinds.pop(0).kind)
+
+
 def apply_fault(sitl, kind: str) -> None:
     """Start fault ``kind`` on ``sitl`` (aerohook.sim.sitl.Sitl) now; it lasts to the end."""
     if kind == "imu_lost":

@@ -106,12 +106,9 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         return _summary(sitl, plan, duration, wall, figures)
     for k in range(n):
         t = k * dt
-        while faults and faults[0][0] <= t:
-            _, chip, fault = faults.pop(0)
-            sitl.inject_i2c_fault(chip, fault)
-        while kinds and kinds[0].t_s <= t:
-            from .sitl_faults import apply_fault
-            apply_fault(sitl, kinds.pop(0).kind)
+        if faults or kinds:
+            from .sitl_faults import apply_due_faults
+            apply_due_faults(sitl, t, faults, kinds)
         if plan.scripted and abs(t - plan.arm_at) < 0.5 * dt:
             sitl.arm(True)
         # the firmware holds what it was given: only changes are sent (as a ground station would)

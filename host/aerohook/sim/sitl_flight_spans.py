@@ -65,7 +65,7 @@ def _tilts_deg(q: np.ndarray) -> np.ndarray:
 def fly_spans(sitl: Any, n: int, plan: Any, faults: list, kinds: list, start: tuple[float, float, float],
               hover_from: float, first_fault: float | None, realtime: bool, bar: Any) -> dict:
     from .sitl_flight import FAILSAFE_ACTIONS, FAILSAFE_REASONS
-    from .sitl_faults import apply_fault
+    from .sitl_faults import apply_due_faults
 
     x0, y0, z0 = start
     dt = sitl.cfg.dt_us * 1e-6
@@ -78,11 +78,7 @@ def fly_spans(sitl: Any, n: int, plan: Any, faults: list, kinds: list, start: tu
     k = 0
     while k < n:
         t = k * dt
-        while faults and faults[0][0] <= t:
-            _, chip, fault = faults.pop(0)
-            sitl.inject_i2c_fault(chip, fault)
-        while kinds and kinds[0].t_s <= t:
-            apply_fault(sitl, kinds.pop(0).kind)
+        apply_due_faults(sitl, t, faults, kinds)
         if k == arm_k:
             sitl.arm(True)
         # the next step where Python has something to do

@@ -7,16 +7,9 @@ from __future__ import annotations
 
 import pytest
 
-from helpers.mav_helpers import D, Gcs
+from helpers.mav_helpers import D, fw, Gcs  # noqa: F401 (fw: the fixture)
 
 USB = 1
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 def run(node, g, t, seconds, feed=None):

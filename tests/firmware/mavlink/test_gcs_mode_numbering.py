@@ -9,17 +9,10 @@ from __future__ import annotations
 import pytest
 from pymavlink import mavutil
 
-from helpers.mav_helpers import D, Gcs
+from helpers.mav_helpers import D, fw, Gcs  # noqa: F401 (fw: the fixture)
 
 USB = 1
 ACM = mavutil.mode_mapping_acm  # ArduCopter number -> name
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 class Bench:

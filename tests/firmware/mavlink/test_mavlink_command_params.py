@@ -8,17 +8,10 @@ import math
 
 import pytest
 
-from helpers.mav_helpers import D, Gcs
+from helpers.mav_helpers import D, fw, Gcs  # noqa: F401 (fw: the fixture)
 
 USB = 1
 NAN, INF = math.nan, math.inf
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 def exchange(fw, frame: bytes, seconds: float = 0.2):

@@ -12,16 +12,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook.gcs.modes import ah_mode
-from helpers.mav_helpers import D, Gcs, bytewise_int, int_from_bytewise, tunables
+from helpers.mav_helpers import bytewise_int, D, fw, Gcs, int_from_bytewise, tunables  # noqa: F401 (fw: the fixture)
 
 RADIO, USB = 0, 1
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 class Bench:

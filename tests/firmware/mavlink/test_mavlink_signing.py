@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from helpers.mav_helpers import D, Gcs, bytewise_int
+from helpers.mav_helpers import bytewise_int, D, fw, Gcs  # noqa: F401 (fw: the fixture)
 
 RADIO, USB = 0, 1
 KEY = bytes(range(32))
@@ -14,13 +14,6 @@ KEY = bytes(range(32))
 VEC_UNSIGNED = bytes.fromhex("FD 09 00 00 00 01 01 00 00 00 00 00 00 00 02 00 00 03 03 83 46")
 VEC_SIGNED = bytes.fromhex("FD 09 01 00 00 01 01 00 00 00 00 00 00 00 02 00 00 03 03 64 BE "
                            "00 01 00 00 00 00 00 18 08 5F 80 07 01")
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 def test_pymavlink_reproduces_the_hardware_md_vectors():

@@ -6,18 +6,11 @@ from __future__ import annotations
 
 import pytest
 
-from helpers.mav_helpers import D, Gcs
+from helpers.mav_helpers import D, fw, Gcs  # noqa: F401 (fw: the fixture)
 
 RADIO, USB = 0, 1
 NONE, HOLD, LAND, DISARM, LEVEL = range(5)
 S = 1_000_000
-
-
-@pytest.fixture(scope="module")
-def fw(make_target):
-    make_target("fwlib")
-    from aerohook.fw import mavlink as fw_mavlink
-    return fw_mavlink
 
 
 @pytest.mark.parametrize("cause,bit", [("imu_lost", D.AH_FAILSAFE_IMU_LOST), ("imu_stuck", D.AH_FAILSAFE_SENSOR_STUCK),
