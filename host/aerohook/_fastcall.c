@@ -474,6 +474,21 @@ static void *as_ptr(PyObject *o)
     return PyLong_AsVoidPtr(o);
 }
 
+/* the estimator calls' common head: nargs as usage says, then fn, est, est_params from
+ * args 0..2; 0 with a TypeError set when the count is wrong */
+static int est_head(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want, const char *usage, void **fn,
+                    void **e, void **p)
+{
+    if (nargs != want) {
+        PyErr_SetString(PyExc_TypeError, usage);
+        return 0;
+    }
+    *fn = as_ptr(args[0]);
+    *e = as_ptr(args[1]);
+    *p = as_ptr(args[2]);
+    return 1;
+}
+
 static const double *in_f64(PyObject *obj, npy_intp n)
 {
     const double *d = in_vec(obj, n);
@@ -493,13 +508,9 @@ static PyObject *est2(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     double t;
     int st;
     (void)self;
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "est2(fn, est, params, a, na, b, nb, t)");
+    if (!est_head(args, nargs, 8, "est2(fn, est, params, a, na, b, nb, t)", &fn, &e, &p)) {
         return NULL;
     }
-    fn = as_ptr(args[0]);
-    e = as_ptr(args[1]);
-    p = as_ptr(args[2]);
     na = PyLong_AsSsize_t(args[4]);
     nb = PyLong_AsSsize_t(args[6]);
     t = PyFloat_AsDouble(args[7]);
@@ -522,13 +533,9 @@ static PyObject *est_rows(PyObject *self, PyObject *const *args, Py_ssize_t narg
     npy_bool *ok;
     double dt;
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "est_rows(fn, est, params, a, b, dt)");
+    if (!est_head(args, nargs, 6, "est_rows(fn, est, params, a, b, dt)", &fn, &e, &p)) {
         return NULL;
     }
-    fn = as_ptr(args[0]);
-    e = as_ptr(args[1]);
-    p = as_ptr(args[2]);
     dt = PyFloat_AsDouble(args[5]);
     if (PyErr_Occurred()) {
         return NULL;

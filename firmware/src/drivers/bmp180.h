@@ -19,7 +19,7 @@ Bmp180Calib bmp180_parse_calib(const uint8_t eeprom[22]);  // 11 words MSB first
 int32_t bmp180_temperature_01c(const Bmp180Calib &c, int32_t ut);
 int32_t bmp180_pressure_pa(const Bmp180Calib &c, int32_t ut, int32_t up, uint8_t oss);
 
-class Bmp180 : public SensorDriver<Bmp180, BaroSample> {
+class Bmp180 : public BaroDriver<Bmp180, Bmp180Calib> {
 public:
     static constexpr uint8_t kAddr = 0x77;
     static constexpr uint8_t kChipId = 0x55;
@@ -34,7 +34,6 @@ public:
     // configure(): ID check, then read the calibration EEPROM (the BMP180 has no other settings)
     bool update();     // one step: start T / poll / read T, start p / poll / read p + compensate
 
-    const Bmp180Calib &calib() const { return calib_; }
     int32_t raw_ut() const { return ut_; }
     int32_t raw_up() const { return up_; }
     static uint32_t conversion_us(bool pressure, uint8_t oss);  // datasheet maximum times
@@ -45,9 +44,7 @@ private:
     enum class Phase : uint8_t { start_t, wait_t, start_p, wait_p };
     bool poll_done(uint32_t conv_us, bool &io_ok);
     Config cfg_{};
-    Bmp180Calib calib_{};
     Phase phase_ = Phase::start_t;
-    uint32_t started_us_ = 0;
     int32_t ut_ = 0, up_ = 0;
 };
 

@@ -19,7 +19,7 @@ Bmp388Calib bmp388_parse_calib(const uint8_t nvm[21]);
 double bmp388_temperature_c(const Bmp388Calib &c, uint32_t ut);
 double bmp388_pressure_pa(const Bmp388Calib &c, uint32_t up, double t_c);
 
-class Bmp388 : public SensorDriver<Bmp388, BaroSample> {
+class Bmp388 : public BaroDriver<Bmp388, Bmp388Calib> {
 public:
     static constexpr uint8_t kAddrSdoLow = 0x76;  // 0x77 would clash with the GY-87's BMP180
     static constexpr uint8_t kAddrSdoHigh = 0x77;
@@ -38,7 +38,6 @@ public:
     // configure(): ID check, then sleep, OSR, IIR, read NVM, check ERR_REG
     bool update();     // one step of the conversion state machine; true when a sample completed
 
-    const Bmp388Calib &calib() const { return calib_; }
     uint32_t conversion_us() const;  // Bosch's measurement-time formula
     uint32_t raw_pressure() const { return up_; }
     uint32_t raw_temperature() const { return ut_; }
@@ -48,9 +47,7 @@ private:
     bool finish();  // parse the calibration read by the last configuration step
     enum class Phase : uint8_t { start, wait };
     Config cfg_{};
-    Bmp388Calib calib_{};
     Phase phase_ = Phase::start;
-    uint32_t started_us_ = 0;
     uint32_t up_ = 0, ut_ = 0;
 };
 

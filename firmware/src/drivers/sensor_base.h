@@ -279,4 +279,17 @@ protected:
     double lsb_ = 0;
 };
 
+// A barometer: its calibration (read from the chip's NVM / EEPROM by the last
+// configuration step, parsed by the driver's finish()) and the start of the
+// conversion its state machine is waiting for.
+template <class Driver, class Calib>
+class BaroDriver : public SensorDriver<Driver, BaroSample> {
+public:
+    const Calib &calib() const { return calib_; }
+
+protected:
+    Calib calib_{};
+    uint32_t started_us_ = 0;
+};
+
 }  // namespace ah::drivers
