@@ -474,8 +474,7 @@ static void *as_ptr(PyObject *o)
     return PyLong_AsVoidPtr(o);
 }
 
-/* the estimator calls' common head: nargs as usage says, then fn, est, est_params from
- * args 0..2; 0 with a TypeError set when the count is wrong */
+/* the estimator calls' head: want args (else 0, TypeError: usage), fn, est, params from args 0..2 */
 static int est_head(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want, const char *usage, void **fn,
                     void **e, void **p)
 {
