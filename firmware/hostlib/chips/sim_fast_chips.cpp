@@ -1,10 +1,9 @@
-// sim_fast_chips.cpp — C++ register models of the two IMUs the firmware reads on every
-// pass (LSM6DSOX, MPU6050), answering the sim I2C bus directly so that the lockstep SITL
-// pays no Python callback per transfer. They are fast paths of the
-// Python simulators host/aerohook/sim/devices/{lsm6dsox,mpu6050,i2c_bus,_odr}.py, which
-// stay THE reference: every rule below is that code's rule, evaluated in the same
-// floating-point order, and tests/test_sitl_fast_chips.py compares every byte read back.
-// Host-only (firmware/hostlib): one process-wide instance of each chip, no heap.
+// sim_fast_chips.cpp — C++ register models of the IMUs (LSM6DSOX datasheet 9; MPU-6000/6050
+// register map 4) and magnetometers (LIS3MDL datasheet 7; HMC5883L datasheet, register
+// descriptions) on the sim I2C bus, answering it directly so that the lockstep SITL pays no
+// Python callback per transfer. tests/firmware/hostlib/test_chip_*_datasheet.py hold them to
+// the datasheets' register tables and the firmware drivers. Host-only (firmware/hostlib):
+// one of each chip per simulation instance, no heap.
 #include "sim_fast_chips.h"
 
 #include <cmath>
@@ -19,57 +18,14 @@ namespace ah::sim {
 namespace {
 
 using fast::kOff;
+using fast::OdrClock;
+using fast::put_be;
+using fast::put_le;
+using fast::quantize;
 using fast::RegisterDevice;
 
 constexpr double kG0 = 9.80665;
 constexpr double kPi = 3.141592653589793;  // math.pi
-
-// _odr.OdrClock: a sample is due every 1/odr s; missed periods are dropped
-struct OdrClock {
-    bool started = false;  // Python: next_us is not None
-    double next_us = 0.0;
-    bool due(uint32_t now_us, double odr_hz)
-    {
-        if (odr_hz <= 0.0) {
-            started = false;
-            return false;
-        }
-        const double period = 1e6 / odr_hz;
-        const double now = static_cast<double>(now_us);
-        if (!started) {
-            started = true;
-            next_us = now + period;
-            return false;
-        }
-        if (now < next_us) return false;
-        next_us += period * (std::floor((now - next_us) / period) + 1.0);
-        return true;
-    }
-};
-
-// i2c_bus.quantize: round half to even (Python round, nearbyint in the default mode)
-// and saturate. The reference refuses a non-finite quotient, which finite truth only
-// gives beyond 1e300; here such a value saturates.
-int16_t quantize(double value, double lsb)
-{
-    const double q = std::nearbyint(value / lsb);
-    if (std::isnan(q)) return 0;
-    return q < -32768.0 ? int16_t(-32768) : q > 32767.0 ? int16_t(32767) : static_cast<int16_t>(q);
-}
-
-void put_le(uint8_t *p, int16_t v)
-{
-    const uint16_t u = static_cast<uint16_t>(v);
-    p[0] = static_cast<uint8_t>(u & 0xFF);
-    p[1] = static_cast<uint8_t>(u >> 8);
-}
-
-void put_be(uint8_t *p, int16_t v)
-{
-    const uint16_t u = static_cast<uint16_t>(v);
-    p[0] = static_cast<uint8_t>(u >> 8);
-    p[1] = static_cast<uint8_t>(u & 0xFF);
-}
 
 struct Truth {
     double f[3] = {0.0, 0.0, kG0};  // specific force [m/s^2], chip frame
@@ -170,7 +126,7 @@ private:
     }
     bool latch_g()
     {
-        // bits 3:1 -> mdps/LSB; codes 3, 5, 7 have no entry in the reference (it raises)
+        // bits 3:1 -> mdps/LSB; codes 3, 5, 7 are no full scale of the datasheet (refused)
         static constexpr double kMdps[8] = {8.75, 4.375, 17.5, -1.0, 35.0, -1.0, 70.0, -1.0};
         const double mdps = kMdps[(regs[CTRL2_G] >> 1) & 7];
         if (mdps < 0.0) return false;
@@ -191,7 +147,7 @@ public:
                              USER_CTRL = 0x6A, PWR_MGMT_1 = 0x6B, WHO_AM_I = 0x75;
     Truth truth;
 
-    void power_on()  // the sample clock runs on (as in the reference)
+    void power_on()  // the sample clock runs on
     {
         std::memset(regs, 0, sizeof regs);
         regs[WHO_AM_I] = 0x68;
@@ -251,7 +207,7 @@ private:
     }
 };
 
-// ------------------------------------------------------------------ LIS3MDL (lis3mdl.py)
+// ------------------------------------------------------------------ LIS3MDL
 class Lis3mdl : public RegisterDevice<Lis3mdl> {
     friend class RegisterDevice<Lis3mdl>;
 
@@ -261,7 +217,7 @@ public:
     double field[3] = {2e-5, 0.0, -4e-5};  // [T], chip frame
     double temp_c = 25.0;
 
-    void power_on()  // the sample clock and the increment flag run on (as in the reference)
+    void power_on()  // the sample clock and the increment flag run on
     {
         std::memset(regs, 0, sizeof regs);
         regs[WHO_AM_I] = 0x3D;
@@ -328,7 +284,7 @@ private:
     }
 };
 
-// ------------------------------------------------------------------ HMC5883L (hmc5883l.py)
+// ------------------------------------------------------------------ HMC5883L
 class Hmc5883l : public RegisterDevice<Hmc5883l> {
     friend class RegisterDevice<Hmc5883l>;
 
@@ -360,7 +316,7 @@ private:
     }
 
     OdrClock clock;
-    int64_t single_at = -1;  // Python: None
+    int64_t single_at = -1;  // no single measurement under way
 
     static uint8_t next_pointer(uint8_t reg)
     {
@@ -491,7 +447,7 @@ int ah_fast_chip_set_truth(int which, const double f[3], const double w[3], doub
 }
 
 // One transfer straight to a chip (what the bus does), for tests: 0 ok, 2 when the
-// reference would have raised (the transfer stops there), -1 bad arguments.
+// chip refused (the transfer stops there), -1 bad arguments.
 int ah_fast_chip_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t ntx, uint8_t *rx, uint16_t nrx)
 {
     if (!fast::buffers_ok(tx, ntx, rx, nrx) || (which != 0 && which != 1)) return -1;
@@ -553,11 +509,34 @@ int ah_fast_mag_transfer(int which, uint32_t now_us, const uint8_t *tx, uint16_t
     return 0;
 }
 
+// One chip (0..3) back to power-on with default truth, its bus address kept; raw bytes into its
+// register file. -1 when which is unknown (or the bytes run past the file).
+int ah_fast_chip_power_on(int which)
+{
+    switch (which) {
+    case 0: chips().lsm.reset(); return 0;
+    case 1: chips().mpu.reset(); return 0;
+    case 2: chips().lis.reset(); return 0;
+    case 3: chips().hmc.reset(); return 0;
+    default: return -1;
+    }
+}
+int ah_fast_chip_poke(int which, uint8_t reg, const uint8_t *data, uint16_t n)
+{
+    switch (which) {
+    case 0: return fast::poke_regs(chips().lsm, reg, data, n);
+    case 1: return fast::poke_regs(chips().mpu, reg, data, n);
+    case 2: return fast::poke_regs(chips().lis, reg, data, n);
+    case 3: return fast::poke_regs(chips().hmc, reg, data, n);
+    default: return -1;
+    }
+}
+
 // MPU6050 INT_PIN_CFG.I2C_BYPASS_EN and not USER_CTRL.I2C_MST_EN: the GY-87 magnetometer
 // is on the host bus (the Python bus gates the HMC5883L with this).
 int ah_fast_mpu_bypass(void) { return chips().mpu.bypass() ? 1 : 0; }
 
-// Transfers the fast chips refused where the reference raises (see latch_g).
+// Transfers the fast chips refused (a gyro full-scale code without a scale, see latch_g).
 uint32_t ah_fast_chips_refusals(void) { return chips().refusals; }
 
 }  // extern "C"
