@@ -153,7 +153,8 @@ def fly(sitl: Sitl, duration: float, plan: FlightPlan | None = None, progress: b
         fs_seen = fs
         if (k + 1) * dt >= hover_from and d["armed"]:
             pos_err.append(tr.xi[0:3] - np.array([x0, y0, plan.hover_z]))
-            att_err.append(_angle(tr.xi[3:7], d["q_des"]))
+            if any(d["q_des"]):  # all zero: no attitude set-point yet (armed on the ground by a station)
+                att_err.append(_angle(tr.xi[3:7], d["q_des"]))
             joint_err.append(tr.xi[7:9] - d["joint_ref"])  # tracking of the firmware's arm trajectory
         est_pos_err.append(d["xi"][0:3] - tr.xi[0:3])
         est_att_err.append(_angle(d["xi"][3:7], tr.xi[3:7]))

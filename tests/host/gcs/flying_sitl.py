@@ -24,7 +24,7 @@ def flying_sitl(out: Path, duration: float = 120.0, gcs: tuple[str, ...] | None 
     """Yields the UDP port of ``--gcs udpin:127.0.0.1:PORT`` (or the given endpoints' first)."""
     port = free_port()
     endpoints = gcs or (f"udpin:127.0.0.1:{port}",)
-    args = [AEROHOOK, "sim", "--idle", "--realtime", str(pace), "--duration", str(duration), "--no-progress",
+    args = [AEROHOOK, "--debug", "sim", "--idle", "--realtime", str(pace), "--duration", str(duration), "--no-progress",
             "--out", str(out)]
     for ep in endpoints:
         args += ["--gcs", ep]
