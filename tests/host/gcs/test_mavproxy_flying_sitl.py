@@ -46,10 +46,11 @@ class Console:
     def text(self, since: int = 0) -> str:
         return "".join(self.lines[since:])
 
-    def until(self, what: str, timeout: float, since: int = 0) -> bool:
+    def until(self, what: str | tuple[str, ...], timeout: float, since: int = 0) -> bool:
+        wanted = (what,) if isinstance(what, str) else what
         end = time.time() + timeout
         while time.time() < end:
-            if what in self.text(since):
+            if any(w in self.text(since) for w in wanted):
                 return True
             time.sleep(0.1)
         return False
@@ -105,7 +106,8 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
             mark = len(con.lines)
             con.send("mode AUTO", "AUTO>", retries=2)
-            assert con.until("Mission: fly_to_pallet", 20.0, mark), con.text()[-4000:]
+            # past the take-off: either phase's STATUSTEXT (UDP to a stalled MAVProxy may drop one datagram)
+            assert con.until(("Mission: fly_to_pallet", "Mission: descend"), 20.0, mark), con.text()[-4000:]
             mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)
             assert con.until("DISARMED", 40.0, mark), con.text()[-4000:]
