@@ -224,8 +224,11 @@ bool Node::modes_tx(Link &l, bool limited)
         int k = 0;
         while (!(l.g.modes_pending & (1u << k))) ++k;
         const ModeInfo &m = kModes[k];
+        // the packer copies the field's whole 35 chars: from a zero-padded copy, never past the literal's end
+        char name[sizeof(mavlink_available_modes_t::mode_name)] = {};
+        for (size_t i = 0; i + 1 < sizeof name && m.name[i] != '\0'; ++i) name[i] = m.name[i];
         mavlink_msg_available_modes_pack_chan(sysid_, compid_, l.chan, &msg, kModeCount, static_cast<uint8_t>(k + 1),
-                                              m.standard, mode_wire(l, m.custom), 0, m.name);
+                                              m.standard, mode_wire(l, m.custom), 0, name);
         if (!emit(l, msg)) return false;
         l.g.modes_pending &= static_cast<uint16_t>(~(1u << k));
     }
