@@ -29,6 +29,19 @@ namespace {
 Instance g_default;
 Instance *g_current = &g_default;
 int g_slots = 0;
+// The live instances: a caller may hand back a handle it kept (Python's "select the one
+// that was selected before") after a garbage collection in between freed it; such a
+// handle selects the default instance instead of reading freed memory.
+constexpr int kMaxLive = 1024;
+Instance *g_live[kMaxLive];
+int g_live_n = 0;
+
+int live_index(const Instance *p)
+{
+    for (int i = 0; i < g_live_n; ++i)
+        if (g_live[i] == p) return i;
+    return -1;
+}
 }  // namespace
 
 namespace detail {
@@ -60,11 +73,19 @@ void switch_to(Instance *next)
 }
 }  // namespace
 
-Instance *new_instance() { return new Instance(); }
+Instance *new_instance()
+{
+    if (g_live_n >= kMaxLive) return nullptr;
+    Instance *const inst = new Instance();
+    g_live[g_live_n++] = inst;
+    return inst;
+}
 
 void free_instance(Instance *inst)
 {
-    if (inst == nullptr || inst == &g_default) return;
+    const int at = live_index(inst);
+    if (at < 0) return;  // nullptr, the default instance, or one already freed
+    g_live[at] = g_live[--g_live_n];
     Instance *const keep = g_current == inst ? &g_default : g_current;
     switch_to(inst);  // destructors run with their own instance selected
     for (int i = detail::kMaxSlots - 1; i >= 0; --i)
@@ -77,7 +98,7 @@ void free_instance(Instance *inst)
 Instance *select_instance(Instance *inst)
 {
     Instance *const prev = g_current;
-    switch_to(inst != nullptr ? inst : &g_default);
+    switch_to(inst != nullptr && live_index(inst) >= 0 ? inst : &g_default);
     return prev;
 }
 

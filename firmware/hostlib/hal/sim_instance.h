@@ -40,8 +40,8 @@ T &state()
 }
 
 Instance *new_instance();
-void free_instance(Instance *inst);       // the default instance is never freed
-Instance *select_instance(Instance *inst);  // nullptr: the default one; returns the previous
+void free_instance(Instance *inst);       // the default instance is never freed; a stale handle is ignored
+Instance *select_instance(Instance *inst);  // nullptr or a freed handle: the default one; returns the previous
 Instance *current_instance();
 
 }  // namespace ah::sim

@@ -121,3 +121,24 @@ def test_a_freed_instance_leaves_the_other_running():
     ref.run_steps(200)
     np.testing.assert_array_equal(ref.truth.xi, b.truth.xi)
     assert b.diag()["now_us"] == ref.diag()["now_us"]
+
+
+def test_a_freed_handle_selects_the_default_instance():
+    """A handle kept across a garbage collection that freed its instance (Python's "select
+    the one selected before") selects the default instance and never reads freed memory."""
+    sitl = Sitl(SitlConfig(seed=3))
+    lib, ffi = sitl.lib, sitl.ffi
+    lib.ah_sim_instance_select(ffi.NULL)
+    default = lib.ah_sim_instance_select(ffi.NULL)         # the default one is selected now
+    a = lib.ah_sim_instance_new()
+    b = lib.ah_sim_instance_new()
+    assert a != ffi.NULL and b != ffi.NULL and a != b
+    lib.ah_sim_instance_select(a)
+    lib.ah_sim_instance_free(a)                             # freed while selected: the default takes over
+    assert lib.ah_sim_instance_select(b) == default
+    assert lib.ah_sim_instance_select(a) == b               # the stale handle ...
+    assert lib.ah_sim_instance_select(ffi.NULL) == default  # ... selected the default instance
+    lib.ah_sim_instance_free(a)                             # and a second free is ignored
+    lib.ah_sim_instance_free(b)
+    sitl.use()
+    sitl.step()                                             # the Sitl's own board still steps
