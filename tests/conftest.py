@@ -55,6 +55,13 @@ def make_target():
     return build
 
 
+@pytest.fixture(scope="session")
+def sitl_bin(make_target, repo_root) -> Path:
+    """The standalone SITL binary (FlightApp on the host HAL), built once per session."""
+    make_target("sitl")
+    return repo_root / "build" / "sitl" / "aerohook_sitl"
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _firmware_host_library():
     """The firmware host library before any test: several modules load it at import or

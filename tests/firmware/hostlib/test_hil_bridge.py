@@ -35,12 +35,6 @@ MASS = sum(b["mass"] for b in PRM["bodies"])
 K_R, K_T, LAG = PRM["rotors"]["k_r"], PRM["rotors"]["k_t"], PRM["rotors"]["lag"]
 
 
-@pytest.fixture(scope="module")
-def sitl_bin(make_target, repo_root) -> Path:
-    make_target("sitl")
-    return repo_root / "build" / "sitl" / "aerohook_sitl"
-
-
 def tlog_messages(path: Path) -> list:
     m = mavlink_dialect.connect(str(path))
     out = []

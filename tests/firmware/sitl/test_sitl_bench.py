@@ -7,7 +7,6 @@ camera agree); the disarmed ESC pins at the minimum pulse of params.toml."""
 from __future__ import annotations
 
 import math
-import socket
 import subprocess
 import time
 import tomllib
@@ -15,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from helpers.net import free_port
 
 from aerohook.mavlink import dialect as mavlink_dialect
 
@@ -25,18 +26,6 @@ with open(ROOT / "host" / "aerohook" / "data" / "params.toml", "rb") as _fh:
 G = PRM["gravity"]
 PULSE_MIN = PRM["rotors"]["esc_pulse_min_us"]
 P0_HPA = 1013.25  # ISA sea level
-
-
-@pytest.fixture(scope="module")
-def sitl_bin(make_target, repo_root) -> Path:
-    make_target("sitl")
-    return repo_root / "build" / "sitl" / "aerohook_sitl"
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_the_bench_vehicle_in_mavlink_conventions(sitl_bin):

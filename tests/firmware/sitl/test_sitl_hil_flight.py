@@ -28,12 +28,6 @@ K_T = PRM["rotors"]["k_t"]
 TAKEOFF_M = 1.0
 
 
-@pytest.fixture(scope="module")
-def sitl_bin(make_target, repo_root) -> Path:
-    make_target("sitl")
-    return repo_root / "build" / "sitl" / "aerohook_sitl"
-
-
 def test_takeoff_and_hover_over_hil(sitl_bin, tmp_path):
     sitl = SitlOnPty(sitl_bin)
     n, arm_k, takeoff_k = 9_000, 1_500, 2_000

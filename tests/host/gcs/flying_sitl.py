@@ -3,20 +3,15 @@ world) serving ground stations, for the real-client tests: `--idle` (no scripted
 flight: the clients fly it), paced to the wall clock, on free loopback ports."""
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 from contextlib import contextmanager
 from pathlib import Path
 
+from helpers.net import free_port
+
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
 PACE = 2.0  # simulated seconds per wall second: MAVSDK's and MAVProxy's timeouts are wall-clock, all far above
-
-
-def free_port(kind: int = socket.SOCK_DGRAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextmanager

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -15,23 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from helpers.net import free_port
 from helpers.mav_helpers import D, bytewise_int, int_from_bytewise, tunables
 from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.gcs.modes import ah_mode
 
 RADIO_BYTES_PER_S = 9600 / 10  # 8N1
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def sitl_bin(make_target, repo_root) -> Path:
-    make_target("sitl")
-    return repo_root / "build" / "sitl" / "aerohook_sitl"
 
 
 class Sitl:

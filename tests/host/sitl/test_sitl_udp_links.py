@@ -10,19 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from helpers.net import free_port
 from helpers.mav_helpers import Gcs
-
-
-@pytest.fixture(scope="module")
-def sitl_bin(make_target, repo_root) -> Path:
-    make_target("sitl")
-    return repo_root / "build" / "sitl" / "aerohook_sitl"
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def bound_address(port: int, timeout: float = 10.0) -> str | None:
