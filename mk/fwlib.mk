@@ -14,15 +14,21 @@ HOSTLIB_HDR := $(shell find firmware/hostlib -name '*.h')
 FWLIB := $(BUILD)/host/libah_fw.so
 FWLIB_FW_OBJ := $(patsubst %.cpp,$(BUILD)/fwlib/obj/%.o,$(FW_SRC) $(HOSTLIB_SRC))
 FWLIB_OBJ := $(patsubst %.c,$(BUILD)/fwlib/obj/%.o,$(SHARED_SRC) $(GEN_C)) $(FWLIB_FW_OBJ)
+# The lockstep SITL runs the firmware, the chip models and the world in this library,
+# about 170k instructions per simulated 1 ms: link-time optimisation lets the small
+# shared_c helpers (vector algebra, finiteness checks) inline across files, and
+# -fno-semantic-interposition lets calls inside the library skip the PLT. Neither changes
+# a floating-point result (no -ffast-math; baseline x86-64 has no FMA to contract into).
+FWLIB_OPT := $(HOST_OPT) -flto=auto -fno-semantic-interposition
 $(BUILD)/fwlib/obj/%.o: %.c $(SHARED_HDR) | gen
 	@mkdir -p $(@D)
-	$(HOST_CC) $(CSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
+	$(HOST_CC) $(CSTD) $(WARN) $(FWLIB_OPT) -fPIC $(INC) -c $< -o $@
 $(BUILD)/fwlib/obj/%.o: %.cpp $(SHARED_HDR) $(FW_HDR) $(HOSTLIB_HDR) | gen
 	@mkdir -p $(@D)
-	$(HOST_CXX) $(CXXSTD) $(WARN) $(HOST_OPT) -fPIC $(INC) -c $< -o $@
+	$(HOST_CXX) $(CXXSTD) $(WARN) $(FWLIB_OPT) -fPIC $(INC) -c $< -o $@
 $(FWLIB): $(FWLIB_OBJ)
 	@mkdir -p $(@D)
-	$(HOST_CXX) -shared $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: loaders never see half a file
+	$(HOST_CXX) $(FWLIB_OPT) -fPIC -shared $^ -lm -o $@.tmp.$$$$ && mv -f $@.tmp.$$$$ $@  # atomic: loaders never see half a file
 fwlib: $(FWLIB)
 
 SITL_SRC := $(sort $(shell find firmware/sitl -name '*.cpp'))

@@ -267,7 +267,8 @@ private:
             in.joint_cmd[j] = st_.joint_current[j];
         }
         in.battery_v = c_.battery_v;
-        const int s = ah_world_step(w_, &in, double(c_.dt_us) * 1e-6, tr_);
+        const int s = ah_world_step_cached(w_, static_cast<ah_world_cache_t *>(sp_.world_cache), &in,
+                                           double(c_.dt_us) * 1e-6, tr_);
         if (s < 0) {
             sp_.world_status = s;
             return AH_LOCKSTEP_EWORLD;
@@ -302,6 +303,24 @@ private:
     ah_app_diag_t diag_;
 };
 
+// the steps of one call; kept out of line so that a profiler can count a span on its own
+// (valgrind --tool=callgrind --toggle-collect='*run_span*')
+__attribute__((noinline)) uint32_t run_span(const ah_lockstep_config_t &cfg, ah_lockstep_state_t &st,
+                                            ah_lockstep_span_t &span, uint32_t steps)
+{
+    Span s(cfg, st, span);
+    uint32_t k = 0;
+    for (; k < steps; ++k) {
+        const int e = s.step(k);
+        if (e != AH_LOCKSTEP_OK) {
+            span.error = e;
+            break;
+        }
+    }
+    span.noise_i = s.noise_index();
+    return k;
+}
+
 }  // namespace
 
 extern "C" {
@@ -319,16 +338,7 @@ uint32_t ah_lockstep_run(struct ah_sim_instance *h, const ah_lockstep_config_t *
     span->error = AH_LOCKSTEP_OK;
     ah::sim::set_device_timing(span->timing != 0);
     ah::sim::take_device_time_ns();
-    Span s(*cfg, *st, *span);
-    uint32_t k = 0;
-    for (; k < steps; ++k) {
-        const int e = s.step(k);
-        if (e != AH_LOCKSTEP_OK) {
-            span->error = e;
-            break;
-        }
-    }
-    span->noise_i = s.noise_index();
+    const uint32_t k = run_span(*cfg, *st, *span, steps);
     ah::sim::set_device_timing(false);
     ah_sim_instance_select(prev);
     return k;

@@ -80,6 +80,7 @@ enum {
 typedef struct {
     void *world;                   /* ah_world_t * (shared_c) */
     void *truth;                   /* ah_world_truth_t *: the current truth in, the last one out */
+    void *world_cache;             /* NULL or an ah_world_cache_t * kept from span to span (shared_c) */
     const double *noise;           /* standard normals, consumed from noise_i on */
     size_t noise_n, noise_i;
     const ah_lockstep_event_t *events; /* sorted by step */

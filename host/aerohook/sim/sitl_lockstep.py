@@ -83,6 +83,10 @@ class Lockstep:
         sp.world = ffi.cast("void *", int(wffi.cast("uintptr_t", s.world._w)))
         sp.truth = ffi.cast("void *", int(wffi.cast("uintptr_t", s.world._tr)))
         self._truth_size = wffi.sizeof("ah_world_truth_t")
+        # the world's last truth derivative, reused as the next step's first RK4 stage when
+        # nothing changed (ah_world_step_cached checks the whole world bytewise)
+        self._world_cache = wffi.new("ah_world_cache_t *")
+        sp.world_cache = ffi.cast("void *", int(wffi.cast("uintptr_t", self._world_cache)))
         self._noise: np.ndarray | None = None   # the Sitl's noise array the pointer below points into
         self._noise_ptr: Any = None
         self._run = s.lib.ah_lockstep_run

@@ -190,6 +190,23 @@ int ah_world_set_pallet(ah_world_t *w, const double pos_W[3], double yaw);
  * the status and leave w unchanged. truth (may be NULL) gets the new state. */
 int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world_truth_t *truth);
 
+/* What a caller that steps with the truth may keep between steps (zero it to start):
+ * the truth's derivative at the state it leaves is the next step's first RK4 stage
+ * whenever the world is bytewise unchanged since and the inputs it reads are the same
+ * (with rotor lag the throttle reaches only the rotors' own rate, recomputed). The SITL
+ * holds the servo currents over a bus cycle, so most of its steps save one of the five
+ * derivative evaluations, with the same results bit for bit. */
+typedef struct {
+    int valid;
+    ah_world_t world;                      /* the world as the last truth left it */
+    ah_plant_input_t in;                   /* that truth's input */
+    double xd[AH_PLANT_NX + 6];            /* its derivative: plant, then pallet position and velocity */
+} ah_world_cache_t;
+
+/* ah_world_step with the cache (NULL: none). */
+int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_input_t *in, double dt,
+                         ah_world_truth_t *truth);
+
 /* n steps; stops at the first failure (w at the last good step). */
 int ah_world_run(ah_world_t *w, const ah_plant_input_t *in, double dt, long n, ah_world_truth_t *truth);
 

@@ -77,21 +77,59 @@ static void rope_force(const ah_world_t *w, world_forces_t *f)
     for (j = 0; j < 3; ++j) f->rope_f_W[j] = t * d[j] / dist;
 }
 
+/* The hook's part of ah_kinematics (the contact forces need nothing else): the same
+ * expressions in the same order, so the same values bit for bit. */
+typedef struct {
+    double hook_L0[3], hook_W[3], Jt_hook_L0[6];
+} hook_kin_t;
+
+static int hook_kinematics(const ah_vehicle_t *p, const double xi[AH_NQ], const double R[9], hook_kin_t *k)
+{
+    double chain[3 * 16], th[3], d[3], col[3];
+    const double *h = chain + 32; /* ^L0 T_hook (eq 3.32) */
+    int i, j, st;
+    th[0] = xi[7];
+    th[1] = xi[8];
+    th[2] = 0.0; /* the hook row has no joint angle */
+    st = ah_dh_chain(p->dh, th, 3, chain);
+    if (st != AH_OK) return st;
+    if (!ah_all_finite(chain, 3 * 16)) return AH_ERR_NONFINITE;
+    for (i = 0; i < 3; ++i) {
+        k->hook_L0[i] = h[4 * i + 3];
+        /* the translation column of ^W T_L0 ^L0 T_hook (eq 3.18; ah_tf_mul's sum) */
+        k->hook_W[i] = R[3 * i] * h[3] + R[3 * i + 1] * h[7] + R[3 * i + 2] * h[11] + xi[i] * h[15];
+    }
+    /* joint j turns about z of {Lj}, whose origin lies on the axis (eqs 3.34, 3.36) */
+    for (j = 0; j < AH_NUM_JOINTS; ++j) {
+        const double *t = chain + 16 * j;
+        double z[3], rj[3];
+        for (i = 0; i < 3; ++i) {
+            z[i] = t[4 * i + 2];
+            rj[i] = t[4 * i + 3];
+        }
+        ah_v3_sub(k->hook_L0, rj, d);
+        ah_v3_cross(z, d, col);
+        for (i = 0; i < 3; ++i) k->Jt_hook_L0[2 * i + j] = col[i];
+    }
+    return ah_all_finite(k->hook_W, 3) ? AH_OK : AH_ERR_NONFINITE;
+}
+
 /* Positions, velocities and forces of every contact point at (xi, nu); pal is the
  * pendulum pallet's [bottom position, velocity] (read only when it hangs on the rope). */
 static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double nu[AH_NV],
                        const double pal[6], const double wind_W[3], world_forces_t *f)
 {
-    ah_kin_t k;
+    hook_kin_t k;
     double q[4], R[9], rel[3], wxr[3], tmp[3];
     const double *om = nu + 3;
     int i, j, st;
-    st = ah_kinematics(&w->vehicle, xi, &k);
-    if (st != AH_OK) return st;
+    if (!ah_all_finite(xi, AH_NQ)) return AH_ERR_NONFINITE;
     for (i = 0; i < 4; ++i) q[i] = xi[3 + i];
     st = ah_quat_normalize(q);
     if (st != AH_OK) return st;
     ah_quat_to_mat(q, R);
+    st = hook_kinematics(&w->vehicle, xi, R, &k);
+    if (st != AH_OK) return st;
     for (i = 0; i < AH_WORLD_NFEET; ++i) {
         const double *fb = w->wp.feet_B + 3 * i;
         ah_m3_mulv(R, fb, rel);
@@ -181,38 +219,48 @@ static const ah_dyn_model_t *active_model(const ah_world_t *w)
                                                                                  : &w->model_free;
 }
 
-/* x = [xi, nu, rotor_w, pallet p, pallet v] -> x_dot, with every force evaluated at x */
-static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const double wind_W[3],
-                 const double x[WORLD_NX], double xd[WORLD_NX])
+static int rotor_lag_on(const ah_world_t *w) { return w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0; }
+
+/* x = [xi, nu, rotor_w, pallet p, pallet v] -> x_dot, with every force evaluated at x;
+ * f and ev (may be NULL) get the forces and the plant evaluation behind it */
+static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const double wind_W[3],
+                      const double x[WORLD_NX], double xd[WORLD_NX], world_forces_t *f, ah_plant_eval_t *ev)
 {
-    world_forces_t f;
+    world_forces_t fl;
     ah_plant_input_t pin;
     ah_plant_state_t s;
-    ah_plant_eval_t ev;
+    ah_plant_eval_t evl;
     int j, st;
+    if (!f) f = &fl;
+    if (!ev) ev = &evl;
     for (j = 0; j < AH_NQ; ++j) s.xi[j] = x[j];
     for (j = 0; j < AH_NV; ++j) s.nu[j] = x[AH_NQ + j];
     for (j = 0; j < AH_NUM_ROTORS; ++j) s.rotor_w[j] = x[AH_NQ + AH_NV + j];
     s.t = 0.0;
-    st = eval_forces(w, s.xi, s.nu, x + AH_PLANT_NX, wind_W, &f);
+    st = eval_forces(w, s.xi, s.nu, x + AH_PLANT_NX, wind_W, f);
     if (st != AH_OK) return st;
-    world_input(w, in, s.xi, &f, &pin);
-    st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &s, &ev);
+    world_input(w, in, s.xi, f, &pin);
+    st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &s, ev);
     if (st != AH_OK) return st;
-    ah_plant_xi_nu_deriv(x, ev.nu_dot, xd);
-    for (j = 0; j < AH_NUM_ROTORS; ++j)
-        xd[AH_NQ + AH_NV + j] = (w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0) ? ev.rotor_w_dot[j] : 0.0;
+    ah_plant_xi_nu_deriv(x, ev->nu_dot, xd);
+    for (j = 0; j < AH_NUM_ROTORS; ++j) xd[AH_NQ + AH_NV + j] = rotor_lag_on(w) ? ev->rotor_w_dot[j] : 0.0;
     for (j = 0; j < 3; ++j) {
         double *pd = xd + AH_PLANT_NX;
         if (pendulum_carried(w)) {
             pd[j] = x[AH_PLANT_NX + 3 + j];
-            pd[3 + j] = (f.rope_f_W[j] + f.pallet_f_W[j]) / w->wp.pallet_mass;
+            pd[3 + j] = (f->rope_f_W[j] + f->pallet_f_W[j]) / w->wp.pallet_mass;
         } else {
             pd[j] = pd[3 + j] = 0.0;
         }
     }
     xd[AH_PLANT_NX + 5] -= pendulum_carried(w) ? w->vehicle.gravity : 0.0;
     return AH_OK;
+}
+
+static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const double wind_W[3],
+                 const double x[WORLD_NX], double xd[WORLD_NX])
+{
+    return deriv_full(w, in, wind_W, x, xd, NULL, NULL);
 }
 
 static int check_step_input(const ah_world_t *w, const ah_plant_input_t *in, double dt)
@@ -251,6 +299,47 @@ static void pallet_vector(const ah_world_t *w, double pal[6])
         pal[j] = w->pallet.pos_W[j];
         pal[3 + j] = w->pallet.vel_W[j];
     }
+}
+
+/* The step's start state x0: the plant's (rotor speeds = the command without rotor lag)
+ * and the pallet's */
+static int start_state(const ah_world_t *w, const ah_plant_input_t *in, double x0[WORLD_NX])
+{
+    int j, st;
+    for (j = 0; j < AH_NQ; ++j) x0[j] = w->plant.xi[j];
+    for (j = 0; j < AH_NV; ++j) x0[AH_NQ + j] = w->plant.nu[j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = w->plant.rotor_w[j];
+    if (!rotor_lag_on(w)) {
+        /* instantaneous rotors (as ah_plant_step): the speeds are the command */
+        double wc[AH_NUM_ROTORS];
+        st = ah_rotor_speed_cmd(&w->vehicle, in->throttle, w->plant_cfg.battery_scaling ? in->battery_v : 0.0, wc);
+        if (st != AH_OK) return st;
+        for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = wc[j];
+    }
+    pallet_vector(w, x0 + AH_PLANT_NX);
+    return AH_OK;
+}
+
+/* The first RK4 stage from the cache: the derivative the last truth evaluated at this
+ * very state holds when the world is bytewise as the truth left it and the inputs the
+ * derivative reads are the same. With rotor lag the rotor speeds are state, so of the
+ * throttle only the rotors' own rate reads it: recomputed (without lag the throttle
+ * sets the speeds: never from the cache). 1: k1 filled; 0: evaluate it. */
+static int k1_from_cache(const ah_world_t *w, const ah_world_cache_t *c, const ah_plant_input_t *in,
+                         double k1[WORLD_NX])
+{
+    ah_plant_input_t a = *in, b = c->in;
+    int j;
+    double wc[AH_NUM_ROTORS], wd[AH_NUM_ROTORS];
+    if (!c->valid || !rotor_lag_on(w)) return 0;
+    for (j = 0; j < AH_NUM_ROTORS; ++j) a.throttle[j] = b.throttle[j] = 0.0;
+    if (memcmp(&a, &b, sizeof a) != 0 || memcmp(&c->world, w, sizeof *w) != 0) return 0;
+    if (ah_rotor_speed_cmd(&w->vehicle, in->throttle, w->plant_cfg.battery_scaling ? in->battery_v : 0.0, wc) != AH_OK)
+        return 0;
+    ah_rotor_lag_rate(&w->vehicle, wc, w->plant.rotor_w, wd);
+    for (j = 0; j < WORLD_NX; ++j) k1[j] = c->xd[j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j) k1[AH_NQ + AH_NV + j] = wd[j];
+    return 1;
 }
 
 /* Discrete updates after the continuous step: anchors, pallet events, turbulence. */
@@ -337,22 +426,21 @@ static int post_step(ah_world_t *w, double dt)
     return AH_OK;
 }
 
-int ah_world_truth(const ah_world_t *w, const ah_plant_input_t *in, ah_world_truth_t *tr)
+/* The truth at the current state; xd gets the world derivative behind it */
+static int truth_eval(const ah_world_t *w, const ah_plant_input_t *in, ah_world_truth_t *tr, double xd[WORLD_NX])
 {
     world_forces_t f;
-    ah_plant_input_t pin;
     ah_plant_eval_t ev;
-    double wind[3], a[3], q[4], pal[6];
+    double wind[3], a[3], q[4], x[WORLD_NX];
     int i, j, st;
-    if (!w || !in || !tr) return AH_ERR_ARG;
     st = check_step_input(w, in, 1.0);
     if (st != AH_OK) return st;
     wind_at(w, w->plant.t, wind);
-    pallet_vector(w, pal);
-    st = eval_forces(w, w->plant.xi, w->plant.nu, pal, wind, &f);
-    if (st != AH_OK) return st;
-    world_input(w, in, w->plant.xi, &f, &pin);
-    st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &w->plant, &ev);
+    for (j = 0; j < AH_NQ; ++j) x[j] = w->plant.xi[j];
+    for (j = 0; j < AH_NV; ++j) x[AH_NQ + j] = w->plant.nu[j];
+    for (j = 0; j < AH_NUM_ROTORS; ++j) x[AH_NQ + AH_NV + j] = w->plant.rotor_w[j];
+    pallet_vector(w, x + AH_PLANT_NX);
+    st = deriv_full(w, in, wind, x, xd, &f, &ev);
     if (st != AH_OK) return st;
     tr->t = w->plant.t;
     for (j = 0; j < AH_NQ; ++j) tr->xi[j] = w->plant.xi[j];
@@ -394,6 +482,13 @@ int ah_world_truth(const ah_world_t *w, const ah_plant_input_t *in, ah_world_tru
     return AH_OK;
 }
 
+int ah_world_truth(const ah_world_t *w, const ah_plant_input_t *in, ah_world_truth_t *tr)
+{
+    double xd[WORLD_NX];
+    if (!w || !in || !tr) return AH_ERR_ARG;
+    return truth_eval(w, in, tr, xd);
+}
+
 /* The parts of ah_world_t a step changes (restored when a step fails late). */
 typedef struct {
     ah_plant_state_t plant;
@@ -419,29 +514,24 @@ static void save_mutable(const ah_world_t *src, world_mutable_t *dst) { WORLD_MU
 
 static void restore_mutable(ah_world_t *dst, const world_mutable_t *src) { WORLD_MUTABLE(WORLD_COPY) }
 
-int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world_truth_t *truth)
+int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_input_t *in, double dt,
+                         ah_world_truth_t *truth)
 {
     double x0[WORLD_NX], x1[WORLD_NX], xs[WORLD_NX];
-    double k1[WORLD_NX], k2[WORLD_NX], k3[WORLD_NX], k4[WORLD_NX];
+    double k1[WORLD_NX], k2[WORLD_NX], k3[WORLD_NX], k4[WORLD_NX], xd[WORLD_NX];
     double wind[3];
     world_mutable_t backup;
     int j, st;
     st = check_step_input(w, in, dt);
     if (st != AH_OK) return st;
-    for (j = 0; j < AH_NQ; ++j) x0[j] = w->plant.xi[j];
-    for (j = 0; j < AH_NV; ++j) x0[AH_NQ + j] = w->plant.nu[j];
-    for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = w->plant.rotor_w[j];
-    if (!(w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0)) {
-        /* instantaneous rotors (as ah_plant_step): the speeds are the command */
-        double wc[AH_NUM_ROTORS];
-        st = ah_rotor_speed_cmd(&w->vehicle, in->throttle, w->plant_cfg.battery_scaling ? in->battery_v : 0.0, wc);
-        if (st != AH_OK) return st;
-        for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = wc[j];
-    }
-    pallet_vector(w, x0 + AH_PLANT_NX);
-    wind_at(w, w->plant.t, wind); /* zero-order hold over the step, like the inputs */
-    st = deriv(w, in, wind, x0, k1);
+    st = start_state(w, in, x0);
     if (st != AH_OK) return st;
+    wind_at(w, w->plant.t, wind); /* zero-order hold over the step, like the inputs */
+    if (!(cache && k1_from_cache(w, cache, in, k1))) {
+        st = deriv(w, in, wind, x0, k1);
+        if (st != AH_OK) return st;
+    }
+    if (cache) cache->valid = 0;
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k1[j];
     st = deriv(w, in, wind, xs, k2);
     if (st != AH_OK) return st;
@@ -467,11 +557,25 @@ int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world
     w->plant.t += dt;
     st = post_step(w, dt);
     if (st == AH_OK && truth) {
-        st = ah_world_truth(w, in, truth);
+        st = truth_eval(w, in, truth, xd);
         if (st == AH_OK) truth->pallet_event = w->last_event;
     }
-    if (st != AH_OK) restore_mutable(w, &backup);
-    return st;
+    if (st != AH_OK) {
+        restore_mutable(w, &backup);
+        return st;
+    }
+    if (cache && truth) {
+        memcpy(&cache->world, w, sizeof *w); /* padding too: the next memcmp sees the same bytes */
+        cache->in = *in;
+        for (j = 0; j < WORLD_NX; ++j) cache->xd[j] = xd[j];
+        cache->valid = 1;
+    }
+    return AH_OK;
+}
+
+int ah_world_step(ah_world_t *w, const ah_plant_input_t *in, double dt, ah_world_truth_t *truth)
+{
+    return ah_world_step_cached(w, NULL, in, dt, truth);
 }
 
 int ah_world_run(ah_world_t *w, const ah_plant_input_t *in, double dt, long n, ah_world_truth_t *truth)
