@@ -291,6 +291,9 @@ private:
         int contact = tr_->hook_contact;
         for (int i = 0; i < AH_WORLD_NFEET; ++i) contact |= tr_->foot_contact[i];
         o.contact = contact != 0;
+        o.pallet_contact = tr_->pallet_contact;
+        o.pallet_carried = tr_->pallet_carried;
+        o.pallet_z = tr_->pallet_pos_W[2];
     }
 
     const ah_lockstep_config_t &c_;

@@ -57,6 +57,9 @@ typedef struct {
     double q_des[4], joint_ref[2];
     int32_t armed, failsafe, fs_action;
     int32_t contact;               /* the hook or a foot touches the ground */
+    int32_t pallet_contact;        /* ah_world_truth_t.pallet_contact (the resting pallet's body touched) */
+    int32_t pallet_carried;
+    double pallet_z;               /* the pallet's bottom height [m] */
 } ah_lockstep_sample_t;
 
 /* A run of bytes a firmware link sent in one step. */

@@ -122,6 +122,8 @@ def _python_steps(sitl: Any, k0: int, k1: int, events: np.ndarray, samples: np.n
         s["q_des"], s["joint_ref"] = d["q_des"], d["joint_ref"]
         s["armed"], s["failsafe"], s["fs_action"] = d["armed"], d["failsafe"], d["fs_action"]
         s["contact"] = bool(tr.hook_contact or tr.foot_contact.any())
+        s["pallet_contact"], s["pallet_carried"] = tr.pallet_contact, tr.pallet_carried
+        s["pallet_z"] = tr.pallet_pos_W[2]
 
 
 def _figures(samples: np.ndarray, dt: float, hover_from: float, first_fault: float | None,

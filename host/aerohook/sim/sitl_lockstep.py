@@ -31,7 +31,8 @@ SETPOINT, JOINT_TARGET = 1, 2   # AH_LOCKSTEP_SETPOINT / _JOINT_TARGET
 # ah_lockstep_sample_t / ah_lockstep_event_t as numpy records (layouts checked against the C structs)
 SAMPLE_DTYPE = np.dtype([("xi", "f8", 9), ("nu", "f8", 8), ("est_xi", "f8", 9), ("q_des", "f8", 4),
                          ("joint_ref", "f8", 2), ("armed", "i4"), ("failsafe", "i4"), ("fs_action", "i4"),
-                         ("contact", "i4")])
+                         ("contact", "i4"), ("pallet_contact", "i4"), ("pallet_carried", "i4"),
+                         ("pallet_z", "f8")])
 EVENT_DTYPE = np.dtype([("step", "u8"), ("kind", "i4"), ("pad", "i4"), ("v", "f8", 4)])
 
 _SPAN_MAX = 1000                 # steps per C call at most

@@ -148,16 +148,26 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
     last_phase = "idle"
     wall0 = time.perf_counter()
     k = 0
-    for k in range(n_max):
+    # compiled spans unless Python must act inside them (an abort in a phase, a per-step hook)
+    spans = on_step is None and plan.abort_in is None and sitl._lockstep.usable()
+
+    def act(what: str) -> None:
+        if what == "upload":
+            gs.upload(plan)
+        elif what == "arm":
+            gs.command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
+        else:
+            gs.command(MAV_CMD_AH_MISSION_START)
+
+    if spans:
+        from .sitl_mission_spans import fly_spans
+        f = fly_spans(sitl, gs, events, n_max, plan.linger_s, act, _tilt)
+        max_tilt, max_touch, carried_z = f["max_tilt"], f["max_touch"], f["carried_z"]
+        pallet_strikes, hook_touches, done_at, k = f["pallet_strikes"], f["hook_touches"], f["done_at"], f["k"]
+    for k in ([] if spans else range(n_max)):  # the step-by-step loop
         t = k * dt
         while events and events[0][0] <= t:
-            _, what = events.pop(0)
-            if what == "upload":
-                gs.upload(plan)
-            elif what == "arm":
-                gs.command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
-            else:
-                gs.command(MAV_CMD_AH_MISSION_START)
+            act(events.pop(0)[1])
         if gs.phase != last_phase:
             last_phase, phase_t0 = gs.phase, t
         if (plan.abort_in is not None and abort_sent_at is None and last_phase == plan.abort_in

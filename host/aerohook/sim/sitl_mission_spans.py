@@ -1,0 +1,96 @@
+"""``sitl_mission.fly_mission`` in compiled spans: the ground station's uplink (upload,
+arm, start) goes in between spans at its step, the firmware's downlink reaches the
+ground station after each span with its steps' times (``sitl_lockstep``), and the
+figures come from the per-step samples.
+
+The figures are those of the step-by-step loop: pallet-body touches on every step,
+tilt, touchdown speed and carried height at 100 Hz (after steps 9, 19, ...), "done" at
+the step whose downlink reported it, and the same last step (``linger_s`` after done:
+a span is never longer than that, so it cannot run past it).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from .sitl_lockstep import SAMPLE_DTYPE
+
+__all__ = ["fly_spans", "step_at"]
+
+_SPAN = 1000  # steps per run_steps call at most
+_FEET_BITS, _HOOK_BIT = 15, 16  # ah_world_truth_t.pallet_contact: feet bits 0-3, AH_WORLD_PALLET_CONTACT_HOOK
+
+
+def step_at(t_s: float, dt: float) -> int:
+    """The first step k whose time k * dt is at or after t_s (the loop's ``t >= t_s``)."""
+    k = max(0, math.ceil(t_s / dt - 1e-9))
+    while k > 0 and (k - 1) * dt >= t_s:
+        k -= 1
+    while k * dt < t_s:
+        k += 1
+    return k
+
+
+def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, linger_s: float,
+              act: Callable[[str], None], tilt: Callable[[Any], float]) -> dict[str, Any]:
+    """Steps 0.. of the mission (``events``: (time, what) sorted, ``act(what)`` sends it);
+    returns the loop's counters and its last step ``k``."""
+    dt = sitl.cfg.dt_us * 1e-6
+    t0_us = sitl.t_us
+    span = max(1, min(_SPAN, int(linger_s / dt)))
+    pending = [(step_at(t, dt), what) for t, what in events]
+    out = {"max_tilt": 0.0, "max_touch": 0.0, "carried_z": -math.inf, "pallet_strikes": 0, "hook_touches": 0,
+           "done_at": None, "k": 0}
+    pallet_was = 0
+    n_phases = len(gs.phases)
+    stop = None  # the loop's last step, once "done" is known
+    k = 0
+    while k < n_max:
+        while pending and pending[0][0] <= k:
+            act(pending.pop(0)[1])
+        end = min(n_max, k + span, pending[0][0] if pending else n_max)
+        if stop is not None:
+            end = min(end, stop + 1)
+        samples = np.zeros(end - k, dtype=SAMPLE_DTYPE)
+        sitl.run_steps(end - k, None, samples)
+        pc = samples["pallet_contact"]
+        prev = np.concatenate(([pallet_was], pc[:-1]))
+        out["pallet_strikes"] += int(np.count_nonzero((pc & _FEET_BITS != 0) & (prev & _FEET_BITS == 0)))
+        out["hook_touches"] += int(np.count_nonzero((pc & _HOOK_BIT != 0) & (prev & _HOOK_BIT == 0)))
+        pallet_was = int(pc[-1])
+        for i in np.flatnonzero((np.arange(k, end) % 10) == 9):  # the loop's 100 Hz figures
+            s = samples[i]
+            out["max_tilt"] = max(out["max_tilt"], tilt(s["xi"][3:7]))
+            if s["contact"]:
+                out["max_touch"] = max(out["max_touch"], -float(s["nu"][2]))
+            if s["pallet_carried"]:
+                out["carried_z"] = max(out["carried_z"], float(s["pallet_z"]))
+        if out["done_at"] is None:
+            kd = _done_step(gs.phases[n_phases:], t0_us, sitl.cfg.dt_us)
+            if kd is not None:
+                out["done_at"] = kd * dt
+                stop = kd
+                while stop < n_max - 1 and not stop * dt - out["done_at"] >= linger_s:
+                    stop += 1
+                if stop < end - 1:
+                    raise RuntimeError("a mission span ran past the linger time")
+        n_phases = len(gs.phases)
+        k = end
+        if stop is not None and k > stop:
+            break
+    out["k"] = k - 1
+    return out
+
+
+def _done_step(new_phases: list[tuple[float, str]], t0_us: int, dt_us: int) -> int | None:
+    """The first step after which the ground station's latest phase is "done", of the
+    phases it decoded in the last span (each at its step's start time)."""
+    last: dict[int, str] = {}
+    for t, name in new_phases:
+        last[int(round((t * 1e6 - t0_us) / dt_us))] = name
+    for k in sorted(last):
+        if last[k] == "done":
+            return k
+    return None
