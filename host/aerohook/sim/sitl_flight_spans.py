@@ -16,7 +16,7 @@ import numpy as np
 
 from .sitl_lockstep import EVENT_DTYPE, JOINT_TARGET, SAMPLE_DTYPE, SETPOINT
 
-__all__ = ["fly_spans"]
+__all__ = ["fly_spans", "fly_commands"]
 
 _SPAN = 1000  # steps between Python's looks at the flight (progress, real time)
 
@@ -169,3 +169,30 @@ def _figures(samples: np.ndarray, dt: float, hover_from: float, first_fault: flo
     return {"pos_err": pos_err, "att_err": att_err, "joint_err": joint_err, "est_pos_err": est_pos_err,
             "est_att_err": est_att_err, "max_tilt": max_tilt, "armed_at": armed_at, "touchdown_speed": touchdown,
             "fs_events": fs_events, "hover_from": hover_from}
+
+
+def fly_commands(sitl: Any, n: int, command: Any, first_sp: tuple, arm_k: int | None) -> np.ndarray:
+    """n steps flying ``command(k) -> ((position or None, yaw), joints)`` (None: keep the
+    last setpoint), sent as a ground station would: only the changes, as events before
+    their step; arming before step ``arm_k``. Returns the per-step samples."""
+    last_sp, last_joints, rows = first_sp, None, []
+    for k in range(n):
+        (p, yaw), joints = command(k)
+        sp = (last_sp[0] if p is None else p, yaw)
+        if sp != last_sp:
+            rows.append((k, SETPOINT, (*sp[0], sp[1])))
+            last_sp = sp
+        if joints != last_joints:
+            rows.append((k, JOINT_TARGET, (*joints, 0.0, 0.0)))
+            last_joints = joints
+    step0 = sitl._steps
+    ev = np.zeros(len(rows), dtype=EVENT_DTYPE)
+    for i, (k, kind, v) in enumerate(rows):
+        ev[i]["step"], ev[i]["kind"], ev[i]["v"] = step0 + k, kind, v
+    samples = np.zeros(n, dtype=SAMPLE_DTYPE)
+    cut = arm_k if arm_k is not None and 0 <= arm_k < n else n
+    sitl.run_steps(cut, ev, samples[:cut])
+    if cut < n:
+        sitl.arm(True)
+        sitl.run_steps(n - cut, ev, samples[cut:])
+    return samples

@@ -72,6 +72,27 @@ def _fly(cfg: SitlConfig, seconds: float,
     sitl.set_setpoint(list(last_sp[0]), takeoff_yaw)
     last_joints = None
     wall0 = time.perf_counter()
+    if sitl._lockstep.usable():  # compiled spans: the commands go in as events at their steps
+        from .sitl_flight_spans import fly_commands
+
+        def command(k: int) -> tuple:
+            t = k * dt
+            if t < start:
+                return (((0.0, 0.0, min(HOVER_Z, z0 + CLIMB_SPEED * (t - ARM_AT))) if t >= ARM_AT else None,
+                         takeoff_yaw), (0.0, 0.0))
+            p, yaw, joints = phase(t - start)
+            return (tuple(float(v) for v in p), float(yaw)), (float(joints[0]), float(joints[1]))
+
+        arm_k = next((k for k in range(n) if abs(k * dt - ARM_AT) < 0.5 * dt), None)
+        s = fly_commands(sitl, n, command, last_sp, arm_k)
+        ks = np.flatnonzero((np.arange(n) % 10 == 9) & ((np.arange(n) + 1) * dt > start))
+        rec["t"] = [(k + 1) * dt - start for k in ks]
+        rec["p"] = [s["xi"][k, 0:3] for k in ks]
+        rec["yaw"] = [float(rotation.yaw(s["xi"][k, 3:7])) for k in ks]
+        rec["joints"] = [s["xi"][k, 7:9] for k in ks]
+        rec["joint_rates"] = [s["nu"][k, 6:8] for k in ks]
+        rec["armed"] = [bool(s["armed"][k]) for k in ks]
+        n = 0  # the step-by-step loop below has nothing left to do
     for k in range(n):
         t = k * dt
         if abs(t - ARM_AT) < 0.5 * dt:
