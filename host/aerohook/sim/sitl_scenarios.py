@@ -56,10 +56,12 @@ def _with_vehicle(cfg: SitlConfig, vehicle: tuple[Any, dict[str, float]] | None)
 
 def _fly(cfg: SitlConfig, seconds: float,
          phase: Callable[[float], tuple[tuple[float, float, float], float, tuple[float, float]]],
-         takeoff_yaw: float = 0.0, settle: float = SETTLE_S) -> tuple[Sitl, dict[str, np.ndarray], float]:
+         takeoff_yaw: float = 0.0, settle: float = SETTLE_S,
+         spans: bool = True) -> tuple[Sitl, dict[str, np.ndarray], float]:
     """Take off, hover ``settle`` s, then ``phase(t - start) -> (position, yaw, joint targets)``
     for ``seconds``; returns the Sitl, the 100 Hz truth record of the phase (t, p, yaw,
-    joints, joint rates) and the wall time."""
+    joints, joint rates) and the wall time. ``spans``: in compiled spans where the
+    configuration allows (False: one step at a time, the same flight)."""
     sitl = Sitl(cfg)
     if not sitl.setup_ok:
         raise RuntimeError("the flight application refused its configuration")
@@ -72,7 +74,7 @@ def _fly(cfg: SitlConfig, seconds: float,
     sitl.set_setpoint(list(last_sp[0]), takeoff_yaw)
     last_joints = None
     wall0 = time.perf_counter()
-    if sitl._lockstep.usable():  # compiled spans: the commands go in as events at their steps
+    if spans and sitl._lockstep.usable():  # compiled spans: the commands go in as events at their steps
         from .sitl_flight_spans import fly_commands
 
         def command(k: int) -> tuple:

@@ -207,3 +207,15 @@ def test_land_mode_from_the_ground_station_aborts_the_mission():
     assert [p for _, p in r["phases"]][-3:] == ["abort_hold", "abort_land", "done"]
     assert abs(r["vehicle_final_m"][2] - r["vehicle_start_m"][2]) < 0.02
     assert not r["armed_at_end"] and not r["crashed"]
+
+
+def test_compiled_spans_fly_the_mission_of_the_step_by_step_loop():
+    """The same seeded mission flown in compiled spans and one step at a time (a per-step
+    hook keeps fly_mission in its loop): the same figures, the same downlink bytes."""
+    plan = MissionPlan(max_seconds=8.0)  # upload, arm, start, take-off and on towards the pallet
+    spans, raw_spans = _fly(plan, seed=3)
+    steps, raw_steps = _fly(plan, seed=3, on_step=lambda t, sitl, gs: None)
+    spans.pop("wall_s"), steps.pop("wall_s")
+    assert [p for _, p in spans["phases"]][:2] == ["takeoff", "fly_to_pallet"]
+    assert spans == steps
+    assert raw_spans == raw_steps and len(raw_spans) > 10_000

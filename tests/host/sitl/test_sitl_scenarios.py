@@ -151,3 +151,18 @@ def test_cli_runs_a_scenario_with_the_firmware_in_the_loop(tmp_path):
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["sitl"] and s["firmware_in_the_loop"] and s["scenario"] == "step"
     assert s["overshoot"] < 0.10 and s["settling_s"] < 3.0
+
+
+def test_compiled_spans_fly_the_scenario_of_the_step_by_step_loop():
+    """A scenario phase (a yawed hover with the arm moving) flown in compiled spans and one
+    step at a time: the same 100 Hz record bit for bit."""
+    def phase(t: float):
+        return (0.2 * t, 0.0, 1.0), 0.3 * t, (0.5 * math.sin(t), 0.2)
+
+    cfg = SitlConfig(seed=5)
+    _, a, _ = S._fly(cfg, 1.0, phase, takeoff_yaw=0.1, settle=0.5)
+    _, b, _ = S._fly(cfg, 1.0, phase, takeoff_yaw=0.1, settle=0.5, spans=False)
+    assert a.keys() == b.keys() and len(a["t"]) == 100
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+    assert a["armed"].all() and abs(a["p"][-1][0] - 0.2) < 0.15  # flying the phase, not parked
