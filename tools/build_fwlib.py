@@ -43,7 +43,7 @@ DIALECT_XML = ROOT / "firmware" / "mavlink" / "aerohook.xml"
 CC = os.environ.get("HOST_CC", "gcc")
 CXX = os.environ.get("HOST_CXX", "g++")
 WARN = ["-Wall", "-Wextra", "-Werror"]
-OPT = ["-O2", "-g", "-fPIC"]
+OPT = ["-O2", "-g", "-fPIC", "-flto=auto", "-fno-semantic-interposition"]  # mk/fwlib.mk FWLIB_OPT
 INC = ["-Ishared_c/include", "-Ifirmware/src", f"-I{MAVLINK.relative_to(ROOT)}/c", f"-I{GEN.relative_to(ROOT)}"]
 CFLAGS = ["-std=c99", "-pedantic", *WARN, *OPT, *INC]
 CXXFLAGS = ["-std=c++17", "-fno-exceptions", "-fno-rtti", *WARN, *OPT, *INC]
@@ -168,7 +168,7 @@ def build(package_dir: pathlib.Path, jobs: int | None = None) -> pathlib.Path:
         generate()
         objs = compile_all(jobs or int(os.environ.get("JOBS", "2")))
         lib = lib_dir / "libah_fw.so"
-        _run([CXX, "-shared", *map(str, objs), "-lm", "-o", str(lib)])
+        _run([CXX, *OPT, "-shared", *map(str, objs), "-lm", "-o", str(lib)])
         (lib_dir / "declarations.json").write_text(json.dumps(declarations(), indent=1, sort_keys=True))
         shutil.copy(DIALECT_XML, mav_dir / DIALECT_XML.name)
         shutil.copy(MAVLINK / "python" / "aerohook.py", mav_dir / "aerohook.py")

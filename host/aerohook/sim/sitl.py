@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -151,13 +151,26 @@ def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.
     return frames.enu_to_ned(p_W), rotation.to_euler(frames.quat_enu_flu_to_ned_frd(q_WB))
 
 
+_LOADED: dict[str, tuple[Any, Any]] = {}
+
+
+def _firmware_library(path: str | Path | None) -> tuple[Any, Any]:
+    """(ffi, lib) over the firmware library, parsed once per library path: the cdef parse
+    (and every type string the steppers cast to) cost about 60 ms of each Sitl's start,
+    a campaign's runs paid it each time. Instances stay apart: each Sitl has its own board."""
+    key = str(path if path is not None else fwlib.library_path())
+    if key not in _LOADED:
+        _LOADED[key] = fwlib.load(CDEF, key)
+    return _LOADED[key]
+
+
 class Sitl(PythonStep):
     """One firmware instance (the library holds a single application) in lockstep with a World."""
 
     def __init__(self, config: SitlConfig | None = None, path: str | Path | None = None,
                  on_tx: Callable[[int, bytes, int], None] | None = None) -> None:
         self.cfg = c = config or SitlConfig()
-        self.ffi, self.lib = fwlib.load(CDEF, path)
+        self.ffi, self.lib = _firmware_library(path)
         # this simulation's own board in the library (clock, buses, chips, firmware): selected
         # now, and again by every call below that steps or reads it
         self._inst = _new_instance(self.ffi, self.lib)
