@@ -26,6 +26,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .sitl import LINK_USB, Sitl, SitlConfig
+from .sitl_downlink import FrameFilter
 from .world import PALLET_CONTACT_HOOK
 
 __all__ = ["MissionPlan", "GroundStation", "fly_mission", "run", "monte_carlo", "MAV_CMD_AH_MISSION_START",
@@ -78,13 +79,20 @@ class GroundStation:
     status: list[tuple[float, int, int, int, float]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        self.parser = self.sitl.mavmod.MAVLink(None)
+        mav = self.sitl.mavmod
+        self.parser = mav.MAVLink(None)
         self.parser.robust_parsing = True
+        # only the frames read below reach pymavlink (the rest of the telemetry is skipped by header)
+        self._frames = FrameFilter({mav.MAVLINK_MSG_ID_STATUSTEXT, mav.MAVLINK_MSG_ID_AH_MISSION_STATUS,
+                                    mav.MAVLINK_MSG_ID_COMMAND_ACK})
 
     def on_tx(self, link: int, data: bytes, t_us: int) -> None:
         if link != LINK_USB:
             return
         t = t_us * 1e-6
+        data = self._frames.feed(data)
+        if not data:
+            return
         for m in self.parser.parse_buffer(data) or []:
             kind = m.get_type()
             if kind == "STATUSTEXT":
