@@ -1,22 +1,134 @@
 """The flying SITL (`aerohook sim`: the whole firmware in lockstep with the simulated
 world) serving ground stations, for the real-client tests: `--idle` (no scripted
-flight: the clients fly it), paced to the wall clock, on free loopback ports."""
+flight: the clients fly it), paced to the wall clock, on free loopback ports.
+
+Waits count simulated seconds (``FlyingSitl.wait``): a loaded machine slows the
+simulator below its pace, and a wall-clock budget would then run out while the
+vehicle is still on its way. The simulated time is the firmware's own stamp
+(time_boot_ms) on its telemetry, read by a listening station on the same port. A
+simulator that stops stamping for ``STALL_S`` wall seconds ends every wait. A failed
+test shows the end of the log of every simulator that ran during it (conftest.py)."""
 from __future__ import annotations
 
 import subprocess
 import sys
+import threading
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
 from helpers.net import free_port
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
-PACE = 2.0  # simulated seconds per wall second: MAVSDK's and MAVProxy's timeouts are wall-clock, all far above
+PACE = 2.0  # simulated seconds per wall second: MAVSDK's and MAVProxy's own timeouts are wall-clock, all far above
+STALL_S = 60.0  # [s wall] without a new time stamp: the simulator is gone or hung
+RUN: list["FlyingSitl"] = []  # every simulator this process started, for the failure report
+
+
+class SimClock:
+    """The simulator's time [s]: the latest ATTITUDE.time_boot_ms a listening station on
+    the port hears. Frames are cut by their length fields and only ATTITUDE's first
+    field is read (common.xml: uint32 time_boot_ms at offset 0), not a full decode of
+    the whole USB stream, so the listener costs little CPU beside the clients."""
+
+    _ATTITUDE = 30
+
+    def __init__(self, port: int):
+        import socket
+
+        from aerohook.mavlink import dialect as mavlink_dialect
+        from aerohook.mavlink.tlog import FrameSplitter
+
+        D = mavlink_dialect.load()
+        self.t: float | None = None
+        self.stamped_at = time.time()  # wall time of the last new stamp
+        mav = D.MAVLink(None, srcSystem=249, srcComponent=190)
+        self._beat = mav.heartbeat_encode(D.MAV_TYPE_GCS, D.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(mav)
+        self._frames = FrameSplitter()
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.settimeout(0.2)
+        self._addr = ("127.0.0.1", port)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._listen, daemon=True)
+        self._thread.start()
+
+    def _listen(self) -> None:
+        beat = 0.0
+        while not self._stop.is_set():
+            now = time.time()
+            if now - beat >= 1.0:  # the simulator's router serves whoever sent within its peer timeout
+                self._sock.sendto(self._beat, self._addr)
+                beat = now
+            try:
+                data = self._sock.recv(65536)
+            except OSError:  # timeout; or refused: the simulator is not listening yet
+                continue
+            for f in self._frames.feed(data):
+                # MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes), payload
+                if len(f) >= 14 and f[0] == 0xFD and f[5] == 1 and int.from_bytes(f[7:10], "little") == self._ATTITUDE:
+                    t = int.from_bytes(f[10:14].ljust(4, b"\0"), "little") * 1e-3
+                    if self.t is None or t > self.t:
+                        self.t, self.stamped_at = t, time.time()
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self._sock.close()
+
+
+class FlyingSitl:
+    def __init__(self, port: int, proc: subprocess.Popen, log_path: Path):
+        self.port, self.proc, self.log_path = port, proc, log_path
+        self.started, self.stopped = time.time(), None
+        self._clock: SimClock | None = None
+
+    @property
+    def clock(self) -> SimClock:
+        """Started on first use (it is one more station on the port)."""
+        if self._clock is None:
+            self._clock = SimClock(self.port)
+        return self._clock
+
+    def now(self) -> float | None:
+        return self.clock.t
+
+    def wait(self, fn, sim_s: float, step: float = 0.05):
+        """fn() once it is truthy, else its last value after ``sim_s`` simulated seconds
+        (counted from the first stamp heard) or when the simulator stopped stamping."""
+        clock = self.clock
+        t0 = clock.t
+        while True:
+            v = fn()
+            if v:
+                return v
+            t = clock.t
+            if t0 is None:
+                t0 = t
+            elif t is not None and t - t0 >= sim_s:
+                return fn()
+            if time.time() - clock.stamped_at > STALL_S or self.proc.poll() is not None:
+                return fn()
+            time.sleep(step)
+
+    def log_tail(self, n: int = 3000) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace")
+        except OSError as e:
+            return f"(no log: {e})"
+        return f"--- simulator {self.log_path.name} (exit {self.proc.poll()}) ---\n{text[-n:]}"
+
+    def stop(self) -> None:
+        if self._clock is not None:
+            self._clock.close()
+        self.proc.kill()
+        self.proc.wait(timeout=10)
+        self.stopped = time.time()
 
 
 @contextmanager
 def flying_sitl(out: Path, duration: float = 120.0, gcs: tuple[str, ...] | None = None, pace: float = PACE):
-    """Yields the UDP port of ``--gcs udpin:127.0.0.1:PORT`` (or the given endpoints' first)."""
+    """Yields a FlyingSitl; its port is the UDP port of ``--gcs udpin:127.0.0.1:PORT`` (or
+    a fresh one when the endpoints are given)."""
     port = free_port()
     endpoints = gcs or (f"udpin:127.0.0.1:{port}",)
     args = [AEROHOOK, "--debug", "sim", "--idle", "--realtime", str(pace), "--duration", str(duration), "--no-progress",
@@ -24,14 +136,10 @@ def flying_sitl(out: Path, duration: float = 120.0, gcs: tuple[str, ...] | None 
     for ep in endpoints:
         args += ["--gcs", ep]
     log_path = out.parent / f"{out.name}-sim.log"
-    log = open(log_path, "w")
-    proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT)
+    with open(log_path, "w") as log:
+        sim = FlyingSitl(port, subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT), log_path)
+    RUN.append(sim)
     try:
-        yield port
-    except AssertionError as e:  # a failed check shows what the simulator printed (a crash, its end)
-        log.flush()
-        raise AssertionError(f"{e}\n--- simulator (exit {proc.poll()}) ---\n{log_path.read_text()[-3000:]}") from None
+        yield sim
     finally:
-        proc.kill()
-        proc.wait(timeout=10)
-        log.close()
+        sim.stop()

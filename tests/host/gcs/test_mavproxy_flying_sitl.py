@@ -1,12 +1,13 @@
 """The real MAVProxy, scripted through its console with its default parameter download
-(MAVFTP first): it flies the flying SITL (`aerohook sim
---idle --gcs udpin:...`, the whole firmware in lockstep with the world, 2x the wall
-clock). Every parameter with integers set and read back, `wp load` / `wp list` of a
-QGC WPL pick-and-place, then two flights read by MAVProxy's own mode names (its
-ArduCopter map): `arm throttle`, `mode AUTO` (the mission starts: AUTO), `mode LAND`
-(LAND, touchdown, DISARMED); `arm throttle`, `takeoff 1` (GUIDED), `mode LOITER`
-(LOITER), `mode LAND`. A pymavlink station on the same SITL port (the router serves
-both) sets the site's origin and checks the vehicle's side."""
+(MAVFTP first): it flies the flying SITL (`aerohook sim --idle --gcs udpin:...`, the
+whole firmware in lockstep with the world, 2x the wall clock). Every parameter with
+integers set and read back, `wp load` / `wp list` of a QGC WPL pick-and-place, then
+two flights read by MAVProxy's own mode names (its ArduCopter map): `arm throttle`,
+`mode AUTO` (the mission starts: AUTO), `mode LAND` (LAND, touchdown, DISARMED);
+`arm throttle`, `takeoff 1` (GUIDED, climbs past 0.8 m), `mode LOITER` (LOITER),
+`mode LAND`. A pymavlink station on the same SITL port (the router serves both) sets
+the site's origin and checks the vehicle's side. Waits count simulated seconds
+(flying_sitl.py)."""
 from __future__ import annotations
 
 import subprocess
@@ -34,8 +35,11 @@ WPL = """QGC WPL 110
 
 
 class Console:
-    def __init__(self, port: int, state: Path):
-        self.p = subprocess.Popen([sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{port}", "--nowait",
+    """MAVProxy on stdin / stdout; its waits count the simulator's seconds (flying_sitl.py)."""
+
+    def __init__(self, sim, state: Path):
+        self.sim = sim
+        self.p = subprocess.Popen([sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{sim.port}", "--nowait",
                                    "--default-modules=param,wp,mode,arm,cmdlong,ftp", f"--state-basedir={state}"],
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                   bufsize=1, cwd=state)
@@ -46,16 +50,12 @@ class Console:
     def text(self, since: int = 0) -> str:
         return "".join(self.lines[since:])
 
-    def until(self, what: str | tuple[str, ...], timeout: float, since: int = 0) -> bool:
+    def until(self, what: str | tuple[str, ...], sim_s: float, since: int = 0) -> bool:
         wanted = (what,) if isinstance(what, str) else what
-        end = time.time() + timeout
-        while time.time() < end:
-            if any(w in self.text(since) for w in wanted):
-                return True
-            time.sleep(0.1)
-        return False
+        return bool(self.sim.wait(lambda: any(w in self.text(since) for w in wanted), sim_s, step=0.1))
 
     def send(self, cmd: str, expect: str, timeout: float = 10.0, retries: int = 1) -> None:
+        """cmd, then ``expect`` within ``timeout`` simulated s, ``retries`` times at most."""
         t0 = time.time()
         mark = len(self.lines)  # an answer to any of the tries counts
         for _ in range(retries):
@@ -76,7 +76,8 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
     make_target("fwlib")
     (tmp_path / "plan.txt").write_text(WPL)
     D = mavlink_dialect.load()
-    with flying_sitl(tmp_path / "sim", duration=1200) as port:
+    with flying_sitl(tmp_path / "sim", duration=1200) as sim:
+        port = sim.port
         gs = mavlink_dialect.connect(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
         hb, end = None, time.time() + 40
         while hb is None and time.time() < end:        # the simulator takes a while to start
@@ -88,7 +89,7 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             gs.mav.set_gps_global_origin_send(1, 473977418, 85455939, 488000)
             got = gs.recv_match(type="GPS_GLOBAL_ORIGIN", blocking=True, timeout=1.0)
         assert got is not None and got.latitude == 473977418
-        con = Console(port, tmp_path)
+        con = Console(sim, tmp_path)
         try:
             t0 = time.time()
             assert con.until(f"Received {len(tunables())} parameters", 40), con.text()[-2500:]
@@ -114,6 +115,12 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             # flight 2: guided take-off, loiter, land
             con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=3)
             con.send("takeoff 1", "GUIDED>", retries=2)
+
+            def above(mm: int) -> bool:  # the station on the same port reads the climb
+                gs.mav.heartbeat_send(6, 8, 0, 0, 0)
+                m = gs.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=0.2)
+                return m is not None and m.relative_alt > mm
+            assert sim.wait(lambda: above(800), 15.0), "MAVProxy's take-off did not climb"
             con.send("mode LOITER", "LOITER>", retries=2)
             mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)

@@ -1,10 +1,13 @@
 """The real MAVSDK (the `mavsdk` wheel, its C++ core unchanged) flies the flying SITL
 (`aerohook sim --idle --gcs udpin:...`: the whole firmware in lockstep with the
 simulated world, paced at 2x the wall clock): connect and identity, every parameter,
-position, home and attitude on the map, arm, take-off, HOLD, return to launch and its landing, a pick-and-place uploaded with
-mission_raw and started as MAVSDK starts missions (a mode change to Mission), land.
-The flight mode MAVSDK shows is checked at each step against MAVSDK's own names.
-One MAVSDK instance and one simulator for the module (MAVSDK's start is slow)."""
+position, home and attitude on the map, arm, take-off to the commanded height, HOLD,
+return to launch and its landing, a pick-and-place uploaded with mission_raw and
+started as MAVSDK starts missions (a mode change to Mission), land. MAVSDK's in_air and
+landed state follow the flight (false / ON_GROUND before take-off and after each
+touchdown, true in the air); its flight mode is checked at each step against MAVSDK's
+own names and is never UNKNOWN. Waits count simulated seconds (flying_sitl.py). One
+MAVSDK instance and one simulator for the module (MAVSDK's start is slow)."""
 from __future__ import annotations
 
 import math
@@ -22,26 +25,28 @@ LAT0, LON0 = 473977418, 85455939
 PJRC_VID, TEENSY_SERIAL_PID = 0x16C0, 0x0483
 
 
-def wait_for(fn, timeout=10.0, step=0.1):
-    end = time.time() + timeout
-    while time.time() < end:
-        v = fn()
-        if v:
-            return v
-        time.sleep(step)
-    return fn()
+SIM: list = []  # the module's FlyingSitl: waits count its simulated seconds
 
 
-def retry(fn, timeout=20.0):
+def wait_for(fn, sim_s=10.0):
+    return SIM[0].wait(fn, sim_s)
+
+
+def retry(fn, sim_s=20.0):
     """A MAVSDK call retried until it stops raising (the vehicle is still booting)."""
-    end = time.time() + timeout
-    while True:
+    err: list = []
+
+    def once():
         try:
-            return fn()
-        except Exception:
-            if time.time() > end:
-                raise
-            time.sleep(0.5)
+            return (fn(),)
+        except Exception as e:  # MAVSDK raises its own ActionError, ParamError, ...
+            err[:] = [e]
+            return None
+
+    got = SIM[0].wait(once, sim_s, step=0.5)
+    if got is None:
+        raise err[0]
+    return got[0]
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +54,11 @@ def vehicle(make_target, tmp_path_factory):
     make_target("fwlib")
     from mavsdk import ComponentType, Configuration, Mavsdk
 
-    with flying_sitl(tmp_path_factory.mktemp("mavsdk") / "sim", duration=1200) as port:
+    with flying_sitl(tmp_path_factory.mktemp("mavsdk") / "sim", duration=1200) as sim:
+        SIM[:] = [sim]
         t0 = time.time()
         m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-        m.add_any_connection(f"udpout://127.0.0.1:{port}")
+        m.add_any_connection(f"udpout://127.0.0.1:{sim.port}")
         system = m.first_autopilot(30.0)     # includes the simulator's own start
         assert system is not None, "MAVSDK found no autopilot"
         t1 = time.time()
@@ -67,7 +73,8 @@ def vehicle(make_target, tmp_path_factory):
         watch.subscribe_flight_mode(lambda f, _: seen.append(f.name) if not seen or seen[-1] != f.name else None)
         yield system, version
         print(f"\nMAVSDK: autopilot found {t1 - t0:.2f} s after the simulator's start, info {t2 - t1:.2f} s later; "
-              f"flight modes shown: {seen}")
+              f"flight modes shown: {seen}; {sim.now()} simulated s in {time.time() - t0:.1f} s wall")
+        assert sim.now() is not None, "the waits had no simulated clock"
         assert "UNKNOWN" not in seen
         m.destroy()
 
@@ -77,8 +84,8 @@ def mode(system) -> str:
     return Telemetry(system).flight_mode().name
 
 
-def wait_mode(system, name: str, timeout=10.0) -> bool:
-    return bool(wait_for(lambda: mode(system) == name, timeout))
+def wait_mode(system, name: str, sim_s=10.0) -> bool:
+    return bool(wait_for(lambda: mode(system) == name, sim_s))
 
 
 def test_identity_and_every_parameter(vehicle):
@@ -136,11 +143,14 @@ def test_takeoff_hold_return_and_land(vehicle):
 
     system, _ = vehicle
     act, tel = Action(system), Telemetry(system)
-    retry(act.arm, timeout=30.0)                       # pre-arm checks pass once the estimator converged
+    retry(act.arm, 30.0)                       # pre-arm checks pass once the estimator converged
     assert wait_for(tel.armed)
     act.takeoff()                                      # NAV_TAKEOFF: OFFBOARD to 1 m above home
     assert wait_mode(system, "OFFBOARD"), mode(system)
     assert wait_for(lambda: tel.in_air() and tel.position().relative_altitude_m > 0.8, 15.0), tel.position()
+    # the commanded 1 m above home, held (the firmware's own altitude, as MAVSDK reads GLOBAL_POSITION_INT)
+    assert wait_for(lambda: abs(tel.position().relative_altitude_m - 1.0) < 0.15, 10.0), tel.position()
+    assert tel.landed_state().name == "IN_AIR"
     pos = tel.position()
     assert pos.latitude_deg == pytest.approx(LAT0 * 1e-7, abs=1e-6)   # within ~0.1 m of the site
     act.hold()                                         # DO_SET_MODE PX4 AUTO / LOITER
@@ -153,6 +163,7 @@ def test_takeoff_hold_return_and_land(vehicle):
     assert wait_mode(system, "RETURN_TO_LAUNCH", 5.0), mode(system)
     assert wait_mode(system, "LAND", 15.0), mode(system)
     assert wait_for(lambda: not tel.armed(), 30.0), "no touchdown disarm"
+    assert wait_for(lambda: not tel.in_air() and tel.landed_state().name == "ON_GROUND", 5.0), tel.landed_state()
     assert tel.position().relative_altitude_m < 0.2
     assert tel.position().latitude_deg == pytest.approx(LAT0 * 1e-7, abs=math.degrees(0.3 / 6378137.0))  # home
 
@@ -180,14 +191,15 @@ def test_mission_raw_flies_and_lands(vehicle):
     assert [i.z for i in back] == pytest.approx([i.z for i in items])
     progress: list = []
     mr.subscribe_mission_progress(lambda p, _: progress.append((p.current, p.total)))
-    retry(act.arm, timeout=30.0)
+    retry(act.arm, 30.0)
     assert wait_for(tel.armed)
     mr.start_mission()                                 # MAVSDK: DO_SET_MODE PX4 AUTO / MISSION
     assert wait_mode(system, "MISSION"), mode(system)
     # the engine takes off and flies to the pallet: MISSION_CURRENT moves past the take-off
     assert wait_for(lambda: any(c >= 1 for c, _ in progress), 20.0), progress
-    assert wait_for(lambda: tel.position().relative_altitude_m > 0.5, 10.0)
+    assert wait_for(lambda: tel.in_air() and tel.position().relative_altitude_m > 0.5, 10.0)
     act.land()                                         # NAV_LAND overrides the mission
     assert wait_mode(system, "LAND"), mode(system)
     assert wait_for(lambda: not tel.armed(), 30.0), "no touchdown disarm"
-    assert math.isfinite(tel.position().relative_altitude_m)
+    assert wait_for(lambda: not tel.in_air(), 5.0)
+    assert abs(tel.position().relative_altitude_m) < 0.2
