@@ -1,9 +1,10 @@
 """Our dialect's ids against every dialect the pymavlink wheel ships: no message or
 command id in use elsewhere, in blocks no other dialect touches; and a minute of the
-firmware's full-rate telemetry read with ardupilotmega (MAVProxy's default dialect)
-without one BAD_DATA."""
+flying SITL's full-rate telemetry (the USB link's tlog) read with ardupilotmega
+(MAVProxy's default dialect) without one BAD_DATA."""
 from __future__ import annotations
 
+import json
 import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from aerohook.mavlink import dialect as mavlink_dialect
-from sitl_link import SITL, free_port
+from flying_sitl import AEROHOOK
 
 STANDARD = {"PROTOCOL_VERSION"}  # a common message the wheel's XML lacks, defined with its standard id
 
@@ -49,22 +50,28 @@ def test_no_id_of_ours_is_used_by_any_shipped_dialect():
 
 
 def test_a_minute_of_telemetry_has_no_bad_data_for_ardupilotmega(make_target, tmp_path):
-    make_target("sitl")
-    tlog = tmp_path / "t.tlog"
-    # 60 simulated seconds, run flat out (about 60x faster than real time here)
-    subprocess.run([str(SITL), "--port", str(free_port()), "--link", "usb", "--duration", "60", "--speed", "0",
-                    "--out", "127.0.0.1:9", "--tlog", str(tlog)], check=True, capture_output=True, timeout=60)
+    make_target("fwlib")
+    # a minute of the flying SITL's scripted flight (arming, climb, hover, arm motion),
+    # run flat out: the USB telemetry it logs is what a ground station reads
+    out = subprocess.run([AEROHOOK, "sim", "--duration", "60", "--no-progress", "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["armed_at_s"] is not None and summary["hover_samples"] > 0   # it flew
     from pymavlink import mavutil
 
-    m = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega", robust_parsing=True)
+    m = mavutil.mavlink_connection(str(tmp_path / "o" / "flight.tlog"), dialect="ardupilotmega", robust_parsing=True)
     counts: dict[str, int] = {}
+    first = last = None
     while True:
         msg = m.recv_msg()
         if msg is None:
             break
         counts[msg.get_type()] = counts.get(msg.get_type(), 0) + 1
-    assert counts.get("HEARTBEAT", 0) >= 59 and sum(counts.values()) > 10000
+        last = msg._timestamp
+        first = last if first is None else first
+    assert last - first > 59.5 and counts.get("HEARTBEAT", 0) >= 59 and sum(counts.values()) > 10000
     assert counts.get("BAD_DATA", 0) == 0, counts.get("BAD_DATA")
     # our own messages reach it as unknown ids, not as ICAROUS_* or garbage
     assert not any(k.startswith("ICAROUS") for k in counts), counts
-    assert counts.get("UNKNOWN_44800", 0) > 1000 or any(k.startswith("UNKNOWN") for k in counts)
+    assert counts.get("UNKNOWN_44800", 0) > 1000, counts
