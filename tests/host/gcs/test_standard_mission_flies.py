@@ -6,13 +6,30 @@ while the heartbeat says MISSION and MISSION_CURRENT / MISSION_ITEM_REACHED foll
 engine's phases. 12 simulated seconds (about 5 s here)."""
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from aerohook.gcs.modes import ah_mode
 
 
-def test_standard_items_fly_in_the_mission_engine(make_target):
-    make_target("fwlib")
+def pick_and_place(D, speed: float | None = None) -> list:
+    """Pallet at ENU (1, 0, 0): north 0, east 1; place at ENU (0, 1, 0): north 1, east 0;
+    with a DO_CHANGE_SPEED (ground speed) item first when ``speed`` is given."""
+    ned = D.MAV_FRAME_LOCAL_NED  # x north, y east (m * 1e4), z down
+    items = [(D.MAV_CMD_NAV_TAKEOFF, ned, (0, 0, 0, 0), 0, 0, -1.0),
+             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 0, 10000, -1.0),   # heading 90 deg: ENU yaw 0
+             (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 1, 0, 0), 0, 0, 0),
+             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 10000, 0, -1.0),
+             (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 0, 0, 0), 0, 0, 0),
+             (D.MAV_CMD_NAV_LAND, ned, (0, 0, 0, 0), 0, 0, 0.0)]
+    if speed is not None:
+        items.insert(0, (D.MAV_CMD_DO_CHANGE_SPEED, D.MAV_FRAME_MISSION, (1, speed, -1, 0), 0, 0, 0))
+    return items
+
+
+def fly(seconds: float, speed: float | None = None):
+    """Upload at 0.5 s, arm at 1.5 s, MISSION_START at 2 s; every USB message with its time."""
     from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
 
     got: list = []
@@ -29,18 +46,8 @@ def test_standard_items_fly_in_the_mission_engine(make_target):
     s = Sitl(SitlConfig(seed=3), on_tx=on_tx)
     sitl_ref.append(s)
     D, g = s.mavmod, s.gcs
-    ned = D.MAV_FRAME_LOCAL_NED  # x north, y east (m * 1e4), z down
-    # pallet at ENU (1, 0, 0): north 0, east 1; place at ENU (0, 1, 0): north 1, east 0
-    items = [(D.MAV_CMD_NAV_TAKEOFF, ned, (0, 0, 0, 0), 0, 0, -1.0),
-             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 0, 10000, -1.0),   # heading 90 deg: ENU yaw 0
-             (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 1, 0, 0), 0, 0, 0),
-             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 10000, 0, -1.0),
-             (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 0, 0, 0), 0, 0, 0),
-             (D.MAV_CMD_NAV_LAND, ned, (0, 0, 0, 0), 0, 0, 0.0)]
+    items = pick_and_place(D, speed)
     sent = set()
-
-    def of(kind):
-        return [(t, m) for t, m in got if m.get_type() == kind]
 
     def each(sim):
         t = sim.t_us * 1e-6
@@ -57,7 +64,17 @@ def test_standard_items_fly_in_the_mission_engine(make_target):
         if abs(t - 2.0) < 5e-4:
             sim.send(LINK_USB, g.command_long_encode(1, 1, D.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0).pack(g))
 
-    s.run_for(12.0, each)
+    s.run_for(seconds, each)
+    return D, got
+
+
+def test_standard_items_fly_in_the_mission_engine(make_target):
+    make_target("fwlib")
+    D, got = fly(12.0)
+
+    def of(kind):
+        return [(t, m) for t, m in got if m.get_type() == kind]
+
     acks = of("MISSION_ACK")
     assert acks and acks[-1][1].type == D.MAV_MISSION_ACCEPTED, [a.type for _, a in acks]
     texts = [m.text for _, m in of("STATUSTEXT")]
@@ -70,3 +87,21 @@ def test_standard_items_fly_in_the_mission_engine(make_target):
     lp = [m for _, m in of("LOCAL_POSITION_NED")]
     assert max(-m.z for m in lp) == pytest.approx(1.0, abs=0.1)   # the cruise altitude the waypoint gives
     assert (lp[-1].x, lp[-1].y) == pytest.approx((0.0, 1.0), abs=0.1)  # over the pallet: 1 m east
+
+
+def test_do_change_speed_item_sets_the_transit_speed(make_target):
+    """A DO_CHANGE_SPEED item (ground speed 0.25 m/s, half the engine's default) sets the
+    speed of the leg to the pallet: the vehicle cruises at the commanded speed (its
+    position loop follows a set-point ramped at it; the catch-up at the leg's start
+    overshoots by about a third, at any speed)."""
+    make_target("fwlib")
+    speed = 0.25
+    D, got = fly(14.0, speed)
+    texts = [(t, m.text) for t, m in got if m.get_type() == "STATUSTEXT"]
+    t_leg = next(t for t, x in texts if x == "Mission: fly_to_pallet")
+    t_end = next(t for t, x in texts if x == "Mission: lower_hook")
+    v = [math.hypot(m.vx, m.vy) for t, m in got if m.get_type() == "LOCAL_POSITION_NED" and t_leg <= t <= t_end]
+    cruise = sorted(x for x in v if x > 0.5 * speed)
+    assert len(cruise) > 100, len(cruise)                      # LOCAL_POSITION_NED at 50 Hz: over 2 s moving
+    assert cruise[len(cruise) // 2] == pytest.approx(speed, rel=0.12), cruise[len(cruise) // 2]
+    assert max(v) < 0.5                                        # never the default's cruise
