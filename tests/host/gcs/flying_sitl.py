@@ -3,8 +3,9 @@ world) serving ground stations, for the real-client tests: `--idle` (no scripted
 flight: the clients fly it), paced to the wall clock, on free loopback ports.
 
 Waits count simulated seconds (``FlyingSitl.wait``): a loaded machine slows the
-simulator below its pace, and a wall-clock budget would then run out while the
-vehicle is still on its way. The simulated time is the firmware's own stamp
+simulator below its pace, and a wall-clock budget alone would then run out while the
+vehicle is still on its way (a wait also lasts at least as many wall seconds, for a
+client the load slows). The simulated time is the firmware's own stamp
 (time_boot_ms) on its telemetry, read by a listening station on the same port. A
 simulator that stops stamping for ``STALL_S`` wall seconds ends every wait. A failed
 test shows the end of the log of every simulator that ran during it (conftest.py)."""
@@ -92,11 +93,15 @@ class FlyingSitl:
     def now(self) -> float | None:
         return self.clock.t
 
-    def wait(self, fn, sim_s: float, step: float = 0.05):
-        """fn() once it is truthy, else its last value after ``sim_s`` simulated seconds
-        (counted from the first stamp heard) or when the simulator stopped stamping."""
+    def wait(self, fn, sim_s: float, step: float = 0.05, wall_s: float | None = None):
+        """fn() once it is truthy, else its last value once ``sim_s`` simulated seconds
+        (counted from the first stamp heard) and ``wall_s`` wall seconds (default: as many
+        as ``sim_s``) have both passed, or when the simulator stopped stamping. The later
+        of the two: a slow simulator (simulated time lags) and a slow client (MAVProxy
+        stalled while the simulator runs on at its pace) both get their time."""
         clock = self.clock
-        t0 = clock.t
+        t0, w0 = clock.t, time.time()
+        wall_s = sim_s if wall_s is None else wall_s
         while True:
             v = fn()
             if v:
@@ -104,7 +109,7 @@ class FlyingSitl:
             t = clock.t
             if t0 is None:
                 t0 = t
-            elif t is not None and t - t0 >= sim_s:
+            elif t is not None and t - t0 >= sim_s and time.time() - w0 >= wall_s:
                 return fn()
             if time.time() - clock.stamped_at > STALL_S or self.proc.poll() is not None:
                 return fn()

@@ -66,6 +66,19 @@ class Console:
                 return
         raise AssertionError(f"{cmd!r}: no {expect!r} in\n{self.text()[-4000:]}")
 
+    def set_param(self, name: str, value: str, shown: str) -> None:
+        """`param set`, then `param show` until the vehicle's echo came back; the set again
+        if MAVProxy gave up on it (its retries are wall-clock: a stalled MAVProxy misses
+        the echo and says "Failed to set"), as a user would."""
+        for attempt in range(3):
+            self.send(f"param set {name} {value}", "")
+            try:
+                self.send(f"param show {name}", shown, timeout=1.5, retries=6)
+                return
+            except AssertionError:
+                if attempt == 2:
+                    raise
+
     def close(self) -> None:
         self.p.kill()
         self.p.wait(timeout=10)
@@ -96,13 +109,11 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             t_params = time.time() - t0
             assert con.until("STABILIZE>", 5), con.text()[-2500:]     # MANUAL, by MAVProxy's name
             assert "Mode(" not in con.text()                          # never an unnamed number
-            con.send("param set UAM_FF 2", "")
-            con.send("param show UAM_FF", "2.0", timeout=1.5, retries=6)     # once the echo came back
-            con.send("param set COMP_BAUD 460800", "")
-            con.send("param show COMP_BAUD", "460800.0", timeout=1.5, retries=6)
+            con.set_param("UAM_FF", "2", "2.0")
+            con.set_param("COMP_BAUD", "460800", "460800.0")
             # a busy machine can stall MAVProxy past the vehicle's transfer timeout: `wp load` again, as a user would
             con.send(f"wp load {tmp_path / 'plan.txt'}", "MISSION_ACK: TYPE_MISSION: ACCEPTED", retries=3)
-            con.send("wp list", "Saved 7 waypoints")
+            con.send("wp list", "Saved 7 waypoints", retries=2)
             # flight 1: the mission, by ArduCopter's AUTO
             con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
             mark = len(con.lines)

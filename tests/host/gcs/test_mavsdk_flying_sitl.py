@@ -133,7 +133,7 @@ def test_position_home_attitude_on_the_ground(vehicle):
     assert 488.0 <= pos.absolute_altitude_m < 488.6     # standing at the origin's level (body above the feet)
     home = wait_for(lambda: (lambda h: h if math.isfinite(h.latitude_deg) else None)(tel.home()))
     assert home is not None and home.latitude_deg == pytest.approx(LAT0 * 1e-7, abs=1e-6)
-    assert math.isfinite(tel.attitude_euler().yaw_deg)                   # ATTITUDE
+    assert wait_for(lambda: math.isfinite(tel.attitude_euler().yaw_deg), 5.0)   # ATTITUDE
     assert wait_for(lambda: tel.landed_state().name == "ON_GROUND") and tel.in_air() is False
 
 
