@@ -19,6 +19,8 @@ from flying_sitl import flying_sitl
 from helpers.mav_helpers import tunables
 from mavproxy_console import MAVPROXY, Console
 
+PAST_TAKEOFF = ("waypoint 2", "Mission: fly_to_pallet", "Mission: descend", "Mission: lower_hook", "Mission: carry",
+                "Mission: place", "Mission: release")
 WPL = """QGC WPL 110
 0\t1\t0\t16\t0\t0\t0\t0\t47.3977418\t8.5455939\t488.0\t1
 1\t0\t3\t22\t0\t0\t0\t0\t47.3977418\t8.5455939\t1.0\t1
@@ -64,8 +66,9 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
             mark = len(con.lines)
             con.send("mode AUTO", "AUTO>", retries=2)
-            # past the take-off: either phase's STATUSTEXT (UDP to a stalled MAVProxy may drop one datagram)
-            assert con.until(("Mission: fly_to_pallet", "Mission: descend"), 20.0, mark), con.text()[-4000:]
+            # past the take-off: any later phase's STATUSTEXT or MAVProxy's "waypoint 2" (MISSION_CURRENT);
+            # UDP to a stalled MAVProxy drops datagrams, and a fast mission may be further on already
+            assert con.until(PAST_TAKEOFF, 20.0, mark), con.text()[-4000:]
             mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)
             assert con.until("DISARMED", 40.0, mark), con.text()[-4000:]
