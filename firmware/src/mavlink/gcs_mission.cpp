@@ -3,7 +3,9 @@
 // download (MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT / MISSION_REQUEST
 // -> MISSION_ITEM_INT / MISSION_ITEM -> the GCS's MISSION_ACK), MISSION_CLEAR_ALL,
 // MISSION_SET_CURRENT, MISSION_CURRENT and MISSION_ITEM_REACHED; mission types
-// MISSION, FENCE and RALLY (the last two hold no items: uploads get NO_SPACE).
+// MISSION, RALLY (up to MissionStore::kRallyCapacity MAV_CMD_NAV_RALLY_POINT items: RTL
+// returns to the nearest of home and these, gcs_modes.cpp) and FENCE (no items: the
+// fence is the GF_ parameters' cylinder about home; an upload gets NO_SPACE).
 // A stored plan is converted into the pick-and-place description (mission_convert.cpp)
 // and flown by the same mission engine as AH_PICK_PLACE_MISSION.
 #include <cmath>
@@ -40,16 +42,31 @@ bool frame_ok(uint8_t f)
     return frame_global(f) || f == MAV_FRAME_LOCAL_NED || f == MAV_FRAME_LOCAL_ENU || f == MAV_FRAME_MISSION;
 }
 
+int capacity(uint8_t type)
+{
+    return type == MAV_MISSION_TYPE_MISSION ? MissionStore::kCapacity
+           : type == MAV_MISSION_TYPE_RALLY ? MissionStore::kRallyCapacity
+                                            : 0;
+}
+
+// The stored items of a mission type and their number (none for a fence).
+const MissionItem *stored(const MissionStore &s, uint8_t type, uint16_t *n)
+{
+    *n = type == MAV_MISSION_TYPE_MISSION ? s.count : type == MAV_MISSION_TYPE_RALLY ? s.rally_count : 0;
+    return type == MAV_MISSION_TYPE_RALLY ? s.rally : s.items;
+}
+
 }  // namespace
 
 // One received item: the MAV_MISSION_RESULT it earns (ACCEPTED = keep going).
-uint8_t Node::mission_check_item(const MissionItem &it, bool float_x_nan, bool float_y_nan) const
+uint8_t Node::mission_check_item(const MissionItem &it, uint8_t type, bool float_x_nan, bool float_y_nan) const
 {
-    if (!supported(it.command)) return MAV_MISSION_UNSUPPORTED;
-    if (!is_nav(it.command)) return MAV_MISSION_ACCEPTED;  // DO_ commands: no position
+    const bool rally = type == MAV_MISSION_TYPE_RALLY;
+    if (rally ? it.command != MAV_CMD_NAV_RALLY_POINT : !supported(it.command)) return MAV_MISSION_UNSUPPORTED;
+    if (!rally && !is_nav(it.command)) return MAV_MISSION_ACCEPTED;  // DO_ commands: no position
     if (!frame_ok(it.frame) || it.frame == MAV_FRAME_MISSION) return MAV_MISSION_UNSUPPORTED_FRAME;
     if (frame_global(it.frame) && !origin_.valid) return MAV_MISSION_UNSUPPORTED_FRAME;
-    if (it.command == MAV_CMD_NAV_WAYPOINT) {  // take-off and land may leave x / y open (here)
+    if (rally || it.command == MAV_CMD_NAV_WAYPOINT) {  // take-off and land may leave x / y open (here)
         if (float_x_nan) return MAV_MISSION_INVALID_PARAM5_X;
         if (float_y_nan) return MAV_MISSION_INVALID_PARAM6_Y;
     }
@@ -70,7 +87,7 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
                            bool x_nan, bool y_nan)
 {
     MissionTransfer &up = mstore_.up;
-    if (!up.active || &links_[up.link] != &l || msg.sysid != up.sysid || type != MAV_MISSION_TYPE_MISSION) {
+    if (!up.active || &links_[up.link] != &l || msg.sysid != up.sysid || type != up.type) {
         mission_reply_ack(l, MAV_MISSION_DENIED, type, msg);  // no upload from this partner in progress
         return;
     }
@@ -79,7 +96,7 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
         mission_reply_ack(l, MAV_MISSION_INVALID_SEQUENCE, type, msg);
         return;
     }
-    const uint8_t r = mission_check_item(it, x_nan, y_nan);
+    const uint8_t r = mission_check_item(it, type, x_nan, y_nan);
     if (r != MAV_MISSION_ACCEPTED) {
         up.active = false;  // every refusal ends the transfer (mission.md)
         mission_reply_ack(l, r, type, msg);
@@ -94,6 +111,12 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
         return;
     }
     up.active = false;
+    if (type == MAV_MISSION_TYPE_RALLY) {  // kept as sent; read when an RTL starts
+        for (int k = 0; k < up.count; ++k) mstore_.rally[k] = mstore_.staging[k];
+        mstore_.rally_count = up.count;
+        mission_reply_ack(l, MAV_MISSION_ACCEPTED, type, msg);
+        return;
+    }
     MissionUpload u;
     const char *why = mission_to_pick_place(mstore_.staging, up.count, origin_, &u);
     if (why != nullptr) {
@@ -122,21 +145,22 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
         mavlink_mission_count_t c;
         mavlink_msg_mission_count_decode(&msg, &c);
         if (!target_is_us(c.target_system)) return true;
-        if (c.mission_type != MAV_MISSION_TYPE_MISSION) {
-            mission_reply_ack(l, c.count == 0 ? MAV_MISSION_ACCEPTED : MAV_MISSION_NO_SPACE, c.mission_type, msg);
-            return true;
-        }
-        if (in_->mission_active) {
+        const bool plan = c.mission_type == MAV_MISSION_TYPE_MISSION;
+        if (plan && in_->mission_active) {
             mission_reply_ack(l, MAV_MISSION_DENIED, c.mission_type, msg);  // never replace the plan being flown
             return true;
         }
-        if (c.count > MissionStore::kCapacity) {
+        if (c.count > capacity(c.mission_type)) {
             mission_reply_ack(l, MAV_MISSION_NO_SPACE, c.mission_type, msg);
             return true;
         }
         if (c.count == 0) {
-            mstore_.count = 0;
-            ++mstore_.id;
+            if (plan) {
+                mstore_.count = 0;
+                ++mstore_.id;
+            } else if (c.mission_type == MAV_MISSION_TYPE_RALLY) {
+                mstore_.rally_count = 0;
+            }
             mission_reply_ack(l, MAV_MISSION_ACCEPTED, c.mission_type, msg);
             return true;
         }
@@ -147,6 +171,7 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
         up.sysid = msg.sysid;
         up.compid = msg.compid;
         up.count = c.count;
+        up.type = c.mission_type;
         up.last_us = now_us_;
         l.g.peer_sysid = msg.sysid;
         l.g.peer_compid = msg.compid;
@@ -194,7 +219,8 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
         mavlink_mission_request_int_t r;
         mavlink_msg_mission_request_int_decode(&msg, &r);
         if (!target_is_us(r.target_system)) return true;
-        const uint16_t n = r.mission_type == MAV_MISSION_TYPE_MISSION ? mstore_.count : 0;
+        uint16_t n = 0;
+        (void)stored(mstore_, r.mission_type, &n);
         if (r.seq >= n) {
             mission_reply_ack(l, MAV_MISSION_INVALID_SEQUENCE, r.mission_type, msg);
             return true;
@@ -215,6 +241,7 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
             mission_reply_ack(l, MAV_MISSION_DENIED, c.mission_type, msg);
             return true;
         }
+        if (c.mission_type == MAV_MISSION_TYPE_RALLY || c.mission_type == MAV_MISSION_TYPE_ALL) mstore_.rally_count = 0;
         if (mine) {
             mstore_.count = 0;
             mstore_.current = 0;
@@ -256,7 +283,8 @@ bool Node::mission_tx(Link &l, bool limited)
     }
     if (l.g.mis_count) {
         if (!fits(l, MAVLINK_MSG_ID_MISSION_COUNT, limited)) return false;
-        const uint16_t n = l.g.mis_type == MAV_MISSION_TYPE_MISSION ? mstore_.count : 0;
+        uint16_t n = 0;
+        (void)stored(mstore_, l.g.mis_type, &n);
         mavlink_msg_mission_count_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc, n, l.g.mis_type);
         if (!emit(l, msg)) return false;
         l.g.mis_count = false;
@@ -264,7 +292,7 @@ bool Node::mission_tx(Link &l, bool limited)
     if (l.g.mis_request >= 0) {
         if (!fits(l, MAVLINK_MSG_ID_MISSION_REQUEST_INT, limited)) return false;
         mavlink_msg_mission_request_int_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc,
-                                                  static_cast<uint16_t>(l.g.mis_request), MAV_MISSION_TYPE_MISSION);
+                                                  static_cast<uint16_t>(l.g.mis_request), mstore_.up.type);
         if (!emit(l, msg)) return false;
         l.g.mis_request = -1;
         mstore_.up.last_us = now_us_;
@@ -273,18 +301,19 @@ bool Node::mission_tx(Link &l, bool limited)
         if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_INT, limited)) return false;
         uint16_t s = 0;
         while (!(l.g.mis_items & (1u << s))) ++s;
-        const MissionItem &it = mstore_.items[s];
-        const uint8_t cur = s == mstore_.current ? 1 : 0;
+        uint16_t n = 0;
+        const MissionItem &it = stored(mstore_, l.g.mis_type, &n)[s];
+        const uint8_t cur = l.g.mis_type == MAV_MISSION_TYPE_MISSION && s == mstore_.current ? 1 : 0;
         if (l.g.mis_item_int) {
             mavlink_msg_mission_item_int_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc, s, it.frame, it.command, cur,
                                                    it.autocontinue, it.param[0], it.param[1], it.param[2], it.param[3],
-                                                   it.x, it.y, it.z, MAV_MISSION_TYPE_MISSION);
+                                                   it.x, it.y, it.z, l.g.mis_type);
         } else {
             const double scale = frame_global(it.frame) ? 1e-7 : 1e-4;
             mavlink_msg_mission_item_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc, s, it.frame, it.command, cur,
                                                it.autocontinue, it.param[0], it.param[1], it.param[2], it.param[3],
                                                static_cast<float>(it.x * scale), static_cast<float>(it.y * scale), it.z,
-                                               MAV_MISSION_TYPE_MISSION);
+                                               l.g.mis_type);
         }
         if (!emit(l, msg)) return false;
         l.g.mis_items &= ~(1u << s);
@@ -321,7 +350,7 @@ void Node::mission_update()
             l.g.peer_compid = up.compid;
             l.g.mis_ack = true;
             l.g.mis_ack_result = MAV_MISSION_OPERATION_CANCELLED;
-            l.g.mis_type = MAV_MISSION_TYPE_MISSION;
+            l.g.mis_type = up.type;
         } else {
             l.g.mis_request = up.next;
             up.last_us = now_us_;

@@ -26,12 +26,16 @@ struct MissionTransfer {
     uint16_t count = 0, next = 0;   // items announced, next one requested
     uint32_t last_us = 0;           // last request sent (re-sent after kRetryUs)
     uint8_t retries = 0;
+    uint8_t type = 0;               // MAV_MISSION_TYPE being uploaded
 };
 
 struct MissionStore {
-    static constexpr int kCapacity = 16;  // items of type MISSION; fence and rally hold none
+    static constexpr int kCapacity = 16;      // items of type MISSION
+    static constexpr int kRallyCapacity = 4;  // rally points (RTL goes to the nearest of home and these); fences: none
     MissionItem items[kCapacity];
     uint16_t count = 0;
+    MissionItem rally[kRallyCapacity];
+    uint16_t rally_count = 0;
     uint16_t current = 0;           // MISSION_CURRENT.seq
     uint32_t id = 0;                // mission_id of MISSION_ACK / MISSION_COUNT (changes on upload)
     MissionItem staging[kCapacity];

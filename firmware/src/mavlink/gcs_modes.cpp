@@ -3,7 +3,8 @@
 // AVAILABLE_MODES_MONITOR, MAV_CMD_DO_SET_STANDARD_MODE), the SET_MODE message, and
 // the mode-changing commands NAV_TAKEOFF, NAV_LAND, NAV_RETURN_TO_LAUNCH (common.xml
 // MAV_CMD). The node flies take-off and RTL itself by handing the controller position
-// setpoints, the same path as SET_POSITION_TARGET_LOCAL_NED.
+// setpoints, the same path as SET_POSITION_TARGET_LOCAL_NED; RTL returns to the
+// nearest of home and the uploaded rally points.
 //
 // custom_mode on the wire (HEARTBEAT, CURRENT_MODE, AVAILABLE_MODES): clients decode it
 // from HEARTBEAT.autopilot, and this vehicle says MAV_AUTOPILOT_GENERIC. MAVSDK then
@@ -289,6 +290,27 @@ uint8_t Node::mode_command(Link &l, const mavlink_command_long_t &c, bool *handl
     }
 }
 
+// The RTL's return point: the nearest (horizontally, from pos) of home and the rally
+// points, as PX4's RTL_TYPE 0 and ArduPilot's rally points choose. A rally point's
+// altitude is not used: the transit height is the RTL's, the landing is on the ground.
+void Node::rtl_choose_point(const double pos[3])
+{
+    gcs_.rtl_xy[0] = gcs_.home[0];
+    gcs_.rtl_xy[1] = gcs_.home[1];
+    double best = std::hypot(pos[0] - gcs_.home[0], pos[1] - gcs_.home[1]);
+    for (int k = 0; k < mstore_.rally_count; ++k) {
+        const MissionItem &r = mstore_.rally[k];
+        double enu[3];
+        if (!frame_to_enu(origin_, r.frame, r.x, r.y, r.z, enu)) continue;  // a global point without an origin now
+        const double d = std::hypot(pos[0] - enu[0], pos[1] - enu[1]);
+        if (d < best) {
+            best = d;
+            gcs_.rtl_xy[0] = enu[0];
+            gcs_.rtl_xy[1] = enu[1];
+        }
+    }
+}
+
 // Once per pass: home at arming, CURRENT_MODE on change, the RTL legs.
 void Node::modes_update()
 {
@@ -321,18 +343,21 @@ void Node::modes_update()
             command_setpoint(climb);
             gcs_.rtl_z = z;
             gcs_.rtl_leg = 0;
+            rtl_choose_point(p);
         }
     }
     if (out_.mode != AH_MODE_RTL || !out_.armed || gcs_.rtl_descend_sent) return;
     const double *p = in.estimator.pos;
-    if (gcs_.rtl_leg == 0 && std::fabs(p[2] - gcs_.rtl_z) < 0.15) {  // climbed: fly above home
-        const double over[3] = {gcs_.home[0], gcs_.home[1], gcs_.rtl_z};
+    if (gcs_.rtl_leg == 0 && std::fabs(p[2] - gcs_.rtl_z) < 0.15) {  // climbed: fly above the return point
+        const double over[3] = {gcs_.rtl_xy[0], gcs_.rtl_xy[1], gcs_.rtl_z};
         command_setpoint(over);
         gcs_.rtl_leg = 1;
-    } else if (gcs_.rtl_leg == 1 && std::hypot(p[0] - gcs_.home[0], p[1] - gcs_.home[1]) < kRtlArriveM) {
+    } else if (gcs_.rtl_leg == 1 && std::hypot(p[0] - gcs_.rtl_xy[0], p[1] - gcs_.rtl_xy[1]) < kRtlArriveM) {
         gcs_.rtl_descend_sent = true;
         out_.pilot_mode = out_.mode = AH_MODE_LAND;  // the landing disarms on touchdown
-        statustext(MAV_SEVERITY_INFO, "RTL: above home, landing");
+        statustext(MAV_SEVERITY_INFO, gcs_.rtl_xy[0] == gcs_.home[0] && gcs_.rtl_xy[1] == gcs_.home[1]
+                                          ? "RTL: above home, landing"
+                                          : "RTL: above rally point, landing");
     }
 }
 

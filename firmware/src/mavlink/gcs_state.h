@@ -42,9 +42,10 @@ struct GcsState {
     bool home_set = false;
     bool armed_seen = false;         // armed at the previous pass (home is set at arming)
     double rtl_z = 0;                // RTL transit height, ENU [m]
-    uint8_t rtl_leg = 0;             // 0 climb, 1 fly above home
+    uint8_t rtl_leg = 0;             // 0 climb, 1 fly above the return point
+    double rtl_xy[2] = {0, 0};       // ENU [m]: the return point (home or the nearest rally point)
     double home[3] = {0, 0, 0};      // ENU [m], where the vehicle armed
-    bool rtl_descend_sent = false;   // RTL: LAND requested once above home
+    bool rtl_descend_sent = false;   // RTL: LAND requested once above the return point
     float speed_xy = 0;              // DO_CHANGE_SPEED [m/s], 0 = default
     uint32_t params_gen = 0;         // parameter generation the origin was read at
     uint32_t mission_current_us = 0; // last periodic MISSION_CURRENT (1 Hz, as GCSs expect it streamed)

@@ -248,6 +248,7 @@ private:
     uint8_t mission_start(Link &l);  // MAV_CMD_MISSION_START, or a mode change to MISSION
     void modes_note_ftp(Link &l, const uint8_t payload[251]);
     uint8_t takeoff(Link &l, float alt);
+    void rtl_choose_point(const double pos[3]);             // gcs_modes.cpp: home or the nearest rally point
     void command_setpoint(const double enu[3]);
     bool gcs_request_modes(Link &l, uint32_t id, float param2);
     uint8_t mode_command(Link &l, const mavlink_command_long_t &c, bool *handled);
@@ -258,7 +259,7 @@ private:
     bool mission_handle(Link &l, const mavlink_message_t &msg);
     bool mission_tx(Link &l, bool limited);
     void mission_update();
-    uint8_t mission_check_item(const MissionItem &it, bool float_x_nan, bool float_y_nan) const;
+    uint8_t mission_check_item(const MissionItem &it, uint8_t type, bool float_x_nan, bool float_y_nan) const;
     void mission_reply_ack(Link &l, uint8_t result, uint8_t type, const mavlink_message_t &to);
     void mission_item_in(Link &l, const mavlink_message_t &msg, const MissionItem &it, uint16_t seq, uint8_t type,
                          bool x_nan, bool y_nan);
