@@ -93,7 +93,9 @@ def test_dashboard_renders_and_survives_a_3_s_outage(sitl, tmp_path):
     proc, link = sitl
     log = tmp_path / "gcs.tlog"
     png = tmp_path / "live.png"
-    gcs = subprocess.Popen([AEROHOOK, "gcs", link, "--duration", "18", "--log", str(log), "--refresh", "2",
+    # 24 s: its start-up, up to 10 s until the outage, 3 s silent, and a few seconds after
+    # it (at 18 s a start-up slowed by a loaded machine left one HEARTBEAT after the outage)
+    gcs = subprocess.Popen([AEROHOOK, "gcs", link, "--duration", "24", "--log", str(log), "--refresh", "2",
                             "--plot-png", str(png)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # the dashboard is up and logging (its start-up takes longer on a busy machine) ...
