@@ -50,6 +50,14 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             gs.mav.set_gps_global_origin_send(1, 473977418, 85455939, 488000)
             got = gs.recv_match(type="GPS_GLOBAL_ORIGIN", blocking=True, timeout=1.0)
         assert got is not None and got.latitude == 473977418
+        # the USB link's 100 Hz logging streams at 10 Hz: MAVProxy parses every message in
+        # Python, and at 100 Hz it spent most of this test's CPU on them
+        echo, end = None, time.time() + 10
+        while echo is None and time.time() < end:
+            gs.mav.param_set_send(1, 1, b"TEL_USB_HZ", 10.0, D.MAV_PARAM_TYPE_REAL32)
+            echo = gs.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.0,
+                                 condition="PARAM_VALUE.param_id == 'TEL_USB_HZ'")
+        assert echo is not None and echo.param_value == 10.0
         con = Console(sim, tmp_path)
         try:
             t0 = time.time()
