@@ -1,85 +1,225 @@
-/* ah_dyn_batch.c — row loops over the *_md dynamics (see ah_dyn_batch.h). */
+/* ah_dyn_batch.c — forward kinematics on a prebuilt model and the batch entries of
+ * ah_dyn_batch.h: the kernels of ah_dyn_kernels.h (the very ones the single calls
+ * run) inlined into loops over states that the compiler vectorises across states.
+ *
+ * How a batch runs, a block of AH_DYN_BLOCK rows at a time:
+ *  1. a branch-free loop computes every row into a scratch block together with a
+ *     flag that is 0 when the row was sound: inputs and outputs finite (x - x is 0
+ *     only for finite x), |q|^2 in range, |theta| within the lane sine's range,
+ *     the pivots positive;
+ *  2. sound rows are copied out; any other row is handed to the single call, which
+ *     returns its exact status, writes nothing on failure and takes libm's sine for
+ *     a huge angle. So every row is exactly what the single call gives.
+ * On x86-64 Linux with GCC the loops are compiled twice (target_clones: AVX2 and the
+ * portable default, chosen once at load time by the CPU) and at -O3 (complete
+ * unrolling of the small loops lets the vectoriser see one straight-line body). No
+ * FMA contraction (ISO C mode): both versions round alike. Elsewhere (the
+ * Cortex-M7) they are plain scalar loops. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#pragma GCC optimize("O3")
+#define AH_DYN_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define AH_DYN_CLONES
+#endif
+
 #include "aerohook/ah_dyn_batch.h"
 
+#include <float.h>
+
+#include "ah_dyn_kernels.h"
 #include "ah_spatial.h"
 
-/* T = [R p; 0 1] row-major from a 3x3 R and p */
-static void tf_set(const double R[9], const double p[3], double T[16])
-{
-    int i, j;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            T[4 * i + j] = R[3 * i + j];
-        }
-        T[4 * i + 3] = p[i];
-        T[12 + i] = 0.0;
-    }
-    T[15] = 1.0;
-}
-
-/* C = A * [R p; 0 1] for rigid transforms (the last row of A is [0 0 0 1]) */
-static void tf_mul_rp(const double A[16], const double R[9], const double p[3], double C[16])
-{
-    int i, j, k;
-    for (i = 0; i < 3; ++i) {
-        for (j = 0; j < 3; ++j) {
-            double s = 0.0;
-            for (k = 0; k < 3; ++k) {
-                s += A[4 * i + k] * R[3 * k + j];
-            }
-            C[4 * i + j] = s;
-        }
-        C[4 * i + 3] = A[4 * i + 0] * p[0] + A[4 * i + 1] * p[1] + A[4 * i + 2] * p[2] + A[4 * i + 3];
-        C[12 + i] = 0.0;
-    }
-    C[15] = 1.0;
-}
+#define AH_DYN_BLOCK 16
 
 int ah_frames_md(const ah_dyn_model_t *m, const double xi[9], double T_W[64])
 {
-    ah_dyn_pose_t ps;
-    int st, k;
-    if (m == 0 || xi == 0 || T_W == 0) {
-        return AH_ERR_ARG;
-    }
-    st = ah_dyn_pose(m, xi, &ps); /* finiteness, unit quaternion, R_fix Rot_z(theta) per joint */
-    if (st != AH_OK) {
-        return st;                /* the only failure: T_W is untouched */
-    }
-    tf_set(ps.R, xi, T_W);        /* ^W T_B: R(q), r_W (eq 3.18) */
-    for (k = 0; k < AH_NUM_JOINTS; ++k) {
-        tf_mul_rp(T_W + 16 * k, ps.Rj + 9 * k, ps.pj + 3 * k, T_W + 16 * (k + 1));
-    }
-    tf_mul_rp(T_W + 16 * AH_NUM_JOINTS, m->hook_R, m->hook_p, T_W + 16 * (AH_NUM_JOINTS + 1));
+    double R[9], Rj[18];
+    int st;
+    if (m == 0 || xi == 0 || T_W == 0) return AH_ERR_ARG;
+    st = ah_dyn_pose(m, xi, R, Rj); /* finiteness, |q|, R_fix Rot_z(theta) per joint */
+    if (st != AH_OK) return st;     /* the only failure: T_W is untouched */
+    ah_lane_frames(m, R, Rj, xi, T_W);
     return AH_OK;
 }
 
-static int first_failure(int st, long row, int *first, long *bad_row)
+/* 0 when all n values are finite, else NaN */
+AH_LANE_FN double nonfinite(const double *x, int n)
 {
-    if (st < 0 && *first == AH_OK) {
-        *first = st;
-        if (bad_row != 0) {
-            *bad_row = row;
-        }
-    }
-    return st;
+    double s = 0.0;
+    int i;
+    AH_UNROLL
+    for (i = 0; i < n; ++i) s += x[i] - x[i];
+    return s;
 }
 
-/* out row k = fn(xi row k, a row k, b row k): ah_aba_md, ah_rnea_md */
-static int loop3(ah_dyn3_md_fn fn, const ah_dyn_model_t *m, long n, const double *xi, const double *a, const double *b,
-                 double *out, long *bad_row)
+/* a row's poses; returns 0 when xi was in range for them, else NaN */
+AH_LANE_FN double lane_pose(const ah_dyn_model_t *m, const double xi[9], double R[9], double Rj[18])
 {
+    double c[2], s[2], q2;
+    ah_lane_sincos(xi[7], &c[0], &s[0]);
+    ah_lane_sincos(xi[8], &c[1], &s[1]);
+    q2 = ah_lane_pose(m, xi, c, s, R, Rj);
+    return (q2 >= AH_LANE_Q2_MIN && q2 <= DBL_MAX && fabs(xi[7]) <= AH_LANE_TRIG_MAX &&
+            fabs(xi[8]) <= AH_LANE_TRIG_MAX) ? 0.0 : NAN;
+}
+
+/* Rows k0 .. k0 + n - 1 (n <= AH_DYN_BLOCK) of an (N, w) array into the columns of a
+ * block, s[j * AH_DYN_BLOCK + l]: the kernels' loops then read each input as one
+ * contiguous vector. The lanes past n repeat the first row (a full block is computed,
+ * so the loop has a fixed count; those lanes are never copied out). */
+AH_LANE_FN void to_lanes(const double *rows, int w, int n, double *s)
+{
+    int l, j;
+    for (l = 0; l < AH_DYN_BLOCK; ++l) {
+        const double *r = rows + w * (l < n ? l : 0);
+        AH_UNROLL
+        for (j = 0; j < w; ++j) s[j * AH_DYN_BLOCK + l] = r[j];
+    }
+}
+
+AH_LANE_FN void lane_in(const double *s, int w, int l, double *x)
+{
+    int j;
+    AH_UNROLL
+    for (j = 0; j < w; ++j) x[j] = s[j * AH_DYN_BLOCK + l];
+}
+
+AH_LANE_FN void lane_out(const double *o, int w, int l, double *s)
+{
+    int j;
+    AH_UNROLL
+    for (j = 0; j < w; ++j) s[j * AH_DYN_BLOCK + l] = o[j];
+}
+
+AH_DYN_CLONES static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
+                                    const double *u, double *restrict out, double *restrict flag)
+{
+    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
+    double xs[AH_NQ * AH_DYN_BLOCK], vs[AH_NV * AH_DYN_BLOCK], ws[AH_NV * AH_DYN_BLOCK];
+    int l;
+    to_lanes(xi, AH_NQ, n, xs);
+    to_lanes(nu, AH_NV, n, vs);
+    to_lanes(u, AH_NV, n, ws);
+    for (l = 0; l < AH_DYN_BLOCK; ++l) {
+        double x[AH_NQ], v[AH_NV], w[AH_NV], o[AH_NV], R[9], Rj[18], ok, piv;
+        lane_in(xs, AH_NQ, l, x);
+        lane_in(vs, AH_NV, l, v);
+        lane_in(ws, AH_NV, l, w);
+        ok = lane_pose(m, x, R, Rj);
+        piv = ah_lane_aba(m, R, Rj, v, w, o);
+        flag[l] = ok + (piv > 0.0 ? 0.0 : NAN) + nonfinite(x, AH_NQ) + nonfinite(v, AH_NV) + nonfinite(w, AH_NV) +
+                  nonfinite(o, AH_NV);
+        lane_out(o, AH_NV, l, out);
+    }
+}
+
+AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
+                                     const double *nd, double *restrict out, double *restrict flag)
+{
+    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
+    double xs[AH_NQ * AH_DYN_BLOCK], vs[AH_NV * AH_DYN_BLOCK], ws[AH_NV * AH_DYN_BLOCK];
+    int l;
+    to_lanes(xi, AH_NQ, n, xs);
+    to_lanes(nu, AH_NV, n, vs);
+    to_lanes(nd, AH_NV, n, ws);
+    for (l = 0; l < AH_DYN_BLOCK; ++l) {
+        double x[AH_NQ], v[AH_NV], w[AH_NV], o[AH_NV], R[9], Rj[18], ok;
+        lane_in(xs, AH_NQ, l, x);
+        lane_in(vs, AH_NV, l, v);
+        lane_in(ws, AH_NV, l, w);
+        ok = lane_pose(m, x, R, Rj);
+        ah_lane_rnea(m, R, Rj, v, w, o);
+        flag[l] = ok + nonfinite(x, AH_NQ) + nonfinite(v, AH_NV) + nonfinite(w, AH_NV) + nonfinite(o, AH_NV);
+        lane_out(o, AH_NV, l, out);
+    }
+}
+
+AH_DYN_CLONES static void crba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,
+                                     const double *c, double *restrict out, double *restrict flag)
+{
+    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
+    double xs[AH_NQ * AH_DYN_BLOCK];
+    int l;
+    (void)b;
+    (void)c;
+    to_lanes(xi, AH_NQ, n, xs);
+    for (l = 0; l < AH_DYN_BLOCK; ++l) {
+        double x[AH_NQ], o[64], R[9], Rj[18], ok;
+        lane_in(xs, AH_NQ, l, x);
+        ok = lane_pose(m, x, R, Rj);
+        ah_lane_crba(m, R, Rj, o);
+        flag[l] = ok + nonfinite(x, AH_NQ) + nonfinite(o, 64);
+        lane_out(o, 64, l, out);
+    }
+}
+
+AH_DYN_CLONES static void frames_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,
+                                       const double *c, double *restrict out, double *restrict flag)
+{
+    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
+    double xs[AH_NQ * AH_DYN_BLOCK];
+    int l;
+    (void)b;
+    (void)c;
+    to_lanes(xi, AH_NQ, n, xs);
+    for (l = 0; l < AH_DYN_BLOCK; ++l) {
+        double x[AH_NQ], o[64], R[9], Rj[18], ok;
+        lane_in(xs, AH_NQ, l, x);
+        ok = lane_pose(m, x, R, Rj);
+        ah_lane_frames(m, R, Rj, x, o);
+        flag[l] = ok + nonfinite(x, AH_NQ);
+        lane_out(o, 64, l, out);
+    }
+}
+
+typedef void (*block_fn)(const ah_dyn_model_t *m, int n, const double *a, const double *b, const double *c,
+                         double *out, double *flag);
+typedef int (*row_fn)(const ah_dyn_model_t *m, const double *a, const double *b, const double *c, double *out);
+
+static int crba_row(const ah_dyn_model_t *m, const double *a, const double *b, const double *c, double *out)
+{
+    (void)b;
+    (void)c;
+    return ah_mass_matrix_md(m, a, out);
+}
+
+static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b, const double *c, double *out)
+{
+    (void)b;
+    (void)c;
+    return ah_frames_md(m, a, out);
+}
+
+/* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
+ * absent): blocks through blk, unsound rows through the single call row */
+static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_model_t *m, long n, const double *a,
+               const double *b, const double *c, double *out, long *bad_row)
+{
+    double tmp[AH_DYN_BLOCK * 64], flag[AH_DYN_BLOCK];
     int first = AH_OK;
-    long k;
-    if (bad_row != 0) {
-        *bad_row = -1;
-    }
-    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || a == 0 || b == 0 || out == 0))) {
-        return AH_ERR_ARG;
-    }
-    for (k = 0; k < n; ++k) {
-        (void)first_failure(fn(m, xi + AH_NQ * k, a + AH_NV * k, b + AH_NV * k, out + AH_NV * k), k, &first,
-                            bad_row);
+    long k0;
+    if (bad_row != 0) *bad_row = -1;
+    if (m == 0 || n < 0 || (n > 0 && (a == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
+    for (k0 = 0; k0 < n; k0 += AH_DYN_BLOCK) {
+        int nb = n - k0 < AH_DYN_BLOCK ? (int)(n - k0) : AH_DYN_BLOCK, l;
+        const double *bk = nin == 3 ? b + AH_NV * k0 : 0, *ck = nin == 3 ? c + AH_NV * k0 : 0;
+        blk(m, nb, a + AH_NQ * k0, bk, ck, tmp, flag);
+        for (l = 0; l < nb; ++l) {
+            long k = k0 + l;
+            double *dst = out + out_len * k;
+            if (flag[l] == 0.0) {
+                long j;
+                for (j = 0; j < out_len; ++j) dst[j] = tmp[j * AH_DYN_BLOCK + l];
+                continue;
+            }
+            {
+                int st = row(m, a + AH_NQ * k, bk ? bk + AH_NV * l : 0, ck ? ck + AH_NV * l : 0, dst);
+                if (st < 0 && first == AH_OK) {
+                    first = st;
+                    if (bad_row != 0) *bad_row = k;
+                }
+            }
+        }
     }
     return first;
 }
@@ -87,41 +227,21 @@ static int loop3(ah_dyn3_md_fn fn, const ah_dyn_model_t *m, long n, const double
 int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
                  double *nu_dot, long *bad_row)
 {
-    return loop3(ah_aba_md, m, n, xi, nu, u_B, nu_dot, bad_row);
+    return run(aba_block, ah_aba_md, 3, AH_NV, m, n, xi, nu, u_B, nu_dot, bad_row);
 }
 
 int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *nu_dot,
                   double *u_B, long *bad_row)
 {
-    return loop3(ah_rnea_md, m, n, xi, nu, nu_dot, u_B, bad_row);
-}
-
-typedef int (*dyn1_md_fn)(const ah_dyn_model_t *m, const double xi[9], double out[64]);
-
-/* out row k (out_len values) = fn(xi row k): ah_mass_matrix_md, ah_frames_md */
-static int loop1(dyn1_md_fn fn, const ah_dyn_model_t *m, long n, const double *xi, double *out, long out_len,
-                 long *bad_row)
-{
-    int first = AH_OK;
-    long k;
-    if (bad_row != 0) {
-        *bad_row = -1;
-    }
-    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || out == 0))) {
-        return AH_ERR_ARG;
-    }
-    for (k = 0; k < n; ++k) {
-        (void)first_failure(fn(m, xi + AH_NQ * k, out + out_len * k), k, &first, bad_row);
-    }
-    return first;
+    return run(rnea_block, ah_rnea_md, 3, AH_NV, m, n, xi, nu, nu_dot, u_B, bad_row);
 }
 
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
 {
-    return loop1(ah_mass_matrix_md, m, n, xi, M, AH_NV * AH_NV, bad_row);
+    return run(crba_block, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
 }
 
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
 {
-    return loop1(ah_frames_md, m, n, xi, T_W, 64, bad_row);
+    return run(frames_block, frames_row, 1, 64, m, n, xi, 0, 0, T_W, bad_row);
 }
