@@ -30,8 +30,15 @@ def states(n: int, seed: int):
     return xi, nu, u
 
 
-def close(a, b):
-    return np.allclose(a, b, rtol=0, atol=1e-12)
+def close(a, b, rtol: float = 1e-12) -> bool:
+    """Row for row, |a - b| <= rtol * max(1, max |b| of the row): the batch runs the single
+    call's kernel vectorised with FMA, so it may differ by rounding (a few ulps)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        return False
+    a2, b2 = a.reshape(len(b), -1), b.reshape(len(b), -1)
+    scale = np.maximum(1.0, np.abs(b2).max(axis=1, initial=0.0))
+    return bool(np.all(np.abs(a2 - b2) <= rtol * scale[:, None]))
 
 
 @pytest.mark.parametrize("seed", [11, 12])

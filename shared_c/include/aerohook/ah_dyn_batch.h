@@ -11,7 +11,9 @@
  *   ah_mass_matrix_batch  xi (n, 9)                           -> M (n, 8, 8)
  *   ah_frames_batch       xi (n, 9)                           -> T_W (n, 4, 4, 4)
  *
- * Each row is exactly the corresponding *_md call (ah_dynamics.h). A row that fails
+ * Each row is the corresponding *_md call (ah_dynamics.h): the same kernel, vectorised
+ * across rows where the host allows (AVX2 + FMA on x86-64), so a row may differ from
+ * the single call by rounding (a few ulps), never more. A row that fails
  * (non-finite input, zero quaternion) leaves its output row untouched and the rest
  * are still computed; the return value is AH_OK, or the status of the first failing
  * row with its index in *bad_row (when bad_row is not NULL; -1 when all succeeded). */
@@ -33,6 +35,17 @@ int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const doubl
                   double *u_B, long *bad_row);
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row);
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row);
+
+/* The batches' scalar reference: n single calls of fn (one of the AH_DYN_ROWS_*) in
+ * one C loop, with the same arguments and failure rules as the batch of fn (b and c
+ * unused by CRBA and frames). For tests and for benchmarks that need a single call's
+ * C time without the binding's. */
+#define AH_DYN_ROWS_ABA 0
+#define AH_DYN_ROWS_RNEA 1
+#define AH_DYN_ROWS_CRBA 2
+#define AH_DYN_ROWS_FRAMES 3
+int ah_dyn_rows(int fn, const ah_dyn_model_t *m, long n, const double *xi, const double *b, const double *c,
+                double *out, long *bad_row);
 
 #ifdef __cplusplus
 }

@@ -9,15 +9,15 @@
  *     the pivots positive;
  *  2. sound rows are copied out; any other row is handed to the single call, which
  *     returns its exact status, writes nothing on failure and takes libm's sine for
- *     a huge angle. So every row is exactly what the single call gives.
- * On x86-64 Linux with GCC the loops are compiled twice (target_clones: AVX2 and the
- * portable default, chosen once at load time by the CPU) and at -O3 (complete
- * unrolling of the small loops lets the vectoriser see one straight-line body). No
- * FMA contraction (ISO C mode): both versions round alike. Elsewhere (the
+ *     a huge angle.
+ * On x86-64 Linux with GCC the loops are compiled twice (target_clones: x86-64-v3,
+ * i.e. AVX2 and FMA, and the portable default, chosen once at load time by the CPU)
+ * at -O3 with FMA contraction: a row differs from the single call (plain -O2 code)
+ * by rounding only, a few ulps. Elsewhere (the
  * Cortex-M7) they are plain scalar loops. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#pragma GCC optimize("O3")
-#define AH_DYN_CLONES __attribute__((target_clones("avx2", "default")))
+#pragma GCC optimize("O3", "fp-contract=fast")
+#define AH_DYN_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define AH_DYN_CLONES
 #endif
@@ -172,6 +172,24 @@ AH_DYN_CLONES static void frames_block(const ah_dyn_model_t *mp, int n, const do
     }
 }
 
+/* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],
+ * in 4 x 4 tiles (w is a multiple of 4) that the vectoriser turns into loads,
+ * shuffles and stores */
+AH_DYN_CLONES static void from_lanes(const double *restrict s, int w, int n, double *restrict rows)
+{
+    int j0, l0, l, j;
+    for (l0 = 0; l0 + 4 <= n; l0 += 4)
+        for (j0 = 0; j0 < w; j0 += 4) {
+            AH_UNROLL
+            for (l = 0; l < 4; ++l) {
+                AH_UNROLL
+                for (j = 0; j < 4; ++j) rows[w * (l0 + l) + j0 + j] = s[(j0 + j) * AH_DYN_BLOCK + l0 + l];
+            }
+        }
+    for (l = l0; l < n; ++l)
+        for (j = 0; j < w; ++j) rows[w * l + j] = s[j * AH_DYN_BLOCK + l];
+}
+
 typedef void (*block_fn)(const ah_dyn_model_t *m, int n, const double *a, const double *b, const double *c,
                          double *out, double *flag);
 typedef int (*row_fn)(const ah_dyn_model_t *m, const double *a, const double *b, const double *c, double *out);
@@ -204,11 +222,16 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
         int nb = n - k0 < AH_DYN_BLOCK ? (int)(n - k0) : AH_DYN_BLOCK, l;
         const double *bk = nin == 3 ? b + AH_NV * k0 : 0, *ck = nin == 3 ? c + AH_NV * k0 : 0;
         blk(m, nb, a + AH_NQ * k0, bk, ck, tmp, flag);
+        for (l = 0; l < nb && flag[l] == 0.0; ++l) {
+        }
+        if (l == nb) { /* the common case: every row sound */
+            from_lanes(tmp, (int)out_len, nb, out + out_len * k0);
+            continue;
+        }
         for (l = 0; l < nb; ++l) {
-            long k = k0 + l;
+            long k = k0 + l, j;
             double *dst = out + out_len * k;
             if (flag[l] == 0.0) {
-                long j;
                 for (j = 0; j < out_len; ++j) dst[j] = tmp[j * AH_DYN_BLOCK + l];
                 continue;
             }
@@ -244,4 +267,26 @@ int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, doub
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
 {
     return run(frames_block, frames_row, 1, 64, m, n, xi, 0, 0, T_W, bad_row);
+}
+
+int ah_dyn_rows(int fn, const ah_dyn_model_t *m, long n, const double *xi, const double *b, const double *c,
+                double *out, long *bad_row)
+{
+    static const row_fn rows[4] = {ah_aba_md, ah_rnea_md, crba_row, frames_row};
+    static const long out_len[4] = {AH_NV, AH_NV, AH_NV * AH_NV, 64};
+    int first = AH_OK, nin;
+    long k;
+    if (bad_row != 0) *bad_row = -1;
+    if (fn < AH_DYN_ROWS_ABA || fn > AH_DYN_ROWS_FRAMES) return AH_ERR_ARG;
+    nin = fn <= AH_DYN_ROWS_RNEA ? 3 : 1;
+    if (m == 0 || n < 0 || (n > 0 && (xi == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
+    for (k = 0; k < n; ++k) {
+        int st = rows[fn](m, xi + AH_NQ * k, nin == 3 ? b + AH_NV * k : 0, nin == 3 ? c + AH_NV * k : 0,
+                          out + out_len[fn] * k);
+        if (st < 0 && first == AH_OK) {
+            first = st;
+            if (bad_row != 0) *bad_row = k;
+        }
+    }
+    return first;
 }

@@ -1,7 +1,9 @@
 /* test_dyn_batch.c — ah_frames_md against ah_kinematics' T_W (an independent chain:
  * it multiplies the DH transforms of the vehicle itself), the batch loops row for
- * row against the single *_md calls, a bad row reported and skipped, bad arguments
- * refused (ah_frames_batch too); host and Cortex-M7. */
+ * row against the single *_md calls (to rounding: the batch may be vectorised with
+ * FMA) and against ah_dyn_rows over several blocks with rows the vector loop hands
+ * back (a huge angle, a zero quaternion, a NaN), a bad row reported and skipped, bad
+ * arguments refused (ah_frames_batch too); host and Cortex-M7. */
 #include "ah_test.h"
 #include "ah_test_vehicle.h"
 
@@ -9,6 +11,53 @@
 #include "aerohook/ah_kinematics.h"
 
 #define NB 6
+#define NR 37 /* two full blocks of 16 and a partial one */
+
+/* |a - b| <= rtol * max(1, max |b|) over n values */
+static int near_rel(const double *a, const double *b, int n, double rtol)
+{
+    double scale = 1.0, worst = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        scale = fabs(b[i]) > scale ? fabs(b[i]) : scale;
+        worst = fabs(a[i] - b[i]) > worst ? fabs(a[i] - b[i]) : worst;
+    }
+    return worst <= rtol * scale;
+}
+
+/* NR rows over several blocks: the batch against n single calls (ah_dyn_rows) */
+static void batch_vs_rows(const ah_dyn_model_t *m)
+{
+    static double xi[9 * NR], nu[8 * NR], u[8 * NR], a[64 * NR], b[64 * NR];
+    long bad_a, bad_b;
+    int k, i, f;
+    for (k = 0; k < NR; ++k) {
+        for (i = 0; i < 9; ++i) xi[9 * k + i] = sin(1.3 * k + 0.7 * i) * (i >= 7 ? 4.0 : 1.0);
+        for (i = 0; i < 8; ++i) {
+            nu[8 * k + i] = cos(0.9 * k + 1.1 * i) * 3.0;
+            u[8 * k + i] = sin(0.4 * k - 0.3 * i) * 2.0 + (i == 2 ? 15.0 : 0.0);
+        }
+    }
+    xi[9 * 5 + 8] = 3.0e5;                                            /* libm's sine: the single call */
+    xi[9 * 20 + 3] = xi[9 * 20 + 4] = xi[9 * 20 + 5] = xi[9 * 20 + 6] = 0.0; /* singular */
+    nu[8 * 33 + 2] = NAN;                                             /* refused (ABA, RNEA) */
+    for (f = AH_DYN_ROWS_ABA; f <= AH_DYN_ROWS_FRAMES; ++f) {
+        int w = f <= AH_DYN_ROWS_RNEA ? 8 : 64, st_a, st_b;
+        for (k = 0; k < 64 * NR; ++k) a[k] = b[k] = 42.0;
+        st_b = ah_dyn_rows(f, m, NR, xi, nu, u, b, &bad_b);
+        if (f == AH_DYN_ROWS_ABA) st_a = ah_aba_batch(m, NR, xi, nu, u, a, &bad_a);
+        else if (f == AH_DYN_ROWS_RNEA) st_a = ah_rnea_batch(m, NR, xi, nu, u, a, &bad_a);
+        else if (f == AH_DYN_ROWS_CRBA) st_a = ah_mass_matrix_batch(m, NR, xi, a, &bad_a);
+        else st_a = ah_frames_batch(m, NR, xi, a, &bad_a);
+        AH_CHECK(st_a == AH_ERR_SINGULAR && st_b == st_a && bad_a == 20 && bad_b == 20);
+        for (k = 0; k < NR; ++k) AH_CHECK(near_rel(a + w * k, b + w * k, w, 1e-12));
+        AH_CHECK_NEAR(a[w * 20], 42.0, 0.0);                          /* untouched */
+        AH_CHECK(a[w * 5] != 42.0);                                   /* computed by the single call */
+        if (f <= AH_DYN_ROWS_RNEA) AH_CHECK_NEAR(a[w * 33], 42.0, 0.0); /* the NaN row: untouched */
+    }
+    AH_CHECK(ah_dyn_rows(4, m, NR, xi, nu, u, a, &bad_a) == AH_ERR_ARG && bad_a == -1);
+    AH_CHECK(ah_dyn_rows(AH_DYN_ROWS_ABA, m, NR, xi, 0, u, a, 0) == AH_ERR_ARG);
+}
 
 static void states(double *xi, double *nu, double *u)
 {
@@ -58,12 +107,12 @@ void ah_suite_dyn_batch(void)
     AH_CHECK(ah_frames_batch(&m, NB, xi, TB, &bad) == AH_OK && bad == -1);
     for (k = 0; k < NB; ++k) {
         AH_CHECK(ah_frames_md(&m, xi + 9 * k, T) == AH_OK);
-        AH_CHECK_ARRAY_NEAR(TB + 64 * k, T, 64, 0.0);
+        AH_CHECK(near_rel(TB + 64 * k, T, 64, 1e-13));
         AH_CHECK(ah_aba_md(&m, xi + 9 * k, nu + 8 * k, u + 8 * k, one) == AH_OK);
-        AH_CHECK_ARRAY_NEAR(out + 8 * k, one, 8, 0.0);
+        AH_CHECK(near_rel(out + 8 * k, one, 8, 1e-13));
         AH_CHECK_ARRAY_NEAR(back + 8 * k, u + 8 * k, 8, 1e-9); /* RNEA(ABA(u)) = u */
         AH_CHECK(ah_mass_matrix_md(&m, xi + 9 * k, M1) == AH_OK);
-        AH_CHECK_ARRAY_NEAR(M + 64 * k, M1, 64, 0.0);
+        AH_CHECK(near_rel(M + 64 * k, M1, 64, 1e-13));
     }
 
     /* row 3 non-finite: its output untouched, the others computed, the row named */
@@ -72,17 +121,18 @@ void ah_suite_dyn_batch(void)
     AH_CHECK(ah_aba_batch(&m, NB, xi, nu, u, out, &bad) == AH_ERR_NONFINITE && bad == 3);
     AH_CHECK_NEAR(out[8 * 3], 42.0, 0.0);
     AH_CHECK(ah_aba_md(&m, xi + 9 * 4, nu + 8 * 4, u + 8 * 4, one) == AH_OK);
-    AH_CHECK_ARRAY_NEAR(out + 8 * 4, one, 8, 0.0);
+    AH_CHECK(near_rel(out + 8 * 4, one, 8, 1e-13));
     AH_CHECK(ah_frames_md(&m, xi + 9 * 3, T) == AH_ERR_NONFINITE);
     for (k = 0; k < 64 * NB; ++k) TB[k] = 42.0;
     AH_CHECK(ah_frames_batch(&m, NB, xi, TB, &bad) == AH_ERR_NONFINITE && bad == 3);
     AH_CHECK_NEAR(TB[64 * 3 + 5], 42.0, 0.0);
     AH_CHECK(ah_frames_md(&m, xi + 9 * 5, T) == AH_OK);
-    AH_CHECK_ARRAY_NEAR(TB + 64 * 5, T, 64, 0.0);
+    AH_CHECK(near_rel(TB + 64 * 5, T, 64, 1e-13));
 
     AH_CHECK(ah_aba_batch(&m, -1, xi, nu, u, out, &bad) == AH_ERR_ARG);
     AH_CHECK(ah_rnea_batch(0, NB, xi, nu, u, out, 0) == AH_ERR_ARG);
     AH_CHECK(ah_mass_matrix_batch(&m, 0, 0, 0, &bad) == AH_OK && bad == -1);
     AH_CHECK(ah_frames_md(&m, 0, T) == AH_ERR_ARG);
     AH_CHECK(ah_frames_batch(&m, NB, xi, 0, &bad) == AH_ERR_ARG && bad == -1);
+    batch_vs_rows(&m);
 }
