@@ -122,14 +122,20 @@ def test_out_fills_the_given_array(prm):
         D.frames(prm, xi[0], bogus=1)
 
 
+def same(a, b) -> bool:
+    """Equal to rounding: the batch runs the single call's kernel vectorised (with FMA)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and float(np.max(np.abs(a - b))) <= 1e-12 * max(1.0, float(np.max(np.abs(b))))
+
+
 def test_batch_equals_single_calls_and_names_a_bad_row(prm):
     xi, nu, u = states(50, seed=3)
     a = D.aba_batch(prm, xi, nu, u)
     assert a.shape == (50, 8)
-    assert np.array_equal(a, np.array([D.aba(prm, xi[k], nu[k], u[k]) for k in range(50)]))
-    assert np.array_equal(D.rnea_batch(prm, xi, nu, a), np.array([D.rnea(prm, xi[k], nu[k], a[k]) for k in range(50)]))
+    assert same(a, np.array([D.aba(prm, xi[k], nu[k], u[k]) for k in range(50)]))
+    assert same(D.rnea_batch(prm, xi, nu, a), np.array([D.rnea(prm, xi[k], nu[k], a[k]) for k in range(50)]))
     m = D.mass_matrix_batch(prm, xi)
-    assert m.shape == (50, 8, 8) and np.array_equal(m[17], D.mass_matrix(prm, xi[17]))
+    assert m.shape == (50, 8, 8) and same(m[17], D.mass_matrix(prm, xi[17]))
     assert D.aba_batch(prm, xi[:0], nu[:0], u[:0]).shape == (0, 8)
     xi[31, 2] = np.inf
     with pytest.raises(CoreError, match="row 31"):

@@ -151,3 +151,60 @@ def test_frames_batch_matches_pinocchio_frames_forward_kinematics(prm):
         for f in range(3):   # {B}, {L1}, {L2}: Pinocchio joints 1..3
             assert np.allclose(T[k, f], data.oMi[f + 1].homogeneous, rtol=0, atol=1e-12)
         assert np.allclose(T[k, 3], data.oMf[hook].homogeneous, rtol=0, atol=1e-12)
+
+
+def _pin_states(rng: np.random.Generator, n: int):
+    """Any attitude (quaternions not unit), joint angles far past the limits (some past
+    the vector sine's range, which the single call then computes), gentle to violent rates."""
+    xi = np.zeros((n, 9))
+    xi[:, :3] = rng.uniform(-20, 20, (n, 3))
+    xi[:, 3:7] = rng.normal(0, 1, (n, 4)) * rng.uniform(0.5, 2.0, (n, 1))
+    xi[:, 7:9] = rng.uniform(-2 * np.pi, 2 * np.pi, (n, 2))
+    xi[::17, 8] = rng.uniform(2e5, 3e5, xi[::17, 8].shape)
+    xi[::13, 7] = np.round(rng.uniform(-1e4, 1e4, xi[::13, 7].shape)) * np.pi / 2  # near multiples of pi/2
+    scale = 10.0 ** rng.uniform(-1, 1, (n, 1))
+    nu = rng.normal(0, 1, (n, 8)) * scale * [5, 5, 5, 10, 10, 10, 20, 20]
+    u = rng.normal(0, 1, (n, 8)) * [5, 5, 0, 0.5, 0.5, 0.5, 0.5, 0.5] + [0, 0, 30, 0, 0, 0, 0, 0]
+    return xi, nu, u
+
+
+def _rel(got: np.ndarray, want: np.ndarray) -> float:
+    """Largest error relative to the reference's size per block (a_W, omega_dot, theta_ddot
+    differ by orders of magnitude), with a floor of 1."""
+    return max(np.linalg.norm(got[s] - want[s]) / max(np.linalg.norm(want[s]), 1.0)
+               for s in (slice(0, 3), slice(3, 6), slice(6, 8)))
+
+
+def test_batches_match_pinocchio_to_1e_12_for_random_vehicles():
+    pin = pytest.importorskip("pinocchio")
+    import copy
+
+    from helpers import pin_model
+
+    rng = np.random.default_rng(21)
+    base = params.default().to_dict()
+    for trial in range(3):
+        d = copy.deepcopy(base)
+        if trial:   # off-centre CoMs, other masses and DH rows than the default's zeros
+            for b in d["bodies"]:
+                b["mass"] *= rng.uniform(0.5, 2.0)
+                b["com"] = list(np.asarray(b["com"]) + rng.normal(scale=0.03, size=3))
+            for row in d["dh"]:
+                row["a"] = float(rng.normal(scale=0.05))
+                row["theta_offset"] = float(rng.uniform(-np.pi, np.pi))
+        p = params.Params.from_dict(d)
+        model, data = pin_model.build(d)
+        hook = model.getFrameId("hook")
+        xi, nu, u = _pin_states(rng, 120)
+        acc, M, T = D.aba_batch(p, xi, nu, u), D.mass_matrix_batch(p, xi), D.frames_batch(p, xi)
+        nd = rng.normal(scale=20.0, size=(120, 8))
+        tau = D.rnea_batch(p, xi, nu, nd)
+        for k in range(120):
+            assert _rel(acc[k], pin_model.aba(model, data, xi[k], nu[k], u[k])) < 1e-12
+            assert _rel(tau[k], pin_model.rnea(model, data, xi[k], nu[k], nd[k])) < 1e-12
+            ref = pin_model.mass_matrix_nu(model, data, xi[k])
+            assert np.max(np.abs(M[k] - ref)) <= 1e-12 * np.max(np.abs(ref))
+            q, _v = pin_model.to_pin(xi[k], nu[k])
+            pin.framesForwardKinematics(model, data, q)
+            want = [data.oMi[f + 1].homogeneous for f in range(3)] + [data.oMf[hook].homogeneous]
+            assert np.max(np.abs(T[k] - np.array(want))) <= 1e-12 * max(1.0, np.max(np.abs(xi[k, :3])))
