@@ -29,16 +29,17 @@ frames):
                                                      placements read as 4x4 arrays (what a user
                                                      of Pinocchio pays to hold the same result)
 
-Binding overhead: ours is the single call minus the C time per state (the batch call
-over N = 1000 states, one crossing); Pinocchio's is the same call on an empty model
-(no joint: the algorithm does nothing, what is left is boost.python + eigenpy). The
-estimator has no Pinocchio counterpart; its step's overhead is measured on a sample
-that the C core refuses at once (dt <= 0) and compared with Pinocchio's empty-model
-aba, the same crossing with three arrays.
+Binding overhead: ours is the single call minus the C time of one single call (the
+scalar reference loop ``ah_dyn_rows`` over N = 1000 states, one crossing); Pinocchio's
+is the same call on an empty model (no joint: the algorithm does nothing, what is left
+is boost.python + eigenpy). The estimator has no Pinocchio counterpart; its step's
+overhead is measured on a sample that the C core refuses at once (dt <= 0) and
+compared with Pinocchio's empty-model aba, the same crossing with three arrays.
 
 Batch: N single calls over the rows of (N, k) arrays against one batch call, N = 1000
-and 10000. The ratio is bounded by (C time + call overhead) / C time: the figures
-show both.
+and 10000, on one core (the batch runs the single call's kernel vectorised across
+states). Per state, single = C single + call overhead and batch = C batch, so the
+ratio is (C single + overhead) / C batch: the figures show both C times.
 """
 from __future__ import annotations
 
@@ -125,6 +126,25 @@ def _states(xi: np.ndarray, nu: np.ndarray, ub: np.ndarray, n: int) -> tuple[np.
     return X, V, U
 
 
+_ROWS = {"aba": 0, "rnea": 1, "crba": 2, "fk": 3}   # AH_DYN_ROWS_* of ah_dyn_batch.h
+
+
+def _c_rows(D: Any, prm: Any, X: np.ndarray, V: np.ndarray, U: np.ndarray,
+            A: np.ndarray) -> dict[str, Callable[[], Any]]:
+    """The C time of N single calls without the binding: ah_dyn_rows over the rows, one
+    crossing (cffi, arguments converted once, outside the timed call)."""
+    from ..core.ffi import ffi, lib
+
+    model, n = D._model(prm), X.shape[0]
+    out = np.empty((n, 64))
+    keep = [ffi.from_buffer("double[]", a) for a in (X, V, U, A, out)]
+    px, pv, pu, pa, po = keep
+    bad = ffi.new("long *")
+    third = {"aba": pu, "rnea": pa, "crba": pu, "fk": pu}
+    return {name: (lambda w=w, c=third[name]: (keep, lib.ah_dyn_rows(w, model, n, px, pv, c, po, bad)))
+            for name, w in _ROWS.items()}
+
+
 def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 10000),
         clock: str = "cpu") -> dict[str, Any]:
     from .. import dynamics as D
@@ -182,12 +202,14 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
         ref = np.array([data.oMi[k].homogeneous for k in (1, 2, 3)] + [data.oMf[hook].homogeneous])
         same_model = float(np.max(np.abs(D.frames(prm, xi) - ref)))
 
-    # C time per state: one batch call over N = 1000 states, one crossing
+    # C time per state: one call over N = 1000 states, one crossing: the batch, and the
+    # scalar loop of single calls (ah_dyn_rows) that the per-call overhead is taken against
     n_c = 1000
     X, V, U = _states(xi, nu, ub, n_c)
     A = D.aba_batch(prm, X, V, U)
     c_batch = {"aba": lambda: D.aba_batch(prm, X, V, U), "rnea": lambda: D.rnea_batch(prm, X, V, A),
                "crba": lambda: D.mass_matrix_batch(prm, X), "fk": lambda: D.frames_batch(prm, X)}
+    c_single = _c_rows(D, prm, X, V, U, A)
 
     rows = []
     for name, fn in ours.items():
@@ -195,7 +217,8 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
         runs = [(fn, calls, 1)]
         idx: dict[str, int] = {}
         for key, extra in (("pin", theirs.get(name) and (theirs[name], calls, 1)),
-                           ("c", base in c_batch and (c_batch[base], 1, n_c)),
+                           ("c", base in c_single and (c_single[base], 1, n_c)),
+                           ("cb", base in c_batch and (c_batch[base], 1, n_c)),
                            ("empty", base in empty and (empty[base], calls, 1))):
             if extra:
                 idx[key] = len(runs)
@@ -205,6 +228,8 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
         if "pin" in idx:
             tp = t[idx["pin"]]
             row.update(pinocchio_ns=_med(tp), ratio=_med([x / y for x, y in zip(t[0], tp)]))
+        if "cb" in idx:
+            row.update(c_batch_ns=_med(t[idx["cb"]]))
         if "c" in idx:
             tc = t[idx["c"]]
             ovh = [x - c for x, c in zip(t[0], tc)]
@@ -257,13 +282,17 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
             "est predict": (lambda: [est_s.predict(g, a, 0.002) for g, a in zip(rg, rac)],
                             lambda: est_b.predict_rows(G, Acc, 0.002)),
         }
+        c_single = _c_rows(D, prm, X, V, U, A)
         for name, (single, batch) in pairs.items():
             k_reps = max(3, reps // (8 if name == "est predict" else 4))
             s_ns, b_ns, ratio = _paired(single, batch, 1, k_reps, tick)
             assert b_ns is not None
-            batches.append({"function": name, "n": n, "single_ns_per_state": s_ns / n,
-                            "batch_ns_per_state": b_ns / n, "throughput_ratio": ratio,
-                            "overhead_ns_per_call": (s_ns - b_ns) / n})
+            entry = {"function": name, "n": n, "single_ns_per_state": s_ns / n, "batch_ns_per_state": b_ns / n,
+                     "throughput_ratio": ratio, "overhead_ns_per_call": None, "c_single_ns_per_state": None}
+            if name in c_single:
+                c_ns, _, _ = _paired(c_single[name], None, 1, k_reps, tick)
+                entry.update(c_single_ns_per_state=c_ns / n, overhead_ns_per_call=(s_ns - c_ns) / n)
+            batches.append(entry)
     return {"rows": rows, "batch": batches, "pinocchio": version, "reps": reps, "calls": calls, "clock": clock,
             "same_model_max_abs": same_model, "load_avg": [load0, os.getloadavg()]}
 
@@ -279,25 +308,29 @@ def format_result(r: dict[str, Any]) -> str:
              f"at the start, {la1[0]:.2f} {la1[1]:.2f} {la1[2]:.2f} at the end"]
     if r["same_model_max_abs"] is not None:
         lines.append(f"same model: frames vs pinocchio oMi/oMf max |diff| = {r['same_model_max_abs']:.1e}")
-    lines += [f"{'function':12s} {'aerohook':>9s} {'pinocchio':>10s} {'ratio':>6s} {'C/state':>8s} "
-              f"{'overhead':>9s} {'pin ovh':>8s} {'ovh ratio':>9s}", "-" * 78]
+    lines += [f"{'function':12s} {'aerohook':>9s} {'pinocchio':>10s} {'ratio':>6s} {'C single':>9s} {'C batch':>8s} "
+              f"{'overhead':>9s} {'pin ovh':>8s} {'ovh ratio':>9s}", "-" * 87]
     for row in r["rows"]:
         lines.append(f"{row['function']:12s} {row['aerohook_ns']:9.0f} {_f(row['pinocchio_ns']):>10s} "
-                     f"{_f(row['ratio'], '.2f'):>6s} {_f(row.get('c_ns')):>8s} {_f(row.get('overhead_ns')):>9s} "
-                     f"{_f(row.get('pinocchio_overhead_ns')):>8s} {_f(row.get('overhead_ratio'), '.2f'):>9s}")
-    lines.append("ratio = aerohook / pinocchio per call (median of per-repeat ratios); C/state = batch time per "
-                 "state; overhead = call - C/state (est predict: a refused sample); pin ovh = the same pinocchio "
-                 "call on an empty model (est: empty-model aba)")
-    lines += ["", f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'batch ns':>9s} {'ratio':>6s} {'call ovh':>9s} "
-                  f"{'bound':>6s}", "-" * 64]
+                     f"{_f(row['ratio'], '.2f'):>6s} {_f(row.get('c_ns')):>9s} {_f(row.get('c_batch_ns')):>8s} "
+                     f"{_f(row.get('overhead_ns')):>9s} {_f(row.get('pinocchio_overhead_ns')):>8s} "
+                     f"{_f(row.get('overhead_ratio'), '.2f'):>9s}")
+    lines.append("ratio = aerohook / pinocchio per call, goal <= 1.0 (median of per-repeat ratios); C single = one "
+                 "single call's C time (a C loop of single calls); C batch = the batch's C time per state; overhead "
+                 "= call - C single (est predict: a refused sample); pin ovh = the same pinocchio call on an empty "
+                 "model (est: empty-model aba)")
+    lines += ["", f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'batch ns':>9s} {'ratio':>6s} {'C single':>9s} "
+                  f"{'call ovh':>9s} {'C x':>5s}", "-" * 72]
     for b in r["batch"]:
-        bound = b["single_ns_per_state"] / b["batch_ns_per_state"] if b["batch_ns_per_state"] > 0 else None
+        cx = (b["c_single_ns_per_state"] / b["batch_ns_per_state"]
+              if b["c_single_ns_per_state"] is not None and b["batch_ns_per_state"] > 0 else None)
         label = "est rows" if b["function"] == "est predict" else b["function"] + "_batch"
         lines.append(f"{label:12s} {b['n']:6d} {b['single_ns_per_state']:10.0f} "
-                     f"{b['batch_ns_per_state']:9.0f} {b['throughput_ratio']:6.1f} {b['overhead_ns_per_call']:9.0f} "
-                     f"{_f(bound, '.1f'):>6s}")
-    lines.append("ratio = N single calls / one batch call (median of per-repeat ratios); per state: single = C + call "
-                 "overhead, batch = C, so the ratio cannot exceed (C + overhead) / C (bound, from the medians); est rows = "
+                     f"{b['batch_ns_per_state']:9.0f} {b['throughput_ratio']:6.1f} "
+                     f"{_f(b['c_single_ns_per_state']):>9s} {_f(b['overhead_ns_per_call']):>9s} {_f(cx, '.1f'):>5s}")
+    lines.append("ratio = N single calls / one batch call on one core, goal >= 10 (median of per-repeat ratios); per "
+                 "state: single = C single + call ovh, batch = the vectorised kernel, so ratio = (C single + call ovh) "
+                 "/ batch; C x = C single / batch, what the kernel's vectorisation alone gives; est rows = "
                  "Estimator.predict_rows against N predict calls")
     return "\n".join(lines)
 
