@@ -91,85 +91,79 @@ AH_LANE_FN void lane_out(const double *o, int w, int l, double *s)
     for (j = 0; j < w; ++j) s[j * AH_DYN_BLOCK + l] = o[j];
 }
 
-AH_DYN_CLONES static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
-                                    const double *u, double *restrict out, double *restrict flag)
+/* One block of an (xi, nu, X) -> 8 kernel (ABA when aba, else RNEA), the kind a constant
+ * at each call so that it folds away */
+AH_LANE_FN void dyn3_block(int aba, const ah_dyn_model_t *m, int n, const double *xi, const double *nu,
+                           const double *w3, double *restrict out, double *restrict flag)
 {
-    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
     double xs[AH_NQ * AH_DYN_BLOCK], vs[AH_NV * AH_DYN_BLOCK], ws[AH_NV * AH_DYN_BLOCK];
     int l;
     to_lanes(xi, AH_NQ, n, xs);
     to_lanes(nu, AH_NV, n, vs);
-    to_lanes(u, AH_NV, n, ws);
+    to_lanes(w3, AH_NV, n, ws);
     for (l = 0; l < AH_DYN_BLOCK; ++l) {
-        double x[AH_NQ], v[AH_NV], w[AH_NV], o[AH_NV], R[9], Rj[18], ok, piv;
+        double x[AH_NQ], v[AH_NV], w[AH_NV], o[AH_NV], R[9], Rj[18], ok, piv = 1.0;
         lane_in(xs, AH_NQ, l, x);
         lane_in(vs, AH_NV, l, v);
         lane_in(ws, AH_NV, l, w);
         ok = lane_pose(m, x, R, Rj);
-        piv = ah_lane_aba(m, R, Rj, v, w, o);
+        if (aba) piv = ah_lane_aba(m, R, Rj, v, w, o);
+        else ah_lane_rnea(m, R, Rj, v, w, o);
         flag[l] = ok + (piv > 0.0 ? 0.0 : NAN) + nonfinite(x, AH_NQ) + nonfinite(v, AH_NV) + nonfinite(w, AH_NV) +
                   nonfinite(o, AH_NV);
         lane_out(o, AH_NV, l, out);
     }
 }
 
+/* One block of an xi -> 64 kernel (CRBA when crba, else the frames) */
+AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double *xi, double *restrict out,
+                         double *restrict flag)
+{
+    double xs[AH_NQ * AH_DYN_BLOCK];
+    int l;
+    to_lanes(xi, AH_NQ, n, xs);
+    for (l = 0; l < AH_DYN_BLOCK; ++l) {
+        double x[AH_NQ], o[64], R[9], Rj[18], ok;
+        lane_in(xs, AH_NQ, l, x);
+        ok = lane_pose(m, x, R, Rj);
+        if (crba) ah_lane_crba(m, R, Rj, o);
+        else ah_lane_frames(m, R, Rj, x, o);
+        flag[l] = ok + nonfinite(x, AH_NQ) + (crba ? nonfinite(o, 64) : 0.0);
+        lane_out(o, 64, l, out);
+    }
+}
+
+/* The block functions: the model copied locally first, so that no store in the loop can alias it */
+AH_DYN_CLONES static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
+                                    const double *u, double *restrict out, double *restrict flag)
+{
+    const ah_dyn_model_t m = *mp;
+    dyn3_block(1, &m, n, xi, nu, u, out, flag);
+}
+
 AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
                                      const double *nd, double *restrict out, double *restrict flag)
 {
-    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
-    double xs[AH_NQ * AH_DYN_BLOCK], vs[AH_NV * AH_DYN_BLOCK], ws[AH_NV * AH_DYN_BLOCK];
-    int l;
-    to_lanes(xi, AH_NQ, n, xs);
-    to_lanes(nu, AH_NV, n, vs);
-    to_lanes(nd, AH_NV, n, ws);
-    for (l = 0; l < AH_DYN_BLOCK; ++l) {
-        double x[AH_NQ], v[AH_NV], w[AH_NV], o[AH_NV], R[9], Rj[18], ok;
-        lane_in(xs, AH_NQ, l, x);
-        lane_in(vs, AH_NV, l, v);
-        lane_in(ws, AH_NV, l, w);
-        ok = lane_pose(m, x, R, Rj);
-        ah_lane_rnea(m, R, Rj, v, w, o);
-        flag[l] = ok + nonfinite(x, AH_NQ) + nonfinite(v, AH_NV) + nonfinite(w, AH_NV) + nonfinite(o, AH_NV);
-        lane_out(o, AH_NV, l, out);
-    }
+    const ah_dyn_model_t m = *mp;
+    dyn3_block(0, &m, n, xi, nu, nd, out, flag);
 }
 
 AH_DYN_CLONES static void crba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,
                                      const double *c, double *restrict out, double *restrict flag)
 {
-    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
-    double xs[AH_NQ * AH_DYN_BLOCK];
-    int l;
+    const ah_dyn_model_t m = *mp;
     (void)b;
     (void)c;
-    to_lanes(xi, AH_NQ, n, xs);
-    for (l = 0; l < AH_DYN_BLOCK; ++l) {
-        double x[AH_NQ], o[64], R[9], Rj[18], ok;
-        lane_in(xs, AH_NQ, l, x);
-        ok = lane_pose(m, x, R, Rj);
-        ah_lane_crba(m, R, Rj, o);
-        flag[l] = ok + nonfinite(x, AH_NQ) + nonfinite(o, 64);
-        lane_out(o, 64, l, out);
-    }
+    xi_block(1, &m, n, xi, out, flag);
 }
 
 AH_DYN_CLONES static void frames_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,
                                        const double *c, double *restrict out, double *restrict flag)
 {
-    const ah_dyn_model_t mm = *mp, *m = &mm; /* a local copy: no store in the loop can alias it */
-    double xs[AH_NQ * AH_DYN_BLOCK];
-    int l;
+    const ah_dyn_model_t m = *mp;
     (void)b;
     (void)c;
-    to_lanes(xi, AH_NQ, n, xs);
-    for (l = 0; l < AH_DYN_BLOCK; ++l) {
-        double x[AH_NQ], o[64], R[9], Rj[18], ok;
-        lane_in(xs, AH_NQ, l, x);
-        ok = lane_pose(m, x, R, Rj);
-        ah_lane_frames(m, R, Rj, x, o);
-        flag[l] = ok + nonfinite(x, AH_NQ);
-        lane_out(o, 64, l, out);
-    }
+    xi_block(0, &m, n, xi, out, flag);
 }
 
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],

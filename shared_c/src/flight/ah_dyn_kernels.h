@@ -218,13 +218,40 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     return piv;
 }
 
+/* RNEA's outward step over a joint: v = X vp + S qd, a = X ap + v x S qd + S qdd */
+AH_LANE_FN void ah_lane_rnea_joint(const double R[9], const double p[3], const double vp[6], const double ap[6],
+                                   double qd, double qdd, double v[6], double a[6])
+{
+    double c[6];
+    int i;
+    ah_lane_motion_in(R, p, vp, v);
+    v[5] += qd;
+    ah_lane_motion_in(R, p, ap, a);
+    ah_lane_cj(v, qd, c);
+    AH_UNROLL
+    for (i = 0; i < 6; ++i) a[i] += c[i];
+    a[5] += qdd;
+}
+
+/* the net force on body k: f = I a + v x* I v */
+AH_LANE_FN void ah_lane_rnea_force(const ah_dyn_model_t *m, int k, const double v[6], const double a[6], double f[6])
+{
+    double Iv[6], t[6];
+    int i;
+    ah_lane_rigid_apply(m->mass[k], m->mcom + 3 * k, m->inertia_o + 9 * k, a, f);
+    ah_lane_rigid_apply(m->mass[k], m->mcom + 3 * k, m->inertia_o + 9 * k, v, Iv);
+    ah_lane_cross_force(v, Iv, t);
+    AH_UNROLL
+    for (i = 0; i < 6; ++i) f[i] += t[i];
+}
+
 /* Inverse dynamics, recursive Newton-Euler (RBDA ch. 5, Table 5.1, with a moving base):
  * the u_B = [f_t; tau_t; tau_J] that produces nu_dot. */
 AH_LANE_FN void ah_lane_rnea(const ah_dyn_model_t *m, const double R[9], const double Rj[18], const double nu[8],
                                 const double nd[8], double out[8])
 {
     const double *R1 = Rj, *R2 = Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
-    double v0[6], v1[6], v2[6], a0[6], a1[6], a2[6], f0[6], f1[6], f2[6], Iv[6], t6[6], t3[3], wxv[3];
+    double v0[6], v1[6], v2[6], a0[6], a1[6], a2[6], f0[6], f1[6], f2[6], t6[6], t3[3], wxv[3];
     int i;
     /* entry: v_B = R^T v_W; v_B_dot = R^T a_W - omega x v_B, minus gravity [R^T g_W; 0] */
     ah_lane_tmulv(R, nu, v0);
@@ -239,37 +266,12 @@ AH_LANE_FN void ah_lane_rnea(const ah_dyn_model_t *m, const double R[9], const d
     a0[3] = nd[3];
     a0[4] = nd[4];
     a0[5] = nd[5];
-    /* outward: v = X v + S qd, a = X a + v x S qd + S qdd */
-    ah_lane_motion_in(R1, p1, v0, v1);
-    v1[5] += nu[6];
-    ah_lane_motion_in(R1, p1, a0, a1);
-    ah_lane_cj(v1, nu[6], t6);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) a1[i] += t6[i];
-    a1[5] += nd[6];
-    ah_lane_motion_in(R2, p2, v1, v2);
-    v2[5] += nu[7];
-    ah_lane_motion_in(R2, p2, a1, a2);
-    ah_lane_cj(v2, nu[7], t6);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) a2[i] += t6[i];
-    a2[5] += nd[7];
-    /* body forces f = I a + v x* I v */
-    ah_lane_rigid_apply(m->mass[2], m->mcom + 6, m->inertia_o + 18, a2, f2);
-    ah_lane_rigid_apply(m->mass[2], m->mcom + 6, m->inertia_o + 18, v2, Iv);
-    ah_lane_cross_force(v2, Iv, t6);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) f2[i] += t6[i];
-    ah_lane_rigid_apply(m->mass[1], m->mcom + 3, m->inertia_o + 9, a1, f1);
-    ah_lane_rigid_apply(m->mass[1], m->mcom + 3, m->inertia_o + 9, v1, Iv);
-    ah_lane_cross_force(v1, Iv, t6);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) f1[i] += t6[i];
-    ah_lane_rigid_apply(m->mass[0], m->mcom, m->inertia_o, a0, f0);
-    ah_lane_rigid_apply(m->mass[0], m->mcom, m->inertia_o, v0, Iv);
-    ah_lane_cross_force(v0, Iv, t6);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) f0[i] += t6[i];
+    /* outward: v = X v + S qd, a = X a + v x S qd + S qdd; body forces f = I a + v x* I v */
+    ah_lane_rnea_joint(R1, p1, v0, a0, nu[6], nd[6], v1, a1);
+    ah_lane_rnea_joint(R2, p2, v1, a1, nu[7], nd[7], v2, a2);
+    ah_lane_rnea_force(m, 2, v2, a2, f2);
+    ah_lane_rnea_force(m, 1, v1, a1, f1);
+    ah_lane_rnea_force(m, 0, v0, a0, f0);
     /* inward: joint torques tau = S^T f, the parent receives X^T f */
     out[7] = f2[5];
     ah_lane_force_out(R2, p2, f2, t6);
