@@ -56,6 +56,20 @@ AH_LANE_FN void ah_lane_rigid_solve(const double h[3], double im, const double i
     x[2] = (b[2] + t[2]) * im;
 }
 
+/* (cm, ch, cI) = body k's rigid inertia plus a child's (cmc, chc, cIc) carried over
+ * the joint (R, p): a composite rigid inertia, RBDA ch. 6 */
+AH_LANE_FN void ah_lane_composite(const ah_dyn_model_t *m, int k, const double R[9], const double p[3], double cmc,
+                                  const double chc[3], const double cIc[9], double *cm, double ch[3], double cI[9])
+{
+    int i;
+    *cm = m->mass[k];
+    AH_UNROLL
+    for (i = 0; i < 3; ++i) ch[i] = m->mcom[3 * k + i];
+    AH_UNROLL
+    for (i = 0; i < 9; ++i) cI[i] = m->inertia_o[9 * k + i];
+    ah_lane_rigid_out(R, p, cmc, chc, cIc, cm, ch, cI);
+}
+
 /* Forward dynamics, Featherstone's articulated-body algorithm (RBDA ch. 7, Table 7.1)
  * with the floating base of ch. 9, on this topology:
  * - pass 2 keeps each articulated inertia as a rigid inertia plus rank-1 terms:
@@ -113,12 +127,7 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     AH_UNROLL
     for (i = 0; i < 6; ++i) pA1[i] += t6[i];
     ah_lane_force_out(R2, p2, U2, W2);
-    cm1 = m->mass[1];
-    AH_UNROLL
-    for (i = 0; i < 3; ++i) ch1[i] = m->mcom[3 + i];
-    AH_UNROLL
-    for (i = 0; i < 9; ++i) cI1[i] = m->inertia_o[9 + i];
-    ah_lane_rigid_out(R2, p2, m->mass[2], h2, Io2, &cm1, ch1, cI1);
+    ah_lane_composite(m, 1, R2, p2, m->mass[2], h2, Io2, &cm1, ch1, cI1);
 
     /* body 1: I^A_1 = C_1 - W2 W2^T / D2 */
     ah_lane_rigid_e6(ch1, cI1, U1);
@@ -138,12 +147,7 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     for (i = 0; i < 6; ++i) pA0[i] += t6[i];
     ah_lane_force_out(R1, p1, W2, W);
     ah_lane_force_out(R1, p1, U1, V);
-    cm0 = m->mass[0];
-    AH_UNROLL
-    for (i = 0; i < 3; ++i) ch0[i] = m->mcom[i];
-    AH_UNROLL
-    for (i = 0; i < 9; ++i) cI0[i] = m->inertia_o[i];
-    ah_lane_rigid_out(R1, p1, cm1, ch1, cI1, &cm0, ch0, cI0);
+    ah_lane_composite(m, 0, R1, p1, cm1, ch1, cI1, &cm0, ch0, cI0);
 
     /* base: (C0 - W W^T / D2 - V V^T / D1) a0 = -p^A_0 by the inversion lemma */
     im = 1.0 / cm0;
@@ -291,18 +295,8 @@ AH_LANE_FN void ah_lane_crba(const ah_dyn_model_t *m, const double R[9], const d
     double cm1, ch1[3], cI1[9], cm0, ch0[3], cI0[9], F1[6], F2[6], F2b[6], F1b[6], F2c[6];
     int i, j;
     /* composite inertias, rigid: C_2 = I_2, C_1 = I_1 + X^T C_2 X, C_0 = I_0 + X^T C_1 X */
-    cm1 = m->mass[1];
-    AH_UNROLL
-    for (i = 0; i < 3; ++i) ch1[i] = m->mcom[3 + i];
-    AH_UNROLL
-    for (i = 0; i < 9; ++i) cI1[i] = m->inertia_o[9 + i];
-    ah_lane_rigid_out(R2, p2, m->mass[2], m->mcom + 6, m->inertia_o + 18, &cm1, ch1, cI1);
-    cm0 = m->mass[0];
-    AH_UNROLL
-    for (i = 0; i < 3; ++i) ch0[i] = m->mcom[i];
-    AH_UNROLL
-    for (i = 0; i < 9; ++i) cI0[i] = m->inertia_o[i];
-    ah_lane_rigid_out(R1, p1, cm1, ch1, cI1, &cm0, ch0, cI0);
+    ah_lane_composite(m, 1, R2, p2, m->mass[2], m->mcom + 6, m->inertia_o + 18, &cm1, ch1, cI1);
+    ah_lane_composite(m, 0, R1, p1, cm1, ch1, cI1, &cm0, ch0, cI0);
     /* joint columns F = C_k S, carried inward: H_ij = S_i^T X^T ... F_j */
     ah_lane_rigid_e6(m->mcom + 6, m->inertia_o + 18, F2);
     ah_lane_rigid_e6(ch1, cI1, F1);
