@@ -3,6 +3,9 @@
 # - cffi_modules: aerohook.core._core, the shared_c core, built during `pip install .`.
 # - aerohook._fastcall: the buffer-protocol entry of aerohook.dynamics' per-call
 #   functions (it calls the C core through function pointers from aerohook.core._core).
+# - aerohook.vision._vis: the vision pipeline's per-frame numerics after ArUco's detection
+#   (edge fit, IPPE, pose choice, fused refinement, covariance, body pose), portable C99 in
+#   host/aerohook/vision/csrc (x86 and the Raspberry Pi's aarch64 alike).
 # - build_ext also builds the firmware host library (libah_fw.so, the firmware's C++
 #   with the sim HAL) and the declarations Python reads into the package
 #   (tools/build_fwlib.py), so an installed wheel needs no checkout. Not for an
@@ -15,6 +18,7 @@ from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
 HERE = pathlib.Path(__file__).resolve().parent
+VIS_SRC = "host/aerohook/vision/csrc"
 
 
 class build_ext_and_fwlib(build_ext):
@@ -42,5 +46,10 @@ class build_ext_and_fwlib(build_ext):
 
 setup(cffi_modules=["host/aerohook/core/_build_core.py:ffibuilder"],
       ext_modules=[Extension("aerohook._fastcall", ["host/aerohook/_fastcall.c"], include_dirs=[numpy.get_include()],
+                             extra_compile_args=["-O2", "-Wall", "-Wextra"]),
+                   Extension("aerohook.vision._vis",
+                             [f"{VIS_SRC}/{f}.c" for f in ("vis_module", "ah_vis_camera", "ah_vis_edges", "ah_vis_ippe",
+                                                                  "ah_vis_pose")],
+                             include_dirs=[numpy.get_include(), VIS_SRC], depends=[f"{VIS_SRC}/ah_vis.h"],
                              extra_compile_args=["-O2", "-Wall", "-Wextra"])],
       cmdclass={"build_ext": build_ext_and_fwlib})

@@ -3,9 +3,10 @@
 Detection: OpenCV's ``cv::aruco::ArucoDetector``, then sub-pixel corners made from the four
 outer edges (``edge_refine``: ArUco's ``CORNER_REFINE_SUBPIX``, ``cornerSubPix`` on each corner,
 pulls an L corner inwards, so the detector runs without it and only a marker whose edge fit
-fails gets ``cornerSubPix`` corners; with ``edge_refine=False`` ArUco's own step is used). Pose: ``cv::solvePnPGeneric``
-with ``SOLVEPNP_IPPE_SQUARE`` (Collins & Bartoli, "Infinitesimal Plane-based Pose
-Estimation", IJCV 2014), which returns BOTH poses of a square: a planar target seen from
+fails gets ``cornerSubPix`` corners; with ``edge_refine=False`` ArUco's own step is used). Pose: IPPE
+as ``cv::solvePnPGeneric`` with ``SOLVEPNP_IPPE_SQUARE`` computes it (Collins & Bartoli, "Infinitesimal
+Plane-based Pose Estimation", IJCV 2014; compiled here, csrc/ah_vis_ippe.c, all markers of a frame in
+one call: OpenCV's call costs about 60 us per marker straight after detectMarkers), which returns BOTH poses of a square: a planar target seen from
 far away or nearly frontally has two poses that reproject almost alike, mirror images
 about the line of sight; picking the first blindly is how the thesis's marker z axis
 flipped (ch. 6.5). Here:
@@ -29,7 +30,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from . import dictionaries, edge_refine
+from . import _vis, dictionaries, edge_refine
 from .camera_model import CameraModel
 
 
@@ -97,7 +98,15 @@ def detector_parameters(refine: bool = True):
 
 
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, SUBPIX_ITER, SUBPIX_EPS)
-_SQRT2 = math.sqrt(2.0)
+
+
+def _arrays(camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+    """(K, distortion) as the compiled pose code takes them; VisionError for a model it does not have."""
+    K, d = camera.k_array(), np.ascontiguousarray(camera.dist_array().ravel())
+    if d.size == 14 and (d[12] != 0.0 or d[13] != 0.0):
+        raise dictionaries.VisionError("the tilted-sensor distortion terms (tauX, tauY) are not supported "
+                                       "by the marker pose; calibrate with 4, 5, 8 or 12 coefficients")
+    return K, d
 
 
 class MarkerDetector:
@@ -121,9 +130,8 @@ class MarkerDetector:
         self.ambiguity_margin_px = ambiguity_margin_px
         self.prior_tol = math.radians(prior_tol_deg)
         self.harmless = math.radians(harmless_deg)
-        self._K, self._d = camera.k_array(), camera.dist_array()
+        self._K, self._d = _arrays(camera)
         self._bits = self.dictionary.markerSize
-        self._squares: dict[float, np.ndarray] = {}
         self.edge_refine = edge_refine and refine   # builds self.detector
 
     @property
@@ -142,8 +150,8 @@ class MarkerDetector:
         return self._K, self._d
 
     def set_camera(self, camera: CameraModel) -> None:
+        self._K, self._d = _arrays(camera)
         self.camera = camera
-        self._K, self._d = camera.k_array(), camera.dist_array()
 
     def detect_raw(self, gray: np.ndarray):
         """(corners, ids) of ``ArucoDetector.detectMarkers`` (contour corners when the edge fit follows)."""
@@ -154,43 +162,34 @@ class MarkerDetector:
               prior_tol: float | None = None) -> tuple[Marker, bool]:
         """The pose of one detected marker and whether it passes the reprojection check; ``prior_tol``
         [rad] how far the prior may be off (default: the detector's)."""
+        (m, ok), = self.solve_all([int(marker_id)], np.asarray(corners, np.float64).reshape(1, 4, 2),
+                                  [prior_R], prior_tol)
+        return m, ok
+
+    def solve_all(self, ids: list[int], corners: np.ndarray, priors: list, prior_tol: float | None = None
+                  ) -> list[tuple[Marker, bool]]:
+        """(Marker, passes the reprojection check) of every marker of a frame: ``corners`` M x 4 x 2,
+        ``priors`` the expected R (marker -> camera) of each, or None. Both IPPE poses of each marker
+        (as ``cv2.solvePnPGeneric(SOLVEPNP_IPPE_SQUARE)`` gives them), which to report, the ambiguity,
+        the prior's choice and the reprojection check, for all markers in one compiled call
+        (csrc/ah_vis_ippe.c, ah_vis_pose.c)."""
+        M = len(ids)
+        P = np.zeros((M, 3, 3))
+        has = np.zeros(M, bool)
+        sizes = [self.sizes.get(i, self.marker_size) for i in ids]
+        for k, R in enumerate(priors):
+            if R is not None:
+                P[k], has[k] = R, True
         tol = self.prior_tol if prior_tol is None else prior_tol
-        size = self.sizes.get(int(marker_id), self.marker_size)
-        obj = self._squares.get(size)
-        if obj is None:
-            obj = self._squares[size] = square_points(size)
-        img = np.asarray(corners, np.float64).reshape(4, 2)
-        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(obj, img, self._K, self._d, flags=cv2.SOLVEPNP_IPPE_SQUARE)
-        # OpenCV's reprojectionError is the RMS over the 2N coordinates; x sqrt(2) = RMS corner distance
-        errs = errs.ravel()
-        sols = [Solution(rvecs[k].ravel(), tvecs[k].ravel(), float(errs[k]) * _SQRT2) for k in range(n)
-                if tvecs[k][2, 0] > 0]  # in front of the camera
-        sols.sort(key=lambda s: s.reproj_px)
-        if not sols:
-            dummy = Solution(np.zeros(3), np.zeros(3), float("inf"))
-            return Marker(int(marker_id), size, img, dummy, None, True), False
-        best, alt = sols[0], (sols[1] if len(sols) > 1 else None)
-        ambiguous = alt is not None and \
-            alt.reproj_px <= self.ambiguity_ratio * best.reproj_px + self.ambiguity_margin_px
-        by_prior = False
-        if prior_R is not None and alt is not None:
-            a_best = rotation_angle(prior_R, cv2.Rodrigues(best.rvec)[0])
-            a_alt = rotation_angle(prior_R, cv2.Rodrigues(alt.rvec)[0])
-            if ambiguous:
-                near, far = (best, alt) if a_best <= a_alt else (alt, best)
-                a_near, a_far = min(a_best, a_alt), max(a_best, a_alt)
-                # the prior decides only when it is close to one and clearly away from the other
-                if a_near < tol and a_far > a_near + tol:
-                    best, alt, ambiguous, by_prior = near, far, False, True
-                # nearly frontal: the two poses are a few degrees apart and both near the prior,
-                # so either is harmless; the nearer one is taken
-                elif a_far < tol and rotation_angle(cv2.Rodrigues(near.rvec)[0],
-                                                                cv2.Rodrigues(far.rvec)[0]) < self.harmless:
-                    best, alt, ambiguous, by_prior = near, far, False, True
-            elif a_best > 3 * tol and a_alt < tol:
-                ambiguous = True  # the image and the prior disagree: trust neither
-        ok = best.reproj_px <= self.max_reproj_px
-        return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
+        out, flags = _vis.marker_poses(corners, np.array(sizes), self._K, self._d, P, has, tol, self.ambiguity_ratio,
+                                       self.ambiguity_margin_px, self.harmless, self.max_reproj_px)
+        res = []
+        for k, (nv, amb, by_prior, ok) in enumerate(flags.tolist()):
+            o = out[k]
+            best = Solution(o[0, :3], o[0, 3:6], float(o[0, 6]))
+            alt = Solution(o[1, :3], o[1, 3:6], float(o[1, 6])) if nv == 2 else None
+            res.append((Marker(ids[k], sizes[k], corners[k], best, alt, bool(amb), bool(by_prior)), bool(ok)))
+        return res
 
     def edge_fit(self, gray: np.ndarray, corners: np.ndarray, max_move: float = 2.0,
                  max_depth: float = 6.0) -> tuple[np.ndarray, np.ndarray]:
@@ -229,13 +228,16 @@ class MarkerDetector:
                 todo = ~np.asarray(refined, bool)
                 c[todo] = self.refine_corners(gray, c[todo])
                 corners = c
-        for c, i in zip(corners, np.asarray(ids).ravel()):
-            out.raw_ids.append(int(i))
-            m, ok = self.solve(int(i), c, (priors or {}).get(int(i)), prior_tol)
+        idl = np.asarray(ids).ravel().tolist()
+        out.raw_ids = idl
+        c = corners if isinstance(corners, np.ndarray) and corners.dtype == np.float64 else \
+            np.concatenate([np.asarray(x, np.float64).reshape(1, 4, 2) for x in corners])
+        pri = priors or {}
+        for m, ok in self.solve_all(idl, c.reshape(-1, 4, 2), [pri.get(i) for i in idl], prior_tol):
             if ok:
                 out.markers.append(m)
             else:
-                out.rejected.append((int(i), m.best.reproj_px))
+                out.rejected.append((m.id, m.best.reproj_px))
         return out
 
 

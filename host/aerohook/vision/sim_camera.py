@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from . import camera_model, vehicle_pose
+from .detect import rotation_angle
 from .marker_map import MarkerMap
 from .pipeline import Pipeline, mavlink_fields, rotation_from_quat
 from .scene import Scene
@@ -128,7 +129,7 @@ class SimCamera:
         if body is None:
             self.stats.not_sent += 1
             return
-        err = math.degrees(vehicle_pose.rotation_angle(body.R_WB, rotation_from_quat(xi[3:7])))
+        err = math.degrees(rotation_angle(body.R_WB, rotation_from_quat(xi[3:7])))
         self.stats.sent += 1
         self.stats.att_err_sent_deg.append(err)
         self.stats.flipped_sent += err > 10.0

@@ -2,7 +2,7 @@
 
 Every marker of one rigid set (the ground markers in {W}, or the pallet's markers in the
 pallet frame) in view is used at once: all their corners go into one PnP problem, refined
-by Levenberg-Marquardt (``solvePnPRefineLM``) from the most reliable marker's pose, or, when
+by Levenberg-Marquardt (compiled: csrc/ah_vis_pose.c) from the most reliable marker's pose, or, when
 every marker is ambiguous, from both IPPE solutions of the best one and from SQPnP (Terzakis &
 Lourakis, ECCV 2020); the lowest reprojection error wins, and another minimum with another
 attitude that reprojects nearly as well makes the set ambiguous. Markers spread over the ground
@@ -12,7 +12,7 @@ Chain (X_A = R_AB X_B + t_AB): T_CW from PnP, T_WC = T_CW^-1, T_WB = T_WC T_CB w
 camera->body extrinsic T_BC of the vehicle parameters ([camera] position_B, q_BC).
 
 Covariance: first-order, sigma^2 (J^T J)^-1 with J the reprojection Jacobian of the six
-pose parameters (``projectPoints``) and sigma the residual's standard deviation (floored),
+pose parameters (the derivative ``projectPoints`` gives) and sigma the residual's standard deviation (floored),
 so it grows with range and with the residuals; propagated to the MAVLink pose (NED
 position, roll pitch yaw of FRD) by its closed-form Jacobian.
 """
@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from . import _vis
 from .camera_model import CameraModel
-from .detect import Marker, rotation_angle
+from .detect import Marker
 from .marker_map import MapMarker, MarkerMap, corners_in_parent, transform
 
-_LM = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 10, 1e-9)
 SIGMA_FLOOR_PX = 0.3  # corner noise never assumed below this (sub-pixel refinement's real accuracy)
 
 
@@ -77,71 +77,58 @@ def _to_frame(sol_rvec, sol_tvec, mm: MapMarker) -> tuple[np.ndarray, np.ndarray
     return cv2.Rodrigues(R)[0].ravel(), t
 
 
+def _start(rvec: np.ndarray, tvec: np.ndarray, mm: MapMarker | None) -> np.ndarray:
+    """One start of the fused refinement: a marker's pose in the camera and where the marker sits in
+    the set's frame (identity for a pose of the frame itself)."""
+    if mm is None:
+        return np.concatenate((rvec.ravel(), tvec.ravel(), _IDENTITY_ROW))
+    key = (mm.position, mm.q)
+    row = _ROWS.get(key)
+    if row is None:
+        R, t = transform(mm)
+        row = _ROWS[key] = np.concatenate((R.ravel(), t))
+    return np.concatenate((rvec, tvec, row))
+
+
+_IDENTITY_ROW = np.concatenate((np.eye(3).ravel(), np.zeros(3)))
+_ROWS: dict = {}
+
+
 def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: CameraModel,
                 ambiguity_ratio: float = 2.0, ambiguity_margin_px: float = 0.5,
                 Kd: tuple[np.ndarray, np.ndarray] | None = None) -> RigidPose | None:
     """One pose for every marker of ``markers`` that ``mapped`` places in a common frame; ``Kd`` the
-    camera's (K, distortion) arrays when the caller has them (else made from ``cam``)."""
+    camera's (K, distortion) arrays when the caller has them (else made from ``cam``). The
+    refinement, the ambiguity between its minima and the covariance are compiled
+    (csrc/ah_vis_pose.c, one call)."""
     use = [m for m in markers if m.id in mapped]
     if not use:
         return None
-    K, d = Kd if Kd is not None else (cam.k_array(), cam.dist_array())
+    K, d = Kd if Kd is not None else (cam.k_array(), np.ascontiguousarray(cam.dist_array().ravel()))
     obj = np.concatenate([corners_in_parent(mapped[m.id]) for m in use])
     img = np.concatenate([m.corners for m in use]).astype(np.float64)
     ids = [m.id for m in use]
     if len(use) == 1:
         m = use[0]
-        rv, tv = _to_frame(m.best.rvec, m.best.tvec, mapped[m.id])
-        pose = RigidPose(rv, tv, m.best.reproj_px, ids, m.ambiguous)
+        starts = [_start(m.best.rvec, m.best.tvec, mapped[m.id])]
     else:
         # starts: the most reliable marker's pose; when even it is ambiguous, both of its IPPE poses
         # (the flipped one is the other local minimum worth checking) and SQPnP's global solution
         key = min(use, key=lambda m: (m.ambiguous, m.best.reproj_px))
-        if not key.ambiguous:  # a trusted marker's pose is a start as good as any (and cheaper)
-            starts = [_to_frame(key.best.rvec, key.best.tvec, mapped[key.id])]
-        else:
-            starts = [_to_frame(s.rvec, s.tvec, mapped[key.id]) for s in (key.best, key.alt) if s is not None]
+        starts = [_start(s.rvec, s.tvec, mapped[key.id]) for s in ((key.best, key.alt) if key.ambiguous
+                                                                    else (key.best,)) if s is not None]
+        if key.ambiguous:
             ok, rv, tv = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_SQPNP)
             if ok:
-                starts.append((rv.ravel(), tv.ravel()))
-        cands = []
-        for rv, tv in starts:
-            rv, tv = rv.reshape(3, 1).copy(), tv.reshape(3, 1).copy()
-            rv, tv = cv2.solvePnPRefineLM(obj, img, K, d, rv, tv, _LM)
-            R = cv2.Rodrigues(rv)[0]
-            if (obj @ R[2] + tv[2, 0]).min() <= 0:
-                continue  # behind the camera
-            uv, J = cv2.projectPoints(obj, rv, tv, K, d)
-            res = uv.reshape(-1, 2) - img
-            cands.append((math.sqrt(float(np.einsum("ij,ij->", res, res)) / len(res)), rv.ravel(), tv.ravel(), R,
-                          res, J))
-        if not cands:
-            return None
-        cands.sort(key=lambda c: c[0])
-        e0, rv, tv, R0, res, J = cands[0]
-        # another local minimum (a different attitude) that reprojects nearly as well: ambiguous
-        amb = any(rotation_angle(R0, c[3]) > math.radians(5.0)
-                  and c[0] <= ambiguity_ratio * e0 + ambiguity_margin_px for c in cands[1:])
-        pose = RigidPose(rv, tv, e0, ids, amb)
-        pose.cov6 = _covariance(res, J)
-        return pose
-    pose.cov6 = _pose_covariance(obj, img, pose.rvec, pose.tvec, K, d)
-    return pose
-
-
-def _pose_covariance(obj, img, rvec, tvec, K, d) -> np.ndarray:
-    uv, J = cv2.projectPoints(obj, rvec, tvec, K, d)
-    return _covariance(uv.reshape(-1, 2) - img, J)
-
-
-def _covariance(res: np.ndarray, J: np.ndarray) -> np.ndarray:
-    """sigma^2 (J^T J)^-1 of the residuals ``res`` (N x 2) and projectPoints' Jacobian ``J``."""
-    r = res.ravel()
-    J6 = J[:, :6]
-    dof = max(r.size - 6, 2)
-    sigma = max(math.sqrt(float(r @ r) / dof), SIGMA_FLOOR_PX)
-    ok, inv = cv2.invert(J6.T @ J6, flags=cv2.DECOMP_LU)   # (np.linalg.inv: ~10x the call overhead)
-    return sigma * sigma * inv if ok else np.full((6, 6), np.inf)
+                starts.append(_start(rv, tv, None))
+    r = _vis.rigid(obj, img, K, d, np.stack(starts), len(use) > 1, ambiguity_ratio, ambiguity_margin_px,
+                   SIGMA_FLOOR_PX)
+    if r is None:
+        return None  # no start ends with every corner in front of the camera
+    rv, tv, err, amb, cov6 = r
+    if len(use) == 1:  # the marker's own IPPE pose: its error and ambiguity stand
+        err, amb = use[0].best.reproj_px, use[0].ambiguous
+    return RigidPose(rv, tv, err, ids, amb, cov6)
 
 
 _W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # ENU <-> NED
@@ -160,49 +147,16 @@ def ned_pose(p_W: np.ndarray, R_WB: np.ndarray) -> np.ndarray:
     return out
 
 
-def _ext_consts(ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
-    """(R_BC^T B, R_BC^T p_B) of an extrinsic, cached on it: R_WB B = R_WC (R_BC^T B) and
-    R_WB p_B = R_WC (R_BC^T p_B), so every frame needs only R_WC."""
-    c = ext.__dict__.get("_consts")
-    if c is None:
-        c = ext.__dict__["_consts"] = (ext.R_BC.T @ _B, ext.R_BC.T @ ext.p_B)
-    return c
-
-
-def _jacobian(R_CW: np.ndarray, dR: np.ndarray, t: np.ndarray, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:
-    """(J, Rn): d(ned_pose of the body) / d(rvec, tvec of T_CW), 6 x 6, from R_CW and Rodrigues'
-    3 x 9 derivative ``dR`` (dR_CW / drvec), and Rn = W R_WB B, the body's FRD attitude in NED."""
-    Rbb, v = _ext_consts(ext)
-    D = dR.reshape(3, 3, 3)                     # D[k] = dR_CW / drvec_k, so dR_WC / drvec_k = D[k]^T
-    J = np.empty((6, 6))
-    # p_W = -R_WC (t + R_BC^T p_B): d/drvec_k = -D[k]^T (t + v); d/dt = -R_WC
-    J[:3, :3] = _W @ -(D.transpose(0, 2, 1) @ (t + v)).T
-    J[:3, 3:] = -_W @ R_CW.T
-    Rn = _W @ R_CW.T @ Rbb
-    dRn = _W @ D.transpose(0, 2, 1) @ Rbb       # 3 x 3 x 3: dRn / drvec_k
-    # roll = atan2(Rn21, Rn22), pitch = -asin(Rn20), yaw = atan2(Rn10, Rn00) (ned_pose)
-    J[3, :3] = (Rn[2, 2] * dRn[:, 2, 1] - Rn[2, 1] * dRn[:, 2, 2]) / (Rn[2, 1] ** 2 + Rn[2, 2] ** 2)
-    J[4, :3] = dRn[:, 2, 0] / -math.sqrt(max(1.0 - Rn[2, 0] ** 2, 1e-18))
-    J[5, :3] = (Rn[0, 0] * dRn[:, 1, 0] - Rn[1, 0] * dRn[:, 0, 0]) / (Rn[0, 0] ** 2 + Rn[1, 0] ** 2)
-    J[3:, 3:] = 0.0
-    return J, Rn
-
-
 def mavlink_jacobian(rvec: np.ndarray, tvec: np.ndarray, ext: Extrinsic) -> np.ndarray:
     """d(ned_pose of the body) / d(rvec, tvec of T_CW), 6 x 6, in closed form: Rodrigues' own
-    derivative dR_CW/drvec through the chain of ``body_pose`` and ``ned_pose``."""
-    R_CW, dR = cv2.Rodrigues(np.asarray(rvec, float))
-    return _jacobian(R_CW, dR, np.asarray(tvec, float), ext)[0]
+    derivative dR_CW/drvec through the chain of ``body_pose`` and ``ned_pose`` (csrc/ah_vis_pose.c)."""
+    return _vis.body(np.asarray(rvec, float), np.asarray(tvec, float), np.zeros((6, 6)), ext.R_BC, ext.p_B)[3]
 
 
 def body_pose(ground: RigidPose, ext: Extrinsic) -> BodyPose:
-    R_CW, dR = cv2.Rodrigues(ground.rvec)
-    R_WC = R_CW.T
-    _, v = _ext_consts(ext)
-    p = -R_WC @ (ground.tvec + v)               # p_WC - R_WB p_B, with the cached v = R_BC^T p_B
-    J, _ = _jacobian(R_CW, dR, ground.tvec, ext)
-    cov = J @ ground.cov6 @ J.T
-    return BodyPose(p, R_WC @ ext.R_BC.T, 0.5 * (cov + cov.T), ground.reproj_px, ground.ids)
+    """T_WB = T_WC T_CB and the covariance J cov6 J^T of its MAVLink pose (compiled, one call)."""
+    p, R, cov, _ = _vis.body(ground.rvec, ground.tvec, ground.cov6, ext.R_BC, ext.p_B)
+    return BodyPose(p, R, cov, ground.reproj_px, ground.ids)
 
 
 _PRIOR_STACKS: dict = {}

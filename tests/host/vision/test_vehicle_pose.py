@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from aerohook.vision import camera_model, marker_map, pipeline, vehicle_pose
+from aerohook.vision import camera_model, detect, marker_map, pipeline, vehicle_pose
 from aerohook.vision.scene import Scene
 from scenes import map_toml
 
@@ -61,7 +61,7 @@ def test_body_pose_from_several_markers(setup, p_W, yaw, roll):
     res = pipe.process(img, 0.0)
     assert res.status == "sent" and len(res.body.ids) >= (3 if p_W[2] >= 1.0 else 1)
     assert np.linalg.norm(res.body.p_W - p_W) < 0.01 * np.linalg.norm(p_W)
-    assert math.degrees(vehicle_pose.rotation_angle(res.body.R_WB, R_WB)) < 1.0
+    assert math.degrees(detect.rotation_angle(res.body.R_WB, R_WB)) < 1.0
     sd = np.sqrt(np.diag(res.body.cov_ned))
     assert np.all(sd[:3] > 1e-4) and np.all(sd[:3] < 0.05) and np.all(sd[3:] < math.radians(3))
     # the error is consistent with the covariance (generous: 5 sigma, the floor of the noise is assumed)
@@ -72,7 +72,7 @@ def test_body_pose_from_several_markers(setup, p_W, yaw, roll):
     if res.pallet is not None:
         p_WP, R_WP = res.pallet
         assert np.linalg.norm(p_WP - [0.3, -0.3, 0.0]) < 0.02
-        assert math.degrees(vehicle_pose.rotation_angle(R_WP, rot_z(0.4))) < 5.0
+        assert math.degrees(detect.rotation_angle(R_WP, rot_z(0.4))) < 5.0
 
 
 def test_covariance_grows_with_range(setup):
