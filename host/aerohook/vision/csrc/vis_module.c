@@ -7,6 +7,7 @@
 #include <Python.h>
 #include <numpy/arrayobject.h>
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "ah_vis.h"
@@ -124,12 +125,12 @@ static PyObject *py_edge_fit(PyObject *self, PyObject *args, PyObject *kw)
     if (!(g = arr(g_o, "gray", NPY_UINT8, 2, g2, "(H, W)")) || !(co = arr(c_o, "corners", NPY_DOUBLE, 3, c3, "(M, 4, 2)")) ||
         camera(K_o, d_o, &cam))
         return NULL;
-    if (PyArray_STRIDE(g, 1) != 1 || PyArray_STRIDE(g, 0) < PyArray_DIM(g, 1)) {
-        PyErr_SetString(PyExc_ValueError, "gray: rows must be contiguous bytes");
-        return NULL;
-    }
     if (PyArray_DIM(g, 0) < 1 || PyArray_DIM(g, 1) < 1) {
         PyErr_SetString(PyExc_ValueError, "gray: empty image");
+        return NULL;
+    }
+    if (PyArray_STRIDE(g, 1) != 1 || PyArray_STRIDE(g, 0) < PyArray_DIM(g, 1)) {
+        PyErr_SetString(PyExc_ValueError, "gray: rows must be contiguous bytes");
         return NULL;
     }
     if (bits < 1 || n < 3 || m < 7 || n > AH_VIS_MAX_SAMPLES || m > AH_VIS_MAX_SAMPLES) {
@@ -196,7 +197,9 @@ static PyObject *py_marker_poses(PyObject *self, PyObject *args, PyObject *kw)
         return NULL;
     for (i = 0; i < M; i++) {
         if (!(sz[i] > 0.0) || !isfinite(sz[i])) {
-            PyErr_Format(PyExc_ValueError, "sizes: marker %zd has side %g (must be > 0 m)", (Py_ssize_t)i, sz[i]);
+            char msg[96];
+            snprintf(msg, sizeof msg, "sizes: marker %ld has side %g (must be > 0 m)", (long)i, sz[i]);
+            PyErr_SetString(PyExc_ValueError, msg);
             return NULL;
         }
         if (has[i] && all_finite((const double *)PyArray_DATA(p) + 9 * i, 9, "priors"))
@@ -238,7 +241,9 @@ static PyObject *py_ippe_square(PyObject *self, PyObject *args)
         all_finite((const double *)PyArray_DATA(co), 8, "corners"))
         return NULL;
     if (!(size > 0.0) || !isfinite(size)) {
-        PyErr_Format(PyExc_ValueError, "size: %g (must be > 0 m)", size);
+        char msg[64];
+        snprintf(msg, sizeof msg, "size: %g (must be > 0 m)", size);
+        PyErr_SetString(PyExc_ValueError, msg);
         return NULL;
     }
     if (!(out = new_array(2, od, NPY_DOUBLE)))
