@@ -81,6 +81,56 @@ def markers_in_view(cam, mmap, ext, n: int, border_px: float = 2.0) -> int:
 
 
 MODES = ("raw", "raw_contour", "pipeline", "tracking", "no_edges")
+STAGES = ("detect", "edge_fit", "marker_poses", "fused_pose", "body_pose", "priors")
+
+
+def stage_breakdown(cam, mmap, ext, frames, reps: int, clock) -> dict[str, float]:
+    """Per-stage time of the full-frame pipeline [ms per frame, median of ``reps`` passes]: ArUco's
+    detection, the edge fit, both IPPE poses with the choice (all markers), the fused pose of each
+    marker set, the body pose, the attitude priors, and the rest (the jump gate, the bookkeeping).
+    Measured on a separate pass with each stage wrapped by the clock (the wrappers' own cost, about
+    a microsecond each, lands in the stages)."""
+    from . import vehicle_pose
+    from .pipeline import Pipeline
+
+    pipe = Pipeline(cam, mmap, ext)
+    acc = dict.fromkeys(STAGES, 0.0)
+
+    def timed(fn, stage):
+        def run(*a, **kw):
+            c0 = clock()
+            try:
+                return fn(*a, **kw)
+            finally:
+                acc[stage] += clock() - c0
+        return run
+
+    det = pipe.det
+    det.detect_raw = timed(det.detect_raw, "detect")
+    det.refine_corners = timed(det.refine_corners, "edge_fit")
+    det.solve_all = timed(det.solve_all, "marker_poses")
+    saved = {n: getattr(vehicle_pose, n) for n in ("solve_rigid", "body_pose", "ground_priors")}
+    passes: dict[str, list[float]] = {k: [] for k in (*STAGES, "rest", "total")}
+    try:
+        vehicle_pose.solve_rigid = timed(saved["solve_rigid"], "fused_pose")
+        vehicle_pose.body_pose = timed(saved["body_pose"], "body_pose")
+        vehicle_pose.ground_priors = timed(saved["ground_priors"], "priors")
+        for _ in range(reps):
+            for k in acc:
+                acc[k] = 0.0
+            total = 0.0
+            for t, img in frames:
+                c0 = clock()
+                pipe.process(img, t)
+                total += clock() - c0
+            for k in STAGES:
+                passes[k].append(1e3 * acc[k] / len(frames))
+            passes["rest"].append(1e3 * (total - sum(acc.values())) / len(frames))
+            passes["total"].append(1e3 * total / len(frames))
+    finally:
+        for n, fn in saved.items():
+            setattr(vehicle_pose, n, fn)
+    return {k: statistics.median(v) for k, v in passes.items()}
 
 
 def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, progress: bool = True,
@@ -145,6 +195,7 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
             searches = (tp.tracker.full_searches, tp.tracker.roi_searches, tp.tracker.discovery_searches)
             if progress:
                 print(f"  {w}x{h}: pass {r + 1}/{reps}", flush=True)
+        stages = stage_breakdown(cam, mmap, ext, frames, reps, clock)
         in_view = markers_in_view(cam, mmap, ext, n_frames)
         med = {k: statistics.median(v) for k, v in cpu.items()}
         medw = {k: statistics.median(v) for k, v in wall.items()}
@@ -168,7 +219,8 @@ def run(sizes=((2328, 1748), (1164, 874)), n_frames: int = 40, reps: int = 5, pr
                "tracking_full_searches": searches[0], "tracking_roi_searches": searches[1],
                "tracking_discovery_searches": searches[2],
                "pi4_fps_pipeline": 1 / med["pipeline"] / PI4_SLOWDOWN,
-               "pi4_fps_tracking": 1 / med["tracking"] / PI4_SLOWDOWN}
+               "pi4_fps_tracking": 1 / med["tracking"] / PI4_SLOWDOWN,
+               "stages_ms": stages, "raw_ms": 1e3 * med["raw"]}
         row["overhead_goal_met"] = row["overhead"] <= 0.10
         row["tracking_goal_met"] = row["tracking_speedup"] >= 3.0 and row["markers_tracking"] >= row["markers_pipeline"]
         out.append(row)
@@ -189,6 +241,10 @@ def format_result(rows: list[dict]) -> str:
         lines.append(f"    overhead with ArUco's cornerSubPix instead of the edge fit "
                      f"{100 * r['overhead_with_cornersubpix']:+.1f} %; against detectMarkers without corner "
                      f"refinement ({r['fps_raw_contour']:.1f} fps) {100 * r['overhead_vs_bare_detection']:+.1f} %")
+        st = r["stages_ms"]
+        lines.append(f"    per stage [ms/frame, instrumented pass]: raw detectMarkers {r['raw_ms']:.3f}; pipeline "
+                     + ", ".join(f"{k.replace('_', ' ')} {st[k]:.3f}" for k in (*STAGES, "rest"))
+                     + f" (total {st['total']:.3f}; after detection {st['total'] - st['detect']:.3f})")
         lines.append(f"    wall clock: raw {r['wall_fps_raw']:.1f} fps, pipeline {r['wall_fps_pipeline']:.1f} fps "
                      f"({100 * r['wall_overhead']:+.1f} %), tracking {r['wall_fps_tracking']:.1f} fps "
                      f"({r['wall_tracking_speedup']:.2f}x)")

@@ -184,10 +184,10 @@ class MarkerDetector:
         out, flags = _vis.marker_poses(corners, np.array(sizes), self._K, self._d, P, has, tol, self.ambiguity_ratio,
                                        self.ambiguity_margin_px, self.harmless, self.max_reproj_px)
         res = []
+        errs = out[:, :, 6].tolist()
         for k, (nv, amb, by_prior, ok) in enumerate(flags.tolist()):
-            o = out[k]
-            best = Solution(o[0, :3], o[0, 3:6], float(o[0, 6]))
-            alt = Solution(o[1, :3], o[1, 3:6], float(o[1, 6])) if nv == 2 else None
+            best = Solution(out[k, 0, :3], out[k, 0, 3:6], errs[k][0])
+            alt = Solution(out[k, 1, :3], out[k, 1, 3:6], errs[k][1]) if nv == 2 else None
             res.append((Marker(ids[k], sizes[k], corners[k], best, alt, bool(amb), bool(by_prior)), bool(ok)))
         return res
 
@@ -199,8 +199,7 @@ class MarkerDetector:
     def refine_corners(self, gray: np.ndarray, corners) -> np.ndarray:
         """M x 4 x 2 sub-pixel corners of ArUco's contour corners: the edge fit, ``cornerSubPix`` (as
         ArUco's own step) for a marker whose edges do not fit."""
-        c = np.concatenate([np.asarray(x, np.float64).reshape(1, 4, 2) for x in corners]) \
-            if isinstance(corners, (list, tuple)) else np.asarray(corners, np.float64).reshape(-1, 4, 2)
+        c = np.array(corners, np.float64).reshape(-1, 4, 2)   # ArUco's tuple of 1 x 4 x 2 float32 arrays
         out, good = edge_refine.refine(gray, c, self._K, self._d, self._bits)
         if not good.all():
             bad = ~good
@@ -224,14 +223,14 @@ class MarkerDetector:
             if refined is None or not np.any(refined):
                 corners = self.refine_corners(gray, corners)
             elif not np.all(refined):
-                c = np.concatenate([np.asarray(x, np.float64).reshape(1, 4, 2) for x in corners])
+                c = np.array(corners, np.float64).reshape(-1, 4, 2)
                 todo = ~np.asarray(refined, bool)
                 c[todo] = self.refine_corners(gray, c[todo])
                 corners = c
         idl = np.asarray(ids).ravel().tolist()
         out.raw_ids = idl
         c = corners if isinstance(corners, np.ndarray) and corners.dtype == np.float64 else \
-            np.concatenate([np.asarray(x, np.float64).reshape(1, 4, 2) for x in corners])
+            np.array(corners, np.float64)
         pri = priors or {}
         for m, ok in self.solve_all(idl, c.reshape(-1, 4, 2), [pri.get(i) for i in idl], prior_tol):
             if ok:

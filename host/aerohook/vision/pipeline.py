@@ -87,14 +87,14 @@ class Pipeline:
             return True
         t0, p0, R0 = self._last
         dt = max(t - t0, 0.0)
-        dp = float(np.linalg.norm(body.p_W - p0))
+        dp = math.dist(body.p_W, p0)
         da = rotation_angle(R0, body.R_WB)
         if dp <= self.jump_m + self.max_speed * dt and da <= self.jump_rad + self.max_rate * dt:
             self._pending.clear()
             return True
         if self._pending:
             tp, pp, Rp = self._pending[-1]
-            if np.linalg.norm(body.p_W - pp) > self.jump_m or rotation_angle(Rp, body.R_WB) > self.jump_rad:
+            if math.dist(body.p_W, pp) > self.jump_m or rotation_angle(Rp, body.R_WB) > self.jump_rad:
                 self._pending.clear()  # the held-back poses do not agree with each other
         self._pending.append((t, body.p_W, body.R_WB))
         if len(self._pending) >= self.relock_frames:

@@ -106,7 +106,7 @@ def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: Camera
         return None
     K, d = Kd if Kd is not None else (cam.k_array(), np.ascontiguousarray(cam.dist_array().ravel()))
     obj = np.concatenate([corners_in_parent(mapped[m.id]) for m in use])
-    img = np.concatenate([m.corners for m in use]).astype(np.float64)
+    img = np.concatenate([m.corners for m in use])   # float64 (MarkerDetector.solve_all)
     ids = [m.id for m in use]
     if len(use) == 1:
         m = use[0]
@@ -168,10 +168,11 @@ def ground_priors(mmap: MarkerMap, R_WB: np.ndarray, ext: Extrinsic) -> dict[int
     st = _PRIOR_STACKS.get(key)
     if st is None or st[0] is not mmap:
         ground = mmap.ground()
-        st = _PRIOR_STACKS[key] = (mmap, [m.id for m in ground],
-                                   np.stack([transform(m)[0] for m in ground]) if ground else np.zeros((0, 3, 3)))
-    R = (R_WB @ ext.R_BC).T @ st[2]             # R_CW R_WM for all of them at once
-    return dict(zip(st[1], R))
+        # [R_WM_0 | R_WM_1 | ...] side by side, 3 x 3M: one 2-D product gives every R_CW R_WM
+        side = np.hstack([transform(m)[0] for m in ground]) if ground else np.zeros((3, 0))
+        st = _PRIOR_STACKS[key] = (mmap, [(m.id, slice(3 * k, 3 * k + 3)) for k, m in enumerate(ground)], side)
+    R = (R_WB @ ext.R_BC).T @ st[2]
+    return {i: R[:, s] for i, s in st[1]}
 
 
 def pallet_in_world(pallet: RigidPose, body: BodyPose, ext: Extrinsic) -> tuple[np.ndarray, np.ndarray]:

@@ -11,35 +11,38 @@
 
 #include <math.h>
 
-static double sample(const ah_vis_image_t *im, double x, double y)
+/* bilinear sample at (x, y), rounded to the 8-bit level as cv2.remap returns it; `inside`: the caller
+ * knows 0 <= x < width - 1 and 0 <= y < height - 1 (no clamping, and truncation is floor) */
+static double sample(const ah_vis_image_t *im, double x, double y, int inside)
 {
     long x0, y0, x1, y1;
     double ax, ay, v;
     const unsigned char *r0, *r1;
-    if (x >= 0.0 && y >= 0.0 && x < (double)(im->width - 1) && y < (double)(im->height - 1)) {
-        x0 = (long)x; /* truncation is floor here (x >= 0): no libm call per sample */
+    if (inside) {
+        x0 = (long)x;
         y0 = (long)y;
         x1 = x0 + 1;
         y1 = y0 + 1;
+        ax = x - (double)x0;
+        ay = y - (double)y0;
     } else { /* BORDER_REPLICATE: every neighbour clamped into the image */
         double fx = floor(x), fy = floor(y);
+        ax = x - fx;
+        ay = y - fy;
         x0 = fx < 0.0 ? 0 : (fx >= (double)im->width ? im->width - 1 : (long)fx);
         y0 = fy < 0.0 ? 0 : (fy >= (double)im->height ? im->height - 1 : (long)fy);
         x1 = fx + 1.0 < 0.0 ? 0 : (fx + 1.0 >= (double)im->width ? im->width - 1 : (long)fx + 1);
         y1 = fy + 1.0 < 0.0 ? 0 : (fy + 1.0 >= (double)im->height ? im->height - 1 : (long)fy + 1);
-        x = x - fx;
-        y = y - fy;
-        ax = x;
-        ay = y;
-        goto interp;
     }
-    ax = x - (double)x0;
-    ay = y - (double)y0;
-interp:
     r0 = im->img + y0 * im->stride;
     r1 = im->img + y1 * im->stride;
     v = (r0[x0] * (1.0 - ax) + r0[x1] * ax) * (1.0 - ay) + (r1[x0] * (1.0 - ax) + r1[x1] * ax) * ay;
-    return (double)(long)(v + 0.5); /* v >= 0: rounded to the 8-bit level as cv2.remap returns it */
+    return (double)(long)(v + 0.5); /* v >= 0 */
+}
+
+static int within(const ah_vis_image_t *im, double x, double y)
+{
+    return x >= 0.0 && y >= 0.0 && x < (double)(im->width - 1) && y < (double)(im->height - 1);
 }
 
 /* The line n . x = rhs of one edge from its crossings in the ideal image; returns how many were used. */
@@ -52,12 +55,13 @@ static int fit_edge(const ah_vis_image_t *im, const ah_vis_cam_t *c, const doubl
     for (s = 0; s < n; s++) {
         double t = 0.15 + 0.7 * s / (n - 1), bx = p0[0] + t * ab[0], by = p0[1] + t * ab[1];
         double io_out, io_in, mid, u0 = -1.0, du = 2.0 / (m - 1), off;
-        int jc = 0;
-        /* the three samples at each end set the level; then only as far as its first crossing */
+        int jc = 0, in = within(im, bx - step[0], by - step[1]) && within(im, bx + step[0], by + step[1]);
+        /* the three samples at each end set the level; then only as far as its first crossing (a
+         * profile whose two ends are inside the image is inside all along) */
         for (j = 0; j < 3; j++) {
             double uo = u0 + j * du, ui = u0 + (m - 1 - j) * du;
-            prof[j] = sample(im, bx + uo * step[0], by + uo * step[1]);
-            prof[m - 1 - j] = sample(im, bx + ui * step[0], by + ui * step[1]);
+            prof[j] = sample(im, bx + uo * step[0], by + uo * step[1], in);
+            prof[m - 1 - j] = sample(im, bx + ui * step[0], by + ui * step[1], in);
         }
         io_out = (prof[0] + prof[1] + prof[2]) / 3.0;
         io_in = (prof[m - 3] + prof[m - 2] + prof[m - 1]) / 3.0;
@@ -65,7 +69,7 @@ static int fit_edge(const ah_vis_image_t *im, const ah_vis_cam_t *c, const doubl
         for (j = 0; j < m; j++) {
             if (j >= 3 && j < m - 3) {
                 double u = u0 + j * du;
-                prof[j] = sample(im, bx + u * step[0], by + u * step[1]);
+                prof[j] = sample(im, bx + u * step[0], by + u * step[1], in);
             }
             if (prof[j] <= mid) {
                 jc = j;
