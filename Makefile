@@ -130,4 +130,4 @@ sim: setup sitl fwlib
 	$(VENV)/bin/aerohook sim --duration 10 --out out/sim --no-gui
 
 clean:
-	rm -rf $(BUILD) host/aerohook/core/_core*.so host/aerohook/_fastcall*.so host/aerohook/.core_stamp
+	rm -rf $(BUILD) host/aerohook/core/_core*.so host/aerohook/_fastcall*.so host/aerohook/vision/_vis*.so host/aerohook/.core_stamp

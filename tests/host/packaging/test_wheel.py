@@ -72,6 +72,7 @@ def test_the_wheel_holds_the_libraries_the_declarations_and_the_data(wheel):
         assert must in names, must
     assert any(n.startswith("aerohook/core/_core") and n.endswith(".so") for n in names)
     assert any(n.startswith("aerohook/_fastcall") and n.endswith(".so") for n in names)
+    assert any(n.startswith("aerohook/vision/_vis") and n.endswith(".so") for n in names)
     # every module packed is one of the sources (nothing left over in build/lib from an older layout)
     stale = [n for n in names if n.endswith(".py") and not n.startswith("aerohook/mavlink/generated/")
              and n.startswith("aerohook/") and not (ROOT / "host" / n).is_file()]
@@ -87,7 +88,9 @@ def test_installed_package_is_the_one_imported_and_finds_its_own_library(venv, e
             "print(json.dumps([aerohook.__file__, str(fwlib.library_path()), str(dialect.xml_path()), "
             "len(fwlib.header_cdef('app_api.h'))]))")
     pkg, lib, xml, n = json.loads(run([str(env_dir / "bin" / "python"), "-c", code], empty, env).stdout)
-    for p in (pkg, lib, xml):
+    vis = run([str(env_dir / "bin" / "python"), "-c", "from aerohook.vision import _vis; print(_vis.__file__)"],
+              empty, env).stdout.strip()
+    for p in (pkg, lib, xml, vis):
         assert Path(p).resolve().is_relative_to(env_dir.resolve()), p
     assert n > 0
 
