@@ -13,8 +13,8 @@ import numpy as np
 
 from aerohook.vision.camera_model import CameraModel
 from aerohook.vision.detect import Marker, Solution, rotation_angle, square_points
-from aerohook.vision.marker_map import MapMarker, corners_in_parent, transform
-from aerohook.vision.vehicle_pose import SIGMA_FLOOR_PX, BodyPose, Extrinsic, RigidPose, _B, _W
+from aerohook.vision.marker_map import MapMarker, corners_in_parent
+from aerohook.vision.vehicle_pose import SIGMA_FLOOR_PX, BodyPose, Extrinsic, RigidPose, _B, _to_frame, _W
 
 _LM = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 10, 1e-9)
 _SQRT2 = math.sqrt(2.0)
@@ -160,15 +160,6 @@ def solve(self, marker_id: int, corners: np.ndarray, prior_R: np.ndarray | None 
             ambiguous = True  # the image and the prior disagree: trust neither
     ok = best.reproj_px <= self.max_reproj_px
     return Marker(int(marker_id), size, img, best, alt, ambiguous, by_prior), ok
-
-
-def _to_frame(sol_rvec, sol_tvec, mm: MapMarker) -> tuple[np.ndarray, np.ndarray]:
-    """T_CF = T_CM T_FM^-1 for one marker's solution."""
-    R_CM, _ = cv2.Rodrigues(np.asarray(sol_rvec, float))
-    R_FM, t_FM = transform(mm)
-    R = R_CM @ R_FM.T
-    t = np.asarray(sol_tvec, float) - R @ t_FM
-    return cv2.Rodrigues(R)[0].ravel(), t
 
 
 def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: CameraModel,

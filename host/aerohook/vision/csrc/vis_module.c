@@ -102,10 +102,28 @@ static int camera(PyObject *K_o, PyObject *d_o, ah_vis_cam_t *c)
     return 0;
 }
 
-static PyObject *new_array(int nd, const npy_intp *dims, int type)
+typedef struct {
+    int nd;
+    npy_intp dims[3];
+    int type;
+} spec_t;
+
+/* the n result arrays of `spec` into o[]; 0, or -1 with none left allocated */
+static int new_arrays(int n, const spec_t *spec, PyObject **o)
 {
-    return PyArray_SimpleNew(nd, (npy_intp *)dims, type);
+    int i;
+    for (i = 0; i < n; i++) {
+        o[i] = PyArray_SimpleNew(spec[i].nd, (npy_intp *)spec[i].dims, spec[i].type);
+        if (!o[i]) {
+            while (i-- > 0)
+                Py_DECREF(o[i]);
+            return -1;
+        }
+    }
+    return 0;
 }
+
+static double *dbl(PyObject *o) { return (double *)PyArray_DATA((PyArrayObject *)o); }
 
 static PyObject *py_edge_fit(PyObject *self, PyObject *args, PyObject *kw)
 {
@@ -117,7 +135,7 @@ static PyObject *py_edge_fit(PyObject *self, PyObject *args, PyObject *kw)
     double max_move = 2.0, max_depth = 6.0;
     ah_vis_cam_t cam;
     ah_vis_image_t im;
-    npy_intp M, od[3], gd[1];
+    npy_intp M;
     (void)self;
     if (!PyArg_ParseTupleAndKeywords(args, kw, "OOOOi|ddii", kwl, &g_o, &c_o, &K_o, &d_o, &bits, &max_move,
                                      &max_depth, &n, &m))
@@ -145,13 +163,12 @@ static PyObject *py_edge_fit(PyObject *self, PyObject *args, PyObject *kw)
     M = PyArray_DIM(co, 0);
     if (all_finite((const double *)PyArray_DATA(co), 8 * M, "corners"))
         return NULL;
-    od[0] = M, od[1] = 4, od[2] = 2, gd[0] = M;
-    out = new_array(3, od, NPY_DOUBLE);
-    good = new_array(1, gd, NPY_BOOL);
-    if (!out || !good) {
-        Py_XDECREF(out);
-        Py_XDECREF(good);
-        return NULL;
+    {
+        spec_t sp[2] = {{3, {M, 4, 2}, NPY_DOUBLE}, {1, {M, 0, 0}, NPY_BOOL}};
+        PyObject *o[2];
+        if (new_arrays(2, sp, o))
+            return NULL;
+        out = o[0], good = o[1];
     }
     im.img = (const unsigned char *)PyArray_DATA(g);
     im.width = (long)PyArray_DIM(g, 1);
@@ -174,7 +191,7 @@ static PyObject *py_marker_poses(PyObject *self, PyObject *args, PyObject *kw)
     ah_vis_choice_cfg_t cfg;
     ah_vis_cam_t cam;
     double tol;
-    npy_intp M, i, od[3], fd[2];
+    npy_intp M, i;
     const double *cr, *sz;
     const unsigned char *has;
     (void)self;
@@ -205,20 +222,19 @@ static PyObject *py_marker_poses(PyObject *self, PyObject *args, PyObject *kw)
         if (has[i] && all_finite((const double *)PyArray_DATA(p) + 9 * i, 9, "priors"))
             return NULL;
     }
-    od[0] = M, od[1] = 2, od[2] = 7, fd[0] = M, fd[1] = 4;
-    out = new_array(3, od, NPY_DOUBLE);
-    flags = new_array(2, fd, NPY_INT32);
-    if (!out || !flags) {
-        Py_XDECREF(out);
-        Py_XDECREF(flags);
-        return NULL;
+    {
+        spec_t sp[2] = {{3, {M, 2, 7}, NPY_DOUBLE}, {2, {M, 4, 0}, NPY_INT32}};
+        PyObject *o[2];
+        if (new_arrays(2, sp, o))
+            return NULL;
+        out = o[0], flags = o[1];
     }
     Py_BEGIN_ALLOW_THREADS
     for (i = 0; i < M; i++) {
         double sol[2][7];
         int n = ah_vis_ippe_square(&cam, cr + 8 * i, sz[i], sol);
         ah_vis_choose(&cfg, n, (const double(*)[7])sol, has[i] ? (const double *)PyArray_DATA(p) + 9 * i : NULL, tol,
-                      (double(*)[7])((double *)PyArray_DATA((PyArrayObject *)out) + 14 * i),
+                      (double(*)[7])(dbl(out) + 14 * i),
                       (int *)PyArray_DATA((PyArrayObject *)flags) + 4 * i);
     }
     Py_END_ALLOW_THREADS
@@ -232,7 +248,6 @@ static PyObject *py_ippe_square(PyObject *self, PyObject *args)
     PyArrayObject *co;
     double size;
     ah_vis_cam_t cam;
-    npy_intp od[2] = {2, 7};
     int n;
     (void)self;
     if (!PyArg_ParseTuple(args, "OdOO", &c_o, &size, &K_o, &d_o))
@@ -246,9 +261,12 @@ static PyObject *py_ippe_square(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, msg);
         return NULL;
     }
-    if (!(out = new_array(2, od, NPY_DOUBLE)))
-        return NULL;
-    n = ah_vis_ippe_square(&cam, (const double *)PyArray_DATA(co), size, (double(*)[7])PyArray_DATA((PyArrayObject *)out));
+    {
+        spec_t sp[1] = {{2, {2, 7, 0}, NPY_DOUBLE}};
+        if (new_arrays(1, sp, &out))
+            return NULL;
+    }
+    n = ah_vis_ippe_square(&cam, (const double *)PyArray_DATA(co), size, (double(*)[7])dbl(out));
     if (n == 0) {
         Py_DECREF(out);
         Py_RETURN_NONE;
@@ -300,20 +318,15 @@ static PyObject *py_rigid(PyObject *self, PyObject *args, PyObject *kw)
     if (rc != 0)
         Py_RETURN_NONE;
     {
-        npy_intp d3[1] = {3}, d6[2] = {6, 6};
-        rv = new_array(1, d3, NPY_DOUBLE);
-        tv = new_array(1, d3, NPY_DOUBLE);
-        cv = new_array(2, d6, NPY_DOUBLE);
+        spec_t sp[3] = {{1, {3, 0, 0}, NPY_DOUBLE}, {1, {3, 0, 0}, NPY_DOUBLE}, {2, {6, 6, 0}, NPY_DOUBLE}};
+        PyObject *o[3];
+        if (new_arrays(3, sp, o))
+            return NULL;
+        rv = o[0], tv = o[1], cv = o[2];
     }
-    if (!rv || !tv || !cv) {
-        Py_XDECREF(rv);
-        Py_XDECREF(tv);
-        Py_XDECREF(cv);
-        return NULL;
-    }
-    memcpy(PyArray_DATA((PyArrayObject *)rv), res.rvec, sizeof res.rvec);
-    memcpy(PyArray_DATA((PyArrayObject *)tv), res.tvec, sizeof res.tvec);
-    memcpy(PyArray_DATA((PyArrayObject *)cv), res.cov6, sizeof res.cov6);
+    memcpy(dbl(rv), res.rvec, sizeof res.rvec);
+    memcpy(dbl(tv), res.tvec, sizeof res.tvec);
+    memcpy(dbl(cv), res.cov6, sizeof res.cov6);
     return Py_BuildValue("(NNdNN)", rv, tv, res.reproj_px, PyBool_FromLong(res.ambiguous), cv);
 }
 
@@ -332,21 +345,16 @@ static PyObject *py_body(PyObject *self, PyObject *args)
     if (all_finite((const double *)PyArray_DATA(r), 3, "rvec") || all_finite((const double *)PyArray_DATA(t), 3, "tvec") ||
         all_finite((const double *)PyArray_DATA(R), 9, "R_BC") || all_finite((const double *)PyArray_DATA(p), 3, "p_B"))
         return NULL;
-    pw = new_array(1, d3, NPY_DOUBLE);
-    Rw = new_array(2, d33, NPY_DOUBLE);
-    cn = new_array(2, d66, NPY_DOUBLE);
-    J = new_array(2, d66, NPY_DOUBLE);
-    if (!pw || !Rw || !cn || !J) {
-        Py_XDECREF(pw);
-        Py_XDECREF(Rw);
-        Py_XDECREF(cn);
-        Py_XDECREF(J);
-        return NULL;
+    {
+        spec_t sp[4] = {{1, {3, 0, 0}, NPY_DOUBLE}, {2, {3, 3, 0}, NPY_DOUBLE}, {2, {6, 6, 0}, NPY_DOUBLE},
+                        {2, {6, 6, 0}, NPY_DOUBLE}};
+        PyObject *o[4];
+        if (new_arrays(4, sp, o))
+            return NULL;
+        pw = o[0], Rw = o[1], cn = o[2], J = o[3];
     }
     ah_vis_body((const double *)PyArray_DATA(r), (const double *)PyArray_DATA(t), (const double *)PyArray_DATA(cv),
-                (const double *)PyArray_DATA(R), (const double *)PyArray_DATA(p), (double *)PyArray_DATA((PyArrayObject *)pw),
-                (double *)PyArray_DATA((PyArrayObject *)Rw), (double *)PyArray_DATA((PyArrayObject *)cn),
-                (double *)PyArray_DATA((PyArrayObject *)J));
+                (const double *)PyArray_DATA(R), (const double *)PyArray_DATA(p), dbl(pw), dbl(Rw), dbl(cn), dbl(J));
     return Py_BuildValue("(NNNN)", pw, Rw, cn, J);
 }
 
