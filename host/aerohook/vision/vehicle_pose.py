@@ -77,21 +77,23 @@ def _to_frame(sol_rvec, sol_tvec, mm: MapMarker) -> tuple[np.ndarray, np.ndarray
     return cv2.Rodrigues(R)[0].ravel(), t
 
 
-def _start(rvec: np.ndarray, tvec: np.ndarray, mm: MapMarker | None) -> np.ndarray:
-    """One start of the fused refinement: a marker's pose in the camera and where the marker sits in
-    the set's frame (identity for a pose of the frame itself)."""
-    if mm is None:
-        return np.concatenate((rvec.ravel(), tvec.ravel(), _IDENTITY_ROW))
-    key = (mm.position, mm.q)
-    row = _ROWS.get(key)
-    if row is None:
+def _start(rvec: np.ndarray, tvec: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """One start of the fused refinement: a marker's pose in the camera and ``row``, where that
+    marker sits in the set's frame (R_FM, t_FM; ``_IDENTITY_ROW`` for a pose of the frame itself)."""
+    return np.concatenate((rvec.ravel(), tvec.ravel(), row))
+
+
+def _consts(mm: MapMarker) -> tuple[np.ndarray, np.ndarray]:
+    """(corners in the set's frame 4 x 3, (R_FM, t_FM) as 12 numbers) of a map marker, made once."""
+    c = _CONSTS.get(id(mm))
+    if c is None or c[0] is not mm:
         R, t = transform(mm)
-        row = _ROWS[key] = np.concatenate((R.ravel(), t))
-    return np.concatenate((rvec, tvec, row))
+        c = _CONSTS[id(mm)] = (mm, corners_in_parent(mm), np.concatenate((R.ravel(), t)))
+    return c[1], c[2]
 
 
 _IDENTITY_ROW = np.concatenate((np.eye(3).ravel(), np.zeros(3)))
-_ROWS: dict = {}
+_CONSTS: dict = {}
 
 
 def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: CameraModel,
@@ -105,23 +107,25 @@ def solve_rigid(markers: list[Marker], mapped: dict[int, MapMarker], cam: Camera
     if not use:
         return None
     K, d = Kd if Kd is not None else (cam.k_array(), np.ascontiguousarray(cam.dist_array().ravel()))
-    obj = np.concatenate([corners_in_parent(mapped[m.id]) for m in use])
+    consts = [_consts(mapped[m.id]) for m in use]
+    obj = np.concatenate([c[0] for c in consts])
     img = np.concatenate([m.corners for m in use])   # float64 (MarkerDetector.solve_all)
     ids = [m.id for m in use]
     if len(use) == 1:
         m = use[0]
-        starts = [_start(m.best.rvec, m.best.tvec, mapped[m.id])]
+        starts = [_start(m.best.rvec, m.best.tvec, consts[0][1])]
     else:
         # starts: the most reliable marker's pose; when even it is ambiguous, both of its IPPE poses
         # (the flipped one is the other local minimum worth checking) and SQPnP's global solution
-        key = min(use, key=lambda m: (m.ambiguous, m.best.reproj_px))
-        starts = [_start(s.rvec, s.tvec, mapped[key.id]) for s in ((key.best, key.alt) if key.ambiguous
-                                                                    else (key.best,)) if s is not None]
+        k = min(range(len(use)), key=lambda j: (use[j].ambiguous, use[j].best.reproj_px))
+        key, row = use[k], consts[k][1]
+        starts = [_start(s.rvec, s.tvec, row) for s in ((key.best, key.alt) if key.ambiguous else (key.best,))
+                  if s is not None]
         if key.ambiguous:
             ok, rv, tv = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_SQPNP)
             if ok:
-                starts.append(_start(rv, tv, None))
-    r = _vis.rigid(obj, img, K, d, np.stack(starts), len(use) > 1, ambiguity_ratio, ambiguity_margin_px,
+                starts.append(_start(rv, tv, _IDENTITY_ROW))
+    r = _vis.rigid(obj, img, K, d, np.array(starts), len(use) > 1, ambiguity_ratio, ambiguity_margin_px,
                    SIGMA_FLOOR_PX)
     if r is None:
         return None  # no start ends with every corner in front of the camera

@@ -173,7 +173,7 @@ static double refine_lm(const ah_vis_cam_t *c, long N, const double *obj, const 
             size += x[k] * x[k];
         }
         if (normal_eq(c, N, obj, img, xn, &cn, An, gn) != 0 || cn > cost) {
-            if (step <= 1e-24 * (1.0 + size))
+            if (step <= 1e-20 * (1.0 + size))
                 break; /* at the minimum: only rounding is left */
             lambda *= 10.0; /* worse (or a corner behind the camera): a shorter, steeper step */
             continue;
@@ -181,10 +181,12 @@ static double refine_lm(const ah_vis_cam_t *c, long N, const double *obj, const 
         memcpy(x, xn, sizeof xn);
         memcpy(A, An, sizeof An);
         memcpy(g, gn, sizeof gn);
-        cost = cn;
         lambda = lambda * 0.1 > 1e-12 ? lambda * 0.1 : 1e-12;
-        if (step <= 1e-24 * (1.0 + size))
-            break; /* converged: the step is at the rounding of the parameters */
+        if (step <= 1e-20 * (1.0 + size) || cost - cn <= 1e-14 * cost) {
+            cost = cn;
+            break; /* converged: a step of 1e-10 (rad, m) or no decrease left */
+        }
+        cost = cn;
     }
     return cost;
 }
