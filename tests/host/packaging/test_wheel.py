@@ -73,6 +73,7 @@ def test_the_wheel_holds_the_libraries_the_declarations_and_the_data(wheel):
     assert any(n.startswith("aerohook/core/_core") and n.endswith(".so") for n in names)
     assert any(n.startswith("aerohook/_fastcall") and n.endswith(".so") for n in names)
     assert any(n.startswith("aerohook/vision/_vis") and n.endswith(".so") for n in names)
+    assert not [n for n in names if n.endswith((".c", ".h"))]   # the extensions' sources are built, not shipped
     # every module packed is one of the sources (nothing left over in build/lib from an older layout)
     stale = [n for n in names if n.endswith(".py") and not n.startswith("aerohook/mavlink/generated/")
              and n.startswith("aerohook/") and not (ROOT / "host" / n).is_file()]

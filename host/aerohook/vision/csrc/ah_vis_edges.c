@@ -13,7 +13,7 @@
 
 /* bilinear sample at (x, y), rounded to the 8-bit level as cv2.remap returns it; `inside`: the caller
  * knows 0 <= x < width - 1 and 0 <= y < height - 1 (no clamping, and truncation is floor) */
-static double sample(const ah_vis_image_t *im, double x, double y, int inside)
+static inline double sample(const ah_vis_image_t *im, double x, double y, int inside)
 {
     long x0, y0, x1, y1;
     double ax, ay, v;
@@ -66,6 +66,8 @@ static int fit_edge(const ah_vis_image_t *im, const ah_vis_cam_t *c, const doubl
         io_out = (prof[0] + prof[1] + prof[2]) / 3.0;
         io_in = (prof[m - 3] + prof[m - 2] + prof[m - 1]) / 3.0;
         mid = 0.5 * (io_out + io_in);
+        if (!(io_out - io_in > 20.0))
+            continue; /* no dark-to-light step across this profile */
         for (j = 0; j < m; j++) {
             if (j >= 3 && j < m - 3) {
                 double u = u0 + j * du;
@@ -76,8 +78,8 @@ static int fit_edge(const ah_vis_image_t *im, const ah_vis_cam_t *c, const doubl
                 break;
             }
         }
-        if (!(io_out - io_in > 20.0) || jc == 0)
-            continue; /* no dark-to-light step across this profile (or already dark outside) */
+        if (jc == 0)
+            continue; /* already dark outside, or no crossing */
         {
             double a = prof[jc - 1], b = prof[jc], d = a - b;
             off = u0 + (jc - 1 + (a - mid) / (d > 1e-9 ? d : 1e-9)) * du;
