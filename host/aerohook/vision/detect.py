@@ -97,6 +97,7 @@ def detector_parameters(refine: bool = True):
     return p
 
 
+_NO_PRIOR = np.zeros((3, 3))
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, SUBPIX_ITER, SUBPIX_EPS)
 
 
@@ -173,13 +174,10 @@ class MarkerDetector:
         (as ``cv2.solvePnPGeneric(SOLVEPNP_IPPE_SQUARE)`` gives them), which to report, the ambiguity,
         the prior's choice and the reprojection check, for all markers in one compiled call
         (csrc/ah_vis_ippe.c, ah_vis_pose.c)."""
-        M = len(ids)
-        P = np.zeros((M, 3, 3))
-        has = np.zeros(M, bool)
+        has_l = [R is not None for R in priors]
+        P = np.array([R if h else _NO_PRIOR for R, h in zip(priors, has_l)], np.float64).reshape(-1, 3, 3)
+        has = np.array(has_l, bool)
         sizes = [self.sizes.get(i, self.marker_size) for i in ids]
-        for k, R in enumerate(priors):
-            if R is not None:
-                P[k], has[k] = R, True
         tol = self.prior_tol if prior_tol is None else prior_tol
         out, flags = _vis.marker_poses(corners, np.array(sizes), self._K, self._d, P, has, tol, self.ambiguity_ratio,
                                        self.ambiguity_margin_px, self.harmless, self.max_reproj_px)
