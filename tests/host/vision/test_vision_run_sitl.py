@@ -76,10 +76,12 @@ def test_vision_run_is_fused_by_the_sitl(fwlib, tmp_path):
                     data = b""
                 if data:
                     sitl.send(LINK_COMPANION, data)
-            # lockstep paced near the wall clock (the firmware's clock is the sim's)
-            if sitl.t_us * 1e-6 < time.monotonic() - t0:
-                for _ in range(10):
-                    sitl.step()
+            # lockstep paced to the wall clock (the firmware's clock is the sim's, and the companion
+            # stamps frames on it through TIMESYNC): catch up in compiled spans of at most 20 ms, so a
+            # busy machine delays the bytes a little instead of letting the two clocks drift apart
+            lag_s = time.monotonic() - t0 - sitl.t_us * 1e-6
+            if lag_s > 0.001:
+                sitl.run_for(min(lag_s, 0.02))
         out, err = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
