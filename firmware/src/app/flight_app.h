@@ -262,7 +262,9 @@ private:
     void store_cal(int first_param, const double v[3]);
     // failsafe monitors, land detector, levelled descent, servo loss (flight_safety.cpp)
     void safety_inputs(uint32_t now_us, mav::VehicleInputs &in);  // before each node_.update
-    bool safety_control(uint32_t now_us, float u[esc::kNumMotors]);  // true: the descent flies, not the controller
+    // true: the descent flies, not the controller (throttles in u, the arm's hold currents in amps)
+    bool safety_control(uint32_t now_us, float u[esc::kNumMotors], double amps[AH_NUM_JOINTS]);
+    void descent_arm_hold(double amps[AH_NUM_JOINTS]);
     void safety_reset(uint32_t now_us);
     double no_source_touchdown_s() const;  // [s] descent start -> ground, no source left
     safety::SensorMonitor monitor_;
@@ -273,10 +275,17 @@ private:
     double hover_held_[4] = {};   // their values when the descent began
     bool descent_on_ = false;
     double descent_h_ = 0;        // [m] height the descent began at (its no-source timeout)
+    double descent_h0_ = 0;       // [m] ... unclamped (with the barometer: the height above ground)
+    double baro_z0_ = 0;          // [m] the pressure altitude then
+    bool have_baro0_ = false;
     bool arm_safe_done_ = false;
     uint64_t cam_seen_time_ = 0;  // camera pose timestamp last consumed by the land detector
     uint64_t descent_cam_time_ = 0;  // ... and by the levelled descent
     uint32_t cam_rx_us_ = 0;
+    uint32_t baro_seen_t_ = 0;    // barometer sample time last consumed by the land detector
+    uint32_t baro_rx_us_ = 0;     // ... and when it came
+    double joint_hold_[2] = {};   // [rad] the arm's position when the levelled descent began
+    ah_arm_state_t arm_hold_{};   // the arm loop holding it there
     uint32_t safety_us_ = 0;
     uint32_t dxl_cycles_seen_ = 0;
 

@@ -2,6 +2,7 @@
 // nothing else includes.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "mavlink/mav.h"
@@ -10,6 +11,10 @@ namespace ah::app {
 
 // a deadline on the wrapping microsecond clock has passed
 inline bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0; }
+
+// Barometric altitude of the ICAO standard atmosphere (troposphere); its users only take
+// differences (the estimator sets its datum from the first samples, the land detector a rate).
+inline double pressure_altitude(double p_pa, double p0_pa) { return 44330.0 * (1.0 - std::pow(p_pa / p0_pa, 0.190295)); }
 
 inline constexpr double kPi = 3.14159265358979323846;
 

@@ -106,7 +106,7 @@ void FlightApp::control_task(uint32_t now_us)
     float u[esc::kNumMotors] = {0.0f, 0.0f, 0.0f, 0.0f};
     double tau[AH_NUM_JOINTS] = {0.0, 0.0};
     double amps[AH_NUM_JOINTS] = {0.0, 0.0};
-    if (armed && safety_control(now_us, u)) {  // failsafe: the levelled open-loop descent flies
+    if (armed && safety_control(now_us, u, amps)) {  // failsafe: the levelled open-loop descent flies
         ah_uam_reset(&ctrl_s_);
         have_control_ = false;
     } else if (armed && land_idle_) {  // on the ground in LAND: idle until the node disarms

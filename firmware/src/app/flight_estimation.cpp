@@ -10,14 +10,6 @@
 
 namespace ah::app {
 
-namespace {
-
-// Barometric altitude of the ICAO standard atmosphere (troposphere); the estimator
-// only uses differences (its datum is set from the first samples).
-double pressure_altitude(double p_pa, double p0_pa) { return 44330.0 * (1.0 - std::pow(p_pa / p0_pa, 0.190295)); }
-
-}  // namespace
-
 void FlightApp::aiding_task(uint32_t now_us)
 {
     const sensors::HubOutput &o = hub_.output();

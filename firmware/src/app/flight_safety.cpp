@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "app/flight_app.h"
+#include "app/flight_app_internal.h"
 #include "mavlink/failsafe.h"
 
 namespace ah::app {
@@ -23,6 +24,7 @@ constexpr double kPressRampS = 0.5;       // [s] thrust ramp onto the expected g
 constexpr double kNoSourceMarginS = 0.3;  // pressed down this long before "landed" (no source left)
 constexpr double kNoSourceSlack = 1.0;   // the ramp's time to the ground, stretched by this
 constexpr double kMinDescentH = 0.3;      // [m] least height a descent is assumed to start from
+constexpr double kPressH = 0.05;  // [m] above the expected ground (barometer): the thrust ramps down from here
 
 double pr_ceiling(const mav::Params &pr) { return pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0; }
 }  // namespace
@@ -52,7 +54,8 @@ void FlightApp::safety_reset(uint32_t now_us)
     descent_on_ = arm_safe_done_ = false;
     descent_h_ = pr_ceiling(node_.params());
     cam_seen_time_ = descent_cam_time_ = 0;
-    cam_rx_us_ = safety_us_ = now_us;
+    cam_rx_us_ = safety_us_ = baro_rx_us_ = now_us;
+    baro_seen_t_ = 0;
     dxl_cycles_seen_ = 0;
 }
 
@@ -100,6 +103,15 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     li.cam_xy[0] = cam.pos[0];
     li.cam_xy[1] = cam.pos[1];
     li.cam_age_s = static_cast<uint32_t>(now_us - cam_rx_us_) * 1e-6;
+    // the barometer in use, as it arrived (its own bus and chip: it outlives IMUs and camera)
+    li.baro_fresh = o.baro_sel.active != sensors::Source::none && o.baro.t_us != baro_seen_t_ &&
+                    o.baro.pressure_pa > 0.0;
+    if (li.baro_fresh) {
+        baro_seen_t_ = o.baro.t_us;
+        baro_rx_us_ = now_us;
+        li.baro_z = pressure_altitude(o.baro.pressure_pa, cfg_.sea_level_pa);
+    }
+    li.baro_age_s = static_cast<uint32_t>(now_us - baro_rx_us_) * 1e-6;
     li.imu_ok = o.imu_fresh && !ms.imu_lost && !ms.imu_stuck && !(node_.failsafe_active() & mav::kFsStuck);
     for (int k = 0; k < 3; ++k) {
         li.accel[k] = o.imu.accel[k];
@@ -117,7 +129,27 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     diag_.ld_landed = land_det_.landed();
 }
 
-bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
+// The arm during the levelled descent: held still where it was when the descent began,
+// by the arm loop alone (PD + I around a reference at rest, eq 4.5 currents). A moving
+// arm's reaction torque and a changed centre of mass would unbalance the hover trim the
+// descent flies on (parking it in the hanging pose moves the centre of mass too).
+void FlightApp::descent_arm_hold(double amps[AH_NUM_JOINTS])
+{
+    const dxl::JointState &a = chain_.joint(0), &b = chain_.joint(1);
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) amps[j] = 0.0;
+    if (!(a.healthy && b.healthy)) return;  // no reading: the servos are lost, nothing to hold with
+    const double th[2] = {a.position_rad, b.position_rad}, thd[2] = {a.velocity_rad_s, b.velocity_rad_s};
+    const double dt = cfg_.rates.control_us * 1e-6;
+    double acc[2], tau[2];
+    if (ah_arm_traj_step(&ctrl_.arm, &arm_hold_.traj, joint_hold_, th, dt, nullptr) != AH_OK ||
+        ah_arm_accel_cmd(&ctrl_.arm, &arm_hold_, th, thd, dt, 0, acc) != AH_OK)
+        return;
+    for (int j = 0; j < AH_NUM_JOINTS; ++j) tau[j] = ctrl_.arm.inertia_nom[j] * acc[j];
+    if (ah_arm_current(&vehicle_, &ctrl_.arm, tau, arm_hold_.traj.vel, amps, nullptr) != AH_OK)
+        for (int j = 0; j < AH_NUM_JOINTS; ++j) amps[j] = 0.0;
+}
+
+bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors], double amps[AH_NUM_JOINTS])
 {
     mav::CommandOutputs &cmd = node_.outputs_mut();
     diag_.fs_action = cmd.fs_action;
@@ -151,12 +183,20 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
         const double ceiling = pr_ceiling(node_.params());
         const double h = est_.x[AH_EST_POS + 2] - arm_z_;
         descent_h_ = std::isfinite(h) ? (h < kMinDescentH ? kMinDescentH : (h > ceiling ? ceiling : h)) : ceiling;
+        // the height above the arming point from here on: the barometer's change added to it
+        descent_h0_ = std::isfinite(h) ? h : ceiling;
+        have_baro0_ = land_det_.baro_ok();
+        baro_z0_ = land_det_.baro_z();
         for (int k = 0; k < 4; ++k) hover_held_[k] = hover_rotor_[k];
         descent_.reset();
+        for (int j = 0; j < AH_NUM_JOINTS; ++j) joint_hold_[j] = chain_.joint(j).position_rad;
+        ah_arm_reset(&arm_hold_);
     }
+    descent_arm_hold(amps);
     const mav::Params &pr = node_.params();
     safety::DescentConfig dc;
     dc.sink_speed = pr.f(AH_PARAM_FS_DESC_SPEED);
+    dc.fast_sink_speed = pr.f(AH_PARAM_FS_DESC_FAST);
     for (int k = 0; k < 12; ++k) dc.rotor_pos[k] = vehicle_.rotor_pos[k];
     dc.inertia[0] = vehicle_.bodies[0].inertia[0];
     dc.inertia[1] = vehicle_.bodies[0].inertia[4];
@@ -184,14 +224,27 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors])
     di.last_valid = std::isfinite(est_.q[0]) && std::isfinite(est_.omega_hat[0]);
     for (int k = 0; k < 4; ++k) di.last_q[k] = est_.q[k];
     for (int k = 0; k < 3; ++k) di.last_w[k] = est_.omega_hat[k];
-    if (!di.gyro_ok && di.cam_age_s >= 0.3) {
-        const double t = descent_.t() - no_source_touchdown_s();
-        di.press = t <= 0.0 ? 0.0 : (t >= kPressRampS ? 1.0 : t / kPressRampS);
-    }
+    // the sink rate: the camera's, else the barometer's (no horizontal velocity then)
     di.vz_ok = di.cam_age_s < 0.3;
     di.vz = land_det_.cam_vz();
     di.vxy[0] = land_det_.cam_vx();
     di.vxy[1] = land_det_.cam_vy();
+    if (!di.vz_ok && land_det_.baro_ok()) {
+        di.vz_ok = true;
+        di.vz = land_det_.baro_vz();
+        di.vxy[0] = di.vxy[1] = 0.0;
+    }
+    if (!di.gyro_ok && di.cam_age_s >= 0.3) {
+        di.hurry = true;
+        if (have_baro0_ && land_det_.baro_ok()) {  // the ground where the barometer puts it
+            const double hb = descent_h0_ + land_det_.baro_z() - baro_z0_;
+            di.h_ground = hb > 0.0 ? hb : 0.0;
+            di.press = hb >= kPressH ? 0.0 : (hb <= 0.0 ? 1.0 : 1.0 - hb / kPressH);
+        } else {  // where the fixed ramp puts it
+            const double t = descent_.t() - no_source_touchdown_s();
+            di.press = t <= 0.0 ? 0.0 : (t >= kPressRampS ? 1.0 : t / kPressRampS);
+        }
+    }
     descent_.step(dc, di, u);
     diag_.descent_source = static_cast<uint8_t>(descent_.source());
     if (descent_.idle()) node_.disarm("landed (impact / stillness detector)");

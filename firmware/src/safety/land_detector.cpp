@@ -8,6 +8,8 @@ namespace {
 constexpr double kG = 9.80665;
 constexpr double kTakeoffS = 0.2;
 constexpr double kVzTau = 0.15;  // [s] low-pass of the camera sink rate (30 Hz frames)
+constexpr double kBaroVzTau = 0.1;  // [s] ... of the barometric one (up to 200 Hz)
+constexpr double kBaroAgeS = 0.2;   // [s] a barometer silent this long is no height source
 }  // namespace
 
 void LandDetector::update(const LandConfig &c, const LandInputs &in)
@@ -30,6 +32,25 @@ void LandDetector::update(const LandConfig &c, const LandInputs &in)
         cam_t_ = 0.0;
     }
     const bool cam_ok = have_cam_ && in.cam_age_s < 0.3;
+    // the barometer's vertical speed likewise, always kept warm (it takes over from the
+    // camera mid-descent)
+    baro_t_ += in.dt;
+    if (in.baro_fresh && std::isfinite(in.baro_z)) {
+        if (have_baro_ && baro_t_ > 0.0 && baro_t_ < 0.5) {
+            const double a = baro_t_ / (kBaroVzTau + baro_t_);
+            vzb_ += a * ((in.baro_z - baro_z_) / baro_t_ - vzb_);
+        } else {
+            vzb_ = 0.0;
+        }
+        have_baro_ = true;
+        baro_z_ = in.baro_z;
+        baro_t_ = 0.0;
+    }
+    baro_ok_ = have_baro_ && in.baro_age_s < kBaroAgeS;
+    // the height source: the camera, else the barometer
+    const bool h_ok = cam_ok || baro_ok_;
+    const double vz_h = cam_ok ? vz_ : vzb_;
+    const double vz_still = cam_ok ? c.vz_still : c.baro_vz_still;
     double f2 = 0.0, w2 = 0.0;
     for (int k = 0; k < 3; ++k) {
         f2 += in.accel[k] * in.accel[k];
@@ -53,26 +74,26 @@ void LandDetector::update(const LandConfig &c, const LandInputs &in)
     // flying
     if (in.level_descent) {
         descent_s_ += in.dt;
-        if (cam_ok && vz_ < -c.vz_moving) descent_seen_ = true;
+        if (h_ok && vz_h < -c.vz_moving) descent_seen_ = true;
         if (in.imu_ok && f_dev > c.impact) impact_seen_ = true;
     }
     bool still;
-    if (cam_ok) {
-        still = std::fabs(vz_) < c.vz_still;
+    if (h_ok) {
+        still = std::fabs(vz_h) < vz_still;
     } else if (in.imu_ok) {
         still = std::fabs(f_dev) < 1.0 && std::sqrt(w2) < c.rate_still;
     } else {
         still = false;
     }
-    // with the camera's height rate as the motion source the IMU still vetoes: a body
+    // with a height rate as the motion source the IMU still vetoes: a body
     // rate, or a specific force away from g (a vehicle sinking on a low collective feels
     // f < g; one pressed onto the ground feels f = g) is no stillness
-    if (in.imu_ok && cam_ok) still = still && std::sqrt(w2) < c.rate_still && std::fabs(f_dev) < 1.0;
-    if (in.level_descent && ((descent_seen_ && cam_ok && std::fabs(vz_) < c.vz_still) || impact_seen_)) touchdown_ = true;
+    if (in.imu_ok && h_ok) still = still && std::sqrt(w2) < c.rate_still && std::fabs(f_dev) < 1.0;
+    if (in.level_descent && ((descent_seen_ && h_ok && std::fabs(vz_h) < vz_still) || impact_seen_)) touchdown_ = true;
     const bool contact = in.level_descent ? touchdown_ : in.thrust_frac < c.low_frac;
     still_s_ = still && contact ? still_s_ + in.dt : 0.0;
     if (still_s_ >= c.still_s) landed_ = true;
-    if (in.level_descent && !cam_ok && !in.imu_ok && descent_s_ >= c.max_descent_s) landed_ = true;
+    if (in.level_descent && !h_ok && !in.imu_ok && descent_s_ >= c.max_descent_s) landed_ = true;
 }
 
 }  // namespace ah::safety

@@ -2,16 +2,18 @@
 // After PX4's multicopter land detector (LandDetector / MulticopterLandDetector):
 // ground contact needs low thrust and no vertical motion, landed needs that to hold
 // for a while. Here vertical motion comes from sources the estimator does not own:
-// the camera's own height (finite differences, low-passed) and, while an IMU still
-// delivers trustworthy samples, its specific force (an impact spike, then |f| ~ g
-// and small body rates). With no source left, a descent that has lasted long enough
-// to come down from the geofence ceiling counts as landed.
+// the camera's own height (finite differences, low-passed), else the barometer's
+// pressure altitude (the same, on its own bus and chip: it outlives the IMUs and the
+// camera), and, while an IMU still delivers trustworthy samples, its specific force
+// (an impact spike, then |f| ~ g and small body rates). With no source left, a descent
+// that has lasted long enough to come down from the geofence ceiling counts as landed.
 //
 //   landed -> flying: armed and the collective above takeoff_frac of hover for 0.2 s
 //   flying -> landed: still for still_s, where still needs either low thrust
 //                     (below low_frac of hover, the controller pressing into the
 //                     ground) or, in the levelled descent, a sink that was seen and
-//                     then stopped (camera) or an impact (IMU); or the timeout above
+//                     then stopped (camera or barometer) or an impact (IMU); or the
+//                     timeout above
 #pragma once
 
 #include <cstdint>
@@ -24,6 +26,7 @@ struct LandConfig {
     double low_frac = 0.6;         // collective / hover counted as "low thrust"
     double vz_still = 0.12;        // [m/s] camera sink rate counted as still
     double vz_moving = 0.2;        // [m/s] camera sink rate counted as a descent seen
+    double baro_vz_still = 0.15;   // [m/s] barometric sink rate counted as still (noisier)
     double rate_still = 0.5;       // [rad/s] IMU body rate counted as still
     double impact = 3.0;           // [m/s^2] |f| - g above this: an impact
     double max_descent_s = 30.0;   // no source left: landed after this long descending
@@ -38,6 +41,9 @@ struct LandInputs {
     double cam_z = 0.0;            // [m] ENU, camera's own measurement
     double cam_xy[2] = {0, 0};     // [m] ENU, likewise
     double cam_age_s = 1e9;        // since the last camera height
+    bool baro_fresh = false;       // a new barometer sample this call
+    double baro_z = 0.0;           // [m] its pressure altitude (any datum: differences only)
+    double baro_age_s = 1e9;       // since the last barometer sample
     bool imu_ok = false;           // an IMU delivers trustworthy samples
     double accel[3] = {0, 0, 0};   // specific force FLU [m/s^2]
     double gyro[3] = {0, 0, 0};    // [rad/s]
@@ -51,6 +57,10 @@ public:
     double cam_vz() const { return vz_; }
     double cam_vx() const { return vxy_[0]; }  // the camera's horizontal velocity, low-passed
     double cam_vy() const { return vxy_[1]; }
+    // the barometer's vertical speed, low-passed, and whether it is current
+    double baro_vz() const { return vzb_; }
+    double baro_z() const { return baro_z_; }  // [m] the latest pressure altitude
+    bool baro_ok() const { return baro_ok_; }
     bool descent_seen() const { return descent_seen_; }
     bool impact_seen() const { return impact_seen_; }
     // levelled descent: the sink that was seen has stopped (camera) or an impact was
@@ -63,6 +73,8 @@ private:
     bool have_cam_ = false;
     double cam_z_ = 0, cam_t_ = 0, vz_ = 0;
     double cam_xy_[2] = {0, 0}, vxy_[2] = {0, 0};
+    bool have_baro_ = false, baro_ok_ = false;
+    double baro_z_ = 0, baro_t_ = 0, vzb_ = 0;
     bool descent_seen_ = false, impact_seen_ = false, touchdown_ = false;
 };
 

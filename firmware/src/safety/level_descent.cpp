@@ -57,11 +57,17 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
                    : (in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera);
 
     // collective: the fixed ramp, then idle after touchdown
-    const double t_acc = c.sink_speed / (c.accel_frac * kG);
-    double tw = t_ < t_acc ? 1.0 - c.accel_frac : 1.0;
+    const double speed = in.hurry ? c.fast_sink_speed : c.sink_speed;
+    const double af = in.hurry ? c.fast_accel_frac : c.accel_frac;
+    const double t_acc = speed / (af * kG);
+    double tw = t_ < t_acc ? 1.0 - af : 1.0;
     if (in.vz_ok) {
-        const double v_target = t_ < t_acc ? c.accel_frac * kG * t_ : c.sink_speed;
-        tw = clamp(1.0 - c.kv * (in.vz + v_target), 1.0 - 2.0 * c.accel_frac, 1.0 + 2.0 * c.accel_frac);
+        double v_target = t_ < t_acc ? af * kG * t_ : speed;
+        if (in.h_ground >= 0.0) {
+            const double v_brake = std::sqrt(c.touch_speed * c.touch_speed + 2.0 * c.brake_frac * kG * in.h_ground);
+            v_target = v_target < v_brake ? v_target : v_brake;
+        }
+        tw = clamp(1.0 - (in.hurry ? c.kv_fast : c.kv) * (in.vz + v_target), 1.0 - 2.0 * af, 1.0 + 2.0 * af);
     }
     if (in.press > 0.0 && tw > c.touchdown_tw) tw -= clamp(in.press, 0.0, 1.0) * (tw - c.touchdown_tw);
     if (in.touchdown && tw > c.touchdown_tw) tw = c.touchdown_tw;

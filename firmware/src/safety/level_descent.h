@@ -28,6 +28,13 @@ namespace ah::safety {
 struct DescentConfig {
     double sink_speed = 0.4;     // FS_DESC_SPEED [m/s]
     double accel_frac = 0.05;    // of g, while the sink builds up
+    // no attitude source (neither camera nor gyro): the tilt the trim misses grows with
+    // the square of the time and the drift it drives with the cube, so the descent hurries
+    double fast_sink_speed = 0.8;  // FS_DESC_FAST [m/s]
+    double fast_accel_frac = 0.15;
+    double touch_speed = 0.4;    // [m/s] sink rate the height-braked profile arrives with
+    double brake_frac = 0.1;     // of g: its braking
+    double kv_fast = 0.5;        // [s/m] the sink-rate loop's gain on the fast profile
     double kp = 16.0;            // [1/s^2]  (4 rad/s natural frequency)
     double kd = 6.4;             // [1/s]    (damping 0.8)
     double tilt_cmd_max = 0.5;   // [rad] error clamp
@@ -59,6 +66,9 @@ struct DescentInputs {
     bool vz_ok = false;          // the camera's own vertical speed is current
     double vz = 0.0;             // [m/s] ENU (negative sinking)
     double vxy[2] = {0, 0};      // [m/s] ENU, the camera's horizontal velocity (with vz_ok)
+    bool hurry = false;          // no attitude source: the fast profile (fast_sink_speed)
+    double h_ground = -1.0;      // [m] height above the expected touchdown (< 0: unknown); the sink
+                                 // target brakes to touch_speed there: sqrt(v_t^2 + 2 a_b h)
     bool last_valid = false;     // the last good estimate below (taken once, at the first step)
     double last_q[4] = {1, 0, 0, 0};
     double last_w[3] = {0, 0, 0};  // [rad/s] body
