@@ -56,6 +56,9 @@ int ah_safety_land_update(void *d, const ah_safety_land_in_t *in, double *vz)
         i.accel[k] = in->accel[k];
         i.gyro[k] = in->gyro[k];
     }
+    i.baro_fresh = in->baro_fresh != 0;
+    i.baro_z = in->baro_z;
+    i.baro_age_s = in->baro_fresh != 0 || in->baro_age_s > 0.0 ? in->baro_age_s : 1e9;
     LandDetector &ld = *static_cast<LandDetector *>(d);
     ld.update(c, i);
     *vz = ld.cam_vz();
@@ -91,6 +94,14 @@ int ah_safety_descent_step(void *s, const ah_safety_descent_in_t *in, float u[4]
     i.vz = in->vz;
     i.vxy[0] = in->vxy[0];
     i.vxy[1] = in->vxy[1];
+    i.last_valid = in->last_valid != 0;
+    i.hurry = in->hurry != 0;
+    i.h_ground = in->hurry != 0 ? in->h_ground : -1.0;  // a zeroed struct: no ground known
+    for (int k = 0; k < 4; ++k) i.last_q[k] = in->last_q[k];
+    for (int k = 0; k < 3; ++k) {
+        i.last_w[k] = in->last_w[k];
+        i.last_bg[k] = in->last_bg[k];
+    }
     LevelDescent &d = *static_cast<LevelDescent *>(s);
     d.step(c, i, u);
     return static_cast<int>(d.source());

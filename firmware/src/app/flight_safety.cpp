@@ -223,7 +223,10 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors], double
     // the estimate the sources left behind: where the dead-reckoned attitude starts
     di.last_valid = std::isfinite(est_.q[0]) && std::isfinite(est_.omega_hat[0]);
     for (int k = 0; k < 4; ++k) di.last_q[k] = est_.q[k];
-    for (int k = 0; k < 3; ++k) di.last_w[k] = est_.omega_hat[k];
+    for (int k = 0; k < 3; ++k) {
+        di.last_w[k] = est_.omega_hat[k];
+        di.last_bg[k] = est_.x[AH_EST_BG + k];
+    }
     // the sink rate: the camera's, else the barometer's (no horizontal velocity then)
     di.vz_ok = di.cam_age_s < 0.3;
     di.vz = land_det_.cam_vz();

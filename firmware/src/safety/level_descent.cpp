@@ -50,11 +50,27 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
     const bool cam_ok = have_q_ && in.cam_age_s < 0.3;
     if (in.last_valid && !have_model_) {
         for (int i = 0; i < 4; ++i) qm_[i] = in.last_q[i];
-        for (int i = 0; i < 3; ++i) wm_[i] = in.last_w[i];
+        for (int i = 0; i < 3; ++i) {
+            wm_[i] = in.last_w[i];
+            bg_[i] = in.last_bg[i];
+        }
         have_model_ = true;
     }
-    src_ = !cam_ok ? (in.gyro_ok || !have_model_ ? AttitudeSource::None : AttitudeSource::Model)
-                   : (in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera);
+    if (cam_ok) {
+        src_ = in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera;
+    } else if (!have_model_) {
+        src_ = AttitudeSource::None;
+    } else {
+        src_ = in.gyro_ok ? AttitudeSource::Gyro : AttitudeSource::Model;
+    }
+    if (src_ == AttitudeSource::Gyro) {  // eq 3.16 on the bias-corrected rate
+        for (int i = 0; i < 3; ++i) wm_[i] = in.gyro[i] - bg_[i];
+        propagate(qm_, wm_, in.dt);
+    } else if (src_ == AttitudeSource::CameraAndGyro && have_model_) {
+        // camera and gyro keep the propagated attitude current, should the camera go
+        for (int i = 0; i < 4; ++i) qm_[i] = q_[i];
+        for (int i = 0; i < 3; ++i) wm_[i] = in.gyro[i] - bg_[i];
+    }
 
     // collective: the fixed ramp, then idle after touchdown
     const double speed = in.hurry ? c.fast_sink_speed : c.sink_speed;
@@ -90,7 +106,8 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
             up[1] = clamp(-c.kh * in.vxy[1], -amax, amax) / kG;
         }
         // ... in the body frame: R^T up (R from the camera's quaternion, eq 3.6)
-        const double *qa = src_ == AttitudeSource::Model ? qm_ : q_;
+        const bool reckoned = src_ == AttitudeSource::Model || src_ == AttitudeSource::Gyro;
+        const double *qa = reckoned ? qm_ : q_;
         const double w = qa[0], x = qa[1], y = qa[2], z = qa[3];
         const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z);
         const double r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z);
@@ -98,9 +115,7 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
         const double ub[2] = {r00 * up[0] + r10 * up[1] + r20 * up[2], r01 * up[0] + r11 * up[1] + r21 * up[2]};
         // rotating the body about z_B x ub brings its z axis there: small-angle error (-ub_y, ub_x)
         const double e[2] = {clamp(-ub[1], -c.tilt_cmd_max, c.tilt_cmd_max), clamp(ub[0], -c.tilt_cmd_max, c.tilt_cmd_max)};
-        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro
-                           : src_ == AttitudeSource::Model       ? wm_
-                                                                 : w_cam_;
+        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro : reckoned ? wm_ : w_cam_;
         for (int i = 0; i < 2; ++i) e_int_[i] = clamp(e_int_[i] + e[i] * in.dt, -c.i_max, c.i_max);
         const double tau[2] = {c.inertia[0] * (c.kp * e[0] + c.ki * e_int_[0] - c.kd * om[0]),
                                c.inertia[1] * (c.kp * e[1] + c.ki * e_int_[1] - c.kd * om[1])};

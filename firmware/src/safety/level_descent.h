@@ -72,13 +72,18 @@ struct DescentInputs {
     bool last_valid = false;     // the last good estimate below (taken once, at the first step)
     double last_q[4] = {1, 0, 0, 0};
     double last_w[3] = {0, 0, 0};  // [rad/s] body
+    double last_bg[3] = {0, 0, 0};  // [rad/s] the estimator's gyro bias then
 };
 
 // Model: neither camera nor gyro, but the last good estimate (attitude and body rate) when
 // the sources went: the attitude is dead-reckoned from it through the rigid body's roll and
 // pitch dynamics under the levelling torques themselves (J w_dot = tau, eq 3.31 without the
 // disturbances the trim cancelled), so the initial rate and tilt are nulled, not kept.
-enum class AttitudeSource : uint8_t { None = 0, CameraAndGyro = 1, Camera = 2, Model = 3 };
+// Gyro: no camera, but a trustworthy gyro: the attitude is propagated from the last good
+// estimate by the measured rate less the estimator's gyro bias (eq 3.16), the covariance the
+// estimator would grow meanwhile being the gyro's noise and bias walk alone.
+// Ranked best first: CameraAndGyro, Camera, Gyro, Model, None.
+enum class AttitudeSource : uint8_t { None = 0, CameraAndGyro = 1, Camera = 2, Model = 3, Gyro = 4 };
 
 class LevelDescent {
 public:
@@ -100,6 +105,7 @@ private:
     bool have_model_ = false;
     double qm_[4] = {1, 0, 0, 0};  // dead-reckoned attitude (AttitudeSource::Model)
     double wm_[3] = {0, 0, 0};
+    double bg_[3] = {0, 0, 0};     // gyro bias held from the last estimate (AttitudeSource::Gyro)
     AttitudeSource src_ = AttitudeSource::None;
 };
 
