@@ -189,14 +189,17 @@ private:
 
     int chips()
     {
-        if (!c_.imu_frozen) {
+        const int frozen = c_.imu_frozen & 3;  // 1 LSM6DSOX, 2 MPU6050, 3 both keep their last sample
+        if (frozen != 3) {
             double na[3], ng[3];
             noise_.take3(c_.accel_sigma, na);
             noise_.take3(c_.gyro_sigma, ng);
             const double *sf = tr_->specific_force_B, *om = tr_->omega_B, *ba = c_.accel_bias, *bg = c_.gyro_bias;
-            if (ah_fast_imu_set_truth(sf[0] + na[0] + ba[0], sf[1] + na[1] + ba[1], sf[2] + na[2] + ba[2],
-                                      om[0] + ng[0] + bg[0], om[1] + ng[1] + bg[1], om[2] + ng[2] + bg[2]))
-                return AH_LOCKSTEP_ECHIPS;
+            const double f[3] = {sf[0] + na[0] + ba[0], sf[1] + na[1] + ba[1], sf[2] + na[2] + ba[2]};
+            const double w[3] = {om[0] + ng[0] + bg[0], om[1] + ng[1] + bg[1], om[2] + ng[2] + bg[2]};
+            const int rc = frozen ? ah_fast_chip_set_truth(frozen == 1 ? 1 : 0, f, w, 25.0)  // the live one alone
+                                  : ah_fast_imu_set_truth(f[0], f[1], f[2], w[0], w[1], w[2]);
+            if (rc) return AH_LOCKSTEP_ECHIPS;
         }
         if (st_.steps % 5 != 0) return AH_LOCKSTEP_OK;  // field and pressure: the chips' output rates are <= 200 Hz
         double m[3];

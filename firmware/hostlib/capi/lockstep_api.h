@@ -23,7 +23,7 @@ typedef struct {
     uint32_t camera_period_us;     /* 0: no camera frames */
     uint32_t heartbeat_period_us;  /* 0: no ground-station heartbeats */
     int32_t state_source_truth;    /* 1: the controller flies on the truth (ah_app_set_external_state) */
-    int32_t imu_frozen;            /* 1: the IMU models keep their last sample (no noise drawn) */
+    int32_t imu_frozen;            /* bits 1 LSM6DSOX, 2 MPU6050: those IMU models keep their last sample */
     int32_t hard_iron_on;          /* 1: mag_hard_iron is added to the field */
     uint8_t camera_sysid, camera_compid, gcs_sysid, gcs_compid;
     double accel_sigma, gyro_sigma, camera_pos_sigma, camera_att_sigma; /* per sample */

@@ -242,6 +242,9 @@ private:
     void estimator_reset();
     ah_est_hist_t hist_{};
     uint8_t imu_source_seen_ = 0;
+    uint8_t imu_seen_ = 0;        // bits 1 LSM6DSOX, 2 MPU6050: healthy at least once since boot
+    uint8_t imu_told_[2] = {0, 0};  // each IMU's state last told (0 ok, 1 lost, 2 stuck)
+    void imu_states_report();
     double bias_of_[3][3] = {};       // gyro bias last estimated for each IMU source [rad/s]
     bool bias_known_[3] = {};
     uint32_t cam_told_us_ = 0;        // last "camera frames refused" STATUSTEXT

@@ -21,5 +21,7 @@ inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr uint32_t kSensorBits = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL |
                                         MAV_SYS_STATUS_SENSOR_3D_MAG | MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE |
                                         MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+// the redundant IMU (the chip not in use)
+inline constexpr uint32_t kSensorBits2 = MAV_SYS_STATUS_SENSOR_3D_GYRO2 | MAV_SYS_STATUS_SENSOR_3D_ACCEL2;
 
 }  // namespace ah::app

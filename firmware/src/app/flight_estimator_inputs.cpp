@@ -31,6 +31,7 @@ void FlightApp::estimator_reset()
 {
     ah_est_hist_init(&hist_, 0.002);
     imu_source_seen_ = 0;
+    imu_told_[0] = imu_told_[1] = 0;
     for (bool &k : bias_known_) k = false;
     cam_told_ = cam_usable_ = false;
 }
@@ -55,6 +56,25 @@ void FlightApp::imu_changeover(uint8_t source)
     est_.accel_stuck = 0;
     node_.statustext(MAV_SEVERITY_WARNING, source == 2 ? "IMU: fallback (MPU6050) in use, bias re-learnt"
                                                        : "IMU: primary (LSM6DSOX) back, bias restored");
+}
+
+// Each IMU's own state, told once per change after it first answered: lost (its driver's
+// health failed), stuck (its samples repeat bit for bit while the other lives), back.
+void FlightApp::imu_states_report()
+{
+    const sensors::HubOutput &o = hub_.output();
+    static const char *const kName[2] = {"IMU: primary (LSM6DSOX) ", "IMU: fallback (MPU6050) "};
+    const bool healthy[2] = {hub_.lsm().healthy(), hub_.mpu().healthy()};
+    const bool ok[2] = {o.lsm_ok && healthy[0], o.mpu_ok && healthy[1]};
+    for (int k = 0; k < 2; ++k) {
+        if (ok[k]) imu_seen_ |= static_cast<uint8_t>(1 << k);
+        const uint8_t st = ok[k] ? 0 : (healthy[k] ? 2 : 1);
+        if (!(imu_seen_ & (1 << k)) || st == imu_told_[k]) continue;
+        imu_told_[k] = st;
+        mav::TextBuf t;
+        t.add(kName[k]).add(st == 0 ? "healthy again" : (st == 1 ? "lost" : "stuck (identical samples)"));
+        node_.statustext(st == 0 ? MAV_SEVERITY_INFO : MAV_SEVERITY_CRITICAL, t.c_str());
+    }
 }
 
 void FlightApp::camera_task(uint32_t now_us)

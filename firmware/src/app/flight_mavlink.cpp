@@ -16,10 +16,14 @@ void FlightApp::mavlink_task(uint32_t now_us)
     if (!boot_reported_ && due(now_us, boot_report_due_us_)) report_boot();
     const sensors::HubOutput &o = hub_.output();
     mav::VehicleInputs &in = vin_;
-    in.sensors.present = in.sensors.enabled = kSensorBits;
+    // the first gyro / accelerometer: the IMU in use; the second: the redundant one (the
+    // other chip), present once both have answered since boot, healthy while it answers and is
+    // not stuck (the hub's verdict): a GCS sees the redundancy a failover spent
+    in.sensors.present = in.sensors.enabled = kSensorBits | (imu_seen_ == 3 ? kSensorBits2 : 0u);
     uint32_t healthy = 0;
     if (o.imu_sel.active != sensors::Source::none)
         healthy |= MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL;
+    if (o.imu_sel.active == sensors::Source::fallback ? o.lsm_ok : o.mpu_ok) healthy |= kSensorBits2;
     if (o.mag_sel.active != sensors::Source::none) healthy |= MAV_SYS_STATUS_SENSOR_3D_MAG;
     if (o.baro_sel.active != sensors::Source::none) healthy |= MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE;
     if (esc_.forced_min() != esc::ForcedMin::NotConfigured) healthy |= MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;

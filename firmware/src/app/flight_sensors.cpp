@@ -8,6 +8,7 @@ namespace ah::app {
 void FlightApp::imu_task(uint32_t now_us)
 {
     hub_.update();
+    imu_states_report();
     const sensors::HubOutput &o = hub_.output();
     if (!o.imu_fresh) return;
     ++cnt_.imu_samples;

@@ -88,7 +88,9 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
             if (!(fs_.active & kFsBattery)) health |= MAV_SYS_STATUS_SENSOR_BATTERY;
         }
         if (fs_.active == 0) health |= MAV_SYS_STATUS_PREARM_CHECK;
-        if (fs_.active & (kFsImuLost | kFsStuck)) health &= ~(MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL);
+        if (fs_.active & (kFsImuLost | kFsStuck))
+            health &= ~(MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_3D_ACCEL | MAV_SYS_STATUS_SENSOR_3D_GYRO2 |
+                        MAV_SYS_STATUS_SENSOR_3D_ACCEL2);
         if (cam_seen_) {
             present |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
             enabled |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;

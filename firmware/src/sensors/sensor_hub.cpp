@@ -172,6 +172,8 @@ void SensorHub::update()
     bool lsm_ok = false, mpu_ok = false;
     imu_health(lsm_.healthy(), out_.lsm_stuck, out_.lsm_varied, mpu_.healthy(), out_.mpu_stuck, out_.mpu_varied,
                lsm_ok, mpu_ok);
+    out_.lsm_ok = lsm_ok;
+    out_.mpu_ok = mpu_ok;
     select_source(out_.imu_sel, lsm_ok, mpu_ok, now, hold);
     select_source(out_.mag_sel, lis_.healthy(), gy87_mag_healthy(), now, hold);
     select_source(out_.baro_sel, bmp388_.healthy(), bmp180_.healthy(), now, hold);

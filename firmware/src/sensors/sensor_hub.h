@@ -80,6 +80,10 @@ struct HubOutput {
     bool mpu_stuck;
     bool lsm_varied;  // its samples have been seen to change (only such a chip counts as live)
     bool mpu_varied;
+    // each IMU's verdict for the selection (imu_health): healthy, and not stuck while the
+    // other lives; SYS_STATUS reports them as the first and second gyro / accelerometer
+    bool lsm_ok;
+    bool mpu_ok;
 };
 
 // Bit-identical consecutive IMU samples (all six axes) of one chip.

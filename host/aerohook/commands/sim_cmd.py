@@ -62,7 +62,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--fault", action="append", default=[], metavar="KIND@T",
                    help="inject a fault at T simulated seconds (repeatable): imu_lost, imu_stuck, i2c_stuck, "
-                        "camera_lost, servo_lost, gcs_lost; summary.json then lists the failsafes")
+                        "camera_lost, servo_lost, gcs_lost; imu_lost:IMU@T and imu_stuck:IMU@T (IMU primary or "
+                        "fallback) hit one IMU only; summary.json then lists the failsafes")
     p.add_argument("--scenario", default="default",
                    choices=["default", "hover", "step", "arm_sweep", "wind_gust", "pick_and_place", "camera_flips"],
                    help="default: the firmware-in-the-loop flight above. The others run the shared_c controller "

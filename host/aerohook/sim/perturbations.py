@@ -96,21 +96,10 @@ def gyro_bias_step(rad_s: float, at_s: float, axis: tuple[float, float, float] =
 
 
 def imu_primary_stuck(sitl) -> None:
-    """The LSM6DSOX keeps its last sample; the MPU6050 follows the truth (with its noise)."""
-    mpu = sitl.fast.mpu
-
-    def one_frozen(tr) -> None:
-        c = sitl.cfg
-        sf, om = tr.specific_force_B.tolist(), tr.omega_B.tolist()
-        nx, ny, nz = sitl._gauss3(c.accel_sigma)
-        ba, bg = c.accel_bias, c.gyro_bias
-        f = (sf[0] + nx + ba[0], sf[1] + ny + ba[1], sf[2] + nz + ba[2])
-        nx, ny, nz = sitl._gauss3(c.gyro_sigma)
-        w = (om[0] + nx + bg[0], om[1] + ny + bg[1], om[2] + nz + bg[2])
-        mpu.set_truth(specific_force=f, rate=w)  # the SITL mounts both chips in {B}, as set_truth_raw
-        sitl._set_slow_chips(tr)
-
-    sitl._set_chips = one_frozen
+    """The LSM6DSOX keeps its last sample; the MPU6050 follows the truth (with its noise)
+    (the ``imu_stuck:primary`` fault)."""
+    from .sitl_faults import apply_fault
+    apply_fault(sitl, "imu_stuck", "primary")
 
 
 def imu_primary_lost(sitl) -> None:

@@ -251,7 +251,8 @@ class Sitl(PythonStep):
         self._next_cam_us = 0
         self._next_hb_us = 0
         self._steps = 0
-        self.imu_frozen = False  # sim/sitl_faults.py "imu_stuck": the IMU chips keep their last sample
+        # sim/sitl_faults.py "imu_stuck": these IMU chips keep their last sample (1 LSM6DSOX, 2 MPU6050)
+        self.imu_frozen = 0
         self._lockstep = Lockstep(self)
         for name, value in c.params.items():
             self.set_param(name, value)

@@ -161,7 +161,7 @@ class Lockstep:
         st.camera_sent = s.camera_frames["sent"]
         st.camera_seq, st.gcs_seq = s.pi.seq, s.gcs.seq
         c, cfg = s.cfg, self.cfg
-        cfg.imu_frozen = int(bool(s.imu_frozen))
+        cfg.imu_frozen = int(s.imu_frozen) & 3
         for i in range(3):  # a bias step may have moved them since (sim.perturbations.gyro_bias_step)
             cfg.accel_bias[i], cfg.gyro_bias[i] = c.accel_bias[i], c.gyro_bias[i]
         # what a fault may have switched off since (camera_lost, gcs_lost)

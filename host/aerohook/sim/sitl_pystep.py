@@ -75,7 +75,8 @@ class PythonStep:
 
     def _set_chips(self, tr: Truth) -> None:
         c = self.cfg
-        if self.imu_frozen:
+        frozen = self.imu_frozen & 3  # 1 LSM6DSOX, 2 MPU6050 keep their last sample
+        if frozen == 3:
             return self._set_slow_chips(tr)
         sf, om = tr.specific_force_B.tolist(), tr.omega_B.tolist()
         nx, ny, nz = self._gauss3(c.accel_sigma)
@@ -83,7 +84,9 @@ class PythonStep:
         f = (sf[0] + nx + ba[0], sf[1] + ny + ba[1], sf[2] + nz + ba[2])
         nx, ny, nz = self._gauss3(c.gyro_sigma)
         w = (om[0] + nx + bg[0], om[1] + ny + bg[1], om[2] + nz + bg[2])
-        if self.fast.set_truth_raw(*f, *w):  # one C call for both chips
+        if frozen:  # the live one alone (both are mounted in {B})
+            (self.fast.mpu if frozen == 1 else self.fast.lsm).set_truth(specific_force=f, rate=w)
+        elif self.fast.set_truth_raw(*f, *w):  # one C call for both chips
             raise ValueError(f"specific_force and rate must be finite, got {f!r}, {w!r}")
         self._set_slow_chips(tr)
 

@@ -42,6 +42,47 @@ def test_sensor_loss_levels_descends_touches_down_softly_and_disarms(kind, first
     assert np.linalg.norm(tr.nu[0:3]) < 0.05
 
 
+GYRO_ACCEL2 = 0x20000 | 0x40000  # MAV_SYS_STATUS_SENSOR_3D_GYRO2 | 3D_ACCEL2 (common.xml): the redundant IMU
+
+
+@pytest.mark.parametrize("spec,source,told", [
+    ("imu_stuck:primary", 2, "IMU: primary (LSM6DSOX) stuck"), ("imu_lost:primary", 2, "IMU: primary (LSM6DSOX) lost"),
+    ("imu_stuck:fallback", 1, "IMU: fallback (MPU6050) stuck"), ("imu_lost:fallback", 1, "IMU: fallback (MPU6050) lost")])
+def test_one_imu_lost_or_stuck_keeps_the_vehicle_flying_on_the_other(spec, source, told):
+    """One IMU frozen or gone mid-hover (the other lives): no failsafe, the hub flies on the
+    live chip (the primary's fault: a failover within 0.1 s), the hover holds where it was,
+    a STATUSTEXT names the chip and SYS_STATUS shows the redundancy gone (the second
+    gyro / accelerometer unhealthy, the first healthy). Before, only both IMUs could be
+    faulted from the CLI, and the loss of one was told nowhere."""
+    from aerohook.sim.sitl_faults import parse_fault
+    sitl = Sitl(SitlConfig(seed=0, start_on_ground=False))
+    sitl.keep_messages = True
+    tilt, n_before = [0.0], [0]
+
+    def each(x: Sitl) -> None:
+        if x.t_us == 2_900_000:
+            n_before[0] = len(x.received)
+        if x.t_us >= 3_000_000 and x.t_us % 10_000 == 0:
+            w, qx, qy, qz = x.truth.xi[3:7]
+            tilt[0] = max(tilt[0], float(np.degrees(np.arccos(min(1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))))
+
+    s = fly(sitl, 6.0, FlightPlan(fault_kinds=[parse_fault(f"{spec}@3")]), each_step=each)
+    d = sitl.diag()
+    assert not s["failsafes"] and not s["disarmed"] and d["imu_source"] == source
+    assert d["imu_switches"] == (1 if source == 2 else 0)
+    assert tilt[0] < 3.0 and sitl.truth.xi[2] == pytest.approx(1.0, abs=0.05)
+    assert np.hypot(*sitl.truth.xi[0:2]) < 0.05
+    texts = [m.text for m in sitl.received[n_before[0]:] if m.get_type() == "STATUSTEXT"]
+    assert any(told in t for t in texts), texts
+    status = [m for m in sitl.received if m.get_type() == "SYS_STATUS"]
+    before = [m for m in sitl.received[:n_before[0]] if m.get_type() == "SYS_STATUS"]
+    assert before and all(m.onboard_control_sensors_health & GYRO_ACCEL2 == GYRO_ACCEL2 for m in before[-3:])
+    last = status[-1]
+    assert last.onboard_control_sensors_present & GYRO_ACCEL2 == GYRO_ACCEL2
+    assert last.onboard_control_sensors_health & GYRO_ACCEL2 == 0
+    assert last.onboard_control_sensors_health & 0x3 == 0x3  # the IMU in use: healthy
+
+
 def test_camera_loss_holds_then_lands_and_disarms():
     s, sitl = hover_with("camera_lost", 15.0)
     reasons = [(e["reason"], e["action"]) for e in s["failsafes"]]
