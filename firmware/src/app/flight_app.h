@@ -270,6 +270,7 @@ private:
     void descent_arm_hold(double amps[AH_NUM_JOINTS]);
     void safety_reset(uint32_t now_us);
     double no_source_touchdown_s() const;  // [s] descent start -> ground, no source left
+    double no_source_profile(double &peak, double &brake_at, double &brake_s) const;
     safety::SensorMonitor monitor_;
     safety::LandDetector land_det_;
     safety::LevelDescent descent_;

@@ -13,7 +13,6 @@
 namespace ah::app {
 namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-constexpr double kTiltMarginRad = 30.0 * kDegToRad;  // attitude limit: TILT_MAX + 30 deg
 constexpr double kHoverTau = 1.0;   // [s] low-pass of the hover throttle the land detector compares with
 constexpr double kTrimTau = 0.3;    // [s] low-pass of each rotor's trim: a level descent may need it
                                     // within a second of hover
@@ -29,16 +28,32 @@ constexpr double kPressH = 0.05;  // [m] above the expected ground (barometer): 
 double pr_ceiling(const mav::Params &pr) { return pr.f(AH_PARAM_GF_MAX_ALT) > 0 ? pr.f(AH_PARAM_GF_MAX_ALT) : 100.0; }
 }  // namespace
 
-// Time from the start of the levelled descent to the ground at the last estimated height
-// above the arming point: the fixed ramp (DescentConfig accel_frac of g until the sink
-// speed) then the coast.
+// The open-loop timeline of the fast profile (no source left, no sink rate either) down the
+// last estimated height above the arming point: accelerate at fast_accel_frac of g to the
+// peak speed, coast, brake at brake_frac of g to touch_speed; a short drop lowers the peak
+// (v^2 (1/2a + 1/2b) = h + v_t^2 / 2b). Returns the time to the ground.
+double FlightApp::no_source_profile(double &peak, double &brake_at, double &brake_s) const
+{
+    const safety::DescentConfig dc{};
+    const double v_max = node_.params().f(AH_PARAM_FS_DESC_FAST), a = dc.fast_accel_frac * kG;
+    const double b = dc.brake_frac * kG, vt = dc.touch_speed, h = descent_h_;
+    peak = brake_at = brake_s = 0.0;
+    if (!(v_max > 0.0)) return 30.0;
+    double v = std::sqrt((h + vt * vt / (2.0 * b)) / (0.5 / a + 0.5 / b));
+    v = v > v_max ? v_max : (v < vt ? vt : v);
+    const double d_a = v * v / (2.0 * a), d_b = (v * v - vt * vt) / (2.0 * b);
+    const double t_c = h > d_a + d_b ? (h - d_a - d_b) / v : 0.0;
+    peak = v;
+    brake_at = v / a + t_c;
+    brake_s = (v - vt) / b;
+    // x kNoSourceSlack: the trim held from the hover is not exact, the coast can be slower
+    return kNoSourceSlack * (brake_at + brake_s);
+}
+
 double FlightApp::no_source_touchdown_s() const
 {
-    const double v = node_.params().f(AH_PARAM_FS_DESC_SPEED), a = safety::DescentConfig{}.accel_frac * kG;
-    if (!(v > 0.0)) return 30.0;
-    const double h_acc = v * v / (2.0 * a);
-    // x kNoSourceSlack: the trim held from the hover is not exact, the coast can be slower
-    return kNoSourceSlack * (v / a + (descent_h_ > h_acc ? (descent_h_ - h_acc) / v : 0.0));
+    double peak, at, len;
+    return no_source_profile(peak, at, len);
 }
 
 void FlightApp::safety_reset(uint32_t now_us)
@@ -66,7 +81,7 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     mc.imu_timeout_us = static_cast<uint32_t>(pr.f(AH_PARAM_FS_IMU_TIMEOUT) * 1e6f);
     mc.stuck_us = static_cast<uint32_t>(pr.f(AH_PARAM_FS_STUCK_S) * 1e6f);
     mc.rate_max = pr.f(AH_PARAM_FS_RATE_MAX) * kDegToRad;
-    mc.tilt_max = pr.f(AH_PARAM_TILT_MAX) * kDegToRad + kTiltMarginRad;
+    mc.tilt_max = pr.f(AH_PARAM_FS_TILT_MAX) * kDegToRad;
     mc.servo_timeout_us = static_cast<uint32_t>(pr.f(AH_PARAM_FS_SERVO_S) * 1e6f);
     const sensors::HubOutput &o = hub_.output();
     const bool armed = node_.outputs().armed && esc_.armed();
@@ -89,7 +104,8 @@ void FlightApp::safety_inputs(uint32_t now_us, mav::VehicleInputs &in)
     lc.still_s = pr.f(AH_PARAM_LD_STILL_S);
     // no source left: landed once a descent from the height it began at (the last
     // estimate above the arming point, at least 1 m, at most the fence ceiling) is over
-    lc.max_descent_s = no_source_touchdown_s() + kPressRampS + kNoSourceMarginS;
+    // (+ the camera's 0.3 s timeout: the fast profile starts when the camera has gone too)
+    lc.max_descent_s = no_source_touchdown_s() + kPressRampS + kNoSourceMarginS + 0.3;
     safety::LandInputs li;
     li.dt = static_cast<uint32_t>(now_us - safety_us_) * 1e-6;
     safety_us_ = now_us;
@@ -243,8 +259,8 @@ bool FlightApp::safety_control(uint32_t now_us, float u[esc::kNumMotors], double
             const double hb = descent_h0_ + land_det_.baro_z() - baro_z0_;
             di.h_ground = hb > 0.0 ? hb : 0.0;
             di.press = hb >= kPressH ? 0.0 : (hb <= 0.0 ? 1.0 : 1.0 - hb / kPressH);
-        } else {  // where the fixed ramp puts it
-            const double t = descent_.t() - no_source_touchdown_s();
+        } else {  // where the open-loop timeline puts it
+            const double t = descent_.t_hurry() - no_source_profile(di.ol_speed, di.ol_brake_at_s, di.ol_brake_s);
             di.press = t <= 0.0 ? 0.0 : (t >= kPressRampS ? 1.0 : t / kPressRampS);
         }
     }

@@ -36,6 +36,7 @@ void Node::run_failsafe(uint32_t now_us)
     cfg.cam_hold_us = us(params_.f(AH_PARAM_FS_CAM_HOLD_S));
     cfg.cam_land_us = us(params_.f(AH_PARAM_FS_CAM_LAND_S));
     if (cfg.cam_land_us < cfg.cam_hold_us) cfg.cam_land_us = cfg.cam_hold_us;
+    cfg.fence_hold_us = us(params_.f(AH_PARAM_GF_HOLD_S));
     FailsafeInputs fi;
     fi.now_us = now_us;
     fi.gcs_seen = gcs_seen_;

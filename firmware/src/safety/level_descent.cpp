@@ -73,12 +73,18 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
     }
 
     // collective: the fixed ramp, then idle after touchdown
-    const double speed = in.hurry ? c.fast_sink_speed : c.sink_speed;
+    if (in.hurry) t_h_ += in.dt;
+    // time on the profile in force: the open-loop timeline counts from the fast profile's start
+    // (the caller's ground is there); a measured sink rate ramps on from the descent's start
+    const double tp = in.hurry && !in.vz_ok ? t_h_ : t_;
+    const double speed = in.hurry ? (in.ol_speed > 0.0 && !in.vz_ok ? in.ol_speed : c.fast_sink_speed) : c.sink_speed;
     const double af = in.hurry ? c.fast_accel_frac : c.accel_frac;
     const double t_acc = speed / (af * kG);
-    double tw = t_ < t_acc ? 1.0 - af : 1.0;
+    double tw = tp < t_acc ? 1.0 - af : 1.0;
+    if (in.hurry && in.ol_speed > 0.0 && tp >= in.ol_brake_at_s && tp < in.ol_brake_at_s + in.ol_brake_s)
+        tw = 1.0 + c.brake_frac;
     if (in.vz_ok) {
-        double v_target = t_ < t_acc ? af * kG * t_ : speed;
+        double v_target = tp < t_acc ? af * kG * tp : speed;
         if (in.h_ground >= 0.0) {
             const double v_brake = std::sqrt(c.touch_speed * c.touch_speed + 2.0 * c.brake_frac * kG * in.h_ground);
             v_target = v_target < v_brake ? v_target : v_brake;

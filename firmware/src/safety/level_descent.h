@@ -69,6 +69,12 @@ struct DescentInputs {
     bool hurry = false;          // no attitude source: the fast profile (fast_sink_speed)
     double h_ground = -1.0;      // [m] height above the expected touchdown (< 0: unknown); the sink
                                  // target brakes to touch_speed there: sqrt(v_t^2 + 2 a_b h)
+    // the fast profile without any sink rate (no camera, no barometer): flown open loop from
+    // the fast profile's start, accelerating to ol_speed, then braking at brake_frac of g over
+    // [ol_brake_at_s, + ol_brake_s) to arrive at touch_speed (the caller's timeline to the ground
+    // it expects); ol_speed <= 0: the plain ramp to fast_sink_speed
+    double ol_speed = 0.0;
+    double ol_brake_at_s = 0.0, ol_brake_s = 0.0;
     bool last_valid = false;     // the last good estimate below (taken once, at the first step)
     double last_q[4] = {1, 0, 0, 0};
     double last_w[3] = {0, 0, 0};  // [rad/s] body
@@ -93,9 +99,11 @@ public:
     AttitudeSource source() const { return src_; }
     bool idle() const { return idle_done_; }
     double t() const { return t_; }
+    double t_hurry() const { return t_h_; }  // [s] since the fast profile began (0 before)
 
 private:
     double t_ = 0, idle_t_ = 0;
+    double t_h_ = 0;  // time on the fast profile (its ramp and timeline count from its start)
     bool idle_done_ = false;
     bool have_q_ = false;
     double q_[4] = {1, 0, 0, 0};

@@ -111,3 +111,23 @@ def test_crossing_the_fence_holds_then_lands(fw):
     assert not sys_status.onboard_control_sensors_health & D.MAV_SYS_STATUS_GEOFENCE
     b.send(USB, b.gcs.heartbeat(), 2.0)
     assert b.node.outputs().mode == D.AH_MODE_LAND
+
+
+def test_the_fence_hold_time_is_the_gf_hold_s_parameter(fw):
+    """GF_HOLD_S (s, 0..60): set to 4 s over PARAM_SET, the crossed fence holds 4 s, not the
+    2 s default, and then lands; out of its range it is refused and nothing changes."""
+    b = Bench(fw)
+    set_hold = b.gcs.frame("param_set", 1, 1, b"GF_HOLD_S", 4.0, D.MAV_PARAM_TYPE_REAL32)
+    echo = [m for m in b.send(USB, set_hold) if m.get_type() == "PARAM_VALUE" and m.param_id == "GF_HOLD_S"]
+    assert echo and echo[-1].param_value == pytest.approx(4.0)
+    bad = b.gcs.frame("param_set", 1, 1, b"GF_HOLD_S", 600.0, D.MAV_PARAM_TYPE_REAL32)
+    echo = [m for m in b.send(USB, bad) if m.get_type() == "PARAM_VALUE" and m.param_id == "GF_HOLD_S"]
+    assert echo and echo[-1].param_value == pytest.approx(4.0)
+    b.send(USB, b.gcs.command(400, 1.0))
+    b.node.inputs.airborne = 1
+    b.node.inputs.pos = [0.0, 0.0, 12.0]  # 12 m above home: beyond GF_MAX_ALT = 10 m
+    b.node.push_inputs()
+    b.send(USB, b.gcs.heartbeat(), 3.0)
+    assert b.node.outputs().mode == D.AH_MODE_HOLD  # 3 s: still holding
+    b.send(USB, b.gcs.heartbeat(), 1.2)
+    assert b.node.outputs().mode == D.AH_MODE_LAND
