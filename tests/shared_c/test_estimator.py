@@ -242,3 +242,35 @@ def test_unusable_accelerometer_gives_gyro_only_propagation(accel) -> None:
     assert est.P[6, 6] > pvv0
     assert est.stats["imu"]["invalid"] == before + 100
     assert {"imu_input", "accel_stuck"} <= est.faults
+
+
+def test_gyro_only_propagation_matches_the_analytic_solution_and_its_covariance_grows() -> None:
+    """With the accelerometer lost (NaN: the estimator's gyro-only mode) and nothing else
+    fused, the filter is the analytic propagation of a rigid body on its gyro: a constant
+    rate w turns the attitude by q0 (x) exp(w T / 2) (eq 3.16 in closed form), the velocity
+    is held and the position moves on it (p0 + v0 T); the covariance grows as the noise
+    densities say: velocity P_vv0 + (s_a^2 + s_walk^2) T, position + P_vv0 T^2 + q_v T^3/3,
+    attitude (its trace) + 3 s_g^2 T + tr(P_bg0) T^2 (the unknown gyro bias integrates)."""
+    sig0 = SIG0.copy()
+    v0 = np.array([0.3, -0.2, 0.1])
+    x0 = np.zeros(19)
+    x0[6:9] = v0
+    est = Estimator(q0=np.array([1.0, 0.0, 0.0, 0.0]), x0=x0, P0=np.diag(sig0 ** 2))
+    p = est._p
+    w = np.array([0.2, -0.1, 0.3])
+    n, T = 500, 500 * DT
+    for _ in range(n):
+        assert est.predict(w.tolist(), [np.nan, np.nan, np.nan], DT) is True
+    q = est.state["q"]
+    x, y, z, qw = Rotation.from_rotvec(w * T).as_quat()
+    assert _same_quat(q, np.array([qw, x, y, z])) < 1e-6  # the discrete propagation: O(dt^2) per step
+    np.testing.assert_allclose(est.x[6:9], v0, atol=1e-12)
+    np.testing.assert_allclose(est.x[3:6], v0 * T, atol=1e-12)
+    qv = p.accel_noise_density ** 2 + p.stuck_accel_walk ** 2
+    P = est.P
+    np.testing.assert_allclose(np.diag(P)[6:9], sig0[6:9] ** 2 + qv * T, rtol=1e-9)
+    want_pp = sig0[3:6] ** 2 + sig0[6:9] ** 2 * T ** 2 + qv * T ** 3 / 3
+    np.testing.assert_allclose(np.diag(P)[3:6], want_pp, rtol=0.01)
+    want_att = 3 * sig0[0] ** 2 + 3 * p.gyro_noise_density ** 2 * T + np.sum(sig0[16:19] ** 2) * T ** 2
+    assert np.trace(P[0:3, 0:3]) == pytest.approx(want_att, rel=0.02)
+    assert np.trace(P[0:3, 0:3]) - 3 * sig0[0] ** 2 == pytest.approx(want_att - 3 * sig0[0] ** 2, rel=0.05)  # the growth itself

@@ -356,6 +356,10 @@ void ah_fw_hub_output(ah_fw_hub_out *o)
     copy_sel(h.mag_sel, &o->mag_sel);
     copy_sel(h.baro_sel, &o->baro_sel);
     o->updates = h.updates;
+    o->lsm_stuck = h.lsm_stuck;
+    o->mpu_stuck = h.mpu_stuck;
+    o->lsm_ok = h.lsm_ok;
+    o->mpu_ok = h.mpu_ok;
 }
 int ah_fw_hub_health(int kind, ah_fw_health *out)
 {

@@ -48,6 +48,7 @@ typedef struct {
     uint8_t imu_fresh, mag_fresh, baro_fresh, gy87_mag;
     ah_fw_selection imu_sel, mag_sel, baro_sel;
     uint32_t updates;
+    uint8_t lsm_stuck, mpu_stuck, lsm_ok, mpu_ok;  /* each IMU's stuck watch and the selection's verdict */
 } ah_fw_hub_out;
 
 /* sim clock and bus */

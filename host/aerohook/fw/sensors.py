@@ -169,6 +169,8 @@ class FwSensors:
             "imu_fresh": bool(o.imu_fresh), "mag_fresh": bool(o.mag_fresh), "baro_fresh": bool(o.baro_fresh),
             "gy87_mag": o.gy87_mag, "imu_sel": sel(o.imu_sel), "mag_sel": sel(o.mag_sel),
             "baro_sel": sel(o.baro_sel), "updates": o.updates,
+            "lsm_stuck": bool(o.lsm_stuck), "mpu_stuck": bool(o.mpu_stuck), "lsm_ok": bool(o.lsm_ok),
+            "mpu_ok": bool(o.mpu_ok),
         }
 
     def hub_health(self, kind: int) -> Health:

@@ -118,3 +118,68 @@ def test_barometer_failover_to_the_bmp180(fw):
 def test_hub_rejects_a_non_rotation(fw):
     with pytest.raises(ValueError):
         fw.hub_setup(R_lsm=np.diag([1.0, 1.0, 2.0]))
+
+
+def _spin_noisy(fw, chips, us, f_body, w_body, rng, frozen=()):
+    """hub_update() every 1 ms with live MEMS noise on each chip's truth (0.01 m/s^2,
+    0.001 rad/s: several LSBs), except the chips in ``frozen``, whose output registers stop."""
+    end = fw.now_us + us
+    while fw.now_us < end:
+        for name, R in (("lsm", R_LSM), ("mpu", R_MPU)):
+            if name not in frozen:
+                chips[name].set_truth(specific_force=R.inv().apply(f_body + rng.normal(0, 0.01, 3)),
+                                      rate=R.inv().apply(w_body + rng.normal(0, 0.001, 3)))
+        t0 = fw.now_us
+        fw.hub_update()
+        spent = fw.now_us - t0
+        if spent < 1000:
+            fw.advance_us(1000 - spent)
+
+
+def _freeze(chips, name):
+    """The chip's output registers stop updating: its truth stays where it is (no noise)."""
+    chips[name].set_truth(specific_force=[0.0, 0.0, G0], rate=[0.0, 0.0, 0.0])
+
+
+def test_a_stuck_primary_fails_over_to_the_live_fallback_within_30ms(fw):
+    """The LSM6DSOX repeating one sample bit for bit (a latched-up chip) while the MPU6050's
+    noise flips LSBs: after StuckWatch's 20 identical samples the hub flies on the MPU6050
+    (within 30 ms at 1 kHz); the output is the MPU6050's, body frame; the frozen chip stays
+    failed while it repeats itself."""
+    chips = _rig(fw)
+    rng = np.random.default_rng(7)
+    f_body, w_body = np.array([0.4, -0.2, G0]), np.array([0.1, -0.2, 0.3])
+    _spin_noisy(fw, chips, 60_000, f_body, w_body, rng)
+    out = fw.hub_output()
+    assert out["imu_sel"]["active"] == PRIMARY and out["lsm_ok"] and out["mpu_ok"]
+    t_fault = fw.now_us
+    _freeze(chips, "lsm")
+    _spin_noisy(fw, chips, 30_000, f_body, w_body, rng, frozen=("lsm",))
+    out = fw.hub_output()
+    assert out["lsm_stuck"] and not out["lsm_ok"] and out["mpu_ok"]
+    assert out["imu_sel"]["active"] == FALLBACK and out["imu_sel"]["last_switch_us"] - t_fault <= 30_000
+    _spin_noisy(fw, chips, 200_000, f_body, w_body, rng, frozen=("lsm",))
+    out = fw.hub_output()
+    assert out["imu_sel"]["active"] == FALLBACK and out["imu_sel"]["failovers"] == 1
+    np.testing.assert_allclose(out["accel"], f_body, atol=0.05 + G0 / 2048)  # noise + MPU6050 LSB
+    np.testing.assert_allclose(out["gyro"], w_body, atol=0.005 + np.pi / 180 / 16.4)
+
+
+def test_a_stuck_standby_is_marked_not_switched_to_and_both_stuck_keep_the_selection(fw):
+    """The MPU6050 frozen while the LSM6DSOX flies: no switch, the standby marked failed
+    (SYS_STATUS's second IMU). Both frozen: neither is "live", so the selection stays where
+    it is and the failsafe's stuck monitor takes over (no ping-pong between dead chips)."""
+    chips = _rig(fw)
+    rng = np.random.default_rng(8)
+    f_body, w_body = np.array([0.0, 0.3, G0]), np.array([0.0, 0.1, -0.1])
+    _spin_noisy(fw, chips, 60_000, f_body, w_body, rng)
+    _freeze(chips, "mpu")
+    _spin_noisy(fw, chips, 150_000, f_body, w_body, rng, frozen=("mpu",))  # standby: 1 read in 4 passes
+    out = fw.hub_output()
+    assert out["mpu_stuck"] and not out["mpu_ok"] and out["lsm_ok"]
+    assert out["imu_sel"]["active"] == PRIMARY and out["imu_sel"]["switches"] == 1  # none -> primary only
+    _freeze(chips, "lsm")
+    _spin_noisy(fw, chips, 150_000, f_body, w_body, rng, frozen=("lsm", "mpu"))
+    out = fw.hub_output()
+    assert out["lsm_stuck"] and out["mpu_stuck"]
+    assert out["imu_sel"]["active"] == PRIMARY and out["imu_sel"]["switches"] == 1
