@@ -125,6 +125,19 @@ def test_gcs_loss_holds():
     assert s["max_tilt_deg"] < 5.0 and not s["disarmed"]
 
 
+def test_gcs_loss_holds_then_lands_and_disarms_after_its_parameters():
+    """FS_GCS_HOLD_S 1 s and FS_GCS_LAND_S 3 s (set over MAVLink): the ground station's
+    heartbeats stop 3 s into the hover: HOLD at 4 s, LAND at 6 s, on the ground softly and
+    disarmed (the LAND controller on the healthy estimate)."""
+    sitl = Sitl(SitlConfig(seed=0, start_on_ground=False, params={"FS_GCS_HOLD_S": 1.0, "FS_GCS_LAND_S": 3.0}))
+    s = fly(sitl, 12.0, FlightPlan(fault_kinds=[FaultSpec(3.0, "gcs_lost")]))
+    ev = [(e["reason"], e["action"]) for e in s["failsafes"]]
+    assert ev[:2] == [("gcs_hold", "hold"), ("gcs_lost", "land")], ev
+    assert 3.9 <= s["failsafes"][0]["t_s"] <= 4.2 and 5.9 <= s["failsafes"][1]["t_s"] <= 6.2
+    assert s["max_tilt_deg"] < 5.0 and s["touchdown_speed_mps"] < 1.0 and s["disarmed"]
+    assert sitl.truth.xi[2] == pytest.approx(FEET_BELOW_COM, abs=0.02)
+
+
 def _aerohook(*argv: str, timeout: float = 120):
     import subprocess
     import sys
