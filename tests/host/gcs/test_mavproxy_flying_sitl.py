@@ -1,27 +1,26 @@
 """The real MAVProxy, scripted through its console with its default parameter download
-(MAVFTP first): it flies the flying SITL (`aerohook sim
---idle --gcs udpin:...`, the whole firmware in lockstep with the world, 2x the wall
-clock). Every parameter with integers set and read back, `wp load` / `wp list` of a
-QGC WPL pick-and-place, then two flights read by MAVProxy's own mode names (its
-ArduCopter map): `arm throttle`, `mode AUTO` (the mission starts: AUTO), `mode LAND`
-(LAND, touchdown, DISARMED); `arm throttle`, `takeoff 1` (GUIDED), `mode LOITER`
-(LOITER), `mode LAND`. A pymavlink station on the same SITL port (the router serves
-both) sets the site's origin and checks the vehicle's side."""
+(MAVFTP first): it flies the flying SITL (`aerohook sim --idle --gcs udpin:...`, the
+whole firmware in lockstep with the world, 2x the wall clock). Every parameter with
+integers set and read back, `wp load` / `wp list` of a QGC WPL pick-and-place, then
+two flights read by MAVProxy's own mode names (its ArduCopter map): `arm throttle`,
+`mode AUTO` (the mission starts: AUTO), `mode LAND` (LAND, touchdown, DISARMED);
+`arm throttle`, `takeoff 1` (GUIDED, climbs past 0.8 m), `mode LOITER` (LOITER),
+`mode LAND`. A pymavlink station on the same SITL port (the router serves both) sets
+the site's origin and checks the vehicle's side. Waits count simulated seconds
+(flying_sitl.py)."""
 from __future__ import annotations
 
-import subprocess
-import sys
-import threading
 import time
-from pathlib import Path
 
 import pytest
 
 from aerohook.mavlink import dialect as mavlink_dialect
 from flying_sitl import flying_sitl
 from helpers.mav_helpers import tunables
+from mavproxy_console import MAVPROXY, Console
 
-MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
+PAST_TAKEOFF = ("waypoint 2", "Mission: fly_to_pallet", "Mission: descend", "Mission: lower_hook", "Mission: carry",
+                "Mission: place", "Mission: release")
 WPL = """QGC WPL 110
 0\t1\t0\t16\t0\t0\t0\t0\t47.3977418\t8.5455939\t488.0\t1
 1\t0\t3\t22\t0\t0\t0\t0\t47.3977418\t8.5455939\t1.0\t1
@@ -33,50 +32,13 @@ WPL = """QGC WPL 110
 """
 
 
-class Console:
-    def __init__(self, port: int, state: Path):
-        self.p = subprocess.Popen([sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{port}", "--nowait",
-                                   "--default-modules=param,wp,mode,arm,cmdlong,ftp", f"--state-basedir={state}"],
-                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                  bufsize=1, cwd=state)
-        self.lines: list[str] = []
-        self.times: list[tuple[str, float]] = []
-        threading.Thread(target=lambda: [self.lines.append(x) for x in self.p.stdout], daemon=True).start()
-
-    def text(self, since: int = 0) -> str:
-        return "".join(self.lines[since:])
-
-    def until(self, what: str | tuple[str, ...], timeout: float, since: int = 0) -> bool:
-        wanted = (what,) if isinstance(what, str) else what
-        end = time.time() + timeout
-        while time.time() < end:
-            if any(w in self.text(since) for w in wanted):
-                return True
-            time.sleep(0.1)
-        return False
-
-    def send(self, cmd: str, expect: str, timeout: float = 10.0, retries: int = 1) -> None:
-        t0 = time.time()
-        mark = len(self.lines)  # an answer to any of the tries counts
-        for _ in range(retries):
-            self.p.stdin.write(cmd + "\n")
-            self.p.stdin.flush()
-            if self.until(expect, timeout, mark):
-                self.times.append((cmd, round(time.time() - t0, 2)))
-                return
-        raise AssertionError(f"{cmd!r}: no {expect!r} in\n{self.text()[-4000:]}")
-
-    def close(self) -> None:
-        self.p.kill()
-        self.p.wait(timeout=10)
-
-
 @pytest.mark.skipif(not MAVPROXY.exists(), reason="MAVProxy not installed")
 def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
     make_target("fwlib")
     (tmp_path / "plan.txt").write_text(WPL)
     D = mavlink_dialect.load()
-    with flying_sitl(tmp_path / "sim", duration=1200) as port:
+    with flying_sitl(tmp_path / "sim", duration=1200) as sim:
+        port = sim.port
         gs = mavlink_dialect.connect(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
         hb, end = None, time.time() + 40
         while hb is None and time.time() < end:        # the simulator takes a while to start
@@ -88,32 +50,45 @@ def test_mavproxy_flies_the_sitl_by_mode_names(make_target, tmp_path):
             gs.mav.set_gps_global_origin_send(1, 473977418, 85455939, 488000)
             got = gs.recv_match(type="GPS_GLOBAL_ORIGIN", blocking=True, timeout=1.0)
         assert got is not None and got.latitude == 473977418
-        con = Console(port, tmp_path)
+        # the USB link's 100 Hz logging streams at 10 Hz: MAVProxy parses every message in
+        # Python, and at 100 Hz it spent most of this test's CPU on them
+        echo, end = None, time.time() + 10
+        while echo is None and time.time() < end:
+            gs.mav.param_set_send(1, 1, b"TEL_USB_HZ", 10.0, D.MAV_PARAM_TYPE_REAL32)
+            echo = gs.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.0,
+                                 condition="PARAM_VALUE.param_id == 'TEL_USB_HZ'")
+        assert echo is not None and echo.param_value == 10.0
+        con = Console(sim, tmp_path)
         try:
             t0 = time.time()
             assert con.until(f"Received {len(tunables())} parameters", 40), con.text()[-2500:]
             t_params = time.time() - t0
             assert con.until("STABILIZE>", 5), con.text()[-2500:]     # MANUAL, by MAVProxy's name
             assert "Mode(" not in con.text()                          # never an unnamed number
-            con.send("param set UAM_FF 2", "")
-            con.send("param show UAM_FF", "2.0", timeout=1.5, retries=6)     # once the echo came back
-            con.send("param set COMP_BAUD 460800", "")
-            con.send("param show COMP_BAUD", "460800.0", timeout=1.5, retries=6)
+            con.set_param("UAM_FF", "2", "2.0")
+            con.set_param("COMP_BAUD", "460800", "460800.0")
             # a busy machine can stall MAVProxy past the vehicle's transfer timeout: `wp load` again, as a user would
             con.send(f"wp load {tmp_path / 'plan.txt'}", "MISSION_ACK: TYPE_MISSION: ACCEPTED", retries=3)
-            con.send("wp list", "Saved 7 waypoints")
+            con.send("wp list", "Saved 7 waypoints", retries=2)
             # flight 1: the mission, by ArduCopter's AUTO
             con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=6)  # pre-arm passes once the estimator converged
             mark = len(con.lines)
             con.send("mode AUTO", "AUTO>", retries=2)
-            # past the take-off: either phase's STATUSTEXT (UDP to a stalled MAVProxy may drop one datagram)
-            assert con.until(("Mission: fly_to_pallet", "Mission: descend"), 20.0, mark), con.text()[-4000:]
+            # past the take-off: any later phase's STATUSTEXT or MAVProxy's "waypoint 2" (MISSION_CURRENT);
+            # UDP to a stalled MAVProxy drops datagrams, and a fast mission may be further on already
+            assert con.until(PAST_TAKEOFF, 20.0, mark), con.text()[-4000:]
             mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)
             assert con.until("DISARMED", 40.0, mark), con.text()[-4000:]
             # flight 2: guided take-off, loiter, land
             con.send("arm throttle", "COMPONENT_ARM_DISARM: ACCEPTED", timeout=5.0, retries=3)
             con.send("takeoff 1", "GUIDED>", retries=2)
+
+            def above(mm: int) -> bool:  # the station on the same port reads the climb
+                gs.mav.heartbeat_send(6, 8, 0, 0, 0)
+                m = gs.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=0.2)
+                return m is not None and m.relative_alt > mm
+            assert sim.wait(lambda: above(800), 15.0), "MAVProxy's take-off did not climb"
             con.send("mode LOITER", "LOITER>", retries=2)
             mark = len(con.lines)
             con.send("mode LAND", "LAND>", retries=2)
