@@ -50,18 +50,46 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
     const bool cam_ok = have_q_ && in.cam_age_s < 0.3;
     if (in.last_valid && !have_model_) {
         for (int i = 0; i < 4; ++i) qm_[i] = in.last_q[i];
-        for (int i = 0; i < 3; ++i) wm_[i] = in.last_w[i];
+        for (int i = 0; i < 3; ++i) {
+            wm_[i] = in.last_w[i];
+            bg_[i] = in.last_bg[i];
+        }
         have_model_ = true;
     }
-    src_ = !cam_ok ? (in.gyro_ok || !have_model_ ? AttitudeSource::None : AttitudeSource::Model)
-                   : (in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera);
+    if (cam_ok) {
+        src_ = in.gyro_ok ? AttitudeSource::CameraAndGyro : AttitudeSource::Camera;
+    } else if (!have_model_) {
+        src_ = AttitudeSource::None;
+    } else {
+        src_ = in.gyro_ok ? AttitudeSource::Gyro : AttitudeSource::Model;
+    }
+    if (src_ == AttitudeSource::Gyro) {  // eq 3.16 on the bias-corrected rate
+        for (int i = 0; i < 3; ++i) wm_[i] = in.gyro[i] - bg_[i];
+        propagate(qm_, wm_, in.dt);
+    } else if (src_ == AttitudeSource::CameraAndGyro && have_model_) {
+        // camera and gyro keep the propagated attitude current, should the camera go
+        for (int i = 0; i < 4; ++i) qm_[i] = q_[i];
+        for (int i = 0; i < 3; ++i) wm_[i] = in.gyro[i] - bg_[i];
+    }
 
     // collective: the fixed ramp, then idle after touchdown
-    const double t_acc = c.sink_speed / (c.accel_frac * kG);
-    double tw = t_ < t_acc ? 1.0 - c.accel_frac : 1.0;
+    if (in.hurry) t_h_ += in.dt;
+    // time on the profile in force: the open-loop timeline counts from the fast profile's start
+    // (the caller's ground is there); a measured sink rate ramps on from the descent's start
+    const double tp = in.hurry && !in.vz_ok ? t_h_ : t_;
+    const double speed = in.hurry ? (in.ol_speed > 0.0 && !in.vz_ok ? in.ol_speed : c.fast_sink_speed) : c.sink_speed;
+    const double af = in.hurry ? c.fast_accel_frac : c.accel_frac;
+    const double t_acc = speed / (af * kG);
+    double tw = tp < t_acc ? 1.0 - af : 1.0;
+    if (in.hurry && in.ol_speed > 0.0 && tp >= in.ol_brake_at_s && tp < in.ol_brake_at_s + in.ol_brake_s)
+        tw = 1.0 + c.brake_frac;
     if (in.vz_ok) {
-        const double v_target = t_ < t_acc ? c.accel_frac * kG * t_ : c.sink_speed;
-        tw = clamp(1.0 - c.kv * (in.vz + v_target), 1.0 - 2.0 * c.accel_frac, 1.0 + 2.0 * c.accel_frac);
+        double v_target = tp < t_acc ? af * kG * tp : speed;
+        if (in.h_ground >= 0.0) {
+            const double v_brake = std::sqrt(c.touch_speed * c.touch_speed + 2.0 * c.brake_frac * kG * in.h_ground);
+            v_target = v_target < v_brake ? v_target : v_brake;
+        }
+        tw = clamp(1.0 - (in.hurry ? c.kv_fast : c.kv) * (in.vz + v_target), 1.0 - 2.0 * af, 1.0 + 2.0 * af);
     }
     if (in.press > 0.0 && tw > c.touchdown_tw) tw -= clamp(in.press, 0.0, 1.0) * (tw - c.touchdown_tw);
     if (in.touchdown && tw > c.touchdown_tw) tw = c.touchdown_tw;
@@ -84,7 +112,8 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
             up[1] = clamp(-c.kh * in.vxy[1], -amax, amax) / kG;
         }
         // ... in the body frame: R^T up (R from the camera's quaternion, eq 3.6)
-        const double *qa = src_ == AttitudeSource::Model ? qm_ : q_;
+        const bool reckoned = src_ == AttitudeSource::Model || src_ == AttitudeSource::Gyro;
+        const double *qa = reckoned ? qm_ : q_;
         const double w = qa[0], x = qa[1], y = qa[2], z = qa[3];
         const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z);
         const double r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z);
@@ -92,9 +121,7 @@ void LevelDescent::step(const DescentConfig &c, const DescentInputs &in, float u
         const double ub[2] = {r00 * up[0] + r10 * up[1] + r20 * up[2], r01 * up[0] + r11 * up[1] + r21 * up[2]};
         // rotating the body about z_B x ub brings its z axis there: small-angle error (-ub_y, ub_x)
         const double e[2] = {clamp(-ub[1], -c.tilt_cmd_max, c.tilt_cmd_max), clamp(ub[0], -c.tilt_cmd_max, c.tilt_cmd_max)};
-        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro
-                           : src_ == AttitudeSource::Model       ? wm_
-                                                                 : w_cam_;
+        const double *om = src_ == AttitudeSource::CameraAndGyro ? in.gyro : reckoned ? wm_ : w_cam_;
         for (int i = 0; i < 2; ++i) e_int_[i] = clamp(e_int_[i] + e[i] * in.dt, -c.i_max, c.i_max);
         const double tau[2] = {c.inertia[0] * (c.kp * e[0] + c.ki * e_int_[0] - c.kd * om[0]),
                                c.inertia[1] * (c.kp * e[1] + c.ki * e_int_[1] - c.kd * om[1])};
