@@ -28,6 +28,13 @@ namespace ah::safety {
 struct DescentConfig {
     double sink_speed = 0.4;     // FS_DESC_SPEED [m/s]
     double accel_frac = 0.05;    // of g, while the sink builds up
+    // no attitude source (neither camera nor gyro): the tilt the trim misses grows with
+    // the square of the time and the drift it drives with the cube, so the descent hurries
+    double fast_sink_speed = 0.8;  // FS_DESC_FAST [m/s]
+    double fast_accel_frac = 0.15;
+    double touch_speed = 0.4;    // [m/s] sink rate the height-braked profile arrives with
+    double brake_frac = 0.1;     // of g: its braking
+    double kv_fast = 0.5;        // [s/m] the sink-rate loop's gain on the fast profile
     double kp = 16.0;            // [1/s^2]  (4 rad/s natural frequency)
     double kd = 6.4;             // [1/s]    (damping 0.8)
     double tilt_cmd_max = 0.5;   // [rad] error clamp
@@ -59,16 +66,30 @@ struct DescentInputs {
     bool vz_ok = false;          // the camera's own vertical speed is current
     double vz = 0.0;             // [m/s] ENU (negative sinking)
     double vxy[2] = {0, 0};      // [m/s] ENU, the camera's horizontal velocity (with vz_ok)
+    bool hurry = false;          // no attitude source: the fast profile (fast_sink_speed)
+    double h_ground = -1.0;      // [m] height above the expected touchdown (< 0: unknown); the sink
+                                 // target brakes to touch_speed there: sqrt(v_t^2 + 2 a_b h)
+    // the fast profile without any sink rate (no camera, no barometer): flown open loop from
+    // the fast profile's start, accelerating to ol_speed, then braking at brake_frac of g over
+    // [ol_brake_at_s, + ol_brake_s) to arrive at touch_speed (the caller's timeline to the ground
+    // it expects); ol_speed <= 0: the plain ramp to fast_sink_speed
+    double ol_speed = 0.0;
+    double ol_brake_at_s = 0.0, ol_brake_s = 0.0;
     bool last_valid = false;     // the last good estimate below (taken once, at the first step)
     double last_q[4] = {1, 0, 0, 0};
     double last_w[3] = {0, 0, 0};  // [rad/s] body
+    double last_bg[3] = {0, 0, 0};  // [rad/s] the estimator's gyro bias then
 };
 
 // Model: neither camera nor gyro, but the last good estimate (attitude and body rate) when
 // the sources went: the attitude is dead-reckoned from it through the rigid body's roll and
 // pitch dynamics under the levelling torques themselves (J w_dot = tau, eq 3.31 without the
 // disturbances the trim cancelled), so the initial rate and tilt are nulled, not kept.
-enum class AttitudeSource : uint8_t { None = 0, CameraAndGyro = 1, Camera = 2, Model = 3 };
+// Gyro: no camera, but a trustworthy gyro: the attitude is propagated from the last good
+// estimate by the measured rate less the estimator's gyro bias (eq 3.16), the covariance the
+// estimator would grow meanwhile being the gyro's noise and bias walk alone.
+// Ranked best first: CameraAndGyro, Camera, Gyro, Model, None.
+enum class AttitudeSource : uint8_t { None = 0, CameraAndGyro = 1, Camera = 2, Model = 3, Gyro = 4 };
 
 class LevelDescent {
 public:
@@ -78,9 +99,11 @@ public:
     AttitudeSource source() const { return src_; }
     bool idle() const { return idle_done_; }
     double t() const { return t_; }
+    double t_hurry() const { return t_h_; }  // [s] since the fast profile began (0 before)
 
 private:
     double t_ = 0, idle_t_ = 0;
+    double t_h_ = 0;  // time on the fast profile (its ramp and timeline count from its start)
     bool idle_done_ = false;
     bool have_q_ = false;
     double q_[4] = {1, 0, 0, 0};
@@ -90,6 +113,7 @@ private:
     bool have_model_ = false;
     double qm_[4] = {1, 0, 0, 0};  // dead-reckoned attitude (AttitudeSource::Model)
     double wm_[3] = {0, 0, 0};
+    double bg_[3] = {0, 0, 0};     // gyro bias held from the last estimate (AttitudeSource::Gyro)
     AttitudeSource src_ = AttitudeSource::None;
 };
 
