@@ -18,6 +18,7 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #pragma GCC optimize("O3", "fp-contract=fast")
 #define AH_DYN_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define AH_DYN_CLONES_ON 1
 #else
 #define AH_DYN_CLONES
 #endif
@@ -63,13 +64,55 @@ AH_LANE_FN double lane_pose(const ah_dyn_model_t *m, const double xi[9], double 
             fabs(xi[8]) <= AH_LANE_TRIG_MAX) ? 0.0 : NAN;
 }
 
+#if defined(AH_DYN_CLONES_ON)
+/* 4 x 4 tiles of doubles transposed in registers (GCC vector extensions: unpack, then
+ * swap 128-bit halves, as 8 shuffles; the default clone lowers them to SSE2 pairs) */
+typedef double ah_v4d __attribute__((vector_size(32)));
+typedef long long ah_v4i __attribute__((vector_size(32)));
+
+AH_LANE_FN void tile4(const double *src, long ss, double *dst, long ds)
+{
+    const ah_v4i lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7}, h0 = {0, 1, 4, 5}, h1 = {2, 3, 6, 7};
+    ah_v4d a, b, c, d, t0, t1, t2, t3, o;
+    memcpy(&a, src, sizeof a);
+    memcpy(&b, src + ss, sizeof b);
+    memcpy(&c, src + 2 * ss, sizeof c);
+    memcpy(&d, src + 3 * ss, sizeof d);
+    t0 = __builtin_shuffle(a, b, lo);
+    t1 = __builtin_shuffle(a, b, hi);
+    t2 = __builtin_shuffle(c, d, lo);
+    t3 = __builtin_shuffle(c, d, hi);
+    o = __builtin_shuffle(t0, t2, h0);
+    memcpy(dst, &o, sizeof o);
+    o = __builtin_shuffle(t1, t3, h0);
+    memcpy(dst + ds, &o, sizeof o);
+    o = __builtin_shuffle(t0, t2, h1);
+    memcpy(dst + 2 * ds, &o, sizeof o);
+    o = __builtin_shuffle(t1, t3, h1);
+    memcpy(dst + 3 * ds, &o, sizeof o);
+}
+#endif
+
 /* Rows k0 .. k0 + n - 1 (n <= AH_DYN_BLOCK) of an (N, w) array into the columns of a
  * block, s[j * AH_DYN_BLOCK + l]: the kernels' loops then read each input as one
  * contiguous vector. The lanes past n repeat the first row (a full block is computed,
- * so the loop has a fixed count; those lanes are never copied out). */
+ * so the loop has a fixed count; those lanes are never copied out). A full block
+ * moves in 4 x 4 tiles where they are available. */
 AH_LANE_FN void to_lanes(const double *rows, int w, int n, double *s)
 {
     int l, j;
+#if defined(AH_DYN_CLONES_ON)
+    if (n == AH_DYN_BLOCK) {
+        int l0, j0;
+        for (l0 = 0; l0 < AH_DYN_BLOCK; l0 += 4) {
+            for (j0 = 0; j0 + 4 <= w; j0 += 4) tile4(rows + w * l0 + j0, w, s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK);
+            for (j = j0; j < w; ++j)
+                AH_UNROLL
+                for (l = 0; l < 4; ++l) s[j * AH_DYN_BLOCK + l0 + l] = rows[w * (l0 + l) + j];
+        }
+        return;
+    }
+#endif
     for (l = 0; l < AH_DYN_BLOCK; ++l) {
         const double *r = rows + w * (l < n ? l : 0);
         AH_UNROLL
@@ -167,18 +210,18 @@ AH_DYN_CLONES static void frames_block(const ah_dyn_model_t *mp, int n, const do
 }
 
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],
- * in 4 x 4 tiles (w is a multiple of 4) that the vectoriser turns into loads,
- * shuffles and stores */
+ * in 4 x 4 tiles (w is a multiple of 4) */
 AH_DYN_CLONES static void from_lanes(const double *restrict s, int w, int n, double *restrict rows)
 {
     int j0, l0, l, j;
     for (l0 = 0; l0 + 4 <= n; l0 += 4)
         for (j0 = 0; j0 < w; j0 += 4) {
-            AH_UNROLL
-            for (l = 0; l < 4; ++l) {
-                AH_UNROLL
+#if defined(AH_DYN_CLONES_ON)
+            tile4(s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + w * l0 + j0, w);
+#else
+            for (l = 0; l < 4; ++l)
                 for (j = 0; j < 4; ++j) rows[w * (l0 + l) + j0 + j] = s[(j0 + j) * AH_DYN_BLOCK + l0 + l];
-            }
+#endif
         }
     for (l = l0; l < n; ++l)
         for (j = 0; j < w; ++j) rows[w * l + j] = s[j * AH_DYN_BLOCK + l];
