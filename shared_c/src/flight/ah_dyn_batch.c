@@ -4,8 +4,8 @@
  *
  * How a batch runs, a block of AH_DYN_BLOCK rows at a time:
  *  1. a branch-free loop computes every row into a scratch block together with a
- *     flag that is 0 when the row was sound: inputs and outputs finite (x - x is 0
- *     only for finite x), |q|^2 in range, |theta| within the lane sine's range,
+ *     flag that is 0 when the row was sound: inputs and outputs finite (s - s of
+ *     their sum is 0 only for a finite sum), |q|^2 in range, |theta| within the lane sine's range,
  *     the pivots positive;
  *  2. sound rows are copied out; any other row is handed to the single call, which
  *     returns its exact status, writes nothing on failure and takes libm's sine for
@@ -43,14 +43,16 @@ int ah_frames_md(const ah_dyn_model_t *m, const double xi[9], double T_W[64])
     return AH_OK;
 }
 
-/* 0 when all n values are finite, else NaN */
+/* 0 when all n values are finite and their sum does not overflow, else NaN (s - s is
+ * 0 only for finite s). An overflowing sum of finite values only sends the row to the
+ * single call, which then decides; one add per value. */
 AH_LANE_FN double nonfinite(const double *x, int n)
 {
     double s = 0.0;
     int i;
     AH_UNROLL
-    for (i = 0; i < n; ++i) s += x[i] - x[i];
-    return s;
+    for (i = 0; i < n; ++i) s += x[i];
+    return s - s;
 }
 
 /* a row's poses; returns 0 when xi was in range for them, else NaN */
