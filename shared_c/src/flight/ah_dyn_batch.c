@@ -193,23 +193,18 @@ AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const doub
     dyn3_block(0, &m, n, xi, nu, nd, out, flag);
 }
 
-AH_DYN_CLONES static void crba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,
-                                     const double *c, double *restrict out, double *restrict flag)
-{
-    const ah_dyn_model_t m = *mp;
-    (void)b;
-    (void)c;
-    xi_block(1, &m, n, xi, out, flag);
-}
-
-AH_DYN_CLONES static void frames_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,
-                                       const double *c, double *restrict out, double *restrict flag)
-{
-    const ah_dyn_model_t m = *mp;
-    (void)b;
-    (void)c;
-    xi_block(0, &m, n, xi, out, flag);
-}
+/* an xi -> 64 block function (b and c unused), one per kernel */
+#define AH_XI_BLOCK_FN(name, crba)                                                                          \
+    AH_DYN_CLONES static void name(const ah_dyn_model_t *mp, int n, const double *xi, const double *b,     \
+                                   const double *c, double *restrict out, double *restrict flag)           \
+    {                                                                                                       \
+        const ah_dyn_model_t m = *mp;                                                                       \
+        (void)b;                                                                                            \
+        (void)c;                                                                                            \
+        xi_block(crba, &m, n, xi, out, flag);                                                               \
+    }
+AH_XI_BLOCK_FN(crba_block, 1)
+AH_XI_BLOCK_FN(frames_block, 0)
 
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],
  * in 4 x 4 tiles (w is a multiple of 4) */
