@@ -76,6 +76,10 @@ void FlightApp::mission_commands(uint32_t now_us)
             report_mission(now_us);
         }
     }
+    if (cmd.mission_speed_xy > 0.0f) {  // ACKed by the node: the running mission's transit speed
+        mission_.set_speed_xy(cmd.mission_speed_xy, now_us);
+        cmd.mission_speed_xy = 0.0f;
+    }
     if (cmd.mission_cmd == mav::MissionCommand::None) return;
     const mav::MissionCommand c = cmd.mission_cmd;
     cmd.mission_cmd = mav::MissionCommand::None;

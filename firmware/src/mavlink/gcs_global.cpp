@@ -8,6 +8,7 @@
 
 #include "mavlink/frames.h"
 #include "mavlink/node.h"
+#include "mavlink/text.h"
 
 namespace ah::mav {
 namespace {
@@ -66,6 +67,12 @@ uint8_t Node::reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, f
         }
         if (has_xy) p[0] = q[0], p[1] = q[1];
         if (std::isfinite(z)) p[2] = q[2];
+    }
+    TextBuf why;  // judged as an offboard position setpoint is: refused with the reason
+    const double no_vel[3] = {0, 0, 0};
+    if (!fence_allows_setpoint(fence_config(), home_, p, true, no_vel, false, why)) {
+        queue_text(l, MAV_SEVERITY_WARNING, why.c_str());
+        return MAV_RESULT_DENIED;
     }
     const uint8_t r = set_mode_checked(l, AH_MODE_OFFBOARD);
     if (r == MAV_RESULT_ACCEPTED) command_setpoint(p);

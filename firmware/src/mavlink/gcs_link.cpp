@@ -139,11 +139,16 @@ uint8_t Node::gcs_command(Link &l, const mavlink_command_long_t &c)
         return MAV_RESULT_ACCEPTED;
     case MAV_CMD_DO_CHANGE_SPEED: {
         // param1 speed type (0 airspeed, 1 ground speed; climb / descent not set
-        // here), param2 speed [m/s], -1 = no change
+        // here), param2 speed [m/s], -1 = no change; at most GF_MAX_SPEED (when set).
+        // The transit speed of the next mission, and of the one flying from now on
+        // (its leg in progress included), as PX4 changes its cruise speed.
         const long type = std::lround(c.param1);
         if (c.param2 == -1.0f) return MAV_RESULT_ACCEPTED;
-        if ((type != 0 && type != 1) || !(c.param2 > 0.0f && c.param2 <= kSpeedMax)) return MAV_RESULT_DENIED;
+        const float gf = params_.f(AH_PARAM_GF_MAX_SPEED);
+        const float max = gf > 0.0f && gf < kSpeedMax ? gf : kSpeedMax;
+        if ((type != 0 && type != 1) || !(c.param2 > 0.0f && c.param2 <= max)) return MAV_RESULT_DENIED;
         gcs_.speed_xy = c.param2;
+        if (in_->mission_active) out_.mission_speed_xy = c.param2;
         return MAV_RESULT_ACCEPTED;
     }
     default: {

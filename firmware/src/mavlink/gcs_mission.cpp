@@ -4,8 +4,9 @@
 // -> MISSION_ITEM_INT / MISSION_ITEM -> the GCS's MISSION_ACK), MISSION_CLEAR_ALL,
 // MISSION_SET_CURRENT, MISSION_CURRENT and MISSION_ITEM_REACHED; mission types
 // MISSION, RALLY (up to MissionStore::kRallyCapacity MAV_CMD_NAV_RALLY_POINT items: RTL
-// returns to the nearest of home and these, gcs_modes.cpp) and FENCE (no items: the
-// fence is the GF_ parameters' cylinder about home; an upload gets NO_SPACE).
+// returns to the nearest of home and these, gcs_modes.cpp) and FENCE (up to
+// MissionStore::kFenceCapacity polygon vertices and circles, gcs_fence.cpp: zones the
+// geofence adds to the GF_ parameters' cylinder about home).
 // A stored plan is converted into the pick-and-place description (mission_convert.cpp)
 // and flown by the same mission engine as AH_PICK_PLACE_MISSION.
 #include <cmath>
@@ -14,6 +15,7 @@
 #include "mavlink/text.h"
 
 namespace ah::mav {
+static_assert(MissionStore::kFenceCapacity <= MissionStore::kCapacity, "fence uploads are staged in staging[]");
 static_assert(MissionStore::kCapacity <= 32, "GcsLinkState::mis_items holds one bit per item");
 namespace {
 
@@ -46,14 +48,24 @@ int capacity(uint8_t type)
 {
     return type == MAV_MISSION_TYPE_MISSION ? MissionStore::kCapacity
            : type == MAV_MISSION_TYPE_RALLY ? MissionStore::kRallyCapacity
+           : type == MAV_MISSION_TYPE_FENCE ? MissionStore::kFenceCapacity
                                             : 0;
 }
 
-// The stored items of a mission type and their number (none for a fence).
+// The stored items of a mission type and their number.
 const MissionItem *stored(const MissionStore &s, uint8_t type, uint16_t *n)
 {
-    *n = type == MAV_MISSION_TYPE_MISSION ? s.count : type == MAV_MISSION_TYPE_RALLY ? s.rally_count : 0;
-    return type == MAV_MISSION_TYPE_RALLY ? s.rally : s.items;
+    *n = type == MAV_MISSION_TYPE_MISSION ? s.count
+         : type == MAV_MISSION_TYPE_RALLY ? s.rally_count
+         : type == MAV_MISSION_TYPE_FENCE ? s.fence_count
+                                          : 0;
+    return type == MAV_MISSION_TYPE_RALLY ? s.rally : type == MAV_MISSION_TYPE_FENCE ? s.fence : s.items;
+}
+
+void clear_fence(MissionStore &s)
+{
+    s.fence_count = 0;
+    s.fence_zones = FenceZones();
 }
 
 }  // namespace
@@ -96,7 +108,8 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
         mission_reply_ack(l, MAV_MISSION_INVALID_SEQUENCE, type, msg);
         return;
     }
-    const uint8_t r = mission_check_item(it, type, x_nan, y_nan);
+    const uint8_t r = type == MAV_MISSION_TYPE_FENCE ? fence_check_item(it, seq, up, origin_, x_nan, y_nan)
+                                                     : mission_check_item(it, type, x_nan, y_nan);
     if (r != MAV_MISSION_ACCEPTED) {
         up.active = false;  // every refusal ends the transfer (mission.md)
         mission_reply_ack(l, r, type, msg);
@@ -114,6 +127,13 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
     if (type == MAV_MISSION_TYPE_RALLY) {  // kept as sent; read when an RTL starts
         for (int k = 0; k < up.count; ++k) mstore_.rally[k] = mstore_.staging[k];
         mstore_.rally_count = up.count;
+        mission_reply_ack(l, MAV_MISSION_ACCEPTED, type, msg);
+        return;
+    }
+    if (type == MAV_MISSION_TYPE_FENCE) {  // judged by the geofence from the next pass on
+        for (int k = 0; k < up.count; ++k) mstore_.fence[k] = mstore_.staging[k];
+        mstore_.fence_count = up.count;
+        fence_zones_from_items(mstore_.fence, up.count, origin_, &mstore_.fence_zones);
         mission_reply_ack(l, MAV_MISSION_ACCEPTED, type, msg);
         return;
     }
@@ -160,6 +180,8 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
                 ++mstore_.id;
             } else if (c.mission_type == MAV_MISSION_TYPE_RALLY) {
                 mstore_.rally_count = 0;
+            } else if (c.mission_type == MAV_MISSION_TYPE_FENCE) {
+                clear_fence(mstore_);
             }
             mission_reply_ack(l, MAV_MISSION_ACCEPTED, c.mission_type, msg);
             return true;
@@ -242,6 +264,7 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
             return true;
         }
         if (c.mission_type == MAV_MISSION_TYPE_RALLY || c.mission_type == MAV_MISSION_TYPE_ALL) mstore_.rally_count = 0;
+        if (c.mission_type == MAV_MISSION_TYPE_FENCE || c.mission_type == MAV_MISSION_TYPE_ALL) clear_fence(mstore_);
         if (mine) {
             mstore_.count = 0;
             mstore_.current = 0;

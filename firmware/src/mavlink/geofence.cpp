@@ -10,7 +10,7 @@ bool fence_breached(const FenceConfig &f, const double home[3], const double pos
     const double d = std::hypot(pos[0] - home[0], pos[1] - home[1]);
     if (f.max_dist > 0 && !(d <= f.max_dist)) return true;  // NaN counts as outside
     if (f.max_alt > 0 && !(pos[2] - home[2] <= f.max_alt)) return true;
-    return false;
+    return f.zones != nullptr && zones_breached(*f.zones, pos[1], pos[0]);  // ENU -> (north, east)
 }
 
 bool fence_allows_setpoint(const FenceConfig &f, const double home[3], const double pos[3], bool has_pos,
@@ -24,6 +24,10 @@ bool fence_allows_setpoint(const FenceConfig &f, const double home[3], const dou
         }
         if (f.max_alt > 0 && !(pos[2] - home[2] <= f.max_alt)) {
             why.add("Setpoint refused: ").add_num(pos[2] - home[2], 1).add(" m up > GF_MAX_ALT ").add_num(f.max_alt, 1);
+            return false;
+        }
+        if (f.zones != nullptr && zones_breached(*f.zones, pos[1], pos[0])) {
+            why.add("Setpoint refused: outside the uploaded fence");
             return false;
         }
     }

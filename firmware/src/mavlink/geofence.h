@@ -3,6 +3,7 @@
 // height max_alt, and a ceiling on a commanded setpoint's speed. 0 turns a limit off.
 #pragma once
 
+#include "mavlink/fence_zones.h"
 #include "mavlink/text.h"
 
 namespace ah::mav {
@@ -11,9 +12,10 @@ struct FenceConfig {
     double max_dist = 0;   // [m] horizontal distance from home
     double max_alt = 0;    // [m] height above home
     double max_speed = 0;  // [m/s] speed of a commanded setpoint
+    const FenceZones *zones = nullptr;  // uploaded inclusion / exclusion zones (local NED), if any
 };
 
-// true when pos (ENU) lies outside the fence around home (ENU)
+// true when pos (ENU) lies outside the fence around home (ENU) or the uploaded zones
 bool fence_breached(const FenceConfig &f, const double home[3], const double pos[3]);
 
 // nullptr when an offboard setpoint may be flown; otherwise false and the reason in

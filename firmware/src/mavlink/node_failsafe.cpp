@@ -20,6 +20,7 @@ FenceConfig Node::fence_config() const
     f.max_dist = params_.f(AH_PARAM_GF_MAX_DIST);
     f.max_alt = params_.f(AH_PARAM_GF_MAX_ALT);
     f.max_speed = params_.f(AH_PARAM_GF_MAX_SPEED);
+    f.zones = &mstore_.fence_zones;
     return f;
 }
 

@@ -94,7 +94,7 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
             enabled |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
             if (!(fs_.active & kFsCamera)) health |= MAV_SYS_STATUS_SENSOR_VISION_POSITION;
         }
-        if (params_.f(AH_PARAM_GF_MAX_DIST) > 0 || params_.f(AH_PARAM_GF_MAX_ALT) > 0) {
+        if (params_.f(AH_PARAM_GF_MAX_DIST) > 0 || params_.f(AH_PARAM_GF_MAX_ALT) > 0 || mstore_.fence_zones.n_zones > 0) {
             present |= MAV_SYS_STATUS_GEOFENCE;
             enabled |= MAV_SYS_STATUS_GEOFENCE;
             if (!(fs_.active & kFsGeofence)) health |= MAV_SYS_STATUS_GEOFENCE;

@@ -200,6 +200,7 @@ struct CommandOutputs {
     bool clear_esc_reset_lockout = false;  // a force-arm accepted the lockout away; the consumer clears it
     MissionUpload mission;
     MissionCommand mission_cmd = MissionCommand::None;  // accepted (ACKed) command; the consumer clears it
+    float mission_speed_xy = 0;  // DO_CHANGE_SPEED while a mission flies [m/s]; 0 = none; the consumer clears it
     // MAV_CMD_PREFLIGHT_CALIBRATION accepted: 1 gyro, 2 magnetometer, 3 level accelerometer,
     // 255 cancel (all parameters 0); the consumer clears it
     uint8_t calibration_request = 0;

@@ -92,6 +92,19 @@ double Mission::elapsed(const Input &in) const
     return in.now_us > phase_t0_us_ ? 1e-6 * static_cast<double>(in.now_us - phase_t0_us_) : 0.0;
 }
 
+void Mission::set_speed_xy(double v, uint32_t now_us)
+{
+    if (!(v > 0.0 && v < 1e3)) return;
+    d_.speed_xy = v;
+    const bool xy_leg = out_.phase == Phase::FlyToPallet || out_.phase == Phase::Carry ||
+                        (out_.phase == Phase::Return && sub_ == 1);
+    if (!xy_leg) return;  // the legs still to come take it as they are entered
+    leg_.speed = v;
+    const double t = now_us > phase_t0_us_ ? 1e-6 * static_cast<double>(now_us - phase_t0_us_) : 0.0;
+    const double need = t + dist3(leg_.goal, out_.pos) / v + cfg_.timeout_margin;
+    if (need > timeout_) timeout_ = need;  // a slower leg gets the time it needs
+}
+
 void Mission::set_leg(const double goal[3], double speed)
 {
     for (int j = 0; j < 3; ++j) leg_.goal[j] = goal[j];

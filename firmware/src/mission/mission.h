@@ -200,6 +200,9 @@ public:
         if (v > 0.0 && v < 1e3) cfg_.land_speed = v;
     }
     double land_speed() const { return cfg_.land_speed; }
+    // DO_CHANGE_SPEED in flight: the horizontal transit speed from now on, the leg in
+    // progress included (its timeout follows); non-positive or non-finite ignored.
+    void set_speed_xy(double v, uint32_t now_us);
 
 private:
     struct Leg {
