@@ -13,12 +13,12 @@ import pytest
 from aerohook.gcs.modes import ah_mode
 
 
-def pick_and_place(D, speed: float | None = None) -> list:
-    """Pallet at ENU (1, 0, 0): north 0, east 1; place at ENU (0, 1, 0): north 1, east 0;
-    with a DO_CHANGE_SPEED (ground speed) item first when ``speed`` is given."""
+def pick_and_place(D, speed: float | None = None, pallet_east: float = 1.0) -> list:
+    """Pallet at ENU (1, 0, 0): north 0, east 1 (``pallet_east``); place at ENU (0, 1, 0):
+    north 1, east 0; with a DO_CHANGE_SPEED (ground speed) item first when ``speed`` is given."""
     ned = D.MAV_FRAME_LOCAL_NED  # x north, y east (m * 1e4), z down
     items = [(D.MAV_CMD_NAV_TAKEOFF, ned, (0, 0, 0, 0), 0, 0, -1.0),
-             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 0, 10000, -1.0),   # heading 90 deg: ENU yaw 0
+             (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 0, round(pallet_east * 1e4), -1.0),  # heading 90 deg: ENU yaw 0
              (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 1, 0, 0), 0, 0, 0),
              (D.MAV_CMD_NAV_WAYPOINT, ned, (0, 0, 0, 90.0), 10000, 0, -1.0),
              (D.MAV_CMD_DO_GRIPPER, D.MAV_FRAME_MISSION, (1, 0, 0, 0), 0, 0, 0),
@@ -28,13 +28,16 @@ def pick_and_place(D, speed: float | None = None) -> list:
     return items
 
 
-def fly(seconds: float, speed: float | None = None):
-    """Upload at 0.5 s, arm at 1.5 s, MISSION_START at 2 s; every USB message with its time."""
+def fly(seconds: float, speed: float | None = None, on_leg=None, pallet_east: float = 1.0):
+    """Upload at 0.5 s, arm at 1.5 s, MISSION_START at 2 s; every USB message with its time.
+    ``on_leg(sim, seconds since the leg to the pallet began)`` runs each step from then on."""
     from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
 
     got: list = []
     sitl_ref: list = []
     requests: list[int] = []  # MISSION_REQUEST_INT seqs not answered yet
+
+    leg: list[float] = []
 
     def on_tx(link, data, t_us):
         if link == LINK_USB and sitl_ref:
@@ -42,11 +45,13 @@ def fly(seconds: float, speed: float | None = None):
                 got.append((t_us * 1e-6, m))
                 if m.get_type() == "MISSION_REQUEST_INT":
                     requests.append(m.seq)
+                if m.get_type() == "STATUSTEXT" and m.text == "Mission: fly_to_pallet" and not leg:
+                    leg.append(t_us * 1e-6)
 
     s = Sitl(SitlConfig(seed=3), on_tx=on_tx)
     sitl_ref.append(s)
     D, g = s.mavmod, s.gcs
-    items = pick_and_place(D, speed)
+    items = pick_and_place(D, speed, pallet_east)
     sent = set()
 
     def each(sim):
@@ -63,6 +68,8 @@ def fly(seconds: float, speed: float | None = None):
             sim.send(LINK_USB, g.command_long_encode(1, 1, D.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(g))
         if abs(t - 2.0) < 5e-4:
             sim.send(LINK_USB, g.command_long_encode(1, 1, D.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0).pack(g))
+        if leg and on_leg is not None:
+            on_leg(sim, t - leg[0])
 
     s.run_for(seconds, each)
     return D, got
@@ -105,3 +112,38 @@ def test_do_change_speed_item_sets_the_transit_speed(make_target):
     assert len(cruise) > 100, len(cruise)                      # LOCAL_POSITION_NED at 50 Hz: over 2 s moving
     assert cruise[len(cruise) // 2] == pytest.approx(speed, rel=0.12), cruise[len(cruise) // 2]
     assert max(v) < 0.5                                        # never the default's cruise
+
+
+def test_do_change_speed_command_changes_the_running_leg(make_target):
+    """MAV_CMD_DO_CHANGE_SPEED sent 3 s into the 2 m leg to the pallet (flown at the
+    item's 0.2 m/s) doubles the speed of that very leg, as PX4's cruise speed changes
+    in a running mission; NaN, negative and more than GF_MAX_SPEED (3 m/s) are DENIED
+    and leave the speed alone, -1 (no change) is ACCEPTED."""
+    make_target("fwlib")
+    slow, fast = 0.2, 0.4
+    asks = {0.5: math.nan, 0.7: -0.5, 0.9: 4.0, 1.1: -1.0, 3.0: fast}   # [s into the leg] -> param2
+
+    def on_leg(sim, dt):
+        for t, v in asks.items():
+            if abs(dt - t) < 5e-4:
+                sim.send(sim_link, sim.gcs.command_long_encode(1, 1, sim.mavmod.MAV_CMD_DO_CHANGE_SPEED, 0, 1, v, -1,
+                                                               0, 0, 0, 0).pack(sim.gcs))
+
+    from aerohook.sim.sitl import LINK_USB as sim_link
+    D, got = fly(12.0, slow, on_leg, pallet_east=2.0)
+    assert [m.result for _, m in got if m.get_type() == "COMMAND_ACK" and m.command == D.MAV_CMD_DO_CHANGE_SPEED] == [
+        D.MAV_RESULT_DENIED, D.MAV_RESULT_DENIED, D.MAV_RESULT_DENIED, D.MAV_RESULT_ACCEPTED, D.MAV_RESULT_ACCEPTED]
+    texts = [(t, m.text) for t, m in got if m.get_type() == "STATUSTEXT"]
+    t_leg = next(t for t, x in texts if x == "Mission: fly_to_pallet")
+    t_end = next(t for t, x in texts if x == "Mission: descend")
+
+    def speeds(t0, t1):
+        v = sorted(math.hypot(m.vx, m.vy) for t, m in got if m.get_type() == "LOCAL_POSITION_NED" and t0 <= t <= t1)
+        return v[len(v) // 2], len(v)
+
+    # the position loop catches up with a set-point ramp for about 1.5 s (overshooting by a third)
+    before, n0 = speeds(t_leg + 1.5, t_leg + 3.0)     # the denied asks came before
+    after, n1 = speeds(t_leg + 4.5, t_end - 0.6)      # before the slow-down above the pallet
+    assert n0 > 30 and n1 > 30, (n0, n1)
+    assert before == pytest.approx(slow, rel=0.15), before
+    assert after == pytest.approx(fast, rel=0.15), after
