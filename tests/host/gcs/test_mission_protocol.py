@@ -77,8 +77,8 @@ def test_refusals_are_mission_acks(gs):
     # more items than the store holds
     gs.m.mav.mission_count_send(1, 1, 500, 0)
     assert gs.wait("MISSION_ACK", 3.0).type == D.MAV_MISSION_NO_SPACE
-    # a fence holds no items (the GF_ parameters' cylinder is the fence), rally points four
-    for t, n in ((D.MAV_MISSION_TYPE_FENCE, 1), (D.MAV_MISSION_TYPE_RALLY, 5)):
+    # a fence holds 16 items (vertices and circles), rally points four
+    for t, n in ((D.MAV_MISSION_TYPE_FENCE, 17), (D.MAV_MISSION_TYPE_RALLY, 5)):
         gs.m.mav.mission_count_send(1, 1, n, t)
         ack = gs.wait("MISSION_ACK", 3.0)
         assert (ack.type, ack.mission_type) == (D.MAV_MISSION_NO_SPACE, t)
