@@ -4,6 +4,12 @@
 // Channel state (parser state, tx sequence, signing pointers) lives in arrays the
 // firmware owns (mav_channels.cpp) instead of the library's function-local statics,
 // one channel per link.
+//
+// The message table (CRC extra and lengths per message id) is defined once, in
+// mav_channels.cpp (MAVLINK_GET_MSG_ENTRY): the library's own mavlink_get_msg_entry is
+// static inline with a function-local table, so every translation unit that parses or
+// finalises a frame kept its own 2.7 KiB copy, and on the Teensy constant data lives in
+// the DTCM the stack also needs.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +18,7 @@
 #define MAVLINK_EXTERNAL_RX_STATUS
 #define MAVLINK_EXTERNAL_RX_BUFFER
 #define MAVLINK_MAX_SIGNING_STREAMS 8
+#define MAVLINK_GET_MSG_ENTRY
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Waddress-of-packed-member"
@@ -20,5 +27,6 @@
 #include "mavlink_types.h"
 extern mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 extern mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
+const mavlink_msg_entry_t* mavlink_get_msg_entry(uint32_t msgid);
 #include "aerohook/mavlink.h"
 #pragma GCC diagnostic pop

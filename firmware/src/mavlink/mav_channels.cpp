@@ -1,7 +1,22 @@
 // mav_channels.cpp — storage for the MAVLink library's per-channel parser state and
 // receive buffers (MAVLINK_EXTERNAL_RX_STATUS / _BUFFER in mav.h): one per link,
-// allocated statically, zero-initialised (= parser idle).
+// allocated statically, zero-initialised (= parser idle); and the one copy of the
+// generated message table (MAVLINK_GET_MSG_ENTRY in mav.h).
 #include "mavlink/mav.h"
+
+#include <algorithm>
+#include <iterator>
 
 mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
+
+// The table mavgen generates is sorted by message id; a binary search finds the entry
+// (nullptr for an id this dialect does not know, as the library's own lookup returns).
+const mavlink_msg_entry_t* mavlink_get_msg_entry(uint32_t msgid)
+{
+    static const mavlink_msg_entry_t kEntries[] = MAVLINK_MESSAGE_CRCS;
+    const mavlink_msg_entry_t* end = kEntries + std::size(kEntries);
+    const mavlink_msg_entry_t* e = std::lower_bound(
+        kEntries, end, msgid, [](const mavlink_msg_entry_t& a, uint32_t id) { return a.msgid < id; });
+    return (e != end && e->msgid == msgid) ? e : nullptr;
+}
