@@ -95,13 +95,26 @@ def count_messages(path: str | Path) -> dict[str, int]:
     return counts
 
 
+def frame_size(buf: bytes | bytearray, i: int) -> int | None:
+    """Length in bytes of the MAVLink frame whose start marker is buf[i], from its header:
+    MAVLink 2 (0xFD): header 10 + payload + checksum 2, + a 13-byte signature when
+    incompatibility flag bit 0 is set; MAVLink 1 (0xFE): header 6 + payload + checksum 2.
+    None while the length bytes have not arrived; ValueError for a byte that starts no frame."""
+    b = buf[i]
+    if b == 0xFD:
+        return 12 + buf[i + 1] + (13 if buf[i + 2] & 0x01 else 0) if len(buf) - i >= 3 else None
+    if b == 0xFE:
+        return 8 + buf[i + 1] if len(buf) - i >= 2 else None
+    raise ValueError(f"0x{b:02x} starts no MAVLink frame")
+
+
 class FrameSplitter:
     """Cuts a byte stream from a trusted MAVLink sender (our own firmware) into whole
     frames by their length fields, without decoding them: what a tlog needs, at a
     fraction of a full parse. Bytes before a start marker are skipped; a partial
     frame waits for the next ``feed``."""
 
-    _V2, _V1 = 0xFD, 0xFE
+    _STARTS = (0xFD, 0xFE)  # MAVLink 2, MAVLink 1
 
     def __init__(self) -> None:
         self._buf = bytearray()
@@ -113,20 +126,12 @@ class FrameSplitter:
         out: list[bytes] = []
         i, n = 0, len(buf)
         while i < n:
-            b = buf[i]
-            if b == self._V2:
-                if n - i < 3:
-                    break
-                size = 12 + buf[i + 1] + (13 if buf[i + 2] & 0x01 else 0)  # header 10 + crc 2 (+ signature)
-            elif b == self._V1:
-                if n - i < 2:
-                    break
-                size = 8 + buf[i + 1]
-            else:
+            if buf[i] not in self._STARTS:
                 i += 1
                 self.skipped += 1
                 continue
-            if n - i < size:
+            size = frame_size(buf, i)
+            if size is None or n - i < size:
                 break
             out.append(bytes(buf[i:i + size]))
             i += size

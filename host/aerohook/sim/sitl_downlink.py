@@ -12,12 +12,12 @@ sends the stream to the parser unfiltered from there on, as before.
 """
 from __future__ import annotations
 
+from ..mavlink.tlog import frame_size
+
 __all__ = ["FrameFilter"]
 
 _STX2 = 0xFD
-_HEADER = 10      # magic .. msgid
-_CHECKSUM = 2
-_SIGNATURE = 13
+_HEADER = 10      # magic .. msgid: what must have arrived to read the message id
 
 
 class FrameFilter:
@@ -42,7 +42,7 @@ class FrameFilter:
                 return b"".join(out)
             if n - i < _HEADER:
                 break
-            size = _HEADER + buf[i + 1] + _CHECKSUM + (_SIGNATURE if buf[i + 2] & 1 else 0)
+            size = frame_size(buf, i)
             if n - i < size:
                 break
             if (buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16) in self.wanted:

@@ -18,6 +18,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from aerohook.gcs.router import frame_ids
 from helpers.net import free_port
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")
@@ -65,8 +66,8 @@ class SimClock:
             except OSError:  # timeout; or refused: the simulator is not listening yet
                 continue
             for f in self._frames.feed(data):
-                # MAVLink 2: magic, len, incompat, compat, seq, sysid, compid, msgid (3 bytes), payload
-                if len(f) >= 14 and f[0] == 0xFD and f[5] == 1 and int.from_bytes(f[7:10], "little") == self._ATTITUDE:
+                # MAVLink 2 only: its payload (the time stamp first) starts at byte 10
+                if len(f) >= 14 and f[0] == 0xFD and frame_ids(f)[:2] == (self._ATTITUDE, 1):
                     t = int.from_bytes(f[10:14].ljust(4, b"\0"), "little") * 1e-3
                     if self.t is None or t > self.t:
                         self.t, self.stamped_at = t, time.time()
