@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "aerohook/ah_actuators.h"
+#include "aerohook/ah_sensors.h"
 #include "aerohook/ah_world.h"
 #include "mavlink/mav.h"
 #include "../hal/sim_hal.h"
@@ -127,14 +128,20 @@ public:
         if (int e = chips(); e) return e;
         lap(AH_LOCKSTEP_PHASE_CHIPS);
         if (int e = camera(); e) return e;
+        if (st_.late_n)
+            if (int e = deliver_late(); e) return e;
         if (int e = heartbeat(); e) return e;
         if (c_.state_source_truth) ah_app_set_external_state(tr_->xi, tr_->nu);
         lap(AH_LOCKSTEP_PHASE_LINKS_IN);
         const uint32_t t0 = ah_sim_time_us();
         ah_app_advance(kAdvanceFirstUs < c_.dt_us ? kAdvanceFirstUs : c_.dt_us);
         lap(AH_LOCKSTEP_PHASE_FIRMWARE);
-        if (ah_fast_dxl_exchange2(tr_->xi[7], tr_->xi[8], tr_->nu[6], tr_->nu[7], double(st_.t_us) * 1e-6) < 0)
+        if (c_.dxl_silent) {
+            drop_dxl_wire();
+        } else if (ah_fast_dxl_exchange2(tr_->xi[7], tr_->xi[8], tr_->nu[6], tr_->nu[7], double(st_.t_us) * 1e-6) <
+                   0) {
             return AH_LOCKSTEP_EDXL;
+        }
         lap(AH_LOCKSTEP_PHASE_SERVOS);
         const uint32_t spent = ah_sim_time_us() - t0;
         if (spent < c_.dt_us) ah_app_advance(c_.dt_us - spent);
@@ -156,6 +163,8 @@ public:
     }
 
     size_t noise_index() const { return noise_.i; }
+    // the last step's USB bytes may hold a STATUSTEXT (stop_on_text)
+    bool text_seen() const { return text_seen_; }
 
 private:
     using Clock = std::chrono::steady_clock;
@@ -216,12 +225,17 @@ private:
     {
         if (c_.camera_period_us == 0 || st_.t_us < st_.next_cam_us) return AH_LOCKSTEP_OK;
         st_.next_cam_us += c_.camera_period_us;
-        double np[3], rv[3], dq[4], q[4];
-        noise_.take3(c_.camera_pos_sigma, np);
-        const double p[3] = {tr_->xi[0] + np[0], tr_->xi[1] + np[1], tr_->xi[2] + np[2]};
-        noise_.take3(c_.camera_att_sigma, rv);  // the truth composed with a small rotation (body side)
-        rotvec_to_quat(rv, dq);
-        quat_mul(tr_->xi + 3, dq, q);
+        double p[3], q[4];
+        if (c_.cam_model) {
+            if (!camera_through_model(p, q)) return AH_LOCKSTEP_OK;  // the frame is lost
+        } else {
+            double np[3], rv[3], dq[4];
+            noise_.take3(c_.camera_pos_sigma, np);
+            for (int i = 0; i < 3; ++i) p[i] = tr_->xi[i] + np[i];
+            noise_.take3(c_.camera_att_sigma, rv);  // the truth composed with a small rotation (body side)
+            rotvec_to_quat(rv, dq);
+            quat_mul(tr_->xi + 3, dq, q);
+        }
         ++st_.camera_sent;
         float ned[3], rpy[3], cov[21] = {};
         cov[0] = NAN;  // covariance unknown
@@ -230,7 +244,58 @@ private:
         mavlink_message_t m;
         mavlink_msg_vision_position_estimate_pack_status(c_.camera_sysid, c_.camera_compid, &s, &m, st_.t_us, ned[0],
                                                          ned[1], ned[2], rpy[0], rpy[1], rpy[2], cov, 0);
-        return feed(kLinkCompanion, m) ? AH_LOCKSTEP_OK : AH_LOCKSTEP_ELINK;
+        if (c_.camera_latency_us == 0) return feed(kLinkCompanion, m) ? AH_LOCKSTEP_OK : AH_LOCKSTEP_ELINK;
+        // stamped at the exposure, delivered late
+        if (st_.late_n >= sp_.late_cap || !sp_.late) return AH_LOCKSTEP_ELATE;
+        ah_lockstep_late_t &l = sp_.late[(st_.late_head + st_.late_n) % sp_.late_cap];
+        l.due_us = st_.t_us + c_.camera_latency_us;
+        l.len = mavlink_msg_to_send_buffer(l.data, &m);
+        ++st_.late_n;
+        return AH_LOCKSTEP_OK;
+    }
+
+    // the frames whose latency has passed, oldest first
+    int deliver_late()
+    {
+        while (st_.late_n) {
+            const ah_lockstep_late_t &l = sp_.late[st_.late_head];
+            if (l.due_us > st_.t_us) break;
+            if (ah_app_link_feed(kLinkCompanion, l.data, l.len) != l.len) return AH_LOCKSTEP_ELINK;
+            st_.late_head = (st_.late_head + 1) % sp_.late_cap;
+            --st_.late_n;
+        }
+        return AH_LOCKSTEP_OK;
+    }
+
+    // the body pose the Pi computes from one frame of the marker camera model (false: frame
+    // lost): the camera pose {C} in {W} taken back through the extrinsics,
+    // q_WB = q_WC q_BC^-1, p = p_WC - R(q_WB) r_C
+    bool camera_through_model(double p[3], double q[4])
+    {
+        const ah_cam_model_t *m = static_cast<const ah_cam_model_t *>(c_.cam_model);
+        double p_WC[3], q_WC[4];
+        const int res = ah_sens_camera(m, static_cast<ah_rng_t *>(c_.cam_rng), tr_->xi, tr_->xi + 3, p_WC, q_WC);
+        if (res == AH_CAM_DROPPED) {
+            ++st_.camera_dropped;
+            return false;
+        }
+        if (res == AH_CAM_FLIPPED) ++st_.camera_flipped;
+        const double *qbc = m->camera_q_BC;
+        const double q_CB[4] = {qbc[0], -qbc[1], -qbc[2], -qbc[3]};
+        quat_mul(q_WC, q_CB, q);
+        const double q_inv[4] = {q[0], -q[1], -q[2], -q[3]};
+        double lever[3];
+        world_to_body(q_inv, m->camera_pos_B, lever);  // R(q) r_C
+        for (int i = 0; i < 3; ++i) p[i] = p_WC[i] - lever[i];
+        return true;
+    }
+
+    // the servos are silent: what the firmware put on the RS485 wire goes nowhere
+    static void drop_dxl_wire()
+    {
+        uint8_t buf[256];
+        while (ah_app_dxl_take_wire(buf, sizeof buf) == sizeof buf) {
+        }
     }
 
     int heartbeat()
@@ -253,7 +318,39 @@ private:
         ch.link = link;
         ch.offset = static_cast<uint32_t>(sp_.tx_n);
         ch.len = static_cast<uint32_t>(n);
+        if (link == kLinkUsb && c_.stop_on_text && may_hold_text(sp_.tx + sp_.tx_n, n)) text_seen_ = true;
         sp_.tx_n += n;
+    }
+
+    // true when b may hold a STATUSTEXT (253). The frames are walked by their lengths from
+    // the start; where that fails (b does not start at a frame) every 0xFD / 0xFE byte from
+    // there on is taken as a v2 / v1 start, and a start too near the end to show its id
+    // counts, so a real one is never missed (a false one only ends the span early)
+    static bool may_hold_text(const uint8_t *b, size_t n)
+    {
+        size_t i = 0;
+        while (i < n) {  // whole frames
+            if (b[i] == MAVLINK_STX) {
+                if (i + 9 >= n) return true;
+                if (b[i + 7] == MAVLINK_MSG_ID_STATUSTEXT && b[i + 8] == 0 && b[i + 9] == 0) return true;
+                i += MAVLINK_NUM_NON_PAYLOAD_BYTES + b[i + 1] + ((b[i + 2] & MAVLINK_IFLAG_SIGNED) ? 13 : 0);
+            } else if (b[i] == MAVLINK_STX_MAVLINK1) {
+                if (i + 5 >= n) return true;
+                if (b[i + 5] == MAVLINK_MSG_ID_STATUSTEXT) return true;
+                i += 8 + b[i + 1];
+            } else {
+                break;
+            }
+        }
+        for (; i < n; ++i) {  // not at a frame: any start byte
+            if (b[i] == MAVLINK_STX) {
+                if (i + 9 >= n || (b[i + 7] == MAVLINK_MSG_ID_STATUSTEXT && b[i + 8] == 0 && b[i + 9] == 0))
+                    return true;
+            } else if (b[i] == MAVLINK_STX_MAVLINK1) {
+                if (i + 5 >= n || b[i + 5] == MAVLINK_MSG_ID_STATUSTEXT) return true;
+            }
+        }
+        return false;
     }
 
     int world()
@@ -306,6 +403,7 @@ private:
     ah_world_truth_t *tr_;
     Noise noise_;
     size_t ev_ = 0;
+    bool text_seen_ = false;
     ah_app_diag_t diag_;
 };
 
@@ -322,6 +420,11 @@ __attribute__((noinline)) uint32_t run_span(const ah_lockstep_config_t &cfg, ah_
             span.error = e;
             break;
         }
+        if (s.text_seen()) {
+            span.stopped = 1;
+            ++k;
+            break;
+        }
     }
     span.noise_i = s.noise_index();
     return k;
@@ -336,12 +439,15 @@ uint32_t ah_lockstep_run(struct ah_sim_instance *h, const ah_lockstep_config_t *
 {
     if (!cfg || !st || !span || !span->world || !span->truth || !span->tx || !span->chunks || cfg->dt_us == 0 ||
         span->tx_n > span->tx_cap || span->chunk_n > span->chunk_cap || span->noise_i > span->noise_n ||
+        (cfg->cam_model && !cfg->cam_rng) || (st->late_n && (st->late_n > span->late_cap || !span->late ||
+                                                            st->late_head >= span->late_cap)) ||
         (span->noise_n && !span->noise) || (span->n_events && !span->events) || ah_fast_dxl_count() < 0) {
         if (span) span->error = AH_LOCKSTEP_EARG;
         return 0;
     }
     ah_sim_instance_t *const prev = ah_sim_instance_select(h);
     span->error = AH_LOCKSTEP_OK;
+    span->stopped = 0;
     ah::sim::set_device_timing(span->timing != 0);
     ah::sim::take_device_time_ns();
     const uint32_t k = run_span(*cfg, *st, *span, steps);

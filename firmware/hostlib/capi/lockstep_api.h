@@ -30,6 +30,12 @@ typedef struct {
     double battery_v;
     double accel_bias[3], gyro_bias[3], mag_hard_iron[3]; /* FLU, SI */
     double mag_W[3];               /* the Earth field in {W} [T] */
+    int32_t dxl_silent;            /* 1: the XH430s stop replying (what the firmware sends is dropped) */
+    int32_t stop_on_text;          /* 1: the span ends after a step whose USB bytes may hold a STATUSTEXT */
+    uint32_t camera_latency_us;    /* frames reach the link this long after their exposure (stamped with it) */
+    const void *cam_model;         /* NULL, or an ah_cam_model_t * (shared_c): frames go through the marker
+                                      camera model, with its drops and flips, instead of the plain noise */
+    void *cam_rng;                 /* the ah_rng_t * that model draws from (kept from span to span) */
 } ah_lockstep_config_t;
 
 /* What moves from span to span (both ways). */
@@ -40,7 +46,16 @@ typedef struct {
                                       them: only its send() advances them) */
     double throttle[4];            /* [%] the ESCs drove the motors with in the last step */
     double joint_current[2];       /* [A] the servos' current command in the last step */
+    uint32_t camera_dropped, camera_flipped; /* frames the camera model lost / flipped */
+    uint32_t late_head, late_n;    /* the frames camera_latency_us still holds, in span->late */
 } ah_lockstep_state_t;
+
+/* A camera frame held back by the latency. */
+typedef struct {
+    uint64_t due_us;               /* delivered by the first step starting at or after this */
+    uint32_t len;
+    uint8_t data[280];             /* the packed frame (MAVLINK_MAX_PACKET_LEN) */
+} ah_lockstep_late_t;
 
 /* A scenario event applied before the chips of the step that starts with st->steps == step. */
 enum { AH_LOCKSTEP_SETPOINT = 1, AH_LOCKSTEP_JOINT_TARGET = 2 };
@@ -77,7 +92,8 @@ enum {
     AH_LOCKSTEP_EDXL = -2,         /* the XH430 exchange refused */
     AH_LOCKSTEP_EWORLD = -3,       /* the world step failed (status in world_status) */
     AH_LOCKSTEP_ELINK = -4,        /* a link's receive buffer was full */
-    AH_LOCKSTEP_EARG = -5
+    AH_LOCKSTEP_EARG = -5,
+    AH_LOCKSTEP_ELATE = -6         /* more frames held back than span->late holds */
 };
 
 typedef struct {
@@ -95,6 +111,9 @@ typedef struct {
     size_t chunk_cap, chunk_n;
     int32_t error;                 /* AH_LOCKSTEP_* of the step that stopped the span */
     int32_t world_status;
+    ah_lockstep_late_t *late;      /* ring of late_cap held frames (camera_latency_us > 0) */
+    uint32_t late_cap;
+    int32_t stopped;               /* 1: the span ended early for stop_on_text */
     /* timing != 0: wall time per phase added to phase_ns (AH_LOCKSTEP_PHASE_*), for the bench */
     int32_t timing;
     double phase_ns[9];

@@ -2,7 +2,11 @@
 process, one after the other: in-process (1 worker), a local pool of 2 and a Dask
 LocalCluster of 2 worker processes. The campaign and its seeds are the same on
 each, so the runs (and their runs.csv apart from ``*_wall_s``) are the same; the
-figure includes each engine's start-up, as a user pays it."""
+figure includes each engine's start-up, as a user pays it. The in-process engine also
+gives the CPU seconds per run (this process's CPU time: the runs only), the figure
+that does not depend on what else the machine runs. ``--perturb`` flies a perturbed
+firmware-in-the-loop campaign (``half``: every perturbation of ``aerohook bench
+robust`` at half strength)."""
 from __future__ import annotations
 
 import argparse
@@ -14,19 +18,21 @@ from typing import Any
 __all__ = ["run", "main"]
 
 
-def run(scenario: str = "hover", runs: int = 8, seed: int = 0, sitl: bool = False) -> list[dict[str, Any]]:
+def run(scenario: str = "hover", runs: int = 8, seed: int = 0, sitl: bool = False,
+        perturb: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     from .engine import run_campaign
     from .spec import CampaignSpec
 
     out: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="aerohook-bench-campaign-") as tmp:
         def one(name: str, **kw: Any) -> None:
-            t0 = time.perf_counter()
-            s = run_campaign(CampaignSpec(scenario, runs=runs, seed=seed, sitl=sitl), Path(tmp) / name,
-                             progress=False, plot=False, **kw)
-            wall = time.perf_counter() - t0
+            t0, c0 = time.perf_counter(), time.process_time()
+            s = run_campaign(CampaignSpec(scenario, runs=runs, seed=seed, sitl=sitl, perturb=perturb or {}),
+                             Path(tmp) / name, progress=False, plot=False, **kw)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             out.append({"engine": name, "runs": runs, "wall_s": wall, "runs_per_s": runs / wall,
-                        "successes": s["successes"], "run_wall_s_mean": s["run_wall_s_total"] / runs})
+                        "successes": s["successes"], "run_wall_s_mean": s["run_wall_s_total"] / runs,
+                        "cpu_s_per_run": cpu / runs if kw.get("workers") == 1 else None})
 
         one("1 worker (in-process)", workers=1)
         one("local pool, 2 workers", workers=2)
@@ -49,13 +55,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default="hover", choices=["hover", "pick_and_place"])
     ap.add_argument("--runs", type=int, default=8)
     ap.add_argument("--sitl", action="store_true")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--perturb", metavar="JSON|half",
+                    help="perturbations (implies pick_and_place --sitl): a JSON object of their fields, e.g. "
+                         "'{\"gyro_bias_step\": [0.05, 19.5]}', or half (all of them at half strength)")
     a = ap.parse_args(argv)
     if a.runs < 1:
         ap.error("--runs must be >= 1")
-    rows = run(a.scenario, a.runs, sitl=a.sitl)
+    perturb = None
+    if a.perturb is not None:
+        import json
+
+        from ..sim.perturb import Perturbations, PerturbError
+        from .perturb_bench import HALF, conditions
+        try:
+            perturb = conditions()[HALF] if a.perturb == "half" else Perturbations.from_dict(json.loads(a.perturb)).to_dict()
+        except (ValueError, TypeError, PerturbError) as e:
+            ap.error(f"--perturb: {e}".splitlines()[0])
+        a.scenario, a.sitl = "pick_and_place", True
+    rows = run(a.scenario, a.runs, seed=a.seed, sitl=a.sitl, perturb=perturb)
     base = rows[0]["runs_per_s"]
-    print(f"campaign {a.scenario}{' (firmware in the loop)' if a.sitl else ''}, {a.runs} runs per engine "
+    print(f"campaign {a.scenario}{' (firmware in the loop)' if a.sitl else ''}"
+          f"{f', perturbed {perturb}' if perturb else ''}, {a.runs} runs per engine, seed {a.seed} "
           "(wall time includes the engine's start-up)")
+    print(f"  CPU per run (in-process): {rows[0]['cpu_s_per_run']:.2f} s")
     for r in rows:
         if r["runs_per_s"] is None:
             print(f"  {r['engine']:32s} -  ({r.get('note', '')})")

@@ -29,6 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=1, help="vision: OpenCV threads (1: one core, timed by CPU time)")
     p.add_argument("--workers", type=int, default=1, help="robust: local worker processes")
     p.add_argument("--only", action="append", help="robust: conditions whose name contains this (repeatable)")
+    p.add_argument("--scenario", default="hover", choices=["hover", "pick_and_place"], help="campaign: the scenario")
+    p.add_argument("--sitl", action="store_true", help="campaign: firmware in the loop")
+    p.add_argument("--perturb", metavar="JSON|half",
+                   help="campaign: a perturbed firmware-in-the-loop pick-and-place (JSON of the perturbation fields, "
+                        "or half: all of them at half strength)")
     p.set_defaults(func=run)
 
 
@@ -46,7 +51,9 @@ def run(args: argparse.Namespace) -> int:
                                    "--workers", str(args.workers)] + sum((["--only", o] for o in args.only or []), []))
     if args.what == "campaign":
         from ..campaign import bench as campaign_bench
-        return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8)])
+        extra = (["--sitl"] if args.sitl else []) + (["--perturb", args.perturb] if args.perturb else [])
+        return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8), "--seed", str(args.seed),
+                                    "--scenario", args.scenario] + extra)
     from ..bench import dynamics as bench
 
     return bench.main(["--reps", str(args.reps), "--calls", str(args.calls)])

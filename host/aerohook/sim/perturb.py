@@ -20,7 +20,10 @@ as ``aerohook sim --scenario pick_and_place --sitl --runs N`` takes them:
 Every draw comes from (campaign seed, run index) (``draw_perturbations``), so a run is
 the same whatever engine or worker count runs it. ``Perturbations`` is what the flags
 hold; ``apply`` turns one run's draws into the ``SitlConfig``, the ``MissionPlan`` and
-an ``on_step`` hook for ``sitl_mission.run``.
+an ``on_step`` hook for ``sitl_mission.run``. The wind is the World's own (evaluated in C
+every step), the camera latency and flips are the compiled stepper's; the hooks say at
+which step they next have something to do (``due_step``), so the mission flies in
+compiled spans with the hooks at their edges, step for step what the loop does.
 """
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Callable
 
 __all__ = ["Perturbations", "PerturbError", "parse_wind", "parse_bias_step", "draw_perturbations", "apply",
-           "PalletCamera", "GUST_S", "GUST_WINDOW_S"]
+           "PalletCamera", "BiasStep", "Hooks", "GUST_S", "GUST_WINDOW_S"]
 
 GUST_S = 2.0                    # duration of the 1-cosine gust [s]
 GUST_WINDOW_S = (8.0, 40.0)     # its start is drawn uniformly here [s of simulated time]
@@ -193,6 +196,12 @@ class PalletCamera:
             return False, rng
         return abs(x / -z) < math.tan(self.HALF_X) and abs(y / -z) < math.tan(self.HALF_Y), rng
 
+    def due_step(self, k: int, sitl) -> int:
+        """The next step after k (step k runs at sitl.t_us) with a frame to take or deliver."""
+        due = min(self.next_us, self.queue[0][0]) if self.queue else self.next_us
+        dt_us = sitl.cfg.dt_us
+        return k + max(1, -(-(due - sitl.t_us) // dt_us))
+
     def __call__(self, t: float, sitl, gs) -> None:
         from .sitl import LINK_COMPANION
 
@@ -218,6 +227,41 @@ class PalletCamera:
             self.sent += 1
 
 
+class BiasStep:
+    """The gyro bias of both IMU chips steps by ``step`` [rad/s] at ``at`` [s of mission time]."""
+
+    def __init__(self, step: tuple[float, float, float], at: float) -> None:
+        self.step, self.at, self.done = step, at, False
+
+    def __call__(self, t: float, sitl, gs) -> None:
+        if not self.done and t >= self.at:
+            b, d = sitl.cfg.gyro_bias, self.step
+            sitl.cfg.gyro_bias = (b[0] + d[0], b[1] + d[1], b[2] + d[2])
+            self.done = True
+
+    def due_step(self, k: int, sitl) -> int | None:
+        if self.done:
+            return None
+        from .sitl_mission_spans import step_at
+
+        return max(k + 1, step_at(self.at, sitl.cfg.dt_us * 1e-6))
+
+
+class Hooks:
+    """Several on_step hooks as one, due at the earliest of their steps."""
+
+    def __init__(self, hooks: list) -> None:
+        self.hooks = hooks
+
+    def __call__(self, t: float, sitl, gs) -> None:
+        for h in self.hooks:
+            h(t, sitl, gs)
+
+    def due_step(self, k: int, sitl) -> int | None:
+        due = [d for d in (h.due_step(k, sitl) for h in self.hooks) if d is not None]
+        return min(due) if due else None
+
+
 def apply(draws: dict[str, float], cfg, plan, seed: int) -> Callable[[float, Any, Any], None] | None:
     """One run's perturbation draws onto its SitlConfig and MissionPlan (in place); the
     on_step hook the run needs (bias step, pallet camera) or None."""
@@ -239,26 +283,12 @@ def apply(draws: dict[str, float], cfg, plan, seed: int) -> Callable[[float, Any
     if "camera_flips" in draws:
         cfg.camera_p_flip = draws["camera_flips"]
     if "bias_step_at_s" in draws:
-        at = draws["bias_step_at_s"]
-        step = (draws["bias_step_x"], draws["bias_step_y"], draws["bias_step_z"])
-        done = [False]
-
-        def bias_step(t: float, sitl, gs) -> None:
-            if not done[0] and t >= at:
-                b = sitl.cfg.gyro_bias
-                sitl.cfg.gyro_bias = (b[0] + step[0], b[1] + step[1], b[2] + step[2])
-                done[0] = True
-        hooks.append(bias_step)
+        hooks.append(BiasStep((draws["bias_step_x"], draws["bias_step_y"], draws["bias_step_z"]),
+                              draws["bias_step_at_s"]))
     if "pallet_offset_m" in draws:
         told = plan.pallet
         plan.world_pallet = (told[0] + draws["pallet_offset_dx_m"], told[1] + draws["pallet_offset_dy_m"], told[2])
         hooks.append(PalletCamera(cfg.camera_hz, getattr(cfg, "camera_latency_s", 0.0), seed))
     if not hooks:
         return None
-    if len(hooks) == 1:
-        return hooks[0]
-
-    def all_hooks(t: float, sitl, gs) -> None:
-        for h in hooks:
-            h(t, sitl, gs)
-    return all_hooks
+    return hooks[0] if len(hooks) == 1 else Hooks(hooks)

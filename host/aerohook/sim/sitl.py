@@ -266,6 +266,8 @@ class Sitl(PythonStep):
         self._steps = 0
         # sim/sitl_faults.py "imu_stuck": these IMU chips keep their last sample (1 LSM6DSOX, 2 MPU6050)
         self.imu_frozen = 0
+        self.dxl_silent = False   # sim/sitl_faults.py "servo_lost": the XH430s stop replying
+        self.force_python = False  # True: every step in Python (the reference the compiled spans are tested against)
         self._lockstep = Lockstep(self)
         for name, value in c.params.items():
             self.set_param(name, value)
@@ -384,6 +386,8 @@ class Sitl(PythonStep):
             self._lockstep.run(1)
             return self.truth
         self.use()
+        if self._lockstep.st.late_n:
+            self._lockstep.hand_back()
         return self._step_python()
 
     def run_steps(self, n: int, events=None, samples=None) -> int:

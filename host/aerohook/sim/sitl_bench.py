@@ -51,7 +51,7 @@ class BenchResult:
 
 def _flight(duration: float, seed: int, compiled: bool = True, timing: bool = False) -> tuple[Sitl, dict, float]:
     sitl = Sitl(SitlConfig(seed=seed))
-    sitl._lockstep.fast = sitl._lockstep.fast and compiled
+    sitl.force_python = not compiled
     sitl._lockstep.span.timing = int(timing)
     c0 = time.process_time()
     s = fly(sitl, duration, FlightPlan())

@@ -87,11 +87,7 @@ def apply_fault(sitl, kind: str, imu: str = "") -> None:
     elif kind == "camera_lost":
         sitl.cfg.camera_hz = 0.0
     elif kind == "servo_lost":
-        lib, buf = sitl.lib, sitl._tx
-
-        def silent() -> None:  # what the firmware sends goes nowhere; nothing comes back
-            lib.ah_app_dxl_take_wire(buf, 1 << 17)
-        sitl._exchange_dxl = silent
+        sitl.dxl_silent = True  # what the firmware sends goes nowhere; nothing comes back
     elif kind == "gcs_lost":
         sitl.cfg.gcs_heartbeat_hz = 0.0
     else:

@@ -10,8 +10,13 @@ of standard normals, so a run gives the same flight either way. What the firmwar
 comes back as byte chunks stamped with their step's time, handed to ``on_tx`` and the
 ground-station parser after the span, as the Python step does after each step.
 
-Configurations that need Python inside the step (the camera fault model, a signing
-ground station) are left to the Python step.
+The marker camera model (drops and flips, drawn from the Sitl's own ah_rng_t), a camera
+latency (frames held in a ring and delivered at their step) and silent servos run in the
+span too. What needs Python inside the step (a signing ground station, a scenario hook
+that replaces a per-step method, ``Sitl.force_python``) is left to the Python step.
+``stop_on_text`` ends a span after any step whose USB bytes may hold a STATUSTEXT, so a
+caller that must act on what the firmware says (a mission phase) sees it at the step the
+step-by-step loop would.
 """
 from __future__ import annotations
 
@@ -42,7 +47,8 @@ _ERRORS = {-1: (ValueError, "chip truth must be finite (specific force, rate, fi
            -2: (ValueError, "the XH430 exchange was refused (the firmware's servo UART has no baud rate?)"),
            -3: (ValueError, "the world step failed"),
            -4: (RuntimeError, "firmware link receive buffer full"),
-           -5: (ValueError, "bad lockstep arguments")}
+           -5: (ValueError, "bad lockstep arguments"),
+           -6: (RuntimeError, "more camera frames held back by the latency than the ring holds")}
 
 
 # per-step methods of Sitl that scenario hooks replace on the instance
@@ -91,15 +97,21 @@ class Lockstep:
         self._noise: np.ndarray | None = None   # the Sitl's noise array the pointer below points into
         self._noise_ptr: Any = None
         self._run = s.lib.ah_lockstep_run
-        self.fast = s._cam is None  # the camera fault model runs in Python
+        if s._cam is not None:  # the marker camera model and its generator (the core's structs, by address)
+            from ..core import ffi as core
+            m, rng = s._cam[0], s._cam[1]
+            cfg.cam_model = ffi.cast("void *", int(core.ffi.cast("uintptr_t", m)))
+            cfg.cam_rng = ffi.cast("void *", int(core.ffi.cast("uintptr_t", rng)))
+        self._late: Any = None   # ah_lockstep_late_t[] of the camera latency (allocated when needed)
+        self.stop_on_text = False
 
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
         s = self.sitl
-        # a scenario hook that replaces a per-step method on the instance (servo_lost's silent
-        # exchange, a held or re-stamped camera, one frozen IMU) or delays the camera needs Python
-        return (self.fast and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
-                and s.cfg.camera_latency_s == 0.0 and not (_HOOKABLE & s.__dict__.keys()))
+        # a scenario hook that replaces a per-step method on the instance (a held or re-stamped
+        # camera, a custom chip feed) needs Python
+        return (not s.force_python and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
+                and not (_HOOKABLE & s.__dict__.keys()))
 
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
@@ -156,6 +168,8 @@ class Lockstep:
                 if sp.error == -3:
                     text += f" (ah_world_step status {sp.world_status}: bad throttle/current or a non-finite state)"
                 raise exc(text)
+            if sp.stopped:
+                break
         return done
 
     # ------------------------------------------------------------------ edges
@@ -172,6 +186,10 @@ class Lockstep:
         # what a fault may have switched off since (camera_lost, gcs_lost)
         cfg.camera_period_us = int(round(1e6 / c.camera_hz)) if c.camera_hz > 0 else 0
         cfg.heartbeat_period_us = int(round(1e6 / c.gcs_heartbeat_hz)) if c.gcs_heartbeat_hz > 0 else 0
+        cfg.dxl_silent = int(s.dxl_silent)  # servo_lost
+        cfg.stop_on_text = int(self.stop_on_text)
+        st.camera_dropped, st.camera_flipped = s.camera_frames["dropped"], s.camera_frames["flipped"]
+        self._late_to_c(c)
         # the truth the next step reads: the Sitl's (the world's struct holds it after a step)
         raw = s.truth.__dict__.get("_raw")
         if raw is None:
@@ -183,10 +201,43 @@ class Lockstep:
         s.t_us, s._steps = int(st.t_us), int(st.steps)
         s._next_cam_us, s._next_hb_us = int(st.next_cam_us), int(st.next_hb_us)
         s.camera_frames["sent"] = int(st.camera_sent)
+        s.camera_frames["dropped"], s.camera_frames["flipped"] = int(st.camera_dropped), int(st.camera_flipped)
         s.pi.seq, s.gcs.seq = int(st.camera_seq), int(st.gcs_seq)
         s.throttle[:] = s.ffi.unpack(st.throttle, 4)
         s.joint_current[:] = s.ffi.unpack(st.joint_current, 2)
         s.truth = _truth(s.world._tr)
+
+    def _late_to_c(self, c: Any) -> None:
+        """The camera latency into the config, with a ring that holds every frame in flight
+        (the frames the Python step still held go in first)."""
+        st, sp, ffi = self.st, self.span, self.sitl.ffi
+        lat_us = int(round(c.camera_latency_s * 1e6))
+        self.cfg.camera_latency_us = lat_us
+        need = (lat_us * max(c.camera_hz, 0.0) // 1_000_000 + 4) if lat_us else 0
+        held = self.sitl._cam_late
+        need = int(max(need, len(held) + st.late_n + 1 if (held or st.late_n) else 0))
+        if need > sp.late_cap:
+            self.hand_back()
+            self._late = ffi.new("ah_lockstep_late_t[]", need)
+            sp.late, sp.late_cap = self._late, need
+            st.late_head, st.late_n = 0, 0
+        for due, frame in held:  # oldest first, behind what the ring already holds
+            slot = self._late[(st.late_head + st.late_n) % sp.late_cap]
+            slot.due_us, slot.len = due, len(frame)
+            ffi.memmove(slot.data, frame, len(frame))
+            st.late_n += 1
+        held.clear()
+
+    def hand_back(self) -> None:
+        """The frames the ring holds back into the Python step's queue (before a Python step)."""
+        st, sp, ffi = self.st, self.span, self.sitl.ffi
+        held = self.sitl._cam_late
+        out = []
+        for i in range(st.late_n):
+            slot = self._late[(st.late_head + i) % sp.late_cap]
+            out.append((int(slot.due_us), ffi.buffer(slot.data, slot.len)[:]))
+        held[:0] = out
+        st.late_head, st.late_n = 0, 0
 
     def _deliver(self) -> None:
         """The link bytes of the span, step by step, as the Python step hands them on."""

@@ -138,9 +138,12 @@ def _tilt(q) -> float:
 
 
 def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
-                on_step: Callable[[float, Sitl, GroundStation], None] | None = None) -> dict[str, Any]:
+                on_step: Callable[[float, Sitl, GroundStation], None] | None = None,
+                spans: bool = True) -> dict[str, Any]:
     """Fly the plan on an existing Sitl whose on_tx is ``gs.on_tx``; returns the figures.
-    ``on_step(t, sitl, gs)`` runs before every step (fault injection)."""
+    ``on_step(t, sitl, gs)`` runs before every step (fault injection), or only at the steps
+    its ``due_step(k, sitl)`` names (then the mission flies in compiled spans). ``spans``
+    False: one step at a time (the reference the spans are tested against)."""
     dt = sitl.cfg.dt_us * 1e-6
     n_max = int(round(plan.max_seconds / dt))
     sitl.world.set_pallet(list(plan.world_pallet or plan.pallet), plan.pallet_yaw)
@@ -156,8 +159,8 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
     last_phase = "idle"
     wall0 = time.perf_counter()
     k = 0
-    # compiled spans unless Python must act inside them (an abort in a phase, a per-step hook)
-    spans = on_step is None and plan.abort_in is None and sitl._lockstep.usable()
+    # compiled spans unless Python must act on every step (a hook without due_step)
+    spans = spans and (on_step is None or hasattr(on_step, "due_step")) and sitl._lockstep.usable()
 
     def act(what: str) -> None:
         if what == "upload":
@@ -169,9 +172,12 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
 
     if spans:
         from .sitl_mission_spans import fly_spans
-        f = fly_spans(sitl, gs, events, n_max, plan.linger_s, act, _tilt)
+        f = fly_spans(sitl, gs, events, n_max, plan.linger_s, act, _tilt,
+                      lambda: gs.command(MAV_CMD_AH_MISSION_ABORT), plan.abort_in, plan.abort_after_s, on_step)
         max_tilt, max_touch, carried_z = f["max_tilt"], f["max_touch"], f["carried_z"]
         pallet_strikes, hook_touches, done_at, k = f["pallet_strikes"], f["hook_touches"], f["done_at"], f["k"]
+        abort_sent_at, pallet_carried_at_abort = f["abort_sent_at"], f["pallet_carried_at_abort"]
+        vehicle_at_abort = f["vehicle_at_abort"]
     for k in ([] if spans else range(n_max)):  # the step-by-step loop
         t = k * dt
         while events and events[0][0] <= t:
@@ -244,22 +250,23 @@ def fly_mission(sitl: Sitl, gs: GroundStation, plan: MissionPlan,
         "abort_sent_at_s": abort_sent_at,
         "pallet_carried_at_abort": pallet_carried_at_abort,
         "vehicle_at_abort_m": None if vehicle_at_abort is None else vehicle_at_abort.tolist(),
-    "vehicle_start_m": vehicle_start.tolist(),
-    "mode_at_end": int(d["mode"]),
-    "failsafe_at_end": int(d["failsafe"]),
+        "vehicle_start_m": vehicle_start.tolist(),
+        "mode_at_end": int(d["mode"]),
+        "failsafe_at_end": int(d["failsafe"]),
         "success": bool(placed and err_xy <= plan.place_tol and not crashed and success_reported),
     }
 
 
 def run(plan: MissionPlan | None = None, config: SitlConfig | None = None,
-        on_step: Callable[[float, Sitl, GroundStation], None] | None = None) -> dict[str, Any]:
-    """A fresh Sitl (one firmware instance) flying ``plan``."""
+        on_step: Callable[[float, Sitl, GroundStation], None] | None = None, spans: bool = True) -> dict[str, Any]:
+    """A fresh Sitl (one firmware instance) flying ``plan`` (``spans`` False: every step in Python)."""
     plan = plan or MissionPlan()
     holder: list[GroundStation] = []
     sitl = Sitl(config, on_tx=lambda link, data, t_us: holder[0].on_tx(link, data, t_us))
     gs = GroundStation(sitl)
     holder.append(gs)
-    return fly_mission(sitl, gs, plan, on_step)
+    sitl.force_python = not spans
+    return fly_mission(sitl, gs, plan, on_step, spans)
 
 
 def monte_carlo(runs: int = 20, seed: int = 0, pallet_offset: float = 0.20,

@@ -6,7 +6,8 @@ figures come from the per-step samples.
 The figures are those of the step-by-step loop: pallet-body touches on every step,
 tilt, touchdown speed and carried height at 100 Hz (after steps 9, 19, ...), "done" at
 the step whose downlink reported it, and the same last step (``linger_s`` after done:
-a span is never longer than that, so it cannot run past it).
+a span is never longer than that, so it cannot run past it). An abort in a phase and the
+perturbations' hooks (``sim.perturb``) act at span edges, at the steps the loop acts.
 """
 from __future__ import annotations
 
@@ -34,52 +35,87 @@ def step_at(t_s: float, dt: float) -> int:
 
 
 def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, linger_s: float,
-              act: Callable[[str], None], tilt: Callable[[Any], float]) -> dict[str, Any]:
+              act: Callable[[str], None], tilt: Callable[[Any], float], abort: Callable[[], None] | None = None,
+              abort_in: str | None = None, abort_after_s: float = 0.0, on_step: Any = None) -> dict[str, Any]:
     """Steps 0.. of the mission (``events``: (time, what) sorted, ``act(what)`` sends it);
-    returns the loop's counters and its last step ``k``."""
+    returns the loop's counters and its last step ``k``.
+
+    ``abort()`` is sent ``abort_after_s`` into the phase ``abort_in`` as the ground station
+    sees it: the spans end after every step that may have brought a STATUSTEXT, so a new
+    phase is seen at the step the loop sees it. ``on_step(t, sitl, gs)`` runs at the steps
+    its ``due_step(k, sitl)`` names (the next step it has something to do at, or None)."""
     dt = sitl.cfg.dt_us * 1e-6
     t0_us = sitl.t_us
     span = max(1, min(_SPAN, int(linger_s / dt)))
     pending = [(step_at(t, dt), what) for t, what in events]
     out = {"max_tilt": 0.0, "max_touch": 0.0, "carried_z": -math.inf, "pallet_strikes": 0, "hook_touches": 0,
-           "done_at": None, "k": 0}
+           "done_at": None, "k": 0, "abort_sent_at": None, "pallet_carried_at_abort": False, "vehicle_at_abort": None}
     pallet_was = 0
     n_phases = len(gs.phases)
     stop = None  # the loop's last step, once "done" is known
+    last_phase, phase_t0 = "idle", 0.0
+    hook_k = 0 if on_step is not None else None
+    lockstep = sitl._lockstep
+    lockstep.stop_on_text = abort_in is not None
     k = 0
-    while k < n_max:
-        while pending and pending[0][0] <= k:
-            act(pending.pop(0)[1])
-        end = min(n_max, k + span, pending[0][0] if pending else n_max)
-        if stop is not None:
-            end = min(end, stop + 1)
-        samples = np.zeros(end - k, dtype=SAMPLE_DTYPE)
-        sitl.run_steps(end - k, None, samples)
-        pc = samples["pallet_contact"]
-        prev = np.concatenate(([pallet_was], pc[:-1]))
-        out["pallet_strikes"] += int(np.count_nonzero((pc & _FEET_BITS != 0) & (prev & _FEET_BITS == 0)))
-        out["hook_touches"] += int(np.count_nonzero((pc & _HOOK_BIT != 0) & (prev & _HOOK_BIT == 0)))
-        pallet_was = int(pc[-1])
-        for i in np.flatnonzero((np.arange(k, end) % 10) == 9):  # the loop's 100 Hz figures
-            s = samples[i]
-            out["max_tilt"] = max(out["max_tilt"], tilt(s["xi"][3:7]))
-            if s["contact"]:
-                out["max_touch"] = max(out["max_touch"], -float(s["nu"][2]))
-            if s["pallet_carried"]:
-                out["carried_z"] = max(out["carried_z"], float(s["pallet_z"]))
-        if out["done_at"] is None:
-            kd = _done_step(gs.phases[n_phases:], t0_us, sitl.cfg.dt_us)
-            if kd is not None:
-                out["done_at"] = kd * dt
-                stop = kd
-                while stop < n_max - 1 and not stop * dt - out["done_at"] >= linger_s:
-                    stop += 1
-                if stop < end - 1:
-                    raise RuntimeError("a mission span ran past the linger time")
-        n_phases = len(gs.phases)
-        k = end
-        if stop is not None and k > stop:
-            break
+    try:
+        while k < n_max:
+            t = k * dt
+            while pending and pending[0][0] <= k:
+                act(pending.pop(0)[1])
+            end = min(n_max, k + span, pending[0][0] if pending else n_max)
+            if abort_in is not None and out["abort_sent_at"] is None:  # the loop's abort rule
+                if gs.phase != last_phase:
+                    last_phase, phase_t0 = gs.phase, t
+                if last_phase == abort_in:
+                    ka = k
+                    while ka * dt - phase_t0 < abort_after_s:
+                        ka += 1
+                    if ka == k:
+                        abort()
+                        out["abort_sent_at"] = t
+                        out["pallet_carried_at_abort"] = bool(sitl.truth.pallet_carried)
+                        out["vehicle_at_abort"] = sitl.truth.xi[0:3].copy()
+                        lockstep.stop_on_text = False
+                    else:
+                        end = min(end, ka)
+            if hook_k is not None and hook_k <= k:
+                on_step(t, sitl, gs)
+                hook_k = on_step.due_step(k, sitl)
+            if hook_k is not None:
+                end = min(end, hook_k)
+            if stop is not None:
+                end = min(end, stop + 1)
+            samples = np.zeros(end - k, dtype=SAMPLE_DTYPE)
+            end = k + sitl.run_steps(end - k, None, samples)
+            samples = samples[:end - k]
+            pc = samples["pallet_contact"]
+            prev = np.concatenate(([pallet_was], pc[:-1]))
+            out["pallet_strikes"] += int(np.count_nonzero((pc & _FEET_BITS != 0) & (prev & _FEET_BITS == 0)))
+            out["hook_touches"] += int(np.count_nonzero((pc & _HOOK_BIT != 0) & (prev & _HOOK_BIT == 0)))
+            pallet_was = int(pc[-1])
+            for i in np.flatnonzero((np.arange(k, end) % 10) == 9):  # the loop's 100 Hz figures
+                s = samples[i]
+                out["max_tilt"] = max(out["max_tilt"], tilt(s["xi"][3:7]))
+                if s["contact"]:
+                    out["max_touch"] = max(out["max_touch"], -float(s["nu"][2]))
+                if s["pallet_carried"]:
+                    out["carried_z"] = max(out["carried_z"], float(s["pallet_z"]))
+            if out["done_at"] is None:
+                kd = _done_step(gs.phases[n_phases:], t0_us, sitl.cfg.dt_us)
+                if kd is not None:
+                    out["done_at"] = kd * dt
+                    stop = kd
+                    while stop < n_max - 1 and not stop * dt - out["done_at"] >= linger_s:
+                        stop += 1
+                    if stop < end - 1:
+                        raise RuntimeError("a mission span ran past the linger time")
+            n_phases = len(gs.phases)
+            k = end
+            if stop is not None and k > stop:
+                break
+    finally:
+        lockstep.stop_on_text = False
     out["k"] = k - 1
     return out
 

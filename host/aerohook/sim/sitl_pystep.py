@@ -1,7 +1,7 @@
 """The Python lockstep step of ``aerohook.sim.sitl.Sitl`` (a mixin of it): what the compiled
 stepper (sitl_lockstep, firmware/hostlib/capi/lockstep_api.cpp) does, kept for the
-configurations it does not cover (the camera fault model, a camera latency, a signing
-ground station, a scenario hook replacing a per-step method) and as the reference its
+configurations it does not cover (a signing ground station, a scenario hook replacing a
+per-step method) and, with ``Sitl.force_python``, as the reference its
 tests compare it with, step for step and byte for byte. The chips are the C++ register
 models of firmware/hostlib/chips either way.
 """
@@ -183,6 +183,9 @@ class PythonStep:
     def _exchange_dxl(self) -> None:
         """The servos answer the firmware's RS485 wire: set_joint, transmit at the UART's rate,
         replies pushed back at their start times, all in one C++ call."""
+        if self.dxl_silent:  # what the firmware sends goes nowhere; nothing comes back
+            self.lib.ah_app_dxl_take_wire(self._tx, 1 << 17)
+            return
         xi, nu = self.truth.xi, self.truth.nu
         if self._exchange_raw(xi[7], xi[8], nu[6], nu[7], self.t_us * 1e-6) < 0:
             self.servos.exchange((xi[7], xi[8]), (nu[6], nu[7]), self.t_us * 1e-6)  # raises, saying why

@@ -16,7 +16,7 @@ from aerohook.sim.sitl_lockstep import SAMPLE_DTYPE
 def _sitl(compiled: bool, **kw):
     tx: list = []
     s = Sitl(SitlConfig(**kw), on_tx=lambda link, data, t_us: tx.append((link, data, t_us)))
-    s._lockstep.fast = s._lockstep.fast and compiled
+    s.force_python = not compiled
     assert s._lockstep.usable() == compiled
     return s, tx
 
