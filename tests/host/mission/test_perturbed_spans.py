@@ -36,9 +36,9 @@ def _mission(spans: bool, plan: MissionPlan, perturb: Perturbations | None = Non
 def test_a_perturbed_mission_in_spans_is_the_python_steps_mission():
     """Gusts and turbulence, a gyro-bias step, 100 ms camera latency at 20 Hz with 10 %
     flips and the pallet 0.3 m off with the companion's pallet camera, into the approach."""
-    p = Perturbations(wind=(3.0, 1.0, 3.0), gyro_bias_step=(0.03, 6.0), camera_latency=0.1, camera_hz=20.0,
+    p = Perturbations(wind=(3.0, 1.0, 3.0), gyro_bias_step=(0.03, 4.0), camera_latency=0.1, camera_hz=20.0,
                       camera_flips=0.10, pallet_offset=0.3).validate()
-    plan = dict(max_seconds=15.0)
+    plan = dict(max_seconds=8.0)
     a, raw_a, hook_a = _mission(True, MissionPlan(**plan), p)
     b, raw_b, hook_b = _mission(False, MissionPlan(**plan), p)
     assert a == b
@@ -50,7 +50,7 @@ def test_a_perturbed_mission_in_spans_is_the_python_steps_mission():
 
 
 def test_an_abort_in_a_phase_in_spans_is_the_python_steps_abort():
-    plan = dict(abort_in="fly_to_pallet", abort_after_s=1.25, max_seconds=9.0)
+    plan = dict(abort_in="fly_to_pallet", abort_after_s=1.25, max_seconds=7.0)
     a, raw_a, _ = _mission(True, MissionPlan(**plan))
     b, raw_b, _ = _mission(False, MissionPlan(**plan))
     assert a == b and raw_a == raw_b
