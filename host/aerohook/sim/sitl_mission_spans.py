@@ -18,7 +18,7 @@ import numpy as np
 
 from .sitl_lockstep import SAMPLE_DTYPE
 
-__all__ = ["fly_spans", "step_at"]
+__all__ = ["fly_spans", "step_at", "Hook"]
 
 _SPAN = 1000  # steps per run_steps call at most
 _FEET_BITS, _HOOK_BIT = 15, 16  # ah_world_truth_t.pallet_contact: feet bits 0-3, AH_WORLD_PALLET_CONTACT_HOOK
@@ -34,6 +34,30 @@ def step_at(t_s: float, dt: float) -> int:
     return k
 
 
+class Hook:
+    """An ``on_step(t, sitl, gs)`` hook that acts only at known steps, so the mission still
+    flies in compiled spans: ``fn`` runs at the steps of the times ``at_s`` [s of mission
+    time], at the steps whose Sitl time is a multiple of ``period_us``, and, with
+    ``watch_downlink``, after every step that may have brought the ground station a
+    STATUSTEXT (a hook that waits for a mission phase). Between those the loop would call
+    it to no effect, so ``fn`` must act only there (it may be called at other edges too)."""
+
+    def __init__(self, fn: Callable[[float, Any, Any], None], at_s: tuple[float, ...] = (), period_us: int = 0,
+                 watch_downlink: bool = False) -> None:
+        self.fn, self.at_s, self.period_us, self.watch_downlink = fn, tuple(at_s), int(period_us), watch_downlink
+
+    def __call__(self, t: float, sitl: Any, gs: Any) -> None:
+        self.fn(t, sitl, gs)
+
+    def due_step(self, k: int, sitl: Any) -> int | None:
+        dt_us = sitl.cfg.dt_us
+        due = [j for j in (step_at(t, dt_us * 1e-6) for t in self.at_s) if j > k]
+        if self.period_us > 0:
+            nxt = (sitl.t_us // self.period_us + 1) * self.period_us
+            due.append(k + max(1, -(-(nxt - sitl.t_us) // dt_us)))
+        return min(due) if due else None
+
+
 def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, linger_s: float,
               act: Callable[[str], None], tilt: Callable[[Any], float], abort: Callable[[], None] | None = None,
               abort_in: str | None = None, abort_after_s: float = 0.0, on_step: Any = None) -> dict[str, Any]:
@@ -43,7 +67,8 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
     ``abort()`` is sent ``abort_after_s`` into the phase ``abort_in`` as the ground station
     sees it: the spans end after every step that may have brought a STATUSTEXT, so a new
     phase is seen at the step the loop sees it. ``on_step(t, sitl, gs)`` runs at the steps
-    its ``due_step(k, sitl)`` names (the next step it has something to do at, or None)."""
+    its ``due_step(k, sitl)`` names (the next step it has something to do at, or None) and,
+    with its ``watch_downlink``, at every span edge, the spans ending after each STATUSTEXT."""
     dt = sitl.cfg.dt_us * 1e-6
     t0_us = sitl.t_us
     span = max(1, min(_SPAN, int(linger_s / dt)))
@@ -55,8 +80,9 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
     stop = None  # the loop's last step, once "done" is known
     last_phase, phase_t0 = "idle", 0.0
     hook_k = 0 if on_step is not None else None
+    watch = bool(getattr(on_step, "watch_downlink", False))
     lockstep = sitl._lockstep
-    lockstep.stop_on_text = abort_in is not None
+    lockstep.stop_on_text = abort_in is not None or watch
     k = 0
     try:
         while k < n_max:
@@ -76,10 +102,10 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
                         out["abort_sent_at"] = t
                         out["pallet_carried_at_abort"] = bool(sitl.truth.pallet_carried)
                         out["vehicle_at_abort"] = sitl.truth.xi[0:3].copy()
-                        lockstep.stop_on_text = False
+                        lockstep.stop_on_text = watch
                     else:
                         end = min(end, ka)
-            if hook_k is not None and hook_k <= k:
+            if on_step is not None and (watch or (hook_k is not None and hook_k <= k)):
                 on_step(t, sitl, gs)
                 hook_k = on_step.due_step(k, sitl)
             if hook_k is not None:

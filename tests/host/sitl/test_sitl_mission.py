@@ -18,6 +18,7 @@ import pytest
 
 from aerohook.mavlink import dialect as mavlink_dialect
 from aerohook.sim.sitl import LINK_USB, Sitl, SitlConfig
+from aerohook.sim.sitl_mission_spans import Hook
 from aerohook.sim.sitl_mission import (MAV_CMD_AH_MISSION_ABORT, MAV_CMD_AH_MISSION_START, GroundStation,
                                        MissionPlan, fly_mission)
 
@@ -109,7 +110,7 @@ def test_start_refused_when_disarmed():
         if abs(t - 2.0) < 1e-6:
             gs.command(MAV.MAV_CMD_REQUEST_MESSAGE, MAV.MAVLINK_MSG_ID_AH_MISSION_STATUS)
 
-    r, _ = _fly(MissionPlan(arm_at=1e9, start_at=1.5, max_seconds=3.0), on_step=request_status)
+    r, _ = _fly(MissionPlan(arm_at=1e9, start_at=1.5, max_seconds=3.0), on_step=Hook(request_status, at_s=(2.0,)))
     # on request: still idle, the uploaded mission stored
     st = [s for s in r["status"] if s[0] >= 2.0]
     assert st and st[0][1] == MAV.AH_MISSION_PHASE_IDLE and st[0][3] & MAV.AH_MISSION_LOADED
@@ -162,7 +163,7 @@ def test_gcs_link_loss_aborts_and_lands():
             sitl.cfg.gcs_heartbeat_hz = 0.0   # the ground station goes quiet
             cut_at.append(t)
 
-    r, _ = _fly(MissionPlan(max_seconds=40.0), on_step=silence_gcs)
+    r, _ = _fly(MissionPlan(max_seconds=40.0), on_step=Hook(silence_gcs, watch_downlink=True))
     t_abort = [t for t, s in r["texts"] if s == "Mission abort: link_loss"]
     assert len(t_abort) == 1, r["texts"]
     # FS_GCS_HOLD_S (5 s) after the last heartbeat (<= 1 s before the cut) + the mission's 2 s link timeout
@@ -180,7 +181,7 @@ def test_camera_loss_aborts_on_the_estimator_fault_and_lands_safely():
             sitl.cfg.camera_hz = 0.0   # the Raspberry Pi's poses stop: dead reckoning only
             cut_at.append(t)
 
-    r, _ = _fly(MissionPlan(max_seconds=40.0), on_step=blind)
+    r, _ = _fly(MissionPlan(max_seconds=40.0), on_step=Hook(blind, watch_downlink=True))
     t_abort = [t for t, s in r["texts"] if s == "Mission abort: estimator_fault"]
     assert len(t_abort) == 1 and t_abort[0] > cut_at[0], r["texts"]
     assert not r["caught"]
@@ -200,7 +201,7 @@ def test_land_mode_from_the_ground_station_aborts_the_mission():
             gs.command(MAV.MAV_CMD_DO_SET_MODE, MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV.AH_MODE_LAND)
             sent.append(t)
 
-    r, _ = _fly(MissionPlan(max_seconds=30.0), on_step=land)
+    r, _ = _fly(MissionPlan(max_seconds=30.0), on_step=Hook(land, watch_downlink=True))
     assert [res for _, c, res in r["acks"] if c == MAV.MAV_CMD_DO_SET_MODE] == [MAV.MAV_RESULT_ACCEPTED]
     t_abort = [t for t, s in r["texts"] if s == "Mission abort: command"]
     assert len(t_abort) == 1 and 0.0 <= t_abort[0] - sent[0] < 0.1

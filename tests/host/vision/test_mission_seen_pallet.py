@@ -24,9 +24,10 @@ def _seen(t, sitl, gs):
 
 def test_mission_uses_the_seen_pallet(fwlib):
     from aerohook.sim.sitl_mission import MissionPlan, run
+    from aerohook.sim.sitl_mission_spans import Hook
 
     plan = MissionPlan(pallet=(1.0, 0.0, 0.0), pallet_yaw=YAW, world_pallet=WORLD_PALLET, max_seconds=80.0)
-    seen = run(plan, on_step=_seen)
+    seen = run(plan, on_step=Hook(_seen, period_us=100_000))  # in compiled spans, the frames at their edges
     texts = [t for _, t in seen["texts"]] if "texts" in seen else []
     print(seen.get("phases"), texts[:8])
     assert any(t.startswith("Mission pallet: camera, moved 32 cm") for t in texts)
