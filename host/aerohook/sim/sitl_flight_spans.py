@@ -94,7 +94,7 @@ def fly_spans(sitl: Any, n: int, plan: Any, faults: list, kinds: list, start: tu
             end = min(end, kf)
         if sitl._lockstep.usable():
             sitl.run_steps(end - k, events, samples[k:end])
-        else:  # a fault moved the flight to the Python step (servo_lost): step by step
+        else:  # the configuration needs the Python step (a signing ground station, a replaced method)
             _python_steps(sitl, k, end, events, samples)
         if realtime:
             lag = end * dt - (time.perf_counter() - wall0)
