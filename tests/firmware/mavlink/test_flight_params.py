@@ -215,29 +215,63 @@ def fly(params: dict | None = None, cfg: SitlConfig | None = None, seconds: floa
     start = ARM_AT + hover_z / climb + settle
     z0 = float(s.truth.xi[2])
     s.set_setpoint([0.0, 0.0, z0], 0.0)
-    ts, xs = [], []
-    for k in range(int(round((start + seconds) / 1e-3))):
+    n = int(round((start + seconds) / 1e-3))
+    k_arm, k_start = int(round(ARM_AT / 1e-3)), int(round(start / 1e-3))
+    land_cmd = s.gcs.command_long_encode(1, 1, D.MAV_CMD_DO_SET_MODE, 0, D.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                         D.AH_MODE_LAND, 0, 0, 0, 0, 0)
+    rows = []  # what each step is told before it: (setpoint, yaw) or None, joint target or None
+    for k in range(n):
         t = k * 1e-3
-        if k == int(round(ARM_AT / 1e-3)):
-            s.arm(True)
         if t < start:
-            if t >= ARM_AT:
-                s.set_setpoint([0.0, 0.0, min(hover_z, z0 + climb * (t - ARM_AT))], 0.0)
-            s.set_joint_target((0.0, 0.0))
-        elif land:
-            if k == int(round(start / 1e-3)):  # the firmware's LAND owns the setpoint from here
-                s.send(LINK_USB, s.gcs.command_long_encode(1, 1, D.MAV_CMD_DO_SET_MODE, 0,
-                                                           D.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, D.AH_MODE_LAND,
-                                                           0, 0, 0, 0, 0).pack(s.gcs))
+            sp = ((0.0, 0.0, min(hover_z, z0 + climb * (t - ARM_AT))), 0.0) if t >= ARM_AT else None
+            rows.append((sp, (0.0, 0.0)))
+        elif land:  # the firmware's LAND owns the setpoint from k_start
+            rows.append((None, None))
         else:
-            s.set_setpoint(list(target), yaw)
-            s.set_joint_target(joints)
+            rows.append(((tuple(target), yaw), tuple(joints)))
+    if each is None:  # in compiled spans: the same commands as events before their steps
+        return (s, start) + _fly_spans(s, n, rows, k_arm, k_start if land and k_start * 1e-3 >= start else None,
+                                      land_cmd)
+    ts, xs = [], []
+    for k in range(n):
+        if k == k_arm:
+            s.arm(True)
+        if land and k == k_start and k * 1e-3 >= start:
+            s.send(LINK_USB, land_cmd.pack(s.gcs))
+        sp, jt = rows[k]
+        if sp is not None:
+            s.set_setpoint(list(sp[0]), sp[1])
+        if jt is not None:
+            s.set_joint_target(jt)
         tr = s.step()
-        if each is not None:
-            each(s)
-        ts.append(t + 1e-3)
+        each(s)
+        ts.append(k * 1e-3 + 1e-3)
         xs.append(tr.xi.copy())
     return s, start, np.array(ts), np.array(xs)
+
+
+def _fly_spans(s: Sitl, n: int, rows: list, k_arm: int, k_land: int | None, land_cmd) -> tuple:
+    """fly's steps in compiled spans: each step's setpoint and joint target as events
+    (applied before the step, setpoint first, as the loop calls them), arming and LAND
+    at span edges; the times and the truth after each step."""
+    from aerohook.sim.sitl_lockstep import EVENT_DTYPE, JOINT_TARGET, SAMPLE_DTYPE, SETPOINT
+
+    ev = []
+    for k, (sp, jt) in enumerate(rows):
+        if sp is not None:
+            ev.append((s._steps + k, SETPOINT, 0, (*sp[0], sp[1])))
+        if jt is not None:
+            ev.append((s._steps + k, JOINT_TARGET, 0, (*jt, 0.0, 0.0)))
+    events = np.array(ev, dtype=EVENT_DTYPE)
+    samples = np.zeros(n, dtype=SAMPLE_DTYPE)
+    edges = sorted({0, n, min(k_arm, n)} | ({min(k_land, n)} if k_land is not None else set()))
+    for a, b in zip(edges[:-1], edges[1:]):
+        if a == k_arm:
+            s.arm(True)
+        if a == k_land:
+            s.send(LINK_USB, land_cmd.pack(s.gcs))
+        s.run_steps(b - a, events, samples[a:b])
+    return np.arange(n) * 1e-3 + 1e-3, samples["xi"].copy()
 
 
 def rise_time(start: float, t: np.ndarray, xi: np.ndarray, distance: float = 1.0) -> float:
