@@ -311,15 +311,51 @@ private:
 
     void drain(int link)
     {
-        const size_t n = ah_app_link_take_tx(link, sp_.tx + sp_.tx_n, sp_.tx_cap - sp_.tx_n);
+        size_t n = ah_app_link_take_tx(link, sp_.tx + sp_.tx_n, sp_.tx_cap - sp_.tx_n);
         if (n == 0) return;
+        if (link == kLinkUsb && c_.stop_on_text && may_hold_text(sp_.tx + sp_.tx_n, n)) text_seen_ = true;
+        if (c_.tx_keep_n > 0) {
+            if (link != kLinkUsb) return;
+            if (!st_.tx_unfiltered) n = keep_frames(sp_.tx + sp_.tx_n, n);
+            if (n == 0) return;
+        }
         ah_lockstep_chunk_t &ch = sp_.chunks[sp_.chunk_n++];
         ch.t_us = st_.t_us;
         ch.link = link;
         ch.offset = static_cast<uint32_t>(sp_.tx_n);
         ch.len = static_cast<uint32_t>(n);
-        if (link == kLinkUsb && c_.stop_on_text && may_hold_text(sp_.tx + sp_.tx_n, n)) text_seen_ = true;
         sp_.tx_n += n;
+    }
+
+    bool wanted(uint32_t id) const
+    {
+        for (int32_t j = 0; j < c_.tx_keep_n && j < 8; ++j)
+            if (c_.tx_keep_ids[j] == id) return true;
+        return false;
+    }
+
+    // the wanted whole MAVLink 2 frames of b, moved to its front; from a byte that starts no
+    // frame or a frame cut at the end on, everything is kept (and from then on, every step)
+    size_t keep_frames(uint8_t *b, size_t n)
+    {
+        size_t i = 0, o = 0;
+        while (i < n) {
+            const size_t size = b[i] == MAVLINK_STX && i + 9 < n
+                                    ? MAVLINK_NUM_NON_PAYLOAD_BYTES + b[i + 1] +
+                                          ((b[i + 2] & MAVLINK_IFLAG_SIGNED) ? MAVLINK_SIGNATURE_BLOCK_LEN : 0)
+                                    : 0;
+            if (size == 0 || i + size > n) {
+                st_.tx_unfiltered = 1;
+                std::memmove(b + o, b + i, n - i);
+                return o + (n - i);
+            }
+            if (wanted(uint32_t(b[i + 7]) | uint32_t(b[i + 8]) << 8 | uint32_t(b[i + 9]) << 16)) {
+                std::memmove(b + o, b + i, size);
+                o += size;
+            }
+            i += size;
+        }
+        return o;
     }
 
     // true when b may hold a STATUSTEXT (253). The frames are walked by their lengths from

@@ -36,6 +36,11 @@ typedef struct {
     const void *cam_model;         /* NULL, or an ah_cam_model_t * (shared_c): frames go through the marker
                                       camera model, with its drops and flips, instead of the plain noise */
     void *cam_rng;                 /* the ah_rng_t * that model draws from (kept from span to span) */
+    /* tx_keep_n > 0: of the USB link only the MAVLink 2 frames with these message ids come back
+     * (a byte that starts no frame, or a frame cut at a step's end, lets everything through from
+     * there on), of the other links nothing: for a reader that decodes only those */
+    uint32_t tx_keep_ids[8];
+    int32_t tx_keep_n;
 } ah_lockstep_config_t;
 
 /* What moves from span to span (both ways). */
@@ -48,6 +53,7 @@ typedef struct {
     double joint_current[2];       /* [A] the servos' current command in the last step */
     uint32_t camera_dropped, camera_flipped; /* frames the camera model lost / flipped */
     uint32_t late_head, late_n;    /* the frames camera_latency_us still holds, in span->late */
+    int32_t tx_unfiltered;         /* 1: tx_keep_ids met bytes it could not walk; all of USB passes */
 } ah_lockstep_state_t;
 
 /* A camera frame held back by the latency. */

@@ -104,6 +104,7 @@ class Lockstep:
             cfg.cam_rng = ffi.cast("void *", int(core.ffi.cast("uintptr_t", rng)))
         self._late: Any = None   # ah_lockstep_late_t[] of the camera latency (allocated when needed)
         self.stop_on_text = False
+        self.keep_ids: tuple[int, ...] = ()  # keep_frames
 
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
@@ -112,6 +113,15 @@ class Lockstep:
         # camera, a custom chip feed) needs Python
         return (not s.force_python and not s.gcs.signing.sign_outgoing and not s.pi.signing.sign_outgoing
                 and not (_HOOKABLE & s.__dict__.keys()))
+
+    def keep_frames(self, ids) -> None:
+        """Hand back only the USB link's MAVLink 2 frames of these message ids (at most 8) and
+        nothing of the other links, for an ``on_tx`` that reads only those (a mission's ground
+        station): the rest of the telemetry never reaches Python. Not while ``keep_messages``."""
+        ids = tuple(sorted(int(i) for i in ids))
+        if len(ids) > 8:
+            raise ValueError("keep_frames: at most 8 message ids")
+        self.keep_ids = ids
 
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
@@ -188,6 +198,10 @@ class Lockstep:
         cfg.heartbeat_period_us = int(round(1e6 / c.gcs_heartbeat_hz)) if c.gcs_heartbeat_hz > 0 else 0
         cfg.dxl_silent = int(s.dxl_silent)  # servo_lost
         cfg.stop_on_text = int(self.stop_on_text)
+        keep = self.keep_ids if not s.keep_messages else ()
+        cfg.tx_keep_n = len(keep)
+        for i, mid in enumerate(keep):
+            cfg.tx_keep_ids[i] = mid
         st.camera_dropped, st.camera_flipped = s.camera_frames["dropped"], s.camera_frames["flipped"]
         self._late_to_c(c)
         # the truth the next step reads: the Sitl's (the world's struct holds it after a step)

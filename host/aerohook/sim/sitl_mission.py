@@ -83,8 +83,9 @@ class GroundStation:
         self.parser = mav.MAVLink(None)
         self.parser.robust_parsing = True
         # only the frames read below reach pymavlink (the rest of the telemetry is skipped by header)
-        self._frames = FrameFilter({mav.MAVLINK_MSG_ID_STATUSTEXT, mav.MAVLINK_MSG_ID_AH_MISSION_STATUS,
-                                    mav.MAVLINK_MSG_ID_COMMAND_ACK})
+        self.frame_ids = {mav.MAVLINK_MSG_ID_STATUSTEXT, mav.MAVLINK_MSG_ID_AH_MISSION_STATUS,
+                          mav.MAVLINK_MSG_ID_COMMAND_ACK}
+        self._frames = FrameFilter(self.frame_ids)
 
     def on_tx(self, link: int, data: bytes, t_us: int) -> None:
         if link != LINK_USB:
@@ -265,6 +266,7 @@ def run(plan: MissionPlan | None = None, config: SitlConfig | None = None,
     sitl = Sitl(config, on_tx=lambda link, data, t_us: holder[0].on_tx(link, data, t_us))
     gs = GroundStation(sitl)
     holder.append(gs)
+    sitl._lockstep.keep_frames(gs.frame_ids)  # the ground station is all that reads the links
     sitl.force_python = not spans
     return fly_mission(sitl, gs, plan, on_step, spans)
 

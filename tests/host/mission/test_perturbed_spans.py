@@ -59,3 +59,26 @@ def test_an_abort_in_a_phase_in_spans_is_the_python_steps_abort():
     # the loop's rule: the first step 1.25 s after the step that saw the phase (1 ms steps)
     assert 1.25 <= a["abort_sent_at_s"] - start <= 1.25 + 0.0025
     assert any(ph.startswith("abort") for _, ph in a["phases"])
+
+
+def test_the_ground_stations_frames_alone_give_the_same_mission():
+    """With keep_frames (what sitl_mission.run sets) the spans hand back only the three
+    kinds of frames the ground station decodes: the same mission, a fraction of the calls."""
+    plan = dict(max_seconds=8.0)
+    full, _, _ = _mission(True, MissionPlan(**plan))
+    calls: list[int] = []
+    holder: list[GroundStation] = []
+
+    def on_tx(link: int, data: bytes, t_us: int) -> None:
+        calls.append(len(data))
+        holder[0].on_tx(link, data, t_us)
+
+    sitl = Sitl(SitlConfig(seed=SEED), on_tx=on_tx)
+    gs = GroundStation(sitl)
+    holder.append(gs)
+    sitl._lockstep.keep_frames(gs.frame_ids)
+    kept = fly_mission(sitl, gs, MissionPlan(**plan))
+    kept.pop("wall_s")
+    assert kept == full
+    assert 0 < len(calls) < 8.0 * 1000 / 20  # the telemetry came on most steps; these on a few
+    assert not sitl._lockstep.st.tx_unfiltered
