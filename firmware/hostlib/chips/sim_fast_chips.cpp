@@ -378,20 +378,21 @@ int fast_chip_transfer(uint8_t port, uint8_t addr, uint32_t now_us, const uint8_
                        uint16_t nrx)
 {
     if (!fast::on_wire(port, addr)) return fast_not_mine;
+    ImuMagState &c = chips();  // one instance lookup a transfer
     bool ok;
-    if (addr == chips().lsm_addr)
-        ok = chips().lsm.transfer(now_us, tx, ntx, rx, nrx);
-    else if (addr == chips().mpu_addr)
-        ok = chips().mpu.transfer(now_us, tx, ntx, rx, nrx);
-    else if (addr == chips().lis_addr)
-        ok = chips().lis.transfer(now_us, tx, ntx, rx, nrx);
-    else if (addr == chips().hmc_addr) {
+    if (addr == c.lsm_addr)
+        ok = c.lsm.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == c.mpu_addr)
+        ok = c.mpu.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == c.lis_addr)
+        ok = c.lis.transfer(now_us, tx, ntx, rx, nrx);
+    else if (addr == c.hmc_addr) {
         // the GY-87 magnetometer is on the host bus only through the MPU6050's bypass
-        if (chips().mpu_addr == kOff || !chips().mpu.bypass()) return cb_nak_addr;
-        ok = chips().hmc.transfer(now_us, tx, ntx, rx, nrx);
+        if (c.mpu_addr == kOff || !c.mpu.bypass()) return cb_nak_addr;
+        ok = c.hmc.transfer(now_us, tx, ntx, rx, nrx);
     } else
         return fast_baro_transfer(port, addr, now_us, tx, ntx, rx, nrx);  // sim_fast_baro.cpp, or not mine
-    return fast::bus_answer(ok, chips().refusals);
+    return fast::bus_answer(ok, c.refusals);
 }
 
 void fast_chips_off()

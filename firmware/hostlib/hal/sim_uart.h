@@ -45,7 +45,8 @@ private:
     uint64_t now_ns_ = 0;       // the same instant, unwrapped, in ns (byte times are 2.5 us at 4 Mbps)
     uint64_t tx_free_ns_ = 0;   // when the transmitter finishes its current byte
     uint64_t rx_next_ns_ = 0;   // when the next scheduled byte has fully arrived
-    hal::ByteRing<1024> tx_, wire_, rx_, rx_pending_;
+    static constexpr size_t kRing = 1024;
+    hal::ByteRing<kRing> tx_, wire_, rx_, rx_pending_;
     uint32_t rx_overflows_ = 0;
 };
 

@@ -51,11 +51,12 @@ void FlightApp::mission_sense(const double xi[AH_NQ], const double nu[AH_NV], mi
     const bool imu_ok = !monitor_.state().imu_lost && !monitor_.state().imu_stuck;
     in.f_wz = imu_ok && std::isfinite(fz) ? fz : NAN;
     // joint 2's torque and its lever on a vertical pull at the hook (virtual work:
-    // tau_2 = F dz_hook/dtheta_2), by a difference of the forward kinematics
+    // tau_2 = F dz_hook/dtheta_2), by a difference of the forward kinematics; two
+    // kinematics a control step, so only while the mission reads it (after its baseline)
     const dxl::JointState &j2 = chain_.joint(1);
     in.tau_j2 = j2.healthy ? j2.torque_nm : NAN;
     in.lever_j2 = 0.0;
-    if (j2.healthy && std::fabs(xi[8]) > 0.05) {
+    if (j2.healthy && std::fabs(xi[8]) > 0.05 && mission_.reads_arm_lever()) {
         const double d = 0.01;
         double a[AH_NQ] = {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, xi[7], xi[8] - d};
         double b[AH_NQ] = {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, xi[7], xi[8] + d};

@@ -122,6 +122,7 @@ size_t build_sync_write(uint8_t *out, size_t cap, uint16_t addr, uint16_t len, c
 void StatusParser::set_max_params(size_t max_params)
 {
     max_params_ = max_params > kMaxStatusParams ? kMaxStatusParams : max_params;
+    front_total_ = 0;  // the length rule changed: judge the front candidate again
 }
 
 void StatusParser::reset()
@@ -166,6 +167,8 @@ size_t StatusParser::candidate_total(size_t at) const
 
 bool StatusParser::poll()
 {
+    // the usual call: one more byte of a reply whose header was judged already
+    if (front_total_ != 0 && len_ < front_total_) return take_inner_packet();
     while (len_ > 0) {
         if (buf_[0] != 0xFF) { drop_front(); continue; }
         if (len_ < 3) return false;
@@ -177,7 +180,10 @@ bool StatusParser::poll()
             drop_front();
             continue;
         }
-        if (len_ < total) return take_inner_packet();
+        if (len_ < total) {
+            front_total_ = total;
+            return take_inner_packet();
+        }
         if (validate_and_take(0, total)) return true;
         drop_front();
     }

@@ -107,7 +107,8 @@ private:
     void drop_front();
     size_t candidate_total(size_t at) const;
     bool take_inner_packet();
-    void forget_inner() { inner_scan_ = 1; n_inner_ = 0; }
+    // the front changed: the candidate there is judged again, later headers searched again
+    void forget_inner() { inner_scan_ = 1; n_inner_ = 0; front_total_ = 0; }
     bool validate_and_take(size_t at, size_t total);
 
     static constexpr size_t kMaxInner = 4;
@@ -118,6 +119,9 @@ private:
     size_t inner_scan_ = 1;        // next offset to search for a later header
     uint8_t inner_[kMaxInner] = {};  // later header starts seen behind an incomplete candidate
     size_t n_inner_ = 0;
+    // candidate_total(0) of the incomplete candidate at buf_[0] (0: not judged yet): only
+    // bytes behind it arrive until something is consumed, so it holds until forget_inner
+    size_t front_total_ = 0;
     size_t max_params_ = kMaxStatusParams;
     StatusPacket pkt_;
     ParserStats stats_;

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 namespace ah::hal {
 
@@ -34,17 +35,24 @@ public:
         ++tail_;
         return true;
     }
-    // Copies as many bytes as fit; returns how many were queued (never blocks).
+    // Copies as many bytes as fit; returns how many were queued (never blocks). At most
+    // two memcpy (the free space wraps at most once); the index moves after the data.
     size_t write(const uint8_t *data, size_t n)
     {
-        size_t k = 0;
-        while (k < n && push(data[k])) ++k;
+        const size_t k = n < space() ? n : space();
+        const size_t at = head_ & (N - 1), first = k < N - at ? k : N - at;
+        std::memcpy(&buf_[at], data, first);
+        std::memcpy(buf_, data + first, k - first);
+        head_ += static_cast<uint32_t>(k);
         return k;
     }
     size_t read(uint8_t *out, size_t n)
     {
-        size_t k = 0;
-        while (k < n && pop(&out[k])) ++k;
+        const size_t k = n < size() ? n : size();
+        const size_t at = tail_ & (N - 1), first = k < N - at ? k : N - at;
+        std::memcpy(out, &buf_[at], first);
+        std::memcpy(out + first, buf_, k - first);
+        tail_ += static_cast<uint32_t>(k);
         return k;
     }
 

@@ -101,6 +101,7 @@ void Node::run_failsafe(uint32_t now_us)
 
 void Node::report_failsafe(const FailsafeResult &r)
 {
+    if ((r.raised | r.cleared) == 0) return;  // no transition: the usual pass
     for (int b = 0; b < kFsCauseCount; ++b) {
         const uint16_t bit = static_cast<uint16_t>(1u << b);
         if (r.raised & bit) {

@@ -193,6 +193,10 @@ public:
     // True when it moved the plan.
     bool observe_pallet(const double pos[3], double yaw, const Input &in);
     const Description &description() const { return d_; }
+    // Whether the next step() reads Input::lever_j2: only the load detector does, and only
+    // once it has the empty-hook baseline (taken in Lift), so the caller can skip the
+    // forward kinematics behind it before that.
+    bool reads_arm_lever() const { return load_.has_baseline(); }
     // The descent rate of Land / AbortLand legs entered from now on (the LAND_SPEED
     // parameter, shared with LAND mode); non-positive or non-finite values are ignored.
     void set_land_speed(double v)
