@@ -5,11 +5,12 @@
 #include <cstring>
 
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::app {
 namespace {
 
-const char *param_source(uint8_t load)
+AH_FLASHMEM const char *param_source(uint8_t load)
 {
     switch (load) {  // mav::ParamLoadResult
     case 0: return "params loaded from EEPROM";
@@ -23,14 +24,14 @@ const char *param_source(uint8_t load)
     }
 }
 
-void put(char *line, const mav::TextBuf &t)
+AH_FLASHMEM void put(char *line, const mav::TextBuf &t)
 {
     const size_t n = std::strlen(t.c_str());  // <= TextBuf::kCap = kBootLineChars - 1
     std::memcpy(line, t.c_str(), n + 1);
 }
 
 // "boot: LABEL A + B" with the members of a primary/fallback pair that answered
-void pair(char *line, const char *label, bool a, const char *an, bool b, const char *bn)
+AH_FLASHMEM void pair(char *line, const char *label, bool a, const char *an, bool b, const char *bn)
 {
     mav::TextBuf t;
     t.add("boot: ").add(label).add(" ");
@@ -43,7 +44,7 @@ void pair(char *line, const char *label, bool a, const char *an, bool b, const c
 
 }  // namespace
 
-int boot_report(const BootFacts &f, char lines[][kBootLineChars], int max_lines)
+AH_FLASHMEM int boot_report(const BootFacts &f, char lines[][kBootLineChars], int max_lines)
 {
     int k = 0;
     if (k < max_lines) pair(lines[k++], "IMU", f.lsm6dsox, "LSM6DSOX", f.mpu6050, "MPU6050");

@@ -14,6 +14,7 @@
 #include "app/vehicle_default.h"
 #include "hal/hal.h"
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::app {
 
@@ -21,7 +22,7 @@ namespace {
 
 // Hook below the base CoM with the arm hanging (theta = 0): where the mission puts the
 // base over the loop. Falls back to the mission's default when the model refuses.
-double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
+AH_FLASHMEM double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
 {
     const double xi[AH_NQ] = {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     ah_kin_t k;
@@ -31,7 +32,7 @@ double hanging_hook_drop(const ah_vehicle_t &v, double fallback)
 
 }  // namespace
 
-bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
+AH_FLASHMEM bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
 {
     cfg_ = cfg;
     cnt_ = AppCounters{};
@@ -120,7 +121,7 @@ bool FlightApp::setup(const AppIo &io, const AppConfig &cfg, uint32_t now_us)
 // The tunables map one to one onto the C structs (params.toml names the field of each).
 // Fields without a parameter (mass, inertia, limits, integrator clamps) keep what
 // ah_uam_init / ah_est_default_params set up.
-void FlightApp::apply_params()
+AH_FLASHMEM void FlightApp::apply_params()
 {
     params_seen_ = node_.params_generation();
     apply_vehicle_params();  // first: a new rotor model sets the controller up again
@@ -203,7 +204,7 @@ void FlightApp::run()
     mavlink_task(hal::micros());
 }
 
-void FlightApp::report_boot()
+AH_FLASHMEM void FlightApp::report_boot()
 {
     boot_reported_ = true;
     BootFacts f;

@@ -8,6 +8,7 @@
 #include "app/vehicle_default.h"
 #include "mavlink/text.h"
 #include "param_ids.h"
+#include "hal/flashmem.h"
 
 namespace ah::app {
 
@@ -19,7 +20,7 @@ constexpr uint32_t kCalReportUs = 1000000;  // progress STATUSTEXT period
 
 // ROT_* and SRV_* replace the compiled-in constants; the controller is set up again
 // when they changed (its gains are copied afresh by apply_params right after).
-void FlightApp::apply_vehicle_params()
+AH_FLASHMEM void FlightApp::apply_vehicle_params()
 {
     ah_vehicle_t d;
     ah_vehicle_default(&d);
@@ -42,7 +43,7 @@ void FlightApp::apply_vehicle_params()
     chain_.set_torque_model(v.servo_km, v.servo_iota);
 }
 
-void FlightApp::apply_cal_params()
+AH_FLASHMEM void FlightApp::apply_cal_params()
 {
     const mav::Params &pr = node_.params();
     for (int i = 0; i < 3; ++i) {
@@ -71,7 +72,7 @@ void FlightApp::correct_mag(const double raw[3], double m[3]) const
     for (int i = 0; i < 3; ++i) m[i] = cal_mag_S_[3 * i] * d[0] + cal_mag_S_[3 * i + 1] * d[1] + cal_mag_S_[3 * i + 2] * d[2];
 }
 
-void FlightApp::begin_calibration(uint32_t now_us)
+AH_FLASHMEM void FlightApp::begin_calibration(uint32_t now_us)
 {
     gyro_on_.begin(node_.params().i(AH_PARAM_CAL_GYR_AUTO) == 1, cfg_.gyro_bias_window_us, cal::StillLimits{}, now_us);
     cal::PreflightConfig pc;
@@ -102,7 +103,7 @@ void FlightApp::calibration_imu(const double g_raw[3], const double a_raw[3], co
     precal_.add_imu(g_raw, a_raw, now_us);
 }
 
-void FlightApp::store_cal(int first, const double v[3])
+AH_FLASHMEM void FlightApp::store_cal(int first, const double v[3])
 {
     for (int i = 0; i < 3; ++i) (void)node_.set_param(first + i, static_cast<float>(v[i]), MAV_PARAM_TYPE_REAL32);
 }

@@ -2,6 +2,7 @@
 #include "app/servo_bus.h"
 
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::app {
 namespace {
@@ -10,7 +11,7 @@ bool due(uint32_t now, uint32_t at) { return static_cast<int32_t>(now - at) >= 0
 
 }  // namespace
 
-bool ServoBus::begin(const dxl::ChainConfig &chain_cfg, uint32_t baud, int16_t de_pin, uint32_t now_us)
+AH_FLASHMEM bool ServoBus::begin(const dxl::ChainConfig &chain_cfg, uint32_t baud, int16_t de_pin, uint32_t now_us)
 {
     chain_cfg_ = chain_cfg;
     baud_ = baud;
@@ -155,7 +156,7 @@ void ServoBus::report(mav::Node &node) const
 }
 
 // ------------------------------------------------------------------ pass-through
-void ServoBus::pass_request(uint32_t now_us, mav::Node &node, bool armed)
+AH_FLASHMEM void ServoBus::pass_request(uint32_t now_us, mav::Node &node, bool armed)
 {
     mav::SerialControlRequest &q = node.outputs_mut().serial;
     q.fresh = false;

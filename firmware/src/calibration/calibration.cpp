@@ -2,6 +2,7 @@
 #include "calibration/calibration.h"
 
 #include <cmath>
+#include "hal/flashmem.h"
 
 namespace ah::cal {
 
@@ -9,7 +10,7 @@ namespace {
 
 // 26 unit directions: the cube's faces, edges and corners (unnormalised is fine for
 // the nearest-direction test below: each is compared by the cosine)
-int nearest_direction(const double d[3])
+AH_FLASHMEM int nearest_direction(const double d[3])
 {
     const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (!(n > 0.0)) return -1;
@@ -41,7 +42,7 @@ bool still(const Stats3 &s, const StillLimits &lim)
     return true;
 }
 
-int popcount26(uint32_t v)
+AH_FLASHMEM int popcount26(uint32_t v)
 {
     int n = 0;
     for (; v; v &= v - 1) ++n;
@@ -65,7 +66,7 @@ void Stats3::add(const double v[3])
 double Stats3::stddev(int i) const { return n > 1 ? std::sqrt(m2[i] / n) : 0.0; }  // eq 4.7 (1/n)
 
 // ------------------------------------------------------------------ power-on gyro bias
-void PowerOnGyroBias::begin(bool enabled, uint32_t window_us, const StillLimits &lim, uint32_t now_us)
+AH_FLASHMEM void PowerOnGyroBias::begin(bool enabled, uint32_t window_us, const StillLimits &lim, uint32_t now_us)
 {
     state_ = enabled ? State::Collecting : State::Off;
     lim_ = lim;
@@ -97,7 +98,7 @@ bool PowerOnGyroBias::add(const double gyro[3], uint32_t now_us)
 }
 
 // ------------------------------------------------------------------ preflight calibration
-void PreflightCal::start(Job job, uint32_t now_us)
+AH_FLASHMEM void PreflightCal::start(Job job, uint32_t now_us)
 {
     job_ = job;
     state_ = job == Job::None ? JobState::Idle : JobState::Running;
@@ -115,12 +116,12 @@ void PreflightCal::start(Job job, uint32_t now_us)
     why_ = "";
 }
 
-void PreflightCal::cancel()
+AH_FLASHMEM void PreflightCal::cancel()
 {
     if (state_ == JobState::Running) finish(false, "cancelled");
 }
 
-void PreflightCal::finish(bool ok, const char *why)
+AH_FLASHMEM void PreflightCal::finish(bool ok, const char *why)
 {
     state_ = ok ? JobState::Done : JobState::Failed;
     why_ = why;
@@ -183,7 +184,7 @@ void PreflightCal::add_mag(const double f[3], uint32_t now_us)
 
 double PreflightCal::coverage() const { return popcount26(seen_) / 26.0; }
 
-int PreflightCal::progress_pct() const
+AH_FLASHMEM int PreflightCal::progress_pct() const
 {
     if (state_ == JobState::Done) return 100;
     if (job_ == Job::Mag) {
@@ -194,7 +195,7 @@ int PreflightCal::progress_pct() const
     return static_cast<int>(100.0 * (p < 1.0 ? p : 1.0));
 }
 
-bool PreflightCal::solve_sphere()
+AH_FLASHMEM bool PreflightCal::solve_sphere()
 {
     // Gaussian elimination with partial pivoting on the 4 x 4 normal equations
     double a[4][5];

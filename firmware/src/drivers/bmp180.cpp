@@ -4,6 +4,7 @@
 #include "drivers/bmp180.h"
 
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 namespace {
@@ -66,7 +67,7 @@ bool Bmp180::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps);
 }
 
-bool Bmp180::probe() { return probe_id(CHIP_ID, kChipId); }
+AH_FLASHMEM bool Bmp180::probe() { return probe_id(CHIP_ID, kChipId); }
 
 bool Bmp180::finish()
 {

@@ -3,6 +3,7 @@
 #include "drivers/bmp388.h"
 
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 namespace {
@@ -26,7 +27,7 @@ int16_t s16le(const uint8_t *p) { return static_cast<int16_t>(u16le(p)); }
 int8_t s8(uint8_t v) { return static_cast<int8_t>(v); }
 }  // namespace
 
-Bmp388Calib bmp388_parse_calib(const uint8_t n[21])
+AH_FLASHMEM Bmp388Calib bmp388_parse_calib(const uint8_t n[21])
 {
     Bmp388Calib c{};
     c.t1 = u16le(&n[0]) / pow2(-8);
@@ -70,7 +71,7 @@ double bmp388_pressure_pa(const Bmp388Calib &c, uint32_t up_raw, double t)
     return p;
 }
 
-bool Bmp388::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
+AH_FLASHMEM bool Bmp388::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
 {
     attach_bus(bus, addr, cfg.timing);
     cfg_ = cfg;
@@ -93,13 +94,13 @@ uint32_t Bmp388::conversion_us() const
     return 234u + 392u + (2000u << cfg_.osr_p) + 313u + (2000u << cfg_.osr_t);
 }
 
-bool Bmp388::probe()
+AH_FLASHMEM bool Bmp388::probe()
 {
     uint8_t id = 0;
     return read(CHIP_ID, &id, 1) == hal::I2cStatus::ok && (id == kChipId || id == kChipIdBmp390);
 }
 
-bool Bmp388::finish()
+AH_FLASHMEM bool Bmp388::finish()
 {
     calib_ = bmp388_parse_calib(block_);
     phase_ = Phase::start;

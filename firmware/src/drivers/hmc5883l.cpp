@@ -3,6 +3,7 @@
 
 #include "drivers/units.h"
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 namespace {
@@ -32,7 +33,7 @@ bool Hmc5883l::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps);
 }
 
-bool Hmc5883l::probe()
+AH_FLASHMEM bool Hmc5883l::probe()
 {
     uint8_t id[3] = {};
     return read(ID_A, id, 3) == hal::I2cStatus::ok && id[0] == 'H' && id[1] == '4' && id[2] == '3';

@@ -3,6 +3,7 @@
 
 #include "drivers/units.h"
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 namespace {
@@ -38,7 +39,7 @@ bool Lis3mdl::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps);
 }
 
-bool Lis3mdl::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
+AH_FLASHMEM bool Lis3mdl::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
 
 bool Lis3mdl::update()
 {

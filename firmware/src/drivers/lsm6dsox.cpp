@@ -3,6 +3,7 @@
 
 #include "drivers/units.h"
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 namespace {
@@ -47,7 +48,7 @@ bool Lsm6dsox::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps);
 }
 
-bool Lsm6dsox::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
+AH_FLASHMEM bool Lsm6dsox::probe() { return probe_id(WHO_AM_I, kWhoAmI); }
 
 bool Lsm6dsox::update()
 {

@@ -3,6 +3,7 @@
 
 #include "drivers/units.h"
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 namespace {
@@ -32,7 +33,7 @@ bool Qmc5883l::attach(hal::I2cBus &bus, uint8_t addr, const Config &cfg)
     return set_steps(steps);
 }
 
-bool Qmc5883l::probe() { return probe_id(CHIP_ID, kChipId); }
+AH_FLASHMEM bool Qmc5883l::probe() { return probe_id(CHIP_ID, kChipId); }
 
 bool Qmc5883l::update()
 {

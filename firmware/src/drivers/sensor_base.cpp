@@ -2,10 +2,11 @@
 #include "drivers/sensor_base.h"
 
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::drivers {
 
-void SensorBase::attach_bus(hal::I2cBus &bus, uint8_t addr, const SensorTiming &timing)
+AH_FLASHMEM void SensorBase::attach_bus(hal::I2cBus &bus, uint8_t addr, const SensorTiming &timing)
 {
     bus_ = &bus;
     addr_ = addr;
@@ -96,7 +97,7 @@ void SensorBase::set_offline(uint32_t now)
     retry_at_us_ = now + timing_.retry_us;
 }
 
-bool SensorBase::set_steps(const ConfigStep *steps, uint8_t n)
+AH_FLASHMEM bool SensorBase::set_steps(const ConfigStep *steps, uint8_t n)
 {
     if (n > kMaxSteps) return false;
     for (uint8_t i = 0; i < n; ++i) {
@@ -133,7 +134,7 @@ SensorBase::StepResult SensorBase::step()
     return ++cursor_ >= nsteps_ ? StepResult::done : StepResult::more;
 }
 
-bool SensorBase::run_all_steps()
+AH_FLASHMEM bool SensorBase::run_all_steps()
 {
     cursor_ = 0;
     tries_ = 0;

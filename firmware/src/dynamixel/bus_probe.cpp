@@ -1,16 +1,17 @@
 // bus_probe.cpp — PING sweep over the standard rates (see bus_probe.h).
 #include "dynamixel/bus_probe.h"
+#include "hal/flashmem.h"
 
 namespace ah::dxl {
 
-int baud_code(uint32_t baud)
+AH_FLASHMEM int baud_code(uint32_t baud)
 {
     for (size_t c = 0; c < kNumBaudCodes; ++c)
         if (kBaudByCode[c] == baud) return static_cast<int>(c);
     return -1;
 }
 
-bool BusProbe::start(const uint8_t *ids, size_t n, int16_t de_pin, uint32_t now_us)
+AH_FLASHMEM bool BusProbe::start(const uint8_t *ids, size_t n, int16_t de_pin, uint32_t now_us)
 {
     if (n > kMaxServos) return false;
     n_ids_ = 0;
@@ -36,7 +37,7 @@ bool BusProbe::start(const uint8_t *ids, size_t n, int16_t de_pin, uint32_t now_
 }
 
 // Opens the UART at the next rate it can make and PINGs the first ID; false when done.
-bool BusProbe::next_rate(uint32_t now_us)
+AH_FLASHMEM bool BusProbe::next_rate(uint32_t now_us)
 {
     while (rate_ < kNumProbeRates) {
         hal::UartConfig uc;
@@ -54,7 +55,7 @@ bool BusProbe::next_rate(uint32_t now_us)
     return false;
 }
 
-bool BusProbe::next_ping(uint32_t now_us)
+AH_FLASHMEM bool BusProbe::next_ping(uint32_t now_us)
 {
     bus_.acknowledge();
     while (id_ < n_ids_) {
@@ -64,7 +65,7 @@ bool BusProbe::next_ping(uint32_t now_us)
     return false;
 }
 
-bool BusProbe::step(uint32_t now_us)
+AH_FLASHMEM bool BusProbe::step(uint32_t now_us)
 {
     if (!active_) return true;
     const BusState s = bus_.poll(now_us);

@@ -2,6 +2,7 @@
 #include "dynamixel/xh430_chain.h"
 
 #include <cmath>
+#include "hal/flashmem.h"
 
 namespace ah::dxl {
 namespace {
@@ -22,7 +23,7 @@ void apply_vehicle(ChainConfig &cfg, const ah_vehicle_t &vehicle)
     cfg.iota = vehicle.servo_iota;
 }
 
-bool Xh430Chain::begin(const ChainConfig &cfg, uint32_t now_us)
+AH_FLASHMEM bool Xh430Chain::begin(const ChainConfig &cfg, uint32_t now_us)
 {
     if (cfg.n_servos == 0 || cfg.n_servos > kMaxServos || cfg.period_us == 0) return false;
     cfg_ = cfg;
@@ -62,7 +63,7 @@ void Xh430Chain::set_command(uint8_t index, double value, bool is_current, uint3
     cmd_seen_[index] = true;
 }
 
-bool Xh430Chain::start_setup_step(uint32_t now_us)
+AH_FLASHMEM bool Xh430Chain::start_setup_step(uint32_t now_us)
 {
     const uint8_t id = cfg_.ids[setup_servo_];
     uint8_t v;
@@ -80,7 +81,7 @@ bool Xh430Chain::start_setup_step(uint32_t now_us)
 
 // Advances the set-up script after a Done transaction; a status error (or a wrong
 // model number) fails the set-up, which is retried after setup_retry_us.
-void Xh430Chain::finish_setup_step()
+AH_FLASHMEM void Xh430Chain::finish_setup_step()
 {
     const Reply &r = bus_.reply(0);
     bool ok = r.received && (r.error & 0x7F) == 0;

@@ -2,6 +2,7 @@
 #include "esc/esc_output.h"
 
 #include <cmath>
+#include "hal/flashmem.h"
 
 namespace ah::esc {
 namespace {
@@ -30,7 +31,7 @@ float EscOutputs::pulse_for(float u) const
     return cfg_.protocol == Protocol::OneShot125 ? p / kOneShotDivider : p;
 }
 
-bool EscOutputs::begin(const EscConfig &cfg, ResetCause cause, uint32_t now_us)
+AH_FLASHMEM bool EscOutputs::begin(const EscConfig &cfg, ResetCause cause, uint32_t now_us)
 {
     cfg_ = cfg;
     configured_ = false;

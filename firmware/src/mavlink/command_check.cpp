@@ -3,6 +3,7 @@
 #include "mavlink/command_check.h"
 
 #include <cmath>
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
@@ -33,7 +34,7 @@ constexpr Rule kRules[] = {
 };
 // clang-format on
 
-const char *violation(Domain d, float v)
+AH_FLASHMEM const char *violation(Domain d, float v)
 {
     if (d == kAny) return nullptr;
     if (std::isnan(v)) return "NaN";
@@ -46,7 +47,7 @@ const char *violation(Domain d, float v)
 
 }  // namespace
 
-uint8_t check_command_params(const mavlink_command_long_t &c, TextBuf &why)
+AH_FLASHMEM uint8_t check_command_params(const mavlink_command_long_t &c, TextBuf &why)
 {
     const float p[7] = {c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7};
     for (const Rule &r : kRules) {

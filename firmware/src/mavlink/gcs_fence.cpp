@@ -8,6 +8,7 @@
 
 #include "mavlink/gcs_mission.h"
 #include "mavlink/mav.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
@@ -24,7 +25,7 @@ bool is_circle(uint16_t cmd)
 
 }  // namespace
 
-uint8_t fence_check_item(const MissionItem &it, uint16_t seq, MissionTransfer &up, const GlobalOrigin &o, bool x_nan,
+AH_FLASHMEM uint8_t fence_check_item(const MissionItem &it, uint16_t seq, MissionTransfer &up, const GlobalOrigin &o, bool x_nan,
                          bool y_nan)
 {
     if (!is_vertex(it.command) && !is_circle(it.command)) return MAV_MISSION_UNSUPPORTED;
@@ -52,7 +53,7 @@ uint8_t fence_check_item(const MissionItem &it, uint16_t seq, MissionTransfer &u
     return MAV_MISSION_ACCEPTED;
 }
 
-void fence_zones_from_items(const MissionItem *items, int n, const GlobalOrigin &o, FenceZones *z)
+AH_FLASHMEM void fence_zones_from_items(const MissionItem *items, int n, const GlobalOrigin &o, FenceZones *z)
 {
     *z = FenceZones();
     int left = 0;  // vertices still to come of the polygon being read

@@ -9,6 +9,7 @@
 #include "mavlink/frames.h"
 #include "mavlink/node.h"
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
@@ -30,7 +31,7 @@ bool due_at(uint32_t now, uint32_t when) { return static_cast<int32_t>(now - whe
 
 }  // namespace
 
-void Node::global_load_origin()
+AH_FLASHMEM void Node::global_load_origin()
 {
     origin_.lat_e7 = params_.i(AH_PARAM_ORIGIN_LAT_E7);
     origin_.lon_e7 = params_.i(AH_PARAM_ORIGIN_LON_E7);
@@ -56,7 +57,7 @@ bool Node::global_handle(Link &l, const mavlink_message_t &msg)
     return true;
 }
 
-uint8_t Node::reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, float z, uint8_t frame)
+AH_FLASHMEM uint8_t Node::reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, float z, uint8_t frame)
 {
     if (!out_.armed) return MAV_RESULT_DENIED;
     double p[3] = {in_->estimator.pos[0], in_->estimator.pos[1], in_->estimator.pos[2]};
@@ -79,7 +80,7 @@ uint8_t Node::reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, f
     return r;
 }
 
-uint8_t Node::global_command(Link &l, const mavlink_command_long_t &c, bool *handled)
+AH_FLASHMEM uint8_t Node::global_command(Link &l, const mavlink_command_long_t &c, bool *handled)
 {
     *handled = true;
     switch (c.command) {
@@ -116,7 +117,7 @@ uint8_t Node::global_command(Link &l, const mavlink_command_long_t &c, bool *han
     }
 }
 
-bool Node::global_request(Link &l, uint32_t id)
+AH_FLASHMEM bool Node::global_request(Link &l, uint32_t id)
 {
     if (id == MAVLINK_MSG_ID_HOME_POSITION) return origin_.valid && (l.g.home = true);
     if (id == MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN) return origin_.valid && (l.g.origin = true);
@@ -157,7 +158,7 @@ bool Node::global_tx(Link &l, bool limited)
 
 // MAV_CMD_SET_MESSAGE_INTERVAL for one of these streams (param2 [us]: 0 the default
 // rate, -1 off, >= 1000 that interval); UNSUPPORTED for any other message.
-uint8_t Node::global_interval(Link &l, uint32_t id, float interval_us)
+AH_FLASHMEM uint8_t Node::global_interval(Link &l, uint32_t id, float interval_us)
 {
     for (int s = 0; s < kTelCount; ++s) {
         if (kTelMsgId[s] != id) continue;

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "mavlink/node.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
@@ -28,7 +29,7 @@ float Node::param_wire(const Link &l, int idx) const
     return l.g.c_cast ? params_.cast_value(idx) : params_.wire_value(idx);
 }
 
-void Node::param_client_encoding(Link &l, int idx, float wire, uint8_t wire_type)
+AH_FLASHMEM void Node::param_client_encoding(Link &l, int idx, float wire, uint8_t wire_type)
 {
     if (idx >= 0 && Params::def(idx).type != MAV_PARAM_TYPE_REAL32 && Params::looks_c_cast(wire, wire_type) &&
         !l.g.c_cast) {
@@ -77,7 +78,7 @@ void Node::gcs_handle(Link &l, const mavlink_message_t &msg, uint32_t)
     }
 }
 
-void Node::handle_command_int(Link &l, const mavlink_message_t &msg, uint32_t now_us)
+AH_FLASHMEM void Node::handle_command_int(Link &l, const mavlink_message_t &msg, uint32_t now_us)
 {
     mavlink_command_int_t ci;
     mavlink_msg_command_int_decode(&msg, &ci);
@@ -128,7 +129,7 @@ void Node::handle_command_int(Link &l, const mavlink_message_t &msg, uint32_t no
     handle_command(l, as_long, now_us);
 }
 
-uint8_t Node::gcs_command(Link &l, const mavlink_command_long_t &c)
+AH_FLASHMEM uint8_t Node::gcs_command(Link &l, const mavlink_command_long_t &c)
 {
     switch (c.command) {
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
@@ -160,7 +161,7 @@ uint8_t Node::gcs_command(Link &l, const mavlink_command_long_t &c)
     }
 }
 
-bool Node::gcs_request_message(Link &l, uint32_t id, float param2)
+AH_FLASHMEM bool Node::gcs_request_message(Link &l, uint32_t id, float param2)
 {
     switch (id) {
     case MAVLINK_MSG_ID_AUTOPILOT_VERSION: return l.g.autopilot_version = true;

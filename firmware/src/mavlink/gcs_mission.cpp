@@ -13,6 +13,7 @@
 
 #include "mavlink/node.h"
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 static_assert(MissionStore::kFenceCapacity <= MissionStore::kCapacity, "fence uploads are staged in staging[]");
@@ -44,7 +45,7 @@ bool frame_ok(uint8_t f)
     return frame_global(f) || f == MAV_FRAME_LOCAL_NED || f == MAV_FRAME_LOCAL_ENU || f == MAV_FRAME_MISSION;
 }
 
-int capacity(uint8_t type)
+AH_FLASHMEM int capacity(uint8_t type)
 {
     return type == MAV_MISSION_TYPE_MISSION ? MissionStore::kCapacity
            : type == MAV_MISSION_TYPE_RALLY ? MissionStore::kRallyCapacity
@@ -53,7 +54,7 @@ int capacity(uint8_t type)
 }
 
 // The stored items of a mission type and their number.
-const MissionItem *stored(const MissionStore &s, uint8_t type, uint16_t *n)
+AH_FLASHMEM const MissionItem *stored(const MissionStore &s, uint8_t type, uint16_t *n)
 {
     *n = type == MAV_MISSION_TYPE_MISSION ? s.count
          : type == MAV_MISSION_TYPE_RALLY ? s.rally_count
@@ -62,7 +63,7 @@ const MissionItem *stored(const MissionStore &s, uint8_t type, uint16_t *n)
     return type == MAV_MISSION_TYPE_RALLY ? s.rally : type == MAV_MISSION_TYPE_FENCE ? s.fence : s.items;
 }
 
-void clear_fence(MissionStore &s)
+AH_FLASHMEM void clear_fence(MissionStore &s)
 {
     s.fence_count = 0;
     s.fence_zones = FenceZones();
@@ -71,7 +72,7 @@ void clear_fence(MissionStore &s)
 }  // namespace
 
 // One received item: the MAV_MISSION_RESULT it earns (ACCEPTED = keep going).
-uint8_t Node::mission_check_item(const MissionItem &it, uint8_t type, bool float_x_nan, bool float_y_nan) const
+AH_FLASHMEM uint8_t Node::mission_check_item(const MissionItem &it, uint8_t type, bool float_x_nan, bool float_y_nan) const
 {
     const bool rally = type == MAV_MISSION_TYPE_RALLY;
     if (rally ? it.command != MAV_CMD_NAV_RALLY_POINT : !supported(it.command)) return MAV_MISSION_UNSUPPORTED;
@@ -86,7 +87,7 @@ uint8_t Node::mission_check_item(const MissionItem &it, uint8_t type, bool float
     return MAV_MISSION_ACCEPTED;
 }
 
-void Node::mission_reply_ack(Link &l, uint8_t result, uint8_t type, const mavlink_message_t &to)
+AH_FLASHMEM void Node::mission_reply_ack(Link &l, uint8_t result, uint8_t type, const mavlink_message_t &to)
 {
     l.g.peer_sysid = to.sysid;
     l.g.peer_compid = to.compid;
@@ -95,7 +96,7 @@ void Node::mission_reply_ack(Link &l, uint8_t result, uint8_t type, const mavlin
     l.g.mis_type = type;
 }
 
-void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionItem &it, uint16_t seq, uint8_t type,
+AH_FLASHMEM void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionItem &it, uint16_t seq, uint8_t type,
                            bool x_nan, bool y_nan)
 {
     MissionTransfer &up = mstore_.up;
@@ -158,7 +159,7 @@ void Node::mission_item_in(Link &l, const mavlink_message_t &msg, const MissionI
     for (int k = 0; k < n_links_; ++k) links_[k].g.mis_current = true;
 }
 
-bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
+AH_FLASHMEM bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
 {
     switch (msg.msgid) {
     case MAVLINK_MSG_ID_MISSION_COUNT: {
@@ -294,7 +295,7 @@ bool Node::mission_handle(Link &l, const mavlink_message_t &msg)
     }
 }
 
-bool Node::mission_tx(Link &l, bool limited)
+AH_FLASHMEM bool Node::mission_tx(Link &l, bool limited)
 {
     mavlink_message_t msg;
     const uint8_t ts = l.g.peer_sysid, tc = l.g.peer_compid;

@@ -20,6 +20,7 @@
 
 #include "mavlink/node.h"
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
@@ -85,7 +86,7 @@ bool ah_mode_valid(long custom_mode)
     return custom_mode >= 0 && custom_mode <= 255 && by_custom(static_cast<uint8_t>(custom_mode)) != nullptr;
 }
 
-uint8_t Node::mission_start(Link &l)
+AH_FLASHMEM uint8_t Node::mission_start(Link &l)
 {
     if (!out_.armed) {
         queue_text(l, MAV_SEVERITY_WARNING, "Mission start refused: disarmed");
@@ -130,7 +131,7 @@ uint32_t Node::mode_wire(const Link &l, uint8_t mode) const
 // The client on this link follows ArduPilot's conventions: C-cast parameter values
 // and (GCS_MODE_MAP = 0) ArduCopter's mode numbers from now on. restart_params: send
 // the parameter list again, now as the client reads it.
-void Node::ardupilot_client(Link &l, bool restart_params)
+AH_FLASHMEM void Node::ardupilot_client(Link &l, bool restart_params)
 {
     if (l.g.ardupilot_client) return;
     l.g.ardupilot_client = true;
@@ -144,7 +145,7 @@ void Node::ardupilot_client(Link &l, bool restart_params)
 // PX4-numbered link, else the ArduCopter number. An ArduCopter number from a client on
 // a PX4-numbered link (no PX4 mode of ours) tells that client's convention: the link
 // switches.
-int Node::mode_from_wire(Link &l, double custom, double sub, bool pair)
+AH_FLASHMEM int Node::mode_from_wire(Link &l, double custom, double sub, bool pair)
 {
     if (!std::isfinite(custom) || custom < 0 || custom > 4294967295.0 || custom != std::floor(custom)) return -1;
     const uint32_t v = static_cast<uint32_t>(std::llround(custom));
@@ -160,7 +161,7 @@ int Node::mode_from_wire(Link &l, double custom, double sub, bool pair)
 }
 
 // MAVFTP OpenFileRO of "@PARAM/...": ArduPilot's parameter download (MAVProxy's default).
-void Node::modes_note_ftp(Link &l, const uint8_t payload[251])
+AH_FLASHMEM void Node::modes_note_ftp(Link &l, const uint8_t payload[251])
 {
     static const char kParamFile[] = "@PARAM/";
     if (payload[3] == kFtpOpOpenFileRO && std::memcmp(payload + 12, kParamFile, sizeof kParamFile - 1) == 0) {
@@ -168,7 +169,7 @@ void Node::modes_note_ftp(Link &l, const uint8_t payload[251])
     }
 }
 
-uint8_t Node::set_mode_checked(Link &l, uint8_t mode)
+AH_FLASHMEM uint8_t Node::set_mode_checked(Link &l, uint8_t mode)
 {
     if (!ah_mode_valid(mode)) return MAV_RESULT_DENIED;
     if (mode == AH_MODE_MISSION) return mission_start(l);
@@ -201,7 +202,7 @@ void Node::command_setpoint(const double enu[3])
 
 // NAV_TAKEOFF param7: altitude [m] above home (the vehicle has no absolute altitude
 // reference without an origin); NaN: kDefaultTakeoffAlt.
-uint8_t Node::takeoff(Link &l, float alt)
+AH_FLASHMEM uint8_t Node::takeoff(Link &l, float alt)
 {
     if (!out_.armed) {
         queue_text(l, MAV_SEVERITY_WARNING, "Takeoff refused: disarmed");
@@ -252,7 +253,7 @@ bool Node::modes_tx(Link &l, bool limited)
 }
 
 // REQUEST_MESSAGE for a standard-modes message: param2 = mode index (0 = all).
-bool Node::gcs_request_modes(Link &l, uint32_t id, float param2)
+AH_FLASHMEM bool Node::gcs_request_modes(Link &l, uint32_t id, float param2)
 {
     if (id == MAVLINK_MSG_ID_AVAILABLE_MODES) {
         const long idx = std::isfinite(param2) ? std::lround(param2) : 0;
@@ -265,7 +266,7 @@ bool Node::gcs_request_modes(Link &l, uint32_t id, float param2)
     return false;
 }
 
-uint8_t Node::mode_command(Link &l, const mavlink_command_long_t &c, bool *handled)
+AH_FLASHMEM uint8_t Node::mode_command(Link &l, const mavlink_command_long_t &c, bool *handled)
 {
     *handled = true;
     switch (c.command) {
@@ -293,7 +294,7 @@ uint8_t Node::mode_command(Link &l, const mavlink_command_long_t &c, bool *handl
 // The RTL's return point: the nearest (horizontally, from pos) of home and the rally
 // points, as PX4's RTL_TYPE 0 and ArduPilot's rally points choose. A rally point's
 // altitude is not used: the transit height is the RTL's, the landing is on the ground.
-void Node::rtl_choose_point(const double pos[3])
+AH_FLASHMEM void Node::rtl_choose_point(const double pos[3])
 {
     gcs_.rtl_xy[0] = gcs_.home[0];
     gcs_.rtl_xy[1] = gcs_.home[1];

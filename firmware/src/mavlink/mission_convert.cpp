@@ -6,6 +6,7 @@
 
 #include "mavlink/gcs_mission.h"
 #include "mavlink/mav.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
@@ -18,7 +19,7 @@ constexpr uint8_t kGripperRelease = 0, kGripperGrab = 1;  // GRIPPER_ACTIONS (co
 
 }  // namespace
 
-bool frame_to_enu(const GlobalOrigin &o, uint8_t frame, int32_t x, int32_t y, float z, double enu[3])
+AH_FLASHMEM bool frame_to_enu(const GlobalOrigin &o, uint8_t frame, int32_t x, int32_t y, float z, double enu[3])
 {
     switch (frame) {
     case MAV_FRAME_LOCAL_NED:  // x north, y east, z down; x, y in m * 1e4
@@ -45,7 +46,7 @@ bool frame_to_enu(const GlobalOrigin &o, uint8_t frame, int32_t x, int32_t y, fl
     }
 }
 
-void enu_to_global(const GlobalOrigin &o, const double enu[3], int32_t *lat_e7, int32_t *lon_e7, int32_t *alt_mm)
+AH_FLASHMEM void enu_to_global(const GlobalOrigin &o, const double enu[3], int32_t *lat_e7, int32_t *lon_e7, int32_t *alt_mm)
 {
     const double lat0 = o.lat_e7 * kDegE7;
     *lat_e7 = static_cast<int32_t>(std::lround(o.lat_e7 + enu[1] / (kEarthRadius * kDegE7)));
@@ -53,7 +54,7 @@ void enu_to_global(const GlobalOrigin &o, const double enu[3], int32_t *lat_e7, 
     *alt_mm = static_cast<int32_t>(std::lround(o.alt_mm + enu[2] * 1e3));
 }
 
-const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalOrigin &o, MissionUpload *u)
+AH_FLASHMEM const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalOrigin &o, MissionUpload *u)
 {
     *u = MissionUpload();
     // the stages in order: 0 take-off (optional), 1 pallet waypoint, 2 grab, 3 place
@@ -120,7 +121,7 @@ const char *mission_to_pick_place(const MissionItem *items, int n, const GlobalO
 // Index of the item the engine is working on in a given AH_MISSION_PHASE, or -1
 // (idle). Pallet waypoint for the transit and the descent, grab for hooking and
 // lifting, place waypoint for the carry and set-down, release, then land / RTL.
-int mission_item_of_phase(const MissionItem *items, int n, uint8_t phase)
+AH_FLASHMEM int mission_item_of_phase(const MissionItem *items, int n, uint8_t phase)
 {
     int want = -1;  // 0 take-off, 1 pallet wp, 2 grab, 3 place wp, 4 release, 5 land
     switch (phase) {

@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "mavlink/node_internal.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 
@@ -17,7 +18,7 @@ constexpr uint32_t kTimestampSaveUs = 60000000;   // persist the signing timesta
 
 }  // namespace
 
-ParamLoadResult Node::init(Storage *storage, const NodeConfig &cfg, uint32_t now_us)
+AH_FLASHMEM ParamLoadResult Node::init(Storage *storage, const NodeConfig &cfg, uint32_t now_us)
 {
     storage_ = storage;
     cfg_ = cfg;
@@ -61,7 +62,7 @@ int Node::add_link(comm::ByteLink *io, LinkKind kind, uint8_t chan, uint32_t now
     return n_links_++;
 }
 
-void Node::configure_line(Link &l)
+AH_FLASHMEM void Node::configure_line(Link &l)
 {
     l.line_change_due_us = 0;
     int idx = -1;

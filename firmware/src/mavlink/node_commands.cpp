@@ -11,6 +11,7 @@
 #include "mavlink/frames.h"
 #include "mavlink/geofence.h"
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 
@@ -18,7 +19,7 @@ namespace {
 
 constexpr uint16_t kForceMagic = 21196;           // MAV_CMD_COMPONENT_ARM_DISARM param2 "force"
 
-const char *mode_name(uint8_t m)
+AH_FLASHMEM const char *mode_name(uint8_t m)
 {
     switch (m) {
     case kModeManual: return "MANUAL";
@@ -33,7 +34,7 @@ const char *mode_name(uint8_t m)
 
 }  // namespace
 
-uint8_t Node::try_arm(char *why, size_t why_n, bool force)
+AH_FLASHMEM uint8_t Node::try_arm(char *why, size_t why_n, bool force)
 {
     const VehicleInputs &in = *in_;
     const char *reason = nullptr;
@@ -76,7 +77,7 @@ uint8_t Node::try_arm(char *why, size_t why_n, bool force)
 
 void Node::disarm(const char *why) { set_armed(false, why); }
 
-void Node::set_armed(bool armed, const char *why)
+AH_FLASHMEM void Node::set_armed(bool armed, const char *why)
 {
     if (out_.armed == armed) return;
     out_.armed = armed;
@@ -93,7 +94,7 @@ void Node::set_armed(bool armed, const char *why)
     statustext(armed ? MAV_SEVERITY_INFO : MAV_SEVERITY_NOTICE, t.c_str());
 }
 
-void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
+AH_FLASHMEM void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
 {
     mavlink_command_long_t c;
     mavlink_msg_command_long_decode(&msg, &c);
@@ -289,7 +290,7 @@ void Node::handle_command(Link &l, const mavlink_message_t &msg, uint32_t)
 // time; every parameter 0 cancels. The
 // flight application runs the job (calibration/), reports progress in STATUSTEXT and
 // stores the result in the CAL_* parameters.
-uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
+AH_FLASHMEM uint8_t Node::preflight_calibration(Link &l, const mavlink_command_long_t &c)
 {
     const float p[7] = {c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7};
     int set = 0;

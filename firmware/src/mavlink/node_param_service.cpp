@@ -8,13 +8,14 @@
 #include <cstring>
 
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 
 namespace {
 
 
-const char *set_result_text(ParamSetResult r)
+AH_FLASHMEM const char *set_result_text(ParamSetResult r)
 {
     switch (r) {
     case ParamSetResult::UnknownName: return "unknown";
@@ -29,7 +30,7 @@ const char *set_result_text(ParamSetResult r)
 
 }  // namespace
 
-void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
+AH_FLASHMEM void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
 {
     mavlink_param_set_t p;
     mavlink_msg_param_set_decode(&msg, &p);
@@ -59,14 +60,14 @@ void Node::handle_param_set(Link &l, const mavlink_message_t &msg)
     param_changed(idx);
 }
 
-ParamSetResult Node::set_param(int index, float wire, uint8_t wire_type)
+AH_FLASHMEM ParamSetResult Node::set_param(int index, float wire, uint8_t wire_type)
 {
     const ParamSetResult r = params_.set_from_wire(index, wire, wire_type, false);
     if (r == ParamSetResult::Ok) param_changed(index);
     return r;
 }
 
-ParamSetResult Node::set_param_int(int index, int32_t value)
+AH_FLASHMEM ParamSetResult Node::set_param_int(int index, int32_t value)
 {
     if (index < 0 || index >= Params::count()) return ParamSetResult::UnknownName;
     if (Params::def(index).type == MAV_PARAM_TYPE_REAL32) return ParamSetResult::WrongType;
@@ -77,7 +78,7 @@ ParamSetResult Node::set_param_int(int index, int32_t value)
     return set_param(index, wire, Params::def(index).type);
 }
 
-void Node::param_changed(int idx)
+AH_FLASHMEM void Node::param_changed(int idx)
 {
     ++params_gen_;
     (void)params_.save(storage_);

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "mavlink/node_internal.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 
@@ -16,7 +17,7 @@ namespace ah::mav {
 // the GCS-loss failsafe from firing. The library counts nothing itself: rx_byte does.
 bool accept_unsigned(const mavlink_status_t *, uint32_t) { return false; }
 
-void Node::configure_signing(Link &l)
+AH_FLASHMEM void Node::configure_signing(Link &l)
 {
     // signing is enforced on the radio once a key exists and SIGN_RADIO = 1; the USB
     // link (physical access) and the Pi's wired UART stay open

@@ -11,6 +11,7 @@
 #include "mavlink/node_internal.h"
 #include "mavlink/frames.h"
 #include "mavlink/text.h"
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 
@@ -36,7 +37,7 @@ bool due(uint32_t now, uint32_t when)
 
 }  // namespace
 
-void Node::configure_rates(Link &l)
+AH_FLASHMEM void Node::configure_rates(Link &l)
 {
     const float usb_hz = params_.f(AH_PARAM_TEL_USB_HZ);
     for (int s = 0; s < kStreamCount; ++s) {

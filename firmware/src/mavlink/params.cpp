@@ -6,17 +6,18 @@
 
 #include <cmath>
 #include <cstring>
+#include "hal/flashmem.h"
 
 namespace ah::mav {
 namespace {
 constexpr uint32_t kMagic = 0x4D504841u;  // "AHPM" little-endian
 constexpr uint8_t kTypeUint8 = 1, kTypeInt32 = 6, kTypeReal32 = 9;
 
-void put_u32(uint8_t *p, uint32_t v)
+AH_FLASHMEM void put_u32(uint8_t *p, uint32_t v)
 {
     for (int k = 0; k < 4; ++k) p[k] = static_cast<uint8_t>(v >> (8 * k));
 }
-uint32_t get_u32(const uint8_t *p)
+AH_FLASHMEM uint32_t get_u32(const uint8_t *p)
 {
     uint32_t v = 0;
     for (int k = 0; k < 4; ++k) v |= static_cast<uint32_t>(p[k]) << (8 * k);
@@ -36,7 +37,7 @@ float bits_float(uint32_t u)
 }
 }  // namespace
 
-uint32_t crc32_ieee(const uint8_t *data, size_t n)
+AH_FLASHMEM uint32_t crc32_ieee(const uint8_t *data, size_t n)
 {
     uint32_t crc = 0xFFFFFFFFu;
     for (size_t k = 0; k < n; ++k) {
@@ -46,7 +47,7 @@ uint32_t crc32_ieee(const uint8_t *data, size_t n)
     return ~crc;
 }
 
-void Params::set_defaults()
+AH_FLASHMEM void Params::set_defaults()
 {
     for (int k = 0; k < AH_PARAM_COUNT; ++k) {
         const ah_param_def_t &d = ah_param_table[k];
@@ -58,7 +59,7 @@ void Params::set_defaults()
     }
 }
 
-int Params::find(const char *id)
+AH_FLASHMEM int Params::find(const char *id)
 {
     char name[17];
     std::memcpy(name, id, 16);
@@ -69,7 +70,7 @@ int Params::find(const char *id)
     return -1;
 }
 
-float Params::wire_value(int index) const
+AH_FLASHMEM float Params::wire_value(int index) const
 {
     const ah_param_def_t &d = ah_param_table[index];
     if (d.type == kTypeReal32) return v_[index].f;
@@ -83,26 +84,26 @@ float Params::wire_value(int index) const
     return bits_float(u);
 }
 
-bool Params::looks_c_cast(float wire, uint8_t wire_type)
+AH_FLASHMEM bool Params::looks_c_cast(float wire, uint8_t wire_type)
 {
     if (!std::isfinite(wire) || wire != std::trunc(wire) || !(std::fabs(wire) < 2.2e9f)) return false;
     return wire_type == kTypeReal32 || std::fabs(wire) >= 1.0f;
 }
 
-float Params::cast_value(int index) const
+AH_FLASHMEM float Params::cast_value(int index) const
 {
     const ah_param_def_t &d = ah_param_table[index];
     return d.type == kTypeReal32 ? v_[index].f : static_cast<float>(v_[index].i);
 }
 
-uint8_t Params::wire_type(int index)
+AH_FLASHMEM uint8_t Params::wire_type(int index)
 {
     // integers travel as INT32 (every uint8 value fits): clients that list only
     // INT32 and REAL32 parameters (MAVSDK) then see them all
     return ah_param_table[index].type == kTypeReal32 ? kTypeReal32 : kTypeInt32;
 }
 
-ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, bool from_radio)
+AH_FLASHMEM ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, bool from_radio)
 {
     if (index < 0 || index >= AH_PARAM_COUNT) return ParamSetResult::UnknownName;
     const ah_param_def_t &d = ah_param_table[index];
@@ -145,7 +146,7 @@ ParamSetResult Params::set_from_wire(int index, float wire, uint8_t wire_type, b
     return ParamSetResult::Ok;
 }
 
-void Params::set_key(const uint8_t key[32], uint64_t timestamp)
+AH_FLASHMEM void Params::set_key(const uint8_t key[32], uint64_t timestamp)
 {
     std::memcpy(key_, key, 32);
     bool any = false;
@@ -154,7 +155,7 @@ void Params::set_key(const uint8_t key[32], uint64_t timestamp)
     if (timestamp > sign_ts_) sign_ts_ = timestamp;
 }
 
-bool Params::save(Storage *storage) const
+AH_FLASHMEM bool Params::save(Storage *storage) const
 {
     if (storage == nullptr || storage->size() < kImageSize) return false;
     uint8_t img[kImageSize];
@@ -179,7 +180,7 @@ bool Params::save(Storage *storage) const
     return storage->write(0, img, kImageSize);
 }
 
-ParamLoadResult Params::load(Storage *storage)
+AH_FLASHMEM ParamLoadResult Params::load(Storage *storage)
 {
     set_defaults();
     std::memset(key_, 0, sizeof key_);

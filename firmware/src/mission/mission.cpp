@@ -2,6 +2,7 @@
 #include "mission/mission.h"
 
 #include <cmath>
+#include "hal/flashmem.h"
 
 namespace ah::mission {
 
@@ -31,7 +32,7 @@ bool estimate_ok(const Input &in)
 }
 }  // namespace
 
-bool Mission::valid(const Description &d)
+AH_FLASHMEM bool Mission::valid(const Description &d)
 {
     const double scalars[] = {d.pallet_yaw, d.cruise_alt, d.carry_alt, d.speed_xy, d.speed_z, d.speed_hook,
                               d.hook_drop, d.hook_in_loop, d.pallet_mass, d.stow_angle, d.joint_rate};
@@ -49,7 +50,7 @@ bool Mission::valid(const Description &d)
     return std::fabs(d.stow_angle) < 0.5 * kPi;
 }
 
-StartResult Mission::start(const Description &d, const Input &in)
+AH_FLASHMEM StartResult Mission::start(const Description &d, const Input &in)
 {
     if (out_.phase != Phase::Idle && out_.phase != Phase::Done) return StartResult::Busy;
     if (!valid(d)) return StartResult::BadDescription;
@@ -92,7 +93,7 @@ double Mission::elapsed(const Input &in) const
     return in.now_us > phase_t0_us_ ? 1e-6 * static_cast<double>(in.now_us - phase_t0_us_) : 0.0;
 }
 
-void Mission::set_speed_xy(double v, uint32_t now_us)
+AH_FLASHMEM void Mission::set_speed_xy(double v, uint32_t now_us)
 {
     if (!(v > 0.0 && v < 1e3)) return;
     d_.speed_xy = v;
@@ -506,7 +507,7 @@ const Output &Mission::step(const Input &in)
     return out_;
 }
 
-const char *phase_name(Phase p)
+AH_FLASHMEM const char *phase_name(Phase p)
 {
     switch (p) {
     case Phase::Idle: return "idle";
@@ -527,7 +528,7 @@ const char *phase_name(Phase p)
     return "?";
 }
 
-const char *abort_name(Abort a)
+AH_FLASHMEM const char *abort_name(Abort a)
 {
     switch (a) {
     case Abort::None: return "none";

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "mission/mission.h"
+#include "hal/flashmem.h"
 
 namespace ah::mission {
 namespace {
@@ -110,7 +111,7 @@ bool Mission::hook_over_handle(const Input &in) const
     return true;
 }
 
-bool Mission::observe_pallet(const double pos[3], double yaw, const Input &in)
+AH_FLASHMEM bool Mission::observe_pallet(const double pos[3], double yaw, const Input &in)
 {
     const Phase p = out_.phase;
     if (p != Phase::Takeoff && p != Phase::FlyToPallet && p != Phase::Descend) return false;

@@ -2,6 +2,7 @@
 #include "sensors/sensor_hub.h"
 
 #include "hal/hal.h"
+#include "hal/flashmem.h"
 
 namespace ah::sensors {
 namespace {
@@ -47,7 +48,7 @@ void select_source(Selection &s, bool primary_healthy, bool fallback_healthy, ui
     }
 }
 
-bool SensorHub::setup(const HubConfig &cfg)
+AH_FLASHMEM bool SensorHub::setup(const HubConfig &cfg)
 {
     cfg_ = cfg;
     out_ = HubOutput{};
@@ -71,7 +72,7 @@ bool SensorHub::setup(const HubConfig &cfg)
     return true;
 }
 
-void SensorHub::detect_gy87_mag()
+AH_FLASHMEM void SensorHub::detect_gy87_mag()
 {
     if (!mpu_.online()) return;
     if (hmc_.begin()) {

@@ -17,6 +17,7 @@
 #include "hal/teensy/teensy_pwm.h"
 #include "hal/teensy/teensy_uart.h"
 #include "hal/watchdog.h"
+#include "hal/flashmem.h"
 
 namespace ah::hal {
 uint32_t micros() { return ::micros(); }
@@ -36,7 +37,7 @@ alignas(ah::comm::UartLink) unsigned char g_usb_mem[sizeof(ah::comm::UartLink)];
 ah::app::FlightApp *g_app = nullptr;
 }  // namespace
 
-void setup()
+AH_FLASHMEM void setup()
 {
     Serial.begin(115200);
     ah::hal::Uart *dxl = ah::hal::teensy_uart(kDxlSerial);
