@@ -10,7 +10,10 @@
 // FLASHMEM (the linker script places *(.flashmem*) in flash); each function gets a
 // section of its own (__COUNTER__), so --gc-sections still drops one nobody calls.
 //
-// Only for code off the 1 kHz path: a miss in the instruction cache costs a flash read.
+// Only for code off the 1 kHz path, or called on it only to return at once when nothing
+// is pending (the ground station's identity and mission replies): the flash code is
+// all the 32 KiB instruction cache holds, so those few lines stay in it, and a miss
+// costs a flash read.
 // Host builds (the SITL library, tests): nothing.
 #pragma once
 
