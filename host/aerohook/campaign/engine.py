@@ -1,6 +1,6 @@
 """Where a campaign's runs execute: in this process (one worker), on a local process
-pool (``concurrent.futures``, forkserver start so workers fork from a clean,
-pre-imported process), or on a Dask distributed cluster (``--scheduler
+pool (``concurrent.futures``, forkserver start so workers fork from a clean process
+that has done a worker's one-time start-up, see ``worker.py``), or on a Dask distributed cluster (``--scheduler
 tcp://HOST:PORT``; ``pip install aerohook[cluster]``). Every engine calls the same
 ``runner.run_one(spec, run)``, so the rows do not depend on the engine.
 
@@ -21,6 +21,7 @@ from typing import Any, Callable, Iterator
 
 from . import records
 from .runner import failed_row, run_one
+from .worker import warm_up
 from .spec import CampaignSpec, SpecError, draw
 
 __all__ = ["EngineError", "run_campaign", "default_workers", "MAX_ATTEMPTS"]
@@ -51,11 +52,13 @@ def _pool(spec: dict[str, Any], todo: list[int], workers: int) -> Iterator[dict[
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(["aerohook.campaign.runner", "aerohook.sim.closed_loop"])
+    ctx.set_forkserver_preload(["aerohook.campaign.worker_preload"])
     attempts: dict[int, int] = defaultdict(int)
     pending = list(todo)
     while pending:
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx)
+        # the initializer is a no-op in a worker forked warm; it covers a forkserver this
+        # process had already started without the preload
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx, initializer=warm_up)
         lost: list[int] = []
         try:
             futs = {pool.submit(run_one, spec, i): i for i in pending}
@@ -92,6 +95,7 @@ def _dask(address: str) -> Callable[[dict[str, Any], list[int], int], Iterator[d
         token = f"{spec['scenario']}-{spec['seed']}-{time.time_ns()}"
         futs = []
         try:
+            _register_warm_up(client)
             futs = [client.submit(run_one, spec, i, pure=False, key=f"aerohook-run-{token}-{i}") for i in todo]
             index = {f.key: i for f, i in zip(futs, todo)}
             for fut in as_completed(futs, loop=client.loop):
@@ -105,6 +109,16 @@ def _dask(address: str) -> Callable[[dict[str, Any], list[int], int], Iterator[d
             client.close()
 
     return run
+
+
+def _register_warm_up(client: Any) -> None:
+    """Warm every worker of the cluster once (and each that joins later), not in its first run."""
+    from .dask_plugin import WarmUpPlugin
+
+    try:
+        client.register_plugin(WarmUpPlugin(), name=WarmUpPlugin.name)
+    except Exception:  # noqa: BLE001 - a worker that cannot unpickle the plugin warms in its first run
+        pass
 
 
 def _prepare(spec: CampaignSpec | None, out: Path, resume: bool) -> tuple[CampaignSpec, list[str], dict]:

@@ -125,7 +125,8 @@ def summarize(spec_json: dict[str, Any], rows: dict[int, dict[str, Any]], wall_s
     lo, hi = wilson(ok, n)
     placed = [r["place_error_m"] for r in rows.values() if not math.isnan(r["place_error_m"])]
     failed = [rows[k] for k in sorted(rows) if not rows[k]["success"]]
-    run_wall = sum(r[WALL_COLUMN] for r in rows.values())
+    # a run the engine gave up on (worker lost) has no wall time: NaN, which JSON cannot hold
+    run_wall = sum(r[WALL_COLUMN] for r in rows.values() if not math.isnan(r[WALL_COLUMN]))
     crashes = sum(r["reason"].startswith("crash") for r in failed)
     return {
         "scenario": spec_json["scenario"], "sitl": spec_json["sitl"], "seed": spec_json["seed"],

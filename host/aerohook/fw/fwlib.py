@@ -53,13 +53,26 @@ def library_path() -> Path:
         f"the aerohook checkout, or set {_ENV} to its path")
 
 
+_LOADED: dict[tuple[str, str], tuple[object, object]] = {}
+
+
 def load(cdef: str, path: str | Path | None = None):
-    """(ffi, lib) for the given declarations over the firmware host library."""
+    """(ffi, lib) for the given declarations over the firmware host library.
+
+    Parsed once per (declarations, library) in a process: the pycparser pass costs
+    tens of ms per header, and the device models of every Sitl asked for it again on
+    each construction (a campaign worker paid it on every run). Sharing is safe: an
+    ffi holds only types, and dlopen of one path is one handle whatever the caller."""
+    key = (cdef, str(path or library_path()))
+    hit = _LOADED.get(key)
+    if hit is not None:
+        return hit
     import cffi  # imported on first use: `import aerohook.fw...` stays cheap
 
     ffi = cffi.FFI()
     ffi.cdef(cdef)
-    lib = ffi.dlopen(str(path or library_path()))
+    lib = ffi.dlopen(key[1])
+    _LOADED[key] = (ffi, lib)
     return ffi, lib
 
 

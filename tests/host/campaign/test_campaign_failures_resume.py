@@ -69,3 +69,20 @@ def test_resume_finishes_a_cut_campaign_without_redoing_its_runs(tmp_path):
     _, ref = read_runs(tmp_path / "whole" / "runs.csv")
     strip = lambda t: {k: {c: v for c, v in text(r).items() if not c.endswith("_wall_s")} for k, r in t.items()}
     assert strip(final) == strip(ref) and whole["successes"] == s["successes"]
+
+
+def test_a_run_lost_with_its_worker_still_gives_a_summary(tmp_path):
+    # the row of a run whose worker died on every attempt has no wall time (NaN); the
+    # summary must still be written, with the other runs' wall time only
+    from aerohook.campaign.records import summarize, write_json
+    from aerohook.campaign.runner import failed_row
+
+    spec = CampaignSpec(scenario="hover", runs=2, seed=5)
+    lost = failed_row(spec, 0, "worker lost (3 attempts)")
+    done = failed_row(spec, 1, "placeholder")
+    done.update(success=True, reason="", run_wall_s=2.5)
+    s = summarize({"scenario": "hover", "sitl": False, "seed": 5, "vary": {}}, {0: lost, 1: done}, 3.0,
+                  "local pool of 2", 2, 2)
+    write_json(tmp_path / "summary.json", s)
+    assert s["run_wall_s_total"] == 2.5 and s["successes"] == 1
+    assert s["failure_reasons"] == {"worker lost": 1}
