@@ -2,7 +2,8 @@
 # lives in pyproject.toml.
 # - cffi_modules: aerohook.core._core, the shared_c core, built during `pip install .`.
 # - aerohook._fastcall: the buffer-protocol entry of aerohook.dynamics' per-call
-#   functions (it calls the C core through function pointers from aerohook.core._core).
+#   functions and batches (it calls the C core through function pointers from
+#   aerohook.core._core; batches run on its pthread workers).
 # - aerohook.vision._vis: the vision pipeline's per-frame numerics after ArUco's detection
 #   (edge fit, IPPE, pose choice, fused refinement, covariance, body pose), portable C99 in
 #   host/aerohook/vision/csrc (x86 and the Raspberry Pi's aarch64 alike).
@@ -45,8 +46,12 @@ class build_ext_and_fwlib(build_ext):
 
 
 setup(cffi_modules=["host/aerohook/core/_build_core.py:ffibuilder"],
-      ext_modules=[Extension("aerohook._fastcall", ["host/aerohook/_fastcall.c"], include_dirs=[numpy.get_include()],
-                             extra_compile_args=["-O2", "-Wall", "-Wextra"]),
+      ext_modules=[Extension("aerohook._fastcall",
+                             [f"host/aerohook/{f}.c" for f in ("_fastcall", "_fastcall_arrays", "_fastcall_est",
+                                                               "_fastcall_pool")],
+                             include_dirs=[numpy.get_include()],
+                             depends=["host/aerohook/_fastcall.h", "host/aerohook/_fastcall_pool.h"],
+                             extra_compile_args=["-O2", "-Wall", "-Wextra", "-pthread"], extra_link_args=["-pthread"]),
                    Extension("aerohook.vision._vis",
                              [f"{VIS_SRC}/{f}.c" for f in ("vis_module", "ah_vis_camera", "ah_vis_edges", "ah_vis_ippe",
                                                                   "ah_vis_pose")],

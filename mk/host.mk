@@ -15,7 +15,7 @@ setup: $(VENV)/.stamp ext
 # rebuild aerohook.core._core, aerohook._fastcall and aerohook.vision._vis in place when
 # their C changes (the editable install points at host/aerohook, so this is all it needs)
 ext: $(VENV)/.stamp host/aerohook/.core_stamp
-host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/core/_build_core.py host/aerohook/_fastcall.c \
+host/aerohook/.core_stamp: $(SHARED_SRC) $(SHARED_HDR) host/aerohook/core/_build_core.py $(wildcard host/aerohook/_fastcall*.[ch]) \
                            $(wildcard host/aerohook/vision/csrc/*.[ch])
 	$(PY) setup.py -q build_ext --inplace >/dev/null
 	@touch $@

@@ -19,24 +19,24 @@
  *  - Batch kinds take (N, k) arrays and run the N rows in one C call: the boundary is
  *    crossed once per batch, the arrays are validated once, the output allocated once,
  *    and the GIL is released around the loop (the model is held alive meanwhile).
+ *    `threads=` (default: every core this process may use) splits the rows into
+ *    contiguous chunks on the worker threads of _fastcall_pool.c; a batch under the
+ *    function's min_rows per thread stays on the calling thread.
  *
  * The registry holds a weak reference to each Params (its callback drops the entry
  * when the Params dies, so a key pointer in it always belongs to a live object) and a
  * strong reference to the cffi objects that own the model's memory.
  */
-#define PY_SSIZE_T_CLEAN
-#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
-#include <Python.h>
-#include <numpy/arrayobject.h>
+#define FC_MODULE_FILE
+#include "_fastcall.h"
+
 #include <structmember.h>
 #include <string.h>
 
+#include "_fastcall_pool.h"
+
 typedef int (*dyn3_fn)(const void *model, const double *a, const double *b, const double *c, double *out);
 typedef int (*xi_fn)(const void *model, const double *xi, double *out);
-typedef int (*bdyn3_fn)(const void *model, long n, const double *a, const double *b, const double *c, double *out,
-                        long *bad_row);
-typedef int (*bxi_fn)(const void *model, long n, const double *xi, double *out, long *bad_row);
-typedef int (*est2_fn)(void *e, const void *p, const double *a, const double *b, double t);
 
 /* ------------------------------------------------------------------ registry */
 #define REG_SIZE 16
@@ -150,47 +150,6 @@ static PyObject *reg_dead(PyObject *self, PyObject *wr)
     Py_RETURN_NONE;
 }
 
-/* ------------------------------------------------------------------ array checks */
-/* The data of an aligned, C-contiguous, native-byte-order, 1-D float64 ndarray of exactly n values, else NULL
- * (no exception set: the caller hands the call to the fallback). */
-static const double *in_vec(PyObject *obj, npy_intp n)
-{
-    PyArrayObject *a = (PyArrayObject *)obj;
-    if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != n ||
-        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISNOTSWAPPED(a)) {
-        return NULL;
-    }
-    return (const double *)PyArray_DATA(a);
-}
-
-/* (rows, n) float64, C-contiguous and aligned: its row count, else -1 */
-static npy_intp in_rows(PyObject *obj, npy_intp n)
-{
-    PyArrayObject *a = (PyArrayObject *)obj;
-    if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 2 || PyArray_DIM(a, 1) != n ||
-        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISNOTSWAPPED(a)) {
-        return -1;
-    }
-    return PyArray_DIM(a, 0);
-}
-
-/* a writeable out= array of exactly the given shape, else NULL */
-static double *out_arr(PyObject *obj, int nd, const npy_intp *dims)
-{
-    PyArrayObject *a = (PyArrayObject *)obj;
-    int i;
-    if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != nd ||
-        !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a) || !PyArray_ISNOTSWAPPED(a) || !PyArray_ISWRITEABLE(a)) {
-        return NULL;
-    }
-    for (i = 0; i < nd; ++i) {
-        if (PyArray_DIM(a, i) != dims[i]) {
-            return NULL;
-        }
-    }
-    return (double *)PyArray_DATA(a);
-}
-
 /* ------------------------------------------------------------------ fastfn */
 typedef struct {
     PyObject_HEAD
@@ -203,32 +162,55 @@ typedef struct {
     npy_intp in_len[3]; /* their lengths (per row for a batch) */
     int out_nd;         /* output shape of one state */
     npy_intp out_dims[3];
+    long out_len;       /* values per state */
+    long min_rows;      /* a batch thread gets at least this many rows (the measured crossover) */
 } fastfn_t;
 
-static PyObject *str_out; /* interned "out" */
+static PyObject *str_out, *str_threads; /* interned "out", "threads" */
 
 static PyObject *slow(fastfn_t *f, PyObject *const *args, size_t nargsf, PyObject *kwnames)
 {
     return PyObject_Vectorcall(f->fallback, args, nargsf, kwnames);
 }
 
-/* the out= keyword (Py_None or absent: NULL); -1 when kwnames holds anything else */
-static int kw_out(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames, PyObject **out)
+static int kw_is(PyObject *k, PyObject *name)
 {
-    PyObject *k;
+    int eq = k == name || PyUnicode_Compare(k, name) == 0;
+    PyErr_Clear();
+    return eq;
+}
+
+/* The keywords: out= (Py_None or absent: NULL) and, for a batch, threads= (None or
+ * absent: 0, the default; else a positive int that fits). -1 for anything else: the
+ * fallback then takes the call and names what is wrong. */
+static int kw_parse(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames, int batch, PyObject **out,
+                    int *threads)
+{
+    Py_ssize_t i, nk = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
     *out = NULL;
-    if (kwnames == NULL || PyTuple_GET_SIZE(kwnames) == 0) {
-        return 0;
+    *threads = 0;
+    for (i = 0; i < nk; ++i) {
+        PyObject *k = PyTuple_GET_ITEM(kwnames, i), *v = args[nargs + i];
+        if (kw_is(k, str_out)) {
+            *out = v == Py_None ? NULL : v;
+        } else if (batch && kw_is(k, str_threads)) {
+            long t;
+            if (v == Py_None) {
+                continue;
+            }
+            if (!PyLong_CheckExact(v)) {
+                return -1;
+            }
+            t = PyLong_AsLong(v);
+            if (t < 1 || t > FC_MAX_THREADS) {
+                PyErr_Clear();
+                return -1;
+            }
+            *threads = (int)t;
+        } else {
+            return -1;
+        }
     }
-    if (PyTuple_GET_SIZE(kwnames) != 1) {
-        return -1;
-    }
-    k = PyTuple_GET_ITEM(kwnames, 0);
-    if (k != str_out && PyUnicode_Compare(k, str_out) != 0) {
-        PyErr_Clear();
-        return -1;
-    }
-    *out = args[nargs] == Py_None ? NULL : args[nargs];
     return 0;
 }
 
@@ -239,12 +221,12 @@ static PyObject *call_single(fastfn_t *f, const void *model, PyObject *const *ar
     PyObject *out;
     int i, st;
     for (i = 0; i < f->nin; ++i) {
-        if ((in[i] = in_vec(args[1 + i], f->in_len[i])) == NULL) {
+        if ((in[i] = fc_in_vec(args[1 + i], f->in_len[i])) == NULL) {
             return NULL;
         }
     }
     if (out_obj != NULL) {
-        if ((o = out_arr(out_obj, f->out_nd, f->out_dims)) == NULL) {
+        if ((o = fc_out_arr(out_obj, f->out_nd, f->out_dims)) == NULL) {
             return NULL;
         }
         Py_INCREF(out_obj);
@@ -265,9 +247,19 @@ static PyObject *call_single(fastfn_t *f, const void *model, PyObject *const *ar
     return out;
 }
 
-static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, PyObject *out_obj)
+/* the chunk count of a batch of n rows for threads= t (0: every usable core) */
+static int batch_chunks(long n, int t, long min_rows)
 {
-    const double *in[3];
+    if (n < 2 * min_rows || t == 1) {
+        return 1; /* too small to gain from a second thread: no core count asked either */
+    }
+    return fc_chunks(n, t > 0 ? t : fc_usable_cores(), min_rows);
+}
+
+static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, PyObject *out_obj, int threads)
+{
+    const double *in[3] = {NULL, NULL, NULL};
+    fc_batch_t job;
     npy_intp n = -1, dims[4];
     double *o;
     PyObject *out, *keep;
@@ -275,7 +267,7 @@ static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, 
     long bad = -1;
     int i, st;
     for (i = 0; i < f->nin; ++i) {
-        npy_intp rows = in_rows(args[1 + i], f->in_len[i]);
+        npy_intp rows = fc_in_rows(args[1 + i], f->in_len[i]);
         if (rows < 0 || (i > 0 && rows != n)) {
             return NULL;
         }
@@ -287,7 +279,7 @@ static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, 
         dims[1 + i] = f->out_dims[i];
     }
     if (out_obj != NULL) {
-        if ((o = out_arr(out_obj, 1 + f->out_nd, dims)) == NULL) {
+        if ((o = fc_out_arr(out_obj, 1 + f->out_nd, dims)) == NULL) {
             return NULL;
         }
         Py_INCREF(out_obj);
@@ -300,11 +292,18 @@ static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, 
         }
         o = (double *)PyArray_DATA((PyArrayObject *)out);
     }
+    job.fn = f->fn;
+    job.model = model;
+    job.nin = f->nin;
+    job.out_len = f->out_len;
+    job.a = in[0];
+    job.b = in[1];
+    job.c = in[2];
+    job.out = o;
     keep = r->keep; /* the model outlives the call even if its Params dies in another thread */
     Py_INCREF(keep);
     Py_BEGIN_ALLOW_THREADS
-    st = f->nin == 3 ? ((bdyn3_fn)f->fn)(model, (long)n, in[0], in[1], in[2], o, &bad)
-                     : ((bxi_fn)f->fn)(model, (long)n, in[0], o, &bad);
+    st = fc_pool_run(&job, (long)n, batch_chunks((long)n, threads, f->min_rows), &bad);
     Py_END_ALLOW_THREADS
     Py_DECREF(keep);
     if (st < 0) {
@@ -320,10 +319,12 @@ static PyObject *fastfn_vectorcall(PyObject *self, PyObject *const *args, size_t
     Py_ssize_t nargs = PyVectorcall_NARGS(nargsf);
     PyObject *out_obj, *res;
     reg_entry_t *r;
-    if (nargs != 1 + f->nin || kw_out(args, nargs, kwnames, &out_obj) < 0 || (r = reg_find(args[0])) == NULL) {
+    int threads;
+    if (nargs != 1 + f->nin || kw_parse(args, nargs, kwnames, f->batch, &out_obj, &threads) < 0 ||
+        (r = reg_find(args[0])) == NULL) {
         return slow(f, args, nargsf, kwnames);
     }
-    res = f->batch ? call_batch(f, r, args, out_obj) : call_single(f, r->model, args, out_obj);
+    res = f->batch ? call_batch(f, r, args, out_obj, threads) : call_single(f, r->model, args, out_obj);
     return res != NULL ? res : slow(f, args, nargsf, kwnames);
 }
 
@@ -346,17 +347,19 @@ static int shape_of(PyObject *t, npy_intp *dims, int max, const char *what)
     return (int)n;
 }
 
-/* fastfn(fallback, fn_address, batch, in_lens, out_shape) */
+/* fastfn(fallback, fn_address, batch, in_lens, out_shape[, min_rows]) */
 static PyObject *fastfn_new(PyTypeObject *type, PyObject *args, PyObject *kw)
 {
     PyObject *fallback, *fn_addr, *in_lens, *out_shape;
-    int batch;
+    int batch, i;
+    long min_rows = 1024;
     fastfn_t *f;
     if (kw != NULL && PyDict_GET_SIZE(kw) != 0) {
         PyErr_SetString(PyExc_TypeError, "fastfn takes positional arguments only");
         return NULL;
     }
-    if (!PyArg_ParseTuple(args, "OOpOO:fastfn", &fallback, &fn_addr, &batch, &in_lens, &out_shape)) {
+    if (!PyArg_ParseTuple(args, "OOpOO|l:fastfn", &fallback, &fn_addr, &batch, &in_lens, &out_shape,
+                          &min_rows)) {
         return NULL;
     }
     if (!PyCallable_Check(fallback)) {
@@ -382,6 +385,11 @@ static PyObject *fastfn_new(PyTypeObject *type, PyObject *args, PyObject *kw)
         PyErr_SetString(PyExc_ValueError, "fastfn: 1 or 3 array arguments");
         Py_DECREF(f);
         return NULL;
+    }
+    f->min_rows = min_rows;
+    f->out_len = 1;
+    for (i = 0; i < f->out_nd; ++i) {
+        f->out_len *= (long)f->out_dims[i];
     }
     Py_INCREF(fallback);
     f->fallback = fallback;
@@ -468,100 +476,62 @@ static PyTypeObject fastfn_type = {
     .tp_new = fastfn_new,
 };
 
-/* ------------------------------------------------------------------ estimator */
-static void *as_ptr(PyObject *o)
+/* rows(fn_address, model_address, nin, out_len, min_rows, threads, n, out_address, a_address, b_address,
+ * c_address) -> (status, bad_row): a batch on the worker threads for the checked path, whose arrays are
+ * validated and kept alive by the caller (addresses as ints; b and c 0 when nin is 1; threads None or >= 1) */
+static PyObject *rows(PyObject *self, PyObject *args)
 {
-    return PyLong_AsVoidPtr(o);
-}
-
-/* the estimator calls' head: want args (else 0, TypeError: usage), fn, est, params from args 0..2 */
-static int est_head(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want, const char *usage, void **fn,
-                    void **e, void **p)
-{
-    if (nargs != want) {
-        PyErr_SetString(PyExc_TypeError, usage);
-        return 0;
-    }
-    *fn = as_ptr(args[0]);
-    *e = as_ptr(args[1]);
-    *p = as_ptr(args[2]);
-    return 1;
-}
-
-static const double *in_f64(PyObject *obj, npy_intp n)
-{
-    const double *d = in_vec(obj, n);
-    if (d == NULL) {
-        PyErr_Format(PyExc_ValueError, "need a contiguous float64 array of %zd values", (Py_ssize_t)n);
-    }
-    return d;
-}
-
-/* est2(fn, est, est_params, a, na, b, nb, t) -> status: ah_est_predict (gyro 3, accel 3, dt),
- * ah_est_update_body_pose / ah_est_update_camera (p 3, q 4, age) */
-static PyObject *est2(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    const double *a, *b;
-    void *fn, *e, *p;
-    Py_ssize_t na, nb;
-    double t;
-    int st;
+    unsigned long long fn, model, out, a, b, c;
+    long out_len, min_rows, n, bad = -1;
+    int nin, st, t = 0;
+    PyObject *threads;
+    fc_batch_t job;
     (void)self;
-    if (!est_head(args, nargs, 8, "est2(fn, est, params, a, na, b, nb, t)", &fn, &e, &p)) {
+    if (!PyArg_ParseTuple(args, "KKillOlKKKK:rows", &fn, &model, &nin, &out_len, &min_rows, &threads, &n, &out, &a,
+                          &b, &c)) {
         return NULL;
     }
-    na = PyLong_AsSsize_t(args[4]);
-    nb = PyLong_AsSsize_t(args[6]);
-    t = PyFloat_AsDouble(args[7]);
-    if (PyErr_Occurred() || (a = in_f64(args[3], na)) == NULL || (b = in_f64(args[5], nb)) == NULL) {
+    if (threads != Py_None) {
+        long v = PyLong_AsLong(threads);
+        if (v == -1 && PyErr_Occurred()) {
+            return NULL;
+        }
+        t = v < 1 ? 1 : v > FC_MAX_THREADS ? FC_MAX_THREADS : (int)v;
+    }
+    if (fn == 0 || model == 0 || (nin != 1 && nin != 3) || n < 0 || out_len < 1 ||
+        (n > 0 && (out == 0 || a == 0 || (nin == 3 && (b == 0 || c == 0))))) {
+        PyErr_SetString(PyExc_ValueError, "rows: bad arguments");
         return NULL;
     }
-    st = ((est2_fn)fn)(e, p, a, b, t);
-    return PyLong_FromLong(st);
+    job.fn = (void *)(uintptr_t)fn;
+    job.model = (const void *)(uintptr_t)model;
+    job.nin = nin;
+    job.out_len = out_len;
+    job.a = (const double *)(uintptr_t)a;
+    job.b = (const double *)(uintptr_t)b;
+    job.c = (const double *)(uintptr_t)c;
+    job.out = (double *)(uintptr_t)out;
+    Py_BEGIN_ALLOW_THREADS
+    st = fc_pool_run(&job, n, batch_chunks(n, t, min_rows), &bad);
+    Py_END_ALLOW_THREADS
+    return Py_BuildValue("il", st, bad);
 }
 
-/* est_rows(fn, est, est_params, a (N, 3), b (N, 3), dt) -> bool (N,): N sequential
- * ah_est_predict steps in one call (a refused row leaves the estimate as it was and
- * the next rows still run, as N single calls would) */
-static PyObject *est_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *usable_cores(PyObject *self, PyObject *unused)
 {
-    void *fn, *e, *p;
-    npy_intp n, nb, k;
-    const double *a, *b;
-    PyObject *out;
-    npy_bool *ok;
-    double dt;
     (void)self;
-    if (!est_head(args, nargs, 6, "est_rows(fn, est, params, a, b, dt)", &fn, &e, &p)) {
-        return NULL;
-    }
-    dt = PyFloat_AsDouble(args[5]);
-    if (PyErr_Occurred()) {
-        return NULL;
-    }
-    n = in_rows(args[3], 3);
-    nb = in_rows(args[4], 3);
-    if (n < 0 || nb != n) {
-        PyErr_SetString(PyExc_ValueError, "need two contiguous float64 (N, 3) arrays with the same N");
-        return NULL;
-    }
-    a = (const double *)PyArray_DATA((PyArrayObject *)args[3]);
-    b = (const double *)PyArray_DATA((PyArrayObject *)args[4]);
-    out = PyArray_SimpleNew(1, &n, NPY_BOOL);
-    if (out == NULL) {
-        return NULL;
-    }
-    ok = (npy_bool *)PyArray_DATA((PyArrayObject *)out);
-    for (k = 0; k < n; ++k) { /* the GIL stays held: the estimator object is shared with Python */
-        ok[k] = ((est2_fn)fn)(e, p, a + 3 * k, b + 3 * k, dt) == 0;
-    }
-    return out;
+    (void)unused;
+    return PyLong_FromLong(fc_usable_cores());
 }
 
 /* ------------------------------------------------------------------ module */
 static PyMethodDef methods[] = {
-    {"est2", (PyCFunction)(void (*)(void))est2, METH_FASTCALL, "est2(fn, est, params, a, na, b, nb, t) -> status"},
-    {"est_rows", (PyCFunction)(void (*)(void))est_rows, METH_FASTCALL,
+    {"rows", rows, METH_VARARGS,
+     "rows(fn_address, model_address, nin, out_len, min_rows, threads, n, out_address, a_address, b_address, "
+     "c_address) -> (status, bad_row)"},
+    {"usable_cores", usable_cores, METH_NOARGS, "usable_cores() -> the cores this process may run on"},
+    {"est2", (PyCFunction)(void (*)(void))fc_est2, METH_FASTCALL, "est2(fn, est, params, a, na, b, nb, t) -> status"},
+    {"est_rows", (PyCFunction)(void (*)(void))fc_est_rows, METH_FASTCALL,
      "est_rows(fn, est, params, a (N, 3), b (N, 3), dt) -> accepted (N,) bool"},
     {"register", (PyCFunction)(void (*)(void))reg_register, METH_FASTCALL,
      "register(params, model_address, keep): the fast functions find params' model at model_address"},
@@ -589,9 +559,12 @@ PyMODINIT_FUNC PyInit__fastcall(void)
         return NULL;
     }
     str_out = PyUnicode_InternFromString("out");
+    str_threads = PyUnicode_InternFromString("threads");
     dead_cb = PyCFunction_NewEx(&dead_def, NULL, NULL);
     Py_INCREF(&fastfn_type);
-    if (str_out == NULL || dead_cb == NULL || PyModule_AddObject(m, "fastfn", (PyObject *)&fastfn_type) < 0) {
+    if (str_out == NULL || str_threads == NULL || dead_cb == NULL || fc_pool_init() != 0 ||
+        PyModule_AddIntConstant(m, "MAX_THREADS", FC_MAX_THREADS) < 0 ||
+        PyModule_AddObject(m, "fastfn", (PyObject *)&fastfn_type) < 0) {
         Py_DECREF(m);
         return NULL;
     }

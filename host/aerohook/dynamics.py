@@ -73,7 +73,8 @@ def _fast(checked: Callable[..., Any], name: str, c_name: str, batch: bool, in_l
     if _fastcall is None:  # pragma: no cover
         fn: Any = checked
     else:
-        fn = _fastcall.fastfn(checked, _addr(c_name), batch, in_lens, out_shape)
+        extra = (_MIN_ROWS[name],) if batch else ()
+        fn = _fastcall.fastfn(checked, _addr(c_name), batch, in_lens, out_shape, *extra)
         functools.update_wrapper(fn, checked)
     fn.__name__ = fn.__qualname__ = name
     return fn
@@ -236,54 +237,97 @@ def _rows(x, n: int, name: str) -> np.ndarray:
     return a
 
 
-def _batch_check(st: int, bad, what: str) -> None:
+# Threads: a batch of N rows is cut into contiguous chunks, one per thread, each a call
+# of the single-threaded C batch on its rows (aerohook._fastcall's pthread workers, the
+# GIL released), so the result is the same bit for bit whatever ``threads`` is. Below
+# _MIN_ROWS rows per thread a second thread costs more (its wake-up) than it saves: the
+# crossover measured on the 2-core development machine (``aerohook bench bindings``
+# prints the threaded figures), per function because their costs per row differ.
+_MIN_ROWS = {"aba_batch": 512, "rnea_batch": 1024, "mass_matrix_batch": 768, "frames_batch": 1536}
+
+
+def _threads(threads: Any) -> int | None:
+    """threads= checked: None (every usable core) or a positive int."""
+    if threads is None:
+        return None
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
+        raise TypeError(f"threads must be a positive int or None, got {type(threads).__name__} {threads!r}")
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1 (or None for every usable core), got {int(threads)}")
+    return int(threads)
+
+
+def _batch_run(name: str, fn: Any, model: Any, n: int, res: np.ndarray, ins: tuple[np.ndarray, ...],
+               threads: int | None) -> None:
+    """Rows of C batch ``fn`` on the worker threads (or in one cffi call without the extension)."""
+    what = name
+    if _fastcall is None:  # pragma: no cover - one thread through cffi
+        bad = ffi.new("long *")
+        st = fn(model, n, *(_p(a) for a in ins), _p(res.reshape(-1)), bad)
+        bad_row = int(bad[0])
+    else:
+        def addr(a: np.ndarray) -> int:
+            return int(a.ctypes.data)
+
+        b, c = (addr(ins[1]), addr(ins[2])) if len(ins) == 3 else (0, 0)
+        st, bad_row = _fastcall.rows(_addr(f"ah_{name}"), int(ffi.cast("uintptr_t", model)),
+                                     len(ins), res.size // max(n, 1), _MIN_ROWS[name],
+                                     None if threads is None else min(threads, _fastcall.MAX_THREADS), n, addr(res),
+                                     addr(ins[0]), b, c)
     if st < 0:
-        _check(st, f"{what}: row {int(bad[0])}")
+        _check(st, f"{what}: row {bad_row}")
 
 
 def _batch3(params: Params | dict, fn: Any, what: str, xi, nu, third, third_name: str,
-            out: np.ndarray | None) -> np.ndarray:
+            out: np.ndarray | None, threads: Any) -> np.ndarray:
     """One of the (xi, nu, X) -> (N, 8) batch loops of ah_dyn_batch.h, checked."""
+    t = _threads(threads)
     x, v, w = _rows(xi, 9, "xi"), _rows(nu, 8, "nu"), _rows(third, 8, third_name)
     if not x.shape[0] == v.shape[0] == w.shape[0]:
         raise ValueError(f"xi, nu, {third_name} need the same N, got {x.shape[0]}, {v.shape[0]}, {w.shape[0]}")
     model = _model(params)
     res = _out(out, (x.shape[0], 8))
-    bad = ffi.new("long *")
-    _batch_check(fn(model, x.shape[0], _p(x), _p(v), _p(w), _p(res), bad), bad, what)
+    _batch_run(what, fn, model, x.shape[0], res, (x, v, w), t)
     return res
 
 
 def _batch_xi(params: Params | dict, fn: Any, what: str, xi, shape: tuple[int, ...],
-              out: np.ndarray | None) -> np.ndarray:
+              out: np.ndarray | None, threads: Any) -> np.ndarray:
+    t = _threads(threads)
     x = _rows(xi, 9, "xi")
     model = _model(params)
     res = _out(out, (x.shape[0], *shape))
-    bad = ffi.new("long *")
-    _batch_check(fn(model, x.shape[0], _p(x), _p(res.reshape(-1)), bad), bad, what)
+    _batch_run(what, fn, model, x.shape[0], res, (x,), t)
     return res
 
 
-def _aba_batch(params: Params | dict, xi, nu, u_B, *, out: np.ndarray | None = None) -> np.ndarray:
-    """``aba`` over N states in one C loop: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8).
+def _aba_batch(params: Params | dict, xi, nu, u_B, *, out: np.ndarray | None = None,
+               threads: int | None = None) -> np.ndarray:
+    """``aba`` over N states in one C call: xi (N, 9), nu (N, 8), u_B (N, 8) -> nu_dot (N, 8).
     Inputs are float64 C-contiguous arrays (TypeError / ValueError otherwise); a row the
-    C core refuses (NaN, zero quaternion) raises DynamicsInputError naming the row."""
-    return _batch3(params, lib.ah_aba_batch, "aba_batch", xi, nu, u_B, "u_B", out)
+    C core refuses (NaN, zero quaternion) raises DynamicsInputError naming the row.
+    ``threads``: how many threads share the rows (default None: every core this process
+    may use, os.sched_getaffinity); the result is the same bit for bit for any value, and
+    a small batch stays on the calling thread."""
+    return _batch3(params, lib.ah_aba_batch, "aba_batch", xi, nu, u_B, "u_B", out, threads)
 
 
-def _rnea_batch(params: Params | dict, xi, nu, nu_dot, *, out: np.ndarray | None = None) -> np.ndarray:
-    """``rnea`` over N states: xi (N, 9), nu (N, 8), nu_dot (N, 8) -> u_B (N, 8)."""
-    return _batch3(params, lib.ah_rnea_batch, "rnea_batch", xi, nu, nu_dot, "nu_dot", out)
+def _rnea_batch(params: Params | dict, xi, nu, nu_dot, *, out: np.ndarray | None = None,
+                threads: int | None = None) -> np.ndarray:
+    """``rnea`` over N states: xi (N, 9), nu (N, 8), nu_dot (N, 8) -> u_B (N, 8); ``threads`` as ``aba_batch``."""
+    return _batch3(params, lib.ah_rnea_batch, "rnea_batch", xi, nu, nu_dot, "nu_dot", out, threads)
 
 
-def _mass_matrix_batch(params: Params | dict, xi, *, out: np.ndarray | None = None) -> np.ndarray:
-    """``mass_matrix`` over N configurations: xi (N, 9) -> M (N, 8, 8)."""
-    return _batch_xi(params, lib.ah_mass_matrix_batch, "mass_matrix_batch", xi, (8, 8), out)
+def _mass_matrix_batch(params: Params | dict, xi, *, out: np.ndarray | None = None,
+                       threads: int | None = None) -> np.ndarray:
+    """``mass_matrix`` over N configurations: xi (N, 9) -> M (N, 8, 8); ``threads`` as ``aba_batch``."""
+    return _batch_xi(params, lib.ah_mass_matrix_batch, "mass_matrix_batch", xi, (8, 8), out, threads)
 
 
-def _frames_batch(params: Params | dict, xi, *, out: np.ndarray | None = None) -> np.ndarray:
-    """``frames`` over N configurations: xi (N, 9) -> T_W (N, 4, 4, 4)."""
-    return _batch_xi(params, lib.ah_frames_batch, "frames_batch", xi, (4, 4, 4), out)
+def _frames_batch(params: Params | dict, xi, *, out: np.ndarray | None = None,
+                  threads: int | None = None) -> np.ndarray:
+    """``frames`` over N configurations: xi (N, 9) -> T_W (N, 4, 4, 4); ``threads`` as ``aba_batch``."""
+    return _batch_xi(params, lib.ah_frames_batch, "frames_batch", xi, (4, 4, 4), out, threads)
 
 
 aba_batch = _fast(_aba_batch, "aba_batch", "ah_aba_batch", True, (9, 8, 8), (8,))

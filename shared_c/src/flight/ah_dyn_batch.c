@@ -26,6 +26,10 @@
 #include "aerohook/ah_dyn_batch.h"
 
 #include <float.h>
+#include <stdint.h>
+#if defined(AH_DYN_CLONES_ON)
+#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64, so both clones have them */
+#endif
 
 #include "ah_dyn_kernels.h"
 #include "ah_spatial.h"
@@ -206,16 +210,34 @@ AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const doub
 AH_XI_BLOCK_FN(crba_block, 1)
 AH_XI_BLOCK_FN(frames_block, 0)
 
+#if defined(AH_DYN_CLONES_ON)
+/* tile4 with streaming (non-temporal) stores into dst, 16-byte aligned: the output goes
+ * to memory without first being read into the cache, and without evicting the inputs */
+AH_LANE_FN void tile4_stream(const double *src, long ss, double *dst, long ds)
+{
+    double t[16];
+    int i;
+    tile4(src, ss, t, 4);
+    AH_UNROLL
+    for (i = 0; i < 4; ++i) {
+        _mm_stream_pd(dst + i * ds, _mm_loadu_pd(t + 4 * i));
+        _mm_stream_pd(dst + i * ds + 2, _mm_loadu_pd(t + 4 * i + 2));
+    }
+}
+#endif
+
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],
- * in 4 x 4 tiles (w is a multiple of 4) */
-AH_DYN_CLONES static void from_lanes(const double *restrict s, int w, int n, double *restrict rows)
+ * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 16-byte aligned) */
+AH_DYN_CLONES static void from_lanes(const double *restrict s, int w, int n, double *restrict rows, int stream)
 {
     int j0, l0, l, j;
     for (l0 = 0; l0 + 4 <= n; l0 += 4)
         for (j0 = 0; j0 < w; j0 += 4) {
 #if defined(AH_DYN_CLONES_ON)
-            tile4(s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + w * l0 + j0, w);
+            if (stream) tile4_stream(s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + w * l0 + j0, w);
+            else tile4(s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + w * l0 + j0, w);
 #else
+            (void)stream;
             for (l = 0; l < 4; ++l)
                 for (j = 0; j < 4; ++j) rows[w * (l0 + l) + j0 + j] = s[(j0 + j) * AH_DYN_BLOCK + l0 + l];
 #endif
@@ -242,16 +264,21 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
     return ah_frames_md(m, a, out);
 }
 
+/* An output larger than this goes out with streaming stores: it would not stay in the
+ * core's cache anyway, and a normal store first reads each line it writes */
+#define AH_DYN_STREAM_BYTES (256L * 1024L)
+
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
  * absent): blocks through blk, unsound rows through the single call row */
 static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_model_t *m, long n, const double *a,
                const double *b, const double *c, double *out, long *bad_row)
 {
     double tmp[AH_DYN_BLOCK * 64], flag[AH_DYN_BLOCK];
-    int first = AH_OK;
+    int first = AH_OK, stream;
     long k0;
     if (bad_row != 0) *bad_row = -1;
     if (m == 0 || n < 0 || (n > 0 && (a == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
+    stream = n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0;
     for (k0 = 0; k0 < n; k0 += AH_DYN_BLOCK) {
         int nb = n - k0 < AH_DYN_BLOCK ? (int)(n - k0) : AH_DYN_BLOCK, l;
         const double *bk = nin == 3 ? b + AH_NV * k0 : 0, *ck = nin == 3 ? c + AH_NV * k0 : 0;
@@ -259,7 +286,7 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
         for (l = 0; l < nb && flag[l] == 0.0; ++l) {
         }
         if (l == nb) { /* the common case: every row sound */
-            from_lanes(tmp, (int)out_len, nb, out + out_len * k0);
+            from_lanes(tmp, (int)out_len, nb, out + out_len * k0, stream);
             continue;
         }
         for (l = 0; l < nb; ++l) {
@@ -278,6 +305,9 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
             }
         }
     }
+#if defined(AH_DYN_CLONES_ON)
+    if (stream) _mm_sfence(); /* streamed stores are weakly ordered: done before the caller reads */
+#endif
     return first;
 }
 
