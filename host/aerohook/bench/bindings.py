@@ -37,9 +37,13 @@ overhead is measured on a sample that the C core refuses at once (dt <= 0) and
 compared with Pinocchio's empty-model aba, the same crossing with three arrays.
 
 Batch: N single calls over the rows of (N, k) arrays against one batch call, N = 1000
-and 10000, on one core (the batch runs the single call's kernel vectorised across
-states). Per state, single = C single + call overhead and batch = C batch, so the
-ratio is (C single + overhead) / C batch: the figures show both C times.
+and 10000 (the batch runs the single call's kernel vectorised across states), twice:
+on one core (``threads=1``, this thread's CPU time like the rest) and with the default
+threads (every usable core, os.sched_getaffinity; wall time on both sides of that
+ratio, since the workers' time is not this thread's). Per state, single = C single +
+call overhead and batch = C batch, so the one-core ratio is (C single + overhead) /
+C batch: the figures show both C times. On a loaded machine the threaded ratio falls
+towards the one-core one (the other cores are busy); the load average is printed.
 """
 from __future__ import annotations
 
@@ -155,6 +159,7 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
 
     tick = _CLOCKS[clock]
     load0 = os.getloadavg()
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     prm = _params.default()
     xi, nu, ub = XI.copy(), NU.copy(), U_B.copy()
     xi[3:7] /= np.linalg.norm(xi[3:7])
@@ -207,8 +212,10 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
     n_c = 1000
     X, V, U = _states(xi, nu, ub, n_c)
     A = D.aba_batch(prm, X, V, U)
-    c_batch = {"aba": lambda: D.aba_batch(prm, X, V, U), "rnea": lambda: D.rnea_batch(prm, X, V, A),
-               "crba": lambda: D.mass_matrix_batch(prm, X), "fk": lambda: D.frames_batch(prm, X)}
+    c_batch = {"aba": lambda: D.aba_batch(prm, X, V, U, threads=1),
+               "rnea": lambda: D.rnea_batch(prm, X, V, A, threads=1),
+               "crba": lambda: D.mass_matrix_batch(prm, X, threads=1),
+               "fk": lambda: D.frames_batch(prm, X, threads=1)}
     c_single = _c_rows(D, prm, X, V, U, A)
 
     rows = []
@@ -274,27 +281,41 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
         est_s, est_b = Estimator(prm), Estimator(prm)
         pairs: dict[str, tuple[Callable[[], Any], Callable[[], Any]]] = {
             "aba": (lambda: [D.aba(prm, x, v, u) for x, v, u in zip(rx, rv, ru)],
-                    lambda: D.aba_batch(prm, X, V, U)),
+                    lambda: D.aba_batch(prm, X, V, U, threads=1)),
             "rnea": (lambda: [D.rnea(prm, x, v, a) for x, v, a in zip(rx, rv, ra)],
-                     lambda: D.rnea_batch(prm, X, V, A)),
-            "crba": (lambda: [D.mass_matrix(prm, x) for x in rx], lambda: D.mass_matrix_batch(prm, X)),
-            "fk": (lambda: [D.frames(prm, x) for x in rx], lambda: D.frames_batch(prm, X)),
+                     lambda: D.rnea_batch(prm, X, V, A, threads=1)),
+            "crba": (lambda: [D.mass_matrix(prm, x) for x in rx], lambda: D.mass_matrix_batch(prm, X, threads=1)),
+            "fk": (lambda: [D.frames(prm, x) for x in rx], lambda: D.frames_batch(prm, X, threads=1)),
             "est predict": (lambda: [est_s.predict(g, a, 0.002) for g, a in zip(rg, rac)],
                             lambda: est_b.predict_rows(G, Acc, 0.002)),
         }
+        threaded: dict[str, Callable[[], Any]] = {
+            "aba": lambda: D.aba_batch(prm, X, V, U, threads=cores),
+            "rnea": lambda: D.rnea_batch(prm, X, V, A, threads=cores),
+            "crba": lambda: D.mass_matrix_batch(prm, X, threads=cores),
+            "fk": lambda: D.frames_batch(prm, X, threads=cores)}
         c_single = _c_rows(D, prm, X, V, U, A)
         for name, (single, batch) in pairs.items():
             k_reps = max(3, reps // (8 if name == "est predict" else 4))
             s_ns, b_ns, ratio = _paired(single, batch, 1, k_reps, tick)
             assert b_ns is not None
             entry = {"function": name, "n": n, "single_ns_per_state": s_ns / n, "batch_ns_per_state": b_ns / n,
-                     "throughput_ratio": ratio, "overhead_ns_per_call": None, "c_single_ns_per_state": None}
+                     "throughput_ratio": ratio, "overhead_ns_per_call": None, "c_single_ns_per_state": None,
+                     "threads": None, "threaded_batch_ns_per_state": None, "threaded_ratio": None}
             if name in c_single:
                 c_ns, _, _ = _paired(c_single[name], None, 1, k_reps, tick)
                 entry.update(c_single_ns_per_state=c_ns / n, overhead_ns_per_call=(s_ns - c_ns) / n)
+            if name in threaded:   # wall clock: single calls, the 1-thread and the threaded batch, same repeats
+                ws, w1, wt = _interleaved([(single, 1, n), (batch, 1, n), (threaded[name], 1, n)], k_reps,
+                                          _CLOCKS["wall"])
+                entry.update(threads=cores, wall_single_ns_per_state=_med(ws), wall_batch_ns_per_state=_med(w1),
+                             threaded_batch_ns_per_state=_med(wt),
+                             wall_ratio=_med([x / y for x, y in zip(ws, w1)]),
+                             threaded_ratio=_med([x / y for x, y in zip(ws, wt)]),
+                             thread_speedup=_med([x / y for x, y in zip(w1, wt)]))
             batches.append(entry)
     return {"rows": rows, "batch": batches, "pinocchio": version, "reps": reps, "calls": calls, "clock": clock,
-            "same_model_max_abs": same_model, "load_avg": [load0, os.getloadavg()]}
+            "cores": cores, "same_model_max_abs": same_model, "load_avg": [load0, os.getloadavg()]}
 
 
 def _f(x: float | None, fmt: str = ".0f") -> str:
@@ -319,19 +340,27 @@ def format_result(r: dict[str, Any]) -> str:
                  "single call's C time (a C loop of single calls); C batch = the batch's C time per state; overhead "
                  "= call - C single (est predict: a refused sample); pin ovh = the same pinocchio call on an empty "
                  "model (est: empty-model aba)")
-    lines += ["", f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'batch ns':>9s} {'ratio':>6s} {'C single':>9s} "
-                  f"{'call ovh':>9s} {'C x':>5s}", "-" * 72]
+    k = r["cores"]
+    head = f"{k} core{'s' if k != 1 else ''}"
+    lines += ["", f"{'':12s} {'':6s} {'cpu clock, one core':^53s}  {'wall clock, same repeats':^30s}",
+              f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'1-core ns':>9s} {'1 core':>6s} {'C single':>9s} "
+              f"{'call ovh':>9s} {'C x':>5s}  {'1 core':>6s} {head + ' ns':>10s} {head:>8s} {'speedup':>7s}", "-" * 101]
     for b in r["batch"]:
         cx = (b["c_single_ns_per_state"] / b["batch_ns_per_state"]
               if b["c_single_ns_per_state"] is not None and b["batch_ns_per_state"] > 0 else None)
         label = "est rows" if b["function"] == "est predict" else b["function"] + "_batch"
         lines.append(f"{label:12s} {b['n']:6d} {b['single_ns_per_state']:10.0f} "
                      f"{b['batch_ns_per_state']:9.0f} {b['throughput_ratio']:6.1f} "
-                     f"{_f(b['c_single_ns_per_state']):>9s} {_f(b['overhead_ns_per_call']):>9s} {_f(cx, '.1f'):>5s}")
-    lines.append("ratio = N single calls / one batch call on one core, goal >= 10 (median of per-repeat ratios); per "
-                 "state: single = C single + call ovh, batch = the vectorised kernel, so ratio = (C single + call ovh) "
-                 "/ batch; C x = C single / batch, what the kernel's vectorisation alone gives; est rows = "
-                 "Estimator.predict_rows against N predict calls")
+                     f"{_f(b['c_single_ns_per_state']):>9s} {_f(b['overhead_ns_per_call']):>9s} {_f(cx, '.1f'):>5s}  "
+                     f"{_f(b.get('wall_ratio'), '.1f'):>6s} {_f(b.get('threaded_batch_ns_per_state')):>10s} "
+                     f"{_f(b.get('threaded_ratio'), '.1f'):>8s} {_f(b.get('thread_speedup'), '.2f'):>7s}")
+    lines.append(f"1 core = N single calls / one batch call with threads=1, goal >= 10 (median of per-repeat ratios, "
+                 f"{r['clock']} clock); per state: single = C single + call ovh, 1-core = the vectorised kernel, so the "
+                 f"ratio = (C single + call ovh) / batch; C x = C single / batch, what the kernel's vectorisation alone "
+                 f"gives; wall clock: the same single calls against the batch with threads=1 (1 core) and with the "
+                 f"default threads={k} (every usable core: {head}), speedup = 1-thread batch / threaded batch, all in "
+                 f"the same repeats (a loaded machine leaves the extra threads little core to run on); est rows = Estimator.predict_rows against N predict calls "
+                 f"(one thread: its steps are sequential)")
     return "\n".join(lines)
 
 
