@@ -71,15 +71,15 @@ AH_LANE_FN double lane_pose(const ah_dyn_model_t *m, const double xi[9], double 
 }
 
 #if defined(AH_DYN_CLONES_ON)
-/* 4 x 4 tiles of doubles transposed in registers (GCC vector extensions: unpack, then
- * swap 128-bit halves, as 8 shuffles; the default clone lowers them to SSE2 pairs) */
 typedef double ah_v4d __attribute__((vector_size(32)));
 typedef long long ah_v4i __attribute__((vector_size(32)));
 
-AH_LANE_FN void tile4(const double *src, long ss, double *dst, long ds)
+/* 4 x 4 tiles of doubles transposed in registers (GCC vector extensions: unpack, then
+ * swap 128-bit halves, as 8 shuffles; the default clone lowers them to SSE2 pairs) */
+AH_LANE_FN void tile4_regs(const double *src, long ss, ah_v4d o[4])
 {
     const ah_v4i lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7}, h0 = {0, 1, 4, 5}, h1 = {2, 3, 6, 7};
-    ah_v4d a, b, c, d, t0, t1, t2, t3, o;
+    ah_v4d a, b, c, d, t0, t1, t2, t3;
     memcpy(&a, src, sizeof a);
     memcpy(&b, src + ss, sizeof b);
     memcpy(&c, src + 2 * ss, sizeof c);
@@ -88,14 +88,36 @@ AH_LANE_FN void tile4(const double *src, long ss, double *dst, long ds)
     t1 = __builtin_shuffle(a, b, hi);
     t2 = __builtin_shuffle(c, d, lo);
     t3 = __builtin_shuffle(c, d, hi);
-    o = __builtin_shuffle(t0, t2, h0);
-    memcpy(dst, &o, sizeof o);
-    o = __builtin_shuffle(t1, t3, h0);
-    memcpy(dst + ds, &o, sizeof o);
-    o = __builtin_shuffle(t0, t2, h1);
-    memcpy(dst + 2 * ds, &o, sizeof o);
-    o = __builtin_shuffle(t1, t3, h1);
-    memcpy(dst + 3 * ds, &o, sizeof o);
+    o[0] = __builtin_shuffle(t0, t2, h0);
+    o[1] = __builtin_shuffle(t1, t3, h0);
+    o[2] = __builtin_shuffle(t0, t2, h1);
+    o[3] = __builtin_shuffle(t1, t3, h1);
+}
+
+AH_LANE_FN void tile4(const double *src, long ss, double *dst, long ds)
+{
+    ah_v4d o[4];
+    int i;
+    tile4_regs(src, ss, o);
+    AH_UNROLL
+    for (i = 0; i < 4; ++i) memcpy(dst + i * ds, &o[i], sizeof o[i]);
+}
+
+/* tile4 with streaming (non-temporal) stores into dst, 16-byte aligned: the output goes
+ * to memory without first being read into the cache, and without evicting the inputs */
+AH_LANE_FN void tile4_stream(const double *src, long ss, double *dst, long ds)
+{
+    ah_v4d o[4];
+    int i;
+    tile4_regs(src, ss, o);
+    AH_UNROLL
+    for (i = 0; i < 4; ++i) {
+        __m128d h0, h1;
+        memcpy(&h0, &o[i], sizeof h0);
+        memcpy(&h1, (const char *)&o[i] + sizeof h0, sizeof h1);
+        _mm_stream_pd(dst + i * ds, h0);
+        _mm_stream_pd(dst + i * ds + 2, h1);
+    }
 }
 #endif
 
@@ -210,25 +232,9 @@ AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const doub
 AH_XI_BLOCK_FN(crba_block, 1)
 AH_XI_BLOCK_FN(frames_block, 0)
 
-#if defined(AH_DYN_CLONES_ON)
-/* tile4 with streaming (non-temporal) stores into dst, 16-byte aligned: the output goes
- * to memory without first being read into the cache, and without evicting the inputs */
-AH_LANE_FN void tile4_stream(const double *src, long ss, double *dst, long ds)
-{
-    double t[16];
-    int i;
-    tile4(src, ss, t, 4);
-    AH_UNROLL
-    for (i = 0; i < 4; ++i) {
-        _mm_stream_pd(dst + i * ds, _mm_loadu_pd(t + 4 * i));
-        _mm_stream_pd(dst + i * ds + 2, _mm_loadu_pd(t + 4 * i + 2));
-    }
-}
-#endif
-
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],
  * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 16-byte aligned) */
-AH_DYN_CLONES static void from_lanes(const double *restrict s, int w, int n, double *restrict rows, int stream)
+AH_LANE_FN void from_lanes(const double *restrict s, int w, int n, double *restrict rows, int stream)
 {
     int j0, l0, l, j;
     for (l0 = 0; l0 + 4 <= n; l0 += 4)
@@ -244,6 +250,17 @@ AH_DYN_CLONES static void from_lanes(const double *restrict s, int w, int n, dou
         }
     for (l = l0; l < n; ++l)
         for (j = 0; j < w; ++j) rows[w * l + j] = s[j * AH_DYN_BLOCK + l];
+}
+
+/* from_lanes for the two output widths: a constant w unrolls the tile loop into fixed offsets */
+AH_DYN_CLONES static void from_lanes8(const double *restrict s, int n, double *restrict rows, int stream)
+{
+    from_lanes(s, AH_NV, n, rows, stream);
+}
+
+AH_DYN_CLONES static void from_lanes64(const double *restrict s, int n, double *restrict rows, int stream)
+{
+    from_lanes(s, 64, n, rows, stream);
 }
 
 typedef void (*block_fn)(const ah_dyn_model_t *m, int n, const double *a, const double *b, const double *c,
@@ -286,7 +303,8 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
         for (l = 0; l < nb && flag[l] == 0.0; ++l) {
         }
         if (l == nb) { /* the common case: every row sound */
-            from_lanes(tmp, (int)out_len, nb, out + out_len * k0, stream);
+            if (out_len == AH_NV) from_lanes8(tmp, nb, out + out_len * k0, stream);
+            else from_lanes64(tmp, nb, out + out_len * k0, stream);
             continue;
         }
         for (l = 0; l < nb; ++l) {

@@ -42,37 +42,26 @@
  * Cody-Waite reduction r = x - k pi/2 with pi/2 split in three parts (the first two
  * have 33 significant bits, so k P1 and k P2 are exact for |k| < 2^20), then the
  * Taylor series of sin and cos on |r| <= pi/4 up to r^15 and r^16 (the next terms,
- * r^17/17! and r^18/18!, are below 1e-16 there), and the quadrant of k. Within an ulp or
- * two of libm's. */
+ * r^17/17! and r^18/18!, are below 1e-16 there), and the quadrant q = k mod 4. Within
+ * an ulp or two of libm's. The quadrant stays in doubles (exact: k is a small integer),
+ * so that the selects below vectorise as compares and blends instead of moving every
+ * lane through an integer register: floor(k / 4) = round((k - 1.5) / 4), never a tie. */
 AH_LANE_FN void ah_lane_sincos(double x, double *c_out, double *s_out)
 {
     const double magic = 6755399441055744.0; /* 1.5 * 2^52: adding it rounds to an integer */
     const double p1 = 1.5707963267341256, p2 = 6.077100506303966e-11, p3 = 2.0222662487959506e-21;
-    double t = x * 0.6366197723675814 + magic, k = t - magic, r, r2, ps, pc, s, c;
-    unsigned long long bits, sw, sgn_s, sgn_c;
-    memcpy(&bits, &t, sizeof bits); /* the low bits of t's mantissa hold k */
+    double k = (x * 0.6366197723675814 + magic) - magic, r, r2, ps, pc, s, c, q;
     r = ((x - k * p1) - k * p2) - k * p3;
     r2 = r * r;
     ps = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880 + r2 * (-1.0 / 39916800 +
          r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0))))))) ;
     pc = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320 + r2 * (-1.0 / 3628800 +
          r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0))))))));
-    sw = bits & 1u;
-    s = sw ? pc : ps;
-    c = sw ? ps : pc;
-    sgn_s = (bits & 2u) << 62;
-    sgn_c = ((bits + 1u) & 2u) << 62;
-    {
-        unsigned long long u;
-        memcpy(&u, &s, sizeof u);
-        u ^= sgn_s;
-        memcpy(&s, &u, sizeof u);
-        memcpy(&u, &c, sizeof u);
-        u ^= sgn_c;
-        memcpy(&c, &u, sizeof u);
-    }
-    *s_out = s;
-    *c_out = c;
+    q = k - 4.0 * (((k - 1.5) * 0.25 + magic) - magic); /* 0, 1, 2 or 3 */
+    s = (q == 1.0 || q == 3.0) ? pc : ps;
+    c = (q == 1.0 || q == 3.0) ? ps : pc;
+    *s_out = q >= 2.0 ? -s : s;
+    *c_out = (q == 1.0 || q == 2.0) ? -c : c;
 }
 
 AH_LANE_FN void ah_lane_cross(const double a[3], const double b[3], double o[3])
