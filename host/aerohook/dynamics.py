@@ -239,11 +239,13 @@ def _rows(x, n: int, name: str) -> np.ndarray:
 
 # Threads: a batch of N rows is cut into contiguous chunks, one per thread, each a call
 # of the single-threaded C batch on its rows (aerohook._fastcall's pthread workers, the
-# GIL released), so the result is the same bit for bit whatever ``threads`` is. Below
-# _MIN_ROWS rows per thread a second thread costs more (its wake-up) than it saves: the
-# crossover measured on the 2-core development machine (``aerohook bench bindings``
-# prints the threaded figures), per function because their costs per row differ.
-_MIN_ROWS = {"aba_batch": 512, "rnea_batch": 1024, "mass_matrix_batch": 768, "frames_batch": 1536}
+# GIL released), so the result is the same bit for bit whatever ``threads`` is. A
+# thread gets at least _MIN_ROWS rows: handing rows to a worker costs 14 to 17 us of
+# wall and CPU time on the 2-core development machine (under load), and these counts
+# are 25 to 30 us of one-core batch work each (per function: their costs per row
+# differ), so a batch of N = 1000 already splits in two and a smaller one stays on
+# the calling thread. ``aerohook bench bindings`` prints the threaded figures.
+_MIN_ROWS = {"aba_batch": 256, "rnea_batch": 384, "mass_matrix_batch": 256, "frames_batch": 384}
 
 
 def _threads(threads: Any) -> int | None:

@@ -306,8 +306,8 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
                 c_ns, _, _ = _paired(c_single[name], None, 1, k_reps, tick)
                 entry.update(c_single_ns_per_state=c_ns / n, overhead_ns_per_call=(s_ns - c_ns) / n)
             if name in threaded:   # wall clock: single calls, the 1-thread and the threaded batch, same repeats
-                ws, w1, wt = _interleaved([(single, 1, n), (batch, 1, n), (threaded[name], 1, n)], k_reps,
-                                          _CLOCKS["wall"])
+                ws, w1, wt = _interleaved([(single, 1, n), (batch, 1, n), (threaded[name], 1, n)],
+                                          max(7, k_reps), _CLOCKS["wall"])
                 entry.update(threads=cores, wall_single_ns_per_state=_med(ws), wall_batch_ns_per_state=_med(w1),
                              threaded_batch_ns_per_state=_med(wt),
                              wall_ratio=_med([x / y for x, y in zip(ws, w1)]),
