@@ -1,10 +1,14 @@
 /* _fastcall_pool.c — the persistent worker threads of aerohook._fastcall's batches
  * (see _fastcall_pool.h). No Python here: the workers run C only, without the GIL.
  *
- * One batch at a time owns the workers. The caller publishes the job, bumps a
- * generation counter and broadcasts; worker i runs chunk i (if there is one) and
- * counts down; the caller runs chunk 0 and waits for the count. A worker remembers the
- * generation it last saw, so a wake-up is never lost or taken twice. */
+ * One batch at a time owns the workers. The caller cuts the rows into a few tasks per
+ * thread, publishes them, bumps a generation counter and broadcasts; then it takes
+ * tasks itself, racing the workers that woke for the next one (an atomic counter). So
+ * a worker that the scheduler does not run in time (a busy machine) costs nothing but
+ * its share, which the caller does. The caller returns when no task is left and no
+ * joined worker is still running one: no worker touches a batch after its call. A
+ * worker remembers the generation it last saw, so a wake-up is never lost or taken
+ * twice. */
 #define _GNU_SOURCE
 #include "_fastcall_pool.h"
 
@@ -26,9 +30,11 @@ static int started;                       /* workers 1 .. started are running */
 static int busy;                          /* a batch owns the workers */
 static unsigned long gen;                 /* bumped once per dispatched batch */
 static unsigned long start_gen[FC_MAX_THREADS];
-static int nchunks, pending;              /* the current batch: chunks, and chunks 1.. not done */
+/* the current batch: its tasks, the next task to take, the workers that may join and those that did */
 static const fc_batch_t *job_now;
-static fc_chunk_t *chunk_now;
+static fc_chunk_t *task_now;
+static int ntasks_now, helpers_now, active;
+static long next_task;
 
 static void run_chunk(const fc_batch_t *j, fc_chunk_t *c)
 {
@@ -45,6 +51,18 @@ static void run_chunk(const fc_batch_t *j, fc_chunk_t *c)
     }
 }
 
+/* take tasks until none is left (the caller and the joined workers race for them) */
+static void take_tasks(const fc_batch_t *j, fc_chunk_t *t, int nt)
+{
+    for (;;) {
+        long i = __atomic_fetch_add(&next_task, 1, __ATOMIC_RELAXED);
+        if (i >= nt) {
+            return;
+        }
+        run_chunk(j, &t[i]);
+    }
+}
+
 static void *worker(void *arg)
 {
     int id = (int)(intptr_t)arg;
@@ -55,19 +73,25 @@ static void *worker(void *arg)
     pthread_mutex_lock(&mu);
     seen = start_gen[id]; /* the generation before any batch that counts on this worker */
     for (;;) {
+        const fc_batch_t *j;
+        fc_chunk_t *t;
+        int nt;
         while (gen == seen) {
             pthread_cond_wait(&go, &mu);
         }
         seen = gen;
-        if (id < nchunks) {
-            const fc_batch_t *j = job_now;
-            fc_chunk_t *c = &chunk_now[id];
-            pthread_mutex_unlock(&mu);
-            run_chunk(j, c);
-            pthread_mutex_lock(&mu);
-            if (--pending == 0) {
-                pthread_cond_signal(&done);
-            }
+        if (!busy || id > helpers_now) {
+            continue; /* woken too late (that batch is done) or not wanted by this one */
+        }
+        ++active;
+        j = job_now;
+        t = task_now;
+        nt = ntasks_now;
+        pthread_mutex_unlock(&mu);
+        take_tasks(j, t, nt);
+        pthread_mutex_lock(&mu);
+        if (--active == 0) {
+            pthread_cond_signal(&done);
         }
     }
     return NULL;
@@ -115,61 +139,54 @@ int fc_chunks(long n, int threads, long min_rows)
 
 int fc_pool_run(const fc_batch_t *job, long n, int chunks, long *bad_row)
 {
-    fc_chunk_t ch[FC_MAX_THREADS];
+    fc_chunk_t t[FC_TASKS_PER_THREAD * FC_MAX_THREADS];
     long blocks = (n + FC_ROW_ALIGN - 1) / FC_ROW_ALIGN, k = 0;
-    int i, parallel = 0;
-    if (chunks < 1) {
-        chunks = 1;
-    }
+    int i, nt = 1, parallel = 0;
     if (chunks > FC_MAX_THREADS) {
         chunks = FC_MAX_THREADS;
     }
     if (chunks > 1) {
         pthread_mutex_lock(&mu);
-        if (!busy) {
-            int w = ensure_workers(chunks - 1);
-            if (w > 0) {
-                chunks = w + 1 < chunks ? w + 1 : chunks;
-                parallel = 1;
-            }
-        }
-        if (!parallel) {
-            pthread_mutex_unlock(&mu);
-            chunks = 1; /* the workers are taken: this batch runs here, with the same results */
+        if (!busy && ensure_workers(chunks - 1) > 0) {
+            parallel = 1; /* mu stays held until the batch is published */
+            nt = chunks * FC_TASKS_PER_THREAD;
+            nt = nt < blocks ? nt : (int)blocks;
+        } else {
+            pthread_mutex_unlock(&mu); /* the workers are taken: this batch runs here, with the same results */
         }
     }
-    for (i = 0; i < chunks; ++i) { /* contiguous, whole blocks, sizes differing by one block at most */
-        long b = blocks / chunks + (i < blocks % chunks);
-        ch[i].k0 = k;
+    for (i = 0; i < nt; ++i) { /* contiguous, whole blocks, sizes differing by one block at most */
+        long b = blocks / nt + (i < blocks % nt);
+        t[i].k0 = k;
         k += b * FC_ROW_ALIGN;
-        ch[i].k1 = k < n ? k : n;
+        t[i].k1 = k < n ? k : n;
     }
-    if (parallel) { /* mu held */
+    if (parallel) {
         busy = 1;
         job_now = job;
-        chunk_now = ch;
-        nchunks = chunks;
-        pending = chunks - 1;
+        task_now = t;
+        ntasks_now = nt;
+        helpers_now = chunks - 1 < started ? chunks - 1 : started;
+        next_task = 0;
         ++gen;
         pthread_cond_broadcast(&go);
         pthread_mutex_unlock(&mu);
-        run_chunk(job, &ch[0]);
+        take_tasks(job, t, nt); /* a worker that does not wake in time leaves its share to this thread */
         pthread_mutex_lock(&mu);
-        while (pending > 0) {
+        while (active > 0) {
             pthread_cond_wait(&done, &mu);
         }
         busy = 0;
-        nchunks = 0;
         job_now = NULL;
-        chunk_now = NULL;
+        task_now = NULL;
         pthread_mutex_unlock(&mu);
     } else {
-        run_chunk(job, &ch[0]);
+        run_chunk(job, &t[0]);
     }
-    for (i = 0; i < chunks; ++i) { /* the first failing row in row order, as one call reports it */
-        if (ch[i].st < 0) {
-            *bad_row = ch[i].bad;
-            return ch[i].st;
+    for (i = 0; i < nt; ++i) { /* the first failing row in row order, as one call reports it */
+        if (t[i].st < 0) {
+            *bad_row = t[i].bad;
+            return t[i].st;
         }
     }
     *bad_row = -1;
@@ -207,10 +224,9 @@ static void after_fork_child(void)
     pthread_cond_init(&done, NULL);
     started = 0;
     busy = 0;
-    nchunks = 0;
-    pending = 0;
+    active = 0;
     job_now = NULL;
-    chunk_now = NULL;
+    task_now = NULL;
 }
 
 int fc_pool_init(void)

@@ -1,11 +1,12 @@
 /* _fastcall_pool.h — the worker threads of aerohook._fastcall's batch calls.
  *
- * A batch of n rows is cut into contiguous chunks (whole blocks of FC_ROW_ALIGN rows,
- * one per thread, as OpenMP's static schedule would) and every chunk is one call of
- * the single-threaded C batch entry (ah_dyn_batch.h) on its rows. Rows are
- * independent, so the result is the same bit for bit whatever the chunking. The
- * calling thread runs chunk 0 itself; the others go to persistent workers (started on
- * first use, never touching Python), so a call costs a wake-up, not a thread start. */
+ * A batch of n rows on k threads is cut into contiguous chunks (whole blocks of
+ * FC_ROW_ALIGN rows, FC_TASKS_PER_THREAD per thread, taken first come first served
+ * like OpenMP's dynamic schedule) and every chunk is one call of the single-threaded
+ * C batch entry (ah_dyn_batch.h) on its rows. Rows are independent, so the result is
+ * the same bit for bit whatever the chunking. The calling thread takes chunks too; the
+ * others go to persistent workers (started on first use, never touching Python), so a
+ * call costs a wake-up, not a thread start. */
 #ifndef AEROHOOK_FASTCALL_POOL_H
 #define AEROHOOK_FASTCALL_POOL_H
 
@@ -13,6 +14,8 @@
 #define FC_MAX_THREADS 64
 /* chunk boundaries fall on multiples of this many rows (the C batch's block) */
 #define FC_ROW_ALIGN 16
+/* a batch on k threads is cut into k times this many tasks, taken first come first served */
+#define FC_TASKS_PER_THREAD 4
 
 typedef int (*fc_bdyn3_fn)(const void *model, long n, const double *a, const double *b, const double *c,
                            double *out, long *bad_row);
@@ -32,7 +35,7 @@ typedef struct {
 /* The chunk count for n rows on at most `threads` threads, no chunk under min_rows rows. */
 int fc_chunks(long n, int threads, long min_rows);
 
-/* Runs the batch on `chunks` threads (fc_chunks) and returns what the single-threaded
+/* Runs the batch on up to `chunks` threads (fc_chunks) and returns what the single-threaded
  * call over all n rows would: AH_OK (0), or the status of the first failing row and
  * that row in *bad_row (-1 when none). Call without the GIL. When another batch holds
  * the workers, this one runs its chunks in turn on the calling thread. */
