@@ -16,6 +16,7 @@
 #include <sched.h>
 #include <signal.h>
 #include <stdint.h>
+#include <time.h>
 #include <unistd.h>
 
 typedef struct {
@@ -83,14 +84,14 @@ static void *worker(void *arg)
         if (!busy || id > helpers_now) {
             continue; /* woken too late (that batch is done) or not wanted by this one */
         }
-        ++active;
+        __atomic_add_fetch(&active, 1, __ATOMIC_RELAXED);
         j = job_now;
         t = task_now;
         nt = ntasks_now;
         pthread_mutex_unlock(&mu);
         take_tasks(j, t, nt);
         pthread_mutex_lock(&mu);
-        if (--active == 0) {
+        if (__atomic_sub_fetch(&active, 1, __ATOMIC_RELEASE) == 0) {
             pthread_cond_signal(&done);
         }
     }
@@ -137,6 +138,28 @@ int fc_chunks(long n, int threads, long min_rows)
     return c < 1 ? 1 : (int)c;
 }
 
+/* Without mu: wait up to FC_SPIN_NS for the joined workers to finish their last task
+ * while keeping this core. Sleeping on the condition instead hands the core to the
+ * scheduler, and on a busy machine getting it back can take milliseconds. */
+#define FC_SPIN_NS 2000000L
+static void wait_spinning(void)
+{
+    struct timespec t0, t1;
+    long spins = 0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    while (__atomic_load_n(&active, __ATOMIC_ACQUIRE) > 0) {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+        if ((++spins & 255) == 0) {
+            clock_gettime(CLOCK_MONOTONIC, &t1);
+            if ((t1.tv_sec - t0.tv_sec) * 1000000000L + (t1.tv_nsec - t0.tv_nsec) > FC_SPIN_NS) {
+                return;
+            }
+        }
+    }
+}
+
 int fc_pool_run(const fc_batch_t *job, long n, int chunks, long *bad_row)
 {
     fc_chunk_t t[FC_TASKS_PER_THREAD * FC_MAX_THREADS];
@@ -172,6 +195,7 @@ int fc_pool_run(const fc_batch_t *job, long n, int chunks, long *bad_row)
         pthread_cond_broadcast(&go);
         pthread_mutex_unlock(&mu);
         take_tasks(job, t, nt); /* a worker that does not wake in time leaves its share to this thread */
+        wait_spinning();
         pthread_mutex_lock(&mu);
         while (active > 0) {
             pthread_cond_wait(&done, &mu);
