@@ -283,7 +283,7 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
 
 /* An output larger than this goes out with streaming stores: it would not stay in the
  * core's cache anyway, and a normal store first reads each line it writes */
-#define AH_DYN_STREAM_BYTES (256L * 1024L)
+#define AH_DYN_STREAM_BYTES (1024L * 1024L)
 
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
  * absent): blocks through blk, unsound rows through the single call row */
