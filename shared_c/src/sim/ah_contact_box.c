@@ -96,6 +96,8 @@ double ah_contact_box_force(const ah_contact_params_t *cp, const ah_contact_box_
     double pP[3], vP[3], pF[3], vF[3], fF[3], fP[3], fn;
     int face, k, t1, t2;
     f_W[0] = f_W[1] = f_W[2] = 0.0;
+    pF[2] = p_W[2] - b->center_W[2];
+    if (!(pF[2] > 0.0 && pF[2] < b->half[2])) return 0.0; /* above or below the box: touched_face's height test */
     to_box(b, p_W, v_W, pP, vP);
     face = touched_face(cs, b, pP);
     if (face == AH_BOX_FACE_NONE) return 0.0;

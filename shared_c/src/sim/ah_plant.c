@@ -2,6 +2,10 @@
  * fixed-step integrators; see ah_plant.h for the quaternion treatment. */
 #include "aerohook/ah_plant.h"
 
+#include "ah_plant_internal.h"
+#include "../flight/ah_dyn_kernels.h"
+#include "../flight/ah_spatial.h"
+
 #include "aerohook/ah_actuators.h"
 #include "aerohook/ah_kinematics.h"
 #include "aerohook/ah_math.h"
@@ -39,7 +43,7 @@ void ah_plant_state_init(ah_plant_state_t *s, const double r_W[3], const double 
     for (i = 0; i < AH_NUM_ROTORS; ++i) s->rotor_w[i] = w0;
 }
 
-static int check_input(const ah_plant_config_t *cfg, const ah_plant_input_t *in)
+int ah_plant_check_input(const ah_plant_config_t *cfg, const ah_plant_input_t *in)
 {
     int i;
     if (!ah_all_finite(in->throttle, AH_NUM_ROTORS) || !ah_all_finite(in->joint_cmd, AH_NUM_JOINTS) ||
@@ -78,19 +82,44 @@ static int add_hook_force(const ah_vehicle_t *p, const double xi[AH_NQ], const d
     return AH_OK;
 }
 
-/* Right-hand side on explicit arrays so the RK4 stages need no state struct. */
-static int rhs(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
-               const ah_plant_input_t *in, const double xi[AH_NQ], const double nu[AH_NV],
-               const double rotor_w[AH_NUM_ROTORS], ah_plant_eval_t *ev)
+int ah_plant_hold(const ah_vehicle_t *p, const ah_plant_config_t *cfg, const ah_plant_input_t *in,
+                  ah_plant_hold_t *h)
 {
-    double q[4], f[3], t[3];
+    int j, st = ah_rotor_speed_cmd(p, in->throttle, cfg->battery_scaling ? in->battery_v : 0.0, h->rotor_w_cmd);
+    if (st != AH_OK) return st;
+    for (j = 0; j < AH_NUM_JOINTS; ++j)
+        h->tau_motor[j] = (cfg->joint_input == AH_JOINT_CURRENT)
+                              ? ah_servo_torque(p, in->joint_cmd[j], cfg->servo_deadband)
+                              : in->joint_cmd[j];
+    return AH_OK;
+}
+
+/* Right-hand side on explicit arrays so the RK4 stages need no state struct; what the
+ * held input fixes (h) is computed once per step. */
+/* ah_aba_md on the poses the caller has: the same checks and kernel, without
+ * computing the poses again */
+static int aba_at_pose(const ah_dyn_model_t *m, const ah_plant_pose_t *pose, const double nu[AH_NV],
+                       const double u_B[AH_NV], double nu_dot[AH_NV])
+{
+    double out[AH_NV];
+    if (!ah_all_finite(nu, AH_NV) || !ah_all_finite(u_B, AH_NV)) return AH_ERR_NONFINITE;
+    if (!(ah_lane_aba(m, pose->R, pose->Rj, nu, u_B, out) > 0.0)) return AH_ERR_NOT_PD; /* also catches NaN */
+    return ah_dyn_store8(out, nu_dot);
+}
+
+int ah_plant_rhs(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
+                 const ah_plant_input_t *in, const ah_plant_hold_t *h, const double xi[AH_NQ],
+                 const double nu[AH_NV], const double rotor_w[AH_NUM_ROTORS], const ah_plant_pose_t *pose,
+                 const double *tau_joint_add, ah_plant_eval_t *ev)
+{
+    double q[4] = {1.0, 0.0, 0.0, 0.0}, f[3], t[3], f_W[3];
     int j, st;
-    for (j = 0; j < 4; ++j) q[j] = xi[3 + j];
-    st = ah_quat_normalize(q);
-    if (st != AH_OK) return st;
-    st = ah_rotor_speed_cmd(p, in->throttle, cfg->battery_scaling ? in->battery_v : 0.0, ev->rotor_w_cmd);
-    if (st != AH_OK) return st;
-    for (j = 0; j < AH_NV; ++j) ev->u_B[j] = 0.0;
+    if (!pose || (!tau_joint_add && cfg->hook_force)) { /* the quaternion rotates the forces */
+        for (j = 0; j < 4; ++j) q[j] = xi[3 + j];
+        st = ah_quat_normalize(q);
+        if (st != AH_OK) return st;
+    }
+    for (j = 0; j < AH_NUM_ROTORS; ++j) ev->rotor_w_cmd[j] = h->rotor_w_cmd[j];
     if (cfg->rotor_lag && p->rotor_lag > 0.0) {
         ah_rotor_lag_rate(p, ev->rotor_w_cmd, rotor_w, ev->rotor_w_dot);
         if (cfg->rotor_forces) ah_rotor_wrench(p, rotor_w, f, t);
@@ -98,50 +127,53 @@ static int rhs(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_co
         for (j = 0; j < AH_NUM_ROTORS; ++j) ev->rotor_w_dot[j] = 0.0;
         if (cfg->rotor_forces) ah_rotor_wrench(p, ev->rotor_w_cmd, f, t);
     }
-    if (cfg->rotor_forces)
-        for (j = 0; j < 3; ++j) {
-            ev->u_B[j] += f[j];
-            ev->u_B[3 + j] += t[j];
-        }
-    if (cfg->drag) {
-        ah_drag_body_force(p, q, nu, f); /* nu[0..2] = v_W */
-        for (j = 0; j < 3; ++j) ev->u_B[j] += f[j];
+    if (!cfg->rotor_forces)
+        for (j = 0; j < 3; ++j) f[j] = t[j] = 0.0;
+    /* the world-frame forces turned into {B} together: the drag (eq 7.1, nu[0..2] = v_W)
+     * and the external force */
+    for (j = 0; j < 3; ++j) f_W[j] = in->f_ext_W[j] - (cfg->drag ? p->drag_linear[j] * nu[j] : 0.0);
+    if (pose) {
+        ah_lane_tmulv(pose->R, f_W, ev->u_B);
+        ah_lane_tmulv(pose->R, in->tau_ext_W, ev->u_B + 3);
+    } else {
+        ah_quat_rotate_inv(q, f_W, ev->u_B);
+        ah_quat_rotate_inv(q, in->tau_ext_W, ev->u_B + 3);
     }
-    ah_quat_rotate_inv(q, in->f_ext_W, f);
-    ah_quat_rotate_inv(q, in->tau_ext_W, t);
     for (j = 0; j < 3; ++j) {
         ev->u_B[j] += f[j];
         ev->u_B[3 + j] += t[j];
     }
-    if (cfg->hook_force) {
+    for (j = 0; j < AH_NUM_JOINTS; ++j) ev->u_B[6 + j] = tau_joint_add ? tau_joint_add[j] : 0.0;
+    if (!tau_joint_add && cfg->hook_force) {
         st = add_hook_force(p, xi, q, in->f_hook_W, ev->u_B);
         if (st != AH_OK) return st;
     }
     for (j = 0; j < AH_NUM_JOINTS; ++j) {
         double th = xi[7 + j], thd = nu[6 + j];
-        ev->tau_motor[j] = (cfg->joint_input == AH_JOINT_CURRENT)
-                               ? ah_servo_torque(p, in->joint_cmd[j], cfg->servo_deadband)
-                               : in->joint_cmd[j];
+        ev->tau_motor[j] = h->tau_motor[j];
         ev->tau_friction[j] = cfg->joint_friction ? ah_joint_friction(p, thd, cfg->friction_v_eps) : 0.0;
         ev->tau_limit[j] = cfg->joint_limits
                                ? ah_joint_limit_torque(p, j, th, thd, cfg->limit_stiffness, cfg->limit_damping)
                                : 0.0;
         ev->u_B[6 + j] += ev->tau_motor[j] + ev->tau_friction[j] + ev->tau_limit[j];
     }
-    return ah_aba_md(m, xi, nu, ev->u_B, ev->nu_dot);
+    return pose ? aba_at_pose(m, pose, nu, ev->u_B, ev->nu_dot) : ah_aba_md(m, xi, nu, ev->u_B, ev->nu_dot);
 }
 
 int ah_plant_eval(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
                   const ah_plant_input_t *in, const ah_plant_state_t *s, ah_plant_eval_t *ev)
 {
     ah_plant_eval_t tmp;
+    ah_plant_hold_t h;
     int st;
     if (!p || !m || !cfg || !in || !s || !ev) return AH_ERR_ARG;
-    st = check_input(cfg, in);
+    st = ah_plant_check_input(cfg, in);
     if (st != AH_OK) return st;
     if (!ah_all_finite(s->xi, AH_NQ) || !ah_all_finite(s->nu, AH_NV) || !ah_all_finite(s->rotor_w, AH_NUM_ROTORS))
         return AH_ERR_NONFINITE;
-    st = rhs(p, m, cfg, in, s->xi, s->nu, s->rotor_w, &tmp);
+    st = ah_plant_hold(p, cfg, in, &h);
+    if (st != AH_OK) return st;
+    st = ah_plant_rhs(p, m, cfg, in, &h, s->xi, s->nu, s->rotor_w, NULL, NULL, &tmp);
     if (st == AH_OK) *ev = tmp;
     return st;
 }
@@ -162,10 +194,11 @@ void ah_plant_xi_nu_deriv(const double *x, const double nu_dot[AH_NV], double *x
 }
 
 static int deriv(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
-                 const ah_plant_input_t *in, const double x[AH_PLANT_NX], double xd[AH_PLANT_NX])
+                 const ah_plant_input_t *in, const ah_plant_hold_t *h, const double x[AH_PLANT_NX],
+                 double xd[AH_PLANT_NX])
 {
     ah_plant_eval_t ev;
-    int j, st = rhs(p, m, cfg, in, x, x + AH_NQ, x + AH_NQ + AH_NV, &ev);
+    int j, st = ah_plant_rhs(p, m, cfg, in, h, x, x + AH_NQ, x + AH_NQ + AH_NV, NULL, NULL, &ev);
     if (st != AH_OK) return st;
     ah_plant_xi_nu_deriv(x, ev.nu_dot, xd);
     for (j = 0; j < AH_NUM_ROTORS; ++j) xd[AH_NQ + AH_NV + j] = ev.rotor_w_dot[j];
@@ -181,32 +214,32 @@ static void pack(const ah_plant_state_t *s, double x[AH_PLANT_NX])
 }
 
 static int step_rk4(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
-                    const ah_plant_input_t *in, double dt, const double x0[AH_PLANT_NX], double x1[AH_PLANT_NX])
+                    const ah_plant_input_t *in, const ah_plant_hold_t *h, double dt, const double x0[AH_PLANT_NX], double x1[AH_PLANT_NX])
 {
     double k1[AH_PLANT_NX], k2[AH_PLANT_NX], k3[AH_PLANT_NX], k4[AH_PLANT_NX], xs[AH_PLANT_NX];
     int j, st;
-    st = deriv(p, m, cfg, in, x0, k1);
+    st = deriv(p, m, cfg, in, h, x0, k1);
     if (st != AH_OK) return st;
     for (j = 0; j < AH_PLANT_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k1[j];
-    st = deriv(p, m, cfg, in, xs, k2);
+    st = deriv(p, m, cfg, in, h, xs, k2);
     if (st != AH_OK) return st;
     for (j = 0; j < AH_PLANT_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k2[j];
-    st = deriv(p, m, cfg, in, xs, k3);
+    st = deriv(p, m, cfg, in, h, xs, k3);
     if (st != AH_OK) return st;
     for (j = 0; j < AH_PLANT_NX; ++j) xs[j] = x0[j] + dt * k3[j];
-    st = deriv(p, m, cfg, in, xs, k4);
+    st = deriv(p, m, cfg, in, h, xs, k4);
     if (st != AH_OK) return st;
     for (j = 0; j < AH_PLANT_NX; ++j) x1[j] = x0[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
     return ah_quat_normalize(x1 + 3);
 }
 
 static int step_semi_implicit(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
-                              const ah_plant_input_t *in, double dt, const double x0[AH_PLANT_NX],
+                              const ah_plant_input_t *in, const ah_plant_hold_t *h, double dt, const double x0[AH_PLANT_NX],
                               double x1[AH_PLANT_NX])
 {
     ah_plant_eval_t ev;
     double *nu1 = x1 + AH_NQ, *w1 = x1 + AH_NQ + AH_NV;
-    int j, st = rhs(p, m, cfg, in, x0, x0 + AH_NQ, x0 + AH_NQ + AH_NV, &ev);
+    int j, st = ah_plant_rhs(p, m, cfg, in, h, x0, x0 + AH_NQ, x0 + AH_NQ + AH_NV, NULL, NULL, &ev);
     if (st != AH_OK) return st;
     for (j = 0; j < AH_NV; ++j) nu1[j] = x0[AH_NQ + j] + dt * ev.nu_dot[j];
     for (j = 0; j < 3; ++j) x1[j] = x0[j] + dt * nu1[j];
@@ -223,23 +256,21 @@ int ah_plant_step(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant
                   const ah_plant_input_t *in, double dt, ah_plant_state_t *s)
 {
     double x0[AH_PLANT_NX], x1[AH_PLANT_NX];
+    ah_plant_hold_t h;
     int j, st;
     if (!p || !m || !cfg || !in || !s) return AH_ERR_ARG;
     if (!isfinite(dt)) return AH_ERR_NONFINITE;
     if (!(dt > 0.0)) return AH_ERR_RANGE;
-    st = check_input(cfg, in);
+    st = ah_plant_check_input(cfg, in);
     if (st != AH_OK) return st;
     pack(s, x0);
     if (!ah_all_finite(x0, AH_PLANT_NX) || !isfinite(s->t)) return AH_ERR_NONFINITE;
-    if (!(cfg->rotor_lag && p->rotor_lag > 0.0)) {
-        /* instantaneous rotors: the state's speeds are the command */
-        double wc[AH_NUM_ROTORS];
-        st = ah_rotor_speed_cmd(p, in->throttle, cfg->battery_scaling ? in->battery_v : 0.0, wc);
-        if (st != AH_OK) return st;
-        for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = wc[j];
-    }
-    st = (cfg->integrator == AH_PLANT_RK4) ? step_rk4(p, m, cfg, in, dt, x0, x1)
-                                           : step_semi_implicit(p, m, cfg, in, dt, x0, x1);
+    st = ah_plant_hold(p, cfg, in, &h);
+    if (st != AH_OK) return st;
+    if (!(cfg->rotor_lag && p->rotor_lag > 0.0))
+        for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = h.rotor_w_cmd[j]; /* instantaneous rotors */
+    st = (cfg->integrator == AH_PLANT_RK4) ? step_rk4(p, m, cfg, in, &h, dt, x0, x1)
+                                           : step_semi_implicit(p, m, cfg, in, &h, dt, x0, x1);
     if (st != AH_OK) return st;
     if (!ah_all_finite(x1, AH_PLANT_NX)) return AH_ERR_NONFINITE;
     for (j = 0; j < AH_NQ; ++j) s->xi[j] = x1[j];

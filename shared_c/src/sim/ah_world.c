@@ -4,10 +4,12 @@
 #include "aerohook/ah_world.h"
 
 #include "aerohook/ah_actuators.h"
-#include "aerohook/ah_kinematics.h"
 #include "aerohook/ah_math.h"
 #include "aerohook/ah_rotation.h"
+#include "ah_plant_internal.h"
 #include "ah_world_internal.h"
+#include "../flight/ah_dyn_lane.h"
+#include "../flight/ah_spatial.h"
 
 #include <math.h>
 #include <string.h>
@@ -16,10 +18,16 @@
 /* the world's RK4 state: the plant's, then the pendulum pallet's bottom position and velocity */
 #define WORLD_NX (AH_PLANT_NX + 6)
 
-/* Everything the contact / wind forces need from one state, and the forces. */
+/* Where every contact point is and how it moves at one state. */
 typedef struct {
+    ah_plant_pose_t pose; /* R(q) of the base, the joints' rotations (the dynamics reads them too) */
     double foot_W[AH_WORLD_NFEET * 3], foot_v_W[AH_WORLD_NFEET * 3];
+    double hook_L0[3], Jt_hook_L0[6]; /* the hook in {B} and its translational Jacobian (theta) there */
     double hook_W[3], hook_v_W[3];
+} world_kin_t;
+
+/* The contact, rope and wind forces at one state. */
+typedef struct {
     double foot_f_W[AH_WORLD_NFEET * 3], foot_fn[AH_WORLD_NFEET];
     double hook_f_W[3], hook_fn;
     double pallet_p_W[3], pallet_v_W[3], pallet_f_W[3], pallet_fn;
@@ -57,15 +65,15 @@ static int pendulum_carried(const ah_world_t *w)
 }
 
 /* Tension-only rope from the hook to the pallet's CoM: the force on the pallet. */
-static void rope_force(const ah_world_t *w, world_forces_t *f)
+static void rope_force(const ah_world_t *w, const world_kin_t *k, world_forces_t *f)
 {
     double d[3], dv[3], dist, rate, t;
     int j;
     f->rope_taut = 0;
     for (j = 0; j < 3; ++j) f->rope_f_W[j] = 0.0;
     for (j = 0; j < 3; ++j) {
-        d[j] = f->hook_W[j] - f->pallet_p_W[j];
-        dv[j] = f->hook_v_W[j] - f->pallet_v_W[j];
+        d[j] = k->hook_W[j] - f->pallet_p_W[j];
+        dv[j] = k->hook_v_W[j] - f->pallet_v_W[j];
     }
     d[2] -= 0.5 * w->wp.pallet_size[2]; /* to the CoM, half the height above the bottom */
     dist = ah_v3_norm(d);
@@ -77,89 +85,89 @@ static void rope_force(const ah_world_t *w, world_forces_t *f)
     for (j = 0; j < 3; ++j) f->rope_f_W[j] = t * d[j] / dist;
 }
 
-/* The hook's part of ah_kinematics (the contact forces need nothing else): the same
- * expressions in the same order, so the same values bit for bit. */
-typedef struct {
-    double hook_L0[3], hook_W[3], Jt_hook_L0[6];
-} hook_kin_t;
-
-static int hook_kinematics(const ah_vehicle_t *p, const double xi[AH_NQ], const double R[9], hook_kin_t *k)
+/* The hook's part of the forward kinematics (the contact forces need nothing else of
+ * it) on the state's poses (ah_dyn_pose): {L1} in {L0} is (R1, p1), {L2} in {L1} is
+ * (R12, p2) (eq 3.32) and the hook sits at h in {L2}, so
+ *   hook_L0 = p1 + R1 (p2 + R12 h);
+ * joint k turns about z of {Lk} (column 2 of its fixed rotation, which its own angle
+ * leaves alone), whose origin lies on the axis: J_t column k = z_k x (hook - origin_k)
+ * (eqs 3.34, 3.36). */
+static void hook_kinematics(const ah_dyn_model_t *m, world_kin_t *k)
 {
-    double chain[3 * 16], th[3], d[3], col[3];
-    const double *h = chain + 32; /* ^L0 T_hook (eq 3.32) */
-    int i, j, st;
-    th[0] = xi[7];
-    th[1] = xi[8];
-    th[2] = 0.0; /* the hook row has no joint angle */
-    st = ah_dh_chain(p->dh, th, 3, chain);
-    if (st != AH_OK) return st;
-    if (!ah_all_finite(chain, 3 * 16)) return AH_ERR_NONFINITE;
+    const double *R1 = k->pose.Rj, *R12 = k->pose.Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
+    double u[3], v[3], z[2][3], o[2][3], z2_1[3], d[3];
+    int i, j;
+    ah_lane_mulv(R12, m->hook_p, u);
+    for (i = 0; i < 3; ++i) u[i] += p2[i]; /* the hook in {L1} */
+    ah_lane_mulv(R1, u, v);
     for (i = 0; i < 3; ++i) {
-        k->hook_L0[i] = h[4 * i + 3];
-        /* the translation column of ^W T_L0 ^L0 T_hook (eq 3.18; ah_tf_mul's sum) */
-        k->hook_W[i] = R[3 * i] * h[3] + R[3 * i + 1] * h[7] + R[3 * i + 2] * h[11] + xi[i] * h[15];
+        k->hook_L0[i] = p1[i] + v[i];
+        z2_1[i] = m->joint_R[9 + 3 * i + 2];
+        z[0][i] = m->joint_R[3 * i + 2];
+        o[0][i] = p1[i];
     }
-    /* joint j turns about z of {Lj}, whose origin lies on the axis (eqs 3.34, 3.36) */
+    ah_lane_mulv(R1, z2_1, z[1]);
+    ah_lane_mulv(R1, p2, o[1]);
+    for (i = 0; i < 3; ++i) o[1][i] += p1[i];
     for (j = 0; j < AH_NUM_JOINTS; ++j) {
-        const double *t = chain + 16 * j;
-        double z[3], rj[3];
-        for (i = 0; i < 3; ++i) {
-            z[i] = t[4 * i + 2];
-            rj[i] = t[4 * i + 3];
-        }
-        ah_v3_sub(k->hook_L0, rj, d);
-        ah_v3_cross(z, d, col);
+        double col[3];
+        for (i = 0; i < 3; ++i) d[i] = k->hook_L0[i] - o[j][i];
+        ah_lane_cross(z[j], d, col);
         for (i = 0; i < 3; ++i) k->Jt_hook_L0[2 * i + j] = col[i];
+    }
+}
+
+/* Positions and velocities of every contact point at (xi, nu): AH_ERR_NONFINITE or
+ * AH_ERR_SINGULAR (a zero quaternion) as ah_dyn_pose. */
+static int eval_kinematics(const ah_world_t *w, const double xi[AH_NQ], const double nu[AH_NV], world_kin_t *k)
+{
+    const double *R = k->pose.R, *om = nu + 3;
+    double rel[3], wxr[3], tmp[3];
+    int i, j, st = ah_dyn_pose(&w->model_free, xi, k->pose.R, k->pose.Rj); /* the loaded model: same joints */
+    if (st != AH_OK) return st;
+    hook_kinematics(&w->model_free, k);
+    for (i = 0; i < AH_WORLD_NFEET; ++i) {
+        const double *fb = w->wp.feet_B + 3 * i;
+        ah_lane_mulv(R, fb, rel);
+        ah_lane_cross(om, fb, wxr);
+        ah_lane_mulv(R, wxr, tmp);
+        for (j = 0; j < 3; ++j) {
+            k->foot_W[3 * i + j] = xi[j] + rel[j];
+            k->foot_v_W[3 * i + j] = nu[j] + tmp[j];
+        }
+    }
+    /* hook: r + R hook_L0, velocity v_W + R (omega x r_hook + J_hook theta_dot) */
+    ah_lane_mulv(R, k->hook_L0, rel);
+    ah_lane_cross(om, k->hook_L0, wxr);
+    for (j = 0; j < 3; ++j) wxr[j] += k->Jt_hook_L0[2 * j] * nu[6] + k->Jt_hook_L0[2 * j + 1] * nu[7];
+    ah_lane_mulv(R, wxr, tmp);
+    for (j = 0; j < 3; ++j) {
+        k->hook_W[j] = xi[j] + rel[j];
+        k->hook_v_W[j] = nu[j] + tmp[j];
     }
     return ah_all_finite(k->hook_W, 3) ? AH_OK : AH_ERR_NONFINITE;
 }
 
-/* Positions, velocities and forces of every contact point at (xi, nu); pal is the
- * pendulum pallet's [bottom position, velocity] (read only when it hangs on the rope). */
-static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double nu[AH_NV],
-                       const double pal[6], const double wind_W[3], world_forces_t *f)
+/* The forces on every contact point at the kinematics k; pal is the pendulum pallet's
+ * [bottom position, velocity] (read only when it hangs on the rope). */
+static void eval_forces(const ah_world_t *w, const world_kin_t *k, const double pal[6], const double wind_W[3],
+                        world_forces_t *f)
 {
-    hook_kin_t k;
-    double q[4], R[9], rel[3], wxr[3], tmp[3];
-    const double *om = nu + 3;
-    int i, j, st;
-    if (!ah_all_finite(xi, AH_NQ)) return AH_ERR_NONFINITE;
-    for (i = 0; i < 4; ++i) q[i] = xi[3 + i];
-    st = ah_quat_normalize(q);
-    if (st != AH_OK) return st;
-    ah_quat_to_mat(q, R);
-    st = hook_kinematics(&w->vehicle, xi, R, &k);
-    if (st != AH_OK) return st;
+    int i, j;
     for (i = 0; i < AH_WORLD_NFEET; ++i) {
-        const double *fb = w->wp.feet_B + 3 * i;
-        ah_m3_mulv(R, fb, rel);
-        ah_v3_cross(om, fb, wxr);
-        ah_m3_mulv(R, wxr, tmp);
-        for (j = 0; j < 3; ++j) {
-            f->foot_W[3 * i + j] = xi[j] + rel[j];
-            f->foot_v_W[3 * i + j] = nu[j] + tmp[j];
-        }
-        f->foot_fn[i] = ah_contact_force(&w->wp.gear, &w->feet[i], w->wp.ground_z, f->foot_W + 3 * i,
-                                         f->foot_v_W + 3 * i, f->foot_f_W + 3 * i);
+        f->foot_fn[i] = ah_contact_force(&w->wp.gear, &w->feet[i], w->wp.ground_z, k->foot_W + 3 * i,
+                                         k->foot_v_W + 3 * i, f->foot_f_W + 3 * i);
         f->foot_box_fn[i] = 0.0;
         for (j = 0; j < 3; ++j) f->foot_box_f_W[3 * i + j] = 0.0;
         if (pallet_resting(w))
             f->foot_box_fn[i] = ah_contact_box_force(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box,
-                                                     f->foot_W + 3 * i, f->foot_v_W + 3 * i, f->foot_box_f_W + 3 * i);
+                                                     k->foot_W + 3 * i, k->foot_v_W + 3 * i, f->foot_box_f_W + 3 * i);
     }
-    /* hook velocity: v_W + R (omega x r_hook + J_hook theta_dot) */
-    ah_v3_cross(om, k.hook_L0, wxr);
-    for (j = 0; j < 3; ++j) wxr[j] += k.Jt_hook_L0[2 * j] * nu[6] + k.Jt_hook_L0[2 * j + 1] * nu[7];
-    ah_m3_mulv(R, wxr, tmp);
-    for (j = 0; j < 3; ++j) {
-        f->hook_W[j] = k.hook_W[j];
-        f->hook_v_W[j] = nu[j] + tmp[j];
-    }
-    f->hook_fn = ah_contact_force(&w->wp.hook, &w->hook, w->wp.ground_z, f->hook_W, f->hook_v_W, f->hook_f_W);
+    f->hook_fn = ah_contact_force(&w->wp.hook, &w->hook, w->wp.ground_z, k->hook_W, k->hook_v_W, f->hook_f_W);
     f->hook_box_fn = 0.0;
     for (j = 0; j < 3; ++j) f->hook_box_f_W[j] = 0.0;
     if (pallet_resting(w))
-        f->hook_box_fn = ah_contact_box_force(&w->wp.hook, &w->pallet_hook, &w->pallet_box, f->hook_W, f->hook_v_W,
+        f->hook_box_fn = ah_contact_box_force(&w->wp.hook, &w->pallet_hook, &w->pallet_box, k->hook_W, k->hook_v_W,
                                               f->hook_box_f_W);
     f->pallet_fn = 0.0;
     f->rope_taut = 0;
@@ -170,8 +178,8 @@ static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double
             f->pallet_p_W[j] = pal[j];
             f->pallet_v_W[j] = pal[3 + j];
         } else if (w->pallet.carried) {
-            f->pallet_p_W[j] = f->hook_W[j] + w->pallet.offset_W[j];
-            f->pallet_v_W[j] = f->hook_v_W[j];
+            f->pallet_p_W[j] = k->hook_W[j] + w->pallet.offset_W[j];
+            f->pallet_v_W[j] = k->hook_v_W[j];
         } else {
             f->pallet_p_W[j] = w->pallet.pos_W[j];
             f->pallet_v_W[j] = 0.0;
@@ -180,27 +188,31 @@ static int eval_forces(const ah_world_t *w, const double xi[AH_NQ], const double
     if (w->wp.pallet_enabled && w->pallet.carried)
         f->pallet_fn = ah_contact_force(&w->wp.pallet_ground, &w->pallet.ground, w->wp.ground_z, f->pallet_p_W,
                                         f->pallet_v_W, f->pallet_f_W);
-    if (pendulum_carried(w)) rope_force(w, f);
+    if (pendulum_carried(w)) rope_force(w, k, f);
     for (j = 0; j < 3; ++j)
         f->wind_f_W[j] = w->plant_cfg.drag ? w->vehicle.drag_linear[j] * wind_W[j] : 0.0; /* eq 7.1, relative air */
-    return AH_OK;
 }
 
-/* The plant input with the world's forces added to the caller's. */
+/* The plant input with the world's forces added to the caller's, each a force at a
+ * point: into f_ext_W and tau_ext_W (about the base's origin), and for the hook, which
+ * link 2 carries, also the joint torques J_t^T R^T f (virtual work: f . v_hook with
+ * v_hook = v_W + R (omega x r_hook + J_t theta_dot), as ah_hook_jacobian_nu's rows). */
 static void world_input(const ah_world_t *w, const ah_plant_input_t *in, const double xi[AH_NQ],
-                        const world_forces_t *f, ah_plant_input_t *out)
+                        const world_kin_t *k, const world_forces_t *f, ah_plant_input_t *out,
+                        double tau_joint[AH_NUM_JOINTS])
 {
     int pend = pendulum_carried(w);
-    double arm[3], t[3];
+    double arm[3], t[3], fh[3], fb[3];
     int i, j;
     *out = *in;
     for (i = 0; i < AH_WORLD_NFEET; ++i) {
         double ff[3]; /* ground + resting pallet's body on the foot */
+        if (!(f->foot_fn[i] > 0.0) && !(f->foot_box_fn[i] > 0.0)) continue; /* no force on it */
         for (j = 0; j < 3; ++j) {
-            arm[j] = f->foot_W[3 * i + j] - xi[j];
+            arm[j] = k->foot_W[3 * i + j] - xi[j];
             ff[j] = f->foot_f_W[3 * i + j] + f->foot_box_f_W[3 * i + j];
         }
-        ah_v3_cross(arm, ff, t);
+        ah_lane_cross(arm, ff, t);
         for (j = 0; j < 3; ++j) {
             out->f_ext_W[j] += ff[j];
             out->tau_ext_W[j] += t[j];
@@ -209,8 +221,20 @@ static void world_input(const ah_world_t *w, const ah_plant_input_t *in, const d
     for (j = 0; j < 3; ++j) {
         out->f_ext_W[j] += f->wind_f_W[j];
         /* rigid: the ground pushes the pallet, i.e. the hook; pendulum: the rope pulls the hook */
-        out->f_hook_W[j] += f->hook_f_W[j] + f->hook_box_f_W[j] + (pend ? -f->rope_f_W[j] : f->pallet_f_W[j]);
+        fh[j] = in->f_hook_W[j] + f->hook_f_W[j] + f->hook_box_f_W[j] + (pend ? -f->rope_f_W[j] : f->pallet_f_W[j]);
+        out->f_hook_W[j] = 0.0; /* mapped here */
+        arm[j] = k->hook_W[j] - xi[j];
     }
+    tau_joint[0] = tau_joint[1] = 0.0;
+    if (fh[0] == 0.0 && fh[1] == 0.0 && fh[2] == 0.0) return;
+    ah_lane_cross(arm, fh, t);
+    for (j = 0; j < 3; ++j) {
+        out->f_ext_W[j] += fh[j];
+        out->tau_ext_W[j] += t[j];
+    }
+    ah_lane_tmulv(k->pose.R, fh, fb);
+    for (j = 0; j < AH_NUM_JOINTS; ++j)
+        tau_joint[j] = k->Jt_hook_L0[j] * fb[0] + k->Jt_hook_L0[2 + j] * fb[1] + k->Jt_hook_L0[4 + j] * fb[2];
 }
 
 static const ah_dyn_model_t *active_model(const ah_world_t *w)
@@ -221,51 +245,57 @@ static const ah_dyn_model_t *active_model(const ah_world_t *w)
 
 static int rotor_lag_on(const ah_world_t *w) { return w->plant_cfg.rotor_lag && w->vehicle.rotor_lag > 0.0; }
 
-/* x = [xi, nu, rotor_w, pallet p, pallet v] -> x_dot, with every force evaluated at x;
- * f and ev (may be NULL) get the forces and the plant evaluation behind it */
-static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const double wind_W[3],
-                      const double x[WORLD_NX], double xd[WORLD_NX], world_forces_t *f, ah_plant_eval_t *ev)
+/* x = [xi, nu, rotor_w, pallet p, pallet v] -> x_dot, with every force evaluated at x
+ * and the step's held input h of in; kin: the kinematics at x if the caller has them
+ * (else NULL); f and ev (may be NULL) get the forces and the plant evaluation behind it */
+static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const ah_plant_hold_t *h,
+                      const double wind_W[3], const double x[WORLD_NX], double xd[WORLD_NX],
+                      const world_kin_t *kin, world_forces_t *f, ah_plant_eval_t *ev)
 {
+    world_kin_t kl;
     world_forces_t fl;
     ah_plant_input_t pin;
-    ah_plant_state_t s;
     ah_plant_eval_t evl;
-    int j, st;
+    double tau_joint[AH_NUM_JOINTS];
+    const double *xi = x, *nu = x + AH_NQ;
+    int j, st, pend = pendulum_carried(w);
     if (!f) f = &fl;
     if (!ev) ev = &evl;
-    for (j = 0; j < AH_NQ; ++j) s.xi[j] = x[j];
-    for (j = 0; j < AH_NV; ++j) s.nu[j] = x[AH_NQ + j];
-    for (j = 0; j < AH_NUM_ROTORS; ++j) s.rotor_w[j] = x[AH_NQ + AH_NV + j];
-    s.t = 0.0;
-    st = eval_forces(w, s.xi, s.nu, x + AH_PLANT_NX, wind_W, f);
-    if (st != AH_OK) return st;
-    world_input(w, in, s.xi, f, &pin);
-    st = ah_plant_eval(&w->vehicle, active_model(w), &w->plant_cfg, &pin, &s, ev);
+    if (!kin) {
+        st = eval_kinematics(w, xi, nu, &kl);
+        if (st != AH_OK) return st;
+        kin = &kl;
+    }
+    eval_forces(w, kin, x + AH_PLANT_NX, wind_W, f);
+    world_input(w, in, xi, kin, f, &pin, tau_joint);
+    st = ah_plant_rhs(&w->vehicle, active_model(w), &w->plant_cfg, &pin, h, xi, nu, x + AH_NQ + AH_NV, &kin->pose,
+                      tau_joint, ev);
     if (st != AH_OK) return st;
     ah_plant_xi_nu_deriv(x, ev->nu_dot, xd);
     for (j = 0; j < AH_NUM_ROTORS; ++j) xd[AH_NQ + AH_NV + j] = rotor_lag_on(w) ? ev->rotor_w_dot[j] : 0.0;
     for (j = 0; j < 3; ++j) {
         double *pd = xd + AH_PLANT_NX;
-        if (pendulum_carried(w)) {
+        if (pend) {
             pd[j] = x[AH_PLANT_NX + 3 + j];
             pd[3 + j] = (f->rope_f_W[j] + f->pallet_f_W[j]) / w->wp.pallet_mass;
         } else {
             pd[j] = pd[3 + j] = 0.0;
         }
     }
-    xd[AH_PLANT_NX + 5] -= pendulum_carried(w) ? w->vehicle.gravity : 0.0;
+    xd[AH_PLANT_NX + 5] -= pend ? w->vehicle.gravity : 0.0;
     return AH_OK;
 }
 
-static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const double wind_W[3],
+static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const ah_plant_hold_t *h, const double wind_W[3],
                  const double x[WORLD_NX], double xd[WORLD_NX])
 {
-    return deriv_full(w, in, wind_W, x, xd, NULL, NULL);
+    return deriv_full(w, in, h, wind_W, x, xd, NULL, NULL, NULL);
 }
 
-static int check_step_input(const ah_world_t *w, const ah_plant_input_t *in, double dt)
+/* The step's input checks (the world's, then the plant's) and its held part h. */
+static int check_step_input(const ah_world_t *w, const ah_plant_input_t *in, double dt, ah_plant_hold_t *h)
 {
-    int i;
+    int i, st;
     if (!w || !in) return AH_ERR_ARG;
     if (!isfinite(dt)) return AH_ERR_NONFINITE;
     if (!(dt > 0.0)) return AH_ERR_RANGE;
@@ -274,7 +304,9 @@ static int check_step_input(const ah_world_t *w, const ah_plant_input_t *in, dou
         return AH_ERR_NONFINITE;
     for (i = 0; i < AH_NUM_ROTORS; ++i)
         if (in->throttle[i] < 0.0 || in->throttle[i] > (double)AH_THROTTLE_MAX) return AH_ERR_RANGE;
-    return AH_OK;
+    st = ah_plant_check_input(&w->plant_cfg, in);
+    if (st != AH_OK) return st;
+    return ah_plant_hold(&w->vehicle, &w->plant_cfg, in, h);
 }
 
 /* Capture volume test in the pallet frame (see ah_world.h). */
@@ -303,21 +335,14 @@ static void pallet_vector(const ah_world_t *w, double pal[6])
 
 /* The step's start state x0: the plant's (rotor speeds = the command without rotor lag)
  * and the pallet's */
-static int start_state(const ah_world_t *w, const ah_plant_input_t *in, double x0[WORLD_NX])
+static void start_state(const ah_world_t *w, const ah_plant_hold_t *h, double x0[WORLD_NX])
 {
-    int j, st;
+    int j;
     for (j = 0; j < AH_NQ; ++j) x0[j] = w->plant.xi[j];
     for (j = 0; j < AH_NV; ++j) x0[AH_NQ + j] = w->plant.nu[j];
-    for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = w->plant.rotor_w[j];
-    if (!rotor_lag_on(w)) {
-        /* instantaneous rotors (as ah_plant_step): the speeds are the command */
-        double wc[AH_NUM_ROTORS];
-        st = ah_rotor_speed_cmd(&w->vehicle, in->throttle, w->plant_cfg.battery_scaling ? in->battery_v : 0.0, wc);
-        if (st != AH_OK) return st;
-        for (j = 0; j < AH_NUM_ROTORS; ++j) x0[AH_NQ + AH_NV + j] = wc[j];
-    }
+    for (j = 0; j < AH_NUM_ROTORS; ++j) /* instantaneous rotors (as ah_plant_step): the speeds are the command */
+        x0[AH_NQ + AH_NV + j] = rotor_lag_on(w) ? w->plant.rotor_w[j] : h->rotor_w_cmd[j];
     pallet_vector(w, x0 + AH_PLANT_NX);
-    return AH_OK;
 }
 
 /* The first RK4 stage from the cache: the derivative the last truth evaluated at this
@@ -326,40 +351,40 @@ static int start_state(const ah_world_t *w, const ah_plant_input_t *in, double x
  * throttle only the rotors' own rate reads it: recomputed (without lag the throttle
  * sets the speeds: never from the cache). 1: k1 filled; 0: evaluate it. */
 static int k1_from_cache(const ah_world_t *w, const ah_world_cache_t *c, const ah_plant_input_t *in,
-                         double k1[WORLD_NX])
+                         const ah_plant_hold_t *h, double k1[WORLD_NX])
 {
     ah_plant_input_t a = *in, b = c->in;
     int j;
-    double wc[AH_NUM_ROTORS], wd[AH_NUM_ROTORS];
+    double wd[AH_NUM_ROTORS];
     if (!c->valid || !rotor_lag_on(w)) return 0;
     for (j = 0; j < AH_NUM_ROTORS; ++j) a.throttle[j] = b.throttle[j] = 0.0;
     if (memcmp(&a, &b, sizeof a) != 0 || memcmp(&c->world, w, sizeof *w) != 0) return 0;
-    if (ah_rotor_speed_cmd(&w->vehicle, in->throttle, w->plant_cfg.battery_scaling ? in->battery_v : 0.0, wc) != AH_OK)
-        return 0;
-    ah_rotor_lag_rate(&w->vehicle, wc, w->plant.rotor_w, wd);
+    ah_rotor_lag_rate(&w->vehicle, h->rotor_w_cmd, w->plant.rotor_w, wd);
     for (j = 0; j < WORLD_NX; ++j) k1[j] = c->xd[j];
     for (j = 0; j < AH_NUM_ROTORS; ++j) k1[AH_NQ + AH_NV + j] = wd[j];
     return 1;
 }
 
-/* Discrete updates after the continuous step: anchors, pallet events, turbulence. */
-static int post_step(ah_world_t *w, double dt)
+/* Discrete updates after the continuous step: anchors, pallet events, turbulence; k
+ * gets the kinematics at the new state (the updates leave them as they are). */
+static int post_step(ah_world_t *w, double dt, world_kin_t *k)
 {
     world_forces_t f;
     double wind[3], pal[6];
     int i, j, st;
     wind_at(w, w->plant.t, wind);
     pallet_vector(w, pal);
-    st = eval_forces(w, w->plant.xi, w->plant.nu, pal, wind, &f);
+    st = eval_kinematics(w, w->plant.xi, w->plant.nu, k);
     if (st != AH_OK) return st;
+    eval_forces(w, k, pal, wind, &f);
     for (i = 0; i < AH_WORLD_NFEET; ++i)
-        ah_contact_update(&w->wp.gear, &w->feet[i], w->wp.ground_z, f.foot_W + 3 * i, f.foot_v_W + 3 * i);
-    ah_contact_update(&w->wp.hook, &w->hook, w->wp.ground_z, f.hook_W, f.hook_v_W);
+        ah_contact_update(&w->wp.gear, &w->feet[i], w->wp.ground_z, k->foot_W + 3 * i, k->foot_v_W + 3 * i);
+    ah_contact_update(&w->wp.hook, &w->hook, w->wp.ground_z, k->hook_W, k->hook_v_W);
     if (pallet_resting(w)) {
         for (i = 0; i < AH_WORLD_NFEET; ++i)
-            ah_contact_box_update(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box, f.foot_W + 3 * i,
-                                  f.foot_v_W + 3 * i);
-        ah_contact_box_update(&w->wp.hook, &w->pallet_hook, &w->pallet_box, f.hook_W, f.hook_v_W);
+            ah_contact_box_update(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box, k->foot_W + 3 * i,
+                                  k->foot_v_W + 3 * i);
+        ah_contact_box_update(&w->wp.hook, &w->pallet_hook, &w->pallet_box, k->hook_W, k->hook_v_W);
     }
     w->last_event = AH_PALLET_NONE;
     if (w->wp.pallet_enabled) {
@@ -373,7 +398,7 @@ static int post_step(ah_world_t *w, double dt)
             }
             /* rigid: the ground carries the whole weight, the loop is slack, the pallet is
              * placed; pendulum: rope slack, pallet on the ground and the hook out of the loop */
-            placed = w->wp.pallet_pendulum ? (!f.rope_taut && f.pallet_fn > 0.0 && !in_loop(w, f.hook_W))
+            placed = w->wp.pallet_pendulum ? (!f.rope_taut && f.pallet_fn > 0.0 && !in_loop(w, k->hook_W))
                                            : (f.pallet_fn >= w->wp.pallet_mass * w->vehicle.gravity);
             if (placed) {
                 pl->carried = 0;
@@ -384,14 +409,14 @@ static int post_step(ah_world_t *w, double dt)
                 w->last_event = AH_PALLET_RELEASED;
                 w->n_releases++;
             }
-        } else if (f.hook_v_W[2] > w->wp.catch_speed && pl->hook_prev_valid &&
-                   pl->hook_prev_z_P > w->wp.pallet_size[2] && in_loop(w, f.hook_W)) {
+        } else if (k->hook_v_W[2] > w->wp.catch_speed && pl->hook_prev_valid &&
+                   pl->hook_prev_z_P > w->wp.pallet_size[2] && in_loop(w, k->hook_W)) {
             double d[3];
             pl->carried = 1;
             for (j = 0; j < 3; ++j) {
-                pl->offset_W[j] = pl->pos_W[j] - f.hook_W[j];
-                pl->vel_W[j] = w->wp.pallet_pendulum ? 0.0 : f.hook_v_W[j];
-                d[j] = f.hook_W[j] - pl->pos_W[j];
+                pl->offset_W[j] = pl->pos_W[j] - k->hook_W[j];
+                pl->vel_W[j] = w->wp.pallet_pendulum ? 0.0 : k->hook_v_W[j];
+                d[j] = k->hook_W[j] - pl->pos_W[j];
             }
             /* the loop's bar on the hook hangs the CoM size_z/2 + loop_height below it */
             d[2] -= 0.5 * w->wp.pallet_size[2];
@@ -408,7 +433,7 @@ static int post_step(ah_world_t *w, double dt)
             w->last_event = AH_PALLET_CAUGHT;
             w->n_catches++;
         }
-        pl->hook_prev_z_P = f.hook_W[2] - pl->pos_W[2];
+        pl->hook_prev_z_P = k->hook_W[2] - pl->pos_W[2];
         pl->hook_prev_valid = 1;
     }
     {
@@ -427,20 +452,25 @@ static int post_step(ah_world_t *w, double dt)
 }
 
 /* The truth at the current state; xd gets the world derivative behind it */
-static int truth_eval(const ah_world_t *w, const ah_plant_input_t *in, ah_world_truth_t *tr, double xd[WORLD_NX])
+static int truth_eval(const ah_world_t *w, const ah_plant_input_t *in, const ah_plant_hold_t *h,
+                      const world_kin_t *kin, ah_world_truth_t *tr, double xd[WORLD_NX])
 {
+    world_kin_t kl;
     world_forces_t f;
     ah_plant_eval_t ev;
     double wind[3], a[3], q[4], x[WORLD_NX];
     int i, j, st;
-    st = check_step_input(w, in, 1.0);
-    if (st != AH_OK) return st;
+    if (!kin) {
+        st = eval_kinematics(w, w->plant.xi, w->plant.nu, &kl);
+        if (st != AH_OK) return st;
+        kin = &kl;
+    }
     wind_at(w, w->plant.t, wind);
     for (j = 0; j < AH_NQ; ++j) x[j] = w->plant.xi[j];
     for (j = 0; j < AH_NV; ++j) x[AH_NQ + j] = w->plant.nu[j];
     for (j = 0; j < AH_NUM_ROTORS; ++j) x[AH_NQ + AH_NV + j] = w->plant.rotor_w[j];
     pallet_vector(w, x + AH_PLANT_NX);
-    st = deriv_full(w, in, wind, x, xd, &f, &ev);
+    st = deriv_full(w, in, h, wind, x, xd, kin, &f, &ev);
     if (st != AH_OK) return st;
     tr->t = w->plant.t;
     for (j = 0; j < AH_NQ; ++j) tr->xi[j] = w->plant.xi[j];
@@ -456,8 +486,8 @@ static int truth_eval(const ah_world_t *w, const ah_plant_input_t *in, ah_world_
     ah_quat_rotate_inv(q, a, tr->specific_force_B);
     for (j = 0; j < 3; ++j) {
         tr->omega_B[j] = w->plant.nu[3 + j];
-        tr->hook_W[j] = f.hook_W[j];
-        tr->hook_vel_W[j] = f.hook_v_W[j];
+        tr->hook_W[j] = kin->hook_W[j];
+        tr->hook_vel_W[j] = kin->hook_v_W[j];
         tr->hook_force_W[j] = f.hook_f_W[j];
         tr->pallet_force_W[j] = f.pallet_f_W[j];
         tr->wind_force_W[j] = f.wind_f_W[j];
@@ -485,8 +515,12 @@ static int truth_eval(const ah_world_t *w, const ah_plant_input_t *in, ah_world_
 int ah_world_truth(const ah_world_t *w, const ah_plant_input_t *in, ah_world_truth_t *tr)
 {
     double xd[WORLD_NX];
+    ah_plant_hold_t h;
+    int st;
     if (!w || !in || !tr) return AH_ERR_ARG;
-    return truth_eval(w, in, tr, xd);
+    st = check_step_input(w, in, 1.0, &h);
+    if (st != AH_OK) return st;
+    return truth_eval(w, in, &h, NULL, tr, xd);
 }
 
 /* The parts of ah_world_t a step changes (restored when a step fails late). */
@@ -521,25 +555,26 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
     double k1[WORLD_NX], k2[WORLD_NX], k3[WORLD_NX], k4[WORLD_NX], xd[WORLD_NX];
     double wind[3];
     world_mutable_t backup;
+    world_kin_t kin;
+    ah_plant_hold_t h;
     int j, st;
-    st = check_step_input(w, in, dt);
+    st = check_step_input(w, in, dt, &h);
     if (st != AH_OK) return st;
-    st = start_state(w, in, x0);
-    if (st != AH_OK) return st;
+    start_state(w, &h, x0);
     wind_at(w, w->plant.t, wind); /* zero-order hold over the step, like the inputs */
-    if (!(cache && k1_from_cache(w, cache, in, k1))) {
-        st = deriv(w, in, wind, x0, k1);
+    if (!(cache && k1_from_cache(w, cache, in, &h, k1))) {
+        st = deriv(w, in, &h, wind, x0, k1);
         if (st != AH_OK) return st;
     }
     if (cache) cache->valid = 0;
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k1[j];
-    st = deriv(w, in, wind, xs, k2);
+    st = deriv(w, in, &h, wind, xs, k2);
     if (st != AH_OK) return st;
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k2[j];
-    st = deriv(w, in, wind, xs, k3);
+    st = deriv(w, in, &h, wind, xs, k3);
     if (st != AH_OK) return st;
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + dt * k3[j];
-    st = deriv(w, in, wind, xs, k4);
+    st = deriv(w, in, &h, wind, xs, k4);
     if (st != AH_OK) return st;
     for (j = 0; j < WORLD_NX; ++j) x1[j] = x0[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
     st = ah_quat_normalize(x1 + 3);
@@ -555,9 +590,9 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
             w->pallet.vel_W[j] = x1[AH_PLANT_NX + 3 + j];
         }
     w->plant.t += dt;
-    st = post_step(w, dt);
+    st = post_step(w, dt, &kin);
     if (st == AH_OK && truth) {
-        st = truth_eval(w, in, truth, xd);
+        st = truth_eval(w, in, &h, &kin, truth, xd);
         if (st == AH_OK) truth->pallet_event = w->last_event;
     }
     if (st != AH_OK) {
