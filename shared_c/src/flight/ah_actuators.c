@@ -54,19 +54,19 @@ int ah_rotor_throttle_for_speed(const ah_vehicle_t *p, const double w[AH_NUM_ROT
 
 void ah_rotor_wrench(const ah_vehicle_t *p, const double w[AH_NUM_ROTORS], double f_B[3], double tau_B[3])
 {
+    double fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
     int i;
-    ah_v3_set(f_B, 0.0, 0.0, 0.0);
-    ah_v3_set(tau_B, 0.0, 0.0, 0.0);
     for (i = 0; i < AH_NUM_ROTORS; ++i) {
         const double *s = &p->rotor_pos[3 * i];
         double w2 = w[i] * w[i];
-        double fi[3], m[3];
-        ah_v3_set(fi, 0.0, 0.0, p->k_t * w2);   /* eqs 3.23, 3.25 */
-        ah_v3_cross(s, fi, m);                   /* eq 3.28, s_i x f_i */
-        m[2] += -p->rotor_spin[i] * p->k_tau * w2; /* eq 3.27, sign per docs/conventions.md */
-        ah_v3_add(f_B, fi, f_B);                 /* eq 3.29 */
-        ah_v3_add(tau_B, m, tau_B);              /* eq 3.30 */
+        double fi = p->k_t * w2;                 /* eqs 3.23, 3.25: f_i = [0, 0, k_t w^2] */
+        fz += fi;                                /* eq 3.29 */
+        tx += s[1] * fi;                         /* eq 3.28, s_i x f_i = [s_y f, -s_x f, 0] */
+        ty += -(s[0] * fi);
+        tz += -p->rotor_spin[i] * p->k_tau * w2; /* eq 3.27, sign per docs/conventions.md; eq 3.30 */
     }
+    ah_v3_set(f_B, 0.0, 0.0, fz);
+    ah_v3_set(tau_B, tx, ty, tz);
 }
 
 void ah_rotor_lag_rate(const ah_vehicle_t *p, const double w_cmd[AH_NUM_ROTORS], const double w[AH_NUM_ROTORS],

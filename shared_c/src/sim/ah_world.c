@@ -24,6 +24,7 @@ typedef struct {
     double foot_W[AH_WORLD_NFEET * 3], foot_v_W[AH_WORLD_NFEET * 3];
     double hook_L0[3], Jt_hook_L0[6]; /* the hook in {B} and its translational Jacobian (theta) there */
     double hook_W[3], hook_v_W[3];
+    int feet_clear; /* 1: no foot can touch anything here (feet_clear()); foot_W, foot_v_W not set */
 } world_kin_t;
 
 /* The contact, rope and wind forces at one state. */
@@ -117,6 +118,25 @@ static void hook_kinematics(const ah_dyn_model_t *m, world_kin_t *k)
     }
 }
 
+/* 1 when no foot can touch the ground or the resting pallet's body with the base at
+ * r_W: a foot lies within |f_B|_1 >= |R f_B| of the base origin, so with the base
+ * higher than that (and a micrometre for rounding) above the highest surface, every
+ * foot's contact force is zero (ah_contact_force, ah_contact_box_force) and their
+ * contact states are out of contact after the step. */
+static int feet_clear(const ah_world_t *w, const double r_W[3])
+{
+    double reach = 0.0, top = w->wp.ground_z;
+    int i;
+    for (i = 0; i < AH_WORLD_NFEET; ++i) {
+        const double *fb = w->wp.feet_B + 3 * i;
+        double n1 = fabs(fb[0]) + fabs(fb[1]) + fabs(fb[2]);
+        if (n1 > reach) reach = n1;
+    }
+    if (pallet_resting(w) && w->pallet_box.center_W[2] + w->pallet_box.half[2] > top)
+        top = w->pallet_box.center_W[2] + w->pallet_box.half[2];
+    return r_W[2] - reach - 1e-6 > top;
+}
+
 /* Positions and velocities of every contact point at (xi, nu): AH_ERR_NONFINITE or
  * AH_ERR_SINGULAR (a zero quaternion) as ah_dyn_pose. */
 static int eval_kinematics(const ah_world_t *w, const double xi[AH_NQ], const double nu[AH_NV], world_kin_t *k)
@@ -126,7 +146,8 @@ static int eval_kinematics(const ah_world_t *w, const double xi[AH_NQ], const do
     int i, j, st = ah_dyn_pose(&w->model_free, xi, k->pose.R, k->pose.Rj); /* the loaded model: same joints */
     if (st != AH_OK) return st;
     hook_kinematics(&w->model_free, k);
-    for (i = 0; i < AH_WORLD_NFEET; ++i) {
+    k->feet_clear = feet_clear(w, xi);
+    for (i = 0; i < AH_WORLD_NFEET && !k->feet_clear; ++i) {
         const double *fb = w->wp.feet_B + 3 * i;
         ah_lane_mulv(R, fb, rel);
         ah_lane_cross(om, fb, wxr);
@@ -155,10 +176,11 @@ static void eval_forces(const ah_world_t *w, const world_kin_t *k, const double 
 {
     int i, j;
     for (i = 0; i < AH_WORLD_NFEET; ++i) {
+        f->foot_fn[i] = f->foot_box_fn[i] = 0.0;
+        for (j = 0; j < 3; ++j) f->foot_f_W[3 * i + j] = f->foot_box_f_W[3 * i + j] = 0.0;
+        if (k->feet_clear) continue;
         f->foot_fn[i] = ah_contact_force(&w->wp.gear, &w->feet[i], w->wp.ground_z, k->foot_W + 3 * i,
                                          k->foot_v_W + 3 * i, f->foot_f_W + 3 * i);
-        f->foot_box_fn[i] = 0.0;
-        for (j = 0; j < 3; ++j) f->foot_box_f_W[3 * i + j] = 0.0;
         if (pallet_resting(w))
             f->foot_box_fn[i] = ah_contact_box_force(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box,
                                                      k->foot_W + 3 * i, k->foot_v_W + 3 * i, f->foot_box_f_W + 3 * i);
@@ -377,13 +399,17 @@ static int post_step(ah_world_t *w, double dt, world_kin_t *k)
     st = eval_kinematics(w, w->plant.xi, w->plant.nu, k);
     if (st != AH_OK) return st;
     eval_forces(w, k, pal, wind, &f);
-    for (i = 0; i < AH_WORLD_NFEET; ++i)
-        ah_contact_update(&w->wp.gear, &w->feet[i], w->wp.ground_z, k->foot_W + 3 * i, k->foot_v_W + 3 * i);
+    for (i = 0; i < AH_WORLD_NFEET; ++i) { /* clear feet: what the updates do out of contact */
+        if (k->feet_clear) ah_contact_state_init(&w->feet[i]);
+        else ah_contact_update(&w->wp.gear, &w->feet[i], w->wp.ground_z, k->foot_W + 3 * i, k->foot_v_W + 3 * i);
+    }
     ah_contact_update(&w->wp.hook, &w->hook, w->wp.ground_z, k->hook_W, k->hook_v_W);
     if (pallet_resting(w)) {
-        for (i = 0; i < AH_WORLD_NFEET; ++i)
-            ah_contact_box_update(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box, k->foot_W + 3 * i,
-                                  k->foot_v_W + 3 * i);
+        for (i = 0; i < AH_WORLD_NFEET; ++i) {
+            if (k->feet_clear) ah_contact_box_state_init(&w->pallet_feet[i]);
+            else ah_contact_box_update(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box, k->foot_W + 3 * i,
+                                       k->foot_v_W + 3 * i);
+        }
         ah_contact_box_update(&w->wp.hook, &w->pallet_hook, &w->pallet_box, k->hook_W, k->hook_v_W);
     }
     w->last_event = AH_PALLET_NONE;
