@@ -94,8 +94,6 @@ int ah_plant_hold(const ah_vehicle_t *p, const ah_plant_config_t *cfg, const ah_
     return AH_OK;
 }
 
-/* Right-hand side on explicit arrays so the RK4 stages need no state struct; what the
- * held input fixes (h) is computed once per step. */
 /* ah_aba_md on the poses the caller has: the same checks and kernel, without
  * computing the poses again */
 static int aba_at_pose(const ah_dyn_model_t *m, const ah_plant_pose_t *pose, const double nu[AH_NV],
@@ -107,6 +105,8 @@ static int aba_at_pose(const ah_dyn_model_t *m, const ah_plant_pose_t *pose, con
     return ah_dyn_store8(out, nu_dot);
 }
 
+/* Right-hand side on explicit arrays so the RK4 stages need no state struct; what the
+ * held input fixes (h) is computed once per step. */
 int ah_plant_rhs(const ah_vehicle_t *p, const ah_dyn_model_t *m, const ah_plant_config_t *cfg,
                  const ah_plant_input_t *in, const ah_plant_hold_t *h, const double xi[AH_NQ],
                  const double nu[AH_NV], const double rotor_w[AH_NUM_ROTORS], const ah_plant_pose_t *pose,

@@ -6,10 +6,8 @@
 #include "aerohook/ah_actuators.h"
 #include "aerohook/ah_math.h"
 #include "aerohook/ah_rotation.h"
-#include "ah_plant_internal.h"
 #include "ah_world_internal.h"
 #include "../flight/ah_dyn_lane.h"
-#include "../flight/ah_spatial.h"
 
 #include <math.h>
 #include <string.h>
@@ -17,15 +15,6 @@
 #define AH_WORLD_PI 3.14159265358979323846
 /* the world's RK4 state: the plant's, then the pendulum pallet's bottom position and velocity */
 #define WORLD_NX (AH_PLANT_NX + 6)
-
-/* Where every contact point is and how it moves at one state. */
-typedef struct {
-    ah_plant_pose_t pose; /* R(q) of the base, the joints' rotations (the dynamics reads them too) */
-    double foot_W[AH_WORLD_NFEET * 3], foot_v_W[AH_WORLD_NFEET * 3];
-    double hook_L0[3], Jt_hook_L0[6]; /* the hook in {B} and its translational Jacobian (theta) there */
-    double hook_W[3], hook_v_W[3];
-    int feet_clear; /* 1: no foot can touch anything here (feet_clear()); foot_W, foot_v_W not set */
-} world_kin_t;
 
 /* The contact, rope and wind forces at one state. */
 typedef struct {
@@ -66,7 +55,7 @@ static int pendulum_carried(const ah_world_t *w)
 }
 
 /* Tension-only rope from the hook to the pallet's CoM: the force on the pallet. */
-static void rope_force(const ah_world_t *w, const world_kin_t *k, world_forces_t *f)
+static void rope_force(const ah_world_t *w, const ah_world_kin_t *k, world_forces_t *f)
 {
     double d[3], dv[3], dist, rate, t;
     int j;
@@ -86,92 +75,9 @@ static void rope_force(const ah_world_t *w, const world_kin_t *k, world_forces_t
     for (j = 0; j < 3; ++j) f->rope_f_W[j] = t * d[j] / dist;
 }
 
-/* The hook's part of the forward kinematics (the contact forces need nothing else of
- * it) on the state's poses (ah_dyn_pose): {L1} in {L0} is (R1, p1), {L2} in {L1} is
- * (R12, p2) (eq 3.32) and the hook sits at h in {L2}, so
- *   hook_L0 = p1 + R1 (p2 + R12 h);
- * joint k turns about z of {Lk} (column 2 of its fixed rotation, which its own angle
- * leaves alone), whose origin lies on the axis: J_t column k = z_k x (hook - origin_k)
- * (eqs 3.34, 3.36). */
-static void hook_kinematics(const ah_dyn_model_t *m, world_kin_t *k)
-{
-    const double *R1 = k->pose.Rj, *R12 = k->pose.Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
-    double u[3], v[3], z[2][3], o[2][3], z2_1[3], d[3];
-    int i, j;
-    ah_lane_mulv(R12, m->hook_p, u);
-    for (i = 0; i < 3; ++i) u[i] += p2[i]; /* the hook in {L1} */
-    ah_lane_mulv(R1, u, v);
-    for (i = 0; i < 3; ++i) {
-        k->hook_L0[i] = p1[i] + v[i];
-        z2_1[i] = m->joint_R[9 + 3 * i + 2];
-        z[0][i] = m->joint_R[3 * i + 2];
-        o[0][i] = p1[i];
-    }
-    ah_lane_mulv(R1, z2_1, z[1]);
-    ah_lane_mulv(R1, p2, o[1]);
-    for (i = 0; i < 3; ++i) o[1][i] += p1[i];
-    for (j = 0; j < AH_NUM_JOINTS; ++j) {
-        double col[3];
-        for (i = 0; i < 3; ++i) d[i] = k->hook_L0[i] - o[j][i];
-        ah_lane_cross(z[j], d, col);
-        for (i = 0; i < 3; ++i) k->Jt_hook_L0[2 * i + j] = col[i];
-    }
-}
-
-/* 1 when no foot can touch the ground or the resting pallet's body with the base at
- * r_W: a foot lies within |f_B|_1 >= |R f_B| of the base origin, so with the base
- * higher than that (and a micrometre for rounding) above the highest surface, every
- * foot's contact force is zero (ah_contact_force, ah_contact_box_force) and their
- * contact states are out of contact after the step. */
-static int feet_clear(const ah_world_t *w, const double r_W[3])
-{
-    double reach = 0.0, top = w->wp.ground_z;
-    int i;
-    for (i = 0; i < AH_WORLD_NFEET; ++i) {
-        const double *fb = w->wp.feet_B + 3 * i;
-        double n1 = fabs(fb[0]) + fabs(fb[1]) + fabs(fb[2]);
-        if (n1 > reach) reach = n1;
-    }
-    if (pallet_resting(w) && w->pallet_box.center_W[2] + w->pallet_box.half[2] > top)
-        top = w->pallet_box.center_W[2] + w->pallet_box.half[2];
-    return r_W[2] - reach - 1e-6 > top;
-}
-
-/* Positions and velocities of every contact point at (xi, nu): AH_ERR_NONFINITE or
- * AH_ERR_SINGULAR (a zero quaternion) as ah_dyn_pose. */
-static int eval_kinematics(const ah_world_t *w, const double xi[AH_NQ], const double nu[AH_NV], world_kin_t *k)
-{
-    const double *R = k->pose.R, *om = nu + 3;
-    double rel[3], wxr[3], tmp[3];
-    int i, j, st = ah_dyn_pose(&w->model_free, xi, k->pose.R, k->pose.Rj); /* the loaded model: same joints */
-    if (st != AH_OK) return st;
-    hook_kinematics(&w->model_free, k);
-    k->feet_clear = feet_clear(w, xi);
-    for (i = 0; i < AH_WORLD_NFEET && !k->feet_clear; ++i) {
-        const double *fb = w->wp.feet_B + 3 * i;
-        ah_lane_mulv(R, fb, rel);
-        ah_lane_cross(om, fb, wxr);
-        ah_lane_mulv(R, wxr, tmp);
-        for (j = 0; j < 3; ++j) {
-            k->foot_W[3 * i + j] = xi[j] + rel[j];
-            k->foot_v_W[3 * i + j] = nu[j] + tmp[j];
-        }
-    }
-    /* hook: r + R hook_L0, velocity v_W + R (omega x r_hook + J_hook theta_dot) */
-    ah_lane_mulv(R, k->hook_L0, rel);
-    ah_lane_cross(om, k->hook_L0, wxr);
-    for (j = 0; j < 3; ++j) wxr[j] += k->Jt_hook_L0[2 * j] * nu[6] + k->Jt_hook_L0[2 * j + 1] * nu[7];
-    ah_lane_mulv(R, wxr, tmp);
-    for (j = 0; j < 3; ++j) {
-        k->hook_W[j] = xi[j] + rel[j];
-        k->hook_v_W[j] = nu[j] + tmp[j];
-    }
-    return ah_all_finite(k->hook_W, 3) ? AH_OK : AH_ERR_NONFINITE;
-}
-
 /* The forces on every contact point at the kinematics k; pal is the pendulum pallet's
  * [bottom position, velocity] (read only when it hangs on the rope). */
-static void eval_forces(const ah_world_t *w, const world_kin_t *k, const double pal[6], const double wind_W[3],
+static void eval_forces(const ah_world_t *w, const ah_world_kin_t *k, const double pal[6], const double wind_W[3],
                         world_forces_t *f)
 {
     int i, j;
@@ -220,7 +126,7 @@ static void eval_forces(const ah_world_t *w, const world_kin_t *k, const double 
  * link 2 carries, also the joint torques J_t^T R^T f (virtual work: f . v_hook with
  * v_hook = v_W + R (omega x r_hook + J_t theta_dot), as ah_hook_jacobian_nu's rows). */
 static void world_input(const ah_world_t *w, const ah_plant_input_t *in, const double xi[AH_NQ],
-                        const world_kin_t *k, const world_forces_t *f, ah_plant_input_t *out,
+                        const ah_world_kin_t *k, const world_forces_t *f, ah_plant_input_t *out,
                         double tau_joint[AH_NUM_JOINTS])
 {
     int pend = pendulum_carried(w);
@@ -272,9 +178,9 @@ static int rotor_lag_on(const ah_world_t *w) { return w->plant_cfg.rotor_lag && 
  * (else NULL); f and ev (may be NULL) get the forces and the plant evaluation behind it */
 static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const ah_plant_hold_t *h,
                       const double wind_W[3], const double x[WORLD_NX], double xd[WORLD_NX],
-                      const world_kin_t *kin, world_forces_t *f, ah_plant_eval_t *ev)
+                      const ah_world_kin_t *kin, world_forces_t *f, ah_plant_eval_t *ev)
 {
-    world_kin_t kl;
+    ah_world_kin_t kl;
     world_forces_t fl;
     ah_plant_input_t pin;
     ah_plant_eval_t evl;
@@ -284,7 +190,7 @@ static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const ah_
     if (!f) f = &fl;
     if (!ev) ev = &evl;
     if (!kin) {
-        st = eval_kinematics(w, xi, nu, &kl);
+        st = ah_world_kinematics(w, xi, nu, &kl);
         if (st != AH_OK) return st;
         kin = &kl;
     }
@@ -389,14 +295,14 @@ static int k1_from_cache(const ah_world_t *w, const ah_world_cache_t *c, const a
 
 /* Discrete updates after the continuous step: anchors, pallet events, turbulence; k
  * gets the kinematics at the new state (the updates leave them as they are). */
-static int post_step(ah_world_t *w, double dt, world_kin_t *k)
+static int post_step(ah_world_t *w, double dt, ah_world_kin_t *k)
 {
     world_forces_t f;
     double wind[3], pal[6];
     int i, j, st;
     wind_at(w, w->plant.t, wind);
     pallet_vector(w, pal);
-    st = eval_kinematics(w, w->plant.xi, w->plant.nu, k);
+    st = ah_world_kinematics(w, w->plant.xi, w->plant.nu, k);
     if (st != AH_OK) return st;
     eval_forces(w, k, pal, wind, &f);
     for (i = 0; i < AH_WORLD_NFEET; ++i) { /* clear feet: what the updates do out of contact */
@@ -479,15 +385,15 @@ static int post_step(ah_world_t *w, double dt, world_kin_t *k)
 
 /* The truth at the current state; xd gets the world derivative behind it */
 static int truth_eval(const ah_world_t *w, const ah_plant_input_t *in, const ah_plant_hold_t *h,
-                      const world_kin_t *kin, ah_world_truth_t *tr, double xd[WORLD_NX])
+                      const ah_world_kin_t *kin, ah_world_truth_t *tr, double xd[WORLD_NX])
 {
-    world_kin_t kl;
+    ah_world_kin_t kl;
     world_forces_t f;
     ah_plant_eval_t ev;
     double wind[3], a[3], q[4], x[WORLD_NX];
     int i, j, st;
     if (!kin) {
-        st = eval_kinematics(w, w->plant.xi, w->plant.nu, &kl);
+        st = ah_world_kinematics(w, w->plant.xi, w->plant.nu, &kl);
         if (st != AH_OK) return st;
         kin = &kl;
     }
@@ -581,7 +487,7 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
     double k1[WORLD_NX], k2[WORLD_NX], k3[WORLD_NX], k4[WORLD_NX], xd[WORLD_NX];
     double wind[3];
     world_mutable_t backup;
-    world_kin_t kin;
+    ah_world_kin_t kin;
     ah_plant_hold_t h;
     int j, st;
     st = check_step_input(w, in, dt, &h);
