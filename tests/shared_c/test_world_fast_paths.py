@@ -24,14 +24,20 @@ def _state(w: World, xi: np.ndarray, nu: np.ndarray) -> None:
     w.set_state(xi, nu, rotor_w=600.0)
 
 
-def _truth(w: World, f_hook_W) -> np.ndarray:
-    """nu_dot of ah_world_truth with the caller's hook force f_hook_W."""
+def _input(f_hook_W):
+    """Hover throttle, small joint torques and the caller's hook force f_hook_W."""
     inp = ffi.new("ah_plant_input_t *")
     for k, u in enumerate(balanced_throttle(W)):
         inp.throttle[k] = float(u)
     inp.joint_cmd[0], inp.joint_cmd[1] = 0.02, -0.01
     for i in range(3):
         inp.f_hook_W[i] = float(f_hook_W[i])
+    return inp
+
+
+def _truth(w: World, f_hook_W) -> np.ndarray:
+    """nu_dot of ah_world_truth with the caller's hook force f_hook_W."""
+    inp = _input(f_hook_W)
     tr = ffi.new("ah_world_truth_t *")
     assert lib.ah_world_truth(w._w, inp, tr) == 0
     return np.array(list(tr.nu_dot))
@@ -42,12 +48,7 @@ def _plant_eval(w: World, f_hook_W) -> np.ndarray:
     no contact force), the hook force through the transposed Jacobian."""
     cfg = ffi.new("ah_plant_config_t *", w._w.plant_cfg)
     assert cfg.hook_force == 1
-    inp = ffi.new("ah_plant_input_t *")
-    for k, u in enumerate(balanced_throttle(W)):
-        inp.throttle[k] = float(u)
-    inp.joint_cmd[0], inp.joint_cmd[1] = 0.02, -0.01
-    for i in range(3):
-        inp.f_hook_W[i] = float(f_hook_W[i])
+    inp = _input(f_hook_W)
     ev = ffi.new("ah_plant_eval_t *")
     assert lib.ah_plant_eval(ffi.addressof(w._w[0], "vehicle"), ffi.addressof(w._w[0], "model_free"), cfg, inp,
                              ffi.addressof(w._w[0], "plant"), ev) == 0
