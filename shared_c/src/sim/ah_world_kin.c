@@ -78,7 +78,7 @@ int ah_world_kinematics(const ah_world_t *w, const double xi[AH_NQ], const doubl
             k->foot_v_W[3 * i + j] = nu[j] + tmp[j];
         }
     }
-    /* hook: r + R hook_L0, velocity v_W + R (omega x r_hook + J_hook theta_dot) */
+    /* hook: r + R hook_L0 (eq 3.18), velocity v_W + R (omega x r_hook + J_hook theta_dot) */
     ah_lane_mulv(R, k->hook_L0, rel);
     ah_lane_cross(om, k->hook_L0, wxr);
     for (j = 0; j < 3; ++j) wxr[j] += k->Jt_hook_L0[2 * j] * nu[6] + k->Jt_hook_L0[2 * j + 1] * nu[7];
