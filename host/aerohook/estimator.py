@@ -125,6 +125,25 @@ class Estimator:
         st = lib.ah_est_predict(self._e, self._p, _cbuf(g), _cbuf(a), float(dt))
         return st == lib.AH_OK
 
+    def imu_sample(self, gyro_B, accel_B, dt: float) -> bool:
+        """One IMU sample into the accumulator (checked, counted, the bias-corrected rate
+        updated) without a time update: ``time_update`` then propagates over all the
+        samples taken since the last one, as the flight application does every
+        ``predict_div`` samples (EST_PRED_DIV)."""
+        g = _vec(gyro_B, 3, "gyro_B")
+        a = _vec(accel_B, 3, "accel_B")
+        return lib.ah_est_imu_add(self._e, self._p, _cbuf(g), _cbuf(a), float(dt)) == lib.AH_OK
+
+    def time_update(self) -> bool:
+        """The unscented time update over the accumulated IMU samples (True, and nothing
+        done, when none are pending)."""
+        return lib.ah_est_time_update(self._e, self._p) == lib.AH_OK
+
+    @property
+    def pending_samples(self) -> int:
+        """IMU samples accumulated since the last time update."""
+        return int(self._e.acc.n)
+
     def predict_rows(self, gyro_B, accel_B, dt: float) -> np.ndarray:
         """``predict`` over N IMU samples in one call (a log replay between two
         measurements): gyro_B, accel_B (N, 3) float64 arrays; returns the (N,) bools

@@ -18,8 +18,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 N = 19
-# square-root order of the estimator (ah_est.c): attitude, b_a, b_g, v, p, theta, theta_dot
-SQRT_ORDER = np.r_[0:3, 13:16, 16:19, 6:9, 3:6, 9:11, 11:13]
+# square-root order of the estimator (ah_est.c): attitude, b_g, b_a, v, p, theta, theta_dot
+SQRT_ORDER = np.r_[0:3, 16:19, 13:16, 6:9, 3:6, 9:11, 11:13]
 ATT, POS, VEL, TH, THD, BA, BG = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 11), slice(11, 13),
                                   slice(13, 16), slice(16, 19))
 
@@ -147,29 +147,40 @@ class Reference:
         self.P = 0.5 * (Pnew + Pnew.T)
 
     def predict(self, gyro: np.ndarray, accel: np.ndarray, dt: float) -> None:
+        self.predict_samples(np.atleast_2d(gyro), np.atleast_2d(accel), np.atleast_1d(dt))
+
+    def predict_samples(self, gyro: np.ndarray, accel: np.ndarray, dts: np.ndarray) -> None:
+        """One time update over IMU samples (rows), each sigma point propagated sample by
+        sample with its own biases: the attitude by the exact product of the held-rate
+        rotations (eq 5.26), the velocity by each sample's specific force rotated with
+        the attitude at the sample's start plus the rotation within it, R (1 + [a/2]x) u
+        (the held-sample sculling term), eq 5.34d."""
         c = self.c
         X, R = self._sigma()
-        w_hat = gyro - X[:, BG]                                         # eq 5.32
-        a_hat = accel - X[:, BA]
-        a_W = R.apply(a_hat) + np.array([0.0, 0.0, -c.gravity])        # eq 5.34d, SPEC gravity
+        Rn, dv = R, np.zeros((X.shape[0], 3))
+        for g, f, dt in zip(gyro, accel, dts):
+            alpha = (g - X[:, BG]) * dt                                 # eq 5.32
+            ups = (f - X[:, BA]) * dt
+            dv += Rn.apply(ups + 0.5 * np.cross(alpha, ups))
+            Rn = Rn * Rotation.from_rotvec(alpha)                       # eq 5.26
+        T = float(np.sum(dts))
         Y = X.copy()
-        Y[:, POS] = X[:, POS] + X[:, VEL] * dt                          # eq 5.34a
-        Y[:, VEL] = X[:, VEL] + a_W * dt                                # eq 5.34d
-        Y[:, TH] = X[:, TH] + X[:, THD] * dt                            # eq 5.34c
-        Rn = R * Rotation.from_rotvec(w_hat * dt)                       # eq 5.26
+        Y[:, POS] = X[:, POS] + X[:, VEL] * T                           # eq 5.34a
+        Y[:, VEL] = X[:, VEL] + dv + np.array([0.0, 0.0, -c.gravity]) * T  # eq 5.34d, SPEC gravity
+        Y[:, TH] = X[:, TH] + X[:, THD] * T                             # eq 5.34c
         dq = wxyz(Rn[0].inv() * Rn)                                     # eq 5.27
         Y[:, ATT] = grp_from_quat(dq, c.a, c.f)                         # eq 5.21
         y = self.ut.mean(Y)
         Pn = self.ut.cov(Y, y)
         q = np.zeros(N)                                                  # eq 5.14, eqs 3.87-3.90
-        q[ATT] = c.gyro_nd ** 2 * dt
-        q[VEL] = c.accel_nd ** 2 * dt
-        q[BA] = c.accel_bw ** 2 * dt
-        q[BG] = c.gyro_bw ** 2 * dt
-        q[THD] = c.joint_rate_walk ** 2 * dt
+        q[ATT] = c.gyro_nd ** 2 * T
+        q[VEL] = c.accel_nd ** 2 * T
+        q[BA] = c.accel_bw ** 2 * T
+        q[BG] = c.gyro_bw ** 2 * T
+        q[THD] = c.joint_rate_walk ** 2 * T
         self.q = wxyz(Rn[0])
         self._finish(y, Pn + np.diag(q))
-        self.omega_hat = gyro - self.x[BG]
+        self.omega_hat = gyro[-1] - self.x[BG]
 
     def _update(self, X: np.ndarray, Z: np.ndarray, z: np.ndarray, r: np.ndarray, gate: float) -> bool:
         zm = self.ut.mean(Z)

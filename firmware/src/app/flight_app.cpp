@@ -176,6 +176,10 @@ void FlightApp::apply_params()
 
     est_p_.cam_pos_sigma = param_value(pr.f(AH_PARAM_EST_CAM_STD), ed.cam_pos_sigma);
     est_p_.cam_att_sigma = param_value(pr.f(AH_PARAM_EST_CAM_ATT_STD), ed.cam_att_sigma);
+    {
+        const int32_t div = pr.i(AH_PARAM_EST_PRED_DIV);  // the table's range keeps it 1..8
+        est_p_.predict_div = div >= 1 ? static_cast<int>(div) : ed.predict_div;
+    }
     land_speed_ = param_value(pr.f(AH_PARAM_LAND_SPEED), cfg_.land_speed);
     mission_.set_land_speed(land_speed_);  // the mission's landings descend like LAND mode
 }

@@ -100,7 +100,7 @@ enum class StateSource : uint8_t { Estimator = 0, External = 1 };
 struct AppCounters {
     uint32_t passes = 0;         // scheduler passes
     uint32_t imu_samples = 0;    // fresh IMU samples
-    uint32_t predicts = 0;       // accepted estimator predicts
+    uint32_t predicts = 0;       // IMU samples the estimator accepted (time updates: est stats)
     uint32_t predict_rejected = 0;
     uint32_t control_steps = 0;
     uint32_t control_errors = 0;
@@ -218,6 +218,8 @@ private:
     hal::I2cBus *buses_[4] = {};  // the distinct sensor buses
     int n_buses_ = 0;
     void imu_task(uint32_t now_us);
+    void imu_sample(const sensors::HubOutput &o, uint32_t now_us);
+    void time_update();
     void aiding_task(uint32_t now_us);
     void control_task(uint32_t now_us);
     void write_outputs(const float u[esc::kNumMotors], const double amps[AH_NUM_JOINTS], uint32_t now_us);
@@ -328,7 +330,8 @@ private:
     bool was_armed_ = false;
 
     uint32_t next_imu_us_ = 0, next_control_us_ = 0, next_mag_us_ = 0, next_baro_us_ = 0;
-    uint32_t last_predict_us_ = 0;
+    uint32_t last_predict_us_ = 0;  // stamp of the newest sample in the estimate (camera ages)
+    uint32_t last_imu_us_ = 0;      // stamp of the newest accepted IMU sample (its dt)
     uint32_t last_mag_t_ = 0, last_baro_t_ = 0;  // sample stamps already used
     double node_joint_seen_[2] = {};
     bool have_predict_ = false;

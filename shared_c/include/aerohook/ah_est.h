@@ -16,12 +16,22 @@
  * (eq 5.30), folding it into q.
  *
  * Square root of eq 5.8: the Cholesky factor of P with the states ordered
- * [attitude, b_a, b_g, v, p, theta, theta_dot] (any square root is valid; this one
- * puts the inputs the time update depends on nonlinearly first). The predict then
- * evaluates the nonlinear part of eqs 5.34 at the 19 sigma points that move those
- * inputs and takes the UT moments of the linear part in closed form: the same
- * numbers as the 39-point transform, at half the cost. Linear measurements
- * (encoders, barometer) use the Kalman update the UT reduces to for a linear h.
+ * [attitude, b_g, b_a, v, p, theta, theta_dot] (any square root is valid; this one
+ * puts the inputs the time update depends on nonlinearly first, attitude and the
+ * gyro bias before the accelerometer bias). The predict then evaluates the nonlinear
+ * part of eqs 5.34 at the 19 sigma points that move those inputs (the 6 of the b_a
+ * columns only through the velocity) and takes the UT moments of the linear part in
+ * closed form: the same numbers as the 39-point transform, at half the cost. The
+ * magnetometer, which sees the attitude alone, likewise needs 7 points. Linear
+ * measurements (encoders, barometer) use the Kalman update the UT reduces to for a
+ * linear h.
+ *
+ * IMU rate and predict rate: ah_est_imu_add takes each IMU sample (its checks, the
+ * stuck-accelerometer detector and the bias-corrected rate run per sample) and
+ * accumulates it into a delta angle and delta velocity with their coning and
+ * sculling terms, kept as functions of the biases so that every sigma point gets its
+ * own exactly; ah_est_time_update runs the unscented time update over what was
+ * accumulated. ah_est_predict is the two at once (one sample, one time update).
  *
  * Return codes: AH_OK (measurement applied), AH_EST_GATED (> 0: failed its
  * chi-square gate, counted, not applied), AH_EST_DEFERRED (> 0: barometer still
@@ -88,6 +98,8 @@ typedef struct {
     double joint_rate_walk;       /* theta_dot random walk (eq 5.34e has no input) [rad/s^2/sqrt(Hz)] */
     double stuck_accel_walk;      /* velocity random walk while the accelerometer is stuck [m/s^2/sqrt(Hz)] */
     int stuck_samples;            /* bit-identical accelerometer samples that mean "stuck" */
+    int predict_div;              /* IMU samples per time update for the caller's scheduler (the
+                                     flight application: also at every control step) [>= 1] */
 
     /* camera pose (eqs 5.28-5.29): fixed transform {C} -> {B} */
     double camera_pos_B[3];
@@ -129,6 +141,24 @@ typedef struct {
     double last_nis;     /* normalized innovation squared of the last valid sample */
 } ah_est_sensor_stats_t;
 
+/* IMU samples taken since the last time update, as sums over samples n (rate
+ * increment alpha_n = gyro dt_n, specific-force increment ups_n = accel dt_n, the
+ * latter zero while the accelerometer is unusable, s_n = dt_n then, else 0) from
+ * which the bias-corrected delta angle and delta velocity of any bias pair follow
+ * (ah_est_predict.c). */
+typedef struct {
+    int n;            /* samples */
+    double T, Ts;     /* sum dt_n, sum s_n [s] */
+    double A[3];      /* sum alpha_n [rad] */
+    double Cc[3];     /* sum_{j<n} alpha_j x alpha_n (coning) */
+    double M[3];      /* sum_{j<n} (dt_j alpha_n - dt_n alpha_j): the gyro bias in the coning term */
+    double U[3];      /* sum ups_n [m/s] */
+    double Sau[3];    /* sum_n (sum_{j<n} alpha_j + alpha_n / 2) x ups_n (rotation + sculling) */
+    double Vt[3];     /* sum_n (sum_{j<n} dt_j + dt_n / 2) ups_n */
+    double As[3];     /* sum_n s_n (sum_{j<n} alpha_j + alpha_n / 2) */
+    double c;         /* sum_n s_n (sum_{j<n} dt_j + dt_n / 2) */
+} ah_est_imu_acc_t;
+
 typedef struct {
     double q[4];                      /* attitude, body -> world */
     double x[AH_EST_N];               /* error-state mean (x[0..2] zero between calls) */
@@ -149,6 +179,7 @@ typedef struct {
     uint32_t cov_repairs;
     uint32_t relocks;                 /* camera relocks (AH_EST_FAULT_CAM_RELOCK events) */
     ah_est_sensor_stats_t stats[AH_EST_NUM_SENSORS];
+    ah_est_imu_acc_t acc;             /* IMU samples not yet in a time update */
     ah_ut_weights_t w;
     /* scratch of the unscented transform: kept here so nothing allocates */
     double chi[AH_EST_NSIG * AH_EST_N];
@@ -164,8 +195,15 @@ void ah_est_default_params(const ah_vehicle_t *v, ah_est_params_t *p);
  * attitude part ignored; NULL = zeros) and covariance P0 (19 x 19; NULL = a
  * default diagonal). AH_ERR_ARG for bad UT parameters, AH_ERR_NOT_PD for P0. */
 int ah_est_init(ah_est_t *e, const ah_est_params_t *p, const double q0[4], const double *x0, const double *P0);
-/* IMU-driven time update, eqs 5.25-5.27 and 5.34a-g, process noise eq 5.14. dt is
- * the time since the last ACCEPTED predict. */
+/* One IMU sample (dt: the time since the last ACCEPTED sample) into the accumulator:
+ * range and finiteness checks, the stuck-accelerometer detector and omega_hat run
+ * here. AH_OK when accumulated, else rejected (counted) and nothing changes. */
+int ah_est_imu_add(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3], const double accel_B[3], double dt);
+/* IMU-driven time update over the accumulated samples, eqs 5.25-5.27 and 5.34a-g,
+ * process noise eq 5.14; AH_OK and nothing done when none are pending. The samples
+ * are consumed whatever the outcome. */
+int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p);
+/* ah_est_imu_add, then ah_est_time_update: one sample, one time update. */
 int ah_est_predict(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3], const double accel_B[3], double dt);
 /* Camera: pose of the camera {C} in {W} (position, q_WC), taken age seconds ago. */
 int ah_est_update_camera(ah_est_t *e, const ah_est_params_t *p, const double p_WC[3], const double q_WC[4], double age);

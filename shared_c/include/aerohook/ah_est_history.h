@@ -3,7 +3,7 @@
  * and output-predictor buffers), so that a camera frame exposed `age` seconds ago is
  * fused at its exposure time and the correction carried forward to now.
  *
- * Each ring entry holds what one or more accepted predicts (eqs 5.25-5.27, 5.34)
+ * Each ring entry holds what one or more accepted time updates (eqs 5.25-5.27, 5.34)
  * added to the state, independent of any correction fused since: the time step, the
  * velocity increment dv = R(q) (a_m - b_a) dt + g_W dt (eq 5.34d), its double
  * integral and the body-frame attitude increment dq (eq 5.26). With them the state at
@@ -55,6 +55,8 @@ typedef struct {
 
 /* Empty history; entry_dt [s] (<= 0: 2 ms). Call with every ah_est_init. */
 void ah_est_hist_init(ah_est_hist_t *h, double entry_dt);
+/* ah_est_time_update that also records the step in h (only when it was accepted). */
+int ah_est_time_update_hist(ah_est_t *e, const ah_est_params_t *p, ah_est_hist_t *h);
 /* ah_est_predict that also records the step in h (only when it was accepted). */
 int ah_est_predict_hist(ah_est_t *e, const ah_est_params_t *p, ah_est_hist_t *h, const double gyro_B[3],
                         const double accel_B[3], double dt);

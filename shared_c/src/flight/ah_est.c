@@ -32,6 +32,7 @@ void ah_est_default_params(const ah_vehicle_t *v, ah_est_params_t *p)
                                   lost the joints for good when a servo stopped: every encoder frame gated) */
     p->stuck_accel_walk = 2.0;
     p->stuck_samples = 20; /* LSM6DSOX noise is ~30 LSB rms: 20 identical 3-axis samples never happen */
+    p->predict_div = 2;    /* the time update at 500 Hz from the 1 kHz IMU, in phase with control */
     for (i = 0; i < 3; ++i) p->camera_pos_B[i] = v->camera_pos_B[i];
     for (i = 0; i < 4; ++i) p->camera_q_BC[i] = v->camera_q_BC[i];
     p->cam_pos_sigma = AH_EST_CAM_POS_SIGMA; /* EST_CAM_STD of params.toml */
@@ -160,16 +161,20 @@ static void repair_cov(ah_est_t *e)
 }
 
 /* The square root of P (eq 5.8) is the Cholesky factor of P with the states in the
- * order [attitude, b_a, b_g, v, p, theta, theta_dot]: the three inputs on which the
+ * order [attitude, b_g, b_a, v, p, theta, theta_dot]: the three inputs on which the
  * time update depends nonlinearly come first, so (L being lower triangular) the
- * sigma points of columns 9..18 leave them at their means. The predict below uses
- * that to evaluate the nonlinear part at 19 instead of 39 points, exactly. */
-static const int perm[N] = {0, 1, 2, 13, 14, 15, 16, 17, 18, 6, 7, 8, 3, 4, 5, 9, 10, 11, 12};
-#define NNL 9 /* leading nonlinear inputs in that order */
+ * sigma points of columns 9..18 leave them at their means, and those of the b_a
+ * columns 6..8 leave the attitude and b_g at theirs. The predict uses that to
+ * evaluate the nonlinear part at 19 instead of 39 points, exactly; a measurement of
+ * the attitude alone (the magnetometer) needs the 7 points of columns 0..2. */
+const int ah_est_perm[AH_EST_N] = {0, 1, 2, 16, 17, 18, 13, 14, 15, 6, 7, 8, 3, 4, 5, 9, 10, 11, 12};
+#define perm ah_est_perm
 
-/* e->L (lower triangle) = Cholesky factor of P in the order perm. Works in the
+/* Columns 0..ncols-1 of e->L (lower triangle) = Cholesky factor of P in the order
+ * perm; the leading columns need only the leading block and the rows below it, and
+ * are the same numbers bit for bit as those of the whole factor. Works in the
  * scratch e->L only, so a failure leaves P as it was. */
-static int factor(ah_est_t *e)
+static int factor(ah_est_t *e, int ncols)
 {
     double inv[N];
     int first[N]; /* first structurally non-zero column of each row: the factor keeps
@@ -179,16 +184,19 @@ static int factor(ah_est_t *e)
     for (i = 0; i < N; ++i) {
         const double *prow = e->P + perm[i] * N;
         double *li = e->L + i * N;
+        int top = i < ncols ? i : ncols - 1;
         first[i] = i;
-        for (j = 0; j <= i; ++j) {
+        for (j = 0; j <= top; ++j) {
             li[j] = prow[perm[j]];
             if (li[j] != 0.0 && j < first[i]) first[i] = j;
         }
+        if (first[i] > top) first[i] = top + 1;
     }
     for (i = 0; i < N; ++i) {
         double *li = e->L + i * N;
+        int top = i < ncols ? i : ncols - 1;
         for (j = 0; j < first[i]; ++j) li[j] = 0.0;
-        for (j = first[i]; j <= i; ++j) {
+        for (j = first[i]; j <= top; ++j) {
             const double *lj = e->L + j * N;
             double s = li[j];
             for (k = first[i] > first[j] ? first[i] : first[j]; k < j; ++k) s -= li[k] * lj[k];
@@ -204,20 +212,20 @@ static int factor(ah_est_t *e)
     return AH_OK;
 }
 
-static int factor_or_repair(ah_est_t *e)
+int ah_est_factor(ah_est_t *e, int ncols)
 {
-    int st = factor(e);
+    int st = factor(e, ncols);
     if (st == AH_OK) return AH_OK;
     repair_cov(e);
     e->cov_repairs++;
     e->faults |= AH_EST_FAULT_COV_REPAIRED;
-    return factor(e);
+    return factor(e, ncols);
 }
 
 int ah_est_sigma(ah_est_t *e, const ah_est_params_t *p)
 {
     int i, j, st;
-    st = factor_or_repair(e);
+    st = ah_est_factor(e, N);
     if (st != AH_OK) return st;
     for (j = 0; j < N; ++j) e->chi[j] = e->x[j]; /* eq 5.8a */
     for (j = 0; j < N; ++j) {
@@ -244,7 +252,7 @@ int ah_est_sigma(ah_est_t *e, const ah_est_params_t *p)
 
 /* GRP of the rotation from a to b, a^-1 (x) b (eqs 5.27 + 5.21), taking the
  * quaternion sign with w >= 0 (q and -q are the same rotation). */
-static void grp_between(const double a[4], const double b[4], const ah_est_params_t *p, double out[3])
+void ah_est_grp_between(const double a[4], const double b[4], const ah_est_params_t *p, double out[3])
 {
     double ac[4], dq[4];
     ah_quat_conj(a, ac);
@@ -258,7 +266,7 @@ static void grp_between(const double a[4], const double b[4], const ah_est_param
 /* Commit a new mean (xnew; the caller has updated P, after checking every input
  * of that update finite): fold the attitude error into qbase (eq 5.30) and reset
  * it, clamp biases. */
-static int commit(ah_est_t *e, const ah_est_params_t *p, const double qbase[4], const double *xnew, int sensor)
+int ah_est_commit(ah_est_t *e, const ah_est_params_t *p, const double qbase[4], const double *xnew, int sensor)
 {
     double dq[4], qn[4];
     int i;
@@ -277,194 +285,6 @@ static int commit(ah_est_t *e, const ah_est_params_t *p, const double qbase[4], 
     e->x[0] = e->x[1] = e->x[2] = 0.0;
     clamp_biases(e, p);
     e->stats[sensor].accepted++;
-    return AH_OK;
-}
-
-static int bad_vec(const double *v, int n, double lim)
-{
-    int i;
-    for (i = 0; i < n; ++i) {
-        if (!isfinite(v[i])) return AH_ERR_NONFINITE;
-        if (fabs(v[i]) > lim) return AH_ERR_RANGE;
-    }
-    return AH_OK;
-}
-
-int ah_est_predict(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3], const double accel_B[3], double dt)
-{
-    /* The propagated sigma point is Y_i = A chi_i + E n_i: A the linear part of eqs
-     * 5.34a,c,e-g (p += v dt, theta += theta_dot dt, the attitude rows zero), n_i =
-     * [dtheta_i (eqs 5.25-5.27, 5.21), R(q_i) a_hat_i dt + g_W dt (eq 5.34d)] the
-     * nonlinear part, which depends on attitude, b_a and b_g only. The UT moments
-     * (eq 5.12) of Y follow exactly from those of chi (mean x, covariance P) and of
-     * n: cov Y = A P A^T + A C E^T + E C^T A^T + E D E^T with C = sum W (chi_i - x)
-     * (n_i - n_bar)^T and D = sum W (n_i - n_bar)(n_i - n_bar)^T. Columns 9..18 of
-     * the square root leave n_i = n_0, so n is evaluated at 19 points. */
-    static const int nrow[6] = {AH_EST_ATT, AH_EST_ATT + 1, AH_EST_ATT + 2, AH_EST_VEL, AH_EST_VEL + 1, AH_EST_VEL + 2};
-    double nl[(2 * NNL + 1) * 6], nbar[6], C[N * 6], D[36], xmean[N], q0[4], qtmp[4 * (2 * NNL + 1)];
-    double *P, W, accel_ok[3];
-    int i, j, k, st, use_accel, npt, accel_bad;
-    if (!e || !p || !gyro_B || !accel_B) return AH_ERR_ARG;
-    P = e->P;
-    W = e->w.wi;
-    st = bad_vec(gyro_B, 3, p->gyro_max);
-    if (st == AH_OK && !isfinite(dt)) st = AH_ERR_NONFINITE;
-    if (st == AH_OK && !(dt > 0.0 && dt <= p->dt_max)) st = AH_ERR_RANGE;
-    if (st != AH_OK) return ah_est_reject_input(e, AH_EST_IMU, st);
-    accel_bad = bad_vec(accel_B, 3, p->accel_max) != AH_OK;
-
-    /* a frozen accelerometer repeats its output bit for bit; real samples carry noise */
-    if (accel_bad) {
-        /* gyro-only propagation: the attitude on the gyro (eq 5.26), the velocity without
-         * its specific force (held, with the stuck-accelerometer walk) */
-        e->stats[AH_EST_IMU].invalid++;
-        e->faults |= AH_EST_FAULT_IMU_INPUT | AH_EST_FAULT_ACCEL_STUCK;
-        for (i = 0; i < 3; ++i) accel_ok[i] = e->accel_last[i];
-        accel_B = accel_ok;
-    } else if (accel_B[0] == e->accel_last[0] && accel_B[1] == e->accel_last[1] && accel_B[2] == e->accel_last[2]) {
-        if (e->accel_same < p->stuck_samples) e->accel_same++;
-    } else {
-        e->accel_same = 0;
-    }
-    for (i = 0; i < 3; ++i) e->accel_last[i] = accel_B[i];
-    e->accel_stuck = p->stuck_samples > 0 && e->accel_same >= p->stuck_samples;
-    if (e->accel_stuck) e->faults |= AH_EST_FAULT_ACCEL_STUCK;
-    use_accel = !e->accel_stuck && !accel_bad;
-
-    st = factor_or_repair(e);
-    if (st != AH_OK) return st;
-    /* nonlinear part at the centre (point 0) and at the 2 x 9 points of the leading
-     * columns; only their attitude, b_a and b_g (permuted rows 0..8) matter */
-    for (npt = 0; npt < 2 * NNL + 1; ++npt) {
-        int col = (npt - 1) / 2;
-        double sgn = npt == 0 ? 0.0 : ((npt - 1) % 2 == 0 ? e->w.gamma : -e->w.gamma);
-        double att[3], w_hat[3], a_hat[3], a_W[3], qi[4], *n = nl + 6 * npt;
-        for (k = 0; k < 3; ++k) {
-            double datt = 0.0, dba = 0.0, dbg = 0.0;
-            if (npt > 0) {
-                if (k >= col) datt = sgn * e->L[k * N + col];
-                if (3 + k >= col) dba = sgn * e->L[(3 + k) * N + col];
-                if (6 + k >= col) dbg = sgn * e->L[(6 + k) * N + col];
-            }
-            att[k] = e->x[AH_EST_ATT + k] + datt;
-            a_hat[k] = accel_B[k] - (e->x[AH_EST_BA + k] + dba); /* eq 5.32 */
-            w_hat[k] = gyro_B[k] - (e->x[AH_EST_BG + k] + dbg);
-        }
-        if (npt == 0 || col >= 3) {
-            for (k = 0; k < 4; ++k) qi[k] = e->q[k];
-        } else {
-            double dq[4];
-            ah_quat_from_grp(att, p->grp_a, p->grp_f, dq); /* eq 5.22 */
-            ah_quat_mul(e->q, dq, qi);                     /* eq 5.25 */
-        }
-        if (npt > 0 && col >= 6) {
-            /* a b_g column: the attitude and b_a rows lie above it in L, so attitude
-             * and a_hat are those of the centre, and so is a_W */
-            for (k = 0; k < 3; ++k) n[3 + k] = nl[3 + k];
-        } else {
-            /* eq 5.34d with the specific force of docs/conventions.md: a_W = R(q) a_hat + g_W, g_W = -g z */
-            ah_quat_rotate(qi, a_hat, a_W);
-            a_W[2] -= p->gravity;
-            for (k = 0; k < 3; ++k) n[3 + k] = use_accel ? a_W[k] * dt : 0.0;
-        }
-        ah_quat_propagate(qi, w_hat, dt, qtmp + 4 * npt); /* eqs 5.26 / 5.34b */
-    }
-    for (i = 0; i < 4; ++i) q0[i] = qtmp[i];
-    nl[0] = nl[1] = nl[2] = 0.0; /* the centre is the reference, eq 5.27 */
-    for (npt = 1; npt < 2 * NNL + 1; ++npt) grp_between(q0, qtmp + 4 * npt, p, nl + 6 * npt); /* eqs 5.27, 5.21 */
-
-    /* mean of n (eq 5.12a): the 2 (N - 9) points of the trailing columns repeat n_0 */
-    for (k = 0; k < 6; ++k) {
-        double acc = (e->w.wm0 + 2.0 * (N - NNL) * W) * nl[k];
-        for (npt = 1; npt < 2 * NNL + 1; ++npt) acc += W * nl[6 * npt + k];
-        nbar[k] = acc;
-    }
-    /* D = sum W_c (n_i - n_bar)(n_i - n_bar)^T */
-    for (k = 0; k < 36; ++k) D[k] = 0.0;
-    for (npt = 0; npt < 2 * NNL + 1; ++npt) {
-        double d[6], wk = npt == 0 ? e->w.wc0 + 2.0 * (N - NNL) * W : W;
-        for (k = 0; k < 6; ++k) d[k] = nl[6 * npt + k] - nbar[k];
-        for (k = 0; k < 6; ++k)
-            for (j = 0; j <= k; ++j) D[6 * k + j] += wk * d[k] * d[j];
-    }
-    for (k = 0; k < 6; ++k)
-        for (j = 0; j < k; ++j) D[6 * j + k] = D[6 * k + j];
-    /* C = sum W (chi_i - x)(n_i - n_bar)^T = W gamma sum_j l_j (n_j+ - n_j-)^T, j < 9 */
-    for (k = 0; k < N * 6; ++k) C[k] = 0.0;
-    for (j = 0; j < NNL; ++j) {
-        const double *np_ = nl + 6 * (1 + 2 * j), *nm = nl + 6 * (2 + 2 * j);
-        for (i = j; i < N; ++i) {
-            double l = W * e->w.gamma * e->L[i * N + j];
-            double *crow = C + 6 * perm[i];
-            for (k = 0; k < 6; ++k) crow[k] += l * (np_[k] - nm[k]);
-        }
-    }
-    /* A applied to C's rows (AC), in place: attitude rows vanish, p += v dt, theta += theta_dot dt */
-    for (k = 0; k < 6; ++k) {
-        for (i = 0; i < 3; ++i) {
-            C[6 * (AH_EST_ATT + i) + k] = 0.0;
-            C[6 * (AH_EST_POS + i) + k] += dt * C[6 * (AH_EST_VEL + i) + k];
-        }
-        for (i = 0; i < 2; ++i) C[6 * (AH_EST_TH + i) + k] += dt * C[6 * (AH_EST_THD + i) + k];
-    }
-    /* mean: A x + E n_bar */
-    for (i = 0; i < N; ++i) xmean[i] = e->x[i];
-    for (i = 0; i < 3; ++i) {
-        xmean[AH_EST_POS + i] += dt * e->x[AH_EST_VEL + i];
-        xmean[AH_EST_ATT + i] = nbar[i];
-        xmean[AH_EST_VEL + i] += nbar[3 + i];
-    }
-    for (i = 0; i < 2; ++i) xmean[AH_EST_TH + i] += dt * e->x[AH_EST_THD + i];
-    /* every input of the covariance below is now known: check before P is touched */
-    if (!ah_all_finite(nl, 6 * (2 * NNL + 1)) || !ah_all_finite(xmean, N) || !ah_all_finite(q0, 4)) {
-        e->faults |= AH_EST_FAULT_NUMERIC;
-        return AH_ERR_NONFINITE;
-    }
-
-    /* A P A^T in place, rows then columns (the v and theta_dot rows / columns that
-     * feed p and theta are not changed by A) */
-    for (j = 0; j < N; ++j) {
-        for (i = 0; i < 3; ++i) {
-            P[(AH_EST_ATT + i) * N + j] = 0.0;
-            P[(AH_EST_POS + i) * N + j] += dt * P[(AH_EST_VEL + i) * N + j];
-        }
-        for (i = 0; i < 2; ++i) P[(AH_EST_TH + i) * N + j] += dt * P[(AH_EST_THD + i) * N + j];
-    }
-    for (i = 0; i < N; ++i) {
-        double *row = P + i * N;
-        for (k = 0; k < 3; ++k) {
-            row[AH_EST_ATT + k] = 0.0;
-            row[AH_EST_POS + k] += dt * row[AH_EST_VEL + k];
-        }
-        for (k = 0; k < 2; ++k) row[AH_EST_TH + k] += dt * row[AH_EST_THD + k];
-    }
-    /* + A C E^T + E C^T A^T + E D E^T */
-    for (i = 0; i < N; ++i)
-        for (k = 0; k < 6; ++k) {
-            P[i * N + nrow[k]] += C[6 * i + k];
-            P[nrow[k] * N + i] += C[6 * i + k];
-        }
-    for (k = 0; k < 6; ++k)
-        for (j = 0; j < 6; ++j) P[nrow[k] * N + nrow[j]] += D[6 * k + j];
-
-    /* eq 5.14 with the discretized densities of eqs 3.87-3.90 */
-    for (k = 0; k < 3; ++k) {
-        double qa = p->accel_noise_density * p->accel_noise_density * dt;
-        if (!use_accel) qa += p->stuck_accel_walk * p->stuck_accel_walk * dt;
-        P[(AH_EST_ATT + k) * (N + 1)] += p->gyro_noise_density * p->gyro_noise_density * dt;
-        P[(AH_EST_VEL + k) * (N + 1)] += qa;
-        P[(AH_EST_BA + k) * (N + 1)] += p->accel_bias_walk * p->accel_bias_walk * dt;
-        P[(AH_EST_BG + k) * (N + 1)] += p->gyro_bias_walk * p->gyro_bias_walk * dt;
-    }
-    for (k = 0; k < 2; ++k) P[(AH_EST_THD + k) * (N + 1)] += p->joint_rate_walk * p->joint_rate_walk * dt;
-    ah_symmetrize(P, N); /* rounding-level asymmetry of A P A^T */
-
-    /* the centre point carries the quaternion; the mean error is folded in (eq 5.30) */
-    st = commit(e, p, q0, xmean, AH_EST_IMU);
-    if (st != AH_OK) return st;
-    for (k = 0; k < 3; ++k) e->omega_hat[k] = gyro_B[k] - e->x[AH_EST_BG + k];
-    e->time += dt;
-    if (p->cam_timeout > 0.0 && e->time - e->camera_time > p->cam_timeout) e->faults |= AH_EST_FAULT_CAM_TIMEOUT;
     return AH_OK;
 }
 
@@ -535,7 +355,7 @@ static int kalman_step(ah_est_t *e, const ah_est_params_t *p, int m, const doubl
             if (b != a) e->P[act[b] * N + act[a]] -= acc;
         }
     }
-    return commit(e, p, e->q, xnew, sensor);
+    return ah_est_commit(e, p, e->q, xnew, sensor);
 }
 
 int ah_est_ut_update(ah_est_t *e, const ah_est_params_t *p, int m, const double *zsig, const double *z,
@@ -545,6 +365,62 @@ int ah_est_ut_update(ah_est_t *e, const ah_est_params_t *p, int m, const double 
     if (m < 1 || m > AH_EST_MEAS_MAX) return AH_ERR_ARG;
     ah_ut_mean_cov(&e->w, m, zsig, zmean, s);                     /* eq 5.19c, 5.15 */
     ah_ut_cross_cov(&e->w, N, e->chi, e->x, m, zsig, zmean, pxz); /* eq 5.19d */
+    return kalman_step(e, p, m, zmean, s, pxz, z, r, gate, sensor);
+}
+
+int ah_est_sigma_lead(ah_est_t *e, const ah_est_params_t *p, int ncols)
+{
+    int i, j, st;
+    if (ncols < 1 || ncols > 3) return AH_ERR_ARG;
+    st = ah_est_factor(e, ncols);
+    if (st != AH_OK) return st;
+    for (i = 0; i < 1 + 2 * ncols; ++i) {
+        double *c = e->chi + i * N, dq[4];
+        int col = i == 0 ? -1 : (i - 1) % ncols;
+        double g = i == 0 ? 0.0 : (i <= ncols ? e->w.gamma : -e->w.gamma);
+        for (j = 0; j < N; ++j) c[j] = e->x[j];
+        if (col >= 0)
+            for (j = col; j < 3; ++j) c[perm[j]] += g * e->L[j * N + col]; /* eqs 5.8b-c, attitude rows */
+        ah_quat_from_grp(c + AH_EST_ATT, p->grp_a, p->grp_f, dq);             /* eq 5.22 */
+        ah_quat_mul(e->q, dq, e->qsig + 4 * i);                                /* eq 5.25 */
+    }
+    return AH_OK;
+}
+
+int ah_est_ut_update_lead(ah_est_t *e, const ah_est_params_t *p, int ncols, int m, const double *zsig,
+                          const double *z, const double *r, double gate, int sensor)
+{
+    /* the 2 (N - ncols) points of the trailing columns repeat z_0: they add to the
+     * centre's weights, and their +/- pairs cancel in Pxz (eqs 5.12, 5.19d) */
+    double zmean[AH_EST_MEAS_MAX], s[AH_EST_MEAS_MAX * AH_EST_MEAS_MAX], pxz[N * AH_EST_MEAS_MAX];
+    double d[AH_EST_MEAS_MAX], W = e->w.wi, wm0 = e->w.wm0 + 2.0 * (N - ncols) * W;
+    double wc0 = e->w.wc0 + 2.0 * (N - ncols) * W;
+    int i, j, k, c;
+    if (m < 1 || m > AH_EST_MEAS_MAX || ncols < 1 || ncols > 3) return AH_ERR_ARG;
+    for (c = 0; c < m; ++c) {
+        double acc = wm0 * zsig[c];
+        for (k = 1; k < 1 + 2 * ncols; ++k) acc += W * zsig[k * m + c];
+        zmean[c] = acc;
+    }
+    for (i = 0; i < m * m; ++i) s[i] = 0.0;
+    for (k = 0; k < 1 + 2 * ncols; ++k) {
+        double wk = k == 0 ? wc0 : W;
+        for (c = 0; c < m; ++c) d[c] = zsig[k * m + c] - zmean[c];
+        for (i = 0; i < m; ++i)
+            for (j = 0; j <= i; ++j) s[i * m + j] += wk * d[i] * d[j];
+    }
+    for (i = 0; i < m; ++i)
+        for (j = 0; j < i; ++j) s[j * m + i] = s[i * m + j];
+    /* Pxz = W gamma sum_j l_j (z_j+ - z_j-)^T over the leading columns */
+    for (i = 0; i < N * m; ++i) pxz[i] = 0.0;
+    for (j = 0; j < ncols; ++j) {
+        const double *zp = zsig + (1 + j) * m, *zm = zsig + (1 + ncols + j) * m;
+        for (i = j; i < N; ++i) {
+            double l = W * e->w.gamma * e->L[i * N + j];
+            double *row = pxz + perm[i] * m;
+            for (c = 0; c < m; ++c) row[c] += l * (zp[c] - zm[c]);
+        }
+    }
     return kalman_step(e, p, m, zmean, s, pxz, z, r, gate, sensor);
 }
 
@@ -569,7 +445,7 @@ int ah_est_nees(const ah_est_t *e, const ah_est_params_t *p, const double q_true
     double l[N * N], u[N], d[N];
     int i;
     if (!e || !p || !q_true || !x_true || !nees) return AH_ERR_ARG;
-    grp_between(e->q, q_true, p, d + AH_EST_ATT);
+    ah_est_grp_between(e->q, q_true, p, d + AH_EST_ATT);
     for (i = 3; i < N; ++i) d[i] = x_true[i] - e->x[i];
     for (i = 0; i < N * N; ++i) l[i] = e->P[i];
     if (ah_chol(l, N) != AH_OK) return AH_ERR_NOT_PD;

@@ -58,15 +58,16 @@ static void record(ah_est_hist_t *h, double dt, const double dv[3], const double
     }
 }
 
-int ah_est_predict_hist(ah_est_t *e, const ah_est_params_t *p, ah_est_hist_t *h, const double gyro_B[3],
-                        const double accel_B[3], double dt)
+int ah_est_time_update_hist(ah_est_t *e, const ah_est_params_t *p, ah_est_hist_t *h)
 {
-    double v0[3], q0[4], qc[4], dq[4], dv[3];
+    double v0[3], q0[4], qc[4], dq[4], dv[3], dt;
     int k, st;
     if (!e || !p || !h) return AH_ERR_ARG;
+    if (e->acc.n == 0) return AH_OK;
+    dt = e->acc.T;
     for (k = 0; k < 3; ++k) v0[k] = e->x[AH_EST_VEL + k];
     for (k = 0; k < 4; ++k) q0[k] = e->q[k];
-    st = ah_est_predict(e, p, gyro_B, accel_B, dt);
+    st = ah_est_time_update(e, p);
     if (st != AH_OK) return st;
     /* what this step added: dv = the UT mean of eq 5.34d, dq = q_before^-1 (x) q_after */
     for (k = 0; k < 3; ++k) dv[k] = e->x[AH_EST_VEL + k] - v0[k];
@@ -74,6 +75,16 @@ int ah_est_predict_hist(ah_est_t *e, const ah_est_params_t *p, ah_est_hist_t *h,
     ah_quat_mul(qc, e->q, dq);
     record(h, dt, dv, dq);
     return AH_OK;
+}
+
+int ah_est_predict_hist(ah_est_t *e, const ah_est_params_t *p, ah_est_hist_t *h, const double gyro_B[3],
+                        const double accel_B[3], double dt)
+{
+    int st;
+    if (!e || !p || !h) return AH_ERR_ARG;
+    st = ah_est_imu_add(e, p, gyro_B, accel_B, dt);
+    if (st != AH_OK) return st;
+    return ah_est_time_update_hist(e, p, h);
 }
 
 double ah_est_hist_span(const ah_est_hist_t *h)

@@ -11,6 +11,30 @@
  * definite (counted in e->cov_repairs). */
 int ah_est_sigma(ah_est_t *e, const ah_est_params_t *p);
 
+/* The order of the rows and columns of the square root (ah_est.h): ah_est_perm[i]
+ * is the error-state index of factor row i. */
+extern const int ah_est_perm[AH_EST_N];
+/* Columns 0..ncols-1 of the factor into e->L, repairing P (as ah_est_sigma) when its
+ * leading block is not positive definite. ncols = AH_EST_N also checks all of P. */
+int ah_est_factor(ah_est_t *e, int ncols);
+
+/* For a measurement of the attitude alone: the 1 + 2 ncols (ncols <= 3) sigma
+ * points of the leading columns (centre, + columns, - columns) into e->chi and their
+ * attitudes into e->qsig; every other point has the centre's attitude. */
+int ah_est_sigma_lead(ah_est_t *e, const ah_est_params_t *p, int ncols);
+/* The unscented update of ah_est_ut_update for a measurement that depends on the
+ * leading ncols factor rows alone, from its predicted values zsig at the points of
+ * ah_est_sigma_lead: the same numbers as the 39-point update (the other points
+ * repeat the centre's value). */
+int ah_est_ut_update_lead(ah_est_t *e, const ah_est_params_t *p, int ncols, int m, const double *zsig,
+                          const double *z, const double *r, double gate, int sensor);
+
+/* GRP of the rotation a^-1 (x) b (eqs 5.27, 5.21), w >= 0. */
+void ah_est_grp_between(const double a[4], const double b[4], const ah_est_params_t *p, double out[3]);
+/* Commit a new mean xnew (P already updated) with the attitude error folded into
+ * qbase (eq 5.30), biases clamped, counted as accepted for sensor. */
+int ah_est_commit(ah_est_t *e, const ah_est_params_t *p, const double qbase[4], const double *xnew, int sensor);
+
 /* Unscented measurement update (eqs 5.19c-g) for an m-dimensional measurement whose
  * predicted sigma points are zsig (AH_EST_NSIG x m), measurement z, diagonal noise
  * variances r, gate threshold (ignored when gating is off) and sensor index for the

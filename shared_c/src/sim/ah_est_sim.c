@@ -60,9 +60,12 @@ int ah_sim_run(ah_sim_t *s, ah_est_t *e, const ah_est_params_t *p, ah_rng_t *r, 
         }
         s->dt_pending += s->dt;
         if (s->dt_pending > p->dt_max) s->dt_pending = p->dt_max;
-        st = ah_est_predict(e, p, gyro, accel, s->dt_pending);
+        if (e->acc.n > 0 && e->acc.T + s->dt_pending > p->dt_max) (void)ah_est_time_update(e, p);
+        st = ah_est_imu_add(e, p, gyro, accel, s->dt_pending);
         if (st == AH_OK) s->dt_pending = 0.0;
         else ev |= AH_SIM_EV_IMU_REJECTED;
+        /* the time update every predict_div samples, as the flight application runs it */
+        if (e->acc.n >= (p->predict_div > 1 ? p->predict_div : 1)) (void)ah_est_time_update(e, p);
         if (e->accel_stuck) ev |= AH_SIM_EV_ACCEL_STUCK;
 
         /* ---- measurements at t_{k+1} */
@@ -95,7 +98,8 @@ int ah_sim_run(ah_sim_t *s, ah_est_t *e, const ah_est_params_t *p, ah_rng_t *r, 
         }
         /* deliver frames whose latency has elapsed (oldest first) */
         while (s->queue_len > 0 && s->queue_step[0] <= j) {
-            double age = (double)s->cam_latency_steps * s->dt;
+            double age = (double)s->cam_latency_steps * s->dt - e->acc.T; /* from the estimate's time */
+            if (age < 0.0) age = 0.0; /* exposed after the estimate's newest sample: within a step, now */
             st = ah_est_update_camera(e, p, s->queue_p, s->queue_q, age);
             ev |= cam_event(st);
             if (s->queue_code[0] == AH_CAM_FLIPPED) ev |= AH_SIM_EV_CAM_FLIPPED;
@@ -112,6 +116,7 @@ int ah_sim_run(ah_sim_t *s, ah_est_t *e, const ah_est_params_t *p, ah_rng_t *r, 
 
         if (j % rec_every == 0 && (err || nees)) {
             double xt[AH_EST_N], d[AH_EST_N], ne = NAN;
+            (void)ah_est_time_update(e, p); /* the estimate at t_{k+1}, as the truth */
             truth_state(s, t1, xt);
             if (ah_est_nees(e, p, t1 + 3, xt, d, &ne) != AH_OK)
                 for (i = 0; i < AH_EST_N; ++i) d[i] = NAN;
