@@ -318,6 +318,7 @@ void ah_app_diag(ah_app_diag_t *o)
     o->est_relocks = a.estimator().relocks;
     o->lsm_stuck = h.lsm_stuck ? 1 : 0;
     o->mpu_stuck = h.mpu_stuck ? 1 : 0;
+    o->est_pending = a.estimator().acc.n;
     for (int s = 0; s < 5; ++s) {
         o->est_accepted[s] = a.estimator().stats[s].accepted;
         o->est_rejected[s] = a.estimator().stats[s].gated + a.estimator().stats[s].invalid;

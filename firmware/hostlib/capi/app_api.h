@@ -32,6 +32,7 @@ typedef struct {
      * future, unstamped on a synchronised link) and fused at their exposure time; IMU change-overs */
     uint32_t cam_late, cam_early, cam_unstamped, cam_delayed, imu_switches, est_relocks;
     int32_t lsm_stuck, mpu_stuck;
+    int32_t est_pending;  /* IMU samples in the estimator's accumulator, not yet time-updated */
 } ah_app_diag_t;
 
 int ah_app_create(uint32_t now_us, int reset_cause);

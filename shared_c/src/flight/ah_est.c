@@ -361,11 +361,11 @@ static int kalman_step(ah_est_t *e, const ah_est_params_t *p, int m, const doubl
 int ah_est_ut_update(ah_est_t *e, const ah_est_params_t *p, int m, const double *zsig, const double *z,
                      const double *r, double gate, int sensor)
 {
-    double zmean[AH_EST_MEAS_MAX], s[AH_EST_MEAS_MAX * AH_EST_MEAS_MAX], pxz[N * AH_EST_MEAS_MAX];
-    if (m < 1 || m > AH_EST_MEAS_MAX) return AH_ERR_ARG;
-    ah_ut_mean_cov(&e->w, m, zsig, zmean, s);                     /* eq 5.19c, 5.15 */
-    ah_ut_cross_cov(&e->w, N, e->chi, e->x, m, zsig, zmean, pxz); /* eq 5.19d */
-    return kalman_step(e, p, m, zmean, s, pxz, z, r, gate, sensor);
+    /* the deviations chi_i - x are +-gamma l_j exactly: Pxz from the factor's columns
+     * (eq 5.19d) keeps the rows of states the measurement does not see exactly zero
+     * (z_j+ = z_j- bit for bit), where (x + d) - x would leave rounding noise that
+     * couples them (the joints) to the body for good */
+    return ah_est_ut_update_lead(e, p, N, m, zsig, z, r, gate, sensor);
 }
 
 int ah_est_sigma_lead(ah_est_t *e, const ah_est_params_t *p, int ncols)
@@ -396,7 +396,7 @@ int ah_est_ut_update_lead(ah_est_t *e, const ah_est_params_t *p, int ncols, int 
     double d[AH_EST_MEAS_MAX], W = e->w.wi, wm0 = e->w.wm0 + 2.0 * (N - ncols) * W;
     double wc0 = e->w.wc0 + 2.0 * (N - ncols) * W;
     int i, j, k, c;
-    if (m < 1 || m > AH_EST_MEAS_MAX || ncols < 1 || ncols > 3) return AH_ERR_ARG;
+    if (m < 1 || m > AH_EST_MEAS_MAX || ncols < 1 || ncols > N) return AH_ERR_ARG;
     for (c = 0; c < m; ++c) {
         double acc = wm0 * zsig[c];
         for (k = 1; k < 1 + 2 * ncols; ++k) acc += W * zsig[k * m + c];

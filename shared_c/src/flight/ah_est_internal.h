@@ -24,8 +24,8 @@ int ah_est_factor(ah_est_t *e, int ncols);
 int ah_est_sigma_lead(ah_est_t *e, const ah_est_params_t *p, int ncols);
 /* The unscented update of ah_est_ut_update for a measurement that depends on the
  * leading ncols factor rows alone, from its predicted values zsig at the points of
- * ah_est_sigma_lead: the same numbers as the 39-point update (the other points
- * repeat the centre's value). */
+ * ah_est_sigma_lead (ncols <= 3; ncols = AH_EST_N: all points of ah_est_sigma): the
+ * same numbers as the 39-point update (the other points repeat the centre's value). */
 int ah_est_ut_update_lead(ah_est_t *e, const ah_est_params_t *p, int ncols, int m, const double *zsig,
                           const double *z, const double *r, double gate, int sensor);
 
