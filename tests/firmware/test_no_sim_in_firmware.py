@@ -107,4 +107,4 @@ def test_teensy_image_links_no_sim_symbol(make_target, repo_root):
     # the image does hold the flight half (the check compares against a real image)
     nm = subprocess.run(["arm-none-eabi-nm", "--defined-only", "-g", str(tny / "firmware.elf")],
                         capture_output=True, text=True, check=True).stdout
-    assert " ah_est_predict" in nm and " ah_uam_step" in nm
+    assert " ah_est_time_update" in nm and " ah_uam_step" in nm
