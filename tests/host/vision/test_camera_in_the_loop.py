@@ -18,8 +18,10 @@ def flights(fwlib):
 def test_flips_appear_with_the_single_solution(flights):
     s = flights["single"]
     # the flipped poses the estimator took can end this flight early (the failsafes then land
-    # it): at least 6 s of 10 Hz camera
-    assert s["armed"] and s["frames"] >= 60
+    # it): at least 5 s of 10 Hz camera. When it ends depends on which flipped poses get in:
+    # seeds 0, 1, 2 ended after 67, 54, 65 frames with the 1 kHz time update and after 58,
+    # 87, 60 with the 500 Hz one (59 for seed 0 at 1 kHz on the same code): rounding decides
+    assert s["armed"] and s["frames"] >= 50
     assert s["flipped_sent"] >= 1 and s["sent_att_err_max_deg"] > 10.0
     assert s["camera_rejected"] > 0.25 * s["poses_sent"]
 
