@@ -8,6 +8,7 @@ one bad run cannot take the campaign down.
 from __future__ import annotations
 
 import math
+import threading
 import time
 import traceback
 from typing import Any
@@ -21,6 +22,13 @@ WALL_COLUMN = "run_wall_s"      # machine timing: the only column that differs b
 PALLET_NOMINAL = (1.0, 0.0, 0.0)
 HOVER_Z, HOVER_RMS_LIMIT = 1.0, 0.03   # the hover acceptance: position RMS under 3 cm
 HOVER_SETTLE_S = 6.0                   # flown before the RMS window (a 15 % thrust deficit sags ~13 cm, ~2.5 s to recover)
+
+# The firmware host library simulates its boards in one process-wide table and selects
+# the board a call acts on (Sitl.use); its calls release the GIL. Two firmware-in-the-loop
+# runs on two threads of one process (a Dask worker started with --nthreads 2, say) would
+# step each other's board, so they take turns: more threads in one worker gain nothing, and the
+# results stay those of any other engine (give Dask workers --nthreads 1).
+_SITL_LOCK = threading.Lock()
 
 
 def _plant(draws: dict[str, float], vary: dict[str, Any]):
@@ -91,7 +99,8 @@ def _pick_and_place(spec: CampaignSpec, seed: int, draws: dict[str, float]) -> t
             from ..sim.perturb import apply as apply_perturbations
 
             on_step = apply_perturbations(draws, cfg, plan, seed)
-        res = run_mission(plan, cfg, on_step=on_step)
+        with _SITL_LOCK:
+            res = run_mission(plan, cfg, on_step=on_step)
         reason = "" if res["success"] else mission_cause(res)
         return bool(res["success"]), reason, float(res["place_error_m"]), float(res["duration_s"])
     from ..sim.closed_loop import run_mission
