@@ -22,6 +22,9 @@ const uint32_t kRadioPeriodUs[kTelCount] = {1000000, 1000000, 1000000, 1000000, 
 const uint32_t kTelMsgId[kTelCount] = {MAVLINK_MSG_ID_GLOBAL_POSITION_INT, MAVLINK_MSG_ID_ATTITUDE,
                                        MAVLINK_MSG_ID_EXTENDED_SYS_STATE, MAVLINK_MSG_ID_VFR_HUD,
                                        MAVLINK_MSG_ID_BATTERY_STATUS};
+const uint32_t kTelMsgLen[kTelCount] = {MAVLINK_MSG_ID_GLOBAL_POSITION_INT_LEN, MAVLINK_MSG_ID_ATTITUDE_LEN,
+                                        MAVLINK_MSG_ID_EXTENDED_SYS_STATE_LEN, MAVLINK_MSG_ID_VFR_HUD_LEN,
+                                        MAVLINK_MSG_ID_BATTERY_STATUS_LEN};
 
 // MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME: value 9 of MAV_RESULT in current
 // common.xml, newer than the XML this build generates from
@@ -135,14 +138,14 @@ bool Node::global_tx(Link &l, bool limited)
     mavlink_message_t msg;
     const uint64_t t_us = now_us_ - boot_us_;
     if (l.g.origin) {
-        if (!fits(l, MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN_LEN, limited)) return false;
         mavlink_msg_gps_global_origin_pack_chan(sysid_, compid_, l.chan, &msg, origin_.lat_e7, origin_.lon_e7,
                                                 origin_.alt_mm, t_us);
         if (!emit(l, msg)) return false;
         l.g.origin = false;
     }
     if (l.g.home && origin_.valid) {
-        if (!fits(l, MAVLINK_MSG_ID_HOME_POSITION, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_HOME_POSITION_LEN, limited)) return false;
         int32_t lat, lon, alt;
         enu_to_global(origin_, gcs_.home, &lat, &lon, &alt);
         float ned[3];
@@ -178,6 +181,17 @@ AH_FLASHMEM uint8_t Node::global_interval(Link &l, uint32_t id, float interval_u
     return MAV_RESULT_UNSUPPORTED;
 }
 
+bool Node::global_streams_due(const Link &l, uint32_t now_us) const
+{
+    if (l.kind == LinkKind::Companion) return false;
+    for (int s = 0; s < kTelCount; ++s) {
+        if (l.g.tel_period_us[s] == UINT32_MAX || !due_at(now_us, l.g.tel_next_us[s])) continue;
+        if (s == kTelGlobal && !origin_.valid) continue;
+        return true;
+    }
+    return false;
+}
+
 void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)
 {
     if (l.kind == LinkKind::Companion) return;  // the Pi asks for what it needs
@@ -187,7 +201,7 @@ void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)
     for (int s = 0; s < kTelCount; ++s) {
         if (l.g.tel_period_us[s] == UINT32_MAX || !due_at(now_us, l.g.tel_next_us[s])) continue;
         if (s == kTelGlobal && !origin_.valid) continue;
-        if (!fits(l, kTelMsgId[s], limited)) return;  // lowest priority: wait for budget
+        if (!fits(l, kTelMsgLen[s], limited)) return;  // lowest priority: wait for budget
         mavlink_message_t msg;
         float qn[4];
         quat_enu_flu_to_ned_frd(in.estimator.q, qn);

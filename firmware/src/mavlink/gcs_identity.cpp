@@ -34,7 +34,7 @@ AH_FLASHMEM bool Node::identity_tx(Link &l, bool limited)
 {
     mavlink_message_t msg;
     if (l.g.autopilot_version) {
-        if (!fits(l, MAVLINK_MSG_ID_AUTOPILOT_VERSION, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_AUTOPILOT_VERSION_LEN, limited)) return false;
         // flight_custom_version: the git hash as 8 ASCII characters, how QGroundControl
         // reads it for every firmware but PX4 (ArduPilot's convention)
         uint8_t flight_custom[8], none[8] = {};
@@ -50,7 +50,7 @@ AH_FLASHMEM bool Node::identity_tx(Link &l, bool limited)
         l.g.autopilot_version = false;
     }
     if (l.g.protocol_version) {
-        if (!fits(l, MAVLINK_MSG_ID_PROTOCOL_VERSION, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_PROTOCOL_VERSION_LEN, limited)) return false;
         // version 200 = MAVLink 2.0; the library's spec hash is not known here: zeros
         const uint8_t hash[8] = {};
         mavlink_msg_protocol_version_pack_chan(sysid_, compid_, l.chan, &msg, 200, 100, 200, hash, hash);

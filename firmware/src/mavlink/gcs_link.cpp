@@ -172,8 +172,9 @@ AH_FLASHMEM bool Node::gcs_request_message(Link &l, uint32_t id, float param2)
 
 void Node::gcs_service_tx(Link &l, bool limited)
 {
+    if (!l.g.queued()) return;  // nothing to send (identity_tx and mission_tx run from flash on the Teensy)
     if (!identity_tx(l, limited) || !mission_tx(l, limited) || !modes_tx(l, limited) || !global_tx(l, limited)) return;
-    if (l.g.ftp_nak && fits(l, MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL, limited)) {
+    if (l.g.ftp_nak && fits(l, MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL_LEN, limited)) {
         uint8_t p[251] = {};
         const uint16_t seq = static_cast<uint16_t>(l.g.ftp_seq + 1u);  // a reply carries the request's seq + 1
         p[0] = static_cast<uint8_t>(seq & 0xFF);

@@ -300,13 +300,13 @@ AH_FLASHMEM bool Node::mission_tx(Link &l, bool limited)
     mavlink_message_t msg;
     const uint8_t ts = l.g.peer_sysid, tc = l.g.peer_compid;
     if (l.g.mis_ack) {
-        if (!fits(l, MAVLINK_MSG_ID_MISSION_ACK, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_MISSION_ACK_LEN, limited)) return false;
         mavlink_msg_mission_ack_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc, l.g.mis_ack_result, l.g.mis_type);
         if (!emit(l, msg)) return false;
         l.g.mis_ack = false;
     }
     if (l.g.mis_count) {
-        if (!fits(l, MAVLINK_MSG_ID_MISSION_COUNT, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_MISSION_COUNT_LEN, limited)) return false;
         uint16_t n = 0;
         (void)stored(mstore_, l.g.mis_type, &n);
         mavlink_msg_mission_count_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc, n, l.g.mis_type);
@@ -314,7 +314,7 @@ AH_FLASHMEM bool Node::mission_tx(Link &l, bool limited)
         l.g.mis_count = false;
     }
     if (l.g.mis_request >= 0) {
-        if (!fits(l, MAVLINK_MSG_ID_MISSION_REQUEST_INT, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_MISSION_REQUEST_INT_LEN, limited)) return false;
         mavlink_msg_mission_request_int_pack_chan(sysid_, compid_, l.chan, &msg, ts, tc,
                                                   static_cast<uint16_t>(l.g.mis_request), mstore_.up.type);
         if (!emit(l, msg)) return false;
@@ -322,7 +322,7 @@ AH_FLASHMEM bool Node::mission_tx(Link &l, bool limited)
         mstore_.up.last_us = now_us_;
     }
     while (l.g.mis_items != 0) {
-        if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_INT, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_INT_LEN, limited)) return false;
         uint16_t s = 0;
         while (!(l.g.mis_items & (1u << s))) ++s;
         uint16_t n = 0;
@@ -343,13 +343,13 @@ AH_FLASHMEM bool Node::mission_tx(Link &l, bool limited)
         l.g.mis_items &= ~(1u << s);
     }
     if (l.g.mis_reached >= 0) {
-        if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_REACHED, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_MISSION_ITEM_REACHED_LEN, limited)) return false;
         mavlink_msg_mission_item_reached_pack_chan(sysid_, compid_, l.chan, &msg, static_cast<uint16_t>(l.g.mis_reached));
         if (!emit(l, msg)) return false;
         l.g.mis_reached = -1;
     }
     if (l.g.mis_current) {
-        if (!fits(l, MAVLINK_MSG_ID_MISSION_CURRENT, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_MISSION_CURRENT_LEN, limited)) return false;
         const uint8_t state = mstore_.count == 0 ? MISSION_STATE_NO_MISSION
                               : in_->mission_active ? MISSION_STATE_ACTIVE
                               : mstore_.current >= mstore_.count ? MISSION_STATE_COMPLETE

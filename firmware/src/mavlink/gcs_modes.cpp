@@ -222,7 +222,7 @@ bool Node::modes_tx(Link &l, bool limited)
 {
     mavlink_message_t msg;
     while (l.g.modes_pending != 0) {
-        if (!fits(l, MAVLINK_MSG_ID_AVAILABLE_MODES, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_AVAILABLE_MODES_LEN, limited)) return false;
         int k = 0;
         while (!(l.g.modes_pending & (1u << k))) ++k;
         const ModeInfo &m = kModes[k];
@@ -235,7 +235,7 @@ bool Node::modes_tx(Link &l, bool limited)
         l.g.modes_pending &= static_cast<uint16_t>(~(1u << k));
     }
     if (l.g.current_mode) {
-        if (!fits(l, MAVLINK_MSG_ID_CURRENT_MODE, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_CURRENT_MODE_LEN, limited)) return false;
         const ModeInfo *m = by_custom(out_.mode);
         mavlink_msg_current_mode_pack_chan(sysid_, compid_, l.chan, &msg, m ? m->standard : 0, mode_wire(l, out_.mode),
                                            mode_wire(l, out_.pilot_mode));
@@ -243,7 +243,7 @@ bool Node::modes_tx(Link &l, bool limited)
         l.g.current_mode = false;
     }
     if (l.g.modes_monitor) {
-        if (!fits(l, MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR, limited)) return false;
+        if (!fits(l, MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR_LEN, limited)) return false;
         // the set never changes, its numbering may: the sequence tells which (a client re-reads the modes)
         mavlink_msg_available_modes_monitor_pack_chan(sysid_, compid_, l.chan, &msg, ardupilot_modes(l) ? 1 : 0);
         if (!emit(l, msg)) return false;

@@ -33,6 +33,15 @@ struct GcsLinkState {
     bool origin = false;             // GPS_GLOBAL_ORIGIN queued
     uint32_t tel_next_us[5] = {};    // ground-station telemetry (gcs_global.cpp kTel*), next due
     uint32_t tel_period_us[5] = {};  // ... SET_MESSAGE_INTERVAL of each (0: the default rate, UINT32_MAX: off)
+
+    // Any reply above queued (what gcs_service_tx sends): a pass with none skips it.
+    // A new queued flag belongs here as well.
+    bool queued() const
+    {
+        return autopilot_version || protocol_version || modes_pending != 0 || current_mode || modes_monitor || home ||
+               ftp_nak || mis_count || mis_items != 0 || mis_ack || mis_request >= 0 || mis_current ||
+               mis_reached >= 0 || origin;
+    }
 };
 
 // RTL and take-off legs the node flies itself by handing the controller setpoints

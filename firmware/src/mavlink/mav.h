@@ -19,6 +19,10 @@
 #define MAVLINK_EXTERNAL_RX_BUFFER
 #define MAVLINK_MAX_SIGNING_STREAMS 8
 #define MAVLINK_GET_MSG_ENTRY
+// The frame checksum (CRC-16/MCRF4XX) one table lookup per byte instead of the
+// library's four shifts and three xors per byte: the same checksum
+// (mav_channels.cpp builds the table from the polynomial at compile time).
+#define HAVE_CRC_ACCUMULATE
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Waddress-of-packed-member"
@@ -28,5 +32,13 @@
 extern mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 extern mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
 const mavlink_msg_entry_t* mavlink_get_msg_entry(uint32_t msgid);
+struct AhCrcTable {
+    uint16_t t[256];
+};
+extern const AhCrcTable ah_mav_crc;
+static inline void crc_accumulate(uint8_t data, uint16_t *crcAccum)
+{
+    *crcAccum = static_cast<uint16_t>((*crcAccum >> 8) ^ ah_mav_crc.t[static_cast<uint8_t>(*crcAccum ^ data)]);
+}
 #include "aerohook/mavlink.h"
 #pragma GCC diagnostic pop

@@ -7,6 +7,25 @@
 #include <algorithm>
 #include <iterator>
 
+namespace {
+
+// CRC-16/MCRF4XX (reflected polynomial 0x8408): entry i is the register's update for
+// a low byte i, so crc' = (crc >> 8) ^ t[(crc ^ byte) & 0xFF] (crc_accumulate, mav.h)
+constexpr AhCrcTable make_crc_table()
+{
+    AhCrcTable c{};
+    for (int i = 0; i < 256; ++i) {
+        uint16_t r = static_cast<uint16_t>(i);
+        for (int b = 0; b < 8; ++b) r = static_cast<uint16_t>((r & 1u) ? (r >> 1) ^ 0x8408u : r >> 1);
+        c.t[i] = r;
+    }
+    return c;
+}
+
+}  // namespace
+
+constexpr AhCrcTable ah_mav_crc = make_crc_table();
+
 mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
 

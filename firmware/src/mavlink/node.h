@@ -226,7 +226,10 @@ private:
     void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);
     void queue_text(Link &l, uint8_t severity, const char *text);
     void service_tx(Link &l, uint32_t now_us);
-    bool fits(Link &l, uint32_t msgid, bool reserve_heartbeat) const;
+    bool tx_wanted(const Link &l, uint32_t now_us) const;   // would service_tx send or count anything now?
+    // A frame of at most this payload (MAVLINK_MSG_ID_*_LEN, the message's full length)
+    // fits the link's transmit space and budget now.
+    bool fits(Link &l, uint32_t max_payload, bool reserve_heartbeat) const;
     bool emit(Link &l, mavlink_message_t &msg);
     bool pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_us);
     void tally(Link &l, uint32_t msgid, uint32_t bytes);
@@ -270,6 +273,7 @@ private:
     bool global_request(Link &l, uint32_t id);
     bool global_tx(Link &l, bool limited);
     void global_streams_tx(Link &l, uint32_t now_us, bool limited);
+    bool global_streams_due(const Link &l, uint32_t now_us) const;  // would global_streams_tx try a frame?
     void global_load_origin();
     uint8_t reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, float z, uint8_t frame);
 

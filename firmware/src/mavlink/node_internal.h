@@ -17,6 +17,11 @@ inline constexpr uint32_t kStreamMsgId[kStreamCount] = {
     MAVLINK_MSG_ID_LOCAL_POSITION_NED, MAVLINK_MSG_ID_AH_ESTIMATOR_HEALTH, MAVLINK_MSG_ID_AH_JOINT_STATE,
     MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, MAVLINK_MSG_ID_SCALED_PRESSURE,     MAVLINK_MSG_ID_HIGHRES_IMU,
 };
+inline constexpr uint32_t kStreamMsgLen[kStreamCount] = {  // their full payload lengths (Node::fits)
+    MAVLINK_MSG_ID_HEARTBEAT_LEN,        MAVLINK_MSG_ID_SYS_STATUS_LEN,          MAVLINK_MSG_ID_ATTITUDE_QUATERNION_LEN,
+    MAVLINK_MSG_ID_LOCAL_POSITION_NED_LEN, MAVLINK_MSG_ID_AH_ESTIMATOR_HEALTH_LEN, MAVLINK_MSG_ID_AH_JOINT_STATE_LEN,
+    MAVLINK_MSG_ID_SERVO_OUTPUT_RAW_LEN, MAVLINK_MSG_ID_SCALED_PRESSURE_LEN,     MAVLINK_MSG_ID_HIGHRES_IMU_LEN,
+};
 
 // With signing enforced on a link, every frame must be signed (node_signing.cpp).
 bool accept_unsigned(const mavlink_status_t *, uint32_t);

@@ -187,13 +187,27 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
     }
 }
 
+// Nothing queued and no stream due: service_tx would only refill the budget. Most
+// passes of a link are such (the companion link's all but one a second).
+bool Node::tx_wanted(const Link &l, uint32_t now_us) const
+{
+    if (l.ack_n != 0 || l.text_n != 0 || l.timesync_pending || l.serial_pending || l.param_pending.any() ||
+        l.param_list_next >= 0 || l.link_stats_pending || l.mission_pending || l.g.queued())
+        return true;
+    for (int s = 0; s < kStreamCount; ++s) {
+        if (l.oneshot[s] || (l.period_us[s] != 0 && due(now_us, l.next_due_us[s]))) return true;
+    }
+    return global_streams_due(l, now_us);
+}
+
 void Node::service_tx(Link &l, uint32_t now_us)
 {
     l.budget.refill(now_us);
+    if (!tx_wanted(l, now_us)) return;
     mavlink_message_t msg;
     // 1. HEARTBEAT: budget reserved for it, so only a full transmit buffer delays it
     if (l.period_us[kHeartbeat] && due(now_us, l.next_due_us[kHeartbeat])) {
-        if (fits(l, MAVLINK_MSG_ID_HEARTBEAT, false) && pack_stream(l, kHeartbeat, msg, now_us) && emit(l, msg)) {
+        if (fits(l, MAVLINK_MSG_ID_HEARTBEAT_LEN, false) && pack_stream(l, kHeartbeat, msg, now_us) && emit(l, msg)) {
             if (l.hb_sent && now_us - l.hb_last_us > l.c.hb_max_gap_us) l.c.hb_max_gap_us = now_us - l.hb_last_us;
             l.hb_sent = true;
             l.hb_last_us = now_us;
@@ -205,7 +219,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     const bool limited = !l.budget.unlimited();
     // 2. command acknowledgements
-    while (l.ack_n > 0 && fits(l, MAVLINK_MSG_ID_COMMAND_ACK, limited)) {
+    while (l.ack_n > 0 && fits(l, MAVLINK_MSG_ID_COMMAND_ACK_LEN, limited)) {
         const Ack &a = l.acks[0];
         mavlink_msg_command_ack_pack_chan(sysid_, compid_, l.chan, &msg, a.command, a.result, 0, 0, a.target_system,
                                           a.target_component);
@@ -215,13 +229,13 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     if (l.ack_n > 0) return;
     // 2b. TIMESYNC reply: tc1 is the clock camera stamps are aged against (hal micros, in ns)
-    if (l.timesync_pending && fits(l, MAVLINK_MSG_ID_TIMESYNC, limited)) {
+    if (l.timesync_pending && fits(l, MAVLINK_MSG_ID_TIMESYNC_LEN, limited)) {
         mavlink_msg_timesync_pack_chan(sysid_, compid_, l.chan, &msg, static_cast<int64_t>(now_us) * 1000,
                                        l.timesync_ts1);
         if (emit(l, msg)) l.timesync_pending = false;
     }
     // 2c. the servo pass-through's reply (a ground tool is waiting for it)
-    if (l.serial_pending && fits(l, MAVLINK_MSG_ID_SERIAL_CONTROL, limited)) {
+    if (l.serial_pending && fits(l, MAVLINK_MSG_ID_SERIAL_CONTROL_LEN, limited)) {
         mavlink_msg_serial_control_pack_chan(sysid_, compid_, l.chan, &msg, kServoSerialDevice,
                                              SERIAL_CONTROL_FLAG_REPLY, 0, 0, l.serial_n, l.serial_data);
         if (!emit(l, msg)) return;
@@ -229,7 +243,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     // 3. STATUSTEXT events
     const int cap = static_cast<int>(sizeof l.texts / sizeof l.texts[0]);
-    while (l.text_n > 0 && fits(l, MAVLINK_MSG_ID_STATUSTEXT, limited)) {
+    while (l.text_n > 0 && fits(l, MAVLINK_MSG_ID_STATUSTEXT_LEN, limited)) {
         const Text &t = l.texts[l.text_head];
         mavlink_msg_statustext_pack_chan(sysid_, compid_, l.chan, &msg, t.severity, t.text, 0, 0);
         if (!emit(l, msg)) return;
@@ -238,7 +252,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     if (l.text_n > 0) return;
     // 4. parameter values: single reads/sets first, then a running list transfer
-    while (l.param_pending.any() && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
+    while (l.param_pending.any() && fits(l, MAVLINK_MSG_ID_PARAM_VALUE_LEN, limited)) {
         const int idx = l.param_pending.first();
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, param_wire(l, idx),
                                           Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
@@ -247,7 +261,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
         l.param_pending.clear(idx);
     }
     if (l.param_pending.any()) return;
-    while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE, limited)) {
+    while (l.param_list_next >= 0 && fits(l, MAVLINK_MSG_ID_PARAM_VALUE_LEN, limited)) {
         const int idx = l.param_list_next;
         mavlink_msg_param_value_pack_chan(sysid_, compid_, l.chan, &msg, Params::def(idx).name, param_wire(l, idx),
                                           Params::wire_type(idx), static_cast<uint16_t>(Params::count()),
@@ -257,7 +271,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     }
     if (l.param_list_next >= 0) return;
     // 5. link statistics on request
-    if (l.link_stats_pending && fits(l, MAVLINK_MSG_ID_AH_LINK_STATS, limited)) {
+    if (l.link_stats_pending && fits(l, MAVLINK_MSG_ID_AH_LINK_STATS_LEN, limited)) {
         mavlink_msg_ah_link_stats_pack_chan(sysid_, compid_, l.chan, &msg, l.c.tx_bytes, l.c.tx_overflows, l.c.tx_deferred,
                                             l.c.rx_frames, l.c.rx_bad_crc, l.c.rx_bad_signature,
                                             static_cast<uint16_t>(l.budget.bytes_per_s()),
@@ -265,7 +279,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
         if (emit(l, msg)) l.link_stats_pending = false;
     }
     // 5b. mission status on change / request (the application paces it)
-    if (l.mission_pending && fits(l, MAVLINK_MSG_ID_AH_MISSION_STATUS, limited)) {
+    if (l.mission_pending && fits(l, MAVLINK_MSG_ID_AH_MISSION_STATUS_LEN, limited)) {
         const MissionStatus &m = mission_status_;
         mavlink_msg_ah_mission_status_pack_chan(sysid_, compid_, l.chan, &msg, now_us - boot_us_, m.load_mass, m.phase,
                                                 m.abort_cause, m.flags);
@@ -277,7 +291,7 @@ void Node::service_tx(Link &l, uint32_t now_us)
     for (int s = kSysStatus; s < kStreamCount; ++s) {
         const bool is_due = l.period_us[s] != 0 && due(now_us, l.next_due_us[s]);
         if (!is_due && !l.oneshot[s]) continue;
-        if (!fits(l, kStreamMsgId[s], limited)) {
+        if (!fits(l, kStreamMsgLen[s], limited)) {
             if (!l.deferred[s]) ++l.c.tx_deferred;
             l.deferred[s] = true;
             break;
@@ -300,7 +314,7 @@ void Node::send_hil_actuator_controls(uint64_t time_usec, const float controls[1
     if (out_.armed) mode |= MAV_MODE_FLAG_SAFETY_ARMED;
     for (int k = 0; k < n_links_; ++k) {
         Link &l = links_[k];
-        if (l.kind != LinkKind::Usb || !fits(l, MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS, false)) continue;
+        if (l.kind != LinkKind::Usb || !fits(l, MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS_LEN, false)) continue;
         mavlink_msg_hil_actuator_controls_pack_chan(sysid_, compid_, l.chan, &msg, time_usec, controls, mode,
                                                     HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP);
         (void)emit(l, msg);

@@ -41,11 +41,10 @@ void Node::statustext(uint8_t severity, const char *text)
     for (int k = 0; k < n_links_; ++k) queue_text(links_[k], severity, text);
 }
 
-bool Node::fits(Link &l, uint32_t msgid, bool reserve_heartbeat) const
+bool Node::fits(Link &l, uint32_t max_payload, bool reserve_heartbeat) const
 {
-    const mavlink_msg_entry_t *e = mavlink_get_msg_entry(msgid);
     const uint32_t sig = l.signing_on ? MAVLINK_SIGNATURE_BLOCK_LEN : 0u;
-    const uint32_t need = (e ? e->max_msg_len : 255u) + MAVLINK_NUM_NON_PAYLOAD_BYTES + sig;
+    const uint32_t need = max_payload + MAVLINK_NUM_NON_PAYLOAD_BYTES + sig;
     const uint32_t hb = reserve_heartbeat ? MAVLINK_MSG_ID_HEARTBEAT_LEN + MAVLINK_NUM_NON_PAYLOAD_BYTES + sig : 0u;
     if (need + hb > l.io->tx_space()) return false;
     return l.budget.unlimited() || l.budget.available() >= need + hb;

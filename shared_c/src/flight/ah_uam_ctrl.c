@@ -7,7 +7,88 @@
 #include "aerohook/ah_math.h"
 #include "aerohook/ah_rotation.h"
 
+#include "ah_dyn_kernels.h"
+#include "ah_spatial.h"
+
 static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* The inward half of the RNEA (ah_lane_rnea) from joint accelerations on: the bodies'
+ * accelerations a1 (before its own joint's qdd) and the shared terms t = v x* I v. */
+static void rnea_tail(const ah_dyn_model_t *m, const double Rj[18], const double a1pre[6],
+                      const double c2[6], const double t1[6], const double t2[6], const double f0[6], double qdd1,
+                      double qdd2, double out[8])
+{
+    const double *R1 = Rj, *R2 = Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
+    double a1[6], a2[6], f1[6], f2[6], t6[6];
+    int i;
+    for (i = 0; i < 6; ++i) a1[i] = a1pre[i];
+    a1[5] += qdd1;
+    ah_lane_motion_in(R2, p2, a1, a2);
+    for (i = 0; i < 6; ++i) a2[i] += c2[i];
+    a2[5] += qdd2;
+    ah_lane_rigid_apply(m->mass[2], m->mcom + 6, m->inertia_o + 18, a2, f2);
+    for (i = 0; i < 6; ++i) f2[i] += t2[i];
+    ah_lane_rigid_apply(m->mass[1], m->mcom + 3, m->inertia_o + 9, a1, f1);
+    for (i = 0; i < 6; ++i) f1[i] += t1[i];
+    out[7] = f2[5];
+    ah_lane_force_out(R2, p2, f2, t6);
+    for (i = 0; i < 6; ++i) f1[i] += t6[i];
+    out[6] = f1[5];
+    ah_lane_force_out(R1, p1, f1, t6);
+    for (i = 0; i < 6; ++i) out[i] = f0[i] + t6[i];
+}
+
+/* ah_rnea_md twice, for nd and for nd with the joint accelerations qdd_b: the pose,
+ * the velocities, the base acceleration and each body's v x* I v are the same for
+ * both, computed once. The same operations in the same order as two ah_rnea_md
+ * calls, so bit-identical results and the same status (the first failure of the two). */
+static int rnea_pair(const ah_dyn_model_t *m, const double xi[9], const double nu[8], const double nd[8],
+                     const double qdd_b[2], double u_a[8], double u_b[8])
+{
+    const double *R1, *R2, *p1 = m->joint_p, *p2 = m->joint_p + 3;
+    double R[9], Rj[18], v0[6], v1[6], v2[6], a0[6], a1[6], c[6], c2[6], Iv[6], t0[6], t1[6], t2[6], f0[6];
+    double t3[3], wxv[3], out_a[8], out_b[8];
+    int i, st;
+    if (!ah_all_finite(nu, 8) || !ah_all_finite(nd, 8)) return AH_ERR_NONFINITE;
+    if ((st = ah_dyn_pose(m, xi, R, Rj)) != AH_OK) return st;
+    R1 = Rj;
+    R2 = Rj + 9;
+    /* ah_lane_rnea's entry and outward pass up to the joints' own accelerations */
+    ah_lane_tmulv(R, nu, v0);
+    v0[3] = nu[3];
+    v0[4] = nu[4];
+    v0[5] = nu[5];
+    ah_lane_tmulv(R, nd, t3);
+    ah_lane_cross(v0 + 3, v0, wxv);
+    a0[0] = t3[0] - wxv[0] + m->gravity * R[6];
+    a0[1] = t3[1] - wxv[1] + m->gravity * R[7];
+    a0[2] = t3[2] - wxv[2] + m->gravity * R[8];
+    a0[3] = nd[3];
+    a0[4] = nd[4];
+    a0[5] = nd[5];
+    ah_lane_motion_in(R1, p1, v0, v1); /* ah_lane_rnea_joint, joint 1 */
+    v1[5] += nu[6];
+    ah_lane_motion_in(R1, p1, a0, a1);
+    ah_lane_cj(v1, nu[6], c);
+    for (i = 0; i < 6; ++i) a1[i] += c[i];
+    ah_lane_motion_in(R2, p2, v1, v2); /* joint 2: its velocity and v x S qd */
+    v2[5] += nu[7];
+    ah_lane_cj(v2, nu[7], c2);
+    /* ah_lane_rnea_force's v x* I v per body, and the base's whole force */
+    ah_lane_rigid_apply(m->mass[2], m->mcom + 6, m->inertia_o + 18, v2, Iv);
+    ah_lane_cross_force(v2, Iv, t2);
+    ah_lane_rigid_apply(m->mass[1], m->mcom + 3, m->inertia_o + 9, v1, Iv);
+    ah_lane_cross_force(v1, Iv, t1);
+    ah_lane_rigid_apply(m->mass[0], m->mcom, m->inertia_o, a0, f0);
+    ah_lane_rigid_apply(m->mass[0], m->mcom, m->inertia_o, v0, Iv);
+    ah_lane_cross_force(v0, Iv, t0);
+    for (i = 0; i < 6; ++i) f0[i] += t0[i];
+    rnea_tail(m, Rj, a1, c2, t1, t2, f0, nd[6], nd[7], out_a);
+    if ((st = ah_dyn_store8(out_a, u_a)) != AH_OK) return st;
+    if (!isfinite(qdd_b[0]) || !isfinite(qdd_b[1])) return AH_ERR_NONFINITE;
+    rnea_tail(m, Rj, a1, c2, t1, t2, f0, qdd_b[0], qdd_b[1], out_b);
+    return ah_dyn_store8(out_b, u_b);
+}
 
 int ah_uam_init(ah_uam_ctrl_t *c, const ah_vehicle_t *p)
 {
@@ -100,19 +181,16 @@ int ah_uam_step(const ah_uam_ctrl_t *c, ah_uam_state_t *s, const ah_uam_setpoint
     /* 4. inverse dynamics with the desired accelerations: the joint torques for the
      * commanded joint accelerations, the base wrench for the commanded base
      * accelerations with the joints moving as they really do */
-    if (ff_base || ff_joint) {
+    if (ff_base) { /* both: the second differs only in the joints' accelerations */
+        double ub[AH_NV];
+        st = rnea_pair(&c->model, xi, nu, o.nu_dot_cmd, ns.theta_ddot_est, u, ub);
+        if (st != AH_OK) return st;
+        for (i = 0; i < 6; ++i) u[i] = ub[i];
+    } else if (ff_joint) {
         st = ah_rnea_md(&c->model, xi, nu, o.nu_dot_cmd, u);
         if (st != AH_OK) return st;
     } else {
         for (i = 0; i < AH_NV; ++i) u[i] = 0.0;
-    }
-    if (ff_base) {
-        double nd[AH_NV], ub[AH_NV];
-        for (i = 0; i < AH_NV; ++i) nd[i] = o.nu_dot_cmd[i];
-        for (i = 0; i < AH_NUM_JOINTS; ++i) nd[6 + i] = ns.theta_ddot_est[i];
-        st = ah_rnea_md(&c->model, xi, nu, nd, ub);
-        if (st != AH_OK) return st;
-        for (i = 0; i < 6; ++i) u[i] = ub[i];
     }
     if (ff_base) {
         /* the force the rotors must make, in {W}, minus the rigid part m (a - g_W):
