@@ -65,28 +65,40 @@ struct Bmp388Calib {
         return pd1 * t2 + pd1 * pd1 * t3;
     }
 
-    // pressure(up, t) for a float up (the Newton iterate): up**2, up**3 are float pows
-    bool pressure(double up, double t, double &out) const
+    // The temperature's terms of the pressure compensation, the same for every code
+    // tried at one temperature (computed once per solve; the same operations in the
+    // same order as the formula, so the same values).
+    struct TempTerms {
+        double out1, lin, quad;
+    };
+    bool temp_terms(double t, TempTerms &tm) const
     {
-        double tt, ttt, uu, uuu;
+        double tt, ttt;
         if (!py_pow(t, 2.0, tt) || !py_pow(t, 3.0, ttt)) return false;
-        const double out1 = p5 + p6 * t + p7 * tt + p8 * ttt;
-        const double out2 = up * (p1 + p2 * t + p3 * tt + p4 * ttt);
+        tm.out1 = p5 + p6 * t + p7 * tt + p8 * ttt;
+        tm.lin = p1 + p2 * t + p3 * tt + p4 * ttt;
+        tm.quad = p9 + p10 * t;
+        return true;
+    }
+
+    // pressure(up, t) for a float up (the Newton iterate): up**2, up**3 are float pows
+    bool pressure(double up, const TempTerms &tm, double &out) const
+    {
+        double uu, uuu;
+        const double out2 = up * tm.lin;
         if (!py_pow(up, 2.0, uu) || !py_pow(up, 3.0, uuu)) return false;
-        const double out3 = uu * (p9 + p10 * t) + uuu * p11;
-        out = out1 + out2 + out3;
+        const double out3 = uu * tm.quad + uuu * p11;
+        out = tm.out1 + out2 + out3;
         return true;
     }
 
     // pressure(u, t) for an integer u (a candidate code): u**2, u**3 are exact integers,
     // converted to float (correctly rounded) where they meet a float. Beyond 2^42 only
     // whether that conversion overflows matters (every candidate there saturates alike).
-    bool pressure_int(double u, double t, double &out) const
+    bool pressure_int(double u, const TempTerms &tm, double &out) const
     {
-        double tt, ttt;
-        if (!py_pow(t, 2.0, tt) || !py_pow(t, 3.0, ttt)) return false;
-        const double out1 = p5 + p6 * t + p7 * tt + p8 * ttt;
-        const double out2 = u * (p1 + p2 * t + p3 * tt + p4 * ttt);
+        const double out1 = tm.out1;
+        const double out2 = u * tm.lin;
         double uu, uuu;
         if (std::fabs(u) < kTwo42) {
             const __int128 i = static_cast<int64_t>(u);
@@ -97,7 +109,7 @@ struct Bmp388Calib {
             uu = u * u;
             uuu = uu * u;
         }
-        out = out1 + out2 + (uu * (p9 + p10 * t) + uuu * p11);
+        out = out1 + out2 + (uu * tm.quad + uuu * p11);
         return true;
     }
 
@@ -125,13 +137,15 @@ struct Bmp388Calib {
 
     bool raw_pressure(double p_pa, double t_c, int32_t &out) const
     {
+        TempTerms tm;
+        if (!temp_terms(t_c, tm)) return false;
         double up = 8e6;
         for (int k = 0; k < 50; ++k) {
             const double h = 1.0;
             double hi, lo, mid;
-            if (!pressure(up + h, t_c, hi) || !pressure(up - h, t_c, lo)) return false;
+            if (!pressure(up + h, tm, hi) || !pressure(up - h, tm, lo)) return false;
             const double d = (hi - lo) / (2.0 * h);
-            if (!pressure(up, t_c, mid)) return false;
+            if (!pressure(up, tm, mid)) return false;
             if (d == 0.0) return false;  // ZeroDivisionError
             const double step = (mid - p_pa) / d;
             up -= step;
@@ -140,11 +154,11 @@ struct Bmp388Calib {
         double base;
         if (!py_round(up, base)) return false;
         double best = base - 1.0, best_key;
-        if (!pressure_int(best, t_c, best_key)) return false;
+        if (!pressure_int(best, tm, best_key)) return false;
         best_key = std::fabs(best_key - p_pa);
         for (double u : {base, base + 1.0}) {
             double key;
-            if (!pressure_int(u, t_c, key)) return false;
+            if (!pressure_int(u, tm, key)) return false;
             key = std::fabs(key - p_pa);
             if (key < best_key) best = u, best_key = key;
         }
@@ -170,6 +184,7 @@ public:
     {
         calib = Bmp388Calib::from_nvm(kBmp388Nvm);
         truth = BaroTruth();
+        memo = Memo{};
         restart();
         power_on();
     }
@@ -192,6 +207,11 @@ private:
     }
 
     Bmp388Calib calib{};
+    struct Memo {
+        bool valid = false;
+        BaroTruth truth;
+        int32_t up = 0, ut = 0;
+    } memo;
     int64_t done_at = -1;      // none (every real value is >= 234)
     int64_t next_normal = -1;  // none (every real value is >= 5000)
 
@@ -218,11 +238,20 @@ private:
         if (pwr & 0x02) t += 313 + (int64_t(1) << ((osr >> 3) & 7)) * 2000;
         return t;
     }
-    bool raw_codes(int32_t &up, int32_t &ut) const
+    bool raw_codes(int32_t &up, int32_t &ut)
     {
+        // the same truth (bit for bit) gives the same codes: a resting vehicle's
+        // barometer latches one truth many times (the calibration never changes)
+        if (memo.valid && std::memcmp(&memo.truth, &truth, sizeof truth) == 0) {
+            up = memo.up;
+            ut = memo.ut;
+            return true;
+        }
         if (!calib.raw_temperature(truth.temp_c, ut)) return false;
         const double t_lin = calib.temperature(static_cast<double>(ut));
-        return calib.raw_pressure(truth.pressure_pa, t_lin, up);
+        if (!calib.raw_pressure(truth.pressure_pa, t_lin, up)) return false;
+        memo = Memo{true, truth, up, ut};
+        return true;
     }
     bool latch()
     {
