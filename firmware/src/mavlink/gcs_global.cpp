@@ -40,6 +40,7 @@ AH_FLASHMEM void Node::global_load_origin()
     origin_.lon_e7 = params_.i(AH_PARAM_ORIGIN_LON_E7);
     origin_.alt_mm = static_cast<int32_t>(std::lround(params_.f(AH_PARAM_ORIGIN_ALT_M) * 1000.0f));
     origin_.valid = origin_.lat_e7 != 0 || origin_.lon_e7 != 0;
+    schedule_changed();  // the global position stream runs only with an origin
     gcs_.params_gen = params_gen_;
     for (int k = 0; k < n_links_; ++k) links_[k].g.origin = links_[k].g.home = origin_.valid;
 }
@@ -181,15 +182,14 @@ AH_FLASHMEM uint8_t Node::global_interval(Link &l, uint32_t id, float interval_u
     return MAV_RESULT_UNSUPPORTED;
 }
 
-bool Node::global_streams_due(const Link &l, uint32_t now_us) const
+void Node::global_streams_wake(const Link &l, uint32_t now_us, int32_t *min_dt) const
 {
-    if (l.kind == LinkKind::Companion) return false;
+    if (l.kind == LinkKind::Companion) return;
     for (int s = 0; s < kTelCount; ++s) {
-        if (l.g.tel_period_us[s] == UINT32_MAX || !due_at(now_us, l.g.tel_next_us[s])) continue;
-        if (s == kTelGlobal && !origin_.valid) continue;
-        return true;
+        if (l.g.tel_period_us[s] == UINT32_MAX || (s == kTelGlobal && !origin_.valid)) continue;
+        const int32_t dt = static_cast<int32_t>(l.g.tel_next_us[s] - now_us);  // <= 0: due (due_at)
+        if (dt < *min_dt) *min_dt = dt;
     }
-    return false;
 }
 
 void Node::global_streams_tx(Link &l, uint32_t now_us, bool limited)

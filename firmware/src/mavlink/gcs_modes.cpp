@@ -329,6 +329,7 @@ void Node::modes_update()
         l.g.modes_ardupilot = ap;
         l.g.current_mode = l.g.modes_monitor = true;
         l.next_due_us[kHeartbeat] = now_us_;
+        l.wake_known = false;
     }
     // a running mission shows as MISSION unless a LAND (pilot or failsafe) or a
     // failsafe HOLD overrides it; its aborts and landings stay the engine's

@@ -191,6 +191,10 @@ private:
         uint8_t serial_data[70] = {};
         bool hb_sent = false;
         uint32_t hb_last_us = 0;
+        // no stream falls due before wake_us (service_tx skips the pass when nothing is
+        // queued either); recomputed after each full pass, forgotten on any change
+        uint32_t wake_us = 0;
+        bool wake_known = false;
         // receive resynchronisation: the bytes of the frame being parsed, re-scanned
         // from the byte after its start when its CRC fails (the generated parser alone
         // would lose good frames a false start byte swallowed)
@@ -226,7 +230,10 @@ private:
     void queue_ack(Link &l, uint16_t command, uint8_t result, const mavlink_message_t &req);
     void queue_text(Link &l, uint8_t severity, const char *text);
     void service_tx(Link &l, uint32_t now_us);
-    bool tx_wanted(const Link &l, uint32_t now_us) const;   // would service_tx send or count anything now?
+    void service_tx_pass(Link &l, uint32_t now_us);
+    bool tx_queued(const Link &l) const;               // a reply or event waits (outside the schedule)
+    uint32_t next_wake(const Link &l, uint32_t now_us) const;  // when the next stream falls due
+    void schedule_changed();  // a rate, due time or the origin changed: every link re-reads its schedule
     // A frame of at most this payload (MAVLINK_MSG_ID_*_LEN, the message's full length)
     // fits the link's transmit space and budget now.
     bool fits(Link &l, uint32_t max_payload, bool reserve_heartbeat) const;
@@ -273,7 +280,8 @@ private:
     bool global_request(Link &l, uint32_t id);
     bool global_tx(Link &l, bool limited);
     void global_streams_tx(Link &l, uint32_t now_us, bool limited);
-    bool global_streams_due(const Link &l, uint32_t now_us) const;  // would global_streams_tx try a frame?
+    // the soonest due time of global_streams_tx's streams as an offset from now, if below *min_dt
+    void global_streams_wake(const Link &l, uint32_t now_us, int32_t *min_dt) const;
     void global_load_origin();
     uint8_t reposition(Link &l, int32_t lat_e7, int32_t lon_e7, bool has_xy, float z, uint8_t frame);
 

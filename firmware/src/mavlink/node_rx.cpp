@@ -86,6 +86,7 @@ void Node::requeue_window(Link &l)
 
 void Node::handle(Link &l, const mavlink_message_t &msg, uint32_t now_us)
 {
+    schedule_changed();  // a request may set a rate or ask for a stream now
     switch (msg.msgid) {
     case MAVLINK_MSG_ID_HEARTBEAT: {
         if (mavlink_msg_heartbeat_get_type(&msg) == MAV_TYPE_GCS) {

@@ -39,6 +39,7 @@ bool due(uint32_t now, uint32_t when)
 
 AH_FLASHMEM void Node::configure_rates(Link &l)
 {
+    l.wake_known = false;
     const float usb_hz = params_.f(AH_PARAM_TEL_USB_HZ);
     for (int s = 0; s < kStreamCount; ++s) {
         const float radio_hz = params_.f(kStreamRateParam[s]);
@@ -187,23 +188,48 @@ bool Node::pack_stream(Link &l, Stream s, mavlink_message_t &msg, uint32_t now_u
     }
 }
 
-// Nothing queued and no stream due: service_tx would only refill the budget. Most
-// passes of a link are such (the companion link's all but one a second).
-bool Node::tx_wanted(const Link &l, uint32_t now_us) const
+bool Node::tx_queued(const Link &l) const
 {
     if (l.ack_n != 0 || l.text_n != 0 || l.timesync_pending || l.serial_pending || l.param_pending.any() ||
         l.param_list_next >= 0 || l.link_stats_pending || l.mission_pending || l.g.queued())
         return true;
     for (int s = 0; s < kStreamCount; ++s) {
-        if (l.oneshot[s] || (l.period_us[s] != 0 && due(now_us, l.next_due_us[s]))) return true;
+        if (l.oneshot[s]) return true;
     }
-    return global_streams_due(l, now_us);
+    return false;
 }
 
+uint32_t Node::next_wake(const Link &l, uint32_t now_us) const
+{
+    int32_t min_dt = INT32_MAX;
+    for (int s = 0; s < kStreamCount; ++s) {
+        if (l.period_us[s] == 0) continue;
+        const int32_t dt = static_cast<int32_t>(l.next_due_us[s] - now_us);  // <= 0: due now
+        if (dt < min_dt) min_dt = dt;
+    }
+    global_streams_wake(l, now_us, &min_dt);
+    return now_us + static_cast<uint32_t>(min_dt > 0 ? min_dt : 0);
+}
+
+void Node::schedule_changed()
+{
+    for (int k = 0; k < n_links_; ++k) links_[k].wake_known = false;
+}
+
+// Most passes of a link have nothing queued and no stream due (the companion link's
+// all but one a second): then the pass only refills the budget. A full pass runs
+// otherwise, and notes when its next stream falls due.
 void Node::service_tx(Link &l, uint32_t now_us)
 {
     l.budget.refill(now_us);
-    if (!tx_wanted(l, now_us)) return;
+    if (l.wake_known && !due(now_us, l.wake_us) && !tx_queued(l)) return;
+    service_tx_pass(l, now_us);
+    l.wake_us = next_wake(l, now_us);
+    l.wake_known = true;
+}
+
+void Node::service_tx_pass(Link &l, uint32_t now_us)
+{
     mavlink_message_t msg;
     // 1. HEARTBEAT: budget reserved for it, so only a full transmit buffer delays it
     if (l.period_us[kHeartbeat] && due(now_us, l.next_due_us[kHeartbeat])) {
