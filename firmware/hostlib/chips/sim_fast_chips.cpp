@@ -65,6 +65,18 @@ private:
     void read_block(uint8_t *rx, uint16_t nrx)
     {
         bool xl = false, g = false, t = false;
+        if ((regs[CTRL3_C] & 0x04) && ptr + nrx <= 256) {
+            // IF_INC without wrapping (every burst of the driver): the same bytes and flags
+            // as the register-by-register loop below, by ranges
+            const unsigned a = ptr, b = a + nrx;
+            std::memcpy(rx, &regs[a], nrx);
+            if (reset_until >= 0 && a <= CTRL3_C && CTRL3_C < b) rx[CTRL3_C - a] |= 0x01;
+            xl = a < 0x2E && b > 0x28;
+            g = a < 0x28 && b > 0x22;
+            t = a < 0x22 && b > 0x20;
+            ptr = static_cast<uint8_t>(b);
+            nrx = 0;
+        }
         for (uint16_t i = 0; i < nrx; ++i) {
             uint8_t v = regs[ptr];
             if (ptr == CTRL3_C && reset_until >= 0) v |= 0x01;  // SW_RESET shows while it runs

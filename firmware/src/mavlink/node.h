@@ -296,6 +296,9 @@ private:
     MissionStatus mission_status_;            // last reported by the application
     const VehicleInputs *in_ = nullptr;       // valid during update()
     FailsafeState fs_;
+    FailsafeConfig fs_cfg_;     // from the parameters of generation fs_cfg_gen_ (run_failsafe)
+    FenceConfig fence_cfg_;
+    uint32_t fs_cfg_gen_ = 0;   // 0: not read yet (init makes the generation >= 1)
     bool fs_land_latched_ = false;
     uint32_t land_ground_since_us_ = 0;
     bool land_on_ground_ = false;

@@ -27,17 +27,23 @@ FenceConfig Node::fence_config() const
 void Node::run_failsafe(uint32_t now_us)
 {
     const VehicleInputs &in = *in_;
-    const auto us = [](float s) { return static_cast<uint32_t>(s * 1e6f); };
-    FailsafeConfig cfg;
-    cfg.gcs_hold_us = us(params_.f(AH_PARAM_FS_GCS_HOLD_S));
-    cfg.gcs_land_us = us(params_.f(AH_PARAM_FS_GCS_LAND_S));
-    if (cfg.gcs_land_us < cfg.gcs_hold_us) cfg.gcs_land_us = cfg.gcs_hold_us;
-    cfg.batt_low_v = params_.f(AH_PARAM_FS_BATT_LOW_V);
-    cfg.est_ratio_max = params_.f(AH_PARAM_FS_EST_RATIO);
-    cfg.cam_hold_us = us(params_.f(AH_PARAM_FS_CAM_HOLD_S));
-    cfg.cam_land_us = us(params_.f(AH_PARAM_FS_CAM_LAND_S));
-    if (cfg.cam_land_us < cfg.cam_hold_us) cfg.cam_land_us = cfg.cam_hold_us;
-    cfg.fence_hold_us = us(params_.f(AH_PARAM_GF_HOLD_S));
+    if (fs_cfg_gen_ != params_gen_) {  // the parameters changed (or were never read): read them again
+        const auto us = [](float s) { return static_cast<uint32_t>(s * 1e6f); };
+        FailsafeConfig &cfg = fs_cfg_;
+        cfg = FailsafeConfig();
+        cfg.gcs_hold_us = us(params_.f(AH_PARAM_FS_GCS_HOLD_S));
+        cfg.gcs_land_us = us(params_.f(AH_PARAM_FS_GCS_LAND_S));
+        if (cfg.gcs_land_us < cfg.gcs_hold_us) cfg.gcs_land_us = cfg.gcs_hold_us;
+        cfg.batt_low_v = params_.f(AH_PARAM_FS_BATT_LOW_V);
+        cfg.est_ratio_max = params_.f(AH_PARAM_FS_EST_RATIO);
+        cfg.cam_hold_us = us(params_.f(AH_PARAM_FS_CAM_HOLD_S));
+        cfg.cam_land_us = us(params_.f(AH_PARAM_FS_CAM_LAND_S));
+        if (cfg.cam_land_us < cfg.cam_hold_us) cfg.cam_land_us = cfg.cam_hold_us;
+        cfg.fence_hold_us = us(params_.f(AH_PARAM_GF_HOLD_S));
+        fence_cfg_ = fence_config();
+        fs_cfg_gen_ = params_gen_;
+    }
+    const FailsafeConfig &cfg = fs_cfg_;
     FailsafeInputs fi;
     fi.now_us = now_us;
     fi.gcs_seen = gcs_seen_;
@@ -55,7 +61,7 @@ void Node::run_failsafe(uint32_t now_us)
     fi.cam_seen = cam_seen_;
     fi.cam_last_us = in.safety.cam_usable_valid ? in.safety.cam_usable_us : cam_last_us_;
     fi.servo_lost = in.safety.servo_lost;
-    fi.fence_breach = out_.armed && fence_breached(fence_config(), home_, in.estimator.pos);
+    fi.fence_breach = out_.armed && fence_breached(fence_cfg_, home_, in.estimator.pos);
     const FailsafeResult r = failsafe_update(fs_, cfg, fi);
     report_failsafe(r);
     out_.arm_safe = r.arm_safe;
