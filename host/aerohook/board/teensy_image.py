@@ -51,6 +51,11 @@ class MemoryReport:
     ocram_limit: int
 
     @property
+    def itcm_margin_bytes(self) -> int:
+        """Code the last ITCM bank still holds: one byte more takes a bank from DTCM (the stack)."""
+        return self.itcm_banks * BANK - self.itcm_bytes
+
+    @property
     def fits(self) -> bool:
         return not self.problems()
 
@@ -73,7 +78,8 @@ class MemoryReport:
         return "\n".join([
             "Teensy 4.0 memory (build/teensy/firmware.elf):",
             f"  flash        {kib(self.flash_bytes)} of {kib(self.flash_limit)} ({100 * self.flash_bytes / self.flash_limit:.1f} %)",
-            f"  ITCM code    {kib(self.itcm_bytes)} in {self.itcm_banks} of {FLEXRAM_BANKS} FlexRAM banks (32 KiB each)",
+            f"  ITCM code    {kib(self.itcm_bytes)} in {self.itcm_banks} of {FLEXRAM_BANKS} FlexRAM banks (32 KiB each; "
+            f"{self.itcm_margin_bytes / KIB:.1f} KiB more code takes bank {self.itcm_banks + 1})",
             f"  DTCM data    {kib(self.dtcm_bytes)} in the other {FLEXRAM_BANKS - self.itcm_banks} banks (needs {self.dtcm_banks})",
             f"  RAM1 stack   {kib(self.stack_bytes)} left for the stack",
             f"  OCRAM (RAM2) {kib(self.ocram_bytes)} of {kib(self.ocram_limit)} (DMAMEM; no heap is used)",

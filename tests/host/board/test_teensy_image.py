@@ -51,6 +51,14 @@ def test_bank_arithmetic_follows_the_linker_script():
     assert exact.itcm_banks == 2
 
 
+def test_report_says_how_much_code_fits_before_the_next_bank():
+    r = teensy_image.memory_report(FakeElf(itcm=90 * KIB + 512, dtcm=70 * KIB))
+    assert r.itcm_margin_bytes == 96 * KIB - (90 * KIB + 512)    # 3 banks hold 96 KiB
+    assert "5.5 KiB more code takes bank 4" in r.text()
+    full = teensy_image.memory_report(FakeElf(itcm=64 * KIB, dtcm=0))
+    assert full.itcm_margin_bytes == 0 and "0.0 KiB more code takes bank 3" in full.text()
+
+
 def test_an_image_that_links_but_does_not_fit_flexram_is_refused():
     # 7 ITCM banks + 10 DTCM banks: each half fits the linker script's 512 KiB, together 17 banks
     r = teensy_image.memory_report(FakeElf(itcm=200 * KIB, dtcm=300 * KIB))
