@@ -178,6 +178,12 @@ private:
     void read_block(uint8_t *rx, uint16_t nrx)
     {
         bool status = false;
+        if (ptr + nrx <= 256) {  // no wrap (every burst of the driver): the loop's bytes and flag by range
+            std::memcpy(rx, &regs[ptr], nrx);
+            status = ptr <= INT_STATUS && INT_STATUS < ptr + nrx;
+            ptr = static_cast<uint8_t>(ptr + nrx);
+            nrx = 0;
+        }
         for (uint16_t i = 0; i < nrx; ++i) {
             rx[i] = regs[ptr];
             status |= ptr == INT_STATUS;
@@ -249,6 +255,12 @@ private:
     void read_block(uint8_t *rx, uint16_t nrx)
     {
         bool out = false;
+        if (inc && ptr + nrx <= 128) {  // auto-increment without wrap: the loop's bytes and flag by range
+            std::memcpy(rx, &regs[ptr], nrx);
+            out = ptr < OUT_X_L + 6 && ptr + nrx > OUT_X_L;
+            ptr = static_cast<uint8_t>((ptr + nrx) & 0x7F);
+            nrx = 0;
+        }
         for (uint16_t i = 0; i < nrx; ++i) {
             rx[i] = regs[ptr];
             out |= ptr >= OUT_X_L && ptr < OUT_X_L + 6;

@@ -19,6 +19,10 @@
 #define MAVLINK_EXTERNAL_RX_BUFFER
 #define MAVLINK_MAX_SIGNING_STREAMS 8
 #define MAVLINK_GET_MSG_ENTRY
+// The library's helpers (finalize, parse, send buffer) once, in mav_channels.cpp, not
+// a static copy in every file that packs a frame (six copies of the finalizer alone,
+// 4 KiB of the Teensy's ITCM)
+#define MAVLINK_SEPARATE_HELPERS
 // The frame checksum (CRC-16/MCRF4XX) one table lookup per byte instead of the
 // library's four shifts and three xors per byte: the same checksum
 // (mav_channels.cpp builds the table from the polynomial at compile time).
@@ -31,7 +35,7 @@
 #include "mavlink_types.h"
 extern mavlink_status_t m_mavlink_status[MAVLINK_COMM_NUM_BUFFERS];
 extern mavlink_message_t m_mavlink_buffer[MAVLINK_COMM_NUM_BUFFERS];
-const mavlink_msg_entry_t* mavlink_get_msg_entry(uint32_t msgid);
+extern "C" const mavlink_msg_entry_t* mavlink_get_msg_entry(uint32_t msgid);
 struct AhCrcTable {
     uint16_t t[256];
 };

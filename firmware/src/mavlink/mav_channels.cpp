@@ -4,6 +4,13 @@
 // generated message table (MAVLINK_GET_MSG_ENTRY in mav.h).
 #include "mavlink/mav.h"
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Waddress-of-packed-member"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wcast-align"
+#include "mavlink_helpers.h"  // the one definition of the helpers (MAVLINK_SEPARATE_HELPERS, mav.h)
+#pragma GCC diagnostic pop
+
 #include <algorithm>
 #include <iterator>
 

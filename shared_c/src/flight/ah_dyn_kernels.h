@@ -249,15 +249,11 @@ AH_LANE_FN void ah_lane_rnea_force(const ah_dyn_model_t *m, int k, const double 
     for (i = 0; i < 6; ++i) f[i] += t[i];
 }
 
-/* Inverse dynamics, recursive Newton-Euler (RBDA ch. 5, Table 5.1, with a moving base):
- * the u_B = [f_t; tau_t; tau_J] that produces nu_dot. */
-AH_LANE_FN void ah_lane_rnea(const ah_dyn_model_t *m, const double R[9], const double Rj[18], const double nu[8],
-                                const double nd[8], double out[8])
+/* The RNEA's entry: v_B = R^T v_W; v_B_dot = R^T a_W - omega x v_B, minus gravity [R^T g_W; 0] */
+AH_LANE_FN void ah_lane_rnea_entry(const ah_dyn_model_t *m, const double R[9], const double nu[8], const double nd[8],
+                                   double v0[6], double a0[6])
 {
-    const double *R1 = Rj, *R2 = Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
-    double v0[6], v1[6], v2[6], a0[6], a1[6], a2[6], f0[6], f1[6], f2[6], t6[6], t3[3], wxv[3];
-    int i;
-    /* entry: v_B = R^T v_W; v_B_dot = R^T a_W - omega x v_B, minus gravity [R^T g_W; 0] */
+    double t3[3], wxv[3];
     ah_lane_tmulv(R, nu, v0);
     v0[3] = nu[3];
     v0[4] = nu[4];
@@ -270,6 +266,17 @@ AH_LANE_FN void ah_lane_rnea(const ah_dyn_model_t *m, const double R[9], const d
     a0[3] = nd[3];
     a0[4] = nd[4];
     a0[5] = nd[5];
+}
+
+/* Inverse dynamics, recursive Newton-Euler (RBDA ch. 5, Table 5.1, with a moving base):
+ * the u_B = [f_t; tau_t; tau_J] that produces nu_dot. */
+AH_LANE_FN void ah_lane_rnea(const ah_dyn_model_t *m, const double R[9], const double Rj[18], const double nu[8],
+                                const double nd[8], double out[8])
+{
+    const double *R1 = Rj, *R2 = Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
+    double v0[6], v1[6], v2[6], a0[6], a1[6], a2[6], f0[6], f1[6], f2[6], t6[6];
+    int i;
+    ah_lane_rnea_entry(m, R, nu, nd, v0, a0);
     /* outward: v = X v + S qd, a = X a + v x S qd + S qdd; body forces f = I a + v x* I v */
     ah_lane_rnea_joint(R1, p1, v0, a0, nu[6], nd[6], v1, a1);
     ah_lane_rnea_joint(R2, p2, v1, a1, nu[7], nd[7], v2, a2);

@@ -38,34 +38,25 @@ static void rnea_tail(const ah_dyn_model_t *m, const double Rj[18], const double
     for (i = 0; i < 6; ++i) out[i] = f0[i] + t6[i];
 }
 
-/* ah_rnea_md twice, for nd and for nd with the joint accelerations qdd_b: the pose,
- * the velocities, the base acceleration and each body's v x* I v are the same for
- * both, computed once. The same operations in the same order as two ah_rnea_md
- * calls, so bit-identical results and the same status (the first failure of the two). */
+/* ah_rnea_md for nd and, unless qdd_b is NULL, again for nd with the joint
+ * accelerations qdd_b: the pose, the velocities, the base acceleration and each body's
+ * v x* I v are the same for both, computed once. Each result comes from the same
+ * operations as ah_rnea_md's, so bit-identical results and the same status (the first
+ * failure of the two). With qdd_b NULL it stands in for ah_rnea_md, so the image
+ * carries one RNEA, not two. */
 static int rnea_pair(const ah_dyn_model_t *m, const double xi[9], const double nu[8], const double nd[8],
                      const double qdd_b[2], double u_a[8], double u_b[8])
 {
     const double *R1, *R2, *p1 = m->joint_p, *p2 = m->joint_p + 3;
     double R[9], Rj[18], v0[6], v1[6], v2[6], a0[6], a1[6], c[6], c2[6], Iv[6], t0[6], t1[6], t2[6], f0[6];
-    double t3[3], wxv[3], out_a[8], out_b[8];
+    double out_a[8], out_b[8];
     int i, st;
     if (!ah_all_finite(nu, 8) || !ah_all_finite(nd, 8)) return AH_ERR_NONFINITE;
     if ((st = ah_dyn_pose(m, xi, R, Rj)) != AH_OK) return st;
     R1 = Rj;
     R2 = Rj + 9;
     /* ah_lane_rnea's entry and outward pass up to the joints' own accelerations */
-    ah_lane_tmulv(R, nu, v0);
-    v0[3] = nu[3];
-    v0[4] = nu[4];
-    v0[5] = nu[5];
-    ah_lane_tmulv(R, nd, t3);
-    ah_lane_cross(v0 + 3, v0, wxv);
-    a0[0] = t3[0] - wxv[0] + m->gravity * R[6];
-    a0[1] = t3[1] - wxv[1] + m->gravity * R[7];
-    a0[2] = t3[2] - wxv[2] + m->gravity * R[8];
-    a0[3] = nd[3];
-    a0[4] = nd[4];
-    a0[5] = nd[5];
+    ah_lane_rnea_entry(m, R, nu, nd, v0, a0);
     ah_lane_motion_in(R1, p1, v0, v1); /* ah_lane_rnea_joint, joint 1 */
     v1[5] += nu[6];
     ah_lane_motion_in(R1, p1, a0, a1);
@@ -84,7 +75,7 @@ static int rnea_pair(const ah_dyn_model_t *m, const double xi[9], const double n
     ah_lane_cross_force(v0, Iv, t0);
     for (i = 0; i < 6; ++i) f0[i] += t0[i];
     rnea_tail(m, Rj, a1, c2, t1, t2, f0, nd[6], nd[7], out_a);
-    if ((st = ah_dyn_store8(out_a, u_a)) != AH_OK) return st;
+    if ((st = ah_dyn_store8(out_a, u_a)) != AH_OK || !qdd_b) return st;
     if (!isfinite(qdd_b[0]) || !isfinite(qdd_b[1])) return AH_ERR_NONFINITE;
     rnea_tail(m, Rj, a1, c2, t1, t2, f0, qdd_b[0], qdd_b[1], out_b);
     return ah_dyn_store8(out_b, u_b);
@@ -187,7 +178,7 @@ int ah_uam_step(const ah_uam_ctrl_t *c, ah_uam_state_t *s, const ah_uam_setpoint
         if (st != AH_OK) return st;
         for (i = 0; i < 6; ++i) u[i] = ub[i];
     } else if (ff_joint) {
-        st = ah_rnea_md(&c->model, xi, nu, o.nu_dot_cmd, u);
+        st = rnea_pair(&c->model, xi, nu, o.nu_dot_cmd, NULL, u, NULL);
         if (st != AH_OK) return st;
     } else {
         for (i = 0; i < AH_NV; ++i) u[i] = 0.0;
