@@ -19,10 +19,12 @@
 #define MAVLINK_EXTERNAL_RX_BUFFER
 #define MAVLINK_MAX_SIGNING_STREAMS 8
 #define MAVLINK_GET_MSG_ENTRY
-// The library's helpers (finalize, parse, send buffer) once, in mav_channels.cpp, not
-// a static copy in every file that packs a frame (six copies of the finalizer alone,
-// 4 KiB of the Teensy's ITCM)
+// On the Teensy the library's helpers (finalize, parse, send buffer) exist once, in
+// mav_channels.cpp, not as a static copy in every file that packs a frame (six copies
+// of the finalizer alone, 4 KiB of ITCM); elsewhere they stay inline (faster SITL).
+#if defined(AH_TARGET_TEENSY)
 #define MAVLINK_SEPARATE_HELPERS
+#endif
 // The frame checksum (CRC-16/MCRF4XX) one table lookup per byte instead of the
 // library's four shifts and three xors per byte: the same checksum
 // (mav_channels.cpp builds the table from the polynomial at compile time).

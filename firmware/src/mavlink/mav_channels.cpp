@@ -4,12 +4,14 @@
 // generated message table (MAVLINK_GET_MSG_ENTRY in mav.h).
 #include "mavlink/mav.h"
 
+#if defined(MAVLINK_SEPARATE_HELPERS)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Waddress-of-packed-member"
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 #pragma GCC diagnostic ignored "-Wcast-align"
 #include "mavlink_helpers.h"  // the one definition of the helpers (MAVLINK_SEPARATE_HELPERS, mav.h)
 #pragma GCC diagnostic pop
+#endif
 
 #include <algorithm>
 #include <iterator>
