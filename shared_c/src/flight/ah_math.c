@@ -203,11 +203,13 @@ int ah_symmetrize(double *a, int n)
     return AH_OK;
 }
 
+/* Branch-free: x * 0 is +-0 for a finite x and NaN for NaN or +-Inf, and a NaN stays
+ * in the sum (IEEE 754; the build has no -ffast-math), so one compare at the end. */
 int ah_all_finite(const double *x, int n)
 {
+    double z = 0.0;
     int i;
     if (!x || n < 0) return 0;
-    for (i = 0; i < n; ++i)
-        if (!isfinite(x[i])) return 0;
-    return 1;
+    for (i = 0; i < n; ++i) z += x[i] * 0.0;
+    return z == z;
 }

@@ -12,6 +12,7 @@
 #include "aerohook/ah_rotation.h"
 
 #include <math.h>
+#include <string.h>
 
 void ah_plant_config_default(ah_plant_config_t *cfg)
 {
@@ -94,15 +95,21 @@ int ah_plant_hold(const ah_vehicle_t *p, const ah_plant_config_t *cfg, const ah_
     return AH_OK;
 }
 
-/* ah_aba_md on the poses the caller has: the same checks and kernel, without
- * computing the poses again */
+/* ah_aba_md on the poses the caller has, without computing the poses again: the same
+ * kernel and the same status. The inputs are checked only when the result is not
+ * sound: every entry of nu and u_B reaches the output through sums and products
+ * alone (no division by them), so a NaN or Inf among them leaves a NaN or Inf there. */
 static int aba_at_pose(const ah_dyn_model_t *m, const ah_plant_pose_t *pose, const double nu[AH_NV],
                        const double u_B[AH_NV], double nu_dot[AH_NV])
 {
     double out[AH_NV];
+    const double piv = ah_lane_aba(m, pose->R, pose->Rj, nu, u_B, out);
+    if (piv > 0.0 && ah_all_finite(out, AH_NV)) {
+        memcpy(nu_dot, out, sizeof out);
+        return AH_OK;
+    }
     if (!ah_all_finite(nu, AH_NV) || !ah_all_finite(u_B, AH_NV)) return AH_ERR_NONFINITE;
-    if (!(ah_lane_aba(m, pose->R, pose->Rj, nu, u_B, out) > 0.0)) return AH_ERR_NOT_PD; /* also catches NaN */
-    return ah_dyn_store8(out, nu_dot);
+    return piv > 0.0 ? AH_ERR_NONFINITE : AH_ERR_NOT_PD; /* !(piv > 0) also catches NaN */
 }
 
 /* Right-hand side on explicit arrays so the RK4 stages need no state struct; what the

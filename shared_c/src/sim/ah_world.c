@@ -80,6 +80,7 @@ static void rope_force(const ah_world_t *w, const ah_world_kin_t *k, world_force
 static void eval_forces(const ah_world_t *w, const ah_world_kin_t *k, const double pal[6], const double wind_W[3],
                         world_forces_t *f)
 {
+    const int resting = pallet_resting(w), pend = pendulum_carried(w);
     int i, j;
     for (i = 0; i < AH_WORLD_NFEET; ++i) {
         f->foot_fn[i] = f->foot_box_fn[i] = 0.0;
@@ -87,14 +88,14 @@ static void eval_forces(const ah_world_t *w, const ah_world_kin_t *k, const doub
         if (k->feet_clear) continue;
         f->foot_fn[i] = ah_contact_force(&w->wp.gear, &w->feet[i], w->wp.ground_z, k->foot_W + 3 * i,
                                          k->foot_v_W + 3 * i, f->foot_f_W + 3 * i);
-        if (pallet_resting(w))
+        if (resting)
             f->foot_box_fn[i] = ah_contact_box_force(&w->wp.pallet_body, &w->pallet_feet[i], &w->pallet_box,
                                                      k->foot_W + 3 * i, k->foot_v_W + 3 * i, f->foot_box_f_W + 3 * i);
     }
     f->hook_fn = ah_contact_force(&w->wp.hook, &w->hook, w->wp.ground_z, k->hook_W, k->hook_v_W, f->hook_f_W);
     f->hook_box_fn = 0.0;
     for (j = 0; j < 3; ++j) f->hook_box_f_W[j] = 0.0;
-    if (pallet_resting(w))
+    if (resting)
         f->hook_box_fn = ah_contact_box_force(&w->wp.hook, &w->pallet_hook, &w->pallet_box, k->hook_W, k->hook_v_W,
                                               f->hook_box_f_W);
     f->pallet_fn = 0.0;
@@ -102,7 +103,7 @@ static void eval_forces(const ah_world_t *w, const ah_world_kin_t *k, const doub
     for (j = 0; j < 3; ++j) {
         f->pallet_f_W[j] = 0.0;
         f->rope_f_W[j] = 0.0;
-        if (pendulum_carried(w)) {
+        if (pend) {
             f->pallet_p_W[j] = pal[j];
             f->pallet_v_W[j] = pal[3 + j];
         } else if (w->pallet.carried) {
@@ -116,7 +117,7 @@ static void eval_forces(const ah_world_t *w, const ah_world_kin_t *k, const doub
     if (w->wp.pallet_enabled && w->pallet.carried)
         f->pallet_fn = ah_contact_force(&w->wp.pallet_ground, &w->pallet.ground, w->wp.ground_z, f->pallet_p_W,
                                         f->pallet_v_W, f->pallet_f_W);
-    if (pendulum_carried(w)) rope_force(w, k, f);
+    if (pend) rope_force(w, k, f);
     for (j = 0; j < 3; ++j)
         f->wind_f_W[j] = w->plant_cfg.drag ? w->vehicle.drag_linear[j] * wind_W[j] : 0.0; /* eq 7.1, relative air */
 }
@@ -223,15 +224,14 @@ static int deriv(const ah_world_t *w, const ah_plant_input_t *in, const ah_plant
 /* The step's input checks (the world's, then the plant's) and its held part h. */
 static int check_step_input(const ah_world_t *w, const ah_plant_input_t *in, double dt, ah_plant_hold_t *h)
 {
-    int i, st;
+    int st;
     if (!w || !in) return AH_ERR_ARG;
     if (!isfinite(dt)) return AH_ERR_NONFINITE;
     if (!(dt > 0.0)) return AH_ERR_RANGE;
-    if (!ah_all_finite(in->throttle, AH_NUM_ROTORS) || !ah_all_finite(in->joint_cmd, AH_NUM_JOINTS) ||
-        !finite3(in->f_ext_W) || !finite3(in->tau_ext_W) || !finite3(in->f_hook_W) || !isfinite(in->battery_v))
-        return AH_ERR_NONFINITE;
-    for (i = 0; i < AH_NUM_ROTORS; ++i)
-        if (in->throttle[i] < 0.0 || in->throttle[i] > (double)AH_THROTTLE_MAX) return AH_ERR_RANGE;
+    /* the plant's check reads the hook force only with its hook_force on (the world's
+     * is), after the throttle's range: read here first, every non-finite input is
+     * AH_ERR_NONFINITE before any range */
+    if (!finite3(in->f_hook_W)) return AH_ERR_NONFINITE;
     st = ah_plant_check_input(&w->plant_cfg, in);
     if (st != AH_OK) return st;
     return ah_plant_hold(&w->vehicle, &w->plant_cfg, in, h);
@@ -273,9 +273,9 @@ static void start_state(const ah_world_t *w, const ah_plant_hold_t *h, double x0
     pallet_vector(w, x0 + AH_PLANT_NX);
 }
 
-/* The first RK4 stage from the cache: the derivative the last truth evaluated at this
- * very state holds when the world is bytewise as the truth left it and the inputs the
- * derivative reads are the same. With rotor lag the rotor speeds are state, so of the
+/* The first RK4 stage from the cache of a world bytewise as the last truth left it
+ * (the caller compared): the derivative that truth evaluated at this very state holds
+ * when the inputs the derivative reads are the same. With rotor lag the rotor speeds are state, so of the
  * throttle only the rotors' own rate reads it: recomputed (without lag the throttle
  * sets the speeds: never from the cache). 1: k1 filled; 0: evaluate it. */
 static int k1_from_cache(const ah_world_t *w, const ah_world_cache_t *c, const ah_plant_input_t *in,
@@ -284,9 +284,9 @@ static int k1_from_cache(const ah_world_t *w, const ah_world_cache_t *c, const a
     ah_plant_input_t a = *in, b = c->in;
     int j;
     double wd[AH_NUM_ROTORS];
-    if (!c->valid || !rotor_lag_on(w)) return 0;
+    if (!rotor_lag_on(w)) return 0;
     for (j = 0; j < AH_NUM_ROTORS; ++j) a.throttle[j] = b.throttle[j] = 0.0;
-    if (memcmp(&a, &b, sizeof a) != 0 || memcmp(&c->world, w, sizeof *w) != 0) return 0;
+    if (memcmp(&a, &b, sizeof a) != 0) return 0;
     ah_rotor_lag_rate(&w->vehicle, h->rotor_w_cmd, w->plant.rotor_w, wd);
     for (j = 0; j < WORLD_NX; ++j) k1[j] = c->xd[j];
     for (j = 0; j < AH_NUM_ROTORS; ++j) k1[AH_NQ + AH_NV + j] = wd[j];
@@ -480,6 +480,8 @@ static void save_mutable(const ah_world_t *src, world_mutable_t *dst) { WORLD_MU
 
 static void restore_mutable(ah_world_t *dst, const world_mutable_t *src) { WORLD_MUTABLE(WORLD_COPY) }
 
+static void copy_mutable(ah_world_t *dst, const ah_world_t *src) { WORLD_MUTABLE(WORLD_COPY) }
+
 int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_input_t *in, double dt,
                          ah_world_truth_t *truth)
 {
@@ -489,25 +491,30 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
     world_mutable_t backup;
     ah_world_kin_t kin;
     ah_plant_hold_t h;
-    int j, st;
+    int j, st, same = 0;
     st = check_step_input(w, in, dt, &h);
     if (st != AH_OK) return st;
     start_state(w, &h, x0);
     wind_at(w, w->plant.t, wind); /* zero-order hold over the step, like the inputs */
-    if (!(cache && k1_from_cache(w, cache, in, &h, k1))) {
+    if (cache) same = cache->valid && memcmp(&cache->world, w, sizeof *w) == 0;
+    if (!(same && k1_from_cache(w, cache, in, &h, k1))) {
         st = deriv(w, in, &h, wind, x0, k1);
         if (st != AH_OK) return st;
     }
     if (cache) cache->valid = 0;
+    AH_UNROLL
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k1[j];
     st = deriv(w, in, &h, wind, xs, k2);
     if (st != AH_OK) return st;
+    AH_UNROLL
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + 0.5 * dt * k2[j];
     st = deriv(w, in, &h, wind, xs, k3);
     if (st != AH_OK) return st;
+    AH_UNROLL
     for (j = 0; j < WORLD_NX; ++j) xs[j] = x0[j] + dt * k3[j];
     st = deriv(w, in, &h, wind, xs, k4);
     if (st != AH_OK) return st;
+    AH_UNROLL
     for (j = 0; j < WORLD_NX; ++j) x1[j] = x0[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
     st = ah_quat_normalize(x1 + 3);
     if (st != AH_OK) return st;
@@ -532,7 +539,11 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
         return st;
     }
     if (cache && truth) {
-        memcpy(&cache->world, w, sizeof *w); /* padding too: the next memcmp sees the same bytes */
+        /* padding too: the next memcmp sees the same bytes. When the world matched the
+         * cache at the start, only what a step changes (world_mutable_t) differs now; a
+         * byte missed here would only make the next step evaluate k1 itself. */
+        if (same) copy_mutable(&cache->world, w);
+        else memcpy(&cache->world, w, sizeof *w);
         cache->in = *in;
         for (j = 0; j < WORLD_NX; ++j) cache->xd[j] = xd[j];
         cache->valid = 1;

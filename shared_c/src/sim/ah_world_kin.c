@@ -45,15 +45,16 @@ static void hook_kinematics(const ah_dyn_model_t *m, ah_world_kin_t *k)
  * r_W: a foot lies within |f_B|_1 >= |R f_B| of the base origin, so with the base
  * higher than that (and a micrometre for rounding) above the highest surface, every
  * foot's contact force is zero (ah_contact_force, ah_contact_box_force) and their
- * contact states are out of contact after the step. */
+ * contact states are out of contact after the step. The test is on the largest
+ * |f_B|_1 of the feet, summed in the same order as before, so it decides alike. */
 static int feet_clear(const ah_world_t *w, const double r_W[3])
 {
+    const double *fb = w->wp.feet_B;
     double reach = 0.0, top = w->wp.ground_z;
     int i;
-    for (i = 0; i < AH_WORLD_NFEET; ++i) {
-        const double *fb = w->wp.feet_B + 3 * i;
+    for (i = 0; i < AH_WORLD_NFEET; ++i, fb += 3) {
         double n1 = fabs(fb[0]) + fabs(fb[1]) + fabs(fb[2]);
-        if (n1 > reach) reach = n1;
+        reach = n1 > reach ? n1 : reach;
     }
     if (w->wp.pallet_enabled && !w->pallet.carried && w->pallet_box.center_W[2] + w->pallet_box.half[2] > top)
         top = w->pallet_box.center_W[2] + w->pallet_box.half[2];
@@ -68,16 +69,17 @@ int ah_world_kinematics(const ah_world_t *w, const double xi[AH_NQ], const doubl
     if (st != AH_OK) return st;
     hook_kinematics(&w->model_free, k);
     k->feet_clear = feet_clear(w, xi);
-    for (i = 0; i < AH_WORLD_NFEET && !k->feet_clear; ++i) {
-        const double *fb = w->wp.feet_B + 3 * i;
-        ah_lane_mulv(R, fb, rel);
-        ah_lane_cross(om, fb, wxr);
-        ah_lane_mulv(R, wxr, tmp);
-        for (j = 0; j < 3; ++j) {
-            k->foot_W[3 * i + j] = xi[j] + rel[j];
-            k->foot_v_W[3 * i + j] = nu[j] + tmp[j];
+    if (!k->feet_clear)
+        for (i = 0; i < AH_WORLD_NFEET; ++i) {
+            const double *fb = w->wp.feet_B + 3 * i;
+            ah_lane_mulv(R, fb, rel);
+            ah_lane_cross(om, fb, wxr);
+            ah_lane_mulv(R, wxr, tmp);
+            for (j = 0; j < 3; ++j) {
+                k->foot_W[3 * i + j] = xi[j] + rel[j];
+                k->foot_v_W[3 * i + j] = nu[j] + tmp[j];
+            }
         }
-    }
     /* hook: r + R hook_L0 (eq 3.18), velocity v_W + R (omega x r_hook + J_hook theta_dot) */
     ah_lane_mulv(R, k->hook_L0, rel);
     ah_lane_cross(om, k->hook_L0, wxr);
@@ -87,5 +89,5 @@ int ah_world_kinematics(const ah_world_t *w, const double xi[AH_NQ], const doubl
         k->hook_W[j] = xi[j] + rel[j];
         k->hook_v_W[j] = nu[j] + tmp[j];
     }
-    return ah_all_finite(k->hook_W, 3) ? AH_OK : AH_ERR_NONFINITE;
+    return isfinite(k->hook_W[0]) && isfinite(k->hook_W[1]) && isfinite(k->hook_W[2]) ? AH_OK : AH_ERR_NONFINITE;
 }
