@@ -37,6 +37,26 @@ AH_LANE_FN void ah_lane_rigid_e6(const double h[3], const double Io[9], double o
     o[5] = Io[8];
 }
 
+/* a . c for a velocity-product term c of ah_lane_cj (c[2] = c[5] = 0): the terms of
+ * ah_lane_dot6 that are not exact zeros, in its order (so the same sum) */
+AH_LANE_FN double ah_lane_dot_cj(const double a[6], const double c[6])
+{
+    return a[0] * c[0] + a[1] * c[1] + a[3] * c[3] + a[4] * c[4];
+}
+
+/* f = I c (ah_lane_rigid_apply) for a velocity-product term c of ah_lane_cj
+ * (c[2] = c[5] = 0), without the products with those zeros */
+AH_LANE_FN void ah_lane_rigid_apply_cj(double ms, const double h[3], const double Io[9], const double c[6],
+                                       double f[6])
+{
+    f[0] = ms * c[0] + h[2] * c[4];
+    f[1] = ms * c[1] - h[2] * c[3];
+    f[2] = -(h[0] * c[4] - h[1] * c[3]);
+    f[3] = Io[0] * c[3] + Io[1] * c[4] - h[2] * c[1];
+    f[4] = Io[3] * c[3] + Io[4] * c[4] + h[2] * c[0];
+    f[5] = Io[6] * c[3] + Io[7] * c[4] + (h[0] * c[1] - h[1] * c[0]);
+}
+
 /* x = C^-1 b for a rigid inertia C = (m, h, Io) without a 6x6 matrix:
  * m x - h x y = b_f and h x x + Io y = b_n give y = Ic^-1 (b_n - h x b_f / m),
  * x = (b_f + h x y) / m, where Ic = Io + (h h^T - |h|^2 1) / m is the rotational inertia
@@ -80,6 +100,9 @@ AH_LANE_FN void ah_lane_composite(const ah_dyn_model_t *m, int k, const double R
  * - the base solve I^A_0 a_0 = -p^A_0 by the matrix inversion lemma:
  *   (C - Y G Y^T)^-1 = C^-1 + C^-1 Y (G^-1 - Y^T C^-1 Y)^-1 Y^T C^-1, G = diag(1/D_2, 1/D_1),
  *   with C^-1 of the rigid C_0 in closed form (ah_lane_rigid_solve) and a 2x2 system.
+ * - pass 3 needs only the joint accelerations: U.(X a + c) = (X^T U).a + U.c, so with
+ *   W_2 = X_2^T U_2, V = X_1^T U_1 and W = X_1^T W_2 (pass 2 has them) each is a few dot
+ *   products, and W.a_0, V.a_0 come from the base solve's own products.
  * Returns the smallest pivot: D_1, D_2, the leading minors of I_c and of the 2x2 system. */
 AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const double Rj[18], const double nu[8],
                                  const double u[8], double out[8])
@@ -87,9 +110,10 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     const double *R1 = Rj, *R2 = Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
     const double *h2 = m->mcom + 6, *Io2 = m->inertia_o + 18;
     double v0[6], v1[6], v2[6], c1[6], c2[6], f[6], pA0[6], pA1[6], pA2[6], t6[6];
-    double U2[6], U1[6], W2[6], W[6], V[6], pa[6], a0[6], a1[6], a2[6], x[6], cw[6], cv[6];
+    double U2[6], U1[6], W2[6], W[6], V[6], pa[6], a0[6], x[6], cw[6], cv[6];
     double cm1, ch1[3], cI1[9], cm0, ch0[3], cI0[9];
     double D2, D1, iD2, iD1, uu2, uu1, g, gw, im, ic[9], Ic[9], det, s11, s12, s22, ds, piv, qdd1, qdd2;
+    double u2c2, w2c1, u1c1, wcw, wcv, vcv, wa0, va0;
     double gB[3], lin[3], wxv[3];
     int i;
 
@@ -119,8 +143,9 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     D2 = U2[5];
     iD2 = 1.0 / D2;
     uu2 = u[7] - pA2[5];
-    ah_lane_rigid_apply(m->mass[2], h2, Io2, c2, t6);
-    g = (uu2 - ah_lane_dot6(U2, c2)) * iD2;
+    ah_lane_rigid_apply_cj(m->mass[2], h2, Io2, c2, t6);
+    u2c2 = ah_lane_dot_cj(U2, c2);
+    g = (uu2 - u2c2) * iD2;
     AH_UNROLL
     for (i = 0; i < 6; ++i) pa[i] = pA2[i] + t6[i] + U2[i] * g;
     ah_lane_force_out(R2, p2, pa, t6);
@@ -137,9 +162,11 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     D1 = U1[5];
     iD1 = 1.0 / D1;
     uu1 = u[6] - pA1[5];
-    ah_lane_rigid_apply(cm1, ch1, cI1, c1, t6);
-    gw = ah_lane_dot6(W2, c1) * iD2;
-    g = (uu1 - ah_lane_dot6(U1, c1)) * iD1;
+    ah_lane_rigid_apply_cj(cm1, ch1, cI1, c1, t6);
+    w2c1 = ah_lane_dot_cj(W2, c1);
+    u1c1 = ah_lane_dot_cj(U1, c1);
+    gw = w2c1 * iD2;
+    g = (uu1 - u1c1) * iD1;
     AH_UNROLL
     for (i = 0; i < 6; ++i) pa[i] = pA1[i] + t6[i] - W2[i] * gw + U1[i] * g;
     ah_lane_force_out(R1, p1, pa, t6);
@@ -179,9 +206,12 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
     ah_lane_rigid_solve(ch0, im, ic, t6, x);  /* C^-1 b */
     ah_lane_rigid_solve(ch0, im, ic, W, cw);  /* C^-1 W */
     ah_lane_rigid_solve(ch0, im, ic, V, cv);  /* C^-1 V */
-    s11 = D2 - ah_lane_dot6(W, cw);
-    s12 = -ah_lane_dot6(W, cv);
-    s22 = D1 - ah_lane_dot6(V, cv);
+    wcw = ah_lane_dot6(W, cw);
+    wcv = ah_lane_dot6(W, cv);
+    vcv = ah_lane_dot6(V, cv);
+    s11 = D2 - wcw;
+    s12 = -wcv;
+    s22 = D1 - vcv;
     ds = s11 * s22 - s12 * s12;
     piv = piv < s11 ? piv : s11;
     piv = piv < ds ? piv : ds;
@@ -192,18 +222,14 @@ AH_LANE_FN double ah_lane_aba(const ah_dyn_model_t *m, const double R[9], const 
         double z0 = (s22 * yb0 - s12 * yb1) * ids, z1 = (s11 * yb1 - s12 * yb0) * ids;
         AH_UNROLL
         for (i = 0; i < 6; ++i) a0[i] = x[i] + cw[i] * z0 + cv[i] * z1;
+        wa0 = yb0 + wcw * z0 + wcv * z1; /* W.a0 */
+        va0 = yb1 + wcv * z0 + vcv * z1; /* V.a0 (V.C^-1 W = W.C^-1 V) */
     }
 
-    /* pass 3 (outward): a' = X a + c, qdd = (u - U.a') / D, a = a' + S qdd */
-    ah_lane_motion_in(R1, p1, a0, a1);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) a1[i] += c1[i];
-    qdd1 = (uu1 - ah_lane_dot6(U1, a1)) * iD1;
-    a1[5] += qdd1;
-    ah_lane_motion_in(R2, p2, a1, a2);
-    AH_UNROLL
-    for (i = 0; i < 6; ++i) a2[i] += c2[i];
-    qdd2 = (uu2 - ah_lane_dot6(U2, a2)) * iD2;
+    /* pass 3 (outward): a' = X a + c, qdd = (u - U.a') / D, a = a' + S qdd, here as
+     * U_1.a'_1 = V.a_0 + U_1.c_1 and U_2.a'_2 = W.a_0 + W_2.c_1 + W_2[5] qdd_1 + U_2.c_2 */
+    qdd1 = (uu1 - (va0 + u1c1)) * iD1;
+    qdd2 = (uu2 - (wa0 + w2c1 + W2[5] * qdd1 + u2c2)) * iD2;
 
     /* exit: gravity back, spatial -> classical acceleration of the base origin:
      * a_W = R (v_B_dot + omega x v_B) */
