@@ -187,7 +187,7 @@ static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const ah_
     ah_plant_eval_t evl;
     double tau_joint[AH_NUM_JOINTS];
     const double *xi = x, *nu = x + AH_NQ;
-    int j, st, pend = pendulum_carried(w);
+    int j, st, pend = pendulum_carried(w), lag = rotor_lag_on(w);
     if (!f) f = &fl;
     if (!ev) ev = &evl;
     if (!kin) {
@@ -201,7 +201,7 @@ static int deriv_full(const ah_world_t *w, const ah_plant_input_t *in, const ah_
                       tau_joint, ev);
     if (st != AH_OK) return st;
     ah_plant_xi_nu_deriv(x, ev->nu_dot, xd);
-    for (j = 0; j < AH_NUM_ROTORS; ++j) xd[AH_NQ + AH_NV + j] = rotor_lag_on(w) ? ev->rotor_w_dot[j] : 0.0;
+    for (j = 0; j < AH_NUM_ROTORS; ++j) xd[AH_NQ + AH_NV + j] = lag ? ev->rotor_w_dot[j] : 0.0;
     for (j = 0; j < 3; ++j) {
         double *pd = xd + AH_PLANT_NX;
         if (pend) {
@@ -519,7 +519,7 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
     st = ah_quat_normalize(x1 + 3);
     if (st != AH_OK) return st;
     if (!ah_all_finite(x1, WORLD_NX)) return AH_ERR_NONFINITE;
-    save_mutable(w, &backup);
+    if (!same) save_mutable(w, &backup); /* else the cache's copy of the world is the backup */
     for (j = 0; j < AH_NQ; ++j) w->plant.xi[j] = x1[j];
     for (j = 0; j < AH_NV; ++j) w->plant.nu[j] = x1[AH_NQ + j];
     for (j = 0; j < AH_NUM_ROTORS; ++j) w->plant.rotor_w[j] = x1[AH_NQ + AH_NV + j];
@@ -535,7 +535,8 @@ int ah_world_step_cached(ah_world_t *w, ah_world_cache_t *cache, const ah_plant_
         if (st == AH_OK) truth->pallet_event = w->last_event;
     }
     if (st != AH_OK) {
-        restore_mutable(w, &backup);
+        if (same) copy_mutable(w, &cache->world);
+        else restore_mutable(w, &backup);
         return st;
     }
     if (cache && truth) {
