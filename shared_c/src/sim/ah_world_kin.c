@@ -18,26 +18,23 @@
  * (eqs 3.34, 3.36). */
 static void hook_kinematics(const ah_dyn_model_t *m, ah_world_kin_t *k)
 {
-    const double *R1 = k->pose.Rj, *R12 = k->pose.Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
-    double u[3], v[3], z[2][3], o[2][3], z2_1[3], d[3];
-    int i, j;
-    ah_lane_mulv(R12, m->hook_p, u);
-    for (i = 0; i < 3; ++i) u[i] += p2[i]; /* the hook in {L1} */
-    ah_lane_mulv(R1, u, v);
+    const double *R1 = k->pose.Rj, *R12 = k->pose.Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3, *F = m->joint_R;
+    const double z1[3] = {F[2], F[5], F[8]}, z2_1[3] = {F[11], F[14], F[17]};
+    double h1[3], u[3], v[3], d2[3], z2[3], c1[3], c2[3];
+    int i;
+    ah_lane_mulv(R12, m->hook_p, h1); /* the hook from {L2}'s origin, in {L1} axes */
+    u[0] = h1[0] + p2[0];
+    u[1] = h1[1] + p2[1];
+    u[2] = h1[2] + p2[2];             /* the hook in {L1} */
+    ah_lane_mulv(R1, u, v);           /* hook - origin_1, in {L0} axes */
+    ah_lane_mulv(R1, h1, d2);         /* hook - origin_2 */
+    ah_lane_mulv(R1, z2_1, z2);
+    ah_lane_cross(z1, v, c1);
+    ah_lane_cross(z2, d2, c2);
     for (i = 0; i < 3; ++i) {
         k->hook_L0[i] = p1[i] + v[i];
-        z2_1[i] = m->joint_R[9 + 3 * i + 2];
-        z[0][i] = m->joint_R[3 * i + 2];
-        o[0][i] = p1[i];
-    }
-    ah_lane_mulv(R1, z2_1, z[1]);
-    ah_lane_mulv(R1, p2, o[1]);
-    for (i = 0; i < 3; ++i) o[1][i] += p1[i];
-    for (j = 0; j < AH_NUM_JOINTS; ++j) {
-        double col[3];
-        for (i = 0; i < 3; ++i) d[i] = k->hook_L0[i] - o[j][i];
-        ah_lane_cross(z[j], d, col);
-        for (i = 0; i < 3; ++i) k->Jt_hook_L0[2 * i + j] = col[i];
+        k->Jt_hook_L0[2 * i] = c1[i];
+        k->Jt_hook_L0[2 * i + 1] = c2[i];
     }
 }
 
