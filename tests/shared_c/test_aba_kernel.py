@@ -30,18 +30,19 @@ def _rel(got: np.ndarray, want: np.ndarray) -> float:
 
 
 def _vehicle(rng: np.random.Generator) -> dict:
-    """Other masses, off-centre CoMs, full inertia tensors and DH rows than the default's."""
+    """Other masses, off-centre CoMs, rotated principal axes and DH rows than the default's."""
     d = copy.deepcopy(P.to_dict())
     for b in d["bodies"]:
         b["mass"] *= rng.uniform(0.5, 2.0)
         b["com"] = list(np.asarray(b["com"]) + rng.normal(scale=0.03, size=3))
-        size = np.sqrt(np.trace(b["inertia"]) / b["mass"])
-        pts = rng.normal(scale=size, size=(4, 3))  # point masses: a physical tensor
-        inertia = sum(b["mass"] / 4 * (pt @ pt * np.eye(3) - np.outer(pt, pt)) for pt in pts)
-        b["inertia"] = (0.5 * (inertia + inertia.T)).tolist()
+        i1, i2 = np.trace(b["inertia"]) / 3.0 * rng.uniform(0.5, 1.5, 2)
+        i3 = rng.uniform(abs(i1 - i2), i1 + i2)  # principal moments obey the triangle inequality
+        r = Rotation.random(random_state=rng).as_matrix()
+        inertia = r @ np.diag([i1, i2, i3]) @ r.T
+        b["inertia"] = (0.5 * (inertia + inertia.T)).tolist()  # exactly symmetric
     for row in d["dh"]:
-        row["a"] = float(rng.normal(scale=0.05))
-        row["d"] = float(row["d"] + rng.normal(scale=0.02))
+        row["a"] = float(rng.uniform(-0.1, 0.1))
+        row["d"] = float(row["d"] + rng.uniform(-0.03, 0.03))
         row["theta_offset"] = float(rng.uniform(-np.pi, np.pi))
     return d
 
