@@ -7,6 +7,7 @@ whole vision pipeline vs. region-of-interest tracking (aerohook.vision.bench).""
 from __future__ import annotations
 
 import argparse
+import sys
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,7 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--reps", type=int, default=15, help="batches; the median is reported")
     p.add_argument("--calls", type=int, default=2000, help="calls per batch (C loops; Python uses a quarter)")
     p.add_argument("--duration", type=float, default=10.0, help="sitl: simulated seconds per run")
-    p.add_argument("--runs", type=int, default=3, help="sitl: clean runs; the median is reported")
+    p.add_argument("--runs", type=int, default=None,
+                   help="sitl: timed runs, each paired with a bare-plant run (default and least 5; the medians are "
+                        "reported); robust: runs per condition (20); campaign: runs per engine (8)")
     p.add_argument("--seed", type=int, default=0, help="sitl: seed of the runs")
     p.add_argument("--no-breakdown", action="store_true", help="sitl: skip the instrumented breakdown run")
     p.add_argument("--frames", type=int, default=40, help="vision: rendered frames per resolution")
@@ -47,12 +50,12 @@ def run(args: argparse.Namespace) -> int:
         return bench_bindings.main(["--reps", str(args.reps), "--calls", str(max(1, args.calls // 4))])
     if args.what == "robust":
         from ..campaign import perturb_bench
-        return perturb_bench.main(["--runs", str(args.runs if args.runs != 3 else 20), "--seed", str(args.seed or 19),
+        return perturb_bench.main(["--runs", str(args.runs or 20), "--seed", str(args.seed or 19),
                                    "--workers", str(args.workers)] + sum((["--only", o] for o in args.only or []), []))
     if args.what == "campaign":
         from ..campaign import bench as campaign_bench
         extra = (["--sitl"] if args.sitl else []) + (["--perturb", args.perturb] if args.perturb else [])
-        return campaign_bench.main(["--runs", str(args.runs if args.runs != 3 else 8), "--seed", str(args.seed),
+        return campaign_bench.main(["--runs", str(args.runs or 8), "--seed", str(args.seed),
                                     "--scenario", args.scenario] + extra)
     from ..bench import dynamics as bench
 
@@ -60,11 +63,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _sitl(args: argparse.Namespace) -> int:
-    if not args.duration > 0 or args.runs < 1:
-        raise SystemExit("aerohook bench sitl: --duration must be > 0 and --runs >= 1")
     from ..sim import sitl_bench
 
-    r = sitl_bench.run(args.duration, args.runs, args.seed, breakdown=not args.no_breakdown)
+    runs = sitl_bench.MIN_RUNS if args.runs is None else args.runs
+    if not args.duration > 0 or runs < sitl_bench.MIN_RUNS:
+        print(f"aerohook bench sitl: --duration must be > 0 and --runs >= {sitl_bench.MIN_RUNS}", file=sys.stderr)
+        return 2
+
+    with sitl_bench.stdout_to_stderr():  # the firmware's boot lines: stdout holds the figures alone
+        r = sitl_bench.run(args.duration, runs, args.seed, breakdown=not args.no_breakdown)
     if args.json:
         import json
 

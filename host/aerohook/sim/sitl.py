@@ -44,7 +44,7 @@ from .devices.fast_xh430 import FastServos
 from .sitl_lockstep import Lockstep
 from .sitl_pystep import G0, MAG_W, P0_PA, _MAG_W, PythonStep  # noqa: F401  (the constants are public here)
 from .sitl_pystep import _camera_pose_ned, _quat_mul, _rotvec_to_quat, _world_to_body  # noqa: F401
-from .world import Truth, Wind, World
+from .world import Truth, Wind, World, _truth
 
 __all__ = ["Sitl", "SitlConfig", "CDEF", "LINK_USB", "LINK_COMPANION"]
 
@@ -271,6 +271,22 @@ class Sitl(PythonStep):
         self._lockstep = Lockstep(self)
         for name, value in c.params.items():
             self.set_param(name, value)
+
+    # the world's truth after the last step: a compiled span leaves it in the world's struct,
+    # and it is copied out of it only when someone reads it (most spans nobody does)
+    @property
+    def truth(self) -> Truth:
+        tr = self._truth
+        if tr is None:
+            tr = self._truth = _truth(self.world._tr)
+        return tr
+
+    @truth.setter
+    def truth(self, tr: Truth) -> None:
+        self._truth = tr
+
+    def _truth_in_world(self) -> None:
+        self._truth = None
 
     def use(self) -> None:
         """Select this simulation's board in the library (the calls of sitl.lib act on it)."""

@@ -20,11 +20,11 @@ step-by-step loop would.
 """
 from __future__ import annotations
 
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .world import _truth
 
 if TYPE_CHECKING:
     from .sitl import Sitl
@@ -105,6 +105,8 @@ class Lockstep:
         self._late: Any = None   # ah_lockstep_late_t[] of the camera latency (allocated when needed)
         self.stop_on_text = False
         self.keep_ids: tuple[int, ...] = ()  # keep_frames
+        self.timing = False   # the bench: time the noise draws between spans too (noise_ns)
+        self.noise_ns = 0
 
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
@@ -126,11 +128,16 @@ class Lockstep:
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
         """At least ``need`` normals from the Sitl's position on, in span.noise (the array
-        Sitl._gauss3 draws from: blocks of the seeded generator, consumed in order)."""
+        Sitl._gauss3 draws from: blocks of the seeded generator, consumed in order). What
+        is drawn ahead is drawn in the same order whatever the block sizes (the generator
+        has no cache), so the stream is the one of drawing the normals one call at a time."""
         s = self.sitl
-        if len(s._z) - s._zi < need:
-            s._z = np.concatenate((s._z[s._zi:], s.rng.standard_normal(max(s._NOISE_BLOCK, need))))
-            s._zi = 0
+        have = len(s._z) - s._zi
+        if have < need:
+            z = np.empty(have + max(s._NOISE_BLOCK, need - have))
+            z[:have] = s._z[s._zi:]
+            s.rng.standard_normal(out=z[have:])
+            s._z, s._zi = z, 0
         sp = self.span
         if self._noise is not s._z:
             self._noise = s._z
@@ -153,14 +160,21 @@ class Lockstep:
         if samples is not None and (samples.dtype != SAMPLE_DTYPE or len(samples) < n or
                                     not samples.flags.c_contiguous):
             raise ValueError(f"samples must be a contiguous SAMPLE_DTYPE array of at least {n}")
-        ev_i = 0
+        ev_steps = events["step"] if events is not None and len(events) else None
+        cam_us = self.cfg.camera_period_us
         while done < n:
             k = min(n - done, _SPAN_MAX)
-            self._noise_for(12 * k + 12)
-            if events is not None and len(events):
-                while ev_i < len(events) and events["step"][ev_i] < st.steps:
-                    ev_i += 1
-                rest = events[ev_i:]
+            # what k steps can take: accel and gyro every step, 6 more per camera frame
+            # (at most one per step), and the 12 the span checks before each step
+            frames = k if not cam_us else min(k, (k * self.cfg.dt_us) // cam_us + 2)
+            if self.timing:
+                t0 = time.perf_counter_ns()
+                self._noise_for(6 * k + 6 * frames + 12)
+                self.noise_ns += time.perf_counter_ns() - t0
+            else:
+                self._noise_for(6 * k + 6 * frames + 12)
+            if ev_steps is not None:
+                rest = events[int(np.searchsorted(ev_steps, st.steps, side="left")):]  # sorted by step
                 sp.events, sp.n_events = ffi.cast("ah_lockstep_event_t *", ffi.from_buffer(rest)), len(rest)
             else:
                 sp.events, sp.n_events = ffi.NULL, 0
@@ -204,11 +218,13 @@ class Lockstep:
             cfg.tx_keep_ids[i] = mid
         st.camera_dropped, st.camera_flipped = s.camera_frames["dropped"], s.camera_frames["flipped"]
         self._late_to_c(c)
-        # the truth the next step reads: the Sitl's (the world's struct holds it after a step)
-        raw = s.truth.__dict__.get("_raw")
-        if raw is None:
-            raw = s.world.truth().__dict__["_raw"]
-        self._wffi.memmove(s.world._tr, raw.base, self._truth_size)
+        # the truth the next step reads: the Sitl's (the world's struct already holds it when
+        # the last span left it there and nobody took it out since)
+        if s.__dict__.get("_truth") is not None:
+            raw = s._truth.__dict__.get("_raw")
+            if raw is None:
+                raw = s.world.truth().__dict__["_raw"]
+            self._wffi.memmove(s.world._tr, raw.base, self._truth_size)
 
     def _from_c(self) -> None:
         s, st = self.sitl, self.st
@@ -219,7 +235,7 @@ class Lockstep:
         s.pi.seq, s.gcs.seq = int(st.camera_seq), int(st.gcs_seq)
         s.throttle[:] = s.ffi.unpack(st.throttle, 4)
         s.joint_current[:] = s.ffi.unpack(st.joint_current, 2)
-        s.truth = _truth(s.world._tr)
+        s._truth_in_world()  # built from the world's struct when someone reads it
 
     def _late_to_c(self, c: Any) -> None:
         """The camera latency into the config, with a ring that holds every frame in flight
