@@ -22,8 +22,14 @@
 #include "../chips/sim_fast_xh430.h"
 #include "app_api.h"
 #include "sensors_api.h"
+#include "lockstep_pallet.h"
 
 namespace {
+
+using ah::lockstep::pallet_frame;
+using ah::lockstep::pallet_visible;
+using ah::lockstep::sender;
+using ah::lockstep::world_to_body;
 
 constexpr double kP0Pa = 101325.0;
 constexpr int kLinkUsb = 0, kLinkCompanion = 1;
@@ -42,19 +48,6 @@ struct Noise {
         i += 3;
     }
 };
-
-// R(q)^T v for a quaternion [w, x, y, z], normalised first (Sitl's _world_to_body)
-void world_to_body(const double q[4], const double v[3], double out[3])
-{
-    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    const double w = q[0] / n, x = q[1] / n, y = q[2] / n, z = q[3] / n;
-    const double r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - z * w), r02 = 2 * (x * z + y * w);
-    const double r10 = 2 * (x * y + z * w), r11 = 1 - 2 * (x * x + z * z), r12 = 2 * (y * z - x * w);
-    const double r20 = 2 * (x * z - y * w), r21 = 2 * (y * z + x * w), r22 = 1 - 2 * (x * x + y * y);
-    out[0] = r00 * v[0] + r10 * v[1] + r20 * v[2];
-    out[1] = r01 * v[0] + r11 * v[1] + r21 * v[2];
-    out[2] = r02 * v[0] + r12 * v[1] + r22 * v[2];
-}
 
 // unit quaternion of a rotation vector (series near zero)
 void rotvec_to_quat(const double v[3], double q[4])
@@ -100,15 +93,6 @@ bool feed(int link, const mavlink_message_t &m)
     return ah_app_link_feed(link, buf, n) == n;
 }
 
-// a sender's own MAVLink 2 status (sequence only, unsigned), apart from the firmware's channels
-mavlink_status_t sender(uint32_t seq)
-{
-    mavlink_status_t s;
-    std::memset(&s, 0, sizeof s);
-    s.current_tx_seq = static_cast<uint8_t>(seq);
-    return s;
-}
-
 class Span {
 public:
     Span(const ah_lockstep_config_t &c, ah_lockstep_state_t &st, ah_lockstep_span_t &sp)
@@ -122,9 +106,13 @@ public:
     int step(uint32_t k)
     {
         if (noise_.i + 12 > noise_.n) return AH_LOCKSTEP_ENOISE;
+        if (c_.pallet_period_us && sp_.pallet_noise_i + 4 > sp_.pallet_noise_n) return AH_LOCKSTEP_ENOISE;
         if (sp_.tx_cap - sp_.tx_n < 2 * kLinkTxCap || sp_.chunk_cap - sp_.chunk_n < 2) return AH_LOCKSTEP_EFULL;
         while (ev_ < sp_.n_events && sp_.events[ev_].step <= st_.steps) apply(sp_.events[ev_++]);
         mark();
+        if (c_.pallet_period_us)
+            if (int e = pallet(); e) return e;
+        lap(AH_LOCKSTEP_PHASE_LINKS_IN);
         if (int e = chips(); e) return e;
         lap(AH_LOCKSTEP_PHASE_CHIPS);
         if (int e = camera(); e) return e;
@@ -251,6 +239,34 @@ private:
         l.due_us = st_.t_us + c_.camera_latency_us;
         l.len = mavlink_msg_to_send_buffer(l.data, &m);
         ++st_.late_n;
+        return AH_LOCKSTEP_OK;
+    }
+
+    // the pallet camera at the start of the step (where a mission's hook acted between
+    // steps): a frame at its period when the pallet is in view, then the frames now due
+    int pallet()
+    {
+        if (st_.t_us >= st_.pallet_next_us) {
+            st_.pallet_next_us += c_.pallet_period_us;
+            double range = 0.0;
+            if (!tr_->pallet_carried && pallet_visible(c_, *tr_, &range)) {
+                if (st_.pallet_n >= sp_.pallet_late_cap || !sp_.pallet_late) return AH_LOCKSTEP_ELATE;
+                ah_lockstep_late_t &l = sp_.pallet_late[(st_.pallet_head + st_.pallet_n) % sp_.pallet_late_cap];
+                l.len = pallet_frame(c_, *tr_, range, st_.t_us, st_.camera_seq, sp_.pallet_noise + sp_.pallet_noise_i,
+                                     l.data);
+                l.due_us = st_.t_us + c_.pallet_latency_us;
+                sp_.pallet_noise_i += 4;
+                ++st_.pallet_n;
+            }
+        }
+        while (st_.pallet_n) {
+            const ah_lockstep_late_t &l = sp_.pallet_late[st_.pallet_head];
+            if (l.due_us > st_.t_us) break;
+            if (ah_app_link_feed(kLinkCompanion, l.data, l.len) != l.len) return AH_LOCKSTEP_ELINK;
+            st_.pallet_head = (st_.pallet_head + 1) % sp_.pallet_late_cap;
+            --st_.pallet_n;
+            ++st_.pallet_sent;
+        }
         return AH_LOCKSTEP_OK;
     }
 
@@ -477,7 +493,10 @@ uint32_t ah_lockstep_run(struct ah_sim_instance *h, const ah_lockstep_config_t *
         span->tx_n > span->tx_cap || span->chunk_n > span->chunk_cap || span->noise_i > span->noise_n ||
         (cfg->cam_model && !cfg->cam_rng) || (st->late_n && (st->late_n > span->late_cap || !span->late ||
                                                             st->late_head >= span->late_cap)) ||
-        (span->noise_n && !span->noise) || (span->n_events && !span->events) || ah_fast_dxl_count() < 0) {
+        (span->noise_n && !span->noise) || (span->n_events && !span->events) || ah_fast_dxl_count() < 0 ||
+        (cfg->pallet_period_us && (!span->pallet_late || !span->pallet_late_cap || st->pallet_n > span->pallet_late_cap ||
+                                   st->pallet_head >= span->pallet_late_cap || span->pallet_noise_i > span->pallet_noise_n ||
+                                   (span->pallet_noise_n && !span->pallet_noise)))) {
         if (span) span->error = AH_LOCKSTEP_EARG;
         return 0;
     }

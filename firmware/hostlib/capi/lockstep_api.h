@@ -41,6 +41,15 @@ typedef struct {
      * there on), of the other links nothing: for a reader that decodes only those */
     uint32_t tx_keep_ids[8];
     int32_t tx_keep_n;
+    /* the companion's pallet camera (pallet_period_us > 0; aerohook.sim.perturb.PalletCamera):
+     * LANDING_TARGET of the pallet on the companion link at that period while the pallet's
+     * marker plane (pallet_marker_dz above its origin) is in the down-looking camera's view
+     * (|x/-z| < tan_half_x, |y/-z| < tan_half_y, farther than min_range) and not carried, its
+     * position noise sigma_per_m times the range, delivered pallet_latency_us after the
+     * exposure and stamped with it, before the step's other links */
+    uint32_t pallet_period_us, pallet_latency_us;
+    double pallet_tan_half_x, pallet_tan_half_y, pallet_min_range, pallet_marker_dz;
+    double pallet_sigma_per_m, pallet_yaw_sigma;
 } ah_lockstep_config_t;
 
 /* What moves from span to span (both ways). */
@@ -54,6 +63,9 @@ typedef struct {
     uint32_t camera_dropped, camera_flipped; /* frames the camera model lost / flipped */
     uint32_t late_head, late_n;    /* the frames camera_latency_us still holds, in span->late */
     int32_t tx_unfiltered;         /* 1: tx_keep_ids met bytes it could not walk; all of USB passes */
+    uint64_t pallet_next_us;       /* the pallet camera's next exposure */
+    uint32_t pallet_sent;          /* LANDING_TARGET frames delivered */
+    uint32_t pallet_head, pallet_n; /* the frames its latency still holds, in span->pallet_late */
 } ah_lockstep_state_t;
 
 /* A camera frame held back by the latency. */
@@ -123,6 +135,10 @@ typedef struct {
     /* timing != 0: wall time per phase added to phase_ns (AH_LOCKSTEP_PHASE_*), for the bench */
     int32_t timing;
     double phase_ns[9];
+    const double *pallet_noise;    /* the pallet camera's standard normals (4 per frame seen), from _i on */
+    size_t pallet_noise_n, pallet_noise_i;
+    ah_lockstep_late_t *pallet_late; /* ring of pallet_late_cap held LANDING_TARGET frames */
+    uint32_t pallet_late_cap;
 } ah_lockstep_span_t;
 
 /* the phases of a step, as timed */
@@ -137,6 +153,13 @@ enum {
     AH_LOCKSTEP_PHASE_WORLD = 7,      /* ah_world_step */
     AH_LOCKSTEP_PHASE_SAMPLE = 8      /* the per-step sample (diag) */
 };
+
+/* The LANDING_TARGET the pallet camera packs at time t_us from this truth (an
+ * ah_world_truth_t *) and 4 standard normals: its length in out (MAVLINK_MAX_PACKET_LEN
+ * bytes), 0 when the pallet is not in view or carried; the range in *range_m. What a span
+ * sends, for tests against the Python model. */
+uint32_t ah_lockstep_pallet_frame(const ah_lockstep_config_t *cfg, const void *truth, uint64_t t_us,
+                                  uint32_t seq, const double noise[4], uint8_t *out, double *range_m);
 
 /* Up to `steps` steps of instance h (selected for the span); returns the steps done.
  * Fewer when span->error says why (the state is that after the last step done). */

@@ -170,6 +170,7 @@ class PalletCamera:
     HALF_X = math.atan(1164.0 / 1764.6)
     HALF_Y = math.atan(874.0 / 1764.6)
     MIN_RANGE = 0.12   # [m] closer than this the markers do not fit the frame
+    MARKER_DZ = 0.05   # [m] the marker plane above the pallet's origin
 
     def __init__(self, hz: float, latency: float, seed: int, sigma_per_m: float = 0.004,
                  yaw_sigma: float = 0.01) -> None:
@@ -182,6 +183,22 @@ class PalletCamera:
         self.next_us = 0
         self.queue: list[tuple[int, bytes]] = []
         self.sent = 0
+        # normals drawn ahead for a compiled span and not used there yet (4 per frame seen): the
+        # Python model takes them first, so the stream is the same whoever makes the frames
+        self.ahead = np.empty(0)
+        self.ahead_i = 0
+        self.attached: Any = None  # the Sitl's Lockstep while the compiled span makes the frames
+
+    def attach_to(self, lockstep: Any) -> None:
+        """Make the frames inside the compiled spans of ``lockstep`` (``Lockstep.attach_pallet``):
+        this hook then does nothing until ``lockstep.detach_pallet()``."""
+        lockstep.attach_pallet(self)
+
+    def _normals4(self) -> Any:
+        if self.ahead_i < len(self.ahead):
+            self.ahead_i += 4
+            return self.ahead[self.ahead_i - 4:self.ahead_i]
+        return self.rng.standard_normal(4)
 
     def visible(self, tr) -> tuple[bool, float]:
         import numpy as np
@@ -189,38 +206,47 @@ class PalletCamera:
         from .sitl import _world_to_body
 
         p = np.asarray(tr.pallet_pos_W, float)
-        d_W = (p[0] - tr.xi[0], p[1] - tr.xi[1], p[2] + 0.05 - tr.xi[2])   # to the marker plane on the pallet
+        d_W = (p[0] - tr.xi[0], p[1] - tr.xi[1], p[2] + self.MARKER_DZ - tr.xi[2])   # to the marker plane
         x, y, z = _world_to_body(tr.xi[3:7].tolist(), d_W)
         rng = math.sqrt(x * x + y * y + z * z)
         if z >= -self.MIN_RANGE:
             return False, rng
         return abs(x / -z) < math.tan(self.HALF_X) and abs(y / -z) < math.tan(self.HALF_Y), rng
 
-    def due_step(self, k: int, sitl) -> int:
+    def due_step(self, k: int, sitl) -> int | None:
         """The next step after k (step k runs at sitl.t_us) with a frame to take or deliver."""
+        if self.attached is not None:
+            return None
         due = min(self.next_us, self.queue[0][0]) if self.queue else self.next_us
         dt_us = sitl.cfg.dt_us
         return k + max(1, -(-(due - sitl.t_us) // dt_us))
 
+    def frame(self, tr, rng: float, t_us: int, pi, n) -> bytes:
+        """The packed LANDING_TARGET of the pallet seen at ``rng`` [m] at t_us, from the
+        companion's MAVLink sender ``pi`` and 4 standard normals ``n``."""
+        import numpy as np
+
+        from ..vision.pipeline import pallet_fields
+
+        p = np.asarray(tr.pallet_pos_W, float) + np.array([n[0], n[1], 0.3 * n[2]]) * self.sigma_per_m * rng
+        yaw = float(tr.pallet_yaw) + self.yaw_sigma * n[3]
+        c, s = math.cos(yaw), math.sin(yaw)
+        pp, q = pallet_fields(p, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
+        m = pi.landing_target_encode(t_us, 0, 1, 0.0, 0.0, float(rng), 0.0, 0.0, *pp, q, 3, 1)
+        return bytes(m.pack(pi))
+
     def __call__(self, t: float, sitl, gs) -> None:
         from .sitl import LINK_COMPANION
 
+        if self.attached is not None:
+            return
         tr = sitl.truth
         if sitl.t_us >= self.next_us:
             self.next_us += self.period_us
             seen, rng = (False, 0.0) if tr.pallet_carried else self.visible(tr)
             if seen:
-                import numpy as np
-
-                from ..vision.pipeline import pallet_fields
-
-                n = self.rng.standard_normal(4)
-                p = np.asarray(tr.pallet_pos_W, float) + np.array([n[0], n[1], 0.3 * n[2]]) * self.sigma_per_m * rng
-                yaw = float(tr.pallet_yaw) + self.yaw_sigma * n[3]
-                c, s = math.cos(yaw), math.sin(yaw)
-                pp, q = pallet_fields(p, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
-                m = sitl.pi.landing_target_encode(sitl.t_us, 0, 1, 0.0, 0.0, float(rng), 0.0, 0.0, *pp, q, 3, 1)
-                self.queue.append((sitl.t_us + self.latency_us, bytes(m.pack(sitl.pi))))
+                self.queue.append((sitl.t_us + self.latency_us, self.frame(tr, rng, sitl.t_us, sitl.pi,
+                                                                           self._normals4())))
         while self.queue and self.queue[0][0] <= sitl.t_us:
             _, buf = self.queue.pop(0)
             sitl.send(LINK_COMPANION, buf)
@@ -260,6 +286,11 @@ class Hooks:
     def due_step(self, k: int, sitl) -> int | None:
         due = [d for d in (h.due_step(k, sitl) for h in self.hooks) if d is not None]
         return min(due) if due else None
+
+    def attach_to(self, lockstep: Any) -> None:
+        for h in self.hooks:
+            if hasattr(h, "attach_to"):
+                h.attach_to(lockstep)
 
 
 def apply(draws: dict[str, float], cfg, plan, seed: int) -> Callable[[float, Any, Any], None] | None:

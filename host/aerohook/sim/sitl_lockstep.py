@@ -20,6 +20,7 @@ step-by-step loop would.
 """
 from __future__ import annotations
 
+import math
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -107,6 +108,8 @@ class Lockstep:
         self.keep_ids: tuple[int, ...] = ()  # keep_frames
         self.timing = False   # the bench: time the noise draws between spans too (noise_ns)
         self.noise_ns = 0
+        self.pallet: Any = None  # the PalletCamera whose frames the span makes (attach_pallet)
+        self._pallet_late: Any = None
 
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
@@ -124,6 +127,64 @@ class Lockstep:
         if len(ids) > 8:
             raise ValueError("keep_frames: at most 8 message ids")
         self.keep_ids = ids
+
+    # ------------------------------------------------------------------ pallet camera
+    def attach_pallet(self, cam: Any) -> None:
+        """The companion's pallet camera (sim.perturb.PalletCamera) made inside the spans from
+        now on: its state (next exposure, frames held by the latency, normals) moves here, and
+        the hook does nothing until detach_pallet() hands it back."""
+        if self.pallet is not None:
+            raise ValueError("a pallet camera is attached already")
+        ffi, cfg, st, sp = self.sitl.ffi, self.cfg, self.st, self.span
+        cfg.pallet_period_us, cfg.pallet_latency_us = cam.period_us, cam.latency_us
+        cfg.pallet_tan_half_x, cfg.pallet_tan_half_y = math.tan(cam.HALF_X), math.tan(cam.HALF_Y)
+        cfg.pallet_min_range, cfg.pallet_marker_dz = cam.MIN_RANGE, cam.MARKER_DZ
+        cfg.pallet_sigma_per_m, cfg.pallet_yaw_sigma = cam.sigma_per_m, cam.yaw_sigma
+        cap = cam.latency_us // cam.period_us + 4 + len(cam.queue)
+        self._pallet_late = ffi.new("ah_lockstep_late_t[]", cap)
+        sp.pallet_late, sp.pallet_late_cap = self._pallet_late, cap
+        st.pallet_head, st.pallet_n, st.pallet_sent, st.pallet_next_us = 0, 0, cam.sent, cam.next_us
+        for due, frame in cam.queue:
+            slot = self._pallet_late[st.pallet_n]
+            slot.due_us, slot.len = due, len(frame)
+            ffi.memmove(slot.data, frame, len(frame))
+            st.pallet_n += 1
+        cam.queue.clear()
+        self.pallet, cam.attached = cam, self
+
+    def detach_pallet(self) -> None:
+        """The pallet camera back to its Python hook, with what the spans left (frames in flight,
+        normals drawn ahead)."""
+        cam = self.pallet
+        if cam is None:
+            return
+        ffi, st, sp = self.sitl.ffi, self.st, self.span
+        self._pallet_from_c()
+        held = []
+        for i in range(st.pallet_n):
+            slot = self._pallet_late[(st.pallet_head + i) % sp.pallet_late_cap]
+            held.append((int(slot.due_us), ffi.buffer(slot.data, slot.len)[:]))
+        cam.queue[:0] = held
+        self.cfg.pallet_period_us = 0
+        st.pallet_head, st.pallet_n = 0, 0
+        sp.pallet_noise, sp.pallet_noise_n, sp.pallet_noise_i = self.sitl.ffi.NULL, 0, 0
+        self.pallet, cam.attached = None, None
+
+    def _pallet_noise_for(self, frames: int) -> None:
+        """Normals of the pallet camera's own generator for ``frames`` frames, in span.pallet_noise."""
+        cam, sp, ffi = self.pallet, self.span, self.sitl.ffi
+        need, have = 4 * frames, len(cam.ahead) - cam.ahead_i
+        if have < need:
+            z = np.empty(have + max(64, need - have))
+            z[:have] = cam.ahead[cam.ahead_i:]
+            cam.rng.standard_normal(out=z[have:])
+            cam.ahead, cam.ahead_i = z, 0
+        sp.pallet_noise = ffi.cast("double *", ffi.from_buffer(cam.ahead))
+        sp.pallet_noise_n, sp.pallet_noise_i = len(cam.ahead), cam.ahead_i
+
+    def _pallet_from_c(self) -> None:
+        cam, st = self.pallet, self.st
+        cam.next_us, cam.sent, cam.ahead_i = int(st.pallet_next_us), int(st.pallet_sent), int(self.span.pallet_noise_i)
 
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
@@ -167,6 +228,8 @@ class Lockstep:
             # what k steps can take: accel and gyro every step, 6 more per camera frame
             # (at most one per step), and the 12 the span checks before each step
             frames = k if not cam_us else min(k, (k * self.cfg.dt_us) // cam_us + 2)
+            if self.pallet is not None:
+                self._pallet_noise_for(min(k, (k * self.cfg.dt_us) // self.pallet.period_us + 2))
             if self.timing:
                 t0 = time.perf_counter_ns()
                 self._noise_for(6 * k + 6 * frames + 12)
@@ -185,6 +248,8 @@ class Lockstep:
             s._zi = sp.noise_i
             done += got
             self._from_c()
+            if self.pallet is not None:
+                self._pallet_from_c()
             self._deliver()
             s.raise_pending()
             if sp.error < 0:

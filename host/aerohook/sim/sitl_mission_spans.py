@@ -83,9 +83,16 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
     watch = bool(getattr(on_step, "watch_downlink", False))
     lockstep = sitl._lockstep
     lockstep.stop_on_text = abort_in is not None or watch
+    # a pallet camera among the hooks makes its frames inside the spans (the spans then need
+    # not end at its ~30 Hz frames)
+    if hasattr(on_step, "attach_to") and lockstep.usable():
+        on_step.attach_to(lockstep)
     k = 0
     try:
         while k < n_max:
+            if lockstep.pallet is not None and not lockstep.usable():  # the Python step from here on
+                lockstep.detach_pallet()
+                hook_k = k
             t = k * dt
             while pending and pending[0][0] <= k:
                 act(pending.pop(0)[1])
@@ -142,6 +149,7 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
                 break
     finally:
         lockstep.stop_on_text = False
+        lockstep.detach_pallet()
     out["k"] = k - 1
     return out
 
