@@ -1,7 +1,8 @@
 """``sitl_flight.fly`` in compiled spans: the flight plan's setpoint ramp and arm motion go
 into the span as events at their steps, the figures come from the per-step samples the
 span records (``sitl_lockstep``), and Python runs only at the plan's own edges (arming,
-faults) and every ``_SPAN`` steps (progress bar, real-time pacing).
+faults) and every ``_SPAN`` steps while a progress bar or real-time pacing needs it
+(``_SPAN_UNPACED`` otherwise: each span's edge costs Python time).
 
 The figures are those of the step-by-step loop in ``sitl_flight.fly``: taken at 100 Hz
 (after steps 9, 19, ...), the same failsafe-event rules, the same touchdown rule.
@@ -19,6 +20,7 @@ from .sitl_lockstep import EVENT_DTYPE, JOINT_TARGET, SAMPLE_DTYPE, SETPOINT
 __all__ = ["fly_spans", "fly_commands"]
 
 _SPAN = 1000  # steps between Python's looks at the flight (progress, real time)
+_SPAN_UNPACED = 5000  # the same with nothing to look at
 
 
 def _plan_events(n: int, dt: float, plan: Any, x0: float, y0: float, z0: float, step0: int) -> np.ndarray:
@@ -75,6 +77,7 @@ def fly_spans(sitl: Any, n: int, plan: Any, faults: list, kinds: list, start: tu
     arm_k = next((k for k in range(max(0, int(plan.arm_at / dt) - 1), min(n, int(plan.arm_at / dt) + 2))
                   if abs(k * dt - plan.arm_at) < 0.5 * dt), None)
     wall0 = time.perf_counter()
+    span = _SPAN if realtime or bar is not None else _SPAN_UNPACED
     k = 0
     while k < n:
         t = k * dt
@@ -82,7 +85,7 @@ def fly_spans(sitl: Any, n: int, plan: Any, faults: list, kinds: list, start: tu
         if k == arm_k:
             sitl.arm(True)
         # the next step where Python has something to do
-        end = min(n, k + _SPAN)
+        end = min(n, k + span)
         if arm_k is not None and k < arm_k < end:
             end = arm_k
         for when in ([f[0] for f in faults[:1]] + [s.t_s for s in kinds[:1]]):

@@ -41,7 +41,7 @@ SAMPLE_DTYPE = np.dtype([("xi", "f8", 9), ("nu", "f8", 8), ("est_xi", "f8", 9), 
                          ("pallet_z", "f8")])
 EVENT_DTYPE = np.dtype([("step", "u8"), ("kind", "i4"), ("pad", "i4"), ("v", "f8", 4)])
 
-_SPAN_MAX = 1000                 # steps per C call at most
+_SPAN_MAX = 5000                 # steps per C call at most (each call costs ~0.1 ms of Python)
 _TX_CAP = 4 << 20                # bytes the links may send in one call
 _CHUNK_CAP = 2 * _SPAN_MAX + 8   # two links per step
 _ERRORS = {-1: (ValueError, "chip truth must be finite (specific force, rate, field or pressure)"),
