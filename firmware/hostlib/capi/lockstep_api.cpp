@@ -259,28 +259,33 @@ private:
                 ++st_.pallet_n;
             }
         }
-        while (st_.pallet_n) {
-            const ah_lockstep_late_t &l = sp_.pallet_late[st_.pallet_head];
-            if (l.due_us > st_.t_us) break;
-            if (ah_app_link_feed(kLinkCompanion, l.data, l.len) != l.len) return AH_LOCKSTEP_ELINK;
-            st_.pallet_head = (st_.pallet_head + 1) % sp_.pallet_late_cap;
-            --st_.pallet_n;
-            ++st_.pallet_sent;
-        }
+        const int sent = deliver_due(sp_.pallet_late, sp_.pallet_late_cap, st_.pallet_head, st_.pallet_n);
+        if (sent < 0) return sent;
+        st_.pallet_sent += static_cast<uint32_t>(sent);
         return AH_LOCKSTEP_OK;
     }
 
-    // the frames whose latency has passed, oldest first
+    // the camera frames whose latency has passed
     int deliver_late()
     {
-        while (st_.late_n) {
-            const ah_lockstep_late_t &l = sp_.late[st_.late_head];
+        const int sent = deliver_due(sp_.late, sp_.late_cap, st_.late_head, st_.late_n);
+        return sent < 0 ? sent : AH_LOCKSTEP_OK;
+    }
+
+    // the frames of a latency ring whose time has come, oldest first, into the companion
+    // link: how many, or AH_LOCKSTEP_ELINK
+    int deliver_due(const ah_lockstep_late_t *ring, uint32_t cap, uint32_t &head, uint32_t &n) const
+    {
+        int sent = 0;
+        while (n) {
+            const ah_lockstep_late_t &l = ring[head];
             if (l.due_us > st_.t_us) break;
             if (ah_app_link_feed(kLinkCompanion, l.data, l.len) != l.len) return AH_LOCKSTEP_ELINK;
-            st_.late_head = (st_.late_head + 1) % sp_.late_cap;
-            --st_.late_n;
+            head = (head + 1) % cap;
+            --n;
+            ++sent;
         }
-        return AH_LOCKSTEP_OK;
+        return sent;
     }
 
     // the body pose the Pi computes from one frame of the marker camera model (false: frame
