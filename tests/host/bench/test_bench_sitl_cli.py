@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.xdist_group("sitl")
 
 AEROHOOK = str(Path(sys.executable).parent / "aerohook")  # the console script itself
 

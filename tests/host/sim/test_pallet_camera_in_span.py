@@ -16,7 +16,6 @@ from aerohook.sim.sitl_mission import GroundStation, MissionPlan, fly_mission
 from aerohook.sim.world import _truth
 from aerohook.sim.world import ffi as wffi
 
-pytestmark = pytest.mark.xdist_group("sitl")
 
 
 def _c_frame(sitl: Sitl, tr, t_us: int, n) -> tuple[bytes, float]:
