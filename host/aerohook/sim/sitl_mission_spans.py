@@ -127,13 +127,7 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
             out["pallet_strikes"] += int(np.count_nonzero((pc & _FEET_BITS != 0) & (prev & _FEET_BITS == 0)))
             out["hook_touches"] += int(np.count_nonzero((pc & _HOOK_BIT != 0) & (prev & _HOOK_BIT == 0)))
             pallet_was = int(pc[-1])
-            for i in np.flatnonzero((np.arange(k, end) % 10) == 9):  # the loop's 100 Hz figures
-                s = samples[i]
-                out["max_tilt"] = max(out["max_tilt"], tilt(s["xi"][3:7]))
-                if s["contact"]:
-                    out["max_touch"] = max(out["max_touch"], -float(s["nu"][2]))
-                if s["pallet_carried"]:
-                    out["carried_z"] = max(out["carried_z"], float(s["pallet_z"]))
+            _hundred_hz_figures(out, samples[np.flatnonzero((np.arange(k, end) % 10) == 9)], tilt)
             if out["done_at"] is None:
                 kd = _done_step(gs.phases[n_phases:], t0_us, sitl.cfg.dt_us)
                 if kd is not None:
@@ -152,6 +146,40 @@ def fly_spans(sitl: Any, gs: Any, events: list[tuple[float, str]], n_max: int, l
         lockstep.detach_pallet()
     out["k"] = k - 1
     return out
+
+
+def _running_max(m: float, values: np.ndarray) -> float:
+    """``m = max(m, v)`` over ``values`` in order, as the loop takes it: only the values equal
+    to the largest can change m (the first of them wins a tie, so a signed zero stays)."""
+    if len(values):
+        for v in values[values == values.max()]:
+            m = max(m, float(v))
+    return m
+
+
+def _hundred_hz_figures(out: dict[str, Any], s: np.ndarray, tilt: Callable[[Any], float]) -> None:
+    """The loop's figures of its 100 Hz samples: the largest tilt, touchdown speed and carried
+    height. The tilt is a non-increasing function of R[2, 2] (the body z axis's up component),
+    so the largest is ``tilt`` of the sample with the smallest R[2, 2], computed here with the
+    loop's expression (elementwise, the same floating-point result)."""
+    if not len(s):
+        return
+    q = s["xi"][:, 3:7]
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    r22 = (w * w - x * x - y * y + z * z) / (w * w + x * x + y * y + z * z)
+    touch = -s["nu"][:, 2][s["contact"] != 0]
+    carried = s["pallet_z"][s["pallet_carried"] != 0]
+    if np.isnan(r22).any() or np.isnan(touch).any() or np.isnan(carried).any():
+        for row in s:  # NaN breaks the shortcuts' order: the loop itself
+            out["max_tilt"] = max(out["max_tilt"], tilt(row["xi"][3:7]))
+            if row["contact"]:
+                out["max_touch"] = max(out["max_touch"], -float(row["nu"][2]))
+            if row["pallet_carried"]:
+                out["carried_z"] = max(out["carried_z"], float(row["pallet_z"]))
+        return
+    out["max_tilt"] = max(out["max_tilt"], tilt(q[int(np.argmin(r22))]))
+    out["max_touch"] = _running_max(out["max_touch"], touch)
+    out["carried_z"] = _running_max(out["carried_z"], carried)
 
 
 def _done_step(new_phases: list[tuple[float, str]], t0_us: int, dt_us: int) -> int | None:
