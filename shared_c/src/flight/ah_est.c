@@ -184,22 +184,15 @@ static int factor(ah_est_t *e, int ncols)
     for (i = 0; i < N; ++i) {
         const double *prow = e->P + perm[i] * N;
         double *li = e->L + i * N;
-        int top = i < ncols ? i : ncols - 1;
-        first[i] = i;
-        for (j = 0; j <= top; ++j) {
-            li[j] = prow[perm[j]];
-            if (li[j] != 0.0 && j < first[i]) first[i] = j;
-        }
-        if (first[i] > top) first[i] = top + 1;
-    }
-    for (i = 0; i < N; ++i) {
-        double *li = e->L + i * N;
-        int top = i < ncols ? i : ncols - 1;
-        for (j = 0; j < first[i]; ++j) li[j] = 0.0;
-        for (j = first[i]; j <= top; ++j) {
+        const int top = i < ncols ? i : ncols - 1;
+        int f = 0;
+        while (f <= top && prow[perm[f]] == 0.0) li[f++] = 0.0;
+        if (f > i) return AH_ERR_NOT_PD; /* a zero diagonal */
+        first[i] = f;
+        for (j = f; j <= top; ++j) {
             const double *lj = e->L + j * N;
-            double s = li[j];
-            for (k = first[i] > first[j] ? first[i] : first[j]; k < j; ++k) s -= li[k] * lj[k];
+            double s = prow[perm[j]];
+            for (k = f > first[j] ? f : first[j]; k < j; ++k) s -= li[k] * lj[k];
             if (j < i) {
                 li[j] = s * inv[j];
             } else {
@@ -222,14 +215,15 @@ int ah_est_factor(ah_est_t *e, int ncols)
     return factor(e, ncols);
 }
 
-int ah_est_sigma(ah_est_t *e, const ah_est_params_t *p)
+int ah_est_sigma_cols(ah_est_t *e, const ah_est_params_t *p, int ncols)
 {
     int i, j, st;
-    st = ah_est_factor(e, N);
+    if (ncols < 1 || ncols > N) return AH_ERR_ARG;
+    st = ah_est_factor(e, N); /* all of P checked positive definite, whatever ncols */
     if (st != AH_OK) return st;
     for (j = 0; j < N; ++j) e->chi[j] = e->x[j]; /* eq 5.8a */
-    for (j = 0; j < N; ++j) {
-        double *plus = e->chi + (1 + j) * N, *minus = e->chi + (1 + N + j) * N;
+    for (j = 0; j < ncols; ++j) {
+        double *plus = e->chi + (1 + j) * N, *minus = e->chi + (1 + ncols + j) * N;
         for (i = 0; i < N; ++i) {
             double d = i >= j ? e->w.gamma * e->L[i * N + j] : 0.0; /* eqs 5.8b-c */
             plus[perm[i]] = e->x[perm[i]] + d;
@@ -237,8 +231,8 @@ int ah_est_sigma(ah_est_t *e, const ah_est_params_t *p)
         }
     }
     /* eqs 5.22, 5.25; columns 3.. leave the attitude error at zero: q_i = q_hat */
-    for (i = 0; i < NSIG; ++i) {
-        int col = i == 0 ? -1 : (i - 1) % N;
+    for (i = 0; i < 1 + 2 * ncols; ++i) {
+        int col = i == 0 ? -1 : (i - 1) % ncols;
         if (col >= 0 && col < 3) {
             double dq[4];
             ah_quat_from_grp(e->chi + i * N + AH_EST_ATT, p->grp_a, p->grp_f, dq);
@@ -356,16 +350,6 @@ static int kalman_step(ah_est_t *e, const ah_est_params_t *p, int m, const doubl
         }
     }
     return ah_est_commit(e, p, e->q, xnew, sensor);
-}
-
-int ah_est_ut_update(ah_est_t *e, const ah_est_params_t *p, int m, const double *zsig, const double *z,
-                     const double *r, double gate, int sensor)
-{
-    /* the deviations chi_i - x are +-gamma l_j exactly: Pxz from the factor's columns
-     * (eq 5.19d) keeps the rows of states the measurement does not see exactly zero
-     * (z_j+ = z_j- bit for bit), where (x + d) - x would leave rounding noise that
-     * couples them (the joints) to the body for good */
-    return ah_est_ut_update_lead(e, p, N, m, zsig, z, r, gate, sensor);
 }
 
 int ah_est_sigma_lead(ah_est_t *e, const ah_est_params_t *p, int ncols)

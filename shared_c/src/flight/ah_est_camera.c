@@ -21,6 +21,12 @@
 #include "aerohook/ah_math.h"
 #include "aerohook/ah_rotation.h"
 
+/* The frame depends on attitude, b_g, b_a, v and p: the leading 15 rows of the square
+ * root (ah_est.h's order puts the joints last). L being lower triangular, the sigma
+ * points of its last 4 columns move the joints alone and repeat the centre's
+ * prediction exactly, coupled or not, so 31 of the 39 points are evaluated. */
+#define CAM_COLS 15
+
 /* chi-square 99.9 % quantile, 3 degrees of freedom: the position part of a gated frame
  * is judged on its own before a relock re-opens it */
 #define GATE_POS3 16.266
@@ -140,9 +146,9 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
     }
 
     for (pass = 0; pass < 2; ++pass) {
-        st = ah_est_sigma(e, p);
+        st = ah_est_sigma_cols(e, p, CAM_COLS);
         if (st != AH_OK) return st;
-        for (i = 0; i < AH_EST_NSIG; ++i) {
+        for (i = 0; i < 1 + 2 * CAM_COLS; ++i) {
             const double *c = e->chi + i * AH_EST_N;
             const double *qi = e->qsig + 4 * i;
             double *zi = zsig + 6 * i, lever[3], qs[4];
@@ -178,7 +184,8 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
                 }
             }
         }
-        st = ah_est_ut_update(e, p, 6, zsig, z, r, pass == 0 ? p->gate_camera : HUGE_VAL, AH_EST_CAMERA);
+        st = ah_est_ut_update_lead(e, p, CAM_COLS, 6, zsig, z, r, pass == 0 ? p->gate_camera : HUGE_VAL,
+                                   AH_EST_CAMERA);
         if (st != AH_EST_GATED) break;
         /* one bad frame is the camera's fault; a long run of them means the filter
          * is confidently wrong (a gate can lock a diverged filter out forever) */

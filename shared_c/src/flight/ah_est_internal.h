@@ -5,16 +5,18 @@
 
 #include "aerohook/ah_est.h"
 
-/* All 39 sigma points of the error state about e->x (attitude part zero) into
- * e->chi (square root in the order of ah_est.h, factor in e->L) and their attitudes
- * q_hat (x) dq(chi_att) (eq 5.25) into e->qsig. Repairs P when it is not positive
- * definite (counted in e->cov_repairs). */
-int ah_est_sigma(ah_est_t *e, const ah_est_params_t *p);
+/* The centre and the sigma points of the leading ncols columns of the square root
+ * (order of ah_est.h, factor in e->L) about e->x (attitude part zero): 1 + 2 ncols
+ * points (centre, + columns, - columns) into e->chi, their attitudes q_hat (x)
+ * dq(chi_att) (eq 5.25) into e->qsig, for a measurement that does not depend on the
+ * factor rows past ncols (ncols = AH_EST_N: all 39). All of P is factored and so
+ * checked positive definite (repaired when not, counted in e->cov_repairs). */
+int ah_est_sigma_cols(ah_est_t *e, const ah_est_params_t *p, int ncols);
 
 /* The order of the rows and columns of the square root (ah_est.h): ah_est_perm[i]
  * is the error-state index of factor row i. */
 extern const int ah_est_perm[AH_EST_N];
-/* Columns 0..ncols-1 of the factor into e->L, repairing P (as ah_est_sigma) when its
+/* Columns 0..ncols-1 of the factor into e->L, repairing P (as ah_est_sigma_cols) when its
  * leading block is not positive definite. ncols = AH_EST_N also checks all of P. */
 int ah_est_factor(ah_est_t *e, int ncols);
 
@@ -22,10 +24,16 @@ int ah_est_factor(ah_est_t *e, int ncols);
  * points of the leading columns (centre, + columns, - columns) into e->chi and their
  * attitudes into e->qsig; every other point has the centre's attitude. */
 int ah_est_sigma_lead(ah_est_t *e, const ah_est_params_t *p, int ncols);
-/* The unscented update of ah_est_ut_update for a measurement that depends on the
- * leading ncols factor rows alone, from its predicted values zsig at the points of
- * ah_est_sigma_lead (ncols <= 3; ncols = AH_EST_N: all points of ah_est_sigma): the
- * same numbers as the 39-point update (the other points repeat the centre's value). */
+/* Unscented measurement update (eqs 5.19c-g) for an m-dimensional measurement that
+ * depends on the leading ncols factor rows alone, from its predicted values zsig at
+ * the points of ah_est_sigma_cols or (ncols <= 3) ah_est_sigma_lead: the same numbers
+ * as the 39-point update (the other points repeat the centre's value). z the
+ * measurement, r the diagonal noise variances, gate the gate threshold (ignored when
+ * gating is off), sensor the index for the statistics. Ends with the USQUE reset
+ * (eq 5.30). Pxz is built from the factor's columns: the deviations chi_i - x are
+ * +-gamma l_j exactly, so the rows of states the measurement does not see stay
+ * exactly zero (z_j+ = z_j- bit for bit), where (x + d) - x would leave rounding noise
+ * that couples them (the joints) to the body for good. */
 int ah_est_ut_update_lead(ah_est_t *e, const ah_est_params_t *p, int ncols, int m, const double *zsig,
                           const double *z, const double *r, double gate, int sensor);
 
@@ -34,13 +42,6 @@ void ah_est_grp_between(const double a[4], const double b[4], const ah_est_param
 /* Commit a new mean xnew (P already updated) with the attitude error folded into
  * qbase (eq 5.30), biases clamped, counted as accepted for sensor. */
 int ah_est_commit(ah_est_t *e, const ah_est_params_t *p, const double qbase[4], const double *xnew, int sensor);
-
-/* Unscented measurement update (eqs 5.19c-g) for an m-dimensional measurement whose
- * predicted sigma points are zsig (AH_EST_NSIG x m), measurement z, diagonal noise
- * variances r, gate threshold (ignored when gating is off) and sensor index for the
- * statistics. Ends with the USQUE reset (eq 5.30). */
-int ah_est_ut_update(ah_est_t *e, const ah_est_params_t *p, int m, const double *zsig, const double *z,
-                     const double *r, double gate, int sensor);
 
 /* Kalman update for a measurement that is a sub-vector of the error state,
  * z = x[idx] + noise: exactly what the unscented update gives for a linear h

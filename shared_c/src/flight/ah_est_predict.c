@@ -72,17 +72,6 @@ static void acc_phi(const ah_est_imu_acc_t *a, const double bg[3], double phi[3]
     for (k = 0; k < 3; ++k) phi[k] = a->A[k] - a->T * bg[k] + 0.5 * (a->Cc[k] + mb[k]);
 }
 
-/* dV(b_a, b_g) = U - Ts b_a + Sau - b_g x Vt - As x b_a + c b_g x b_a (body frame at the start) */
-static void acc_dv(const ah_est_imu_acc_t *a, const double ba[3], const double bg[3], double dv[3])
-{
-    double gv[3], ab[3], gb[3];
-    int k;
-    ah_v3_cross(bg, a->Vt, gv);
-    ah_v3_cross(a->As, ba, ab);
-    ah_v3_cross(bg, ba, gb);
-    for (k = 0; k < 3; ++k) dv[k] = a->U[k] - a->Ts * ba[k] + a->Sau[k] - gv[k] - ab[k] + a->c * gb[k];
-}
-
 int ah_est_imu_add(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3], const double accel_B[3], double dt)
 {
     double alpha[3], ups[3];
@@ -121,6 +110,26 @@ int ah_est_imu_add(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3]
     return AH_OK;
 }
 
+static void cross3(const double a[3], const double b[3], double o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* dV(b_a, b_g) = U - Ts b_a + Sau - b_g x Vt - As x b_a + c b_g x b_a (body frame at the
+ * start), with gv = b_g x Vt given: the centre and the b_a columns share b_g, so
+ * theirs is formed once */
+static void acc_dv_gv(const ah_est_imu_acc_t *a, const double ba[3], const double bg[3], const double gv[3],
+                      double dv[3])
+{
+    double ab[3], gb[3];
+    int k;
+    cross3(a->As, ba, ab);
+    cross3(bg, ba, gb);
+    for (k = 0; k < 3; ++k) dv[k] = a->U[k] - a->Ts * ba[k] + a->Sau[k] - gv[k] - ab[k] + a->c * gb[k];
+}
+
 /* The propagated sigma point is Y_i = A chi_i + E n_i: A the linear part of eqs
  * 5.34a,c,e-g (p += v T, theta += theta_dot T, the attitude rows zero), n_i =
  * [dtheta_i (eqs 5.25-5.27, 5.21), R(q_i) dV_i + g_W Ts (eq 5.34d)] the nonlinear
@@ -130,10 +139,11 @@ int ah_est_imu_add(ah_est_t *e, const ah_est_params_t *p, const double gyro_B[3]
  * sum W (n_i - n_bar)(n_i - n_bar)^T. Columns 9..18 of the square root leave n_i =
  * n_0, so n is evaluated at 19 points; the b_a columns 6..8 leave the start
  * attitude and b_g, hence the end attitude, at the centre's (dtheta_i = 0 exactly). */
-static int nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 * NNL + 1) * 6], double q0[4])
+static void nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 * NNL + 1) * 6], double q0[4])
 {
     const ah_est_imu_acc_t *ac = &e->acc;
-    double R[9], E0[4], E0c[4], phi0[3], bg0[3], ba0[3];
+    double R[9], E0[4], E0c[4], phi0[3], bg0[3], ba0[3], gv0[3];
+    const double gTs = p->gravity * ac->Ts;
     int npt, k;
     ah_quat_to_mat(e->q, R);
     for (k = 0; k < 3; ++k) {
@@ -145,56 +155,123 @@ static int nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 * 
     ah_quat_mul(e->q, E0, q0);
     (void)ah_quat_normalize(q0);
     ah_quat_conj(E0, E0c);
+    cross3(bg0, ac->Vt, gv0);
     for (npt = 0; npt < 2 * NNL + 1; ++npt) {
-        int col = npt == 0 ? -1 : (npt - 1) / 2;
-        double g = npt == 0 ? 0.0 : ((npt - 1) % 2 == 0 ? e->w.gamma : -e->w.gamma);
-        double att[3], bg[3], ba[3], dv[3], a_W[3], *n = nl + 6 * npt;
-        for (k = 0; k < 3; ++k) {
-            /* factor rows 0..2 attitude, 3..5 b_g, 6..8 b_a; row r moves in columns <= r */
-            att[k] = col >= 0 && k >= col ? g * e->L[k * N + col] : 0.0;
-            bg[k] = bg0[k] + (col >= 0 && 3 + k >= col ? g * e->L[(3 + k) * N + col] : 0.0);
-            ba[k] = ba0[k] + (col >= 0 && 6 + k >= col ? g * e->L[(6 + k) * N + col] : 0.0);
-        }
-        acc_dv(ac, ba, bg, dv); /* eq 5.32 and the sculling sums */
-        if (col >= 0 && col < 3) {
-            /* an attitude column: its own start attitude (eqs 5.22, 5.25) and biases */
-            double dq[4], qi[4], phi[3], Ei[4], t[4];
-            ah_quat_from_grp(att, p->grp_a, p->grp_f, dq);
-            ah_quat_mul(e->q, dq, qi);
-            acc_phi(ac, bg, phi);
-            ah_quat_from_rotvec(phi, Ei);
-            ah_quat_mul(qi, Ei, t);
-            (void)ah_quat_normalize(t);
-            ah_est_grp_between(q0, t, p, n); /* eqs 5.27, 5.21 */
-            ah_quat_rotate(qi, dv, a_W);
-        } else {
-            if (col >= 3 && col < 6) {
-                /* a b_g column: the centre's start attitude, its own delta angle; the
-                 * relative rotation q0^-1 (x) q_i is E0^-1 (x) E_i */
-                double phi[3], Ei[4], dq[4];
+        const int col = npt == 0 ? -1 : (npt - 1) / 2;
+        const double g = npt == 0 ? 0.0 : ((npt - 1) % 2 == 0 ? e->w.gamma : -e->w.gamma);
+        double bg[3], ba[3], dv[3], a_W[3], *n = nl + 6 * npt;
+        /* factor rows 0..2 attitude, 3..5 b_g, 6..8 b_a; row r moves in columns <= r */
+        for (k = 0; k < 3; ++k) ba[k] = ba0[k] + (col >= 0 && 6 + k >= col ? g * e->L[(6 + k) * N + col] : 0.0);
+        if (col < 3 || col >= 6) {
+            n[0] = n[1] = n[2] = 0.0; /* the centre (the reference, eq 5.27) and the b_a columns */
+            if (col < 0 || col >= 6) {
+                acc_dv_gv(ac, ba, bg0, gv0, dv); /* eq 5.32 and the sculling sums */
+                ah_m3_mulv(R, dv, a_W);
+            } else {
+                /* an attitude column: its own start attitude (eqs 5.22, 5.25) and biases */
+                double att[3], gv[3], dq[4], qi[4], phi[3], Ei[4], t[4];
+                for (k = 0; k < 3; ++k) {
+                    att[k] = k >= col ? g * e->L[k * N + col] : 0.0;
+                    bg[k] = bg0[k] + g * e->L[(3 + k) * N + col];
+                }
+                cross3(bg, ac->Vt, gv);
+                acc_dv_gv(ac, ba, bg, gv, dv);
+                ah_quat_from_grp(att, p->grp_a, p->grp_f, dq);
+                ah_quat_mul(e->q, dq, qi);
                 acc_phi(ac, bg, phi);
                 ah_quat_from_rotvec(phi, Ei);
-                ah_quat_mul(E0c, Ei, dq);
-                if (dq[0] < 0.0)
-                    for (k = 0; k < 4; ++k) dq[k] = -dq[k];
-                ah_grp_from_quat(dq, p->grp_a, p->grp_f, n);
-            } else {
-                n[0] = n[1] = n[2] = 0.0; /* the centre (the reference, eq 5.27) and the b_a columns */
+                ah_quat_mul(qi, Ei, t);
+                (void)ah_quat_normalize(t);
+                ah_est_grp_between(q0, t, p, n); /* eqs 5.27, 5.21 */
+                ah_quat_rotate(qi, dv, a_W);
             }
+        } else {
+            /* a b_g column: the centre's start attitude, its own delta angle; the
+             * relative rotation q0^-1 (x) q_i is E0^-1 (x) E_i */
+            double gv[3], phi[3], Ei[4], dq[4];
+            for (k = 0; k < 3; ++k) bg[k] = bg0[k] + (3 + k >= col ? g * e->L[(3 + k) * N + col] : 0.0);
+            cross3(bg, ac->Vt, gv);
+            acc_dv_gv(ac, ba, bg, gv, dv);
+            acc_phi(ac, bg, phi);
+            ah_quat_from_rotvec(phi, Ei);
+            ah_quat_mul(E0c, Ei, dq);
+            if (dq[0] < 0.0)
+                for (k = 0; k < 4; ++k) dq[k] = -dq[k];
+            ah_grp_from_quat(dq, p->grp_a, p->grp_f, n);
             ah_m3_mulv(R, dv, a_W);
         }
         /* eq 5.34d with the specific force of docs/conventions.md: g_W = -g z over the accelerometer's time */
-        a_W[2] -= p->gravity * ac->Ts;
+        a_W[2] -= gTs;
         for (k = 0; k < 3; ++k) n[3 + k] = a_W[k];
     }
-    return AH_OK;
+}
+
+/* Whether this time update factors all of P (the positive-definiteness check: a
+ * failing P is repaired, ah_est_factor) or only the NNL columns its sigma points use
+ * (their leading block checked). The whole factor runs on every FULL_EVERY-th accepted
+ * update and whenever a diagonal entry of P is not positive and finite (a cheap
+ * necessary condition); every camera frame factors all of P as well. */
+#define FULL_EVERY 8
+static int full_check_due(const ah_est_t *e)
+{
+    int i;
+    if (e->stats[AH_EST_IMU].accepted % FULL_EVERY == 0) return 1;
+    for (i = 0; i < N; ++i)
+        if (!(e->P[i * (N + 1)] > 0.0) || !isfinite(e->P[i * (N + 1)])) return 1;
+    return 0;
+}
+
+/* P <- A P A^T + A C E^T + E C^T A^T + E D E^T, each pair computed once and written to
+ * both halves: every writer of P keeps it exactly symmetric, and so does this. AC is C
+ * with A applied (its attitude rows zero); E puts n's rows at nrow. */
+static void propagate_cov(double *P, double T, const double *AC, const double *D)
+{
+    static const int nrow[6] = {AH_EST_ATT, AH_EST_ATT + 1, AH_EST_ATT + 2, AH_EST_VEL, AH_EST_VEL + 1, AH_EST_VEL + 2};
+    /* the rows A changes (p, theta) and the rows they take T times (v, theta_dot) */
+    static const int lr[5] = {AH_EST_POS, AH_EST_POS + 1, AH_EST_POS + 2, AH_EST_TH, AH_EST_TH + 1};
+    static const int ls[5] = {AH_EST_VEL, AH_EST_VEL + 1, AH_EST_VEL + 2, AH_EST_THD, AH_EST_THD + 1};
+    static const signed char in_n[N] = {0, 1, 2, -1, -1, -1, 3, 4, 5, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
+    static const signed char in_l[N] = {-1, -1, -1, 0, 1, 2, -1, -1, -1, 3, 4, -1, -1, -1, -1, -1, -1, -1, -1};
+    int a, b, i, k;
+    /* (A P) rows p and theta */
+    for (a = 0; a < 5; ++a) {
+        double *r = P + lr[a] * N;
+        const double *s = P + ls[a] * N;
+        for (i = 0; i < N; ++i) r[i] += T * s[i];
+    }
+    /* their columns: (A P A^T)_ic = (A P)_ci for a row i A keeps, and within the block */
+    for (i = 0; i < N; ++i) {
+        if (in_l[i] >= 0) continue;
+        for (a = 0; a < 5; ++a) P[i * N + lr[a]] = P[lr[a] * N + i];
+    }
+    for (a = 0; a < 5; ++a)
+        for (b = 0; b <= a; ++b) {
+            const double v = P[lr[a] * N + lr[b]] + T * P[lr[a] * N + ls[b]];
+            P[lr[a] * N + lr[b]] = P[lr[b] * N + lr[a]] = v;
+        }
+    /* the attitude rows of A are zero */
+    for (k = 0; k < 3; ++k)
+        for (i = 0; i < N; ++i) P[(AH_EST_ATT + k) * N + i] = P[i * N + AH_EST_ATT + k] = 0.0;
+    /* + A C E^T + E C^T A^T off the nrow block, then that block with E D E^T */
+    for (i = 0; i < N; ++i) {
+        if (in_n[i] >= 0) continue;
+        for (k = 0; k < 6; ++k) {
+            const double v = P[i * N + nrow[k]] + AC[6 * i + k];
+            P[i * N + nrow[k]] = P[nrow[k] * N + i] = v;
+        }
+    }
+    for (a = 0; a < 6; ++a)
+        for (b = 0; b <= a; ++b) {
+            const double v = P[nrow[a] * N + nrow[b]] + AC[6 * nrow[a] + b] + AC[6 * nrow[b] + a] + D[6 * a + b];
+            P[nrow[a] * N + nrow[b]] = P[nrow[b] * N + nrow[a]] = v;
+        }
 }
 
 int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
 {
-    static const int nrow[6] = {AH_EST_ATT, AH_EST_ATT + 1, AH_EST_ATT + 2, AH_EST_VEL, AH_EST_VEL + 1, AH_EST_VEL + 2};
-    double nl[(2 * NNL + 1) * 6], nbar[6], C[N * 6], D[36], xmean[N], q0[4];
-    double *P, W, T, Tn;
+    double nl[(2 * NNL + 1) * 6], nbar[6], C[N * 6], D[36], dn[NNL * 6], dev[(2 * NNL + 1) * 6], wdev[(2 * NNL + 1) * 6];
+    double xmean[N], q0[4];
+    double *P, W, T, Tn, wc0, wg;
     int i, j, k, st, npt;
     if (!e || !p) return AH_ERR_ARG;
     if (e->acc.n == 0) return AH_OK;
@@ -203,7 +280,8 @@ int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
     T = e->acc.T;
     Tn = e->acc.T - e->acc.Ts; /* time without a usable accelerometer */
 
-    st = ah_est_factor(e, N); /* the whole factor: P is checked positive definite here */
+    /* the leading NNL columns are the same numbers bit for bit either way */
+    st = ah_est_factor(e, full_check_due(e) ? N : NNL);
     if (st != AH_OK) {
         memset(&e->acc, 0, sizeof(e->acc));
         return st;
@@ -217,32 +295,42 @@ int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
         for (npt = 1; npt < 2 * NNL + 1; ++npt) acc += W * nl[6 * npt + k];
         nbar[k] = acc;
     }
-    /* D = sum W_c (n_i - n_bar)(n_i - n_bar)^T */
-    for (k = 0; k < 36; ++k) D[k] = 0.0;
+    /* D = sum W_c (n_i - n_bar)(n_i - n_bar)^T, lower triangle, each entry one sum over
+     * the points in their order */
+    wc0 = e->w.wc0 + 2.0 * (N - NNL) * W;
     for (npt = 0; npt < 2 * NNL + 1; ++npt) {
-        double d[6], wk = npt == 0 ? e->w.wc0 + 2.0 * (N - NNL) * W : W;
-        for (k = 0; k < 6; ++k) d[k] = nl[6 * npt + k] - nbar[k];
-        for (k = 0; k < 6; ++k)
-            for (j = 0; j <= k; ++j) D[6 * k + j] += wk * d[k] * d[j];
+        const double wk = npt == 0 ? wc0 : W;
+        for (k = 0; k < 6; ++k) {
+            dev[6 * npt + k] = nl[6 * npt + k] - nbar[k];
+            wdev[6 * npt + k] = wk * dev[6 * npt + k];
+        }
     }
     for (k = 0; k < 6; ++k)
-        for (j = 0; j < k; ++j) D[6 * j + k] = D[6 * k + j];
-    /* C = sum W (chi_i - x)(n_i - n_bar)^T = W gamma sum_j l_j (n_j+ - n_j-)^T, j < 9 */
+        for (j = 0; j <= k; ++j) {
+            double acc = 0.0;
+            for (npt = 0; npt < 2 * NNL + 1; ++npt) acc += wdev[6 * npt + k] * dev[6 * npt + j];
+            D[6 * k + j] = D[6 * j + k] = acc;
+        }
+    /* C = sum W (chi_i - x)(n_i - n_bar)^T = W gamma sum_j l_j (n_j+ - n_j-)^T, j < 9, row
+     * by row; the attitude rows are skipped (A zeroes them) and so are rows of L that are
+     * zero in these columns (the joints, uncoupled from the body) */
+    for (j = 0; j < NNL; ++j)
+        for (k = 0; k < 6; ++k) dn[6 * j + k] = nl[6 * (1 + 2 * j) + k] - nl[6 * (2 + 2 * j) + k];
+    wg = W * e->w.gamma;
     for (k = 0; k < N * 6; ++k) C[k] = 0.0;
-    for (j = 0; j < NNL; ++j) {
-        const double *np_ = nl + 6 * (1 + 2 * j), *nm = nl + 6 * (2 + 2 * j);
-        for (i = j; i < N; ++i) {
-            double l = W * e->w.gamma * e->L[i * N + j];
-            double *crow = C + 6 * ah_est_perm[i];
-            for (k = 0; k < 6; ++k) crow[k] += l * (np_[k] - nm[k]);
+    for (i = 3; i < N; ++i) {
+        const double *li = e->L + i * N;
+        double *crow = C + 6 * ah_est_perm[i];
+        const int top = i < NNL ? i : NNL - 1;
+        for (j = 0; j <= top; ++j) {
+            const double l = wg * li[j];
+            if (l == 0.0) continue;
+            for (k = 0; k < 6; ++k) crow[k] += l * dn[6 * j + k];
         }
     }
-    /* A applied to C's rows (AC), in place: attitude rows vanish, p += v T, theta += theta_dot T */
+    /* A applied to C's rows (AC), in place: p += v T, theta += theta_dot T */
     for (k = 0; k < 6; ++k) {
-        for (i = 0; i < 3; ++i) {
-            C[6 * (AH_EST_ATT + i) + k] = 0.0;
-            C[6 * (AH_EST_POS + i) + k] += T * C[6 * (AH_EST_VEL + i) + k];
-        }
+        for (i = 0; i < 3; ++i) C[6 * (AH_EST_POS + i) + k] += T * C[6 * (AH_EST_VEL + i) + k];
         for (i = 0; i < 2; ++i) C[6 * (AH_EST_TH + i) + k] += T * C[6 * (AH_EST_THD + i) + k];
     }
     /* mean: A x + E n_bar */
@@ -253,37 +341,13 @@ int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
         xmean[AH_EST_VEL + i] += nbar[3 + i];
     }
     for (i = 0; i < 2; ++i) xmean[AH_EST_TH + i] += T * e->x[AH_EST_THD + i];
-    /* every input of the covariance below is now known: check before P is touched */
-    if (!ah_all_finite(nl, 6 * (2 * NNL + 1)) || !ah_all_finite(xmean, N) || !ah_all_finite(q0, 4)) {
+    /* every input of the covariance below is now known: check before P is touched (a
+     * non-finite n_i makes n_bar, a part of xmean, non-finite: the weights are positive) */
+    if (!ah_all_finite(xmean, N) || !ah_all_finite(q0, 4) || !ah_all_finite(D, 36)) {
         e->faults |= AH_EST_FAULT_NUMERIC;
         return AH_ERR_NONFINITE;
     }
-
-    /* A P A^T in place, rows then columns (the v and theta_dot rows / columns that
-     * feed p and theta are not changed by A) */
-    for (j = 0; j < N; ++j) {
-        for (i = 0; i < 3; ++i) {
-            P[(AH_EST_ATT + i) * N + j] = 0.0;
-            P[(AH_EST_POS + i) * N + j] += T * P[(AH_EST_VEL + i) * N + j];
-        }
-        for (i = 0; i < 2; ++i) P[(AH_EST_TH + i) * N + j] += T * P[(AH_EST_THD + i) * N + j];
-    }
-    for (i = 0; i < N; ++i) {
-        double *row = P + i * N;
-        for (k = 0; k < 3; ++k) {
-            row[AH_EST_ATT + k] = 0.0;
-            row[AH_EST_POS + k] += T * row[AH_EST_VEL + k];
-        }
-        for (k = 0; k < 2; ++k) row[AH_EST_TH + k] += T * row[AH_EST_THD + k];
-    }
-    /* + A C E^T + E C^T A^T + E D E^T */
-    for (i = 0; i < N; ++i)
-        for (k = 0; k < 6; ++k) {
-            P[i * N + nrow[k]] += C[6 * i + k];
-            P[nrow[k] * N + i] += C[6 * i + k];
-        }
-    for (k = 0; k < 6; ++k)
-        for (j = 0; j < 6; ++j) P[nrow[k] * N + nrow[j]] += D[6 * k + j];
+    propagate_cov(P, T, C, D);
 
     /* eq 5.14 with the discretized densities of eqs 3.87-3.90 over the interval */
     for (k = 0; k < 3; ++k) {
@@ -295,7 +359,6 @@ int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
         P[(AH_EST_BG + k) * (N + 1)] += p->gyro_bias_walk * p->gyro_bias_walk * T;
     }
     for (k = 0; k < 2; ++k) P[(AH_EST_THD + k) * (N + 1)] += p->joint_rate_walk * p->joint_rate_walk * T;
-    ah_symmetrize(P, N); /* rounding-level asymmetry of A P A^T */
 
     /* the centre point carries the quaternion; the mean error is folded in (eq 5.30) */
     st = ah_est_commit(e, p, q0, xmean, AH_EST_IMU);
