@@ -21,8 +21,12 @@
  * gyro bias before the accelerometer bias). The predict then evaluates the nonlinear
  * part of eqs 5.34 at the 19 sigma points that move those inputs (the 6 of the b_a
  * columns only through the velocity) and takes the UT moments of the linear part in
- * closed form: the same numbers as the 39-point transform, at half the cost. The
- * magnetometer, which sees the attitude alone, likewise needs 7 points. Linear
+ * closed form: the same numbers as the 39-point transform, at half the cost. It
+ * factors only the 9 columns those points use; all of P is factored (checked positive
+ * definite, repaired when not) on every 8th time update, when a diagonal entry is not
+ * positive, and at every camera frame. The magnetometer, which sees the attitude
+ * alone, likewise needs 7 points, and the camera the 31 of the body's 15 columns (the
+ * joints come last, so the last 4 columns move them alone). Linear
  * measurements (encoders, barometer) use the Kalman update the UT reduces to for a
  * linear h.
  *
