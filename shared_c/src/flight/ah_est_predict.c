@@ -161,7 +161,9 @@ static void nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 *
         const double g = npt == 0 ? 0.0 : ((npt - 1) % 2 == 0 ? e->w.gamma : -e->w.gamma);
         double bg[3], ba[3], dv[3], a_W[3], *n = nl + 6 * npt;
         /* factor rows 0..2 attitude, 3..5 b_g, 6..8 b_a; row r moves in columns <= r */
-        for (k = 0; k < 3; ++k) ba[k] = ba0[k] + (col >= 0 && 6 + k >= col ? g * e->L[(6 + k) * N + col] : 0.0);
+        for (k = 0; k < 3; ++k) ba[k] = ba0[k];
+        if (col >= 0)
+            for (k = col > 6 ? col - 6 : 0; k < 3; ++k) ba[k] += g * e->L[(6 + k) * N + col];
         if (col < 3 || col >= 6) {
             n[0] = n[1] = n[2] = 0.0; /* the centre (the reference, eq 5.27) and the b_a columns */
             if (col < 0 || col >= 6) {
@@ -189,7 +191,8 @@ static void nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 *
             /* a b_g column: the centre's start attitude, its own delta angle; the
              * relative rotation q0^-1 (x) q_i is E0^-1 (x) E_i */
             double gv[3], phi[3], Ei[4], dq[4];
-            for (k = 0; k < 3; ++k) bg[k] = bg0[k] + (3 + k >= col ? g * e->L[(3 + k) * N + col] : 0.0);
+            for (k = 0; k < 3; ++k) bg[k] = bg0[k];
+            for (k = col - 3; k < 3; ++k) bg[k] += g * e->L[(3 + k) * N + col];
             cross3(bg, ac->Vt, gv);
             acc_dv_gv(ac, ba, bg, gv, dv);
             acc_phi(ac, bg, phi);
@@ -241,28 +244,35 @@ static void propagate_cov(double *P, double T, const double *AC, const double *D
     }
     /* their columns: (A P A^T)_ic = (A P)_ci for a row i A keeps, and within the block */
     for (i = 0; i < N; ++i) {
+        double *row = P + i * N;
         if (in_l[i] >= 0) continue;
-        for (a = 0; a < 5; ++a) P[i * N + lr[a]] = P[lr[a] * N + i];
+        row[AH_EST_POS] = P[AH_EST_POS * N + i];
+        row[AH_EST_POS + 1] = P[(AH_EST_POS + 1) * N + i];
+        row[AH_EST_POS + 2] = P[(AH_EST_POS + 2) * N + i];
+        row[AH_EST_TH] = P[AH_EST_TH * N + i];
+        row[AH_EST_TH + 1] = P[(AH_EST_TH + 1) * N + i];
     }
     for (a = 0; a < 5; ++a)
         for (b = 0; b <= a; ++b) {
             const double v = P[lr[a] * N + lr[b]] + T * P[lr[a] * N + ls[b]];
             P[lr[a] * N + lr[b]] = P[lr[b] * N + lr[a]] = v;
         }
-    /* the attitude rows of A are zero */
-    for (k = 0; k < 3; ++k)
-        for (i = 0; i < N; ++i) P[(AH_EST_ATT + k) * N + i] = P[i * N + AH_EST_ATT + k] = 0.0;
-    /* + A C E^T + E C^T A^T off the nrow block, then that block with E D E^T */
+    /* + A C E^T + E C^T A^T off the nrow block, then that block with E D E^T; the
+     * attitude rows and columns of A P A^T are zero (so are A's attitude rows), and
+     * every one of their entries is written here */
     for (i = 0; i < N; ++i) {
+        double *row = P + i * N;
+        const double *ac = AC + 6 * i;
         if (in_n[i] >= 0) continue;
-        for (k = 0; k < 6; ++k) {
-            const double v = P[i * N + nrow[k]] + AC[6 * i + k];
-            P[i * N + nrow[k]] = P[nrow[k] * N + i] = v;
+        for (k = 0; k < 3; ++k) {
+            row[AH_EST_ATT + k] = P[(AH_EST_ATT + k) * N + i] = ac[k]; /* (A P A^T) is zero there */
+            row[AH_EST_VEL + k] = P[(AH_EST_VEL + k) * N + i] = row[AH_EST_VEL + k] + ac[3 + k];
         }
     }
     for (a = 0; a < 6; ++a)
         for (b = 0; b <= a; ++b) {
-            const double v = P[nrow[a] * N + nrow[b]] + AC[6 * nrow[a] + b] + AC[6 * nrow[b] + a] + D[6 * a + b];
+            const double apa = a >= 3 && b >= 3 ? P[nrow[a] * N + nrow[b]] : 0.0;
+            const double v = apa + AC[6 * nrow[a] + b] + AC[6 * nrow[b] + a] + D[6 * a + b];
             P[nrow[a] * N + nrow[b]] = P[nrow[b] * N + nrow[a]] = v;
         }
 }
