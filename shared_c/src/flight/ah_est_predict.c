@@ -142,7 +142,7 @@ static void acc_dv_gv(const ah_est_imu_acc_t *a, const double ba[3], const doubl
 static void nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 * NNL + 1) * 6], double q0[4])
 {
     const ah_est_imu_acc_t *ac = &e->acc;
-    double R[9], E0[4], E0c[4], phi0[3], bg0[3], ba0[3], gv0[3];
+    double R[9], E0[4], E0c[4], phi0[3], bg0[3], ba0[3], gv0[3], wcb[3], aw0[3], rjd[3] = {0.0, 0.0, 0.0};
     const double gTs = p->gravity * ac->Ts;
     int npt, k;
     ah_quat_to_mat(e->q, R);
@@ -156,19 +156,32 @@ static void nonlinear_part(ah_est_t *e, const ah_est_params_t *p, double nl[(2 *
     (void)ah_quat_normalize(q0);
     ah_quat_conj(E0, E0c);
     cross3(bg0, ac->Vt, gv0);
+    for (k = 0; k < 3; ++k) wcb[k] = ac->As[k] - ac->c * bg0[k];
     for (npt = 0; npt < 2 * NNL + 1; ++npt) {
         const int col = npt == 0 ? -1 : (npt - 1) / 2;
         const double g = npt == 0 ? 0.0 : ((npt - 1) % 2 == 0 ? e->w.gamma : -e->w.gamma);
         double bg[3], ba[3], dv[3], a_W[3], *n = nl + 6 * npt;
         /* factor rows 0..2 attitude, 3..5 b_g, 6..8 b_a; row r moves in columns <= r */
-        for (k = 0; k < 3; ++k) ba[k] = ba0[k];
-        if (col >= 0)
-            for (k = col > 6 ? col - 6 : 0; k < 3; ++k) ba[k] += g * e->L[(6 + k) * N + col];
+        if (col < 6)
+            for (k = 0; k < 3; ++k) ba[k] = ba0[k] + (col >= 0 ? g * e->L[(6 + k) * N + col] : 0.0);
         if (col < 3 || col >= 6) {
             n[0] = n[1] = n[2] = 0.0; /* the centre (the reference, eq 5.27) and the b_a columns */
-            if (col < 0 || col >= 6) {
+            if (col < 0) {
                 acc_dv_gv(ac, ba, bg0, gv0, dv); /* eq 5.32 and the sculling sums */
-                ah_m3_mulv(R, dv, a_W);
+                ah_m3_mulv(R, dv, aw0);
+                for (k = 0; k < 3; ++k) a_W[k] = aw0[k];
+            } else if (col >= 6) {
+                /* a b_a column: at the centre's b_g, dV is affine in b_a (the expansion
+                 * above), dV(b_a0 + d) = dV_0 + J d with J d = -Ts d - (As - c b_g0) x d, so
+                 * the pair is a_W0 +- R J d, d = gamma l_col: one evaluation for both */
+                if (g > 0.0) {
+                    double d[3], jd[3];
+                    for (k = 0; k < 3; ++k) d[k] = 6 + k >= col ? g * e->L[(6 + k) * N + col] : 0.0;
+                    cross3(wcb, d, jd);
+                    for (k = 0; k < 3; ++k) jd[k] = -ac->Ts * d[k] - jd[k];
+                    ah_m3_mulv(R, jd, rjd);
+                }
+                for (k = 0; k < 3; ++k) a_W[k] = g > 0.0 ? aw0[k] + rjd[k] : aw0[k] - rjd[k];
             } else {
                 /* an attitude column: its own start attitude (eqs 5.22, 5.25) and biases */
                 double att[3], gv[3], dq[4], qi[4], phi[3], Ei[4], t[4];
