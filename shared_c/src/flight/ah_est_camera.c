@@ -148,16 +148,34 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
     for (pass = 0; pass < 2; ++pass) {
         st = ah_est_sigma_cols(e, p, CAM_COLS);
         if (st != AH_OK) return st;
+        /* the points of the columns past the attitude's have the centre's attitude (q_i =
+         * q_hat exactly): their lever arm and turned specific force are the centre's */
+        double lever0[3] = {0.0, 0.0, 0.0}, dsf0[3] = {0.0, 0.0, 0.0}, sf_B[3];
+        ah_quat_rotate_inv(e->q, Dsf, sf_B);
         for (i = 0; i < 1 + 2 * CAM_COLS; ++i) {
             const double *c = e->chi + i * AH_EST_N;
             const double *qi = e->qsig + 4 * i;
-            double *zi = zsig + 6 * i, lever[3], qs[4];
-            /* the sigma point's attitude at the exposure, q_i (x) Dq^-1, carries the lever arm */
-            if (d->exact) {
-                ah_quat_mul(qi, Dq_conj, qs);
-                ah_quat_rotate(qs, p->camera_pos_B, lever);
+            const int own_att = i > 0 && (i - 1) % CAM_COLS < 3;
+            double *zi = zsig + 6 * i, lever[3], qs[4], dsf[3] = {0.0, 0.0, 0.0};
+            if (i == 0 || own_att) {
+                /* the sigma point's attitude at the exposure, q_i (x) Dq^-1, carries the lever arm */
+                if (d->exact) {
+                    ah_quat_mul(qi, Dq_conj, qs);
+                    ah_quat_rotate(qs, p->camera_pos_B, lever);
+                    ah_quat_rotate(qi, sf_B, dsf);
+                } else {
+                    ah_quat_rotate(qi, p->camera_pos_B, lever);
+                }
+                if (i == 0)
+                    for (k = 0; k < 3; ++k) {
+                        lever0[k] = lever[k];
+                        dsf0[k] = dsf[k];
+                    }
             } else {
-                ah_quat_rotate(qi, p->camera_pos_B, lever);
+                for (k = 0; k < 3; ++k) {
+                    lever[k] = lever0[k];
+                    dsf[k] = dsf0[k];
+                }
             }
             for (k = 0; k < 3; ++k) {
                 zi[k] = c[AH_EST_POS + k] + lever[k] - c[AH_EST_VEL + k] * T;
@@ -168,11 +186,9 @@ int ah_est_camera_fuse(ah_est_t *e, const ah_est_params_t *p, const double p_WC[
                  * point's attitude error (R(q_i) R(q)^T, the same at every step), an
                  * accelerometer-bias error acts as -R(q) db_a Tint; a gyro-bias error
                  * adds db_g T to the attitude error seen at the exposure */
-                double tmp[3], dsf[3], dba[3], ba_w[3], werr[3], dqi[4], dqe[4];
-                ah_quat_rotate_inv(e->q, Dsf, tmp);
-                ah_quat_rotate(qi, tmp, dsf);
+                double dba[3], ba_w[3] = {0.0, 0.0, 0.0}, werr[3], dqi[4], dqe[4];
                 for (k = 0; k < 3; ++k) dba[k] = c[AH_EST_BA + k] - e->x[AH_EST_BA + k];
-                ah_quat_rotate(e->q, dba, ba_w);
+                if (dba[0] != 0.0 || dba[1] != 0.0 || dba[2] != 0.0) ah_quat_rotate(e->q, dba, ba_w);
                 for (k = 0; k < 3; ++k) zi[k] += Dg[k] + dsf[k] - ba_w[k] * d->Tint;
                 for (k = 0; k < 3; ++k) werr[k] = c[AH_EST_BG + k] - e->x[AH_EST_BG + k];
                 if (werr[0] != 0.0 || werr[1] != 0.0 || werr[2] != 0.0) {
