@@ -282,6 +282,19 @@ int ah_est_commit(ah_est_t *e, const ah_est_params_t *p, const double qbase[4], 
     return AH_OK;
 }
 
+/* Ls x = b for the m x m lower-triangular Ls of kalman_step (its diagonal is positive:
+ * it comes from a successful ah_chol): ah_trsv_lower's arithmetic without its checks,
+ * called once per active row */
+static void solve_lower(const double *l, int m, const double *b, double *x)
+{
+    int i, k;
+    for (i = 0; i < m; ++i) {
+        double s = b[i];
+        for (k = 0; k < i; ++k) s -= l[i * m + k] * x[k];
+        x[i] = s / l[i * m + i];
+    }
+}
+
 /* z - zmean, S = Pzz + R = Ls Ls^T, gate on |Ls^-1 y|^2, then with U = Pxz Ls^-T:
  * K y = U Ls^-1 y and K Pxz^T = U U^T, so x+ = x + U u and P+ = P - U U^T
  * (eqs 5.17-5.19, one triangular solve per row instead of two). pxz is N x m,
@@ -319,7 +332,7 @@ static int kalman_step(ah_est_t *e, const ah_est_params_t *p, int m, const doubl
         int nz = 0;
         for (c = 0; c < m; ++c) nz |= row[c] != 0.0;
         if (nz) {
-            ah_trsv_lower(s, m, row, U + nact * m); /* Ls U_i = Pxz_i */
+            solve_lower(s, m, row, U + nact * m); /* Ls U_i = Pxz_i */
             act[nact++] = i;
         }
     }
