@@ -27,6 +27,7 @@
 
 #define N AH_EST_N
 #define NNL 9 /* leading factor rows the time update depends on nonlinearly: attitude, b_g, b_a */
+#define NDEV 13 /* the centre and the points of the attitude and b_g columns */
 
 static int bad_vec(const double *v, int n, double lim)
 {
@@ -292,7 +293,7 @@ static void propagate_cov(double *P, double T, const double *AC, const double *D
 
 int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
 {
-    double nl[(2 * NNL + 1) * 6], nbar[6], C[N * 6], D[36], dn[NNL * 6], dev[(2 * NNL + 1) * 6], wdev[(2 * NNL + 1) * 6];
+    double nl[(2 * NNL + 1) * 6], nbar[6], C[N * 6], D[36], dn[NNL * 6], dev[NDEV * 6], wdev[NDEV * 6], hba[9];
     double xmean[N], q0[4];
     double *P, W, T, Tn, wc0, wg;
     int i, j, k, st, npt;
@@ -319,19 +320,26 @@ int ah_est_time_update(ah_est_t *e, const ah_est_params_t *p)
         nbar[k] = acc;
     }
     /* D = sum W_c (n_i - n_bar)(n_i - n_bar)^T, lower triangle, each entry one sum over
-     * the points in their order */
+     * the points. A +- pair adds W (d+ d+^T + d- d-^T) = 2 W (s s^T + h h^T) with s its
+     * mean deviation and h = (n+ - n-) / 2; for a b_a column s is the centre's deviation
+     * (its pair is n_0 +- (0, R J d), nonlinear_part) and h has no attitude part, so those
+     * three pairs add 6 W to the centre's weight and 2 W h h^T to the velocity block */
     wc0 = e->w.wc0 + 2.0 * (N - NNL) * W;
-    for (npt = 0; npt < 2 * NNL + 1; ++npt) {
-        const double wk = npt == 0 ? wc0 : W;
+    for (npt = 0; npt < NDEV; ++npt) {
+        const double wk = npt == 0 ? wc0 + 6.0 * W : W;
         for (k = 0; k < 6; ++k) {
             dev[6 * npt + k] = nl[6 * npt + k] - nbar[k];
             wdev[6 * npt + k] = wk * dev[6 * npt + k];
         }
     }
+    for (j = 6; j < NNL; ++j)
+        for (k = 0; k < 3; ++k) hba[3 * (j - 6) + k] = 0.5 * (nl[6 * (1 + 2 * j) + 3 + k] - nl[6 * (2 + 2 * j) + 3 + k]);
     for (k = 0; k < 6; ++k)
         for (j = 0; j <= k; ++j) {
             double acc = 0.0;
-            for (npt = 0; npt < 2 * NNL + 1; ++npt) acc += wdev[6 * npt + k] * dev[6 * npt + j];
+            for (npt = 0; npt < NDEV; ++npt) acc += wdev[6 * npt + k] * dev[6 * npt + j];
+            if (j >= 3)
+                for (npt = 0; npt < 3; ++npt) acc += 2.0 * W * hba[3 * npt + k - 3] * hba[3 * npt + j - 3];
             D[6 * k + j] = D[6 * j + k] = acc;
         }
     /* C = sum W (chi_i - x)(n_i - n_bar)^T = W gamma sum_j l_j (n_j+ - n_j-)^T, j < 9, row
