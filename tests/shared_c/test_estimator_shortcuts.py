@@ -28,12 +28,8 @@ def _same_quat(a: np.ndarray, b: np.ndarray) -> float:
 
 def _coupled_start(rng: np.random.Generator):
     q0 = ref.wxyz(Rotation.from_rotvec(rng.normal(0, 0.3, 3)))
-    x0 = np.zeros(19)
-    x0[3:6] = rng.normal(0, 0.5, 3)
-    x0[6:9] = rng.normal(0, 0.3, 3)
-    x0[9:13] = rng.normal(0, 0.2, 4)
-    x0[13:16] = rng.normal(0, 0.02, 3)
-    x0[16:19] = rng.normal(0, 0.002, 3)
+    # x0 [att, p, v, theta, theta_dot, b_a, b_g]: spreads per block, the attitude part zero
+    x0 = rng.normal(size=19) * np.repeat([0.0, 0.5, 0.3, 0.2, 0.02, 0.002], [3, 3, 3, 4, 3, 3])
     sig = np.r_[[0.02] * 3, [0.05] * 3, [0.05] * 3, [0.005] * 2, [0.02] * 2, [0.05] * 3, [0.005] * 3]
     C = np.full((19, 19), 0.3) + 0.7 * np.eye(19)        # every pair correlated, joints included
     C += 0.05 * (lambda a: a + a.T)(rng.normal(size=(19, 19)))
