@@ -20,11 +20,11 @@ step-by-step loop would.
 """
 from __future__ import annotations
 
+import math
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from .world import _truth
 
 if TYPE_CHECKING:
     from .sitl import Sitl
@@ -40,7 +40,7 @@ SAMPLE_DTYPE = np.dtype([("xi", "f8", 9), ("nu", "f8", 8), ("est_xi", "f8", 9), 
                          ("pallet_z", "f8")])
 EVENT_DTYPE = np.dtype([("step", "u8"), ("kind", "i4"), ("pad", "i4"), ("v", "f8", 4)])
 
-_SPAN_MAX = 1000                 # steps per C call at most
+_SPAN_MAX = 5000                 # steps per C call at most (each call costs ~0.1 ms of Python)
 _TX_CAP = 4 << 20                # bytes the links may send in one call
 _CHUNK_CAP = 2 * _SPAN_MAX + 8   # two links per step
 _ERRORS = {-1: (ValueError, "chip truth must be finite (specific force, rate, field or pressure)"),
@@ -105,6 +105,10 @@ class Lockstep:
         self._late: Any = None   # ah_lockstep_late_t[] of the camera latency (allocated when needed)
         self.stop_on_text = False
         self.keep_ids: tuple[int, ...] = ()  # keep_frames
+        self.timing = False   # the bench: time the noise draws between spans too (noise_ns)
+        self.noise_ns = 0
+        self.pallet: Any = None  # the PalletCamera whose frames the span makes (attach_pallet)
+        self._pallet_late: Any = None
 
     def usable(self) -> bool:
         """The configuration runs in compiled spans (re-checked: a ground station may start signing)."""
@@ -123,14 +127,77 @@ class Lockstep:
             raise ValueError("keep_frames: at most 8 message ids")
         self.keep_ids = ids
 
+    # ------------------------------------------------------------------ pallet camera
+    def attach_pallet(self, cam: Any) -> None:
+        """The companion's pallet camera (sim.perturb.PalletCamera) made inside the spans from
+        now on: its state (next exposure, frames held by the latency, normals) moves here, and
+        the hook does nothing until detach_pallet() hands it back."""
+        if self.pallet is not None:
+            raise ValueError("a pallet camera is attached already")
+        ffi, cfg, st, sp = self.sitl.ffi, self.cfg, self.st, self.span
+        cfg.pallet_period_us, cfg.pallet_latency_us = cam.period_us, cam.latency_us
+        cfg.pallet_tan_half_x, cfg.pallet_tan_half_y = math.tan(cam.HALF_X), math.tan(cam.HALF_Y)
+        cfg.pallet_min_range, cfg.pallet_marker_dz = cam.MIN_RANGE, cam.MARKER_DZ
+        cfg.pallet_sigma_per_m, cfg.pallet_yaw_sigma = cam.sigma_per_m, cam.yaw_sigma
+        cap = cam.latency_us // cam.period_us + 4 + len(cam.queue)
+        self._pallet_late = ffi.new("ah_lockstep_late_t[]", cap)
+        sp.pallet_late, sp.pallet_late_cap = self._pallet_late, cap
+        st.pallet_head, st.pallet_n, st.pallet_sent, st.pallet_next_us = 0, 0, cam.sent, cam.next_us
+        for due, frame in cam.queue:
+            slot = self._pallet_late[st.pallet_n]
+            slot.due_us, slot.len = due, len(frame)
+            ffi.memmove(slot.data, frame, len(frame))
+            st.pallet_n += 1
+        cam.queue.clear()
+        self.pallet, cam.attached = cam, self
+
+    def detach_pallet(self) -> None:
+        """The pallet camera back to its Python hook, with what the spans left (frames in flight,
+        normals drawn ahead)."""
+        cam = self.pallet
+        if cam is None:
+            return
+        ffi, st, sp = self.sitl.ffi, self.st, self.span
+        self._pallet_from_c()
+        held = []
+        for i in range(st.pallet_n):
+            slot = self._pallet_late[(st.pallet_head + i) % sp.pallet_late_cap]
+            held.append((int(slot.due_us), ffi.buffer(slot.data, slot.len)[:]))
+        cam.queue[:0] = held
+        self.cfg.pallet_period_us = 0
+        st.pallet_head, st.pallet_n = 0, 0
+        sp.pallet_noise, sp.pallet_noise_n, sp.pallet_noise_i = self.sitl.ffi.NULL, 0, 0
+        self.pallet, cam.attached = None, None
+
+    def _pallet_noise_for(self, frames: int) -> None:
+        """Normals of the pallet camera's own generator for ``frames`` frames, in span.pallet_noise."""
+        cam, sp, ffi = self.pallet, self.span, self.sitl.ffi
+        need, have = 4 * frames, len(cam.ahead) - cam.ahead_i
+        if have < need:
+            z = np.empty(have + max(64, need - have))
+            z[:have] = cam.ahead[cam.ahead_i:]
+            cam.rng.standard_normal(out=z[have:])
+            cam.ahead, cam.ahead_i = z, 0
+        sp.pallet_noise = ffi.cast("double *", ffi.from_buffer(cam.ahead))
+        sp.pallet_noise_n, sp.pallet_noise_i = len(cam.ahead), cam.ahead_i
+
+    def _pallet_from_c(self) -> None:
+        cam, st = self.pallet, self.st
+        cam.next_us, cam.sent, cam.ahead_i = int(st.pallet_next_us), int(st.pallet_sent), int(self.span.pallet_noise_i)
+
     # ------------------------------------------------------------------ noise
     def _noise_for(self, need: int) -> None:
         """At least ``need`` normals from the Sitl's position on, in span.noise (the array
-        Sitl._gauss3 draws from: blocks of the seeded generator, consumed in order)."""
+        Sitl._gauss3 draws from: blocks of the seeded generator, consumed in order). What
+        is drawn ahead is drawn in the same order whatever the block sizes (the generator
+        has no cache), so the stream is the one of drawing the normals one call at a time."""
         s = self.sitl
-        if len(s._z) - s._zi < need:
-            s._z = np.concatenate((s._z[s._zi:], s.rng.standard_normal(max(s._NOISE_BLOCK, need))))
-            s._zi = 0
+        have = len(s._z) - s._zi
+        if have < need:
+            z = np.empty(have + max(s._NOISE_BLOCK, need - have))
+            z[:have] = s._z[s._zi:]
+            s.rng.standard_normal(out=z[have:])
+            s._z, s._zi = z, 0
         sp = self.span
         if self._noise is not s._z:
             self._noise = s._z
@@ -153,14 +220,23 @@ class Lockstep:
         if samples is not None and (samples.dtype != SAMPLE_DTYPE or len(samples) < n or
                                     not samples.flags.c_contiguous):
             raise ValueError(f"samples must be a contiguous SAMPLE_DTYPE array of at least {n}")
-        ev_i = 0
+        ev_steps = events["step"] if events is not None and len(events) else None
+        cam_us = self.cfg.camera_period_us
         while done < n:
             k = min(n - done, _SPAN_MAX)
-            self._noise_for(12 * k + 12)
-            if events is not None and len(events):
-                while ev_i < len(events) and events["step"][ev_i] < st.steps:
-                    ev_i += 1
-                rest = events[ev_i:]
+            # what k steps can take: accel and gyro every step, 6 more per camera frame
+            # (at most one per step), and the 12 the span checks before each step
+            frames = k if not cam_us else min(k, (k * self.cfg.dt_us) // cam_us + 2)
+            if self.pallet is not None:
+                self._pallet_noise_for(min(k, (k * self.cfg.dt_us) // self.pallet.period_us + 2))
+            if self.timing:
+                t0 = time.perf_counter_ns()
+                self._noise_for(6 * k + 6 * frames + 12)
+                self.noise_ns += time.perf_counter_ns() - t0
+            else:
+                self._noise_for(6 * k + 6 * frames + 12)
+            if ev_steps is not None:
+                rest = events[int(np.searchsorted(ev_steps, st.steps, side="left")):]  # sorted by step
                 sp.events, sp.n_events = ffi.cast("ah_lockstep_event_t *", ffi.from_buffer(rest)), len(rest)
             else:
                 sp.events, sp.n_events = ffi.NULL, 0
@@ -171,6 +247,8 @@ class Lockstep:
             s._zi = sp.noise_i
             done += got
             self._from_c()
+            if self.pallet is not None:
+                self._pallet_from_c()
             self._deliver()
             s.raise_pending()
             if sp.error < 0:
@@ -204,11 +282,13 @@ class Lockstep:
             cfg.tx_keep_ids[i] = mid
         st.camera_dropped, st.camera_flipped = s.camera_frames["dropped"], s.camera_frames["flipped"]
         self._late_to_c(c)
-        # the truth the next step reads: the Sitl's (the world's struct holds it after a step)
-        raw = s.truth.__dict__.get("_raw")
-        if raw is None:
-            raw = s.world.truth().__dict__["_raw"]
-        self._wffi.memmove(s.world._tr, raw.base, self._truth_size)
+        # the truth the next step reads: the Sitl's (the world's struct already holds it when
+        # the last span left it there and nobody took it out since)
+        if s.__dict__.get("_truth") is not None:
+            raw = s._truth.__dict__.get("_raw")
+            if raw is None:
+                raw = s.world.truth().__dict__["_raw"]
+            self._wffi.memmove(s.world._tr, raw.base, self._truth_size)
 
     def _from_c(self) -> None:
         s, st = self.sitl, self.st
@@ -219,7 +299,7 @@ class Lockstep:
         s.pi.seq, s.gcs.seq = int(st.camera_seq), int(st.gcs_seq)
         s.throttle[:] = s.ffi.unpack(st.throttle, 4)
         s.joint_current[:] = s.ffi.unpack(st.joint_current, 2)
-        s.truth = _truth(s.world._tr)
+        s._truth_in_world()  # built from the world's struct when someone reads it
 
     def _late_to_c(self, c: Any) -> None:
         """The camera latency into the config, with a ring that holds every frame in flight
