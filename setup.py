@@ -48,7 +48,7 @@ class build_ext_and_fwlib(build_ext):
 setup(cffi_modules=["host/aerohook/core/_build_core.py:ffibuilder"],
       ext_modules=[Extension("aerohook._fastcall",
                              [f"host/aerohook/{f}.c" for f in ("_fastcall", "_fastcall_arrays", "_fastcall_est",
-                                                               "_fastcall_pool")],
+                                                               "_fastcall_out", "_fastcall_pool")],
                              include_dirs=[numpy.get_include()],
                              depends=["host/aerohook/_fastcall.h", "host/aerohook/_fastcall_pool.h"],
                              extra_compile_args=["-O2", "-Wall", "-Wextra", "-pthread"], extra_link_args=["-pthread"]),

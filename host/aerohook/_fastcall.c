@@ -17,8 +17,8 @@
  *    with the original arguments: that path converts, registers the model, or raises
  *    the one-line error. So the fast path never decides an error message.
  *  - Batch kinds take (N, k) arrays and run the N rows in one C call: the boundary is
- *    crossed once per batch, the arrays are validated once, the output allocated once,
- *    and the GIL is released around the loop (the model is held alive meanwhile).
+ *    crossed once per batch, the arrays are validated once, the output allocated once
+ *    (a large one in a reused block of _fastcall_out.c: no fresh pages to zero), and the GIL is released around the loop (the model is held alive meanwhile).
  *    `threads=` (default: every core this process may use) splits the rows into
  *    contiguous chunks on the worker threads of _fastcall_pool.c; a batch under the
  *    function's min_rows per thread stays on the calling thread.
@@ -285,7 +285,7 @@ static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, 
         Py_INCREF(out_obj);
         out = out_obj;
     } else {
-        out = PyArray_SimpleNew(1 + f->out_nd, dims, NPY_DOUBLE);
+        out = fc_out_new(1 + f->out_nd, dims); /* a large result reuses a pooled block */
         if (out == NULL) {
             PyErr_Clear();
             return NULL;
@@ -533,6 +533,9 @@ static PyMethodDef methods[] = {
     {"est2", (PyCFunction)(void (*)(void))fc_est2, METH_FASTCALL, "est2(fn, est, params, a, na, b, nb, t) -> status"},
     {"est_rows", (PyCFunction)(void (*)(void))fc_est_rows, METH_FASTCALL,
      "est_rows(fn, est, params, a (N, 3), b (N, 3), dt) -> accepted (N,) bool"},
+    {"out_pool", fc_out_pool, METH_NOARGS,
+     "out_pool() -> (blocks, bytes, hits, misses): the kept blocks of large batch results and the pool's use"},
+    {"out_pool_clear", fc_out_pool_clear, METH_NOARGS, "out_pool_clear(): frees the kept result blocks"},
     {"register", (PyCFunction)(void (*)(void))reg_register, METH_FASTCALL,
      "register(params, model_address, keep): the fast functions find params' model at model_address"},
     {"registered", reg_registered, METH_O, "registered(params) -> bool"},
@@ -551,7 +554,7 @@ PyMODINIT_FUNC PyInit__fastcall(void)
 {
     PyObject *m;
     import_array();
-    if (PyType_Ready(&fastfn_type) < 0) {
+    if (PyType_Ready(&fastfn_type) < 0 || fc_out_init() < 0) {
         return NULL;
     }
     m = PyModule_Create(&module);

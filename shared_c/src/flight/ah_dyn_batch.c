@@ -49,14 +49,30 @@ int ah_frames_md(const ah_dyn_model_t *m, const double xi[9], double T_W[64])
 
 /* 0 when all n values are finite and their sum does not overflow, else NaN (s - s is
  * 0 only for finite s). An overflowing sum of finite values only sends the row to the
- * single call, which then decides; one add per value. */
+ * single call, which then decides; one add per value, in four independent chains (one
+ * chain of 64 dependent adds made the check the longest latency of the CRBA block). */
 AH_LANE_FN double nonfinite(const double *x, int n)
 {
-    double s = 0.0;
+    double s[4] = {0.0, 0.0, 0.0, 0.0};
     int i;
     AH_UNROLL
-    for (i = 0; i < n; ++i) s += x[i];
-    return s - s;
+    for (i = 0; i < n; ++i) s[i & 3] += x[i];
+    s[0] = (s[0] + s[1]) + (s[2] + s[3]);
+    return s[0] - s[0];
+}
+
+/* nonfinite over the upper triangle (diagonal included) of a symmetric 8 x 8 matrix:
+ * the lower one holds the same values */
+AH_LANE_FN double nonfinite_sym8(const double *x)
+{
+    double s[4] = {0.0, 0.0, 0.0, 0.0};
+    int i, j;
+    AH_UNROLL
+    for (i = 0; i < 8; ++i)
+        AH_UNROLL
+        for (j = i; j < 8; ++j) s[j & 3] += x[8 * i + j];
+    s[0] = (s[0] + s[1]) + (s[2] + s[3]);
+    return s[0] - s[0];
 }
 
 /* a row's poses; returns 0 when xi was in range for them, else NaN */
@@ -162,6 +178,16 @@ AH_LANE_FN void lane_out(const double *o, int w, int l, double *s)
     for (j = 0; j < w; ++j) s[j * AH_DYN_BLOCK + l] = o[j];
 }
 
+/* lane_out for the four 4 x 4 frames without their constant last rows [0 0 0 1], which
+ * from_lanes_frames writes itself */
+AH_LANE_FN void lane_out_frames(const double *o, int l, double *s)
+{
+    int j;
+    AH_UNROLL
+    for (j = 0; j < 64; ++j)
+        if ((j & 15) < 12) s[j * AH_DYN_BLOCK + l] = o[j];
+}
+
 /* One block of an (xi, nu, X) -> 8 kernel (ABA when aba, else RNEA), the kind a constant
  * at each call so that it folds away */
 AH_LANE_FN void dyn3_block(int aba, const ah_dyn_model_t *m, int n, const double *xi, const double *nu,
@@ -199,8 +225,9 @@ AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double 
         ok = lane_pose(m, x, R, Rj);
         if (crba) ah_lane_crba(m, R, Rj, o);
         else ah_lane_frames(m, R, Rj, x, o);
-        flag[l] = ok + nonfinite(x, AH_NQ) + (crba ? nonfinite(o, 64) : 0.0);
-        lane_out(o, 64, l, out);
+        flag[l] = ok + nonfinite(x, AH_NQ) + (crba ? nonfinite_sym8(o) : 0.0);
+        if (crba) lane_out(o, 64, l, out);
+        else lane_out_frames(o, l, out);
     }
 }
 
@@ -263,6 +290,44 @@ AH_DYN_CLONES static void from_lanes64(const double *restrict s, int n, double *
     from_lanes(s, 64, n, rows, stream);
 }
 
+/* from_lanes for the frames: the constant row [0 0 0 1] of each 4 x 4 frame is stored
+ * as it is, the other rows come from the block (lane_out_frames left those rows unset) */
+AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, double *restrict rows, int stream)
+{
+    static const double e3[4] = {0.0, 0.0, 0.0, 1.0};
+    int f, r, l0, l, j;
+    for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+        AH_UNROLL
+        for (f = 0; f < 64; f += 16) {
+            AH_UNROLL
+            for (r = 0; r < 12; r += 4) {
+#if defined(AH_DYN_CLONES_ON)
+                if (stream) tile4_stream(s + (f + r) * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + 64 * l0 + f + r, 64);
+                else tile4(s + (f + r) * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + 64 * l0 + f + r, 64);
+#else
+                (void)stream;
+                for (l = 0; l < 4; ++l)
+                    for (j = 0; j < 4; ++j) rows[64 * (l0 + l) + f + r + j] = s[(f + r + j) * AH_DYN_BLOCK + l0 + l];
+#endif
+            }
+            AH_UNROLL
+            for (l = 0; l < 4; ++l) {
+                double *d = rows + 64 * (l0 + l) + f + 12;
+#if defined(AH_DYN_CLONES_ON)
+                if (stream) {
+                    _mm_stream_pd(d, _mm_setzero_pd());
+                    _mm_stream_pd(d + 2, _mm_set_pd(1.0, 0.0));
+                    continue;
+                }
+#endif
+                memcpy(d, e3, sizeof e3);
+            }
+        }
+    }
+    for (l = l0; l < n; ++l)
+        for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : e3[j & 3];
+}
+
 typedef void (*block_fn)(const ah_dyn_model_t *m, int n, const double *a, const double *b, const double *c,
                          double *out, double *flag);
 typedef int (*row_fn)(const ah_dyn_model_t *m, const double *a, const double *b, const double *c, double *out);
@@ -283,7 +348,9 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
 
 /* An output larger than this goes out with streaming stores: it would not stay in the
  * core's cache anyway, and a normal store first reads each line it writes */
+#ifndef AH_DYN_STREAM_BYTES
 #define AH_DYN_STREAM_BYTES (1024L * 1024L)
+#endif
 
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
  * absent): blocks through blk, unsound rows through the single call row */
@@ -304,6 +371,7 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
         }
         if (l == nb) { /* the common case: every row sound */
             if (out_len == AH_NV) from_lanes8(tmp, nb, out + out_len * k0, stream);
+            else if (blk == frames_block) from_lanes_frames(tmp, nb, out + out_len * k0, stream);
             else from_lanes64(tmp, nb, out + out_len * k0, stream);
             continue;
         }
@@ -311,7 +379,8 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
             long k = k0 + l, j;
             double *dst = out + out_len * k;
             if (flag[l] == 0.0) {
-                for (j = 0; j < out_len; ++j) dst[j] = tmp[j * AH_DYN_BLOCK + l];
+                for (j = 0; j < out_len; ++j)
+                    dst[j] = blk == frames_block && (j & 15) >= 12 ? (j & 15) == 15 : tmp[j * AH_DYN_BLOCK + l];
                 continue;
             }
             {
