@@ -536,6 +536,8 @@ static PyMethodDef methods[] = {
     {"out_pool", fc_out_pool, METH_NOARGS,
      "out_pool() -> (blocks, bytes, hits, misses): the kept blocks of large batch results and the pool's use"},
     {"out_pool_clear", fc_out_pool_clear, METH_NOARGS, "out_pool_clear(): frees the kept result blocks"},
+    {"out_pool_min", (PyCFunction)(void (*)(void))fc_out_pool_min, METH_FASTCALL,
+     "out_pool_min([bytes]) -> the smallest batch result (bytes) that takes a pooled block; sets it when given"},
     {"register", (PyCFunction)(void (*)(void))reg_register, METH_FASTCALL,
      "register(params, model_address, keep): the fast functions find params' model at model_address"},
     {"registered", reg_registered, METH_O, "registered(params) -> bool"},

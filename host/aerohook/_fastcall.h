@@ -28,6 +28,7 @@ PyObject *fc_out_new(int nd, const npy_intp *dims);
 int fc_out_init(void);
 PyObject *fc_out_pool(PyObject *self, PyObject *unused);
 PyObject *fc_out_pool_clear(PyObject *self, PyObject *unused);
+PyObject *fc_out_pool_min(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 
 PyObject *fc_est2(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 PyObject *fc_est_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs);

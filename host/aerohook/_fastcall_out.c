@@ -30,7 +30,6 @@
 #include <sys/mman.h>
 #endif
 
-#define FC_OUT_POOL_MIN (256L * 1024L)       /* smaller results: numpy's own allocator */
 #define FC_OUT_POOL_SLOTS 4
 #define FC_OUT_POOL_BYTES (64L * 1024L * 1024L)
 #define FC_OUT_HUGE (4L * 1024L * 1024L)     /* numpy's threshold for transparent huge pages */
@@ -46,6 +45,7 @@ static struct {
     size_t cap;
 } pool[FC_OUT_POOL_SLOTS];
 static size_t pool_bytes;
+static long pool_min = 16L * 1024L; /* smaller results: numpy's own allocator */
 static long pool_hits, pool_misses;
 
 /* the pooled block that fits `bytes` best (within 2x, so a small result does not pin a
@@ -153,7 +153,7 @@ PyObject *fc_out_new(int nd, const npy_intp *dims)
         count *= dims[i];
     }
     bytes = (size_t)count * sizeof(double);
-    if (bytes < (size_t)FC_OUT_POOL_MIN) {
+    if (bytes < (size_t)pool_min) {
         return PyArray_SimpleNew(nd, (npy_intp *)dims, NPY_DOUBLE);
     }
     if ((b = block_new(bytes)) == NULL) {
@@ -197,4 +197,27 @@ PyObject *fc_out_pool_clear(PyObject *self, PyObject *unused)
     }
     pool_bytes = 0;
     Py_RETURN_NONE;
+}
+
+/* out_pool_min([bytes]) -> the smallest result that takes a pooled block (set it when given) */
+PyObject *fc_out_pool_min(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    long old = pool_min;
+    (void)self;
+    if (nargs > 1) {
+        PyErr_SetString(PyExc_TypeError, "out_pool_min([bytes])");
+        return NULL;
+    }
+    if (nargs == 1) {
+        long v = PyLong_AsLong(args[0]);
+        if (v == -1 && PyErr_Occurred()) {
+            return NULL;
+        }
+        if (v < 1) {
+            PyErr_SetString(PyExc_ValueError, "out_pool_min: bytes must be >= 1");
+            return NULL;
+        }
+        pool_min = v;
+    }
+    return PyLong_FromLong(old);
 }

@@ -92,14 +92,14 @@ typedef long long ah_v4i __attribute__((vector_size(32)));
 
 /* 4 x 4 tiles of doubles transposed in registers (GCC vector extensions: unpack, then
  * swap 128-bit halves, as 8 shuffles; the default clone lowers them to SSE2 pairs) */
-AH_LANE_FN void tile4_regs(const double *src, long ss, ah_v4d o[4])
+AH_LANE_FN void tile4_rows(const double *s0, const double *s1, const double *s2, const double *s3, ah_v4d o[4])
 {
     const ah_v4i lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7}, h0 = {0, 1, 4, 5}, h1 = {2, 3, 6, 7};
     ah_v4d a, b, c, d, t0, t1, t2, t3;
-    memcpy(&a, src, sizeof a);
-    memcpy(&b, src + ss, sizeof b);
-    memcpy(&c, src + 2 * ss, sizeof c);
-    memcpy(&d, src + 3 * ss, sizeof d);
+    memcpy(&a, s0, sizeof a);
+    memcpy(&b, s1, sizeof b);
+    memcpy(&c, s2, sizeof c);
+    memcpy(&d, s3, sizeof d);
     t0 = __builtin_shuffle(a, b, lo);
     t1 = __builtin_shuffle(a, b, hi);
     t2 = __builtin_shuffle(c, d, lo);
@@ -108,6 +108,11 @@ AH_LANE_FN void tile4_regs(const double *src, long ss, ah_v4d o[4])
     o[1] = __builtin_shuffle(t1, t3, h0);
     o[2] = __builtin_shuffle(t0, t2, h1);
     o[3] = __builtin_shuffle(t1, t3, h1);
+}
+
+AH_LANE_FN void tile4_regs(const double *src, long ss, ah_v4d o[4])
+{
+    tile4_rows(src, src + ss, src + 2 * ss, src + 3 * ss, o);
 }
 
 AH_LANE_FN void tile4(const double *src, long ss, double *dst, long ds)
@@ -178,6 +183,15 @@ AH_LANE_FN void lane_out(const double *o, int w, int l, double *s)
     for (j = 0; j < w; ++j) s[j * AH_DYN_BLOCK + l] = o[j];
 }
 
+/* lane_out for a symmetric 8 x 8: the upper triangle (diagonal included) only */
+AH_LANE_FN void lane_out_sym8(const double *o, int l, double *s)
+{
+    int j;
+    AH_UNROLL
+    for (j = 0; j < 64; ++j)
+        if ((j & 7) >= (j >> 3)) s[j * AH_DYN_BLOCK + l] = o[j];
+}
+
 /* lane_out for the four 4 x 4 frames without their constant last rows [0 0 0 1], which
  * from_lanes_frames writes itself */
 AH_LANE_FN void lane_out_frames(const double *o, int l, double *s)
@@ -226,7 +240,7 @@ AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double 
         if (crba) ah_lane_crba(m, R, Rj, o);
         else ah_lane_frames(m, R, Rj, x, o);
         flag[l] = ok + nonfinite(x, AH_NQ) + (crba ? nonfinite_sym8(o) : 0.0);
-        if (crba) lane_out(o, 64, l, out);
+        if (crba) lane_out_sym8(o, l, out);
         else lane_out_frames(o, l, out);
     }
 }
@@ -259,73 +273,107 @@ AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const doub
 AH_XI_BLOCK_FN(crba_block, 1)
 AH_XI_BLOCK_FN(frames_block, 0)
 
-/* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[j * AH_DYN_BLOCK + l],
- * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 16-byte aligned) */
-AH_LANE_FN void from_lanes(const double *restrict s, int w, int n, double *restrict rows, int stream)
+/* Where value j of an output row is in the block: column j, except for a symmetric 8 x 8
+ * (sym) whose strictly lower triangle is read from the upper one (never stored) */
+AH_LANE_FN int src_col(int j, int sym)
+{
+    return sym && (j & 7) < (j >> 3) ? 8 * (j & 7) + (j >> 3) : j;
+}
+
+/* one 4 x 4 tile of from_lanes: values j0 .. j0 + 3 of rows l0 .. l0 + 3 */
+AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int j0, double *restrict rows, int stream)
+{
+#if defined(AH_DYN_CLONES_ON)
+    ah_v4d o[4];
+    int i;
+    tile4_rows(s + src_col(j0, sym) * AH_DYN_BLOCK + l0, s + src_col(j0 + 1, sym) * AH_DYN_BLOCK + l0,
+               s + src_col(j0 + 2, sym) * AH_DYN_BLOCK + l0, s + src_col(j0 + 3, sym) * AH_DYN_BLOCK + l0, o);
+    AH_UNROLL
+    for (i = 0; i < 4; ++i) {
+        double *d = rows + w * (l0 + i) + j0;
+        if (stream) { /* streaming (non-temporal) stores, 16-byte aligned rows: see tile4_stream */
+            __m128d h0, h1;
+            memcpy(&h0, &o[i], sizeof h0);
+            memcpy(&h1, (const char *)&o[i] + sizeof h0, sizeof h1);
+            _mm_stream_pd(d, h0);
+            _mm_stream_pd(d + 2, h1);
+        } else {
+            memcpy(d, &o[i], sizeof o[i]);
+        }
+    }
+#else
+    int l, j;
+    (void)stream;
+    for (l = 0; l < 4; ++l)
+        for (j = 0; j < 4; ++j) rows[w * (l0 + l) + j0 + j] = s[src_col(j0 + j, sym) * AH_DYN_BLOCK + l0 + l];
+#endif
+}
+
+/* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[src_col(j) * AH_DYN_BLOCK + l],
+ * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 16-byte aligned).
+ * The stream test is outside the fully unrolled tile loops: inside, it kept them rolled. */
+AH_LANE_FN void from_lanes(const double *restrict s, int w, int sym, int n, double *restrict rows, int stream)
 {
     int j0, l0, l, j;
-    for (l0 = 0; l0 + 4 <= n; l0 += 4)
-        for (j0 = 0; j0 < w; j0 += 4) {
-#if defined(AH_DYN_CLONES_ON)
-            if (stream) tile4_stream(s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + w * l0 + j0, w);
-            else tile4(s + j0 * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + w * l0 + j0, w);
-#else
-            (void)stream;
-            for (l = 0; l < 4; ++l)
-                for (j = 0; j < 4; ++j) rows[w * (l0 + l) + j0 + j] = s[(j0 + j) * AH_DYN_BLOCK + l0 + l];
-#endif
+    for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+        if (stream) {
+            AH_UNROLL
+            for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, rows, 1);
+        } else {
+            AH_UNROLL
+            for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, rows, 0);
         }
+    }
     for (l = l0; l < n; ++l)
-        for (j = 0; j < w; ++j) rows[w * l + j] = s[j * AH_DYN_BLOCK + l];
+        for (j = 0; j < w; ++j) rows[w * l + j] = s[src_col(j, sym) * AH_DYN_BLOCK + l];
 }
 
-/* from_lanes for the two output widths: a constant w unrolls the tile loop into fixed offsets */
+/* from_lanes for the output kinds: constant widths unroll the tile loop into fixed offsets */
 AH_DYN_CLONES static void from_lanes8(const double *restrict s, int n, double *restrict rows, int stream)
 {
-    from_lanes(s, AH_NV, n, rows, stream);
+    from_lanes(s, AH_NV, 0, n, rows, stream);
 }
 
-AH_DYN_CLONES static void from_lanes64(const double *restrict s, int n, double *restrict rows, int stream)
+/* the mass matrices: the upper triangle is in the block (lane_out_sym8) */
+AH_DYN_CLONES static void from_lanes_sym8(const double *restrict s, int n, double *restrict rows, int stream)
 {
-    from_lanes(s, 64, n, rows, stream);
+    from_lanes(s, 64, 1, n, rows, stream);
 }
 
 /* from_lanes for the frames: the constant row [0 0 0 1] of each 4 x 4 frame is stored
  * as it is, the other rows come from the block (lane_out_frames left those rows unset) */
-AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, double *restrict rows, int stream)
+AH_LANE_FN void frames_tiles(const double *restrict s, int l0, double *restrict rows, int stream)
 {
     static const double e3[4] = {0.0, 0.0, 0.0, 1.0};
-    int f, r, l0, l, j;
-    for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+    int f, r, l;
+    AH_UNROLL
+    for (f = 0; f < 64; f += 16) {
         AH_UNROLL
-        for (f = 0; f < 64; f += 16) {
-            AH_UNROLL
-            for (r = 0; r < 12; r += 4) {
+        for (r = 0; r < 12; r += 4) from_tile(s, 64, 0, l0, f + r, rows, stream);
+        AH_UNROLL
+        for (l = 0; l < 4; ++l) {
+            double *d = rows + 64 * (l0 + l) + f + 12;
 #if defined(AH_DYN_CLONES_ON)
-                if (stream) tile4_stream(s + (f + r) * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + 64 * l0 + f + r, 64);
-                else tile4(s + (f + r) * AH_DYN_BLOCK + l0, AH_DYN_BLOCK, rows + 64 * l0 + f + r, 64);
-#else
-                (void)stream;
-                for (l = 0; l < 4; ++l)
-                    for (j = 0; j < 4; ++j) rows[64 * (l0 + l) + f + r + j] = s[(f + r + j) * AH_DYN_BLOCK + l0 + l];
-#endif
+            if (stream) {
+                _mm_stream_pd(d, _mm_setzero_pd());
+                _mm_stream_pd(d + 2, _mm_set_pd(1.0, 0.0));
+                continue;
             }
-            AH_UNROLL
-            for (l = 0; l < 4; ++l) {
-                double *d = rows + 64 * (l0 + l) + f + 12;
-#if defined(AH_DYN_CLONES_ON)
-                if (stream) {
-                    _mm_stream_pd(d, _mm_setzero_pd());
-                    _mm_stream_pd(d + 2, _mm_set_pd(1.0, 0.0));
-                    continue;
-                }
 #endif
-                memcpy(d, e3, sizeof e3);
-            }
+            memcpy(d, e3, sizeof e3);
         }
     }
+}
+
+AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, double *restrict rows, int stream)
+{
+    int l0, l, j;
+    for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+        if (stream) frames_tiles(s, l0, rows, 1);
+        else frames_tiles(s, l0, rows, 0);
+    }
     for (l = l0; l < n; ++l)
-        for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : e3[j & 3];
+        for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : (j & 15) == 15;
 }
 
 typedef void (*block_fn)(const ah_dyn_model_t *m, int n, const double *a, const double *b, const double *c,
@@ -372,7 +420,7 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
         if (l == nb) { /* the common case: every row sound */
             if (out_len == AH_NV) from_lanes8(tmp, nb, out + out_len * k0, stream);
             else if (blk == frames_block) from_lanes_frames(tmp, nb, out + out_len * k0, stream);
-            else from_lanes64(tmp, nb, out + out_len * k0, stream);
+            else from_lanes_sym8(tmp, nb, out + out_len * k0, stream);
             continue;
         }
         for (l = 0; l < nb; ++l) {
@@ -380,7 +428,8 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
             double *dst = out + out_len * k;
             if (flag[l] == 0.0) {
                 for (j = 0; j < out_len; ++j)
-                    dst[j] = blk == frames_block && (j & 15) >= 12 ? (j & 15) == 15 : tmp[j * AH_DYN_BLOCK + l];
+                    dst[j] = blk == frames_block && (j & 15) >= 12 ? (j & 15) == 15
+                                                                   : tmp[src_col((int)j, blk == crba_block) * AH_DYN_BLOCK + l];
                 continue;
             }
             {
