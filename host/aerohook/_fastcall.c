@@ -18,7 +18,8 @@
  *    the one-line error. So the fast path never decides an error message.
  *  - Batch kinds take (N, k) arrays and run the N rows in one C call: the boundary is
  *    crossed once per batch, the arrays are validated once, the output allocated once
- *    (a large one in a reused block of _fastcall_out.c: no fresh pages to zero), and the GIL is released around the loop (the model is held alive meanwhile).
+ *    (a large one in a reused block of _fastcall_out.c: no fresh pages to zero), and
+ *    the GIL is released around the loop (the model is held alive meanwhile).
  *    `threads=` (default: every core this process may use) splits the rows into
  *    contiguous chunks on the worker threads of _fastcall_pool.c; a batch under the
  *    function's min_rows per thread stays on the calling thread.

@@ -37,7 +37,9 @@ overhead is measured on a sample that the C core refuses at once (dt <= 0) and
 compared with Pinocchio's empty-model aba, the same crossing with three arrays.
 
 Batch: N single calls over the rows of (N, k) arrays against one batch call, N = 1000
-and 10000 (the batch runs the single call's kernel vectorised across states), twice:
+and 10000 (the batch runs the single call's kernel vectorised across states); on one
+core also against the batch filling a preallocated array (``out=``, the column of that
+name); twice:
 on one core (``threads=1``, this thread's CPU time like the rest) and with the default
 threads (every usable core, os.sched_getaffinity; wall time on both sides of that
 ratio, since the workers' time is not this thread's). Per state, single = C single +
@@ -289,6 +291,12 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
             "est predict": (lambda: [est_s.predict(g, a, 0.002) for g, a in zip(rg, rac)],
                             lambda: est_b.predict_rows(G, Acc, 0.002)),
         }
+        o8, o64, o444 = np.empty((n, 8)), np.empty((n, 8, 8)), np.empty((n, 4, 4, 4))
+        with_out: dict[str, Callable[[], Any]] = {   # the batch filling a preallocated array (the fast path)
+            "aba": lambda: D.aba_batch(prm, X, V, U, out=o8, threads=1),
+            "rnea": lambda: D.rnea_batch(prm, X, V, A, out=o8, threads=1),
+            "crba": lambda: D.mass_matrix_batch(prm, X, out=o64, threads=1),
+            "fk": lambda: D.frames_batch(prm, X, out=o444, threads=1)}
         threaded: dict[str, Callable[[], Any]] = {
             "aba": lambda: D.aba_batch(prm, X, V, U, threads=cores),
             "rnea": lambda: D.rnea_batch(prm, X, V, A, threads=cores),
@@ -301,7 +309,12 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
             assert b_ns is not None
             entry = {"function": name, "n": n, "single_ns_per_state": s_ns / n, "batch_ns_per_state": b_ns / n,
                      "throughput_ratio": ratio, "overhead_ns_per_call": None, "c_single_ns_per_state": None,
-                     "threads": None, "threaded_batch_ns_per_state": None, "threaded_ratio": None}
+                     "threads": None, "threaded_batch_ns_per_state": None, "threaded_ratio": None,
+                     "out_batch_ns_per_state": None, "out_ratio": None}
+            if name in with_out:
+                _, o_ns, o_ratio = _paired(single, with_out[name], 1, k_reps, tick)
+                assert o_ns is not None
+                entry.update(out_batch_ns_per_state=o_ns / n, out_ratio=o_ratio)
             if name in c_single:
                 c_ns, _, _ = _paired(c_single[name], None, 1, k_reps, tick)
                 entry.update(c_single_ns_per_state=c_ns / n, overhead_ns_per_call=(s_ns - c_ns) / n)
@@ -343,21 +356,24 @@ def format_result(r: dict[str, Any]) -> str:
     k = r["cores"]
     head = f"{k} core{'s' if k != 1 else ''}"
     lines += ["", f"{'':12s} {'':6s} {'cpu clock, one core':^53s}  {'wall clock, same repeats':^30s}",
-              f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'1-core ns':>9s} {'1 core':>6s} {'C single':>9s} "
-              f"{'call ovh':>9s} {'C x':>5s}  {'1 core':>6s} {head + ' ns':>10s} {head:>8s} {'speedup':>7s}", "-" * 101]
+              f"{'batch':12s} {'N':>6s} {'single ns':>10s} {'1-core ns':>9s} {'1 core':>6s} {'out= ns':>8s} "
+              f"{'out=':>5s} {'C single':>9s} {'call ovh':>9s} {'C x':>5s}  {'1 core':>6s} {head + ' ns':>10s} "
+              f"{head:>8s} {'speedup':>7s}", "-" * 116]
     for b in r["batch"]:
         cx = (b["c_single_ns_per_state"] / b["batch_ns_per_state"]
               if b["c_single_ns_per_state"] is not None and b["batch_ns_per_state"] > 0 else None)
         label = "est rows" if b["function"] == "est predict" else b["function"] + "_batch"
         lines.append(f"{label:12s} {b['n']:6d} {b['single_ns_per_state']:10.0f} "
                      f"{b['batch_ns_per_state']:9.0f} {b['throughput_ratio']:6.1f} "
+                     f"{_f(b.get('out_batch_ns_per_state')):>8s} {_f(b.get('out_ratio'), '.1f'):>5s} "
                      f"{_f(b['c_single_ns_per_state']):>9s} {_f(b['overhead_ns_per_call']):>9s} {_f(cx, '.1f'):>5s}  "
                      f"{_f(b.get('wall_ratio'), '.1f'):>6s} {_f(b.get('threaded_batch_ns_per_state')):>10s} "
                      f"{_f(b.get('threaded_ratio'), '.1f'):>8s} {_f(b.get('thread_speedup'), '.2f'):>7s}")
     lines.append(f"1 core = N single calls / one batch call with threads=1, goal >= 10 (median of per-repeat ratios, "
-                 f"{r['clock']} clock); per state: single = C single + call ovh, 1-core = the vectorised kernel, so the "
-                 f"ratio = (C single + call ovh) / batch; C x = C single / batch, what the kernel's vectorisation alone "
-                 f"gives; wall clock: the same single calls against the batch with threads=1 (1 core) and with the "
+                 f"{r['clock']} clock); out= = the same with the result written into a preallocated array (out=, "
+                 f"threads=1), in its own paired repeats; per state: single = C single + call ovh, 1-core = the "
+                 f"vectorised kernel, so the ratio = (C single + call ovh) / batch; C x = C single / batch, what the "
+                 f"kernel's vectorisation alone gives; wall clock: the same single calls against the batch with threads=1 (1 core) and with the "
                  f"default threads={k} (every usable core: {head}), speedup = 1-thread batch / threaded batch, all in "
                  f"the same repeats (a loaded machine leaves the extra threads little core to run on); est rows = Estimator.predict_rows against N predict calls "
                  f"(one thread: its steps are sequential)")

@@ -123,23 +123,6 @@ AH_LANE_FN void tile4(const double *src, long ss, double *dst, long ds)
     AH_UNROLL
     for (i = 0; i < 4; ++i) memcpy(dst + i * ds, &o[i], sizeof o[i]);
 }
-
-/* tile4 with streaming (non-temporal) stores into dst, 16-byte aligned: the output goes
- * to memory without first being read into the cache, and without evicting the inputs */
-AH_LANE_FN void tile4_stream(const double *src, long ss, double *dst, long ds)
-{
-    ah_v4d o[4];
-    int i;
-    tile4_regs(src, ss, o);
-    AH_UNROLL
-    for (i = 0; i < 4; ++i) {
-        __m128d h0, h1;
-        memcpy(&h0, &o[i], sizeof h0);
-        memcpy(&h1, (const char *)&o[i] + sizeof h0, sizeof h1);
-        _mm_stream_pd(dst + i * ds, h0);
-        _mm_stream_pd(dst + i * ds + 2, h1);
-    }
-}
 #endif
 
 /* Rows k0 .. k0 + n - 1 (n <= AH_DYN_BLOCK) of an (N, w) array into the columns of a
@@ -291,7 +274,8 @@ AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int 
     AH_UNROLL
     for (i = 0; i < 4; ++i) {
         double *d = rows + w * (l0 + i) + j0;
-        if (stream) { /* streaming (non-temporal) stores, 16-byte aligned rows: see tile4_stream */
+        if (stream) { /* streaming (non-temporal) stores into 16-byte aligned rows: the output goes to memory
+                       * without first being read into the cache, and without evicting the inputs */
             __m128d h0, h1;
             memcpy(&h0, &o[i], sizeof h0);
             memcpy(&h1, (const char *)&o[i] + sizeof h0, sizeof h1);
@@ -426,10 +410,11 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
         for (l = 0; l < nb; ++l) {
             long k = k0 + l, j;
             double *dst = out + out_len * k;
-            if (flag[l] == 0.0) {
+            if (flag[l] == 0.0) { /* the frames' constant rows and the mass matrix's lower triangle are not in tmp */
+                int sym = blk == crba_block;
                 for (j = 0; j < out_len; ++j)
                     dst[j] = blk == frames_block && (j & 15) >= 12 ? (j & 15) == 15
-                                                                   : tmp[src_col((int)j, blk == crba_block) * AH_DYN_BLOCK + l];
+                                                                   : tmp[src_col((int)j, sym) * AH_DYN_BLOCK + l];
                 continue;
             }
             {
