@@ -332,43 +332,38 @@ AH_LANE_FN void ah_lane_crba(const ah_dyn_model_t *m, const double R[9], const d
 }
 
 /* Forward kinematics: ^W T_B (eq 3.18), ^W T_L1, ^W T_L2 (eq 3.32 chained) and the hook,
- * four row-major 4x4 transforms. */
-AH_LANE_FN void ah_lane_tf_next(const double A[16], const double R[9], const double p[3], double C[16])
+ * four row-major 4x4 transforms. Row i of a product A [R p; 0 1] depends on row i of A
+ * only, so the chain runs one row at a time through the three transforms: in a batch
+ * loop, 4 + 4 values stay live per row instead of two whole frames. */
+AH_LANE_FN void ah_lane_row_next(const double a[4], const double R[9], const double p[3], double c[4])
 {
-    int i;
-    AH_UNROLL
-    for (i = 0; i < 3; ++i) {
-        const double *a = A + 4 * i;
-        double *c = C + 4 * i;
-        c[0] = a[0] * R[0] + a[1] * R[3] + a[2] * R[6];
-        c[1] = a[0] * R[1] + a[1] * R[4] + a[2] * R[7];
-        c[2] = a[0] * R[2] + a[1] * R[5] + a[2] * R[8];
-        c[3] = a[0] * p[0] + a[1] * p[1] + a[2] * p[2] + a[3];
-    }
-    C[12] = 0.0;
-    C[13] = 0.0;
-    C[14] = 0.0;
-    C[15] = 1.0;
+    c[0] = a[0] * R[0] + a[1] * R[3] + a[2] * R[6];
+    c[1] = a[0] * R[1] + a[1] * R[4] + a[2] * R[7];
+    c[2] = a[0] * R[2] + a[1] * R[5] + a[2] * R[8];
+    c[3] = a[0] * p[0] + a[1] * p[1] + a[2] * p[2] + a[3];
 }
 
 AH_LANE_FN void ah_lane_frames(const ah_dyn_model_t *m, const double R[9], const double Rj[18], const double xi[9],
                                   double T[64])
 {
-    int i;
+    int i, f;
     AH_UNROLL
     for (i = 0; i < 3; ++i) {
         T[4 * i + 0] = R[3 * i + 0];
         T[4 * i + 1] = R[3 * i + 1];
         T[4 * i + 2] = R[3 * i + 2];
         T[4 * i + 3] = xi[i];
+        ah_lane_row_next(T + 4 * i, Rj, m->joint_p, T + 16 + 4 * i);
+        ah_lane_row_next(T + 16 + 4 * i, Rj + 9, m->joint_p + 3, T + 32 + 4 * i);
+        ah_lane_row_next(T + 32 + 4 * i, m->hook_R, m->hook_p, T + 48 + 4 * i);
     }
-    T[12] = 0.0;
-    T[13] = 0.0;
-    T[14] = 0.0;
-    T[15] = 1.0;
-    ah_lane_tf_next(T, Rj, m->joint_p, T + 16);
-    ah_lane_tf_next(T + 16, Rj + 9, m->joint_p + 3, T + 32);
-    ah_lane_tf_next(T + 32, m->hook_R, m->hook_p, T + 48);
+    AH_UNROLL
+    for (f = 0; f < 64; f += 16) {
+        T[f + 12] = 0.0;
+        T[f + 13] = 0.0;
+        T[f + 14] = 0.0;
+        T[f + 15] = 1.0;
+    }
 }
 
 #endif /* AH_DYN_KERNELS_H */
