@@ -13,3 +13,5 @@ def test_bench_bindings_prints_every_function(capsys):
                 "aba_batch     10000"):
         assert row in out, out
     assert "pinocchio" in out
+    header = next(line for line in out.splitlines() if "1-core ns" in line)
+    assert "out= ns" in header                                 # the batch into a preallocated array, its own column
