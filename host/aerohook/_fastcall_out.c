@@ -13,9 +13,9 @@
  *    aligned); the array and every view of it keep the block alive, so two results
  *    never share memory and a result survives any later call;
  *  - when the last reference to a block goes, the block is not freed but kept (at most
- *    FC_OUT_POOL_SLOTS blocks, FC_OUT_POOL_BYTES in all; beyond that it is freed), and
- *    the next batch whose result fits takes it: its pages are already mapped, so
- *    writing them costs stores only;
+ *    FC_OUT_POOL_SLOTS blocks, FC_OUT_POOL_BYTES in all: the least recently kept ones
+ *    are freed to make room), and the next batch whose result fits (within 2x) takes
+ *    it: its pages are already mapped, so writing them costs stores only;
  *  - the pool is touched only with the GIL held (allocation in the call, release in
  *    the block's dealloc), so it needs no lock; a forked child inherits it as it is.
  *
@@ -30,7 +30,7 @@
 #include <sys/mman.h>
 #endif
 
-#define FC_OUT_POOL_SLOTS 4
+#define FC_OUT_POOL_SLOTS 8
 #define FC_OUT_POOL_BYTES (64L * 1024L * 1024L)
 #define FC_OUT_HUGE (4L * 1024L * 1024L)     /* numpy's threshold for transparent huge pages */
 
@@ -43,7 +43,9 @@ typedef struct {
 static struct {
     void *ptr;
     size_t cap;
+    unsigned long stamp; /* when it was kept (pool_clock) */
 } pool[FC_OUT_POOL_SLOTS];
+static unsigned long pool_clock;
 static size_t pool_bytes;
 static long pool_min = 16L * 1024L; /* smaller results: numpy's own allocator */
 static long pool_hits, pool_misses;
@@ -72,21 +74,37 @@ static void *pool_take(size_t bytes, size_t *cap)
     }
 }
 
-/* keep a block for the next result, or free it when the pool is full */
+/* keep a block for the next result: the least recently kept blocks make room (a free
+ * slot, FC_OUT_POOL_BYTES in all), so the block of the call being repeated stays */
 static void pool_give(void *ptr, size_t cap)
 {
-    int i;
-    if (pool_bytes + cap <= (size_t)FC_OUT_POOL_BYTES) {
+    int i, slot = -1;
+    if (cap > (size_t)FC_OUT_POOL_BYTES) {
+        free(ptr);
+        return;
+    }
+    for (;;) {
+        int oldest = -1;
+        slot = -1;
         for (i = 0; i < FC_OUT_POOL_SLOTS; ++i) {
             if (pool[i].ptr == NULL) {
-                pool[i].ptr = ptr;
-                pool[i].cap = cap;
-                pool_bytes += cap;
-                return;
+                slot = i;
+            } else if (oldest < 0 || pool[i].stamp < pool[oldest].stamp) {
+                oldest = i;
             }
         }
+        if (slot >= 0 && pool_bytes + cap <= (size_t)FC_OUT_POOL_BYTES) {
+            break;
+        }
+        free(pool[oldest].ptr); /* oldest >= 0 here: a full pool or too many bytes means a kept block */
+        pool_bytes -= pool[oldest].cap;
+        pool[oldest].ptr = NULL;
+        pool[oldest].cap = 0;
     }
-    free(ptr);
+    pool[slot].ptr = ptr;
+    pool[slot].cap = cap;
+    pool[slot].stamp = ++pool_clock;
+    pool_bytes += cap;
 }
 
 static void block_dealloc(PyObject *self)

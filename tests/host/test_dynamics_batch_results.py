@@ -100,9 +100,13 @@ def test_results_pickle_and_the_pool_stays_bounded(prm, pooled):
     back = pickle.loads(pickle.dumps(m))
     assert np.array_equal(back, m) and not np.shares_memory(back, m)
     results = [D.mass_matrix_batch(prm, states(64 * (k + 1), k)[0]) for k in range(12)]
-    del results                                                          # 12 blocks come back at once
+    last = results[-1].ctypes.data
+    while results:                                                       # 12 blocks come back, oldest first
+        results.pop(0)
     blocks, nbytes, _, _ = _fastcall.out_pool()
-    assert 1 <= blocks <= 4 and nbytes <= 64 * 1024 * 1024
+    assert 1 <= blocks <= 8 and nbytes <= 64 * 1024 * 1024
+    # the most recently kept block stays (the older ones made room): the repeated call finds it
+    assert D.mass_matrix_batch(prm, states(64 * 12, 99)[0]).ctypes.data == last
     _fastcall.out_pool_clear()
     assert _fastcall.out_pool()[:2] == (0, 0)
     with pytest.raises(ValueError):
