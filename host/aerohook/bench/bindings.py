@@ -304,7 +304,8 @@ def run(reps: int = 41, calls: int = 200, batch_sizes: tuple[int, ...] = (1000, 
             "fk": lambda: D.frames_batch(prm, X, threads=cores)}
         c_single = _c_rows(D, prm, X, V, U, A)
         for name, (single, batch) in pairs.items():
-            k_reps = max(3, reps // (8 if name == "est predict" else 4))
+            # the dynamics batches: at least 7 paired repeats (3 left the medians to the host's swings)
+            k_reps = max(3, reps // 8) if name == "est predict" else max(7, reps // 2)
             s_ns, b_ns, ratio = _paired(single, batch, 1, k_reps, tick)
             assert b_ns is not None
             entry = {"function": name, "n": n, "single_ns_per_state": s_ns / n, "batch_ns_per_state": b_ns / n,
