@@ -276,7 +276,7 @@ AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int 
     AH_UNROLL
     for (i = 0; i < 4; ++i) {
         double *d = rows + w * (l0 + i) + j0;
-        if (stream) { /* streaming (non-temporal) stores into 64-byte aligned rows: the output goes to memory
+        if (stream) { /* streaming (non-temporal) stores into 16-byte aligned rows: the output goes to memory
                        * without first being read into the cache, and without evicting the inputs */
             __m128d h0, h1;
             memcpy(&h0, &o[i], sizeof h0);
@@ -296,7 +296,7 @@ AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int 
 }
 
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[src_col(j) * AH_DYN_BLOCK + l],
- * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 64-byte aligned).
+ * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 16-byte aligned).
  * The stream test is outside the fully unrolled tile loops: inside, it kept them rolled. */
 AH_LANE_FN void from_lanes(const double *restrict s, int w, int sym, int n, double *restrict rows, int stream)
 {
@@ -380,9 +380,10 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
     return ah_frames_md(m, a, out);
 }
 
-/* An output larger than this goes out with streaming stores when it starts on a cache
- * line (the result pool's blocks do): it would not stay in the core's cache anyway, and
- * a normal store first reads each line it writes */
+/* An output larger than this goes out with streaming stores: it would not stay in the
+ * core's cache anyway, and a normal store first reads each line it writes. Also into
+ * rows that start mid-line (numpy's 16-byte alignment): plain stores there made the
+ * frames into an out= array 1.3x slower (N = 10000, with single calls in between) */
 #ifndef AH_DYN_STREAM_BYTES
 #define AH_DYN_STREAM_BYTES (1024L * 1024L)
 #endif
@@ -397,10 +398,7 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
     long k0;
     if (bad_row != 0) *bad_row = -1;
     if (m == 0 || n < 0 || (n > 0 && (a == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
-    /* whole 64-byte lines only: streamed into rows that start mid-line (numpy's 16-byte
-     * alignment), lines are written in parts; the frames took 63 to 101 ns per state
-     * there against 43 to 44 with plain stores (two runs of a C loop, N = 10000) */
-    stream = n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 63u) == 0;
+    stream = n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0;
     for (k0 = 0; k0 < n; k0 += AH_DYN_BLOCK) {
         int nb = n - k0 < AH_DYN_BLOCK ? (int)(n - k0) : AH_DYN_BLOCK, l;
         const double *bk = nin == 3 ? b + AH_NV * k0 : 0, *ck = nin == 3 ? c + AH_NV * k0 : 0;
