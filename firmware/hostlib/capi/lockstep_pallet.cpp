@@ -58,8 +58,8 @@ bool pallet_visible(const ah_lockstep_config_t &c, const ah_world_truth_t &tr, d
     return std::fabs(b[0] / -b[2]) < c.pallet_tan_half_x && std::fabs(b[1] / -b[2]) < c.pallet_tan_half_y;
 }
 
-// LANDING_TARGET (MAV_FRAME_LOCAL_NED, type 3 = LANDING_TARGET_TYPE_VISION_OTHER as the
-// Python model sends, position valid) of
+// LANDING_TARGET (MAV_FRAME_LOCAL_NED, type LANDING_TARGET_TYPE_VISION_FIDUCIAL: the pallet's
+// markers, as the vision companion and the Python model send it; position valid) of
 // the pallet frame seen at t_us with noise n: the position noisy by sigma_per_m times the
 // range (a third of it along z), the yaw by yaw_sigma; its pose ENU -> NED, the frame's
 // quaternion FLU->ENU -> FRD->NED (R_NED = W R B, W swapping x and y and negating z, B = diag(1, -1, -1))
@@ -84,7 +84,7 @@ uint16_t pallet_frame(const ah_lockstep_config_t &c, const ah_world_truth_t &tr,
     mavlink_message_t msg;
     mavlink_msg_landing_target_pack_status(c.camera_sysid, c.camera_compid, &s, &msg, t_us, 0, MAV_FRAME_LOCAL_NED,
                                            0.0f, 0.0f, float(range), 0.0f, 0.0f, float(p[1]), float(p[0]),
-                                           float(-p[2]), qf, LANDING_TARGET_TYPE_VISION_OTHER, 1);
+                                           float(-p[2]), qf, LANDING_TARGET_TYPE_VISION_FIDUCIAL, 1);
     return mavlink_msg_to_send_buffer(out, &msg);
 }
 

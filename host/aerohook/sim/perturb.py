@@ -38,6 +38,7 @@ GUST_S = 2.0                    # duration of the 1-cosine gust [s]
 GUST_WINDOW_S = (8.0, 40.0)     # its start is drawn uniformly here [s of simulated time]
 MAX_LATENCY_S = 2.0
 MAX_CAMERA_HZ = 200.0
+_LANDING_TARGET_TYPE_VISION_FIDUCIAL = 2   # MAVLink common LANDING_TARGET_TYPE: the pallet's markers
 MAX_PALLET_OFFSET = 2.0
 
 
@@ -232,7 +233,8 @@ class PalletCamera:
         yaw = float(tr.pallet_yaw) + self.yaw_sigma * n[3]
         c, s = math.cos(yaw), math.sin(yaw)
         pp, q = pallet_fields(p, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
-        m = pi.landing_target_encode(t_us, 0, 1, 0.0, 0.0, float(rng), 0.0, 0.0, *pp, q, 3, 1)
+        m = pi.landing_target_encode(t_us, 0, 1, 0.0, 0.0, float(rng), 0.0, 0.0, *pp, q,
+                                     _LANDING_TARGET_TYPE_VISION_FIDUCIAL, 1)
         return bytes(m.pack(pi))
 
     def __call__(self, t: float, sitl, gs) -> None:

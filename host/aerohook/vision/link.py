@@ -149,8 +149,9 @@ class CompanionLink:
         self.c.vision_sent += 1
 
     def send_landing_target(self, t_us: int, p_ned, q_ned, distance: float, target_num: int = 0) -> None:
-        """The pallet in MAV_FRAME_LOCAL_NED (1), LANDING_TARGET_TYPE_VISION_FIDUCIAL (3), position_valid 1."""
+        """The pallet in MAV_FRAME_LOCAL_NED (1), LANDING_TARGET_TYPE_VISION_FIDUCIAL (2: the pallet's ArUco markers), position_valid 1."""
         m = self.mod.MAVLink_landing_target_message(int(t_us), target_num, 1, 0.0, 0.0, float(distance), 0.0, 0.0,
-                                                    *(float(v) for v in p_ned), [float(v) for v in q_ned], 3, 1)
+                                                    *(float(v) for v in p_ned), [float(v) for v in q_ned],
+                                                    self.mod.LANDING_TARGET_TYPE_VISION_FIDUCIAL, 1)
         self.mav.send(m)
         self.c.landing_target_sent += 1

@@ -86,7 +86,7 @@ def test_a_frame_without_noise_is_the_pallets_pose_in_ned():
             continue
         m = parser.parse_buffer(data)[0]
         assert m.get_type() == "LANDING_TARGET" and m.time_usec == 123456 and m.position_valid == 1
-        assert m.frame == 1 and m.type == 3  # MAV_FRAME_LOCAL_NED, LANDING_TARGET_TYPE_VISION_OTHER
+        assert m.frame == 1 and m.type == 2  # MAV_FRAME_LOCAL_NED, LANDING_TARGET_TYPE_VISION_FIDUCIAL
         p = [tr.pallet_pos_W[i] for i in range(3)]
         assert (m.x, m.y, m.z) == pytest.approx((p[1], p[0], -p[2]), abs=1e-6)  # ENU -> NED
         assert m.distance == pytest.approx(rng, rel=1e-6)

@@ -18,7 +18,7 @@ def _seen(t, sitl, gs):
     if sitl.t_us % 100_000 == 0:  # 10 Hz, as the camera would
         c, s = math.cos(YAW), math.sin(YAW)
         p, q = pallet_fields(np.array(WORLD_PALLET), np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
-        m = sitl.pi.landing_target_encode(sitl.t_us, 0, 1, 0.0, 0.0, 1.0, 0.0, 0.0, *p, q, 3, 1)
+        m = sitl.pi.landing_target_encode(sitl.t_us, 0, 1, 0.0, 0.0, 1.0, 0.0, 0.0, *p, q, 2, 1)
         sitl.send(LINK_COMPANION, m.pack(sitl.pi))
 
 

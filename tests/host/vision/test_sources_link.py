@@ -1,5 +1,5 @@
 """A camera that stops delivering is retried and reported in a STATUSTEXT; the companion link's
-TIMESYNC arithmetic against a known clock offset; bad --link specs."""
+TIMESYNC arithmetic against a known clock offset; bad --link specs; the pallet's LANDING_TARGET type."""
 from __future__ import annotations
 
 import numpy as np
@@ -61,6 +61,16 @@ def test_statustext_and_timesync_over_a_loopback_link():
     lk._on_timesync(reply)
     assert lk.offset_ns == 5_000_000_000
     assert lk.vehicle_time_us(2.0) == 2_000_000 + 5_000_000
+    lk.close()
+
+
+def test_landing_target_says_fiducial_markers_over_a_loopback_link():
+    # the pallet is seen by its ArUco markers: MAVLink common's LANDING_TARGET_TYPE_VISION_FIDUCIAL (2)
+    lk = vlink.CompanionLink.open("serial:loop://:921600")
+    lk.send_landing_target(123_456, [1.0, 2.0, -0.5], [1.0, 0.0, 0.0, 0.0], 2.5)
+    m = lk.rx.parse_buffer(lk.port.read(4096))[0]
+    assert m.get_type() == "LANDING_TARGET" and m.type == 2 and m.frame == 1 and m.position_valid == 1
+    assert (m.time_usec, m.x, m.y, m.z, m.distance) == (123_456, 1.0, 2.0, -0.5, 2.5)
     lk.close()
 
 
