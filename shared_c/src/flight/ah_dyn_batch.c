@@ -12,6 +12,10 @@
  *     a huge angle. What is the same for every row is not moved through the block:
  *     the frames' last rows [0 0 0 1] are stored as constants, and the mass matrix's
  *     lower triangle is read from its upper one (the matrix is exactly symmetric).
+ * The frames skip the block on x86-64 GCC: ah_dyn_vec.h computes four rows at a time in
+ * vector registers and transposes them straight into the output (about 40 % fewer
+ * instructions per state), and only a group with an unsound row, and the last n mod 4
+ * rows, go through a block.
  * On x86-64 Linux with GCC the loops are compiled twice (target_clones: x86-64-v3,
  * i.e. AVX2 and FMA, and the portable default, chosen once at load time by the CPU)
  * at -O3 with FMA contraction: a row differs from the single call (plain -O2 code)
@@ -29,12 +33,11 @@
 
 #include <float.h>
 #include <stdint.h>
-#if defined(AH_DYN_CLONES_ON)
-#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64, so both clones have them */
-#endif
-
 #include "ah_dyn_kernels.h"
 #include "ah_spatial.h"
+#if defined(AH_DYN_CLONES_ON)
+#include "ah_dyn_vec.h" /* also SSE2's streaming stores: baseline x86-64, so both clones have them */
+#endif
 
 #define AH_DYN_BLOCK 16
 
@@ -89,27 +92,16 @@ AH_LANE_FN double lane_pose(const ah_dyn_model_t *m, const double xi[9], double 
 }
 
 #if defined(AH_DYN_CLONES_ON)
-typedef double ah_v4d __attribute__((vector_size(32)));
-typedef long long ah_v4i __attribute__((vector_size(32)));
-
-/* 4 x 4 tiles of doubles transposed in registers (GCC vector extensions: unpack, then
- * swap 128-bit halves, as 8 shuffles; the default clone lowers them to SSE2 pairs) */
+/* 4 x 4 tiles of doubles transposed in registers (GCC vector extensions; the default
+ * clone lowers them to SSE2 pairs) */
 AH_LANE_FN void tile4_rows(const double *s0, const double *s1, const double *s2, const double *s3, ah_v4d o[4])
 {
-    const ah_v4i lo = {0, 4, 2, 6}, hi = {1, 5, 3, 7}, h0 = {0, 1, 4, 5}, h1 = {2, 3, 6, 7};
-    ah_v4d a, b, c, d, t0, t1, t2, t3;
+    ah_v4d a, b, c, d;
     memcpy(&a, s0, sizeof a);
     memcpy(&b, s1, sizeof b);
     memcpy(&c, s2, sizeof c);
     memcpy(&d, s3, sizeof d);
-    t0 = __builtin_shuffle(a, b, lo);
-    t1 = __builtin_shuffle(a, b, hi);
-    t2 = __builtin_shuffle(c, d, lo);
-    t3 = __builtin_shuffle(c, d, hi);
-    o[0] = __builtin_shuffle(t0, t2, h0);
-    o[1] = __builtin_shuffle(t1, t3, h0);
-    o[2] = __builtin_shuffle(t0, t2, h1);
-    o[3] = __builtin_shuffle(t1, t3, h1);
+    ah_v4_transpose(a, b, c, d, o);
 }
 
 AH_LANE_FN void tile4_regs(const double *src, long ss, ah_v4d o[4])
@@ -362,6 +354,27 @@ AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, dou
         for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : (j & 15) == 15;
 }
 
+/* The direct path (the frames; on x86-64 GCC): groups of four states through the vector
+ * kernel of ah_dyn_vec.h straight into their rows of out. Returns how many rows it
+ * wrote: n rounded down to a multiple of 4, or up to the first group with an unsound
+ * state, which (with the tail) goes through the blocks and their single-call fallback. */
+typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, double *out, int stream);
+
+#if defined(AH_DYN_CLONES_ON)
+AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out,
+                                        int stream)
+{
+    const ah_dyn_model_t m = *mp;
+    double spare[4 * 64] __attribute__((aligned(32)));
+    long k;
+    for (k = 0; k + 4 <= n; k += 4)
+        if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, stream)) break;
+    return k;
+}
+#else
+#define frames_direct 0
+#endif
+
 typedef void (*block_fn)(const ah_dyn_model_t *m, int n, const double *a, const double *b, const double *c,
                          double *out, double *flag);
 typedef int (*row_fn)(const ah_dyn_model_t *m, const double *a, const double *b, const double *c, double *out);
@@ -390,18 +403,27 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
 
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
  * absent): blocks through blk, unsound rows through the single call row */
-static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_model_t *m, long n, const double *a,
-               const double *b, const double *c, double *out, long *bad_row)
+static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len, const ah_dyn_model_t *m, long n,
+               const double *a, const double *b, const double *c, double *out, long *bad_row)
 {
     double tmp[AH_DYN_BLOCK * 64], flag[AH_DYN_BLOCK];
-    int first = AH_OK, stream;
+    int first = AH_OK, stream, nb = 0;
     long k0;
     if (bad_row != 0) *bad_row = -1;
     if (m == 0 || n < 0 || (n > 0 && (a == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
     stream = n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0;
-    for (k0 = 0; k0 < n; k0 += AH_DYN_BLOCK) {
-        int nb = n - k0 < AH_DYN_BLOCK ? (int)(n - k0) : AH_DYN_BLOCK, l;
-        const double *bk = nin == 3 ? b + AH_NV * k0 : 0, *ck = nin == 3 ? c + AH_NV * k0 : 0;
+    for (k0 = 0; k0 < n; k0 += nb) {
+        int l;
+        const double *bk, *ck;
+        if (direct != 0) { /* a block of 4 rows only where the direct path stopped */
+            k0 += direct(m, n - k0, a + AH_NQ * k0, out + out_len * k0, stream);
+            if (k0 >= n) break;
+            nb = n - k0 < 4 ? (int)(n - k0) : 4;
+        } else {
+            nb = n - k0 < AH_DYN_BLOCK ? (int)(n - k0) : AH_DYN_BLOCK;
+        }
+        bk = nin == 3 ? b + AH_NV * k0 : 0;
+        ck = nin == 3 ? c + AH_NV * k0 : 0;
         blk(m, nb, a + AH_NQ * k0, bk, ck, tmp, flag);
         for (l = 0; l < nb && flag[l] == 0.0; ++l) {
         }
@@ -439,23 +461,23 @@ static int run(block_fn blk, row_fn row, int nin, long out_len, const ah_dyn_mod
 int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
                  double *nu_dot, long *bad_row)
 {
-    return run(aba_block, ah_aba_md, 3, AH_NV, m, n, xi, nu, u_B, nu_dot, bad_row);
+    return run(aba_block, 0, ah_aba_md, 3, AH_NV, m, n, xi, nu, u_B, nu_dot, bad_row);
 }
 
 int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *nu_dot,
                   double *u_B, long *bad_row)
 {
-    return run(rnea_block, ah_rnea_md, 3, AH_NV, m, n, xi, nu, nu_dot, u_B, bad_row);
+    return run(rnea_block, 0, ah_rnea_md, 3, AH_NV, m, n, xi, nu, nu_dot, u_B, bad_row);
 }
 
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
 {
-    return run(crba_block, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
+    return run(crba_block, 0, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
 }
 
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
 {
-    return run(frames_block, frames_row, 1, 64, m, n, xi, 0, 0, T_W, bad_row);
+    return run(frames_block, frames_direct, frames_row, 1, 64, m, n, xi, 0, 0, T_W, bad_row);
 }
 
 int ah_dyn_rows(int fn, const ah_dyn_model_t *m, long n, const double *xi, const double *b, const double *c,
