@@ -36,7 +36,9 @@
 #include "ah_dyn_kernels.h"
 #include "ah_spatial.h"
 #if defined(AH_DYN_CLONES_ON)
-#include "ah_dyn_vec.h" /* also SSE2's streaming stores: baseline x86-64, so both clones have them */
+#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64, so both clones have them */
+
+#include "ah_dyn_vec.h"
 #endif
 
 #define AH_DYN_BLOCK 16
@@ -358,17 +360,16 @@ AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, dou
  * kernel of ah_dyn_vec.h straight into their rows of out. Returns how many rows it
  * wrote: n rounded down to a multiple of 4, or up to the first group with an unsound
  * state, which (with the tail) goes through the blocks and their single-call fallback. */
-typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, double *out, int stream);
+typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, double *out);
 
 #if defined(AH_DYN_CLONES_ON)
-AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out,
-                                        int stream)
+AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out)
 {
     const ah_dyn_model_t m = *mp;
-    double spare[4 * 64] __attribute__((aligned(32)));
+    double spare[4 * 64];
     long k;
     for (k = 0; k + 4 <= n; k += 4)
-        if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, stream)) break;
+        if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare)) break;
     return k;
 }
 #else
@@ -416,7 +417,7 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
         int l;
         const double *bk, *ck;
         if (direct != 0) { /* a block of 4 rows only where the direct path stopped */
-            k0 += direct(m, n - k0, a + AH_NQ * k0, out + out_len * k0, stream);
+            k0 += direct(m, n - k0, a + AH_NQ * k0, out + out_len * k0);
             if (k0 >= n) break;
             nb = n - k0 < 4 ? (int)(n - k0) : 4;
         } else {

@@ -13,7 +13,6 @@
 #ifndef AH_DYN_VEC_H
 #define AH_DYN_VEC_H
 
-#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64 */
 #include <float.h>
 
 #include "ah_dyn_lane.h"
@@ -39,29 +38,15 @@ AH_LANE_FN void ah_v4_transpose(ah_v4d a, ah_v4d b, ah_v4d c, ah_v4d d, ah_v4d o
     o[3] = __builtin_shuffle(t1, t3, h1);
 }
 
-/* four values of one row; stream: non-temporal stores (d 16-byte aligned) */
-AH_LANE_FN void ah_v4_store(double *d, ah_v4d v, int stream)
-{
-    if (stream) {
-        __m128d h0, h1;
-        memcpy(&h0, &v, sizeof h0);
-        memcpy(&h1, (const char *)&v + sizeof h0, sizeof h1);
-        _mm_stream_pd(d, h0);
-        _mm_stream_pd(d + 2, h1);
-    } else {
-        memcpy(d, &v, sizeof v);
-    }
-}
-
 /* values j .. j + 3 of four states (a, b, c, d: one value each, per state) into the rows
  * rows + w * s + j of states s = 0 .. 3 */
-AH_LANE_FN void ah_v4_put(ah_v4d a, ah_v4d b, ah_v4d c, ah_v4d d, double *rows, int w, int j, int stream)
+AH_LANE_FN void ah_v4_put(ah_v4d a, ah_v4d b, ah_v4d c, ah_v4d d, double *rows, int w, int j)
 {
     ah_v4d o[4];
     int s;
     ah_v4_transpose(a, b, c, d, o);
     AH_UNROLL
-    for (s = 0; s < 4; ++s) ah_v4_store(rows + w * s + j, o[s], stream);
+    for (s = 0; s < 4; ++s) memcpy(rows + w * s + j, &o[s], sizeof o[s]);
 }
 
 AH_LANE_FN ah_v4d ah_v4_splat(double a)
@@ -174,10 +159,13 @@ AH_LANE_FN void ah_v4_row_next(const ah_v4d a[4], const ah_v4d R[9], const doubl
 }
 
 /* ah_lane_frames on states 0 .. 3 of xi into their rows of T (64 each); returns 1 when all
- * four are sound. Else 0, T untouched: the rows went to spare (4 x 64) instead. The rows
- * go to one place or the other with no branch around the arithmetic: in one basic block
- * GCC contracts the products into FMAs as in the block path (across a branch it does not) */
-AH_LANE_FN int ah_v4_frames(const ah_dyn_model_t *m, const double *xi, double *T, double *spare, int stream)
+ * four are sound. Else 0, T untouched: the rows went to spare (4 x 64)
+ * instead. The rows go to one place or the other with no branch around the arithmetic:
+ * in one basic block GCC contracts the products into FMAs as in the block path (across a
+ * branch it does not). Plain stores, also for a large output: streaming stores here
+ * (in 4-value pieces, or whole rows gathered first) ran at 300 ns per state at N = 10000,
+ * plain ones at 30 to 50, where the block path's streamed output takes 80 */
+AH_LANE_FN int ah_v4_frames(const ah_dyn_model_t *m, const double *xi, double *T, double *spare)
 {
     static const double e3[4] = {0.0, 0.0, 0.0, 1.0};
     ah_v4d x[9], R[9], Rj[18], H[9], e;
@@ -193,16 +181,16 @@ AH_LANE_FN int ah_v4_frames(const ah_dyn_model_t *m, const double *xi, double *T
         ah_v4_row_next(r0, Rj, m->joint_p, r1);
         ah_v4_row_next(r1, Rj + 9, m->joint_p + 3, r2);
         ah_v4_row_next(r2, H, m->hook_p, r3);
-        ah_v4_put(r0[0], r0[1], r0[2], r0[3], d, 64, 4 * i, stream);
-        ah_v4_put(r1[0], r1[1], r1[2], r1[3], d, 64, 16 + 4 * i, stream);
-        ah_v4_put(r2[0], r2[1], r2[2], r2[3], d, 64, 32 + 4 * i, stream);
-        ah_v4_put(r3[0], r3[1], r3[2], r3[3], d, 64, 48 + 4 * i, stream);
+        ah_v4_put(r0[0], r0[1], r0[2], r0[3], d, 64, 4 * i);
+        ah_v4_put(r1[0], r1[1], r1[2], r1[3], d, 64, 16 + 4 * i);
+        ah_v4_put(r2[0], r2[1], r2[2], r2[3], d, 64, 32 + 4 * i);
+        ah_v4_put(r3[0], r3[1], r3[2], r3[3], d, 64, 48 + 4 * i);
     }
     memcpy(&e, e3, sizeof e);
     AH_UNROLL
     for (s = 0; s < 4; ++s)
         AH_UNROLL
-        for (f = 12; f < 64; f += 16) ah_v4_store(d + 64 * s + f, e, stream);
+        for (f = 12; f < 64; f += 16) memcpy(d + 64 * s + f, &e, sizeof e);
     return ok;
 }
 
