@@ -99,6 +99,22 @@ AH_LANE_FN void ah_lane_joint_rot(const double F[9], double c, double s, double 
     o[8] = F[8];
 }
 
+/* R = Q(q) / |q|^2 of eq 3.13 from q = (w, x, y, z), sq = w^2 - |(x, y, z)|^2 and inv = 1 / |q|^2:
+ * a macro, so that the scalar kernels and the vector ones of ah_dyn_vec.h share its
+ * expressions (and so their rounding) whatever the type */
+#define AH_LANE_QUAT_R(R, w, x, y, z, sq, inv)         \
+    do {                                               \
+        (R)[0] = ((sq) + 2.0 * (x) * (x)) * (inv);     \
+        (R)[1] = 2.0 * ((x) * (y) - (w) * (z)) * (inv); \
+        (R)[2] = 2.0 * ((x) * (z) + (w) * (y)) * (inv); \
+        (R)[3] = 2.0 * ((x) * (y) + (w) * (z)) * (inv); \
+        (R)[4] = ((sq) + 2.0 * (y) * (y)) * (inv);     \
+        (R)[5] = 2.0 * ((y) * (z) - (w) * (x)) * (inv); \
+        (R)[6] = 2.0 * ((x) * (z) - (w) * (y)) * (inv); \
+        (R)[7] = 2.0 * ((y) * (z) + (w) * (x)) * (inv); \
+        (R)[8] = ((sq) + 2.0 * (z) * (z)) * (inv);     \
+    } while (0)
+
 /* Per-state poses: the base rotation R(q) for the (not necessarily unit) q of xi,
  * R = Q(q) / |q|^2 with Q the quadratic form of eq 3.13 (no square root), and the
  * joint rotations R_fix Rot_z(theta_k) from c = cos theta_k, s = sin theta_k.
@@ -108,15 +124,7 @@ AH_LANE_FN double ah_lane_pose(const ah_dyn_model_t *m, const double xi[9], cons
 {
     double w = xi[3], x = xi[4], y = xi[5], z = xi[6];
     double n2 = w * w + x * x + y * y + z * z, inv = 1.0 / n2, sq = w * w - (x * x + y * y + z * z);
-    R[0] = (sq + 2.0 * x * x) * inv;
-    R[1] = 2.0 * (x * y - w * z) * inv;
-    R[2] = 2.0 * (x * z + w * y) * inv;
-    R[3] = 2.0 * (x * y + w * z) * inv;
-    R[4] = (sq + 2.0 * y * y) * inv;
-    R[5] = 2.0 * (y * z - w * x) * inv;
-    R[6] = 2.0 * (x * z - w * y) * inv;
-    R[7] = 2.0 * (y * z + w * x) * inv;
-    R[8] = (sq + 2.0 * z * z) * inv;
+    AH_LANE_QUAT_R(R, w, x, y, z, sq, inv);
     ah_lane_joint_rot(m->joint_R, c[0], s[0], Rj);
     ah_lane_joint_rot(m->joint_R + 9, c[1], s[1], Rj + 9);
     return n2;

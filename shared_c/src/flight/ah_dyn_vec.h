@@ -129,15 +129,7 @@ AH_LANE_FN ah_v4i ah_v4_pose(const ah_dyn_model_t *m, const ah_v4d xi[9], ah_v4d
     ah_v4d n2 = w * w + x * x + y * y + z * z, inv = 1.0 / n2, sq = w * w - (x * x + y * y + z * z);
     ah_v4_sincos(xi[7], &c0, &s0);
     ah_v4_sincos(xi[8], &c1, &s1);
-    R[0] = (sq + 2.0 * x * x) * inv;
-    R[1] = 2.0 * (x * y - w * z) * inv;
-    R[2] = 2.0 * (x * z + w * y) * inv;
-    R[3] = 2.0 * (x * y + w * z) * inv;
-    R[4] = (sq + 2.0 * y * y) * inv;
-    R[5] = 2.0 * (y * z - w * x) * inv;
-    R[6] = 2.0 * (x * z - w * y) * inv;
-    R[7] = 2.0 * (y * z + w * x) * inv;
-    R[8] = (sq + 2.0 * z * z) * inv;
+    AH_LANE_QUAT_R(R, w, x, y, z, sq, inv);
     ah_v4_joint_rot(m->joint_R, c0, s0, Rj);
     ah_v4_joint_rot(m->joint_R + 9, c1, s1, Rj + 9);
     return (n2 >= AH_LANE_Q2_MIN) & (n2 <= DBL_MAX) & (ah_v4_abs(xi[7]) <= AH_LANE_TRIG_MAX) &
