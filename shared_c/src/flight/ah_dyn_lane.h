@@ -44,20 +44,32 @@
  * Taylor series of sin and cos on |r| <= pi/4 up to r^15 and r^16 (the next terms,
  * r^17/17! and r^18/18!, are below 1e-16 there), and the quadrant q = k mod 4. Within
  * an ulp or two of libm's. The quadrant stays in doubles (exact: k is a small integer),
- * so that the selects below vectorise as compares and blends instead of moving every
- * lane through an integer register: floor(k / 4) = round((k - 1.5) / 4), never a tie. */
+ * so that the selects vectorise as compares and blends instead of moving every
+ * lane through an integer register: floor(k / 4) = round((k - 1.5) / 4), never a tie.
+ *
+ * The reduction and the two polynomials are a macro on values of type T (double here,
+ * a vector of doubles in ah_dyn_vec.h), so that the single calls and the batch's
+ * vector kernels share their expressions, and so their rounding, whatever the type:
+ * ps = sin r, pc = cos r, q = the quadrant. Only the selects are written per type. */
+#define AH_LANE_SINCOS_POLY(T, x, ps, pc, q)                                                                 \
+    do {                                                                                                    \
+        const double magic_ = 6755399441055744.0; /* 1.5 * 2^52: adding it rounds to an integer */          \
+        const double p1_ = 1.5707963267341256, p2_ = 6.077100506303966e-11, p3_ = 2.0222662487959506e-21;  \
+        T k_ = ((x) * 0.6366197723675814 + magic_) - magic_, r_, r2_;                                       \
+        r_ = (((x) - k_ * p1_) - k_ * p2_) - k_ * p3_;                                                      \
+        r2_ = r_ * r_;                                                                                      \
+        (ps) = r_ + r_ * r2_ * (-1.0 / 6 + r2_ * (1.0 / 120 + r2_ * (-1.0 / 5040 + r2_ * (1.0 / 362880 +      \
+               r2_ * (-1.0 / 39916800 + r2_ * (1.0 / 6227020800.0 + r2_ * (-1.0 / 1307674368000.0)))))));     \
+        (pc) = 1.0 + r2_ * (-0.5 + r2_ * (1.0 / 24 + r2_ * (-1.0 / 720 + r2_ * (1.0 / 40320 +                \
+               r2_ * (-1.0 / 3628800 + r2_ * (1.0 / 479001600 + r2_ * (-1.0 / 87178291200.0 +                \
+               r2_ * (1.0 / 20922789888000.0))))))));                                                        \
+        (q) = k_ - 4.0 * (((k_ - 1.5) * 0.25 + magic_) - magic_); /* 0, 1, 2 or 3 */                       \
+    } while (0)
+
 AH_LANE_FN void ah_lane_sincos(double x, double *c_out, double *s_out)
 {
-    const double magic = 6755399441055744.0; /* 1.5 * 2^52: adding it rounds to an integer */
-    const double p1 = 1.5707963267341256, p2 = 6.077100506303966e-11, p3 = 2.0222662487959506e-21;
-    double k = (x * 0.6366197723675814 + magic) - magic, r, r2, ps, pc, s, c, q;
-    r = ((x - k * p1) - k * p2) - k * p3;
-    r2 = r * r;
-    ps = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880 + r2 * (-1.0 / 39916800 +
-         r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0))))))) ;
-    pc = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320 + r2 * (-1.0 / 3628800 +
-         r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0))))))));
-    q = k - 4.0 * (((k - 1.5) * 0.25 + magic) - magic); /* 0, 1, 2 or 3 */
+    double ps, pc, q, s, c;
+    AH_LANE_SINCOS_POLY(double, x, ps, pc, q);
     s = (q == 1.0 || q == 3.0) ? pc : ps;
     c = (q == 1.0 || q == 3.0) ? ps : pc;
     *s_out = q >= 2.0 ? -s : s;

@@ -59,20 +59,13 @@ AH_LANE_FN ah_v4d ah_v4_sel(ah_v4i mask, ah_v4d a, ah_v4d b)
     return (ah_v4d)(((ah_v4i)a & mask) | ((ah_v4i)b & ~mask));
 }
 
-/* ah_lane_sincos, four at a time */
+/* ah_lane_sincos, four at a time: its reduction and polynomials (AH_LANE_SINCOS_POLY), its
+ * selects as blends */
 AH_LANE_FN void ah_v4_sincos(ah_v4d x, ah_v4d *c_out, ah_v4d *s_out)
 {
-    const double magic = 6755399441055744.0;
-    const double p1 = 1.5707963267341256, p2 = 6.077100506303966e-11, p3 = 2.0222662487959506e-21;
-    ah_v4d k = (x * 0.6366197723675814 + magic) - magic, r, r2, ps, pc, s, c, q;
+    ah_v4d ps, pc, q, s, c;
     ah_v4i odd;
-    r = ((x - k * p1) - k * p2) - k * p3;
-    r2 = r * r;
-    ps = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880 + r2 * (-1.0 / 39916800 +
-         r2 * (1.0 / 6227020800.0 + r2 * (-1.0 / 1307674368000.0)))))));
-    pc = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320 + r2 * (-1.0 / 3628800 +
-         r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200.0 + r2 * (1.0 / 20922789888000.0))))))));
-    q = k - 4.0 * (((k - 1.5) * 0.25 + magic) - magic);
+    AH_LANE_SINCOS_POLY(ah_v4d, x, ps, pc, q);
     odd = (q == 1.0) | (q == 3.0);
     s = ah_v4_sel(odd, pc, ps);
     c = ah_v4_sel(odd, ps, pc);
