@@ -356,6 +356,22 @@ AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, dou
         for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : (j & 15) == 15;
 }
 
+/* An output larger than this goes out with streaming stores: it would not stay in the
+ * core's cache anyway, and a normal store first reads each line it writes. Also into
+ * rows that start mid-line (numpy's 16-byte alignment): plain stores there made the
+ * frames into an out= array 1.3x slower (N = 10000, with single calls in between) */
+#ifndef AH_DYN_STREAM_BYTES
+#define AH_DYN_STREAM_BYTES (1024L * 1024L)
+#endif
+
+/* whether n rows of out_len values at out go out with streaming stores (16-byte aligned
+ * rows only); a direct path asks it for the rows it is given, which are all of run's
+ * rows on its first call, so it streams only when run does (and then run fences) */
+AH_LANE_FN int stream_out(long n, long out_len, const double *out)
+{
+    return n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0;
+}
+
 /* The direct path (the frames; on x86-64 GCC): groups of four states through the vector
  * kernel of ah_dyn_vec.h straight into their rows of out. Returns how many rows it
  * wrote: n rounded down to a multiple of 4, or up to the first group with an unsound
@@ -366,10 +382,15 @@ typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, dou
 AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out)
 {
     const ah_dyn_model_t m = *mp;
-    double spare[4 * 64];
+    double spare[4 * 64] __attribute__((aligned(64)));
     long k;
+    if (stream_out(n, 64, out)) { /* the caller (run) fences */
+        for (k = 0; k + 4 <= n; k += 4)
+            if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, 1)) break;
+        return k;
+    }
     for (k = 0; k + 4 <= n; k += 4)
-        if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare)) break;
+        if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, 0)) break;
     return k;
 }
 #else
@@ -394,14 +415,6 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
     return ah_frames_md(m, a, out);
 }
 
-/* An output larger than this goes out with streaming stores: it would not stay in the
- * core's cache anyway, and a normal store first reads each line it writes. Also into
- * rows that start mid-line (numpy's 16-byte alignment): plain stores there made the
- * frames into an out= array 1.3x slower (N = 10000, with single calls in between) */
-#ifndef AH_DYN_STREAM_BYTES
-#define AH_DYN_STREAM_BYTES (1024L * 1024L)
-#endif
-
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
  * absent): blocks through blk, unsound rows through the single call row */
 static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len, const ah_dyn_model_t *m, long n,
@@ -412,7 +425,7 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
     long k0;
     if (bad_row != 0) *bad_row = -1;
     if (m == 0 || n < 0 || (n > 0 && (a == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
-    stream = n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0;
+    stream = stream_out(n, out_len, out);
     for (k0 = 0; k0 < n; k0 += nb) {
         int l;
         const double *bk, *ck;

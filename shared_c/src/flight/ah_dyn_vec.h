@@ -13,6 +13,7 @@
 #ifndef AH_DYN_VEC_H
 #define AH_DYN_VEC_H
 
+#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64, so both clones have them */
 #include <float.h>
 
 #include "ah_dyn_lane.h"
@@ -143,21 +144,54 @@ AH_LANE_FN void ah_v4_row_next(const ah_v4d a[4], const ah_v4d R[9], const doubl
     c[3] = a[0] * p[0] + a[1] * p[1] + a[2] * p[2] + a[3];
 }
 
+/* The store path of a large output (512 bytes per state for the frames and the mass
+ * matrices): a batch's output larger than the core's L2 is not in the cache when it is
+ * written (the work between two batches, N single calls in the bench, evicts it), so a
+ * plain store first reads each line in from L3 or memory (read for ownership). Streaming
+ * (non-temporal) stores skip that read, but only when each line is written whole before
+ * the few write-combining buffers are needed for others: the kernels' results come as
+ * 4-value pieces of four states' rows, 32 lines partly written at once, and streamed as they
+ * come they ran at 300 ns per state (N = 10000; plain stores 65-75 after single calls).
+ * So a group's rows are gathered in an L1 scratch and ah_v4_stream_rows streams them out
+ * in address order: 36-43 ns per state after single calls; back to back, when the output is
+ * still in L3, 30 against plain stores' 26-33. Prefetching the lines for writing
+ * (prefetchw, 4 KiB ahead) instead gave 45-67. Smaller outputs stay with plain stores
+ * (their lines can stay in L2, and the gather's copy would be pure cost).
+ *
+ * ah_v4_stream_rows: count doubles (a multiple of 4, a constant so that the loop unrolls)
+ * from src to dst (16-byte aligned) with streaming stores, in address order; the caller
+ * fences (_mm_sfence) before anyone reads dst. */
+AH_LANE_FN void ah_v4_stream_rows(const double *src, double *dst, int count)
+{
+    int i;
+    AH_UNROLL
+    for (i = 0; i < count; i += 4) {
+        ah_v4d v;
+        __m128d h0, h1;
+        memcpy(&v, src + i, sizeof v);
+        memcpy(&h0, &v, sizeof h0);
+        memcpy(&h1, (const char *)&v + sizeof h0, sizeof h1);
+        _mm_stream_pd(dst + i, h0);
+        _mm_stream_pd(dst + i + 2, h1);
+    }
+}
+
 /* ah_lane_frames on states 0 .. 3 of xi into their rows of T (64 each); returns 1 when all
- * four are sound. Else 0, T untouched: the rows went to spare (4 x 64)
- * instead. The rows go to one place or the other with no branch around the arithmetic:
- * in one basic block GCC contracts the products into FMAs as in the block path (across a
- * branch it does not). Plain stores, also for a large output: streaming stores here
- * (in 4-value pieces, or whole rows gathered first) ran at 300 ns per state at N = 10000,
- * plain ones at 30 to 50, where the block path's streamed output takes 80 */
-AH_LANE_FN int ah_v4_frames(const ah_dyn_model_t *m, const double *xi, double *T, double *spare)
+ * four are sound. Else 0, T untouched: the rows went to spare (4 x 64) instead. The rows
+ * go to one place or the other with no branch around the arithmetic: in one basic block
+ * GCC contracts the products into FMAs as in the block path (across a branch it does not).
+ * stream (a constant at each call): the rows go to an L1 scratch first and are streamed
+ * out (see ah_v4_stream_rows; T and spare 16-byte aligned), else plain stores. Streamed
+ * to T or spare alike: with the scratch read only when all four are sound, GCC sank part
+ * of the arithmetic into that branch and rounded an ulp away from the block path. */
+AH_LANE_FN int ah_v4_frames(const ah_dyn_model_t *m, const double *xi, double *T, double *spare, int stream)
 {
     static const double e3[4] = {0.0, 0.0, 0.0, 1.0};
     ah_v4d x[9], R[9], Rj[18], H[9], e;
     int i, f, s, ok;
-    double *d;
+    double *d, rows[4 * 64] __attribute__((aligned(64)));
     ok = ah_v4_all(ah_v4_xi(xi, x) & ah_v4_pose(m, x, R, Rj));
-    d = ok ? T : spare;
+    d = stream ? rows : ok ? T : spare;
     AH_UNROLL
     for (i = 0; i < 9; ++i) H[i] = ah_v4_splat(m->hook_R[i]);
     AH_UNROLL
@@ -176,6 +210,7 @@ AH_LANE_FN int ah_v4_frames(const ah_dyn_model_t *m, const double *xi, double *T
     for (s = 0; s < 4; ++s)
         AH_UNROLL
         for (f = 12; f < 64; f += 16) memcpy(d + 64 * s + f, &e, sizeof e);
+    if (stream) ah_v4_stream_rows(rows, ok ? T : spare, 4 * 64);
     return ok;
 }
 
