@@ -15,7 +15,8 @@
  * The frames skip the block on x86-64 GCC: ah_dyn_vec.h computes four rows at a time in
  * vector registers and transposes them straight into the output (about 40 % fewer
  * instructions per state), and only a group with an unsound row, and the last n mod 4
- * rows, go through a block.
+ * rows, go through a block. An output over AH_DYN_STREAM_BYTES goes out with streaming
+ * stores, four rows at a time gathered in L1 first (see ah_v4_stream_rows).
  * On x86-64 Linux with GCC the loops are compiled twice (target_clones: x86-64-v3,
  * i.e. AVX2 and FMA, and the portable default, chosen once at load time by the CPU)
  * at -O3 with FMA contraction: a row differs from the single call (plain -O2 code)
@@ -36,8 +37,6 @@
 #include "ah_dyn_kernels.h"
 #include "ah_spatial.h"
 #if defined(AH_DYN_CLONES_ON)
-#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64, so both clones have them */
-
 #include "ah_dyn_vec.h"
 #endif
 
@@ -259,8 +258,9 @@ AH_LANE_FN int src_col(int j, int sym)
     return sym && (j & 7) < (j >> 3) ? 8 * (j & 7) + (j >> 3) : j;
 }
 
-/* one 4 x 4 tile of from_lanes: values j0 .. j0 + 3 of rows l0 .. l0 + 3 */
-AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int j0, double *restrict rows, int stream)
+/* one 4 x 4 tile of from_lanes: values j0 .. j0 + 3 of rows l0 .. l0 + 3 of the block into
+ * the four rows at dst (row l0's first value) */
+AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int j0, double *restrict dst)
 {
 #if defined(AH_DYN_CLONES_ON)
     ah_v4d o[4];
@@ -268,41 +268,36 @@ AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int 
     tile4_rows(s + src_col(j0, sym) * AH_DYN_BLOCK + l0, s + src_col(j0 + 1, sym) * AH_DYN_BLOCK + l0,
                s + src_col(j0 + 2, sym) * AH_DYN_BLOCK + l0, s + src_col(j0 + 3, sym) * AH_DYN_BLOCK + l0, o);
     AH_UNROLL
-    for (i = 0; i < 4; ++i) {
-        double *d = rows + w * (l0 + i) + j0;
-        if (stream) { /* streaming (non-temporal) stores into 16-byte aligned rows: the output goes to memory
-                       * without first being read into the cache, and without evicting the inputs */
-            __m128d h0, h1;
-            memcpy(&h0, &o[i], sizeof h0);
-            memcpy(&h1, (const char *)&o[i] + sizeof h0, sizeof h1);
-            _mm_stream_pd(d, h0);
-            _mm_stream_pd(d + 2, h1);
-        } else {
-            memcpy(d, &o[i], sizeof o[i]);
-        }
-    }
+    for (i = 0; i < 4; ++i) memcpy(dst + w * i + j0, &o[i], sizeof o[i]);
 #else
     int l, j;
-    (void)stream;
     for (l = 0; l < 4; ++l)
-        for (j = 0; j < 4; ++j) rows[w * (l0 + l) + j0 + j] = s[src_col(j0 + j, sym) * AH_DYN_BLOCK + l0 + l];
+        for (j = 0; j < 4; ++j) dst[w * l + j0 + j] = s[src_col(j0 + j, sym) * AH_DYN_BLOCK + l0 + l];
 #endif
 }
 
 /* The inverse of to_lanes for the first n rows: rows[w * l + j] = s[src_col(j) * AH_DYN_BLOCK + l],
- * in 4 x 4 tiles (w is a multiple of 4); stream: with streaming stores (rows 16-byte aligned).
- * The stream test is outside the fully unrolled tile loops: inside, it kept them rolled. */
+ * in 4 x 4 tiles (w is a multiple of 4); stream: four rows at a time gathered in an L1
+ * scratch, then streamed out in address order (ah_v4_stream_rows: tiles streamed as they
+ * come leave lines partly written; rows 16-byte aligned). The stream test is outside the
+ * fully unrolled tile loops: inside, it kept them rolled. */
 AH_LANE_FN void from_lanes(const double *restrict s, int w, int sym, int n, double *restrict rows, int stream)
 {
     int j0, l0, l, j;
     for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+#if defined(AH_DYN_CLONES_ON)
         if (stream) {
+            double g[4 * 64] __attribute__((aligned(64)));
             AH_UNROLL
-            for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, rows, 1);
-        } else {
-            AH_UNROLL
-            for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, rows, 0);
+            for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, g);
+            ah_v4_stream_rows(g, rows + w * l0, 4 * w);
+            continue;
         }
+#else
+        (void)stream;
+#endif
+        AH_UNROLL
+        for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, rows + w * l0);
     }
     for (l = l0; l < n; ++l)
         for (j = 0; j < w; ++j) rows[w * l + j] = s[src_col(j, sym) * AH_DYN_BLOCK + l];
@@ -320,28 +315,19 @@ AH_DYN_CLONES static void from_lanes_sym8(const double *restrict s, int n, doubl
     from_lanes(s, 64, 1, n, rows, stream);
 }
 
-/* from_lanes for the frames: the constant row [0 0 0 1] of each 4 x 4 frame is stored
- * as it is, the other rows come from the block (lane_out_frames left those rows unset) */
-AH_LANE_FN void frames_tiles(const double *restrict s, int l0, double *restrict rows, int stream)
+/* from_lanes for the frames, four rows at dst: the constant row [0 0 0 1] of each 4 x 4
+ * frame is stored as it is, the other rows come from the block (lane_out_frames left those
+ * rows unset) */
+AH_LANE_FN void frames_tiles(const double *restrict s, int l0, double *restrict dst)
 {
     static const double e3[4] = {0.0, 0.0, 0.0, 1.0};
     int f, r, l;
     AH_UNROLL
     for (f = 0; f < 64; f += 16) {
         AH_UNROLL
-        for (r = 0; r < 12; r += 4) from_tile(s, 64, 0, l0, f + r, rows, stream);
+        for (r = 0; r < 12; r += 4) from_tile(s, 64, 0, l0, f + r, dst);
         AH_UNROLL
-        for (l = 0; l < 4; ++l) {
-            double *d = rows + 64 * (l0 + l) + f + 12;
-#if defined(AH_DYN_CLONES_ON)
-            if (stream) {
-                _mm_stream_pd(d, _mm_setzero_pd());
-                _mm_stream_pd(d + 2, _mm_set_pd(1.0, 0.0));
-                continue;
-            }
-#endif
-            memcpy(d, e3, sizeof e3);
-        }
+        for (l = 0; l < 4; ++l) memcpy(dst + 64 * l + f + 12, e3, sizeof e3);
     }
 }
 
@@ -349,8 +335,17 @@ AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, dou
 {
     int l0, l, j;
     for (l0 = 0; l0 + 4 <= n; l0 += 4) {
-        if (stream) frames_tiles(s, l0, rows, 1);
-        else frames_tiles(s, l0, rows, 0);
+#if defined(AH_DYN_CLONES_ON)
+        if (stream) { /* as in from_lanes */
+            double g[4 * 64] __attribute__((aligned(64)));
+            frames_tiles(s, l0, g);
+            ah_v4_stream_rows(g, rows + 64 * l0, 4 * 64);
+            continue;
+        }
+#else
+        (void)stream;
+#endif
+        frames_tiles(s, l0, rows + 64 * l0);
     }
     for (l = l0; l < n; ++l)
         for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : (j & 15) == 15;
