@@ -111,5 +111,7 @@ void advance_us(uint32_t us) { g_current->now_us += us; }
 
 namespace ah::hal {
 uint32_t micros() { return sim::g_current->now_us; }
-void debug_write(const char *text) { std::fputs(text, stdout); }
+// The firmware's console (on the Teensy, the USB serial port) is diagnostics here: stderr, so that
+// the stdout of the programs that host this library (the CLI, its --json) holds their own output.
+void debug_write(const char *text) { std::fputs(text, stderr); }
 }  // namespace ah::hal

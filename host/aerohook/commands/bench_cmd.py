@@ -70,8 +70,7 @@ def _sitl(args: argparse.Namespace) -> int:
         print(f"aerohook bench sitl: --duration must be > 0 and --runs >= {sitl_bench.MIN_RUNS}", file=sys.stderr)
         return 2
 
-    with sitl_bench.stdout_to_stderr():  # the firmware's boot lines: stdout holds the figures alone
-        r = sitl_bench.run(args.duration, runs, args.seed, breakdown=not args.no_breakdown)
+    r = sitl_bench.run(args.duration, runs, args.seed, breakdown=not args.no_breakdown)
     if args.json:
         import json
 

@@ -26,18 +26,15 @@ Nothing here gates on time: the figures are printed, never compared with a limit
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import statistics
-import sys
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Iterator
 
 from .sitl import Sitl, SitlConfig
 from .sitl_flight import FlightPlan, fly
 
-__all__ = ["BenchResult", "run", "format_result", "as_json", "stdout_to_stderr", "MIN_RUNS"]
+__all__ = ["BenchResult", "run", "format_result", "as_json", "MIN_RUNS"]
 
 _PHASES = ("sensor models <- truth (noise)", "links in (camera frame, GCS heartbeat)",
            "firmware passes (FlightApp)", "I2C register models (inside the passes)", "XH430 chain exchange",
@@ -167,26 +164,6 @@ def run(duration: float = 10.0, runs: int = MIN_RUNS, seed: int = 0, breakdown: 
     load += list(os.getloadavg())
     return BenchResult(duration, rates, statistics.median(rates), statistics.median(cpu), python_step, steps, us,
                        groups, plant_only, load, warm, cpu, [p[0] for p in plant], ratios, statistics.median(ratios))
-
-
-@contextlib.contextmanager
-def stdout_to_stderr() -> Iterator[None]:
-    """What is written to file descriptor 1 while inside (the firmware library's C stdio:
-    its boot lines) goes to stderr, so the bench's stdout holds its figures alone."""
-    import ctypes
-
-    libc = ctypes.CDLL(None)
-    sys.stdout.flush()
-    libc.fflush(None)
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        libc.fflush(None)  # C stdio buffers what it wrote to a pipe: out before fd 1 is back
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def as_json(r: BenchResult) -> dict:

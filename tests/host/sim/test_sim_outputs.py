@@ -73,6 +73,14 @@ def test_a_stale_lock_of_a_dead_process_is_taken_over(fwlib, tmp_path):
     assert (tmp_path / "summary.json").exists() and not (tmp_path / LOCK_NAME).exists()
 
 
+def test_stdout_holds_the_report_and_the_firmware_console_goes_to_stderr(fwlib, tmp_path):
+    r = subprocess.run(SIM + ["--duration", "0.5", "--out", str(tmp_path)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("aerohook sim: 0.5 s simulated"), r.stdout
+    assert "flight application" not in r.stdout and "aerohook: flight application ready" in r.stderr
+
+
 def _file_size_limit(limit: int):
     def apply() -> None:
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG instead
