@@ -280,25 +280,26 @@ AH_LANE_FN void from_tile(const double *restrict s, int w, int sym, int l0, int 
  * in 4 x 4 tiles (w is a multiple of 4); stream: four rows at a time gathered in an L1
  * scratch, then streamed out in address order (ah_v4_stream_rows: tiles streamed as they
  * come leave lines partly written; rows 16-byte aligned). The stream test is outside the
- * fully unrolled tile loops: inside, it kept them rolled. */
+ * loops: inside, it kept the tile loops rolled, or GCC hoisted the tiles shared by both
+ * branches into a stack copy (26 instructions per state more for the mass matrices). */
 AH_LANE_FN void from_lanes(const double *restrict s, int w, int sym, int n, double *restrict rows, int stream)
 {
-    int j0, l0, l, j;
-    for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+    int j0, l0 = 0, l, j;
 #if defined(AH_DYN_CLONES_ON)
-        if (stream) {
+    if (stream) {
+        for (; l0 + 4 <= n; l0 += 4) {
             double g[4 * 64] __attribute__((aligned(64)));
             AH_UNROLL
             for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, g);
             ah_v4_stream_rows(g, rows + w * l0, 4 * w);
-            continue;
         }
+    }
 #else
-        (void)stream;
+    (void)stream;
 #endif
+    for (; l0 + 4 <= n; l0 += 4)
         AH_UNROLL
         for (j0 = 0; j0 < w; j0 += 4) from_tile(s, w, sym, l0, j0, rows + w * l0);
-    }
     for (l = l0; l < n; ++l)
         for (j = 0; j < w; ++j) rows[w * l + j] = s[src_col(j, sym) * AH_DYN_BLOCK + l];
 }
@@ -333,20 +334,19 @@ AH_LANE_FN void frames_tiles(const double *restrict s, int l0, double *restrict 
 
 AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, double *restrict rows, int stream)
 {
-    int l0, l, j;
-    for (l0 = 0; l0 + 4 <= n; l0 += 4) {
+    int l0 = 0, l, j;
 #if defined(AH_DYN_CLONES_ON)
-        if (stream) { /* as in from_lanes */
+    if (stream) { /* as in from_lanes */
+        for (; l0 + 4 <= n; l0 += 4) {
             double g[4 * 64] __attribute__((aligned(64)));
             frames_tiles(s, l0, g);
             ah_v4_stream_rows(g, rows + 64 * l0, 4 * 64);
-            continue;
         }
-#else
-        (void)stream;
-#endif
-        frames_tiles(s, l0, rows + 64 * l0);
     }
+#else
+    (void)stream;
+#endif
+    for (; l0 + 4 <= n; l0 += 4) frames_tiles(s, l0, rows + 64 * l0);
     for (l = l0; l < n; ++l)
         for (j = 0; j < 64; ++j) rows[64 * l + j] = (j & 15) < 12 ? s[j * AH_DYN_BLOCK + l] : (j & 15) == 15;
 }
