@@ -156,7 +156,8 @@ AH_LANE_FN void ah_v4_row_next(const ah_v4d a[4], const ah_v4d R[9], const doubl
  * in address order: 36-43 ns per state after single calls; back to back, when the output is
  * still in L3, 30 against plain stores' 26-33. Prefetching the lines for writing
  * (prefetchw, 4 KiB ahead) instead gave 45-67. Smaller outputs stay with plain stores
- * (their lines can stay in L2, and the gather's copy would be pure cost).
+ * (up to AH_DYN_STREAM_BYTES of ah_dyn_batch.c, 1 MiB: their lines can stay in L2 or L3,
+ * and the gather's copy would be pure cost).
  *
  * ah_v4_stream_rows: count doubles (a multiple of 4, a constant so that the loop unrolls)
  * from src to dst (16-byte aligned) with streaming stores, in address order; the caller
