@@ -39,6 +39,7 @@
 #include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64, so both clones have them */
 
 #include "ah_dyn_vec.h"
+#include "ah_dyn_vec_crba.h"
 #endif
 
 #define AH_DYN_BLOCK 16
@@ -249,7 +250,9 @@ AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const doub
         (void)c;                                                                                            \
         xi_block(crba, &m, n, xi, out, flag);                                                               \
     }
+#if !defined(AH_DYN_CLONES_ON) /* there, crba_group below */
 AH_XI_BLOCK_FN(crba_block, 1)
+#endif
 AH_XI_BLOCK_FN(frames_block, 0)
 
 /* Where value j of an output row is in the block: column j, except for a symmetric 8 x 8
@@ -372,6 +375,39 @@ AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const 
         if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare)) break;
     return k;
 }
+
+/* The CRBA on x86-64 GCC: every row through ah_v4_crba (ah_dyn_vec_crba.h), whose one
+ * instance is crba_groups; crba_direct is its direct path and crba_group the block
+ * function for a group it stopped at (a tail or an unsound row), which the rows' flags
+ * then send to the single call or copy out of the block */
+__attribute__((noinline)) AH_DYN_CLONES static long crba_groups(const ah_dyn_model_t *mp, long n, const double *xi,
+                                                                double *restrict out, double *restrict g, int *ok)
+{
+    const ah_dyn_model_t m = *mp;
+    return ah_v4_crba_rows(&m, n, xi, out, g, ok);
+}
+
+static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
+{
+    double g[4 * 64];
+    int ok;
+    return crba_groups(m, n - n % 4, xi, out, g, &ok);
+}
+
+static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
+                       double *restrict out, double *restrict flag)
+{
+    double rows[4 * 64], g[4 * 64];
+    const double *src;
+    int ok, l;
+    (void)b;
+    (void)c;
+    src = crba_groups(m, n, xi, rows, g, &ok) == n ? rows : g;
+    for (l = 0; l < n; ++l) {
+        flag[l] = (ok >> l & 1) ? 0.0 : NAN;
+        lane_out_sym8(src + 64 * l, l, out);
+    }
+}
 #else
 #define frames_direct 0
 #endif
@@ -438,7 +474,7 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
             long k = k0 + l, j;
             double *dst = out + out_len * k;
             if (flag[l] == 0.0) { /* the frames' constant rows and the mass matrix's lower triangle are not in tmp */
-                int sym = blk == crba_block;
+                int sym = out_len == 64 && blk != frames_block;
                 for (j = 0; j < out_len; ++j)
                     dst[j] = blk == frames_block && (j & 15) >= 12 ? (j & 15) == 15
                                                                    : tmp[src_col((int)j, sym) * AH_DYN_BLOCK + l];
@@ -473,7 +509,11 @@ int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const doubl
 
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
 {
+#if defined(AH_DYN_CLONES_ON)
+    return run(crba_group, crba_direct, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
+#else
     return run(crba_block, 0, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
+#endif
 }
 
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
