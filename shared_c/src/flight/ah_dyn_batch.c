@@ -376,38 +376,6 @@ AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const 
     return k;
 }
 
-/* The CRBA on x86-64 GCC: every row through ah_v4_crba (ah_dyn_vec_crba.h), whose one
- * instance is crba_groups; crba_direct is its direct path and crba_group the block
- * function for a group it stopped at (a tail or an unsound row), which the rows' flags
- * then send to the single call or copy out of the block */
-__attribute__((noinline)) AH_DYN_CLONES static long crba_groups(const ah_dyn_model_t *mp, long n, const double *xi,
-                                                                double *restrict out, double *restrict g, int *ok)
-{
-    const ah_dyn_model_t m = *mp;
-    return ah_v4_crba_rows(&m, n, xi, out, g, ok);
-}
-
-static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
-{
-    double g[4 * 64];
-    int ok;
-    return crba_groups(m, n - n % 4, xi, out, g, &ok);
-}
-
-static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
-                       double *restrict out, double *restrict flag)
-{
-    double rows[4 * 64], g[4 * 64];
-    const double *src;
-    int ok, l;
-    (void)b;
-    (void)c;
-    src = crba_groups(m, n, xi, rows, g, &ok) == n ? rows : g;
-    for (l = 0; l < n; ++l) {
-        flag[l] = (ok >> l & 1) ? 0.0 : NAN;
-        lane_out_sym8(src + 64 * l, l, out);
-    }
-}
 #else
 #define frames_direct 0
 #endif
@@ -436,6 +404,43 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
  * frames into an out= array 1.3x slower (N = 10000, with single calls in between) */
 #ifndef AH_DYN_STREAM_BYTES
 #define AH_DYN_STREAM_BYTES (1024L * 1024L)
+#endif
+
+#if defined(AH_DYN_CLONES_ON)
+/* The CRBA on x86-64 GCC: every row through ah_v4_crba (ah_dyn_vec_crba.h), whose one
+ * instance is crba_groups; crba_direct is its direct path (streaming stores as run's) and crba_group the block
+ * function for a group it stopped at (a tail or an unsound row), which the rows' flags
+ * then send to the single call or copy out of the block */
+__attribute__((noinline)) AH_DYN_CLONES static long crba_groups(const ah_dyn_model_t *mp, long n, const double *xi,
+                                                                double *restrict out, double *restrict g, int *ok,
+                                                                int stream)
+{
+    const ah_dyn_model_t m = *mp;
+    return ah_v4_crba_rows(&m, n, xi, out, g, ok, stream);
+}
+
+static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
+{
+    double g[4 * 64];
+    int ok;
+    return crba_groups(m, n - n % 4, xi, out, g, &ok,
+                       n * 64 * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0);
+}
+
+static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
+                       double *restrict out, double *restrict flag)
+{
+    double rows[4 * 64], g[4 * 64];
+    const double *src;
+    int ok, l;
+    (void)b;
+    (void)c;
+    src = crba_groups(m, n, xi, rows, g, &ok, 0) == n ? rows : g;
+    for (l = 0; l < n; ++l) {
+        flag[l] = (ok >> l & 1) ? 0.0 : NAN;
+        lane_out_sym8(src + 64 * l, l, out);
+    }
+}
 #endif
 
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or

@@ -29,6 +29,8 @@
 #ifndef AH_DYN_VEC_CRBA_H
 #define AH_DYN_VEC_CRBA_H
 
+#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64 */
+
 #include "ah_dyn_vec.h"
 
 /* the unique entries of a symmetric 3 x 3, in this order: xx, yy, zz, xy, xz, yz */
@@ -180,12 +182,49 @@ AH_LANE_FN void ah_v4_qmulv(const ah_v4d Q[9], ah_v4d v0, ah_v4d v1, ah_v4d v2, 
     for (i = 0; i < 3; ++i) o[i] = Q[3 * i] * v0 + Q[3 * i + 1] * v1 + Q[3 * i + 2] * v2;
 }
 
+/* The 64 values of four states into their rows d + 64 s, a 64-byte line (a row of M)
+ * at a time from two transposes. stream: with streaming stores (d 16-byte aligned),
+ * each line written whole by consecutive stores, so that no write-combining buffer
+ * goes to memory with a part of a line */
+AH_LANE_FN void ah_v4_crba_line(const ah_v4d o[8], double *d, int stream)
+{
+    ah_v4d a[4], b[4];
+    int s;
+    ah_v4_transpose(o[0], o[1], o[2], o[3], a);
+    ah_v4_transpose(o[4], o[5], o[6], o[7], b);
+    AH_UNROLL
+    for (s = 0; s < 4; ++s) {
+        double *r = d + 64 * s;
+        if (stream) {
+            _mm_stream_pd(r, (__m128d){a[s][0], a[s][1]});
+            _mm_stream_pd(r + 2, (__m128d){a[s][2], a[s][3]});
+            _mm_stream_pd(r + 4, (__m128d){b[s][0], b[s][1]});
+            _mm_stream_pd(r + 6, (__m128d){b[s][2], b[s][3]});
+        } else {
+            memcpy(r, &a[s], sizeof a[s]);
+            memcpy(r + 4, &b[s], sizeof b[s]);
+        }
+    }
+}
+
+AH_LANE_FN void ah_v4_crba_store(const ah_v4d o[64], double *d, int stream)
+{
+    int i;
+    if (stream) {
+        AH_UNROLL
+        for (i = 0; i < 64; i += 8) ah_v4_crba_line(o + i, d + i, 1);
+    } else {
+        AH_UNROLL
+        for (i = 0; i < 64; i += 8) ah_v4_crba_line(o + i, d + i, 0);
+    }
+}
+
 /* M of states 0 .. 3 of xi (rows of 9) into their rows of M (64 each); returns the
  * states' soundness, bit s for state s: xi finite and in range for the poses (ah_v4_xi,
  * ah_v4_pose) and the upper triangle finite (nonfinite_sym8 of ah_dyn_batch.c). The
  * rows go to M when all four are sound, else to spare (4 x 64), with no branch. */
 AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const double *xi, double *M,
-                          double *spare)
+                          double *spare, int stream)
 {
     const ah_v4d zero = {0.0, 0.0, 0.0, 0.0};
     ah_v4d x[9], R[9], Rj[18], o[64], sum[4], c1, s1, c2, s2, C1, S1, C2, S2, y[6], h[3], f2[6], v[3];
@@ -193,7 +232,7 @@ AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const 
     ah_v4i ok;
     int i, j;
     double *d;
-    x[8] = zero; /* ah_v4_xi sets it: this only keeps GCC's -Wmaybe-uninitialized quiet */
+    memset(x, 0, sizeof x); /* ah_v4_xi sets all of x: this only keeps -Wmaybe-uninitialized quiet */
     ok = ah_v4_xi(xi, x) & ah_v4_pose(m, x, R, Rj);
     ah_v4_sincos(x[7], &c1, &s1); /* the same expressions as in ah_v4_pose: computed once */
     ah_v4_sincos(x[8], &c2, &s2);
@@ -279,13 +318,7 @@ AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const 
     t = (sum[0] + sum[1]) + (sum[2] + sum[3]);
     ok &= (t - t) == 0.0;
     d = ah_v4_all(ok) ? M : spare;
-    AH_UNROLL
-    for (i = 0; i < 64; i += 4) {
-        ah_v4d T4[4];
-        ah_v4_transpose(o[i], o[i + 1], o[i + 2], o[i + 3], T4);
-        AH_UNROLL
-        for (j = 0; j < 4; ++j) memcpy(d + 64 * j + i, &T4[j], sizeof T4[j]);
-    }
+    ah_v4_crba_store(o, d, stream && d == M);
     return (int)((ok[0] & 1) | (ok[1] & 2) | (ok[2] & 4) | (ok[3] & 8));
 }
 
@@ -294,7 +327,8 @@ AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const 
  * group of four padded with its first row), and leaves that group's rows in g (4 x 64)
  * and their soundness in *ok (bit l for row l). Returns the rows written to M. Every row
  * comes out of the same code, so its bits do not depend on where it falls. */
-AH_LANE_FN long ah_v4_crba_rows(const ah_dyn_model_t *m, long n, const double *xi, double *M, double *g, int *ok)
+AH_LANE_FN long ah_v4_crba_rows(const ah_dyn_model_t *m, long n, const double *xi, double *M, double *g, int *ok,
+                                int stream)
 {
     ah_v4_crba_k K;
     double pad[4 * AH_NQ];
@@ -309,7 +343,7 @@ AH_LANE_FN long ah_v4_crba_rows(const ah_dyn_model_t *m, long n, const double *x
             x = pad;
             dst = g;
         }
-        *ok = ah_v4_crba(m, &K, x, dst, g);
+        *ok = ah_v4_crba(m, &K, x, dst, g, stream);
         if (*ok != 15 || dst == g) break;
     }
     return k;
