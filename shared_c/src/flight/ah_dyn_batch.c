@@ -15,7 +15,9 @@
  * The frames skip the block on x86-64 GCC: ah_dyn_vec.h computes four rows at a time in
  * vector registers and transposes them straight into the output (about 40 % fewer
  * instructions per state), and only a group with an unsound row, and the last n mod 4
- * rows, go through a block.
+ * rows, go through a block. So does the mass matrix (ah_dyn_vec_crba.h, the model's
+ * constants hoisted: 45 % fewer), and there even those groups come from its one vector
+ * kernel, padded to four, so that a row's bits never depend on where it falls.
  * On x86-64 Linux with GCC the loops are compiled twice (target_clones: x86-64-v3,
  * i.e. AVX2 and FMA, and the portable default, chosen once at load time by the CPU)
  * at -O3 with FMA contraction: a row differs from the single call (plain -O2 code)
@@ -407,39 +409,19 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
 #endif
 
 #if defined(AH_DYN_CLONES_ON)
-/* The CRBA on x86-64 GCC: every row through ah_v4_crba (ah_dyn_vec_crba.h), whose one
- * instance is crba_groups; crba_direct is its direct path (streaming stores as run's) and crba_group the block
- * function for a group it stopped at (a tail or an unsound row), which the rows' flags
- * then send to the single call or copy out of the block */
-__attribute__((noinline)) AH_DYN_CLONES static long crba_groups(const ah_dyn_model_t *mp, long n, const double *xi,
-                                                                double *restrict out, double *restrict g, int *ok,
-                                                                int stream)
-{
-    const ah_dyn_model_t m = *mp;
-    return ah_v4_crba_rows(&m, n, xi, out, g, ok, stream);
-}
-
+/* the CRBA on x86-64 GCC (ah_dyn_vec_crba.h): its direct path, and its block function for
+ * a group the direct path stopped at (a tail, an unsound row) */
 static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
 {
-    double g[4 * 64];
-    int ok;
-    return crba_groups(m, n - n % 4, xi, out, g, &ok,
-                       n * 64 * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0);
+    return ah_v4_crba_direct(m, n, xi, out, AH_DYN_STREAM_BYTES);
 }
 
 static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
                        double *restrict out, double *restrict flag)
 {
-    double rows[4 * 64], g[4 * 64];
-    const double *src;
-    int ok, l;
     (void)b;
     (void)c;
-    src = crba_groups(m, n, xi, rows, g, &ok, 0) == n ? rows : g;
-    for (l = 0; l < n; ++l) {
-        flag[l] = (ok >> l & 1) ? 0.0 : NAN;
-        lane_out_sym8(src + 64 * l, l, out);
-    }
+    ah_v4_crba_group(m, n, xi, out, flag, AH_DYN_BLOCK);
 }
 #endif
 
