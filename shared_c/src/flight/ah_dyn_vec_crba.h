@@ -25,7 +25,7 @@
  *    first (p' = Q_1^T p_1; p x (Q u) = Q (p' x u)), then one constant congruence
  *    Q_1 J' Q_1^T on the six unique entries and Q_1 on the vectors.
  * Measured (GCC 12, AVX2): 351 vector arithmetic instructions per four states where the
- * vectorised lane kernel has 459, and 211 instructions per state in all against 385.
+ * vectorised lane kernel has 459, and 213 instructions per state in all against 385.
  * The single call (ah_crba.c) runs the textbook recursion; the two agree to rounding. */
 #ifndef AH_DYN_VEC_CRBA_H
 #define AH_DYN_VEC_CRBA_H
