@@ -15,8 +15,11 @@
  * The frames skip the block on x86-64 GCC: ah_dyn_vec.h computes four rows at a time in
  * vector registers and transposes them straight into the output (about 40 % fewer
  * instructions per state), and only a group with an unsound row, and the last n mod 4
- * rows, go through a block. An output over AH_DYN_STREAM_BYTES goes out with streaming
- * stores, four rows at a time gathered in L1 first (see ah_v4_stream_rows).
+ * rows, go through a block. So does the mass matrix (ah_dyn_vec_crba.h, the model's
+ * constants hoisted: 45 % fewer), and there even those groups come from its one vector
+ * kernel, padded to four, so that a row's bits never depend on where it falls. An
+ * output over AH_DYN_STREAM_BYTES goes out with streaming stores, whole lines in address
+ * order (the frames: four rows at a time gathered in L1 first, see ah_v4_stream_rows).
  * On x86-64 Linux with GCC the loops are compiled twice (target_clones: x86-64-v3,
  * i.e. AVX2 and FMA, and the portable default, chosen once at load time by the CPU)
  * at -O3 with FMA contraction: a row differs from the single call (plain -O2 code)
@@ -38,6 +41,7 @@
 #include "ah_spatial.h"
 #if defined(AH_DYN_CLONES_ON)
 #include "ah_dyn_vec.h"
+#include "ah_dyn_vec_crba.h"
 #endif
 
 #define AH_DYN_BLOCK 16
@@ -248,7 +252,9 @@ AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const doub
         (void)c;                                                                                            \
         xi_block(crba, &m, n, xi, out, flag);                                                               \
     }
+#if !defined(AH_DYN_CLONES_ON) /* there, crba_group below */
 AH_XI_BLOCK_FN(crba_block, 1)
+#endif
 AH_XI_BLOCK_FN(frames_block, 0)
 
 /* Where value j of an output row is in the block: column j, except for a symmetric 8 x 8
@@ -388,6 +394,7 @@ AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const 
         if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, 0)) break;
     return k;
 }
+
 #else
 #define frames_direct 0
 #endif
@@ -409,6 +416,23 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
     (void)c;
     return ah_frames_md(m, a, out);
 }
+
+#if defined(AH_DYN_CLONES_ON)
+/* the CRBA on x86-64 GCC (ah_dyn_vec_crba.h): its direct path, and its block function for
+ * a group the direct path stopped at (a tail, an unsound row) */
+static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
+{
+    return ah_v4_crba_direct(m, n, xi, out, AH_DYN_STREAM_BYTES);
+}
+
+static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
+                       double *restrict out, double *restrict flag)
+{
+    (void)b;
+    (void)c;
+    ah_v4_crba_group(m, n, xi, out, flag, AH_DYN_BLOCK);
+}
+#endif
 
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
  * absent): blocks through blk, unsound rows through the single call row */
@@ -446,7 +470,7 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
             long k = k0 + l, j;
             double *dst = out + out_len * k;
             if (flag[l] == 0.0) { /* the frames' constant rows and the mass matrix's lower triangle are not in tmp */
-                int sym = blk == crba_block;
+                int sym = out_len == 64 && blk != frames_block;
                 for (j = 0; j < out_len; ++j)
                     dst[j] = blk == frames_block && (j & 15) >= 12 ? (j & 15) == 15
                                                                    : tmp[src_col((int)j, sym) * AH_DYN_BLOCK + l];
@@ -481,7 +505,11 @@ int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const doubl
 
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
 {
+#if defined(AH_DYN_CLONES_ON)
+    return run(crba_group, crba_direct, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
+#else
     return run(crba_block, 0, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
+#endif
 }
 
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
