@@ -64,27 +64,6 @@ AH_LANE_FN void ah_lane_sincos(double x, double *c_out, double *s_out)
     *c_out = (q == 1.0 || q == 2.0) ? -c : c;
 }
 
-AH_LANE_FN void ah_lane_cross(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-AH_LANE_FN void ah_lane_mulv(const double R[9], const double v[3], double o[3])
-{
-    o[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
-    o[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
-    o[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
-}
-
-AH_LANE_FN void ah_lane_tmulv(const double R[9], const double v[3], double o[3])
-{
-    o[0] = R[0] * v[0] + R[3] * v[1] + R[6] * v[2];
-    o[1] = R[1] * v[0] + R[4] * v[1] + R[7] * v[2];
-    o[2] = R[2] * v[0] + R[5] * v[1] + R[8] * v[2];
-}
-
 /* o = R_fix Rot_z(theta) for c = cos theta, s = sin theta: columns 0 and 1 turn, column 2 stays */
 AH_LANE_FN void ah_lane_joint_rot(const double F[9], double c, double s, double o[9])
 {
@@ -130,86 +109,14 @@ AH_LANE_FN double ah_lane_pose(const ah_dyn_model_t *m, const double xi[9], cons
     return n2;
 }
 
-/* mc = X mp: a motion from the parent to the child frame (RBDA ch. 2):
- * omega_c = R^T omega, v_c = R^T (v + omega x p) */
-AH_LANE_FN void ah_lane_motion_in(const double R[9], const double p[3], const double mp[6], double mc[6])
-{
-    double t[3];
-    ah_lane_cross(mp + 3, p, t);
-    t[0] += mp[0];
-    t[1] += mp[1];
-    t[2] += mp[2];
-    ah_lane_tmulv(R, t, mc);
-    ah_lane_tmulv(R, mp + 3, mc + 3);
-}
-
-/* fp = X^T fc: a force from the child to the parent frame: f = R f_c, n = R n_c + p x f */
-AH_LANE_FN void ah_lane_force_out(const double R[9], const double p[3], const double fc[6], double fp[6])
-{
-    double pf[3];
-    ah_lane_mulv(R, fc, fp);
-    ah_lane_mulv(R, fc + 3, fp + 3);
-    ah_lane_cross(p, fp, pf);
-    fp[3] += pf[0];
-    fp[4] += pf[1];
-    fp[5] += pf[2];
-}
-
-/* f = I v for a rigid inertia (mass ms, first moment h = m c, rotational inertia Io
- * about the frame origin; RBDA ch. 2): f = m v - h x omega, n = Io omega + h x v */
-AH_LANE_FN void ah_lane_rigid_apply(double ms, const double h[3], const double Io[9], const double v[6],
-                                       double f[6])
-{
-    double hw[3], hv[3];
-    ah_lane_cross(h, v + 3, hw);
-    ah_lane_cross(h, v, hv);
-    f[0] = ms * v[0] - hw[0];
-    f[1] = ms * v[1] - hw[1];
-    f[2] = ms * v[2] - hw[2];
-    f[3] = Io[0] * v[3] + Io[1] * v[4] + Io[2] * v[5] + hv[0];
-    f[4] = Io[3] * v[3] + Io[4] * v[4] + Io[5] * v[5] + hv[1];
-    f[5] = Io[6] * v[3] + Io[7] * v[4] + Io[8] * v[5] + hv[2];
-}
-
-/* o = v x* f, the spatial force cross product (RBDA ch. 2): [omega x f; omega x n + v x f] */
-AH_LANE_FN void ah_lane_cross_force(const double v[6], const double f[6], double o[6])
-{
-    double a[3], b[3];
-    ah_lane_cross(v + 3, f, o);
-    ah_lane_cross(v + 3, f + 3, a);
-    ah_lane_cross(v, f, b);
-    o[3] = a[0] + b[0];
-    o[4] = a[1] + b[1];
-    o[5] = a[2] + b[2];
-}
-
-/* The rigid inertia (m, h, I) of a child carried to its parent and added to (mp, hp, Ip)
- * (X^T I X of RBDA ch. 2 for a rigid body, kept as 10 numbers):
- * h' = R h, I' = R I R^T + 2 (h'.p) 1 - (h' p^T + p h'^T) + m (|p|^2 1 - p p^T), hp += h' + m p. */
-AH_LANE_FN void ah_lane_rigid_out(const double R[9], const double p[3], double m, const double h[3],
-                                     const double I[9], double *mp, double hp[3], double Ip[9])
-{
-    double t[9], hr[3], hd, p2;
-    int i, j;
-    AH_UNROLL
-    for (i = 0; i < 3; ++i)
-        AH_UNROLL
-        for (j = 0; j < 3; ++j) t[3 * i + j] = R[3 * i] * I[j] + R[3 * i + 1] * I[3 + j] + R[3 * i + 2] * I[6 + j];
-    ah_lane_mulv(R, h, hr);
-    hd = hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2];
-    p2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-    AH_UNROLL
-    for (i = 0; i < 3; ++i)
-        AH_UNROLL
-        for (j = i; j < 3; ++j) {
-            double v = t[3 * i] * R[3 * j] + t[3 * i + 1] * R[3 * j + 1] + t[3 * i + 2] * R[3 * j + 2];
-            v += (i == j ? 2.0 * hd + m * p2 : 0.0) - (hr[i] * p[j] + p[i] * hr[j]) - m * p[i] * p[j];
-            Ip[3 * i + j] += v;
-            if (j != i) Ip[3 * j + i] += v;
-        }
-    AH_UNROLL
-    for (i = 0; i < 3; ++i) hp[i] += hr[i] + m * p[i];
-    *mp += m;
-}
+/* the spatial algebra (ah_lane_cross, _mulv, _tmulv, _motion_in, _force_out,
+ * _rigid_apply, _cross_force, _rigid_out) for double, from ah_dyn_lane_t.h; the element-type
+ * macros stay defined for the ABA of ah_dyn_kernels.h */
+#define AH_LT_T double
+#define AH_LT_FN(f) ah_lane_##f
+#define AH_LT_K(x) (x)
+#define AH_LT_MIN(a, b) ((a) < (b) ? (a) : (b))
+#define AH_LT_MODEL(v, src, n) const double *v = (src)
+#include "ah_dyn_lane_t.h"
 
 #endif /* AH_DYN_LANE_H */
