@@ -1,11 +1,11 @@
 /* ah_dyn_aba_t.h — internal: the straight-line ABA (with its helpers) written once for
  * any element type: ah_dyn_kernels.h instantiates it for double (the single call, the
  * simulated world's plant, the batch blocks), ah_dyn_vec_aba.h for GCC vectors of
- * doubles (eight states at once). No include guard; the element-type macros (AH_LT_T,
- * AH_LT_FN, AH_LT_K, AH_LT_MIN, AH_LT_MODEL) are those of ah_dyn_lane_t.h, whose
- * helpers must be instantiated for the same type first. Model values enter a state's
- * arithmetic through AH_LT_K / AH_LT_MODEL: for double they are the values themselves,
- * so the scalar kernel is the expressions it always was. */
+ * doubles (four states at once). No include guard; the element-type macros are those
+ * of ah_dyn_lane_t.h (whose helpers must be instantiated for the same type first) and
+ *   AH_LT_M   the model's type: ah_dyn_model_t for double; for vectors a struct with
+ *             the same fields as vectors (mass, mcom, inertia_o, joint_p, gravity), each
+ *             model value in every element, so that both instances read m-> alike. */
 
 AH_LANE_FN AH_LT_T AH_LT_FN(dot6)(const AH_LT_T a[6], const AH_LT_T b[6])
 {
@@ -17,10 +17,10 @@ AH_LANE_FN void AH_LT_FN(cj)(const AH_LT_T v[6], AH_LT_T qd, AH_LT_T c[6])
 {
     c[0] = v[1] * qd;
     c[1] = -v[0] * qd;
-    c[2] = AH_LT_K(0.0);
+    c[2] = AH_LT_C(0.0);
     c[3] = v[4] * qd;
     c[4] = -v[3] * qd;
-    c[5] = AH_LT_K(0.0);
+    c[5] = AH_LT_C(0.0);
 }
 
 /* I e_6 for a rigid inertia: the force of a unit rotation about z, [-h x z; Io z] */
@@ -28,7 +28,7 @@ AH_LANE_FN void AH_LT_FN(rigid_e6)(const AH_LT_T h[3], const AH_LT_T Io[9], AH_L
 {
     o[0] = -h[1];
     o[1] = h[0];
-    o[2] = AH_LT_K(0.0);
+    o[2] = AH_LT_C(0.0);
     o[3] = Io[2];
     o[4] = Io[5];
     o[5] = Io[8];
@@ -75,15 +75,15 @@ AH_LANE_FN void AH_LT_FN(rigid_solve)(const AH_LT_T h[3], AH_LT_T im, const AH_L
 
 /* (cm, ch, cI) = body k's rigid inertia plus a child's (cmc, chc, cIc) carried over
  * the joint (R, p): a composite rigid inertia, RBDA ch. 6 */
-AH_LANE_FN void AH_LT_FN(composite)(const ah_dyn_model_t *m, int k, const AH_LT_T R[9], const AH_LT_T p[3], AH_LT_T cmc,
+AH_LANE_FN void AH_LT_FN(composite)(const AH_LT_M *m, int k, const AH_LT_T R[9], const AH_LT_T p[3], AH_LT_T cmc,
                                   const AH_LT_T chc[3], const AH_LT_T cIc[9], AH_LT_T *cm, AH_LT_T ch[3], AH_LT_T cI[9])
 {
     int i;
-    *cm = AH_LT_K(m->mass[k]);
+    *cm = m->mass[k];
     AH_UNROLL
-    for (i = 0; i < 3; ++i) ch[i] = AH_LT_K(m->mcom[3 * k + i]);
+    for (i = 0; i < 3; ++i) ch[i] = m->mcom[3 * k + i];
     AH_UNROLL
-    for (i = 0; i < 9; ++i) cI[i] = AH_LT_K(m->inertia_o[9 * k + i]);
+    for (i = 0; i < 9; ++i) cI[i] = m->inertia_o[9 * k + i];
     AH_LT_FN(rigid_out)(R, p, cmc, chc, cIc, cm, ch, cI);
 }
 
@@ -101,18 +101,11 @@ AH_LANE_FN void AH_LT_FN(composite)(const ah_dyn_model_t *m, int k, const AH_LT_
  *   W_2 = X_2^T U_2, V = X_1^T U_1 and W = X_1^T W_2 (pass 2 has them) each is a few dot
  *   products, and W.a_0, V.a_0 come from the base solve's own products.
  * Returns the smallest pivot: D_1, D_2, the leading minors of I_c and of the 2x2 system. */
-AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const ah_dyn_model_t *m, const AH_LT_T R[9], const AH_LT_T Rj[18], const AH_LT_T nu[8],
+AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const AH_LT_M *m, const AH_LT_T R[9], const AH_LT_T Rj[18], const AH_LT_T nu[8],
                                  const AH_LT_T u[8], AH_LT_T out[8])
 {
-    const AH_LT_T *R1 = Rj, *R2 = Rj + 9;
-    AH_LT_MODEL(p1, m->joint_p, 3);
-    AH_LT_MODEL(p2, m->joint_p + 3, 3);
-    AH_LT_MODEL(h0, m->mcom, 3);
-    AH_LT_MODEL(Io0, m->inertia_o, 9);
-    AH_LT_MODEL(h1, m->mcom + 3, 3);
-    AH_LT_MODEL(Io1, m->inertia_o + 9, 9);
-    AH_LT_MODEL(h2, m->mcom + 6, 3);
-    AH_LT_MODEL(Io2, m->inertia_o + 18, 9);
+    const AH_LT_T *R1 = Rj, *R2 = Rj + 9, *p1 = m->joint_p, *p2 = m->joint_p + 3;
+    const AH_LT_T *h2 = m->mcom + 6, *Io2 = m->inertia_o + 18;
     AH_LT_T v0[6], v1[6], v2[6], c1[6], c2[6], f[6], pA0[6], pA1[6], pA2[6], t6[6];
     AH_LT_T U2[6], U1[6], W2[6], W[6], V[6], pa[6], a0[6], x[6], cw[6], cv[6];
     AH_LT_T cm1, ch1[3], cI1[9], cm0, ch0[3], cI0[9];
@@ -132,13 +125,13 @@ AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const ah_dyn_model_t *m, const AH_LT_T R[9], co
     AH_LT_FN(motion_in)(R2, p2, v1, v2);
     v2[5] += nu[7];
     AH_LT_FN(cj)(v2, nu[7], c2);
-    AH_LT_FN(rigid_apply)(AH_LT_K(m->mass[0]), h0, Io0, v0, f);
+    AH_LT_FN(rigid_apply)(m->mass[0], m->mcom, m->inertia_o, v0, f);
     AH_LT_FN(cross_force)(v0, f, pA0);
     AH_UNROLL
     for (i = 0; i < 6; ++i) pA0[i] -= u[i]; /* the rotor wrench acts on the base at the {B} origin */
-    AH_LT_FN(rigid_apply)(AH_LT_K(m->mass[1]), h1, Io1, v1, f);
+    AH_LT_FN(rigid_apply)(m->mass[1], m->mcom + 3, m->inertia_o + 9, v1, f);
     AH_LT_FN(cross_force)(v1, f, pA1);
-    AH_LT_FN(rigid_apply)(AH_LT_K(m->mass[2]), h2, Io2, v2, f);
+    AH_LT_FN(rigid_apply)(m->mass[2], h2, Io2, v2, f);
     AH_LT_FN(cross_force)(v2, f, pA2);
 
     /* pass 2 (inward), body 2: U = I^A S, D = S^T U, u = tau - S^T p^A,
@@ -147,7 +140,7 @@ AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const ah_dyn_model_t *m, const AH_LT_T R[9], co
     D2 = U2[5];
     iD2 = 1.0 / D2;
     uu2 = u[7] - pA2[5];
-    AH_LT_FN(rigid_apply_cj)(AH_LT_K(m->mass[2]), h2, Io2, c2, t6);
+    AH_LT_FN(rigid_apply_cj)(m->mass[2], h2, Io2, c2, t6);
     u2c2 = AH_LT_FN(dot_cj)(U2, c2);
     g = (uu2 - u2c2) * iD2;
     AH_UNROLL
@@ -156,7 +149,7 @@ AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const ah_dyn_model_t *m, const AH_LT_T R[9], co
     AH_UNROLL
     for (i = 0; i < 6; ++i) pA1[i] += t6[i];
     AH_LT_FN(force_out)(R2, p2, U2, W2);
-    AH_LT_FN(composite)(m, 1, R2, p2, AH_LT_K(m->mass[2]), h2, Io2, &cm1, ch1, cI1);
+    AH_LT_FN(composite)(m, 1, R2, p2, m->mass[2], h2, Io2, &cm1, ch1, cI1);
 
     /* body 1: I^A_1 = C_1 - W2 W2^T / D2 */
     AH_LT_FN(rigid_e6)(ch1, cI1, U1);
@@ -188,7 +181,7 @@ AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const ah_dyn_model_t *m, const AH_LT_T R[9], co
         AH_UNROLL
         for (r = 0; r < 3; ++r)
             AH_UNROLL
-            for (c = 0; c < 3; ++c) Ic[3 * r + c] = cI0[3 * r + c] + (ch0[r] * ch0[c] - (r == c ? hh : AH_LT_K(0.0))) * im;
+            for (c = 0; c < 3; ++c) Ic[3 * r + c] = cI0[3 * r + c] + (ch0[r] * ch0[c] - (r == c ? hh : AH_LT_C(0.0))) * im;
     }
     ic[0] = Ic[4] * Ic[8] - Ic[5] * Ic[7];
     ic[1] = Ic[2] * Ic[7] - Ic[1] * Ic[8];

@@ -43,6 +43,10 @@
 
 #define AH_DYN_BLOCK 16
 
+#if defined(AH_DYN_CLONES_ON)
+#include "ah_dyn_vec_aba.h"
+#endif
+
 int ah_frames_md(const ah_dyn_model_t *m, const double xi[9], double T_W[64])
 {
     double R[9], Rj[18];
@@ -224,12 +228,17 @@ AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double 
     }
 }
 
-/* The block functions: the model copied locally first, so that no store in the loop can alias it */
+/* The block functions: the model copied locally first, so that no store in the loop can alias it.
+ * The ABA's, on x86-64 GCC, is the four-state vector kernel of ah_dyn_vec_aba.h, for every row */
 AH_DYN_CLONES static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
                                     const double *u, double *restrict out, double *restrict flag)
 {
     const ah_dyn_model_t m = *mp;
+#if defined(AH_DYN_CLONES_ON)
+    ah_v4_aba_lanes(&m, n, xi, nu, u, out, flag);
+#else
     dyn3_block(1, &m, n, xi, nu, u, out, flag);
+#endif
 }
 
 AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,

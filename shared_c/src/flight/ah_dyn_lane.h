@@ -114,9 +114,9 @@ AH_LANE_FN double ah_lane_pose(const ah_dyn_model_t *m, const double xi[9], cons
  * macros stay defined for the ABA of ah_dyn_kernels.h */
 #define AH_LT_T double
 #define AH_LT_FN(f) ah_lane_##f
-#define AH_LT_K(x) (x)
+#define AH_LT_C(x) (x)
 #define AH_LT_MIN(a, b) ((a) < (b) ? (a) : (b))
-#define AH_LT_MODEL(v, src, n) const double *v = (src)
+#define AH_LT_M ah_dyn_model_t
 #include "ah_dyn_lane_t.h"
 
 #endif /* AH_DYN_LANE_H */

@@ -5,10 +5,8 @@
  * alike. No include guard: an includer instantiates it by defining
  *   AH_LT_T       the element type (double, or a GCC vector of doubles),
  *   AH_LT_FN(f)   the name of helper f (ah_lane_f for double),
- *   AH_LT_K(x)    a double x as an AH_LT_T (x itself for double),
- *   AH_LT_MIN(a, b)  the smaller of a and b, b when they are unordered,
- *   AH_LT_MODEL(v, src, n)  v: a const AH_LT_T * view of the n model doubles at src
- *                 (for double the pointer itself).
+ *   AH_LT_C(x)    a double constant as an AH_LT_T (x itself for double),
+ *   AH_LT_MIN(a, b)  the smaller of a and b, b when they are unordered.
  * ah_dyn_lane.h defines them for double. */
 
 AH_LANE_FN void AH_LT_FN(cross)(const AH_LT_T a[3], const AH_LT_T b[3], AH_LT_T o[3])
@@ -105,7 +103,7 @@ AH_LANE_FN void AH_LT_FN(rigid_out)(const AH_LT_T R[9], const AH_LT_T p[3], AH_L
         AH_UNROLL
         for (j = i; j < 3; ++j) {
             AH_LT_T v = t[3 * i] * R[3 * j] + t[3 * i + 1] * R[3 * j + 1] + t[3 * i + 2] * R[3 * j + 2];
-            v += (i == j ? 2.0 * hd + m * p2 : AH_LT_K(0.0)) - (hr[i] * p[j] + p[i] * hr[j]) - m * p[i] * p[j];
+            v += (i == j ? 2.0 * hd + m * p2 : AH_LT_C(0.0)) - (hr[i] * p[j] + p[i] * hr[j]) - m * p[i] * p[j];
             Ip[3 * i + j] += v;
             if (j != i) Ip[3 * j + i] += v;
         }
