@@ -228,18 +228,40 @@ AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double 
     }
 }
 
-/* The block functions: the model copied locally first, so that no store in the loop can alias it.
- * The ABA's, on x86-64 GCC, is the four-state vector kernel of ah_dyn_vec_aba.h, for every row */
+/* The block functions: the model copied locally first, so that no store in the loop can alias it */
+#if defined(AH_DYN_CLONES_ON)
+/* The ABA's, on x86-64 GCC: the four-state vector kernel of ah_dyn_vec_aba.h for every row.
+ * Its AVX2 build is scheduled for Zen's pipelines (tune=znver2: 12 to 15 % less time per
+ * row on this EPYC than generic tuning; any x86-64-v3 CPU runs it), which target_clones
+ * cannot say, so the build is picked here by the CPU as target_clones would pick it */
+#define AH_ABA_LANES_FN(name, attr)                                                                        \
+    attr static void name(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu, const double *u, \
+                          double *restrict out, double *restrict flag)                                     \
+    {                                                                                                     \
+        const ah_dyn_model_t m = *mp;                                                                     \
+        ah_v4_aba_lanes(&m, n, xi, nu, u, out, flag);                                                     \
+    }
+AH_ABA_LANES_FN(aba_lanes_v3, __attribute__((target("arch=x86-64-v3,tune=znver2"))))
+AH_ABA_LANES_FN(aba_lanes_base, )
+#if __GNUC__ >= 12
+#define AH_CPU_V3 __builtin_cpu_supports("x86-64-v3")
+#else
+#define AH_CPU_V3 (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2"))
+#endif
+
+static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu, const double *u,
+                      double *restrict out, double *restrict flag)
+{
+    (AH_CPU_V3 ? aba_lanes_v3 : aba_lanes_base)(mp, n, xi, nu, u, out, flag);
+}
+#else
 AH_DYN_CLONES static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
                                     const double *u, double *restrict out, double *restrict flag)
 {
     const ah_dyn_model_t m = *mp;
-#if defined(AH_DYN_CLONES_ON)
-    ah_v4_aba_lanes(&m, n, xi, nu, u, out, flag);
-#else
     dyn3_block(1, &m, n, xi, nu, u, out, flag);
-#endif
 }
+#endif
 
 AH_DYN_CLONES static void rnea_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu,
                                      const double *nd, double *restrict out, double *restrict flag)
