@@ -20,14 +20,10 @@ def prm():
 
 
 def states(n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    xi = np.zeros((n, 9))
-    xi[:, :3] = rng.normal(0, 2, (n, 3))
-    xi[:, 3:7] = rng.normal(0, 1, (n, 4))
-    xi[:, 7:9] = rng.uniform(-3, 3, (n, 2))
-    nu = rng.normal(0, 2, (n, 8))
-    u = rng.normal(0, 5, (n, 8)) + [0, 0, 15, 0, 0, 0, 0, 0]
-    return xi, nu, u
+    """n states: positions, quaternions (not unit), joint angles, rates and inputs drawn at once"""
+    z = np.random.default_rng(seed).normal(size=(n, 25))
+    return (z[:, :9] * [2, 2, 2, 1, 1, 1, 1, 1.5, 1.5], z[:, 9:17] * 2,
+            z[:, 17:] * 5 + [0, 0, 15, 0, 0, 0, 0, 0])
 
 
 def test_a_row_is_the_same_bits_in_every_position_and_batch_length(prm):
