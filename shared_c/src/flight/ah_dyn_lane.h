@@ -10,9 +10,14 @@
  * compiler vectorises across states (one state per SIMD lane). The model's numbers
  * (masses, inertias, DH rows, gravity) are runtime inputs read from the model.
  *
+ * The spatial algebra (and, in ah_dyn_kernels.h, the ABA) is written once for any
+ * element type in ah_dyn_lane_t.h (ah_dyn_aba_t.h) and instantiated here for double;
+ * ah_dyn_vec_aba.h instantiates the same source on GCC vectors of four states.
+ *
  * Spatial conventions are those of ah_spatial.h (linear first; pose (R, p) = child
  * axes and origin in the parent; S = e_6). Dependencies: after editing this header
- * alone, touch the .c files that include it (setuptools rebuilds changed .c only). */
+ * (or one it includes) alone, touch the .c files that include it (setuptools rebuilds
+ * changed .c only). */
 #ifndef AH_DYN_LANE_H
 #define AH_DYN_LANE_H
 
