@@ -159,9 +159,10 @@ def test_streamed_output_equals_small_batches_and_single_calls(prm, fn):
         assert np.array_equal(big[:, :, 3], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (n, 4, 4)))
 
 
+@pytest.mark.parametrize("fn", ["frames_batch", "mass_matrix_batch"])
 @pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("shift", [0, 1, 2, 6])
-def test_streamed_frames_into_any_alignment_equal_small_batches(prm, threads, shift):
+def test_streamed_rows_into_any_alignment_equal_small_batches(prm, fn, threads, shift):
     # 4103 rows (2.1 MB, over 1 MiB per thread's chunk too): the rows go out through an L1
     # scratch with streaming stores where the array is 16-byte aligned (shift 0, 2, 6 doubles:
     # a line boundary, 16 and 48 bytes past one) and with plain stores where it is not
@@ -171,14 +172,18 @@ def test_streamed_frames_into_any_alignment_equal_small_batches(prm, threads, sh
     xi, _, _ = states(n, 12)
     for k in (1, 2001, n - 2):
         xi[k, 7] = -3.0e5
+    shape = (n, 4, 4, 4) if fn == "frames_batch" else (n, 8, 8)
+    batch = getattr(D, fn)
     buf = np.full(n * 64 + 8, np.nan)
-    out = buf[shift:shift + n * 64].reshape(n, 4, 4, 4)
-    got = D.frames_batch(prm, xi, out=out, threads=threads)
+    out = buf[shift:shift + n * 64].reshape(shape)
+    got = batch(prm, xi, out=out, threads=threads)
     assert got is out and np.shares_memory(out, buf)
     assert out.ctypes.data % 16 == (8 if shift == 1 else 0)
-    small = np.concatenate([D.frames_batch(prm, xi[k:k + 300], threads=1) for k in range(0, n, 300)])
+    small = np.concatenate([batch(prm, xi[k:k + 300], threads=1) for k in range(0, n, 300)])
     assert np.array_equal(out, small)                                    # bit for bit, every row
     assert np.isnan(buf[:shift]).all() and np.isnan(buf[shift + n * 64:]).all()   # nothing outside out
-    ref = np.array([D.frames(prm, x) for x in xi[[0, 1, 2, 3, 2001, 2002, n - 3, n - 2, n - 1]]])
-    np.testing.assert_allclose(out[[0, 1, 2, 3, 2001, 2002, n - 3, n - 2, n - 1]], ref, rtol=0, atol=1e-11)
-    assert np.array_equal(D.frames_batch(prm, xi, threads=threads), small)   # the returned (pooled) array too
+    rows = [0, 1, 2, 3, 2001, 2002, n - 3, n - 2, n - 1]
+    single = getattr(D, fn.replace("_batch", ""))
+    ref = np.array([single(prm, x) for x in xi[rows]])
+    np.testing.assert_allclose(out[rows], ref, rtol=0, atol=1e-11)
+    assert np.array_equal(batch(prm, xi, threads=threads), small)        # the returned (pooled) array too

@@ -453,7 +453,7 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
  * a group the direct path stopped at (a tail, an unsound row) */
 static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
 {
-    return ah_v4_crba_direct(m, n, xi, out, AH_DYN_STREAM_BYTES);
+    return ah_v4_crba_direct(m, n, xi, out, stream_out(n, 64, out));
 }
 
 static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,

@@ -93,7 +93,11 @@ AH_LANE_FN ah_v4i ah_v4_xi(const double *xi, ah_v4d x[9])
     }
     ah_v4_transpose(a[0], a[1], a[2], a[3], x);
     ah_v4_transpose(b[0], b[1], b[2], b[3], x + 4);
-    x[8] = (ah_v4d){xi[8], xi[17], xi[26], xi[35]};
+    { /* value 8 through an array: a vector literal is built by inserting into x[8]'s old
+       * value (GCC 12 then warns it may be uninitialised, and merges into a stale register) */
+        const double v8[4] = {xi[8], xi[17], xi[26], xi[35]};
+        memcpy(&x[8], v8, sizeof x[8]);
+    }
     AH_UNROLL
     for (i = 0; i < 9; ++i) sum[i & 3] += x[i];
     t = (sum[0] + sum[1]) + (sum[2] + sum[3]);

@@ -30,9 +30,6 @@
 #ifndef AH_DYN_VEC_CRBA_H
 #define AH_DYN_VEC_CRBA_H
 
-#include <emmintrin.h> /* SSE2 streaming stores: baseline x86-64 */
-#include <stdint.h>
-
 #include "ah_dyn_vec.h"
 
 /* the unique entries of a symmetric 3 x 3, in this order: xx, yy, zz, xy, xz, yz */
@@ -184,47 +181,32 @@ AH_LANE_FN void ah_v4_qmulv(const ah_v4d Q[9], ah_v4d v0, ah_v4d v1, ah_v4d v2, 
     for (i = 0; i < 3; ++i) o[i] = Q[3 * i] * v0 + Q[3 * i + 1] * v1 + Q[3 * i + 2] * v2;
 }
 
-/* The 64 values of four states into their rows d + 64 s, a 64-byte line (a row of M)
- * at a time from two transposes. stream: with streaming stores (d 16-byte aligned),
- * each line written whole by consecutive stores, so that no write-combining buffer
- * goes to memory with a part of a line */
-AH_LANE_FN void ah_v4_crba_line(const ah_v4d o[8], double *d, int stream)
+/* The 64 values of four states into their rows d + 64 s (plain stores), a row of M at a
+ * time from two transposes */
+AH_LANE_FN void ah_v4_crba_store(const ah_v4d o[64], double *d)
 {
-    ah_v4d a[4], b[4];
-    int s;
-    ah_v4_transpose(o[0], o[1], o[2], o[3], a);
-    ah_v4_transpose(o[4], o[5], o[6], o[7], b);
+    int i, s;
     AH_UNROLL
-    for (s = 0; s < 4; ++s) {
-        double *r = d + 64 * s;
-        if (stream) {
-            _mm_stream_pd(r, (__m128d){a[s][0], a[s][1]});
-            _mm_stream_pd(r + 2, (__m128d){a[s][2], a[s][3]});
-            _mm_stream_pd(r + 4, (__m128d){b[s][0], b[s][1]});
-            _mm_stream_pd(r + 6, (__m128d){b[s][2], b[s][3]});
-        } else {
-            memcpy(r, &a[s], sizeof a[s]);
-            memcpy(r + 4, &b[s], sizeof b[s]);
+    for (i = 0; i < 64; i += 8) {
+        ah_v4d a[4], b[4];
+        ah_v4_transpose(o[i], o[i + 1], o[i + 2], o[i + 3], a);
+        ah_v4_transpose(o[i + 4], o[i + 5], o[i + 6], o[i + 7], b);
+        AH_UNROLL
+        for (s = 0; s < 4; ++s) {
+            memcpy(d + 64 * s + i, &a[s], sizeof a[s]);
+            memcpy(d + 64 * s + i + 4, &b[s], sizeof b[s]);
         }
-    }
-}
-
-AH_LANE_FN void ah_v4_crba_store(const ah_v4d o[64], double *d, int stream)
-{
-    int i;
-    if (stream) {
-        AH_UNROLL
-        for (i = 0; i < 64; i += 8) ah_v4_crba_line(o + i, d + i, 1);
-    } else {
-        AH_UNROLL
-        for (i = 0; i < 64; i += 8) ah_v4_crba_line(o + i, d + i, 0);
     }
 }
 
 /* M of states 0 .. 3 of xi (rows of 9) into their rows of M (64 each); returns the
  * states' soundness, bit s for state s: xi finite and in range for the poses (ah_v4_xi,
  * ah_v4_pose) and the upper triangle finite (nonfinite_sym8 of ah_dyn_batch.c). The
- * rows go to M when all four are sound, else to spare (4 x 64), with no branch. */
+ * rows go to M when all four are sound, else to spare (4 x 64), with no branch. stream:
+ * through a 64-byte aligned scratch and ah_v4_stream_rows (M and spare 16-byte aligned),
+ * to M or spare alike (as ah_v4_frames: so that no arithmetic sinks into a branch); a
+ * row of M streamed from the kernel's stores straddles two lines where M is 16 and not
+ * 64-byte aligned, and the partly written lines cost what the streaming saved. */
 AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const double *xi, double *M,
                           double *spare, int stream)
 {
@@ -232,9 +214,8 @@ AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const 
     ah_v4d x[9], R[9], Rj[18], o[64], sum[4], c1, s1, c2, s2, C1, S1, C2, S2, y[6], h[3], f2[6], v[3];
     ah_v4d t, Jxy, Jxz, Jyz, G[3], Jp[6], ch0[3], F1l[3], F1a[3], ul[3], ua[3], F2l[3], F2a[3];
     ah_v4i ok;
-    int i, j;
-    double *d;
-    memset(x, 0, sizeof x); /* ah_v4_xi sets all of x: this only keeps -Wmaybe-uninitialized quiet */
+    int i, j, all;
+    double rows[4 * 64] __attribute__((aligned(64)));
     ok = ah_v4_xi(xi, x) & ah_v4_pose(m, x, R, Rj);
     ah_v4_sincos(x[7], &c1, &s1); /* the same expressions as in ah_v4_pose: computed once */
     ah_v4_sincos(x[8], &c2, &s2);
@@ -319,8 +300,9 @@ AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const 
         }
     t = (sum[0] + sum[1]) + (sum[2] + sum[3]);
     ok &= (t - t) == 0.0;
-    d = ah_v4_all(ok) ? M : spare;
-    ah_v4_crba_store(o, d, stream && d == M);
+    all = ah_v4_all(ok);
+    ah_v4_crba_store(o, stream ? rows : all ? M : spare);
+    if (stream) ah_v4_stream_rows(rows, all ? M : spare, 4 * 64);
     return (int)((ok[0] & 1) | (ok[1] & 2) | (ok[2] & 4) | (ok[3] & 8));
 }
 
@@ -362,16 +344,14 @@ __attribute__((noinline)) AH_DYN_CLONES static long ah_v4_crba_groups(const ah_d
 }
 
 /* The direct path: the rows of n up to the first group with an unsound state, or up to
- * the last n mod 4; streaming stores for an output over stream_bytes (16-byte aligned),
- * as ah_dyn_batch.c's run, which then fences them */
-static long ah_v4_crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict M,
-                              long stream_bytes)
+ * the last n mod 4; streaming stores when stream (stream_out of ah_dyn_batch.c, whose run
+ * then fences them) */
+static long ah_v4_crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict M, int stream)
 {
-    double g[4 * 64];
+    double g[4 * 64] __attribute__((aligned(64))); /* spare: streamed to when stream */
     int ok;
     if (n < 4) return 0;
-    return ah_v4_crba_groups(m, n - n % 4, xi, M, g, &ok,
-                             n * 64 * (long)sizeof(double) > stream_bytes && ((uintptr_t)M & 15u) == 0);
+    return ah_v4_crba_groups(m, n - n % 4, xi, M, g, &ok, stream);
 }
 
 /* n <= 4 rows (a tail or a group with an unsound state) through the same kernel into a
