@@ -5,7 +5,11 @@
  * of ah_dyn_lane_t.h (whose helpers must be instantiated for the same type first) and
  *   AH_LT_M   the model's type: ah_dyn_model_t for double; for vectors a struct with
  *             the same fields as vectors (mass, mcom, inertia_o, joint_p, gravity), each
- *             model value in every element, so that both instances read m-> alike. */
+ *             model value in every element, so that both instances read m-> alike;
+ *   AH_LT_ABA_COLS (optional) a statement-like macro (m, W2, &cm1, ch1, cI1, W, F1b, &cm0,
+ *             ch0, cI0) that gives what pass 2 takes from the joint angles alone (the
+ *             carried joint columns and the composite inertias) in place of the
+ *             transforms below; ah_dyn_vec_aba.h has closed forms for them. */
 
 AH_LANE_FN AH_LT_T AH_LT_FN(dot6)(const AH_LT_T a[6], const AH_LT_T b[6])
 {
@@ -148,14 +152,22 @@ AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const AH_LT_M *m, const AH_LT_T R[9], const AH_
     AH_LT_FN(force_out)(R2, p2, pa, t6);
     AH_UNROLL
     for (i = 0; i < 6; ++i) pA1[i] += t6[i];
+#if defined(AH_LT_ABA_COLS) /* the vector instance: these from closed forms in the joint angles, V = F_1b here */
+    AH_LT_ABA_COLS(m, W2, &cm1, ch1, cI1, W, V, &cm0, ch0, cI0);
+#else
     AH_LT_FN(force_out)(R2, p2, U2, W2);
     AH_LT_FN(composite)(m, 1, R2, p2, m->mass[2], h2, Io2, &cm1, ch1, cI1);
+#endif
 
     /* body 1: I^A_1 = C_1 - W2 W2^T / D2 */
     AH_LT_FN(rigid_e6)(ch1, cI1, U1);
     gw = W2[5] * iD2;
     AH_UNROLL
     for (i = 0; i < 6; ++i) U1[i] -= W2[i] * gw;
+#if defined(AH_LT_ABA_COLS)
+    AH_UNROLL
+    for (i = 0; i < 6; ++i) V[i] -= W[i] * gw; /* X_1^T U_1 = X_1^T e6(C_1) - W gw */
+#endif
     D1 = U1[5];
     iD1 = 1.0 / D1;
     uu1 = u[6] - pA1[5];
@@ -169,9 +181,11 @@ AH_LANE_FN AH_LT_T AH_LT_FN(aba)(const AH_LT_M *m, const AH_LT_T R[9], const AH_
     AH_LT_FN(force_out)(R1, p1, pa, t6);
     AH_UNROLL
     for (i = 0; i < 6; ++i) pA0[i] += t6[i];
+#if !defined(AH_LT_ABA_COLS)
     AH_LT_FN(force_out)(R1, p1, W2, W);
     AH_LT_FN(force_out)(R1, p1, U1, V);
     AH_LT_FN(composite)(m, 0, R1, p1, cm1, ch1, cI1, &cm0, ch0, cI0);
+#endif
 
     /* base: (C0 - W W^T / D2 - V V^T / D1) a0 = -p^A_0 by the inversion lemma */
     im = 1.0 / cm0;

@@ -12,11 +12,15 @@
 #define AH_DYN_VEC_ABA_H
 
 #include "ah_dyn_vec.h"
+#include "ah_dyn_vec_crba.h"
 
 /* the model's values that the ABA reads, each in every element (AH_LT_M): splatted once
- * per block, so that the kernel's products take them straight from memory */
+ * per block, so that the kernel's products take them straight from memory; cols: what
+ * the group's joint angles give through the mass matrix's constants (ah_v4_crba_cols),
+ * with two of those constants, 2 p'_z and the total mass */
 typedef struct {
-    ah_v4d mass[3], mcom[9], inertia_o[27], joint_p[6], gravity;
+    ah_v4d mass[3], mcom[9], inertia_o[27], joint_p[6], gravity, pz2, cm0;
+    ah_v4_crba_cols_t cols;
 } ah_v4_model_t;
 
 AH_LANE_FN void ah_v4_model(const ah_dyn_model_t *m, ah_v4_model_t *v)
@@ -33,6 +37,40 @@ AH_LANE_FN void ah_v4_model(const ah_dyn_model_t *m, ah_v4_model_t *v)
     v->gravity = ah_v4_splat(m->gravity);
 }
 
+/* Pass 2's quantities that depend on the joint angles only, from the mass matrix's closed
+ * forms instead of rigid-body transforms per state (AH_LT_ABA_COLS of ah_dyn_aba_t.h):
+ * W_2 = X_2^T U_2 is its joint-2 column in {L1} (U_2 = I_2 e_6 = F_2), C_1 its composite
+ * inertia of bodies 1 and 2 in {L1}, W = X_1^T W_2 and F_1b = X_1^T (C_1 e_6) its joint
+ * columns in {B}, C_0 the composite inertia of the three bodies in {B}. */
+AH_LANE_FN void ah_v4_aba_cols(const ah_v4_model_t *vm, ah_v4d W2[6], ah_v4d *cm1, ah_v4d ch1[3], ah_v4d cI1[9],
+                               ah_v4d W[6], ah_v4d F1[6], ah_v4d *cm0, ah_v4d ch0[3], ah_v4d cI0[9])
+{
+    const ah_v4_crba_cols_t *b = &vm->cols;
+    /* y[0] = (xx + yy) / 2 + 2 p'_z h_z (the shift that stage 1 of the mass matrix wants) */
+    const ah_v4d sA = b->y[0] - vm->pz2 * b->h[2];
+    int i;
+    AH_UNROLL
+    for (i = 0; i < 6; ++i) {
+        W2[i] = b->f2[i];
+        W[i] = b->f2c[i];
+        F1[i] = b->f1[i];
+        cI0[3 * ah_crba_ui[i] + ah_crba_uj[i]] = cI0[3 * ah_crba_uj[i] + ah_crba_ui[i]] = b->i0c[i];
+    }
+    AH_UNROLL
+    for (i = 0; i < 3; ++i) {
+        ch1[i] = b->h[i];
+        ch0[i] = b->ch0[i];
+    }
+    *cm1 = vm->mass[1] + vm->mass[2];
+    *cm0 = vm->cm0;
+    cI1[0] = sA + b->y[1];
+    cI1[4] = sA - b->y[1];
+    cI1[8] = b->y[5];
+    cI1[1] = cI1[3] = b->y[2];
+    cI1[2] = cI1[6] = b->y[3];
+    cI1[5] = cI1[7] = b->y[4];
+}
+
 /* ah_dyn_lane_t.h and ah_dyn_aba_t.h on four states: ah_v4_cross, ..., ah_v4_aba */
 #undef AH_LT_T
 #undef AH_LT_FN
@@ -45,7 +83,10 @@ AH_LANE_FN void ah_v4_model(const ah_dyn_model_t *m, ah_v4_model_t *v)
 #define AH_LT_MIN(a, b) ah_v4_sel((a) < (b), (a), (b))
 #define AH_LT_M ah_v4_model_t
 #include "ah_dyn_lane_t.h"
+#define AH_LT_ABA_COLS(m, W2, cm1, ch1, cI1, W, F1, cm0, ch0, cI0) \
+    ah_v4_aba_cols(m, W2, cm1, ch1, cI1, W, F1, cm0, ch0, cI0)
 #include "ah_dyn_aba_t.h"
+#undef AH_LT_ABA_COLS
 
 /* 4 rows of 8 values (stride 8) into o[j] = value j of each row */
 AH_LANE_FN void ah_v4_rows8(const double *rows, ah_v4d o[8])
@@ -75,12 +116,15 @@ AH_LANE_FN ah_v4i ah_v4_finite(const ah_v4d *x, int n)
 /* rows 0 .. 3 of xi, nu, u through the ABA: o[j] = value j of each state's nu_dot;
  * returns all ones where the state was sound (the flag of dyn3_block in ah_dyn_batch.c:
  * inputs and outputs finite, pose in range, pivots positive) */
-AH_LANE_FN ah_v4i ah_v4_aba_rows(const ah_dyn_model_t *m, const ah_v4_model_t *vm, const double *xi,
-                                 const double *nu, const double *u, ah_v4d o[8])
+AH_LANE_FN ah_v4i ah_v4_aba_rows(const ah_dyn_model_t *m, const ah_v4_crba_k *K, ah_v4_model_t *vm,
+                                 const double *xi, const double *nu, const double *u, ah_v4d o[8])
 {
-    ah_v4d x[9] = {{0.0}}, R[9], Rj[18], v[8], w[8]; /* x[8] set: GCC took its element-wise build for a read */
+    ah_v4d x[9] = {{0.0}}, R[9], Rj[18], v[8], w[8], c1, s1, c2, s2; /* x[8] set: GCC took its element-wise build for a read */
     ah_v4i ok = ah_v4_xi(xi, x);
     ok &= ah_v4_pose(m, x, R, Rj);
+    ah_v4_sincos(x[7], &c1, &s1); /* the same expressions as in ah_v4_pose: computed once */
+    ah_v4_sincos(x[8], &c2, &s2);
+    ah_v4_crba_cols(K, c1, s1, c2, s2, &vm->cols);
     ah_v4_rows8(nu, v);
     ah_v4_rows8(u, w);
     ok &= ah_v4_aba(vm, R, Rj, v, w, o) > 0.0;
@@ -90,13 +134,15 @@ AH_LANE_FN ah_v4i ah_v4_aba_rows(const ah_dyn_model_t *m, const ah_v4_model_t *v
 /* The block function of the ABA batch on x86-64 GCC: rows 0 .. n - 1 (n <= AH_DYN_BLOCK)
  * into the lane block out and flag (0 for a sound row, else NaN), in groups of four,
  * the last one padded with copies of its first row */
-AH_LANE_FN void ah_v4_aba_lanes(const ah_dyn_model_t *m, int n, const double *xi, const double *nu, const double *u,
-                                double *restrict out, double *restrict flag)
+AH_LANE_FN void ah_v4_aba_lanes(const ah_dyn_model_t *m, const ah_v4_crba_k *K, int n, const double *xi,
+                                const double *nu, const double *u, double *restrict out, double *restrict flag)
 {
     double px[9 * 4], pv[8 * 4], pu[8 * 4];
     ah_v4_model_t vm;
     int g, l, j;
     ah_v4_model(m, &vm);
+    vm.pz2 = K->pp[2] + K->pp[2];
+    vm.cm0 = K->cm0;
     for (g = 0; g < n; g += 4) {
         const double *x = xi + 9 * g, *v = nu + 8 * g, *w = u + 8 * g;
         ah_v4d o[8], fl;
@@ -112,7 +158,7 @@ AH_LANE_FN void ah_v4_aba_lanes(const ah_dyn_model_t *m, int n, const double *xi
             v = pv;
             w = pu;
         }
-        ok = ah_v4_aba_rows(m, &vm, x, v, w, o);
+        ok = ah_v4_aba_rows(m, K, &vm, x, v, w, o);
         AH_UNROLL
         for (j = 0; j < 8; ++j) memcpy(out + j * AH_DYN_BLOCK + g, &o[j], sizeof o[j]);
         fl = ah_v4_sel(ok, ah_v4_splat(0.0), ah_v4_splat(NAN));

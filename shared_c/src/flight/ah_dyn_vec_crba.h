@@ -221,24 +221,22 @@ AH_LANE_FN void ah_v4_crba_store(const ah_v4d o[64], double *d, int stream)
     }
 }
 
-/* M of states 0 .. 3 of xi (rows of 9) into their rows of M (64 each); returns the
- * states' soundness, bit s for state s: xi finite and in range for the poses (ah_v4_xi,
- * ah_v4_pose) and the upper triangle finite (nonfinite_sym8 of ah_dyn_batch.c). The
- * rows go to M when all four are sound, else to spare (4 x 64), with no branch. */
-AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const double *xi, double *M,
-                          double *spare, int stream)
+/* What the mass matrix (and the vector ABA, ah_dyn_vec_aba.h) takes from the joint
+ * angles alone, from their cosines and sines (the derivation at the top): C_1 (y: sA,
+ * dif, xy, xz, yz, zz of its inertia, sA with 2 p'_z h_z added; h its first moment, in
+ * {L1}), F_2b = X_2^T F_2 (f2, in {L1}); in {B}: I_0c's unique entries (i0c), h_0
+ * (ch0), the joint columns F_1b (f1) and F_2c (f2c) */
+typedef struct {
+    ah_v4d y[6], h[3], f2[6], i0c[6], ch0[3], f1[6], f2c[6];
+} ah_v4_crba_cols_t;
+
+AH_LANE_FN void ah_v4_crba_cols(const ah_v4_crba_k *K, ah_v4d c1, ah_v4d s1, ah_v4d c2, ah_v4d s2,
+                                ah_v4_crba_cols_t *b)
 {
-    const ah_v4d zero = {0.0, 0.0, 0.0, 0.0};
-    ah_v4d x[9], R[9], Rj[18], o[64], sum[4], c1, s1, c2, s2, C1, S1, C2, S2, y[6], h[3], f2[6], v[3];
-    ah_v4d t, Jxy, Jxz, Jyz, G[3], Jp[6], ch0[3], F1l[3], F1a[3], ul[3], ua[3], F2l[3], F2a[3];
-    ah_v4i ok;
+    ah_v4d C1, S1, C2, S2, v[3], t, Jxy, Jxz, Jyz, G[3], Jp[6], ul[3], ua[3];
+    ah_v4d *y = b->y, *h = b->h, *f2 = b->f2;
     int i, j;
-    double *d;
-    memset(x, 0, sizeof x); /* ah_v4_xi sets all of x: this only keeps -Wmaybe-uninitialized quiet */
-    ok = ah_v4_xi(xi, x) & ah_v4_pose(m, x, R, Rj);
-    ah_v4_sincos(x[7], &c1, &s1); /* the same expressions as in ah_v4_pose: computed once */
-    ah_v4_sincos(x[8], &c2, &s2);
-    /* stage 2: C_1 (sA, dif, xy, xz, yz, zz of its inertia; h its first moment), F_2b */
+    /* stage 2: C_1, F_2b */
     C2 = c2 * c2 - s2 * s2;
     S2 = (c2 + c2) * s2;
     AH_UNROLL
@@ -272,23 +270,46 @@ AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const 
         ah_v4d a = K->i0[i];
         AH_UNROLL
         for (j = 0; j < 6; ++j) a += K->l[i][j] * Jp[j];
-        o[8 * (3 + ah_crba_ui[i]) + 3 + ah_crba_uj[i]] = a;
+        b->i0c[i] = a;
     }
-    ah_v4_qmulv(K->q, v[0], v[1], v[2], ch0);
+    ah_v4_qmulv(K->q, v[0], v[1], v[2], b->ch0);
     AH_UNROLL
     for (i = 0; i < 3; ++i) {
-        ch0[i] += K->h0[i];
-        F1l[i] = K->q[3 * i + 1] * v[0] - K->q[3 * i] * v[1]; /* Q_1 Rot_z [-h1, h0, 0] */
+        b->ch0[i] += K->h0[i];
+        b->f1[i] = K->q[3 * i + 1] * v[0] - K->q[3 * i] * v[1]; /* Q_1 Rot_z [-h1, h0, 0] */
     }
-    ah_v4_qmulv(K->q, G[0], G[1], G[2], F1a);
+    ah_v4_qmulv(K->q, G[0], G[1], G[2], b->f1 + 3);
     ul[0] = c1 * f2[0] - s1 * f2[1]; /* Rot_z F_2b */
     ul[1] = s1 * f2[0] + c1 * f2[1];
     ul[2] = f2[2];
     ua[0] = c1 * f2[3] - s1 * f2[4] + (K->pp[1] * ul[2] - K->pp[2] * ul[1]);
     ua[1] = s1 * f2[3] + c1 * f2[4] + (K->pp[2] * ul[0] - K->pp[0] * ul[2]);
     ua[2] = f2[5] + (K->pp[0] * ul[1] - K->pp[1] * ul[0]);
-    ah_v4_qmulv(K->q, ul[0], ul[1], ul[2], F2l);
-    ah_v4_qmulv(K->q, ua[0], ua[1], ua[2], F2a);
+    ah_v4_qmulv(K->q, ul[0], ul[1], ul[2], b->f2c);
+    ah_v4_qmulv(K->q, ua[0], ua[1], ua[2], b->f2c + 3);
+}
+
+/* M of states 0 .. 3 of xi (rows of 9) into their rows of M (64 each); returns the
+ * states' soundness, bit s for state s: xi finite and in range for the poses (ah_v4_xi,
+ * ah_v4_pose) and the upper triangle finite (nonfinite_sym8 of ah_dyn_batch.c). The
+ * rows go to M when all four are sound, else to spare (4 x 64), with no branch. */
+AH_LANE_FN int ah_v4_crba(const ah_dyn_model_t *m, const ah_v4_crba_k *K, const double *xi, double *M,
+                          double *spare, int stream)
+{
+    const ah_v4d zero = {0.0, 0.0, 0.0, 0.0};
+    ah_v4d x[9], R[9], Rj[18], o[64], sum[4], c1, s1, c2, s2, t;
+    ah_v4_crba_cols_t b;
+    const ah_v4d *y = b.y, *f2 = b.f2, *ch0 = b.ch0, *F1l = b.f1, *F1a = b.f1 + 3, *F2l = b.f2c, *F2a = b.f2c + 3;
+    ah_v4i ok;
+    int i, j;
+    double *d;
+    memset(x, 0, sizeof x); /* ah_v4_xi sets all of x: this only keeps -Wmaybe-uninitialized quiet */
+    ok = ah_v4_xi(xi, x) & ah_v4_pose(m, x, R, Rj);
+    ah_v4_sincos(x[7], &c1, &s1); /* the same expressions as in ah_v4_pose: computed once */
+    ah_v4_sincos(x[8], &c2, &s2);
+    ah_v4_crba_cols(K, c1, s1, c2, s2, &b);
+    AH_UNROLL
+    for (i = 0; i < 6; ++i) o[8 * (3 + ah_crba_ui[i]) + 3 + ah_crba_uj[i]] = b.i0c[i];
     /* the rows of the base: [m 1, -R [h_0]x, R F_1b,lin, R F_2c,lin] */
     AH_UNROLL
     for (i = 0; i < 3; ++i) {
