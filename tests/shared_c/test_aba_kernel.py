@@ -6,7 +6,6 @@ of its own contact kinematics), and the branch-free finiteness check every entry
 point uses."""
 from __future__ import annotations
 
-import copy
 
 import numpy as np
 import pytest
@@ -18,6 +17,7 @@ from aerohook.sim.plant import PlantConfig
 from aerohook.sim.world import World
 
 pin_model = pytest.importorskip("helpers.pin_model")
+from helpers.random_vehicle import random_vehicle  # noqa: E402
 
 P = params.default()
 
@@ -31,20 +31,7 @@ def _rel(got: np.ndarray, want: np.ndarray) -> float:
 
 def _vehicle(rng: np.random.Generator) -> dict:
     """Other masses, off-centre CoMs, rotated principal axes and DH rows than the default's."""
-    d = copy.deepcopy(P.to_dict())
-    for b in d["bodies"]:
-        b["mass"] *= rng.uniform(0.5, 2.0)
-        b["com"] = list(np.asarray(b["com"]) + rng.normal(scale=0.03, size=3))
-        i1, i2 = np.trace(b["inertia"]) / 3.0 * rng.uniform(0.5, 1.5, 2)
-        i3 = rng.uniform(abs(i1 - i2), i1 + i2)  # principal moments obey the triangle inequality
-        r = Rotation.random(random_state=rng).as_matrix()
-        inertia = r @ np.diag([i1, i2, i3]) @ r.T
-        b["inertia"] = (0.5 * (inertia + inertia.T)).tolist()  # exactly symmetric
-    for row in d["dh"]:
-        row["a"] = float(rng.uniform(-0.1, 0.1))
-        row["d"] = float(row["d"] + rng.uniform(-0.03, 0.03))
-        row["theta_offset"] = float(rng.uniform(-np.pi, np.pi))
-    return d
+    return random_vehicle(P.to_dict(), rng)
 
 
 def _state(rng: np.random.Generator, theta_span: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

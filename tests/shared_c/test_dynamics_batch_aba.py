@@ -7,14 +7,13 @@ to rounding and with Pinocchio's ABA, and a row still has the same bits wherever
 falls and for any thread count."""
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from aerohook import dynamics as D
 from aerohook import params
+from helpers.random_vehicle import random_vehicle
 
 
 def _rel(got: np.ndarray, want: np.ndarray) -> float:
@@ -26,26 +25,12 @@ def _rel(got: np.ndarray, want: np.ndarray) -> float:
 
 def _vehicles():
     """The default vehicle, then three with other masses, off-centre CoMs, rotated
-    principal axes (products of inertia) and DH rows with no zeros to lean on."""
+    principal axes (products of inertia) and DH rows with arbitrary twists too."""
     rng = np.random.default_rng(41)
     base = params.default().to_dict()
     yield base
     for _trial in range(3):
-        d = copy.deepcopy(base)
-        for b in d["bodies"]:
-            b["mass"] *= rng.uniform(0.5, 2.0)
-            b["com"] = list(np.asarray(b["com"]) + rng.normal(scale=0.03, size=3))
-            i1, i2 = np.trace(b["inertia"]) / 3.0 * rng.uniform(0.5, 1.5, 2)
-            i3 = rng.uniform(abs(i1 - i2), i1 + i2)  # principal moments obey the triangle inequality
-            r = Rotation.random(random_state=rng).as_matrix()
-            inertia = r @ np.diag([i1, i2, i3]) @ r.T
-            b["inertia"] = (0.5 * (inertia + inertia.T)).tolist()  # exactly symmetric
-        for row in d["dh"]:
-            row["a"] = float(rng.normal(scale=0.05))
-            row["d"] = float(row["d"] + rng.normal(scale=0.05))
-            row["alpha"] = float(rng.uniform(-np.pi, np.pi))
-            row["theta_offset"] = float(rng.uniform(-np.pi, np.pi))
-        yield d
+        yield random_vehicle(base, rng, twist=True)
 
 
 def _states(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
