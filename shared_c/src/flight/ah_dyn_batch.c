@@ -237,15 +237,11 @@ AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double 
  * Its AVX2 build is scheduled for Zen's pipelines (tune=znver2: 5 to 10 % less time per
  * row on this EPYC than generic tuning; any x86-64-v3 CPU runs it), which target_clones
  * cannot say, so the build is picked here by the CPU as target_clones would pick it */
-typedef struct { /* the model of an ABA batch, with the mass matrix's constants (ah_v4_crba_setup) */
-    ah_dyn_model_t m;
-    ah_v4_crba_k K;
-} aba_model_t;
 #define AH_ABA_LANES_FN(name, attr)                                                                        \
     attr static void name(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu, const double *u, \
                           double *restrict out, double *restrict flag)                                     \
     {                                                                                                     \
-        const aba_model_t *am = (const aba_model_t *)mp; /* the copy in ah_aba_batch: no store aliases it */ \
+        const ah_v4_aba_model_t *am = (const ah_v4_aba_model_t *)mp; /* ah_aba_batch's copy */            \
         ah_v4_aba_lanes(&am->m, &am->K, n, xi, nu, u, out, flag);                                         \
     }
 AH_ABA_LANES_FN(aba_lanes_v3, __attribute__((target("arch=x86-64-v3,tune=znver2"))))
@@ -255,12 +251,6 @@ AH_ABA_LANES_FN(aba_lanes_base, )
 #else
 #define AH_CPU_V3 (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2"))
 #endif
-
-/* once per call: portable code (valgrind cannot decode some of GCC's AVX2 build of it) */
-static void aba_setup(aba_model_t *am)
-{
-    ah_v4_crba_setup(&am->m, &am->K);
-}
 
 static void aba_block(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu, const double *u,
                       double *restrict out, double *restrict flag)
@@ -535,13 +525,9 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
 int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
                  double *nu_dot, long *bad_row)
 {
-#if defined(AH_DYN_CLONES_ON) /* the blocks find the constants behind the model (aba_model_t) */
-    aba_model_t am;
-    if (m != 0) {
-        am.m = *m;
-        aba_setup(&am);
-        m = &am.m;
-    }
+#if defined(AH_DYN_CLONES_ON) /* the blocks find the constants behind the model (ah_v4_aba_model_t) */
+    ah_v4_aba_model_t am;
+    if (m != 0) m = ah_v4_aba_setup(m, &am);
 #endif
     return run(aba_block, 0, ah_aba_md, 3, AH_NV, m, n, xi, nu, u_B, nu_dot, bad_row);
 }

@@ -71,6 +71,22 @@ AH_LANE_FN void ah_v4_aba_cols(const ah_v4_model_t *vm, ah_v4d W2[6], ah_v4d *cm
     cI1[5] = cI1[7] = b->y[4];
 }
 
+/* The model of an ABA batch followed by the mass matrix's constants, set up once per
+ * call (ah_aba_batch): the block functions get a pointer to m and find K behind it.
+ * They read m there and do not copy it as the other block functions do: with the copy,
+ * GCC 12 emitted a register-to-register vmovq that valgrind 3.19 cannot decode. */
+typedef struct {
+    ah_dyn_model_t m;
+    ah_v4_crba_k K;
+} ah_v4_aba_model_t;
+
+static const ah_dyn_model_t *ah_v4_aba_setup(const ah_dyn_model_t *m, ah_v4_aba_model_t *am)
+{
+    am->m = *m;
+    ah_v4_crba_setup(&am->m, &am->K);
+    return &am->m;
+}
+
 /* ah_dyn_lane_t.h and ah_dyn_aba_t.h on four states: ah_v4_cross, ..., ah_v4_aba */
 #undef AH_LT_T
 #undef AH_LT_FN
