@@ -241,8 +241,8 @@ AH_LANE_FN void xi_block(int crba, const ah_dyn_model_t *m, int n, const double 
     attr static void name(const ah_dyn_model_t *mp, int n, const double *xi, const double *nu, const double *u, \
                           double *restrict out, double *restrict flag)                                     \
     {                                                                                                     \
-        const ah_dyn_model_t m = *mp;                                                                     \
-        ah_v4_aba_lanes(&m, n, xi, nu, u, out, flag);                                                     \
+        const ah_v4_aba_model_t *am = (const ah_v4_aba_model_t *)mp; /* ah_aba_batch's copy */            \
+        ah_v4_aba_lanes(&am->m, &am->K, n, xi, nu, u, out, flag);                                         \
     }
 AH_ABA_LANES_FN(aba_lanes_v3, __attribute__((target("arch=x86-64-v3,tune=znver2"))))
 AH_ABA_LANES_FN(aba_lanes_base, )
@@ -525,6 +525,10 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
 int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
                  double *nu_dot, long *bad_row)
 {
+#if defined(AH_DYN_CLONES_ON) /* the blocks find the constants behind the model (ah_v4_aba_model_t) */
+    ah_v4_aba_model_t am;
+    if (m != 0) m = ah_v4_aba_setup(m, &am);
+#endif
     return run(aba_block, 0, ah_aba_md, 3, AH_NV, m, n, xi, nu, u_B, nu_dot, bad_row);
 }
 
