@@ -25,6 +25,10 @@ HEADERS = sorted(glob.glob(os.path.join(INCLUDE, "aerohook", "*.h")))
 # (every folder below src/: what flies and what only simulates are compiled alike here)
 SOURCES = sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "shared_c", "src", "**", "*.c"),
                                                              recursive=True))
+# every header a source includes, so that build_ext recompiles after a header-only edit
+# (it compares the extension with its sources and these, nothing else)
+DEPENDS = sorted(os.path.relpath(p, ROOT) for p in HEADERS + glob.glob(os.path.join(ROOT, "shared_c", "src", "**", "*.h"),
+                                                                        recursive=True))
 _DEFINE = re.compile(r"^\s*#\s*define\s+(AH_[A-Z0-9_]+)\s+\(?(-?(?:0x[0-9A-Fa-f]+|[0-9]+))[uUlL]*\)?\s*(?:/\*.*)?$")
 
 
@@ -67,6 +71,7 @@ def make_ffi() -> cffi.FFI:
         "aerohook.core._core",
         includes,
         sources=SOURCES,
+        depends=DEPENDS,
         include_dirs=[os.path.relpath(INCLUDE, ROOT)],
         extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra"],
         libraries=["m"],
