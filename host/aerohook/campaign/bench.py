@@ -4,18 +4,26 @@ LocalCluster of 2 worker processes. The campaign and its seeds are the same on
 each, so the runs (and their runs.csv apart from ``*_wall_s``) are the same; the
 figure includes each engine's start-up, as a user pays it. The in-process engine also
 gives the CPU seconds per run (this process's CPU time: the runs only), the figure
-that does not depend on what else the machine runs. ``--perturb`` flies a perturbed
+that does not depend on what else the machine runs. A run that raises would be timed
+as a failure that costs nothing (a missing firmware library fails every run in
+microseconds), so the bench stops at the first engine with such a run and reports
+its reason instead of figures. ``--perturb`` flies a perturbed
 firmware-in-the-loop campaign (``half``: every perturbation of ``aerohook bench
 robust`` at half strength)."""
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["run", "main"]
+__all__ = ["run", "main", "BenchRunError"]
+
+
+class BenchRunError(RuntimeError):
+    """A run raised: the engine's figures would time the error, not the flight."""
 
 
 def run(scenario: str = "hover", runs: int = 8, seed: int = 0, sitl: bool = False,
@@ -30,6 +38,9 @@ def run(scenario: str = "hover", runs: int = 8, seed: int = 0, sitl: bool = Fals
             s = run_campaign(CampaignSpec(scenario, runs=runs, seed=seed, sitl=sitl, perturb=perturb or {}),
                              Path(tmp) / name, progress=False, plot=False, **kw)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            if s["errors"]:
+                first = next(f["reason"] for f in s["failures"] if f["reason"].startswith("error:"))
+                raise BenchRunError(f"{s['errors']} of {runs} runs raised on {name}: {first}")
             out.append({"engine": name, "runs": runs, "wall_s": wall, "runs_per_s": runs / wall,
                         "successes": s["successes"], "run_wall_s_mean": s["run_wall_s_total"] / runs,
                         "cpu_s_per_run": cpu / runs if kw.get("workers") == 1 else None})
@@ -73,7 +84,11 @@ def main(argv: list[str] | None = None) -> int:
         except (ValueError, TypeError, PerturbError) as e:
             ap.error(f"--perturb: {e}".splitlines()[0])
         a.scenario, a.sitl = "pick_and_place", True
-    rows = run(a.scenario, a.runs, seed=a.seed, sitl=a.sitl, perturb=perturb)
+    try:
+        rows = run(a.scenario, a.runs, seed=a.seed, sitl=a.sitl, perturb=perturb)
+    except BenchRunError as e:
+        print(f"aerohook bench campaign: {e}".splitlines()[0], file=sys.stderr)
+        return 1
     base = rows[0]["runs_per_s"]
     print(f"campaign {a.scenario}{' (firmware in the loop)' if a.sitl else ''}"
           f"{f', perturbed {perturb}' if perturb else ''}, {a.runs} runs per engine, seed {a.seed} "
@@ -85,10 +100,10 @@ def main(argv: list[str] | None = None) -> int:
             continue
         extra = f", cluster start {r['cluster_start_s']:.1f} s (not included)" if "cluster_start_s" in r else ""
         print(f"  {r['engine']:32s} {r['runs_per_s']:6.2f} runs/s  x{r['runs_per_s'] / base:4.2f}  "
-              f"({r['wall_s']:.1f} s, {r['run_wall_s_mean']:.2f} s per run{extra})")
+              f"({r['wall_s']:.1f} s, {r['run_wall_s_mean']:.2f} s per run, {r['successes']} of {r['runs']} "
+              f"succeeded{extra})")
     return 0
 
 
 if __name__ == "__main__":
-    import sys
     sys.exit(main())
