@@ -296,6 +296,7 @@ static PyObject *call_batch(fastfn_t *f, reg_entry_t *r, PyObject *const *args, 
     job.fn = f->fn;
     job.model = model;
     job.nin = f->nin;
+    job.n_all = (long)n;
     job.out_len = f->out_len;
     job.a = in[0];
     job.b = in[1];
@@ -348,7 +349,9 @@ static int shape_of(PyObject *t, npy_intp *dims, int max, const char *what)
     return (int)n;
 }
 
-/* fastfn(fallback, fn_address, batch, in_lens, out_shape[, min_rows]) */
+/* fastfn(fallback, fn_address, batch, in_lens, out_shape[, min_rows]): fn_address is the
+ * single call (ah_*_md) or, for a batch, its part entry (ah_*_batch_part, fc_bdyn3_fn or
+ * fc_bxi_fn of _fastcall_pool.h) */
 static PyObject *fastfn_new(PyTypeObject *type, PyObject *args, PyObject *kw)
 {
     PyObject *fallback, *fn_addr, *in_lens, *out_shape;
@@ -478,8 +481,9 @@ static PyTypeObject fastfn_type = {
 };
 
 /* rows(fn_address, model_address, nin, out_len, min_rows, threads, n, out_address, a_address, b_address,
- * c_address) -> (status, bad_row): a batch on the worker threads for the checked path, whose arrays are
- * validated and kept alive by the caller (addresses as ints; b and c 0 when nin is 1; threads None or >= 1) */
+ * c_address) -> (status, bad_row): a batch (fn_address: its ah_*_batch_part) on the worker threads for the
+ * checked path, whose arrays are validated and kept alive by the caller (addresses as ints; b and c 0 when
+ * nin is 1; threads None or >= 1) */
 static PyObject *rows(PyObject *self, PyObject *args)
 {
     unsigned long long fn, model, out, a, b, c;
@@ -507,6 +511,7 @@ static PyObject *rows(PyObject *self, PyObject *args)
     job.fn = (void *)(uintptr_t)fn;
     job.model = (const void *)(uintptr_t)model;
     job.nin = nin;
+    job.n_all = n;
     job.out_len = out_len;
     job.a = (const double *)(uintptr_t)a;
     job.b = (const double *)(uintptr_t)b;

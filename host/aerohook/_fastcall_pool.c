@@ -42,10 +42,10 @@ static void run_chunk(const fc_batch_t *j, fc_chunk_t *c)
     long k0 = c->k0, n = c->k1 - c->k0;
     c->bad = -1;
     if (j->nin == 3) {
-        c->st = ((fc_bdyn3_fn)j->fn)(j->model, n, j->a + 9 * k0, j->b + 8 * k0, j->c + 8 * k0, j->out + j->out_len * k0,
-                                     &c->bad);
+        c->st = ((fc_bdyn3_fn)j->fn)(j->model, n, j->n_all, j->a + 9 * k0, j->b + 8 * k0, j->c + 8 * k0,
+                                     j->out + j->out_len * k0, &c->bad);
     } else {
-        c->st = ((fc_bxi_fn)j->fn)(j->model, n, j->a + 9 * k0, j->out + j->out_len * k0, &c->bad);
+        c->st = ((fc_bxi_fn)j->fn)(j->model, n, j->n_all, j->a + 9 * k0, j->out + j->out_len * k0, &c->bad);
     }
     if (c->bad >= 0) {
         c->bad += k0;

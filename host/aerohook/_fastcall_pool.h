@@ -17,16 +17,19 @@
 /* a batch on k threads is cut into k times this many tasks, taken first come first served */
 #define FC_TASKS_PER_THREAD 4
 
-typedef int (*fc_bdyn3_fn)(const void *model, long n, const double *a, const double *b, const double *c,
-                           double *out, long *bad_row);
-typedef int (*fc_bxi_fn)(const void *model, long n, const double *xi, double *out, long *bad_row);
+/* the C batch's part entries (ah_*_batch_part of ah_dyn_batch.h): n rows of a batch of
+ * n_all, so a chunk's output is stored as the whole batch's would be */
+typedef int (*fc_bdyn3_fn)(const void *model, long n, long n_all, const double *a, const double *b,
+                           const double *c, double *out, long *bad_row);
+typedef int (*fc_bxi_fn)(const void *model, long n, long n_all, const double *xi, double *out, long *bad_row);
 
-/* one batch: fn is a fc_bdyn3_fn when nin == 3 (a: 9 values a row, b and c: 8), else a
- * fc_bxi_fn (a only); out_len values a row */
+/* one batch of n_all rows: fn is a fc_bdyn3_fn when nin == 3 (a: 9 values a row, b and
+ * c: 8), else a fc_bxi_fn (a only); out_len values a row */
 typedef struct {
     void *fn;
     const void *model;
     int nin;
+    long n_all;
     long out_len;
     const double *a, *b, *c;
     double *out;

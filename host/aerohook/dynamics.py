@@ -238,14 +238,18 @@ def _rows(x, n: int, name: str) -> np.ndarray:
 
 
 # Threads: a batch of N rows is cut into contiguous chunks, one per thread, each a call
-# of the single-threaded C batch on its rows (aerohook._fastcall's pthread workers, the
+# of the C batch's part entry on its rows (ah_*_batch_part: a chunk's output is stored
+# as the whole batch's would be; aerohook._fastcall's pthread workers, the
 # GIL released), so the result is the same bit for bit whatever ``threads`` is. A
-# thread gets at least _MIN_ROWS rows: handing rows to a worker costs 14 to 17 us of
-# wall and CPU time on the 2-core development machine (under load), and these counts
-# are 25 to 30 us of one-core batch work each (per function: their costs per row
-# differ), so a batch of N = 1000 already splits in two and a smaller one stays on
-# the calling thread. ``aerohook bench bindings`` prints the threaded figures.
-_MIN_ROWS = {"aba_batch": 256, "rnea_batch": 384, "mass_matrix_batch": 256, "frames_batch": 384}
+# thread gets at least _MIN_ROWS rows, so a batch splits only from 2 x _MIN_ROWS rows:
+# handing rows to a woken worker costs 10 to 20 us of wall time on the 2-core
+# development machine, and two threads gained nothing below about 100 us of one-thread
+# work (wall-clock pairs, 200 repeats each, split forced: aba x0.85 to x1.16 at N = 1024,
+# x1.32 to x1.36 at 2048; rnea x0.89 to x1.52 at 2048, x1.21 to x1.74 at 3072; CRBA x0.96
+# to x1.21 at 2048, x1.04 to x1.36 at 3072; frames x0.96 to x0.99 at 2048, x1.16 to
+# x1.24 at 3072), so smaller batches stay on the calling thread. ``aerohook bench
+# bindings`` prints the threaded figures.
+_MIN_ROWS = {"aba_batch": 1024, "rnea_batch": 1536, "mass_matrix_batch": 1536, "frames_batch": 1536}
 
 
 def _threads(threads: Any) -> int | None:
@@ -272,7 +276,7 @@ def _batch_run(name: str, fn: Any, model: Any, n: int, res: np.ndarray, ins: tup
             return int(a.ctypes.data)
 
         b, c = (addr(ins[1]), addr(ins[2])) if len(ins) == 3 else (0, 0)
-        st, bad_row = _fastcall.rows(_addr(f"ah_{name}"), int(ffi.cast("uintptr_t", model)),
+        st, bad_row = _fastcall.rows(_addr(f"ah_{name}_part"), int(ffi.cast("uintptr_t", model)),
                                      len(ins), res.size // max(n, 1), _MIN_ROWS[name],
                                      None if threads is None else min(threads, _fastcall.MAX_THREADS), n, addr(res),
                                      addr(ins[0]), b, c)
@@ -332,10 +336,10 @@ def _frames_batch(params: Params | dict, xi, *, out: np.ndarray | None = None,
     return _batch_xi(params, lib.ah_frames_batch, "frames_batch", xi, (4, 4, 4), out, threads)
 
 
-aba_batch = _fast(_aba_batch, "aba_batch", "ah_aba_batch", True, (9, 8, 8), (8,))
-rnea_batch = _fast(_rnea_batch, "rnea_batch", "ah_rnea_batch", True, (9, 8, 8), (8,))
-mass_matrix_batch = _fast(_mass_matrix_batch, "mass_matrix_batch", "ah_mass_matrix_batch", True, (9,), (8, 8))
-frames_batch = _fast(_frames_batch, "frames_batch", "ah_frames_batch", True, (9,), (4, 4, 4))
+aba_batch = _fast(_aba_batch, "aba_batch", "ah_aba_batch_part", True, (9, 8, 8), (8,))
+rnea_batch = _fast(_rnea_batch, "rnea_batch", "ah_rnea_batch_part", True, (9, 8, 8), (8,))
+mass_matrix_batch = _fast(_mass_matrix_batch, "mass_matrix_batch", "ah_mass_matrix_batch_part", True, (9,), (8, 8))
+frames_batch = _fast(_frames_batch, "frames_batch", "ah_frames_batch_part", True, (9,), (4, 4, 4))
 
 
 def xi_dot_from_nu(xi, nu) -> np.ndarray:

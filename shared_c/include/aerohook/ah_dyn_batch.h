@@ -36,6 +36,19 @@ int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const doubl
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row);
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row);
 
+/* The same batches for a caller that cuts one batch of n_all rows into parts (its
+ * threads) and calls these on each part's n rows: a part's rows get the same bits as in
+ * one call, and its output is stored as the whole batch's would be (streaming stores
+ * when the whole output is too large for the cache), so parts cost what their rows
+ * cost in one call. n_all below n is taken as n; the calls above are n_all = n. */
+int ah_aba_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, const double *nu,
+                      const double *u_B, double *nu_dot, long *bad_row);
+int ah_rnea_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, const double *nu,
+                       const double *nu_dot, double *u_B, long *bad_row);
+int ah_mass_matrix_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, double *M,
+                              long *bad_row);
+int ah_frames_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, double *T_W, long *bad_row);
+
 /* The batches' scalar reference: n single calls of fn (one of the AH_DYN_ROWS_*) in
  * one C loop, with the same arguments and failure rules as the batch of fn (b and c
  * unused by CRBA and frames). For tests and for benchmarks that need a single call's

@@ -23,8 +23,8 @@
  * On x86-64 Linux with GCC the loops are compiled twice (target_clones: x86-64-v3,
  * i.e. AVX2 and FMA, and the portable default, chosen once at load time by the CPU)
  * at -O3 with FMA contraction: a row differs from the single call (plain -O2 code)
- * by rounding only, a few ulps. Elsewhere (the
- * Cortex-M7) they are plain scalar loops. */
+ * by rounding only, a few ulps. Elsewhere (the Cortex-M7) they are plain scalar loops.
+ * A thread's part of a batch stores its rows as the whole batch would (ah_*_batch_part). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #pragma GCC optimize("O3", "fp-contract=fast")
 #define AH_DYN_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
@@ -396,9 +396,10 @@ AH_DYN_CLONES static void from_lanes_frames(const double *restrict s, int n, dou
 #define AH_DYN_STREAM_BYTES (1024L * 1024L)
 #endif
 
-/* whether n rows of out_len values at out go out with streaming stores (16-byte aligned
- * rows only); a direct path asks it for the rows it is given, which are all of run's
- * rows on its first call, so it streams only when run does (and then run fences) */
+/* whether a batch of n rows of out_len values at out goes out with streaming stores (16-byte
+ * aligned rows only). n is the whole batch's, also for a part (a thread's chunk) of it: a part
+ * storing normally into a large output reads each line in first (two threads took 1.3x to 1.8x
+ * one thread's time). run decides once for its direct paths, and fences. */
 AH_LANE_FN int stream_out(long n, long out_len, const double *out)
 {
     return n * out_len * (long)sizeof(double) > AH_DYN_STREAM_BYTES && ((uintptr_t)out & 15u) == 0;
@@ -408,15 +409,16 @@ AH_LANE_FN int stream_out(long n, long out_len, const double *out)
  * kernel of ah_dyn_vec.h straight into their rows of out. Returns how many rows it
  * wrote: n rounded down to a multiple of 4, or up to the first group with an unsound
  * state, which (with the tail) goes through the blocks and their single-call fallback. */
-typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, double *out);
+typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, double *out, int stream);
 
 #if defined(AH_DYN_CLONES_ON)
-AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out)
+AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out,
+                                        int stream)
 {
     const ah_dyn_model_t m = *mp;
     double spare[4 * 64] __attribute__((aligned(64)));
     long k;
-    if (stream_out(n, 64, out)) { /* the caller (run) fences */
+    if (stream) { /* the caller (run) fences */
         for (k = 0; k + 4 <= n; k += 4)
             if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, 1)) break;
         return k;
@@ -449,12 +451,8 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
 }
 
 #if defined(AH_DYN_CLONES_ON)
-/* the CRBA on x86-64 GCC (ah_dyn_vec_crba.h): its direct path, and its block function for
- * a group the direct path stopped at (a tail, an unsound row) */
-static long crba_direct(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out)
-{
-    return ah_v4_crba_direct(m, n, xi, out, stream_out(n, 64, out));
-}
+/* the CRBA on x86-64 GCC (ah_dyn_vec_crba.h): its direct path is ah_v4_crba_direct, and
+ * this its block function for a group the direct path stopped at (a tail, an unsound row) */
 
 static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
                        double *restrict out, double *restrict flag)
@@ -466,21 +464,22 @@ static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const d
 #endif
 
 /* out row k (out_len values) from the rows k of a (9 per row) and of b, c (8 per row, or
- * absent): blocks through blk, unsound rows through the single call row */
+ * absent): blocks through blk, unsound rows through the single call row; the n rows are
+ * part of a batch of n_all (the stores' choice) */
 static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len, const ah_dyn_model_t *m, long n,
-               const double *a, const double *b, const double *c, double *out, long *bad_row)
+               long n_all, const double *a, const double *b, const double *c, double *out, long *bad_row)
 {
     double tmp[AH_DYN_BLOCK * 64], flag[AH_DYN_BLOCK];
     int first = AH_OK, stream, nb = 0;
     long k0;
     if (bad_row != 0) *bad_row = -1;
     if (m == 0 || n < 0 || (n > 0 && (a == 0 || out == 0 || (nin == 3 && (b == 0 || c == 0))))) return AH_ERR_ARG;
-    stream = stream_out(n, out_len, out);
+    stream = stream_out(n_all > n ? n_all : n, out_len, out);
     for (k0 = 0; k0 < n; k0 += nb) {
         int l;
         const double *bk, *ck;
         if (direct != 0) { /* a block of 4 rows only where the direct path stopped */
-            k0 += direct(m, n - k0, a + AH_NQ * k0, out + out_len * k0);
+            k0 += direct(m, n - k0, a + AH_NQ * k0, out + out_len * k0, stream);
             if (k0 >= n) break;
             nb = n - k0 < 4 ? (int)(n - k0) : 4;
         } else {
@@ -522,34 +521,57 @@ static int run(block_fn blk, direct_fn direct, row_fn row, int nin, long out_len
     return first;
 }
 
-int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
-                 double *nu_dot, long *bad_row)
+int ah_aba_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, const double *nu,
+                      const double *u_B, double *nu_dot, long *bad_row)
 {
 #if defined(AH_DYN_CLONES_ON) /* the blocks find the constants behind the model (ah_v4_aba_model_t) */
     ah_v4_aba_model_t am;
     if (m != 0) m = ah_v4_aba_setup(m, &am);
 #endif
-    return run(aba_block, 0, ah_aba_md, 3, AH_NV, m, n, xi, nu, u_B, nu_dot, bad_row);
+    return run(aba_block, 0, ah_aba_md, 3, AH_NV, m, n, n_all, xi, nu, u_B, nu_dot, bad_row);
+}
+
+int ah_rnea_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, const double *nu,
+                       const double *nu_dot, double *u_B, long *bad_row)
+{
+    return run(rnea_block, 0, ah_rnea_md, 3, AH_NV, m, n, n_all, xi, nu, nu_dot, u_B, bad_row);
+}
+
+int ah_mass_matrix_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, double *M,
+                              long *bad_row)
+{
+#if defined(AH_DYN_CLONES_ON)
+    return run(crba_group, ah_v4_crba_direct, crba_row, 1, AH_NV * AH_NV, m, n, n_all, xi, 0, 0, M, bad_row);
+#else
+    return run(crba_block, 0, crba_row, 1, AH_NV * AH_NV, m, n, n_all, xi, 0, 0, M, bad_row);
+#endif
+}
+
+int ah_frames_batch_part(const ah_dyn_model_t *m, long n, long n_all, const double *xi, double *T_W, long *bad_row)
+{
+    return run(frames_block, frames_direct, frames_row, 1, 64, m, n, n_all, xi, 0, 0, T_W, bad_row);
+}
+
+int ah_aba_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *u_B,
+                 double *nu_dot, long *bad_row)
+{
+    return ah_aba_batch_part(m, n, n, xi, nu, u_B, nu_dot, bad_row);
 }
 
 int ah_rnea_batch(const ah_dyn_model_t *m, long n, const double *xi, const double *nu, const double *nu_dot,
                   double *u_B, long *bad_row)
 {
-    return run(rnea_block, 0, ah_rnea_md, 3, AH_NV, m, n, xi, nu, nu_dot, u_B, bad_row);
+    return ah_rnea_batch_part(m, n, n, xi, nu, nu_dot, u_B, bad_row);
 }
 
 int ah_mass_matrix_batch(const ah_dyn_model_t *m, long n, const double *xi, double *M, long *bad_row)
 {
-#if defined(AH_DYN_CLONES_ON)
-    return run(crba_group, crba_direct, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
-#else
-    return run(crba_block, 0, crba_row, 1, AH_NV * AH_NV, m, n, xi, 0, 0, M, bad_row);
-#endif
+    return ah_mass_matrix_batch_part(m, n, n, xi, M, bad_row);
 }
 
 int ah_frames_batch(const ah_dyn_model_t *m, long n, const double *xi, double *T_W, long *bad_row)
 {
-    return run(frames_block, frames_direct, frames_row, 1, 64, m, n, xi, 0, 0, T_W, bad_row);
+    return ah_frames_batch_part(m, n, n, xi, T_W, bad_row);
 }
 
 int ah_dyn_rows(int fn, const ah_dyn_model_t *m, long n, const double *xi, const double *b, const double *c,

@@ -3,12 +3,15 @@
  * row against the single *_md calls (to rounding: the batch may be vectorised with
  * FMA) and against ah_dyn_rows over several blocks with rows the vector loop hands
  * back (a huge angle, a zero quaternion, a NaN), a bad row reported and skipped, bad
- * arguments refused (ah_frames_batch too); host and Cortex-M7. */
+ * arguments refused (ah_frames_batch too), the batch cut into parts (ah_*_batch_part)
+ * bit for bit the whole; host and Cortex-M7. */
 #include "ah_test.h"
 #include "ah_test_vehicle.h"
 
 #include "aerohook/ah_dyn_batch.h"
 #include "aerohook/ah_kinematics.h"
+
+#include <string.h>
 
 #define NB 6
 #define NR 37 /* two full blocks of 16 and a partial one */
@@ -26,6 +29,46 @@ static int near_rel(const double *a, const double *b, int n, double rtol)
 }
 
 /* NR rows over several blocks: the batch against n single calls (ah_dyn_rows) */
+/* the batch of f over rows k0 .. k0+n-1 as a part of a batch of n_all rows */
+static int part(int f, const ah_dyn_model_t *m, long k0, long n, long n_all, const double *xi, const double *nu,
+                const double *u, double *out, long *bad)
+{
+    long w = f <= AH_DYN_ROWS_RNEA ? 8 : 64;
+    xi += 9 * k0;
+    out += w * k0;
+    if (f == AH_DYN_ROWS_ABA) return ah_aba_batch_part(m, n, n_all, xi, nu + 8 * k0, u + 8 * k0, out, bad);
+    if (f == AH_DYN_ROWS_RNEA) return ah_rnea_batch_part(m, n, n_all, xi, nu + 8 * k0, u + 8 * k0, out, bad);
+    if (f == AH_DYN_ROWS_CRBA) return ah_mass_matrix_batch_part(m, n, n_all, xi, out, bad);
+    return ah_frames_batch_part(m, n, n_all, xi, out, bad);
+}
+
+/* the batch cut into parts on whole blocks (as threads cut it), each told the batch is
+ * much larger (on x86-64 GCC: streaming stores for every part): the same bits, the
+ * same refusals, the failing row counted from the part's start */
+static void parts_vs_batch(int f, const ah_dyn_model_t *m, const double *xi, const double *nu, const double *u,
+                           const double *whole)
+{
+#if defined(__GNUC__)
+    static double c[64 * NR] __attribute__((aligned(64))); /* rows 16-byte aligned: streamed on x86-64 */
+#else
+    static double c[64 * NR];
+#endif
+    static const long cut[4] = {0, 16, 32, NR};
+    const long big = 1L << 20; /* 8 or 64 values a row: 8 MiB or more in all */
+    long bad, k;
+    int i, st;
+    for (k = 0; k < 64 * NR; ++k) c[k] = 42.0;
+    for (i = 0; i < 3; ++i) {
+        st = part(f, m, cut[i], cut[i + 1] - cut[i], big, xi, nu, u, c, &bad);
+        if (i == 1) AH_CHECK(st == AH_ERR_SINGULAR && bad == 20 - 16);
+        else if (i == 2 && f <= AH_DYN_ROWS_RNEA) AH_CHECK(st < 0 && bad == 33 - 32); /* the NaN */
+        else AH_CHECK(st == AH_OK && bad == -1);
+    }
+    AH_CHECK(memcmp(c, whole, sizeof c) == 0);
+    AH_CHECK(part(f, m, 0, NR, 0, xi, nu, u, c, &bad) == AH_ERR_SINGULAR && bad == 20); /* n_all < n: n */
+    AH_CHECK(memcmp(c, whole, sizeof c) == 0);
+}
+
 static void batch_vs_rows(const ah_dyn_model_t *m)
 {
     static double xi[9 * NR], nu[8 * NR], u[8 * NR], a[64 * NR], b[64 * NR];
@@ -54,6 +97,7 @@ static void batch_vs_rows(const ah_dyn_model_t *m)
         AH_CHECK_NEAR(a[w * 20], 42.0, 0.0);                          /* untouched */
         AH_CHECK(a[w * 5] != 42.0);                                   /* computed by the single call */
         if (f <= AH_DYN_ROWS_RNEA) AH_CHECK_NEAR(a[w * 33], 42.0, 0.0); /* the NaN row: untouched */
+        parts_vs_batch(f, m, xi, nu, u, a);
     }
     AH_CHECK(ah_dyn_rows(4, m, NR, xi, nu, u, a, &bad_a) == AH_ERR_ARG && bad_a == -1);
     AH_CHECK(ah_dyn_rows(AH_DYN_ROWS_ABA, m, NR, xi, 0, u, a, 0) == AH_ERR_ARG);
