@@ -412,22 +412,25 @@ AH_LANE_FN int stream_out(long n, long out_len, const double *out)
 typedef long (*direct_fn)(const ah_dyn_model_t *m, long n, const double *xi, double *out, int stream);
 
 #if defined(AH_DYN_CLONES_ON)
+/* the groups of four up to the first unsound one; stream is a constant at each call, so
+ * each call site inlines its own store path */
+AH_LANE_FN long frames_groups(const ah_dyn_model_t *m, long n, const double *xi, double *restrict out,
+                              double *spare, int stream)
+{
+    long k;
+    for (k = 0; k + 4 <= n; k += 4)
+        if (!ah_v4_frames(m, xi + AH_NQ * k, out + 64 * k, spare, stream)) break;
+    return k;
+}
+
 AH_DYN_CLONES static long frames_direct(const ah_dyn_model_t *mp, long n, const double *xi, double *restrict out,
                                         int stream)
 {
     const ah_dyn_model_t m = *mp;
     double spare[4 * 64] __attribute__((aligned(64)));
-    long k;
-    if (stream) { /* the caller (run) fences */
-        for (k = 0; k + 4 <= n; k += 4)
-            if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, 1)) break;
-        return k;
-    }
-    for (k = 0; k + 4 <= n; k += 4)
-        if (!ah_v4_frames(&m, xi + AH_NQ * k, out + 64 * k, spare, 0)) break;
-    return k;
+    /* streamed: the caller (run) fences */
+    return stream ? frames_groups(&m, n, xi, out, spare, 1) : frames_groups(&m, n, xi, out, spare, 0);
 }
-
 #else
 #define frames_direct 0
 #endif
@@ -453,7 +456,6 @@ static int frames_row(const ah_dyn_model_t *m, const double *a, const double *b,
 #if defined(AH_DYN_CLONES_ON)
 /* the CRBA on x86-64 GCC (ah_dyn_vec_crba.h): its direct path is ah_v4_crba_direct, and
  * this its block function for a group the direct path stopped at (a tail, an unsound row) */
-
 static void crba_group(const ah_dyn_model_t *m, int n, const double *xi, const double *b, const double *c,
                        double *restrict out, double *restrict flag)
 {
