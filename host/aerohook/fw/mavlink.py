@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from . import fwlib
+from . import boards, fwlib
 
 __all__ = ["FwMavlink", "LINK_RADIO", "LINK_USB", "LINK_COMPANION", "failsafe_step"]
 
@@ -39,6 +39,7 @@ class FwMavlink:
     def __init__(self, kinds: Sequence[int] = (LINK_RADIO, LINK_USB), tx_space: Sequence[int] | None = None,
                  now_us: int = 0):
         self.ffi, self.lib = _lib()
+        self._board = boards.hold()  # the parsers' channel state is the selected board's: keep it
         self._mem = self.ffi.new("uint8_t[]", int(self.lib.ah_mavtest_size()))
         self.ctx = self._mem
         self.n_links = len(kinds)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fwlib
+from . import boards, fwlib
 from ..sim.devices.i2c_bus import HalCallback, I2cBus
 
 __all__ = ["FwSensors", "Driver", "Fault", "Kind", "I2cStatus", "CDEF"]
@@ -79,6 +79,7 @@ def _vec(a) -> np.ndarray:
 class FwSensors:
     def __init__(self, path: str | Path | None = None, ports: int = 3) -> None:
         self.ffi, self.lib = fwlib.load(CDEF, path)
+        self._board = boards.hold(path)  # the buses and drivers live on the board selected now: keep it
         self.buses = [I2cBus() for _ in range(ports)]
         self._hal = HalCallback(self.ffi, self.lib, self.buses)
         self.raise_pending = self._hal.raise_pending  # re-raise what a simulator raised in the callback

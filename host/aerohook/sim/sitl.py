@@ -31,7 +31,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import frames, rotation
-from ..fw import fwlib
+from ..fw import boards, fwlib
 from ..mavlink import dialect as mavlink_dialect
 from .. import params as _params
 from ..gcs.client import decode_param, encode_param
@@ -132,7 +132,7 @@ def _storage_of(ffi, lib, h) -> bytes:
         lib.ah_sim_instance_select(prev)
 
 
-def _new_instance(ffi, lib):
+def _new_instance(ffi, lib, path: str | Path | None = None):
     """A new board in the firmware library, freed with the Sitl (its EEPROM image kept for
     the next keep_params simulation)."""
     inst = lib.ah_sim_instance_new()
@@ -143,7 +143,7 @@ def _new_instance(ffi, lib):
         if _EEPROM["inst"] == int(ffi.cast("uintptr_t", h)):
             _EEPROM["image"], _EEPROM["inst"] = _storage_of(ffi, lib, h), None
         lib.ah_sim_instance_free(h)
-    return ffi.gc(inst, free)
+    return boards.register(ffi, ffi.gc(inst, free), path)
 
 
 def _enu_to_ned_pose(p_W: np.ndarray, q_WB: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -173,7 +173,7 @@ class Sitl(PythonStep):
         self.ffi, self.lib = _firmware_library(path)
         # this simulation's own board in the library (clock, buses, chips, firmware): selected
         # now, and again by every call below that steps or reads it
-        self._inst = _new_instance(self.ffi, self.lib)
+        self._inst = _new_instance(self.ffi, self.lib, path)
         self.lib.ah_sim_instance_select(self._inst)
         for name in ("camera_pos_sigma", "camera_att_sigma", "gyro_sigma", "accel_sigma"):
             v = getattr(c, name)

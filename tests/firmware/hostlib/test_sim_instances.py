@@ -142,3 +142,40 @@ def test_a_freed_handle_selects_the_default_instance():
     lib.ah_sim_instance_free(b)
     sitl.use()
     sitl.step()                                             # the Sitl's own board still steps
+
+
+def test_a_device_made_on_a_dropped_sitls_board_keeps_it():
+    """A device model made while a dropped Sitl's board is still selected holds that board: the
+    garbage collection that frees the Sitl (it sits in reference cycles) leaves the model's state
+    where it was, instead of the next call landing on the default board (a chain of no servos);
+    the board goes with the last object that holds it."""
+    from aerohook.fw import boards
+    from aerohook.sim.devices.fast_xh430 import FastServos
+
+    gc.collect()
+    was_enabled = gc.isenabled()
+    gc.disable()  # the collection happens where the test says, not at an allocation
+    try:
+        s = Sitl(SitlConfig(seed=4))
+        ffi, lib = s.ffi, s.lib
+        lib.ah_sim_instance_select(ffi.NULL)
+        default = lib.ah_sim_instance_current()
+        s.use()
+        board = int(ffi.cast("uintptr_t", s._inst))
+        alive = boards.live()
+        s.self_ref = s  # a cycle: only the collector frees it
+        del s
+        servos = FastServos((1, 2))
+        gc.collect()  # frees the Sitl; its board stays, held by the chain
+        assert int(ffi.cast("uintptr_t", lib.ah_sim_instance_current())) == board
+        assert boards.live() == alive
+        servos.servos[0].set_joint(0.3, -0.2, time_s=0.01)
+        assert servos.lib.ah_fast_dxl_count() == 2
+        assert servos.servos[0].get("present_position") == 2048 + round(0.3 / (2 * np.pi / 4096))
+        del servos
+        gc.collect()  # the last holder gone: the board is freed and the default one selected
+        assert boards.live() == alive - 1
+        assert lib.ah_sim_instance_current() == default
+    finally:
+        if was_enabled:
+            gc.enable()

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from ...fw import fwlib
+from ...fw import boards, fwlib
 
 __all__ = ["CDEF", "EscConfig", "FastEscs", "FastEscView"]
 
@@ -61,6 +61,7 @@ class FastEscs:
 
     def __init__(self, configs: list[EscConfig] | None = None, path: str | Path | None = None) -> None:
         self.ffi, self.lib = fwlib.load(CDEF, path)
+        self._board = boards.hold(path)  # the decoders live on the board selected now: keep it
         configs = configs or [EscConfig() for _ in range(4)]
         if len(configs) != 4:
             raise ValueError("four ESC configurations expected")

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections import deque
 from pathlib import Path
 
-from ...fw import fwlib
+from ...fw import boards, fwlib
 from .i2c_bus import finite_scalar, finite_vector
 
 __all__ = ["CDEF", "FastQmc"]
@@ -21,6 +21,7 @@ class FastQmc:
 
     def __init__(self, address: int = 0x0D, path: str | Path | None = None) -> None:
         self.ffi, self.lib = fwlib.load(CDEF, path)
+        self._board = boards.hold(path)  # the chip lives on the board selected now: keep it
         self.address = address
         self._regs = self.ffi.new("uint8_t[256]")
         self.write_log: deque[tuple[int, int, int]] = deque(maxlen=4096)

@@ -16,7 +16,7 @@ from collections import deque
 from pathlib import Path
 from typing import Callable, Iterable
 
-from ...fw import fwlib
+from ...fw import boards, fwlib
 
 __all__ = ["NO_ADDR", "FastChipSet", "FastRegisterView", "bus_addresses"]
 
@@ -49,6 +49,7 @@ class FastChipSet:
 
     def __init__(self, cdef: str, path: str | Path | None = None) -> None:
         self.ffi, self.lib = fwlib.load(cdef, path)
+        self._board = boards.hold(path)  # the chips live on the board selected now: keep it
         self._regs = self.ffi.new("uint8_t[256]")
         self._c_regs = getattr(self.lib, self.C_REGS)
         self._c_refusals = getattr(self.lib, self.C_REFUSALS)

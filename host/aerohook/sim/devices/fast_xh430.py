@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Sequence
 
-from ...fw import fwlib
+from ...fw import boards, fwlib
 from .xh430_table import CODEC, TABLE_SIZE
 
 __all__ = ["CDEF", "FastServos", "FastServoView", "FastTable"]
@@ -136,6 +136,7 @@ class FastServos:
                  k_m: Sequence[float] | float = 1.402, iota: Sequence[float] | float = -0.05,
                  voltage: float = 12.0, temperature: float = 30.0, path: str | Path | None = None) -> None:
         self.ffi, self.lib = fwlib.load(CDEF, path)
+        self._board = boards.hold(path)  # the chain lives on the board selected now: keep it
         n = len(ids)
         if not 1 <= n <= self.lib.AH_FAST_DXL_MAX_SERVOS:
             raise ValueError(f"1..{self.lib.AH_FAST_DXL_MAX_SERVOS} servos expected, got {n}")
