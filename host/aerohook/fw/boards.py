@@ -15,6 +15,7 @@ last of its holders goes. The default board belongs to the process (``hold()`` r
 from __future__ import annotations
 
 import weakref
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -26,18 +27,18 @@ __all__ = ["register", "hold", "live"]
 _LIVE: "weakref.WeakValueDictionary[tuple[str, int], Any]" = weakref.WeakValueDictionary()
 
 
-def _key(path: str | Path | None) -> str:
-    return str(path if path is not None else fwlib.library_path())
-
-
-def _instance_api(path: str) -> tuple[Any, Any]:
-    return fwlib.load(fwlib.header_cdef("instance_api.h"), path)
+@lru_cache(maxsize=None)
+def _current(key: str) -> tuple[Any, Any]:
+    """(ffi, ah_sim_instance_current) of the library at key: the header is read once, not at
+    every device a Sitl builds."""
+    ffi, lib = fwlib.load(fwlib.header_cdef("instance_api.h"), key)
+    return ffi, lib.ah_sim_instance_current
 
 
 def register(ffi: Any, handle: Any, path: str | Path | None = None) -> Any:
     """Note a board's owning handle (an ``ffi.gc`` cdata whose collection frees the board), so that
     objects made while it is selected can hold it. Returns the handle."""
-    _LIVE[(_key(path), int(ffi.cast("uintptr_t", handle)))] = handle
+    _LIVE[(fwlib.library_key(path), int(ffi.cast("uintptr_t", handle)))] = handle
     return handle
 
 
@@ -46,9 +47,9 @@ def hold(path: str | Path | None = None) -> Any | None:
     keep; None for the default board or one Python does not own."""
     if not _LIVE:  # no Python-owned board alive: the selected one is the default (or a caller's own)
         return None
-    key = _key(path)
-    ffi, lib = _instance_api(key)
-    return _LIVE.get((key, int(ffi.cast("uintptr_t", lib.ah_sim_instance_current()))))
+    key = fwlib.library_key(path)
+    ffi, current = _current(key)
+    return _LIVE.get((key, int(ffi.cast("uintptr_t", current()))))
 
 
 def live() -> int:

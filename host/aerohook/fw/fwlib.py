@@ -23,7 +23,7 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["library_path", "load", "header_cdef", "cdef_from_header", "expand_includes"]
+__all__ = ["library_path", "library_key", "load", "header_cdef", "cdef_from_header", "expand_includes"]
 
 _ENV = "AEROHOOK_FWLIB"
 _PACKAGED = Path(__file__).resolve().parent / "lib"
@@ -35,22 +35,38 @@ def _checkouts() -> list[Path]:
     return [*Path(__file__).resolve().parents, Path.cwd()]
 
 
+# where library_path() found the library, by working folder (the last place it looks): the
+# search costs about 0.1 ms of file checks, and every device model a Sitl builds asks
+_FOUND: dict[str, Path] = {}
+
+
 def library_path() -> Path:
     """Where the firmware host library is: $AEROHOOK_FWLIB, the packaged copy, else
     build/host/ of the checkout."""
     env = os.environ.get(_ENV)
     if env:
         return Path(env)
+    cwd = os.getcwd()
+    hit = _FOUND.get(cwd)
+    if hit is not None:
+        return hit
     packaged = _PACKAGED / "libah_fw.so"
     if packaged.is_file():
+        _FOUND[cwd] = packaged
         return packaged
     for root in _checkouts():
         cand = root / "build" / "host" / "libah_fw.so"
         if cand.is_file():
+            _FOUND[cwd] = cand
             return cand
     raise FileNotFoundError(
         "the firmware host library libah_fw.so was not found: install the aerohook wheel, run `make fwlib` in "
         f"the aerohook checkout, or set {_ENV} to its path")
+
+
+def library_key(path: str | Path | None = None) -> str:
+    """The library a caller means, as the string the caches here and in aerohook.sim key on."""
+    return str(path or library_path())
 
 
 _LOADED: dict[tuple[str, str], tuple[object, object]] = {}
@@ -63,7 +79,7 @@ def load(cdef: str, path: str | Path | None = None):
     tens of ms per header, and the device models of every Sitl asked for it again on
     each construction (a campaign worker paid it on every run). Sharing is safe: an
     ffi holds only types, and dlopen of one path is one handle whatever the caller."""
-    key = (cdef, str(path or library_path()))
+    key = (cdef, library_key(path))
     hit = _LOADED.get(key)
     if hit is not None:
         return hit

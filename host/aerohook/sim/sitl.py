@@ -158,7 +158,7 @@ def _firmware_library(path: str | Path | None) -> tuple[Any, Any]:
     """(ffi, lib) over the firmware library, parsed once per library path: the cdef parse
     (and every type string the steppers cast to) cost about 60 ms of each Sitl's start,
     a campaign's runs paid it each time. Instances stay apart: each Sitl has its own board."""
-    key = str(path if path is not None else fwlib.library_path())
+    key = fwlib.library_key(path)
     if key not in _LOADED:
         _LOADED[key] = fwlib.load(CDEF, key)
     return _LOADED[key]
